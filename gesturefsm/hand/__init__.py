@@ -1,0 +1,1 @@
+"""The hand side of the pipeline: frames, sources, recordings, features, buffers."""

@@ -1,0 +1,125 @@
+"""Read leapjs JSON: the Leap SDK's JSON frames (as in shared/data/guinevere, mmhgr).
+
+Files are ``{"frames": n, "data": [frame, ...]}`` (optionally ``"static": true`` for
+independent samples without timestamps) or a bare list of frames. Values are in mm
+and µs; we convert to m and s. Real files have several hands, spurious left hands,
+frames with no hand, no wrist and no carp joint: those parse to NaN fields, and
+:class:`~gesturefsm.hand.source.FrameSanitizer` decides what to drop and counts it.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Iterator
+
+import numpy as np
+
+from gesturefsm.errors import DataError
+from gesturefsm.hand.frame import Frame, Hand
+from gesturefsm.hand.source import SOURCES, SourceBase
+
+MM = 1e-3
+_JOINT_KEYS = ("carpPosition", "mcpPosition", "pipPosition", "dipPosition", "tipPosition")
+_NAN3 = np.full(3, np.nan)
+
+
+def _vec(d: dict, key: str, scale: float = 1.0) -> np.ndarray:
+    v = d.get(key)
+    if isinstance(v, (list, tuple)) and len(v) == 3:
+        try:
+            return np.asarray(v, dtype=float) * scale
+        except (TypeError, ValueError):
+            return _NAN3.copy()
+    return _NAN3.copy()
+
+
+def _float(d: dict, key: str, default: float = np.nan) -> float:
+    v = d.get(key, default)
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return np.nan
+
+
+def parse_frame(raw: dict, index: int, independent: bool) -> Frame:
+    """One leapjs frame dict -> :class:`Frame` (SI units). Never raises on content."""
+    if not isinstance(raw, dict):
+        return Frame(np.nan, (), index, independent)
+    pointables = raw.get("pointables") or []
+    by_hand: dict = {}
+    for p in pointables:
+        if isinstance(p, dict):
+            by_hand.setdefault(p.get("handId"), []).append(p)
+    hands = []
+    for h in raw.get("hands") or []:
+        if not isinstance(h, dict):
+            continue
+        joints = np.full((5, 5, 3), np.nan)
+        for p in by_hand.get(h.get("id"), []):
+            f = p.get("type")
+            if isinstance(f, int) and 0 <= f < 5:
+                for j, key in enumerate(_JOINT_KEYS):
+                    joints[f, j] = _vec(p, key, MM)
+        side = h.get("type")
+        hands.append(Hand(
+            id=int(h["id"]) if isinstance(h.get("id"), (int, float)) else -1,
+            side=side if isinstance(side, str) else "?",
+            confidence=_float(h, "confidence", 1.0),
+            palm_position=_vec(h, "palmPosition", MM),
+            palm_normal=_vec(h, "palmNormal"),
+            palm_direction=_vec(h, "direction"),
+            joints=joints,
+            palm_velocity=_vec(h, "palmVelocity", MM),
+            wrist=_vec(h, "wrist", MM),
+            elbow=_vec(h, "elbow", MM),
+        ))
+    if independent:
+        t = index * 0.01
+    else:
+        t = _float(raw, "timestamp") * 1e-6
+    fid = raw.get("id", index)
+    return Frame(t, tuple(hands), int(fid) if isinstance(fid, (int, float)) else index, independent)
+
+
+def load_leapjs(path: str | Path) -> tuple[list[Frame], dict]:
+    """All frames of a leapjs file and its header fields (``rate_hz``, ``static``).
+
+    Raises :class:`DataError` naming the file (and line for broken JSON).
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise DataError(f"cannot read: {e.strerror}", str(path)) from None
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise DataError(f"not valid JSON (truncated?): {e.msg} at column {e.colno}",
+                        str(path), e.lineno) from None
+    if isinstance(doc, list):
+        raw_frames, static = doc, False
+    elif isinstance(doc, dict) and isinstance(doc.get("data"), list):
+        raw_frames, static = doc["data"], bool(doc.get("static", False))
+    else:
+        raise DataError("not a leapjs recording: expected a list of frames or "
+                        '{"data": [frame, ...]}', str(path), 1)
+    frames = [parse_frame(f, i, static) for i, f in enumerate(raw_frames)]
+    rates = [f.get("currentFrameRate") for f in raw_frames[:50] if isinstance(f, dict)]
+    rates = [r for r in rates if isinstance(r, (int, float)) and r > 0]
+    rate = float(np.median(rates)) if rates else 100.0
+    return frames, {"rate_hz": rate, "static": static, "format": "leapjs"}
+
+
+@SOURCES.register("leapjs")
+class LeapJsSource(SourceBase):
+    """Frames of one leapjs JSON file, as fast as they are read."""
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        self.frames, header = load_leapjs(self.path)
+        self.rate_hz = header["rate_hz"]
+        self.static = header["static"]
+
+    def __iter__(self) -> Iterator[Frame]:
+        return iter(self.frames)

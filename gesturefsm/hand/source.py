@@ -1,0 +1,115 @@
+"""One interface for every hand source, and the guard that cleans what they yield.
+
+A source iterates :class:`Frame` objects, knows its nominal rate and closes
+cleanly (it is a context manager). Sources register under the names the CLI and
+scenario YAML use: ``synthetic``, ``replay``, ``leapjs``, ``leap``.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, field
+from typing import Iterator, Protocol, runtime_checkable
+
+import numpy as np
+
+from gesturefsm.hand.frame import Frame
+from gesturefsm.registry import Registry
+
+
+@runtime_checkable
+class HandSource(Protocol):
+    """What every source provides."""
+
+    rate_hz: float
+
+    def __iter__(self) -> Iterator[Frame]: ...
+
+    def close(self) -> None: ...
+
+
+class SourceBase:
+    """Context-manager plumbing shared by the concrete sources."""
+
+    rate_hz: float = 100.0
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+SOURCES: Registry = Registry("hand source")
+
+
+@dataclass
+class SkipCounts:
+    """What the sanitizer dropped, by reason; nothing is dropped silently."""
+
+    frames_in: int = 0
+    frames_out: int = 0
+    skipped: Counter = field(default_factory=Counter)
+    first_reason: dict[str, str] = field(default_factory=dict)
+
+    def skip(self, reason: str, detail: str) -> None:
+        self.skipped[reason] += 1
+        self.first_reason.setdefault(reason, detail)
+
+    def as_dict(self) -> dict:
+        return {"frames_in": self.frames_in, "frames_out": self.frames_out,
+                "skipped": dict(self.skipped)}
+
+
+class FrameSanitizer:
+    """Drop what later stages must never see, and count it.
+
+    - a hand with NaN/inf or missing finger joints, or a bad side/confidence: the
+      hand is dropped (``bad_hand``), the frame kept;
+    - a timestamp that is not finite, repeats, or goes backwards: the frame is
+      dropped (``duplicate_timestamp`` / ``backwards_timestamp`` / ``bad_timestamp``).
+    Independent (static) frames carry no time order, so only hands are checked.
+    """
+
+    def __init__(self) -> None:
+        self.counts = SkipCounts()
+        self._last_t = -np.inf
+
+    def __call__(self, frame: Frame) -> Frame | None:
+        c = self.counts
+        c.frames_in += 1
+        if not frame.independent:
+            t = frame.timestamp
+            if not np.isfinite(t):
+                c.skip("bad_timestamp", f"frame {frame.id}: timestamp {t!r}")
+                return None
+            if t == self._last_t:
+                c.skip("duplicate_timestamp", f"frame {frame.id}: t={t}")
+                return None
+            if t < self._last_t:
+                c.skip("backwards_timestamp", f"frame {frame.id}: t={t} after {self._last_t}")
+                return None
+            self._last_t = t
+        good = []
+        for hand in frame.hands:
+            problems = hand.problems()
+            if problems:
+                c.skip("bad_hand", f"frame {frame.id} hand {hand.id}: {'; '.join(problems)}")
+            else:
+                good.append(hand)
+        if len(good) != len(frame.hands):
+            frame = Frame(frame.timestamp, tuple(good), frame.id, frame.independent, frame.label)
+        c.frames_out += 1
+        return frame
+
+
+def sanitized(frames, sanitizer: FrameSanitizer | None = None) -> Iterator[Frame]:
+    """Yield the frames that pass ``sanitizer`` (a new one when not given)."""
+    sanitizer = sanitizer or FrameSanitizer()
+    for frame in frames:
+        out = sanitizer(frame)
+        if out is not None:
+            yield out

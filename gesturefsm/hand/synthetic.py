@@ -1,0 +1,335 @@
+"""The synthetic hand: a seeded, imperfect person performing a script in front of a Leap.
+
+A script is a list of steps (plain dicts, as in YAML)::
+
+    - {pose: grab, hold: 1.0}             # blend to a pose, then hold it (label: grab)
+    - {move: [0.05, 0.25, 0.0], duration: 0.8}   # palm to a point, sensor frame, m
+    - {gesture: swipe_left}               # a dynamic gesture (label: swipe_left)
+    - {hide: 0.5}                         # hand out of view
+    - {rest: 0.5}                         # keep the current pose, label none
+
+Every frame carries its ground-truth ``label``: the pose while it is held (not
+while blending into it), the dynamic gesture while it moves, else ``None``.
+Human variability comes from :class:`Variability`: hand size, speed, pose jitter,
+tremor, sensor noise, ~100 Hz with timestamp jitter, dropped frames, confidence dips.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Callable, Iterator
+
+import numpy as np
+
+from gesturefsm.errors import ConfigError
+from gesturefsm.hand.frame import Frame, Hand
+from gesturefsm.hand.handmodel import _ELBOW, _WRIST, HandGeometry, hand_axes, skeleton_local, to_sensor
+from gesturefsm.hand.poses import POSE_NAMES, pose
+from gesturefsm.hand.source import SOURCES, SourceBase
+
+HOME = np.array([0.0, 0.20, 0.0])  # a comfortable palm position 20 cm above the sensor
+
+SWIPES = {
+    "swipe_left": (-1, 0, 0), "swipe_right": (1, 0, 0), "swipe_up": (0, 1, 0),
+    "swipe_down": (0, -1, 0), "swipe_forward": (0, 0, -1), "swipe_back": (0, 0, 1),
+}
+DYNAMIC_NAMES = tuple(SWIPES) + ("touch", "pin", "circle_cw", "circle_ccw")
+STEP_KINDS = ("pose", "move", "gesture", "hide", "rest")
+
+
+@dataclass(frozen=True)
+class Variability:
+    """How human and how noisy the performance is. ``seed`` makes it repeatable."""
+
+    seed: int = 0
+    hand_scale: float | None = None      # None: drawn around 1.0 (sd 0.07)
+    speed: float | None = None           # None: drawn around 1.0 (sd 0.12)
+    pose_jitter_deg: float = 4.0         # per-joint offset, new for every held pose
+    tremor_deg: float = 0.8
+    noise_m: float = 0.0015              # sensor noise per joint and axis
+    rate_hz: float = 100.0
+    timestamp_jitter_s: float = 0.0008
+    drop_prob: float = 0.005
+    dip_prob: float = 0.002              # chance per frame that a confidence dip starts
+    side: str = "right"
+
+    @classmethod
+    def perfect(cls, seed: int = 0, **kw) -> "Variability":
+        """No noise at all: for tests that need exact geometry."""
+        base = dict(seed=seed, hand_scale=1.0, speed=1.0, pose_jitter_deg=0.0, tremor_deg=0.0,
+                    noise_m=0.0, timestamp_jitter_s=0.0, drop_prob=0.0, dip_prob=0.0)
+        base.update(kw)
+        return cls(**base)
+
+
+@dataclass
+class _Key:
+    """The hand's target state at the end of a segment."""
+
+    params: np.ndarray
+    palm: np.ndarray
+    direction: np.ndarray
+    normal: np.ndarray
+
+
+@dataclass
+class Segment:
+    duration: float
+    label: str | None
+    visible: bool
+    # state(s in [0, 1]) -> (params, palm, direction, normal)
+    state: Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = field(repr=False)
+
+
+def _smooth(s: float) -> float:
+    return s * s * (3 - 2 * s)
+
+
+def _min_jerk(s: float) -> float:
+    return s ** 3 * (10 - 15 * s + 6 * s * s)
+
+
+def _mirror(v, side: str) -> np.ndarray:
+    v = np.array(v, dtype=float)
+    if side == "left":
+        v[0] = -v[0]
+    return v
+
+
+class Performer:
+    """Turns a script into timed segments for one seeded person."""
+
+    def __init__(self, script: list[dict], var: Variability, source_name: str = "<script>"):
+        self.var = var
+        self.rng = np.random.default_rng(var.seed)
+        rng = self.rng
+        self.scale = var.hand_scale if var.hand_scale is not None else float(np.clip(rng.normal(1, 0.07), 0.85, 1.15))
+        self.speed = var.speed if var.speed is not None else float(np.clip(rng.normal(1, 0.12), 0.7, 1.4))
+        self.geom = HandGeometry(self.scale)
+        start = pose("open_hand", self.scale)
+        self.key = _Key(start.params.copy(), HOME.copy(), _mirror(start.direction, var.side),
+                        _mirror(start.normal, var.side))
+        self.segments: list[Segment] = []
+        for i, step in enumerate(script):
+            self._compile(step, f"{source_name}: step {i + 1}")
+
+    # -- compiling steps --------------------------------------------------------
+    def _compile(self, step: dict, where: str) -> None:
+        if not isinstance(step, dict):
+            raise ConfigError(f"{where}: a step must be a mapping like {{pose: grab}}")
+        kinds = [k for k in STEP_KINDS if k in step]
+        if len(kinds) != 1:
+            raise ConfigError(f"{where}: a step needs exactly one of {', '.join(STEP_KINDS)}")
+        kind = kinds[0]
+        getattr(self, f"_step_{kind}")(step, where)
+
+    def _num(self, step: dict, key: str, default: float, where: str) -> float:
+        v = step.get(key, default)
+        if not isinstance(v, (int, float)) or isinstance(v, bool) or not np.isfinite(v) or v < 0:
+            raise ConfigError(f"{where}: {key} must be a non-negative number, got {v!r}")
+        return float(v)
+
+    def _blend_to(self, params, palm, direction, normal, duration, label=None):
+        a = self.key
+        b = _Key(params, palm, direction, normal)
+
+        def state(s, a=a, b=b):
+            k = _smooth(s)
+            return ((1 - k) * a.params + k * b.params, (1 - k) * a.palm + k * b.palm,
+                    (1 - k) * a.direction + k * b.direction, (1 - k) * a.normal + k * b.normal)
+
+        self.segments.append(Segment(duration, label, True, state))
+        self.key = b
+
+    def _hold(self, duration, label, visible=True):
+        k = self.key
+        jitter = self.rng.normal(0, self.var.pose_jitter_deg, k.params.shape) if label else 0.0
+        params = k.params + jitter
+        self.segments.append(Segment(duration, label, visible,
+                                     lambda s, p=params, k=k: (p, k.palm, k.direction, k.normal)))
+
+    def _step_pose(self, step, where):
+        name = step["pose"]
+        if name not in POSE_NAMES:
+            raise ConfigError(f"{where}: unknown pose {name!r} (known: {', '.join(POSE_NAMES)})")
+        p = pose(name, self.scale)
+        blend = self._num(step, "blend", 0.3, where) / self.speed
+        hold = self._num(step, "hold", 1.0, where)
+        side = self.var.side
+        self._blend_to(p.params.copy(), self.key.palm, _mirror(p.direction, side), _mirror(p.normal, side), blend)
+        self._hold(hold, name)
+
+    def _step_move(self, step, where):
+        target = step["move"]
+        if not (isinstance(target, (list, tuple)) and len(target) == 3
+                and all(isinstance(v, (int, float)) for v in target)):
+            raise ConfigError(f"{where}: move needs [x, y, z] in metres, got {target!r}")
+        duration = self._num(step, "duration", 0.8, where) / self.speed
+        k = self.key
+        self._blend_to(k.params, np.array(target, float), k.direction, k.normal, duration)
+
+    def _step_hide(self, step, where):
+        self._hold(self._num(step, "hide", 0.5, where), None, visible=False)
+
+    def _step_rest(self, step, where):
+        self._hold(self._num(step, "rest", 0.5, where), None)
+
+    def _step_gesture(self, step, where):
+        name = step["gesture"]
+        if name not in DYNAMIC_NAMES:
+            raise ConfigError(f"{where}: unknown gesture {name!r} (known: {', '.join(DYNAMIC_NAMES)})")
+        still = self._num(step, "still", 0.35, where)
+        sp = self.speed * float(np.clip(self.rng.normal(1, 0.08), 0.8, 1.25))
+        if name in SWIPES:
+            self._with_pose("open_hand", where)
+            self._hold(still, None)
+            dist = float(step.get("distance", 0.2)) * self.scale
+            axis = _mirror(SWIPES[name], "right")
+            self._path(0.42 / sp, name, lambda s: axis * dist * _min_jerk(s))
+            self._hold(still, None)
+        elif name in ("circle_cw", "circle_ccw"):
+            self._with_pose("point", where)
+            self._hold(still, None)
+            r = 0.06 * self.scale
+            sign = -1.0 if name == "circle_cw" else 1.0  # cw as the user sees it (x right, y up)
+
+            def off(s):
+                th = np.pi / 2 + sign * 2 * np.pi * _smooth(s)
+                return np.array([r * np.cos(th), r * np.sin(th) - r, 0.0])
+
+            self._path(1.0 / sp, name, off)
+            self._hold(still, None)
+        elif name == "touch":
+            self._with_pose("point", where)
+            self._hold(still, None)
+            depth = 0.07 * self.scale
+
+            def off(s):  # push towards the screen, stop, pull back
+                if s < 0.4:
+                    k = _min_jerk(s / 0.4)
+                elif s < 0.6:
+                    k = 1.0
+                else:
+                    k = 1.0 - _min_jerk((s - 0.6) / 0.4)
+                return np.array([0.0, 0.0, -depth * k])
+
+            self._path(0.6 / sp, name, off)
+            self._hold(still, None)
+        else:  # pin: palm still, the index taps down like a piano key
+            self._with_pose("point", where)
+            self._hold(still, None)
+            k = self.key
+
+            def state(s, k=k):
+                p = k.params.copy()
+                p[1, 1] += 50.0 * np.sin(np.pi * s)
+                return p, k.palm, k.direction, k.normal
+
+            self.segments.append(Segment(0.32 / sp, name, True, state))
+            self._hold(still, None)
+
+    def _with_pose(self, name, where):
+        p = pose(name, self.scale)
+        if not np.allclose(self.key.params, p.params):
+            side = self.var.side
+            self._blend_to(p.params.copy(), self.key.palm, _mirror(p.direction, side),
+                           _mirror(p.normal, side), 0.3 / self.speed)
+
+    def _path(self, duration, label, offset):
+        k = self.key
+
+        def state(s, k=k):
+            return k.params, k.palm + offset(s), k.direction, k.normal
+
+        self.segments.append(Segment(duration, label, True, state))
+        self.key = _Key(k.params, k.palm + offset(1.0), k.direction, k.normal)
+
+    @property
+    def duration(self) -> float:
+        return sum(s.duration for s in self.segments)
+
+
+@SOURCES.register("synthetic")
+class SyntheticHand(SourceBase):
+    """A :class:`Performer` sampled like a Leap: ~100 Hz, noisy, sometimes dropping frames."""
+
+    def __init__(self, script: list[dict] | None = None, variability: Variability | None = None,
+                 name: str = "<script>"):
+        self.var = variability or Variability()
+        self.script = script if script is not None else default_script()
+        self.performer = Performer(self.script, self.var, name)
+        self.rate_hz = self.var.rate_hz
+
+    @property
+    def duration(self) -> float:
+        return self.performer.duration
+
+    def __iter__(self) -> Iterator[Frame]:
+        var, perf = self.var, self.performer
+        rng = np.random.default_rng((var.seed, 1))
+        geom = perf.geom
+        dt = 1.0 / var.rate_hz
+        tremor_phase = rng.uniform(0, 2 * np.pi, (5, 4))
+        t_seg, seg_i, t = 0.0, 0, 0.0
+        frame_id, dip_left = 0, 0
+        prev_palm = None
+        hand_id = 1
+        while seg_i < len(perf.segments):
+            seg = perf.segments[seg_i]
+            if t - t_seg >= seg.duration:
+                t_seg += seg.duration
+                seg_i += 1
+                continue
+            s = (t - t_seg) / seg.duration if seg.duration > 0 else 1.0
+            params, palm, direction, normal = seg.state(s)
+            stamp = t + (rng.normal(0, var.timestamp_jitter_s) if var.timestamp_jitter_s else 0.0)
+            t += dt
+            frame_id += 1
+            if var.drop_prob and rng.random() < var.drop_prob:
+                continue
+            if not seg.visible:
+                prev_palm = None
+                hand_id += 1  # the Leap gives a returning hand a new id
+                yield Frame(stamp, (), frame_id, label=None)
+                continue
+            if var.tremor_deg:
+                params = params + var.tremor_deg * np.sin(2 * np.pi * 8.0 * t + tremor_phase)
+            axes = hand_axes(direction, normal, var.side)
+            local = skeleton_local(params, geom)
+            if var.side == "left":
+                pass  # hand_axes mirrors the sideways axis
+            joints = to_sensor(local, palm, axes)
+            if var.noise_m:
+                joints = joints + rng.normal(0, var.noise_m, joints.shape)
+                palm_seen = palm + rng.normal(0, var.noise_m / 2, 3)
+            else:
+                palm_seen = palm.copy()
+            vel = np.zeros(3) if prev_palm is None else (palm - prev_palm) / dt
+            prev_palm = palm
+            if dip_left == 0 and var.dip_prob and rng.random() < var.dip_prob:
+                dip_left = int(rng.integers(5, 16))
+            if dip_left:
+                dip_left -= 1
+                conf = float(rng.uniform(0.15, 0.35))
+            else:
+                conf = float(np.clip(rng.normal(0.97, 0.02), 0.0, 1.0))
+            wrist = to_sensor(_WRIST * geom.scale, palm, axes)
+            elbow = to_sensor(_ELBOW * geom.scale, palm, axes)
+            hand = Hand(hand_id, var.side, conf, palm_seen, axes[:, 2].copy(), axes[:, 0].copy(),
+                        joints, vel, wrist, elbow)
+            yield Frame(stamp, (hand,), frame_id, label=seg.label)
+
+
+def default_script(reps: int = 1) -> list[dict]:
+    """Every shipped static pose and dynamic gesture, ``reps`` times, with rests between."""
+    steps: list[dict] = []
+    for _ in range(reps):
+        for name in POSE_NAMES:
+            steps += [{"pose": name, "hold": 1.0}, {"pose": "open_hand", "hold": 0.3}]
+        for name in DYNAMIC_NAMES:
+            steps += [{"gesture": name}, {"rest": 0.3}]
+    return steps
+
+
+def with_seed(var: Variability, seed: int) -> Variability:
+    return replace(var, seed=seed)
