@@ -35,6 +35,8 @@ SWIPES = {
 }
 DYNAMIC_NAMES = tuple(SWIPES) + ("touch", "pin", "circle_cw", "circle_ccw")
 STEP_KINDS = ("pose", "move", "gesture", "hide", "rest")
+_STEP_OPTIONS = {"pose": ("hold", "blend"), "move": ("duration",), "gesture": ("still", "distance"),
+                 "hide": (), "rest": ()}
 
 
 @dataclass(frozen=True)
@@ -81,6 +83,11 @@ class Segment:
     state: Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = field(repr=False)
 
 
+def _error(where: tuple, message: str) -> ConfigError:
+    file, line, step = where
+    return ConfigError(message if line else f"step {step}: {message}", file, line)
+
+
 def _smooth(s: float) -> float:
     return s * s * (3 - 2 * s)
 
@@ -111,22 +118,28 @@ class Performer:
                         _mirror(start.normal, var.side))
         self.segments: list[Segment] = []
         for i, step in enumerate(script):
-            self._compile(step, f"{source_name}: step {i + 1}")
+            line = step.get("__line__") if isinstance(step, dict) else None
+            self._compile(step, (source_name, line, i + 1))
 
     # -- compiling steps --------------------------------------------------------
     def _compile(self, step: dict, where: str) -> None:
         if not isinstance(step, dict):
-            raise ConfigError(f"{where}: a step must be a mapping like {{pose: grab}}")
+            raise _error(where, f"a step must be a mapping like {{pose: grab}}")
         kinds = [k for k in STEP_KINDS if k in step]
         if len(kinds) != 1:
-            raise ConfigError(f"{where}: a step needs exactly one of {', '.join(STEP_KINDS)}")
+            raise _error(where, f"a step needs exactly one of {', '.join(STEP_KINDS)}")
+        allowed = {kinds[0], "__line__", *_STEP_OPTIONS[kinds[0]]}
+        extra = sorted(set(step) - allowed)
+        if extra:
+            raise _error(where, f"{kinds[0]} step does not take {', '.join(extra)} "
+                              f"(it takes {', '.join(_STEP_OPTIONS[kinds[0]]) or 'nothing else'})")
         kind = kinds[0]
         getattr(self, f"_step_{kind}")(step, where)
 
     def _num(self, step: dict, key: str, default: float, where: str) -> float:
         v = step.get(key, default)
         if not isinstance(v, (int, float)) or isinstance(v, bool) or not np.isfinite(v) or v < 0:
-            raise ConfigError(f"{where}: {key} must be a non-negative number, got {v!r}")
+            raise _error(where, f"{key} must be a non-negative number, got {v!r}")
         return float(v)
 
     def _blend_to(self, params, palm, direction, normal, duration, label=None):
@@ -151,7 +164,7 @@ class Performer:
     def _step_pose(self, step, where):
         name = step["pose"]
         if name not in POSE_NAMES:
-            raise ConfigError(f"{where}: unknown pose {name!r} (known: {', '.join(POSE_NAMES)})")
+            raise _error(where, f"unknown pose {name!r} (known: {', '.join(POSE_NAMES)})")
         p = pose(name, self.scale)
         blend = self._num(step, "blend", 0.3, where) / self.speed
         hold = self._num(step, "hold", 1.0, where)
@@ -163,7 +176,7 @@ class Performer:
         target = step["move"]
         if not (isinstance(target, (list, tuple)) and len(target) == 3
                 and all(isinstance(v, (int, float)) for v in target)):
-            raise ConfigError(f"{where}: move needs [x, y, z] in metres, got {target!r}")
+            raise _error(where, f"move needs [x, y, z] in metres, got {target!r}")
         duration = self._num(step, "duration", 0.8, where) / self.speed
         k = self.key
         self._blend_to(k.params, np.array(target, float), k.direction, k.normal, duration)
@@ -177,7 +190,7 @@ class Performer:
     def _step_gesture(self, step, where):
         name = step["gesture"]
         if name not in DYNAMIC_NAMES:
-            raise ConfigError(f"{where}: unknown gesture {name!r} (known: {', '.join(DYNAMIC_NAMES)})")
+            raise _error(where, f"unknown gesture {name!r} (known: {', '.join(DYNAMIC_NAMES)})")
         still = self._num(step, "still", 0.35, where)
         sp = self.speed * float(np.clip(self.rng.normal(1, 0.08), 0.8, 1.25))
         if name in SWIPES:

@@ -1,0 +1,229 @@
+"""``gesturefsm <command>``: one entry point for every stage.
+
+Conventions: ``--json`` prints one JSON object as the last line of stdout; exit 0
+success, 1 a check or scenario failed, 2 bad input or usage with one line
+``file:line: message`` on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from gesturefsm.errors import ConfigError, GesturefsmError
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def _emit(args, human: str, obj: dict) -> None:
+    if human:
+        print(human)
+    if getattr(args, "json", False):
+        print(json.dumps(obj))
+
+
+# -- sources ------------------------------------------------------------------
+
+def _add_source_args(p: argparse.ArgumentParser, default: str = "synthetic") -> None:
+    p.add_argument("--source", default=default, choices=["synthetic", "replay", "leap"],
+                   help="where frames come from (default: %(default)s)")
+    p.add_argument("--file", help="recording to replay (native .npz or leapjs .json)")
+    p.add_argument("--script", help="synthetic hand script (YAML); default: every shipped gesture")
+    p.add_argument("--seed", type=int, default=0, help="human-variability seed of the synthetic hand")
+    p.add_argument("--realtime", action="store_true", help="pace frames at their recorded timing")
+    p.add_argument("--filter", help="position filter, e.g. one-euro:min_cutoff=1,beta=5")
+
+
+def _synthetic(args):
+    from gesturefsm.hand.scripts import load_script
+    from gesturefsm.hand.synthetic import SyntheticHand, Variability
+
+    if args.script:
+        steps, var = load_script(args.script)
+        return SyntheticHand(steps, Variability(**{"seed": args.seed, **var}), args.script)
+    return SyntheticHand(variability=Variability(seed=args.seed))
+
+
+def open_source(args):
+    """The source the command line asks for."""
+    if args.file or args.source == "replay":
+        if not args.file:
+            raise ConfigError("--source replay needs --file RECORDING", "--file")
+        from gesturefsm.hand.recording import ReplaySource
+
+        return ReplaySource(args.file, realtime=args.realtime)
+    if args.source == "leap":
+        from gesturefsm.hand.leap_live import LeapLiveSource
+
+        return LeapLiveSource()
+    return _synthetic(args)
+
+
+def _filter_factory(args):
+    if not args.filter:
+        return None
+    from gesturefsm.hand.filters import OneEuroConfig
+
+    return OneEuroConfig.parse(args.filter).factory()
+
+
+# -- commands -----------------------------------------------------------------
+
+def cmd_replay(args) -> int:
+    """Run the hand stage over a source and report what came through."""
+    from gesturefsm.hand.pipeline import HandPipeline
+
+    src = open_source(args)
+    pipe = HandPipeline(filter_factory=_filter_factory(args))
+    sides = {"left": 0, "right": 0}
+    labels: dict[str, int] = {}
+    t_first = t_last = None
+    wall0 = time.perf_counter()
+    with src:
+        for step in pipe.run(src):
+            for side in step.processed:
+                sides[side] += 1
+            if step.frame.label:
+                labels[step.frame.label] = labels.get(step.frame.label, 0) + 1
+            if not step.frame.independent:
+                t_first = step.frame.timestamp if t_first is None else t_first
+                t_last = step.frame.timestamp
+    wall = time.perf_counter() - wall0
+    stats = pipe.stats()
+    sim_s = (t_last - t_first) if t_first is not None else 0.0
+    out = {"source": type(src).__name__, **stats, "hand_frames": sides, "labels": labels,
+           "sim_s": round(sim_s, 3), "wall_s": round(wall, 3),
+           "frames_per_s": round(stats["frames_in"] / wall, 1) if wall > 0 else None}
+    skipped = ", ".join(f"{k} {v}" for k, v in stats["skipped"].items()) or "none"
+    human = (f"{out['source']}: {stats['frames_in']} frames ({sim_s:.1f} s) in {wall:.2f} s wall, "
+             f"{out['frames_per_s']} frames/s\n"
+             f"  hands: right {sides['right']}, left {sides['left']}; skipped: {skipped}; "
+             f"hand id changes {stats['hand_changes']}, low-confidence hands {stats['low_confidence_hands']}")
+    if labels:
+        human += "\n  labels: " + ", ".join(f"{k} {v}" for k, v in sorted(labels.items()))
+    _emit(args, human, out)
+    return EXIT_OK
+
+
+def cmd_record(args) -> int:
+    """Write synthetic performances as native recordings ``OUT/<user>/<label>-<rep>.npz``."""
+    from gesturefsm.hand.recording import EXT, save_recording
+    from gesturefsm.hand.scripts import load_script
+    from gesturefsm.hand.poses import POSE_NAMES
+    from gesturefsm.hand.synthetic import DYNAMIC_NAMES, SyntheticHand, Variability
+
+    out = Path(args.out) / args.user
+    written = []
+    if args.source != "synthetic":
+        raise ConfigError("record writes synthetic performances; live recording is in the dashboard",
+                          "--source")
+    if args.script:
+        steps, var = load_script(args.script)
+        label = args.label or Path(args.script).stem
+        jobs = [(label, rep, steps, var) for rep in range(1, args.reps + 1)]
+    else:
+        jobs = []
+        for rep in range(1, args.reps + 1):
+            for name in POSE_NAMES:
+                jobs.append((name, rep, [{"pose": name, "hold": 1.5}], {}))
+            for name in DYNAMIC_NAMES:
+                jobs.append((name, rep, [{"gesture": name}], {}))
+    for i, (label, rep, steps, var) in enumerate(jobs):
+        seed = args.seed * 100003 + i
+        src = SyntheticHand(steps, Variability(**{**var, "seed": seed}), args.script or "<default>")
+        path = out / f"{label}-{rep}{EXT}"
+        save_recording(path, src, user=args.user, label=label, rep=rep, rate_hz=src.rate_hz,
+                       source="synthetic", seed=seed)
+        written.append(str(path))
+    _emit(args, f"wrote {len(written)} recordings to {out}", {"written": len(written), "dir": str(out)})
+    return EXIT_OK
+
+
+def cmd_features(args) -> int:
+    """List feature names, or write a recording's processed frames as CSV."""
+    from gesturefsm.hand.features import FEATURE_NAMES
+    from gesturefsm.hand.featuresets import AUTHOR_V1_NAMES, author_v1
+    from gesturefsm.hand.pipeline import HandPipeline
+
+    if args.names or not (args.file or args.source != "synthetic" or args.script):
+        names = AUTHOR_V1_NAMES if args.set == "author_v1" else FEATURE_NAMES
+        _emit(args, "\n".join(names), {"features": list(names)})
+        return EXIT_OK
+    src = open_source(args)
+    pipe = HandPipeline(filter_factory=_filter_factory(args))
+    rows, times = [], []
+    with src:
+        for step in pipe.run(src):
+            pf = step.processed.get(args.side)
+            if pf is not None:
+                rows.append(pf.values)
+                times.append(pf.t)
+    x = np.array(rows).reshape(-1, len(FEATURE_NAMES))
+    names = FEATURE_NAMES
+    if args.set == "author_v1":
+        x, names = author_v1(x), AUTHOR_V1_NAMES
+    dest = open(args.csv, "w") if args.csv else sys.stdout
+    try:
+        dest.write("t," + ",".join(names) + "\n")
+        for t, row in zip(times, x):
+            dest.write(f"{t!r}," + ",".join(repr(float(v)) for v in row) + "\n")
+    finally:
+        if args.csv:
+            dest.close()
+    if args.json:
+        print(json.dumps({"rows": len(x), "features": len(names)}))
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="gesturefsm", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True, metavar="command")
+
+    r = sub.add_parser("replay", help="run the hand stage over a source and summarise it")
+    _add_source_args(r)
+    r.add_argument("recording", nargs="?", help="shorthand for --file RECORDING")
+    r.add_argument("--json", action="store_true")
+    r.set_defaults(func=cmd_replay)
+
+    rec = sub.add_parser("record", help="record synthetic performances into a dataset folder")
+    _add_source_args(rec)
+    rec.add_argument("--out", required=True, help="dataset folder (DIR/<user>/<label>-<rep>.npz)")
+    rec.add_argument("--user", default="synthetic_00")
+    rec.add_argument("--label", help="label of a --script recording (default: the script's name)")
+    rec.add_argument("--reps", type=int, default=3)
+    rec.add_argument("--json", action="store_true")
+    rec.set_defaults(func=cmd_record)
+
+    f = sub.add_parser("features", help="list feature names or dump processed frames as CSV")
+    _add_source_args(f)
+    f.add_argument("recording", nargs="?", help="shorthand for --file RECORDING")
+    f.add_argument("--names", action="store_true", help="only list the feature names")
+    f.add_argument("--set", choices=["full", "author_v1"], default="full")
+    f.add_argument("--side", choices=["left", "right"], default="right")
+    f.add_argument("--csv", help="write CSV here instead of stdout")
+    f.add_argument("--json", action="store_true")
+    f.set_defaults(func=cmd_features)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "recording", None):
+        args.file = args.recording
+    try:
+        return args.func(args)
+    except GesturefsmError as e:
+        print(f"{e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        return EXIT_FAILED
+
+
+if __name__ == "__main__":
+    sys.exit(main())
