@@ -27,12 +27,14 @@ Conventions (see :mod:`gesturefsm.hand.frame` for axes and joints):
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 from itertools import combinations
 
 import numpy as np
 
 from gesturefsm.hand.frame import BONES, FINGERS, Frame, Hand
 
+_NAN3 = np.full(3, np.nan)
 PAIRS = tuple(combinations(range(5), 2))
 PAIR_NAMES = tuple(f"{FINGERS[a]}_{FINGERS[b]}" for a, b in PAIRS)
 _PA = np.array([a for a, _ in PAIRS])
@@ -91,6 +93,10 @@ I_HAND_SIZE = FEATURE_INDEX["hand_size"]
 I_INDEX_SPEED = FEATURE_INDEX["index_speed"]
 
 
+def _wrap1(a: float) -> float:
+    return math.pi - (math.pi - a) % (2 * math.pi)
+
+
 def wrap(a: np.ndarray) -> np.ndarray:
     """Angles wrapped to (-pi, pi]."""
     return np.pi - np.mod(np.pi - a, 2 * np.pi)
@@ -116,8 +122,8 @@ def bone_directions(hand: Hand) -> np.ndarray:
 def hand_size(hand: Hand) -> float:
     """Palm to middle mcp plus the middle finger's phalanges, metres."""
     m = hand.joints[2]
-    seg = np.diff(m[1:], axis=0)
-    return float(np.linalg.norm(m[1] - hand.palm_position) + np.sqrt((seg * seg).sum(1)).sum())
+    seg = np.vstack((m[1] - hand.palm_position, m[2:] - m[1:4]))
+    return float(np.sqrt(np.einsum("ik,ik->i", seg, seg)).sum())
 
 
 @dataclass(slots=True)
@@ -148,28 +154,36 @@ def compute_features(hand: Hand, palm_v: np.ndarray, index_v: np.ndarray,
     x[I_PALM_SPEED] = np.sqrt(palm_v @ palm_v)
     x[S_NORMAL] = hand.palm_normal
     x[S_DIRECTION] = hand.palm_direction
-    hp, hy = pitch_yaw(hand.palm_direction)
+    dx, dy, dz = hand.palm_direction.tolist()
     n = hand.palm_normal
-    x[S_HAND_ANGLES] = (hp, hy, np.arctan2(n[0], -n[1]))
+    nx, ny, nz = n.tolist()
+    hp, hy = math.asin(min(1.0, max(-1.0, -dy))), math.atan2(dx, dz)
+    x[S_HAND_ANGLES] = (hp, hy, math.atan2(nx, -ny))
     tips = hand.joints[:, 4]
     x[S_TIPS] = tips.ravel()
     x[S_INDEX_V] = index_v
     x[I_INDEX_SPEED] = np.sqrt(index_v @ index_v)
 
     w = hand.palm_position - hand.wrist
-    wn = np.sqrt(w @ w)
-    dw = w / wn if wn > 1e-6 else np.full(3, np.nan)
+    wn = math.sqrt(w @ w)
+    if wn > 1e-6:  # False for a missing (NaN) wrist too
+        dw = w / wn
+        wp, wy = math.asin(min(1.0, max(-1.0, -dw[1]))), math.atan2(dw[0], dw[2])
+    else:
+        dw = _NAN3
+        wp = wy = math.nan
     x[S_DIR_WRIST] = dw
     d = bone_directions(hand)
     x[S_DIRS] = d.ravel()
     pitch, yaw = pitch_yaw(d)
     x[S_PITCH] = pitch.ravel()
     x[S_YAW] = yaw.ravel()
-    wp, wy = pitch_yaw(dw)
-    x[S_ED_WRIST] = wrap(np.array((wp - hp, wy - hy)))
-    prev_p = np.column_stack((np.full(5, hp), pitch[:, :3]))
-    prev_y = np.column_stack((np.full(5, hy), yaw[:, :3]))
-    ed = np.stack((prev_p - pitch, prev_y - yaw), axis=-1)
+    x[S_ED_WRIST] = (_wrap1(wp - hp), _wrap1(wy - hy))
+    ed = np.empty((5, 4, 2))
+    ed[:, 0, 0] = hp - pitch[:, 0]
+    ed[:, 0, 1] = hy - yaw[:, 0]
+    ed[:, 1:, 0] = pitch[:, :3] - pitch[:, 1:]
+    ed[:, 1:, 1] = yaw[:, :3] - yaw[:, 1:]
     x[S_ED] = wrap(ed).ravel()
 
     diff = tips[_PA] - tips[_PB]
@@ -180,11 +194,11 @@ def compute_features(hand: Hand, palm_v: np.ndarray, index_v: np.ndarray,
     x[S_DISTN] = dist / size
 
     base = d[:, 0].copy()
-    lateral = np.cross(hand.palm_direction, n)
-    if hand.side == "left":
-        lateral = -lateral
-    ref = 0.5 * hand.palm_direction + lateral
-    base[0] = ref / np.sqrt(ref @ ref)
+    sgn = -1.0 if hand.side == "left" else 1.0  # lateral = direction x normal, towards the thumb
+    ref = (0.5 * dx + sgn * (dy * nz - dz * ny), 0.5 * dy + sgn * (dz * nx - dx * nz),
+           0.5 * dz + sgn * (dx * ny - dy * nx))
+    rn = math.sqrt(ref[0] ** 2 + ref[1] ** 2 + ref[2] ** 2)
+    base[0] = (ref[0] / rn, ref[1] / rn, ref[2] / rn)
     cos = np.einsum("fk,fk->f", base, d[:, 3])
     x[S_OC] = np.sqrt(np.clip(0.5 * (1.0 + cos), 0.0, 1.0))
     return x
