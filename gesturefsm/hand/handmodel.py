@@ -118,7 +118,7 @@ def solve_tips(params: np.ndarray, geom: HandGeometry, fingers: list[int],
         miss = ((tips - target) / geom.scale).ravel() * 100
         return np.concatenate((miss, 0.002 * (x - x0)))  # small pull towards the start pose
 
-    x0 = np.array([params[f, k] for f, k in idx])
+    x0 = np.clip([params[f, k] for f, k in idx], -29.9, 119.9)
     sol = least_squares(residual, x0, bounds=(-30, 120))
     for (f, k), v in zip(idx, sol.x):
         params[f, k] = v

@@ -32,6 +32,23 @@ class Pose:
     direction: tuple            # palm direction and normal for a right hand, sensor frame
     normal: tuple
 
+    def settle(self, params: np.ndarray, geom: HandGeometry) -> np.ndarray:
+        """Make jittered ``params`` still show this pose: touching fingertips touch again.
+
+        A person holding a pinch with slightly different joint angles still closes
+        the gap; without this, pose jitter would open every touching pose.
+        """
+        if self.name == "pinch":
+            target = skeleton_local(params, geom)[1, 4]
+            return solve_tips(params, geom, [0], target, {0: [0, 1, 2, 3]})
+        if self.name == "italian":
+            return solve_tips(params, geom, [0, 1, 2, 3, 4], _ITALIAN_TIP * geom.scale, _ITALIAN_FREE)
+        return params
+
+
+_ITALIAN_TIP = np.array([0.085, 0.0, 0.055])
+_ITALIAN_FREE = {0: [0, 1, 2, 3], 1: [0, 1, 2], 2: [0, 1, 2], 3: [0, 1, 2], 4: [0, 1, 2]}
+
 
 def _fingers(thumb, states, abd=(0.0, 0.0, 0.0, 0.0)) -> np.ndarray:
     p = np.zeros((5, 4))
@@ -58,7 +75,7 @@ def _base(name: str, geom: HandGeometry) -> Pose:
         "four": (_fingers(THUMB_CLOSED, (O, O, O, O), sp), down),
         "rock": (_fingers(THUMB_CLOSED, (O, C, C, O), (6, 0, 0, -16)), down),
         "respectful": (_fingers(THUMB_CLOSED, (O, O, O, C), (-3, 0, 3, 0)), down),
-        "spock": (_fingers(THUMB_OPEN, (O, O, O, O), (10, 10, -12, -12)), down),
+        "spock": (_fingers(THUMB_OPEN, (O, O, O, O), (3, 12, -12, -4)), down),
         "thumbs_up": (_fingers(THUMB_UP, (C, C, C, C)), side),
     }
     if name == "pinch":  # OK sign: thumb and index tips meet, the other three open
@@ -68,9 +85,7 @@ def _base(name: str, geom: HandGeometry) -> Pose:
         return Pose(name, p, *down)
     if name == "italian":  # all five tips bunched at one point in front of the palm
         p = _fingers((60, 40, 20, 20), ((50, 30, 10),) * 4)
-        target = np.array([0.085, 0.0, 0.055]) * geom.scale
-        p = solve_tips(p, geom, [0, 1, 2, 3, 4], target,
-                       {0: [0, 1, 2, 3], 1: [0, 1, 2], 2: [0, 1, 2], 3: [0, 1, 2], 4: [0, 1, 2]})
+        p = solve_tips(p, geom, [0, 1, 2, 3, 4], _ITALIAN_TIP * geom.scale, _ITALIAN_FREE)
         return Pose(name, p, (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
     if name not in table:
         raise KeyError(name)

@@ -156,8 +156,11 @@ class Performer:
 
     def _hold(self, duration, label, visible=True):
         k = self.key
-        jitter = self.rng.normal(0, self.var.pose_jitter_deg, k.params.shape) if label else 0.0
-        params = k.params + jitter
+        params = k.params
+        if label and self.var.pose_jitter_deg:
+            params = params + self.rng.normal(0, self.var.pose_jitter_deg, k.params.shape)
+            if label in POSE_NAMES:
+                params = pose(label, self.scale).settle(params, self.geom)
         self.segments.append(Segment(duration, label, visible,
                                      lambda s, p=params, k=k: (p, k.palm, k.direction, k.normal)))
 
