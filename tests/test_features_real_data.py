@@ -19,8 +19,9 @@ def _rows(data_dir, pose):
     for path in sorted((data_dir / "mmhgr").glob(f"*/{pose}.json")):
         frames, _ = load_leapjs(path)
         for step in HandPipeline().run(frames):
-            if "right" in step.processed:
-                rows.append(step.processed["right"].values)
+            pf = step.processed.get("right")
+            if pf is not None and pf["confidence"] >= 0.3:  # the author's "a hand counts" rule
+                rows.append(pf.values)
     return np.array(rows)
 
 

@@ -44,5 +44,5 @@ def test_spurious_second_hands_are_resolved_to_one_per_side(data_dir):
     for step in pipe.run(frames):
         assert set(step.processed) <= {"left", "right"}
         if "right" in step.processed:
-            rights = [h for h in step.frame.hands if h.side == "right" and h.confidence >= 0.3]
+            rights = [h for h in step.frame.hands if h.side == "right"]
             assert step.processed["right"].hand_id == max(rights, key=lambda h: h.confidence).id

@@ -205,24 +205,29 @@ def compute_features(hand: Hand, palm_v: np.ndarray, index_v: np.ndarray,
 
 
 class _HandState:
-    __slots__ = ("hand_id", "t", "palm", "tip")
+    __slots__ = ("hand_id", "t", "palm", "tip", "index_v", "palm_v")
 
-    def __init__(self, hand_id: int, t: float, palm: np.ndarray, tip: np.ndarray):
+    def __init__(self, hand_id, t, palm, tip, index_v, palm_v):
         self.hand_id, self.t, self.palm, self.tip = hand_id, t, palm, tip
+        self.index_v, self.palm_v = index_v, palm_v
 
 
 class FeatureExtractor:
     """Frames in, one :class:`ProcessedFrame` per side out (thesis: left and right kept, others discarded).
 
-    Per side it keeps the most confident hand above ``min_confidence`` (the
-    author's 0.3), differentiates the index tip (and the palm, when the sensor
+    Per side it keeps the most confident hand at or above ``min_confidence``
+    (default 0: recognizers, not this stage, decide that a poorly tracked hand is
+    ``unknown``), differentiates the index tip (and the palm, when the sensor
     gives no palm velocity) against that hand's previous frame, and starts over
     when the hand id changes (counted in ``hand_changes``): velocities never
     mix two hands. The first frame of a hand has zero finite-difference velocity.
+    Finite-difference velocities are low-passed with time constant
+    ``velocity_tau_s`` (sensor jitter differentiated at 100 Hz is otherwise tenths of m/s).
     """
 
-    def __init__(self, min_confidence: float = 0.3, filter_factory=None):
+    def __init__(self, min_confidence: float = 0.0, filter_factory=None, velocity_tau_s: float = 0.02):
         self.min_confidence = min_confidence
+        self.velocity_tau_s = velocity_tau_s
         self.filter_factory = filter_factory
         self._state: dict[str, _HandState] = {}
         self._filters: dict[str, object] = {}
@@ -265,16 +270,18 @@ class FeatureExtractor:
             hand = filt(hand, t)
         tip = hand.joints[1, 4]
         palm_v = hand.palm_velocity
+        sensor_palm_v = bool(np.isfinite(palm_v).all())
         if st is None or frame.independent or t <= st.t:
             index_v = np.zeros(3)
-            if not np.isfinite(palm_v).all():
+            if not sensor_palm_v:
                 palm_v = np.zeros(3)
         else:
             dt = t - st.t
-            index_v = (tip - st.tip) / dt
-            if not np.isfinite(palm_v).all():
-                palm_v = (hand.palm_position - st.palm) / dt
+            a = dt / (self.velocity_tau_s + dt)
+            index_v = st.index_v + a * ((tip - st.tip) / dt - st.index_v)
+            if not sensor_palm_v:
+                palm_v = st.palm_v + a * ((hand.palm_position - st.palm) / dt - st.palm_v)
         if not frame.independent:
-            self._state[side] = _HandState(hand.id, t, hand.palm_position, tip)
+            self._state[side] = _HandState(hand.id, t, hand.palm_position, tip, index_v, palm_v)
         values = compute_features(hand, palm_v, index_v)
         return ProcessedFrame(t, side, hand.id, values, hand)

@@ -22,7 +22,7 @@ class HandStep:
 class HandPipeline:
     """Cleans frames, computes features and keeps them in per-hand ring buffers."""
 
-    def __init__(self, capacity: int = 300, min_confidence: float = 0.3, filter_factory=None):
+    def __init__(self, capacity: int = 300, min_confidence: float = 0.0, filter_factory=None):
         self.sanitizer = FrameSanitizer()
         self.features = FeatureExtractor(min_confidence, filter_factory)
         self.memory = HandMemory(capacity)

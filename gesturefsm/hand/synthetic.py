@@ -48,7 +48,8 @@ class Variability:
     speed: float | None = None           # None: drawn around 1.0 (sd 0.12)
     pose_jitter_deg: float = 4.0         # per-joint offset, new for every held pose
     tremor_deg: float = 0.8
-    noise_m: float = 0.0015              # sensor noise per joint and axis
+    noise_m: float = 0.0015              # sensor noise per joint and axis (sd)
+    noise_corr: float = 0.9              # frame-to-frame correlation: the Leap's jitter is slow
     rate_hz: float = 100.0
     timestamp_jitter_s: float = 0.0008
     drop_prob: float = 0.005
@@ -289,6 +290,7 @@ class SyntheticHand(SourceBase):
         t_seg, seg_i, t = 0.0, 0, 0.0
         frame_id, dip_left = 0, 0
         prev_palm = None
+        noise = None
         hand_id = 1
         while seg_i < len(perf.segments):
             seg = perf.segments[seg_i]
@@ -316,8 +318,12 @@ class SyntheticHand(SourceBase):
                 pass  # hand_axes mirrors the sideways axis
             joints = to_sensor(local, palm, axes)
             if var.noise_m:
-                joints = joints + rng.normal(0, var.noise_m, joints.shape)
-                palm_seen = palm + rng.normal(0, var.noise_m / 2, 3)
+                # AR(1) jitter with the given sd and frame-to-frame correlation
+                rho = var.noise_corr
+                fresh = rng.normal(0, var.noise_m * np.sqrt(1 - rho * rho), (26, 3))
+                noise = fresh if noise is None else rho * noise + fresh
+                joints = joints + noise[:25].reshape(5, 5, 3)
+                palm_seen = palm + noise[25] / 2
             else:
                 palm_seen = palm.copy()
             vel = np.zeros(3) if prev_palm is None else (palm - prev_palm) / dt

@@ -1,0 +1,1 @@
+"""Recognizers: processed frames in, per-gesture values and gesture events out."""

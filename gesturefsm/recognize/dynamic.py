@@ -1,0 +1,205 @@
+"""Deterministic dynamic gestures (thesis 6.3.2): small per-frame detectors over velocities.
+
+Each detector kind is registered under the name gesture YAML uses in ``kind:``
+and declares its parameters with defaults (``PARAMS``), which the loader checks.
+A detector sees one processed frame at a time (plus the selected static gesture
+and the hand's ring buffer) and returns True on the frame the gesture completes.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from gesturefsm.hand.buffer import RingBuffer
+from gesturefsm.hand.features import FEATURE_INDEX, S_INDEX_V, S_PALM_V
+from gesturefsm.registry import Registry
+
+DETECTORS: Registry = Registry("dynamic gesture kind")
+AXES = {"x": (0, 1.0), "-x": (0, -1.0), "y": (1, 1.0), "-y": (1, -1.0), "z": (2, 1.0), "-z": (2, -1.0)}
+
+
+class Detector:
+    """Base: parameters from YAML, plus the refractory period every detector has."""
+
+    PARAMS: dict = {}
+    CHOICES: dict = {}
+
+    def __init__(self, refractory_s: float = 0.5, **params):
+        self.p = {**self.PARAMS, **params}
+        self.refractory_s = refractory_s
+        self._last_fire = -math.inf
+        self.reset()
+
+    def reset(self) -> None:
+        pass
+
+    def ready(self, t: float) -> bool:
+        return t - self._last_fire >= self.refractory_s
+
+    def fired(self, t: float) -> bool:
+        self._last_fire = t
+        self.reset()
+        return True
+
+    def update(self, t: float, x: np.ndarray, top: str, buf: RingBuffer) -> bool:
+        raise NotImplementedError
+
+
+@DETECTORS.register("swipe")
+class Swipe(Detector):
+    """Main-axis palm speed above ``main_speed`` while the side axes stay below
+    ``side_speed`` (eq. 6.27, absolute values), after the hand was still for ``still_s``.
+    Fires when the stroke ends (main speed back under ``main_speed``)."""
+
+    PARAMS = {"axis": "x", "main_speed": 0.4, "side_speed": 0.1, "still_s": 0.2,
+              "still_speed": 0.1, "max_gap_s": 0.3, "max_stroke_s": 1.0}
+    CHOICES = {"axis": tuple(AXES)}
+
+    def reset(self):
+        self._axis, self._sign = AXES[self.p["axis"]]
+        self._sides = [i for i in range(3) if i != self._axis]
+        self._still_from = None       # start of the current still run
+        self._still_run = 0.0         # length of the last completed still run
+        self._still_end = -math.inf   # when it ended
+        self._stroke_t = None
+        self._side_max = 0.0
+
+    def update(self, t, x, top, buf):
+        v = x[S_PALM_V]
+        speed = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        p = self.p
+        if self._stroke_t is None:
+            if speed < p["still_speed"]:
+                if self._still_from is None:
+                    self._still_from = t
+                self._still_run = t - self._still_from
+                self._still_end = t
+            else:
+                self._still_from = None
+            main = self._sign * v[self._axis]
+            if (main > p["main_speed"] and self._still_run >= p["still_s"]
+                    and t - self._still_end <= p["max_gap_s"]):
+                self._stroke_t = t
+                self._side_max = max(abs(v[i]) for i in self._sides)
+            return False
+        self._side_max = max(self._side_max, *(abs(v[i]) for i in self._sides))
+        main = self._sign * v[self._axis]
+        if t - self._stroke_t > p["max_stroke_s"]:
+            self.reset()
+            return False
+        if main < p["main_speed"]:
+            ok = self._side_max < p["side_speed"] and self.ready(t)
+            self.reset()
+            return self.fired(t) if ok else False
+        return False
+
+
+@DETECTORS.register("touch")
+class Touch(Detector):
+    """Point, push the index tip fast along ``axis`` (peak speed > ``main_speed``), stop
+    (speed < ``stop_speed``) within ``window_s`` while still pointing (eq. 6.28-6.30)."""
+
+    PARAMS = {"axis": "-z", "main_speed": 0.3, "stop_speed": 0.08, "window_s": 0.8,
+              "dominance": 0.7, "pose": "point"}
+    CHOICES = {"axis": tuple(AXES)}
+
+    def reset(self):
+        self._axis, self._sign = AXES[self.p["axis"]]
+        self._push_t = None
+
+    def update(self, t, x, top, buf):
+        v = x[S_INDEX_V]
+        speed = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        p = self.p
+        if (speed > p["main_speed"] and self._sign * v[self._axis] > p["dominance"] * speed
+                and top == p["pose"]):
+            self._push_t = t
+            return False
+        if self._push_t is not None:
+            if t - self._push_t > p["window_s"]:
+                self._push_t = None
+            elif speed < p["stop_speed"] and top == p["pose"] and self.ready(t):
+                return self.fired(t)
+        return False
+
+
+@DETECTORS.register("pin")
+class Pin(Detector):
+    """Palm still (< ``palm_still``) while the index tip moves along ``axis`` faster than
+    ``tip_speed`` (eq. 6.31-6.32); fires when the tip stops at the bottom of the tap."""
+
+    PARAMS = {"axis": "-y", "tip_speed": 0.25, "palm_still": 0.1, "dominance": 0.6,
+              "pose": "point", "max_tap_s": 0.5}
+    CHOICES = {"axis": tuple(AXES)}
+
+    def reset(self):
+        self._axis, self._sign = AXES[self.p["axis"]]
+        self._tap_t = None
+
+    def update(self, t, x, top, buf):
+        p = self.p
+        pv = x[S_PALM_V]
+        palm = math.sqrt(pv[0] * pv[0] + pv[1] * pv[1] + pv[2] * pv[2])
+        v = x[S_INDEX_V]
+        speed = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        if palm >= p["palm_still"]:
+            self._tap_t = None
+            return False
+        if self._tap_t is None:
+            if (speed > p["tip_speed"] and self._sign * v[self._axis] > p["dominance"] * speed
+                    and top == p["pose"]):
+                self._tap_t = t
+            return False
+        if t - self._tap_t > p["max_tap_s"]:
+            self._tap_t = None
+        elif speed < 0.5 * p["tip_speed"] and self.ready(t):
+            return self.fired(t)
+        return False
+
+
+@DETECTORS.register("circle")
+class Circle(Detector):
+    """The ``point`` (index tip or palm) turns ``min_turns`` of a circle in ``plane``
+    within ``window_s``, radius ``min_radius``..``max_radius``; ``direction`` cw or ccw
+    as seen from the positive third axis (for the x-y plane: as the user sees it)."""
+
+    PARAMS = {"direction": "cw", "plane": "xy", "point": "index", "min_turns": 0.85,
+              "min_radius": 0.02, "max_radius": 0.2, "roundness": 0.4, "window_s": 1.6,
+              "min_speed": 0.1}
+    CHOICES = {"direction": ("cw", "ccw"), "plane": ("xy", "xz", "yz"), "point": ("index", "palm")}
+
+    def reset(self):
+        a, b = self.p["plane"]
+        prefix = "tip.index" if self.p["point"] == "index" else "palm"
+        self._cols = [FEATURE_INDEX[f"{prefix}.{a}"], FEATURE_INDEX[f"{prefix}.{b}"]]
+        self._sign = -1.0 if self.p["direction"] == "cw" else 1.0
+        self._since = -math.inf  # ignore history from before the last fire
+
+    def fired(self, t):
+        super().fired(t)
+        self._since = t
+        return True
+
+    def update(self, t, x, top, buf):
+        p = self.p
+        v = x[S_INDEX_V] if p["point"] == "index" else x[S_PALM_V]
+        if math.sqrt(float(v @ v)) < p["min_speed"] or not self.ready(t):
+            return False
+        ts, rows = buf.window(p["window_s"])
+        keep = ts > self._since
+        if keep.sum() < 20:
+            return False
+        xy = rows[keep][:, self._cols]
+        c = xy.mean(axis=0)
+        d = xy - c
+        r = np.sqrt((d * d).sum(1))
+        rm = r.mean()
+        if not (p["min_radius"] <= rm <= p["max_radius"]) or r.std() > p["roundness"] * rm:
+            return False
+        ang = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
+        turn = self._sign * (ang[-1] - ang[0]) / (2 * np.pi)
+        if turn >= p["min_turns"]:
+            return self.fired(t)
+        return False
