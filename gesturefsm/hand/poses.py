@@ -19,7 +19,7 @@ CLOSED = (75.0, 95.0, 55.0)
 THUMB_OPEN = (30.0, 5.0, 5.0, 5.0)
 THUMB_CLOSED = (75.0, 40.0, 45.0, 40.0)
 THUMB_UP = (5.0, 0.0, 3.0, 3.0)
-SPREAD = (8.0, 0.0, -8.0, -16.0)   # abduction of index..pinky in an open hand
+SPREAD = (12.0, 0.0, -10.0, -22.0)  # abduction of index..pinky in an open hand
 
 PALM_DOWN = ((0.0, 0.0, -1.0), (0.0, -1.0, 0.0))      # direction, normal (right hand)
 PALM_SIDEWAYS = ((0.0, 0.0, -1.0), (-1.0, 0.0, 0.0))  # thumb up (right hand)
@@ -43,6 +43,12 @@ class Pose:
             return solve_tips(params, geom, [0], target, {0: [0, 1, 2, 3]})
         if self.name == "italian":
             return solve_tips(params, geom, [0, 1, 2, 3, 4], _ITALIAN_TIP * geom.scale, _ITALIAN_FREE)
+        groups = {"spock": ([1, 2], [3, 4]), "respectful": ([1, 2, 3],)}.get(self.name)
+        if groups:  # fingers pressed together keep their spread and bend as one
+            params = params.copy()
+            params[1:, 0] = self.params[1:, 0]
+            for g in groups:
+                params[g, 1:] = params[g, 1:].mean(axis=0)
         return params
 
 
@@ -74,8 +80,8 @@ def _base(name: str, geom: HandGeometry) -> Pose:
         "three": (_fingers(THUMB_OPEN, (O, O, C, C), (10, -6, 0, 0)), down),
         "four": (_fingers(THUMB_CLOSED, (O, O, O, O), sp), down),
         "rock": (_fingers(THUMB_CLOSED, (O, C, C, O), (6, 0, 0, -16)), down),
-        "respectful": (_fingers(THUMB_CLOSED, (O, O, O, C), (-3, 0, 3, 0)), down),
-        "spock": (_fingers(THUMB_OPEN, (O, O, O, O), (3, 12, -12, -4)), down),
+        "respectful": (_fingers(THUMB_CLOSED, (O, O, O, C), (-4, 0, 4, 0)), down),
+        "spock": (_fingers(THUMB_OPEN, (O, O, O, O), (0, 12, -12, 4)), down),
         "thumbs_up": (_fingers(THUMB_UP, (C, C, C, C)), side),
     }
     if name == "pinch":  # OK sign: thumb and index tips meet, the other three open

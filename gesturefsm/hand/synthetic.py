@@ -219,7 +219,7 @@ class Performer:
         elif name == "touch":
             self._with_pose("point", where)
             self._hold(still, None)
-            depth = 0.07 * self.scale
+            depth = 0.05 * self.scale
 
             def off(s):  # push towards the screen, stop, pull back
                 if s < 0.4:

@@ -1,0 +1,149 @@
+"""The deterministic recognizer: a gesture file run frame by frame, as live.
+
+Per frame and hand it gives thesis table 5.3 (an on/off per static gesture and
+the index of the selected one), the dynamic gestures that completed, the value
+gestures, and onset/offset/hold events of the selected gesture.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gesturefsm.hand.buffer import HandMemory
+from gesturefsm.hand.features import FEATURE_INDEX, I_CONF, ProcessedFrame
+from gesturefsm.hand.frame import SIDES
+from gesturefsm.recognize.dynamic import DETECTORS
+from gesturefsm.recognize.events import NO_HAND, NONE, UNKNOWN, EventTracker, GestureEvent
+from gesturefsm.recognize.gestureset import GestureSet
+
+
+@dataclass
+class Recognition:
+    """What one recognizer says about one hand at one instant."""
+
+    t: float
+    side: str
+    names: tuple[str, ...]           # static gesture names, priority order
+    active: np.ndarray               # (G,) bool, several may be on
+    top: str                         # selected static gesture, or none / unknown / no_hand
+    fired: list[str] = field(default_factory=list)      # dynamic gestures completed this frame
+    values: dict[str, float] = field(default_factory=dict)
+    probabilities: np.ndarray | None = None             # probabilistic recognizers only
+    events: list[GestureEvent] = field(default_factory=list)
+
+    @property
+    def top_index(self) -> int:
+        return self.names.index(self.top) if self.top in self.names else -1
+
+
+class StaticRules:
+    """All latches of a gesture set updated at once; gestures are ANDs of latch literals."""
+
+    def __init__(self, gs: GestureSet):
+        lat = gs.latches
+        self.idx = np.array([FEATURE_INDEX[l.feature] for l in lat], dtype=np.intp)
+        sign = np.array([1.0 if l.above else -1.0 for l in lat])
+        self.sign = sign
+        self.on = sign * np.array([l.on for l in lat])
+        self.off = sign * np.array([l.off for l in lat])
+        g, c = len(gs.static), len(lat)
+        self.need_true = np.zeros((g, c), bool)
+        self.need_false = np.zeros((g, c), bool)
+        for i, sg in enumerate(gs.static):
+            for j, want in sg.literals:
+                (self.need_true if want else self.need_false)[i, j] = True
+        self.hold = np.array([sg.hold_s for sg in gs.static])
+        self.names = tuple(sg.name for sg in gs.static)
+        self.reset()
+
+    def reset(self) -> None:
+        self.state = np.zeros(len(self.idx), bool)
+        self.since = np.full(len(self.names), np.inf)
+
+    def update(self, x: np.ndarray, t: float) -> np.ndarray:
+        u = self.sign * x[self.idx]  # NaN compares False: a missing feature never turns a latch on
+        self.state = (u >= self.on) | (self.state & (u >= self.off))
+        raw = ~((self.need_true & ~self.state).any(1) | (self.need_false & self.state).any(1))
+        self.since = np.where(raw, np.minimum(self.since, t), np.inf)
+        return raw & (t - self.since >= self.hold)
+
+
+class ValueTracker:
+    """Eq. 6.1: p* = (p - p_min) / (p_max - p_min), with a running min/max when ``adapt``."""
+
+    def __init__(self, feature: str, lo: float, hi: float, adapt: bool):
+        self.i = FEATURE_INDEX[feature]
+        self.lo, self.hi, self.adapt = lo, hi, adapt
+
+    def update(self, x: np.ndarray) -> float:
+        v = float(x[self.i])
+        if v != v:
+            return float("nan")
+        if self.adapt:
+            self.lo, self.hi = min(self.lo, v), max(self.hi, v)
+        return min(1.0, max(0.0, (v - self.lo) / (self.hi - self.lo)))
+
+
+class _Side:
+    def __init__(self, gs: GestureSet, side: str):
+        self.rules = StaticRules(gs)
+        self.detectors = [(d.name, DETECTORS.get(d.kind)(d.refractory_s, **d.params)) for d in gs.dynamic]
+        self.values = [(v.name, ValueTracker(v.feature, v.lo, v.hi, v.adapt)) for v in gs.values]
+        self.tracker = EventTracker(side, gs.hold_marks)
+        self.visible = False
+
+
+class DeterministicRecognizer:
+    """Runs a :class:`GestureSet` over processed frames of both hands."""
+
+    def __init__(self, gestures: GestureSet):
+        self.gestures = gestures
+        self.names = tuple(g.name for g in gestures.static)
+        self.min_confidence = gestures.min_confidence
+        self._sides = {s: _Side(gestures, s) for s in SIDES}
+
+    def reset(self) -> None:
+        self._sides = {s: _Side(self.gestures, s) for s in SIDES}
+
+    def update(self, t: float, processed: dict[str, ProcessedFrame], memory: HandMemory | None = None,
+               independent: bool = False) -> dict[str, Recognition]:
+        out = {}
+        for side, st in self._sides.items():
+            pf = processed.get(side)
+            if pf is None:
+                if st.visible:
+                    st.visible = False
+                    st.rules.reset()
+                    for _, d in st.detectors:
+                        d.reset()
+                    out[side] = Recognition(t, side, self.names, np.zeros(len(self.names), bool), NO_HAND,
+                                            events=st.tracker.update(NO_HAND, t))
+                continue
+            if independent:
+                st.rules.reset()
+            st.visible = True
+            out[side] = self._one(st, pf, memory[side] if memory is not None else None)
+        return out
+
+    def _one(self, st: _Side, pf: ProcessedFrame, buf) -> Recognition:
+        x, t = pf.values, pf.t
+        if x[I_CONF] < self.min_confidence:
+            st.rules.reset()  # nothing carries over from a frame we could not judge
+            active = np.zeros(len(self.names), bool)
+            top = UNKNOWN
+        else:
+            active = st.rules.update(x, t)
+            hits = np.flatnonzero(active)
+            top = self.names[hits[0]] if len(hits) else NONE
+        events = st.tracker.update(top, t)
+        fired = []
+        if top != UNKNOWN and buf is not None:
+            for name, det in st.detectors:
+                if det.update(t, x, top, buf):
+                    fired.append(name)
+                    events.append(GestureEvent("onset", name, t, st.tracker.side, source="dynamic"))
+                    events.append(GestureEvent("offset", name, t, st.tracker.side, source="dynamic"))
+        values = {name: vt.update(x) for name, vt in st.values}
+        return Recognition(t, pf.side, self.names, active, top, fired, values, events=events)
