@@ -180,6 +180,92 @@ def cmd_features(args) -> int:
     return EXIT_OK
 
 
+def cmd_check(args) -> int:
+    """Validate YAML files; the first error is printed as ``file:line: message``, exit 2."""
+    from gesturefsm.checks import check_file
+
+    kinds = [check_file(path) for path in args.paths]
+    human = "\n".join(f"{path}: ok ({kind})" for path, kind in zip(args.paths, kinds))
+    _emit(args, human, {"ok": True, "files": dict(zip(args.paths, kinds))})
+    return EXIT_OK
+
+
+def _load_eval_data(args, gs):
+    from gesturefsm.hand.dataset import load_label_map, scan, select_users
+    from gesturefsm.recognize.evaluate import prepare
+
+    files = select_users(scan(args.data), args.users, args.exclude_users)
+    return prepare(files, load_label_map(args.labels), set(gs.names))
+
+
+def _print_report(args, report, title: str) -> None:
+    if args.plot:
+        report.plot(args.plot, title)
+    extra = report.extra
+    human = f"{title}\n{report.text()}"
+    if extra.get("accuracy_judged") is not None:
+        human += (f"\nabstained (unknown) {extra['abstention_rate']:.1%}; "
+                  f"accuracy on judged frames {extra['accuracy_judged']:.1%}")
+    _emit(args, human, report.as_dict())
+
+
+def cmd_eval(args) -> int:
+    """Score a recognizer on a dataset (frame by frame, as live)."""
+    from gesturefsm.recognize.evaluate import evaluate_deterministic
+    from gesturefsm.recognize.gestureset import load_gestures
+
+    if args.recognizer != "deterministic":
+        raise ConfigError(f"recognizer {args.recognizer!r} is not available yet", "--recognizer")
+    gs = load_gestures(args.gestures)
+    data = _load_eval_data(args, gs)
+    report = evaluate_deterministic(gs, data, args.side)
+    _print_report(args, report, f"deterministic recognizer ({gs.path}) on {args.data}: {len(data)} recordings")
+    return EXIT_OK
+
+
+def cmd_tune(args) -> int:
+    """Grid-search a gesture file's thresholds on (some users of) a dataset; write a tuned copy."""
+    import yaml
+
+    from gesturefsm.recognize.evaluate import evaluate_deterministic
+    from gesturefsm.recognize.gestureset import load_gestures, parse_gestures
+    from gesturefsm.recognize.tune import tune
+
+    gs = load_gestures(args.gestures)
+    data = _load_eval_data(args, gs)
+    result = tune(gs, data, passes=args.passes, side=args.side)
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    header = (f"# tuned by `gesturefsm tune` from {gs.path} on {args.data}"
+              f"{' users ' + args.users if args.users else ''}"
+              f"{' without ' + args.exclude_users if args.exclude_users else ''}\n")
+    Path(args.out).write_text(header + yaml.safe_dump(result.raw, sort_keys=False))
+    parse_gestures(result.raw, args.out)
+    out = {"before": result.before, "after": result.after, "changes": result.changes, "out": args.out}
+    human = (f"accuracy on the tuning data: {result.before:.1%} -> {result.after:.1%}; wrote {args.out}\n"
+             + "\n".join(f"  {k}: {a} -> {b}" for k, (a, b) in result.changes.items()))
+    if args.test_users:
+        from gesturefsm.hand.dataset import load_label_map, scan, select_users
+        from gesturefsm.recognize.evaluate import prepare
+
+        test = prepare(select_users(scan(args.data), args.test_users), load_label_map(args.labels), set(gs.names))
+        untuned = evaluate_deterministic(gs, test, args.side).accuracy
+        tuned = evaluate_deterministic(load_gestures(args.out), test, args.side).accuracy
+        out.update({"test_untuned": untuned, "test_tuned": tuned})
+        human += f"\non the test users: untuned {untuned:.1%}, tuned {tuned:.1%}"
+    _emit(args, human, out)
+    return EXIT_OK
+
+
+def _add_data_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--data", required=True, help="dataset folder DIR/<user>/<label>[#variant]-<rep>.<ext>")
+    p.add_argument("--labels", help="YAML map of dataset labels to gesture names or none")
+    p.add_argument("--gestures", help="gesture file (default: the shipped gestures/thesis.yaml)")
+    p.add_argument("--users", help="only these users (comma-separated)")
+    p.add_argument("--exclude-users", help="leave these users out (comma-separated)")
+    p.add_argument("--side", choices=["left", "right"], default="right")
+    p.add_argument("--json", action="store_true")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="gesturefsm", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True, metavar="command")
@@ -208,6 +294,24 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--csv", help="write CSV here instead of stdout")
     f.add_argument("--json", action="store_true")
     f.set_defaults(func=cmd_features)
+
+    c = sub.add_parser("check", help="validate gesture (and later behaviour, scene) YAML files")
+    c.add_argument("paths", nargs="+")
+    c.add_argument("--json", action="store_true")
+    c.set_defaults(func=cmd_check)
+
+    e = sub.add_parser("eval", help="score a recognizer on a dataset: confusion matrix, accuracy")
+    e.add_argument("--recognizer", default="deterministic", choices=["deterministic"])
+    _add_data_args(e)
+    e.add_argument("--plot", help="save the confusion matrix as a PNG")
+    e.set_defaults(func=cmd_eval)
+
+    t = sub.add_parser("tune", help="grid-search gesture thresholds on a dataset, write a tuned copy")
+    _add_data_args(t)
+    t.add_argument("--out", required=True, help="where to write the tuned gesture file")
+    t.add_argument("--test-users", help="also score untuned vs tuned on these users")
+    t.add_argument("--passes", type=int, default=2)
+    t.set_defaults(func=cmd_tune)
     return p
 
 

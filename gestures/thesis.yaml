@@ -44,7 +44,7 @@ static:
   - name: victory            # eq. 6.19, ring finger per the errata
     apart: [index_middle]
     open: [index, middle]
-    closed: [ring, pinky]
+    closed: [thumb, ring, pinky]   # thumb closed (ours): else "three" reads as victory
   - name: thumbs_up
     open: [thumb]
     closed: [index, middle, ring, pinky]
@@ -52,11 +52,13 @@ static:
       - {feature: dir.thumb.distal.y, above: 0.5, off: 0.3}   # the thumb points up
   - name: point              # eq. 6.11
     open: [index]
-    closed: [middle, ring, pinky]
+    closed: [thumb, middle, ring, pinky]   # thumb closed (ours): else an "L" reads as point
   - name: grab               # eq. 6.7
     closed: [thumb, index, middle, ring, pinky]
   - name: open_hand
     open: [thumb, index, middle, ring, pinky]
+    when:                    # palm towards the sensor, as the thesis advises (6.3.1)
+      - {feature: normal.y, below: -0.6, off: -0.4}
 
 dynamic:
   - {name: swipe_left,    kind: swipe, axis: -x}

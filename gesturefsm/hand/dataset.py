@@ -5,10 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
-
 from gesturefsm.errors import ConfigError, DataError
 from gesturefsm.hand.recording import EXT
+from gesturefsm.yamlio import LINE, load_yaml, strip_lines
 
 RECORDING_EXTS = (EXT, ".json")
 
@@ -56,14 +55,24 @@ def load_label_map(path: str | Path | None) -> dict[str, str]:
     """A YAML mapping dataset label -> gesture name or ``none``."""
     if path is None:
         return {}
-    path = Path(path)
-    try:
-        doc = yaml.safe_load(path.read_text())
-    except OSError as e:
-        raise ConfigError(f"cannot read: {e.strerror}", str(path)) from None
-    except yaml.YAMLError as e:
-        line = e.problem_mark.line + 1 if getattr(e, "problem_mark", None) else None
-        raise ConfigError(f"not valid YAML: {getattr(e, 'problem', e)}", str(path), line) from None
-    if not isinstance(doc, dict) or not all(isinstance(k, str) and isinstance(v, str) for k, v in doc.items()):
+    doc = load_yaml(path)
+    if not isinstance(doc, dict):
         raise ConfigError("a label map is a mapping of dataset label: gesture name (or none)", str(path), 1)
-    return doc
+    out = {}
+    for k, v in strip_lines(doc).items():
+        if not isinstance(v, str):
+            raise ConfigError(f"label {k!r} must map to a gesture name or none, got {v!r}", str(path), doc.get(LINE))
+        out[str(k)] = v
+    return out
+
+
+def select_users(files: list[DataFile], users: str | None, exclude: str | None = None) -> list[DataFile]:
+    """Keep the files of ``users`` (comma-separated), drop those of ``exclude``."""
+    known = sorted({f.user for f in files})
+    for spec, flag in ((users, "--users"), (exclude, "--exclude-users")):
+        for u in (spec or "").split(","):
+            if u and u not in known:
+                raise ConfigError(f"no user {u!r} in the data (users: {', '.join(known)})", flag)
+    keep = set(users.split(",")) if users else set(known)
+    keep -= set((exclude or "").split(","))
+    return [f for f in files if f.user in keep]

@@ -355,3 +355,27 @@ def default_script(reps: int = 1) -> list[dict]:
 
 def with_seed(var: Variability, seed: int) -> Variability:
     return replace(var, seed=seed)
+
+
+def wander_script(seed: int, seconds: float = 60.0, poses: tuple[str, ...] = ("open_hand", "grab", "point",
+                  "pinch", "victory", "rock", "thumbs_up")) -> list[dict]:
+    """Ordinary hand motion that is no dynamic gesture: unhurried moves about the
+    workspace, pose changes and pauses. For measuring false fires."""
+    rng = np.random.default_rng(seed)
+    steps: list[dict] = []
+    total = 0.0
+    while total < seconds:
+        r = rng.random()
+        if r < 0.45:
+            target = HOME + rng.uniform([-0.12, -0.08, -0.08], [0.12, 0.10, 0.08])
+            d = float(rng.uniform(0.8, 1.6))
+            steps.append({"move": [round(float(v), 4) for v in target], "duration": d})
+        elif r < 0.8:
+            d = float(rng.uniform(0.5, 1.5))
+            steps.append({"pose": str(rng.choice(poses)), "hold": d})
+            d += 0.3
+        else:
+            d = float(rng.uniform(0.3, 1.0))
+            steps.append({"rest": d})
+        total += d
+    return steps

@@ -30,6 +30,7 @@ class Detector:
         self.p = {**self.PARAMS, **params}
         self.refractory_s = refractory_s
         self._last_fire = -math.inf
+        self._pose_from = None
         self.reset()
 
     def reset(self) -> None:
@@ -37,6 +38,15 @@ class Detector:
 
     def ready(self, t: float) -> bool:
         return t - self._last_fire >= self.refractory_s
+
+    def pose_held(self, top: str, t: float) -> float:
+        """How long the required ``pose`` has been the selected static gesture (0 if not)."""
+        if top != self.p.get("pose"):
+            self._pose_from = None
+            return 0.0
+        if self._pose_from is None:
+            self._pose_from = t
+        return t - self._pose_from
 
     def fired(self, t: float) -> bool:
         self._last_fire = t
@@ -107,7 +117,7 @@ class Touch(Detector):
     still pointing (eq. 6.28-6.30, on the palm velocity as the thesis)."""
 
     PARAMS = {"axis": "-z", "main_speed": 0.3, "stop_speed": 0.15, "window_s": 0.8,
-              "dominance": 0.7, "min_travel": 0.02, "pose": "point"}
+              "dominance": 0.7, "min_travel": 0.02, "pose": "point", "pose_hold_s": 0.2}
     CHOICES = {"axis": tuple(AXES)}
 
     def reset(self):
@@ -123,7 +133,8 @@ class Touch(Detector):
         along = self._sign * v[self._axis]
         dt = 0.0 if self._prev_t is None else t - self._prev_t
         self._prev_t = t
-        if speed > p["main_speed"] and along > p["dominance"] * speed and top == p["pose"]:
+        held = self.pose_held(top, t)
+        if speed > p["main_speed"] and along > p["dominance"] * speed and held >= p["pose_hold_s"]:
             if self._push_t is None:
                 self._travel = 0.0
             self._push_t = t
@@ -146,7 +157,7 @@ class Pin(Detector):
     stops at the bottom of the tap. The travel keeps sensor jitter from tapping."""
 
     PARAMS = {"axis": "-y", "tip_speed": 0.25, "palm_still": 0.1, "dominance": 0.6,
-              "min_travel": 0.015, "pose": "point", "max_tap_s": 0.5}
+              "min_travel": 0.015, "pose": "point", "pose_hold_s": 0.3, "max_tap_s": 0.5}
     CHOICES = {"axis": tuple(AXES)}
 
     def reset(self):
@@ -167,8 +178,9 @@ class Pin(Detector):
             self._tap_t = None
             return False
         along = self._sign * v[self._axis]
+        held = self.pose_held(top, t)
         if self._tap_t is None:
-            if speed > p["tip_speed"] and along > p["dominance"] * speed and top == p["pose"]:
+            if speed > p["tip_speed"] and along > p["dominance"] * speed and held >= p["pose_hold_s"]:
                 self._tap_t = t
                 self._travel = 0.0
             return False
@@ -176,7 +188,8 @@ class Pin(Detector):
         if t - self._tap_t > p["max_tap_s"]:
             self._tap_t = None
         elif speed < 0.5 * p["tip_speed"]:
-            ok = self._travel >= p["min_travel"] and self.ready(t)
+            # still pointing at the bottom: a finger curling into a fist is no tap
+            ok = self._travel >= p["min_travel"] and top == p["pose"] and self.ready(t)
             self._tap_t = None
             return self.fired(t) if ok else False
         return False
@@ -202,7 +215,6 @@ class Circle(Detector):
         self._speed_col = FEATURE_INDEX["index_speed" if self.p["point"] == "index" else "palm_speed"]
         self._sign = -1.0 if self.p["direction"] == "cw" else 1.0
         self._since = -math.inf  # ignore history from before the last fire
-        self._pose_from = None
 
     def fired(self, t):
         super().fired(t)
@@ -211,12 +223,8 @@ class Circle(Detector):
 
     def update(self, t, x, top, buf):
         p = self.p
-        if p["pose"]:
-            if top != p["pose"]:
-                self._pose_from = None
-                return False
-            if self._pose_from is None:
-                self._pose_from = t
+        if p["pose"] and self.pose_held(top, t) == 0.0 and top != p["pose"]:
+            return False
         v = x[S_INDEX_V] if p["point"] == "index" else x[S_PALM_V]
         if math.sqrt(float(v @ v)) < p["min_speed"] or not self.ready(t):
             return False

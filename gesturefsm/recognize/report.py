@@ -1,0 +1,91 @@
+"""Confusion matrices and the scores every ``gesturefsm eval`` prints."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class ConfusionReport:
+    """Rows are the true labels, columns the predictions, both over ``labels``."""
+
+    labels: list[str]
+    confusion: np.ndarray
+    extra: dict = field(default_factory=dict)
+
+    @classmethod
+    def from_pairs(cls, truth: list[str], pred: list[str], order: list[str] | None = None) -> "ConfusionReport":
+        seen = list(dict.fromkeys(list(truth) + list(pred)))
+        labels = [l for l in (order or []) if l in seen] + sorted(l for l in seen if l not in (order or []))
+        ix = {l: i for i, l in enumerate(labels)}
+        m = np.zeros((len(labels), len(labels)), dtype=int)
+        for t, p in zip(truth, pred):
+            m[ix[t], ix[p]] += 1
+        return cls(labels, m)
+
+    @property
+    def total(self) -> int:
+        return int(self.confusion.sum())
+
+    @property
+    def accuracy(self) -> float:
+        return float(np.trace(self.confusion) / self.total) if self.total else float("nan")
+
+    def per_class(self) -> dict[str, dict]:
+        out = {}
+        m = self.confusion
+        for i, l in enumerate(self.labels):
+            support = int(m[i].sum())
+            predicted = int(m[:, i].sum())
+            out[l] = {"support": support,
+                      "recall": float(m[i, i] / support) if support else None,
+                      "precision": float(m[i, i] / predicted) if predicted else None}
+        return out
+
+    def as_dict(self) -> dict:
+        return {"accuracy": self.accuracy, "per_class": self.per_class(),
+                "confusion": self.confusion.tolist(), "labels": self.labels, **self.extra}
+
+    def text(self) -> str:
+        w = max(6, *(len(l) for l in self.labels)) + 1
+        head = "true \\ pred".ljust(w) + "".join(l[:w - 1].rjust(w) for l in self.labels) + "  recall"
+        lines = [head]
+        pc = self.per_class()
+        for i, l in enumerate(self.labels):
+            r = pc[l]["recall"]
+            lines.append(l.ljust(w) + "".join(str(v).rjust(w) for v in self.confusion[i])
+                         + (f"  {r:6.1%}" if r is not None else "       -"))
+        prec = "".join((f"{pc[l]['precision']:.0%}" if pc[l]["precision"] is not None else "-").rjust(w)
+                       for l in self.labels)
+        lines.append("precision".ljust(w) + prec)
+        lines.append(f"accuracy {self.accuracy:.1%} over {self.total}")
+        return "\n".join(lines)
+
+    def plot(self, path: str, title: str = "") -> None:
+        try:
+            import matplotlib
+            matplotlib.use("Agg")
+            import matplotlib.pyplot as plt
+        except ImportError:
+            from gesturefsm.errors import ConfigError
+            raise ConfigError("--plot needs matplotlib (pip install matplotlib)", "--plot") from None
+        m = self.confusion
+        norm = m / np.maximum(m.sum(1, keepdims=True), 1)
+        n = len(self.labels)
+        fig, ax = plt.subplots(figsize=(1 + 0.6 * n, 1 + 0.6 * n))
+        ax.imshow(norm, cmap="Blues", vmin=0, vmax=1)
+        ax.set_xticks(range(n), self.labels, rotation=60, ha="right")
+        ax.set_yticks(range(n), self.labels)
+        ax.set_xlabel("predicted")
+        ax.set_ylabel("true")
+        for i in range(n):
+            for j in range(n):
+                if m[i, j]:
+                    ax.text(j, i, str(m[i, j]), ha="center", va="center",
+                            color="white" if norm[i, j] > 0.5 else "black", fontsize=7)
+        ax.set_title(title or f"accuracy {self.accuracy:.1%}")
+        fig.tight_layout()
+        fig.savefig(path, dpi=120)
+        plt.close(fig)

@@ -1,0 +1,108 @@
+"""Grid search of a gesture file's thresholds on a dataset (the thesis tuned by hand and grid).
+
+Coordinate descent: each threshold in turn is set to the best value of its grid
+with the others fixed, for a few passes. Every candidate is a re-parsed gesture
+file, so a tuned file is always one ``gesturefsm check`` accepts.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import numpy as np
+
+from gesturefsm.hand.features import I_CONF
+from gesturefsm.hand.frame import FINGERS
+from gesturefsm.recognize.deterministic import StaticRules
+from gesturefsm.recognize.evaluate import Prepared, evaluate_deterministic, static_accuracy_independent
+from gesturefsm.recognize.gestureset import GestureSet, parse_gestures
+
+GRID = np.round(np.arange(0.30, 0.99, 0.02), 2)
+TOUCH_GRID = np.round(np.arange(0.08, 0.40, 0.01), 2)
+
+
+@dataclass
+class TuneResult:
+    raw: dict
+    before: float
+    after: float
+    changes: dict
+
+
+CONF_GRID = np.round(np.arange(0.0, 0.61, 0.05), 2)
+
+
+def _params(raw: dict) -> list[tuple[str, ...]]:
+    out = [("min_confidence",)] + [("latches", "open", f, "on") for f in FINGERS if f in raw.get("latches", {}).get("open", {})]
+    touch = raw.get("latches", {}).get("touch", {})
+    out += [("latches", "touch", k, "on") for k in touch]
+    return out
+
+
+def _get(raw, path):
+    for k in path:
+        raw = raw[k]
+    return raw
+
+
+def _set(raw, path, value):
+    if path == ("min_confidence",):
+        raw["min_confidence"] = float(value)
+        return
+    node = _get(raw, path[:-1])
+    old_on, old_off = node["on"], node.get("off", node["on"])
+    gap = old_on - old_off  # keep the hysteresis band's width (and sign)
+    node["on"] = float(value)
+    node["off"] = float(round(value - gap, 4))
+
+
+class _Scorer:
+    def __init__(self, data: list[Prepared], file: str, side: str):
+        self.data, self.file, self.side = data, file, side
+        self.independent = all(ind for d in data for _, _, ind, _ in d.frames)
+        if self.independent:
+            rows, truth = [], []
+            for d in data:
+                for _, processed, _, _ in d.frames:
+                    pf = processed.get(side)
+                    if pf is not None:
+                        rows.append(pf.values)
+                        truth.append(d.truth)
+            self.x = np.array(rows)
+            self.truth = np.array(truth)
+
+    def __call__(self, raw: dict) -> float:
+        gs = parse_gestures(raw, self.file)
+        if self.independent:
+            conf_ok = self.x[:, I_CONF] >= gs.min_confidence
+            return static_accuracy_independent(StaticRules(gs), self.x, self.truth, conf_ok)
+        return evaluate_deterministic(gs, self.data, self.side).accuracy
+
+
+def tune(gs: GestureSet, data: list[Prepared], passes: int = 2, side: str = "right") -> TuneResult:
+    """Best thresholds for ``data`` by coordinate descent; returns the tuned raw file."""
+    score = _Scorer(data, gs.path, side)
+    raw = copy.deepcopy(gs.raw)
+    best = before = score(raw)
+    for _ in range(passes):
+        improved = False
+        for path in _params(raw):
+            grid = CONF_GRID if path == ("min_confidence",) else TOUCH_GRID if path[1] == "touch" else GRID
+            current = _get(raw, path) if path[0] in raw else None
+            for v in grid:
+                if v == current:
+                    continue
+                cand = copy.deepcopy(raw)
+                _set(cand, path, v)
+                s = score(cand)
+                if s > best + 1e-9:
+                    best, raw, improved = s, cand, True
+        if not improved:
+            break
+    def value(r, p):
+        return r.get(p[0], gs.min_confidence) if p == ("min_confidence",) else _get(r, p)
+
+    changes = {".".join(p[1:] or p): (value(gs.raw, p), value(raw, p))
+               for p in _params(raw) if value(gs.raw, p) != value(raw, p)}
+    return TuneResult(raw, before, best, changes)
