@@ -169,19 +169,19 @@ def parse_gestures(data, file: str) -> GestureSet:
 
     def new_name(doc: Doc) -> str:
         name = doc.string("name", required=True)
-        if name in SPECIAL:
-            raise doc.error(f"{doc.what}: {name!r} is reserved (reserved: {', '.join(SPECIAL)})")
-        if name in names:
-            raise doc.error(f"{doc.what}: gesture {name!r} is declared twice")
-        names.add(name)
         doc.what = f"gesture {name!r}"
+        if name in SPECIAL:
+            raise doc.error(f"{doc.what}: the name is reserved (reserved: {', '.join(SPECIAL)})")
+        if name in names:
+            raise doc.error(f"{doc.what}: declared twice")
+        names.add(name)
         return name
 
     static = []
     for item in top.list("static"):
         g = Doc(item, file, "static gesture", top.line)
-        g.check_keys(["name", "description", "open", "closed", "touch", "apart", "when", "hold"])
         name = new_name(g)
+        g.check_keys(["name", "description", "open", "closed", "touch", "apart", "when", "hold"])
         lits = []
         for key, want in (("open", True), ("closed", False)):
             for f in g.strings(key):
@@ -232,8 +232,8 @@ def parse_gestures(data, file: str) -> GestureSet:
     values = []
     for item in top.list("values"):
         g = Doc(item, file, "value gesture", top.line)
-        g.check_keys(["name", "description", "feature", "min", "max", "adapt"])
         name = new_name(g)
+        g.check_keys(["name", "description", "feature", "min", "max", "adapt"])
         feat = _feature(g, g.string("feature", required=True))
         lo, hi = g.number("min", 0.0), g.number("max", required=True)
         if hi <= lo:
