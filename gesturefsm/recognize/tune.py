@@ -37,6 +37,9 @@ def _params(raw: dict) -> list[tuple[str, ...]]:
     out = [("min_confidence",)] + [("latches", "open", f, "on") for f in FINGERS if f in raw.get("latches", {}).get("open", {})]
     touch = raw.get("latches", {}).get("touch", {})
     out += [("latches", "touch", k, "on") for k in touch]
+    for i, g in enumerate(raw.get("static", [])):
+        for j, cond in enumerate(g.get("when", [])):
+            out.append(("static", i, "when", j, "above" if "above" in cond else "below"))
     return out
 
 
@@ -51,10 +54,19 @@ def _set(raw, path, value):
         raw["min_confidence"] = float(value)
         return
     node = _get(raw, path[:-1])
-    old_on, old_off = node["on"], node.get("off", node["on"])
+    key = path[-1]
+    old_on, old_off = node[key], node.get("off", node[key])
     gap = old_on - old_off  # keep the hysteresis band's width (and sign)
-    node["on"] = float(value)
+    node[key] = float(value)
     node["off"] = float(round(value - gap, 4))
+
+
+def _grid(path, current):
+    if path == ("min_confidence",):
+        return CONF_GRID
+    if path[0] == "static":  # a free feature: search around its current value
+        return np.round(current + np.linspace(-0.5, 0.5, 21), 3)
+    return TOUCH_GRID if path[1] == "touch" else GRID
 
 
 class _Scorer:
@@ -88,9 +100,8 @@ def tune(gs: GestureSet, data: list[Prepared], passes: int = 2, side: str = "rig
     for _ in range(passes):
         improved = False
         for path in _params(raw):
-            grid = CONF_GRID if path == ("min_confidence",) else TOUCH_GRID if path[1] == "touch" else GRID
             current = _get(raw, path) if path[0] in raw else None
-            for v in grid:
+            for v in _grid(path, current if current is not None else 0.0):
                 if v == current:
                     continue
                 cand = copy.deepcopy(raw)
@@ -103,6 +114,11 @@ def tune(gs: GestureSet, data: list[Prepared], passes: int = 2, side: str = "rig
     def value(r, p):
         return r.get(p[0], gs.min_confidence) if p == ("min_confidence",) else _get(r, p)
 
-    changes = {".".join(p[1:] or p): (value(gs.raw, p), value(raw, p))
+    def label(p):
+        if p[0] == "static":
+            return f"{raw['static'][p[1]]['name']}.when[{p[3]}].{p[4]}"
+        return ".".join(p[1:] or p)
+
+    changes = {label(p): (value(gs.raw, p), value(raw, p))
                for p in _params(raw) if value(gs.raw, p) != value(raw, p)}
     return TuneResult(raw, before, best, changes)
