@@ -1,0 +1,103 @@
+"""The 100 Hz controller: a target tool pose in, joint targets out.
+
+Each goal is solved by IK warm-started from the last commanded joints. The
+command then moves along the straight joint-space line to the solution (thesis
+eq. 3.2 interpolates j0 -> jg linearly), at most ``velocity`` rad/s per joint,
+changing speed by at most ``acceleration`` rad/s^2, and braking in time to stop
+at the goal. A goal IK cannot reach is never jumped to: the arm holds and the
+status says ``unreachable``; a NaN goal is refused (``invalid``) and nothing moves.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gesturefsm.robot.ik import IKResult, IKSolver
+from gesturefsm.robot.model import JointLimits, joint_limits
+
+STATUSES = ("idle", "moving", "reached", "unreachable", "blocked", "invalid")
+
+
+@dataclass
+class ControlStatus:
+    status: str
+    ik: IKResult | None = None
+    tracking_err_rad: float = 0.0
+
+
+class Controller:
+    def __init__(self, sim, ik: IKSolver | None = None, limits: JointLimits | None = None,
+                 reach_tol_rad: float = 2e-3, block_err_rad: float = 0.08, block_time_s: float = 0.3):
+        self.sim = sim
+        self.ik = ik or IKSolver()
+        self.limits = limits or joint_limits()
+        self.reach_tol = reach_tol_rad
+        self.block_err = block_err_rad
+        self.block_time = block_time_s
+        self.reset()
+
+    def reset(self) -> None:
+        self.q_cmd = self.sim.q()
+        self.q_goal = self.q_cmd.copy()
+        self.speed = 0.0           # along the current joint-space line, in "max-joint rad/s"
+        self.status = ControlStatus("idle")
+        self._blocked_for = 0.0
+        self.goal_pos = self.sim.tool_pose()[0]
+
+    def set_goal(self, pos: np.ndarray, quat_xyzw: np.ndarray | None = None) -> ControlStatus:
+        """Aim at a tool pose (base frame). Returns the IK outcome; the arm moves on ``tick``."""
+        pos = np.asarray(pos, float)
+        if pos.shape != (3,) or not np.isfinite(pos).all() or (
+                quat_xyzw is not None and not np.isfinite(np.asarray(quat_xyzw, float)).all()):
+            self.status = ControlStatus("invalid")
+            return self.status
+        res = self.ik.solve(pos, quat_xyzw, seed_q=self.q_goal)
+        if res.converged:
+            self.q_goal = res.q
+            self.goal_pos = pos
+            self.status = ControlStatus("moving", res)
+        else:
+            self.status = ControlStatus("unreachable", res)  # keep the previous goal: no jump
+        return self.status
+
+    def hold(self) -> None:
+        """Stop where the command is now (decelerating within the limits)."""
+        q = self.q_cmd
+        v = self.speed
+        a = float(self.limits.acceleration.min())
+        direction = self.q_goal - q
+        n = np.abs(direction).max()
+        if n > 1e-9 and v > 0:
+            stop = v * v / (2 * a)
+            self.q_goal = q + direction / n * min(stop, n)
+        else:
+            self.q_goal = q.copy()
+
+    def tick(self) -> ControlStatus:
+        """One control period: advance the command and the simulation."""
+        dt = self.sim.period
+        vmax = float(self.limits.velocity.min())
+        amax = float(self.limits.acceleration.min())
+        delta = self.q_goal - self.q_cmd
+        dist = float(np.abs(delta).max())
+        if dist < 1e-9:
+            self.speed = 0.0
+        else:
+            brake = np.sqrt(2 * amax * dist)  # the speed from which we can still stop at the goal
+            target = min(vmax, brake)
+            self.speed = float(np.clip(target, self.speed - amax * dt, self.speed + amax * dt))
+            step = min(dist, self.speed * dt)
+            self.q_cmd = np.clip(self.q_cmd + delta / dist * step, self.limits.lower, self.limits.upper)
+        self.sim.step(self.q_cmd)
+        err = float(np.abs(self.sim.q() - self.q_cmd).max())
+        self._blocked_for = self._blocked_for + dt if err > self.block_err else 0.0
+        st = self.status.status
+        if self._blocked_for >= self.block_time:
+            st = "blocked"
+        elif st in ("moving", "reached", "idle", "blocked"):
+            left = float(np.abs(self.q_goal - self.q_cmd).max())
+            st = "reached" if left < 1e-9 and err < self.reach_tol * 10 else "moving" if left >= 1e-9 else st
+        self.status = ControlStatus(st, self.status.ik, err)
+        return self.status

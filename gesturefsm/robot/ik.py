@@ -1,0 +1,239 @@
+"""Inverse kinematics of the iiwa's tool on pytorch-kinematics Jacobians.
+
+Damped least squares (Levenberg-Marquardt) from a warm start (the current
+joints); only when that fails, a batch of random seeds is solved at once. Joint
+limits are kept by clamping every step. Every result carries the errors and the
+manipulability sqrt(det(J J^T)) (Yoshikawa): near zero means near a singularity.
+An unreachable goal returns the closest pose found with ``converged=False``; the
+caller decides what to do (the controller holds or moves towards it smoothly).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from gesturefsm.robot.model import TOOL_LENGTH, TOOL_LINK, JointLimits, joint_limits, urdf_with_tool
+
+POS_TOL = 1e-4   # m
+ROT_TOL = 1e-3   # rad
+
+
+@dataclass
+class IKResult:
+    q: np.ndarray
+    converged: bool
+    pos_err_m: float
+    rot_err_rad: float
+    manipulability: float
+    iterations: int
+    ms: float
+    restarts: int = 0
+
+    def as_dict(self) -> dict:
+        return {"q": [round(float(v), 6) for v in self.q], "converged": self.converged,
+                "pos_err_m": self.pos_err_m, "rot_err_rad": self.rot_err_rad,
+                "manipulability": self.manipulability, "iterations": self.iterations,
+                "restarts": self.restarts, "ms": round(self.ms, 3)}
+
+
+def quat_xyzw_to_matrix(q: np.ndarray) -> np.ndarray:
+    x, y, z, w = np.asarray(q, float) / np.linalg.norm(q)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def matrix_to_quat_xyzw(R: np.ndarray) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_matrix(R).as_quat()
+
+
+def rotation_error(R_goal: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """Axis-angle vectors (base frame) that rotate ``R`` (B, 3, 3) onto ``R_goal`` (3, 3) -> (B, 3)."""
+    E = R_goal @ R.transpose(0, 2, 1)
+    v = np.stack((E[:, 2, 1] - E[:, 1, 2], E[:, 0, 2] - E[:, 2, 0], E[:, 1, 0] - E[:, 0, 1]), axis=1)
+    s = 0.5 * np.linalg.norm(v, axis=1)                 # sin(angle)
+    c = 0.5 * (np.trace(E, axis1=1, axis2=2) - 1.0)     # cos(angle)
+    ang = np.arctan2(s, c)
+    out = v * np.where(s > 1e-9, ang / np.maximum(2 * s, 1e-12), 0.5)[:, None]
+    near_pi = ang > np.pi - 1e-3  # v vanishes at 180 degrees: take the axis from the diagonal
+    for b in np.flatnonzero(near_pi):
+        from scipy.spatial.transform import Rotation
+        out[b] = Rotation.from_matrix(E[b]).as_rotvec()
+    return out
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross products of (B, 3) arrays (np.cross costs ~10 us a call in overhead)."""
+    return np.stack((a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]), axis=1)
+
+
+class ChainKinematics:
+    """Forward kinematics and the geometric Jacobian of a pytorch-kinematics serial chain, in numpy.
+
+    pytorch-kinematics parses the URDF and holds the structure; this evaluates it.
+    For one configuration a torch call costs ~0.25 ms (measured: bench/ik.py), this
+    path a few tens of microseconds, and the IK loop at sensor rate needs the
+    difference. ``tests/test_robot.py`` pins both to the same numbers.
+    """
+
+    def __init__(self, chain):
+        self.steps = []  # (joint offset (4,4) or None, (K, K@K) or None, link offset (4,4) or None)
+        for f in chain._serial_frames:
+            jo = f.joint.offset.get_matrix()[0].numpy() if f.joint.offset is not None else None
+            lo = f.link.offset.get_matrix()[0].numpy() if f.link.offset is not None else None
+            if f.joint.joint_type not in ("revolute", "fixed"):
+                raise ValueError(f"joint type {f.joint.joint_type!r} is not supported here")
+            rot = None
+            if f.joint.joint_type == "revolute":
+                x, y, z = f.joint.axis.numpy()
+                K = np.array([[0, -z, y], [z, 0, -x], [-y, x, 0]])
+                rot = (K, K @ K, np.array([x, y, z]))
+            ident = lambda m: m is None or np.allclose(m, np.eye(4), atol=1e-15)
+            self.steps.append((None if ident(jo) else jo, rot, None if ident(lo) else lo))
+        self.dof = sum(1 for _, r, _ in self.steps if r is not None)
+
+    def fk_all(self, q: np.ndarray) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray]]]:
+        """``T_base_tool`` (B, 4, 4) and each joint's (position (B, 3), axis (B, 3)) in the base frame."""
+        q = np.atleast_2d(q)
+        b = len(q)
+        T = np.zeros((b, 4, 4))
+        T[:, 0, 0] = T[:, 1, 1] = T[:, 2, 2] = T[:, 3, 3] = 1.0
+        joints = []
+        i = 0
+        s_all, c_all = np.sin(q), 1.0 - np.cos(q)
+        for jo, rot, lo in self.steps:
+            if jo is not None:
+                T = T @ jo
+            if rot is not None:
+                K, KK, axis = rot
+                R = T[:, :3, :3]
+                joints.append((T[:, :3, 3].copy(), R @ axis))
+                Rj = np.eye(3) + s_all[:, i, None, None] * K + c_all[:, i, None, None] * KK
+                T[:, :3, :3] = R @ Rj
+                i += 1
+            if lo is not None:
+                T = T @ lo
+        return T, joints
+
+    def fk(self, q: np.ndarray) -> np.ndarray:
+        return self.fk_all(q)[0]
+
+    def jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Geometric Jacobian (B, 6, dof), linear rows first, and ``T_base_tool`` (B, 4, 4)."""
+        T, joints = self.fk_all(q)
+        p_ee = T[:, :3, 3]
+        J = np.empty((len(T), 6, self.dof))
+        for k, (p, a) in enumerate(joints):
+            J[:, :3, k] = _cross(a, p_ee - p)
+            J[:, 3:, k] = a
+        return J, T
+
+
+class IKSolver:
+    """IK for the tool tip of one robot model; reuse it (the chain is built once)."""
+
+    def __init__(self, tool_length: float = TOOL_LENGTH, limits: JointLimits | None = None,
+                 max_iter: int = 60, restarts: int = 24, seed: int = 0):
+        import pytorch_kinematics as pk
+
+        self.chain = pk.build_serial_chain_from_urdf(urdf_with_tool(tool_length).encode(), TOOL_LINK)
+        self.chain = self.chain.to(dtype=torch.float64)
+        self.kin = ChainKinematics(self.chain)
+        self.limits = limits or joint_limits()
+        self.max_iter = max_iter
+        self.restarts = restarts
+        self.rng = np.random.default_rng(seed)
+
+    # -- kinematics ------------------------------------------------------------
+    def fk(self, q: np.ndarray) -> np.ndarray:
+        """``T_base_tool`` (4, 4) for joints ``q`` (7,); or (B, 4, 4) for (B, 7)."""
+        m = self.kin.fk(q)
+        return m[0] if np.ndim(q) == 1 else m
+
+    def jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Geometric Jacobian (B, 6, 7) (linear rows first) and ``T_base_tool`` (B, 4, 4)."""
+        return self.kin.jacobian(q)
+
+    def jacobian_torch(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The same from pytorch-kinematics itself (the reference the numpy path is tested against)."""
+        J, T = self.chain.jacobian(torch.as_tensor(np.atleast_2d(q)), ret_eef_pose=True)
+        T = T.get_matrix() if hasattr(T, "get_matrix") else T
+        return J.numpy(), T.numpy()
+
+    def manipulability(self, q: np.ndarray) -> float:
+        J, _ = self.jacobian(q)
+        return float(np.sqrt(max(np.linalg.det(J[0] @ J[0].T), 0.0)))
+
+    # -- solving ---------------------------------------------------------------
+    def solve(self, pos: np.ndarray, quat_xyzw: np.ndarray | None = None,
+              seed_q: np.ndarray | None = None) -> IKResult:
+        """Joints that put the tool tip at ``pos`` (and orientation ``quat_xyzw`` if given)."""
+        t0 = time.perf_counter()
+        pos = np.asarray(pos, float)
+        if pos.shape != (3,) or not np.isfinite(pos).all():
+            raise ValueError(f"IK goal position must be 3 finite numbers, got {pos!r}")
+        R_goal = None
+        if quat_xyzw is not None:
+            quat_xyzw = np.asarray(quat_xyzw, float)
+            if quat_xyzw.shape != (4,) or not np.isfinite(quat_xyzw).all() or np.linalg.norm(quat_xyzw) < 1e-9:
+                raise ValueError(f"IK goal quaternion must be 4 finite numbers (xyzw), got {quat_xyzw!r}")
+            R_goal = quat_xyzw_to_matrix(quat_xyzw)
+        lo, hi = self.limits.lower, self.limits.upper
+        start = np.clip(np.asarray(seed_q if seed_q is not None else np.zeros(7), float), lo, hi)
+        q, it, ok, pe, re_, J = self._dls(start[None], pos, R_goal)
+        restarts = 0
+        if not ok[0]:
+            seeds = self.rng.uniform(lo, hi, (self.restarts, 7))
+            qs, its, oks, pes, res, Js = self._dls(seeds, pos, R_goal)
+            restarts = self.restarts
+            cand = np.flatnonzero(oks)
+            if len(cand):
+                # of the solutions, the one closest to the warm start: no needless jumps
+                k = cand[np.argmin(np.abs(qs[cand] - start).sum(1))]
+            else:
+                score = pes + 0.1 * res
+                k = int(np.argmin(score))
+                if score[k] >= pe[0] + 0.1 * re_[0]:
+                    k = None
+            if k is not None:
+                q, it, ok, pe, re_, J = qs[k:k + 1], its, oks[k:k + 1], pes[k:k + 1], res[k:k + 1], Js[k:k + 1]
+        ms = (time.perf_counter() - t0) * 1e3
+        manip = float(np.sqrt(max(np.linalg.det(J[0] @ J[0].T), 0.0)))
+        return IKResult(q[0], bool(ok[0]), float(pe[0]), float(re_[0]), manip, int(it), ms, restarts)
+
+    def _dls(self, q: np.ndarray, pos: np.ndarray, R_goal: np.ndarray | None):
+        """Batched damped least squares from seeds ``q`` (B, 7)."""
+        lo, hi = self.limits.lower, self.limits.upper
+        q = q.copy()
+        rows = slice(0, 6) if R_goal is not None else slice(0, 3)
+        for it in range(1, self.max_iter + 1):
+            J, T = self.jacobian(q)
+            e_p = pos - T[:, :3, 3]
+            if R_goal is not None:
+                e_r = rotation_error(R_goal, T[:, :3, :3])
+                e = np.concatenate((e_p, e_r), axis=1)
+            else:
+                e_r = np.zeros_like(e_p)
+                e = e_p
+            pe = np.linalg.norm(e_p, axis=1)
+            re_ = np.linalg.norm(e_r, axis=1)
+            ok = (pe < POS_TOL) & (re_ < ROT_TOL)
+            if ok.any():
+                return q, it, ok, pe, re_, J
+            Jr = J[:, rows]
+            # damping grows with the error: large steps far away, Gauss-Newton close in
+            lam2 = (1e-4 + 0.05 * np.minimum(pe, 0.5))[:, None, None] ** 2
+            JJt = Jr @ Jr.transpose(0, 2, 1) + lam2 * np.eye(Jr.shape[1])
+            dq = (Jr.transpose(0, 2, 1) @ np.linalg.solve(JJt, e[:, :, None]))[:, :, 0]
+            step = np.abs(dq).max(axis=1, keepdims=True)
+            dq *= np.minimum(1.0, 0.5 / np.maximum(step, 1e-12))  # at most 0.5 rad a step
+            q = np.clip(q + dq, lo, hi)
+        J, _ = self.jacobian(q)
+        return q, self.max_iter, ok, pe, re_, J

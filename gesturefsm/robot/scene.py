@@ -1,0 +1,177 @@
+"""Scenes in YAML (``scenes/*.yaml``): the table, objects with their action points, named poses.
+
+Positions are in the robot base frame (m), z up, the table top at z = 0.
+Every object has an action point (grasp point of a box, handle of a socket, top
+of a button) and a zone radius: the tool acts on the object only inside it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from gesturefsm.errors import ConfigError
+from gesturefsm.robot.mapping import WorkspaceMapping, parse_mapping
+from gesturefsm.yamlio import Doc, load_yaml
+
+VERSION = 1
+AXES = {"x": (1, 0, 0), "-x": (-1, 0, 0), "y": (0, 1, 0), "-y": (0, -1, 0)}
+BUTTON_HOUSING_H = 0.04  # m
+BUTTON_CAP_H = 0.02
+
+
+def _vec(doc: Doc, key: str, n: int = 3, default=None, positive: bool = False) -> np.ndarray:
+    v = doc.get(key, default)
+    if v is None:
+        raise doc.error(f"{doc.what}: missing field {key!r}")
+    if (not isinstance(v, list) or len(v) != n
+            or not all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in v)):
+        raise doc.error(f"{doc.what}.{key} must be a list of {n} numbers, got {v!r}")
+    arr = np.array(v, dtype=float)
+    if not np.isfinite(arr).all():
+        raise doc.error(f"{doc.what}.{key} must be finite, got {v!r}")
+    if positive and (arr <= 0).any():
+        raise doc.error(f"{doc.what}.{key} must be positive, got {v!r}")
+    return arr
+
+
+@dataclass
+class Region:
+    center: np.ndarray
+    size: np.ndarray
+
+    def contains(self, p: np.ndarray, margin: float = 0.0) -> bool:
+        return bool(np.all(np.abs(np.asarray(p) - self.center) <= self.size / 2 + margin))
+
+
+@dataclass
+class Box:
+    name: str
+    size: np.ndarray
+    position: np.ndarray
+    mass: float
+    zone: float
+    goal: Region | None
+
+    @property
+    def action_point(self) -> np.ndarray:
+        return self.position + np.array([0, 0, self.size[2] / 2])
+
+
+@dataclass
+class Drawer:
+    name: str
+    position: np.ndarray     # centre of the shell's front face, bottom edge at position z
+    size: np.ndarray         # shell outer size (depth, width, height)
+    axis: str                # the direction the sockets slide out
+    sockets: int
+    travel: float
+    zone: float
+
+    @property
+    def axis_vec(self) -> np.ndarray:
+        return np.array(AXES[self.axis], float)
+
+    def socket_height(self) -> float:
+        return self.size[2] / self.sockets
+
+    def handle_point(self, k: int, opening: float = 0.0) -> np.ndarray:
+        """The action point of socket ``k`` (0 = bottom) opened by ``opening`` metres."""
+        h = self.socket_height()
+        return self.position + self.axis_vec * (0.02 + opening) + np.array([0, 0, h * (k + 0.5)])
+
+
+@dataclass
+class Button:
+    name: str
+    position: np.ndarray    # housing bottom centre on the table
+    travel: float
+    zone: float
+    size: float = 0.06
+
+    @property
+    def action_point(self) -> np.ndarray:
+        return self.position + np.array([0, 0, BUTTON_HOUSING_H + BUTTON_CAP_H])
+
+
+@dataclass
+class Scene:
+    path: str
+    table: Region
+    boxes: list[Box] = field(default_factory=list)
+    drawers: list[Drawer] = field(default_factory=list)
+    buttons: list[Button] = field(default_factory=list)
+    poses: dict[str, np.ndarray] = field(default_factory=dict)   # name -> position (3,)
+    mapping: WorkspaceMapping = field(default_factory=WorkspaceMapping)
+
+    def objects(self) -> dict[str, object]:
+        return {o.name: o for o in [*self.boxes, *self.drawers, *self.buttons]}
+
+
+def parse_scene(data, file: str) -> Scene:
+    top = Doc(data, file, "scene", 1)
+    top.check_keys(["version", "description", "table", "boxes", "drawers", "buttons", "poses", "mapping"])
+    if top.get("version", VERSION) != VERSION:
+        raise top.error(f"version {top.get('version')!r} is not supported (this is version {VERSION})")
+    t = top.sub("table") if top.has("table") else Doc({"size": [0.8, 1.2, 0.04], "center": [0.6, 0, -0.02]}, file, "table", 1)
+    t.check_keys(["center", "size"])
+    table = Region(_vec(t, "center"), _vec(t, "size", positive=True))
+    names: set[str] = set()
+
+    def named(doc: Doc) -> str:
+        name = doc.string("name", required=True)
+        doc.what = f"object {name!r}"
+        if name in names:
+            raise doc.error(f"{doc.what}: declared twice")
+        names.add(name)
+        return name
+
+    boxes = []
+    for item in top.list("boxes"):
+        d = Doc(item, file, "box", top.line)
+        name = named(d)
+        d.check_keys(["name", "size", "position", "mass", "zone", "goal"])
+        goal = None
+        if d.has("goal"):
+            g = d.sub("goal", f"{d.what}.goal")
+            g.check_keys(["center", "size"])
+            goal = Region(_vec(g, "center"), _vec(g, "size", positive=True))
+        boxes.append(Box(name, _vec(d, "size", default=[0.05, 0.05, 0.05], positive=True), _vec(d, "position"),
+                         d.number("mass", 0.2, min=0.001), d.number("zone", 0.03, min=0.001), goal))
+    drawers = []
+    for item in top.list("drawers"):
+        d = Doc(item, file, "drawer", top.line)
+        name = named(d)
+        d.check_keys(["name", "position", "size", "axis", "sockets", "travel", "zone"])
+        sockets = d.number("sockets", 3, min=1, max=6)
+        if sockets != int(sockets):
+            raise d.error(f"{d.what}.sockets must be a whole number, got {sockets}")
+        size = _vec(d, "size", default=[0.3, 0.3, 0.3], positive=True)
+        travel = d.number("travel", 0.2, min=0.01)
+        if travel > size[0] * 0.9:
+            raise d.error(f"{d.what}.travel {travel} m is more than the drawer is deep ({size[0]} m)")
+        drawers.append(Drawer(name, _vec(d, "position"), size, d.string("axis", "-x", choices=AXES),
+                              int(sockets), travel, d.number("zone", 0.04, min=0.001)))
+    buttons = []
+    for item in top.list("buttons"):
+        d = Doc(item, file, "button", top.line)
+        name = named(d)
+        d.check_keys(["name", "position", "travel", "zone"])
+        buttons.append(Button(name, _vec(d, "position"), d.number("travel", 0.012, min=0.002, max=0.03),
+                              d.number("zone", 0.03, min=0.001)))
+    poses = {}
+    if top.has("poses"):
+        pd = top.sub("poses")
+        for k in pd.keys():
+            poses[k] = _vec(pd, k)
+    mapping = parse_mapping(top.get("mapping"), file, top.line) if top.has("mapping") else WorkspaceMapping()
+    return Scene(file, table, boxes, drawers, buttons, poses, mapping)
+
+
+def load_scene(path: str | Path) -> Scene:
+    path = Path(path)
+    if not path.exists():
+        raise ConfigError("no such scene file", str(path))
+    return parse_scene(load_yaml(path), str(path))

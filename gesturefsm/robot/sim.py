@@ -1,0 +1,328 @@
+"""The simulated world: the iiwa with its suction tool, a table and the scene's objects, in pybullet.
+
+A small stable interface (as Gymnasium teaches): ``reset(seed)``, ``step(q_target)``,
+and observations (``q()``, ``tool_pose()``, object states). DIRECT mode unless
+``gui=True``. Boxes attach to the tool by a fixed constraint; a drawer's sockets
+are prismatic joints with limits; a button's cap is a prismatic joint held up by
+a weak position motor (its spring), so it clicks down under the tool and springs back.
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from gesturefsm.robot.model import HOME_Q, TOOL_LENGTH, urdf_file_with_tool
+from gesturefsm.robot.scene import BUTTON_CAP_H, BUTTON_HOUSING_H, Box, Button, Drawer, Scene
+
+SPRING_FORCE = 6.0      # N holding a button cap up
+SOCKET_FRICTION = 5.0   # N resisting a socket's slide when nobody holds it
+
+
+def _box_xml(name, size, xyz, rgba="0.7 0.7 0.7 1"):
+    sx, sy, sz = size
+    x, y, z = xyz
+    geo = f'<geometry><box size="{sx:.4f} {sy:.4f} {sz:.4f}"/></geometry>'
+    return (f'<visual><origin xyz="{x:.4f} {y:.4f} {z:.4f}"/>{geo}<material name="{name}"><color rgba="{rgba}"/>'
+            f'</material></visual><collision><origin xyz="{x:.4f} {y:.4f} {z:.4f}"/>{geo}</collision>')
+
+
+def _inertial(mass=0.5):
+    return (f'<inertial><mass value="{mass}"/><inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" '
+            f'izz="0.001"/></inertial>')
+
+
+def drawer_urdf(d: Drawer) -> str:
+    """A drawer in its own frame: u (x) the slide-out direction, front face at u = 0, z up."""
+    depth, width, height = d.size
+    wall = 0.01
+    h = height / d.sockets
+    shell = [
+        _box_xml("shell", (depth, width, wall), (-depth / 2, 0, wall / 2)),
+        _box_xml("shell", (depth, width, wall), (-depth / 2, 0, height - wall / 2)),
+        _box_xml("shell", (depth, wall, height), (-depth / 2, width / 2 - wall / 2, height / 2)),
+        _box_xml("shell", (depth, wall, height), (-depth / 2, -width / 2 + wall / 2, height / 2)),
+        _box_xml("shell", (wall, width, height), (-depth + wall / 2, 0, height / 2)),
+    ] + [_box_xml("shell", (depth, width, wall / 2), (-depth / 2, 0, k * h)) for k in range(1, d.sockets)]
+    parts = [f'<robot name="{d.name}"><link name="shell">{_inertial(0)}{"".join(shell)}</link>']
+    inner_w, inner_h, inner_d = width - 3 * wall, h - 2 * wall, depth - 2 * wall
+    for k in range(d.sockets):
+        body = _box_xml("socket", (inner_d, inner_w, inner_h), (-inner_d / 2, 0, 0), "0.8 0.6 0.3 1")
+        handle = _box_xml("handle", (0.02, 0.06, 0.02), (0.01, 0, 0), "0.2 0.2 0.2 1")
+        parts.append(f'<link name="socket_{k}">{_inertial(0.3)}{body}{handle}</link>')
+        parts.append(f'<joint name="slide_{k}" type="prismatic"><parent link="shell"/><child link="socket_{k}"/>'
+                     f'<origin xyz="0 0 {k * h + h / 2:.4f}"/><axis xyz="1 0 0"/>'
+                     f'<limit lower="0" upper="{d.travel:.4f}" effort="200" velocity="2"/>'
+                     f'<dynamics damping="2.0" friction="0.0"/></joint>')
+    parts.append("</robot>")
+    return "".join(parts)
+
+
+def button_urdf(b: Button) -> str:
+    s = b.size
+    housing = _box_xml("housing", (s, s, BUTTON_HOUSING_H), (0, 0, BUTTON_HOUSING_H / 2), "0.3 0.3 0.3 1")
+    cap_geo = f'<geometry><cylinder radius="{s / 3:.4f}" length="{BUTTON_CAP_H:.4f}"/></geometry>'
+    cap = (f'<visual><origin xyz="0 0 {BUTTON_CAP_H / 2:.4f}"/>{cap_geo}<material name="red"><color rgba="0.9 0.1 0.1 1"/>'
+           f'</material></visual><collision><origin xyz="0 0 {BUTTON_CAP_H / 2:.4f}"/>{cap_geo}</collision>')
+    return (f'<robot name="{b.name}"><link name="housing">{_inertial(0)}{housing}</link>'
+            f'<link name="cap">{_inertial(0.05)}{cap}</link>'
+            f'<joint name="press" type="prismatic"><parent link="housing"/><child link="cap"/>'
+            f'<origin xyz="0 0 {BUTTON_HOUSING_H:.4f}"/><axis xyz="0 0 1"/>'
+            f'<limit lower="{-b.travel:.4f}" upper="0" effort="50" velocity="1"/>'
+            f'<dynamics damping="0.5"/></joint></robot>')
+
+
+def _write(text: str, name: str) -> str:
+    d = Path(tempfile.mkdtemp(prefix="gesturefsm_scene_"))
+    path = d / f"{name}.urdf"
+    path.write_text(text)
+    return str(path)
+
+
+@dataclass
+class ButtonState:
+    clicks: int = 0
+    down: bool = False
+
+
+@dataclass
+class ToolHold:
+    """What the suction tool holds: a box (constraint id) or a socket (drawer, index, offset)."""
+
+    name: str
+    constraint: int | None = None
+    socket: tuple[str, int] | None = None
+    grab_offset: float = 0.0      # socket opening minus the tool's position along the axis at attach
+    events: list = field(default_factory=list)
+
+
+class Simulation:
+    """The robot and its scene in one pybullet client (each instance its own)."""
+
+    def __init__(self, scene: Scene, gui: bool = False, dt: float = 1 / 200, substeps: int = 2,
+                 tool_length: float = TOOL_LENGTH):
+        import pybullet as p
+
+        self.p = p
+        self.scene = scene
+        self.dt, self.substeps = dt, substeps
+        self.cid = p.connect(p.GUI if gui else p.DIRECT)
+        p.setGravity(0, 0, -9.81, physicsClientId=self.cid)
+        p.setTimeStep(dt, physicsClientId=self.cid)
+        t = scene.table
+        col = p.createCollisionShape(p.GEOM_BOX, halfExtents=(t.size / 2).tolist(), physicsClientId=self.cid)
+        vis = p.createVisualShape(p.GEOM_BOX, halfExtents=(t.size / 2).tolist(), rgbaColor=[0.6, 0.5, 0.4, 1],
+                                  physicsClientId=self.cid)
+        self.table = p.createMultiBody(0, col, vis, t.center.tolist(), physicsClientId=self.cid)
+        self.robot = p.loadURDF(urdf_file_with_tool(tool_length), useFixedBase=True, physicsClientId=self.cid,
+                                flags=p.URDF_USE_INERTIA_FROM_FILE)
+        self.tool_link = 7  # the fixed tool joint is the eighth joint
+        self.names: dict[int, str] = {self.table: "table", self.robot: "robot"}
+        self.bodies: dict[str, int] = {}
+        for box in scene.boxes:
+            half = (box.size / 2).tolist()
+            col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=self.cid)
+            vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=[0.2, 0.5, 0.9, 1],
+                                      physicsClientId=self.cid)
+            self.bodies[box.name] = p.createMultiBody(box.mass, col, vis, box.position.tolist(),
+                                                      physicsClientId=self.cid)
+        for d in scene.drawers:
+            yaw = math.atan2(d.axis_vec[1], d.axis_vec[0])
+            self.bodies[d.name] = p.loadURDF(_write(drawer_urdf(d), d.name), d.position.tolist(),
+                                             p.getQuaternionFromEuler([0, 0, yaw]), useFixedBase=True,
+                                             physicsClientId=self.cid)
+        for b in scene.buttons:
+            self.bodies[b.name] = p.loadURDF(_write(button_urdf(b), b.name), b.position.tolist(),
+                                             useFixedBase=True, physicsClientId=self.cid)
+        self.names.update({v: k for k, v in self.bodies.items()})
+        self.hold: ToolHold | None = None
+        self.buttons = {b.name: ButtonState() for b in scene.buttons}
+        self.time = 0.0
+        self.reset()
+
+    # -- lifecycle ---------------------------------------------------------------
+    def reset(self, seed: int | None = None, q: np.ndarray = HOME_Q) -> None:
+        p, c = self.p, self.cid
+        self.release()
+        for j, v in enumerate(q):
+            p.resetJointState(self.robot, j, float(v), physicsClientId=c)
+        for box in self.scene.boxes:
+            p.resetBasePositionAndOrientation(self.bodies[box.name], box.position.tolist(), [0, 0, 0, 1],
+                                              physicsClientId=c)
+        for d in self.scene.drawers:
+            for k in range(d.sockets):
+                p.resetJointState(self.bodies[d.name], k, 0.0, physicsClientId=c)
+        for b in self.scene.buttons:
+            p.resetJointState(self.bodies[b.name], 0, 0.0, physicsClientId=c)
+        self.buttons = {b.name: ButtonState() for b in self.scene.buttons}
+        self.q_target = np.array(q, float)
+        self.time = 0.0
+        self._passive_motors()
+
+    def close(self) -> None:
+        if self.cid is not None:
+            self.p.disconnect(physicsClientId=self.cid)
+            self.cid = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    # -- stepping ------------------------------------------------------------------
+    def _passive_motors(self) -> None:
+        p, c = self.p, self.cid
+        for b in self.scene.buttons:
+            p.setJointMotorControl2(self.bodies[b.name], 0, p.POSITION_CONTROL, targetPosition=0.0,
+                                    force=SPRING_FORCE, positionGain=0.3, physicsClientId=c)
+        for d in self.scene.drawers:
+            held = self.hold.socket if self.hold and self.hold.socket else None
+            for k in range(d.sockets):
+                if held == (d.name, k):
+                    continue
+                p.setJointMotorControl2(self.bodies[d.name], k, p.VELOCITY_CONTROL, targetVelocity=0.0,
+                                        force=SOCKET_FRICTION, physicsClientId=c)
+
+    def step(self, q_target: np.ndarray) -> None:
+        """Advance one control period (``substeps * dt``) with the arm servoing to ``q_target``."""
+        p, c = self.p, self.cid
+        self.q_target = np.asarray(q_target, float)
+        p.setJointMotorControlArray(self.robot, list(range(7)), p.POSITION_CONTROL,
+                                    targetPositions=self.q_target.tolist(), forces=[300.0] * 7,
+                                    positionGains=[0.5] * 7, physicsClientId=c)
+        for _ in range(self.substeps):
+            if self.hold and self.hold.socket:
+                self._drive_socket()
+            p.stepSimulation(physicsClientId=c)
+        self.time += self.substeps * self.dt
+        self._update_buttons()
+
+    @property
+    def period(self) -> float:
+        return self.substeps * self.dt
+
+    def _update_buttons(self) -> None:
+        for b in self.scene.buttons:
+            depth = -self.button_position(b.name)
+            st = self.buttons[b.name]
+            if not st.down and depth > 0.7 * b.travel:
+                st.down = True
+                st.clicks += 1
+            elif st.down and depth < 0.3 * b.travel:
+                st.down = False
+
+    # -- observations ---------------------------------------------------------------
+    def q(self) -> np.ndarray:
+        states = self.p.getJointStates(self.robot, list(range(7)), physicsClientId=self.cid)
+        return np.array([s[0] for s in states])
+
+    def qd(self) -> np.ndarray:
+        states = self.p.getJointStates(self.robot, list(range(7)), physicsClientId=self.cid)
+        return np.array([s[1] for s in states])
+
+    def tool_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Tool tip position and orientation (xyzw) in the base frame (the world, here)."""
+        s = self.p.getLinkState(self.robot, self.tool_link, computeForwardKinematics=True, physicsClientId=self.cid)
+        return np.array(s[4]), np.array(s[5])
+
+    def box_position(self, name: str) -> np.ndarray:
+        pos, _ = self.p.getBasePositionAndOrientation(self.bodies[name], physicsClientId=self.cid)
+        return np.array(pos)
+
+    def socket_opening(self, drawer: str, k: int) -> float:
+        return float(self.p.getJointState(self.bodies[drawer], k, physicsClientId=self.cid)[0])
+
+    def button_position(self, name: str) -> float:
+        return float(self.p.getJointState(self.bodies[name], 0, physicsClientId=self.cid)[0])
+
+    def clicks(self, name: str) -> int:
+        return self.buttons[name].clicks
+
+    def contacts(self) -> list[tuple[str, str]]:
+        """Robot links touching anything but what the tool is meant to touch."""
+        p, c = self.p, self.cid
+        out = set()
+        held = self.hold.name if self.hold else None
+        for cp in p.getContactPoints(bodyA=self.robot, physicsClientId=c):
+            other, link = cp[2], cp[3]
+            name = self.names.get(other, str(other))
+            if other == self.robot:
+                continue
+            if cp[3] == self.tool_link and (name == held or name in self.buttons):
+                continue  # the suction cup on its object, or pressing a button
+            out.add((f"link_{link}" if link != self.tool_link else "tool", name))
+        return sorted(out)
+
+    # -- the tool ---------------------------------------------------------------------
+    def nearest_object(self) -> tuple[str | None, float, tuple | None]:
+        """The object whose action point is nearest the tool tip: (name, distance, socket index)."""
+        tip, _ = self.tool_pose()
+        best = (None, math.inf, None)
+        for box in self.scene.boxes:
+            top = self.box_position(box.name) + np.array([0, 0, box.size[2] / 2])
+            d = float(np.linalg.norm(tip - top))
+            if d < best[1]:
+                best = (box.name, d, None)
+        for dr in self.scene.drawers:
+            for k in range(dr.sockets):
+                d = float(np.linalg.norm(tip - dr.handle_point(k, self.socket_opening(dr.name, k))))
+                if d < best[1]:
+                    best = (dr.name, d, k)
+        for b in self.scene.buttons:
+            d = float(np.linalg.norm(tip - b.action_point))
+            if d < best[1]:
+                best = (b.name, d, None)
+        return best
+
+    def zone_of(self, name: str) -> float:
+        return self.scene.objects()[name].zone
+
+    def attach(self) -> str | None:
+        """Suction on: hold the box or socket in whose zone the tool is. Returns what it holds."""
+        if self.hold:
+            return self.hold.name
+        name, dist, k = self.nearest_object()
+        if name is None or dist > self.zone_of(name):
+            return None
+        obj = self.scene.objects()[name]
+        p, c = self.p, self.cid
+        if isinstance(obj, Box):
+            tip, orn = self.tool_pose()
+            pos, borne = p.getBasePositionAndOrientation(self.bodies[name], physicsClientId=c)
+            inv_p, inv_o = p.invertTransform(tip.tolist(), orn.tolist())
+            rel_p, rel_o = p.multiplyTransforms(inv_p, inv_o, pos, borne)
+            cons = p.createConstraint(self.robot, self.tool_link, self.bodies[name], -1, p.JOINT_FIXED,
+                                      [0, 0, 0], rel_p, [0, 0, 0], rel_o, physicsClientId=c)
+            p.changeConstraint(cons, maxForce=200, physicsClientId=c)
+            self.hold = ToolHold(name, constraint=cons)
+            return name
+        if isinstance(obj, Drawer):
+            tip, _ = self.tool_pose()
+            along = float(tip @ obj.axis_vec)
+            self.hold = ToolHold(name, socket=(name, k), grab_offset=self.socket_opening(name, k) - along)
+            return name
+        return None  # buttons are pressed, not held
+
+    def release(self) -> str | None:
+        if not self.hold:
+            return None
+        name = self.hold.name
+        if self.hold.constraint is not None:
+            self.p.removeConstraint(self.hold.constraint, physicsClientId=self.cid)
+        self.hold = None
+        self._passive_motors()
+        return name
+
+    def _drive_socket(self) -> None:
+        """The held socket follows the tool along its slide axis; the joint limit stops it."""
+        name, k = self.hold.socket
+        d = next(dr for dr in self.scene.drawers if dr.name == name)
+        tip, _ = self.tool_pose()
+        want = float(np.clip(tip @ d.axis_vec + self.hold.grab_offset, 0.0, d.travel))
+        self.p.setJointMotorControl2(self.bodies[name], k, self.p.POSITION_CONTROL, targetPosition=want,
+                                     force=200.0, positionGain=0.8, physicsClientId=self.cid)
