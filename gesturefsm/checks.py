@@ -12,9 +12,15 @@ def check_file(path: str | Path) -> str:
     """Validate one file and return its kind; raise :class:`ConfigError` at the first problem."""
     from gesturefsm.recognize.gestureset import parse_gestures
 
+    from gesturefsm.robot.scene import parse_scene
+
     data = load_yaml(path)
-    if isinstance(data, dict) and ({"static", "dynamic", "values", "latches"} & set(data)):
+    keys = set(data) if isinstance(data, dict) else set()
+    if {"static", "dynamic", "values", "latches"} & keys:
         parse_gestures(data, str(path))
         return "gestures"
-    raise ConfigError("not a file gesturefsm knows: a gesture file has static:, dynamic: or values:",
+    if {"table", "boxes", "drawers", "buttons"} & keys:
+        parse_scene(data, str(path))
+        return "scene"
+    raise ConfigError("not a file gesturefsm knows: a gesture file has static:, dynamic: or values:, a scene table:, boxes:, drawers: or buttons:",
                       str(path), 1)

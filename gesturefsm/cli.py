@@ -256,6 +256,40 @@ def cmd_tune(args) -> int:
     return EXIT_OK
 
 
+def cmd_ik(args) -> int:
+    """Solve one IK goal for the iiwa's tool in its base frame."""
+    from gesturefsm.robot.ik import IKSolver
+
+    try:
+        res = IKSolver().solve(args.pos, args.quat, seed_q=args.seed)
+    except ValueError as e:
+        raise ConfigError(str(e), "--pos") from None
+    d = res.as_dict()
+    human = (f"{'converged' if res.converged else 'NOT converged'}: q = {', '.join(f'{v:.4f}' for v in res.q)}\n"
+             f"  position error {res.pos_err_m * 1e3:.3f} mm, orientation error {res.rot_err_rad:.2e} rad, "
+             f"manipulability {res.manipulability:.4f}, {res.ms:.2f} ms")
+    _emit(args, human, d)
+    return EXIT_OK if res.converged else EXIT_FAILED
+
+
+def cmd_bench(args) -> int:
+    from gesturefsm.robot import ikbench
+
+    if args.what != "ik":
+        raise ConfigError(f"unknown bench {args.what!r} (known: ik)", "bench")
+    out = ikbench.bench_ik(args.goals)
+    plane = ikbench.plane_test()
+    if args.plot:
+        ikbench.plane_plot(plane, args.plot)
+    err = [e for row in plane["pos_err_m"] for e in row]
+    out["plane"] = {"cells": len(err), "under_1mm": sum(e < 1e-3 for e in err), "under_1cm": sum(e < 1e-2 for e in err)}
+    lines = [f"{k:8s} success {v['success_rate']:.1%}  p50 {v['p50_ms']:.2f} ms  p99 {v['p99_ms']:.2f} ms  "
+             f"max pos err {v['max_pos_err_m'] or float('nan'):.2e} m  max rot err {v['max_rot_err_rad'] or float('nan'):.2e} rad"
+             for k, v in out.items() if isinstance(v, dict) and "p50_ms" in v]
+    _emit(args, "\n".join(lines) + "\n" + ikbench.plane_text(plane), out)
+    return EXIT_OK
+
+
 def _add_data_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--data", required=True, help="dataset folder DIR/<user>/<label>[#variant]-<rep>.<ext>")
     p.add_argument("--labels", help="YAML map of dataset labels to gesture names or none")
@@ -312,6 +346,20 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--test-users", help="also score untuned vs tuned on these users")
     t.add_argument("--passes", type=int, default=2)
     t.set_defaults(func=cmd_tune)
+
+    k = sub.add_parser("ik", help="solve IK for a tool pose in the iiwa's base frame")
+    k.add_argument("--pos", type=float, nargs=3, required=True, metavar=("X", "Y", "Z"))
+    k.add_argument("--quat", type=float, nargs=4, metavar=("X", "Y", "Z", "W"), help="orientation (xyzw); free if absent")
+    k.add_argument("--seed", type=float, nargs=7, metavar="Q", help="warm-start joints (rad)")
+    k.add_argument("--json", action="store_true")
+    k.set_defaults(func=cmd_ik)
+
+    b = sub.add_parser("bench", help="measurements (ik)")
+    b.add_argument("what", choices=["ik"])
+    b.add_argument("--goals", type=int, default=300)
+    b.add_argument("--plot", help="save the plane test as a PNG")
+    b.add_argument("--json", action="store_true")
+    b.set_defaults(func=cmd_bench)
     return p
 
 

@@ -41,10 +41,12 @@ class Controller:
     def reset(self) -> None:
         self.q_cmd = self.sim.q()
         self.q_goal = self.q_cmd.copy()
-        self.speed = 0.0           # along the current joint-space line, in "max-joint rad/s"
+        self.v_cmd = np.zeros(7)   # commanded joint velocity, rad/s
+        self.speed = 0.0           # its largest component
         self.status = ControlStatus("idle")
         self._blocked_for = 0.0
         self.goal_pos = self.sim.tool_pose()[0]
+        self._last_goal = None
 
     def set_goal(self, pos: np.ndarray, quat_xyzw: np.ndarray | None = None) -> ControlStatus:
         """Aim at a tool pose (base frame). Returns the IK outcome; the arm moves on ``tick``."""
@@ -53,6 +55,14 @@ class Controller:
                 quat_xyzw is not None and not np.isfinite(np.asarray(quat_xyzw, float)).all()):
             self.status = ControlStatus("invalid")
             return self.status
+        quat = None if quat_xyzw is None else np.asarray(quat_xyzw, float)
+        same = (self._last_goal is not None and np.abs(pos - self._last_goal[0]).max() < 1e-4
+                and ((quat is None and self._last_goal[1] is None) or (
+                    quat is not None and self._last_goal[1] is not None
+                    and abs(abs(quat @ self._last_goal[1]) - 1.0) < 1e-8)))
+        if same and self.status.status != "unreachable":
+            return self.status  # the hand held still: no new IK
+        self._last_goal = (pos.copy(), None if quat is None else quat.copy())
         res = self.ik.solve(pos, quat_xyzw, seed_q=self.q_goal)
         if res.converged:
             self.q_goal = res.q
@@ -83,13 +93,18 @@ class Controller:
         delta = self.q_goal - self.q_cmd
         dist = float(np.abs(delta).max())
         if dist < 1e-9:
-            self.speed = 0.0
+            v_des = np.zeros(7)
         else:
-            brake = np.sqrt(2 * amax * dist)  # the speed from which we can still stop at the goal
-            target = min(vmax, brake)
-            self.speed = float(np.clip(target, self.speed - amax * dt, self.speed + amax * dt))
-            step = min(dist, self.speed * dt)
-            self.q_cmd = np.clip(self.q_cmd + delta / dist * step, self.limits.lower, self.limits.upper)
+            # along the straight line to the goal, at the speed from which we can still stop there
+            v_des = delta / dist * min(vmax, np.sqrt(2 * amax * dist), dist / dt)
+        # every joint's velocity changes by at most amax * dt: a new goal bends the path smoothly
+        self.v_cmd = self.v_cmd + np.clip(v_des - self.v_cmd, -amax * dt, amax * dt)
+        step = self.v_cmd * dt
+        if dist < 1e-9 or np.abs(step).max() >= dist and np.allclose(np.sign(step), np.sign(delta)):
+            if np.abs(self.v_cmd).max() <= amax * dt + 1e-12:
+                step = delta  # arrive: the last, small step lands on the goal
+        self.q_cmd = np.clip(self.q_cmd + step, self.limits.lower, self.limits.upper)
+        self.speed = float(np.abs(self.v_cmd).max())
         self.sim.step(self.q_cmd)
         err = float(np.abs(self.sim.q() - self.q_cmd).max())
         self._blocked_for = self._blocked_for + dt if err > self.block_err else 0.0

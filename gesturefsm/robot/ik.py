@@ -10,6 +10,7 @@ caller decides what to do (the controller holds or moves towards it smoothly).
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -122,11 +123,47 @@ class ChainKinematics:
                 T = T @ lo
         return T, joints
 
+    def _single(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One configuration with 2-D arrays: half the numpy overhead of the batched path."""
+        T = np.eye(4)
+        J = np.empty((6, self.dof))
+        pos = np.empty((self.dof, 3))
+        i = 0
+        for jo, rot, lo in self.steps:
+            if jo is not None:
+                T = T @ jo
+            if rot is not None:
+                K, KK, axis = rot
+                R = T[:3, :3]
+                J[3:, i] = R @ axis
+                pos[i] = T[:3, 3]
+                c, s = math.cos(q[i]), math.sin(q[i])
+                if axis[2] == 1.0:  # the usual URDF axis: skip Rodrigues
+                    Rj = np.array(((c, -s, 0.0), (s, c, 0.0), (0.0, 0.0, 1.0)))
+                else:
+                    Rj = np.eye(3) + s * K + (1 - c) * KK
+                T[:3, :3] = R @ Rj
+                i += 1
+            if lo is not None:
+                T = T @ lo
+        r = T[:3, 3] - pos
+        a = J[3:].T
+        J[:3] = np.column_stack((a[:, 1] * r[:, 2] - a[:, 2] * r[:, 1], a[:, 2] * r[:, 0] - a[:, 0] * r[:, 2],
+                                 a[:, 0] * r[:, 1] - a[:, 1] * r[:, 0])).T
+        return J, T
+
     def fk(self, q: np.ndarray) -> np.ndarray:
+        q = np.atleast_2d(q)
+        if len(q) == 1:
+            return self._single(q[0])[1][None]
         return self.fk_all(q)[0]
 
     def jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Geometric Jacobian (B, 6, dof), linear rows first, and ``T_base_tool`` (B, 4, 4)."""
+        q = np.atleast_2d(q)
+        if len(q) == 1:
+            J, T = self._single(q[0])
+            return J[None], T[None]
         T, joints = self.fk_all(q)
         p_ee = T[:, :3, 3]
         J = np.empty((len(T), 6, self.dof))

@@ -105,12 +105,12 @@ class Simulation:
 
     def __init__(self, scene: Scene, gui: bool = False, dt: float = 1 / 200, substeps: int = 2,
                  tool_length: float = TOOL_LENGTH):
-        import pybullet as p
+        from gesturefsm.robot.bullet import connect
 
+        p, self.cid = connect(gui)
         self.p = p
         self.scene = scene
         self.dt, self.substeps = dt, substeps
-        self.cid = p.connect(p.GUI if gui else p.DIRECT)
         p.setGravity(0, 0, -9.81, physicsClientId=self.cid)
         p.setTimeStep(dt, physicsClientId=self.cid)
         t = scene.table
@@ -253,10 +253,14 @@ class Simulation:
             name = self.names.get(other, str(other))
             if other == self.robot:
                 continue
-            if cp[3] == self.tool_link and (name == held or name in self.buttons):
-                continue  # the suction cup on its object, or pressing a button
+            if cp[3] == self.tool_link and (name == held or name in self.buttons or name in self._in_zone()):
+                continue  # the suction cup on its object, pressing a button, touching what it is about to hold
             out.add((f"link_{link}" if link != self.tool_link else "tool", name))
         return sorted(out)
+
+    def _in_zone(self) -> set[str]:
+        name, dist, _ = self.nearest_object()
+        return {name} if name is not None and dist <= self.zone_of(name) else set()
 
     # -- the tool ---------------------------------------------------------------------
     def nearest_object(self) -> tuple[str | None, float, tuple | None]:
