@@ -1,0 +1,315 @@
+"""Behaviour files (``behaviours/*.yaml``) checked and compiled into a HierarchicalMachine.
+
+YAML -> plain dicts (states with ``name``, ``children``, ``initial``, ``parallel``;
+transitions with ``trigger``, ``source``, ``dest``, ``guard``, ``actions``) -> one
+loader that resolves every name against its registry (gestures, actions, guards,
+scene objects, paths) and reports mistakes at their line -> the same dicts feed
+transitions' machine and its diagrams. State paths use ``/``: ``interactive/holding``.
+
+Built in, in every machine: an ``estop`` state reachable from every state by the
+``estop`` trigger, and ``reset`` back to the initial state from it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from transitions.extensions import HierarchicalGraphMachine, HierarchicalMachine
+from transitions.extensions.nesting import NestedState
+
+from gesturefsm.errors import ConfigError
+from gesturefsm.machine import context as _context  # noqa: F401  (registers the actions and guards)
+from gesturefsm.machine.callbacks import ACTIONS, GUARDS, Call, parse_call
+from gesturefsm.machine.paths import parse_paths
+from gesturefsm.machine.triggers import SPECIAL_GESTURES, Trigger, parse_trigger
+from gesturefsm.recognize.gestureset import GestureSet, load_gestures
+from gesturefsm.robot.mapping import WorkspaceMapping
+from gesturefsm.robot.scene import Scene
+from gesturefsm.yamlio import LINE, Doc, load_yaml
+
+VERSION = 1
+SEP = "/"
+ESTOP = "estop"
+DEFAULT_SETTINGS = {"debounce_s": 0.1, "stale_s": 0.1, "max_speed": 0.25, "clutch": None,
+                    "estop_gesture": None, "min_confidence": 0.0}
+
+
+class _State(NestedState):
+    separator = SEP
+
+
+class _Machine(HierarchicalMachine):
+    state_cls = _State
+
+
+_GraphState = type("_GraphState", (HierarchicalGraphMachine.state_cls,), {"separator": SEP})
+
+
+class _GraphMachine(HierarchicalGraphMachine):
+    state_cls = _GraphState
+
+
+@dataclass
+class TransitionSpec:
+    trigger: Trigger
+    source: list[str]
+    dest: str | None
+    guards: list[Call]
+    actions: list[Call]
+    line: int | None
+
+
+@dataclass
+class StateSpec:
+    name: str            # full path
+    children: list["StateSpec"] = field(default_factory=list)
+    initial: str | None = None
+    parallel: bool = False
+    on_enter: list[Call] = field(default_factory=list)
+    on_exit: list[Call] = field(default_factory=list)
+    line: int | None = None
+
+    @property
+    def leaf(self) -> str:
+        return self.name.rsplit(SEP, 1)[-1]
+
+
+@dataclass
+class Behaviour:
+    path: str
+    description: str
+    gestures: GestureSet
+    settings: dict
+    initial: str
+    states: list[StateSpec]
+    transitions: list[TransitionSpec]
+    paths: dict
+    all_states: dict[str, StateSpec]
+
+    @property
+    def triggers(self) -> set[str]:
+        return {t.trigger.name for t in self.transitions} | {ESTOP, "reset"}
+
+    # -- building ------------------------------------------------------------------
+    def _state_dicts(self, states: list[StateSpec], bind) -> list[dict]:
+        out = []
+        for s in states:
+            d = {"name": s.leaf, "on_enter": [bind(c) for c in s.on_enter],
+                 "on_exit": [bind(c) for c in s.on_exit]}
+            if s.children:
+                kids = self._state_dicts(s.children, bind)
+                if s.parallel:
+                    d["parallel"] = kids
+                else:
+                    d["children"] = kids
+                    d["initial"] = s.initial
+            out.append(d)
+        return out
+
+    def _transition_dicts(self, bind) -> list[dict]:
+        out = []
+        for t in self.transitions:
+            d = {"trigger": t.trigger.name, "source": t.source if len(t.source) > 1 else t.source[0],
+                 "dest": t.dest, "conditions": [bind(g) for g in t.guards if not g.negate],
+                 "unless": [bind(g) for g in t.guards if g.negate],
+                 "after": [bind(a) for a in t.actions]}
+            out.append(d)
+        out.append({"trigger": ESTOP, "source": "*", "dest": ESTOP})
+        out.append({"trigger": "reset", "source": ESTOP, "dest": self.initial})
+        return out
+
+    def build(self, model, graph: bool = False, graph_engine: str = "mermaid"):
+        """A transitions machine over ``model`` (callbacks get the model as their context)."""
+        def bind(call: Call):
+            fn, args = call.unit.fn, call.args
+
+            def cb(*_a, **_k):
+                return fn(model, *args)
+
+            cb.__name__ = call.text
+            return cb
+
+        states = self._state_dicts(self.states, bind)
+        states.append({"name": ESTOP, "on_enter": [bind(parse_call("hold", ACTIONS))]})
+        kw = dict(model=model, states=states,
+                  transitions=self._transition_dicts(bind), initial=self.initial,
+                  auto_transitions=False, ignore_invalid_triggers=True, queued=True)
+        if graph:
+            return _GraphMachine(**kw, graph_engine=graph_engine, show_conditions=True)
+        return _Machine(**kw)
+
+
+# -- loading -------------------------------------------------------------------------
+
+def _calls(doc: Doc, key: str, registry, what: str, check=None) -> list[Call]:
+    out = []
+    for text in doc.strings(key):
+        try:
+            out.append(parse_call(text, registry, check))
+        except ValueError as e:
+            raise doc.error(f"{what}: {e}") from None
+    return out
+
+
+def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: GestureSet | None = None) -> Behaviour:
+    top = Doc(data, file, "behaviour", 1)
+    top.check_keys(["version", "description", "gestures", "settings", "initial", "states", "transitions", "paths"])
+    if top.get("version", VERSION) != VERSION:
+        raise top.error(f"version {top.get('version')!r} is not supported (this is version {VERSION})")
+    if gestures is None:
+        gpath = top.get("gestures")
+        if gpath is not None:
+            gpath = (Path(file).parent / gpath) if not Path(gpath).is_absolute() else Path(gpath)
+            if not gpath.exists():
+                raise top.error(f"gestures: no such gesture file {str(gpath)!r}")
+        gestures = load_gestures(gpath)
+    settings = dict(DEFAULT_SETTINGS)
+    if top.has("settings"):
+        sd = top.sub("settings")
+        sd.check_keys(DEFAULT_SETTINGS)
+        for k in ("debounce_s", "stale_s", "max_speed", "min_confidence"):
+            settings[k] = sd.number(k, DEFAULT_SETTINGS[k], min=0.0)
+        for k in ("clutch", "estop_gesture"):
+            v = sd.get(k)
+            if v is not None and v not in gestures.names:
+                raise sd.error(f"settings.{k}: {v!r} is not a gesture of {gestures.path}")
+            settings[k] = v
+    gesture_names = set(gestures.names) | set(SPECIAL_GESTURES)
+    hold_marks = set(gestures.hold_marks)
+    mapping = scene.mapping if scene is not None else WorkspaceMapping()
+
+    def check_call(call: Call) -> None:
+        if call.unit.name == "switch_workspace" and call.args[0] not in mapping.workspaces:
+            raise ValueError(f"switch_workspace: unknown workspace {call.args[0]!r} "
+                             f"(known: {', '.join(mapping.workspaces)})")
+        if call.unit.name == "set_from_value" and call.args[0] not in {v.name for v in gestures.values}:
+            raise ValueError(f"set_from_value: {call.args[0]!r} is not a value gesture of {gestures.path}")
+
+    paths = {}
+    if top.has("paths"):
+        paths = parse_paths(top.get("paths"), file, top.line, scene.poses if scene else {}, ACTIONS)
+
+    all_states: dict[str, StateSpec] = {}
+
+    def parse_states(items, prefix: str, where: Doc) -> list[StateSpec]:
+        out = []
+        for item in items:
+            if isinstance(item, str):
+                item = {"name": item, LINE: where.line}
+            sd = Doc(item, file, "state", where.line)
+            name = sd.string("name", required=True)
+            sd.what = f"state {name!r}"
+            sd.check_keys(["name", "description", "initial", "children", "parallel", "on_enter", "on_exit"])
+            if SEP in name or name == ESTOP:
+                raise sd.error(f"{sd.what}: a state name may not contain {SEP!r} or be {ESTOP!r} (built in)")
+            full = f"{prefix}{name}"
+            if full in all_states:
+                raise sd.error(f"{sd.what}: declared twice")
+            spec = StateSpec(full, line=sd.line,
+                             on_enter=_calls(sd, "on_enter", ACTIONS, sd.what, check_call),
+                             on_exit=_calls(sd, "on_exit", ACTIONS, sd.what, check_call))
+            all_states[full] = spec
+            if sd.has("children") and sd.has("parallel"):
+                raise sd.error(f"{sd.what}: give children or parallel, not both")
+            kids = sd.list("children") or sd.list("parallel")
+            spec.parallel = sd.has("parallel")
+            if kids:
+                spec.children = parse_states(kids, f"{full}{SEP}", sd)
+                if not spec.parallel:
+                    init = sd.string("initial")
+                    if init is None:
+                        raise sd.error(f"{sd.what}: has children but no initial state")
+                    if init not in {c.leaf for c in spec.children}:
+                        raise sd.error(f"{sd.what}: initial {init!r} is not one of its children "
+                                       f"({', '.join(c.leaf for c in spec.children)})")
+                    spec.initial = init
+            elif sd.has("initial"):
+                raise sd.error(f"{sd.what}: initial is only for states with children")
+            out.append(spec)
+        return out
+
+    states = parse_states(top.list("states", required=True), "", top)
+    if not states:
+        raise top.error("behaviour: no states")
+    initial = top.string("initial")
+    if initial is None:
+        raise top.error("behaviour: missing the initial state (initial: NAME)")
+    if initial not in all_states:
+        raise top.error(f"behaviour: initial state {initial!r} is not declared "
+                        f"(states: {', '.join(all_states)})")
+
+    def state_ref(doc: Doc, name, what: str, allow_star=False) -> str:
+        if allow_star and name == "*":
+            return "*"
+        if not isinstance(name, str) or name not in all_states:
+            import difflib
+            close = difflib.get_close_matches(str(name), all_states, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise doc.error(f"{doc.what}: {what} {name!r} is not a state{hint} (states are named by path, "
+                            f"e.g. {next(iter(all_states))!r})")
+        return name
+
+    transitions = []
+    for item in top.list("transitions"):
+        td = Doc(item, file, "transition", top.line)
+        td.check_keys(["trigger", "source", "dest", "guard", "unless", "actions", "description"])
+        try:
+            trig = parse_trigger(td.require("trigger"))
+        except ValueError as e:
+            raise td.error(f"transition: {e}") from None
+        td.what = f"transition {trig.text!r}"
+        if trig.side is not None and trig.gesture not in gesture_names:
+            import difflib
+            close = difflib.get_close_matches(trig.gesture, gesture_names, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise td.error(f"{td.what}: unknown gesture {trig.gesture!r}{hint} (gestures of {gestures.path})")
+        if trig.kind == "hold" and trig.hold_s not in hold_marks:
+            raise td.error(f"{td.what}: the gesture file emits hold events at "
+                           f"{', '.join(f'{m:g}' for m in sorted(hold_marks))} s, not {trig.hold_s:g} s")
+        src = td.get("source", "*")
+        sources = [state_ref(td, s, "source", allow_star=True) for s in (src if isinstance(src, list) else [src])]
+        dest = td.get("dest")
+        if dest is not None:
+            dest = state_ref(td, dest, "dest")
+        guards = _calls(td, "guard", GUARDS, td.what) + [
+            Call(c.unit, c.args, True, c.text) for c in _calls(td, "unless", GUARDS, td.what)]
+        actions = _calls(td, "actions", ACTIONS, td.what, check_call)
+        if trig.gesture in ("unknown", "no_hand"):
+            unsafe = [a.unit.name for a in actions if not a.unit.safe]
+            if unsafe:
+                raise td.error(f"{td.what}: {trig.gesture} may only stop or observe; "
+                               f"{', '.join(unsafe)} would act on a recognition nobody made")
+        transitions.append(TransitionSpec(trig, sources, dest, guards, actions, td.line))
+
+    # every declared state must be entered somehow: the initial state, a transition's dest,
+    # an initial child or parallel region of an entered state, or an ancestor of one
+    entered: set[str] = set()
+    todo = [initial] + [t.dest for t in transitions if t.dest]
+    while todo:
+        name = todo.pop()
+        if name in entered:
+            continue
+        entered.add(name)
+        spec = all_states[name]
+        if SEP in name:
+            todo.append(name.rsplit(SEP, 1)[0])
+        if spec.parallel:
+            todo += [c.name for c in spec.children]
+        elif spec.children:
+            todo.append(f"{name}{SEP}{spec.initial}")
+    for name, spec in all_states.items():
+        if name not in entered:
+            raise ConfigError(f"state {name!r} is never reached: no transition leads to it "
+                              "and it is not an initial state", file, spec.line)
+
+    b = Behaviour(file, top.string("description", ""), gestures, settings, initial, states, transitions,
+                  paths, all_states)
+    return b
+
+
+def load_behaviour(path: str | Path, scene: Scene | None = None, gestures: GestureSet | None = None) -> Behaviour:
+    path = Path(path)
+    if not path.exists():
+        raise ConfigError("no such behaviour file", str(path))
+    return parse_behaviour(load_yaml(path), str(path), scene, gestures)

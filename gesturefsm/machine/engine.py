@@ -1,0 +1,220 @@
+"""The live loop: frames in, robot motion out, one control tick at a time.
+
+source -> hand pipeline -> recognizer -> debounce / safety -> machine -> motion
+-> controller -> simulation, with the robot's events fed back to the machine.
+Observers (logs, the dashboard) get a :class:`Tick` after each step and never
+reach into the loop.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from gesturefsm.hand.frame import Frame
+from gesturefsm.hand.pipeline import HandPipeline
+from gesturefsm.machine.behaviour import ESTOP, Behaviour
+from gesturefsm.machine.callbacks import ACTIONS
+from gesturefsm.machine.context import Context
+from gesturefsm.machine.safety import Debouncer, speed_limited
+from gesturefsm.machine.triggers import event_triggers
+from gesturefsm.recognize.deterministic import DeterministicRecognizer
+from gesturefsm.recognize.events import NO_HAND, GestureEvent
+from gesturefsm.robot.controller import Controller
+from gesturefsm.robot.scene import Scene
+from gesturefsm.robot.sim import Simulation
+
+
+@dataclass
+class Tick:
+    """What one control tick saw and did (for observers)."""
+
+    t: float
+    state: str
+    events: list[GestureEvent]
+    triggers: list[str]
+    tops: dict[str, str]
+    target: np.ndarray
+    tool: np.ndarray
+    q: np.ndarray
+    status: str
+    safety: dict
+    notes: list = field(default_factory=list)
+
+
+class Engine:
+    def __init__(self, behaviour: Behaviour, scene: Scene, sim: Simulation | None = None,
+                 recognizer=None, gui: bool = False):
+        self.behaviour = behaviour
+        self.scene = scene
+        self.sim = sim or Simulation(scene, gui=gui)
+        self.controller = Controller(self.sim)
+        s = behaviour.settings
+        self.settings = s
+        self.hand = HandPipeline()
+        self.recognizer = recognizer or DeterministicRecognizer(behaviour.gestures)
+        self.ctx = Context(self.sim, self.controller, scene.mapping, behaviour.paths, s)
+        self.machine = behaviour.build(self.ctx)
+        self.debounce = Debouncer(s["debounce_s"])
+        self.last_hand_t = -np.inf
+        self.stale = True
+        self.observers: list[Callable[[Tick], None]] = []
+        self._last_status = "idle"
+        self._clicks = {b.name: 0 for b in scene.buttons}
+        self.safety_events: list[tuple[float, str]] = []
+        self.t = 0.0
+        self.tops: dict[str, str] = {"left": NO_HAND, "right": NO_HAND}
+
+    @property
+    def state(self) -> str:
+        st = self.ctx.state
+        return ",".join(st) if isinstance(st, list) else st
+
+    def fire(self, trigger: str) -> bool:
+        """Send one trigger to the machine (unknown triggers are ignored)."""
+        return self.ctx.trigger(trigger)
+
+    def estop(self) -> None:
+        self.ctx.estopped = True
+        self.safety_events.append((self.t, "estop"))
+        self.fire(ESTOP)
+
+    def reset_estop(self) -> None:
+        self.ctx.estopped = False
+        self.fire("reset")
+
+    # -- one tick ----------------------------------------------------------------------
+    def step(self, t: float, frames: list[Frame]) -> Tick:
+        """Advance to time ``t`` with the frames that arrived since the last tick."""
+        self.t = t
+        ctx = self.ctx
+        events: list[GestureEvent] = []
+        tops: dict[str, str] = {}
+        for frame in frames:
+            hs = self.hand.step(frame)
+            if hs is None:
+                continue
+            recs = self.recognizer.update(frame.timestamp, hs.processed, self.hand.memory,
+                                          independent=frame.independent)
+            for side, r in recs.items():
+                events += r.events
+                tops[side] = self.tops[side] = r.top
+                if side == "right":
+                    ctx.values = r.values
+            ctx.hand = hs.processed
+            if "right" in hs.processed:
+                self.last_hand_t = frame.timestamp
+        # stale or lost hand: hold, and re-anchor when it is back
+        stale = t - self.last_hand_t > self.settings["stale_s"]
+        if stale and not self.stale:
+            self.safety_events.append((t, "hand_stale"))
+            self.controller.hold()
+            ctx.target = self.sim.tool_pose()[0].copy()
+        if stale:
+            ctx.motion.reanchor()
+            ctx.hand = {}
+        self.stale = stale
+        released = self.debounce(events, tops, t)
+        triggers = ctx.robot_events + [tr for e in released for tr in event_triggers(e)]
+        ctx.robot_events = []
+        eg = self.settings.get("estop_gesture")
+        if eg and any(e.kind == "onset" and e.gesture == eg for e in released):
+            self.estop()
+        for tr in triggers:
+            if not ctx.estopped:
+                self.fire(tr)
+        self._move(t)
+        st = self.controller.status.status
+        if st != self._last_status and st in ("reached", "unreachable", "blocked"):
+            ctx.robot_events.append(f"robot__{st}")
+        self._last_status = st
+        for name in self._clicks:
+            c = self.sim.clicks(name)
+            if c > self._clicks[name]:
+                self._clicks[name] = c
+                ctx.robot_events.append("robot__clicked")
+                ctx.note("robot", f"clicked {name}")
+        tool = self.sim.tool_pose()[0]
+        tick = Tick(t, self.state, released, triggers, tops, ctx.target.copy(), tool, self.controller.q_cmd.copy(),
+                    st, {"stale": stale, "estop": ctx.estopped}, ctx.notes)
+        ctx.notes = []
+        for obs in self.observers:
+            obs(tick)
+        return tick
+
+    # -- motion -------------------------------------------------------------------------
+    def _move(self, t: float) -> None:
+        ctx, m = self.ctx, self.ctx.motion
+        dt = self.sim.period
+        desired = ctx.target
+        frozen = ctx.estopped or self.stale
+        if not frozen:
+            desired = self._desired(t, dt)
+        desired = ctx.mapping.active.clamp(desired)
+        speed = min(ctx.params.get("speed", self.settings["max_speed"]), self.settings["max_speed"])
+        ctx.target = speed_limited(ctx.target, desired, speed * dt)
+        if not frozen:
+            pf = ctx.hand.get("right")
+            quat = ctx.mapping.orientation(
+                None if pf is None else np.array([pf["direction.x"], pf["direction.y"], pf["direction.z"]]),
+                None if pf is None else np.array([pf["normal.x"], pf["normal.y"], pf["normal.z"]]))
+            self.controller.set_goal(ctx.target, quat)
+        self.controller.tick()
+
+    def _desired(self, t: float, dt: float) -> np.ndarray:
+        ctx, m = self.ctx, self.ctx.motion
+        tool = self.sim.tool_pose()[0]
+        if m.press:
+            goal = m.press[0]
+            if np.linalg.norm(tool - goal) < 0.004 or (
+                    np.linalg.norm(ctx.target - goal) < 1e-6 and self.controller.status.status in ("reached", "blocked")):
+                m.press.pop(0)
+                if not m.press:
+                    m.reanchor()
+            return goal
+        if m.step_goal is not None:
+            if np.linalg.norm(ctx.target - m.step_goal) < 1e-6:
+                m.step_goal = None
+                m.reanchor()
+            else:
+                return m.step_goal
+        path = ctx.paths.get(m.path) if m.path else None
+        if path is not None and m.scrubbing:
+            p = ctx.hand_point(m.scrub_anchor[2])
+            if p is not None:
+                x0, s0, _ = m.scrub_anchor
+                m.path_s = float(np.clip(s0 + (p[0] - x0) * path.length / 0.15, 0, path.length))
+            return path.at(m.path_s)
+        if path is not None and m.playing:
+            s0 = m.path_s
+            m.path_s = min(path.length, m.path_s + path.speed * dt)
+            for name in path.actions_between(s0, m.path_s):
+                ACTIONS.get(name).fn(ctx)
+            if m.path_s >= path.length:
+                m.playing = False
+                ctx.robot_events.append("robot__reached")
+            return path.at(m.path_s)
+        if path is not None and not m.follow:
+            return path.at(m.path_s)
+        if m.follow:
+            clutch = self.settings.get("clutch")
+            hand = ctx.hand_point()
+            if hand is None or (clutch and self.tops.get("right") != clutch):
+                m.reanchor()
+                return ctx.target
+            if m.anchor_hand is None:
+                m.anchor_hand, m.anchor_tool = hand, ctx.target.copy()
+            d = ctx.mapping.displacement(hand - m.anchor_hand)
+            goal = m.anchor_tool + d
+            if m.strict_axis is not None:
+                a = m.strict_axis
+                along = float(np.clip(goal @ a, *m.strict_range))
+                goal = m.anchor_tool + a * (along - m.anchor_tool @ a)
+            return goal
+        return ctx.target
+
+    def close(self) -> None:
+        self.sim.close()
+

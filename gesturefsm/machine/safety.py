@@ -1,0 +1,62 @@
+"""The safety rules every behaviour gets (thesis guideline 6: no accidental or harmful motion).
+
+- a hand lost or stale (no fresh frame for ``stale_s``) holds the arm; following
+  resumes relative to where the arm is, never with a jump;
+- an optional clutch gesture: the arm follows only while it is held;
+- an e-stop (gesture or the ``estop`` event) stops every motion source from any state;
+- ``unknown`` and low-confidence recognitions never fire actions, and static
+  onsets count only once the gesture has lasted ``debounce_s``;
+- every commanded position is clamped to the workspace and moves no faster than
+  ``max_speed``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gesturefsm.recognize.events import NO_HAND, NONE, UNKNOWN, GestureEvent
+
+
+class Debouncer:
+    """Holds a static gesture's onset back until the gesture has lasted ``debounce_s``.
+
+    A gesture that ends sooner produces neither onset nor offset: the machine never
+    sees a flicker. Dynamic gestures (already whole when detected) and the special
+    ``none`` / ``unknown`` / ``no_hand`` pass at once.
+    """
+
+    def __init__(self, debounce_s: float):
+        self.debounce_s = debounce_s
+        self.pending: dict[str, GestureEvent] = {}   # side -> onset not yet released
+        self.live: dict[str, str] = {}               # side -> gesture whose onset was released
+
+    def __call__(self, events: list[GestureEvent], tops: dict[str, str], t: float) -> list[GestureEvent]:
+        out = []
+        for e in events:
+            if e.source == "dynamic" or e.gesture in (NONE, UNKNOWN, NO_HAND):
+                if e.kind == "onset" and e.gesture in (NONE, UNKNOWN, NO_HAND):
+                    self.pending.pop(e.side, None)
+                out.append(e)
+            elif e.kind == "onset":
+                self.pending[e.side] = e
+            elif e.kind == "offset":
+                if self.pending.get(e.side) is not None and self.pending[e.side].gesture == e.gesture:
+                    del self.pending[e.side]          # too short: swallow the pair
+                elif self.live.get(e.side) == e.gesture:
+                    del self.live[e.side]
+                    out.append(e)
+            elif e.kind == "hold" and self.live.get(e.side) == e.gesture:
+                out.append(e)
+        for side, e in list(self.pending.items()):
+            if tops.get(side) == e.gesture and t - e.t >= self.debounce_s:
+                del self.pending[side]
+                self.live[side] = e.gesture
+                out.append(e)
+        return out
+
+
+def speed_limited(current: np.ndarray, desired: np.ndarray, max_step: float) -> np.ndarray:
+    """Move from ``current`` towards ``desired`` by at most ``max_step`` metres."""
+    d = desired - current
+    n = float(np.linalg.norm(d))
+    return desired.copy() if n <= max_step else current + d * (max_step / n)
