@@ -16,6 +16,6 @@ buttons:
   - {name: button_1, position: [0.45, -0.05, 0.0]}
   - {name: button_2, position: [0.45, 0.10, 0.0]}
 poses:
-  home: [0.5, 0.0, 0.25]
+  home: [0.5, 0.0, 0.15]
 mapping:
   workspace: table

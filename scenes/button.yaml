@@ -8,6 +8,6 @@ buttons:
   - {name: button_2, position: [0.55, 0.00, 0.0]}
   - {name: button_3, position: [0.55, 0.15, 0.0]}
 poses:
-  home: [0.5, 0.0, 0.25]
+  home: [0.5, 0.0, 0.15]
 mapping:
   workspace: table

@@ -12,6 +12,12 @@ drawers:
     travel: 0.20
     zone: 0.04
 poses:
-  home: [0.5, 0.0, 0.25]
+  home: [0.64, 0.0, 0.15]
 mapping:
-  workspace: table
+  workspace: front
+  workspaces:
+    front:                     # like the table workspace, but the tool points at the drawer (+x)
+      matrix: [[0, 1, 0], [-1, 0, 0], [0, 0, 1]]
+      start: [0.55, 0.0, -0.05]
+      box: {start: [0.58, -0.3, 0.03], size: [0.22, 0.6, 0.3]}   # where the tool can point ahead
+      orientation: [0, 0.7071068, 0, 0.7071068]

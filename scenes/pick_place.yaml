@@ -15,7 +15,7 @@ boxes:
     zone: 0.03
     goal: {center: [0.45, 0.25, 0.025], size: [0.12, 0.12, 0.10]}
 poses:
-  home: [0.5, 0.0, 0.25]
+  home: [0.5, 0.0, 0.15]
 mapping:
   workspace: table
   scale: 1.0

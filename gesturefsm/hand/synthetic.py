@@ -36,7 +36,7 @@ SWIPES = {
 DYNAMIC_NAMES = tuple(SWIPES) + ("touch", "pin", "circle_cw", "circle_ccw")
 STEP_KINDS = ("pose", "move", "gesture", "hide", "rest")
 _STEP_OPTIONS = {"pose": ("hold", "blend"), "move": ("duration",), "gesture": ("still", "distance"),
-                 "hide": (), "rest": ()}
+                 "hide": ("to",), "rest": ()}
 
 
 @dataclass(frozen=True)
@@ -186,7 +186,15 @@ class Performer:
         self._blend_to(k.params, np.array(target, float), k.direction, k.normal, duration)
 
     def _step_hide(self, step, where):
+        """Out of view for a while; with ``to: [x, y, z]`` the hand comes back there (a person
+        re-centring the hand; relative mapping re-anchors, so the arm does not move)."""
         self._hold(self._num(step, "hide", 0.5, where), None, visible=False)
+        if "to" in step:
+            to = step["to"]
+            if not (isinstance(to, (list, tuple)) and len(to) == 3 and all(isinstance(v, (int, float)) for v in to)):
+                raise _error(where, f"hide.to needs [x, y, z] in metres, got {to!r}")
+            k = self.key
+            self.key = _Key(k.params, np.array(to, float), k.direction, k.normal)
 
     def _step_rest(self, step, where):
         self._hold(self._num(step, "rest", 0.5, where), None)

@@ -31,6 +31,7 @@ from gesturefsm.yamlio import LINE, Doc, load_yaml
 VERSION = 1
 SEP = "/"
 ESTOP = "estop"
+BOOT, START = "boot", "start"
 DEFAULT_SETTINGS = {"debounce_s": 0.1, "stale_s": 0.1, "max_speed": 0.25, "clutch": None,
                     "estop_gesture": None, "min_confidence": 0.0}
 
@@ -132,8 +133,12 @@ class Behaviour:
 
         states = self._state_dicts(self.states, bind)
         states.append({"name": ESTOP, "on_enter": [bind(parse_call("hold", ACTIONS))]})
-        kw = dict(model=model, states=states,
-                  transitions=self._transition_dicts(bind), initial=self.initial,
+        # transitions does not run the initial state's on_enter when a machine is made; starting
+        # from BOOT with the START trigger runs it like every other entry
+        states.append({"name": BOOT})
+        transitions = self._transition_dicts(bind)
+        transitions.append({"trigger": START, "source": BOOT, "dest": self.initial})
+        kw = dict(model=model, states=states, transitions=transitions, initial=BOOT,
                   auto_transitions=False, ignore_invalid_triggers=True, queued=True)
         if graph:
             return _GraphMachine(**kw, graph_engine=graph_engine, show_conditions=True)
@@ -201,8 +206,8 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
             name = sd.string("name", required=True)
             sd.what = f"state {name!r}"
             sd.check_keys(["name", "description", "initial", "children", "parallel", "on_enter", "on_exit"])
-            if SEP in name or name == ESTOP:
-                raise sd.error(f"{sd.what}: a state name may not contain {SEP!r} or be {ESTOP!r} (built in)")
+            if SEP in name or name in (ESTOP, BOOT):
+                raise sd.error(f"{sd.what}: a state name may not contain {SEP!r} or be {ESTOP!r} or {BOOT!r} (built in)")
             full = f"{prefix}{name}"
             if full in all_states:
                 raise sd.error(f"{sd.what}: declared twice")

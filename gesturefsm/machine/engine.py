@@ -15,7 +15,7 @@ import numpy as np
 
 from gesturefsm.hand.frame import Frame
 from gesturefsm.hand.pipeline import HandPipeline
-from gesturefsm.machine.behaviour import ESTOP, Behaviour
+from gesturefsm.machine.behaviour import ESTOP, START, Behaviour
 from gesturefsm.machine.callbacks import ACTIONS
 from gesturefsm.machine.context import Context
 from gesturefsm.machine.safety import Debouncer, speed_limited
@@ -57,6 +57,7 @@ class Engine:
         self.recognizer = recognizer or DeterministicRecognizer(behaviour.gestures)
         self.ctx = Context(self.sim, self.controller, scene.mapping, behaviour.paths, s)
         self.machine = behaviour.build(self.ctx)
+        self.fire(START)
         self.debounce = Debouncer(s["debounce_s"])
         self.last_hand_t = -np.inf
         self.stale = True

@@ -18,21 +18,40 @@ from gesturefsm.recognize.events import NO_HAND, NONE, UNKNOWN, GestureEvent
 
 
 class Debouncer:
-    """Holds a static gesture's onset back until the gesture has lasted ``debounce_s``.
+    """Conditions gesture events for the machine.
 
-    A gesture that ends sooner produces neither onset nor offset: the machine never
-    sees a flicker. Dynamic gestures (already whole when detected) and the special
-    ``none`` / ``unknown`` / ``no_hand`` pass at once.
+    - A static gesture's onset is held back until the gesture has lasted
+      ``debounce_s``; one that ends sooner produces neither onset nor offset, so the
+      machine never sees a flicker.
+    - Losing the hand (or its tracking confidence) does not end a gesture: the
+      machine gets ``no_hand`` / ``unknown`` but no offset, so a held box is not
+      dropped because the sensor lost sight of the hand. When the hand is back with
+      the same gesture nothing more happens; with another one the old gesture ends then.
+    - Dynamic gestures (already whole when detected) and ``none`` pass at once.
     """
 
     def __init__(self, debounce_s: float):
         self.debounce_s = debounce_s
         self.pending: dict[str, GestureEvent] = {}   # side -> onset not yet released
         self.live: dict[str, str] = {}               # side -> gesture whose onset was released
+        self.suspended: dict[str, str] = {}          # side -> gesture live when the hand was lost
 
     def __call__(self, events: list[GestureEvent], tops: dict[str, str], t: float) -> list[GestureEvent]:
         out = []
+        losing = {e.side for e in events if e.kind == "onset" and e.gesture in (NO_HAND, UNKNOWN)}
         for e in events:
+            side = e.side
+            if e.kind == "offset" and side in losing and self.live.get(side) == e.gesture:
+                self.suspended[side] = self.live.pop(side)   # lost sight, not let go
+                continue
+            if e.kind == "onset" and side in self.suspended and e.gesture not in (NO_HAND, UNKNOWN):
+                held = self.suspended.pop(side)
+                if e.gesture == held:
+                    self.live[side] = held                   # back, still holding: carry on
+                    continue
+                out.append(GestureEvent("offset", held, e.t, side, source=e.source))
+            if e.kind == "hold" and side in self.suspended:
+                continue
             if e.source == "dynamic" or e.gesture in (NONE, UNKNOWN, NO_HAND):
                 if e.kind == "onset" and e.gesture in (NONE, UNKNOWN, NO_HAND):
                     self.pending.pop(e.side, None)

@@ -5,7 +5,10 @@ command then moves along the straight joint-space line to the solution (thesis
 eq. 3.2 interpolates j0 -> jg linearly), at most ``velocity`` rad/s per joint,
 changing speed by at most ``acceleration`` rad/s^2, and braking in time to stop
 at the goal. A goal IK cannot reach is never jumped to: the arm holds and the
-status says ``unreachable``; a NaN goal is refused (``invalid``) and nothing moves.
+status says ``unreachable``; so is one whose only solution lies on another branch of
+the IK (more than ``max_joint_jump`` away in some joint), which the straight joint
+line would reach by swinging the arm. A NaN goal is refused (``invalid``) and
+nothing moves.
 """
 
 from __future__ import annotations
@@ -29,13 +32,15 @@ class ControlStatus:
 
 class Controller:
     def __init__(self, sim, ik: IKSolver | None = None, limits: JointLimits | None = None,
-                 reach_tol_rad: float = 2e-3, block_err_rad: float = 0.08, block_time_s: float = 0.3):
+                 reach_tol_rad: float = 2e-3, block_err_rad: float = 0.08, block_time_s: float = 0.3,
+                 max_joint_jump: float = 0.6):
         self.sim = sim
         self.ik = ik or IKSolver()
         self.limits = limits or joint_limits()
         self.reach_tol = reach_tol_rad
         self.block_err = block_err_rad
         self.block_time = block_time_s
+        self.max_joint_jump = max_joint_jump  # rad: a new goal's joints this far away is another branch
         self.reset()
 
     def reset(self) -> None:
@@ -47,6 +52,7 @@ class Controller:
         self._blocked_for = 0.0
         self.goal_pos = self.sim.tool_pose()[0]
         self._last_goal = None
+        self._last_restart = -1e9
 
     def set_goal(self, pos: np.ndarray, quat_xyzw: np.ndarray | None = None) -> ControlStatus:
         """Aim at a tool pose (base frame). Returns the IK outcome; the arm moves on ``tick``."""
@@ -63,8 +69,17 @@ class Controller:
         if same and self.status.status != "unreachable":
             return self.status  # the hand held still: no new IK
         self._last_goal = (pos.copy(), None if quat is None else quat.copy())
-        res = self.ik.solve(pos, quat_xyzw, seed_q=self.q_goal)
-        if res.converged:
+        # random restarts cost ~10 ms: at most a few times a second while the goal stays out of reach
+        now = self.sim.time
+        restarts = now - self._last_restart >= 0.25
+        res = self.ik.solve(pos, quat_xyzw, seed_q=self.q_goal, restarts=restarts)
+        if restarts and not res.converged:
+            self._last_restart = now
+        if res.converged and np.abs(res.q - self.q_goal).max() > self.max_joint_jump:
+            # another branch of the IK: reaching it would swing the arm through the workspace.
+            # Hold instead, and say so.
+            self.status = ControlStatus("unreachable", res)
+        elif res.converged:
             self.q_goal = res.q
             self.goal_pos = pos
             self.status = ControlStatus("moving", res)

@@ -210,7 +210,7 @@ class IKSolver:
 
     # -- solving ---------------------------------------------------------------
     def solve(self, pos: np.ndarray, quat_xyzw: np.ndarray | None = None,
-              seed_q: np.ndarray | None = None) -> IKResult:
+              seed_q: np.ndarray | None = None, restarts: bool = True) -> IKResult:
         """Joints that put the tool tip at ``pos`` (and orientation ``quat_xyzw`` if given)."""
         t0 = time.perf_counter()
         pos = np.asarray(pos, float)
@@ -225,11 +225,11 @@ class IKSolver:
         lo, hi = self.limits.lower, self.limits.upper
         start = np.clip(np.asarray(seed_q if seed_q is not None else np.zeros(7), float), lo, hi)
         q, it, ok, pe, re_, J = self._dls(start[None], pos, R_goal)
-        restarts = 0
-        if not ok[0]:
+        n_restarts = 0
+        if not ok[0] and restarts:
             seeds = self.rng.uniform(lo, hi, (self.restarts, 7))
             qs, its, oks, pes, res, Js = self._dls(seeds, pos, R_goal)
-            restarts = self.restarts
+            n_restarts = self.restarts
             cand = np.flatnonzero(oks)
             if len(cand):
                 # of the solutions, the one closest to the warm start: no needless jumps
@@ -243,7 +243,7 @@ class IKSolver:
                 q, it, ok, pe, re_, J = qs[k:k + 1], its, oks[k:k + 1], pes[k:k + 1], res[k:k + 1], Js[k:k + 1]
         ms = (time.perf_counter() - t0) * 1e3
         manip = float(np.sqrt(max(np.linalg.det(J[0] @ J[0].T), 0.0)))
-        return IKResult(q[0], bool(ok[0]), float(pe[0]), float(re_[0]), manip, int(it), ms, restarts)
+        return IKResult(q[0], bool(ok[0]), float(pe[0]), float(re_[0]), manip, int(it), ms, n_restarts)
 
     def _dls(self, q: np.ndarray, pos: np.ndarray, R_goal: np.ndarray | None):
         """Batched damped least squares from seeds ``q`` (B, 7)."""

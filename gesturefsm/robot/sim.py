@@ -142,10 +142,23 @@ class Simulation:
         self.hold: ToolHold | None = None
         self.buttons = {b.name: ButtonState() for b in scene.buttons}
         self.time = 0.0
+        self.home_q = self._home_q()
         self.reset()
 
     # -- lifecycle ---------------------------------------------------------------
-    def reset(self, seed: int | None = None, q: np.ndarray = HOME_Q) -> None:
+    def _home_q(self) -> np.ndarray:
+        """Joints that put the tool at the scene's ``home`` pose (if it has one), oriented as
+        the scene's workspace wants it: the first goal then needs no large turn."""
+        home = self.scene.poses.get("home")
+        if home is None:
+            return HOME_Q.copy()
+        from gesturefsm.robot.ik import IKSolver
+
+        r = IKSolver().solve(home, self.scene.mapping.active.orientation, seed_q=HOME_Q)
+        return r.q if r.converged else HOME_Q.copy()
+
+    def reset(self, seed: int | None = None, q: np.ndarray | None = None) -> None:
+        q = self.home_q if q is None else q
         p, c = self.p, self.cid
         self.release()
         for j, v in enumerate(q):

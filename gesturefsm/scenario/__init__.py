@@ -1,0 +1,1 @@
+"""Headless scenario runs: a scene, a behaviour, an operator, and what must come out."""

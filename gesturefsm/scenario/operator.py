@@ -1,0 +1,251 @@
+"""A simulated person operating the robot with the synthetic hand, closed loop.
+
+Like a person watching the arm, the operator moves its hand, looks where the
+tool went, and corrects: each ``reach`` is a series of aimed hand movements
+(minimum-jerk, with undershoot and aim noise that grow with lower skill) and
+reaction pauses, until the tool is within tolerance of the target. Poses and
+gestures are the synthetic hand's own. Skill sets noise, speed, hesitation and
+the chance of a mistake (a wrong pose flashed for a moment).
+
+Script steps (plain dicts, as in scenario YAML)::
+
+    {reach: box_a}                 # an object's action point (or goal:box_a, or [x, y, z])
+    {reach: drawer, socket: 1, pull: 0.15}   # a socket's handle, or pulled out by 0.15 m
+    {pose: grab}                   # make a pose and keep it
+    {gesture: pin}                 # a dynamic gesture
+    {hold: point, seconds: 2.2}    # hold a pose (mode switch)
+    {wait: 0.5}
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gesturefsm.errors import ConfigError
+from gesturefsm.hand.poses import POSE_NAMES
+from gesturefsm.hand.synthetic import DYNAMIC_NAMES, SyntheticHand, Variability
+from gesturefsm.robot.mapping import LEAP_TO_BASE
+from gesturefsm.robot.scene import Box, Button, Drawer, Scene
+
+
+@dataclass(frozen=True)
+class Skill:
+    aim_sd: float          # relative aim error of a hand movement
+    undershoot: float      # mean fraction of the distance a movement falls short
+    hand_speed: float      # m/s average hand speed in a movement
+    reaction_s: float      # pause to look after a movement
+    hesitation: float      # chance of an extra pause before a step
+    mistake: float         # chance of flashing a wrong pose before a pose step
+    noise_m: float         # sensor-ish jitter of the synthetic hand
+
+
+SKILLS = {
+    "expert": Skill(0.05, 0.05, 0.35, 0.15, 0.02, 0.0, 0.0012),
+    "default": Skill(0.10, 0.10, 0.28, 0.22, 0.08, 0.03, 0.0015),
+    "novice": Skill(0.20, 0.18, 0.20, 0.35, 0.20, 0.08, 0.0025),
+}
+STEP_KINDS = ("reach", "pose", "gesture", "hold", "wait")
+HAND_HOME = np.array([0.0, 0.20, 0.0])          # palm, Leap frame
+HAND_LO = np.array([-0.20, 0.10, -0.15])         # where a seated person comfortably reaches
+HAND_HI = np.array([0.20, 0.35, 0.15])
+
+
+class Operator:
+    """Drives a :class:`SyntheticHand` online from a script, watching the tool."""
+
+    def __init__(self, script: list[dict], scene: Scene, skill: str = "default", seed: int = 0,
+                 tolerance: float = 0.012, where: str = "<operator>"):
+        if skill not in SKILLS:
+            raise ConfigError(f"unknown skill {skill!r} (known: {', '.join(SKILLS)})", where)
+        self.skill = SKILLS[skill]
+        self.scene = scene
+        self.rng = np.random.default_rng((seed, 7))
+        self.tolerance = tolerance
+        self.script = [validate_step(s, scene, where) for s in script]
+        self.hand = SyntheticHand([{"pose": "open_hand", "hold": 0.6}],
+                                  Variability(seed=seed, noise_m=self.skill.noise_m))
+        self._frames = iter(self.hand)
+        self._next = None
+        self.step_i = 0
+        self._step_state: dict = {}
+        self.tool = None
+        self.mapping = scene.mapping
+        self.done = False
+        self.started_step_at = 0.0
+        self.log: list[tuple[float, str]] = []
+
+    # -- the hand's frames ---------------------------------------------------------------
+    def frames_until(self, t: float) -> list:
+        """Frames the sensor delivered up to time ``t``; plans more motion when the hand runs out."""
+        out = []
+        perf = self.hand.performer
+        while True:
+            if perf.duration - t < 0.05:
+                self._plan(t)
+            if self._next is None:
+                self._next = next(self._frames, None)
+                if self._next is None:
+                    return out
+            if self._next.timestamp > t:
+                return out
+            out.append(self._next)
+            self._next = None
+
+    def observe(self, tool: np.ndarray, status: str, mapping) -> None:
+        self.tool = tool
+        self.status = status
+        self.mapping = mapping
+
+    # -- planning ---------------------------------------------------------------------------
+    def _add(self, step: dict) -> None:
+        self.hand.performer._compile(step, ("<operator>", None, 0))
+
+    def _plan(self, t: float) -> None:
+        """Append hand motion for the current script step (called when the queue is nearly empty)."""
+        if self.step_i >= len(self.script):
+            self.done = True
+            self._add({"rest": 0.2})
+            return
+        step = self.script[self.step_i]
+        st = self._step_state
+        sk = self.skill
+        if not st.get("started"):
+            st["started"] = True
+            self.started_step_at = t
+            if self.rng.random() < sk.hesitation:
+                self._add({"rest": float(self.rng.uniform(0.2, 0.6))})
+                return
+        kind = next(k for k in STEP_KINDS if k in step)
+        if kind == "reach":
+            if self._reach(step, t):
+                self._next_step(t)
+        elif kind == "pose":
+            if self.rng.random() < sk.mistake and not st.get("mistake"):
+                st["mistake"] = True  # a wrong pose flashed for a moment, as people do
+                wrong = str(self.rng.choice(["point", "open_hand", "victory"]))
+                self._add({"pose": wrong, "hold": 0.06, "blend": 0.08})
+                return
+            self._add({"pose": step["pose"], "hold": float(step.get("seconds", 0.4))})
+            self._next_step(t)
+        elif kind == "hold":
+            self._add({"pose": step["hold"], "hold": float(step.get("seconds", 1.0))})
+            self._next_step(t)
+        elif kind == "gesture":
+            self._add({"gesture": step["gesture"]})
+            self._add({"rest": 0.3})
+            self._next_step(t)
+        else:
+            self._add({"rest": float(step["wait"])})
+            self._next_step(t)
+
+    def _next_step(self, t: float) -> None:
+        self.log.append((t, f"step {self.step_i + 1} done"))
+        self.step_i += 1
+        self._step_state = {}
+
+    def target_of(self, step: dict) -> np.ndarray:
+        target = step["reach"]
+        if isinstance(target, list):
+            return np.array(target, float)
+        objs = self.scene.objects()
+        if target.startswith("goal:"):
+            box = objs[target[5:]]
+            return box.goal.center + np.array([0, 0, box.size[2] / 2 + 0.01])
+        if target in self.scene.poses:
+            return self.scene.poses[target]
+        obj = objs[target]
+        if isinstance(obj, Drawer):
+            k = int(step.get("socket", 0))
+            return obj.handle_point(k, float(step.get("pull", 0.0))) + np.array([0, 0, 0.008])
+        if isinstance(obj, Box):
+            return obj.action_point + np.array([0, 0, 0.008])
+        return obj.action_point + np.array([0, 0, float(step.get("above", 0.02))])
+
+    def _reach(self, step: dict, t: float) -> bool:
+        """One aimed movement towards the step's target; True when the tool is there."""
+        if self.tool is None:
+            self._add({"rest": 0.1})
+            return False
+        st = self._step_state
+        target = self.target_of(step)
+        err = target - self.tool
+        tol = float(step.get("tolerance", self.tolerance))
+        if step.get("along") is not None:  # strict axis: only the error along it matters
+            a = np.asarray(step["along"], float)
+            err = a * (err @ a)
+        if np.linalg.norm(err) <= tol:
+            return True
+        st["moves"] = st.get("moves", 0) + 1
+        if st["moves"] > 40:
+            self.log.append((t, f"step {self.step_i + 1}: gave up reaching"))
+            return True
+        sk = self.skill
+        gain = 1.0 - abs(self.rng.normal(sk.undershoot, sk.undershoot / 2))
+        noise = self.rng.normal(0, sk.aim_sd * np.linalg.norm(err), 3)
+        want = err * gain + noise
+        A = self.mapping.scale * (self.mapping.active.matrix @ LEAP_TO_BASE)
+        d_hand = np.linalg.solve(A, want)
+        palm = self.hand.performer.key.palm
+        dest = np.clip(palm + d_hand, HAND_LO, HAND_HI)
+        if np.linalg.norm(dest - (palm + d_hand)) > 0.01:
+            # out of comfortable reach: take the hand out of view, bring it back to the
+            # middle, and go on from there (relative mapping re-anchors: the arm waits)
+            self._add({"hide": 0.35, "to": [float(v) for v in HAND_HOME]})
+            self._add({"rest": 0.25})
+            return False
+        dist = float(np.linalg.norm(dest - palm))
+        self._add({"move": [float(v) for v in dest], "duration": 0.15 + dist / sk.hand_speed})
+        # look: wait for the arm to catch up (its speed is limited) before correcting
+        lag = float(np.linalg.norm(want)) / 0.25
+        self._add({"rest": sk.reaction_s + lag})
+        return False
+
+
+def validate_step(step, scene: Scene, where: str) -> dict:
+    from gesturefsm.yamlio import LINE
+
+    line = step.get(LINE) if isinstance(step, dict) else None
+    if not isinstance(step, dict):
+        raise ConfigError("an operator step is a mapping like {reach: box_a}", where, line)
+    kinds = [k for k in STEP_KINDS if k in step]
+    if len(kinds) != 1:
+        raise ConfigError(f"an operator step needs exactly one of {', '.join(STEP_KINDS)}", where, line)
+    kind = kinds[0]
+    allowed = {"reach": {"socket", "pull", "tolerance", "along", "above"}, "pose": {"seconds"},
+               "hold": {"seconds"}, "gesture": set(), "wait": set()}[kind]
+    extra = set(step) - allowed - {kind, LINE}
+    if extra:
+        raise ConfigError(f"{kind} step does not take {', '.join(sorted(extra))}", where, line)
+    v = step[kind]
+    objs = scene.objects()
+    if kind == "reach":
+        if isinstance(v, list):
+            if len(v) != 3 or not all(isinstance(a, (int, float)) for a in v):
+                raise ConfigError(f"reach needs an object, a pose, goal:BOX or [x, y, z], got {v!r}", where, line)
+        elif not isinstance(v, str):
+            raise ConfigError(f"reach needs an object, a pose, goal:BOX or [x, y, z], got {v!r}", where, line)
+        elif v.startswith("goal:"):
+            if v[5:] not in objs or not isinstance(objs[v[5:]], Box) or objs[v[5:]].goal is None:
+                raise ConfigError(f"reach {v!r}: no box {v[5:]!r} with a goal in the scene", where, line)
+        elif v not in objs and v not in scene.poses:
+            raise ConfigError(f"reach {v!r}: not an object or pose of the scene "
+                              f"(objects: {', '.join(objs) or 'none'}; poses: {', '.join(scene.poses) or 'none'})",
+                              where, line)
+        if "socket" in step:
+            if not isinstance(objs.get(v), Drawer) or not (0 <= int(step["socket"]) < objs[v].sockets):
+                raise ConfigError(f"reach {v!r}: socket {step['socket']!r} is not a socket of a drawer", where, line)
+    elif kind in ("pose", "hold"):
+        if v not in POSE_NAMES:
+            raise ConfigError(f"unknown pose {v!r} (known: {', '.join(POSE_NAMES)})", where, line)
+    elif kind == "gesture":
+        if v not in DYNAMIC_NAMES:
+            raise ConfigError(f"unknown gesture {v!r} (known: {', '.join(DYNAMIC_NAMES)})", where, line)
+    else:
+        if not isinstance(v, (int, float)) or v < 0:
+            raise ConfigError(f"wait needs seconds >= 0, got {v!r}", where, line)
+    for k in ("seconds", "pull", "tolerance", "above"):
+        if k in step and (not isinstance(step[k], (int, float)) or isinstance(step[k], bool) or step[k] < 0):
+            raise ConfigError(f"{kind}.{k} must be a number >= 0, got {step[k]!r}", where, line)
+    return step

@@ -1,0 +1,190 @@
+"""Running a scenario headless: the operator, the live loop, the criteria.
+
+Runs as fast as the simulation allows (``realtime`` paces it); stops when the
+operator's script is done and the arm has settled, when a failure criterion
+holds, or at the time limit. The log (JSON lines) holds every tick's frames'
+recognitions, machine state and robot pose, so a run can be replayed and read.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gesturefsm.hand.recording import load_any
+from gesturefsm.machine.engine import Engine, Tick
+from gesturefsm.scenario.operator import Operator
+from gesturefsm.scenario.spec import Criterion, Scenario
+
+
+@dataclass
+class Outcome:
+    criterion: str
+    ok: bool
+    why: str
+
+    def as_dict(self) -> dict:
+        return {"criterion": self.criterion, "ok": self.ok, "why": self.why}
+
+
+@dataclass
+class RunResult:
+    success: bool
+    sim_s: float
+    wall_s: float
+    criteria: list[Outcome]
+    task_s: float | None
+    gestures: dict[str, int]
+    safety_events: list
+    collisions: list
+    stopped: str
+    failed_by: list[Outcome] = field(default_factory=list)
+
+    def as_dict(self) -> dict:
+        return {"success": self.success, "sim_s": round(self.sim_s, 3), "wall_s": round(self.wall_s, 3),
+                "criteria": [o.as_dict() for o in self.criteria], "task_s": self.task_s,
+                "gestures": self.gestures, "safety_events": self.safety_events,
+                "collisions": self.collisions, "stopped": self.stopped,
+                "failed_by": [o.as_dict() for o in self.failed_by]}
+
+
+class _Watch:
+    """Tracks what criteria need over the run (socket history, collisions, clicks)."""
+
+    def __init__(self, engine: Engine):
+        self.engine = engine
+        self.max_opening: dict[tuple, float] = {}
+        self.closed_after_open: dict[tuple, bool] = {}
+        self.collisions: list[tuple[float, str]] = []
+        self.gestures: dict[str, int] = {}
+        self.done_at: dict[str, float] = {}
+
+    def __call__(self, tick: Tick) -> None:
+        sim = self.engine.sim
+        for d in sim.scene.drawers:
+            for k in range(d.sockets):
+                o = sim.socket_opening(d.name, k)
+                key = (d.name, k)
+                self.max_opening[key] = max(self.max_opening.get(key, 0.0), o)
+                if self.max_opening[key] > 0.05 and o < 0.02:
+                    self.closed_after_open[key] = True
+        for a, b in sim.contacts():
+            if not self.collisions or self.collisions[-1][1] != f"{a}-{b}":
+                self.collisions.append((round(tick.t, 2), f"{a}-{b}"))
+        for e in tick.events:
+            if e.kind == "onset" and e.gesture not in ("none", "unknown", "no_hand"):
+                self.gestures[e.gesture] = self.gestures.get(e.gesture, 0) + 1
+
+
+def evaluate(c: Criterion, engine: Engine, watch: _Watch, t: float) -> Outcome:
+    sim = engine.sim
+    a = c.args
+    if c.kind == "box_in_goal":
+        box = next(b for b in sim.scene.boxes if b.name == a["box"])
+        p = sim.box_position(box.name)
+        ok = box.goal.contains(p) and sim.hold is None
+        why = (f"box at {np.round(p, 3).tolist()}, goal {np.round(box.goal.center, 3).tolist()} "
+               f"± {np.round(box.goal.size / 2, 3).tolist()}" + ("; still held" if sim.hold else ""))
+        return Outcome(c.text, ok, why)
+    if c.kind == "socket_opened":
+        m = watch.max_opening.get((a["drawer"], a["socket"]), 0.0)
+        return Outcome(c.text, m >= a["min"] - 1e-3, f"opened to {m:.3f} m at most (needed {a['min']} m)")
+    if c.kind == "socket_closed":
+        key = (a["drawer"], a["socket"])
+        now = sim.socket_opening(*key)
+        ok = watch.closed_after_open.get(key, False) and now <= a["max"]
+        return Outcome(c.text, ok, f"now open {now:.3f} m; {'was' if watch.closed_after_open.get(key) else 'never'} "
+                                   "closed again after opening")
+    if c.kind == "clicks":
+        n = sim.clicks(a["button"])
+        return Outcome(c.text, n == a["count"], f"clicked {n} time(s), wanted {a['count']}")
+    if c.kind == "no_collision":
+        return Outcome(c.text, not watch.collisions,
+                       "no contact" if not watch.collisions else f"contacts: {watch.collisions[:5]}")
+    if c.kind == "no_safety_stop":
+        stops = [e for e in engine.safety_events if e[1] == "estop"]
+        return Outcome(c.text, not stops, "none" if not stops else f"e-stops at {[s[0] for s in stops]}")
+    if c.kind == "state":
+        st = engine.state
+        return Outcome(c.text, st == a["state"] or st.startswith(a["state"] + "/"), f"the machine is in {st}")
+    if c.kind == "within":
+        return Outcome(c.text, t <= a["seconds"], f"took {t:.1f} s (limit {a['seconds']} s)")
+    raise AssertionError(c.kind)
+
+
+def run(sc: Scenario, seed: int | None = None, skill: str | None = None, realtime: bool = False,
+        gui: bool = False, log_path: str | None = None, progress=None) -> RunResult:
+    """Run one scenario; ``seed``/``skill`` override the operator's (for studies)."""
+    engine = Engine(sc.behaviour, sc.scene, gui=gui)
+    op_cfg = dict(sc.operator)
+    if seed is not None:
+        op_cfg["seed"] = seed
+    if skill is not None:
+        op_cfg["skill"] = skill
+    watch = _Watch(engine)
+    engine.observers.append(watch)
+    logf = open(log_path, "w") if log_path else None
+    if logf:
+        engine.observers.append(lambda tick: logf.write(json.dumps(_log_row(tick)) + "\n"))
+    if "script" in op_cfg:
+        operator = Operator(op_cfg["script"], sc.scene, op_cfg["skill"], op_cfg["seed"], where=sc.path)
+        frames_until = operator.frames_until
+    else:
+        operator = None
+        frames, _ = load_any(op_cfg["recording"])
+        queue = iter(frames)
+        pending = [next(queue, None)]
+
+        def frames_until(t):
+            out = []
+            while pending[0] is not None and pending[0].timestamp - frames[0].timestamp <= t:
+                out.append(pending[0])
+                pending[0] = next(queue, None)
+            return out
+    dt = engine.sim.period
+    wall0 = time.perf_counter()
+    t = 0.0
+    stopped = "time limit"
+    done_for = 0.0
+    failed_by: list[Outcome] = []
+    try:
+        while t < sc.time_limit:
+            t += dt
+            tick = engine.step(t, frames_until(t))
+            if operator is not None:
+                operator.observe(tick.tool, tick.status, engine.ctx.mapping)
+            if realtime:
+                lag = t - (time.perf_counter() - wall0)
+                if lag > 0:
+                    time.sleep(lag)
+            if progress is not None and int(t / dt) % 100 == 0:
+                progress(t)
+            if sc.failures and int(t / dt) % 10 == 0:
+                failed_by = [o for o in (evaluate(c, engine, watch, t) for c in sc.failures) if o.ok]
+                if failed_by:
+                    stopped = "failure criterion"
+                    break
+            finished = operator.done if operator is not None else pending[0] is None
+            done_for = done_for + dt if finished else 0.0
+            if done_for >= 1.0:
+                stopped = "script done"
+                break
+        outcomes = [evaluate(c, engine, watch, t) for c in sc.criteria]
+        ok = all(o.ok for o in outcomes) and not failed_by
+        return RunResult(ok, t, time.perf_counter() - wall0, outcomes, round(t, 2) if ok else None,
+                         watch.gestures, engine.safety_events, watch.collisions, stopped, failed_by)
+    finally:
+        if logf:
+            logf.close()
+        engine.close()
+
+
+def _log_row(tick: Tick) -> dict:
+    return {"t": round(tick.t, 4), "state": tick.state, "tops": tick.tops, "status": tick.status,
+            "events": [[e.kind, e.gesture, e.side, round(e.held_s, 2)] for e in tick.events],
+            "triggers": tick.triggers, "target": np.round(tick.target, 5).tolist(),
+            "tool": np.round(tick.tool, 5).tolist(), "q": np.round(tick.q, 5).tolist(),
+            "safety": tick.safety, "notes": tick.notes}

@@ -1,0 +1,134 @@
+"""Scenario files (``examples/*.yaml``): scene, behaviour, recognizer, operator, criteria."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from gesturefsm.errors import ConfigError
+from gesturefsm.machine.behaviour import Behaviour, load_behaviour
+from gesturefsm.robot.scene import Box, Button, Drawer, Scene, load_scene
+from gesturefsm.scenario.operator import SKILLS, validate_step
+from gesturefsm.yamlio import Doc, load_yaml
+
+VERSION = 1
+CRITERIA = ("box_in_goal", "socket_opened", "socket_closed", "clicks", "no_collision", "no_safety_stop",
+            "state", "within")
+
+
+@dataclass
+class Criterion:
+    kind: str
+    args: dict
+    line: int | None
+
+    @property
+    def text(self) -> str:
+        if not self.args:
+            return self.kind
+        return f"{self.kind}(" + ", ".join(f"{k}={v}" for k, v in self.args.items()) + ")"
+
+
+@dataclass
+class Scenario:
+    path: str
+    description: str
+    scene: Scene
+    behaviour: Behaviour
+    operator: dict            # skill, seed, script or recording
+    criteria: list[Criterion]
+    failures: list[Criterion]
+    time_limit: float
+    raw: dict = field(default_factory=dict, repr=False)
+
+
+def _path(doc: Doc, key: str, base: Path) -> Path:
+    v = doc.string(key, required=True)
+    p = Path(v) if Path(v).is_absolute() else base / v
+    if not p.exists():
+        raise doc.error(f"{doc.what}.{key}: no such file {str(p)!r}")
+    return p
+
+
+def _criterion(item, file: str, line, scene: Scene, behaviour: Behaviour, what: str) -> Criterion:
+    if isinstance(item, str):
+        item = {item: True}
+    d = Doc(item, file, what, line)
+    keys = d.keys()
+    if len(keys) != 1 or keys[0] not in CRITERIA:
+        raise d.error(f"{what}: one of {', '.join(CRITERIA)} per entry, got {', '.join(map(str, keys)) or 'nothing'}")
+    kind = keys[0]
+    v = d.get(kind)
+    objs = scene.objects()
+    args: dict = {}
+    if kind == "box_in_goal":
+        if not isinstance(objs.get(v), Box) or objs[v].goal is None:
+            raise d.error(f"{what}: box_in_goal {v!r} is not a box with a goal in {scene.path}")
+        args = {"box": v}
+    elif kind in ("socket_opened", "socket_closed"):
+        sd = Doc(v, file, f"{what}.{kind}", d.line)
+        sd.check_keys(["drawer", "socket", "min", "max"])
+        dr = sd.string("drawer", required=True)
+        if not isinstance(objs.get(dr), Drawer):
+            raise sd.error(f"{sd.what}: {dr!r} is not a drawer of {scene.path}")
+        k = sd.number("socket", 0, min=0, max=objs[dr].sockets - 1)
+        args = {"drawer": dr, "socket": int(k)}
+        if kind == "socket_opened":
+            args["min"] = sd.number("min", 0.15, min=0.0, max=objs[dr].travel)
+        else:
+            args["max"] = sd.number("max", 0.02, min=0.0)
+    elif kind == "clicks":
+        sd = Doc(v, file, f"{what}.clicks", d.line)
+        sd.check_keys(["button", "count"])
+        b = sd.string("button", required=True)
+        if not isinstance(objs.get(b), Button):
+            raise sd.error(f"{sd.what}: {b!r} is not a button of {scene.path}")
+        args = {"button": b, "count": int(sd.number("count", 1, min=0))}
+    elif kind == "state":
+        if v not in behaviour.all_states:
+            raise d.error(f"{what}: state {v!r} is not a state of {behaviour.path}")
+        args = {"state": v}
+    elif kind == "within":
+        args = {"seconds": d.number("within", required=True, min=0.1)}
+    elif v is not True:
+        raise d.error(f"{what}: {kind} takes true, got {v!r}")
+    return Criterion(kind, args, d.line)
+
+
+def parse_scenario(data, file: str) -> Scenario:
+    base = Path(file).parent
+    top = Doc(data, file, "scenario", 1)
+    top.check_keys(["version", "description", "scene", "behaviour", "recognizer", "operator", "criteria",
+                    "fail", "time_limit"])
+    if top.get("version", VERSION) != VERSION:
+        raise top.error(f"version {top.get('version')!r} is not supported (this is version {VERSION})")
+    scene = load_scene(_path(top, "scene", base))
+    behaviour = load_behaviour(_path(top, "behaviour", base), scene)
+    rec = top.get("recognizer", "deterministic")
+    if rec != "deterministic":
+        raise top.error(f"scenario.recognizer: only 'deterministic' is available yet, got {rec!r}")
+    od = top.sub("operator")
+    od.check_keys(["skill", "seed", "script", "recording"])
+    if od.has("script") == od.has("recording"):
+        raise od.error("operator: give a script (synthetic hand) or a recording to replay, not both")
+    op = {"skill": od.string("skill", "default", choices=SKILLS), "seed": int(od.number("seed", 0, min=0))}
+    if od.has("script"):
+        where = file
+        op["script"] = [validate_step(s, scene, where) for s in od.list("script", required=True)]
+        if not op["script"]:
+            raise od.error("operator.script is empty")
+    else:
+        op["recording"] = str(_path(od, "recording", base))
+    crit = [_criterion(c, file, top.line, scene, behaviour, "criterion") for c in top.list("criteria", required=True)]
+    if not crit:
+        raise top.error("scenario: no criteria: a run must be able to fail")
+    fails = [_criterion(c, file, top.line, scene, behaviour, "failure") for c in top.list("fail")]
+    return Scenario(file, top.string("description", ""), scene, behaviour, op, crit, fails,
+                    top.number("time_limit", 120.0, min=1.0, max=3600.0), data)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    path = Path(path)
+    if not path.exists():
+        raise ConfigError("no such scenario file", str(path))
+    return parse_scenario(load_yaml(path), str(path))
