@@ -8,6 +8,7 @@
 version: 1
 description: the thesis's modes and tasks
 gestures: ../gestures/thesis.yaml
+scene: ../scenes/all_tasks.yaml   # for checking names; a scenario brings its own scene
 settings:
   debounce_s: 0.1      # a static gesture counts once it has lasted this long
   stale_s: 0.1         # no hand frame for this long: hold the arm

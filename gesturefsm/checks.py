@@ -22,5 +22,16 @@ def check_file(path: str | Path) -> str:
     if {"table", "boxes", "drawers", "buttons"} & keys:
         parse_scene(data, str(path))
         return "scene"
-    raise ConfigError("not a file gesturefsm knows: a gesture file has static:, dynamic: or values:, a scene table:, boxes:, drawers: or buttons:",
+    if {"states", "transitions"} & keys:
+        from gesturefsm.machine.behaviour import parse_behaviour
+
+        parse_behaviour(data, str(path))
+        return "behaviour"
+    if {"operator", "criteria"} & keys:
+        from gesturefsm.scenario.spec import parse_scenario
+
+        parse_scenario(data, str(path))
+        return "scenario"
+    raise ConfigError("not a file gesturefsm knows: a gesture file has static:, dynamic: or values:; a scene table:, "
+                      "boxes:, drawers: or buttons:; a behaviour states:; a scenario operator: and criteria:",
                       str(path), 1)

@@ -290,6 +290,54 @@ def cmd_bench(args) -> int:
     return EXIT_OK
 
 
+def cmd_run(args) -> int:
+    """Run a scenario headless; exit 0 when every criterion holds, 1 otherwise."""
+    from gesturefsm.scenario.runner import run
+    from gesturefsm.scenario.spec import load_scenario
+
+    sc = load_scenario(args.scenario)
+    tty = sys.stderr.isatty() and not args.json
+
+    def progress(t):
+        if tty:
+            print(f"\r  {t:6.1f} s simulated", end="", file=sys.stderr, flush=True)
+
+    r = run(sc, seed=args.seed, realtime=args.realtime, gui=args.gui, log_path=args.log, progress=progress)
+    if tty:
+        print(file=sys.stderr)
+    lines = [f"{'PASS' if r.success else 'FAIL'} {sc.path}: {r.sim_s:.1f} s simulated in {r.wall_s:.2f} s "
+             f"({r.sim_s / max(r.wall_s, 1e-9):.0f}x real time), stopped: {r.stopped}"]
+    for o in r.criteria + r.failed_by:
+        lines.append(f"  [{'ok' if o.ok else 'FAILED'}] {o.criterion}: {o.why}")
+    lines.append(f"  gestures detected: {', '.join(f'{k} {v}' for k, v in sorted(r.gestures.items())) or 'none'}")
+    lines.append(f"  safety events: {', '.join(f'{e} at {t:.1f} s' for t, e in r.safety_events) or 'none'}")
+    if r.task_s is not None:
+        lines.append(f"  task time: {r.task_s:.1f} s")
+    _emit(args, "\n".join(lines), r.as_dict())
+    return EXIT_OK if r.success else EXIT_FAILED
+
+
+def cmd_study(args) -> int:
+    """Many seeded operators of varied skill: the thesis's user-study tables (7.3-7.5)."""
+    from gesturefsm.scenario.study import run_study, study_text
+    from gesturefsm.scenario.spec import load_scenario
+
+    load_scenario(args.scenario)  # bad files fail here, before any worker starts
+    out = run_study(args.scenario, args.operators, workers=args.workers, ray_address=args.ray,
+                    skills=args.skills.split(","), seed0=args.seed)
+    _emit(args, study_text(out), out)
+    return EXIT_OK
+
+
+def cmd_diagram(args) -> int:
+    """Draw a behaviour's state machine: .md (mermaid text), .svg/.png (graphviz when installed)."""
+    from gesturefsm.machine.diagram import draw
+
+    kind = draw(args.behaviour, args.out, scene=args.scene)
+    _emit(args, f"wrote {args.out} ({kind})", {"out": args.out, "format": kind})
+    return EXIT_OK
+
+
 def _add_data_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--data", required=True, help="dataset folder DIR/<user>/<label>[#variant]-<rep>.<ext>")
     p.add_argument("--labels", help="YAML map of dataset labels to gesture names or none")
@@ -360,6 +408,33 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--plot", help="save the plane test as a PNG")
     b.add_argument("--json", action="store_true")
     b.set_defaults(func=cmd_bench)
+
+    r = sub.add_parser("run", help="run a scenario headless (the main job)")
+    r.add_argument("scenario")
+    r.add_argument("--seed", type=int, help="operator seed (default: the scenario's)")
+    r.add_argument("--realtime", action="store_true", help="pace the run at real time")
+    r.add_argument("--gui", action="store_true", help="show pybullet's window")
+    r.add_argument("--log", help="write every tick as JSON lines here")
+    r.add_argument("--json", action="store_true")
+    r.set_defaults(func=cmd_run)
+
+    st = sub.add_parser("study", help="run N seeded operators and report the user-study tables")
+    st.add_argument("scenario")
+    st.add_argument("--operators", type=int, default=20)
+    st.add_argument("--skills", default="default", help="comma-separated skills to draw from "
+                    "(novice, default, expert)")
+    st.add_argument("--seed", type=int, default=0, help="first operator seed")
+    st.add_argument("--workers", type=int, default=0, help="local worker processes (default: the cores)")
+    st.add_argument("--ray", metavar="ADDRESS", help="run on a Ray cluster ('local' for Ray's local mode)")
+    st.add_argument("--json", action="store_true")
+    st.set_defaults(func=cmd_study)
+
+    d = sub.add_parser("diagram", help="draw a behaviour's state machine")
+    d.add_argument("behaviour")
+    d.add_argument("-o", "--out", required=True, help="out.md (mermaid), out.svg or out.png (graphviz)")
+    d.add_argument("--scene", help="scene whose objects and workspaces the behaviour may name")
+    d.add_argument("--json", action="store_true")
+    d.set_defaults(func=cmd_diagram)
     return p
 
 

@@ -90,7 +90,7 @@ def hand_axes(direction: np.ndarray, normal: np.ndarray, side: str) -> np.ndarra
     d = direction / np.linalg.norm(direction)
     n = normal - (normal @ d) * d
     n /= np.linalg.norm(n)
-    lat = np.cross(d, n)
+    lat = np.array((d[1] * n[2] - d[2] * n[1], d[2] * n[0] - d[0] * n[2], d[0] * n[1] - d[1] * n[0]))
     if side == "left":
         lat = -lat
     return np.column_stack((d, lat, n))

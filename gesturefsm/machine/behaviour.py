@@ -159,9 +159,17 @@ def _calls(doc: Doc, key: str, registry, what: str, check=None) -> list[Call]:
 
 def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: GestureSet | None = None) -> Behaviour:
     top = Doc(data, file, "behaviour", 1)
-    top.check_keys(["version", "description", "gestures", "settings", "initial", "states", "transitions", "paths"])
+    top.check_keys(["version", "description", "gestures", "scene", "settings", "initial", "states", "transitions",
+                    "paths"])
     if top.get("version", VERSION) != VERSION:
         raise top.error(f"version {top.get('version')!r} is not supported (this is version {VERSION})")
+    if scene is None and top.has("scene"):  # the scene names resolve against when none is given
+        from gesturefsm.robot.scene import load_scene
+
+        spath = Path(file).parent / top.string("scene")
+        if not spath.exists():
+            raise top.error(f"scene: no such scene file {str(spath)!r}")
+        scene = load_scene(spath)
     if gestures is None:
         gpath = top.get("gestures")
         if gpath is not None:

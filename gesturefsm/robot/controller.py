@@ -6,8 +6,9 @@ eq. 3.2 interpolates j0 -> jg linearly), at most ``velocity`` rad/s per joint,
 changing speed by at most ``acceleration`` rad/s^2, and braking in time to stop
 at the goal. A goal IK cannot reach is never jumped to: the arm holds and the
 status says ``unreachable``; so is one whose only solution lies on another branch of
-the IK (more than ``max_joint_jump`` away in some joint), which the straight joint
-line would reach by swinging the arm. A NaN goal is refused (``invalid``) and
+the IK (some joint further than ``max_joint_jump`` plus 5 rad per metre and 2 rad
+per radian of the goal's change), which the straight joint line would reach by
+swinging the arm. A NaN goal is refused (``invalid``) and
 nothing moves.
 """
 
@@ -33,7 +34,7 @@ class ControlStatus:
 class Controller:
     def __init__(self, sim, ik: IKSolver | None = None, limits: JointLimits | None = None,
                  reach_tol_rad: float = 2e-3, block_err_rad: float = 0.08, block_time_s: float = 0.3,
-                 max_joint_jump: float = 0.6):
+                 max_joint_jump: float = 0.3):
         self.sim = sim
         self.ik = ik or IKSolver()
         self.limits = limits or joint_limits()
@@ -41,6 +42,7 @@ class Controller:
         self.block_err = block_err_rad
         self.block_time = block_time_s
         self.max_joint_jump = max_joint_jump  # rad: a new goal's joints this far away is another branch
+        self.resolve_m = 3e-4  # a goal that moved less than this keeps its IK solution (sensor jitter)
         self.reset()
 
     def reset(self) -> None:
@@ -62,10 +64,10 @@ class Controller:
             self.status = ControlStatus("invalid")
             return self.status
         quat = None if quat_xyzw is None else np.asarray(quat_xyzw, float)
-        same = (self._last_goal is not None and np.abs(pos - self._last_goal[0]).max() < 1e-4
+        same = (self._last_goal is not None and np.abs(pos - self._last_goal[0]).max() < self.resolve_m
                 and ((quat is None and self._last_goal[1] is None) or (
                     quat is not None and self._last_goal[1] is not None
-                    and abs(abs(quat @ self._last_goal[1]) - 1.0) < 1e-8)))
+                    and abs(abs(quat @ self._last_goal[1]) - 1.0) < 1e-6)))
         if same and self.status.status != "unreachable":
             return self.status  # the hand held still: no new IK
         self._last_goal = (pos.copy(), None if quat is None else quat.copy())
@@ -75,7 +77,8 @@ class Controller:
         res = self.ik.solve(pos, quat_xyzw, seed_q=self.q_goal, restarts=restarts)
         if restarts and not res.converged:
             self._last_restart = now
-        if res.converged and np.abs(res.q - self.q_goal).max() > self.max_joint_jump:
+        jump = np.abs(res.q - self.q_goal).max() if res.converged else 0.0
+        if res.converged and jump > self.max_joint_jump and jump > self._jump_allowance(pos, quat):
             # another branch of the IK: reaching it would swing the arm through the workspace.
             # Hold instead, and say so.
             self.status = ControlStatus("unreachable", res)
@@ -86,6 +89,16 @@ class Controller:
         else:
             self.status = ControlStatus("unreachable", res)  # keep the previous goal: no jump
         return self.status
+
+    def _jump_allowance(self, pos: np.ndarray, quat: np.ndarray | None) -> float:
+        """How far the joints may move for this goal change: far goals and turns need more."""
+        from gesturefsm.robot.ik import quat_xyzw_to_matrix, rotation_error
+
+        T = self.ik.fk(self.q_goal)
+        turn = 0.0
+        if quat is not None:
+            turn = float(np.linalg.norm(rotation_error(quat_xyzw_to_matrix(quat), T[None, :3, :3])[0]))
+        return self.max_joint_jump + 5.0 * float(np.linalg.norm(pos - T[:3, 3])) + 2.0 * turn
 
     def hold(self) -> None:
         """Stop where the command is now (decelerating within the limits)."""

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import time
+from functools import lru_cache
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,6 +57,8 @@ def matrix_to_quat_xyzw(R: np.ndarray) -> np.ndarray:
 
 def rotation_error(R_goal: np.ndarray, R: np.ndarray) -> np.ndarray:
     """Axis-angle vectors (base frame) that rotate ``R`` (B, 3, 3) onto ``R_goal`` (3, 3) -> (B, 3)."""
+    if len(R) == 1:
+        return _rotation_error_one(R_goal @ R[0].T)[None]
     E = R_goal @ R.transpose(0, 2, 1)
     v = np.stack((E[:, 2, 1] - E[:, 1, 2], E[:, 0, 2] - E[:, 2, 0], E[:, 1, 0] - E[:, 0, 1]), axis=1)
     s = 0.5 * np.linalg.norm(v, axis=1)                 # sin(angle)
@@ -67,6 +70,20 @@ def rotation_error(R_goal: np.ndarray, R: np.ndarray) -> np.ndarray:
         from scipy.spatial.transform import Rotation
         out[b] = Rotation.from_matrix(E[b]).as_rotvec()
     return out
+
+
+def _rotation_error_one(E: np.ndarray) -> np.ndarray:
+    """The axis-angle vector of one rotation matrix, in plain floats (the IK's hot path)."""
+    (a, b, c), (d, e, f), (g, h, i) = E.tolist()
+    vx, vy, vz = h - f, c - g, d - b
+    s = 0.5 * math.sqrt(vx * vx + vy * vy + vz * vz)
+    cos = 0.5 * (a + e + i - 1.0)
+    ang = math.atan2(s, cos)
+    if ang > math.pi - 1e-3:
+        from scipy.spatial.transform import Rotation
+        return Rotation.from_matrix(E).as_rotvec()
+    k = ang / (2 * s) if s > 1e-9 else 0.5
+    return np.array((vx * k, vy * k, vz * k))
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -173,16 +190,22 @@ class ChainKinematics:
         return J, T
 
 
+@lru_cache(maxsize=4)
+def _chain(tool_length: float):
+    """The pytorch-kinematics chain and its numpy evaluator, built once per tool."""
+    import pytorch_kinematics as pk
+
+    chain = pk.build_serial_chain_from_urdf(urdf_with_tool(tool_length).encode(), TOOL_LINK)
+    chain = chain.to(dtype=torch.float64)
+    return chain, ChainKinematics(chain)
+
+
 class IKSolver:
     """IK for the tool tip of one robot model; reuse it (the chain is built once)."""
 
     def __init__(self, tool_length: float = TOOL_LENGTH, limits: JointLimits | None = None,
                  max_iter: int = 60, restarts: int = 24, seed: int = 0):
-        import pytorch_kinematics as pk
-
-        self.chain = pk.build_serial_chain_from_urdf(urdf_with_tool(tool_length).encode(), TOOL_LINK)
-        self.chain = self.chain.to(dtype=torch.float64)
-        self.kin = ChainKinematics(self.chain)
+        self.chain, self.kin = _chain(tool_length)
         self.limits = limits or joint_limits()
         self.max_iter = max_iter
         self.restarts = restarts

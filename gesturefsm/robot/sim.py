@@ -103,7 +103,7 @@ class ToolHold:
 class Simulation:
     """The robot and its scene in one pybullet client (each instance its own)."""
 
-    def __init__(self, scene: Scene, gui: bool = False, dt: float = 1 / 200, substeps: int = 2,
+    def __init__(self, scene: Scene, gui: bool = False, dt: float = 1 / 100, substeps: int = 1,
                  tool_length: float = TOOL_LENGTH):
         from gesturefsm.robot.bullet import connect
 

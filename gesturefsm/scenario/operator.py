@@ -163,6 +163,11 @@ class Operator:
             return obj.action_point + np.array([0, 0, 0.008])
         return obj.action_point + np.array([0, 0, float(step.get("above", 0.02))])
 
+    def _from_above(self, step: dict) -> bool:
+        v = step["reach"]
+        return isinstance(v, str) and not v.startswith("goal:") and isinstance(
+            self.scene.objects().get(v), (Box, Button))
+
     def _reach(self, step: dict, t: float) -> bool:
         """One aimed movement towards the step's target; True when the tool is there."""
         if self.tool is None:
@@ -170,6 +175,8 @@ class Operator:
             return False
         st = self._step_state
         target = self.target_of(step)
+        if self._from_above(step) and np.linalg.norm((target - self.tool)[:2]) > 0.015:
+            target = target + np.array([0, 0, 0.05])  # come from above, as one would over a box
         err = target - self.tool
         tol = float(step.get("tolerance", self.tolerance))
         if step.get("along") is not None:  # strict axis: only the error along it matters
