@@ -1,15 +1,31 @@
 """pybullet, without its build banner on stdout.
 
-pybullet's C code prints "pybullet build time: ..." through C stdio when a client
-first connects; the line reaches stdout after Python's own output and would
-break our rule that ``--json`` output ends with the JSON line.
+pybullet's module prints "pybullet build time: ..." at import through a C stdio
+buffer of its own, which reaches stdout only when the process exits: after our
+last line, breaking the rule that ``--json`` output ends with the JSON line (and
+``fflush`` from Python cannot reach that buffer). So the first import runs with
+fd 1 on /dev/null, and at exit, once Python has flushed its own output, fd 1 is
+pointed at /dev/null again before C's exit handlers flush the banner.
 """
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import os
 import sys
+
+_registered = False
+
+
+def _silence_stdout_at_exit() -> None:
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, 1)
+    except (OSError, ValueError, AttributeError):
+        pass
 
 
 @contextlib.contextmanager
@@ -25,12 +41,6 @@ def _quiet_c_stdout():
     try:
         os.dup2(devnull, fd)
         yield
-        try:
-            import ctypes
-
-            ctypes.CDLL(None).fflush(None)  # push the banner out while stdout is /dev/null
-        except OSError:
-            pass
     finally:
         os.dup2(saved, fd)
         os.close(saved)
@@ -39,6 +49,10 @@ def _quiet_c_stdout():
 
 def connect(gui: bool = False):
     """A new pybullet client: ``(pybullet module, client id)``."""
+    global _registered
+    if not _registered:
+        atexit.register(_silence_stdout_at_exit)
+        _registered = True
     with _quiet_c_stdout():
         import pybullet as p
 
