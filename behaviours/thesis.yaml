@@ -77,7 +77,7 @@ transitions:
   - {trigger: left:grab.offset, source: playback/timeline/scrubbing, dest: playback/timeline/idle, actions: [scrub_off]}
   # modes
   - {trigger: point.hold:2, source: live, dest: interactive}
-  - {trigger: point.hold:2, source: interactive/free, dest: iterative}
+  - {trigger: point.hold:2, source: interactive/free, dest: iterative, unless: near}   # near an object, pointing is for it
   - {trigger: point.hold:2, source: iterative, dest: playback}
   - {trigger: point.hold:2, source: playback, dest: live}
   # safety: a lost hand stops playback

@@ -8,7 +8,7 @@ operator:
   skill: default
   seed: 0
   script:
-    - {reach: button_2, above: 0.02}
+    - {reach: button_2}
     - {gesture: pin}
     - {pose: open_hand, seconds: 0.8}   # (pointing on for 2 s would switch the mode)
     - {reach: [0.5, 0.0, 0.2]}

@@ -185,8 +185,10 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
             settings[k] = sd.number(k, DEFAULT_SETTINGS[k], min=0.0)
         for k in ("clutch", "estop_gesture"):
             v = sd.get(k)
-            if v is not None and v not in gestures.names:
-                raise sd.error(f"settings.{k}: {v!r} is not a gesture of {gestures.path}")
+            name = v.split(":", 1)[1] if isinstance(v, str) and v.startswith(("left:", "right:")) else v
+            if v is not None and name not in gestures.names:
+                raise sd.error(f"settings.{k}: {v!r} is not a gesture of {gestures.path} "
+                               "(optionally with a side: left:open_hand)")
             settings[k] = v
     gesture_names = set(gestures.names) | set(SPECIAL_GESTURES)
     hold_marks = set(gestures.hold_marks)

@@ -121,7 +121,7 @@ class Engine:
         triggers = ctx.robot_events + [tr for e in released for tr in event_triggers(e)]
         ctx.robot_events = []
         eg = self.settings.get("estop_gesture")
-        if eg and any(e.kind == "onset" and e.gesture == eg for e in released):
+        if eg and any(e.kind == "onset" and f"{e.side}:{e.gesture}".endswith(eg) for e in released):
             self.estop()
         for tr in triggers:
             if not ctx.estopped:
@@ -202,7 +202,10 @@ class Engine:
         if m.follow:
             clutch = self.settings.get("clutch")
             hand = ctx.hand_point()
-            if hand is None or (clutch and self.tops.get("right") != clutch):
+            if clutch:
+                side, _, name = clutch.rpartition(":")
+                clutch_ok = self.tops.get(side or "right") == name
+            if hand is None or (clutch and not clutch_ok):
                 m.reanchor()
                 return ctx.target
             if m.anchor_hand is None:

@@ -161,7 +161,7 @@ class Operator:
             return obj.handle_point(k, float(step.get("pull", 0.0))) + np.array([0, 0, 0.008])
         if isinstance(obj, Box):
             return obj.action_point + np.array([0, 0, 0.008])
-        return obj.action_point + np.array([0, 0, float(step.get("above", 0.02))])
+        return obj.action_point + np.array([0, 0, float(step.get("above", 0.012))])
 
     def _from_above(self, step: dict) -> bool:
         v = step["reach"]
@@ -179,6 +179,9 @@ class Operator:
             target = target + np.array([0, 0, 0.05])  # come from above, as one would over a box
         err = target - self.tool
         tol = float(step.get("tolerance", self.tolerance))
+        obj = self.scene.objects().get(step["reach"]) if isinstance(step["reach"], str) else None
+        if obj is not None and "tolerance" not in step:
+            tol = min(tol, 0.4 * obj.zone)  # aim well inside the object's action zone
         if step.get("along") is not None:  # strict axis: only the error along it matters
             a = np.asarray(step["along"], float)
             err = a * (err @ a)

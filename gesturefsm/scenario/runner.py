@@ -115,6 +115,24 @@ def evaluate(c: Criterion, engine: Engine, watch: _Watch, t: float) -> Outcome:
     raise AssertionError(c.kind)
 
 
+def drive(engine: Engine, frames_until, seconds: float, operator: Operator | None = None,
+          stop=None) -> Tick | None:
+    """Step ``engine`` for ``seconds`` of simulated time, feeding it ``frames_until(t)``;
+    ``stop(tick)`` returning True ends early. Returns the last tick."""
+    dt = engine.sim.period
+    t = engine.t
+    end = t + seconds
+    tick = None
+    while t < end - 1e-9:
+        t += dt
+        tick = engine.step(t, frames_until(t))
+        if operator is not None:
+            operator.observe(tick.tool, tick.status, engine.ctx.mapping)
+        if stop is not None and stop(tick):
+            break
+    return tick
+
+
 def run(sc: Scenario, seed: int | None = None, skill: str | None = None, realtime: bool = False,
         gui: bool = False, log_path: str | None = None, progress=None) -> RunResult:
     """Run one scenario; ``seed``/``skill`` override the operator's (for studies)."""
