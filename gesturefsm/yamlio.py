@@ -16,6 +16,7 @@ import yaml
 from gesturefsm.errors import ConfigError
 
 LINE = "__line__"
+KEY_LINES = "__keylines__"  # key -> its line, for values that are not mappings (a list of names)
 
 
 class _LineLoader(yaml.SafeLoader):
@@ -24,14 +25,15 @@ class _LineLoader(yaml.SafeLoader):
 
 def _construct_mapping(loader, node, deep=False):
     loader.flatten_mapping(node)
-    seen = set()
+    lines = {}
     for key_node, _ in node.value:
         key = loader.construct_object(key_node, deep=True)
-        if key in seen:
+        if key in lines:
             raise ConfigError(f"duplicate key {key!r}", loader.name, key_node.start_mark.line + 1)
-        seen.add(key)
+        lines[key] = key_node.start_mark.line + 1
     mapping = yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
     mapping[LINE] = node.start_mark.line + 1
+    mapping[KEY_LINES] = lines
     return mapping
 
 
@@ -75,7 +77,7 @@ def loads(text: str, name: str = "<string>") -> Any:
 def strip_lines(obj: Any) -> Any:
     """The same data without ``__line__`` keys."""
     if isinstance(obj, dict):
-        return {k: strip_lines(v) for k, v in obj.items() if k != LINE}
+        return {k: strip_lines(v) for k, v in obj.items() if k not in (LINE, KEY_LINES)}
     if isinstance(obj, list):
         return [strip_lines(v) for v in obj]
     return obj
@@ -94,7 +96,11 @@ class Doc:
         return ConfigError(message, self.file, self.line)
 
     def keys(self) -> list[str]:
-        return [k for k in self.data if k != LINE]
+        return [k for k in self.data if k not in (LINE, KEY_LINES)]
+
+    def line_of(self, key: str) -> int | None:
+        """The line of ``key`` (for errors about a plain value under it)."""
+        return self.data.get(KEY_LINES, {}).get(key, self.line)
 
     def check_keys(self, allowed: Iterable[str]) -> None:
         allowed = list(allowed)

@@ -5,7 +5,7 @@ import pytest
 from gesturefsm.cli import main
 from gesturefsm.errors import ConfigError
 from gesturefsm.recognize.gestureset import SHIPPED, load_gestures
-from gesturefsm.yamlio import loads
+from gesturefsm.yamlio import loads, strip_lines
 
 
 def _parse(text, tmp_path):
@@ -42,7 +42,7 @@ def test_shipped_set_has_the_thesis_gestures_in_priority_order():
 
 
 def test_on_and_off_are_numbers_not_yaml_booleans():
-    assert loads("a: {on: 1, off: 2, yes: 3}") == {"a": {"on": 1, "off": 2, "yes": 3, "__line__": 1}, "__line__": 1}
+    assert strip_lines(loads("a: {on: 1, off: 2, yes: 3}")) == {"a": {"on": 1, "off": 2, "yes": 3}}
 
 
 @pytest.mark.parametrize("body, message", [

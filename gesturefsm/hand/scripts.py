@@ -6,7 +6,7 @@ from pathlib import Path
 
 from gesturefsm.errors import ConfigError
 from gesturefsm.hand.synthetic import Variability
-from gesturefsm.yamlio import LINE, load_yaml, strip_lines
+from gesturefsm.yamlio import KEY_LINES, LINE, load_yaml, strip_lines
 
 
 def load_script(path: str | Path) -> tuple[list[dict], dict]:
@@ -22,7 +22,7 @@ def load_script(path: str | Path) -> tuple[list[dict], dict]:
             raise ConfigError("variability must be a mapping", str(path), doc.get(LINE))
         fields = Variability.__dataclass_fields__
         for k in var:
-            if k != LINE and k not in fields:
+            if k not in (LINE, KEY_LINES) and k not in fields:
                 raise ConfigError(f"unknown variability field {k!r} (known: {', '.join(fields)})",
                                   str(path), var.get(LINE))
         var = strip_lines(var)

@@ -129,7 +129,7 @@ class Performer:
         kinds = [k for k in STEP_KINDS if k in step]
         if len(kinds) != 1:
             raise _error(where, f"a step needs exactly one of {', '.join(STEP_KINDS)}")
-        allowed = {kinds[0], "__line__", *_STEP_OPTIONS[kinds[0]]}
+        allowed = {kinds[0], "__line__", "__keylines__", *_STEP_OPTIONS[kinds[0]]}
         extra = sorted(set(step) - allowed)
         if extra:
             raise _error(where, f"{kinds[0]} step does not take {', '.join(extra)} "

@@ -207,11 +207,11 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
 
     all_states: dict[str, StateSpec] = {}
 
-    def parse_states(items, prefix: str, where: Doc) -> list[StateSpec]:
+    def parse_states(items, prefix: str, where: Doc, key: str) -> list[StateSpec]:
         out = []
         for item in items:
             if isinstance(item, str):
-                item = {"name": item, LINE: where.line}
+                item = {"name": item, LINE: where.line_of(key)}
             sd = Doc(item, file, "state", where.line)
             name = sd.string("name", required=True)
             sd.what = f"state {name!r}"
@@ -230,7 +230,7 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
             kids = sd.list("children") or sd.list("parallel")
             spec.parallel = sd.has("parallel")
             if kids:
-                spec.children = parse_states(kids, f"{full}{SEP}", sd)
+                spec.children = parse_states(kids, f"{full}{SEP}", sd, "parallel" if spec.parallel else "children")
                 if not spec.parallel:
                     init = sd.string("initial")
                     if init is None:
@@ -244,7 +244,7 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
             out.append(spec)
         return out
 
-    states = parse_states(top.list("states", required=True), "", top)
+    states = parse_states(top.list("states", required=True), "", top, "states")
     if not states:
         raise top.error("behaviour: no states")
     initial = top.string("initial")

@@ -214,7 +214,7 @@ class Operator:
 
 
 def validate_step(step, scene: Scene, where: str) -> dict:
-    from gesturefsm.yamlio import LINE
+    from gesturefsm.yamlio import KEY_LINES, LINE
 
     line = step.get(LINE) if isinstance(step, dict) else None
     if not isinstance(step, dict):
@@ -225,7 +225,7 @@ def validate_step(step, scene: Scene, where: str) -> dict:
     kind = kinds[0]
     allowed = {"reach": {"socket", "pull", "tolerance", "along", "above"}, "pose": {"seconds"},
                "hold": {"seconds"}, "gesture": set(), "wait": set()}[kind]
-    extra = set(step) - allowed - {kind, LINE}
+    extra = set(step) - allowed - {kind, LINE, KEY_LINES}
     if extra:
         raise ConfigError(f"{kind} step does not take {', '.join(sorted(extra))}", where, line)
     v = step[kind]
