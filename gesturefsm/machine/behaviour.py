@@ -12,6 +12,7 @@ Built in, in every machine: an ``estop`` state reachable from every state by the
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -27,6 +28,10 @@ from gesturefsm.recognize.gestureset import GestureSet, load_gestures
 from gesturefsm.robot.mapping import WorkspaceMapping
 from gesturefsm.robot.scene import Scene
 from gesturefsm.yamlio import LINE, Doc, load_yaml
+
+# transitions logs a warning for every trigger the current state does not take; a live
+# loop sends many such (robot.reached, hold marks) on purpose, so only its errors show
+logging.getLogger("transitions").setLevel(logging.ERROR)
 
 VERSION = 1
 SEP = "/"

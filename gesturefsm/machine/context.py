@@ -98,8 +98,7 @@ def hold(ctx: Context) -> None:
     m.follow = m.playing = m.scrubbing = False
     m.step_goal = None
     m.press.clear()
-    ctx.controller.hold()
-    ctx.target = ctx.sim.tool_pose()[0].copy()
+    ctx.target = ctx.controller.hold()
 
 
 @action("attach")

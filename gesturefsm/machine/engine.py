@@ -50,13 +50,14 @@ class Engine:
         self.behaviour = behaviour
         self.scene = scene
         self.sim = sim or Simulation(scene, gui=gui)
-        self.controller = Controller(self.sim)
         s = behaviour.settings
+        self.controller = Controller(self.sim, max_tool_speed=s["max_speed"])
         self.settings = s
         self.hand = HandPipeline()
         self.recognizer = recognizer or DeterministicRecognizer(behaviour.gestures)
         self.ctx = Context(self.sim, self.controller, scene.mapping, behaviour.paths, s)
         self.machine = behaviour.build(self.ctx)
+        self._triggers = behaviour.triggers | {START}
         self.fire(START)
         self.debounce = Debouncer(s["debounce_s"])
         self.last_hand_t = -np.inf
@@ -74,7 +75,9 @@ class Engine:
         return ",".join(st) if isinstance(st, list) else st
 
     def fire(self, trigger: str) -> bool:
-        """Send one trigger to the machine (unknown triggers are ignored)."""
+        """Send one trigger to the machine (triggers no transition uses are dropped here)."""
+        if trigger not in self._triggers:
+            return False
         return self.ctx.trigger(trigger)
 
     def estop(self) -> None:
@@ -111,8 +114,7 @@ class Engine:
         stale = t - self.last_hand_t > self.settings["stale_s"]
         if stale and not self.stale:
             self.safety_events.append((t, "hand_stale"))
-            self.controller.hold()
-            ctx.target = self.sim.tool_pose()[0].copy()
+            ctx.target = self.controller.hold()
         if stale:
             ctx.motion.reanchor()
             ctx.hand = {}

@@ -34,7 +34,7 @@ class ControlStatus:
 class Controller:
     def __init__(self, sim, ik: IKSolver | None = None, limits: JointLimits | None = None,
                  reach_tol_rad: float = 2e-3, block_err_rad: float = 0.08, block_time_s: float = 0.3,
-                 max_joint_jump: float = 0.3):
+                 max_joint_jump: float = 0.3, max_tool_speed: float | None = None):
         self.sim = sim
         self.ik = ik or IKSolver()
         self.limits = limits or joint_limits()
@@ -42,6 +42,7 @@ class Controller:
         self.block_err = block_err_rad
         self.block_time = block_time_s
         self.max_joint_jump = max_joint_jump  # rad: a new goal's joints this far away is another branch
+        self.max_tool_speed = max_tool_speed  # m/s, None: joint limits only
         self.resolve_m = 3e-4  # a goal that moved less than this keeps its IK solution (sensor jitter)
         self.reset()
 
@@ -100,8 +101,8 @@ class Controller:
             turn = float(np.linalg.norm(rotation_error(quat_xyzw_to_matrix(quat), T[None, :3, :3])[0]))
         return self.max_joint_jump + 5.0 * float(np.linalg.norm(pos - T[:3, 3])) + 2.0 * turn
 
-    def hold(self) -> None:
-        """Stop where the command is now (decelerating within the limits)."""
+    def hold(self) -> np.ndarray:
+        """Stop where the command can (decelerating within the limits); returns that tool position."""
         q = self.q_cmd
         v = self.speed
         a = float(self.limits.acceleration.min())
@@ -112,6 +113,8 @@ class Controller:
             self.q_goal = q + direction / n * min(stop, n)
         else:
             self.q_goal = q.copy()
+        self._last_goal = None
+        return self.ik.fk(self.q_goal)[:3, 3].copy()
 
     def tick(self) -> ControlStatus:
         """One control period: advance the command and the simulation."""
@@ -125,6 +128,12 @@ class Controller:
         else:
             # along the straight line to the goal, at the speed from which we can still stop there
             v_des = delta / dist * min(vmax, np.sqrt(2 * amax * dist), dist / dt)
+        if self.max_tool_speed is not None and dist >= 1e-9:
+            # and the tool tip no faster than max_tool_speed: a joint-space line can swing it
+            J, _ = self.ik.jacobian(self.q_cmd)
+            v_tool = float(np.linalg.norm(J[0, :3] @ v_des))
+            if v_tool > self.max_tool_speed:
+                v_des = v_des * (self.max_tool_speed / v_tool)
         # every joint's velocity changes by at most amax * dt: a new goal bends the path smoothly
         self.v_cmd = self.v_cmd + np.clip(v_des - self.v_cmd, -amax * dt, amax * dt)
         step = self.v_cmd * dt

@@ -207,7 +207,7 @@ class Simulation:
         self.q_target = np.asarray(q_target, float)
         p.setJointMotorControlArray(self.robot, list(range(7)), p.POSITION_CONTROL,
                                     targetPositions=self.q_target.tolist(), forces=[300.0] * 7,
-                                    positionGains=[0.5] * 7, physicsClientId=c)
+                                    positionGains=[0.9] * 7, physicsClientId=c)
         for _ in range(self.substeps):
             if self.hold and self.hold.socket:
                 self._drive_socket()
