@@ -92,8 +92,9 @@ class Doc:
         self.data, self.file, self.what = data, file, what
         self.line = data.get(LINE, line)
 
-    def error(self, message: str) -> ConfigError:
-        return ConfigError(message, self.file, self.line)
+    def error(self, message: str, key: str | None = None) -> ConfigError:
+        """An error at this mapping's line, or at the line of its field ``key``."""
+        return ConfigError(message, self.file, self.line_of(key) if key is not None else self.line)
 
     def keys(self) -> list[str]:
         return [k for k in self.data if k not in (LINE, KEY_LINES)]
@@ -129,14 +130,14 @@ class Doc:
             return default
         v = self.data[key]
         if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise self.error(f"{self.what}.{key} must be a number, got {v!r}")
+            raise self.error(f"{self.what}.{key} must be a number, got {v!r}", key)
         v = float(v)
         if v != v or v in (float("inf"), float("-inf")):
-            raise self.error(f"{self.what}.{key} must be finite, got {v!r}")
+            raise self.error(f"{self.what}.{key} must be finite, got {v!r}", key)
         if min is not None and v < min:
-            raise self.error(f"{self.what}.{key} must be >= {min}, got {v!r}")
+            raise self.error(f"{self.what}.{key} must be >= {min}, got {v!r}", key)
         if max is not None and v > max:
-            raise self.error(f"{self.what}.{key} must be <= {max}, got {v!r}")
+            raise self.error(f"{self.what}.{key} must be <= {max}, got {v!r}", key)
         return v
 
     def string(self, key: str, default: str | None = None, *, required: bool = False,
@@ -147,9 +148,9 @@ class Doc:
             return default
         v = self.data[key]
         if not isinstance(v, str):
-            raise self.error(f"{self.what}.{key} must be a string, got {v!r}")
+            raise self.error(f"{self.what}.{key} must be a string, got {v!r}", key)
         if choices is not None and v not in (choices := list(choices)):
-            raise self.error(f"{self.what}.{key} must be one of {', '.join(choices)}, got {v!r}")
+            raise self.error(f"{self.what}.{key} must be one of {', '.join(choices)}, got {v!r}", key)
         return v
 
     def strings(self, key: str) -> list[str]:
@@ -158,13 +159,13 @@ class Doc:
         if isinstance(v, str):
             return [v]
         if not isinstance(v, list) or not all(isinstance(s, str) for s in v):
-            raise self.error(f"{self.what}.{key} must be a name or a list of names, got {v!r}")
+            raise self.error(f"{self.what}.{key} must be a name or a list of names, got {v!r}", key)
         return v
 
     def boolean(self, key: str, default: bool = False) -> bool:
         v = self.data.get(key, default)
         if not isinstance(v, bool):
-            raise self.error(f"{self.what}.{key} must be true or false, got {v!r}")
+            raise self.error(f"{self.what}.{key} must be true or false, got {v!r}", key)
         return v
 
     def sub(self, key: str, what: str | None = None) -> "Doc":
@@ -177,5 +178,5 @@ class Doc:
             return []
         v = self.data[key]
         if not isinstance(v, list):
-            raise self.error(f"{self.what}.{key} must be a list, got {type(v).__name__}")
+            raise self.error(f"{self.what}.{key} must be a list, got {type(v).__name__}", key)
         return v

@@ -55,7 +55,7 @@ def test_on_and_off_are_numbers_not_yaml_booleans():
     ("static:\n  - name: k\n    touch: [thumb_toe]\n",
      "g.yaml:12: gesture 'k': unknown fingertip pair 'thumb_toe'"),
     ("static:\n  - name: k\n    open: index\n    hold: soon\n",
-     "g.yaml:12: gesture 'k'.hold must be a number, got 'soon'"),
+     "g.yaml:14: gesture 'k'.hold must be a number, got 'soon'"),
     ("static:\n  - name: k\n    opn: [index]\n",
      "g.yaml:12: gesture 'k': unknown field 'opn'; did you mean 'open'?"),
     ("static:\n  - {name: k, open: index}\n  - {name: k, open: ring}\n",

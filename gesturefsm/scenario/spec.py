@@ -46,7 +46,7 @@ def _path(doc: Doc, key: str, base: Path) -> Path:
     v = doc.string(key, required=True)
     p = Path(v) if Path(v).is_absolute() else base / v
     if not p.exists():
-        raise doc.error(f"{doc.what}.{key}: no such file {str(p)!r}")
+        raise doc.error(f"{doc.what}.{key}: no such file {str(p)!r}", key)
     return p
 
 

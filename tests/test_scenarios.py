@@ -1,0 +1,81 @@
+"""The main job: the thesis's three tasks as headless scenarios, and what users see when one is wrong."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from gesturefsm.cli import main
+from gesturefsm.errors import ConfigError
+from gesturefsm.scenario.spec import load_scenario
+from gesturefsm.scenario.study import run_study
+
+ROOT = Path(__file__).resolve().parents[1]
+TASKS = ["pick_place", "drawer", "button"]
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_each_task_succeeds_for_20_seeded_operators(task):
+    out = run_study(ROOT / "examples" / f"{task}.yaml", 20, workers=2)
+    assert out["success_rate"] >= 0.95, [o for o in out["operators"] if not o["success"]]
+    assert out["sim_s"] > 20 * 5   # real runs, several seconds each
+
+
+def test_run_command_prints_criteria_and_json(tmp_path, capsys):
+    log = tmp_path / "run.jsonl"
+    assert main(["run", str(ROOT / "examples" / "button.yaml"), "--log", str(log), "--json"]) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    result = json.loads(out[-1])
+    assert result["success"] is True and set(result) >= {"success", "sim_s", "wall_s", "criteria"}
+    assert any(line.startswith("PASS") for line in out)
+    assert all(c["ok"] for c in result["criteria"])
+    rows = [json.loads(line) for line in log.read_text().splitlines()]
+    assert len(rows) > 300 and {"t", "state", "tool", "q", "events", "target"} <= set(rows[0])
+
+
+def test_a_scenario_that_cannot_succeed_says_which_criterion_and_why(tmp_path, capsys):
+    text = (ROOT / "examples" / "button.yaml").read_text()
+    text = text.replace("{clicks: {button: button_2, count: 1}}", "{clicks: {button: button_3, count: 1}}")
+    text = text.replace("scene: ../", f"scene: {ROOT}/").replace("behaviour: ../", f"behaviour: {ROOT}/")
+    path = tmp_path / "wrong.yaml"
+    path.write_text(text)
+    assert main(["run", str(path), "--json"]) == 1
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    failed = [c for c in result["criteria"] if not c["ok"]]
+    assert failed == [{"criterion": "clicks(button=button_3, count=1)", "ok": False,
+                       "why": "clicked 0 time(s), wanted 1"}]
+
+
+@pytest.mark.parametrize("edit, message", [
+    (("{reach: button_2}", "{reach: button_9}"), "wrong.yaml:11: reach 'button_9': not an object or pose of the scene"),
+    (("{gesture: pin}", "{gesture: pinn}"), "wrong.yaml:12: unknown gesture 'pinn'"),
+    (("{within: 45}", "{within: soon}"), "wrong.yaml:20: criterion.within must be a number, got 'soon'"),
+    (("../scenes/button.yaml", "../scenes/nope.yaml"), "wrong.yaml:5: scenario.scene: no such file"),
+    (("skill: default", "skill: wizard"), "wrong.yaml:8: scenario.operator.skill must be one of expert, default, novice"),
+    (("time_limit: 60", "time_limit: -1"), "wrong.yaml:21: scenario.time_limit must be >= 1.0"),
+])
+def test_broken_scenarios_exit_2_with_file_and_line(tmp_path, capsys, edit, message):
+    text = (ROOT / "examples" / "button.yaml").read_text().replace(*edit)
+    text = text.replace("scene: ../", f"scene: {ROOT}/").replace("behaviour: ../", f"behaviour: {ROOT}/")
+    path = tmp_path / "wrong.yaml"
+    path.write_text(text)
+    assert main(["run", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0
+    assert err.startswith(str(tmp_path / message.split(":")[0]) + ":" + message.split(":", 1)[1]), err
+
+
+def test_study_command_reports_the_user_study_table(capsys):
+    assert main(["study", str(ROOT / "examples" / "drawer.yaml"), "--operators", "3", "--skills",
+                 "novice,default,expert", "--json"]) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    result = json.loads(out[-1])
+    assert [o["skill"] for o in result["operators"]] == ["novice", "default", "expert"]
+    assert 0.0 <= result["success_rate"] <= 1.0 and "task_s_mean" in result
+    assert any("success on the first try" in line for line in out)
+
+
+def test_study_on_ray_local_mode():
+    pytest.importorskip("ray")
+    out = run_study(ROOT / "examples" / "button.yaml", 2, ray_address="local")
+    assert len(out["operators"]) == 2
