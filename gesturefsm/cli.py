@@ -425,7 +425,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "(novice, default, expert)")
     st.add_argument("--seed", type=int, default=0, help="first operator seed")
     st.add_argument("--workers", type=int, default=0, help="local worker processes (default: the cores)")
-    st.add_argument("--ray", metavar="ADDRESS", help="run on a Ray cluster ('local' for Ray's local mode)")
+    st.add_argument("--ray", metavar="ADDRESS", help="run on a Ray cluster ('local' starts one on this machine)")
     st.add_argument("--json", action="store_true")
     st.set_defaults(func=cmd_study)
 

@@ -75,7 +75,7 @@ def test_study_command_reports_the_user_study_table(capsys):
     assert any("success on the first try" in line for line in out)
 
 
-def test_study_on_ray_local_mode():
+def test_study_on_a_local_ray_cluster():
     pytest.importorskip("ray")
     out = run_study(ROOT / "examples" / "button.yaml", 2, ray_address="local")
     assert len(out["operators"]) == 2

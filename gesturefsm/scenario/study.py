@@ -1,8 +1,8 @@
 """A simulated user study (thesis 7.3, tables 7.3-7.5): many seeded operators, one scenario.
 
 Runs are independent, so they run in parallel: local worker processes by default,
-or a Ray cluster (``--ray ADDRESS``; ``local`` for Ray's local mode) for sweeps
-larger than one machine. Results are the same either way: each run is seeded.
+or a Ray cluster (``--ray ADDRESS``; ``local`` starts a one-machine cluster) for
+sweeps larger than one machine. Results are the same either way: each run is seeded.
 """
 
 from __future__ import annotations
@@ -74,12 +74,17 @@ def _ray(jobs: list, address: str) -> list:
         import ray
     except ImportError:
         raise DeviceError("--ray needs Ray: pip install 'gesturefsm[cluster]'") from None
-    if address == "local":
-        ray.init(local_mode=True, ignore_reinit_error=True, include_dashboard=False)
+    started = not ray.is_initialized()
+    if address == "local":  # a one-machine Ray cluster (Ray >= 2.54 has no "local mode" any more)
+        ray.init(include_dashboard=False, log_to_driver=False, ignore_reinit_error=True)
     else:
-        ray.init(address=address, ignore_reinit_error=True)
-    remote = ray.remote(_one)
-    return ray.get([remote.remote(j) for j in jobs])
+        ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+    try:
+        remote = ray.remote(_one)
+        return ray.get([remote.remote(j) for j in jobs])
+    finally:
+        if started:
+            ray.shutdown()
 
 
 def study_text(out: dict) -> str:

@@ -1,0 +1,28 @@
+"""The three tasks as simulated user studies (issue 9): success over seeded operators,
+task time, and how much faster than real time a run is (goal: a run <= 1/20 of its
+simulated time).
+
+    python bench/scenarios.py [--operators N] [--skills default]
+
+Runs one operator at a time (no worker contention in the timing). The last line is JSON.
+"""
+
+import argparse
+import json
+
+from gesturefsm.scenario.study import run_study
+
+ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+ap.add_argument("--operators", type=int, default=20)
+ap.add_argument("--skills", default="default")
+args = ap.parse_args()
+
+figures = {}
+for task in ("pick_place", "drawer", "button"):
+    out = run_study(f"examples/{task}.yaml", args.operators, workers=1, skills=args.skills.split(","))
+    factor = out["sim_s"] / out["wall_s"]
+    figures[task] = {"success_rate": out["success_rate"], "task_s_mean": round(out["task_s_mean"] or 0, 2),
+                     "realtime_factor": round(factor, 1), "wall_fraction_of_sim": round(1 / factor, 4)}
+    print(f"{task:10s} success {out['success_rate']:.0%} of {args.operators} ({args.skills}), "
+          f"mean task {out['task_s_mean']:.1f} s, {factor:.1f}x real time")
+print(json.dumps(figures))
