@@ -377,7 +377,7 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--json", action="store_true")
     f.set_defaults(func=cmd_features)
 
-    c = sub.add_parser("check", help="validate gesture (and later behaviour, scene) YAML files")
+    c = sub.add_parser("check", help="validate gesture, scene, behaviour and scenario YAML files")
     c.add_argument("paths", nargs="+")
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=cmd_check)

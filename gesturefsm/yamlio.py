@@ -111,6 +111,12 @@ class Doc:
                 hint = f"; did you mean {close[0]!r}?" if close else ""
                 raise self.error(f"{self.what}: unknown field {k!r}{hint} (allowed: {', '.join(allowed)})")
 
+    def check_version(self, supported: int) -> None:
+        """Files say ``version: N``; a reader accepts exactly the version it knows."""
+        v = self.get("version", supported)
+        if v != supported:
+            raise self.error(f"version {v!r} is not supported (this is version {supported})", "version")
+
     def has(self, key: str) -> bool:
         return key in self.data
 
@@ -180,3 +186,21 @@ class Doc:
         if not isinstance(v, list):
             raise self.error(f"{self.what}.{key} must be a list, got {type(v).__name__}", key)
         return v
+
+
+class UniqueNames:
+    """Names declared in one file (gestures, objects): each once, none reserved."""
+
+    def __init__(self, kind: str, reserved: tuple[str, ...] = ()):
+        self.kind, self.reserved, self.seen = kind, reserved, set()
+
+    def claim(self, doc: Doc) -> str:
+        """Read ``doc``'s ``name``, name ``doc`` after it for later errors, and check it."""
+        name = doc.string("name", required=True)
+        doc.what = f"{self.kind} {name!r}"
+        if name in self.reserved:
+            raise doc.error(f"{doc.what}: the name is reserved (reserved: {', '.join(self.reserved)})", "name")
+        if name in self.seen:
+            raise doc.error(f"{doc.what}: declared twice", "name")
+        self.seen.add(name)
+        return name

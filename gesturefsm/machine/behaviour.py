@@ -166,8 +166,7 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
     top = Doc(data, file, "behaviour", 1)
     top.check_keys(["version", "description", "gestures", "scene", "settings", "initial", "states", "transitions",
                     "paths"])
-    if top.get("version", VERSION) != VERSION:
-        raise top.error(f"version {top.get('version')!r} is not supported (this is version {VERSION})")
+    top.check_version(VERSION)
     if scene is None and top.has("scene"):  # the scene names resolve against when none is given
         from gesturefsm.robot.scene import load_scene
 

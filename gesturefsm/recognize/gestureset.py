@@ -20,7 +20,7 @@ from gesturefsm.hand.features import FEATURE_INDEX, PAIR_NAMES
 from gesturefsm.hand.frame import FINGERS
 from gesturefsm.recognize.dynamic import DETECTORS
 from gesturefsm.recognize.events import SPECIAL
-from gesturefsm.yamlio import Doc, load_yaml, strip_lines
+from gesturefsm.yamlio import Doc, UniqueNames, load_yaml, strip_lines
 
 SHIPPED = Path(__file__).resolve().parents[2] / "gestures" / "thesis.yaml"
 VERSION = 1
@@ -136,9 +136,7 @@ def parse_gestures(data, file: str) -> GestureSet:
     top = Doc(data, file, "gesture file", 1)
     top.check_keys(["version", "description", "min_confidence", "hold_events", "latches",
                     "static", "dynamic", "values"])
-    version = top.get("version", VERSION)
-    if version != VERSION:
-        raise top.error(f"version {version!r} is not supported (this is version {VERSION})")
+    top.check_version(VERSION)
     min_conf = top.number("min_confidence", 0.3, min=0.0, max=1.0)
     marks = top.list("hold_events") or [0.5, 1.0, 2.0]
     if not all(isinstance(m, (int, float)) and not isinstance(m, bool) and m > 0 for m in marks):
@@ -165,17 +163,7 @@ def parse_gestures(data, file: str) -> GestureSet:
             if k != "default":
                 touch_thr[k] = _thresholds(td.sub(k, f"latches.touch.{k}"), above=False)
 
-    names: set[str] = set()
-
-    def new_name(doc: Doc) -> str:
-        name = doc.string("name", required=True)
-        doc.what = f"gesture {name!r}"
-        if name in SPECIAL:
-            raise doc.error(f"{doc.what}: the name is reserved (reserved: {', '.join(SPECIAL)})")
-        if name in names:
-            raise doc.error(f"{doc.what}: declared twice")
-        names.add(name)
-        return name
+    new_name = UniqueNames("gesture", SPECIAL).claim
 
     static = []
     for item in top.list("static"):

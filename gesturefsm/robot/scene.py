@@ -14,7 +14,7 @@ import numpy as np
 
 from gesturefsm.errors import ConfigError
 from gesturefsm.robot.mapping import WorkspaceMapping, parse_mapping
-from gesturefsm.yamlio import Doc, load_yaml
+from gesturefsm.yamlio import Doc, UniqueNames, load_yaml
 
 VERSION = 1
 AXES = {"x": (1, 0, 0), "-x": (-1, 0, 0), "y": (0, 1, 0), "-y": (0, -1, 0)}
@@ -113,20 +113,11 @@ class Scene:
 def parse_scene(data, file: str) -> Scene:
     top = Doc(data, file, "scene", 1)
     top.check_keys(["version", "description", "table", "boxes", "drawers", "buttons", "poses", "mapping"])
-    if top.get("version", VERSION) != VERSION:
-        raise top.error(f"version {top.get('version')!r} is not supported (this is version {VERSION})")
+    top.check_version(VERSION)
     t = top.sub("table") if top.has("table") else Doc({"size": [0.8, 1.2, 0.04], "center": [0.6, 0, -0.02]}, file, "table", 1)
     t.check_keys(["center", "size"])
     table = Region(_vec(t, "center"), _vec(t, "size", positive=True))
-    names: set[str] = set()
-
-    def named(doc: Doc) -> str:
-        name = doc.string("name", required=True)
-        doc.what = f"object {name!r}"
-        if name in names:
-            raise doc.error(f"{doc.what}: declared twice")
-        names.add(name)
-        return name
+    named = UniqueNames("object").claim
 
     boxes = []
     for item in top.list("boxes"):

@@ -100,8 +100,7 @@ def parse_scenario(data, file: str) -> Scenario:
     top = Doc(data, file, "scenario", 1)
     top.check_keys(["version", "description", "scene", "behaviour", "recognizer", "operator", "criteria",
                     "fail", "time_limit"])
-    if top.get("version", VERSION) != VERSION:
-        raise top.error(f"version {top.get('version')!r} is not supported (this is version {VERSION})")
+    top.check_version(VERSION)
     scene = load_scene(_path(top, "scene", base))
     behaviour = load_behaviour(_path(top, "behaviour", base), scene)
     rec = top.get("recognizer", "deterministic")
