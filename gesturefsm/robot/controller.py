@@ -128,7 +128,8 @@ class Controller:
         else:
             # along the straight line to the goal, at the speed from which we can still stop there
             v_des = delta / dist * min(vmax, np.sqrt(2 * amax * dist), dist / dt)
-        if self.max_tool_speed is not None and dist >= 1e-9:
+        # (no joint is further than ~1.2 m from the tool: below that bound no check is needed)
+        if self.max_tool_speed is not None and dist >= 1e-9 and 1.2 * np.abs(v_des).sum() > self.max_tool_speed:
             # and the tool tip no faster than max_tool_speed: a joint-space line can swing it
             J, _ = self.ik.jacobian(self.q_cmd)
             v_tool = float(np.linalg.norm(J[0, :3] @ v_des))

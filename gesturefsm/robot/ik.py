@@ -141,7 +141,7 @@ class ChainKinematics:
         return T, joints
 
     def _single(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """One configuration with 2-D arrays: half the numpy overhead of the batched path."""
+        """One configuration with 2-D arrays: a fraction of the batched path's numpy overhead."""
         T = np.eye(4)
         J = np.empty((6, self.dof))
         pos = np.empty((self.dof, 3))
@@ -155,18 +155,20 @@ class ChainKinematics:
                 J[3:, i] = R @ axis
                 pos[i] = T[:3, 3]
                 c, s = math.cos(q[i]), math.sin(q[i])
-                if axis[2] == 1.0:  # the usual URDF axis: skip Rodrigues
-                    Rj = np.array(((c, -s, 0.0), (s, c, 0.0), (0.0, 0.0, 1.0)))
+                if axis[2] == 1.0:  # the usual URDF axis: rotate the first two columns in place
+                    c0 = R[:, 0].copy()
+                    R[:, 0] = c * c0 + s * R[:, 1]
+                    R[:, 1] = c * R[:, 1] - s * c0
                 else:
-                    Rj = np.eye(3) + s * K + (1 - c) * KK
-                T[:3, :3] = R @ Rj
+                    T[:3, :3] = R @ (np.eye(3) + s * K + (1 - c) * KK)
                 i += 1
             if lo is not None:
                 T = T @ lo
         r = T[:3, 3] - pos
         a = J[3:].T
-        J[:3] = np.column_stack((a[:, 1] * r[:, 2] - a[:, 2] * r[:, 1], a[:, 2] * r[:, 0] - a[:, 0] * r[:, 2],
-                                 a[:, 0] * r[:, 1] - a[:, 1] * r[:, 0])).T
+        J[0] = a[:, 1] * r[:, 2] - a[:, 2] * r[:, 1]
+        J[1] = a[:, 2] * r[:, 0] - a[:, 0] * r[:, 2]
+        J[2] = a[:, 0] * r[:, 1] - a[:, 1] * r[:, 0]
         return J, T
 
     def fk(self, q: np.ndarray) -> np.ndarray:
