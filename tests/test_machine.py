@@ -174,3 +174,35 @@ def test_random_events_and_dropped_frames_never_leave_the_workspace_or_speed_lim
             assert np.linalg.norm(tools[-1] - tools[-6]) <= 5 * 1.25 * limit, "the tool moved faster than the limit"
     assert ws.contains(engine.sim.tool_pose()[0], margin=0.02)
     engine.close()
+
+
+def test_playback_scrubbed_by_the_left_hands_grab_while_the_right_hand_stays():
+    """Two hands at once: the playback mode's parallel regions."""
+    from gesturefsm.hand.synthetic import SyntheticHand, Variability
+
+    engine, op = session(script=[{"hold": "point", "seconds": 2.4}, {"pose": "open_hand", "seconds": 0.3},
+                                 {"hold": "point", "seconds": 2.4}, {"pose": "open_hand", "seconds": 8.0}])
+    left = SyntheticHand([{"pose": "open_hand", "hold": 6.5}, {"pose": "grab", "hold": 0.5},
+                          {"move": [0.12, 0.2, 0.0], "duration": 1.5}, {"pose": "grab", "hold": 0.5},
+                          {"pose": "open_hand", "hold": 1.0}],
+                         Variability(seed=5, side="left", drop_prob=0.0))
+    left_frames = list(left)
+    k = [0]
+
+    def both(t):
+        frames = op.frames_until(t)
+        while k[0] + 1 < len(left_frames) and left_frames[k[0] + 1].timestamp <= t:
+            k[0] += 1
+        lh = left_frames[k[0]].hands
+        return [Frame(f.timestamp, f.hands + lh, f.id, label=f.label) for f in frames]
+
+    ticks = []
+    drive(engine, both, 11.0, op, lambda t: ticks.append(t) and False)
+    states = [t.state for t in ticks]
+    assert any("playback/timeline/scrubbing" in s for s in states)
+    s_max = max(engine.ctx.motion.path_s, 0.0)
+    assert s_max > 0.05                     # the left hand moved the path index along
+    scrubbed = [t.tool for t in ticks if "scrubbing" in t.state]
+    assert np.linalg.norm(scrubbed[-1] - scrubbed[0]) > 0.03   # and the arm followed it
+    assert "playback/timeline/idle" in ticks[-1].state     # let go: scrubbing ends
+    engine.close()

@@ -193,6 +193,7 @@ def scrub_on(ctx: Context, side: str) -> None:
     """Grab-to-scrub (7.1.4): the hand's sideways motion moves along the path."""
     p = ctx.hand_point(side)
     m = ctx.motion
+    m.path = m.path or next(iter(ctx.paths), None)
     if p is None or m.path is None:
         return
     m.playing = False
