@@ -209,13 +209,100 @@ def _print_report(args, report, title: str) -> None:
     _emit(args, human, report.as_dict())
 
 
+def _progress(args):
+    if args.json or not sys.stderr.isatty():
+        return None
+
+    def show(ep, total, loss):
+        print(f"\r  epoch {ep}/{total}  loss {loss:.4f}", end="" if ep < total else "\n", file=sys.stderr, flush=True)
+    return show
+
+
+def cmd_train(args) -> int:
+    """Train a learned static recognizer and save it (safetensors + card)."""
+    from gesturefsm.hand.dataset import load_label_map, scan, select_users
+    from gesturefsm.recognize import staticmodel
+    from gesturefsm.recognize.staticdata import load_static
+
+    if args.what != "static":
+        raise ConfigError(f"train {args.what!r}: only 'static' is available yet", "train")
+    files = select_users(scan(args.data), args.users, args.exclude_users)
+    data = load_static(files, load_label_map(args.labels), args.timeseries)
+    summary = {"data": str(args.data), "users": sorted(set(data.users)), "timeseries": args.timeseries,
+               "seed": args.seed}
+    model = staticmodel.train(data.x, data.labels, args.model, seed=args.seed, epochs=args.epochs,
+                              progress=_progress(args), summary=summary)
+    model.abstain = staticmodel.Abstain.parse(args.abstain)
+    staticmodel.save(model, args.out)
+    out = {"out": args.out, "model": args.model, "classes": model.classes, "samples": len(data.labels),
+           "trained_s": model.card["trained_s"]}
+    _emit(args, f"trained {args.model} on {len(data.labels)} samples of {len(model.classes)} classes from "
+                f"{len(summary['users'])} users in {model.card['trained_s']:.1f} s; wrote {args.out}", out)
+    return EXIT_OK
+
+
+def _eval_learned(args) -> int:
+    import time as _time
+
+    from gesturefsm.hand.dataset import load_label_map, scan, select_users
+    from gesturefsm.recognize import staticmodel
+    from gesturefsm.recognize.learned import ece
+    from gesturefsm.recognize.report import ConfusionReport
+    from gesturefsm.recognize.staticdata import load_static
+
+    model = staticmodel.load(args.model)
+    files = select_users(scan(args.data), args.users, args.exclude_users)
+    data = load_static(files, load_label_map(args.labels), args.timeseries)
+    unknown_labels = sorted(set(data.labels) - set(model.classes))
+    if unknown_labels and not args.split:
+        raise ConfigError(f"labels {', '.join(unknown_labels)} are not classes of the model; map them with --labels",
+                          "--labels")
+    truth, pred, probs, idx = [], [], [], []
+    if args.split == "users":
+        users = sorted(set(data.users))
+        for u in users:
+            te = np.array([x == u for x in data.users])
+            m = staticmodel.train(data.x[~te], [l for l, t in zip(data.labels, te) if not t], model.kind,
+                                  seed=int(model.card.get("seed", 0)))
+            m.abstain = model.abstain
+            p, _, _, lab = m.predict_features(m.features_from_pose(data.x[te]))
+            truth += [l for l, t in zip(data.labels, te) if t]
+            pred += list(lab)
+            probs.append((p, m.classes))
+        classes = model.classes
+    else:
+        p, _, _, lab = model.predict_features((data.x - model.mean) / model.std)
+        truth, pred = list(data.labels), list(lab)
+        probs.append((p, model.classes))
+    # calibration over every prediction, by the probability of the top class
+    all_p = np.vstack([p for p, _ in probs])
+    all_t = np.array([model.classes.index(t) if t in model.classes else -1 for t in truth])
+    report = ConfusionReport.from_pairs(truth, pred, list(model.classes) + ["unknown"])
+    judged = [(a, b) for a, b in zip(truth, pred) if b != "unknown"]
+    t0 = _time.perf_counter()
+    for row in data.rows[:200]:
+        model.predict(row)
+    ms = (_time.perf_counter() - t0) / min(200, len(data.rows)) * 1e3
+    report.extra = {"ece": ece(all_p, all_t) if (all_t >= 0).all() else None,
+                    "abstention_rate": sum(b == "unknown" for b in pred) / max(len(pred), 1),
+                    "accuracy_judged": sum(a == b for a, b in judged) / len(judged) if judged else None,
+                    "ms_per_frame": round(ms, 3), "model": model.kind, "split": args.split or "none"}
+    _print_report(args, report, f"{model.kind} model {args.model} on {args.data}: {len(truth)} samples")
+    human_extra = f"ECE {report.extra['ece']:.3f}, {ms:.2f} ms per frame" if report.extra["ece"] is not None else ""
+    if human_extra and not args.json:
+        print(human_extra)
+    return EXIT_OK
+
+
 def cmd_eval(args) -> int:
     """Score a recognizer on a dataset (frame by frame, as live)."""
     from gesturefsm.recognize.evaluate import evaluate_deterministic
     from gesturefsm.recognize.gestureset import load_gestures
 
+    if args.model:
+        return _eval_learned(args)
     if args.recognizer != "deterministic":
-        raise ConfigError(f"recognizer {args.recognizer!r} is not available yet", "--recognizer")
+        raise ConfigError(f"recognizer {args.recognizer!r} needs --model MODEL_DIR", "--recognizer")
     gs = load_gestures(args.gestures)
     data = _load_eval_data(args, gs)
     report = evaluate_deterministic(gs, data, args.side)
@@ -383,10 +470,24 @@ def build_parser() -> argparse.ArgumentParser:
     c.set_defaults(func=cmd_check)
 
     e = sub.add_parser("eval", help="score a recognizer on a dataset: confusion matrix, accuracy")
-    e.add_argument("--recognizer", default="deterministic", choices=["deterministic"])
+    e.add_argument("--recognizer", default="deterministic", choices=["deterministic", "learned"])
+    e.add_argument("--model", help="a trained model folder (gesturefsm train static)")
+    e.add_argument("--split", choices=["users"], help="leave-one-user-out: retrain without each user in turn")
+    e.add_argument("--timeseries", default="every:10", help="middle, mean or every:K (for recordings)")
     _add_data_args(e)
     e.add_argument("--plot", help="save the confusion matrix as a PNG")
     e.set_defaults(func=cmd_eval)
+
+    tr = sub.add_parser("train", help="train a learned recognizer (static: gp or bnn)")
+    tr.add_argument("what", choices=["static"])
+    tr.add_argument("--model", choices=["gp", "bnn"], default="gp")
+    tr.add_argument("--out", required=True, help="model folder to write (weights.safetensors + card.json)")
+    tr.add_argument("--timeseries", default="every:10", help="middle, mean or every:K (for recordings)")
+    tr.add_argument("--epochs", type=int, help="training epochs (default: the model's)")
+    tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument("--abstain", help="unknown when e.g. max_prob=0.6,epistemic=0.3 (default max_prob=0.6)")
+    _add_data_args(tr)
+    tr.set_defaults(func=cmd_train)
 
     t = sub.add_parser("tune", help="grid-search gesture thresholds on a dataset, write a tuned copy")
     _add_data_args(t)

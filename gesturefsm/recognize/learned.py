@@ -1,0 +1,292 @@
+"""Learned static recognizers: a variational GP (gpytorch) and the thesis's Bayesian network.
+
+Both map pose features (:mod:`gesturefsm.recognize.poseset`, standardised with
+the training set's mean and spread, stored in the model) to class probabilities
+and say how sure they are:
+
+- ``probabilities`` (N, C), averaged over samples of the model's own uncertainty;
+- ``entropy`` of that average (total uncertainty);
+- ``epistemic``: the mutual information between the prediction and the model
+  (entropy of the mean minus the mean entropy of the samples): high where the
+  model has not seen data like this, whatever the class.
+
+The GP: one latent function per class, an RBF kernel with a length scale per
+feature, inducing points learned by variational inference, a softmax
+likelihood (gpytorch's SoftmaxLikelihood); 64 inducing points and 80 epochs were the
+best of the settings we measured (README). Prediction runs the same equations in numpy. The BNN: the thesis's 6.4.1 network,
+two layers, tanh, 50 hidden units, Normal(0, 1) priors, mean-field Gaussian
+posterior by the reparameterisation trick (PyMC3's ADVI, in torch).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+MC_SAMPLES = 32
+
+
+def _info(p_samples: torch.Tensor) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(S, N, C) sampled probabilities -> mean probabilities, entropy, mutual information."""
+    p = p_samples.mean(0)
+    ent = -(p * torch.log(p.clamp_min(1e-12))).sum(-1)
+    exp_ent = -(p_samples * torch.log(p_samples.clamp_min(1e-12))).sum(-1).mean(0)
+    return p.numpy(), ent.numpy(), (ent - exp_ent).clamp_min(0).numpy()
+
+
+# -- the GP ----------------------------------------------------------------------------
+
+def _gp_model(n_features: int, n_classes: int, inducing: torch.Tensor):
+    import gpytorch
+
+    class Model(gpytorch.models.ApproximateGP):
+        def __init__(self):
+            batch = torch.Size([n_classes])
+            dist = gpytorch.variational.CholeskyVariationalDistribution(inducing.size(-2), batch_shape=batch)
+            strat = gpytorch.variational.IndependentMultitaskVariationalStrategy(
+                gpytorch.variational.VariationalStrategy(self, inducing, dist, learn_inducing_locations=True),
+                num_tasks=n_classes)
+            super().__init__(strat)
+            self.mean_module = gpytorch.means.ConstantMean(batch_shape=batch)
+            self.covar_module = gpytorch.kernels.ScaleKernel(
+                gpytorch.kernels.RBFKernel(ard_num_dims=n_features, batch_shape=batch), batch_shape=batch)
+
+        def forward(self, x):
+            return gpytorch.distributions.MultivariateNormal(self.mean_module(x), self.covar_module(x))
+
+    return Model()
+
+
+@dataclass
+class Trained:
+    kind: str
+    state: dict           # name -> tensor (saved with safetensors)
+    hyper: dict
+    losses: list
+
+
+class GPClassifier:
+    kind = "gp"
+
+    def __init__(self, n_features: int, n_classes: int, inducing: int = 64, hyper: dict | None = None):
+        import gpytorch
+
+        self.hyper = {"inducing": inducing, **(hyper or {})}
+        z = torch.zeros(n_classes, inducing, n_features)
+        self.model = _gp_model(n_features, n_classes, z)
+        self.likelihood = gpytorch.likelihoods.SoftmaxLikelihood(num_classes=n_classes, mixing_weights=False)
+        self.n_classes = n_classes
+
+    def fit(self, x: np.ndarray, y: np.ndarray, epochs: int = 80, lr: float = 0.03, seed: int = 0,
+            batch: int = 512, progress=None) -> list:
+        import gpytorch
+
+        torch.manual_seed(seed)
+        rng = np.random.default_rng(seed)
+        xt = torch.as_tensor(x, dtype=torch.float32)
+        yt = torch.as_tensor(y, dtype=torch.long)
+        m = self.hyper["inducing"]
+        pick = rng.choice(len(x), size=min(m, len(x)), replace=len(x) < m)
+        z = xt[pick].unsqueeze(0).repeat(self.n_classes, 1, 1)
+        self.model.variational_strategy.base_variational_strategy.inducing_points.data.copy_(z)
+        self.model.train()
+        self.likelihood.train()
+        opt = torch.optim.Adam([*self.model.parameters(), *self.likelihood.parameters()], lr=lr)
+        mll = gpytorch.mlls.VariationalELBO(self.likelihood, self.model, num_data=len(x))
+        losses = []
+        self._np = None
+        for ep in range(epochs):
+            perm = torch.as_tensor(rng.permutation(len(x)))
+            total = 0.0
+            for i in range(0, len(x), batch):
+                idx = perm[i:i + batch]
+                opt.zero_grad()
+                loss = -mll(self.model(xt[idx]), yt[idx])
+                loss.backward()
+                opt.step()
+                total += float(loss.detach()) * len(idx)
+            losses.append(total / len(x))
+            if progress:
+                progress(ep + 1, epochs, losses[-1])
+        return losses
+
+    def latent_torch(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """gpytorch's own predictive latent mean and variance (N, C): the reference for :meth:`latent`."""
+        import gpytorch
+
+        self.model.eval()
+        with torch.no_grad(), gpytorch.settings.fast_pred_var():
+            f = self.model(torch.as_tensor(np.atleast_2d(x), dtype=torch.float32))
+            return f.mean.numpy().astype(float), f.variance.numpy().astype(float)
+
+    def compile(self) -> None:
+        """Precompute the predictive equations in numpy (see :meth:`latent`)."""
+        import gpytorch
+
+        base = self.model.variational_strategy.base_variational_strategy
+        z = base.inducing_points.detach().double().numpy()                       # (C, M, F)
+        vd = base._variational_distribution
+        m = vd.variational_mean.detach().double().numpy()                           # (C, M)
+        chol = vd.chol_variational_covar.detach().double().numpy()                  # (C, M, M)
+        chol = np.tril(chol)
+        ls = self.model.covar_module.base_kernel.lengthscale.detach().double().numpy()[:, 0, :]  # (C, F)
+        out = self.model.covar_module.outputscale.detach().double().numpy()        # (C,)
+        const = self.model.mean_module.constant.detach().double().numpy().reshape(-1)  # (C,)
+        jitter = gpytorch.settings.variational_cholesky_jitter.value(torch.float32)
+        zs = z / ls[:, None, :]
+        d2 = ((zs[:, :, None, :] - zs[:, None, :, :]) ** 2).sum(-1)
+        kzz = out[:, None, None] * np.exp(-0.5 * d2) + jitter * np.eye(z.shape[1])
+        linv = np.linalg.inv(np.linalg.cholesky(kzz))
+        self._np = {"zs": zs, "ls": ls, "out": out, "const": const, "linv": linv, "m": m,
+                    "d": chol @ chol.transpose(0, 2, 1) - np.eye(z.shape[1])}
+
+    def latent(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Predictive latent mean and variance (N, C) of the whitened variational GP, in numpy:
+        a = L^-1 k(Z, x); mean = a.m + c; var = k(x, x) + a (S - I) a. One frame costs
+        ~0.1 ms here against ~3 ms through gpytorch's objects (tests pin them equal)."""
+        if getattr(self, "_np", None) is None:
+            self.compile()
+        p = self._np
+        xs = np.atleast_2d(x)[:, None, None, :] / p["ls"][None, :, None, :]       # (N, C, 1, F)
+        k = p["out"][None, :, None] * np.exp(-0.5 * ((xs - p["zs"][None]) ** 2).sum(-1))   # (N, C, M)
+        a = np.einsum("cmn,Ncn->Ncm", p["linv"], k)
+        mean = np.einsum("Ncm,cm->Nc", a, p["m"]) + p["const"]
+        var = p["out"] + np.einsum("Ncm,cmn,Ncn->Nc", a, p["d"], a)
+        return mean, np.maximum(var, 1e-12)
+
+    def predict(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        mean, var = self.latent(x)
+        eps = np.random.default_rng(0).standard_normal((MC_SAMPLES, *mean.shape))  # fixed: same input, same answer
+        f = mean + np.sqrt(var) * eps
+        f -= f.max(-1, keepdims=True)
+        e = np.exp(f)
+        return _info(torch.as_tensor(e / e.sum(-1, keepdims=True)))
+
+    def predict_torch(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        import gpytorch
+
+        self.model.eval()
+        self.likelihood.eval()
+        with torch.no_grad(), gpytorch.settings.fast_pred_var(), gpytorch.settings.num_likelihood_samples(MC_SAMPLES):
+            f = self.model(torch.as_tensor(np.atleast_2d(x), dtype=torch.float32))   # latent (N, C)
+            samples = f.rsample(torch.Size([MC_SAMPLES]))                            # (S, N, C)
+            return _info(torch.softmax(samples, -1))
+
+    def state_dict(self) -> dict:
+        return {**{f"model.{k}": v for k, v in self.model.state_dict().items()},
+                **{f"likelihood.{k}": v for k, v in self.likelihood.state_dict().items()}}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.model.load_state_dict({k[6:]: v for k, v in state.items() if k.startswith("model.")})
+        self.likelihood.load_state_dict({k[11:]: v for k, v in state.items() if k.startswith("likelihood.")})
+        self._np = None
+
+
+# -- the thesis's BNN ------------------------------------------------------------------------
+
+class _BayesLinear(torch.nn.Module):
+    """Mean-field Gaussian weights with a Normal(0, 1) prior, no bias (as the author's network)."""
+
+    def __init__(self, n_in: int, n_out: int):
+        super().__init__()
+        self.mu = torch.nn.Parameter(torch.randn(n_in, n_out) * 0.1)
+        self.rho = torch.nn.Parameter(torch.full((n_in, n_out), -4.0))
+
+    def sample(self, s: int) -> torch.Tensor:
+        sigma = torch.nn.functional.softplus(self.rho)
+        return self.mu + sigma * torch.randn(s, *self.mu.shape)
+
+    def kl(self) -> torch.Tensor:
+        sigma = torch.nn.functional.softplus(self.rho)
+        return (0.5 * (sigma ** 2 + self.mu ** 2 - 1) - torch.log(sigma)).sum()
+
+
+class BNNClassifier(torch.nn.Module):
+    kind = "bnn"
+
+    def __init__(self, n_features: int, n_classes: int, hidden: int = 50, hyper: dict | None = None):
+        super().__init__()
+        self.hyper = {"hidden": hidden, **(hyper or {})}
+        self.l1 = _BayesLinear(n_features, hidden)
+        self.l2 = _BayesLinear(hidden, n_classes)
+
+    def _logits(self, x: torch.Tensor, s: int) -> torch.Tensor:
+        h = torch.tanh(torch.einsum("nf,sfh->snh", x, self.l1.sample(s)))
+        return torch.einsum("snh,shc->snc", h, self.l2.sample(s))
+
+    def fit(self, x: np.ndarray, y: np.ndarray, epochs: int = 300, lr: float = 0.01, seed: int = 0,
+            batch: int = 512, progress=None) -> list:
+        torch.manual_seed(seed)
+        rng = np.random.default_rng(seed)
+        xt = torch.as_tensor(x, dtype=torch.float32)
+        yt = torch.as_tensor(y, dtype=torch.long)
+        opt = torch.optim.Adam(self.parameters(), lr=lr)
+        n = len(x)
+        losses = []
+        for ep in range(epochs):
+            perm = torch.as_tensor(rng.permutation(n))
+            total = 0.0
+            for i in range(0, n, batch):
+                idx = perm[i:i + batch]
+                logits = self._logits(xt[idx], 4)
+                nll = torch.nn.functional.cross_entropy(logits.reshape(-1, logits.shape[-1]),
+                                                        yt[idx].repeat(4), reduction="mean") * n
+                loss = nll + self.l1.kl() + self.l2.kl()   # the negative ELBO, for the whole data set
+                opt.zero_grad()
+                loss.backward()
+                opt.step()
+                total += float(loss.detach()) / n * len(idx)
+            losses.append(total / n)
+            if progress:
+                progress(ep + 1, epochs, losses[-1])
+        return losses
+
+    def predict(self, x: np.ndarray):
+        with torch.no_grad():
+            logits = self._logits(torch.as_tensor(np.atleast_2d(x), dtype=torch.float32), MC_SAMPLES)
+            return _info(torch.softmax(logits, -1))
+
+
+MODELS = {"gp": GPClassifier, "bnn": BNNClassifier}
+
+
+def make(kind: str, n_features: int, n_classes: int):
+    if kind not in MODELS:
+        from gesturefsm.errors import ConfigError
+        raise ConfigError(f"unknown model {kind!r} (known: {', '.join(MODELS)})", "--model")
+    return MODELS[kind](n_features, n_classes)
+
+
+def ece(probs: np.ndarray, truth: np.ndarray, bins: int = 15) -> float:
+    """Expected calibration error of the top-class probability (equal-width bins)."""
+    conf = probs.max(1)
+    right = probs.argmax(1) == truth
+    edges = np.linspace(0, 1, bins + 1)
+    total = 0.0
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        m = (conf > lo) & (conf <= hi)
+        if m.any():
+            total += m.mean() * abs(right[m].mean() - conf[m].mean())
+    return float(total)
+
+
+def auroc(score_pos: np.ndarray, score_neg: np.ndarray) -> float:
+    """Area under the ROC curve: the chance a positive scores above a negative (ties half)."""
+    s = np.concatenate((score_pos, score_neg))
+    ranks = np.argsort(np.argsort(s, kind="mergesort"), kind="mergesort").astype(float) + 1
+    # average ranks of ties
+    order = np.argsort(s, kind="mergesort")
+    sorted_s = s[order]
+    i = 0
+    while i < len(s):
+        j = i
+        while j + 1 < len(s) and sorted_s[j + 1] == sorted_s[i]:
+            j += 1
+        if j > i:
+            ranks[order[i:j + 1]] = (i + j + 2) / 2
+        i = j + 1
+    n_p, n_n = len(score_pos), len(score_neg)
+    return float((ranks[:n_p].sum() - n_p * (n_p + 1) / 2) / (n_p * n_n))
+

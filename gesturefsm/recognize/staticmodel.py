@@ -1,0 +1,177 @@
+"""A trained static recognizer on disk: weights (safetensors) + a JSON card; never pickle.
+
+``MODEL_DIR/weights.safetensors`` holds the tensors; ``MODEL_DIR/card.json``
+says what they are: format and version, the model kind, the feature set and its
+names, the classes, the training set's normalisation, the abstention rule, what
+data it was trained on, and the SHA-256 of the weights file. Loading checks all
+of it and refuses a model whose card does not match its weights or this code.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from gesturefsm.errors import ConfigError
+from gesturefsm.recognize.events import UNKNOWN
+from gesturefsm.recognize.learned import make
+from gesturefsm.recognize.poseset import FEATURE_SET, POSE_FEATURES, pose_features
+
+FORMAT = "gesturefsm-static-model"
+VERSION = 1
+RULES = ("max_prob", "entropy", "epistemic")
+
+
+@dataclass
+class Abstain:
+    """Say ``unknown`` when the top probability is below ``max_prob``, or the entropy or the
+    epistemic uncertainty is above theirs (None: that test is off)."""
+
+    max_prob: float | None = 0.6
+    entropy: float | None = None
+    epistemic: float | None = None
+
+    def __call__(self, probs: np.ndarray, ent: np.ndarray, epi: np.ndarray) -> np.ndarray:
+        out = np.zeros(len(probs), bool)
+        if self.max_prob is not None:
+            out |= probs.max(1) < self.max_prob
+        if self.entropy is not None:
+            out |= ent > self.entropy
+        if self.epistemic is not None:
+            out |= epi > self.epistemic
+        return out
+
+    @classmethod
+    def parse(cls, text: str | None) -> "Abstain":
+        """``max_prob=0.6,epistemic=0.2`` (``none`` turns abstention off)."""
+        if not text:
+            return cls()
+        if text == "none":
+            return cls(None, None, None)
+        kw = {k: None for k in RULES}
+        for part in text.split(","):
+            k, _, v = part.partition("=")
+            if k not in RULES:
+                raise ConfigError(f"unknown abstention test {k!r} (known: {', '.join(RULES)})", "--abstain")
+            try:
+                kw[k] = float(v)
+            except ValueError:
+                raise ConfigError(f"abstention {k} must be a number, got {v!r}", "--abstain") from None
+        return cls(**kw)
+
+
+@dataclass
+class StaticModel:
+    kind: str
+    classes: list[str]
+    mean: np.ndarray
+    std: np.ndarray
+    clf: object
+    abstain: Abstain = field(default_factory=Abstain)
+    card: dict = field(default_factory=dict)
+
+    def features(self, values: np.ndarray) -> np.ndarray:
+        return self.features_from_pose(pose_features(values))
+
+    def features_from_pose(self, x: np.ndarray) -> np.ndarray:
+        """Standardise pose features with the training set's mean and spread."""
+        return (x - self.mean) / self.std
+
+    def predict_features(self, z: np.ndarray):
+        """Standardised pose features -> (probabilities, entropy, epistemic, label per row)."""
+        probs, ent, epi = self.clf.predict(z)
+        labels = np.array(self.classes, dtype=object)[probs.argmax(1)]
+        labels[self.abstain(probs, ent, epi)] = UNKNOWN
+        return probs, ent, epi, labels
+
+    def predict(self, values: np.ndarray):
+        """Processed-frame rows (N, F) -> (probabilities, entropy, epistemic, labels)."""
+        return self.predict_features(self.features(values))
+
+
+def train(x: np.ndarray, labels: list[str], kind: str = "gp", seed: int = 0, epochs: int | None = None,
+          progress=None, summary: dict | None = None) -> StaticModel:
+    """Fit a model on pose features ``x`` (N, F) (unstandardised) and their labels."""
+    classes = sorted(set(labels))
+    y = np.array([classes.index(c) for c in labels])
+    mean, std = x.mean(0), x.std(0) + 1e-6
+    clf = make(kind, x.shape[1], len(classes))
+    kw = {"seed": seed, "progress": progress}
+    if epochs:
+        kw["epochs"] = epochs
+    t0 = time.perf_counter()
+    losses = clf.fit((x - mean) / std, y, **kw)
+    card = {"trained_s": round(time.perf_counter() - t0, 2), "final_loss": losses[-1] if losses else None,
+            "samples": int(len(x)), "counts": {c: int((y == i).sum()) for i, c in enumerate(classes)},
+            **(summary or {})}
+    return StaticModel(kind, classes, mean, std, clf, Abstain(), card)
+
+
+def save(model: StaticModel, out: str | Path) -> Path:
+    from safetensors.torch import save_file
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    state = {k: v.detach().contiguous().clone() for k, v in model.clf.state_dict().items()}
+    state["norm.mean"] = torch.as_tensor(model.mean)
+    state["norm.std"] = torch.as_tensor(model.std)
+    weights = out / "weights.safetensors"
+    save_file(state, str(weights))
+    card = {"format": FORMAT, "version": VERSION, "model": model.kind, "feature_set": FEATURE_SET,
+            "features": list(POSE_FEATURES), "classes": model.classes,
+            "hyper": getattr(model.clf, "hyper", {}), "abstain": model.abstain.__dict__,
+            "training": model.card, "weights_sha256": hashlib.sha256(weights.read_bytes()).hexdigest(),
+            "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+    (out / "card.json").write_text(json.dumps(card, indent=2))
+    return out
+
+
+def load(model_dir: str | Path) -> StaticModel:
+    from safetensors import SafetensorError
+    from safetensors.torch import load_file
+
+    d = Path(model_dir)
+    card_path, weights = d / "card.json", d / "weights.safetensors"
+    if not card_path.exists() or not weights.exists():
+        raise ConfigError("not a model folder: needs card.json and weights.safetensors", str(d))
+    try:
+        card = json.loads(card_path.read_text())
+    except json.JSONDecodeError as e:
+        raise ConfigError(f"card.json is not valid JSON: {e.msg}", str(card_path), e.lineno) from None
+    if card.get("format") != FORMAT or card.get("version") != VERSION:
+        raise ConfigError(f"card.json: format {card.get('format')!r} version {card.get('version')!r} is not "
+                          f"{FORMAT!r} version {VERSION}", str(card_path))
+    if card.get("feature_set") != FEATURE_SET or card.get("features") != list(POSE_FEATURES):
+        raise ConfigError(f"card.json: the model was trained on features {card.get('feature_set')!r} that are "
+                          f"not this code's {FEATURE_SET!r}", str(card_path))
+    if hashlib.sha256(weights.read_bytes()).hexdigest() != card.get("weights_sha256"):
+        raise ConfigError("weights.safetensors does not match the card's weights_sha256 "
+                          "(changed or damaged since it was saved)", str(weights))
+    try:
+        state = load_file(str(weights))
+    except (SafetensorError, OSError, ValueError) as e:
+        raise ConfigError(f"cannot read the weights: {e}", str(weights)) from None
+    classes = card["classes"]
+    n_f = len(POSE_FEATURES)
+    hyper = card.get("hyper", {})
+    if card["model"] == "gp":
+        from gesturefsm.recognize.learned import GPClassifier
+        clf = GPClassifier(n_f, len(classes), inducing=int(hyper.get("inducing", 64)))
+    else:
+        from gesturefsm.recognize.learned import BNNClassifier
+        clf = BNNClassifier(n_f, len(classes), hidden=int(hyper.get("hidden", 50)))
+    mean, std = state.pop("norm.mean").numpy(), state.pop("norm.std").numpy()
+    try:
+        clf.load_state_dict(state)
+    except (RuntimeError, KeyError) as e:
+        raise ConfigError(f"the weights do not fit a {card['model']} model of {len(classes)} classes: {e}",
+                          str(weights)) from None
+    ab = card.get("abstain", {})
+    return StaticModel(card["model"], classes, mean, std, clf, Abstain(**{k: ab.get(k) for k in RULES}),
+                       card.get("training", {}))
