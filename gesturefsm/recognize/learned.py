@@ -76,6 +76,8 @@ class GPClassifier:
         self.hyper = {"inducing": inducing, **(hyper or {})}
         z = torch.zeros(n_classes, inducing, n_features)
         self.model = _gp_model(n_features, n_classes, z)
+        # standardised features: distances grow like sqrt(F), so start the length scales there
+        self.model.covar_module.base_kernel.lengthscale = float(np.sqrt(n_features))
         self.likelihood = gpytorch.likelihoods.SoftmaxLikelihood(num_classes=n_classes, mixing_weights=False)
         self.n_classes = n_classes
 
@@ -194,9 +196,9 @@ class _BayesLinear(torch.nn.Module):
         self.mu = torch.nn.Parameter(torch.randn(n_in, n_out) * 0.1)
         self.rho = torch.nn.Parameter(torch.full((n_in, n_out), -4.0))
 
-    def sample(self, s: int) -> torch.Tensor:
+    def sample(self, s: int, generator: torch.Generator | None = None) -> torch.Tensor:
         sigma = torch.nn.functional.softplus(self.rho)
-        return self.mu + sigma * torch.randn(s, *self.mu.shape)
+        return self.mu + sigma * torch.randn(s, *self.mu.shape, generator=generator)
 
     def kl(self) -> torch.Tensor:
         sigma = torch.nn.functional.softplus(self.rho)
@@ -212,9 +214,9 @@ class BNNClassifier(torch.nn.Module):
         self.l1 = _BayesLinear(n_features, hidden)
         self.l2 = _BayesLinear(hidden, n_classes)
 
-    def _logits(self, x: torch.Tensor, s: int) -> torch.Tensor:
-        h = torch.tanh(torch.einsum("nf,sfh->snh", x, self.l1.sample(s)))
-        return torch.einsum("snh,shc->snc", h, self.l2.sample(s))
+    def _logits(self, x: torch.Tensor, s: int, generator: torch.Generator | None = None) -> torch.Tensor:
+        h = torch.tanh(torch.einsum("nf,sfh->snh", x, self.l1.sample(s, generator)))
+        return torch.einsum("snh,shc->snc", h, self.l2.sample(s, generator))
 
     def fit(self, x: np.ndarray, y: np.ndarray, epochs: int = 300, lr: float = 0.01, seed: int = 0,
             batch: int = 512, progress=None) -> list:
@@ -245,7 +247,8 @@ class BNNClassifier(torch.nn.Module):
 
     def predict(self, x: np.ndarray):
         with torch.no_grad():
-            logits = self._logits(torch.as_tensor(np.atleast_2d(x), dtype=torch.float32), MC_SAMPLES)
+            g = torch.Generator().manual_seed(0)  # the same input always gets the same answer
+            logits = self._logits(torch.as_tensor(np.atleast_2d(x), dtype=torch.float32), MC_SAMPLES, g)
             return _info(torch.softmax(logits, -1))
 
 

@@ -1,0 +1,137 @@
+"""Learned static recognizers (issue 4) against the rules, on real users they never saw.
+
+    python bench/static_models.py [--folds 3] [--quick]
+
+1. shared/data/mmhgr, 16 poses, 3 folds of 6 held-out users: accuracy, ECE,
+   abstention and accuracy on what is not abstained, ms per frame (batch of 1);
+2. the same folds with the issue's label map (6 classes): rules vs GP vs BNN;
+3. rejection: train without one pose, AUROC of the epistemic uncertainty (and of
+   1 - max probability) for telling that pose from the known ones, and the share
+   of its frames that come out `unknown` at the default rule;
+4. training time for 10,000 frames.
+The last line is JSON.
+"""
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from gesturefsm.hand.dataset import load_label_map, scan
+from gesturefsm.recognize import staticmodel
+from gesturefsm.recognize.evaluate import evaluate_deterministic, prepare
+from gesturefsm.recognize.gestureset import load_gestures
+from gesturefsm.recognize.learned import auroc, ece
+from gesturefsm.recognize.staticdata import load_static
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / ".." / "shared" / "data" / "mmhgr"
+
+
+def score(model, x, labels):
+    t0 = time.perf_counter()
+    p, ent, epi, lab = model.predict_features(model.features_from_pose(x))
+    truth = np.array([model.classes.index(l) for l in labels])
+    acc = float((p.argmax(1) == truth).mean())
+    unk = lab == "unknown"
+    judged = float((np.array(lab, dtype=object)[~unk] == np.array(labels, dtype=object)[~unk]).mean()) if (~unk).any() else None
+    return {"accuracy": acc, "ece": ece(p, truth), "abstention_rate": float(unk.mean()), "accuracy_judged": judged}
+
+
+def mean_of(rows):
+    keys = rows[0].keys()
+    out = {}
+    for k in keys:
+        vals = [r[k] for r in rows if r[k] is not None]
+        out[k] = round(float(np.mean(vals)), 4) if vals else None
+    return out
+
+
+def ms_per_frame(model, x, n=200):
+    z = model.features_from_pose(x[:n])
+    t0 = time.perf_counter()
+    for row in z:
+        model.predict_features(row[None])
+    return (time.perf_counter() - t0) / len(z) * 1e3
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--folds", type=int, default=3)
+    ap.add_argument("--quick", action="store_true", help="fewer epochs (a smoke run, not the figures)")
+    args = ap.parse_args()
+    torch.set_num_threads(1)
+    epochs = {"gp": 10, "bnn": 50} if args.quick else {"gp": None, "bnn": None}
+    files = scan(DATA)
+    data = load_static(files, {})
+    users = sorted(set(data.users))
+    ua = np.array(data.users)
+    figures = {}
+
+    # 1. 16 poses
+    for kind in ("gp", "bnn"):
+        rows, ms = [], []
+        for k in range(args.folds):
+            te = np.isin(ua, users[k::args.folds])
+            m = staticmodel.train(data.x[~te], [l for l, t in zip(data.labels, te) if not t], kind,
+                                  epochs=epochs[kind])
+            rows.append(score(m, data.x[te], [l for l, t in zip(data.labels, te) if t]))
+            ms.append(ms_per_frame(m, data.x[te]))
+        figures[f"mmhgr16_{kind}"] = mean_of(rows)
+        figures[f"mmhgr16_{kind}"]["ms_per_frame"] = round(float(np.median(ms)), 3)
+        print(f"mmhgr 16 poses, {kind}: {figures[f'mmhgr16_{kind}']}")
+
+    # 2. the label map: rules vs learned
+    lmap = load_label_map(ROOT / "examples" / "labels" / "mmhgr.yaml")
+    mapped = [lmap.get(l, l) for l in data.labels]
+    gs = load_gestures()
+    prep = prepare(files, lmap, set(gs.names))
+    det = []
+    for k in range(args.folds):
+        test_users = set(users[k::args.folds])
+        det.append(evaluate_deterministic(gs, [d for d in prep if d.file.user in test_users]).accuracy)
+    figures["mapped_rules"] = {"accuracy": round(float(np.mean(det)), 4)}
+    for kind in ("gp", "bnn"):
+        rows = []
+        for k in range(args.folds):
+            te = np.isin(ua, users[k::args.folds])
+            m = staticmodel.train(data.x[~te], [l for l, t in zip(mapped, te) if not t], kind, epochs=epochs[kind])
+            rows.append(score(m, data.x[te], [l for l, t in zip(mapped, te) if t]))
+        figures[f"mapped_{kind}"] = mean_of(rows)
+    print(f"mapped (6 classes): rules {figures['mapped_rules']}, gp {figures['mapped_gp']}, bnn {figures['mapped_bnn']}")
+
+    # 3. rejection of a pose never seen
+    out_pose = "C"
+    te = np.isin(ua, users[0::args.folds])
+    seen = np.array([l != out_pose for l in data.labels])
+    for kind in ("gp", "bnn"):
+        m = staticmodel.train(data.x[~te & seen], [l for l, t, s in zip(data.labels, te, seen) if not t and s], kind,
+                              epochs=epochs[kind])
+        p, ent, epi, lab = m.predict_features(m.features_from_pose(data.x[te]))
+        novel = ~seen[te]
+        figures[f"reject_{kind}"] = {"pose": out_pose,
+                                     "auroc_epistemic": round(auroc(epi[novel], epi[~novel]), 4),
+                                     "auroc_max_prob": round(auroc(-p.max(1)[novel], -p.max(1)[~novel]), 4),
+                                     "unknown_share": round(float((lab[novel] == "unknown").mean()), 4),
+                                     "known_unknown_share": round(float((lab[~novel] == "unknown").mean()), 4)}
+        print(f"rejection of unseen pose {out_pose!r}, {kind}: {figures[f'reject_{kind}']}")
+
+    # 4. training time for 10,000 frames
+    reps = int(np.ceil(10000 / len(data.x)))
+    x10 = np.vstack([data.x] * reps)[:10000] + np.random.default_rng(0).normal(0, 0.01, (10000, data.x.shape[1]))
+    l10 = (data.labels * reps)[:10000]
+    for kind in ("gp", "bnn"):
+        t0 = time.perf_counter()
+        staticmodel.train(x10, l10, kind, epochs=epochs[kind])
+        figures[f"train_10k_{kind}_s"] = round(time.perf_counter() - t0, 1)
+    print(f"training on 10,000 frames: gp {figures['train_10k_gp_s']} s, bnn {figures['train_10k_bnn_s']} s")
+    print(json.dumps(figures))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
