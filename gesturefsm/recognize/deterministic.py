@@ -138,6 +138,12 @@ class DeterministicRecognizer:
             hits = np.flatnonzero(active)
             top = self.names[hits[0]] if len(hits) else NONE
         events = st.tracker.update(top, t)
+        fired, values = self._dynamic_and_values(st, x, t, top, buf, events)
+        return Recognition(t, pf.side, self.names, active, top, fired, values, events=events)
+
+    @staticmethod
+    def _dynamic_and_values(st, x, t, top, buf, events) -> tuple[list[str], dict[str, float]]:
+        """Dynamic gestures (not while ``unknown``) and value gestures; appends their events."""
         fired = []
         if top != UNKNOWN and buf is not None:
             for name, det in st.detectors:
@@ -145,5 +151,4 @@ class DeterministicRecognizer:
                     fired.append(name)
                     events.append(GestureEvent("onset", name, t, st.tracker.side, source="dynamic"))
                     events.append(GestureEvent("offset", name, t, st.tracker.side, source="dynamic"))
-        values = {name: vt.update(x) for name, vt in st.values}
-        return Recognition(t, pf.side, self.names, active, top, fired, values, events=events)
+        return fired, {name: vt.update(x) for name, vt in st.values}

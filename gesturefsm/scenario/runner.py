@@ -136,7 +136,13 @@ def drive(engine: Engine, frames_until, seconds: float, operator: Operator | Non
 def run(sc: Scenario, seed: int | None = None, skill: str | None = None, realtime: bool = False,
         gui: bool = False, log_path: str | None = None, progress=None) -> RunResult:
     """Run one scenario; ``seed``/``skill`` override the operator's (for studies)."""
-    engine = Engine(sc.behaviour, sc.scene, gui=gui)
+    recognizer = None
+    if sc.model:
+        from gesturefsm.recognize import staticmodel
+        from gesturefsm.recognize.probabilistic import LearnedRecognizer
+
+        recognizer = LearnedRecognizer(staticmodel.load(sc.model), sc.behaviour.gestures)
+    engine = Engine(sc.behaviour, sc.scene, gui=gui, recognizer=recognizer)
     op_cfg = dict(sc.operator)
     if seed is not None:
         op_cfg["seed"] = seed

@@ -40,6 +40,7 @@ class Scenario:
     failures: list[Criterion]
     time_limit: float
     raw: dict = field(default_factory=dict, repr=False)
+    model: str | None = None      # a trained static model, in place of the static rules
 
 
 def _path(doc: Doc, key: str, base: Path) -> Path:
@@ -104,8 +105,16 @@ def parse_scenario(data, file: str) -> Scenario:
     scene = load_scene(_path(top, "scene", base))
     behaviour = load_behaviour(_path(top, "behaviour", base), scene)
     rec = top.get("recognizer", "deterministic")
-    if rec != "deterministic":
-        raise top.error(f"scenario.recognizer: only 'deterministic' is available yet, got {rec!r}")
+    model_dir = None
+    if isinstance(rec, dict):
+        rd = Doc(rec, file, "scenario.recognizer", top.line)
+        rd.check_keys(["model"])
+        model_dir = _path(rd, "model", base)
+        from gesturefsm.recognize import staticmodel
+        staticmodel.load(model_dir)  # a broken model fails here, with its reason
+    elif rec != "deterministic":
+        raise top.error("scenario.recognizer: deterministic, or {model: MODEL_DIR} (a trained static model)",
+                        "recognizer")
     od = top.sub("operator")
     od.check_keys(["skill", "seed", "script", "recording"])
     if od.has("script") == od.has("recording"):
@@ -123,7 +132,8 @@ def parse_scenario(data, file: str) -> Scenario:
         raise top.error("scenario: no criteria: a run must be able to fail")
     fails = [_criterion(c, file, top.line, scene, behaviour, "failure") for c in top.list("fail")]
     return Scenario(file, top.string("description", ""), scene, behaviour, op, crit, fails,
-                    top.number("time_limit", 120.0, min=1.0, max=3600.0), data)
+                    top.number("time_limit", 120.0, min=1.0, max=3600.0), data,
+                    str(model_dir) if model_dir else None)
 
 
 def load_scenario(path: str | Path) -> Scenario:

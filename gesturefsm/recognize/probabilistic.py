@@ -1,0 +1,40 @@
+"""A learned static recognizer in the live loop: the model names the pose, or says ``unknown``.
+
+Everything else is the deterministic recognizer's: the dynamic detectors and value
+gestures of the gesture file, the events. The model's ``unknown`` (its abstention
+rule, or tracking confidence under the file's ``min_confidence``) is a gesture of
+its own that the machine's safety rules act on: it never fires an action.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gesturefsm.hand.features import I_CONF
+from gesturefsm.recognize.deterministic import DeterministicRecognizer, Recognition
+from gesturefsm.recognize.events import NONE, UNKNOWN
+from gesturefsm.recognize.gestureset import GestureSet
+from gesturefsm.recognize.staticmodel import StaticModel
+
+
+class LearnedRecognizer(DeterministicRecognizer):
+    def __init__(self, model: StaticModel, gestures: GestureSet):
+        super().__init__(gestures)
+        self.model = model
+        self.names = tuple(c for c in model.classes)   # table 5.4: one probability per class
+
+    def _one(self, st, pf, buf) -> Recognition:
+        x, t = pf.values, pf.t
+        if x[I_CONF] < self.min_confidence:
+            probs = np.zeros(len(self.names))
+            top = UNKNOWN
+        else:
+            p, _, _, labels = self.model.predict(x)
+            probs = p[0]
+            top = str(labels[0])
+            if top == "none":
+                top = NONE
+        active = probs >= 0.5
+        events = st.tracker.update(top, t, float(probs.max()) if len(probs) else 0.0)
+        fired, values = self._dynamic_and_values(st, x, t, top, buf, events)
+        return Recognition(t, pf.side, self.names, active, top, fired, values, probabilities=probs, events=events)
