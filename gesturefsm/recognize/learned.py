@@ -36,6 +36,21 @@ def _info(p_samples: torch.Tensor) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return p.numpy(), ent.numpy(), (ent - exp_ent).clamp_min(0).numpy()
 
 
+def _epochs(n: int, epochs: int, batch: int, rng, step, progress=None) -> list:
+    """Shuffled minibatches: ``step(indices) -> loss`` for each; the mean loss of every epoch."""
+    losses = []
+    for ep in range(epochs):
+        perm = torch.as_tensor(rng.permutation(n))
+        total = 0.0
+        for i in range(0, n, batch):
+            idx = perm[i:i + batch]
+            total += step(idx) * len(idx)
+        losses.append(total / n)
+        if progress:
+            progress(ep + 1, epochs, losses[-1])
+    return losses
+
+
 # -- the GP ----------------------------------------------------------------------------
 
 def _gp_model(n_features: int, n_classes: int, inducing: torch.Tensor):
@@ -97,22 +112,16 @@ class GPClassifier:
         self.likelihood.train()
         opt = torch.optim.Adam([*self.model.parameters(), *self.likelihood.parameters()], lr=lr)
         mll = gpytorch.mlls.VariationalELBO(self.likelihood, self.model, num_data=len(x))
-        losses = []
         self._np = None
-        for ep in range(epochs):
-            perm = torch.as_tensor(rng.permutation(len(x)))
-            total = 0.0
-            for i in range(0, len(x), batch):
-                idx = perm[i:i + batch]
-                opt.zero_grad()
-                loss = -mll(self.model(xt[idx]), yt[idx])
-                loss.backward()
-                opt.step()
-                total += float(loss.detach()) * len(idx)
-            losses.append(total / len(x))
-            if progress:
-                progress(ep + 1, epochs, losses[-1])
-        return losses
+
+        def step(idx):
+            opt.zero_grad()
+            loss = -mll(self.model(xt[idx]), yt[idx])
+            loss.backward()
+            opt.step()
+            return float(loss.detach())
+
+        return _epochs(len(x), epochs, batch, rng, step, progress)
 
     def latent_torch(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """gpytorch's own predictive latent mean and variance (N, C): the reference for :meth:`latent`."""
@@ -226,24 +235,18 @@ class BNNClassifier(torch.nn.Module):
         yt = torch.as_tensor(y, dtype=torch.long)
         opt = torch.optim.Adam(self.parameters(), lr=lr)
         n = len(x)
-        losses = []
-        for ep in range(epochs):
-            perm = torch.as_tensor(rng.permutation(n))
-            total = 0.0
-            for i in range(0, n, batch):
-                idx = perm[i:i + batch]
-                logits = self._logits(xt[idx], 4)
-                nll = torch.nn.functional.cross_entropy(logits.reshape(-1, logits.shape[-1]),
-                                                        yt[idx].repeat(4), reduction="mean") * n
-                loss = nll + self.l1.kl() + self.l2.kl()   # the negative ELBO, for the whole data set
-                opt.zero_grad()
-                loss.backward()
-                opt.step()
-                total += float(loss.detach()) / n * len(idx)
-            losses.append(total / n)
-            if progress:
-                progress(ep + 1, epochs, losses[-1])
-        return losses
+
+        def step(idx):
+            logits = self._logits(xt[idx], 4)
+            nll = torch.nn.functional.cross_entropy(logits.reshape(-1, logits.shape[-1]),
+                                                    yt[idx].repeat(4), reduction="mean") * n
+            loss = nll + self.l1.kl() + self.l2.kl()   # the negative ELBO, for the whole data set
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            return float(loss.detach()) / n
+
+        return _epochs(n, epochs, batch, rng, step, progress)
 
     def predict(self, x: np.ndarray):
         with torch.no_grad():
