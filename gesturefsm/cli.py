@@ -425,6 +425,41 @@ def cmd_diagram(args) -> int:
     return EXIT_OK
 
 
+def cmd_dashboard(args) -> int:
+    """The terminal dashboard on the shipped demo (synthetic hand), or replaying a recording."""
+    from gesturefsm.ui.dashboard import Dashboard, demo
+
+    if args.file:
+        from pathlib import Path as _P
+
+        from gesturefsm.hand.recording import load_any
+        from gesturefsm.machine.behaviour import load_behaviour
+        from gesturefsm.machine.engine import Engine
+        from gesturefsm.robot.scene import load_scene
+        from gesturefsm.ui.live import LiveLoop
+
+        root = _P(__file__).resolve().parents[1]
+        scene = load_scene(args.scene or root / "scenes" / "all_tasks.yaml")
+        engine = Engine(load_behaviour(args.behaviour or root / "behaviours" / "thesis.yaml", scene), scene)
+        frames, _ = load_any(args.file)
+        t0 = next((f.timestamp for f in frames if not f.independent), 0.0)
+        it = iter(frames)
+        nxt = [next(it, None)]
+
+        def frames_until(t):
+            out = []
+            while nxt[0] is not None and nxt[0].timestamp - t0 <= t:
+                out.append(nxt[0])
+                nxt[0] = next(it, None)
+            return out
+
+        loop, source = LiveLoop(engine, frames_until), f"replay {args.file}"
+    else:
+        loop, source = demo()
+    Dashboard(loop, source).run()
+    return EXIT_OK
+
+
 def _add_data_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--data", required=True, help="dataset folder DIR/<user>/<label>[#variant]-<rep>.<ext>")
     p.add_argument("--labels", help="YAML map of dataset labels to gesture names or none")
@@ -529,6 +564,12 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--ray", metavar="ADDRESS", help="run on a Ray cluster ('local' starts one on this machine)")
     st.add_argument("--json", action="store_true")
     st.set_defaults(func=cmd_study)
+
+    db = sub.add_parser("dashboard", help="the terminal dashboard (textual): the demo, or --file to replay")
+    db.add_argument("--file", help="replay this recording instead of the synthetic demo")
+    db.add_argument("--scene")
+    db.add_argument("--behaviour")
+    db.set_defaults(func=cmd_dashboard)
 
     d = sub.add_parser("diagram", help="draw a behaviour's state machine")
     d.add_argument("behaviour")
