@@ -8,6 +8,7 @@ reach into the loop.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -42,6 +43,8 @@ class Tick:
     status: str
     safety: dict
     notes: list = field(default_factory=list)
+    stage_ms: dict = field(default_factory=dict)   # hand, recognition, machine, motion (IK + sim), per tick
+    active: dict = field(default_factory=dict)     # side -> {gesture: on} of the last recognition
 
 
 class Engine:
@@ -68,6 +71,7 @@ class Engine:
         self.safety_events: list[tuple[float, str]] = []
         self.t = 0.0
         self.tops: dict[str, str] = {"left": NO_HAND, "right": NO_HAND}
+        self.active: dict[str, dict] = {}
 
     @property
     def state(self) -> str:
@@ -96,15 +100,22 @@ class Engine:
         ctx = self.ctx
         events: list[GestureEvent] = []
         tops: dict[str, str] = {}
+        clock = time.perf_counter
+        t_hand = t_rec = 0.0
         for frame in frames:
+            c0 = clock()
             hs = self.hand.step(frame)
+            c1 = clock()
+            t_hand += c1 - c0
             if hs is None:
                 continue
             recs = self.recognizer.update(frame.timestamp, hs.processed, self.hand.memory,
                                           independent=frame.independent)
+            t_rec += clock() - c1
             for side, r in recs.items():
                 events += r.events
                 tops[side] = self.tops[side] = r.top
+                self.active[side] = dict(zip(r.names, r.active.tolist()))
                 if side == "right":
                     ctx.values = r.values
             ctx.hand = hs.processed
@@ -125,10 +136,13 @@ class Engine:
         eg = self.settings.get("estop_gesture")
         if eg and any(e.kind == "onset" and f"{e.side}:{e.gesture}".endswith(eg) for e in released):
             self.estop()
+        c2 = clock()
         for tr in triggers:
             if not ctx.estopped:
                 self.fire(tr)
+        c3 = clock()
         self._move(t)
+        c4 = clock()
         st = self.controller.status.status
         if st != self._last_status and st in ("reached", "unreachable", "blocked"):
             ctx.robot_events.append(f"robot__{st}")
@@ -141,7 +155,9 @@ class Engine:
                 ctx.note("robot", f"clicked {name}")
         tool = self.sim.tool_pose()[0]
         tick = Tick(t, self.state, released, triggers, tops, ctx.target.copy(), tool, self.controller.q_cmd.copy(),
-                    st, {"stale": stale, "estop": ctx.estopped}, ctx.notes)
+                    st, {"stale": stale, "estop": ctx.estopped}, ctx.notes,
+                    {"hand": t_hand * 1e3, "recognition": t_rec * 1e3, "machine": (c3 - c2) * 1e3,
+                     "motion": (c4 - c3) * 1e3}, {k: dict(v) for k, v in self.active.items()})
         ctx.notes = []
         for obs in self.observers:
             obs(tick)

@@ -13,6 +13,7 @@ import numpy as np
 from textual.app import App, ComposeResult
 from textual.binding import Binding
 from textual.containers import Grid
+from textual.css.query import NoMatches
 from textual.widgets import Footer, Header, Static
 
 from gesturefsm.hand.features import FEATURE_INDEX
@@ -62,7 +63,7 @@ class Dashboard(App):
                 Binding("m", "mode", "next mode"), Binding("question_mark", "help", "help"),
                 Binding("q", "quit", "quit")]
 
-    def __init__(self, loop: LiveLoop, source: str, refresh_hz: float = 20.0):
+    def __init__(self, loop: LiveLoop, source: str, refresh_hz: float = 25.0):
         super().__init__()
         self.loop = loop
         self.source = source
@@ -92,6 +93,12 @@ class Dashboard(App):
         self.loop.stop()
 
     def refresh_panels(self) -> None:
+        try:
+            self._refresh()
+        except NoMatches:  # the screen is going away (quit): nothing left to draw
+            pass
+
+    def _refresh(self) -> None:
         self.refreshes += 1
         if self.loop.error:
             self.query_one("#log", Static).update(f"the live loop stopped: {self.loop.error}")
@@ -102,7 +109,9 @@ class Dashboard(App):
         t = s.tick
         self.query_one("#hand", Static).update("hand (top view)\n" + hand_view(s.hand))
         tops = " ".join(f"{side}: {g}" for side, g in sorted(t.tops.items())) or "-"
-        self.query_one("#gesture", Static).update(f"gesture\n{tops}")
+        on = t.active.get("right", {})
+        bars = "\n".join(f"{'#' if v else '.'} {name}" for name, v in on.items())
+        self.query_one("#gesture", Static).update(f"gesture  {tops}\n{bars}")
         self.query_one("#state", Static).update("machine\n" + t.state.replace(",", "\n"))
         self.query_one("#robot", Static).update(
             f"tool  {np.round(t.tool, 3).tolist()} m\ntarget {np.round(t.target, 3).tolist()} m\n"
@@ -111,8 +120,9 @@ class Dashboard(App):
         st = "E-STOP" if t.safety.get("estop") else "holding (hand lost)" if t.safety.get("stale") else "engaged"
         self.query_one("#safety", Static).update(f"safety\n{st}")
         self.query_one("#log", Static).update("events\n" + "\n".join(s.events))
+        stages = "\n".join(f"{k:12s}{v:6.2f} ms" for k, v in t.stage_ms.items())
         self.query_one("#timing", Static).update(
-            f"loop {s.loop_hz:5.1f} Hz\ntick {s.tick_ms:.2f} ms\nUI {self.refresh_hz:.0f} Hz")
+            f"loop {s.loop_hz:5.1f} Hz, tick {s.tick_ms:.2f} ms\n{stages}")
 
     def action_estop(self) -> None:
         self.loop.commands.put("estop")
