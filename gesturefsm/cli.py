@@ -320,7 +320,7 @@ def cmd_tune(args) -> int:
 
     gs = load_gestures(args.gestures)
     data = _load_eval_data(args, gs)
-    result = tune(gs, data, passes=args.passes, side=args.side)
+    result = tune(gs, data, passes=args.passes, side=args.side, workers=args.workers)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     header = (f"# tuned by `gesturefsm tune` from {gs.path} on {args.data}"
               f"{' users ' + args.users if args.users else ''}"
@@ -529,6 +529,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--out", required=True, help="where to write the tuned gesture file")
     t.add_argument("--test-users", help="also score untuned vs tuned on these users")
     t.add_argument("--passes", type=int, default=2)
+    t.add_argument("--workers", type=int, default=1, help="score candidates in this many processes")
     t.set_defaults(func=cmd_tune)
 
     k = sub.add_parser("ik", help="solve IK for a tool pose in the iiwa's base frame")

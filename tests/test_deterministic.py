@@ -147,3 +147,19 @@ def test_unmapped_labels_and_unknown_users_are_usage_errors(data_dir, capsys):
     assert main(["eval", "--data", str(data_dir / "mmhgr"), "--labels", "examples/labels/mmhgr.yaml",
                  "--users", "user_99"]) == 2
     assert "--users: no user 'user_99' in the data" in capsys.readouterr().err
+
+
+def test_tune_in_worker_processes_gives_the_same_file(tmp_path):
+    from gesturefsm.hand.dataset import scan
+    from gesturefsm.hand.recording import save_recording
+    from gesturefsm.recognize.evaluate import prepare
+    from gesturefsm.recognize.tune import tune
+
+    for rep, seed in enumerate((11, 12)):
+        for pose in ("grab", "point", "victory", "open_hand"):
+            src = SyntheticHand([{"pose": pose, "hold": 0.6}], Variability(seed=seed, pose_jitter_deg=9.0))
+            save_recording(tmp_path / "u" / f"{pose}-{rep}.npz", src, label=pose)
+    data = prepare(scan(tmp_path), {}, set(GS.names))
+    one = tune(GS, data, passes=1)
+    two = tune(GS, data, passes=1, workers=2)
+    assert one.raw == two.raw and one.after == two.after >= one.before

@@ -92,25 +92,53 @@ class _Scorer:
         return evaluate_deterministic(gs, self.data, self.side).accuracy
 
 
-def tune(gs: GestureSet, data: list[Prepared], passes: int = 2, side: str = "right") -> TuneResult:
-    """Best thresholds for ``data`` by coordinate descent; returns the tuned raw file."""
+_SCORER: "_Scorer | None" = None
+
+
+def _init_worker(scorer: "_Scorer") -> None:
+    global _SCORER
+    _SCORER = scorer
+
+
+def _score_in_worker(raw: dict) -> float:
+    return _SCORER(raw)
+
+
+def tune(gs: GestureSet, data: list[Prepared], passes: int = 2, side: str = "right",
+         workers: int = 1) -> TuneResult:
+    """Best thresholds for ``data`` by coordinate descent; returns the tuned raw file.
+
+    The candidates of one threshold are independent runs: with ``workers`` > 1 they
+    are scored in worker processes (the data goes to each worker once).
+    """
     score = _Scorer(data, gs.path, side)
+    pool = None
+    if workers > 1 and not score.independent:  # independent frames score in one vectorised pass
+        from concurrent.futures import ProcessPoolExecutor
+
+        pool = ProcessPoolExecutor(workers, initializer=_init_worker, initargs=(score,))
     raw = copy.deepcopy(gs.raw)
     best = before = score(raw)
-    for _ in range(passes):
-        improved = False
-        for path in _params(raw):
-            current = _get(raw, path) if path[0] in raw else None
-            for v in _grid(path, current if current is not None else 0.0):
-                if v == current:
-                    continue
-                cand = copy.deepcopy(raw)
-                _set(cand, path, v)
-                s = score(cand)
-                if s > best + 1e-9:
-                    best, raw, improved = s, cand, True
-        if not improved:
-            break
+    try:
+        for _ in range(passes):
+            improved = False
+            for path in _params(raw):
+                current = _get(raw, path) if path[0] in raw else None
+                cands = []
+                for v in _grid(path, current if current is not None else 0.0):
+                    if v != current:
+                        cand = copy.deepcopy(raw)
+                        _set(cand, path, v)
+                        cands.append(cand)
+                scores = list(pool.map(_score_in_worker, cands)) if pool else [score(c) for c in cands]
+                for cand, sc in zip(cands, scores):  # first best wins, as in the sequential order
+                    if sc > best + 1e-9:
+                        best, raw, improved = sc, cand, True
+            if not improved:
+                break
+    finally:
+        if pool:
+            pool.shutdown()
     def value(r, p):
         return r.get(p[0], gs.min_confidence) if p == ("min_confidence",) else _get(r, p)
 
