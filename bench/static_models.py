@@ -33,7 +33,6 @@ DATA = ROOT / ".." / "shared" / "data" / "mmhgr"
 
 
 def score(model, x, labels):
-    t0 = time.perf_counter()
     p, ent, epi, lab = model.predict_features(model.features_from_pose(x))
     truth = np.array([model.classes.index(l) for l in labels])
     acc = float((p.argmax(1) == truth).mean())

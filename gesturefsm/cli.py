@@ -257,7 +257,7 @@ def _eval_learned(args) -> int:
     if unknown_labels and not args.split:
         raise ConfigError(f"labels {', '.join(unknown_labels)} are not classes of the model; map them with --labels",
                           "--labels")
-    truth, pred, probs, idx = [], [], [], []
+    truth, pred, probs = [], [], []
     if args.split == "users":
         users = sorted(set(data.users))
         for u in users:
@@ -269,7 +269,6 @@ def _eval_learned(args) -> int:
             truth += [l for l, t in zip(data.labels, te) if t]
             pred += list(lab)
             probs.append((p, m.classes))
-        classes = model.classes
     else:
         p, _, _, lab = model.predict_features((data.x - model.mean) / model.std)
         truth, pred = list(data.labels), list(lab)

@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 from gesturefsm.cli import main
-from gesturefsm.errors import ConfigError
 from gesturefsm.hand.features import FEATURE_INDEX, N_FEATURES, ProcessedFrame
 from gesturefsm.hand.pipeline import HandPipeline
 from gesturefsm.hand.synthetic import DYNAMIC_NAMES, SyntheticHand, Variability, wander_script

@@ -8,7 +8,7 @@ import pytest
 from gesturefsm.cli import main
 from gesturefsm.errors import ConfigError
 from gesturefsm.recognize import staticmodel
-from gesturefsm.recognize.learned import GPClassifier, auroc, ece
+from gesturefsm.recognize.learned import auroc, ece
 
 
 def _toy(n=300, seed=0):

@@ -3,7 +3,6 @@
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from gesturefsm.hand.frame import Frame
 from gesturefsm.machine.behaviour import load_behaviour
@@ -129,15 +128,14 @@ def test_a_flickering_grab_shorter_than_the_debounce_does_not_attach():
 def test_low_confidence_frames_are_unknown_and_fire_nothing():
     engine, op = session(script=[{"reach": "box_a"}])
     drive(engine, op.frames_until, 8.0, op, lambda t: op.done)
-    frames = op.frames_until(engine.t + 0.5)
+    # the hand makes a fist (grab) over the box while the tracker is unsure of it
+    op._add({"pose": "grab", "hold": 0.8, "blend": 0.1})
+    frames = op.frames_until(engine.t + 0.8)
+    assert any(f.label == "grab" for f in frames)
     low = [Frame(f.timestamp, tuple(type(h)(**{**{k: getattr(h, k) for k in h.__slots__}, "confidence": 0.1})
                                      for h in f.hands), f.id) for f in frames]
-    # the hand makes a fist (grab) while the tracker is unsure of it
-    from dataclasses import replace
-    from gesturefsm.hand.poses import pose
-    tick = None
     for f in low:
-        tick = engine.step(f.timestamp, [f])
+        engine.step(f.timestamp, [f])
     assert engine.tops["right"] == "unknown"
     assert engine.sim.hold is None and engine.state == "interactive/free"
     engine.close()

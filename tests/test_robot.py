@@ -8,7 +8,7 @@ import pytest
 from gesturefsm.cli import main
 from gesturefsm.errors import ConfigError
 from gesturefsm.robot.controller import Controller
-from gesturefsm.robot.ik import IKSolver, matrix_to_quat_xyzw
+from gesturefsm.robot.ik import IKSolver
 from gesturefsm.robot.mapping import WorkspaceMapping
 from gesturefsm.robot.scene import load_scene
 from gesturefsm.robot.sim import Simulation

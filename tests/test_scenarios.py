@@ -6,8 +6,6 @@ from pathlib import Path
 import pytest
 
 from gesturefsm.cli import main
-from gesturefsm.errors import ConfigError
-from gesturefsm.scenario.spec import load_scenario
 from gesturefsm.scenario.study import run_study
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -125,7 +125,7 @@ class Performer:
     # -- compiling steps --------------------------------------------------------
     def _compile(self, step: dict, where: str) -> None:
         if not isinstance(step, dict):
-            raise _error(where, f"a step must be a mapping like {{pose: grab}}")
+            raise _error(where, "a step must be a mapping like {pose: grab}")
         kinds = [k for k in STEP_KINDS if k in step]
         if len(kinds) != 1:
             raise _error(where, f"a step needs exactly one of {', '.join(STEP_KINDS)}")

@@ -165,7 +165,7 @@ class Engine:
 
     # -- motion -------------------------------------------------------------------------
     def _move(self, t: float) -> None:
-        ctx, m = self.ctx, self.ctx.motion
+        ctx = self.ctx
         dt = self.sim.period
         desired = ctx.target
         frozen = ctx.estopped or self.stale

@@ -199,9 +199,9 @@ class Operator:
         d_hand = np.linalg.solve(A, want)
         palm = self.hand.performer.key.palm
         dest = np.clip(palm + d_hand, HAND_LO, HAND_HI)
-        if np.linalg.norm(dest - (palm + d_hand)) > 0.01:
-            # out of comfortable reach: take the hand out of view, bring it back to the
-            # middle, and go on from there (relative mapping re-anchors: the arm waits)
+        if np.linalg.norm(dest - palm) < 0.01 and np.linalg.norm(d_hand) > 0.01:
+            # at the edge of comfortable reach: take the hand out of view, bring it back to
+            # the middle, and go on from there (relative mapping re-anchors: the arm waits)
             self._add({"hide": 0.35, "to": [float(v) for v in HAND_HOME]})
             self._add({"rest": 0.25})
             return False
