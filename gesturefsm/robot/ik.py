@@ -208,6 +208,7 @@ class IKSolver:
     def __init__(self, tool_length: float = TOOL_LENGTH, limits: JointLimits | None = None,
                  max_iter: int = 60, restarts: int = 24, seed: int = 0):
         self.chain, self.kin = _chain(tool_length)
+        self._last = None  # (q, J, T) of the last single-configuration evaluation
         self.limits = limits or joint_limits()
         self.max_iter = max_iter
         self.restarts = restarts
@@ -270,13 +271,23 @@ class IKSolver:
         manip = float(np.sqrt(max(np.linalg.det(J[0] @ J[0].T), 0.0)))
         return IKResult(q[0], bool(ok[0]), float(pe[0]), float(re_[0]), manip, int(it), ms, n_restarts)
 
+    def _evaluate(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Jacobian and pose at ``q``; a tracking solve starts where the last one ended, so the
+        last single-configuration evaluation is kept and reused (one evaluation a solve saved)."""
+        if len(q) == 1 and self._last is not None and np.array_equal(q[0], self._last[0]):
+            return self._last[1], self._last[2]
+        J, T = self.jacobian(q)
+        if len(q) == 1:
+            self._last = (q[0].copy(), J, T)
+        return J, T
+
     def _dls(self, q: np.ndarray, pos: np.ndarray, R_goal: np.ndarray | None):
         """Batched damped least squares from seeds ``q`` (B, 7)."""
         lo, hi = self.limits.lower, self.limits.upper
         q = q.copy()
         rows = slice(0, 6) if R_goal is not None else slice(0, 3)
         for it in range(1, self.max_iter + 1):
-            J, T = self.jacobian(q)
+            J, T = self._evaluate(q)
             e_p = pos - T[:, :3, 3]
             if R_goal is not None:
                 e_r = rotation_error(R_goal, T[:, :3, :3])
