@@ -419,8 +419,9 @@ def cmd_diagram(args) -> int:
     """Draw a behaviour's state machine: .md (mermaid text), .svg/.png (graphviz when installed)."""
     from gesturefsm.machine.diagram import draw
 
-    kind = draw(args.behaviour, args.out, scene=args.scene)
-    _emit(args, f"wrote {args.out} ({kind})", {"out": args.out, "format": kind})
+    kind, written = draw(args.behaviour, args.out, scene=args.scene)
+    note = "" if written == args.out else f" (graphviz is not installed: mermaid text instead of {args.out})"
+    _emit(args, f"wrote {written} ({kind}){note}", {"out": written, "format": kind})
     return EXIT_OK
 
 

@@ -84,5 +84,12 @@ def test_check_and_diagram_commands(tmp_path, capsys):
     text = out.read_text()
     assert "stateDiagram-v2" in text and "interactive__holding_box" in text
     assert "right__grab__onset [near(box)]" in text
+    svg = tmp_path / "thesis.svg"
+    assert main(["diagram", str(ROOT / "behaviours" / "thesis.yaml"), "-o", str(svg)]) == 0
+    try:
+        import graphviz  # noqa: F401
+        assert svg.exists()
+    except ImportError:  # no graphviz here: mermaid text beside it, and the command says so
+        assert (tmp_path / "thesis.md").exists() and "graphviz is not installed" in capsys.readouterr().out
     assert main(["diagram", str(ROOT / "behaviours" / "thesis.yaml"), "-o", str(tmp_path / "x.pdf")]) == 2
     assert "unknown diagram format '.pdf'" in capsys.readouterr().err

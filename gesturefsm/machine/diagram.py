@@ -18,7 +18,13 @@ class _Model:
     """A stand-in model: diagrams need the machine's structure, not its actions."""
 
 
-def draw(behaviour_path: str, out: str, scene: str | None = None) -> str:
+def draw(behaviour_path: str, out: str, scene: str | None = None) -> tuple[str, str]:
+    """Write the diagram; returns its kind ("mermaid" or "graphviz") and the file written:
+    for an svg/png asked for where graphviz is missing, mermaid text in ``out`` with ``.md``."""
+    return _draw(behaviour_path, out, scene)
+
+
+def _draw(behaviour_path: str, out: str, scene: str | None = None) -> tuple[str, str]:
     from gesturefsm.robot.scene import load_scene
 
     sc = load_scene(scene) if scene else None
@@ -28,16 +34,15 @@ def draw(behaviour_path: str, out: str, scene: str | None = None) -> str:
         m = b.build(_Model(), graph=True, graph_engine="mermaid")
         text = _mermaid_ids(m.get_graph().draw(None))
         Path(out).write_text(f"# {b.path}\n\n{b.description}\n\n```mermaid\n{text}\n```\n")
-        return "mermaid"
+        return "mermaid", out
     if suffix in (".svg", ".png"):
         try:
             import graphviz  # noqa: F401
-        except ImportError:
-            raise ConfigError("svg/png diagrams need graphviz (pip install graphviz, and the dot program); "
-                              "write .md for mermaid text instead", out) from None
+        except ImportError:  # mermaid text where graphviz is missing
+            return _draw(behaviour_path, str(Path(out).with_suffix(".md")), scene)
         m = b.build(_Model(), graph=True, graph_engine="graphviz")
         m.get_graph().draw(out, format=suffix[1:], prog="dot")
-        return "graphviz"
+        return "graphviz", out
     raise ConfigError(f"unknown diagram format {suffix!r} (use .md, .svg or .png)", out)
 
 
