@@ -432,7 +432,7 @@ def cmd_dashboard(args) -> int:
     if args.file:
         from pathlib import Path as _P
 
-        from gesturefsm.hand.recording import load_any
+        from gesturefsm.hand.recording import FrameClock, load_any
         from gesturefsm.machine.behaviour import load_behaviour
         from gesturefsm.machine.engine import Engine
         from gesturefsm.robot.scene import load_scene
@@ -441,18 +441,7 @@ def cmd_dashboard(args) -> int:
         root = _P(__file__).resolve().parents[1]
         scene = load_scene(args.scene or root / "scenes" / "all_tasks.yaml")
         engine = Engine(load_behaviour(args.behaviour or root / "behaviours" / "thesis.yaml", scene), scene)
-        frames, _ = load_any(args.file)
-        t0 = next((f.timestamp for f in frames if not f.independent), 0.0)
-        it = iter(frames)
-        nxt = [next(it, None)]
-
-        def frames_until(t):
-            out = []
-            while nxt[0] is not None and nxt[0].timestamp - t0 <= t:
-                out.append(nxt[0])
-                nxt[0] = next(it, None)
-            return out
-
+        frames_until = FrameClock(load_any(args.file)[0])
         loop, source = LiveLoop(engine, frames_until), f"replay {args.file}"
     else:
         loop, source = demo()

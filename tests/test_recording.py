@@ -74,3 +74,14 @@ def test_record_without_script_writes_every_gesture(tmp_path, capsys):
     assert out["written"] == len(files) == 25
     labels = {f.label for f in files}
     assert {"grab", "pinch", "italian", "thumbs_up", "swipe_forward", "circle_ccw", "pin"} <= labels
+
+
+def test_frame_clock_hands_out_each_frame_once_by_time():
+    from gesturefsm.hand.recording import FrameClock
+
+    frames = list(SyntheticHand([{"pose": "grab", "hold": 0.5}], Variability.perfect()))
+    clock = FrameClock(frames)
+    first = clock(0.1)
+    assert 9 <= len(first) <= 12 and not clock.done
+    rest = clock(10.0)
+    assert first + rest == frames and clock.done and clock(11.0) == []

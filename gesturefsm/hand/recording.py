@@ -150,3 +150,24 @@ class ReplaySource(SourceBase):
             if wait > 0:
                 time.sleep(wait)
             yield f
+
+
+class FrameClock:
+    """A recording's frames by time: ``clock(t)`` returns those recorded within ``t``
+    seconds of the first, each once. For loops that step on their own clock."""
+
+    def __init__(self, frames: list[Frame]):
+        self._frames = frames
+        self._i = 0
+        self._t0 = next((f.timestamp for f in frames if not f.independent), 0.0)
+
+    def __call__(self, t: float) -> list[Frame]:
+        start = self._i
+        while self._i < len(self._frames) and (
+                self._frames[self._i].independent or self._frames[self._i].timestamp - self._t0 <= t):
+            self._i += 1
+        return self._frames[start:self._i]
+
+    @property
+    def done(self) -> bool:
+        return self._i >= len(self._frames)

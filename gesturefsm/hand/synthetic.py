@@ -16,7 +16,7 @@ tremor, sensor noise, ~100 Hz with timestamp jitter, dropped frames, confidence 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Callable, Iterator
 
 import numpy as np
@@ -123,7 +123,11 @@ class Performer:
             self._compile(step, (source_name, line, i + 1))
 
     # -- compiling steps --------------------------------------------------------
-    def _compile(self, step: dict, where: str) -> None:
+    def add(self, step: dict, source: str = "<live>") -> None:
+        """Append one more step while the hand performs (a closed-loop operator's next move)."""
+        self._compile(step, (source, step.get("__line__"), len(self.segments) + 1))
+
+    def _compile(self, step: dict, where: tuple) -> None:
         if not isinstance(step, dict):
             raise _error(where, "a step must be a mapping like {pose: grab}")
         kinds = [k for k in STEP_KINDS if k in step]
@@ -322,8 +326,6 @@ class SyntheticHand(SourceBase):
                 params = params + var.tremor_deg * np.sin(2 * np.pi * 8.0 * t + tremor_phase)
             axes = hand_axes(direction, normal, var.side)
             local = skeleton_local(params, geom)
-            if var.side == "left":
-                pass  # hand_axes mirrors the sideways axis
             joints = to_sensor(local, palm, axes)
             if var.noise_m:
                 # AR(1) jitter with the given sd and frame-to-frame correlation
@@ -359,10 +361,6 @@ def default_script(reps: int = 1) -> list[dict]:
         for name in DYNAMIC_NAMES:
             steps += [{"gesture": name}, {"rest": 0.3}]
     return steps
-
-
-def with_seed(var: Variability, seed: int) -> Variability:
-    return replace(var, seed=seed)
 
 
 def wander_script(seed: int, seconds: float = 60.0, poses: tuple[str, ...] = ("open_hand", "grab", "point",

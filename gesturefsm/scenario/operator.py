@@ -100,7 +100,7 @@ class Operator:
 
     # -- planning ---------------------------------------------------------------------------
     def _add(self, step: dict) -> None:
-        self.hand.performer._compile(step, ("<operator>", None, 0))
+        self.hand.performer.add(step, "<operator>")
 
     def _plan(self, t: float) -> None:
         """Append hand motion for the current script step (called when the queue is nearly empty)."""

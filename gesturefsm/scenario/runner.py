@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gesturefsm.hand.recording import load_any
+from gesturefsm.hand.recording import FrameClock, load_any
 from gesturefsm.machine.engine import Engine, Tick
 from gesturefsm.scenario.operator import Operator
 from gesturefsm.scenario.spec import Criterion, Scenario
@@ -116,13 +116,15 @@ def evaluate(c: Criterion, engine: Engine, watch: _Watch, t: float) -> Outcome:
 
 
 def drive(engine: Engine, frames_until, seconds: float, operator: Operator | None = None,
-          stop=None) -> Tick | None:
+          stop=None, realtime: bool = False) -> Tick | None:
     """Step ``engine`` for ``seconds`` of simulated time, feeding it ``frames_until(t)``;
-    ``stop(tick)`` returning True ends early. Returns the last tick."""
+    ``stop(tick)`` returning True ends early; ``realtime`` paces the ticks at the wall
+    clock. Returns the last tick. The one loop scenarios, tests and the dashboard share."""
     dt = engine.sim.period
     t = engine.t
     end = t + seconds
     tick = None
+    wall0, t_start = time.perf_counter(), t
     while t < end - 1e-9:
         t += dt
         tick = engine.step(t, frames_until(t))
@@ -130,6 +132,10 @@ def drive(engine: Engine, frames_until, seconds: float, operator: Operator | Non
             operator.observe(tick.tool, tick.status, engine.ctx.mapping)
         if stop is not None and stop(tick):
             break
+        if realtime:
+            lag = (t - t_start) - (time.perf_counter() - wall0)
+            if lag > 0:
+                time.sleep(lag)
     return tick
 
 
@@ -155,47 +161,34 @@ def run(sc: Scenario, seed: int | None = None, skill: str | None = None, realtim
         engine.observers.append(lambda tick: logf.write(json.dumps(_log_row(tick)) + "\n"))
     if "script" in op_cfg:
         operator = Operator(op_cfg["script"], sc.scene, op_cfg["skill"], op_cfg["seed"], where=sc.path)
-        frames_until = operator.frames_until
+        frames_until, finished = operator.frames_until, lambda: operator.done
     else:
         operator = None
-        frames, _ = load_any(op_cfg["recording"])
-        queue = iter(frames)
-        pending = [next(queue, None)]
-
-        def frames_until(t):
-            out = []
-            while pending[0] is not None and pending[0].timestamp - frames[0].timestamp <= t:
-                out.append(pending[0])
-                pending[0] = next(queue, None)
-            return out
+        frames_until = FrameClock(load_any(op_cfg["recording"])[0])
+        finished = lambda: frames_until.done  # noqa: E731
     dt = engine.sim.period
     wall0 = time.perf_counter()
-    t = 0.0
-    stopped = "time limit"
-    done_for = 0.0
-    failed_by: list[Outcome] = []
+    state = {"stopped": "time limit", "done_for": 0.0, "failed_by": []}
+
+    def stop(tick: Tick) -> bool:
+        k = round(tick.t / dt)
+        if progress is not None and k % 100 == 0:
+            progress(tick.t)
+        if sc.failures and k % 10 == 0:
+            state["failed_by"] = [o for o in (evaluate(c, engine, watch, tick.t) for c in sc.failures) if o.ok]
+            if state["failed_by"]:
+                state["stopped"] = "failure criterion"
+                return True
+        state["done_for"] = state["done_for"] + dt if finished() else 0.0
+        if state["done_for"] >= 1.0:
+            state["stopped"] = "script done"
+            return True
+        return False
+
     try:
-        while t < sc.time_limit:
-            t += dt
-            tick = engine.step(t, frames_until(t))
-            if operator is not None:
-                operator.observe(tick.tool, tick.status, engine.ctx.mapping)
-            if realtime:
-                lag = t - (time.perf_counter() - wall0)
-                if lag > 0:
-                    time.sleep(lag)
-            if progress is not None and int(t / dt) % 100 == 0:
-                progress(t)
-            if sc.failures and int(t / dt) % 10 == 0:
-                failed_by = [o for o in (evaluate(c, engine, watch, t) for c in sc.failures) if o.ok]
-                if failed_by:
-                    stopped = "failure criterion"
-                    break
-            finished = operator.done if operator is not None else pending[0] is None
-            done_for = done_for + dt if finished else 0.0
-            if done_for >= 1.0:
-                stopped = "script done"
-                break
+        tick = drive(engine, frames_until, sc.time_limit, operator, stop, realtime)
+        t = tick.t if tick is not None else 0.0
+        stopped, failed_by = state["stopped"], state["failed_by"]
         outcomes = [evaluate(c, engine, watch, t) for c in sc.criteria]
         ok = all(o.ok for o in outcomes) and not failed_by
         return RunResult(ok, t, time.perf_counter() - wall0, outcomes, round(t, 2) if ok else None,

@@ -54,44 +54,38 @@ class LiveLoop:
         self._stop.set()
 
     def run(self) -> None:
+        """The loop (in the dashboard's worker thread): scenarios' ``drive`` with a per-tick hook."""
+        from gesturefsm.scenario.runner import drive
+
         eng = self.engine
-        dt = eng.sim.period
-        t = 0.0
-        wall0 = time.perf_counter()
-        recent = deque(maxlen=50)
+        recent: deque = deque(maxlen=50)
+
+        def after_tick(tick: Tick) -> bool:
+            for e in tick.events:
+                self.events.append(str(e))
+            for kind, text in tick.notes:
+                self.events.append(f"{tick.t:7.2f} {kind:5s} {text}")
+            recent.append(time.perf_counter())
+            hz = (len(recent) - 1) / (recent[-1] - recent[0]) if len(recent) > 1 else 0.0
+            ik = eng.controller.status.ik
+            snap = Snapshot(tick, {s: pf.values for s, pf in eng.ctx.hand.items()}, tick.q,
+                            (eng.controller.limits.lower, eng.controller.limits.upper),
+                            ik.manipulability if ik else float("nan"), ik.ms if ik else 0.0, hz,
+                            sum(tick.stage_ms.values()), list(self.events)[-12:])
+            with self._lock:
+                self._snap = snap
+            while not self.commands.empty():  # keys act between ticks
+                cmd = self.commands.get_nowait()
+                if cmd == "estop":
+                    eng.estop()
+                elif cmd == "reset":
+                    eng.reset_estop()
+                else:
+                    eng.fire(cmd)
+                self.events.append(f"{tick.t:7.2f} key   {cmd}")
+            return self._stop.is_set()
+
         try:
-            while not self._stop.is_set() and t < self.seconds:
-                while not self.commands.empty():
-                    cmd = self.commands.get_nowait()
-                    if cmd == "estop":
-                        eng.estop()
-                    elif cmd == "reset":
-                        eng.reset_estop()
-                    else:
-                        eng.fire(cmd)
-                    self.events.append(f"{t:7.2f} key   {cmd}")
-                t0 = time.perf_counter()
-                t += dt
-                tick = eng.step(t, self.frames_until(t))
-                if self.operator is not None:
-                    self.operator.observe(tick.tool, tick.status, eng.ctx.mapping)
-                for e in tick.events:
-                    self.events.append(str(e))
-                for kind, text in tick.notes:
-                    self.events.append(f"{t:7.2f} {kind:5s} {text}")
-                tick_ms = (time.perf_counter() - t0) * 1e3
-                recent.append(time.perf_counter())
-                hz = (len(recent) - 1) / (recent[-1] - recent[0]) if len(recent) > 1 else 0.0
-                ik = eng.controller.status.ik
-                snap = Snapshot(tick, {s: pf.values for s, pf in eng.ctx.hand.items()}, tick.q,
-                                (eng.controller.limits.lower, eng.controller.limits.upper),
-                                ik.manipulability if ik else float("nan"), ik.ms if ik else 0.0, hz, tick_ms,
-                                list(self.events)[-12:])
-                with self._lock:
-                    self._snap = snap
-                if self.realtime:
-                    lag = t - (time.perf_counter() - wall0)
-                    if lag > 0:
-                        time.sleep(lag)
+            drive(eng, self.frames_until, self.seconds, self.operator, after_tick, self.realtime)
         except Exception as e:  # shown in the app, not as a traceback
             self.error = f"{type(e).__name__}: {e}"
