@@ -11,3 +11,9 @@ def data_dir() -> Path:
     if not DATA.is_dir():
         pytest.skip("../shared/data is not next to the repository")
     return DATA
+
+
+def at(folder: Path, message: str) -> str:
+    """``"f.yaml:12: text"`` -> the message as users see it for a file in ``folder``."""
+    name, rest = message.split(":", 1)
+    return f"{folder / name}:{rest}"

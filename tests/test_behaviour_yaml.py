@@ -6,6 +6,7 @@ from gesturefsm.cli import main
 from gesturefsm.errors import ConfigError
 from gesturefsm.machine.behaviour import load_behaviour
 from gesturefsm.robot.scene import load_scene
+from conftest import at
 
 ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
 HEAD = f"""version: 1
@@ -64,7 +65,7 @@ def test_shipped_behaviours_compile_and_start():
 def test_mistakes_are_reported_at_their_line(tmp_path, body, message):
     with pytest.raises(ConfigError) as e:
         _load(tmp_path, body)
-    assert str(e.value).startswith(str(tmp_path / message.split(":")[0]) + ":" + message.split(":", 1)[1])
+    assert str(e.value).startswith(at(tmp_path, message))
 
 
 def test_missing_initial_state(tmp_path):

@@ -6,6 +6,7 @@ from gesturefsm.cli import main
 from gesturefsm.errors import ConfigError
 from gesturefsm.recognize.gestureset import SHIPPED, load_gestures
 from gesturefsm.yamlio import loads, strip_lines
+from conftest import at
 
 
 def _parse(text, tmp_path):
@@ -74,7 +75,7 @@ def test_on_and_off_are_numbers_not_yaml_booleans():
 def test_mistakes_are_reported_at_their_line(tmp_path, body, message):
     with pytest.raises(ConfigError) as e:
         _parse(HEADER + body, tmp_path)
-    assert str(e.value).startswith(str(tmp_path / message.split(":")[0]) + ":" + message.split(":", 1)[1])
+    assert str(e.value).startswith(at(tmp_path, message))
 
 
 def test_falling_thresholds_must_be_ordered_too(tmp_path):

@@ -12,6 +12,7 @@ from gesturefsm.robot.ik import IKSolver
 from gesturefsm.robot.mapping import WorkspaceMapping
 from gesturefsm.robot.scene import load_scene
 from gesturefsm.robot.sim import Simulation
+from conftest import at
 
 DOWN = np.array([1.0, 0.0, 0.0, 0.0])  # tool pointing down (xyzw)
 
@@ -179,7 +180,7 @@ def test_scene_errors_name_file_and_line(tmp_path, body, message):
     path.write_text("version: 1\n" + body)
     with pytest.raises(ConfigError) as e:
         load_scene(path)
-    assert str(e.value).startswith(str(tmp_path / message.split(":")[0]) + ":" + message.split(":", 1)[1])
+    assert str(e.value).startswith(at(tmp_path, message))
 
 
 def test_shipped_scenes_check(capsys):

@@ -7,6 +7,7 @@ import pytest
 
 from gesturefsm.cli import main
 from gesturefsm.scenario.study import run_study
+from conftest import at
 
 ROOT = Path(__file__).resolve().parents[1]
 TASKS = ["pick_place", "drawer", "button"]
@@ -60,7 +61,7 @@ def test_broken_scenarios_exit_2_with_file_and_line(tmp_path, capsys, edit, mess
     assert main(["run", str(path)]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0
-    assert err.startswith(str(tmp_path / message.split(":")[0]) + ":" + message.split(":", 1)[1]), err
+    assert err.startswith(at(tmp_path, message)), err
 
 
 def test_study_command_reports_the_user_study_table(capsys):
