@@ -9,8 +9,6 @@ of it and refuses a model whose card does not match its weights or this code.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,6 +17,7 @@ import numpy as np
 import torch
 
 from gesturefsm.errors import ConfigError
+from gesturefsm.recognize import modelcard
 from gesturefsm.recognize.events import UNKNOWN
 from gesturefsm.recognize.learned import make
 from gesturefsm.recognize.poseset import FEATURE_SET, POSE_FEATURES, pose_features
@@ -114,49 +113,22 @@ def train(x: np.ndarray, labels: list[str], kind: str = "gp", seed: int = 0, epo
 
 
 def save(model: StaticModel, out: str | Path) -> Path:
-    from safetensors.torch import save_file
-
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    state = {k: v.detach().contiguous().clone() for k, v in model.clf.state_dict().items()}
+    state = dict(model.clf.state_dict())
     state["norm.mean"] = torch.as_tensor(model.mean)
     state["norm.std"] = torch.as_tensor(model.std)
-    weights = out / "weights.safetensors"
-    save_file(state, str(weights))
     card = {"format": FORMAT, "version": VERSION, "model": model.kind, "feature_set": FEATURE_SET,
             "features": list(POSE_FEATURES), "classes": model.classes,
             "hyper": getattr(model.clf, "hyper", {}), "abstain": model.abstain.__dict__,
-            "training": model.card, "weights_sha256": hashlib.sha256(weights.read_bytes()).hexdigest(),
-            "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
-    (out / "card.json").write_text(json.dumps(card, indent=2))
-    return out
+            "training": model.card}
+    return modelcard.write(out, state, card)
 
 
 def load(model_dir: str | Path) -> StaticModel:
-    from safetensors import SafetensorError
-    from safetensors.torch import load_file
-
-    d = Path(model_dir)
-    card_path, weights = d / "card.json", d / "weights.safetensors"
-    if not card_path.exists() or not weights.exists():
-        raise ConfigError("not a model folder: needs card.json and weights.safetensors", str(d))
-    try:
-        card = json.loads(card_path.read_text())
-    except json.JSONDecodeError as e:
-        raise ConfigError(f"card.json is not valid JSON: {e.msg}", str(card_path), e.lineno) from None
-    if card.get("format") != FORMAT or card.get("version") != VERSION:
-        raise ConfigError(f"card.json: format {card.get('format')!r} version {card.get('version')!r} is not "
-                          f"{FORMAT!r} version {VERSION}", str(card_path))
+    card, state, card_path = modelcard.read(model_dir, FORMAT, VERSION)
+    weights = Path(model_dir) / modelcard.WEIGHTS
     if card.get("feature_set") != FEATURE_SET or card.get("features") != list(POSE_FEATURES):
         raise ConfigError(f"card.json: the model was trained on features {card.get('feature_set')!r} that are "
                           f"not this code's {FEATURE_SET!r}", str(card_path))
-    if hashlib.sha256(weights.read_bytes()).hexdigest() != card.get("weights_sha256"):
-        raise ConfigError("weights.safetensors does not match the card's weights_sha256 "
-                          "(changed or damaged since it was saved)", str(weights))
-    try:
-        state = load_file(str(weights))
-    except (SafetensorError, OSError, ValueError) as e:
-        raise ConfigError(f"cannot read the weights: {e}", str(weights)) from None
     classes = card["classes"]
     n_f = len(POSE_FEATURES)
     hyper = card.get("hyper", {})
