@@ -224,8 +224,8 @@ def cmd_train(args) -> int:
     from gesturefsm.recognize import staticmodel
     from gesturefsm.recognize.staticdata import load_static
 
-    if args.what != "static":
-        raise ConfigError(f"train {args.what!r}: only 'static' is available yet", "train")
+    if args.what == "dynamic":
+        return _train_dynamic(args)
     files = select_users(scan(args.data), args.users, args.exclude_users)
     data = load_static(files, load_label_map(args.labels), args.timeseries)
     summary = {"data": str(args.data), "users": sorted(set(data.users)), "timeseries": args.timeseries,
@@ -241,6 +241,89 @@ def cmd_train(args) -> int:
     return EXIT_OK
 
 
+def _dynamic_options(args, **over):
+    from gesturefsm.recognize.dynamicmodel import Options
+
+    kw = {"method": args.method, "distance": args.distance, "k": args.k, "band": args.band, "seed": args.seed}
+    if args.min_prob is not None:
+        kw["min_prob"] = args.min_prob
+    return Options(**{**kw, **over})
+
+
+def _load_dynamic_data(args):
+    from gesturefsm.hand.dataset import load_label_map, scan, select_users
+    from gesturefsm.recognize.dynamicdata import load_dynamic
+
+    files = select_users(scan(args.data), args.users, args.exclude_users)
+    return load_dynamic(files, load_label_map(args.labels), None, args.cut)   # the side seen most
+
+
+def _train_dynamic(args) -> int:
+    """Train a dynamic-gesture model (templates / ProMPs) and save it."""
+    from gesturefsm.recognize import dynamicmodel
+
+    if args.model != "gp":
+        raise ConfigError("--model is for static models; choose a dynamic one with --method", "--model")
+    data = _load_dynamic_data(args)
+    summary = {"data": str(args.data), "cut": args.cut, "skipped": data.skipped}
+    model = dynamicmodel.train(data.tracks, data.labels, data.users, opts=_dynamic_options(args), summary=summary)
+    dynamicmodel.save(model, args.out)
+    cal = model.card["calibration"]
+    out = {"out": args.out, "method": model.opts.method, "distance": model.opts.distance, "classes": model.classes,
+           "samples": len(data.labels), "trained_s": model.card["trained_s"], **cal}
+    held = f"; held-out users {cal['heldout_accuracy']:.1%}" if "heldout_accuracy" in cal else ""
+    _emit(args, f"trained {model.opts.method} ({model.opts.distance}) on {len(data.labels)} recordings of "
+                f"{len(model.classes)} gestures from {len(set(data.users))} users in {model.card['trained_s']:.1f} s"
+                f"{held}; wrote {args.out}", out)
+    return EXIT_OK
+
+
+def _eval_dynamic(args, model) -> int:
+    from gesturefsm.recognize import dynamicmodel
+    from gesturefsm.recognize.learned import ece
+    from gesturefsm.recognize.report import ConfusionReport
+
+    data = _load_dynamic_data(args)
+    unknown_labels = sorted(set(data.labels) - set(model.classes))
+    if unknown_labels and not args.split:
+        raise ConfigError(f"labels {', '.join(unknown_labels)} are not gestures of the model; map them with "
+                          "--labels", "--labels")
+    truth, pred, top, probs, ms, runs = [], [], [], [], [], []
+    folds = sorted(set(data.users)) if args.split == "users" else [None]
+    for u in folds:
+        te = [i for i, x in enumerate(data.users) if u is None or x == u]
+        m = model
+        if u is not None:
+            tr = [i for i, x in enumerate(data.users) if x != u]
+            m = dynamicmodel.train([data.tracks[i] for i in tr], [data.labels[i] for i in tr],
+                                   [data.users[i] for i in tr], model.spec, model.opts)
+        p = m.predict([data.tracks[i] for i in te])
+        truth += [data.labels[i] for i in te]
+        pred += p.labels
+        top += [m.classes[j] for j in p.probs.argmax(1)]
+        probs.append(p.probs)
+        ms.append((p.ms_per_query, len(te)))
+        runs.append(p.dtw_runs)
+    all_p = np.vstack(probs)
+    all_t = np.array([model.classes.index(t) if t in model.classes else -1 for t in truth])
+    report = ConfusionReport.from_pairs(truth, pred, list(model.classes) + ["unknown"])
+    judged = [(a, b) for a, b in zip(truth, pred) if b != "unknown"]
+    report.extra = {"accuracy_top": sum(a == b for a, b in zip(truth, top)) / len(truth),
+                    "ece": ece(all_p, all_t) if (all_t >= 0).all() else None,
+                    "abstention_rate": sum(b == "unknown" for b in pred) / len(pred),
+                    "accuracy_judged": sum(a == b for a, b in judged) / len(judged) if judged else None,
+                    "ms_per_query": round(sum(a * n for a, n in ms) / len(truth), 3),
+                    "dtw_per_query": round(float(np.mean(runs)), 1), "templates": int(len(model.templates)),
+                    "method": model.opts.method, "distance": model.opts.distance, "split": args.split or "none"}
+    _print_report(args, report, f"{model.opts.method} ({model.opts.distance}) model {args.model} on {args.data}: "
+                                f"{len(truth)} recordings")
+    if not args.json:
+        e = report.extra
+        print(f"top class (no abstention) {e['accuracy_top']:.1%}"
+              + (f", ECE {e['ece']:.3f}" if e["ece"] is not None else "") + f", {e['ms_per_query']:.2f} ms per query")
+    return EXIT_OK
+
+
 def _eval_learned(args) -> int:
     import time as _time
 
@@ -250,6 +333,10 @@ def _eval_learned(args) -> int:
     from gesturefsm.recognize.report import ConfusionReport
     from gesturefsm.recognize.staticdata import load_static
 
+    from gesturefsm.recognize import dynamicmodel, modelcard
+
+    if modelcard.format_of(args.model) == dynamicmodel.FORMAT:
+        return _eval_dynamic(args, dynamicmodel.load(args.model))
     model = staticmodel.load(args.model)
     files = select_users(scan(args.data), args.users, args.exclude_users)
     data = load_static(files, load_label_map(args.labels), args.timeseries)
@@ -459,6 +546,18 @@ def _add_data_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true")
 
 
+def _add_dynamic_args(p: argparse.ArgumentParser) -> None:
+    from gesturefsm.recognize.dynamicmodel import DISTANCES, METHODS
+
+    p.add_argument("--method", choices=METHODS, default="knn", help="dynamic: knn (each with each), sample, "
+                   "promp-mean (thesis methods 1-3) or promp (likelihood)")
+    p.add_argument("--distance", choices=DISTANCES, default="dtw", help="dynamic template methods' distance")
+    p.add_argument("--k", type=int, default=1, help="dynamic knn: neighbours per class")
+    p.add_argument("--band", type=float, default=0.1, help="DTW band half-width as a fraction of the length")
+    p.add_argument("--min-prob", type=float, help="dynamic: unknown under this top probability")
+    p.add_argument("--cut", default="auto", help="dynamic: gesture window auto, all or labels")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="gesturefsm", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True, metavar="command")
@@ -500,11 +599,13 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--timeseries", default="every:10", help="middle, mean or every:K (for recordings)")
     _add_data_args(e)
     e.add_argument("--plot", help="save the confusion matrix as a PNG")
+    e.add_argument("--cut", default="auto", help="dynamic models: gesture window auto, all or labels")
     e.set_defaults(func=cmd_eval)
 
-    tr = sub.add_parser("train", help="train a learned recognizer (static: gp or bnn)")
-    tr.add_argument("what", choices=["static"])
-    tr.add_argument("--model", choices=["gp", "bnn"], default="gp")
+    tr = sub.add_parser("train", help="train a learned recognizer (static: gp or bnn; dynamic: templates, ProMP)")
+    tr.add_argument("what", choices=["static", "dynamic"])
+    tr.add_argument("--model", choices=["gp", "bnn"], default="gp", help="static model kind")
+    _add_dynamic_args(tr)
     tr.add_argument("--out", required=True, help="model folder to write (weights.safetensors + card.json)")
     tr.add_argument("--timeseries", default="every:10", help="middle, mean or every:K (for recordings)")
     tr.add_argument("--epochs", type=int, help="training epochs (default: the model's)")

@@ -61,3 +61,12 @@ def read(model_dir: str | Path, fmt: str, version: int) -> tuple[dict, dict[str,
     except (SafetensorError, OSError, ValueError) as e:
         raise ConfigError(f"cannot read the weights: {e}", str(weights)) from None
     return card, state, card_path
+
+
+def format_of(model_dir: str | Path) -> str | None:
+    """The card's ``format`` (None when there is no readable card: :func:`read` will say why)."""
+    try:
+        card = json.loads((Path(model_dir) / CARD).read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
+    return card.get("format") if isinstance(card, dict) else None

@@ -92,17 +92,23 @@ class ProMPSet:
         means = np.array([w[lab == c].mean(0) for c in classes])
         resid = np.vstack([w[lab == c] - means[i] for i, c in enumerate(classes)])
         pooled = resid.T @ resid / max(len(resid) - len(classes), 1)
-        promps, chols, logdets = [], [], []
+        covs = []
         for i, c in enumerate(classes):
             wc = w[lab == c]
             own = np.cov(wc.T) if len(wc) > 1 else np.zeros_like(pooled)
             cov = pool * pooled + (1 - pool) * own
-            cov = (1 - shrink) * cov + shrink * np.diag(np.diag(cov)) + 1e-8 * np.eye(len(cov))
-            chol = np.linalg.cholesky(cov)
-            promps.append(ProMP(means[i], cov, k, channels))
-            chols.append(chol)
-            logdets.append(2 * np.log(np.diag(chol)).sum())
-        return cls(classes, promps, psi, ridge, chols, np.array(logdets))
+            covs.append((1 - shrink) * cov + shrink * np.diag(np.diag(cov)) + 1e-8 * np.eye(len(cov)))
+        return cls.from_params(classes, means, np.array(covs), length, k, ridge)
+
+    @classmethod
+    def from_params(cls, classes: list[str], means: np.ndarray, covs: np.ndarray, length: int, k: int,
+                    ridge: float) -> "ProMPSet":
+        """Rebuild from saved means (C, K*D) and covariances (C, K*D, K*D)."""
+        channels = means.shape[1] // k
+        chols = [np.linalg.cholesky(c) for c in covs]
+        logdets = np.array([2 * np.log(np.diag(c)).sum() for c in chols])
+        promps = [ProMP(m, c, k, channels) for m, c in zip(means, covs)]
+        return cls(list(classes), promps, basis(length, k), ridge, chols, logdets)
 
     def weights(self, series: np.ndarray) -> np.ndarray:
         return fit_weights(np.asarray(series, float).reshape(-1, *series.shape[-2:]), self.psi, self.ridge)

@@ -1,0 +1,251 @@
+"""A trained dynamic-gesture recognizer: templates or ProMPs, a distance, calibrated probabilities.
+
+Methods (thesis 6.4.3, tables 6.6-6.7, plus the ProMP likelihood it did not use):
+- ``knn``: each with each, the k nearest training recordings (method 1);
+- ``sample``: one random training recording per class (method 2);
+- ``promp-mean``: the mean trajectory of each class's ProMP (method 3);
+- ``promp``: the log-likelihood of the trajectory's weights under each class's ProMP.
+Distances for the template methods: ``dtw`` (exact, banded), ``fastdtw``, ``euclidean``.
+
+Class scores become probabilities by a softmax with a temperature fitted, like the
+``unknown`` threshold, on held-out users of the training set (each training user in
+turn against the others; with one user, held-out recordings). ``unknown`` is said
+when the top probability is under ``min_prob`` or when nothing is close: the best
+distance is beyond what ``reject_quantile`` of correctly recognised held-out
+recordings needed (for ``promp``: the log-likelihood below theirs).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from gesturefsm.errors import ConfigError
+from gesturefsm.recognize import dtw, modelcard
+from gesturefsm.recognize.events import UNKNOWN
+from gesturefsm.recognize.promp import ProMPSet
+from gesturefsm.recognize.trajectory import Track, TrajectorySpec
+
+FORMAT = "gesturefsm-dynamic-model"
+VERSION = 1
+METHODS = ("knn", "sample", "promp-mean", "promp")
+DISTANCES = ("dtw", "fastdtw", "euclidean")
+
+
+@dataclass
+class Options:
+    """What to train; the defaults are the measured best (bench/dynamic_methods.py)."""
+
+    method: str = "knn"
+    distance: str = "dtw"
+    k: int = 1
+    band: float = 0.1            # Sakoe-Chiba half-width, fraction of the length
+    downsample: int = 2          # template methods compare every n-th sample (100 -> 50)
+    basis: int = 12              # ProMP basis functions
+    pool: float = 1.0            # ProMP: share of the pooled covariance
+    shrink: float = 0.3          # ProMP: shrinkage towards the diagonal
+    min_prob: float = 0.3
+    reject_quantile: float = 0.99
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ConfigError(f"unknown method {self.method!r} (known: {', '.join(METHODS)})", "--method")
+        if self.distance not in DISTANCES:
+            raise ConfigError(f"unknown distance {self.distance!r} (known: {', '.join(DISTANCES)})",
+                              "--distance")
+        if self.k < 1 or self.downsample < 1:
+            raise ConfigError("k and downsample must be at least 1", "--k")
+
+
+@dataclass
+class Prediction:
+    probs: np.ndarray          # (N, C)
+    labels: list[str]          # class or unknown
+    best: np.ndarray           # (N,) best distance (template methods) or -log-likelihood (promp)
+    ms_per_query: float
+    dtw_runs: float = 0.0      # mean exact DTWs per query after pruning (knn + dtw)
+
+
+@dataclass
+class DynamicModel:
+    spec: TrajectorySpec
+    opts: Options
+    classes: list[str]
+    templates: np.ndarray                  # (N, L', D) compared series (template methods)
+    template_class: np.ndarray             # (N,) class index
+    promps: ProMPSet | None = None
+    temperature: float = 1.0
+    reject: float = np.inf                 # best distance (or -log-likelihood) beyond this: unknown
+    card: dict = field(default_factory=dict)
+
+    # -- scoring ---------------------------------------------------------------
+    def series(self, track: Track) -> np.ndarray:
+        return self.spec.series(track)
+
+    def _compare(self, s: np.ndarray) -> np.ndarray:
+        return s[:: self.opts.downsample]
+
+    def class_distances(self, series: np.ndarray) -> tuple[np.ndarray, int]:
+        """One query's badness per class (lower is better) and how many DTWs it took."""
+        o, c = self.opts, len(self.classes)
+        if o.method == "promp":
+            return -self.promps.log_likelihood(series[None])[0], 0
+        q = self._compare(series)
+        runs = len(self.templates)
+        if o.method == "knn" and o.distance == "dtw":
+            want = min(len(self.templates), max(3 * o.k, 8))
+            idx, d, runs = dtw.nearest(q, self.templates, want, o.band)
+        else:
+            idx = np.arange(len(self.templates))
+            d = {"dtw": lambda: dtw.dtw_many(q, self.templates, o.band),
+                 "fastdtw": lambda: dtw.fastdtw_many(q, self.templates),
+                 "euclidean": lambda: dtw.euclidean_many(q, self.templates)}[o.distance]()
+        fill = d.max() if len(d) else np.inf        # a class not among the nearest is at least this far
+        out = np.full(c, fill)
+        cls = self.template_class[idx]
+        for j in range(c):
+            dj = np.sort(d[cls == j])[: o.k]
+            if len(dj):
+                out[j] = (dj.sum() + fill * (o.k - len(dj))) / o.k
+        return out, runs
+
+    def probabilities(self, bad: np.ndarray) -> np.ndarray:
+        z = -(bad - bad.min(-1, keepdims=True)) / self.temperature
+        e = np.exp(z)
+        return e / e.sum(-1, keepdims=True)
+
+    def predict_series(self, series: list[np.ndarray] | np.ndarray) -> Prediction:
+        t0 = time.perf_counter()
+        bads, runs = [], 0
+        for s in series:
+            b, r = self.class_distances(np.asarray(s, float))
+            bads.append(b)
+            runs += r
+        ms = (time.perf_counter() - t0) * 1000 / max(len(bads), 1)
+        bad = np.array(bads).reshape(len(bads), len(self.classes))
+        probs = self.probabilities(bad)
+        best = bad.min(1)
+        labels = [UNKNOWN if (p.max() < self.opts.min_prob or b > self.reject) else self.classes[int(p.argmax())]
+                  for p, b in zip(probs, best)]
+        return Prediction(probs, labels, best, ms, runs / max(len(bads), 1))
+
+    def predict(self, tracks: list[Track]) -> Prediction:
+        return self.predict_series([self.series(t) for t in tracks])
+
+
+# -- training --------------------------------------------------------------------
+def _build(series: np.ndarray, y: np.ndarray, classes: list[str], spec: TrajectorySpec, o: Options,
+           rng: np.random.Generator) -> DynamicModel:
+    """The uncalibrated model: templates and/or ProMPs."""
+    promps = None
+    if o.method in ("promp", "promp-mean"):
+        promps = ProMPSet.fit(series, [classes[i] for i in y], o.basis, pool=o.pool, shrink=o.shrink)
+    if o.method == "knn":
+        templates, tcls = series[:, :: o.downsample], y
+    elif o.method == "sample":
+        pick = [rng.choice(np.flatnonzero(y == j)) for j in range(len(classes))]
+        templates, tcls = series[pick][:, :: o.downsample], np.arange(len(classes))
+    elif o.method == "promp-mean":
+        templates, tcls = promps.mean_trajectories()[:, :: o.downsample], np.arange(len(classes))
+    else:
+        templates, tcls = np.zeros((0, 1, series.shape[2])), np.zeros(0, int)
+    return DynamicModel(spec, o, classes, np.ascontiguousarray(templates), tcls, promps)
+
+
+def _heldout_scores(series, y, users, classes, spec, o, rng, max_queries: int = 120):
+    """Class badness of training recordings scored by models built without their user
+    (without their fold when there is one user): what a new user will look like."""
+    users = np.asarray(users)
+    groups = users if len(set(users)) > 1 else np.arange(len(y)) % 4
+    order = rng.permutation(len(y))[:max_queries]
+    bads, truth = [], []
+    for g in np.unique(groups[order]):
+        train = groups != g
+        if len(set(y[train])) < len(classes):
+            continue
+        m = _build(series[train], y[train], classes, spec, o, rng)
+        for i in order[groups[order] == g]:
+            bads.append(m.class_distances(series[i])[0])
+            truth.append(y[i])
+    return np.array(bads), np.array(truth)
+
+
+def _fit_temperature(bad: np.ndarray, truth: np.ndarray) -> float:
+    spread = float(np.median(np.abs(bad - bad.min(1, keepdims=True)).mean(1))) or 1.0
+    grid = spread * np.logspace(-2.5, 1.5, 81)
+    best, best_t = np.inf, spread
+    for t in grid:
+        z = -(bad - bad.min(1, keepdims=True)) / t
+        logp = z - np.log(np.exp(z).sum(1, keepdims=True))
+        nll = -logp[np.arange(len(truth)), truth].mean()
+        if nll < best:
+            best, best_t = nll, float(t)
+    return best_t
+
+
+def train(tracks: list[Track], labels: list[str], users: list[str], spec: TrajectorySpec | None = None,
+          opts: Options | None = None, summary: dict | None = None) -> DynamicModel:
+    spec, o = spec or TrajectorySpec(), opts or Options()
+    classes = sorted(set(labels))
+    if len(classes) < 2:
+        raise ConfigError(f"a dynamic model needs at least two gestures, got {classes}", "--data")
+    rng = np.random.default_rng(o.seed)
+    t0 = time.perf_counter()
+    series = np.array([spec.series(t) for t in tracks])
+    y = np.array([classes.index(c) for c in labels])
+    bad, truth = _heldout_scores(series, y, users, classes, spec, o, rng)
+    model = _build(series, y, classes, spec, o, rng)
+    calib = {"heldout_queries": int(len(truth))}
+    if len(truth):
+        model.temperature = _fit_temperature(bad, truth)
+        right = bad.argmin(1) == truth
+        best_right = bad.min(1)[right]
+        if len(best_right):
+            model.reject = float(np.quantile(best_right, o.reject_quantile))
+        calib.update(heldout_accuracy=round(float(right.mean()), 4), temperature=model.temperature,
+                     reject=model.reject)
+    model.card = {"trained_s": round(time.perf_counter() - t0, 2), "samples": len(tracks),
+                  "users": sorted(set(users)), "counts": {c: labels.count(c) for c in classes},
+                  "calibration": calib, **(summary or {})}
+    return model
+
+
+# -- files -----------------------------------------------------------------------
+def save(model: DynamicModel, out: str | Path) -> Path:
+    state = {"templates": model.templates.astype(np.float64), "template_class": model.template_class.astype(np.int64)}
+    if model.promps is not None:
+        state["promp.means"] = np.array([p.mean for p in model.promps.promps])
+        state["promp.covs"] = np.array([p.cov for p in model.promps.promps])
+    card = {"format": FORMAT, "version": VERSION, "trajectory": model.spec.as_dict(),
+            "options": model.opts.__dict__, "classes": model.classes, "temperature": model.temperature,
+            "reject": model.reject if np.isfinite(model.reject) else None, "training": model.card}
+    return modelcard.write(out, state, card)
+
+
+def load(model_dir: str | Path) -> DynamicModel:
+    card, state, card_path = modelcard.read(model_dir, FORMAT, VERSION)
+    try:
+        spec = TrajectorySpec.from_dict(card["trajectory"])
+        opts = Options(**card["options"])
+        classes = list(card["classes"])
+        temperature = float(card["temperature"])
+    except (KeyError, TypeError, ValueError) as e:
+        raise ConfigError(f"card.json: missing or bad field {e}", str(card_path)) from None
+    templates = state["templates"].numpy()
+    promps = None
+    if "promp.means" in state:
+        promps = ProMPSet.from_params(classes, state["promp.means"].numpy(), state["promp.covs"].numpy(),
+                                      spec.length, opts.basis, 1e-6)
+    if opts.method in ("promp", "promp-mean") and promps is None:
+        raise ConfigError(f"card.json: method {opts.method} needs ProMP weights the weights file lacks",
+                          str(card_path))
+    if templates.ndim != 3 or (len(templates) and templates.shape[2] != spec.width):
+        raise ConfigError(f"templates of shape {tuple(templates.shape)} do not fit trajectories of "
+                          f"{spec.width} channels", str(Path(model_dir) / modelcard.WEIGHTS))
+    reject = card.get("reject")
+    return DynamicModel(spec, opts, classes, templates, state["template_class"].numpy(), promps, temperature,
+                        np.inf if reject is None else float(reject), card.get("training", {}))
