@@ -385,3 +385,15 @@ def wander_script(seed: int, seconds: float = 60.0, poses: tuple[str, ...] = ("o
             steps.append({"rest": d})
         total += d
     return steps
+
+
+def mixed_script(seed: int, gestures: int = 40, names: tuple[str, ...] = DYNAMIC_NAMES,
+                 idle_s: tuple[float, float] = (4.0, 8.0)) -> list[dict]:
+    """Ordinary motion (:func:`wander_script`) with a dynamic gesture after every stretch:
+    for measuring spotting in a continuous stream."""
+    rng = np.random.default_rng((seed, 2))
+    steps: list[dict] = []
+    for i in range(gestures):
+        steps += wander_script(seed * 1000 + i, seconds=float(rng.uniform(*idle_s)))
+        steps.append({"gesture": str(rng.choice(names))})
+    return steps

@@ -81,3 +81,28 @@ def load_dynamic(files: list[DataFile], label_map: dict[str, str] | None = None,
     if not out.tracks:
         raise ConfigError("no recording with enough hand frames for a trajectory", "--data")
     return out
+
+
+def synthetic_dynamic(users: int = 6, reps: int = 3, names: tuple[str, ...] | None = None, cut: str = "motion",
+                      seed: int = 0) -> DynamicData:
+    """Recordings of the synthetic hand's dynamic gestures by ``users`` seeded people (in memory)."""
+    from gesturefsm.hand.synthetic import DYNAMIC_NAMES, SyntheticHand, Variability
+
+    names = names or DYNAMIC_NAMES
+    out = DynamicData([], [], [], [], {})
+    for u in range(users):
+        for rep in range(reps):
+            for g, name in enumerate(names):
+                s = seed * 1_000_003 + 1000 * u + 10 * rep + g
+                frames = list(SyntheticHand([{"gesture": name}], Variability(seed=s)))
+                where = f"synthetic user {u} {name} rep {rep}"
+                try:
+                    tr = track_of(frames, "right", name, cut)
+                except DataError as e:
+                    out.skipped[where] = e.message
+                    continue
+                out.tracks.append(tr)
+                out.labels.append(name)
+                out.users.append(f"synthetic_{u:02d}")
+                out.files.append(where)
+    return out

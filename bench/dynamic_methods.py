@@ -1,0 +1,133 @@
+"""Dynamic gestures (issue 5): thesis tables 6.6/6.7 redone on real users the model never saw.
+
+    python bench/dynamic_methods.py [--fastdtw-queries 8]
+
+shared/data/guinevere, 17 gestures, 3 users: train on two, test on the third, for
+each choice of the held-out user.
+1. every method x distance: knn (each with each), sample (one random recording
+   per class), promp-mean (the ProMP mean per class) x {dtw (exact, banded),
+   fastdtw, euclidean}, and the ProMP log-likelihood: accuracy of the top class and
+   ms per query. fastdtw is pure Python here (~30 ms a pair), so its knn row scores
+   only the first N queries of each fold (N = --fastdtw-queries) and says so;
+2. the channels: palm path only (eq. 6.38 min-max and metres), palm + fingertips,
+   the default set (chosen on these folds: an optimistic figure, say so);
+3. abstention at the default rule: unknown share, accuracy of what is named, ECE;
+4. each with each against all recordings but the query (275 templates): ms per
+   query, DTWs run after LB_Keogh pruning, vs the same without pruning.
+The last line is JSON.
+"""
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from gesturefsm.hand.dataset import scan
+from gesturefsm.recognize import dtw
+from gesturefsm.recognize.dynamicdata import load_dynamic
+from gesturefsm.recognize.dynamicmodel import DynamicModel, Options, train
+from gesturefsm.recognize.learned import ece
+from gesturefsm.recognize.trajectory import TrajectorySpec
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / ".." / "shared" / "data" / "guinevere"
+
+
+def folds(data, opts, spec=None, max_queries=None):
+    users = np.array(data.users)
+    right, n, ms, probs, truth, labels = 0, 0, [], [], [], []
+    for u in sorted(set(users)):
+        tr, te = np.flatnonzero(users != u), np.flatnonzero(users == u)
+        if max_queries:
+            te = te[np.linspace(0, len(te) - 1, max_queries).astype(int)]
+        m = train([data.tracks[i] for i in tr], [data.labels[i] for i in tr], [data.users[i] for i in tr],
+                  spec, opts)
+        p = m.predict([data.tracks[i] for i in te])
+        t = np.array([m.classes.index(data.labels[i]) for i in te])
+        right += int((p.probs.argmax(1) == t).sum())
+        n += len(te)
+        ms.append(p.ms_per_query)
+        probs.append(p.probs)
+        truth.append(t)
+        labels += p.labels
+    return {"accuracy": right / n, "ms_per_query": float(np.mean(ms)), "queries": n,
+            "probs": np.vstack(probs), "truth": np.concatenate(truth), "labels": labels, "classes": m.classes}
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--fastdtw-queries", type=int, default=8)
+    args = ap.parse_args()
+    t0 = time.perf_counter()
+    data = load_dynamic(scan(DATA))
+    print(f"loaded {len(data.tracks)} recordings of {len(set(data.labels))} gestures, "
+          f"{len(set(data.users))} users in {time.perf_counter() - t0:.1f} s")
+    out = {}
+
+    print("\n1. method x distance (train on 2 users, test on the 3rd, 3 folds)")
+    print(f"{'method':12s} {'distance':10s} {'accuracy':>9s} {'ms/query':>9s}  note")
+    rows = [(m, d) for m in ("knn", "sample", "promp-mean") for d in ("dtw", "fastdtw", "euclidean")]
+    rows.append(("promp", "likelihood"))
+    for method, dist in rows:
+        o = Options(method=method, distance="dtw" if dist == "likelihood" else dist)
+        mq = args.fastdtw_queries if (dist == "fastdtw" and method == "knn") else None
+        r = folds(data, o, max_queries=mq)
+        note = f"first {r['queries']} queries only" if mq else ""
+        print(f"{method:12s} {dist:10s} {r['accuracy']:9.1%} {r['ms_per_query']:9.2f}  {note}")
+        key = f"{method}_{dist}".replace("-", "_")
+        out[f"{key}_accuracy"] = round(r["accuracy"], 4)
+        out[f"{key}_ms_per_query"] = round(r["ms_per_query"], 3)
+
+    print("\n2. channels (knn, exact DTW)")
+    for name, spec in [
+            ("palm, eq. 6.38 min-max", TrajectorySpec(channels={"palm": 1.0}, scale="minmax")),
+            ("palm, metres", TrajectorySpec(channels={"palm": 1.0})),
+            ("palm + fingertips", TrajectorySpec(channels={"palm": 1.0, "tips": 1.0})),
+            ("default (tuned on these folds)", TrajectorySpec())]:
+        r = folds(data, Options(), spec)
+        print(f"  {name:32s} {r['accuracy']:7.1%}")
+        out["channels_" + name.split(" (")[0].replace(", ", "_").replace(" + ", "_").replace(" ", "_")
+            .replace(".", "").replace("-", "")] = round(r["accuracy"], 4)
+
+    print("\n3. abstention at the default rule (knn, dtw)")
+    r = folds(data, Options())
+    lab = np.array(r["labels"], dtype=object)
+    names = np.array(r["classes"], dtype=object)[r["truth"]]
+    unk = lab == "unknown"
+    judged = float((lab[~unk] == names[~unk]).mean())
+    e = ece(r["probs"], r["truth"])
+    print(f"  top class {r['accuracy']:.1%}; unknown {unk.mean():.1%}; named and right {judged:.1%}; "
+          f"ECE {e:.3f}")
+    out.update(knn_unknown_rate=round(float(unk.mean()), 4), knn_accuracy_judged=round(judged, 4),
+               knn_ece=round(e, 4))
+
+    print("\n4. each with each against all other recordings")
+    full = train(data.tracks, data.labels, data.users)
+    series = [full.series(t) for t in data.tracks]
+    ms, runs, ms_all = [], [], []
+    for i, s in enumerate(series):
+        keep = np.arange(len(series)) != i
+        m = DynamicModel(full.spec, full.opts, full.classes, full.templates[keep], full.template_class[keep])
+        t1 = time.perf_counter()
+        _, r_ = m.class_distances(s)
+        ms.append((time.perf_counter() - t1) * 1e3)
+        runs.append(r_)
+        if i % 10 == 0:
+            t1 = time.perf_counter()
+            dtw.dtw_many(s[::full.opts.downsample], m.templates, full.opts.band)
+            ms_all.append((time.perf_counter() - t1) * 1e3)
+    n_t = len(series) - 1
+    print(f"  {n_t} templates: p50 {np.median(ms):.2f} ms, p95 {np.percentile(ms, 95):.2f} ms per query; "
+          f"{np.mean(runs):.0f} exact DTWs after pruning; all {n_t} without pruning {np.median(ms_all):.2f} ms")
+    out.update(templates=n_t, each_with_each_ms_p50=round(float(np.median(ms)), 3),
+               each_with_each_ms_p95=round(float(np.percentile(ms, 95)), 3),
+               dtw_runs_per_query=round(float(np.mean(runs)), 1),
+               unpruned_ms_p50=round(float(np.median(ms_all)), 3))
+    out["bench_s"] = round(time.perf_counter() - t0, 1)
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()
