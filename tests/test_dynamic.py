@@ -137,3 +137,42 @@ def test_eval_names_labels_the_model_does_not_know(tmp_path, data_dir, capsys):
                  "--users", "02"]) == 2
     err = capsys.readouterr().err
     assert "--labels: labels tap, thumbs_up are not gestures of the model; map them with --labels" in err
+
+
+def _button_scenario(tmp_path, model_dir):
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    src = (root / "examples" / "button.yaml").read_text()
+    src = src.replace("../scenes", str(root / "scenes")).replace("../behaviours", str(root / "behaviours"))
+    src = src.replace("operator:", f"recognizer: {{dynamic: {model_dir}}}\noperator:")
+    path = tmp_path / "button_dynamic.yaml"
+    path.write_text(src)
+    return path
+
+
+def test_a_learned_pin_clicks_the_button_and_without_pin_nothing_clicks(tmp_path, synthetic_model):
+    from gesturefsm.hand.synthetic import DYNAMIC_NAMES
+    from gesturefsm.scenario.runner import run
+    from gesturefsm.scenario.spec import load_scenario
+
+    dynamicmodel.save(synthetic_model, tmp_path / "with_pin")
+    result = run(load_scenario(_button_scenario(tmp_path, tmp_path / "with_pin")))
+    assert result.success, result.criteria
+    no_pin = synthetic_dynamic(users=3, reps=2, names=tuple(n for n in DYNAMIC_NAMES if n != "pin"))
+    dynamicmodel.save(dynamicmodel.train(no_pin.tracks, no_pin.labels, no_pin.users), tmp_path / "no_pin")
+    result = run(load_scenario(_button_scenario(tmp_path, tmp_path / "no_pin")))
+    clicks = {o.criterion: o.ok for o in result.criteria}
+    assert not clicks["clicks(button=button_2, count=1)"]        # the rules' pin detector is not there
+    assert clicks["clicks(button=button_1, count=0)"] and clicks["no_collision"]
+
+
+def test_scenario_refuses_a_dynamic_model_with_gestures_the_behaviour_lacks(tmp_path):
+    from gesturefsm.scenario.spec import load_scenario
+
+    data = synthetic_dynamic(users=2, reps=1, names=("swipe_left", "swipe_right"))
+    m = dynamicmodel.train(data.tracks, ["wave" if l == "swipe_left" else l for l in data.labels], data.users)
+    dynamicmodel.save(m, tmp_path / "wave")
+    path = _button_scenario(tmp_path, tmp_path / "wave")
+    with pytest.raises(ConfigError, match="the model's gestures wave are not in the gesture file"):
+        load_scenario(path)

@@ -148,6 +148,13 @@ def run(sc: Scenario, seed: int | None = None, skill: str | None = None, realtim
         from gesturefsm.recognize.probabilistic import LearnedRecognizer
 
         recognizer = LearnedRecognizer(staticmodel.load(sc.model), sc.behaviour.gestures)
+    if sc.dynamic_model:
+        from gesturefsm.recognize import dynamicmodel
+        from gesturefsm.recognize.deterministic import DeterministicRecognizer
+        from gesturefsm.recognize.spotter import SpottingRecognizer
+
+        base = recognizer or DeterministicRecognizer(sc.behaviour.gestures)
+        recognizer = SpottingRecognizer(base, dynamicmodel.load(sc.dynamic_model))
     engine = Engine(sc.behaviour, sc.scene, gui=gui, recognizer=recognizer)
     op_cfg = dict(sc.operator)
     if seed is not None:

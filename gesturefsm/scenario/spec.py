@@ -41,6 +41,7 @@ class Scenario:
     time_limit: float
     raw: dict = field(default_factory=dict, repr=False)
     model: str | None = None      # a trained static model, in place of the static rules
+    dynamic_model: str | None = None  # a trained dynamic model spotting gestures, in place of the detectors
 
 
 def _path(doc: Doc, key: str, base: Path) -> Path:
@@ -105,16 +106,26 @@ def parse_scenario(data, file: str) -> Scenario:
     scene = load_scene(_path(top, "scene", base))
     behaviour = load_behaviour(_path(top, "behaviour", base), scene)
     rec = top.get("recognizer", "deterministic")
-    model_dir = None
+    model_dir = dynamic_dir = None
     if isinstance(rec, dict):
         rd = Doc(rec, file, "scenario.recognizer", top.line)
-        rd.check_keys(["model"])
-        model_dir = _path(rd, "model", base)
-        from gesturefsm.recognize import staticmodel
-        staticmodel.load(model_dir)  # a broken model fails here, with its reason
+        rd.check_keys(["model", "dynamic"])
+        if not (rd.has("model") or rd.has("dynamic")):
+            raise rd.error("scenario.recognizer: give model (static) and/or dynamic (a trained model folder)")
+        from gesturefsm.recognize import dynamicmodel, staticmodel
+        if rd.has("model"):
+            model_dir = _path(rd, "model", base)
+            staticmodel.load(model_dir)  # a broken model fails here, with its reason
+        if rd.has("dynamic"):
+            dynamic_dir = _path(rd, "dynamic", base)
+            dyn = dynamicmodel.load(dynamic_dir)
+            unused = sorted(set(dyn.classes) - set(behaviour.gestures.names))
+            if unused:
+                raise rd.error(f"scenario.recognizer.dynamic: the model's gestures {', '.join(unused)} are not "
+                               f"in the gesture file {behaviour.gestures.path}", "dynamic")
     elif rec != "deterministic":
-        raise top.error("scenario.recognizer: deterministic, or {model: MODEL_DIR} (a trained static model)",
-                        "recognizer")
+        raise top.error("scenario.recognizer: deterministic, or {model: MODEL_DIR, dynamic: MODEL_DIR} "
+                        "(trained static and/or dynamic models)", "recognizer")
     od = top.sub("operator")
     od.check_keys(["skill", "seed", "script", "recording"])
     if od.has("script") == od.has("recording"):
@@ -133,7 +144,7 @@ def parse_scenario(data, file: str) -> Scenario:
     fails = [_criterion(c, file, top.line, scene, behaviour, "failure") for c in top.list("fail")]
     return Scenario(file, top.string("description", ""), scene, behaviour, op, crit, fails,
                     top.number("time_limit", 120.0, min=1.0, max=3600.0), data,
-                    str(model_dir) if model_dir else None)
+                    str(model_dir) if model_dir else None, str(dynamic_dir) if dynamic_dir else None)
 
 
 def load_scenario(path: str | Path) -> Scenario:
