@@ -49,17 +49,23 @@ class ConfusionReport:
                 "confusion": self.confusion.tolist(), "labels": self.labels, **self.extra}
 
     def text(self) -> str:
-        w = max(6, *(len(l) for l in self.labels)) + 1
-        head = "true \\ pred".ljust(w) + "".join(l[:w - 1].rjust(w) for l in self.labels) + "  recall"
+        """The matrix as text; with more than 8 labels the columns are numbered (rows say which is which)
+        so that 17 gestures still fit a terminal."""
+        numbered = len(self.labels) > 8
+        name_w = max(11, *(len(l) for l in self.labels)) + (5 if numbered else 1)
+        w = max(5, len(str(int(self.confusion.max(initial=0)))) + 1) if numbered else name_w
+        cols = [str(i + 1) for i in range(len(self.labels))] if numbered else [l[:w - 1] for l in self.labels]
+        head = "true \\ pred".ljust(name_w) + "".join(c.rjust(w) for c in cols) + "  recall"
         lines = [head]
         pc = self.per_class()
         for i, l in enumerate(self.labels):
             r = pc[l]["recall"]
-            lines.append(l.ljust(w) + "".join(str(v).rjust(w) for v in self.confusion[i])
+            row = f"{i + 1:>3} {l}" if numbered else l
+            lines.append(row.ljust(name_w) + "".join(str(v).rjust(w) for v in self.confusion[i])
                          + (f"  {r:6.1%}" if r is not None else "       -"))
         prec = "".join((f"{pc[l]['precision']:.0%}" if pc[l]["precision"] is not None else "-").rjust(w)
                        for l in self.labels)
-        lines.append("precision".ljust(w) + prec)
+        lines.append("precision".ljust(name_w) + prec)
         lines.append(f"accuracy {self.accuracy:.1%} over {self.total}")
         return "\n".join(lines)
 
