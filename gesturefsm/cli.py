@@ -513,26 +513,13 @@ def cmd_diagram(args) -> int:
 
 
 def cmd_dashboard(args) -> int:
-    """The terminal dashboard on the shipped demo (synthetic hand), or replaying a recording."""
-    from gesturefsm.ui.dashboard import Dashboard, demo
+    """The terminal dashboard: the shipped demo (synthetic hand), a scenario, a recording, or a live Leap.
+    A bad file or a missing device is shown in the app."""
+    from gesturefsm.ui.dashboard import Dashboard, build
 
-    if args.file:
-        from pathlib import Path as _P
-
-        from gesturefsm.hand.recording import FrameClock, load_any
-        from gesturefsm.machine.behaviour import load_behaviour
-        from gesturefsm.machine.engine import Engine
-        from gesturefsm.robot.scene import load_scene
-        from gesturefsm.ui.live import LiveLoop
-
-        root = _P(__file__).resolve().parents[1]
-        scene = load_scene(args.scene or root / "scenes" / "all_tasks.yaml")
-        engine = Engine(load_behaviour(args.behaviour or root / "behaviours" / "thesis.yaml", scene), scene)
-        frames_until = FrameClock(load_any(args.file)[0])
-        loop, source = LiveLoop(engine, frames_until), f"replay {args.file}"
-    else:
-        loop, source = demo()
-    Dashboard(loop, source).run()
+    source = "replay" if args.file and args.source == "synthetic" else args.source
+    loop, what, problem = build(source, args.file, args.scenario, args.scene, args.behaviour)
+    Dashboard(loop, what, problem=problem).run()
     return EXIT_OK
 
 
@@ -656,8 +643,10 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--json", action="store_true")
     st.set_defaults(func=cmd_study)
 
-    db = sub.add_parser("dashboard", help="the terminal dashboard (textual): the demo, or --file to replay")
+    db = sub.add_parser("dashboard", help="the terminal dashboard (textual): the demo, a scenario, a replay, a Leap")
+    db.add_argument("--source", choices=["synthetic", "replay", "leap"], default="synthetic")
     db.add_argument("--file", help="replay this recording instead of the synthetic demo")
+    db.add_argument("--scenario", help="a scenario file: its scene, behaviour, models and operator")
     db.add_argument("--scene")
     db.add_argument("--behaviour")
     db.set_defaults(func=cmd_dashboard)

@@ -1,21 +1,33 @@
-"""The dashboard as an operator uses it: keys change what the live loop does, panels show it."""
+"""The dashboard as an operator uses it: keys change what the live loop does, pages show it."""
 
 import asyncio
+from pathlib import Path
 
-from gesturefsm.ui.dashboard import Dashboard, demo, hand_view, joint_bars
+import numpy as np
+
+from gesturefsm.hand.recording import load_recording
+from gesturefsm.recognize.gestureset import load_gestures
+from gesturefsm.ui.dashboard import Dashboard, build, demo
+from gesturefsm.ui.panels import gesture_bars, hand_view, joint_bars, playback_bar
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
-def _run(script):
+def _run(script, size=(150, 45), **kw):
     async def go():
         loop, source = demo()
-        app = Dashboard(loop, source)
+        app = Dashboard(loop, source, **kw)
         try:
-            async with app.run_test(size=(140, 40)) as pilot:
-                await pilot.pause(1.0)
+            async with app.run_test(size=size) as pilot:
+                await pilot.pause(0.6)
                 return await script(app, pilot, loop)
         finally:
             loop.stop()
     return asyncio.run(go())
+
+
+def _text(app, selector):
+    return str(app.query_one(selector).render())
 
 
 def test_the_demo_runs_at_sensor_rate_and_says_its_source():
@@ -24,7 +36,8 @@ def test_the_demo_runs_at_sensor_rate_and_says_its_source():
         assert s is not None and s.loop_hz > 80         # the loop keeps ~100 Hz with the UI on top
         assert app.refreshes >= 10                       # the panels refresh (20 Hz target)
         assert app.sub_title == "source: synthetic hand (demo operator)"
-        assert "interactive" in str(app.query_one("#state").render())
+        assert "interactive" in _text(app, "#state")
+        assert "path demo stopped" in _text(app, "#playback")
     _run(script)
 
 
@@ -33,7 +46,7 @@ def test_estop_key_stops_and_reset_resumes():
         await pilot.press("e")
         await pilot.pause(0.3)
         assert loop.snapshot.tick.state == "estop"
-        assert "E-STOP" in str(app.query_one("#safety").render())
+        assert "E-STOP" in _text(app, "#safety")
         await pilot.press("m")                            # nothing else moves it while stopped
         await pilot.pause(0.2)
         assert loop.snapshot.tick.state == "estop"
@@ -43,17 +56,127 @@ def test_estop_key_stops_and_reset_resumes():
     _run(script)
 
 
-def test_mode_key_switches_mode():
+def test_typing_an_e_in_a_field_types_it_and_ctrl_e_still_stops():
+    async def script(app, pilot, loop):
+        await pilot.press("3")
+        await pilot.press(*"wave")
+        await pilot.pause(0.2)
+        assert app.query_one("#rec-label").value == "wave"
+        assert loop.snapshot.tick.state != "estop"
+        await pilot.press("ctrl+e")
+        await pilot.pause(0.3)
+        assert loop.snapshot.tick.state == "estop"
+    _run(script)
+
+
+def test_mode_key_switches_mode_and_the_playback_bar_plays_and_scrubs():
     async def script(app, pilot, loop):
         await pilot.press("m")
         await pilot.pause(0.3)
         assert loop.snapshot.tick.state == "iterative"
-        assert "iterative" in str(app.query_one("#state").render())
+        await pilot.press("m")
+        await pilot.pause(0.3)
+        assert loop.snapshot.tick.state.startswith("playback")
+        await pilot.press("p")                            # pinch by key: play
+        await pilot.pause(0.5)
+        pb = loop.snapshot.playback
+        assert pb.playing and pb.requested > 0 and "playing" in _text(app, "#playback")
+        await pilot.press("p")                            # and stop
+        await pilot.pause(0.2)
+        before = loop.snapshot.playback.requested
+        await pilot.press("right_square_bracket")        # scrub forward by keys
+        await pilot.pause(0.3)
+        pb = loop.snapshot.playback
+        assert not pb.playing and pb.requested > before
     _run(script)
+
+
+def test_a_slider_changes_a_threshold_live_and_saves_it(tmp_path):
+    async def script(app, pilot, loop):
+        await pilot.press("2")
+        await pilot.pause(0.2)
+        slider = app.focused
+        assert slider.setting.label == "min_confidence"
+        before = loop.engine.recognizer.min_confidence
+        await pilot.press("right", "right")
+        await pilot.pause(0.3)
+        assert loop.engine.recognizer.min_confidence == round(before + 0.02, 4)
+        assert "min_confidence = " in _text(app, "#config-note")
+        await pilot.press("ctrl+s")
+        await pilot.pause(0.3)
+        saved = load_gestures(tmp_path / "gestures.yaml")
+        assert saved.min_confidence == round(before + 0.02, 4)
+        assert (tmp_path / "mapping.yaml").read_text().count("workspace: table") == 1
+    _run(script, settings_dir=str(tmp_path))
+
+
+def test_recording_a_sample_into_a_dataset_folder(tmp_path):
+    async def script(app, pilot, loop):
+        await pilot.press("3")
+        await pilot.press(*"wave")
+        app.query_one("#rec-seconds").value = "0.5"
+        await pilot.click("#record-button")
+        await pilot.pause(1.5)
+        path = tmp_path / "me" / "wave-1.npz"
+        assert path.exists(), list(loop.messages)
+        frames, meta = load_recording(path)
+        assert meta["label"] == "wave" and 40 <= len(frames) <= 60
+        assert f"-> {path}" in _text(app, "#rec-note")
+        app.query_one("#rec-label").value = "not a label!"
+        await pilot.click("#record-button")
+        await pilot.pause(0.3)
+        assert "not recording: 'not a label!' is not a label" in _text(app, "#rec-note")
+    _run(script, record_dir=str(tmp_path))
+
+
+def test_a_confusion_matrix_from_the_app(data_dir):
+    async def script(app, pilot, loop):
+        await pilot.press("4")
+        app.query_one("#eval-dir").value = str(data_dir / "mmhgr")
+        app.query_one("#eval-labels").value = str(ROOT / "examples" / "labels" / "mmhgr.yaml")
+        await pilot.click("#eval-button")
+        for _ in range(100):
+            await pilot.pause(0.2)
+            if app.last_report:
+                break
+        assert "recall" in app.last_report and "accuracy" in app.last_report, app.last_report
+    _run(script)
+
+
+def test_help_screen_opens_and_closes():
+    async def script(app, pilot, loop):
+        await pilot.press("question_mark")
+        await pilot.pause(0.2)
+        assert type(app.screen).__name__ == "HelpScreen"
+        assert "E-STOP: always" in str(app.screen.query_one("#help").render())
+        await pilot.press("escape")
+        await pilot.pause(0.2)
+        assert type(app.screen).__name__ != "HelpScreen"
+    _run(script)
+
+
+def test_a_bad_file_or_a_missing_device_is_a_message_in_the_app(tmp_path):
+    bad = tmp_path / "broken.json"
+    bad.write_text('{"frames": 3, "data": [')
+    loop, what, problem = build("replay", str(bad))
+    assert loop is None and problem.startswith(f"cannot start: {bad}:1: not valid JSON")
+    _, _, leap_problem = build("leap")
+    assert "the live Leap source needs Ultraleap's Python bindings" in leap_problem
+
+    async def go():
+        app = Dashboard(None, what, problem=problem)
+        async with app.run_test(size=(120, 30)) as pilot:
+            await pilot.pause(0.2)
+            assert "not valid JSON" in str(app.query_one("#problem").render())
+            await pilot.press("e", "2", "q")              # keys do nothing harmful without a loop
+    asyncio.run(go())
 
 
 def test_panels_render_plain_text():
     assert "no hand" in hand_view({})
-    import numpy as np
     bars = joint_bars(np.zeros(7), -np.ones(7), np.ones(7))
     assert bars.count("\n") == 6 and "j7" in bars
+    assert gesture_bars({"grab": True, "point": False}, {"grab": 0.75, "point": 0.25}, width=4) == \
+        "# grab         ###. 0.75\n. point        #... 0.25"
+    assert playback_bar(0.5, 0.25, 1.0, width=9) == "[--T=R----]"
+    assert playback_bar(1.0, 1.0, 1.0, width=5) == "[----X]"

@@ -45,6 +45,7 @@ class Tick:
     notes: list = field(default_factory=list)
     stage_ms: dict = field(default_factory=dict)   # hand, recognition, machine, motion (IK + sim), per tick
     active: dict = field(default_factory=dict)     # side -> {gesture: on} of the last recognition
+    probabilities: dict = field(default_factory=dict)   # side -> {class: p} (learned recognizers)
 
 
 class Engine:
@@ -72,6 +73,7 @@ class Engine:
         self.t = 0.0
         self.tops: dict[str, str] = {"left": NO_HAND, "right": NO_HAND}
         self.active: dict[str, dict] = {}
+        self.probabilities: dict[str, dict] = {}
 
     @property
     def state(self) -> str:
@@ -116,6 +118,8 @@ class Engine:
                 events += r.events
                 tops[side] = self.tops[side] = r.top
                 self.active[side] = dict(zip(r.names, r.active.tolist()))
+                if r.probabilities is not None:
+                    self.probabilities[side] = dict(zip(r.names, r.probabilities.tolist()))
                 if side == "right":
                     ctx.values = r.values
             ctx.hand = hs.processed
@@ -157,7 +161,8 @@ class Engine:
         tick = Tick(t, self.state, released, triggers, tops, ctx.target.copy(), tool, self.controller.q_cmd.copy(),
                     st, {"stale": stale, "estop": ctx.estopped}, ctx.notes,
                     {"hand": t_hand * 1e3, "recognition": t_rec * 1e3, "machine": (c3 - c2) * 1e3,
-                     "motion": (c4 - c3) * 1e3}, {k: dict(v) for k, v in self.active.items()})
+                     "motion": (c4 - c3) * 1e3}, {k: dict(v) for k, v in self.active.items()},
+                    {k: dict(v) for k, v in self.probabilities.items()})
         ctx.notes = []
         for obs in self.observers:
             obs(tick)

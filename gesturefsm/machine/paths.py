@@ -42,6 +42,15 @@ class Path:
         u = 0.0 if seg <= 0 else (s - self.cum[k]) / seg
         return self.points[k] + u * (self.points[k + 1] - self.points[k])
 
+    def project(self, p: np.ndarray) -> float:
+        """Arc length of the path point nearest to ``p`` (where the tool has got to)."""
+        a, b = self.points[:-1], self.points[1:]
+        d = b - a
+        den = np.maximum((d * d).sum(1), 1e-12)
+        u = np.clip(((p - a) * d).sum(1) / den, 0.0, 1.0)
+        k = int(np.argmin(np.linalg.norm(a + u[:, None] * d - p, axis=1)))
+        return float(self.cum[k] + u[k] * np.sqrt(den[k]))
+
     def actions_between(self, s0: float, s1: float) -> list[str]:
         """Actions of the points passed when moving forward from ``s0`` to ``s1``."""
         return [a for k, a in sorted(self.actions.items()) if s0 < self.cum[k] <= s1 or (s0 == 0 == self.cum[k] < s1)]

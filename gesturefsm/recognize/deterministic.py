@@ -107,6 +107,19 @@ class DeterministicRecognizer:
     def reset(self) -> None:
         self._sides = {s: _Side(self.gestures, s) for s in SIDES}
 
+    def set_gestures(self, gestures: GestureSet) -> None:
+        """New thresholds while running (the same gestures and latches): every latch keeps its
+        state, so a held gesture is not dropped and re-detected by the change itself."""
+        if [(l.feature, l.above) for l in gestures.latches] != [(l.feature, l.above) for l in self.gestures.latches] \
+                or tuple(g.name for g in gestures.static) != tuple(g.name for g in self.gestures.static):
+            raise ValueError("set_gestures changes thresholds only; rebuild the recognizer for new gestures")
+        for st in self._sides.values():
+            old, new = st.rules, StaticRules(gestures)
+            new.state, new.since = old.state, old.since
+            st.rules = new
+        self.gestures = gestures
+        self.min_confidence = gestures.min_confidence
+
     def update(self, t: float, processed: dict[str, ProcessedFrame], memory: HandMemory | None = None,
                independent: bool = False) -> dict[str, Recognition]:
         out = {}

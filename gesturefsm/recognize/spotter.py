@@ -189,6 +189,9 @@ class SpottingRecognizer:
             for st in self.base._sides.values():
                 st.detectors = []
 
+    def set_gestures(self, gestures) -> None:
+        self.base.set_gestures(gestures)
+
     def reset(self) -> None:
         self.base.reset()
         self._drop_detectors()

@@ -33,7 +33,7 @@ class TuneResult:
 CONF_GRID = np.round(np.arange(0.0, 0.61, 0.05), 2)
 
 
-def _params(raw: dict) -> list[tuple[str, ...]]:
+def thresholds(raw: dict) -> list[tuple[str, ...]]:
     out = [("min_confidence",)] + [("latches", "open", f, "on") for f in FINGERS if f in raw.get("latches", {}).get("open", {})]
     touch = raw.get("latches", {}).get("touch", {})
     out += [("latches", "touch", k, "on") for k in touch]
@@ -43,17 +43,25 @@ def _params(raw: dict) -> list[tuple[str, ...]]:
     return out
 
 
-def _get(raw, path):
+def label(raw: dict, path: tuple) -> str:
+    """A threshold's name as people read it: ``open.index.on``, ``pinch.when[0].above``."""
+    if path[0] == "static":
+        return f"{raw['static'][path[1]]['name']}.when[{path[3]}].{path[4]}"
+    return ".".join(str(k) for k in (path[1:] or path))
+
+
+def get_value(raw: dict, path: tuple):
     for k in path:
         raw = raw[k]
     return raw
 
 
-def _set(raw, path, value):
+def set_value(raw: dict, path: tuple, value: float) -> None:
+    """Set one threshold of a raw gesture file, moving its ``off`` with it (the band keeps its width)."""
     if path == ("min_confidence",):
         raw["min_confidence"] = float(value)
         return
-    node = _get(raw, path[:-1])
+    node = get_value(raw, path[:-1])
     key = path[-1]
     old_on, old_off = node[key], node.get("off", node[key])
     gap = old_on - old_off  # keep the hysteresis band's width (and sign)
@@ -122,13 +130,13 @@ def tune(gs: GestureSet, data: list[Prepared], passes: int = 2, side: str = "rig
     try:
         for _ in range(passes):
             improved = False
-            for path in _params(raw):
-                current = _get(raw, path) if path[0] in raw else None
+            for path in thresholds(raw):
+                current = get_value(raw, path) if path[0] in raw else None
                 cands = []
                 for v in _grid(path, current if current is not None else 0.0):
                     if v != current:
                         cand = copy.deepcopy(raw)
-                        _set(cand, path, v)
+                        set_value(cand, path, v)
                         cands.append(cand)
                 scores = list(pool.map(_score_in_worker, cands)) if pool else [score(c) for c in cands]
                 for cand, sc in zip(cands, scores):  # first best wins, as in the sequential order
@@ -140,13 +148,8 @@ def tune(gs: GestureSet, data: list[Prepared], passes: int = 2, side: str = "rig
         if pool:
             pool.shutdown()
     def value(r, p):
-        return r.get(p[0], gs.min_confidence) if p == ("min_confidence",) else _get(r, p)
+        return r.get(p[0], gs.min_confidence) if p == ("min_confidence",) else get_value(r, p)
 
-    def label(p):
-        if p[0] == "static":
-            return f"{raw['static'][p[1]]['name']}.when[{p[3]}].{p[4]}"
-        return ".".join(p[1:] or p)
-
-    changes = {label(p): (value(gs.raw, p), value(raw, p))
-               for p in _params(raw) if value(gs.raw, p) != value(raw, p)}
+    changes = {label(raw, p): (value(gs.raw, p), value(raw, p))
+               for p in thresholds(raw) if value(gs.raw, p) != value(raw, p)}
     return TuneResult(raw, before, best, changes)

@@ -139,9 +139,8 @@ def drive(engine: Engine, frames_until, seconds: float, operator: Operator | Non
     return tick
 
 
-def run(sc: Scenario, seed: int | None = None, skill: str | None = None, realtime: bool = False,
-        gui: bool = False, log_path: str | None = None, progress=None) -> RunResult:
-    """Run one scenario; ``seed``/``skill`` override the operator's (for studies)."""
+def make_engine(sc: Scenario, gui: bool = False) -> Engine:
+    """The scenario's engine, with its recognizer: the rules, or its trained models."""
     recognizer = None
     if sc.model:
         from gesturefsm.recognize import staticmodel
@@ -155,24 +154,33 @@ def run(sc: Scenario, seed: int | None = None, skill: str | None = None, realtim
 
         base = recognizer or DeterministicRecognizer(sc.behaviour.gestures)
         recognizer = SpottingRecognizer(base, dynamicmodel.load(sc.dynamic_model))
-    engine = Engine(sc.behaviour, sc.scene, gui=gui, recognizer=recognizer)
+    return Engine(sc.behaviour, sc.scene, gui=gui, recognizer=recognizer)
+
+
+def make_operator(sc: Scenario, seed: int | None = None, skill: str | None = None):
+    """(operator or None, frames_until, finished): the simulated operator, or the recording replayed."""
     op_cfg = dict(sc.operator)
     if seed is not None:
         op_cfg["seed"] = seed
     if skill is not None:
         op_cfg["skill"] = skill
+    if "script" in op_cfg:
+        operator = Operator(op_cfg["script"], sc.scene, op_cfg["skill"], op_cfg["seed"], where=sc.path)
+        return operator, operator.frames_until, lambda: operator.done
+    clock = FrameClock(load_any(op_cfg["recording"])[0])
+    return None, clock, lambda: clock.done
+
+
+def run(sc: Scenario, seed: int | None = None, skill: str | None = None, realtime: bool = False,
+        gui: bool = False, log_path: str | None = None, progress=None) -> RunResult:
+    """Run one scenario; ``seed``/``skill`` override the operator's (for studies)."""
+    engine = make_engine(sc, gui)
     watch = _Watch(engine)
     engine.observers.append(watch)
     logf = open(log_path, "w") if log_path else None
     if logf:
         engine.observers.append(lambda tick: logf.write(json.dumps(_log_row(tick)) + "\n"))
-    if "script" in op_cfg:
-        operator = Operator(op_cfg["script"], sc.scene, op_cfg["skill"], op_cfg["seed"], where=sc.path)
-        frames_until, finished = operator.frames_until, lambda: operator.done
-    else:
-        operator = None
-        frames_until = FrameClock(load_any(op_cfg["recording"])[0])
-        finished = lambda: frames_until.done  # noqa: E731
+    operator, frames_until, finished = make_operator(sc, seed, skill)
     dt = engine.sim.period
     wall0 = time.perf_counter()
     state = {"stopped": "time limit", "done_for": 0.0, "failed_by": []}

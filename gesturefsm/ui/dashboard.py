@@ -1,10 +1,13 @@
 """``gesturefsm dashboard``: what the live loop sees, recognises and does, in a terminal.
 
-Panels: the hand (top view, palm marker sized by height, thesis eq. 7.8), the
-gesture the recognizer selects (with ``unknown``), the machine's state path, the
-tool pose and joints against their limits, IK status and manipulability, the
-safety state, the event log, and the loop's rate. Keys: ``e`` e-stop (always),
-``r`` reset it, ``m`` next mode (as holding point for 2 s), ``q`` quit, ``?`` help.
+Pages (thesis 5.4): **main** (the hand, top view with the palm marker of eq. 7.8;
+gestures on/off with probability bars for learned recognizers; the machine's state
+path; tool, target, IK status and manipulability; joints against limits; safety;
+events; per-stage latency and loop rate; the playback bar), **configure** (live
+thresholds, abstention, mapping; saved as YAML), **record** (recordings into a
+dataset folder), **evaluate** (a confusion matrix of the live gesture file on a
+dataset). The loop runs in its own thread at the sensor rate; the pages read
+its snapshots at ``refresh_hz`` and post commands, so the UI never slows the loop.
 """
 
 from __future__ import annotations
@@ -12,86 +15,162 @@ from __future__ import annotations
 import numpy as np
 from textual.app import App, ComposeResult
 from textual.binding import Binding
-from textual.containers import Grid
+from textual.containers import Grid, Horizontal, Vertical, VerticalScroll
 from textual.css.query import NoMatches
-from textual.widgets import Footer, Header, Static
+from textual.screen import ModalScreen
+from textual.widgets import Button, Footer, Header, Input, Static, TabbedContent, TabPane
 
-from gesturefsm.hand.features import FEATURE_INDEX
 from gesturefsm.ui.live import LiveLoop
+from gesturefsm.ui.panels import gesture_bars, hand_view, joint_bars, playback_bar
+from gesturefsm.ui.settings import Setting, read_settings
 
-HELP = ("keys: e e-stop (always works) | r reset after an e-stop | m next mode | q quit | ? this help\n"
-        "The arm follows the hand in interactive and live modes; grab near a box to hold it.")
+# Keys that stand in for gestures: the behaviour decides what they do, as for the hand.
+KEY_GESTURES = {"m": ("point.hold:2", "next mode (as holding point for 2 s)"),
+                "p": ("pinch.onset", "pinch: play / stop the path in playback"),
+                "w": ("swipe_left", "swipe left: rewind in playback, a step in iterative")}
 
+HELP = """keys
+  e, ctrl+e   E-STOP: always (e types an e in a text field; ctrl+e stops there too)
+  r           reset after an e-stop
+  m / p / w   gestures by key: next mode / pinch (play, stop) / swipe left (rewind)
+  [ / ]       scrub the path back / forward (playback mode, stopped)
+  1 2 3 4     pages: main, configure, record, evaluate
+  left/right  on the configure page: change the focused setting; tab moves between them
+  ctrl+s      save the settings as YAML (configure page)
+  ?           this help (escape closes it)
+  q           quit
 
-def hand_view(values: dict, width: int = 34, height: int = 11) -> str:
-    """Top view of the right hand over the interaction box (x right, z towards the user)."""
-    grid = [[" "] * width for _ in range(height)]
-    v = values.get("right")
-    if v is None:
-        return "\n".join("".join(r) for r in grid) + "\n  no hand"
-
-    def put(x, z, ch):
-        c = int((x + 0.15) / 0.30 * (width - 1))
-        r = int((z + 0.12) / 0.24 * (height - 1))
-        if 0 <= r < height and 0 <= c < width:
-            grid[r][c] = ch
-
-    for f in ("thumb", "index", "middle", "ring", "pinky"):
-        put(v[FEATURE_INDEX[f"tip.{f}.x"]], v[FEATURE_INDEX[f"tip.{f}.z"]], f[0])
-    y = v[FEATURE_INDEX["palm.y"]]
-    marker = "O" if y < 0.15 else "o" if y < 0.25 else "."   # eq. 7.8: nearer the sensor, bigger
-    put(v[FEATURE_INDEX["palm.x"]], v[FEATURE_INDEX["palm.z"]], marker)
-    return "\n".join("".join(r) for r in grid) + f"\n  palm height {y * 100:4.1f} cm"
+The arm follows the hand in live and interactive modes; grab near a box to hold it.
+Nothing typed or clicked here moves the robot except through the behaviour."""
 
 
-def joint_bars(q: np.ndarray, lo: np.ndarray, hi: np.ndarray, width: int = 20) -> str:
-    rows = []
-    for i, (a, l, h) in enumerate(zip(q, lo, hi)):
-        pos = int((a - l) / (h - l) * (width - 1))
-        bar = "".join("|" if k == pos else "-" for k in range(width))
-        rows.append(f"j{i + 1} [{bar}] {np.degrees(a):7.1f} deg")
-    return "\n".join(rows)
+class HelpScreen(ModalScreen):
+    BINDINGS = [Binding("escape,question_mark,q", "app.pop_screen", "close")]
+
+    def compose(self) -> ComposeResult:
+        yield Static(HELP, id="help", markup=False)
+
+
+class SettingSlider(Static, can_focus=True):
+    """One live setting: left/right change it by a step (a slider without a mouse)."""
+
+    BINDINGS = [Binding("left", "nudge(-1)", "less", show=False), Binding("right", "nudge(1)", "more", show=False)]
+
+    def __init__(self, setting: Setting, apply, **kw):
+        super().__init__(markup=False, **kw)
+        self.setting = setting
+        self._apply = apply
+
+    def on_mount(self) -> None:
+        self.update(self.text())
+
+    def text(self, width: int = 24) -> str:
+        s = self.setting
+        if s.kind == "float":
+            k = int(round((float(s.value) - s.lo) / (s.hi - s.lo) * (width - 1)))
+            bar = "".join("|" if i == k else "-" for i in range(width))
+            return f"{s.label:28s} [{bar}] {float(s.value):.3f}"
+        return f"{s.label:28s} < {s.value} >"
+
+    def action_nudge(self, direction: int) -> None:
+        s = self.setting
+        s.value = s.nudged(direction)
+        self._apply(s.key, s.value)
+        self.update(self.text())
 
 
 class Dashboard(App):
     CSS = """
     Grid { grid-size: 3 3; grid-gutter: 0 1; }
-    Static { border: round $accent; padding: 0 1; }
+    .panel { border: round $accent; padding: 0 1; }
     #log { column-span: 2; }
+    #playback { height: 3; border: round $accent; padding: 0 1; }
+    #help { border: thick $accent; background: $panel; padding: 1 2; width: 90; height: auto; }
+    HelpScreen { align: center middle; }
+    SettingSlider { height: 1; }
+    SettingSlider:focus { background: $accent 30%; }
+    Input { width: 60; }
+    .row { height: auto; }
+    .note { height: auto; padding: 0 1; }
     """
-    BINDINGS = [Binding("e", "estop", "E-STOP", priority=True), Binding("r", "reset", "reset"),
-                Binding("m", "mode", "next mode"), Binding("question_mark", "help", "help"),
-                Binding("q", "quit", "quit")]
+    BINDINGS = [Binding("e", "estop_key", "E-STOP", priority=True),
+                Binding("ctrl+e", "estop", "E-STOP", priority=True, show=False),
+                Binding("r", "reset", "reset"), Binding("m", "gesture('m')", "mode"),
+                Binding("p", "gesture('p')", "play/stop", show=False),
+                Binding("w", "gesture('w')", "rewind", show=False),
+                Binding("left_square_bracket", "scrub(-0.05)", "scrub -", show=False),
+                Binding("right_square_bracket", "scrub(0.05)", "scrub +", show=False),
+                Binding("1", "page('main')", "main"), Binding("2", "page('configure')", "configure"),
+                Binding("3", "page('record')", "record"), Binding("4", "page('evaluate')", "evaluate"),
+                Binding("ctrl+s", "save", "save settings", show=False),
+                Binding("question_mark", "help", "help"), Binding("q", "quit", "quit")]
 
-    def __init__(self, loop: LiveLoop, source: str, refresh_hz: float = 25.0):
+    def __init__(self, loop: LiveLoop | None, source: str, refresh_hz: float = 25.0, stable: bool = False,
+                 problem: str | None = None, record_dir: str = "recordings", settings_dir: str = "settings"):
+        """``stable``: show no wall-clock figures (rates, latencies), for snapshot tests.
+        ``problem``: the source could not start; the app says why instead of running a loop."""
         super().__init__()
         self.loop = loop
         self.source = source
         self.refresh_hz = refresh_hz
+        self.stable = stable
+        self.problem = problem
         self.refreshes = 0
+        self.record_dir = record_dir
+        self.settings_dir = settings_dir
+        self.settings = read_settings(loop.engine) if loop is not None else []
+        self.last_report: str | None = None
 
+    # -- layout ---------------------------------------------------------------------------
     def compose(self) -> ComposeResult:
         yield Header(show_clock=False)
-        with Grid():
-            yield Static(id="hand")
-            yield Static(id="gesture")
-            yield Static(id="state")
-            yield Static(id="robot")
-            yield Static(id="joints")
-            yield Static(id="safety")
-            yield Static(id="log")
-            yield Static(id="timing")
+        with TabbedContent(initial="main"):
+            with TabPane("main", id="main"):
+                if self.problem:
+                    yield Static(f"source: {self.source}\n\n{self.problem}\n\nNothing is running; q quits.",
+                                 id="problem", classes="panel", markup=False)
+                else:
+                    with Grid():
+                        for pid in ("hand", "gesture", "state", "robot", "joints", "safety", "log", "timing"):
+                            yield Static(id=pid, classes="panel", markup=False)
+                    yield Static(id="playback", markup=False)
+            with TabPane("configure", id="configure"):
+                with VerticalScroll():
+                    for i, s in enumerate(self.settings):
+                        yield SettingSlider(s, self._set, id=f"setting-{i}")
+                    with Horizontal(classes="row"):
+                        yield Input(self.settings_dir, placeholder="folder for gestures.yaml + mapping.yaml",
+                                    id="settings-dir")
+                        yield Button("save (ctrl+s)", id="save")
+                    yield Static("", id="config-note", classes="note", markup=False)
+            with TabPane("record", id="record"):
+                with Vertical():
+                    yield Input(self.record_dir, placeholder="dataset folder", id="rec-dir")
+                    yield Input("me", placeholder="user", id="rec-user")
+                    yield Input("", placeholder="label, e.g. wave or swipe#palm", id="rec-label")
+                    yield Input("2.0", placeholder="seconds", id="rec-seconds")
+                    yield Button("record", id="record-button")
+                    yield Static("", id="rec-note", classes="note", markup=False)
+            with TabPane("evaluate", id="evaluate"):
+                with Vertical():
+                    yield Input("", placeholder="dataset folder DIR/<user>/<label>-<rep>.<ext>", id="eval-dir")
+                    yield Input("", placeholder="label map YAML (optional)", id="eval-labels")
+                    yield Button("evaluate the live gesture file", id="eval-button")
+                    yield Static("", id="eval-report", classes="note", markup=False)
         yield Footer()
 
     def on_mount(self) -> None:
         self.title = "gesturefsm"
         self.sub_title = f"source: {self.source}"
-        self.run_worker(self.loop.run, thread=True, exclusive=True, name="live-loop")
-        self.set_interval(1.0 / self.refresh_hz, self.refresh_panels)
+        if self.loop is not None:
+            self.run_worker(self.loop.run, thread=True, exclusive=True, name="live-loop", group="loop")
+            self.set_interval(1.0 / self.refresh_hz, self.refresh_panels)
 
     def on_unmount(self) -> None:
-        self.loop.stop()
+        if self.loop is not None:
+            self.loop.stop()
 
+    # -- the main page ----------------------------------------------------------------------
     def refresh_panels(self) -> None:
         try:
             self._refresh()
@@ -100,41 +179,206 @@ class Dashboard(App):
 
     def _refresh(self) -> None:
         self.refreshes += 1
-        if self.loop.error:
-            self.query_one("#log", Static).update(f"the live loop stopped: {self.loop.error}")
+        loop = self.loop
+        notes = list(loop.messages)[-6:]
+        self.query_one("#rec-note", Static).update("\n".join(notes))
+        self.query_one("#config-note", Static).update("\n".join(notes[-3:]))
+        if loop.error:
+            self.query_one("#log", Static).update(f"the live loop stopped: {loop.error}")
             return
-        s = self.loop.snapshot
+        s = loop.snapshot
         if s is None:
             return
         t = s.tick
         self.query_one("#hand", Static).update("hand (top view)\n" + hand_view(s.hand))
         tops = " ".join(f"{side}: {g}" for side, g in sorted(t.tops.items())) or "-"
-        on = t.active.get("right", {})
-        bars = "\n".join(f"{'#' if v else '.'} {name}" for name, v in on.items())
+        bars = gesture_bars(t.active.get("right", {}), s.probabilities.get("right"))
         self.query_one("#gesture", Static).update(f"gesture  {tops}\n{bars}")
         self.query_one("#state", Static).update("machine\n" + t.state.replace(",", "\n"))
+        ik_ms = "" if self.stable else f", {s.ik_ms:.2f} ms"
         self.query_one("#robot", Static).update(
             f"tool  {np.round(t.tool, 3).tolist()} m\ntarget {np.round(t.target, 3).tolist()} m\n"
-            f"IK {t.status}, manipulability {s.manipulability:.3f}, {s.ik_ms:.2f} ms")
+            f"IK {t.status}, manipulability {s.manipulability:.3f}{ik_ms}")
         self.query_one("#joints", Static).update(joint_bars(s.q, *s.limits))
         st = "E-STOP" if t.safety.get("estop") else "holding (hand lost)" if t.safety.get("stale") else "engaged"
-        self.query_one("#safety", Static).update(f"safety\n{st}")
+        rec = f"\nrecording {s.recording}" if s.recording else ""
+        self.query_one("#safety", Static).update(f"safety\n{st}{rec}")
         self.query_one("#log", Static).update("events\n" + "\n".join(s.events))
-        stages = "\n".join(f"{k:12s}{v:6.2f} ms" for k, v in t.stage_ms.items())
-        self.query_one("#timing", Static).update(
-            f"loop {s.loop_hz:5.1f} Hz, tick {s.tick_ms:.2f} ms\n{stages}")
+        if self.stable:
+            timing = "loop -- Hz (stable view)\n" + "\n".join(f"{k:12s}  -- ms" for k in t.stage_ms)
+        else:
+            timing = (f"loop {s.loop_hz:5.1f} Hz, tick {s.tick_ms:.2f} ms\n"
+                      + "\n".join(f"{k:12s}{v:6.2f} ms" for k, v in t.stage_ms.items()))
+        self.query_one("#timing", Static).update(timing)
+        pb = s.playback
+        if pb is None:
+            self.query_one("#playback", Static).update("playback: the behaviour has no path")
+        else:
+            what = "playing" if pb.playing else "scrubbing" if pb.scrubbing else "stopped"
+            self.query_one("#playback", Static).update(
+                f"path {pb.path} {what} {playback_bar(pb.requested, pb.reached, pb.length)} "
+                f"R {pb.requested:.2f} / T {pb.reached:.2f} of {pb.length:.2f} m")
+
+    # -- actions ------------------------------------------------------------------------------
+    def _post(self, *cmd) -> None:
+        if self.loop is not None:
+            self.loop.commands.put(cmd)
+
+    def _set(self, key: str, value) -> None:
+        self._post("set", key, value)
 
     def action_estop(self) -> None:
-        self.loop.commands.put("estop")
+        self._post("estop")
+
+    def action_estop_key(self) -> None:
+        """``e``: stop, unless a text field has the focus (then it types an e; ctrl+e stops)."""
+        focused = self.focused
+        if isinstance(focused, Input):
+            focused.insert_text_at_cursor("e")
+            return
+        self._post("estop")
 
     def action_reset(self) -> None:
-        self.loop.commands.put("reset")
+        self._post("reset")
 
-    def action_mode(self) -> None:
-        self.loop.commands.put("right__point__hold__2s")
+    def action_gesture(self, key: str) -> None:
+        from gesturefsm.machine.triggers import parse_trigger
+
+        self._post("trigger", parse_trigger(KEY_GESTURES[key][0]).name)
+
+    def action_scrub(self, fraction: float) -> None:
+        self._post("scrub", fraction)
+
+    def action_page(self, name: str) -> None:
+        self.query_one(TabbedContent).active = name
+        first = {"configure": "#setting-0", "record": "#rec-label", "evaluate": "#eval-dir"}.get(name)
+        if first:
+            try:
+                self.query_one(first).focus()
+            except NoMatches:
+                pass
 
     def action_help(self) -> None:
-        self.notify(HELP, timeout=8)
+        self.push_screen(HelpScreen())
+
+    def action_save(self) -> None:
+        self._post("save", self.query_one("#settings-dir", Input).value or "settings")
+
+    def on_button_pressed(self, event: Button.Pressed) -> None:
+        bid = event.button.id
+        if bid == "save":
+            self.action_save()
+        elif bid == "record-button":
+            self.start_recording()
+        elif bid == "eval-button":
+            self.start_evaluation()
+
+    def start_recording(self) -> None:
+        if self.loop is None:
+            return
+        try:
+            seconds = float(self.query_one("#rec-seconds", Input).value)
+        except ValueError:
+            self.loop.say("not recording: seconds must be a number")
+            return
+        self._post("record", self.query_one("#rec-dir", Input).value or "recordings",
+                   self.query_one("#rec-user", Input).value or "me",
+                   self.query_one("#rec-label", Input).value.strip(), seconds)
+
+    def start_evaluation(self) -> None:
+        if self.loop is None:
+            return
+        folder = self.query_one("#eval-dir", Input).value.strip()
+        labels = self.query_one("#eval-labels", Input).value.strip() or None
+        out = self.query_one("#eval-report", Static)
+        out.update(f"evaluating {folder} ...")
+        gestures = self.loop.engine.behaviour.gestures
+
+        def work() -> None:
+            from gesturefsm.errors import GesturefsmError
+            from gesturefsm.hand.dataset import load_label_map, scan
+            from gesturefsm.recognize.evaluate import evaluate_deterministic, prepare
+
+            try:
+                data = prepare(scan(folder), load_label_map(labels), set(gestures.names))
+                report = evaluate_deterministic(gestures, data, "right")
+                text = f"{len(data)} recordings of {folder}\n{report.text()}"
+            except GesturefsmError as e:
+                text = f"cannot evaluate: {e}"
+            self.last_report = text
+            self.call_from_thread(out.update, text)
+
+        self.run_worker(work, thread=True, name="evaluate", group="evaluate")
+
+
+class LiveFrames:
+    """A live source (a Leap) read in its own thread; ``frames(t)`` drains what has arrived."""
+
+    def __init__(self, source):
+        import queue
+        import threading
+
+        self._q: queue.Queue = queue.Queue()
+        self.error: str | None = None
+
+        def pump():
+            try:
+                for f in source:
+                    self._q.put(f)
+            except Exception as e:   # a device that goes away: said in the app
+                self.error = f"{type(e).__name__}: {e}"
+
+        threading.Thread(target=pump, daemon=True, name="leap").start()
+
+    def __call__(self, t: float) -> list:
+        out = []
+        while not self._q.empty():
+            out.append(self._q.get_nowait())
+        return out
+
+
+def build(source: str = "synthetic", file: str | None = None, scenario: str | None = None,
+          scene: str | None = None, behaviour: str | None = None, realtime: bool = True,
+          seconds: float = 1e9) -> tuple[LiveLoop | None, str, str | None]:
+    """(loop, what the source is, problem): a bad file or a missing device is a problem to show,
+    not an exception."""
+    from pathlib import Path
+
+    from gesturefsm.errors import GesturefsmError
+
+    root = Path(__file__).resolve().parents[2]
+    what = {"synthetic": "synthetic hand", "replay": f"replay {file}", "leap": "Leap Motion (live)"}.get(source, source)
+    try:
+        if scenario:
+            from gesturefsm.scenario.runner import make_engine, make_operator
+            from gesturefsm.scenario.spec import load_scenario
+
+            sc = load_scenario(scenario)
+            engine = make_engine(sc)
+            if source == "synthetic" and not file:
+                op, frames_until, _ = make_operator(sc)
+                return LiveLoop(engine, frames_until, op, realtime, seconds), f"scenario {scenario} ({what})", None
+        elif source == "synthetic" and not file:
+            loop, name = demo(seconds, realtime)
+            return loop, name, None
+        else:
+            from gesturefsm.machine.behaviour import load_behaviour
+            from gesturefsm.machine.engine import Engine
+            from gesturefsm.robot.scene import load_scene
+
+            sc_ = load_scene(scene or root / "scenes" / "all_tasks.yaml")
+            engine = Engine(load_behaviour(behaviour or root / "behaviours" / "thesis.yaml", sc_), sc_)
+        if source == "leap":
+            from gesturefsm.hand.leap_live import LeapLiveSource
+
+            return LiveLoop(engine, LiveFrames(LeapLiveSource()), None, realtime, seconds), what, None
+        if not file:
+            return None, what, "replay needs --file RECORDING"
+        from gesturefsm.hand.recording import FrameClock, load_any
+
+        return LiveLoop(engine, FrameClock(load_any(file)[0]), None, realtime, seconds), f"replay {file}", None
+    except GesturefsmError as e:
+        return None, what, f"cannot start: {e}"
 
 
 def demo(seconds: float = 1e9, realtime: bool = True) -> tuple[LiveLoop, str]:

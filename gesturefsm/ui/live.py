@@ -1,21 +1,38 @@
 """The live loop in its own thread, at the sensor rate, for the dashboard to watch.
 
 The loop owns the engine; the dashboard only reads the latest :class:`Snapshot`
-(swapped under a lock, never blocking the loop) and posts commands (e-stop,
-reset, triggers) that the loop applies between ticks.
+(swapped under a lock, never blocking the loop) and posts commands that the loop
+applies between ticks: e-stop and reset, triggers (keys standing in for
+gestures), live settings and saving them, recording, scrubbing the path. What a
+command did comes back as a line in :attr:`LiveLoop.messages`.
 """
 
 from __future__ import annotations
 
 import queue
+import re
 import threading
 import time
 from collections import deque
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
 from gesturefsm.machine.engine import Engine, Tick
+
+
+LABEL = re.compile(r"^[A-Za-z][A-Za-z0-9_]*(#[A-Za-z0-9_]+)?$")   # a dataset label[#variant]
+
+
+@dataclass
+class Playback:
+    path: str
+    requested: float      # arc length the machine asks for, m
+    reached: float        # where the tool is along the path, m
+    length: float
+    playing: bool
+    scrubbing: bool
 
 
 @dataclass
@@ -29,6 +46,29 @@ class Snapshot:
     loop_hz: float
     tick_ms: float
     events: list = field(default_factory=list)   # recent event strings, newest last
+    probabilities: dict = field(default_factory=dict)   # side -> {class: p} (learned recognizers)
+    playback: Playback | None = None
+    recording: str | None = None     # "label 1.2 / 2.0 s" while recording
+
+
+@dataclass
+class _Recording:
+    folder: Path
+    user: str
+    label: str
+    seconds: float
+    frames: list = field(default_factory=list)
+    t0: float | None = None
+
+
+def next_rep(folder: Path, user: str, label: str) -> int:
+    """The next free repetition number of ``label`` for ``user`` in a dataset folder."""
+    from gesturefsm.hand.dataset import parse_name
+
+    d = Path(folder) / user
+    reps = [int(r) for f in d.glob("*") if (r := parse_name(f.stem)[2]) and parse_name(f.stem)[0] == label] \
+        if d.is_dir() else []
+    return max(reps, default=0) + 1
 
 
 class LiveLoop:
@@ -43,7 +83,12 @@ class LiveLoop:
         self._snap: Snapshot | None = None
         self._stop = threading.Event()
         self.events: deque = deque(maxlen=200)
+        self.messages: deque = deque(maxlen=50)
+        self.saved: list[Path] = []
         self.error: str | None = None
+        self.done = False
+        self._rec: _Recording | None = None
+        self._probs: dict = {}
 
     @property
     def snapshot(self) -> Snapshot | None:
@@ -52,6 +97,87 @@ class LiveLoop:
 
     def stop(self) -> None:
         self._stop.set()
+
+    def say(self, text: str) -> None:
+        self.messages.append(text)
+
+    # -- frames, with recording -------------------------------------------------------
+    def _frames(self, t: float):
+        frames = self.frames_until(t)
+        rec = self._rec
+        if rec is not None and frames:
+            if rec.t0 is None:
+                rec.t0 = frames[0].timestamp
+            rec.frames.extend(frames)
+            if frames[-1].timestamp - rec.t0 >= rec.seconds:
+                self._finish_recording()
+        return frames
+
+    def _finish_recording(self) -> None:
+        from gesturefsm.hand.recording import EXT, save_recording
+
+        rec, self._rec = self._rec, None
+        rep = next_rep(rec.folder, rec.user, rec.label)
+        path = rec.folder / rec.user / f"{rec.label}-{rep}{EXT}"
+        try:
+            save_recording(path, rec.frames, user=rec.user, label=rec.label, rep=rep, source="dashboard")
+        except OSError as e:
+            self.say(f"recording not saved: {path}: {e.strerror}")
+            return
+        self.saved.append(path)
+        self.say(f"recorded {len(rec.frames)} frames -> {path}")
+
+    # -- commands -----------------------------------------------------------------------
+    def _apply(self, cmd: tuple, t: float) -> None:
+        from gesturefsm.ui.settings import apply_setting, save_settings
+
+        eng = self.engine
+        kind = cmd[0]
+        if kind == "estop":
+            eng.estop()
+        elif kind == "reset":
+            eng.reset_estop()
+        elif kind == "trigger":
+            if not eng.ctx.estopped:          # keys are gestures: an e-stop holds them too
+                eng.fire(cmd[1])
+        elif kind == "set":
+            try:
+                apply_setting(eng, cmd[1], cmd[2])
+                self.say(f"{cmd[1].split(':', 1)[1]} = {cmd[2]}")
+            except (ValueError, KeyError) as e:
+                self.say(f"not applied: {e}")
+        elif kind == "save":
+            try:
+                paths = save_settings(eng, cmd[1])
+                self.say("saved " + ", ".join(str(p) for p in paths))
+            except OSError as e:
+                self.say(f"not saved: {cmd[1]}: {e.strerror}")
+        elif kind == "record":
+            folder, user, label, seconds = cmd[1:]
+            if not LABEL.match(label or ""):
+                self.say(f"not recording: {label!r} is not a label (letters, digits, _ and #variant)")
+                return
+            self._rec = _Recording(Path(folder), user, label, float(seconds))
+            self.say(f"recording {label} for {seconds:.1f} s")
+        elif kind == "scrub":
+            m, paths = eng.ctx.motion, eng.ctx.paths
+            name = m.path or next(iter(paths), None)
+            if name is None or m.playing or m.follow or not eng.state.startswith("playback"):
+                self.say("scrub: only in playback mode, while stopped")
+                return
+            m.path = name
+            m.path_s = float(np.clip(m.path_s + cmd[1] * paths[name].length, 0.0, paths[name].length))
+        self.events.append(f"{t:7.2f} key   {' '.join(str(c) for c in cmd)}")
+
+    def _playback(self) -> Playback | None:
+        ctx = self.engine.ctx
+        m = ctx.motion
+        name = m.path or next(iter(ctx.paths), None)
+        if name is None:
+            return None
+        path = ctx.paths[name]
+        tool = self.engine.sim.tool_pose()[0]
+        return Playback(name, m.path_s, path.project(tool), path.length, m.playing, m.scrubbing)
 
     def run(self) -> None:
         """The loop (in the dashboard's worker thread): scenarios' ``drive`` with a per-tick hook."""
@@ -68,24 +194,24 @@ class LiveLoop:
             recent.append(time.perf_counter())
             hz = (len(recent) - 1) / (recent[-1] - recent[0]) if len(recent) > 1 else 0.0
             ik = eng.controller.status.ik
+            rec = self._rec
+            recording = None
+            if rec is not None:
+                got = (rec.frames[-1].timestamp - rec.t0) if rec.frames else 0.0
+                recording = f"{rec.label} {got:.1f} / {rec.seconds:.1f} s"
             snap = Snapshot(tick, {s: pf.values for s, pf in eng.ctx.hand.items()}, tick.q,
                             (eng.controller.limits.lower, eng.controller.limits.upper),
                             ik.manipulability if ik else float("nan"), ik.ms if ik else 0.0, hz,
-                            sum(tick.stage_ms.values()), list(self.events)[-12:])
+                            sum(tick.stage_ms.values()), list(self.events)[-12:], dict(tick.probabilities),
+                            self._playback(), recording)
             with self._lock:
                 self._snap = snap
             while not self.commands.empty():  # keys act between ticks
-                cmd = self.commands.get_nowait()
-                if cmd == "estop":
-                    eng.estop()
-                elif cmd == "reset":
-                    eng.reset_estop()
-                else:
-                    eng.fire(cmd)
-                self.events.append(f"{tick.t:7.2f} key   {cmd}")
+                self._apply(self.commands.get_nowait(), tick.t)
             return self._stop.is_set()
 
         try:
-            drive(eng, self.frames_until, self.seconds, self.operator, after_tick, self.realtime)
+            drive(eng, self._frames, self.seconds, self.operator, after_tick, self.realtime)
         except Exception as e:  # shown in the app, not as a traceback
             self.error = f"{type(e).__name__}: {e}"
+        self.done = True

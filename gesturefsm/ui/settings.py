@@ -1,0 +1,112 @@
+"""What the dashboard's configuration page may change while the loop runs, and saving it as YAML.
+
+Settings are read from the engine once (the gesture file's thresholds, the same
+ones ``gesturefsm tune`` searches; the abstention threshold of a learned model;
+the workspace mapping) and applied by the live loop between ticks, never from
+the UI thread. A changed gesture file is re-parsed as a whole, so the recognizer
+only ever runs a file ``gesturefsm check`` would accept.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from gesturefsm.recognize import tune
+from gesturefsm.recognize.gestureset import parse_gestures
+
+
+@dataclass
+class Setting:
+    key: str                      # "gestures:<path>" | "mapping:scale" | "mapping:workspace" | ...
+    label: str
+    value: float | str | bool
+    lo: float = 0.0
+    hi: float = 1.0
+    step: float = 0.01
+    choices: tuple = ()
+
+    @property
+    def kind(self) -> str:
+        if self.choices:
+            return "choice"
+        return "bool" if isinstance(self.value, bool) else "float"
+
+    def nudged(self, direction: int):
+        """The value one step left (-1) or right (+1), clamped; choices and switches cycle."""
+        if self.kind == "bool":
+            return not self.value
+        if self.kind == "choice":
+            i = self.choices.index(self.value)
+            return self.choices[(i + direction) % len(self.choices)]
+        return round(min(self.hi, max(self.lo, float(self.value) + direction * self.step)), 4)
+
+
+def _path_key(path: tuple) -> str:
+    return "gestures:" + "/".join(str(p) for p in path)
+
+
+def _key_path(key: str) -> tuple:
+    return tuple(int(p) if p.isdigit() else p for p in key.split(":", 1)[1].split("/"))
+
+
+def read_settings(engine) -> list[Setting]:
+    """Every live setting of ``engine``, with its current value."""
+    out = []
+    raw = engine.behaviour.gestures.raw
+    for path in tune.thresholds(raw):
+        if path[0] not in raw:
+            continue
+        v = float(tune.get_value(raw, path))
+        if path[0] == "static":
+            lo, hi, step = v - 1.0, v + 1.0, 0.05
+        else:
+            lo, hi, step = 0.0, 1.0, 0.01
+        out.append(Setting(_path_key(path), tune.label(raw, path), v, lo, hi, step))
+    model = getattr(engine.recognizer, "model", None)
+    if model is not None and hasattr(model, "abstain") and model.abstain.max_prob is not None:
+        out.append(Setting("model:max_prob", "abstain under probability", float(model.abstain.max_prob),
+                           0.0, 1.0, 0.05))
+    m = engine.ctx.mapping
+    out.append(Setting("mapping:scale", "mapping scale", float(m.scale), 0.2, 4.0, 0.1))
+    out.append(Setting("mapping:workspace", "workspace", m.workspace, choices=tuple(m.workspaces)))
+    out.append(Setting("mapping:fixed_orientation", "fixed tool orientation", bool(m.fixed_orientation)))
+    return out
+
+
+def apply_setting(engine, key: str, value) -> None:
+    """Change one setting in the running engine (call from the loop's thread)."""
+    if key.startswith("gestures:"):
+        gs = engine.behaviour.gestures
+        raw = copy.deepcopy(gs.raw)
+        tune.set_value(raw, _key_path(key), float(value))
+        new = parse_gestures(raw, gs.path)
+        engine.recognizer.set_gestures(new)          # latches keep their state: nothing is dropped
+        engine.behaviour.gestures = new
+    elif key == "model:max_prob":
+        engine.recognizer.model.abstain.max_prob = float(value)
+    elif key.startswith("mapping:"):
+        name = key.split(":", 1)[1]
+        engine.ctx.mapping = engine.ctx.mapping.with_(**{name: value})
+        engine.ctx.motion.reanchor()                 # no jump: the next follow starts from here
+    else:
+        raise KeyError(f"no live setting {key!r}")
+
+
+def save_settings(engine, folder: str | Path) -> list[Path]:
+    """``folder/gestures.yaml`` (a whole gesture file) and ``folder/mapping.yaml`` (a scene's
+    ``mapping:`` block) with the live values."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    gs = engine.behaviour.gestures
+    g = folder / "gestures.yaml"
+    g.write_text(f"# saved from the dashboard; started from {gs.path}\n" + yaml.safe_dump(gs.raw, sort_keys=False))
+    m = engine.ctx.mapping
+    mp = folder / "mapping.yaml"
+    block = {"mapping": {"workspace": m.workspace, "scale": float(m.scale),
+                         "fixed_orientation": bool(m.fixed_orientation), "point": m.point}}
+    mp.write_text("# saved from the dashboard: paste into a scene file\n" + yaml.safe_dump(block, sort_keys=False))
+    return [g, mp]
