@@ -85,7 +85,7 @@ class Dashboard(App):
     .panel { border: round $accent; padding: 0 1; }
     #log { column-span: 2; }
     #playback { height: 3; border: round $accent; padding: 0 1; }
-    #help { border: thick $accent; background: $panel; padding: 1 2; width: 90; height: auto; }
+    #help { border: thick $accent; background: $panel; padding: 1 2; width: 100; height: auto; }
     HelpScreen { align: center middle; }
     SettingSlider { height: 1; }
     SettingSlider:focus { background: $accent 30%; }
@@ -160,6 +160,9 @@ class Dashboard(App):
         yield Footer()
 
     def on_mount(self) -> None:
+        if self.stable:                     # a blinking cursor would make every snapshot differ
+            for field in self.query(Input):
+                field.cursor_blink = False
         self.title = "gesturefsm"
         self.sub_title = f"source: {self.source}"
         if self.loop is not None:
@@ -191,7 +194,7 @@ class Dashboard(App):
             return
         t = s.tick
         self.query_one("#hand", Static).update("hand (top view)\n" + hand_view(s.hand))
-        tops = " ".join(f"{side}: {g}" for side, g in sorted(t.tops.items())) or "-"
+        tops = " ".join(f"{side}: {g}" for side, g in sorted(s.tops.items())) or "-"
         bars = gesture_bars(t.active.get("right", {}), s.probabilities.get("right"))
         self.query_one("#gesture", Static).update(f"gesture  {tops}\n{bars}")
         self.query_one("#state", Static).update("machine\n" + t.state.replace(",", "\n"))

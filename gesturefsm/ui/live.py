@@ -49,6 +49,7 @@ class Snapshot:
     probabilities: dict = field(default_factory=dict)   # side -> {class: p} (learned recognizers)
     playback: Playback | None = None
     recording: str | None = None     # "label 1.2 / 2.0 s" while recording
+    tops: dict = field(default_factory=dict)     # side -> the gesture selected now (last frame seen)
 
 
 @dataclass
@@ -203,7 +204,7 @@ class LiveLoop:
                             (eng.controller.limits.lower, eng.controller.limits.upper),
                             ik.manipulability if ik else float("nan"), ik.ms if ik else 0.0, hz,
                             sum(tick.stage_ms.values()), list(self.events)[-12:], dict(tick.probabilities),
-                            self._playback(), recording)
+                            self._playback(), recording, dict(eng.tops))
             with self._lock:
                 self._snap = snap
             while not self.commands.empty():  # keys act between ticks

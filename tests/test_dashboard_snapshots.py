@@ -1,0 +1,37 @@
+"""Snapshots of the dashboard's pages at a fixed terminal size (pytest-textual-snapshot).
+
+The demo runs 2 s of simulated time as fast as it can and stops, so every run
+shows the same instant; ``stable`` hides the wall-clock figures (rates,
+latencies). After a deliberate change of the layout: ``pytest tests/test_dashboard_snapshots.py
+--snapshot-update`` and look at the new SVGs in tests/__snapshots__/.
+"""
+
+import pytest
+
+from gesturefsm.ui.dashboard import Dashboard, demo
+
+SIZE = (150, 45)
+
+
+def _app():
+    loop, source = demo(seconds=2.0, realtime=False)
+    app = Dashboard(loop, source, stable=True)
+
+    async def until_done(pilot):
+        while not loop.done:
+            await pilot.pause(0.1)
+        await pilot.pause(0.3)      # a refresh after the last tick
+    return app, until_done
+
+
+@pytest.mark.parametrize("page, keys", [("main", ()), ("configure", ("2",)), ("record", ("3",)),
+                                        ("evaluate", ("4",)), ("help", ("question_mark",))])
+def test_page(snap_compare, page, keys):
+    app, until_done = _app()
+
+    async def before(pilot):
+        await until_done(pilot)
+        for k in keys:
+            await pilot.press(k)
+        await pilot.pause(0.3)
+    assert snap_compare(app, terminal_size=SIZE, run_before=before)
