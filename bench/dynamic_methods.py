@@ -10,7 +10,9 @@ each choice of the held-out user.
    ms per query. fastdtw is pure Python here (~30 ms a pair), so its knn row scores
    only the first N queries of each fold (N = --fastdtw-queries) and says so;
 2. the channels: palm path only (eq. 6.38 min-max and metres), palm + fingertips,
-   the default set (chosen on these folds: an optimistic figure, say so);
+   the default set (chosen on these folds: an optimistic figure, say so), and the
+   honest version: for each held-out user, one of those candidate sets is chosen
+   by the two training users alone (train on one, test on the other), then tested;
 3. abstention at the default rule: unknown share, accuracy of what is named, ECE;
 4. each with each against all recordings but the query (275 templates): ms per
    query, DTWs run after LB_Keogh pruning, vs the same without pruning.
@@ -90,6 +92,42 @@ def main():
         print(f"  {name:32s} {r['accuracy']:7.1%}")
         out["channels_" + name.split(" (")[0].replace(", ", "_").replace(" + ", "_").replace(" ", "_")
             .replace(".", "").replace("-", "")] = round(r["accuracy"], 4)
+
+    cands = {"palm + fingertips": {"palm": 1.0, "tips": 1.0},
+             "palm + curl + pinch + orientation": {"palm": 2.0, "curl": 2.0, "pinch": 1.0, "normal": 1.0,
+                                                    "direction": 1.0},
+             "default": dict(TrajectorySpec().channels),
+             "default, equal weights": {k: 1.0 for k in TrajectorySpec().channels},
+             "palm + velocity + fingertips": {"palm": 1.0, "palm_velocity": 1.0, "tips": 1.0}}
+    users = np.array(data.users)
+    right = n = 0
+    picks = []
+    for u in sorted(set(users)):
+        inner_users = sorted(set(users) - {u})
+        inner = {}
+        for name, ch in cands.items():
+            spec = TrajectorySpec(channels=ch)
+            sub = [i for i in range(len(users)) if users[i] != u]
+            acc = []
+            for v in inner_users:
+                tr = [i for i in sub if users[i] != v]
+                te = [i for i in sub if users[i] == v]
+                m = train([data.tracks[i] for i in tr], [data.labels[i] for i in tr], [data.users[i] for i in tr],
+                          spec, Options())
+                p = m.predict([data.tracks[i] for i in te])
+                acc.append(np.mean([m.classes[j] == data.labels[i] for j, i in zip(p.probs.argmax(1), te)]))
+            inner[name] = float(np.mean(acc))
+        best = max(inner, key=inner.get)
+        picks.append(best)
+        spec = TrajectorySpec(channels=cands[best])
+        tr, te = np.flatnonzero(users != u), np.flatnonzero(users == u)
+        m = train([data.tracks[i] for i in tr], [data.labels[i] for i in tr], [data.users[i] for i in tr], spec,
+                  Options())
+        p = m.predict([data.tracks[i] for i in te])
+        right += sum(m.classes[j] == data.labels[i] for j, i in zip(p.probs.argmax(1), te))
+        n += len(te)
+    print(f"  channels chosen inside each fold ({', '.join(picks)}): {right / n:.1%}")
+    out["channels_nested_selection"] = round(right / n, 4)
 
     print("\n3. abstention at the default rule (knn, dtw)")
     r = folds(data, Options())
