@@ -5,7 +5,7 @@
 1. shared/data/mmhgr, 16 poses, 3 folds of 6 held-out users: accuracy, ECE,
    abstention and accuracy on what is not abstained, ms per frame (batch of 1);
 2. the same folds with the issue's label map (6 classes): rules vs GP vs BNN;
-3. rejection: train without one pose, AUROC of the epistemic uncertainty (and of
+3. rejection: train without one pose (on each fold), AUROC of the epistemic uncertainty (and of
    1 - max probability) for telling that pose from the known ones, and the share
    of its frames that come out `unknown` at the default rule;
 4. training time for 10,000 frames.
@@ -62,6 +62,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--folds", type=int, default=3)
     ap.add_argument("--quick", action="store_true", help="fewer epochs (a smoke run, not the figures)")
+    ap.add_argument("--parts", default="poses,mapped,rejection,training",
+                    help="which measurements (comma-separated): poses, mapped, rejection, training")
     args = ap.parse_args()
     torch.set_num_threads(1)
     epochs = {"gp": 10, "bnn": 50} if args.quick else {"gp": None, "bnn": None}
@@ -70,9 +72,10 @@ def main() -> int:
     users = sorted(set(data.users))
     ua = np.array(data.users)
     figures = {}
+    parts = set(args.parts.split(","))
 
     # 1. 16 poses
-    for kind in ("gp", "bnn"):
+    for kind in ("gp", "bnn") if "poses" in parts else ():
         rows, ms = [], []
         for k in range(args.folds):
             te = np.isin(ua, users[k::args.folds])
@@ -85,49 +88,57 @@ def main() -> int:
         print(f"mmhgr 16 poses, {kind}: {figures[f'mmhgr16_{kind}']}")
 
     # 2. the label map: rules vs learned
-    lmap = load_label_map(ROOT / "examples" / "labels" / "mmhgr.yaml")
-    mapped = [lmap.get(l, l) for l in data.labels]
-    gs = load_gestures()
-    prep = prepare(files, lmap, set(gs.names))
-    det = []
-    for k in range(args.folds):
-        test_users = set(users[k::args.folds])
-        det.append(evaluate_deterministic(gs, [d for d in prep if d.file.user in test_users]).accuracy)
-    figures["mapped_rules"] = {"accuracy": round(float(np.mean(det)), 4)}
-    for kind in ("gp", "bnn"):
-        rows = []
+    if "mapped" in parts:
+        lmap = load_label_map(ROOT / "examples" / "labels" / "mmhgr.yaml")
+        mapped = [lmap.get(l, l) for l in data.labels]
+        gs = load_gestures()
+        prep = prepare(files, lmap, set(gs.names))
+        det = []
         for k in range(args.folds):
-            te = np.isin(ua, users[k::args.folds])
-            m = staticmodel.train(data.x[~te], [l for l, t in zip(mapped, te) if not t], kind, epochs=epochs[kind])
-            rows.append(score(m, data.x[te], [l for l, t in zip(mapped, te) if t]))
-        figures[f"mapped_{kind}"] = mean_of(rows)
-    print(f"mapped (6 classes): rules {figures['mapped_rules']}, gp {figures['mapped_gp']}, bnn {figures['mapped_bnn']}")
+            test_users = set(users[k::args.folds])
+            det.append(evaluate_deterministic(gs, [d for d in prep if d.file.user in test_users]).accuracy)
+        figures["mapped_rules"] = {"accuracy": round(float(np.mean(det)), 4)}
+        for kind in ("gp", "bnn"):
+            rows = []
+            for k in range(args.folds):
+                te = np.isin(ua, users[k::args.folds])
+                m = staticmodel.train(data.x[~te], [l for l, t in zip(mapped, te) if not t], kind, epochs=epochs[kind])
+                rows.append(score(m, data.x[te], [l for l, t in zip(mapped, te) if t]))
+            figures[f"mapped_{kind}"] = mean_of(rows)
+        print(f"mapped (6 classes): rules {figures['mapped_rules']}, gp {figures['mapped_gp']}, bnn {figures['mapped_bnn']}")
 
-    # 3. rejection of a pose never seen
-    out_pose = "C"
-    te = np.isin(ua, users[0::args.folds])
-    seen = np.array([l != out_pose for l in data.labels])
-    for kind in ("gp", "bnn"):
-        m = staticmodel.train(data.x[~te & seen], [l for l, t, s in zip(data.labels, te, seen) if not t and s], kind,
-                              epochs=epochs[kind])
-        p, ent, epi, lab = m.predict_features(m.features_from_pose(data.x[te]))
-        novel = ~seen[te]
-        figures[f"reject_{kind}"] = {"pose": out_pose,
-                                     "auroc_epistemic": round(auroc(epi[novel], epi[~novel]), 4),
-                                     "auroc_max_prob": round(auroc(-p.max(1)[novel], -p.max(1)[~novel]), 4),
-                                     "unknown_share": round(float((lab[novel] == "unknown").mean()), 4),
-                                     "known_unknown_share": round(float((lab[~novel] == "unknown").mean()), 4)}
-        print(f"rejection of unseen pose {out_pose!r}, {kind}: {figures[f'reject_{kind}']}")
+    # 3. rejection of a pose never seen, on every fold (one fold alone swings by 0.04)
+    if "rejection" in parts:
+        out_pose = "C"
+        seen = np.array([l != out_pose for l in data.labels])
+        for kind in ("gp", "bnn"):
+            folds = []
+            for k in range(args.folds):
+                te = np.isin(ua, users[k::args.folds])
+                m = staticmodel.train(data.x[~te & seen], [l for l, t, s in zip(data.labels, te, seen) if not t and s],
+                                      kind, epochs=epochs[kind])
+                p, ent, epi, lab = m.predict_features(m.features_from_pose(data.x[te]))
+                novel = ~seen[te]
+                folds.append({"auroc_epistemic": auroc(epi[novel], epi[~novel]),
+                              "auroc_max_prob": auroc(-p.max(1)[novel], -p.max(1)[~novel]),
+                              "auroc_entropy": auroc(ent[novel], ent[~novel]),
+                              "unknown_share": float((lab[novel] == "unknown").mean()),
+                              "known_unknown_share": float((lab[~novel] == "unknown").mean())})
+            figures[f"reject_{kind}"] = {"pose": out_pose, **mean_of(folds),
+                                         "auroc_max_prob_folds": [round(f["auroc_max_prob"], 3) for f in folds],
+                                         "auroc_epistemic_folds": [round(f["auroc_epistemic"], 3) for f in folds]}
+            print(f"rejection of unseen pose {out_pose!r}, {kind}: {figures[f'reject_{kind}']}")
 
     # 4. training time for 10,000 frames
-    reps = int(np.ceil(10000 / len(data.x)))
-    x10 = np.vstack([data.x] * reps)[:10000] + np.random.default_rng(0).normal(0, 0.01, (10000, data.x.shape[1]))
-    l10 = (data.labels * reps)[:10000]
-    for kind in ("gp", "bnn"):
-        t0 = time.perf_counter()
-        staticmodel.train(x10, l10, kind, epochs=epochs[kind])
-        figures[f"train_10k_{kind}_s"] = round(time.perf_counter() - t0, 1)
-    print(f"training on 10,000 frames: gp {figures['train_10k_gp_s']} s, bnn {figures['train_10k_bnn_s']} s")
+    if "training" in parts:
+        reps = int(np.ceil(10000 / len(data.x)))
+        x10 = np.vstack([data.x] * reps)[:10000] + np.random.default_rng(0).normal(0, 0.01, (10000, data.x.shape[1]))
+        l10 = (data.labels * reps)[:10000]
+        for kind in ("gp", "bnn"):
+            t0 = time.perf_counter()
+            staticmodel.train(x10, l10, kind, epochs=epochs[kind])
+            figures[f"train_10k_{kind}_s"] = round(time.perf_counter() - t0, 1)
+        print(f"training on 10,000 frames: gp {figures['train_10k_gp_s']} s, bnn {figures['train_10k_bnn_s']} s")
     print(json.dumps(figures))
     return 0
 
