@@ -9,13 +9,16 @@ from gesturefsm.cli import main
 from gesturefsm.errors import ConfigError
 from gesturefsm.recognize import staticmodel
 from gesturefsm.recognize.learned import auroc, ece
+from gesturefsm.recognize.poseset import POSE_FEATURES
+
+N_F = len(POSE_FEATURES)
 
 
 def _toy(n=300, seed=0):
     rng = np.random.default_rng(seed)
-    centres = rng.normal(0, 3, (3, 66))
+    centres = rng.normal(0, 3, (3, N_F))
     y = rng.integers(0, 3, n)
-    return centres[y] + rng.normal(0, 1, (n, 66)), [f"c{i}" for i in y]
+    return centres[y] + rng.normal(0, 1, (n, N_F)), [f"c{i}" for i in y]
 
 
 def test_gp_numpy_predictor_equals_gpytorch():
@@ -43,7 +46,7 @@ def test_train_save_load_predict_round_trip(tmp_path, kind):
     staticmodel.save(m, tmp_path / "m")
     card = json.loads((tmp_path / "m" / "card.json").read_text())
     assert card["format"] == "gesturefsm-static-model" and card["classes"] == ["c0", "c1", "c2"]
-    assert len(card["features"]) == 66 and card["training"]["samples"] == 300
+    assert len(card["features"]) == N_F and card["training"]["samples"] == 300
     back = staticmodel.load(tmp_path / "m")
     z = m.features_from_pose(x[:50])
     p1, *_ = m.predict_features(z)
@@ -67,7 +70,7 @@ def test_tampered_or_mismatched_models_are_refused(tmp_path):
     card = json.loads((tmp_path / "n" / "card.json").read_text())
     card["feature_set"] = "pose_v0"
     (tmp_path / "n" / "card.json").write_text(json.dumps(card))
-    with pytest.raises(ConfigError, match="trained on features 'pose_v0' that are not this code's 'pose_v1'"):
+    with pytest.raises(ConfigError, match="trained on features 'pose_v0' that are not this code's 'pose_v2'"):
         staticmodel.load(tmp_path / "n")
     with pytest.raises(ConfigError, match="not a model folder"):
         staticmodel.load(tmp_path)
