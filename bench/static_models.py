@@ -1,6 +1,6 @@
 """Learned static recognizers (issue 4) against the rules, on real users they never saw.
 
-    python bench/static_models.py [--folds 3] [--quick]
+    python bench/static_models.py [--folds 3] [--quick] [--features pose_v1|pose_v2] [--parts ...]
 
 1. shared/data/mmhgr, 16 poses, 3 folds of 6 held-out users: accuracy, ECE,
    abstention and accuracy on what is not abstained, ms per frame (batch of 1);
@@ -62,13 +62,15 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--folds", type=int, default=3)
     ap.add_argument("--quick", action="store_true", help="fewer epochs (a smoke run, not the figures)")
+    ap.add_argument("--features", default="pose_v1", help="pose feature set (pose_v1, pose_v2)")
     ap.add_argument("--parts", default="poses,mapped,rejection,training",
                     help="which measurements (comma-separated): poses, mapped, rejection, training")
     args = ap.parse_args()
     torch.set_num_threads(1)
     epochs = {"gp": 10, "bnn": 50} if args.quick else {"gp": None, "bnn": None}
     files = scan(DATA)
-    data = load_static(files, {})
+    data = load_static(files, {}, feature_set=args.features)
+    fs = {"feature_set": args.features}
     users = sorted(set(data.users))
     ua = np.array(data.users)
     figures = {}
@@ -80,7 +82,7 @@ def main() -> int:
         for k in range(args.folds):
             te = np.isin(ua, users[k::args.folds])
             m = staticmodel.train(data.x[~te], [l for l, t in zip(data.labels, te) if not t], kind,
-                                  epochs=epochs[kind])
+                                  epochs=epochs[kind], **fs)
             rows.append(score(m, data.x[te], [l for l, t in zip(data.labels, te) if t]))
             ms.append(ms_per_frame(m, data.x[te]))
         figures[f"mmhgr16_{kind}"] = mean_of(rows)
@@ -102,7 +104,8 @@ def main() -> int:
             rows = []
             for k in range(args.folds):
                 te = np.isin(ua, users[k::args.folds])
-                m = staticmodel.train(data.x[~te], [l for l, t in zip(mapped, te) if not t], kind, epochs=epochs[kind])
+                m = staticmodel.train(data.x[~te], [l for l, t in zip(mapped, te) if not t], kind, epochs=epochs[kind],
+                                      **fs)
                 rows.append(score(m, data.x[te], [l for l, t in zip(mapped, te) if t]))
             figures[f"mapped_{kind}"] = mean_of(rows)
         print(f"mapped (6 classes): rules {figures['mapped_rules']}, gp {figures['mapped_gp']}, bnn {figures['mapped_bnn']}")
@@ -116,7 +119,7 @@ def main() -> int:
             for k in range(args.folds):
                 te = np.isin(ua, users[k::args.folds])
                 m = staticmodel.train(data.x[~te & seen], [l for l, t, s in zip(data.labels, te, seen) if not t and s],
-                                      kind, epochs=epochs[kind])
+                                      kind, epochs=epochs[kind], **fs)
                 p, ent, epi, lab = m.predict_features(m.features_from_pose(data.x[te]))
                 novel = ~seen[te]
                 folds.append({"auroc_epistemic": auroc(epi[novel], epi[~novel]),
@@ -136,7 +139,7 @@ def main() -> int:
         l10 = (data.labels * reps)[:10000]
         for kind in ("gp", "bnn"):
             t0 = time.perf_counter()
-            staticmodel.train(x10, l10, kind, epochs=epochs[kind])
+            staticmodel.train(x10, l10, kind, epochs=epochs[kind], **fs)
             figures[f"train_10k_{kind}_s"] = round(time.perf_counter() - t0, 1)
         print(f"training on 10,000 frames: gp {figures['train_10k_gp_s']} s, bnn {figures['train_10k_bnn_s']} s")
     print(json.dumps(figures))

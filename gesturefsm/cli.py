@@ -227,11 +227,11 @@ def cmd_train(args) -> int:
     if args.what == "dynamic":
         return _train_dynamic(args)
     files = select_users(scan(args.data), args.users, args.exclude_users)
-    data = load_static(files, load_label_map(args.labels), args.timeseries)
+    data = load_static(files, load_label_map(args.labels), args.timeseries, feature_set=args.features)
     summary = {"data": str(args.data), "users": sorted(set(data.users)), "timeseries": args.timeseries,
                "seed": args.seed}
     model = staticmodel.train(data.x, data.labels, args.model, seed=args.seed, epochs=args.epochs,
-                              progress=_progress(args), summary=summary)
+                              progress=_progress(args), summary=summary, feature_set=args.features)
     model.abstain = staticmodel.Abstain.parse(args.abstain)
     staticmodel.save(model, args.out)
     out = {"out": args.out, "model": args.model, "classes": model.classes, "samples": len(data.labels),
@@ -339,7 +339,7 @@ def _eval_learned(args) -> int:
         return _eval_dynamic(args, dynamicmodel.load(args.model))
     model = staticmodel.load(args.model)
     files = select_users(scan(args.data), args.users, args.exclude_users)
-    data = load_static(files, load_label_map(args.labels), args.timeseries)
+    data = load_static(files, load_label_map(args.labels), args.timeseries, feature_set=model.feature_set)
     unknown_labels = sorted(set(data.labels) - set(model.classes))
     if unknown_labels and not args.split:
         raise ConfigError(f"labels {', '.join(unknown_labels)} are not classes of the model; map them with --labels",
@@ -350,7 +350,7 @@ def _eval_learned(args) -> int:
         for u in users:
             te = np.array([x == u for x in data.users])
             m = staticmodel.train(data.x[~te], [l for l, t in zip(data.labels, te) if not t], model.kind,
-                                  seed=int(model.card.get("seed", 0)))
+                                  seed=int(model.card.get("seed", 0)), feature_set=model.feature_set)
             m.abstain = model.abstain
             p, _, _, lab = m.predict_features(m.features_from_pose(data.x[te]))
             truth += [l for l, t in zip(data.labels, te) if t]
@@ -592,6 +592,8 @@ def build_parser() -> argparse.ArgumentParser:
     tr = sub.add_parser("train", help="train a learned recognizer (static: gp or bnn; dynamic: templates, ProMP)")
     tr.add_argument("what", choices=["static", "dynamic"])
     tr.add_argument("--model", choices=["gp", "bnn"], default="gp", help="static model kind")
+    tr.add_argument("--features", choices=["pose_v1", "pose_v2"], default="pose_v1",
+                    help="static: pose feature set (v2 adds bone directions: more accurate, rejects worse)")
     _add_dynamic_args(tr)
     tr.add_argument("--out", required=True, help="model folder to write (weights.safetensors + card.json)")
     tr.add_argument("--timeseries", default="every:10", help="middle, mean or every:K (for recordings)")

@@ -70,7 +70,7 @@ def test_tampered_or_mismatched_models_are_refused(tmp_path):
     card = json.loads((tmp_path / "n" / "card.json").read_text())
     card["feature_set"] = "pose_v0"
     (tmp_path / "n" / "card.json").write_text(json.dumps(card))
-    with pytest.raises(ConfigError, match="trained on features 'pose_v0' that are not this code's 'pose_v2'"):
+    with pytest.raises(ConfigError, match="trained on features 'pose_v0' that are not this code's \\(pose_v1, pose_v2\\)"):
         staticmodel.load(tmp_path / "n")
     with pytest.raises(ConfigError, match="not a model folder"):
         staticmodel.load(tmp_path)
@@ -94,3 +94,18 @@ def test_train_and_eval_commands_on_real_users(tmp_path, capsys, data_dir):
     rep = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert set(rep) >= {"accuracy", "ece", "abstention_rate", "accuracy_judged", "confusion", "labels"}
     assert rep["accuracy_judged"] > 0.85 and rep["ece"] < 0.1
+
+
+def test_a_model_remembers_its_pose_feature_set(tmp_path):
+    from gesturefsm.recognize.poseset import POSE_SETS
+
+    n = len(POSE_SETS.get("pose_v2").names)
+    rng = np.random.default_rng(3)
+    centres = rng.normal(0, 3, (2, n))
+    y = rng.integers(0, 2, 200)
+    m = staticmodel.train(centres[y] + rng.normal(0, 1, (200, n)), [f"c{i}" for i in y], "gp", epochs=5,
+                          feature_set="pose_v2")
+    back = staticmodel.load(staticmodel.save(m, tmp_path / "v2"))
+    assert back.feature_set == "pose_v2" and len(back.mean) == n == 111
+    card = json.loads((tmp_path / "v2" / "card.json").read_text())
+    assert card["feature_set"] == "pose_v2" and card["features"][-1] == "hand_dir.pinky.distal.z"

@@ -15,7 +15,7 @@ from gesturefsm.errors import ConfigError
 from gesturefsm.hand.dataset import DataFile
 from gesturefsm.hand.pipeline import HandPipeline
 from gesturefsm.hand.recording import load_any
-from gesturefsm.recognize.poseset import pose_features
+from gesturefsm.recognize.poseset import FEATURE_SET, pose_features
 
 
 @dataclass
@@ -40,7 +40,7 @@ def parse_timeseries(text: str) -> tuple[str, int]:
 
 
 def load_static(files: list[DataFile], label_map: dict[str, str], timeseries: str = "every:10",
-                side: str = "right") -> StaticData:
+                side: str = "right", feature_set: str = FEATURE_SET) -> StaticData:
     how, k = parse_timeseries(timeseries)
     xs, rows, labels, users = [], [], [], []
     for f in files:
@@ -60,7 +60,7 @@ def load_static(files: list[DataFile], label_map: dict[str, str], timeseries: st
             else:
                 v = v[::k]
         rows.append(v)
-        xs.append(pose_features(v))
+        xs.append(pose_features(v, feature_set))
         labels += [label] * len(v)
         users += [f.user] * len(v)
     if not xs:

@@ -20,7 +20,7 @@ from gesturefsm.errors import ConfigError
 from gesturefsm.recognize import modelcard
 from gesturefsm.recognize.events import UNKNOWN
 from gesturefsm.recognize.learned import make
-from gesturefsm.recognize.poseset import FEATURE_SET, POSE_FEATURES, pose_features
+from gesturefsm.recognize.poseset import FEATURE_SET, POSE_SETS, pose_features
 
 FORMAT = "gesturefsm-static-model"
 VERSION = 1
@@ -74,9 +74,10 @@ class StaticModel:
     clf: object
     abstain: Abstain = field(default_factory=Abstain)
     card: dict = field(default_factory=dict)
+    feature_set: str = FEATURE_SET
 
     def features(self, values: np.ndarray) -> np.ndarray:
-        return self.features_from_pose(pose_features(values))
+        return self.features_from_pose(pose_features(values, self.feature_set))
 
     def features_from_pose(self, x: np.ndarray) -> np.ndarray:
         """Standardise pose features with the training set's mean and spread."""
@@ -95,8 +96,8 @@ class StaticModel:
 
 
 def train(x: np.ndarray, labels: list[str], kind: str = "gp", seed: int = 0, epochs: int | None = None,
-          progress=None, summary: dict | None = None) -> StaticModel:
-    """Fit a model on pose features ``x`` (N, F) (unstandardised) and their labels."""
+          progress=None, summary: dict | None = None, feature_set: str = FEATURE_SET) -> StaticModel:
+    """Fit a model on pose features ``x`` (N, F) of ``feature_set`` (unstandardised) and their labels."""
     classes = sorted(set(labels))
     y = np.array([classes.index(c) for c in labels])
     mean, std = x.mean(0), x.std(0) + 1e-6
@@ -109,15 +110,15 @@ def train(x: np.ndarray, labels: list[str], kind: str = "gp", seed: int = 0, epo
     card = {"trained_s": round(time.perf_counter() - t0, 2), "final_loss": losses[-1] if losses else None,
             "samples": int(len(x)), "counts": {c: int((y == i).sum()) for i, c in enumerate(classes)},
             **(summary or {})}
-    return StaticModel(kind, classes, mean, std, clf, Abstain(), card)
+    return StaticModel(kind, classes, mean, std, clf, Abstain(), card, feature_set)
 
 
 def save(model: StaticModel, out: str | Path) -> Path:
     state = dict(model.clf.state_dict())
     state["norm.mean"] = torch.as_tensor(model.mean)
     state["norm.std"] = torch.as_tensor(model.std)
-    card = {"format": FORMAT, "version": VERSION, "model": model.kind, "feature_set": FEATURE_SET,
-            "features": list(POSE_FEATURES), "classes": model.classes,
+    card = {"format": FORMAT, "version": VERSION, "model": model.kind, "feature_set": model.feature_set,
+            "features": list(POSE_SETS.get(model.feature_set).names), "classes": model.classes,
             "hyper": getattr(model.clf, "hyper", {}), "abstain": model.abstain.__dict__,
             "training": model.card}
     return modelcard.write(out, state, card)
@@ -126,11 +127,12 @@ def save(model: StaticModel, out: str | Path) -> Path:
 def load(model_dir: str | Path) -> StaticModel:
     card, state, card_path = modelcard.read(model_dir, FORMAT, VERSION)
     weights = Path(model_dir) / modelcard.WEIGHTS
-    if card.get("feature_set") != FEATURE_SET or card.get("features") != list(POSE_FEATURES):
-        raise ConfigError(f"card.json: the model was trained on features {card.get('feature_set')!r} that are "
-                          f"not this code's {FEATURE_SET!r}", str(card_path))
+    fs = card.get("feature_set")
+    if fs not in POSE_SETS or card.get("features") != list(POSE_SETS.get(fs).names):
+        raise ConfigError(f"card.json: the model was trained on features {fs!r} that are not this code's "
+                          f"({', '.join(POSE_SETS.names())})", str(card_path))
     classes = card["classes"]
-    n_f = len(POSE_FEATURES)
+    n_f = len(POSE_SETS.get(fs).names)
     hyper = card.get("hyper", {})
     if card["model"] == "gp":
         from gesturefsm.recognize.learned import GPClassifier
@@ -146,4 +148,4 @@ def load(model_dir: str | Path) -> StaticModel:
                           str(weights)) from None
     ab = card.get("abstain", {})
     return StaticModel(card["model"], classes, mean, std, clf, Abstain(**{k: ab.get(k) for k in RULES}),
-                       card.get("training", {}))
+                       card.get("training", {}), fs)
