@@ -8,7 +8,10 @@
 3. rejection: train without one pose (on each fold), AUROC of the epistemic uncertainty (and of
    1 - max probability) for telling that pose from the known ones, and the share
    of its frames that come out `unknown` at the default rule;
-4. training time for 10,000 frames.
+4. training time for 10,000 frames;
+5. (``--parts baseline``) the issue's reference point: a softmax regression on
+   hand-frame features (fingertips about the palm and bone directions in the hand's
+   axes, palm normal and direction), same folds.
 The last line is JSON.
 """
 
@@ -142,8 +145,55 @@ def main() -> int:
             staticmodel.train(x10, l10, kind, epochs=epochs[kind], **fs)
             figures[f"train_10k_{kind}_s"] = round(time.perf_counter() - t0, 1)
         print(f"training on 10,000 frames: gp {figures['train_10k_gp_s']} s, bnn {figures['train_10k_bnn_s']} s")
+    # 5. a linear baseline on hand-frame features
+    if "baseline" in parts:
+        accs = []
+        hf = hand_frame(data.rows)
+        for k in range(args.folds):
+            te = np.isin(ua, users[k::args.folds])
+            accs.append(softmax_regression(hf[~te], [l for l, t in zip(data.labels, te) if not t], hf[te],
+                                           [l for l, t in zip(data.labels, te) if t]))
+        figures["baseline_logistic_hand_frame"] = {"accuracy": round(float(np.mean(accs)), 4),
+                                                   "folds": [round(a, 4) for a in accs]}
+        print(f"softmax regression on hand-frame features: {figures['baseline_logistic_hand_frame']}")
     print(json.dumps(figures))
     return 0
+
+
+def hand_frame(rows: np.ndarray) -> np.ndarray:
+    """Fingertips about the palm (in hand sizes) and bone directions, both in the hand's axes; palm axes."""
+    from gesturefsm.hand.features import FEATURE_INDEX, I_HAND_SIZE, S_PALM, S_TIPS
+    from gesturefsm.recognize.poseset import POSE_SETS
+
+    n_idx = [FEATURE_INDEX[f"normal.{a}"] for a in "xyz"]
+    d_idx = [FEATURE_INDEX[f"direction.{a}"] for a in "xyz"]
+    y_ax, z_ax = -rows[:, n_idx], -rows[:, d_idx]
+    axes = np.stack([np.cross(y_ax, z_ax), y_ax, z_ax], 1)
+    tips = (rows[:, S_TIPS].reshape(len(rows), 5, 3) - rows[:, S_PALM][:, None]) / rows[:, I_HAND_SIZE, None, None]
+    tips = np.einsum("nij,nbj->nbi", axes, tips).reshape(len(rows), -1)
+    bones = POSE_SETS.get("pose_v2").fn(rows)[:, len(POSE_SETS.get("pose_v1").names):]
+    return np.column_stack((tips, bones, rows[:, n_idx], rows[:, d_idx]))
+
+
+def softmax_regression(x, labels, x_test, labels_test, l2: float = 1e-3) -> float:
+    """Multinomial logistic regression (L-BFGS, L2) on standardised features: test accuracy."""
+    classes = sorted(set(labels))
+    mean, std = x.mean(0), x.std(0) + 1e-6
+    xt = torch.as_tensor((x - mean) / std, dtype=torch.float64)
+    yt = torch.as_tensor([classes.index(l) for l in labels])
+    w = torch.zeros(x.shape[1], len(classes), dtype=torch.float64, requires_grad=True)
+    b = torch.zeros(len(classes), dtype=torch.float64, requires_grad=True)
+    opt = torch.optim.LBFGS([w, b], max_iter=500, line_search_fn="strong_wolfe")
+
+    def closure():
+        opt.zero_grad()
+        loss = torch.nn.functional.cross_entropy(xt @ w + b, yt) + l2 * (w * w).sum()
+        loss.backward()
+        return loss
+    opt.step(closure)
+    with torch.no_grad():
+        pred = (torch.as_tensor((x_test - mean) / std) @ w + b).argmax(1).numpy()
+    return float(np.mean([classes[p] == l for p, l in zip(pred, labels_test)]))
 
 
 if __name__ == "__main__":
