@@ -9,7 +9,9 @@
    1 - max probability) for telling that pose from the known ones, and the share
    of its frames that come out `unknown` at the default rule;
 4. training time for 10,000 frames;
-5. (``--parts baseline``) the issue's reference point: a softmax regression on
+5. (``--parts calibrated``) 16 poses with the temperature fitted on held-out
+   training users (``train static --calibrate``): accuracy, ECE;
+6. (``--parts baseline``) the issue's reference point: a softmax regression on
    hand-frame features (fingertips about the palm and bone directions in the hand's
    axes, palm normal and direction), same folds.
 The last line is JSON.
@@ -145,7 +147,20 @@ def main() -> int:
             staticmodel.train(x10, l10, kind, epochs=epochs[kind], **fs)
             figures[f"train_10k_{kind}_s"] = round(time.perf_counter() - t0, 1)
         print(f"training on 10,000 frames: gp {figures['train_10k_gp_s']} s, bnn {figures['train_10k_bnn_s']} s")
-    # 5. a linear baseline on hand-frame features
+    # 5. calibrated on held-out training users
+    if "calibrated" in parts:
+        rows, temps = [], []
+        for k in range(args.folds):
+            te = np.isin(ua, users[k::args.folds])
+            m = staticmodel.train(data.x[~te], [l for l, t in zip(data.labels, te) if not t], "gp",
+                                  epochs=epochs["gp"], calibrate_users=[u for u, t in zip(data.users, te) if not t],
+                                  **fs)
+            rows.append(score(m, data.x[te], [l for l, t in zip(data.labels, te) if t]))
+            temps.append(m.clf.temperature)
+        figures["mmhgr16_gp_calibrated"] = {**mean_of(rows), "temperatures": temps}
+        print(f"mmhgr 16 poses, gp calibrated: {figures['mmhgr16_gp_calibrated']}")
+
+    # 6. a linear baseline on hand-frame features
     if "baseline" in parts:
         accs = []
         hf = hand_frame(data.rows)

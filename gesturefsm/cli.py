@@ -231,10 +231,12 @@ def cmd_train(args) -> int:
     summary = {"data": str(args.data), "users": sorted(set(data.users)), "timeseries": args.timeseries,
                "seed": args.seed}
     model = staticmodel.train(data.x, data.labels, args.model, seed=args.seed, epochs=args.epochs,
-                              progress=_progress(args), summary=summary, feature_set=args.features)
+                              progress=_progress(args), summary=summary, feature_set=args.features,
+                              calibrate_users=data.users if args.calibrate else None)
     model.abstain = staticmodel.Abstain.parse(args.abstain)
     staticmodel.save(model, args.out)
     out = {"out": args.out, "model": args.model, "classes": model.classes, "samples": len(data.labels),
+           "temperature": float(model.clf.temperature),
            "trained_s": model.card["trained_s"]}
     _emit(args, f"trained {args.model} on {len(data.labels)} samples of {len(model.classes)} classes from "
                 f"{len(summary['users'])} users in {model.card['trained_s']:.1f} s; wrote {args.out}", out)
@@ -350,7 +352,9 @@ def _eval_learned(args) -> int:
         for u in users:
             te = np.array([x == u for x in data.users])
             m = staticmodel.train(data.x[~te], [l for l, t in zip(data.labels, te) if not t], model.kind,
-                                  seed=int(model.card.get("seed", 0)), feature_set=model.feature_set)
+                                  seed=int(model.card.get("seed", 0)), feature_set=model.feature_set,
+                                  calibrate_users=[u for u, t in zip(data.users, te) if not t]
+                                  if "calibration" in model.card else None)
             m.abstain = model.abstain
             p, _, _, lab = m.predict_features(m.features_from_pose(data.x[te]))
             truth += [l for l, t in zip(data.labels, te) if t]
@@ -592,6 +596,8 @@ def build_parser() -> argparse.ArgumentParser:
     tr = sub.add_parser("train", help="train a learned recognizer (static: gp or bnn; dynamic: templates, ProMP)")
     tr.add_argument("what", choices=["static", "dynamic"])
     tr.add_argument("--model", choices=["gp", "bnn"], default="gp", help="static model kind")
+    tr.add_argument("--calibrate", action="store_true",
+                    help="static: fit the softmax temperature on held-out training users (training x2)")
     tr.add_argument("--features", choices=["pose_v1", "pose_v2"], default="pose_v1",
                     help="static: pose feature set (v2 adds bone directions: more accurate, rejects worse)")
     _add_dynamic_args(tr)

@@ -109,3 +109,17 @@ def test_a_model_remembers_its_pose_feature_set(tmp_path):
     assert back.feature_set == "pose_v2" and len(back.mean) == n == 111
     card = json.loads((tmp_path / "v2" / "card.json").read_text())
     assert card["feature_set"] == "pose_v2" and card["features"][-1] == "hand_dir.pinky.distal.z"
+
+
+def test_calibration_fits_a_temperature_on_held_out_users_and_keeps_it(tmp_path):
+    x, labels = _toy(n=240)
+    users = [f"u{i % 4}" for i in range(len(labels))]
+    m = staticmodel.train(x, labels, "gp", epochs=5, calibrate_users=users)
+    assert m.clf.temperature in staticmodel.TEMPERATURES
+    assert m.card["calibration"]["split"] == [["u0", "u2"], ["u1", "u3"]]
+    back = staticmodel.load(staticmodel.save(m, tmp_path / "cal"))
+    assert back.clf.temperature == m.clf.temperature
+    np.testing.assert_allclose(back.predict_features(back.features_from_pose(x[:5]))[0],
+                               m.predict_features(m.features_from_pose(x[:5]))[0])
+    with pytest.raises(ConfigError, match="--calibrate: calibration needs recordings of at least two users"):
+        staticmodel.train(x, labels, "gp", epochs=2, calibrate_users=["u0"] * len(labels))

@@ -95,6 +95,7 @@ class GPClassifier:
         self.model.covar_module.base_kernel.lengthscale = float(np.sqrt(n_features))
         self.likelihood = gpytorch.likelihoods.SoftmaxLikelihood(num_classes=n_classes, mixing_weights=False)
         self.n_classes = n_classes
+        self.temperature = 1.0   # latent / T before the softmax (fitted on held-out users, see staticmodel)
 
     def fit(self, x: np.ndarray, y: np.ndarray, epochs: int = 80, lr: float = 0.03, seed: int = 0,
             batch: int = 512, progress=None) -> list:
@@ -170,7 +171,7 @@ class GPClassifier:
     def predict(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         mean, var = self.latent(x)
         eps = np.random.default_rng(0).standard_normal((MC_SAMPLES, *mean.shape))  # fixed: same input, same answer
-        f = mean + np.sqrt(var) * eps
+        f = (mean + np.sqrt(var) * eps) / self.temperature
         f -= f.max(-1, keepdims=True)
         e = np.exp(f)
         return _info(torch.as_tensor(e / e.sum(-1, keepdims=True)))
@@ -183,7 +184,7 @@ class GPClassifier:
         with torch.no_grad(), gpytorch.settings.fast_pred_var(), gpytorch.settings.num_likelihood_samples(MC_SAMPLES):
             f = self.model(torch.as_tensor(np.atleast_2d(x), dtype=torch.float32))   # latent (N, C)
             samples = f.rsample(torch.Size([MC_SAMPLES]))                            # (S, N, C)
-            return _info(torch.softmax(samples, -1))
+            return _info(torch.softmax(samples / self.temperature, -1))
 
     def state_dict(self) -> dict:
         return {**{f"model.{k}": v for k, v in self.model.state_dict().items()},
@@ -222,6 +223,7 @@ class BNNClassifier(torch.nn.Module):
         self.hyper = {"hidden": hidden, **(hyper or {})}
         self.l1 = _BayesLinear(n_features, hidden)
         self.l2 = _BayesLinear(hidden, n_classes)
+        self.temperature = 1.0
 
     def _logits(self, x: torch.Tensor, s: int, generator: torch.Generator | None = None) -> torch.Tensor:
         h = torch.tanh(torch.einsum("nf,sfh->snh", x, self.l1.sample(s, generator)))
@@ -252,7 +254,7 @@ class BNNClassifier(torch.nn.Module):
         with torch.no_grad():
             g = torch.Generator().manual_seed(0)  # the same input always gets the same answer
             logits = self._logits(torch.as_tensor(np.atleast_2d(x), dtype=torch.float32), MC_SAMPLES, g)
-            return _info(torch.softmax(logits, -1))
+            return _info(torch.softmax(logits / self.temperature, -1))
 
 
 MODELS = {"gp": GPClassifier, "bnn": BNNClassifier}

@@ -95,9 +95,42 @@ class StaticModel:
         return self.predict_features(self.features(values))
 
 
+TEMPERATURES = np.round(np.linspace(0.5, 3.0, 26), 2)
+
+
+def fit_temperature(x: np.ndarray, labels: list[str], users: list[str], kind: str, seed: int = 0,
+                    epochs: int | None = None, feature_set: str = FEATURE_SET) -> tuple[float, dict]:
+    """The softmax temperature that makes a model honest about users it never saw.
+
+    The training users are split in two halves; a model trained on each half
+    predicts the other, and the temperature of least negative log-likelihood over
+    both is kept (a one-parameter fix: it changes how sure the model is, never what
+    it says). Costs two extra trainings on half the data each."""
+    ua = np.array(users)
+    names = sorted(set(users))
+    if len(names) < 2:
+        raise ConfigError("calibration needs recordings of at least two users", "--calibrate")
+    halves = [np.isin(ua, names[0::2]), np.isin(ua, names[1::2])]
+    lab = np.array(labels, dtype=object)
+    scores = np.zeros(len(TEMPERATURES))
+    for fit_on, judge in ((halves[0], halves[1]), (halves[1], halves[0])):
+        m = train(x[fit_on], list(lab[fit_on]), kind, seed, epochs, feature_set=feature_set)
+        known = np.array([l in m.classes for l in lab[judge]])
+        z = m.features_from_pose(x[judge][known])
+        idx = np.array([m.classes.index(l) for l in lab[judge][known]])
+        for i, t in enumerate(TEMPERATURES):
+            m.clf.temperature = float(t)
+            p = m.clf.predict(z)[0]
+            scores[i] += -np.log(p[np.arange(len(idx)), idx] + 1e-9).sum()
+    best = float(TEMPERATURES[int(np.argmin(scores))])
+    return best, {"temperature": best, "split": [names[0::2], names[1::2]]}
+
+
 def train(x: np.ndarray, labels: list[str], kind: str = "gp", seed: int = 0, epochs: int | None = None,
-          progress=None, summary: dict | None = None, feature_set: str = FEATURE_SET) -> StaticModel:
-    """Fit a model on pose features ``x`` (N, F) of ``feature_set`` (unstandardised) and their labels."""
+          progress=None, summary: dict | None = None, feature_set: str = FEATURE_SET,
+          calibrate_users: list[str] | None = None) -> StaticModel:
+    """Fit a model on pose features ``x`` (N, F) of ``feature_set`` (unstandardised) and their labels;
+    with ``calibrate_users`` (each row's user) also fit its temperature (:func:`fit_temperature`)."""
     classes = sorted(set(labels))
     y = np.array([classes.index(c) for c in labels])
     mean, std = x.mean(0), x.std(0) + 1e-6
@@ -107,9 +140,12 @@ def train(x: np.ndarray, labels: list[str], kind: str = "gp", seed: int = 0, epo
         kw["epochs"] = epochs
     t0 = time.perf_counter()
     losses = clf.fit((x - mean) / std, y, **kw)
+    calib = {}
+    if calibrate_users is not None:
+        clf.temperature, calib = fit_temperature(x, labels, calibrate_users, kind, seed, epochs, feature_set)
     card = {"trained_s": round(time.perf_counter() - t0, 2), "final_loss": losses[-1] if losses else None,
             "samples": int(len(x)), "counts": {c: int((y == i).sum()) for i, c in enumerate(classes)},
-            **(summary or {})}
+            **({"calibration": calib} if calib else {}), **(summary or {})}
     return StaticModel(kind, classes, mean, std, clf, Abstain(), card, feature_set)
 
 
@@ -120,7 +156,7 @@ def save(model: StaticModel, out: str | Path) -> Path:
     card = {"format": FORMAT, "version": VERSION, "model": model.kind, "feature_set": model.feature_set,
             "features": list(POSE_SETS.get(model.feature_set).names), "classes": model.classes,
             "hyper": getattr(model.clf, "hyper", {}), "abstain": model.abstain.__dict__,
-            "training": model.card}
+            "temperature": float(model.clf.temperature), "training": model.card}
     return modelcard.write(out, state, card)
 
 
@@ -146,6 +182,7 @@ def load(model_dir: str | Path) -> StaticModel:
     except (RuntimeError, KeyError) as e:
         raise ConfigError(f"the weights do not fit a {card['model']} model of {len(classes)} classes: {e}",
                           str(weights)) from None
+    clf.temperature = float(card.get("temperature", 1.0))
     ab = card.get("abstain", {})
     return StaticModel(card["model"], classes, mean, std, clf, Abstain(**{k: ab.get(k) for k in RULES}),
                        card.get("training", {}), fs)
