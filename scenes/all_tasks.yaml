@@ -4,8 +4,8 @@ description: pick/place, drawer and buttons together
 table: {center: [0.6, 0.0, -0.02], size: [0.8, 1.2, 0.04]}
 boxes:
   - name: box_a
-    position: [0.45, -0.30, 0.025]
-    goal: {center: [0.40, 0.30, 0.025], size: [0.12, 0.12, 0.10]}
+    position: [0.55, -0.22, 0.025]
+    goal: {center: [0.55, 0.25, 0.025], size: [0.12, 0.12, 0.10]}
 drawers:
   - name: drawer
     position: [0.80, 0.05, 0.0]

@@ -180,3 +180,21 @@ def test_panels_render_plain_text():
         "# grab         ###. 0.75\n. point        #... 0.25"
     assert playback_bar(0.5, 0.25, 1.0, width=9) == "[--T=R----]"
     assert playback_bar(1.0, 1.0, 1.0, width=5) == "[----X]"
+
+
+def test_the_demo_operator_finishes_every_task_and_the_panel_shows_the_spotted_gesture():
+    async def go():
+        loop, source = demo(seconds=40.0, realtime=False)
+        app = Dashboard(loop, source, stable=True)
+        try:
+            async with app.run_test(size=(150, 45)) as pilot:
+                while not loop.done:
+                    await pilot.pause(0.2)
+                await pilot.pause(0.3)
+                assert loop.error is None and loop.operator.done
+                assert any("released box_a" in e for e in loop.events)
+                assert any("clicked button_1" in e for e in loop.events)
+                assert "dynamic  pin (p 1.00)" in _text(app, "#gesture")
+        finally:
+            loop.stop()
+    asyncio.run(go())

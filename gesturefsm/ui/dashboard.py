@@ -196,7 +196,8 @@ class Dashboard(App):
         self.query_one("#hand", Static).update("hand (top view)\n" + hand_view(s.hand))
         tops = " ".join(f"{side}: {g}" for side, g in sorted(s.tops.items())) or "-"
         bars = gesture_bars(t.active.get("right", {}), s.probabilities.get("right"))
-        self.query_one("#gesture", Static).update(f"gesture  {tops}\n{bars}")
+        dyn = "-" if s.last_dynamic is None else f"{s.last_dynamic[0]} (p {s.last_dynamic[1]:.2f}) at {s.last_dynamic[2]:.2f} s"
+        self.query_one("#gesture", Static).update(f"gesture  {tops}\ndynamic  {dyn}\n{bars}")
         self.query_one("#state", Static).update("machine\n" + t.state.replace(",", "\n"))
         ik_ms = "" if self.stable else f", {s.ik_ms:.2f} ms"
         self.query_one("#robot", Static).update(

@@ -50,6 +50,7 @@ class Snapshot:
     playback: Playback | None = None
     recording: str | None = None     # "label 1.2 / 2.0 s" while recording
     tops: dict = field(default_factory=dict)     # side -> the gesture selected now (last frame seen)
+    last_dynamic: tuple | None = None            # (gesture, probability, t) of the latest dynamic gesture
 
 
 @dataclass
@@ -89,7 +90,7 @@ class LiveLoop:
         self.error: str | None = None
         self.done = False
         self._rec: _Recording | None = None
-        self._probs: dict = {}
+        self._last_dynamic: tuple | None = None
 
     @property
     def snapshot(self) -> Snapshot | None:
@@ -190,6 +191,8 @@ class LiveLoop:
         def after_tick(tick: Tick) -> bool:
             for e in tick.events:
                 self.events.append(str(e))
+                if e.source == "dynamic" and e.kind == "onset":
+                    self._last_dynamic = (e.gesture, e.probability, e.t)
             for kind, text in tick.notes:
                 self.events.append(f"{tick.t:7.2f} {kind:5s} {text}")
             recent.append(time.perf_counter())
@@ -204,7 +207,7 @@ class LiveLoop:
                             (eng.controller.limits.lower, eng.controller.limits.upper),
                             ik.manipulability if ik else float("nan"), ik.ms if ik else 0.0, hz,
                             sum(tick.stage_ms.values()), list(self.events)[-12:], dict(tick.probabilities),
-                            self._playback(), recording, dict(eng.tops))
+                            self._playback(), recording, dict(eng.tops), self._last_dynamic)
             with self._lock:
                 self._snap = snap
             while not self.commands.empty():  # keys act between ticks
