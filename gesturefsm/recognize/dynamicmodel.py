@@ -7,9 +7,14 @@ Methods (thesis 6.4.3, tables 6.6-6.7, plus the ProMP likelihood it did not use)
 - ``promp``: the log-likelihood of the trajectory's weights under each class's ProMP.
 Distances for the template methods: ``dtw`` (exact, banded), ``fastdtw``, ``euclidean``.
 
-Class scores become probabilities by a softmax with a temperature fitted, like the
-``unknown`` threshold, on held-out users of the training set (each training user in
-turn against the others; with one user, held-out recordings). ``unknown`` is said
+Class scores become probabilities in two parts, both fitted, like the ``unknown``
+threshold, on held-out users of the training set (each training user in turn
+against the others; with one user, held-out recordings): the top class's
+probability is a logistic function of its relative margin, log((d2 - d1) / d1),
+and the rest is shared by a softmax with a fitted temperature. A margin transfers
+from the held-out users (fewer templates) to a new user where a temperature over
+raw distances did not: ECE on guinevere 0.21 with the temperature alone, 0.075
+with the margin (bench/dynamic_methods.py). ``unknown`` is said
 when the top probability is under ``min_prob`` or when nothing is close: the best
 distance is beyond what ``reject_quantile`` of correctly recognised held-out
 recordings needed (for ``promp``: the log-likelihood below theirs).
@@ -47,7 +52,7 @@ class Options:
     basis: int = 12              # ProMP basis functions
     pool: float = 1.0            # ProMP: share of the pooled covariance
     shrink: float = 0.3          # ProMP: shrinkage towards the diagonal
-    min_prob: float = 0.3
+    min_prob: float = 0.5
     reject_quantile: float = 0.99
     seed: int = 0
 
@@ -79,6 +84,7 @@ class DynamicModel:
     template_class: np.ndarray             # (N,) class index
     promps: ProMPSet | None = None
     temperature: float = 1.0
+    margin_fit: tuple[float, float] | None = None   # (a, b): p(top right) = sigmoid(a * margin + b)
     reject: float = np.inf                 # best distance (or -log-likelihood) beyond this: unknown
     card: dict = field(default_factory=dict)
 
@@ -116,7 +122,18 @@ class DynamicModel:
     def probabilities(self, bad: np.ndarray) -> np.ndarray:
         z = -(bad - bad.min(-1, keepdims=True)) / self.temperature
         e = np.exp(z)
-        return e / e.sum(-1, keepdims=True)
+        p = e / e.sum(-1, keepdims=True)
+        if self.margin_fit is None or bad.shape[-1] < 2:
+            return p
+        a, b = self.margin_fit
+        top = 1.0 / (1.0 + np.exp(-(a * margin(bad, self.opts.method) + b)))
+        k = p.argmax(-1)
+        rows = np.arange(len(p))
+        rest = p.copy()
+        rest[rows, k] = 0.0
+        rest *= ((1.0 - top) / np.maximum(rest.sum(-1), 1e-12))[:, None]
+        rest[rows, k] = top
+        return rest
 
     def predict_series(self, series: list[np.ndarray] | np.ndarray) -> Prediction:
         t0 = time.perf_counter()
@@ -156,7 +173,7 @@ def _build(series: np.ndarray, y: np.ndarray, classes: list[str], spec: Trajecto
     return DynamicModel(spec, o, classes, np.ascontiguousarray(templates), tcls, promps)
 
 
-def _heldout_scores(series, y, users, classes, spec, o, rng, max_queries: int = 120):
+def _heldout_scores(series, y, users, classes, spec, o, rng, max_queries: int = 400):
     """Class badness of training recordings scored by models built without their user
     (without their fold when there is one user): what a new user will look like."""
     users = np.asarray(users)
@@ -172,6 +189,36 @@ def _heldout_scores(series, y, users, classes, spec, o, rng, max_queries: int = 
             bads.append(m.class_distances(series[i])[0])
             truth.append(y[i])
     return np.array(bads), np.array(truth)
+
+
+def margin(bad: np.ndarray, method: str) -> np.ndarray:
+    """How far the best class is ahead of the second: log of the gap relative to the best distance
+    (for ``promp``, whose scores are minus log-likelihoods, the log of the gap itself)."""
+    s = np.sort(np.atleast_2d(bad), axis=-1)
+    gap = np.maximum(s[:, 1] - s[:, 0], 0.0)
+    if method != "promp":
+        gap = gap / np.maximum(s[:, 0], 1e-9)
+    return np.log(gap + 1e-6)
+
+
+def _fit_margin(bad: np.ndarray, truth: np.ndarray, method: str) -> tuple[float, float]:
+    """Logistic regression of 'the top class is right' on the margin (Newton steps, two parameters)."""
+    m = margin(bad, method)
+    right = (bad.argmin(1) == truth).astype(float)
+    if right.min() == right.max():          # all right or all wrong: nothing to fit a slope to
+        p = np.clip(right.mean(), 0.02, 0.98)
+        return 0.0, float(np.log(p / (1 - p)))
+    x = np.column_stack([m, np.ones_like(m)])
+    w = np.zeros(2)
+    for _ in range(50):
+        p = 1.0 / (1.0 + np.exp(-(x @ w)))
+        g = x.T @ (p - right) + 1e-3 * w
+        h = (x * (p * (1 - p))[:, None]).T @ x + 1e-3 * np.eye(2)
+        step = np.linalg.solve(h, g)
+        w -= step
+        if np.abs(step).max() < 1e-8:
+            break
+    return float(w[0]), float(w[1])
 
 
 def _fit_temperature(bad: np.ndarray, truth: np.ndarray) -> float:
@@ -202,11 +249,13 @@ def train(tracks: list[Track], labels: list[str], users: list[str], spec: Trajec
     calib = {"heldout_queries": int(len(truth))}
     if len(truth):
         model.temperature = _fit_temperature(bad, truth)
+        model.margin_fit = _fit_margin(bad, truth, o.method)
         right = bad.argmin(1) == truth
         best_right = bad.min(1)[right]
         if len(best_right):
             model.reject = float(np.quantile(best_right, o.reject_quantile))
         calib.update(heldout_accuracy=round(float(right.mean()), 4), temperature=model.temperature,
+                     margin_fit=list(model.margin_fit),
                      reject=model.reject)
     model.card = {"trained_s": round(time.perf_counter() - t0, 2), "samples": len(tracks),
                   "users": sorted(set(users)), "counts": {c: labels.count(c) for c in classes},
@@ -222,6 +271,7 @@ def save(model: DynamicModel, out: str | Path) -> Path:
         state["promp.covs"] = np.array([p.cov for p in model.promps.promps])
     card = {"format": FORMAT, "version": VERSION, "trajectory": model.spec.as_dict(),
             "options": model.opts.__dict__, "classes": model.classes, "temperature": model.temperature,
+            "margin_fit": list(model.margin_fit) if model.margin_fit is not None else None,
             "reject": model.reject if np.isfinite(model.reject) else None, "training": model.card}
     return modelcard.write(out, state, card)
 
@@ -233,6 +283,8 @@ def load(model_dir: str | Path) -> DynamicModel:
         opts = Options(**card["options"])
         classes = list(card["classes"])
         temperature = float(card["temperature"])
+        mf = card.get("margin_fit")
+        margin_fit = (float(mf[0]), float(mf[1])) if mf is not None else None
     except (KeyError, TypeError, ValueError) as e:
         raise ConfigError(f"card.json: missing or bad field {e}", str(card_path)) from None
     templates = state["templates"].numpy()
@@ -248,4 +300,4 @@ def load(model_dir: str | Path) -> DynamicModel:
                           f"{spec.width} channels", str(Path(model_dir) / modelcard.WEIGHTS))
     reject = card.get("reject")
     return DynamicModel(spec, opts, classes, templates, state["template_class"].numpy(), promps, temperature,
-                        np.inf if reject is None else float(reject), card.get("training", {}))
+                        margin_fit, np.inf if reject is None else float(reject), card.get("training", {}))
