@@ -176,3 +176,11 @@ def test_scenario_refuses_a_dynamic_model_with_gestures_the_behaviour_lacks(tmp_
     path = _button_scenario(tmp_path, tmp_path / "wave")
     with pytest.raises(ConfigError, match="the model's gestures wave are not in the gesture file"):
         load_scenario(path)
+
+
+def test_calibrated_probabilities_keep_the_nearest_class_on_top(synthetic_model):
+    rng = np.random.default_rng(5)
+    bad = rng.uniform(1, 2, (200, len(synthetic_model.classes)))
+    p = synthetic_model.probabilities(bad)
+    np.testing.assert_allclose(p.sum(1), 1.0)
+    assert (p.argmax(1) == bad.argmin(1)).all()

@@ -131,7 +131,11 @@ class DynamicModel:
         rows = np.arange(len(p))
         rest = p.copy()
         rest[rows, k] = 0.0
-        rest *= ((1.0 - top) / np.maximum(rest.sum(-1), 1e-12))[:, None]
+        total = np.maximum(rest.sum(-1), 1e-12)
+        # the nearest class stays the most probable: at least as sure as its runner-up would get
+        second = rest.max(-1)
+        top = np.maximum(top, second / (total + second) + 1e-9)
+        rest *= ((1.0 - top) / total)[:, None]
         rest[rows, k] = top
         return rest
 
