@@ -13,9 +13,24 @@ from gesturefsm.ui.panels import gesture_bars, hand_view, joint_bars, playback_b
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _run(script, size=(150, 45), **kw):
+def _still_hand():
+    """The all-tasks scene and thesis behaviours with a hand held open and still (no operator)."""
+    from gesturefsm.hand.recording import FrameClock
+    from gesturefsm.hand.synthetic import SyntheticHand, Variability
+    from gesturefsm.machine.behaviour import load_behaviour
+    from gesturefsm.machine.engine import Engine
+    from gesturefsm.robot.scene import load_scene
+    from gesturefsm.ui.live import LiveLoop
+
+    scene = load_scene(ROOT / "scenes" / "all_tasks.yaml")
+    engine = Engine(load_behaviour(ROOT / "behaviours" / "thesis.yaml", scene), scene)
+    frames = list(SyntheticHand([{"pose": "open_hand", "hold": 30.0}], Variability(seed=1)))
+    return LiveLoop(engine, FrameClock(frames)), "synthetic hand (held still)"
+
+
+def _run(script, size=(150, 45), make=demo, **kw):
     async def go():
-        loop, source = demo()
+        loop, source = make()
         app = Dashboard(loop, source, **kw)
         try:
             async with app.run_test(size=size) as pilot:
@@ -88,7 +103,7 @@ def test_mode_key_switches_mode_and_the_playback_bar_plays_and_scrubs():
         await pilot.pause(0.3)
         pb = loop.snapshot.playback
         assert not pb.playing and pb.requested > before
-    _run(script)
+    _run(script, make=_still_hand)
 
 
 def test_a_slider_changes_a_threshold_live_and_saves_it(tmp_path):
