@@ -1,4 +1,4 @@
-"""``gesturefsm check``: which kind of YAML a file is, and whether it is valid."""
+"""``gesturefsm check``: which kind of YAML file (or model folder) a path is, and whether it is valid."""
 
 from __future__ import annotations
 
@@ -14,6 +14,8 @@ def check_file(path: str | Path) -> str:
 
     from gesturefsm.robot.scene import parse_scene
 
+    if Path(path).is_dir():
+        return _check_model(path)
     data = load_yaml(path)
     keys = set(data) if isinstance(data, dict) else set()
     if {"static", "dynamic", "values", "latches"} & keys:
@@ -35,3 +37,14 @@ def check_file(path: str | Path) -> str:
     raise ConfigError("not a file gesturefsm knows: a gesture file has static:, dynamic: or values:; a scene table:, "
                       "boxes:, drawers: or buttons:; a behaviour states:; a scenario operator: and criteria:",
                       str(path), 1)
+
+
+def _check_model(path: str | Path) -> str:
+    """A model folder: loaded exactly as a scenario or ``eval`` would (card, checksum, shapes)."""
+    from gesturefsm.recognize import dynamicmodel, modelcard, staticmodel
+
+    if modelcard.format_of(path) == dynamicmodel.FORMAT:
+        dynamicmodel.load(path)
+        return "dynamic model"
+    staticmodel.load(path)
+    return "static model"

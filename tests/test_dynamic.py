@@ -184,3 +184,14 @@ def test_calibrated_probabilities_keep_the_nearest_class_on_top(synthetic_model)
     p = synthetic_model.probabilities(bad)
     np.testing.assert_allclose(p.sum(1), 1.0)
     assert (p.argmax(1) == bad.argmin(1)).all()
+
+
+def test_check_validates_model_folders(tmp_path, synthetic_model, capsys):
+    out = dynamicmodel.save(synthetic_model, tmp_path / "dyn")
+    assert main(["check", str(out)]) == 0
+    assert f"{out}: ok (dynamic model)" in capsys.readouterr().out
+    (out / "card.json").write_text("{")
+    assert main(["check", str(out)]) == 2
+    assert f"{out / 'card.json'}:1: card.json is not valid JSON" in capsys.readouterr().err
+    assert main(["check", str(tmp_path)]) == 2
+    assert f"{tmp_path}: not a model folder: needs card.json and weights.safetensors" in capsys.readouterr().err
