@@ -213,3 +213,16 @@ def test_the_demo_operator_finishes_every_task_and_the_panel_shows_the_spotted_g
         finally:
             loop.stop()
     asyncio.run(go())
+
+
+def test_recordings_take_the_next_free_repetition_of_their_label_and_variant(tmp_path):
+    from gesturefsm.ui.live import next_rep
+
+    (tmp_path / "me").mkdir()
+    for name in ("wave-1", "wave-3", "swipe#palm-2", "swipe-5"):
+        (tmp_path / "me" / f"{name}.npz").write_bytes(b"")
+    assert next_rep(tmp_path, "me", "wave") == 4
+    assert next_rep(tmp_path, "me", "swipe#palm") == 3            # a variant counts on its own
+    assert next_rep(tmp_path, "me", "swipe") == 6
+    assert next_rep(tmp_path, "me", "swipe#index") == 1
+    assert next_rep(tmp_path, "nobody", "wave") == 1

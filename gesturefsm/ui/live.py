@@ -68,9 +68,9 @@ def next_rep(folder: Path, user: str, label: str) -> int:
     from gesturefsm.hand.dataset import parse_name
 
     d = Path(folder) / user
-    reps = [int(r) for f in d.glob("*") if (r := parse_name(f.stem)[2]) and parse_name(f.stem)[0] == label] \
-        if d.is_dir() else []
-    return max(reps, default=0) + 1
+    names = [parse_name(f.stem) for f in d.glob("*")] if d.is_dir() else []
+    return max((int(rep) for lab, var, rep in names if rep and (f"{lab}#{var}" if var else lab) == label),
+               default=0) + 1
 
 
 class LiveLoop:
