@@ -29,7 +29,7 @@ import numpy as np
 from gesturefsm.hand.dataset import scan
 from gesturefsm.recognize import dtw
 from gesturefsm.recognize.dynamicdata import load_dynamic
-from gesturefsm.recognize.dynamicmodel import DynamicModel, Options, train
+from gesturefsm.recognize.dynamicmodel import DynamicModel, Options, leave_one_user_out, train
 from gesturefsm.recognize.learned import ece
 from gesturefsm.recognize.trajectory import TrajectorySpec
 
@@ -38,24 +38,19 @@ DATA = ROOT / ".." / "shared" / "data" / "guinevere"
 
 
 def folds(data, opts, spec=None, max_queries=None):
-    users = np.array(data.users)
     right, n, ms, probs, truth, labels = 0, 0, [], [], [], []
-    for u in sorted(set(users)):
-        tr, te = np.flatnonzero(users != u), np.flatnonzero(users == u)
-        if max_queries:
-            te = te[np.linspace(0, len(te) - 1, max_queries).astype(int)]
-        m = train([data.tracks[i] for i in tr], [data.labels[i] for i in tr], [data.users[i] for i in tr],
-                  spec, opts)
-        p = m.predict([data.tracks[i] for i in te])
-        t = np.array([m.classes.index(data.labels[i]) for i in te])
+    for f in leave_one_user_out(data, spec, opts, max_queries):
+        p = f.prediction
+        t = np.array([f.model.classes.index(data.labels[i]) for i in f.test])
         right += int((p.probs.argmax(1) == t).sum())
-        n += len(te)
+        n += len(f.test)
         ms.append(p.ms_per_query)
         probs.append(p.probs)
         truth.append(t)
         labels += p.labels
     return {"accuracy": right / n, "ms_per_query": float(np.mean(ms)), "queries": n,
-            "probs": np.vstack(probs), "truth": np.concatenate(truth), "labels": labels, "classes": m.classes}
+            "probs": np.vstack(probs), "truth": np.concatenate(truth), "labels": labels,
+            "classes": f.model.classes}
 
 
 def main():
@@ -99,30 +94,17 @@ def main():
              "default": dict(TrajectorySpec().channels),
              "default, equal weights": {k: 1.0 for k in TrajectorySpec().channels},
              "palm + velocity + fingertips": {"palm": 1.0, "palm_velocity": 1.0, "tips": 1.0}}
-    users = np.array(data.users)
     right = n = 0
     picks = []
-    for u in sorted(set(users)):
-        inner_users = sorted(set(users) - {u})
-        inner = {}
-        for name, ch in cands.items():
-            spec = TrajectorySpec(channels=ch)
-            sub = [i for i in range(len(users)) if users[i] != u]
-            acc = []
-            for v in inner_users:
-                tr = [i for i in sub if users[i] != v]
-                te = [i for i in sub if users[i] == v]
-                m = train([data.tracks[i] for i in tr], [data.labels[i] for i in tr], [data.users[i] for i in tr],
-                          spec, Options())
-                p = m.predict([data.tracks[i] for i in te])
-                acc.append(np.mean([m.classes[j] == data.labels[i] for j, i in zip(p.probs.argmax(1), te)]))
-            inner[name] = float(np.mean(acc))
+    for u in sorted(set(data.users)):
+        inner_data = data.subset(i for i, x in enumerate(data.users) if x != u)
+        inner = {name: folds(inner_data, Options(), TrajectorySpec(channels=ch))["accuracy"]
+                 for name, ch in cands.items()}
         best = max(inner, key=inner.get)
         picks.append(best)
-        spec = TrajectorySpec(channels=cands[best])
-        tr, te = np.flatnonzero(users != u), np.flatnonzero(users == u)
-        m = train([data.tracks[i] for i in tr], [data.labels[i] for i in tr], [data.users[i] for i in tr], spec,
+        m = train(inner_data.tracks, inner_data.labels, inner_data.users, TrajectorySpec(channels=cands[best]),
                   Options())
+        te = [i for i, x in enumerate(data.users) if x == u]
         p = m.predict([data.tracks[i] for i in te])
         right += sum(m.classes[j] == data.labels[i] for j, i in zip(p.probs.argmax(1), te))
         n += len(te)

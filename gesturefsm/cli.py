@@ -290,21 +290,19 @@ def _eval_dynamic(args, model) -> int:
     if unknown_labels and not args.split:
         raise ConfigError(f"labels {', '.join(unknown_labels)} are not gestures of the model; map them with "
                           "--labels", "--labels")
+    if args.split == "users":
+        folds = dynamicmodel.leave_one_user_out(data, model.spec, model.opts)
+    else:
+        all_i = list(range(len(data.tracks)))
+        folds = [dynamicmodel.Fold("-", all_i, model, model.predict(data.tracks))]
     truth, pred, top, probs, ms, runs = [], [], [], [], [], []
-    folds = sorted(set(data.users)) if args.split == "users" else [None]
-    for u in folds:
-        te = [i for i, x in enumerate(data.users) if u is None or x == u]
-        m = model
-        if u is not None:
-            tr = [i for i, x in enumerate(data.users) if x != u]
-            m = dynamicmodel.train([data.tracks[i] for i in tr], [data.labels[i] for i in tr],
-                                   [data.users[i] for i in tr], model.spec, model.opts)
-        p = m.predict([data.tracks[i] for i in te])
-        truth += [data.labels[i] for i in te]
+    for f in folds:
+        p = f.prediction
+        truth += [data.labels[i] for i in f.test]
         pred += p.labels
-        top += [m.classes[j] for j in p.probs.argmax(1)]
+        top += [f.model.classes[j] for j in p.probs.argmax(1)]
         probs.append(p.probs)
-        ms.append((p.ms_per_query, len(te)))
+        ms.append((p.ms_per_query, len(f.test)))
         runs.append(p.dtw_runs)
     all_p = np.vstack(probs)
     all_t = np.array([model.classes.index(t) if t in model.classes else -1 for t in truth])

@@ -87,9 +87,10 @@ class ValueTracker:
 
 
 class _Side:
-    def __init__(self, gs: GestureSet, side: str):
+    def __init__(self, gs: GestureSet, side: str, detectors: bool = True):
         self.rules = StaticRules(gs)
-        self.detectors = [(d.name, DETECTORS.get(d.kind)(d.refractory_s, **d.params)) for d in gs.dynamic]
+        self.detectors = [(d.name, DETECTORS.get(d.kind)(d.refractory_s, **d.params))
+                          for d in gs.dynamic] if detectors else []
         self.values = [(v.name, ValueTracker(v.feature, v.lo, v.hi, v.adapt)) for v in gs.values]
         self.tracker = EventTracker(side, gs.hold_marks)
         self.visible = False
@@ -98,14 +99,22 @@ class _Side:
 class DeterministicRecognizer:
     """Runs a :class:`GestureSet` over processed frames of both hands."""
 
-    def __init__(self, gestures: GestureSet):
+    def __init__(self, gestures: GestureSet, detectors: bool = True):
+        """``detectors=False``: the gesture file's dynamic detectors are off (a learned spotter
+        takes their place); static and value gestures stay."""
         self.gestures = gestures
         self.names = tuple(g.name for g in gestures.static)
         self.min_confidence = gestures.min_confidence
-        self._sides = {s: _Side(gestures, s) for s in SIDES}
+        self.detectors = detectors
+        self.reset()
 
     def reset(self) -> None:
-        self._sides = {s: _Side(self.gestures, s) for s in SIDES}
+        self._sides = {s: _Side(self.gestures, s, self.detectors) for s in SIDES}
+
+    def use_detectors(self, on: bool) -> None:
+        self.detectors = on
+        for side, st in self._sides.items():
+            st.detectors = _Side(self.gestures, side, on).detectors
 
     def set_gestures(self, gestures: GestureSet) -> None:
         """New thresholds while running (the same gestures and latches): every latch keeps its

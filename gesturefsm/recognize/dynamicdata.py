@@ -31,6 +31,12 @@ class DynamicData:
     files: list[str]
     skipped: dict[str, str]      # file -> why it gave no track
 
+    def subset(self, keep) -> "DynamicData":
+        """The recordings at indices ``keep``."""
+        keep = list(keep)
+        return DynamicData([self.tracks[i] for i in keep], [self.labels[i] for i in keep],
+                           [self.users[i] for i in keep], [self.files[i] for i in keep], {})
+
 
 def track_of(frames, side: str | None = None, label: str | None = None, cut: str = "auto") -> Track:
     """The :class:`Track` of one recording's frames (``DataError`` when too few have a hand)."""

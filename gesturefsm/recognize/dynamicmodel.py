@@ -267,6 +267,30 @@ def train(tracks: list[Track], labels: list[str], users: list[str], spec: Trajec
     return model
 
 
+@dataclass
+class Fold:
+    user: str
+    test: list[int]              # indices of the held-out user's recordings
+    model: DynamicModel
+    prediction: Prediction
+
+
+def leave_one_user_out(data, spec: TrajectorySpec | None = None, opts: Options | None = None,
+                       max_queries: int | None = None) -> list[Fold]:
+    """Train without each user in turn and predict that user's recordings (``max_queries``: only
+    that many of them, evenly spread, for slow distances)."""
+    out = []
+    for u in sorted(set(data.users)):
+        tr = [i for i, x in enumerate(data.users) if x != u]
+        te = [i for i, x in enumerate(data.users) if x == u]
+        if max_queries:
+            te = [te[k] for k in np.linspace(0, len(te) - 1, max_queries).astype(int)]
+        part = data.subset(tr)
+        m = train(part.tracks, part.labels, part.users, spec, opts)
+        out.append(Fold(u, te, m, m.predict([data.tracks[i] for i in te])))
+    return out
+
+
 # -- files -----------------------------------------------------------------------
 def save(model: DynamicModel, out: str | Path) -> Path:
     state = {"templates": model.templates.astype(np.float64), "template_class": model.template_class.astype(np.int64)}

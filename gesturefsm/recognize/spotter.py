@@ -181,20 +181,14 @@ class SpottingRecognizer:
         self.base = base
         self.names = base.names
         self.spotters = {s: DynamicSpotter(model, cfg or SegmenterConfig(), s) for s in ("left", "right")}
-        self.replace_detectors = replace_detectors
-        self._drop_detectors()
-
-    def _drop_detectors(self) -> None:
-        if self.replace_detectors:
-            for st in self.base._sides.values():
-                st.detectors = []
+        if replace_detectors:
+            base.use_detectors(False)
 
     def set_gestures(self, gestures) -> None:
         self.base.set_gestures(gestures)
 
     def reset(self) -> None:
         self.base.reset()
-        self._drop_detectors()
         for sp in self.spotters.values():
             sp.reset()
 

@@ -86,7 +86,6 @@ class LiveLoop:
         self._stop = threading.Event()
         self.events: deque = deque(maxlen=200)
         self.messages: deque = deque(maxlen=50)
-        self.saved: list[Path] = []
         self.error: str | None = None
         self.done = False
         self._rec: _Recording | None = None
@@ -126,7 +125,6 @@ class LiveLoop:
         except OSError as e:
             self.say(f"recording not saved: {path}: {e.strerror}")
             return
-        self.saved.append(path)
         self.say(f"recorded {len(rec.frames)} frames -> {path}")
 
     # -- commands -----------------------------------------------------------------------
