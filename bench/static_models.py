@@ -2,7 +2,8 @@
 
     python bench/static_models.py [--folds 3] [--quick] [--features pose_v1|pose_v2] [--parts ...]
 
-1. shared/data/mmhgr, 16 poses, 3 folds of 6 held-out users: accuracy, ECE,
+1. shared/data/mmhgr, 16 poses, 3 folds of 6 held-out users (``--folds 18``: leave one
+   user out): accuracy, ECE (of every held-out frame pooled, and the mean of the folds'),
    abstention and accuracy on what is not abstained, ms per frame (batch of 1);
 2. the same folds with the issue's label map (6 classes): rules vs GP vs BNN;
 3. rejection: train without one pose (on each fold), AUROC of the epistemic uncertainty (and of
@@ -43,7 +44,19 @@ def score(model, x, labels):
     acc = float((p.argmax(1) == truth).mean())
     unk = lab == "unknown"
     judged = float((np.array(lab, dtype=object)[~unk] == np.array(labels, dtype=object)[~unk]).mean()) if (~unk).any() else None
-    return {"accuracy": acc, "ece": ece(p, truth), "abstention_rate": float(unk.mean()), "accuracy_judged": judged}
+    return {"accuracy": acc, "ece": ece(p, truth), "abstention_rate": float(unk.mean()), "accuracy_judged": judged,
+            "_pooled": (p, truth)}
+
+
+def mean_of_folds(rows):
+    """Fold means, and the ECE of every held-out frame pooled (per fold it is biased up on small
+    folds: one user's ~190 frames over 15 bins)."""
+    p = np.vstack([r["_pooled"][0] for r in rows])
+    truth = np.concatenate([r["_pooled"][1] for r in rows])
+    out = mean_of([{k: v for k, v in r.items() if k != "_pooled"} for r in rows])
+    out["ece_fold_mean"] = out.pop("ece")
+    out["ece_pooled"] = round(ece(p, truth), 4)
+    return out
 
 
 def mean_of(rows):
@@ -90,7 +103,7 @@ def main() -> int:
                                   epochs=epochs[kind], **fs)
             rows.append(score(m, data.x[te], [l for l, t in zip(data.labels, te) if t]))
             ms.append(ms_per_frame(m, data.x[te]))
-        figures[f"mmhgr16_{kind}"] = mean_of(rows)
+        figures[f"mmhgr16_{kind}"] = mean_of_folds(rows)
         figures[f"mmhgr16_{kind}"]["ms_per_frame"] = round(float(np.median(ms)), 3)
         print(f"mmhgr 16 poses, {kind}: {figures[f'mmhgr16_{kind}']}")
 
@@ -112,7 +125,7 @@ def main() -> int:
                 m = staticmodel.train(data.x[~te], [l for l, t in zip(mapped, te) if not t], kind, epochs=epochs[kind],
                                       **fs)
                 rows.append(score(m, data.x[te], [l for l, t in zip(mapped, te) if t]))
-            figures[f"mapped_{kind}"] = mean_of(rows)
+            figures[f"mapped_{kind}"] = mean_of_folds(rows)
         print(f"mapped (6 classes): rules {figures['mapped_rules']}, gp {figures['mapped_gp']}, bnn {figures['mapped_bnn']}")
 
     # 3. rejection of a pose never seen, on every fold (one fold alone swings by 0.04)
@@ -157,7 +170,7 @@ def main() -> int:
                                   **fs)
             rows.append(score(m, data.x[te], [l for l, t in zip(data.labels, te) if t]))
             temps.append(m.clf.temperature)
-        figures["mmhgr16_gp_calibrated"] = {**mean_of(rows), "temperatures": temps}
+        figures["mmhgr16_gp_calibrated"] = {**mean_of_folds(rows), "temperatures": temps}
         print(f"mmhgr 16 poses, gp calibrated: {figures['mmhgr16_gp_calibrated']}")
 
     # 6. a linear baseline on hand-frame features
@@ -190,8 +203,8 @@ def hand_frame(rows: np.ndarray) -> np.ndarray:
     return np.column_stack((tips, bones, rows[:, n_idx], rows[:, d_idx]))
 
 
-def softmax_regression(x, labels, x_test, labels_test, l2: float = 1e-3) -> float:
-    """Multinomial logistic regression (L-BFGS, L2) on standardised features: test accuracy."""
+def softmax_predict(x, labels, x_test, l2: float = 1e-3) -> list[str]:
+    """Multinomial logistic regression (L-BFGS, L2) on standardised features: predicted labels."""
     classes = sorted(set(labels))
     mean, std = x.mean(0), x.std(0) + 1e-6
     xt = torch.as_tensor((x - mean) / std, dtype=torch.float64)
@@ -208,7 +221,12 @@ def softmax_regression(x, labels, x_test, labels_test, l2: float = 1e-3) -> floa
     opt.step(closure)
     with torch.no_grad():
         pred = (torch.as_tensor((x_test - mean) / std) @ w + b).argmax(1).numpy()
-    return float(np.mean([classes[p] == l for p, l in zip(pred, labels_test)]))
+    return [classes[p] for p in pred]
+
+
+def softmax_regression(x, labels, x_test, labels_test, l2: float = 1e-3) -> float:
+    """Test accuracy of softmax_predict."""
+    return float(np.mean([p == l for p, l in zip(softmax_predict(x, labels, x_test, l2), labels_test)]))
 
 
 if __name__ == "__main__":

@@ -1,0 +1,140 @@
+"""How far can any classifier get on mmhgr's skeleton, for users it never saw? (issue 4)
+
+    python bench/static_ceiling.py [--folds 18] [--quick]
+
+Issue 4 asks for >= 97% on 16 poses of held-out users; our GP gets ~89%. This
+bench asks whether that is the model or the data: it trains a spread of model
+families, none of them ours, on the same held-out-user folds (leave-one-user-out
+by default) and on two feature sets (the GP's pose_v1, and hand-frame features:
+fingertips and bone directions in the hand's axes, palm axes), and reports
+
+- each family's accuracy (the softmax regression is our torch one, the rest
+  need scikit-learn: ``pip install scikit-learn``; a family it cannot import is
+  reported as skipped, not guessed);
+- the accuracy of the best family per user, and its most frequent confusions;
+- the frames the tracker itself contradicts: palm / palm_u frames the Leap
+  service reported with the four fingers folded (its ``extended`` flags), and
+  up / down frames reported with all four extended, and how the best family does
+  on them.
+
+The last line is JSON.
+"""
+
+import argparse
+import json
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from gesturefsm.hand.dataset import scan
+from gesturefsm.hand.pipeline import HandPipeline
+from gesturefsm.hand.recording import load_any
+from gesturefsm.recognize.poseset import pose_features
+from static_models import hand_frame, softmax_predict
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / ".." / "shared" / "data" / "mmhgr"
+PAIRS = {"palm": "down", "palm_u": "up", "down": "palm", "up": "palm_u"}   # differ by the four fingers alone
+
+
+def load(side: str = "right"):
+    """Processed rows, labels, users and the tracker's extended flags, frame by frame."""
+    rows, labels, users, flags = [], [], [], []
+    for f in scan(DATA):
+        raw = json.loads(Path(f.path).read_text())["data"]
+        frames, _ = load_any(f.path)
+        pipe = HandPipeline()
+        for i, fr in enumerate(frames):
+            step = pipe.step(fr)
+            if step is None or side not in step.processed:
+                continue
+            hands = [h for h in raw[i]["hands"] if h.get("type") == side]
+            fingers = sorted((p for p in raw[i]["pointables"] if hands and p["handId"] == hands[0]["id"]),
+                             key=lambda p: p["type"])
+            flags.append([bool(p["extended"]) for p in fingers] if len(fingers) == 5 else [None] * 5)
+            rows.append(step.processed[side].values)
+            labels.append(f.label)
+            users.append(f.user)
+    return np.array(rows), np.array(labels), np.array(users), np.array(flags, dtype=object)
+
+
+def families(quick: bool):
+    out = {"softmax_regression": None}            # ours, always there
+    try:
+        from sklearn.ensemble import ExtraTreesClassifier, HistGradientBoostingClassifier
+        from sklearn.neighbors import KNeighborsClassifier
+        from sklearn.neural_network import MLPClassifier
+        from sklearn.pipeline import make_pipeline
+        from sklearn.preprocessing import StandardScaler
+        from sklearn.svm import SVC
+    except ImportError:
+        return out
+    out["svm_rbf"] = lambda: make_pipeline(StandardScaler(), SVC(C=3))
+    out["knn_15"] = lambda: make_pipeline(StandardScaler(), KNeighborsClassifier(15))
+    out["extra_trees"] = lambda: ExtraTreesClassifier(100 if quick else 500, random_state=0)
+    if not quick:
+        out["mlp_128"] = lambda: make_pipeline(StandardScaler(), MLPClassifier((128,), alpha=1e-2, max_iter=800,
+                                                                               random_state=0))
+        out["gradient_boosting"] = lambda: HistGradientBoostingClassifier(max_iter=200, random_state=0)
+    return out
+
+
+def predict_folds(make, x, y, users, folds):
+    pred = np.empty(len(y), dtype=object)
+    names = sorted(set(users))
+    for k in range(folds):
+        te = np.isin(users, names[k::folds])
+        if make is None:
+            pred[te] = softmax_predict(x[~te], list(y[~te]), x[te])
+        else:
+            m = make()
+            m.fit(x[~te], y[~te])
+            pred[te] = m.predict(x[te])
+    return pred
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--folds", type=int, default=18, help="folds of held-out users (18 = leave one user out)")
+    ap.add_argument("--quick", action="store_true", help="fewer, smaller families (a smoke run)")
+    args = ap.parse_args()
+    rows, y, users, flags = load()
+    feats = {"pose_v1": pose_features(rows, "pose_v1"), "hand_frame": hand_frame(rows)}
+    figures: dict = {"frames": int(len(y)), "users": len(set(users)), "folds": args.folds, "accuracy": {}}
+    best = (0.0, None, None)
+    for fam, make in families(args.quick).items():
+        for fs, x in feats.items():
+            t0 = time.perf_counter()
+            pred = predict_folds(make, x, y, users, args.folds)
+            acc = float(np.mean(pred == y))
+            figures["accuracy"][f"{fam}/{fs}"] = round(acc, 4)
+            print(f"{fam:20s} {fs:10s} accuracy {acc:.4f}  ({time.perf_counter() - t0:.0f} s)", flush=True)
+            if acc > best[0]:
+                best = (acc, f"{fam}/{fs}", pred)
+    acc, name, pred = best
+    ok = pred == y
+    figures["best"] = {"model": name, "accuracy": round(acc, 4),
+                       "per_user": {str(u): round(float(ok[users == u].mean()), 3) for u in sorted(set(users))}}
+    figures["best"]["confusions"] = [f"{t}->{p}: {n}" for (t, p), n in
+                                     Counter((t, p) for t, p in zip(y, pred) if t != p).most_common(8)]
+    known = np.array([f[0] is not None for f in flags])
+    four = np.array([f[1:] if f[0] is not None else [False] * 4 for f in flags], dtype=bool)
+    contra = known & ((np.isin(y, ["palm", "palm_u"]) & ~four.any(1)) | (np.isin(y, ["up", "down"]) & four.all(1)))
+    figures["tracker_contradicts"] = {
+        "frames": int(contra.sum()), "share": round(float(contra.mean()), 4),
+        "best_accuracy_on_them": round(float(ok[contra].mean()), 3) if contra.any() else None,
+        "best_calls_them_the_pair": round(float(np.mean([PAIRS[t] == p for t, p in zip(y[contra], pred[contra])])), 3)
+        if contra.any() else None,
+        "best_accuracy_on_the_rest": round(float(ok[~contra].mean()), 4)}
+    print(f"best: {name} {acc:.4f}; per user {figures['best']['per_user']}")
+    print(f"confusions: {figures['best']['confusions']}")
+    print(f"frames the tracker contradicts: {figures['tracker_contradicts']}")
+    print(json.dumps(figures))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
