@@ -15,7 +15,10 @@ fingertips and bone directions in the hand's axes, palm axes), and reports
 - the frames the tracker itself contradicts: palm / palm_u frames the Leap
   service reported with the four fingers folded (its ``extended`` flags), and
   up / down frames reported with all four extended, and how the best family does
-  on them.
+  on them;
+- (needs scikit-learn) the best family's accuracy when it is also given the first k
+  frames of each pose of the held-out user (weighted 20x: a short per-user
+  calibration session), on that user's other frames.
 
 The last line is JSON.
 """
@@ -96,6 +99,31 @@ def predict_folds(make, x, y, users, folds):
     return pred
 
 
+def with_user_frames(x, y, users, ks=(0, 1, 2, 3), weight: float = 20.0) -> dict:
+    """Leave one user out, but the first k frames of each of that user's poses join the training set."""
+    try:
+        from sklearn.pipeline import make_pipeline
+        from sklearn.preprocessing import StandardScaler
+        from sklearn.svm import SVC
+    except ImportError:
+        return {}
+    out = {}
+    for k in ks:
+        right = n = 0
+        for u in sorted(set(users)):
+            idx = np.flatnonzero(users == u)
+            cal = np.zeros(len(y), bool)
+            for label in set(y[idx]):
+                cal[idx[y[idx] == label][:k]] = True
+            train, test = (users != u) | cal, (users == u) & ~cal
+            m = make_pipeline(StandardScaler(), SVC(C=3))
+            m.fit(x[train], y[train], svc__sample_weight=np.where(cal[train], weight, 1.0))
+            right += int((m.predict(x[test]) == y[test]).sum())
+            n += int(test.sum())
+        out[f"k{k}"] = round(right / n, 4)
+    return out
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--folds", type=int, default=18, help="folds of held-out users (18 = leave one user out)")
@@ -129,6 +157,9 @@ def main() -> int:
         "best_calls_them_the_pair": round(float(np.mean([PAIRS[t] == p for t, p in zip(y[contra], pred[contra])])), 3)
         if contra.any() else None,
         "best_accuracy_on_the_rest": round(float(ok[~contra].mean()), 4)}
+    figures["with_user_frames"] = with_user_frames(feats["hand_frame"], y, users)
+    if figures["with_user_frames"]:
+        print(f"svm_rbf/hand_frame given k frames of each pose of the held-out user: {figures['with_user_frames']}")
     print(f"best: {name} {acc:.4f}; per user {figures['best']['per_user']}")
     print(f"confusions: {figures['best']['confusions']}")
     print(f"frames the tracker contradicts: {figures['tracker_contradicts']}")
