@@ -45,12 +45,14 @@ def score(model, x, labels):
     unk = lab == "unknown"
     judged = float((np.array(lab, dtype=object)[~unk] == np.array(labels, dtype=object)[~unk]).mean()) if (~unk).any() else None
     return {"accuracy": acc, "ece": ece(p, truth), "abstention_rate": float(unk.mean()), "accuracy_judged": judged,
-            "_pooled": (p, truth)}
+            "_pooled": (p, truth, tuple(model.classes))}
 
 
 def mean_of_folds(rows):
     """Fold means, and the ECE of every held-out frame pooled (per fold it is biased up on small
     folds: one user's ~190 frames over 15 bins)."""
+    if len({r["_pooled"][2] for r in rows}) != 1:
+        raise ValueError("folds' models have different classes: their probabilities cannot be pooled")
     p = np.vstack([r["_pooled"][0] for r in rows])
     truth = np.concatenate([r["_pooled"][1] for r in rows])
     out = mean_of([{k: v for k, v in r.items() if k != "_pooled"} for r in rows])
