@@ -92,6 +92,20 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
                      a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]), axis=1)
 
 
+def _flat(m: np.ndarray) -> tuple[float, ...]:
+    """A 4x4 rigid transform as (R row-major, t): 12 floats."""
+    return tuple(m[:3, :3].ravel().tolist()) + tuple(m[:3, 3].tolist())
+
+
+def _compose(x, y, z, a, b, c, d, e, f, g, h, i, m):
+    """(t, R) @ m for a transform in plain floats (t = x, y, z; R = a..i row-major; m as _flat)."""
+    m0, m1, m2, m3, m4, m5, m6, m7, m8, tx, ty, tz = m
+    return (x + a * tx + b * ty + c * tz, y + d * tx + e * ty + f * tz, z + g * tx + h * ty + i * tz,
+            a * m0 + b * m3 + c * m6, a * m1 + b * m4 + c * m7, a * m2 + b * m5 + c * m8,
+            d * m0 + e * m3 + f * m6, d * m1 + e * m4 + f * m7, d * m2 + e * m5 + f * m8,
+            g * m0 + h * m3 + i * m6, g * m1 + h * m4 + i * m7, g * m2 + h * m5 + i * m8)
+
+
 class ChainKinematics:
     """Forward kinematics and the geometric Jacobian of a pytorch-kinematics serial chain, in numpy.
 
@@ -116,6 +130,15 @@ class ChainKinematics:
             ident = lambda m: m is None or np.allclose(m, np.eye(4), atol=1e-15)
             self.steps.append((None if ident(jo) else jo, rot, None if ident(lo) else lo))
         self.dof = sum(1 for _, r, _ in self.steps if r is not None)
+        # the same chain for _single: the constant transform before each joint (offsets merged), its axis
+        self._segments, const = [], np.eye(4)
+        for jo, rot, lo in self.steps:
+            const = const if jo is None else const @ jo
+            if rot is not None:
+                self._segments.append((_flat(const), tuple(rot[2].tolist())))
+                const = np.eye(4)
+            const = const if lo is None else const @ lo
+        self._tail = _flat(const)
 
     def fk_all(self, q: np.ndarray) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray]]]:
         """``T_base_tool`` (B, 4, 4) and each joint's (position (B, 3), axis (B, 3)) in the base frame."""
@@ -141,34 +164,33 @@ class ChainKinematics:
         return T, joints
 
     def _single(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """One configuration with 2-D arrays: a fraction of the batched path's numpy overhead."""
-        T = np.eye(4)
-        J = np.empty((6, self.dof))
-        pos = np.empty((self.dof, 3))
-        i = 0
-        for jo, rot, lo in self.steps:
-            if jo is not None:
-                T = T @ jo
-            if rot is not None:
-                K, KK, axis = rot
-                R = T[:3, :3]
-                J[3:, i] = R @ axis
-                pos[i] = T[:3, 3]
-                c, s = math.cos(q[i]), math.sin(q[i])
-                if axis[2] == 1.0:  # the usual URDF axis: rotate the first two columns in place
-                    c0 = R[:, 0].copy()
-                    R[:, 0] = c * c0 + s * R[:, 1]
-                    R[:, 1] = c * R[:, 1] - s * c0
-                else:
-                    T[:3, :3] = R @ (np.eye(3) + s * K + (1 - c) * KK)
-                i += 1
-            if lo is not None:
-                T = T @ lo
-        r = T[:3, 3] - pos
-        a = J[3:].T
-        J[0] = a[:, 1] * r[:, 2] - a[:, 2] * r[:, 1]
-        J[1] = a[:, 2] * r[:, 0] - a[:, 0] * r[:, 2]
-        J[2] = a[:, 0] * r[:, 1] - a[:, 1] * r[:, 0]
+        """One configuration in plain floats: ~15 us for the iiwa against ~55 us through 4x4
+        numpy products, whose per-call overhead dominates at this size (the controller and
+        the IK call it every tick)."""
+        a, b, c, d, e, f, g, h, i = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+        x = y = z = 0.0
+        pos, axes = [], []
+        for k, (m, (ux, uy, uz)) in enumerate(self._segments):
+            x, y, z, a, b, c, d, e, f, g, h, i = _compose(x, y, z, a, b, c, d, e, f, g, h, i, m)
+            pos.append((x, y, z))
+            co, si = math.cos(q[k]), math.sin(q[k])
+            if ux == 0.0 and uy == 0.0 and uz == 1.0:  # the usual URDF axis: turn the first two columns
+                axes.append((c, f, i))
+                a, b = co * a + si * b, co * b - si * a
+                d, e = co * d + si * e, co * e - si * d
+                g, h = co * g + si * h, co * h - si * g
+            else:
+                axes.append((a * ux + b * uy + c * uz, d * ux + e * uy + f * uz, g * ux + h * uy + i * uz))
+                v = 1.0 - co  # Rodrigues: I + sin K + (1 - cos) K K
+                turn = (1 + v * (ux * ux - 1), -si * uz + v * ux * uy, si * uy + v * ux * uz,
+                        si * uz + v * ux * uy, 1 + v * (uy * uy - 1), -si * ux + v * uy * uz,
+                        -si * uy + v * ux * uz, si * ux + v * uy * uz, 1 + v * (uz * uz - 1), 0.0, 0.0, 0.0)
+                x, y, z, a, b, c, d, e, f, g, h, i = _compose(x, y, z, a, b, c, d, e, f, g, h, i, turn)
+        x, y, z, a, b, c, d, e, f, g, h, i = _compose(x, y, z, a, b, c, d, e, f, g, h, i, self._tail)
+        lin = [(ay * (z - pz) - az * (y - py), az * (x - px) - ax * (z - pz), ax * (y - py) - ay * (x - px))
+               for (px, py, pz), (ax, ay, az) in zip(pos, axes)]
+        J = np.array((*zip(*lin), *zip(*axes)))
+        T = np.array(((a, b, c, x), (d, e, f, y), (g, h, i, z), (0.0, 0.0, 0.0, 1.0)))
         return J, T
 
     def fk(self, q: np.ndarray) -> np.ndarray:
