@@ -14,6 +14,7 @@ hand and scale with ``scale``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -66,7 +67,7 @@ def bone_dirs_local(params: np.ndarray) -> np.ndarray:
     b0 = np.array([np.sin(spread) * np.cos(opp), np.cos(spread) * np.cos(opp), np.sin(opp)])
     across = np.array([0.0, -1.0, 0.6])
     m = across - (across @ b0) * b0
-    m /= np.linalg.norm(m)
+    m /= math.sqrt(m @ m)
     phis = np.array([0.0, mcp, mcp + ip])
     out[0] = np.cos(phis)[:, None] * b0 + np.sin(phis)[:, None] * m
     return out
@@ -87,9 +88,9 @@ def skeleton_local(params: np.ndarray, geom: HandGeometry) -> np.ndarray:
 
 def hand_axes(direction: np.ndarray, normal: np.ndarray, side: str) -> np.ndarray:
     """Rotation ``(3, 3)`` whose columns are the local u, v, w axes in the sensor frame."""
-    d = direction / np.linalg.norm(direction)
+    d = direction / math.sqrt(direction @ direction)   # math: np.linalg.norm costs ~5 us a call
     n = normal - (normal @ d) * d
-    n /= np.linalg.norm(n)
+    n /= math.sqrt(n @ n)
     lat = np.array((d[1] * n[2] - d[2] * n[1], d[2] * n[0] - d[0] * n[2], d[0] * n[1] - d[1] * n[0]))
     if side == "left":
         lat = -lat

@@ -12,6 +12,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from gesturefsm.recognize.events import NO_HAND, NONE, UNKNOWN, GestureEvent
@@ -77,5 +79,5 @@ class Debouncer:
 def speed_limited(current: np.ndarray, desired: np.ndarray, max_step: float) -> np.ndarray:
     """Move from ``current`` towards ``desired`` by at most ``max_step`` metres."""
     d = desired - current
-    n = float(np.linalg.norm(d))
+    n = math.sqrt(float(d @ d))
     return desired.copy() if n <= max_step else current + d * (max_step / n)

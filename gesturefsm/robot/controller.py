@@ -14,6 +14,7 @@ nothing moves.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -132,16 +133,17 @@ class Controller:
         if self.max_tool_speed is not None and dist >= 1e-9 and 1.2 * np.abs(v_des).sum() > self.max_tool_speed:
             # and the tool tip no faster than max_tool_speed: a joint-space line can swing it
             J, _ = self.ik.jacobian(self.q_cmd)
-            v_tool = float(np.linalg.norm(J[0, :3] @ v_des))
+            lin = J[0, :3] @ v_des
+            v_tool = math.sqrt(lin @ lin)
             if v_tool > self.max_tool_speed:
                 v_des = v_des * (self.max_tool_speed / v_tool)
         # every joint's velocity changes by at most amax * dt: a new goal bends the path smoothly
-        self.v_cmd = self.v_cmd + np.clip(v_des - self.v_cmd, -amax * dt, amax * dt)
+        self.v_cmd = self.v_cmd + np.minimum(np.maximum(v_des - self.v_cmd, -amax * dt), amax * dt)
         step = self.v_cmd * dt
         if dist < 1e-9 or np.abs(step).max() >= dist and np.allclose(np.sign(step), np.sign(delta)):
             if np.abs(self.v_cmd).max() <= amax * dt + 1e-12:
                 step = delta  # arrive: the last, small step lands on the goal
-        self.q_cmd = np.clip(self.q_cmd + step, self.limits.lower, self.limits.upper)
+        self.q_cmd = np.minimum(np.maximum(self.q_cmd + step, self.limits.lower), self.limits.upper)
         self.speed = float(np.abs(self.v_cmd).max())
         self.sim.step(self.q_cmd)
         err = float(np.abs(self.sim.q() - self.q_cmd).max())

@@ -43,7 +43,8 @@ class IKResult:
 
 
 def quat_xyzw_to_matrix(q: np.ndarray) -> np.ndarray:
-    x, y, z, w = np.asarray(q, float) / np.linalg.norm(q)
+    q = np.asarray(q, float)
+    x, y, z, w = q / math.sqrt(q @ q)
     return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
                      [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
@@ -267,7 +268,7 @@ class IKSolver:
         R_goal = None
         if quat_xyzw is not None:
             quat_xyzw = np.asarray(quat_xyzw, float)
-            if quat_xyzw.shape != (4,) or not np.isfinite(quat_xyzw).all() or np.linalg.norm(quat_xyzw) < 1e-9:
+            if quat_xyzw.shape != (4,) or not np.isfinite(quat_xyzw).all() or quat_xyzw @ quat_xyzw < 1e-18:
                 raise ValueError(f"IK goal quaternion must be 4 finite numbers (xyzw), got {quat_xyzw!r}")
             R_goal = quat_xyzw_to_matrix(quat_xyzw)
         lo, hi = self.limits.lower, self.limits.upper
@@ -317,8 +318,8 @@ class IKSolver:
             else:
                 e_r = np.zeros_like(e_p)
                 e = e_p
-            pe = np.linalg.norm(e_p, axis=1)
-            re_ = np.linalg.norm(e_r, axis=1)
+            pe = np.sqrt(np.einsum("ij,ij->i", e_p, e_p))   # np.linalg.norm: ~5 us a call at this size
+            re_ = np.sqrt(np.einsum("ij,ij->i", e_r, e_r))
             ok = (pe < POS_TOL) & (re_ < ROT_TOL)
             if ok.any():
                 return q, it, ok, pe, re_, J
@@ -329,6 +330,6 @@ class IKSolver:
             dq = (Jr.transpose(0, 2, 1) @ np.linalg.solve(JJt, e[:, :, None]))[:, :, 0]
             step = np.abs(dq).max(axis=1, keepdims=True)
             dq *= np.minimum(1.0, 0.5 / np.maximum(step, 1e-12))  # at most 0.5 rad a step
-            q = np.clip(q + dq, lo, hi)
+            q = np.minimum(np.maximum(q + dq, lo), hi)
         J, _ = self.jacobian(q)
         return q, self.max_iter, ok, pe, re_, J

@@ -35,7 +35,7 @@ class Workspace:
     orientation: np.ndarray   # (4,) xyzw default tool orientation
 
     def clamp(self, p: np.ndarray) -> np.ndarray:
-        return np.clip(p, self.box_start, self.box_start + self.box_size)
+        return np.minimum(np.maximum(p, self.box_start), self.box_start + self.box_size)
 
     def contains(self, p: np.ndarray, margin: float = 1e-6) -> bool:
         return bool(np.all(p >= self.box_start - margin) and np.all(p <= self.box_start + self.box_size + margin))
