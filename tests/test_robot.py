@@ -33,6 +33,30 @@ def test_numpy_kinematics_equal_pytorch_kinematics(ik):
     np.testing.assert_allclose(T1[0], Tt[3], atol=1e-12)
 
 
+def test_kinematics_of_joints_about_any_axis_equal_pytorch_kinematics():
+    # the iiwa turns about z only; a chain with tilted axes takes the general (Rodrigues) path
+    import pytorch_kinematics as pk
+    import torch
+
+    from gesturefsm.robot.ik import ChainKinematics
+
+    links = "".join(f'<link name="l{i}"/>' for i in range(4))
+    joints = "".join(
+        f'<joint name="j{i}" type="revolute"><parent link="l{i}"/><child link="l{i + 1}"/>'
+        f'<origin xyz="0.1 0.02 0.3" rpy="0.3 -0.2 0.5"/><axis xyz="{axis}"/>'
+        f'<limit lower="-3" upper="3" effort="1" velocity="1"/></joint>'
+        for i, axis in enumerate(("0 1 0", "0.6 0 0.8", "0 0 1")))
+    urdf = f'<robot name="tilted">{links}{joints}</robot>'
+    chain = pk.build_serial_chain_from_urdf(urdf.encode(), "l3").to(dtype=torch.float64)
+    kin = ChainKinematics(chain)
+    q = np.array([0.4, -1.1, 2.0])
+    J, T = kin.jacobian(q)
+    Jt = chain.jacobian(torch.as_tensor(q[None])).numpy()
+    Tt = chain.forward_kinematics(torch.as_tensor(q[None])).get_matrix().numpy()
+    np.testing.assert_allclose(T[0], Tt[0], atol=1e-12)
+    np.testing.assert_allclose(J[0], Jt[0], atol=1e-12)
+
+
 def test_ik_reaches_random_reachable_goals_within_1mm_and_1deg(ik):
     from gesturefsm.robot.ikbench import reachable_goals
 
