@@ -64,47 +64,51 @@ def load(side: str = "right"):
     return np.array(rows), np.array(labels), np.array(users), np.array(flags, dtype=object)
 
 
-def families(quick: bool):
-    out = {"softmax_regression": None}            # ours, always there
+def families(quick: bool) -> dict:
+    """name -> fit_predict(x_train, y_train, x_test) -> labels."""
+    out = {"softmax_regression": lambda x, y, xt: softmax_predict(x, list(y), xt)}   # ours, always there
     try:
         from sklearn.ensemble import ExtraTreesClassifier, HistGradientBoostingClassifier
         from sklearn.neighbors import KNeighborsClassifier
         from sklearn.neural_network import MLPClassifier
         from sklearn.pipeline import make_pipeline
         from sklearn.preprocessing import StandardScaler
-        from sklearn.svm import SVC
     except ImportError:
         return out
-    out["svm_rbf"] = lambda: make_pipeline(StandardScaler(), SVC(C=3))
-    out["knn_15"] = lambda: make_pipeline(StandardScaler(), KNeighborsClassifier(15))
-    out["extra_trees"] = lambda: ExtraTreesClassifier(100 if quick else 500, random_state=0)
+
+    def sk(make):
+        return lambda x, y, xt: make().fit(x, y).predict(xt)
+    out["svm_rbf"] = sk(_svm)
+    out["knn_15"] = sk(lambda: make_pipeline(StandardScaler(), KNeighborsClassifier(15)))
+    out["extra_trees"] = sk(lambda: ExtraTreesClassifier(100 if quick else 500, random_state=0))
     if not quick:
-        out["mlp_128"] = lambda: make_pipeline(StandardScaler(), MLPClassifier((128,), alpha=1e-2, max_iter=800,
-                                                                               random_state=0))
-        out["gradient_boosting"] = lambda: HistGradientBoostingClassifier(max_iter=200, random_state=0)
+        out["mlp_128"] = sk(lambda: make_pipeline(StandardScaler(), MLPClassifier((128,), alpha=1e-2, max_iter=800,
+                                                                                  random_state=0)))
+        out["gradient_boosting"] = sk(lambda: HistGradientBoostingClassifier(max_iter=200, random_state=0))
     return out
 
 
-def predict_folds(make, x, y, users, folds):
+def _svm():
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+    from sklearn.svm import SVC
+
+    return make_pipeline(StandardScaler(), SVC(C=3))
+
+
+def predict_folds(fit_predict, x, y, users, folds):
     pred = np.empty(len(y), dtype=object)
     names = sorted(set(users))
     for k in range(folds):
         te = np.isin(users, names[k::folds])
-        if make is None:
-            pred[te] = softmax_predict(x[~te], list(y[~te]), x[te])
-        else:
-            m = make()
-            m.fit(x[~te], y[~te])
-            pred[te] = m.predict(x[te])
+        pred[te] = fit_predict(x[~te], y[~te], x[te])
     return pred
 
 
 def with_user_frames(x, y, users, ks=(0, 1, 2, 3), weight: float = 20.0) -> dict:
     """Leave one user out, but the first k frames of each of that user's poses join the training set."""
     try:
-        from sklearn.pipeline import make_pipeline
-        from sklearn.preprocessing import StandardScaler
-        from sklearn.svm import SVC
+        import sklearn  # noqa: F401
     except ImportError:
         return {}
     out = {}
@@ -116,8 +120,7 @@ def with_user_frames(x, y, users, ks=(0, 1, 2, 3), weight: float = 20.0) -> dict
             for label in set(y[idx]):
                 cal[idx[y[idx] == label][:k]] = True
             train, test = (users != u) | cal, (users == u) & ~cal
-            m = make_pipeline(StandardScaler(), SVC(C=3))
-            m.fit(x[train], y[train], svc__sample_weight=np.where(cal[train], weight, 1.0))
+            m = _svm().fit(x[train], y[train], svc__sample_weight=np.where(cal[train], weight, 1.0))
             right += int((m.predict(x[test]) == y[test]).sum())
             n += int(test.sum())
         out[f"k{k}"] = round(right / n, 4)
@@ -133,10 +136,10 @@ def main() -> int:
     feats = {"pose_v1": pose_features(rows, "pose_v1"), "hand_frame": hand_frame(rows)}
     figures: dict = {"frames": int(len(y)), "users": len(set(users)), "folds": args.folds, "accuracy": {}}
     best = (0.0, None, None)
-    for fam, make in families(args.quick).items():
+    for fam, fit_predict in families(args.quick).items():
         for fs, x in feats.items():
             t0 = time.perf_counter()
-            pred = predict_folds(make, x, y, users, args.folds)
+            pred = predict_folds(fit_predict, x, y, users, args.folds)
             acc = float(np.mean(pred == y))
             figures["accuracy"][f"{fam}/{fs}"] = round(acc, 4)
             print(f"{fam:20s} {fs:10s} accuracy {acc:.4f}  ({time.perf_counter() - t0:.0f} s)", flush=True)
