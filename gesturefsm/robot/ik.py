@@ -272,7 +272,7 @@ class IKSolver:
                 raise ValueError(f"IK goal quaternion must be 4 finite numbers (xyzw), got {quat_xyzw!r}")
             R_goal = quat_xyzw_to_matrix(quat_xyzw)
         lo, hi = self.limits.lower, self.limits.upper
-        start = np.clip(np.asarray(seed_q if seed_q is not None else np.zeros(7), float), lo, hi)
+        start = np.minimum(np.maximum(np.asarray(seed_q if seed_q is not None else np.zeros(7), float), lo), hi)
         q, it, ok, pe, re_, J = self._dls(start[None], pos, R_goal)
         n_restarts = 0
         if not ok[0] and restarts:
@@ -306,6 +306,8 @@ class IKSolver:
 
     def _dls(self, q: np.ndarray, pos: np.ndarray, R_goal: np.ndarray | None):
         """Batched damped least squares from seeds ``q`` (B, 7)."""
+        if len(q) == 1:
+            return self._dls_one(q, pos, R_goal)
         lo, hi = self.limits.lower, self.limits.upper
         q = q.copy()
         rows = slice(0, 6) if R_goal is not None else slice(0, 3)
@@ -333,3 +335,32 @@ class IKSolver:
             q = np.minimum(np.maximum(q + dq, lo), hi)
         J, _ = self.jacobian(q)
         return q, self.max_iter, ok, pe, re_, J
+
+    def _dls_one(self, q: np.ndarray, pos: np.ndarray, R_goal: np.ndarray | None):
+        """The same steps for one seed (1, 7) on 1-D and 2-D arrays: the tracking solve of every
+        tick, where the batched path's reshapes cost more than the arithmetic."""
+        lo, hi = self.limits.lower, self.limits.upper
+        q = q[0].copy()
+        e_r = np.zeros(3)
+        for it in range(1, self.max_iter + 1):
+            J, T = self._evaluate(q[None])
+            J, T = J[0], T[0]
+            e_p = pos - T[:3, 3]
+            if R_goal is not None:
+                e_r = _rotation_error_one(R_goal @ T[:3, :3].T)
+                e, Jr = np.concatenate((e_p, e_r)), J
+            else:
+                e, Jr = e_p, J[:3]
+            pe, re_ = math.sqrt(e_p @ e_p), math.sqrt(e_r @ e_r)
+            if pe < POS_TOL and re_ < ROT_TOL:
+                return q[None], it, np.array([True]), np.array([pe]), np.array([re_]), J[None]
+            lam = 1e-4 + 0.05 * min(pe, 0.5)
+            JJt = Jr @ Jr.T
+            JJt.flat[::len(JJt) + 1] += lam * lam
+            dq = Jr.T @ np.linalg.solve(JJt, e)
+            step = float(np.abs(dq).max())
+            if step > 0.5:
+                dq *= 0.5 / step  # at most 0.5 rad a step
+            q = np.minimum(np.maximum(q + dq, lo), hi)
+        J, _ = self.jacobian(q)
+        return q[None], self.max_iter, np.array([False]), np.array([pe]), np.array([re_]), J
