@@ -104,7 +104,7 @@ def wrap(a: np.ndarray) -> np.ndarray:
 
 def pitch_yaw(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Tait-Bryan pitch and yaw of unit vectors ``(..., 3)`` in Leap axes."""
-    return np.arcsin(np.clip(-d[..., 1], -1.0, 1.0)), np.arctan2(d[..., 0], d[..., 2])
+    return np.arcsin(np.minimum(np.maximum(-d[..., 1], -1.0), 1.0)), np.arctan2(d[..., 0], d[..., 2])
 
 
 def bone_directions(hand: Hand) -> np.ndarray:
@@ -200,7 +200,7 @@ def compute_features(hand: Hand, palm_v: np.ndarray, index_v: np.ndarray,
     rn = math.sqrt(ref[0] ** 2 + ref[1] ** 2 + ref[2] ** 2)
     base[0] = (ref[0] / rn, ref[1] / rn, ref[2] / rn)
     cos = np.einsum("fk,fk->f", base, d[:, 3])
-    x[S_OC] = np.sqrt(np.clip(0.5 * (1.0 + cos), 0.0, 1.0))
+    x[S_OC] = np.sqrt(np.minimum(np.maximum(0.5 * (1.0 + cos), 0.0), 1.0))
     return x
 
 

@@ -344,7 +344,7 @@ class SyntheticHand(SourceBase):
                 dip_left -= 1
                 conf = float(rng.uniform(0.15, 0.35))
             else:
-                conf = float(np.clip(rng.normal(0.97, 0.02), 0.0, 1.0))
+                conf = min(1.0, max(0.0, float(rng.normal(0.97, 0.02))))
             wrist = to_sensor(_WRIST * geom.scale, palm, axes)
             elbow = to_sensor(_ELBOW * geom.scale, palm, axes)
             hand = Hand(hand_id, var.side, conf, palm_seen, axes[:, 2].copy(), axes[:, 0].copy(),

@@ -128,7 +128,7 @@ class Controller:
             v_des = np.zeros(7)
         else:
             # along the straight line to the goal, at the speed from which we can still stop there
-            v_des = delta / dist * min(vmax, np.sqrt(2 * amax * dist), dist / dt)
+            v_des = delta / dist * min(vmax, math.sqrt(2 * amax * dist), dist / dt)
         # (no joint is further than ~1.2 m from the tool: below that bound no check is needed)
         if self.max_tool_speed is not None and dist >= 1e-9 and 1.2 * np.abs(v_des).sum() > self.max_tool_speed:
             # and the tool tip no faster than max_tool_speed: a joint-space line can swing it
@@ -140,7 +140,7 @@ class Controller:
         # every joint's velocity changes by at most amax * dt: a new goal bends the path smoothly
         self.v_cmd = self.v_cmd + np.minimum(np.maximum(v_des - self.v_cmd, -amax * dt), amax * dt)
         step = self.v_cmd * dt
-        if dist < 1e-9 or np.abs(step).max() >= dist and np.allclose(np.sign(step), np.sign(delta)):
+        if dist < 1e-9 or np.abs(step).max() >= dist and np.array_equal(np.sign(step), np.sign(delta)):
             if np.abs(self.v_cmd).max() <= amax * dt + 1e-12:
                 step = delta  # arrive: the last, small step lands on the goal
         self.q_cmd = np.minimum(np.maximum(self.q_cmd + step, self.limits.lower), self.limits.upper)
