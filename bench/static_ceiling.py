@@ -9,8 +9,8 @@ by default) and on two feature sets (the GP's pose_v1, and hand-frame features:
 fingertips and bone directions in the hand's axes, palm axes), and reports
 
 - each family's accuracy (the softmax regression is our torch one, the rest
-  need scikit-learn: ``pip install scikit-learn``; a family it cannot import is
-  reported as skipped, not guessed; `pip install -e .[bench]`);
+  need scikit-learn, ``pip install -e '.[bench]'``; without it only the softmax
+  regression runs, and the per-user-frames part is left out);
 - the accuracy of the best family per user, and its most frequent confusions;
 - the frames the tracker itself contradicts: palm / palm_u frames the Leap
   service reported with the four fingers folded (its ``extended`` flags), and
