@@ -86,11 +86,15 @@ class ValueTracker:
         return min(1.0, max(0.0, (v - self.lo) / (self.hi - self.lo)))
 
 
+def _detectors(gs: GestureSet) -> list:
+    """Fresh (name, detector) pairs of the gesture file's dynamic gestures."""
+    return [(d.name, DETECTORS.get(d.kind)(d.refractory_s, **d.params)) for d in gs.dynamic]
+
+
 class _Side:
     def __init__(self, gs: GestureSet, side: str, detectors: bool = True):
         self.rules = StaticRules(gs)
-        self.detectors = [(d.name, DETECTORS.get(d.kind)(d.refractory_s, **d.params))
-                          for d in gs.dynamic] if detectors else []
+        self.detectors = _detectors(gs) if detectors else []
         self.values = [(v.name, ValueTracker(v.feature, v.lo, v.hi, v.adapt)) for v in gs.values]
         self.tracker = EventTracker(side, gs.hold_marks)
         self.visible = False
@@ -113,8 +117,8 @@ class DeterministicRecognizer:
 
     def use_detectors(self, on: bool) -> None:
         self.detectors = on
-        for side, st in self._sides.items():
-            st.detectors = _Side(self.gestures, side, on).detectors
+        for st in self._sides.values():
+            st.detectors = _detectors(self.gestures) if on else []
 
     def set_gestures(self, gestures: GestureSet) -> None:
         """New thresholds while running (the same gestures and latches): every latch keeps its
