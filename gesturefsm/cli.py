@@ -29,14 +29,63 @@ def _emit(args, human: str, obj: dict) -> None:
 
 # -- sources ------------------------------------------------------------------
 
+SOURCE_CHOICES = ("synthetic", "replay", "leap", "video", "webcam")
+
+
 def _add_source_args(p: argparse.ArgumentParser, default: str = "synthetic") -> None:
-    p.add_argument("--source", default=default, choices=["synthetic", "replay", "leap"],
-                   help="where frames come from (default: %(default)s)")
-    p.add_argument("--file", help="recording to replay (native .npz or leapjs .json)")
+    p.add_argument("--source", default=default, metavar="SOURCE",
+                   help="where frames come from: synthetic, replay, leap, video (--file), "
+                        "webcam[:INDEX] (default: %(default)s)")
+    p.add_argument("--file", help="recording to replay (native .npz or leapjs .json), or a video file")
     p.add_argument("--script", help="synthetic hand script (YAML); default: every shipped gesture")
     p.add_argument("--seed", type=int, default=0, help="human-variability seed of the synthetic hand")
     p.add_argument("--realtime", action="store_true", help="pace frames at their recorded timing")
-    p.add_argument("--filter", help="position filter, e.g. one-euro:min_cutoff=1,beta=5")
+    p.add_argument("--filter", help="position filter, e.g. one-euro:min_cutoff=1,beta=5, or none "
+                                    "(camera sources filter by default)")
+    _add_camera_args(p)
+
+
+def _add_camera_args(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("camera sources (video, webcam; docs/camera.md)")
+    g.add_argument("--placement", choices=["desk", "above"], default="desk",
+                   help="desk: in front of the user, facing them (default); above: looking down")
+    g.add_argument("--mirrored", action="store_true", help="the images are a mirrored (selfie) view")
+    g.add_argument("--hand-size", type=float, default=None, metavar="M",
+                   help="your wrist to middle-finger knuckle in metres, for depth (default: an average adult's)")
+    g.add_argument("--hfov", type=float, default=None, metavar="DEG", help="the camera's horizontal field of view")
+    g.add_argument("--camera-width", type=int, default=640, metavar="PX",
+                   help="images are scaled to this width before detection (0: as recorded)")
+    g.add_argument("--mp-model", metavar="FILE", help="a MediaPipe hand_landmarker.task (for mediapipe wheels "
+                                                      "without the bundled legacy model)")
+
+
+def _source_name(args) -> tuple[str, int | None]:
+    name, _, arg = (args.source or "synthetic").partition(":")
+    if name not in SOURCE_CHOICES:
+        import difflib
+
+        close = difflib.get_close_matches(name, SOURCE_CHOICES, n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise ConfigError(f"unknown source {name!r}{hint} (known: {', '.join(SOURCE_CHOICES)})", "--source")
+    if arg and name != "webcam":
+        raise ConfigError(f"only webcam takes an index (webcam:1), got {args.source!r}", "--source")
+    try:
+        index = int(arg) if arg else None
+    except ValueError:
+        raise ConfigError(f"webcam index must be a number, got {arg!r}", "--source") from None
+    return name, index
+
+
+def camera_config(args):
+    """The camera geometry the command line declares."""
+    from gesturefsm.hand.camera import CameraConfig
+
+    kw = {"placement": getattr(args, "placement", "desk"), "mirrored": bool(getattr(args, "mirrored", False))}
+    if getattr(args, "hand_size", None) is not None:
+        kw["hand_size_m"] = args.hand_size
+    if getattr(args, "hfov", None) is not None:
+        kw["hfov_deg"] = args.hfov
+    return CameraConfig(**kw)
 
 
 def _synthetic(args):
@@ -49,27 +98,48 @@ def _synthetic(args):
     return SyntheticHand(variability=Variability(seed=args.seed))
 
 
-def open_source(args):
+def open_source(args, reconnect: bool = False):
     """The source the command line asks for."""
-    if args.file or args.source == "replay":
+    name, index = _source_name(args)
+    if name == "synthetic" and args.file:
+        from gesturefsm.hand.video import VIDEO_SUFFIXES
+
+        name = "video" if Path(args.file).suffix.lower() in VIDEO_SUFFIXES else "replay"
+    if name == "video":
+        if not args.file:
+            raise ConfigError("--source video needs --file VIDEO", "--file")
+        from gesturefsm.hand.video import VideoSource
+
+        return VideoSource(args.file, camera_config(args), args.mp_model, args.camera_width or None,
+                           realtime=args.realtime)
+    if name == "webcam":
+        from gesturefsm.hand.video import WebcamSource
+
+        return WebcamSource(index or 0, camera_config(args), args.mp_model, args.camera_width or 640,
+                            reconnect=reconnect)
+    if args.file or name == "replay":
         if not args.file:
             raise ConfigError("--source replay needs --file RECORDING", "--file")
         from gesturefsm.hand.recording import ReplaySource
 
         return ReplaySource(args.file, realtime=args.realtime)
-    if args.source == "leap":
+    if name == "leap":
         from gesturefsm.hand.leap_live import LeapLiveSource
 
         return LeapLiveSource()
     return _synthetic(args)
 
 
-def _filter_factory(args):
-    if not args.filter:
-        return None
+def _filter_factory(args, src=None):
+    """The position filter asked for; else the source's own default (camera sources filter)."""
     from gesturefsm.hand.filters import OneEuroConfig
 
-    return OneEuroConfig.parse(args.filter).factory()
+    if args.filter == "none":
+        return None
+    if args.filter:
+        return OneEuroConfig.parse(args.filter).factory()
+    default = getattr(src, "default_filter", None)
+    return default.factory() if default is not None else None
 
 
 # -- commands -----------------------------------------------------------------
@@ -79,7 +149,7 @@ def cmd_replay(args) -> int:
     from gesturefsm.hand.pipeline import HandPipeline
 
     src = open_source(args)
-    pipe = HandPipeline(filter_factory=_filter_factory(args))
+    pipe = HandPipeline(filter_factory=_filter_factory(args, src))
     sides = {"left": 0, "right": 0}
     labels: dict[str, int] = {}
     t_first = t_last = None
@@ -144,6 +214,34 @@ def cmd_record(args) -> int:
     return EXIT_OK
 
 
+def cmd_recognize(args) -> int:
+    """One JSON line per source frame: what the recognizer selects, what is on, the events."""
+    from gesturefsm.hand.pipeline import HandPipeline
+    from gesturefsm.recognize.factory import recognizer_for_model_dir
+    from gesturefsm.recognize.gestureset import load_gestures
+    from gesturefsm.recognize.trace import TraceSummary, trace
+
+    gs = load_gestures(args.gestures)
+    recognizer = recognizer_for_model_dir(gs, args.model)
+    src = open_source(args)
+    pipe = HandPipeline(filter_factory=_filter_factory(args, src))
+    summary = TraceSummary()
+    to_file = args.jsonl not in (None, "-")
+    out = open(args.jsonl, "w") if to_file else sys.stdout
+    try:
+        with src:
+            for tr in trace(src, recognizer, pipe, args.side):
+                summary.add(tr)
+                out.write(json.dumps(tr.as_dict()) + "\n")
+    finally:
+        if to_file:
+            out.close()
+    print(f"{type(src).__name__}: {summary.text()}", file=sys.stderr)
+    if args.json:
+        print(json.dumps({"source": type(src).__name__, **summary.as_dict(), **pipe.stats()}))
+    return EXIT_OK
+
+
 def cmd_features(args) -> int:
     """List feature names, or write a recording's processed frames as CSV."""
     from gesturefsm.hand.features import FEATURE_NAMES
@@ -155,7 +253,7 @@ def cmd_features(args) -> int:
         _emit(args, "\n".join(names), {"features": list(names)})
         return EXIT_OK
     src = open_source(args)
-    pipe = HandPipeline(filter_factory=_filter_factory(args))
+    pipe = HandPipeline(filter_factory=_filter_factory(args, src))
     rows, times = [], []
     with src:
         for step in pipe.run(src):
@@ -565,6 +663,23 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--reps", type=int, default=3)
     rec.add_argument("--json", action="store_true")
     rec.set_defaults(func=cmd_record)
+
+    rz = sub.add_parser("recognize", help="one JSON line per source frame: the selected gesture, what is on, events",
+                        description="Run any source through the hand stage and a recognizer and write one JSON "
+                                    "line per frame: {frame, t, hand, selected, on, events}. The summary goes to "
+                                    "stderr (--json: also a JSON object as the last stdout line).",
+                        epilog="examples:\n  gesturefsm recognize --source video --file ../shared/data/video/hand.mp4"
+                               "\n  gesturefsm recognize ../shared/data/guinevere/01/tap-1.json --jsonl tap.jsonl --json"
+                               "\n  gesturefsm recognize --source webcam --model gp/",
+                        formatter_class=argparse.RawDescriptionHelpFormatter)
+    _add_source_args(rz)
+    rz.add_argument("recording", nargs="?", help="shorthand for --file RECORDING")
+    rz.add_argument("--gestures", help="gesture file (default: the shipped gestures/thesis.yaml)")
+    rz.add_argument("--model", help="a trained static or dynamic model folder in place of the rules")
+    rz.add_argument("--side", choices=["left", "right"], default="right", help="whose selection to report")
+    rz.add_argument("--jsonl", metavar="OUT", help="write the per-frame lines here instead of stdout")
+    rz.add_argument("--json", action="store_true")
+    rz.set_defaults(func=cmd_recognize)
 
     f = sub.add_parser("features", help="list feature names or dump processed frames as CSV")
     _add_source_args(f)

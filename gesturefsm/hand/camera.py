@@ -48,6 +48,8 @@ PLACEMENTS = {
     "above": np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]]),
 }
 BOX_CENTER = np.array([0.0, 0.2, 0.0])  # the interaction box centre (robot/mapping.py's default)
+# which landmarks give the hand's shape (bench/video.py compares them on the real video)
+SHAPES = ("image", "world")
 AVERAGE_HAND_M = 0.095   # wrist to middle-finger knuckle of an average adult hand (MediaPipe's model: ~0.09)
 
 
@@ -60,9 +62,12 @@ class CameraConfig:
     hfov_deg: float = 60.0
     hand_size_m: float = AVERAGE_HAND_M
     distance_m: float = 0.5
+    shape: str = "image"
     box_center: np.ndarray = field(default_factory=lambda: BOX_CENTER.copy())
 
     def __post_init__(self) -> None:
+        if self.shape not in SHAPES:
+            raise ConfigError(f"camera shape {self.shape!r} is not one of {', '.join(SHAPES)}", "shape")
         if self.placement not in PLACEMENTS:
             raise ConfigError(f"camera placement {self.placement!r} is not one of {', '.join(PLACEMENTS)}",
                               "placement")
@@ -132,16 +137,20 @@ def landmarks_to_hand(lm: Landmarks, cfg: CameraConfig, width: int, height: int,
 
     Velocity is left unknown (NaN): the feature stage differentiates successive positions
     (after the One Euro filter, which camera sources turn on by default)."""
-    world = np.asarray(lm.world, float).reshape(21, 3).copy()
     image = np.asarray(lm.image, float).reshape(21, 3)
     u = image[:, 0] * width
     v = image[:, 1] * height
+    if cfg.shape == "world":
+        world = np.asarray(lm.world, float).reshape(21, 3).copy()
+    else:   # the image landmarks as a shape: pixels, with depth on the x scale (MediaPipe's)
+        world = np.column_stack((u, v, image[:, 2] * width))
+        world -= world.mean(0)
     if cfg.mirrored:   # undo the selfie view's reflection, so the geometry is the real hand's
         world[:, 0] = -world[:, 0]
         u = width - u
     side = side_of(lm, cfg.mirrored)
     # the user's hand is hand_size_m from wrist to middle knuckle; the detector's may differ
-    k = cfg.hand_size_m / max(float(np.linalg.norm(world[MIDDLE_MCP] - world[WRIST])), 1e-6)
+    k = cfg.hand_size_m / max(float(np.linalg.norm(world[MIDDLE_MCP] - world[WRIST])), 1e-9)
     world *= k
     # the translation T that puts the metric hand where the image sees it: for each landmark
     # (u - cx)(Z + Tz) = f (X + Tx), likewise for v; linear in T, least squares over all 21
@@ -188,7 +197,9 @@ def hand_to_landmarks(hand: Hand, cfg: CameraConfig, width: int, height: int,
     if cfg.mirrored:
         world[:, 0] = -world[:, 0]
         u = width - u
-    image = np.column_stack((u / width, v / height, np.zeros(21)))
+    # image depth: relative to the wrist, on the x scale, at the hand's mean depth (weak perspective)
+    z_img = (cam[:, 2] - cam[WRIST, 2]) * fpx / cam[:, 2].mean()
+    image = np.column_stack((u / width, v / height, z_img / width))
     label = hand.side
     if label_assumes_mirrored != cfg.mirrored:
         label = "right" if label == "left" else "left"

@@ -141,19 +141,9 @@ def drive(engine: Engine, frames_until, seconds: float, operator: Operator | Non
 
 def make_engine(sc: Scenario, gui: bool = False) -> Engine:
     """The scenario's engine, with its recognizer: the rules, or its trained models."""
-    recognizer = None
-    if sc.model:
-        from gesturefsm.recognize import staticmodel
-        from gesturefsm.recognize.probabilistic import LearnedRecognizer
+    from gesturefsm.recognize.factory import make_recognizer
 
-        recognizer = LearnedRecognizer(staticmodel.load(sc.model), sc.behaviour.gestures)
-    if sc.dynamic_model:
-        from gesturefsm.recognize import dynamicmodel
-        from gesturefsm.recognize.deterministic import DeterministicRecognizer
-        from gesturefsm.recognize.spotter import SpottingRecognizer
-
-        base = recognizer or DeterministicRecognizer(sc.behaviour.gestures)
-        recognizer = SpottingRecognizer(base, dynamicmodel.load(sc.dynamic_model))
+    recognizer = make_recognizer(sc.behaviour.gestures, sc.model, sc.dynamic_model)
     return Engine(sc.behaviour, sc.scene, gui=gui, recognizer=recognizer)
 
 
