@@ -189,9 +189,8 @@ def cmd_record(args) -> int:
 
     out = Path(args.out) / args.user
     written = []
-    if args.source != "synthetic":
-        raise ConfigError("record writes synthetic performances; live recording is in the dashboard",
-                          "--source")
+    if args.source != "synthetic" or args.file:
+        return _record_source(args)
     if args.script:
         steps, var = load_script(args.script)
         label = args.label or Path(args.script).stem
@@ -239,6 +238,44 @@ def cmd_recognize(args) -> int:
     print(f"{type(src).__name__}: {summary.text()}", file=sys.stderr)
     if args.json:
         print(json.dumps({"source": type(src).__name__, **summary.as_dict(), **pipe.stats()}))
+    return EXIT_OK
+
+
+def _record_source(args) -> int:
+    """One recording of what a source delivers (a video file whole, a live source for --seconds)
+    as ``OUT/<user>/<label>-<rep>.npz``, at the next free repetition (nothing is overwritten)."""
+    from dataclasses import asdict
+
+    from gesturefsm.hand.dataset import parse_name
+    from gesturefsm.hand.recording import EXT, save_recording
+
+    if not args.label:
+        raise ConfigError("recording a source needs --label NAME (e.g. wave or swipe#palm)", "--label")
+    src = open_source(args)
+    name = type(src).__name__
+    frames = []
+    with src:
+        live = getattr(src, "live", False)   # a device runs until --seconds; files end by themselves
+        for f in src:
+            frames.append(f)
+            if live and f.timestamp - frames[0].timestamp >= args.seconds:
+                break
+    folder = Path(args.out) / args.user
+    reps = [parse_name(p.stem) for p in folder.glob("*")] if folder.is_dir() else []
+    rep = max((int(r) for lab, var, r in reps if r and (f"{lab}#{var}" if var else lab) == args.label),
+              default=0) + 1
+    meta = {"user": args.user, "label": args.label, "rep": rep, "rate_hz": getattr(src, "rate_hz", 100.0),
+            "source": name}
+    if hasattr(src, "camera"):
+        cam = asdict(src.camera)
+        cam["box_center"] = [float(v) for v in cam["box_center"]]
+        meta["camera"] = cam
+    if getattr(src, "path", None) is not None:
+        meta["file"] = str(src.path)
+    path = save_recording(folder / f"{args.label}-{rep}{EXT}", frames, **meta)
+    hands = sum(bool(f.hands) for f in frames)
+    _emit(args, f"recorded {len(frames)} frames ({hands} with a hand) from {name} -> {path}",
+          {"written": 1, "path": str(path), "frames": len(frames), "hand_frames": hands})
     return EXIT_OK
 
 
@@ -617,8 +654,16 @@ def cmd_dashboard(args) -> int:
     A bad file or a missing device is shown in the app."""
     from gesturefsm.ui.dashboard import Dashboard, build
 
-    source = "replay" if args.file and args.source == "synthetic" else args.source
-    loop, what, problem = build(source, args.file, args.scenario, args.scene, args.behaviour)
+    name, index = _source_name(args)
+    source = args.source
+    if args.file and name == "synthetic":
+        from gesturefsm.hand.video import VIDEO_SUFFIXES
+
+        source = "video" if Path(args.file).suffix.lower() in VIDEO_SUFFIXES else "replay"
+    camera = None
+    if source.partition(":")[0] in ("video", "webcam"):
+        camera = {"camera": camera_config(args), "model": args.mp_model, "width": args.camera_width or None}
+    loop, what, problem = build(source, args.file, args.scenario, args.scene, args.behaviour, camera=camera)
     Dashboard(loop, what, problem=problem).run()
     return EXIT_OK
 
@@ -655,12 +700,13 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--json", action="store_true")
     r.set_defaults(func=cmd_replay)
 
-    rec = sub.add_parser("record", help="record synthetic performances into a dataset folder")
+    rec = sub.add_parser("record", help="record synthetic performances, a video or a live source into a dataset folder")
     _add_source_args(rec)
     rec.add_argument("--out", required=True, help="dataset folder (DIR/<user>/<label>-<rep>.npz)")
     rec.add_argument("--user", default="synthetic_00")
     rec.add_argument("--label", help="label of a --script recording (default: the script's name)")
     rec.add_argument("--reps", type=int, default=3)
+    rec.add_argument("--seconds", type=float, default=5.0, help="how long to record a live source (webcam, leap)")
     rec.add_argument("--json", action="store_true")
     rec.set_defaults(func=cmd_record)
 
@@ -765,8 +811,10 @@ def build_parser() -> argparse.ArgumentParser:
     st.set_defaults(func=cmd_study)
 
     db = sub.add_parser("dashboard", help="the terminal dashboard (textual): the demo, a scenario, a replay, a Leap")
-    db.add_argument("--source", choices=["synthetic", "replay", "leap"], default="synthetic")
-    db.add_argument("--file", help="replay this recording instead of the synthetic demo")
+    db.add_argument("--source", default="synthetic", metavar="SOURCE",
+                    help="synthetic (the demo), replay, leap, video (--file), webcam[:INDEX]")
+    db.add_argument("--file", help="replay this recording (or play this video) instead of the synthetic demo")
+    _add_camera_args(db)
     db.add_argument("--scenario", help="a scenario file: its scene, behaviour, models and operator")
     db.add_argument("--scene")
     db.add_argument("--behaviour")

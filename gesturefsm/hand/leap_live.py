@@ -44,6 +44,8 @@ def convert_hand(h) -> Hand:
 class LeapLiveSource(SourceBase):
     """Frames from the device as they arrive (~100 Hz)."""
 
+    live = True
+
     def __init__(self, timeout_s: float = 2.0):
         try:
             import leap

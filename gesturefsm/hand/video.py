@@ -180,13 +180,15 @@ class WebcamSource(CameraSource):
     arm), and reopens the camera until it comes back; without, it raises
     :class:`DeviceError` after ``timeout_s``."""
 
+    live = True   # frames keep coming until the consumer stops
+
     def __init__(self, index: int = 0, camera: CameraConfig | None = None, model: str | None = None,
                  width: int = 640, height: int = 360, timeout_s: float = 2.0, reconnect: bool = False,
                  complexity: int = 1, detector: HandDetector | None = None,
                  capture_factory: Callable[[int], object] | None = None):
         cv2 = _cv2()
         self.index = index
-        self.width, self.height = width, height
+        self.width, self.height = width or 640, height
         self.timeout_s = timeout_s
         self.reconnect = reconnect
         self.problem: str | None = None

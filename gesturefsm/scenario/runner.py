@@ -157,8 +157,27 @@ def make_operator(sc: Scenario, seed: int | None = None, skill: str | None = Non
     if "script" in op_cfg:
         operator = Operator(op_cfg["script"], sc.scene, op_cfg["skill"], op_cfg["seed"], where=sc.path)
         return operator, operator.frames_until, lambda: operator.done
+    if "source" in op_cfg:
+        return (None, *camera_frames(op_cfg["source"]))
     clock = FrameClock(load_any(op_cfg["recording"])[0])
     return None, clock, lambda: clock.done
+
+
+def camera_frames(cfg: dict):
+    """(frames_until, finished) of a scenario's camera source: a video decoded as the simulated
+    clock advances, or a webcam read live in a thread."""
+    from gesturefsm.hand.video import VideoSource, WebcamSource
+
+    opts = {"camera": cfg["camera"], "model": cfg["model"], "width": cfg["width"]}
+    if cfg["kind"] == "video":
+        from gesturefsm.hand.streamclock import StreamClock
+
+        clock = StreamClock(VideoSource(cfg["file"], **opts))
+        return clock, lambda: clock.done
+    from gesturefsm.hand.threaded import LiveFrames
+
+    live = LiveFrames(WebcamSource(cfg["index"], reconnect=True, **opts))
+    return live, lambda: False
 
 
 def run(sc: Scenario, seed: int | None = None, skill: str | None = None, realtime: bool = False,
@@ -171,6 +190,12 @@ def run(sc: Scenario, seed: int | None = None, skill: str | None = None, realtim
     if logf:
         engine.observers.append(lambda tick: logf.write(json.dumps(_log_row(tick)) + "\n"))
     operator, frames_until, finished = make_operator(sc, seed, skill)
+    if "source" in sc.operator:   # camera landmarks jitter: filter as every camera source does
+        from gesturefsm.hand.pipeline import HandPipeline
+        from gesturefsm.hand.video import CAMERA_FILTER
+
+        engine.hand = HandPipeline(filter_factory=CAMERA_FILTER.factory())
+        realtime = realtime or sc.operator["source"]["kind"] == "webcam"
     dt = engine.sim.period
     wall0 = time.perf_counter()
     state = {"stopped": "time limit", "done_for": 0.0, "failed_by": []}

@@ -52,6 +52,33 @@ def _path(doc: Doc, key: str, base: Path) -> Path:
     return p
 
 
+def _camera_source(od: Doc, base: Path) -> dict:
+    """``operator: {source: {kind: video, file: F} | {kind: webcam, index: 0}, ...camera geometry}``."""
+    from gesturefsm.hand.camera import CameraConfig, PLACEMENTS
+
+    sd = od.sub("source", "operator.source")
+    sd.check_keys(["kind", "file", "index", "placement", "mirrored", "hand_size_m", "hfov_deg", "width",
+                   "mp_model"])
+    kind = sd.string("kind", required=True, choices=("video", "webcam"))
+    out: dict = {"kind": kind}
+    if kind == "video":
+        out["file"] = str(_path(sd, "file", base))
+    elif sd.has("file"):
+        raise sd.error("operator.source: a webcam takes an index, not a file", "file")
+    else:
+        out["index"] = int(sd.number("index", 0, min=0, max=63))
+    geometry = {"placement": sd.string("placement", "desk", choices=tuple(PLACEMENTS)),
+                "mirrored": sd.boolean("mirrored", False)}
+    if sd.has("hand_size_m"):
+        geometry["hand_size_m"] = sd.number("hand_size_m", min=0.03, max=0.3)
+    if sd.has("hfov_deg"):
+        geometry["hfov_deg"] = sd.number("hfov_deg", min=10.0, max=170.0)
+    out["camera"] = CameraConfig(**geometry)
+    out["width"] = int(sd.number("width", 640, min=64, max=4096))
+    out["model"] = str(_path(sd, "mp_model", base)) if sd.has("mp_model") else None
+    return out
+
+
 def _criterion(item, file: str, line, scene: Scene, behaviour: Behaviour, what: str) -> Criterion:
     if isinstance(item, str):
         item = {item: True}
@@ -127,11 +154,14 @@ def parse_scenario(data, file: str) -> Scenario:
         raise top.error("scenario.recognizer: deterministic, or {model: MODEL_DIR, dynamic: MODEL_DIR} "
                         "(trained static and/or dynamic models)", "recognizer")
     od = top.sub("operator")
-    od.check_keys(["skill", "seed", "script", "recording"])
-    if od.has("script") == od.has("recording"):
-        raise od.error("operator: give a script (synthetic hand) or a recording to replay, not both")
+    od.check_keys(["skill", "seed", "script", "recording", "source"])
+    if sum(od.has(k) for k in ("script", "recording", "source")) != 1:
+        raise od.error("operator: give one of script (synthetic hand), recording (to replay) or source "
+                       "(a video or a webcam)")
     op = {"skill": od.string("skill", "default", choices=SKILLS), "seed": int(od.number("seed", 0, min=0))}
-    if od.has("script"):
+    if od.has("source"):
+        op["source"] = _camera_source(od, base)
+    elif od.has("script"):
         where = file
         op["script"] = [validate_step(s, scene, where) for s in od.list("script", required=True)]
         if not op["script"]:

@@ -20,6 +20,7 @@ from textual.css.query import NoMatches
 from textual.screen import ModalScreen
 from textual.widgets import Button, Footer, Header, Input, Static, TabbedContent, TabPane
 
+from gesturefsm.hand.threaded import LiveFrames  # noqa: F401  (build() and tests use it from here)
 from gesturefsm.ui.live import LiveLoop
 from gesturefsm.ui.panels import gesture_bars, hand_view, joint_bars, playback_bar
 from gesturefsm.ui.settings import Setting, read_settings
@@ -206,7 +207,9 @@ class Dashboard(App):
         self.query_one("#joints", Static).update(joint_bars(s.q, *s.limits))
         st = "E-STOP" if t.safety.get("estop") else "holding (hand lost)" if t.safety.get("stale") else "engaged"
         rec = f"\nrecording {s.recording}" if s.recording else ""
-        self.query_one("#safety", Static).update(f"safety\n{st}{rec}")
+        problem = getattr(loop.frames_until, "problem", None)   # a camera that stopped, said here
+        src = f"\nsource: {problem}" if problem else ""
+        self.query_one("#safety", Static).update(f"safety\n{st}{rec}{src}")
         self.query_one("#log", Static).update("events\n" + "\n".join(s.events))
         if self.stable:
             timing = "loop -- Hz (stable view)\n" + "\n".join(f"{k:12s}  -- ms" for k in t.stage_ms)
@@ -315,43 +318,20 @@ class Dashboard(App):
         self.run_worker(work, thread=True, name="evaluate", group="evaluate")
 
 
-class LiveFrames:
-    """A live source (a Leap) read in its own thread; ``frames(t)`` drains what has arrived."""
-
-    def __init__(self, source):
-        import queue
-        import threading
-
-        self._q: queue.Queue = queue.Queue()
-        self.error: str | None = None
-
-        def pump():
-            try:
-                for f in source:
-                    self._q.put(f)
-            except Exception as e:   # a device that goes away: said in the app
-                self.error = f"{type(e).__name__}: {e}"
-
-        threading.Thread(target=pump, daemon=True, name="leap").start()
-
-    def __call__(self, t: float) -> list:
-        out = []
-        while not self._q.empty():
-            out.append(self._q.get_nowait())
-        return out
-
-
 def build(source: str = "synthetic", file: str | None = None, scenario: str | None = None,
           scene: str | None = None, behaviour: str | None = None, realtime: bool = True,
-          seconds: float = 1e9) -> tuple[LiveLoop | None, str, str | None]:
+          seconds: float = 1e9, camera: dict | None = None) -> tuple[LiveLoop | None, str, str | None]:
     """(loop, what the source is, problem): a bad file or a missing device is a problem to show,
-    not an exception."""
+    not an exception. ``source`` is synthetic, replay, leap, video or webcam[:INDEX];
+    ``camera``: keyword arguments of the camera sources (camera geometry, model, width)."""
     from pathlib import Path
 
     from gesturefsm.errors import GesturefsmError
 
     root = Path(__file__).resolve().parents[2]
-    what = {"synthetic": "synthetic hand", "replay": f"replay {file}", "leap": "Leap Motion (live)"}.get(source, source)
+    kind, _, index = source.partition(":")
+    what = {"synthetic": "synthetic hand", "replay": f"replay {file}", "leap": "Leap Motion (live)",
+            "video": f"video {file}", "webcam": f"webcam {index or 0}"}.get(kind, source)
     try:
         if scenario:
             from gesturefsm.scenario.runner import make_engine, make_operator
@@ -376,12 +356,25 @@ def build(source: str = "synthetic", file: str | None = None, scenario: str | No
             from gesturefsm.hand.leap_live import LeapLiveSource
 
             return LiveLoop(engine, LiveFrames(LeapLiveSource()), None, realtime, seconds), what, None
+        if kind in ("video", "webcam"):
+            from gesturefsm.hand.pipeline import HandPipeline
+            from gesturefsm.hand.video import VideoSource, WebcamSource
+
+            opts = dict(camera or {})
+            if kind == "video":
+                if not file:
+                    return None, what, "--source video needs --file VIDEO"
+                src = VideoSource(file, realtime=True, **opts)
+            else:
+                src = WebcamSource(int(index or 0), reconnect=True, **opts)
+            engine.hand = HandPipeline(filter_factory=src.default_filter.factory())
+            return LiveLoop(engine, LiveFrames(src), None, realtime, seconds), what, None
         if not file:
             return None, what, "replay needs --file RECORDING"
         from gesturefsm.hand.recording import FrameClock, load_any
 
         return LiveLoop(engine, FrameClock(load_any(file)[0]), None, realtime, seconds), f"replay {file}", None
-    except GesturefsmError as e:
+    except (GesturefsmError, ValueError) as e:
         return None, what, f"cannot start: {e}"
 
 
