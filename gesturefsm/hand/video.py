@@ -29,8 +29,9 @@ os.environ.setdefault("OPENCV_LOG_LEVEL", "ERROR")
 
 VIDEO_SUFFIXES = (".mp4", ".m4v", ".mov", ".avi", ".mkv", ".webm", ".mpg", ".mpeg")
 
-# jitter of a still hand (bench/video.py): landmarks of a 640x360 camera jitter ~1-2 mm
-CAMERA_FILTER = OneEuroConfig(min_cutoff=1.0, beta=2.0)
+# chosen on shared/data/video/hand.mp4 by bench/video.py: a still palm's jitter 5.0 -> 2.8 mm
+# (most of it in depth, which comes from the hand's apparent size)
+CAMERA_FILTER = OneEuroConfig(min_cutoff=2.0, beta=2.0)
 
 
 def _cv2():
