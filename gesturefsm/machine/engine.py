@@ -176,9 +176,12 @@ class Engine:
         frozen = ctx.estopped or self.stale
         if not frozen:
             desired = self._desired(t, dt)
-        desired = ctx.mapping.active.clamp(desired)
+        ws = ctx.mapping.active
+        self.controller.workspace = ws   # the controller keeps the box and the speed on what it commands
+        desired = ws.clamp(desired)
         speed = min(ctx.params.get("speed", self.settings["max_speed"]), self.settings["max_speed"])
-        ctx.target = speed_limited(ctx.target, desired, speed * dt)
+        # clamped again: after a workspace switch the old target may lie outside the new box
+        ctx.target = ws.clamp(speed_limited(ctx.target, desired, speed * dt))
         if not frozen:
             pf = ctx.hand.get("right")
             quat = ctx.mapping.orientation(

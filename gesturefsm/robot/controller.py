@@ -10,6 +10,13 @@ the IK (some joint further than ``max_joint_jump`` plus 5 rad per metre and 2 ra
 per radian of the goal's change), which the straight joint line would reach by
 swinging the arm. A NaN goal is refused (``invalid``) and
 nothing moves.
+
+Two limits have the last word on every commanded step, after IK, joint limits and
+acceleration (:meth:`Controller._last_word`): the tool tip moves at most
+``max_tool_speed`` per second, and never further out of the active ``workspace`` box
+than it already is (inside stays inside; after a switch to another box the distance
+only shrinks). Goals are clamped to that box. They can only shorten or bend a step,
+so a step that cannot be made safe is not made.
 """
 
 from __future__ import annotations
@@ -22,7 +29,15 @@ import numpy as np
 from gesturefsm.robot.ik import IKResult, IKSolver
 from gesturefsm.robot.model import JointLimits, joint_limits
 
+BOX_TOL_M = 1e-3        # "inside the box": to the IK's accuracy
+TRANSIT_SLACK_M = 0.01  # on the way into a new box, how far a step may stray from the closest approach
+
 STATUSES = ("idle", "moving", "reached", "unreachable", "blocked", "invalid")
+
+
+def _out_of(p: np.ndarray, box: tuple[np.ndarray, np.ndarray]) -> float:
+    """How far (Chebyshev, m) ``p`` lies outside ``box`` (lo, hi); 0 inside."""
+    return float(np.max(np.maximum(np.maximum(box[0] - p, p - box[1]), 0.0)))
 
 
 @dataclass
@@ -45,6 +60,7 @@ class Controller:
         self.max_joint_jump = max_joint_jump  # rad: a new goal's joints this far away is another branch
         self.max_tool_speed = max_tool_speed  # m/s, None: joint limits only
         self.resolve_m = 3e-4  # a goal that moved less than this keeps its IK solution (sensor jitter)
+        self.workspace = None  # the active Workspace (box_start, box_size) of the mapping; None: no box
         self.reset()
 
     def reset(self) -> None:
@@ -57,6 +73,9 @@ class Controller:
         self.goal_pos = self.sim.tool_pose()[0]
         self._last_goal = None
         self._last_restart = -1e9
+        self._p_cmd = self.ik.fk(self.q_cmd)[:3, 3].copy()  # tool tip of the commanded joints
+        self._box_key = None   # the box the envelope below belongs to
+        self._envelope = 0.0   # m: how far outside the box the commanded tool may be
 
     def set_goal(self, pos: np.ndarray, quat_xyzw: np.ndarray | None = None) -> ControlStatus:
         """Aim at a tool pose (base frame). Returns the IK outcome; the arm moves on ``tick``."""
@@ -66,6 +85,9 @@ class Controller:
             self.status = ControlStatus("invalid")
             return self.status
         quat = None if quat_xyzw is None else np.asarray(quat_xyzw, float)
+        box = self._box()
+        if box is not None:
+            pos = np.minimum(np.maximum(pos, box[0]), box[1])  # never aim outside the workspace
         same = (self._last_goal is not None and np.abs(pos - self._last_goal[0]).max() < self.resolve_m
                 and ((quat is None and self._last_goal[1] is None) or (
                     quat is not None and self._last_goal[1] is not None
@@ -117,6 +139,57 @@ class Controller:
         self._last_goal = None
         return self.ik.fk(self.q_goal)[:3, 3].copy()
 
+    def _box(self) -> tuple[np.ndarray, np.ndarray] | None:
+        ws = self.workspace
+        if ws is None:
+            return None
+        lo = np.asarray(ws.box_start, float)
+        return lo, lo + np.asarray(ws.box_size, float)
+
+    def _last_word(self, q_new: np.ndarray) -> np.ndarray:
+        """``q_new``, or a shorter (or slid) step that keeps the tool-speed cap and the box.
+
+        Inside the box (to IK accuracy, ``BOX_TOL_M``) the tool stays inside. Outside it
+        (a new box after a switch) it may not go further out than ``TRANSIT_SLACK_M``
+        beyond the closest it has come, so it heads in without a joint line having to be
+        straight in space. A step that would cross that envelope is slid back onto it by
+        one resolved-rate correction (the arm glides along the wall instead of sticking
+        to it); then the step is shortened until both limits hold, or not made at all.
+        """
+        box = self._box()
+        cap = None if self.max_tool_speed is None else self.max_tool_speed * self.sim.period
+        if box is None and cap is None:
+            return q_new
+        p0 = self._p_cmd
+        p = self.ik.fk(q_new)[:3, 3]
+        if box is not None:
+            key = (box[0].tobytes(), box[1].tobytes())
+            if key != self._box_key:   # a new box: start from where the tool is
+                o = _out_of(p0, box)
+                self._box_key, self._envelope = key, BOX_TOL_M if o <= BOX_TOL_M else o + TRANSIT_SLACK_M
+            r = self._envelope
+            lo, hi = box[0] - r, box[1] + r
+            if (p < lo).any() or (p > hi).any():
+                J, _ = self.ik.jacobian(q_new)
+                dq = np.linalg.lstsq(J[0, :3], np.minimum(np.maximum(p, lo), hi) - p, rcond=None)[0]
+                q_new = np.minimum(np.maximum(q_new + dq, self.limits.lower), self.limits.upper)
+                p = self.ik.fk(q_new)[:3, 3]
+        q0 = self.q_cmd
+        for _ in range(8):
+            d = float(np.linalg.norm(p - p0))
+            fast = cap is not None and d > cap
+            out = box is not None and ((p < lo).any() or (p > hi).any())
+            if not fast and not out:
+                self._p_cmd = p.copy()
+                if box is not None:
+                    o = _out_of(p, box)
+                    self._envelope = BOX_TOL_M if o <= BOX_TOL_M else min(self._envelope, o + TRANSIT_SLACK_M)
+                return q_new
+            s = 0.98 * cap / d if fast else 0.5
+            q_new = q0 + s * (q_new - q0)
+            p = self.ik.fk(q_new)[:3, 3]
+        return q0.copy()  # nothing safe found: stand still this tick
+
     def tick(self) -> ControlStatus:
         """One control period: advance the command and the simulation."""
         dt = self.sim.period
@@ -143,7 +216,11 @@ class Controller:
         if dist < 1e-9 or np.abs(step).max() >= dist and np.array_equal(np.sign(step), np.sign(delta)):
             if np.abs(self.v_cmd).max() <= amax * dt + 1e-12:
                 step = delta  # arrive: the last, small step lands on the goal
-        self.q_cmd = np.minimum(np.maximum(self.q_cmd + step, self.limits.lower), self.limits.upper)
+        q_new = np.minimum(np.maximum(self.q_cmd + step, self.limits.lower), self.limits.upper)
+        q_safe = self._last_word(q_new)
+        if q_safe is not q_new:
+            self.v_cmd = (q_safe - self.q_cmd) / dt  # what was really commanded: brake from there
+        self.q_cmd = q_safe
         self.speed = float(np.abs(self.v_cmd).max())
         self.sim.step(self.q_cmd)
         err = float(np.abs(self.sim.q() - self.q_cmd).max())
