@@ -7,7 +7,7 @@ import pytest
 
 from gesturefsm.cli import main
 from gesturefsm.errors import ConfigError
-from gesturefsm.recognize import staticmodel
+from gesturefsm.recognize import modelcard, staticmodel
 from gesturefsm.recognize.learned import auroc, ece
 from gesturefsm.recognize.poseset import POSE_FEATURES
 
@@ -68,8 +68,8 @@ def test_tampered_or_mismatched_models_are_refused(tmp_path):
         staticmodel.load(tmp_path / "m")
     staticmodel.save(staticmodel.train(x, labels, "bnn", epochs=5), tmp_path / "n")
     card = json.loads((tmp_path / "n" / "card.json").read_text())
-    card["feature_set"] = "pose_v0"
-    (tmp_path / "n" / "card.json").write_text(json.dumps(card))
+    card["feature_set"] = "pose_v0"   # sealed again: a model made by other code, not an edit
+    (tmp_path / "n" / "card.json").write_text(json.dumps(modelcard.seal(card)))
     with pytest.raises(ConfigError, match="trained on features 'pose_v0' that are not this code's \\(pose_v1, pose_v2\\)"):
         staticmodel.load(tmp_path / "n")
     with pytest.raises(ConfigError, match="not a model folder"):

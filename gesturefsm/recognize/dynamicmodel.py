@@ -35,7 +35,7 @@ from gesturefsm.recognize.promp import ProMPSet
 from gesturefsm.recognize.trajectory import Track, TrajectorySpec
 
 FORMAT = "gesturefsm-dynamic-model"
-VERSION = 1
+VERSION = 2   # 2: the card is sealed (card_sha256); version 1 cards are refused with why
 METHODS = ("knn", "sample", "promp-mean", "promp")
 DISTANCES = ("dtw", "fastdtw", "euclidean")
 
@@ -62,8 +62,16 @@ class Options:
         if self.distance not in DISTANCES:
             raise ConfigError(f"unknown distance {self.distance!r} (known: {', '.join(DISTANCES)})",
                               "--distance")
-        if self.k < 1 or self.downsample < 1:
-            raise ConfigError("k and downsample must be at least 1", "--k")
+        for name in ("k", "downsample", "basis", "seed"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int):
+                raise ConfigError(f"{name} must be a whole number, got {v!r}", f"--{name}")
+        if self.k < 1 or self.downsample < 1 or self.basis < 1:
+            raise ConfigError("k, downsample and basis must be at least 1", "--k")
+        for name in ("band", "pool", "shrink", "min_prob", "reject_quantile"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= v <= 1.0:
+                raise ConfigError(f"{name} must be a number within [0, 1], got {v!r}", f"--{name.replace('_', '-')}")
 
 
 @dataclass
@@ -143,14 +151,20 @@ class DynamicModel:
         t0 = time.perf_counter()
         bads, runs = [], 0
         for s in series:
-            b, r = self.class_distances(np.asarray(s, float))
+            s = np.asarray(s, float)
+            if not np.isfinite(s).all():   # fail closed: no distance to a NaN means anything
+                bads.append(np.full(len(self.classes), np.nan))
+                continue
+            b, r = self.class_distances(s)
             bads.append(b)
             runs += r
         ms = (time.perf_counter() - t0) * 1000 / max(len(bads), 1)
         bad = np.array(bads).reshape(len(bads), len(self.classes))
         probs = self.probabilities(bad)
         best = bad.min(1)
-        labels = [UNKNOWN if (p.max() < self.opts.min_prob or b > self.reject) else self.classes[int(p.argmax())]
+        # NaN compares false with every threshold: a row that is not finite is unknown outright
+        labels = [UNKNOWN if (not np.isfinite(p).all() or not np.isfinite(b) or p.max() < self.opts.min_prob
+                              or b > self.reject) else self.classes[int(p.argmax())]
                   for p, b in zip(probs, best)]
         return Prediction(probs, labels, best, ms, runs / max(len(bads), 1))
 
@@ -305,27 +319,46 @@ def save(model: DynamicModel, out: str | Path) -> Path:
 
 
 def load(model_dir: str | Path) -> DynamicModel:
+    """A saved dynamic model, after every check of :func:`modelcard.read` and of its card's fields."""
     card, state, card_path = modelcard.read(model_dir, FORMAT, VERSION)
+    weights = Path(model_dir) / modelcard.WEIGHTS
     try:
         spec = TrajectorySpec.from_dict(card["trajectory"])
+        if (not 2 <= spec.length <= 10_000 or not np.isfinite(spec.scale_m) or spec.scale_m <= 0
+                or not np.isfinite(list(spec.channels.values())).all() or spec.width < 1):
+            raise ValueError("trajectory: length, scale_m or a channel weight out of range")
         opts = Options(**card["options"])
-        classes = list(card["classes"])
-        temperature = float(card["temperature"])
-        mf = card.get("margin_fit")
-        margin_fit = (float(mf[0]), float(mf[1])) if mf is not None else None
-    except (KeyError, TypeError, ValueError) as e:
-        raise ConfigError(f"card.json: missing or bad field {e}", str(card_path)) from None
-    templates = state["templates"].numpy()
+    except ConfigError as e:
+        raise ConfigError(f"card.json: {e.message}", str(card_path)) from None
+    except (KeyError, TypeError, ValueError, AttributeError, OverflowError) as e:
+        raise ConfigError(f"card.json: missing or bad field {modelcard.short(str(e))}", str(card_path)) from None
+    classes = modelcard.classes(card, card_path)
+    temperature = modelcard.number(card.get("temperature"), "temperature", card_path, positive=True)
+    mf = card.get("margin_fit")
+    if mf is not None and (not isinstance(mf, list) or len(mf) != 2):
+        raise ConfigError(f"card.json: margin_fit must be [a, b] or null, got {modelcard.short(mf)}", str(card_path))
+    margin_fit = None if mf is None else tuple(modelcard.number(v, "margin_fit", card_path) for v in mf)
+    reject = modelcard.number(card.get("reject"), "reject", card_path, optional=True)
+    if "templates" not in state or "template_class" not in state:
+        raise ConfigError("the weights lack templates or template_class", str(weights))
+    templates = state["templates"].double().numpy()
+    tcls = state["template_class"].numpy()
+    if templates.ndim != 3 or (len(templates) and templates.shape[2] != spec.width):
+        raise ConfigError(f"templates of shape {tuple(templates.shape)} do not fit trajectories of "
+                          f"{spec.width} channels", str(weights))
+    if tcls.shape != (len(templates),) or (len(tcls) and (tcls.min() < 0 or tcls.max() >= len(classes))):
+        raise ConfigError(f"template_class must give each of the {len(templates)} templates one of the "
+                          f"{len(classes)} classes", str(weights))
     promps = None
     if "promp.means" in state:
-        promps = ProMPSet.from_params(classes, state["promp.means"].numpy(), state["promp.covs"].numpy(),
-                                      spec.length, opts.basis, 1e-6)
+        try:
+            promps = ProMPSet.from_params(classes, state["promp.means"].double().numpy(),
+                                          state["promp.covs"].double().numpy(), spec.length, opts.basis, 1e-6)
+        except (KeyError, ValueError, IndexError, np.linalg.LinAlgError) as e:
+            raise ConfigError(f"the ProMP weights are not usable: {modelcard.short(str(e))}", str(weights)) from None
     if opts.method in ("promp", "promp-mean") and promps is None:
         raise ConfigError(f"card.json: method {opts.method} needs ProMP weights the weights file lacks",
                           str(card_path))
-    if templates.ndim != 3 or (len(templates) and templates.shape[2] != spec.width):
-        raise ConfigError(f"templates of shape {tuple(templates.shape)} do not fit trajectories of "
-                          f"{spec.width} channels", str(Path(model_dir) / modelcard.WEIGHTS))
-    reject = card.get("reject")
-    return DynamicModel(spec, opts, classes, templates, state["template_class"].numpy(), promps, temperature,
-                        margin_fit, np.inf if reject is None else float(reject), card.get("training", {}))
+    training = card.get("training", {})
+    return DynamicModel(spec, opts, classes, templates, tcls, promps, temperature,
+                        margin_fit, np.inf if reject is None else reject, training if isinstance(training, dict) else {})

@@ -268,7 +268,11 @@ def make(kind: str, n_features: int, n_classes: int):
 
 
 def ece(probs: np.ndarray, truth: np.ndarray, bins: int = 15) -> float:
-    """Expected calibration error of the top-class probability (equal-width bins)."""
+    """Expected calibration error of the top-class probability (equal-width bins); NaN when any
+    probability is not finite (such rows fall in no bin, which would read as perfect calibration)."""
+    probs = np.asarray(probs, float)
+    if not np.isfinite(probs).all():
+        return float("nan")
     conf = probs.max(1)
     right = probs.argmax(1) == truth
     edges = np.linspace(0, 1, bins + 1)

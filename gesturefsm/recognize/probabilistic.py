@@ -30,7 +30,7 @@ class LearnedRecognizer(DeterministicRecognizer):
             top = UNKNOWN
         else:
             p, _, _, labels = self.model.predict(x)
-            probs = p[0]
+            probs = np.nan_to_num(p[0], nan=0.0, posinf=0.0, neginf=0.0)   # the model said unknown then
             top = str(labels[0])
             if top == "none":
                 top = NONE

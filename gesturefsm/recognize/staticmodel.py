@@ -3,8 +3,10 @@
 ``MODEL_DIR/weights.safetensors`` holds the tensors; ``MODEL_DIR/card.json``
 says what they are: format and version, the model kind, the feature set and its
 names, the classes, the training set's normalisation, the abstention rule, what
-data it was trained on, and the SHA-256 of the weights file. Loading checks all
-of it and refuses a model whose card does not match its weights or this code.
+data it was trained on, and the SHA-256 of the weights file; the card is sealed by
+its own SHA-256. Loading checks all of it (every number finite, and positive where
+it must be) and refuses a model whose card does not match its weights or this code.
+A loaded model fails closed: a row whose input or output is not finite is ``unknown``.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from gesturefsm.recognize.learned import make
 from gesturefsm.recognize.poseset import FEATURE_SET, POSE_SETS, pose_features
 
 FORMAT = "gesturefsm-static-model"
-VERSION = 1
+VERSION = 2   # 2: the card is sealed (card_sha256); version 1 cards are refused with why
 RULES = ("max_prob", "entropy", "epistemic")
 
 
@@ -85,9 +87,12 @@ class StaticModel:
 
     def predict_features(self, z: np.ndarray):
         """Standardised pose features -> (probabilities, entropy, epistemic, label per row)."""
+        z = np.atleast_2d(z)
         probs, ent, epi = self.clf.predict(z)
-        labels = np.array(self.classes, dtype=object)[probs.argmax(1)]
-        labels[self.abstain(probs, ent, epi)] = UNKNOWN
+        labels = np.array(self.classes, dtype=object)[np.nan_to_num(probs, nan=-1.0).argmax(1)]
+        # fail closed: NaN compares false with every threshold, so it must be caught here
+        broken = ~(np.isfinite(z).all(1) & np.isfinite(probs).all(1) & np.isfinite(ent) & np.isfinite(epi))
+        labels[self.abstain(probs, ent, epi) | broken] = UNKNOWN
         return probs, ent, epi, labels
 
     def predict(self, values: np.ndarray):
@@ -161,28 +166,52 @@ def save(model: StaticModel, out: str | Path) -> Path:
 
 
 def load(model_dir: str | Path) -> StaticModel:
+    """A saved static model, after every check of :func:`modelcard.read` and of its card's fields."""
     card, state, card_path = modelcard.read(model_dir, FORMAT, VERSION)
     weights = Path(model_dir) / modelcard.WEIGHTS
     fs = card.get("feature_set")
-    if fs not in POSE_SETS or card.get("features") != list(POSE_SETS.get(fs).names):
-        raise ConfigError(f"card.json: the model was trained on features {fs!r} that are not this code's "
-                          f"({', '.join(POSE_SETS.names())})", str(card_path))
-    classes = card["classes"]
+    if (not isinstance(fs, str) or fs not in POSE_SETS
+            or card.get("features") != list(POSE_SETS.get(fs).names)):
+        raise ConfigError(f"card.json: the model was trained on features {modelcard.short(fs)} that are not "
+                          f"this code's ({', '.join(POSE_SETS.names())})", str(card_path))
+    classes = modelcard.classes(card, card_path)
+    kind = card.get("model")
+    if kind not in ("gp", "bnn"):
+        raise ConfigError(f"card.json: model must be gp or bnn, got {modelcard.short(kind)}", str(card_path))
     n_f = len(POSE_SETS.get(fs).names)
     hyper = card.get("hyper", {})
-    if card["model"] == "gp":
+    ab = card.get("abstain", {})
+    if not isinstance(hyper, dict) or not isinstance(ab, dict) or not isinstance(card.get("training", {}), dict):
+        raise ConfigError("card.json: hyper, abstain and training must be objects", str(card_path))
+    size_key = "inducing" if kind == "gp" else "hidden"
+    size = modelcard.number(hyper.get(size_key, 64 if kind == "gp" else 50), f"hyper.{size_key}", card_path,
+                            lo=1, hi=4096)
+    if size != int(size):
+        raise ConfigError(f"card.json: hyper.{size_key} must be a whole number, got {size:g}", str(card_path))
+    temperature = modelcard.number(card.get("temperature", 1.0), "temperature", card_path, positive=True, hi=1e3)
+    rule = Abstain(modelcard.number(ab.get("max_prob"), "abstain.max_prob", card_path, lo=0, hi=1, optional=True),
+                   modelcard.number(ab.get("entropy"), "abstain.entropy", card_path, lo=0, hi=1e3, optional=True),
+                   modelcard.number(ab.get("epistemic"), "abstain.epistemic", card_path, lo=0, hi=1e3,
+                                    optional=True))
+    if kind == "gp":
         from gesturefsm.recognize.learned import GPClassifier
-        clf = GPClassifier(n_f, len(classes), inducing=int(hyper.get("inducing", 64)))
+        clf = GPClassifier(n_f, len(classes), inducing=int(size))
     else:
         from gesturefsm.recognize.learned import BNNClassifier
-        clf = BNNClassifier(n_f, len(classes), hidden=int(hyper.get("hidden", 50)))
-    mean, std = state.pop("norm.mean").numpy(), state.pop("norm.std").numpy()
+        clf = BNNClassifier(n_f, len(classes), hidden=int(size))
+    if "norm.mean" not in state or "norm.std" not in state:
+        raise ConfigError("the weights lack the feature normalisation (norm.mean, norm.std)", str(weights))
+    mean, std = state.pop("norm.mean").double().numpy(), state.pop("norm.std").double().numpy()
+    if mean.shape != (n_f,) or std.shape != (n_f,):
+        raise ConfigError(f"norm.mean and norm.std must have {n_f} values, got {mean.shape} and {std.shape}",
+                          str(weights))
+    if not (std > 0).all():
+        raise ConfigError(f"norm.std must be positive: feature {int(np.argmin(std > 0))} has {std.min():g}",
+                          str(weights))
     try:
         clf.load_state_dict(state)
-    except (RuntimeError, KeyError) as e:
-        raise ConfigError(f"the weights do not fit a {card['model']} model of {len(classes)} classes: {e}",
-                          str(weights)) from None
-    clf.temperature = float(card.get("temperature", 1.0))
-    ab = card.get("abstain", {})
-    return StaticModel(card["model"], classes, mean, std, clf, Abstain(**{k: ab.get(k) for k in RULES}),
-                       card.get("training", {}), fs)
+    except (RuntimeError, KeyError, ValueError, TypeError) as e:
+        raise ConfigError(f"the weights do not fit a {kind} model of {len(classes)} classes: "
+                          f"{modelcard.short(str(e))}", str(weights)) from None
+    clf.temperature = temperature
+    return StaticModel(kind, classes, mean, std, clf, rule, card.get("training", {}), fs)
