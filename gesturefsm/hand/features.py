@@ -191,14 +191,15 @@ def compute_features(hand: Hand, palm_v: np.ndarray, index_v: np.ndarray,
     size = hand_size(hand)
     x[I_HAND_SIZE] = size
     x[S_DIST] = dist
-    x[S_DISTN] = dist / size
+    # a degenerate hand (the sanitizer drops those; a caller may not use it) gives NaN, never a ZeroDivisionError
+    x[S_DISTN] = dist / size if size > 1e-9 else np.nan
 
     base = d[:, 0].copy()
     sgn = -1.0 if hand.side == "left" else 1.0  # lateral = direction x normal, towards the thumb
     ref = (0.5 * dx + sgn * (dy * nz - dz * ny), 0.5 * dy + sgn * (dz * nx - dx * nz),
            0.5 * dz + sgn * (dx * ny - dy * nx))
     rn = math.sqrt(ref[0] ** 2 + ref[1] ** 2 + ref[2] ** 2)
-    base[0] = (ref[0] / rn, ref[1] / rn, ref[2] / rn)
+    base[0] = (ref[0] / rn, ref[1] / rn, ref[2] / rn) if rn > 1e-12 else (math.nan,) * 3
     cos = np.einsum("fk,fk->f", base, d[:, 3])
     x[S_OC] = np.sqrt(np.minimum(np.maximum(0.5 * (1.0 + cos), 0.0), 1.0))
     return x

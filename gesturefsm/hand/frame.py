@@ -24,6 +24,9 @@ BONES = ("metacarpal", "proximal", "intermediate", "distal")
 SIDES = ("left", "right")
 
 _NAN3 = np.full(3, np.nan)
+UNIT_TOL = 0.1       # palm normal and direction are unit vectors (real data: within 1e-6)
+ORTHO_TOL = 0.1      # |cos| between them (real data: below 2e-6); 0.1 is 84 degrees
+MAX_BONE_M = 0.12    # no human finger bone is this long (the longest metacarpal is about 0.08 m)
 
 
 @dataclass(slots=True)
@@ -65,6 +68,27 @@ class Hand:
             v = getattr(self, name)
             if np.isinf(v).any():
                 out.append(f"{name} is infinite")
+        return out
+
+    def geometry_problems(self) -> list[str]:
+        """What makes a hand of finite numbers impossible: a palm normal or direction that is not
+        a unit vector (zero, degenerate), the two not orthogonal, a bone longer than any hand's.
+        Call on a hand without :meth:`problems`."""
+        out = []
+        n, d = self.palm_normal, self.palm_direction
+        ln, ld = float(np.sqrt(n @ n)), float(np.sqrt(d @ d))
+        for name, length in (("palm_normal", ln), ("palm_direction", ld)):
+            if abs(length - 1.0) > UNIT_TOL:
+                out.append(f"{name} has length {length:.3g}, not 1")
+        if not out and abs(float(n @ d)) / (ln * ld) > ORTHO_TOL:
+            out.append(f"palm_normal and palm_direction are not orthogonal (cos {float(n @ d) / (ln * ld):.2f})")
+        v = self.joints[:, 1:] - self.joints[:, :-1]
+        with np.errstate(invalid="ignore"):
+            length = np.sqrt(np.einsum("fbk,fbk->fb", v, v))
+        long = np.argwhere(length > MAX_BONE_M)   # NaN (a missing carp) compares false
+        if len(long):
+            f, b = long[0]
+            out.append(f"{FINGERS[f]} {BONES[b]} bone is {length[f, b]:.2f} m long (limit {MAX_BONE_M})")
         return out
 
     @property

@@ -69,14 +69,23 @@ class FrameSanitizer:
 
     - a hand with NaN/inf or missing finger joints, or a bad side/confidence: the
       hand is dropped (``bad_hand``), the frame kept;
+    - a hand of finite but impossible geometry (:meth:`Hand.geometry_problems`: a zero
+      or degenerate palm normal or direction, the two not orthogonal, a bone longer
+      than a hand's): the hand is dropped (``bad_geometry``), the frame kept;
     - a timestamp that is not finite, repeats, or goes backwards: the frame is
-      dropped (``duplicate_timestamp`` / ``backwards_timestamp`` / ``bad_timestamp``).
+      dropped (``duplicate_timestamp`` / ``backwards_timestamp`` / ``bad_timestamp``);
+    - a timestamp more than ``max_jump_s`` ahead of the last: that frame is dropped
+      (``time_jump``) and the stream carries on from the last good time; if the next
+      frame follows the jumped one, the stream really moved on and re-anchors there.
+      (Before, one timestamp 1000 s ahead made every later frame "backwards".)
     Independent (static) frames carry no time order, so only hands are checked.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, max_jump_s: float = 10.0) -> None:
         self.counts = SkipCounts()
+        self.max_jump_s = max_jump_s
         self._last_t = -np.inf
+        self._jumped: float | None = None   # time of a frame dropped for jumping ahead
 
     def __call__(self, frame: Frame) -> Frame | None:
         c = self.counts
@@ -92,12 +101,23 @@ class FrameSanitizer:
             if t < self._last_t:
                 c.skip("backwards_timestamp", f"frame {frame.id}: t={t} after {self._last_t}")
                 return None
+            if t - self._last_t > self.max_jump_s and self._last_t > -np.inf:
+                if self._jumped is None or not 0 < t - self._jumped <= self.max_jump_s:
+                    self._jumped = t
+                    c.skip("time_jump", f"frame {frame.id}: t={t} is {t - self._last_t:.3g} s after {self._last_t}")
+                    return None
+                # the frame after a jump follows it: the clock really moved on, re-anchor here
+            self._jumped = None
             self._last_t = t
         good = []
         for hand in frame.hands:
             problems = hand.problems()
             if problems:
                 c.skip("bad_hand", f"frame {frame.id} hand {hand.id}: {'; '.join(problems)}")
+                continue
+            problems = hand.geometry_problems()
+            if problems:
+                c.skip("bad_geometry", f"frame {frame.id} hand {hand.id}: {'; '.join(problems)}")
             else:
                 good.append(hand)
         if len(good) != len(frame.hands):
