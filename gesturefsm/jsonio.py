@@ -78,9 +78,10 @@ def loads(data: bytes | str, file: str, error: type[ConfigError] = DataError):
         raise error(f"not valid JSON: {e}", file) from None
 
 
-def read_json(path: str | Path, error: type[ConfigError] = DataError, max_bytes: int = MAX_JSON_BYTES):
+def read_json(path: str | Path, error: type[ConfigError] = DataError, max_bytes: int | None = None):
     """The JSON document in ``path``, within the limits above (and ``max_bytes``)."""
     path = Path(path)
+    max_bytes = MAX_JSON_BYTES if max_bytes is None else max_bytes
     try:
         size = path.stat().st_size
         if path.is_dir():

@@ -2,6 +2,14 @@
 
 Every mapping loaded here carries its line under the key ``__line__``; helpers
 read typed fields and raise :class:`ConfigError` naming file, line and field.
+
+Files are untrusted: :func:`load_yaml` reads at most ``MAX_YAML_BYTES`` (so
+``scene: /dev/zero`` is an error, not a hang), and the composed node graph is
+checked before anything is built from it: at most ``MAX_ALIASES`` aliases, at most
+``MAX_NODES`` nodes once aliases are expanded (a "billion laughs" tree reached
+5.4 GB), at most ``MAX_DEPTH`` levels. Error messages show values through
+:func:`short`, never a whole tree. Numbers follow YAML 1.2: ``1e-3`` and ``9e1``
+are floats (YAML 1.1 reads them as strings).
 """
 
 from __future__ import annotations
@@ -14,6 +22,11 @@ from typing import Any, Iterable
 import yaml
 
 from gesturefsm.errors import ConfigError
+
+MAX_YAML_BYTES = 4 * 2**20   # our largest file is a few kB
+MAX_ALIASES = 1000
+MAX_NODES = 200_000          # nodes after alias expansion
+MAX_DEPTH = 64
 
 LINE = "__line__"
 KEY_LINES = "__keylines__"  # key -> its line, for values that are not mappings (a list of names)
@@ -47,31 +60,118 @@ _LineLoader.yaml_implicit_resolvers = {
 }
 _LineLoader.add_implicit_resolver(
     "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF"))
+# YAML 1.2 floats without a dot (1e-3, 9e1); 1.1's resolver needs the dot. Checked after 1.1's int.
+_LineLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"))
+
+
+def short(v: Any, limit: int = 60) -> str:
+    """``repr(v)`` for an error message, cut to ``limit`` characters (a value may be a big tree)."""
+    if isinstance(v, (dict, list)) and len(v) > 20:   # never build the repr of a huge tree
+        return f"a {type(v).__name__} of {len(v)} items"
+    text = repr(strip_lines(v) if isinstance(v, (dict, list)) else v)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _check_graph(root, name: str) -> None:
+    """Refuse a node graph too deep, or too big once its aliases are expanded (iteratively:
+    a deep file must not overflow our stack either)."""
+    size: dict[int, int] = {}
+    on_path: set[int] = set()
+
+    def children(node):
+        if isinstance(node, yaml.MappingNode):
+            return [n for pair in node.value for n in pair]
+        if isinstance(node, yaml.SequenceNode):
+            return node.value
+        return []
+
+    stack = [(root, 1, False)]
+    while stack:
+        node, depth, done = stack.pop()
+        key = id(node)
+        if done:
+            on_path.discard(key)
+            size[key] = 1 + sum(size[id(c)] for c in children(node))
+            if size[key] > MAX_NODES:
+                raise ConfigError(f"aliases expand to more than {MAX_NODES} nodes (limit)", name,
+                                  node.start_mark.line + 1)
+            continue
+        if key in size:
+            continue
+        if key in on_path:
+            raise ConfigError("an alias refers to its own anchor (a recursive structure)", name,
+                              node.start_mark.line + 1)
+        if depth > MAX_DEPTH:
+            raise ConfigError(f"nested deeper than {MAX_DEPTH} levels (limit)", name, node.start_mark.line + 1)
+        on_path.add(key)
+        stack.append((node, depth, True))
+        stack.extend((c, depth + 1, False) for c in children(node) if id(c) not in size)
 
 
 def load_yaml(path: str | Path) -> Any:
-    """Parse a YAML file; syntax errors become :class:`ConfigError` with the line."""
+    """Parse a YAML file within the limits above; every failure is a :class:`ConfigError` naming
+    the file (and the line where there is one)."""
     path = Path(path)
     try:
-        text = path.read_text()
+        if path.is_dir():
+            raise ConfigError("is a folder, not a YAML file", str(path))
+        with open(path, "rb") as f:
+            data = f.read(MAX_YAML_BYTES + 1)   # /dev/zero, or a file still growing, stops here
     except OSError as e:
         raise ConfigError(f"cannot read: {e.strerror}", str(path)) from None
+    if len(data) > MAX_YAML_BYTES:
+        raise ConfigError(f"over the YAML size limit of {MAX_YAML_BYTES} bytes", str(path))
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = data[: e.start].count(b"\n") + 1
+        raise ConfigError(f"not UTF-8 text (byte {e.start})", str(path), line) from None
     return loads(text, str(path))
 
 
+class _Aliases(_LineLoader):
+    """Counts aliases as they are composed (the expansion is checked on the whole graph)."""
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.AliasEvent):
+            self.alias_count = getattr(self, "alias_count", 0) + 1
+            if self.alias_count > MAX_ALIASES:
+                mark = self.peek_event().start_mark
+                raise ConfigError(f"more than {MAX_ALIASES} aliases (limit)", self.name, mark.line + 1)
+        return super().compose_node(parent, index)
+
+
 def loads(text: str, name: str = "<string>") -> Any:
-    loader = _LineLoader(text)
-    loader.name = name
+    """Parse YAML text within the limits above."""
+    if len(text) > MAX_YAML_BYTES:
+        raise ConfigError(f"over the YAML size limit of {MAX_YAML_BYTES} bytes", name)
+    loader = None
     try:
-        return loader.get_single_data()
+        loader = _Aliases(text)   # the reader checks the characters here (a NUL byte), so inside the try
+        loader.name = name
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _check_graph(node, name)
+        return loader.construct_document(node)
     except ConfigError:
         raise
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
+        if isinstance(e, yaml.reader.ReaderError):
+            raise ConfigError(f"not valid YAML: character {e.character!r} at position {e.position} is not "
+                              "allowed", name, text[: e.position].count("\n") + 1) from None
         raise ConfigError(f"not valid YAML: {getattr(e, 'problem', None) or e}", name,
                           mark.line + 1 if mark else None) from None
+    except RecursionError:
+        raise ConfigError(f"nested deeper than {MAX_DEPTH} levels (limit)", name) from None
+    except (TypeError, ValueError, OverflowError) as e:   # e.g. an unhashable key: `{[1]: 2}`
+        raise ConfigError(f"not valid YAML: {short(str(e))}", name) from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
 
 
 def strip_lines(obj: Any) -> Any:
@@ -115,7 +215,7 @@ class Doc:
         """Files say ``version: N``; a reader accepts exactly the version it knows."""
         v = self.get("version", supported)
         if v != supported:
-            raise self.error(f"version {v!r} is not supported (this is version {supported})", "version")
+            raise self.error(f"version {short(v)} is not supported (this is version {supported})", "version")
 
     def has(self, key: str) -> bool:
         return key in self.data
@@ -136,7 +236,7 @@ class Doc:
             return default
         v = self.data[key]
         if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise self.error(f"{self.what}.{key} must be a number, got {v!r}", key)
+            raise self.error(f"{self.what}.{key} must be a number, got {short(v)}", key)
         v = float(v)
         if v != v or v in (float("inf"), float("-inf")):
             raise self.error(f"{self.what}.{key} must be finite, got {v!r}", key)
@@ -154,9 +254,9 @@ class Doc:
             return default
         v = self.data[key]
         if not isinstance(v, str):
-            raise self.error(f"{self.what}.{key} must be a string, got {v!r}", key)
+            raise self.error(f"{self.what}.{key} must be a string, got {short(v)}", key)
         if choices is not None and v not in (choices := list(choices)):
-            raise self.error(f"{self.what}.{key} must be one of {', '.join(choices)}, got {v!r}", key)
+            raise self.error(f"{self.what}.{key} must be one of {', '.join(choices)}, got {short(v)}", key)
         return v
 
     def strings(self, key: str) -> list[str]:
@@ -165,13 +265,13 @@ class Doc:
         if isinstance(v, str):
             return [v]
         if not isinstance(v, list) or not all(isinstance(s, str) for s in v):
-            raise self.error(f"{self.what}.{key} must be a name or a list of names, got {v!r}", key)
+            raise self.error(f"{self.what}.{key} must be a name or a list of names, got {short(v)}", key)
         return v
 
     def boolean(self, key: str, default: bool = False) -> bool:
         v = self.data.get(key, default)
         if not isinstance(v, bool):
-            raise self.error(f"{self.what}.{key} must be true or false, got {v!r}", key)
+            raise self.error(f"{self.what}.{key} must be true or false, got {short(v)}", key)
         return v
 
     def sub(self, key: str, what: str | None = None) -> "Doc":

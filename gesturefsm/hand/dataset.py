@@ -7,7 +7,7 @@ from pathlib import Path
 
 from gesturefsm.errors import ConfigError, DataError
 from gesturefsm.hand.recording import EXT
-from gesturefsm.yamlio import LINE, load_yaml, strip_lines
+from gesturefsm.yamlio import KEY_LINES, LINE, load_yaml, short, strip_lines
 
 RECORDING_EXTS = (EXT, ".json")
 
@@ -61,7 +61,8 @@ def load_label_map(path: str | Path | None) -> dict[str, str]:
     out = {}
     for k, v in strip_lines(doc).items():
         if not isinstance(v, str):
-            raise ConfigError(f"label {k!r} must map to a gesture name or none, got {v!r}", str(path), doc.get(LINE))
+            raise ConfigError(f"label {short(k)} must map to a gesture name or none, got {short(v)}", str(path),
+                              doc.get(KEY_LINES, {}).get(k, doc.get(LINE)))
         out[str(k)] = v
     return out
 

@@ -9,17 +9,19 @@ frames with no hand, no wrist and no carp joint: those parse to NaN fields, and
 
 from __future__ import annotations
 
-import json
+import math
 from pathlib import Path
 from typing import Iterator
 
 import numpy as np
 
+from gesturefsm import jsonio
 from gesturefsm.errors import DataError
 from gesturefsm.hand.frame import Frame, Hand
 from gesturefsm.hand.source import SOURCES, SourceBase
 
 MM = 1e-3
+MAX_FRAMES = 2_000_000   # 5.5 hours at 100 Hz; the JSON size limit usually comes first
 _JOINT_KEYS = ("carpPosition", "mcpPosition", "pipPosition", "dipPosition", "tipPosition")
 _NAN3 = np.full(3, np.nan)
 
@@ -40,6 +42,13 @@ def _float(d: dict, key: str, default: float = np.nan) -> float:
         return float(v)
     except (TypeError, ValueError):
         return np.nan
+
+
+def _int(v, default: int) -> int:
+    """An id: a finite number (1e999 reads as inf, and int(inf) raises OverflowError), else ``default``."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        return default
+    return int(v)
 
 
 def parse_frame(raw: dict, index: int, independent: bool) -> Frame:
@@ -63,7 +72,7 @@ def parse_frame(raw: dict, index: int, independent: bool) -> Frame:
                     joints[f, j] = _vec(p, key, MM)
         side = h.get("type")
         hands.append(Hand(
-            id=int(h["id"]) if isinstance(h.get("id"), (int, float)) else -1,
+            id=_int(h.get("id"), -1),
             side=side if isinstance(side, str) else "?",
             confidence=_float(h, "confidence", 1.0),
             palm_position=_vec(h, "palmPosition", MM),
@@ -78,8 +87,7 @@ def parse_frame(raw: dict, index: int, independent: bool) -> Frame:
         t = index * 0.01
     else:
         t = _float(raw, "timestamp") * 1e-6
-    fid = raw.get("id", index)
-    return Frame(t, tuple(hands), int(fid) if isinstance(fid, (int, float)) else index, independent)
+    return Frame(t, tuple(hands), _int(raw.get("id", index), index), independent)
 
 
 def load_leapjs(path: str | Path) -> tuple[list[Frame], dict]:
@@ -88,25 +96,26 @@ def load_leapjs(path: str | Path) -> tuple[list[Frame], dict]:
     Raises :class:`DataError` naming the file (and line for broken JSON).
     """
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as e:
-        raise DataError(f"cannot read: {e.strerror}", str(path)) from None
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise DataError(f"not valid JSON (truncated?): {e.msg} at column {e.colno}",
-                        str(path), e.lineno) from None
+    doc = jsonio.read_json(path, DataError)   # size, depth, number length and NaN limits
     if isinstance(doc, list):
         raw_frames, static = doc, False
     elif isinstance(doc, dict) and isinstance(doc.get("data"), list):
-        raw_frames, static = doc["data"], bool(doc.get("static", False))
+        raw_frames, static = doc["data"], doc.get("static", False)
+        if not isinstance(static, bool):   # bool("false") is True: every frame would be independent
+            raise DataError(f'"static" must be true or false, got {static!r:.40}', str(path))
     else:
         raise DataError("not a leapjs recording: expected a list of frames or "
                         '{"data": [frame, ...]}', str(path), 1)
-    frames = [parse_frame(f, i, static) for i, f in enumerate(raw_frames)]
+    if len(raw_frames) > MAX_FRAMES:
+        raise DataError(f"{len(raw_frames)} frames is over the limit of {MAX_FRAMES}", str(path))
+    frames = []
+    for i, f in enumerate(raw_frames):
+        try:
+            frames.append(parse_frame(f, i, static))
+        except (TypeError, ValueError, OverflowError, KeyError, AttributeError) as e:   # content we did not foresee
+            raise DataError(f"frame {i}: cannot read it ({type(e).__name__})", str(path)) from None
     rates = [f.get("currentFrameRate") for f in raw_frames[:50] if isinstance(f, dict)]
-    rates = [r for r in rates if isinstance(r, (int, float)) and r > 0]
+    rates = [r for r in rates if isinstance(r, (int, float)) and not isinstance(r, bool) and 0 < r <= 10_000]
     rate = float(np.median(rates)) if rates else 100.0
     return frames, {"rate_hz": rate, "static": static, "format": "leapjs"}
 

@@ -7,9 +7,11 @@ are float64 in SI units, so a save/load round trip is exact.
 
 from __future__ import annotations
 
+import io
 import json
 import time
 import zipfile
+import zlib
 from pathlib import Path
 from typing import Iterable, Iterator
 
@@ -23,6 +25,14 @@ FORMAT = "gesturefsm-recording"
 VERSION = 1
 EXT = ".npz"
 _VEC_FIELDS = ("palm_position", "palm_normal", "palm_direction", "palm_velocity", "wrist", "elbow")
+MAX_FRAMES = 2_000_000            # 5.5 hours at 100 Hz (a 20 M-frame file took 5 GB)
+MAX_MEMBER_BYTES = 1 << 30        # one array, uncompressed, as the zip declares it
+MAX_TOTAL_BYTES = 2 << 30         # all arrays together
+MAX_HEADER_BYTES = 1 << 20
+# array kinds (numpy dtype.kind) each field may have: "frame_independent" as strings marked every frame independent
+_KINDS = {"frame_t": "fiu", "frame_id": "iu", "frame_label": "iu", "frame_independent": "b",
+          "hand_frame": "iu", "hand_id": "iu", "hand_side": "iu", "hand_confidence": "fiu", "joints": "fiu",
+          "header": "u"}
 _SHAPES = {"frame_t": (-1,), "frame_id": (-1,), "frame_label": (-1,), "frame_independent": (-1,),
            "hand_frame": (-1,), "hand_id": (-1,), "hand_side": (-1,), "hand_confidence": (-1,),
            "joints": (-1, 5, 5, 3), **{f: (-1, 3) for f in _VEC_FIELDS}}
@@ -58,34 +68,87 @@ def save_recording(path: str | Path, frames: Iterable[Frame], **meta) -> Path:
     return path
 
 
+def _read_npz(source, where: str) -> dict[str, np.ndarray]:
+    """The arrays of an .npz (a path or bytes), checked before anything is decompressed: each
+    member's declared size, their total, each array header's shape against that size (numpy
+    would allocate a declared shape before reading a byte), no object arrays, no pickle."""
+    try:
+        with zipfile.ZipFile(source if not isinstance(source, bytes) else io.BytesIO(source)) as zf:
+            infos = zf.infolist()
+            total = sum(i.file_size for i in infos)
+            big = max(infos, key=lambda i: i.file_size, default=None)
+            if big is not None and big.file_size > MAX_MEMBER_BYTES:
+                raise DataError(f"member {big.filename} declares {big.file_size} bytes (limit {MAX_MEMBER_BYTES})",
+                                where)
+            if total > MAX_TOTAL_BYTES:
+                raise DataError(f"members declare {total} bytes in all (limit {MAX_TOTAL_BYTES})", where)
+            out = {}
+            for info in infos:
+                name = info.filename[:-4] if info.filename.endswith(".npy") else info.filename
+                with zf.open(info) as fh:
+                    version = np.lib.format.read_magic(fh)
+                    read = {(1, 0): np.lib.format.read_array_header_1_0,
+                            (2, 0): np.lib.format.read_array_header_2_0}.get(version)
+                    if read is None:
+                        raise DataError(f"field {name}: .npy version {version} is not supported", where)
+                    shape, fortran, dtype = read(fh)
+                    if dtype.hasobject:
+                        raise DataError(f"field {name} holds Python objects (never unpickled)", where)
+                    need = int(np.prod(shape, dtype=object)) * dtype.itemsize
+                    if need > info.file_size:
+                        raise DataError(f"field {name} declares shape {shape} ({need} bytes) in a member of "
+                                        f"{info.file_size} bytes", where)
+                    arr = np.frombuffer(fh.read(need), dtype=dtype)
+                    if arr.nbytes != need:
+                        raise DataError(f"field {name} is truncated", where)
+                    out[name] = arr.reshape(shape, order="F" if fortran else "C")
+            return out
+    except FileNotFoundError:
+        raise DataError("no such file", where) from None
+    except IsADirectoryError:
+        raise DataError("is a folder, not a recording", where) from None
+    except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, NotImplementedError, RuntimeError,
+            OverflowError) as e:
+        raise DataError(f"not a gesturefsm recording (truncated or not an .npz): {str(e)[:120]}", where) from None
+
+
+def _header(data: dict, where: str) -> dict:
+    raw = data["header"]
+    if raw.dtype != np.uint8 or raw.ndim != 1 or raw.size > MAX_HEADER_BYTES:
+        raise DataError(f"header must be JSON bytes of at most {MAX_HEADER_BYTES}", where)
+    from gesturefsm import jsonio
+
+    header = jsonio.loads(raw.tobytes(), where)
+    if not isinstance(header, dict):
+        raise DataError(f"header must be a JSON object, got a {type(header).__name__}", where)
+    return header
+
+
 def load_recording(path: str | Path) -> tuple[list[Frame], dict]:
     """Frames and header of a native recording; :class:`DataError` names file and field."""
     path = Path(path)
     where = str(path)
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            data = {k: z[k] for k in z.files}
-    except FileNotFoundError:
-        raise DataError("no such file", where) from None
-    except (zipfile.BadZipFile, OSError, ValueError, EOFError) as e:
-        raise DataError(f"not a gesturefsm recording (truncated or not an .npz): {e}", where) from None
+    data = _read_npz(path, where)
     if "header" not in data:
         raise DataError("not a gesturefsm recording: no header", where)
-    try:
-        header = json.loads(data["header"].tobytes().decode())
-    except (UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise DataError(f"header is not valid JSON: {e}", where) from None
+    header = _header(data, where)
     if header.get("format") != FORMAT:
-        raise DataError(f"header.format is {header.get('format')!r}, expected {FORMAT!r}", where)
+        raise DataError(f"header.format is {str(header.get('format'))[:40]!r}, expected {FORMAT!r}", where)
     if header.get("version") != VERSION:
-        raise DataError(f"header.version {header.get('version')!r} is not supported (this is version {VERSION})", where)
+        raise DataError(f"header.version {str(header.get('version'))[:20]!r} is not supported "
+                        f"(this is version {VERSION})", where)
     for name, shape in _SHAPES.items():
         if name not in data:
             raise DataError(f"field {name} is missing", where)
         arr = data[name]
         if arr.ndim != len(shape) or any(s != -1 and s != a for s, a in zip(shape, arr.shape)):
             raise DataError(f"field {name} has shape {arr.shape}, expected {shape}", where)
+        if arr.dtype.kind not in _KINDS.get(name, "fiu"):
+            raise DataError(f"field {name} has type {arr.dtype}, expected {_kind_names(_KINDS.get(name, 'fiu'))}",
+                            where)
     n, m = len(data["frame_t"]), len(data["hand_frame"])
+    if n > MAX_FRAMES:
+        raise DataError(f"{n} frames is over the limit of {MAX_FRAMES}", where)
     for name in ("frame_id", "frame_label", "frame_independent"):
         if len(data[name]) != n:
             raise DataError(f"field {name} has {len(data[name])} rows, frame_t has {n}", where)
@@ -97,9 +160,15 @@ def load_recording(path: str | Path) -> tuple[list[Frame], dict]:
     if m and not np.isin(data["hand_side"], (0, 1)).all():
         raise DataError("field hand_side must be 0 (left) or 1 (right)", where)
     labels = header.get("labels", [])
+    if not isinstance(labels, list) or not all(isinstance(x, str) for x in labels):
+        # a string would be split into characters
+        raise DataError(f"header.labels must be a list of names, got {str(labels)[:40]!r}", where)
     lab = data["frame_label"]
     if len(lab) and (lab.max() >= len(labels) or lab.min() < -1):
         raise DataError("field frame_label points outside header.labels", where)
+    for name in ("hand_id", "frame_id"):
+        if len(data[name]) and np.abs(data[name].astype(float)).max() > 2**62:
+            raise DataError(f"field {name} holds ids out of range", where)
 
     per_frame: list[list[Hand]] = [[] for _ in range(n)]
     vec = {name: data[name] for name in _VEC_FIELDS}
@@ -112,6 +181,11 @@ def load_recording(path: str | Path) -> tuple[list[Frame], dict]:
                     bool(data["frame_independent"][i]), labels[lab[i]] if lab[i] >= 0 else None)
               for i in range(n)]
     return frames, header
+
+
+def _kind_names(kinds: str) -> str:
+    names = {"f": "float", "i": "int", "u": "unsigned int", "b": "bool"}
+    return " or ".join(names[k] for k in kinds)
 
 
 def load_any(path: str | Path) -> tuple[list[Frame], dict]:

@@ -27,7 +27,7 @@ from gesturefsm.machine.triggers import SPECIAL_GESTURES, Trigger, parse_trigger
 from gesturefsm.recognize.gestureset import GestureSet, load_gestures
 from gesturefsm.robot.mapping import WorkspaceMapping
 from gesturefsm.robot.scene import Scene
-from gesturefsm.yamlio import LINE, Doc, load_yaml
+from gesturefsm.yamlio import LINE, Doc, load_yaml, short
 
 # transitions logs a warning for every trigger the current state does not take; a live
 # loop sends many such (robot.reached, hold marks) on purpose, so only its errors show
@@ -191,7 +191,7 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
             v = sd.get(k)
             name = v.split(":", 1)[1] if isinstance(v, str) and v.startswith(("left:", "right:")) else v
             if v is not None and name not in gestures.names:
-                raise sd.error(f"settings.{k}: {v!r} is not a gesture of {gestures.path} "
+                raise sd.error(f"settings.{k}: {short(v)} is not a gesture of {gestures.path} "
                                "(optionally with a side: left:open_hand)")
             settings[k] = v
     gesture_names = set(gestures.names) | set(SPECIAL_GESTURES)

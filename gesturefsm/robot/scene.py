@@ -14,7 +14,7 @@ import numpy as np
 
 from gesturefsm.errors import ConfigError
 from gesturefsm.robot.mapping import WorkspaceMapping, parse_mapping
-from gesturefsm.yamlio import Doc, UniqueNames, load_yaml
+from gesturefsm.yamlio import Doc, UniqueNames, load_yaml, short
 
 VERSION = 1
 AXES = {"x": (1, 0, 0), "-x": (-1, 0, 0), "y": (0, 1, 0), "-y": (0, -1, 0)}
@@ -28,12 +28,12 @@ def _vec(doc: Doc, key: str, n: int = 3, default=None, positive: bool = False) -
         raise doc.error(f"{doc.what}: missing field {key!r}")
     if (not isinstance(v, list) or len(v) != n
             or not all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in v)):
-        raise doc.error(f"{doc.what}.{key} must be a list of {n} numbers, got {v!r}")
+        raise doc.error(f"{doc.what}.{key} must be a list of {n} numbers, got {short(v)}")
     arr = np.array(v, dtype=float)
     if not np.isfinite(arr).all():
-        raise doc.error(f"{doc.what}.{key} must be finite, got {v!r}")
+        raise doc.error(f"{doc.what}.{key} must be finite, got {short(v)}")
     if positive and (arr <= 0).any():
-        raise doc.error(f"{doc.what}.{key} must be positive, got {v!r}")
+        raise doc.error(f"{doc.what}.{key} must be positive, got {short(v)}")
     return arr
 
 

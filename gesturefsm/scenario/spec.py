@@ -9,7 +9,7 @@ from gesturefsm.errors import ConfigError
 from gesturefsm.machine.behaviour import Behaviour, load_behaviour
 from gesturefsm.robot.scene import Box, Button, Drawer, Scene, load_scene
 from gesturefsm.scenario.operator import SKILLS, validate_step
-from gesturefsm.yamlio import Doc, load_yaml
+from gesturefsm.yamlio import Doc, load_yaml, short
 
 VERSION = 1
 CRITERIA = ("box_in_goal", "socket_opened", "socket_closed", "clicks", "no_collision", "no_safety_stop",
@@ -65,7 +65,7 @@ def _criterion(item, file: str, line, scene: Scene, behaviour: Behaviour, what: 
     args: dict = {}
     if kind == "box_in_goal":
         if not isinstance(objs.get(v), Box) or objs[v].goal is None:
-            raise d.error(f"{what}: box_in_goal {v!r} is not a box with a goal in {scene.path}")
+            raise d.error(f"{what}: box_in_goal {short(v)} is not a box with a goal in {scene.path}")
         args = {"box": v}
     elif kind in ("socket_opened", "socket_closed"):
         sd = Doc(v, file, f"{what}.{kind}", d.line)
@@ -93,7 +93,7 @@ def _criterion(item, file: str, line, scene: Scene, behaviour: Behaviour, what: 
     elif kind == "within":
         args = {"seconds": d.number("within", required=True, min=0.1)}
     elif v is not True:
-        raise d.error(f"{what}: {kind} takes true, got {v!r}")
+        raise d.error(f"{what}: {kind} takes true, got {short(v)}")
     return Criterion(kind, args, d.line)
 
 
