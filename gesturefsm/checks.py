@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from gesturefsm.errors import ConfigError
+from gesturefsm.errors import ConfigError, content_errors
 from gesturefsm.yamlio import load_yaml
 
 
+@content_errors()
 def check_file(path: str | Path) -> str:
     """Validate one file and return its kind; raise :class:`ConfigError` at the first problem."""
     from gesturefsm.recognize.gestureset import parse_gestures

@@ -7,6 +7,13 @@ that is not there. Each names the offender so the CLI can print one line.
 
 from __future__ import annotations
 
+import functools
+import struct
+import zipfile
+import zlib
+
+import yaml
+
 
 class GesturefsmError(Exception):
     """Base class: the CLI turns any of these into exit code 2 and one line."""
@@ -41,3 +48,34 @@ class RegistryError(GesturefsmError, KeyError):
 
     def __str__(self) -> str:  # KeyError would quote the message
         return str(self.args[0])
+
+
+# what bad content makes Python and the readers we use raise, beyond the errors we raise on purpose
+CONTENT_ERRORS = (TypeError, ValueError, KeyError, IndexError, AttributeError, OverflowError, RecursionError,
+                  ArithmeticError, EOFError, OSError, zlib.error, struct.error, zipfile.BadZipFile, yaml.YAMLError)
+
+
+def content_errors(kind: type[ConfigError] = ConfigError, file_arg: int = 0):
+    """Decorate a loader: any exception that bad content makes Python raise inside it becomes
+    ``kind`` naming the file (argument ``file_arg``), so the CLI prints one line and exits 2.
+
+    The loaders check what they expect and say so precisely; this is the net under them for
+    what nobody foresaw (UnicodeDecodeError, zlib.error, a TypeError from a list where a
+    number was due). The message names the exception type, so a bug of ours is not
+    mistaken for the user's."""
+
+    def deco(fn):
+        @functools.wraps(fn)
+        def wrapper(*args, **kw):
+            try:
+                return fn(*args, **kw)
+            except GesturefsmError:
+                raise
+            except CONTENT_ERRORS as e:
+                file = args[file_arg] if len(args) > file_arg else next(iter(kw.values()), None)
+                where = None if file is None else str(file)
+                if isinstance(e, OSError) and e.strerror:
+                    raise kind(f"cannot read: {e.strerror}", where) from None
+                raise kind(f"cannot read it: {type(e).__name__}: {str(e)[:80]}", where) from None
+        return wrapper
+    return deco

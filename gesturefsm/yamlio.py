@@ -161,7 +161,8 @@ def loads(text: str, name: str = "<string>") -> Any:
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         if isinstance(e, yaml.reader.ReaderError):
-            raise ConfigError(f"not valid YAML: character {e.character!r} at position {e.position} is not "
+            ch = chr(e.character) if isinstance(e.character, int) else e.character
+            raise ConfigError(f"not valid YAML: character {ch!r} at position {e.position} is not "
                               "allowed", name, text[: e.position].count("\n") + 1) from None
         raise ConfigError(f"not valid YAML: {getattr(e, 'problem', None) or e}", name,
                           mark.line + 1 if mark else None) from None

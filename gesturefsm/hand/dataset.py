@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from gesturefsm.errors import ConfigError, DataError
+from gesturefsm.errors import ConfigError, DataError, content_errors
 from gesturefsm.hand.recording import EXT
 from gesturefsm.yamlio import KEY_LINES, LINE, load_yaml, short, strip_lines
 
@@ -51,6 +51,7 @@ def scan(root: str | Path) -> list[DataFile]:
     return out
 
 
+@content_errors()
 def load_label_map(path: str | Path | None) -> dict[str, str]:
     """A YAML mapping dataset label -> gesture name or ``none``."""
     if path is None:

@@ -16,7 +16,7 @@ from typing import Iterator
 import numpy as np
 
 from gesturefsm import jsonio
-from gesturefsm.errors import DataError
+from gesturefsm.errors import DataError, content_errors
 from gesturefsm.hand.frame import Frame, Hand
 from gesturefsm.hand.source import SOURCES, SourceBase
 
@@ -90,6 +90,7 @@ def parse_frame(raw: dict, index: int, independent: bool) -> Frame:
     return Frame(t, tuple(hands), _int(raw.get("id", index), index), independent)
 
 
+@content_errors(DataError, 0)
 def load_leapjs(path: str | Path) -> tuple[list[Frame], dict]:
     """All frames of a leapjs file and its header fields (``rate_hz``, ``static``).
 

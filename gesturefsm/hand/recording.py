@@ -17,7 +17,7 @@ from typing import Iterable, Iterator
 
 import numpy as np
 
-from gesturefsm.errors import DataError
+from gesturefsm.errors import DataError, content_errors
 from gesturefsm.hand.frame import Frame, Hand, SIDES
 from gesturefsm.hand.source import SOURCES, SourceBase
 
@@ -124,6 +124,7 @@ def _header(data: dict, where: str) -> dict:
     return header
 
 
+@content_errors(DataError, 0)
 def load_recording(path: str | Path) -> tuple[list[Frame], dict]:
     """Frames and header of a native recording; :class:`DataError` names file and field."""
     path = Path(path)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from gesturefsm.errors import ConfigError
+from gesturefsm.errors import ConfigError, content_errors
 from gesturefsm.hand.synthetic import Variability
 from gesturefsm.yamlio import KEY_LINES, LINE, load_yaml, short, strip_lines
 
@@ -43,6 +43,7 @@ def _check_variability(var: dict, path: str) -> None:
             raise ConfigError(f"variability.{k} must be {low} and <= {hi:g}, got {short(v)}", path, line)
 
 
+@content_errors()
 def load_script(path: str | Path) -> tuple[list[dict], dict]:
     """A script file: a list of steps, or ``{steps: [...], variability: {...}}``.
 

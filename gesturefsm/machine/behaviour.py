@@ -19,7 +19,7 @@ from pathlib import Path
 from transitions.extensions import HierarchicalGraphMachine, HierarchicalMachine
 from transitions.extensions.nesting import NestedState
 
-from gesturefsm.errors import ConfigError
+from gesturefsm.errors import ConfigError, content_errors
 from gesturefsm.machine import context as _context  # noqa: F401  (registers the actions and guards)
 from gesturefsm.machine.callbacks import ACTIONS, GUARDS, Call, parse_call
 from gesturefsm.machine.paths import parse_paths
@@ -162,6 +162,7 @@ def _calls(doc: Doc, key: str, registry, what: str, check=None) -> list[Call]:
     return out
 
 
+@content_errors(file_arg=1)
 def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: GestureSet | None = None) -> Behaviour:
     top = Doc(data, file, "behaviour", 1)
     top.check_keys(["version", "description", "gestures", "scene", "settings", "initial", "states", "transitions",
@@ -327,6 +328,7 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
     return b
 
 
+@content_errors()
 def load_behaviour(path: str | Path, scene: Scene | None = None, gestures: GestureSet | None = None) -> Behaviour:
     path = Path(path)
     if not path.exists():

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gesturefsm.errors import ConfigError
+from gesturefsm.errors import ConfigError, content_errors
 from gesturefsm.recognize import dtw, modelcard
 from gesturefsm.recognize.events import UNKNOWN
 from gesturefsm.recognize.promp import ProMPSet
@@ -318,6 +318,7 @@ def save(model: DynamicModel, out: str | Path) -> Path:
     return modelcard.write(out, state, card)
 
 
+@content_errors()
 def load(model_dir: str | Path) -> DynamicModel:
     """A saved dynamic model, after every check of :func:`modelcard.read` and of its card's fields."""
     card, state, card_path = modelcard.read(model_dir, FORMAT, VERSION)

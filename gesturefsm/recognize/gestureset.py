@@ -15,7 +15,7 @@ import difflib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from gesturefsm.errors import ConfigError
+from gesturefsm.errors import ConfigError, content_errors
 from gesturefsm.hand.features import FEATURE_INDEX, PAIR_NAMES
 from gesturefsm.hand.frame import FINGERS
 from gesturefsm.recognize.dynamic import DETECTORS
@@ -131,6 +131,7 @@ class _Builder:
         return self._index[latch]
 
 
+@content_errors(file_arg=1)
 def parse_gestures(data, file: str) -> GestureSet:
     """Build a :class:`GestureSet` from loaded YAML (with line markers)."""
     top = Doc(data, file, "gesture file", 1)
@@ -239,6 +240,7 @@ def parse_gestures(data, file: str) -> GestureSet:
                       values, strip_lines(data))
 
 
+@content_errors()
 def load_gestures(path: str | Path | None = None) -> GestureSet:
     """A gesture file (the shipped thesis set when ``path`` is None)."""
     path = Path(path) if path else SHIPPED

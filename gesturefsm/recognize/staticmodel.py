@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from gesturefsm.errors import ConfigError
+from gesturefsm.errors import ConfigError, content_errors
 from gesturefsm.recognize import modelcard
 from gesturefsm.recognize.events import UNKNOWN
 from gesturefsm.recognize.learned import make
@@ -165,6 +165,7 @@ def save(model: StaticModel, out: str | Path) -> Path:
     return modelcard.write(out, state, card)
 
 
+@content_errors()
 def load(model_dir: str | Path) -> StaticModel:
     """A saved static model, after every check of :func:`modelcard.read` and of its card's fields."""
     card, state, card_path = modelcard.read(model_dir, FORMAT, VERSION)

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from gesturefsm.errors import ConfigError
+from gesturefsm.errors import ConfigError, content_errors
 from gesturefsm.yamlio import Doc
 
 LEAP_TO_BASE = np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])  # eq. 7.1 (units already m)
@@ -109,6 +109,7 @@ class WorkspaceMapping:
         return matrix_to_quat_xyzw(rel @ quat_xyzw_to_matrix(ws.orientation))
 
 
+@content_errors(file_arg=1)
 def parse_mapping(data, file: str, line: int | None = None) -> WorkspaceMapping:
     doc = Doc(data, file, "mapping", line)
     doc.check_keys(["workspace", "scale", "fixed_orientation", "point", "interaction_box", "workspaces"])

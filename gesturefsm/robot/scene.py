@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gesturefsm.errors import ConfigError
+from gesturefsm.errors import ConfigError, content_errors
 from gesturefsm.robot.mapping import WorkspaceMapping, parse_mapping
 from gesturefsm.yamlio import Doc, UniqueNames, load_yaml, short
 
@@ -110,6 +110,7 @@ class Scene:
         return {o.name: o for o in [*self.boxes, *self.drawers, *self.buttons]}
 
 
+@content_errors(file_arg=1)
 def parse_scene(data, file: str) -> Scene:
     top = Doc(data, file, "scene", 1)
     top.check_keys(["version", "description", "table", "boxes", "drawers", "buttons", "poses", "mapping"])
@@ -161,6 +162,7 @@ def parse_scene(data, file: str) -> Scene:
     return Scene(file, table, boxes, drawers, buttons, poses, mapping)
 
 
+@content_errors()
 def load_scene(path: str | Path) -> Scene:
     path = Path(path)
     if not path.exists():

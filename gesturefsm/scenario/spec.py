@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from gesturefsm.errors import ConfigError
+from gesturefsm.errors import ConfigError, content_errors
 from gesturefsm.machine.behaviour import Behaviour, load_behaviour
 from gesturefsm.robot.scene import Box, Button, Drawer, Scene, load_scene
 from gesturefsm.scenario.operator import SKILLS, validate_step
@@ -97,6 +97,7 @@ def _criterion(item, file: str, line, scene: Scene, behaviour: Behaviour, what: 
     return Criterion(kind, args, d.line)
 
 
+@content_errors(file_arg=1)
 def parse_scenario(data, file: str) -> Scenario:
     base = Path(file).parent
     top = Doc(data, file, "scenario", 1)
@@ -147,6 +148,7 @@ def parse_scenario(data, file: str) -> Scenario:
                     str(model_dir) if model_dir else None, str(dynamic_dir) if dynamic_dir else None)
 
 
+@content_errors()
 def load_scenario(path: str | Path) -> Scenario:
     path = Path(path)
     if not path.exists():
