@@ -117,6 +117,12 @@ def cmd_record(args) -> int:
     from gesturefsm.hand.poses import POSE_NAMES
     from gesturefsm.hand.synthetic import DYNAMIC_NAMES, SyntheticHand, Variability
 
+    if args.recover:
+        return _recover(args)
+    if args.reps < 1:
+        raise ConfigError(f"--reps must be at least 1, got {args.reps}", "--reps")
+    if not args.out:
+        raise ConfigError("record needs --out DIR (or --recover DIR)", "--out")
     out = Path(args.out) / args.user
     written = []
     if args.source != "synthetic":
@@ -137,11 +143,23 @@ def cmd_record(args) -> int:
         seed = args.seed * 100003 + i
         src = SyntheticHand(steps, Variability(**{**var, "seed": seed}), args.script or "<default>")
         path = out / f"{label}-{rep}{EXT}"
-        save_recording(path, src, user=args.user, label=label, rep=rep, rate_hz=src.rate_hz,
-                       source="synthetic", seed=seed)
+        save_recording(path, src, overwrite=args.overwrite, user=args.user, label=label, rep=rep,
+                       rate_hz=src.rate_hz, source="synthetic", seed=seed)
         written.append(str(path))
     _emit(args, f"wrote {len(written)} recordings to {out}", {"written": len(written), "dir": str(out)})
     return EXIT_OK
+
+
+def _recover(args) -> int:
+    """``record --recover DIR``: every half-written recording made whole from its complete chunks."""
+    from gesturefsm.hand.recording import recover
+
+    done = recover(args.recover, overwrite=args.overwrite)
+    lines = [f"{d['part']}: {d['error']}" if "error" in d else
+             f"{d['path']}: recovered {d['frames']} frames ({d['chunks']} chunks; {d['lost_bytes']} bytes cut short)"
+             for d in done]
+    _emit(args, "\n".join(lines) or f"no half-written recordings under {args.recover}", {"recovered": done})
+    return EXIT_OK if all("error" not in d for d in done) else EXIT_FAILED
 
 
 def cmd_features(args) -> int:
@@ -559,10 +577,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     rec = sub.add_parser("record", help="record synthetic performances into a dataset folder")
     _add_source_args(rec)
-    rec.add_argument("--out", required=True, help="dataset folder (DIR/<user>/<label>-<rep>.npz)")
+    rec.add_argument("--out", help="dataset folder (DIR/<user>/<label>-<rep>.npz); required unless --recover")
     rec.add_argument("--user", default="synthetic_00")
     rec.add_argument("--label", help="label of a --script recording (default: the script's name)")
     rec.add_argument("--reps", type=int, default=3)
+    rec.add_argument("--overwrite", action="store_true", help="replace recordings that already exist")
+    rec.add_argument("--recover", metavar="DIR",
+                     help="make every half-written recording (*.npz.part) under DIR whole from its complete chunks")
     rec.add_argument("--json", action="store_true")
     rec.set_defaults(func=cmd_record)
 

@@ -1,4 +1,9 @@
-"""Datasets on disk: ``DIR/<user>/<label>[#variant]-<rep>.<ext>``, native and leapjs alike."""
+"""Datasets on disk: ``DIR/<user>/<label>[#variant]-<rep>.<ext>``, native and leapjs alike.
+
+A folder may hold what a crash left: half-written recordings (``*.npz.part``, see
+:mod:`gesturefsm.hand.recording`) and files that do not read (a truncated copy).
+Loading a folder reports each on stderr and skips it; it never breaks the rest.
+"""
 
 from __future__ import annotations
 
@@ -6,7 +11,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from gesturefsm.errors import ConfigError, DataError, content_errors
-from gesturefsm.hand.recording import EXT
+import sys
+
+from gesturefsm.hand.recording import EXT, PART, load_any
 from gesturefsm.yamlio import KEY_LINES, LINE, load_yaml, short, strip_lines
 
 RECORDING_EXTS = (EXT, ".json")
@@ -43,6 +50,10 @@ def scan(root: str | Path) -> list[DataFile]:
     out = []
     for user_dir in sorted(p for p in root.iterdir() if p.is_dir()):
         for f in sorted(user_dir.iterdir()):
+            if f.name.endswith((EXT + PART, EXT + ".tmp")):
+                report(f"{f}: skipped: a half-written recording (gesturefsm record --recover {root} "
+                       "keeps its complete chunks)")
+                continue
             if f.suffix in RECORDING_EXTS and f.is_file():
                 label, variant, rep = parse_name(f.stem)
                 out.append(DataFile(f, user_dir.name, label, variant, rep))
@@ -52,6 +63,21 @@ def scan(root: str | Path) -> list[DataFile]:
 
 
 @content_errors()
+def report(line: str) -> None:
+    """A file skipped while loading a folder: one line on stderr (the human channel)."""
+    print(line, file=sys.stderr)
+
+
+def read_file(f: DataFile) -> tuple[list, dict] | None:
+    """A dataset file's frames and header, or None (reported) when it does not read: a folder
+    with one damaged file still loads."""
+    try:
+        return load_any(f.path)
+    except DataError as e:
+        report(f"{e}: skipped")
+        return None
+
+
 def load_label_map(path: str | Path | None) -> dict[str, str]:
     """A YAML mapping dataset label -> gesture name or ``none``."""
     if path is None:

@@ -3,12 +3,20 @@
 One ``.npz`` file (numpy's zip of arrays, read with ``allow_pickle=False``) per
 recording: frame arrays, hand arrays indexed by frame, and a JSON header. Values
 are float64 in SI units, so a save/load round trip is exact.
+
+Writing is crash-safe (:class:`RecordingWriter`): frames go to ``<name>.npz.part``
+as they arrive, in checksummed chunks flushed to disk (every 100 frames or second);
+a complete recording becomes ``<name>.npz`` by an atomic rename. After a crash the
+``.part`` keeps every complete chunk: :func:`recover` turns it into a recording.
+An existing recording is never replaced unless ``overwrite`` is asked for.
 """
 
 from __future__ import annotations
 
 import io
 import json
+import os
+import struct
 import time
 import zipfile
 import zlib
@@ -24,6 +32,10 @@ from gesturefsm.hand.source import SOURCES, SourceBase
 FORMAT = "gesturefsm-recording"
 VERSION = 1
 EXT = ".npz"
+PART = ".part"                    # a recording being written: <name>.npz.part (a journal of chunks)
+JOURNAL = "gesturefsm-recording-journal"
+_RECORD = struct.Struct("<8sQI")  # magic, payload bytes, CRC-32 of the payload
+_MAGIC = b"GFSMCHNK"
 _VEC_FIELDS = ("palm_position", "palm_normal", "palm_direction", "palm_velocity", "wrist", "elbow")
 MAX_FRAMES = 2_000_000            # 5.5 hours at 100 Hz (a 20 M-frame file took 5 GB)
 MAX_MEMBER_BYTES = 1 << 30        # one array, uncompressed, as the zip declares it
@@ -38,9 +50,8 @@ _SHAPES = {"frame_t": (-1,), "frame_id": (-1,), "frame_label": (-1,), "frame_ind
            "joints": (-1, 5, 5, 3), **{f: (-1, 3) for f in _VEC_FIELDS}}
 
 
-def save_recording(path: str | Path, frames: Iterable[Frame], **meta) -> Path:
-    """Write ``frames`` to ``path``; ``meta`` (user, label, rate_hz, source, ...) goes in the header."""
-    frames = list(frames)
+def _arrays(frames: list[Frame]) -> tuple[dict[str, np.ndarray], list[str]]:
+    """The format's arrays for ``frames`` and the labels ``frame_label`` indexes."""
     labels = sorted({f.label for f in frames if f.label is not None})
     lab_index = {name: i for i, name in enumerate(labels)}
     hands = [(i, h) for i, f in enumerate(frames) for h in f.hands]
@@ -57,15 +68,190 @@ def save_recording(path: str | Path, frames: Iterable[Frame], **meta) -> Path:
     }
     for name in _VEC_FIELDS:
         arrays[name] = np.array([getattr(h, name) for _, h in hands], dtype=float).reshape(-1, 3)
+    return arrays, labels
+
+
+def part_path(path: str | Path) -> Path:
+    """Where the recording ``path`` is written until it is complete."""
+    path = Path(path)
+    return path.with_name(path.name + PART)
+
+
+class RecordingWriter:
+    """Writes a recording as its frames arrive, so a crash loses at most the last chunk.
+
+    ``add`` buffers frames; every ``chunk_frames`` frames (or ``chunk_s`` seconds of them)
+    the buffer is appended to ``<name>.npz.part`` as one record (magic, length, CRC-32,
+    an .npz of the chunk's arrays) and flushed to disk with fsync. ``close`` turns the
+    journal into ``<name>.npz`` (written to a temporary name, then renamed) and removes
+    it. Use it as a context manager: an exception leaves the ``.part`` to :func:`recover`.
+    """
+
+    def __init__(self, path: str | Path, *, overwrite: bool = False, chunk_frames: int = 100,
+                 chunk_s: float = 1.0, **meta):
+        self.path = Path(path)
+        self.part = part_path(self.path)
+        self.overwrite = overwrite
+        if not overwrite:
+            if self.path.exists():
+                raise DataError("already exists (pass --overwrite to replace it)", str(self.path))
+            if self.part.exists():
+                raise DataError("a half-written recording is in the way: keep what it holds with "
+                                f"gesturefsm record --recover {self.path.parent}, or pass --overwrite",
+                                str(self.part))
+        self.chunk_frames, self.chunk_s = chunk_frames, chunk_s
+        self.meta = meta
+        self.frames_written = 0
+        self._buffer: list[Frame] = []
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._fh = open(self.part, "wb")
+        self._record(json.dumps({"format": JOURNAL, "version": VERSION, "meta": meta}).encode())
+
+    def _record(self, payload: bytes) -> None:
+        self._fh.write(_RECORD.pack(_MAGIC, len(payload), zlib.crc32(payload)) + payload)
+        self._fh.flush()
+        os.fsync(self._fh.fileno())
+
+    def add(self, frame: Frame) -> None:
+        """One frame; written to disk with its chunk."""
+        self._buffer.append(frame)
+        b = self._buffer
+        if len(b) >= self.chunk_frames or (not frame.independent and not b[0].independent
+                                           and frame.timestamp - b[0].timestamp >= self.chunk_s):
+            self.flush()
+
+    def extend(self, frames: Iterable[Frame]) -> None:
+        for f in frames:
+            self.add(f)
+
+    def flush(self) -> None:
+        """Write the buffered frames as one chunk now."""
+        if not self._buffer:
+            return
+        arrays, labels = _arrays(self._buffer)
+        arrays["header"] = np.frombuffer(json.dumps({"labels": labels}).encode(), dtype=np.uint8)
+        buf = io.BytesIO()
+        np.savez_compressed(buf, **arrays)
+        self._record(buf.getvalue())
+        self.frames_written += len(self._buffer)
+        self._buffer = []
+
+    def close(self) -> Path:
+        """Finish: the complete recording at ``path`` (the journal removed)."""
+        self.flush()
+        self._fh.close()
+        out, _ = finish(self.part, self.path, self.overwrite)
+        return out
+
+    def abort(self) -> None:
+        """Drop the recording: the journal is deleted, nothing is written."""
+        self._fh.close()
+        self.part.unlink(missing_ok=True)
+
+    def __enter__(self) -> "RecordingWriter":
+        return self
+
+    def __exit__(self, exc_type, *exc) -> None:
+        if exc_type is None:
+            self.close()
+        else:
+            self._fh.close()   # the .part keeps every chunk written: recover() makes a recording of it
+
+
+def _read_journal(part: Path) -> tuple[dict, list[dict], int]:
+    """(meta, complete chunks' arrays, bytes after the last complete chunk) of a journal."""
+    where = str(part)
+    try:
+        data = part.read_bytes()
+    except OSError as e:
+        raise DataError(f"cannot read: {e.strerror}", where) from None
+    records, pos = [], 0
+    while pos + _RECORD.size <= len(data):
+        magic, n, crc = _RECORD.unpack_from(data, pos)
+        payload = data[pos + _RECORD.size: pos + _RECORD.size + n]
+        if magic != _MAGIC or len(payload) != n or zlib.crc32(payload) != crc:
+            break   # a chunk cut short by the crash (or damaged): it and what follows are lost
+        records.append(payload)
+        pos += _RECORD.size + n
+    if not records:
+        raise DataError("not a recording journal, or cut before its first record", where)
+    from gesturefsm import jsonio
+
+    head = jsonio.loads(records[0], where)
+    if not isinstance(head, dict) or head.get("format") != JOURNAL or not isinstance(head.get("meta"), dict):
+        raise DataError(f"not a {JOURNAL}", where)
+    chunks = []
+    for payload in records[1:]:
+        arrays = _read_npz(payload, where)
+        arrays["labels"] = _header(arrays, where).get("labels", [])
+        chunks.append(arrays)
+    return head["meta"], chunks, len(data) - pos
+
+
+def finish(part: str | Path, path: str | Path, overwrite: bool = False, **extra) -> tuple[Path, dict]:
+    """Turn the journal ``part`` into the recording ``path`` (every complete chunk) and remove
+    it; returns the path and what was kept (``frames``, ``chunks``, ``lost_bytes``)."""
+    part, path = Path(part), Path(path)
+    meta, chunks, lost = _read_journal(part)
+    labels = sorted({name for c in chunks for name in c["labels"]})
+    index = {name: i for i, name in enumerate(labels)}
+    merged: dict[str, list] = {name: [] for name in _SHAPES}
+    n_frames = 0
+    for c in chunks:
+        remap = np.array([index[name] for name in c["labels"]] + [-1], dtype=np.int32)
+        for name in _SHAPES:
+            a = c[name]
+            if name == "hand_frame":
+                a = a + n_frames
+            elif name == "frame_label":
+                a = remap[a]   # -1 indexes the appended -1
+            merged[name].append(a)
+        n_frames += len(c["frame_t"])
+    empty, _ = _arrays([])
+    arrays = {name: np.concatenate(v) if v else empty[name] for name, v in merged.items()}
     header = {"format": FORMAT, "version": VERSION, "units": {"length": "m", "time": "s"},
               "axes": "leap (x right, y up, z towards the user)", "labels": labels,
-              "frames": len(frames), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"), **meta}
+              "frames": n_frames, "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"), **meta, **extra}
     arrays["header"] = np.frombuffer(json.dumps(header).encode(), dtype=np.uint8)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "wb") as fh:
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as fh:
         np.savez_compressed(fh, **arrays)
-    return path
+        fh.flush()
+        os.fsync(fh.fileno())
+    if overwrite:
+        os.replace(tmp, path)
+    else:
+        try:
+            os.link(tmp, path)   # fails if path appeared meanwhile: never replace a recording unasked
+        except FileExistsError:
+            tmp.unlink()
+            raise DataError("already exists (pass --overwrite to replace it)", str(path)) from None
+        tmp.unlink()
+    part.unlink()
+    return path, {"frames": n_frames, "chunks": len(chunks), "lost_bytes": lost}
+
+
+def recover(folder: str | Path, overwrite: bool = False) -> list[dict]:
+    """Every ``*.npz.part`` under ``folder`` made into its recording (every complete chunk kept;
+    header ``recovered: true``). One entry per journal: ``part``, ``path``, ``frames``,
+    ``chunks``, ``lost_bytes`` or ``error``."""
+    out = []
+    for part in sorted(Path(folder).rglob(f"*{EXT}{PART}")):
+        final = part.with_name(part.name[: -len(PART)])
+        try:
+            path, kept = finish(part, final, overwrite, recovered=True)
+            out.append({"part": str(part), "path": str(path), **kept})
+        except DataError as e:
+            out.append({"part": str(part), "error": str(e)})
+    return out
+
+
+def save_recording(path: str | Path, frames: Iterable[Frame], overwrite: bool = False, **meta) -> Path:
+    """Write ``frames`` to ``path`` through a :class:`RecordingWriter` (frames are on disk as they
+    come); ``meta`` (user, label, rate_hz, source, ...) goes in the header."""
+    with RecordingWriter(path, overwrite=overwrite, **meta) as w:
+        w.extend(frames)
+    return Path(path)
 
 
 def _read_npz(source, where: str) -> dict[str, np.ndarray]:

@@ -15,9 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from gesturefsm.errors import ConfigError, DataError
-from gesturefsm.hand.dataset import DataFile
+from gesturefsm.hand.dataset import DataFile, read_file
 from gesturefsm.hand.pipeline import HandPipeline
-from gesturefsm.hand.recording import load_any
 from gesturefsm.recognize.trajectory import Track
 
 CUTS = ("auto", "all", "labels", "motion")
@@ -74,7 +73,11 @@ def load_dynamic(files: list[DataFile], label_map: dict[str, str] | None = None,
         label = label_map.get(f.label, f.label)
         if label == "none":
             continue
-        frames, _ = load_any(f.path)
+        got = read_file(f)
+        if got is None:
+            out.skipped[str(f.path)] = "does not read"
+            continue
+        frames = got[0]
         try:
             tr = track_of(frames, side, f.label, cut)
         except DataError as e:

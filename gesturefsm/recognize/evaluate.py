@@ -13,11 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from gesturefsm.errors import ConfigError
-from gesturefsm.hand.dataset import DataFile
+from gesturefsm.hand.dataset import DataFile, read_file
 from gesturefsm.hand.features import ProcessedFrame
 from gesturefsm.hand.buffer import HandMemory
 from gesturefsm.hand.pipeline import HandPipeline
-from gesturefsm.hand.recording import load_any
 from gesturefsm.recognize.deterministic import DeterministicRecognizer, StaticRules
 from gesturefsm.recognize.events import NONE, UNKNOWN
 from gesturefsm.recognize.gestureset import GestureSet
@@ -49,7 +48,10 @@ def prepare(files: list[DataFile], label_map: dict[str, str], known: set[str]) -
     out = []
     for f in files:
         truth = map_label(f.label, label_map, known, str(f.path))
-        frames, _ = load_any(f.path)
+        got = read_file(f)
+        if got is None:
+            continue
+        frames = got[0]
         pipe = HandPipeline()
         rows = []
         for step in pipe.run(frames):

@@ -12,9 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from gesturefsm.errors import ConfigError
-from gesturefsm.hand.dataset import DataFile
+from gesturefsm.hand.dataset import DataFile, read_file
 from gesturefsm.hand.pipeline import HandPipeline
-from gesturefsm.hand.recording import load_any
 from gesturefsm.recognize.poseset import FEATURE_SET, pose_features
 
 
@@ -45,7 +44,10 @@ def load_static(files: list[DataFile], label_map: dict[str, str], timeseries: st
     xs, rows, labels, users = [], [], [], []
     for f in files:
         label = label_map.get(f.label, f.label)
-        frames, _ = load_any(f.path)
+        got = read_file(f)
+        if got is None:
+            continue
+        frames = got[0]
         vals = [s.processed[side].values for s in HandPipeline().run(frames) if side in s.processed]
         if not vals:
             continue

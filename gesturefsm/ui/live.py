@@ -55,12 +55,13 @@ class Snapshot:
 
 @dataclass
 class _Recording:
-    folder: Path
-    user: str
+    path: Path
     label: str
     seconds: float
-    frames: list = field(default_factory=list)
+    writer: object               # a RecordingWriter: frames are on disk as they arrive
+    frames: int = 0
     t0: float | None = None
+    last_t: float = 0.0
 
 
 def next_rep(folder: Path, user: str, label: str) -> int:
@@ -109,23 +110,42 @@ class LiveLoop:
         if rec is not None and frames:
             if rec.t0 is None:
                 rec.t0 = frames[0].timestamp
-            rec.frames.extend(frames)
+            try:
+                rec.writer.extend(frames)
+            except OSError as e:   # the disk is full or gone: say so, keep what is on disk
+                self._rec = None
+                self.say(f"recording stopped: {rec.path}: {e.strerror} (record --recover keeps what was written)")
+                return frames
+            rec.frames += len(frames)
+            rec.last_t = frames[-1].timestamp
             if frames[-1].timestamp - rec.t0 >= rec.seconds:
                 self._finish_recording()
         return frames
 
+    def _start_recording(self, folder: Path, user: str, label: str, seconds: float) -> None:
+        from gesturefsm.errors import DataError
+        from gesturefsm.hand.recording import EXT, RecordingWriter
+
+        rep = next_rep(folder, user, label)
+        path = folder / user / f"{label}-{rep}{EXT}"
+        try:
+            writer = RecordingWriter(path, user=user, label=label, rep=rep, source="dashboard")
+        except (OSError, DataError) as e:
+            self.say(f"not recording: {path}: {getattr(e, 'strerror', None) or e}")
+            return
+        self._rec = _Recording(path, label, seconds, writer)
+        self.say(f"recording {label} for {seconds:.1f} s")
+
     def _finish_recording(self) -> None:
-        from gesturefsm.hand.recording import EXT, save_recording
+        from gesturefsm.errors import DataError
 
         rec, self._rec = self._rec, None
-        rep = next_rep(rec.folder, rec.user, rec.label)
-        path = rec.folder / rec.user / f"{rec.label}-{rep}{EXT}"
         try:
-            save_recording(path, rec.frames, user=rec.user, label=rec.label, rep=rep, source="dashboard")
-        except OSError as e:
-            self.say(f"recording not saved: {path}: {e.strerror}")
+            path = rec.writer.close()
+        except (OSError, DataError) as e:
+            self.say(f"recording not saved: {rec.path}: {getattr(e, 'strerror', None) or e}")
             return
-        self.say(f"recorded {len(rec.frames)} frames -> {path}")
+        self.say(f"recorded {rec.frames} frames -> {path}")
 
     # -- commands -----------------------------------------------------------------------
     def _apply(self, cmd: tuple, t: float) -> None:
@@ -157,8 +177,7 @@ class LiveLoop:
             if not LABEL.match(label or ""):
                 self.say(f"not recording: {label!r} is not a label (letters, digits, _ and #variant)")
                 return
-            self._rec = _Recording(Path(folder), user, label, float(seconds))
-            self.say(f"recording {label} for {seconds:.1f} s")
+            self._start_recording(Path(folder), user, label, float(seconds))
         elif kind == "scrub":
             m, paths = eng.ctx.motion, eng.ctx.paths
             name = m.path or next(iter(paths), None)
@@ -199,7 +218,7 @@ class LiveLoop:
             rec = self._rec
             recording = None
             if rec is not None:
-                got = (rec.frames[-1].timestamp - rec.t0) if rec.frames else 0.0
+                got = (rec.last_t - rec.t0) if rec.t0 is not None else 0.0
                 recording = f"{rec.label} {got:.1f} / {rec.seconds:.1f} s"
             snap = Snapshot(tick, {s: pf.values for s, pf in eng.ctx.hand.items()}, tick.q,
                             (eng.controller.limits.lower, eng.controller.limits.upper),
@@ -216,4 +235,6 @@ class LiveLoop:
             drive(eng, self._frames, self.seconds, self.operator, after_tick, self.realtime)
         except Exception as e:  # shown in the app, not as a traceback
             self.error = f"{type(e).__name__}: {e}"
+        if self._rec is not None:   # stopped mid-recording: keep what was recorded, as a shorter sample
+            self._finish_recording()
         self.done = True
