@@ -205,6 +205,9 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
                              f"(known: {', '.join(mapping.workspaces)})")
         if call.unit.name == "set_from_value" and call.args[0] not in {v.name for v in gestures.values}:
             raise ValueError(f"set_from_value: {call.args[0]!r} is not a value gesture of {gestures.path}")
+        if call.unit.name == "play" and call.args[0] \
+                and call.args[0] not in paths:   # play(nosuchpath) stayed "playing" forever
+            raise ValueError(f"play: no path {call.args[0]!r} (paths: {', '.join(paths) or 'none'})")
 
     paths = {}
     if top.has("paths"):
@@ -279,6 +282,9 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
         except ValueError as e:
             raise td.error(f"transition: {e}") from None
         td.what = f"transition {trig.text!r}"
+        if trig.gesture in (ESTOP, "reset"):   # a user transition on estop left the machine live while stopped
+            raise td.error(f"{td.what}: {trig.gesture} is built in (every state -> {ESTOP}, {ESTOP} -> the initial "
+                           "state); a behaviour may not add transitions on it", "trigger")
         if trig.side is not None and trig.gesture not in gesture_names:
             import difflib
             close = difflib.get_close_matches(trig.gesture, gesture_names, n=1)

@@ -8,6 +8,8 @@ may attach to ``unknown`` / ``no_hand`` triggers.
 
 from __future__ import annotations
 
+import math
+
 import re
 from dataclasses import dataclass
 from typing import Callable
@@ -89,9 +91,12 @@ def parse_call(text: str, registry: Registry, extra_check=None) -> Call:
         a = raw[i]
         if p.type is float:
             try:
-                args.append(float(a))
+                v = float(a)
             except ValueError:
                 raise ValueError(f"{name}: argument {p.name!r} must be a number, got {a!r}") from None
+            if not math.isfinite(v):   # step_move(left, nan) left the target NaN for the rest of the run
+                raise ValueError(f"{name}: argument {p.name!r} must be a finite number, got {a!r}")
+            args.append(v)
         elif isinstance(p.type, tuple):
             if a not in p.type:
                 raise ValueError(f"{name}: argument {p.name!r} must be one of {', '.join(p.type)}, got {a!r}")

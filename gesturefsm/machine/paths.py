@@ -75,8 +75,9 @@ def parse_paths(data, file: str, line: int | None, poses: dict[str, np.ndarray],
                 pts.append(poses[pose])
             else:
                 v = p.get("position")
-                if not (isinstance(v, list) and len(v) == 3 and all(isinstance(a, (int, float)) for a in v)):
-                    raise p.error(f"{p.what}.position must be [x, y, z], got {v!r}")
+                if not (isinstance(v, list) and len(v) == 3 and all(isinstance(a, (int, float)) for a in v)
+                        and np.isfinite(np.array(v, float)).all()):
+                    raise p.error(f"{p.what}.position must be [x, y, z] of finite numbers, got {str(v)[:60]}")
                 pts.append(np.array(v, float))
             if p.has("action"):
                 a = p.string("action")

@@ -121,11 +121,11 @@ def parse_mapping(data, file: str, line: int | None = None) -> WorkspaceMapping:
             w.check_keys(["matrix", "start", "box", "orientation"])
             base = spaces.get(name)
             m = np.array(w.get("matrix", base.matrix.tolist() if base else None) or [], float)
-            if m.shape != (3, 3) or not np.allclose(m @ m.T, np.eye(3), atol=1e-6):
+            if m.shape != (3, 3) or not np.isfinite(m).all() or not np.allclose(m @ m.T, np.eye(3), atol=1e-6):
                 raise w.error(f"{w.what}.matrix must be a 3x3 rotation (rows of an orthonormal matrix)")
             start = np.array(w.get("start", base.start.tolist() if base else None) or [], float)
-            if start.shape != (3,):
-                raise w.error(f"{w.what}.start must be [x, y, z]")
+            if start.shape != (3,) or not np.isfinite(start).all():
+                raise w.error(f"{w.what}.start must be [x, y, z] of finite numbers")
             box = w.get("box")
             if box is None and base is None:
                 raise w.error(f"{w.what}: missing field 'box'")
@@ -133,12 +133,13 @@ def parse_mapping(data, file: str, line: int | None = None) -> WorkspaceMapping:
                 b = Doc(box, file, f"{w.what}.box", w.line)
                 b.check_keys(["start", "size"])
                 bs, bz = np.array(b.require("start"), float), np.array(b.require("size"), float)
-                if bs.shape != (3,) or bz.shape != (3,) or (bz <= 0).any():
-                    raise b.error(f"{b.what}: start and size must be [x, y, z], size positive")
+                if bs.shape != (3,) or bz.shape != (3,) or not np.isfinite([*bs, *bz]).all() or (bz <= 0).any():
+                    # a NaN box froze the arm silently: every clamp gave NaN
+                    raise b.error(f"{b.what}: start and size must be [x, y, z] of finite numbers, size positive")
             else:
                 bs, bz = base.box_start, base.box_size
             q = np.array(w.get("orientation", base.orientation.tolist() if base else [0, 0, 0, 1]), float)
-            if q.shape != (4,) or np.linalg.norm(q) < 1e-6:
+            if q.shape != (4,) or not np.isfinite(q).all() or np.linalg.norm(q) < 1e-6:
                 raise w.error(f"{w.what}.orientation must be a quaternion [x, y, z, w]")
             spaces[name] = Workspace(name, m, start, bs, bz, q / np.linalg.norm(q))
     ws = doc.string("workspace", "table")
@@ -149,5 +150,8 @@ def parse_mapping(data, file: str, line: int | None = None) -> WorkspaceMapping:
     if doc.has("interaction_box"):
         ib = doc.sub("interaction_box", "mapping.interaction_box")
         ib.check_keys(["center", "size"])
-        mp = replace(mp, box_center=np.array(ib.require("center"), float), box_size=np.array(ib.require("size"), float))
+        c, z = np.array(ib.require("center"), float), np.array(ib.require("size"), float)
+        if c.shape != (3,) or z.shape != (3,) or not np.isfinite([*c, *z]).all() or (z <= 0).any():
+            raise ib.error(f"{ib.what}: center and size must be [x, y, z] of finite numbers, size positive")
+        mp = replace(mp, box_center=c, box_size=z)
     return mp
