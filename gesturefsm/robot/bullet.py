@@ -1,11 +1,12 @@
-"""pybullet, without its build banner on stdout.
+"""pybullet, without its build banner on stdout or stderr.
 
-pybullet's module prints "pybullet build time: ..." at import through a C stdio
-buffer of its own, which reaches stdout only when the process exits: after our
-last line, breaking the rule that ``--json`` output ends with the JSON line (and
-``fflush`` from Python cannot reach that buffer). So the first import runs with
-fd 1 on /dev/null, and at exit, once Python has flushed its own output, fd 1 is
-pointed at /dev/null again before C's exit handlers flush the banner.
+pybullet's module prints "pybullet build time: ..." at import. The wheel we use
+writes it to stderr at once, which broke the rule that bad input gives exactly one
+line ``file:line: message`` on stderr; builds that write it through a C stdio buffer
+of their own put it on stdout when the process exits, after the ``--json`` line
+(``fflush`` from Python cannot reach that buffer). So the first import and connect
+run with fds 1 and 2 on /dev/null, and at exit, once Python has flushed its own
+output, fd 1 is pointed at /dev/null again before C's exit handlers flush a banner.
 """
 
 from __future__ import annotations
@@ -29,21 +30,24 @@ def _silence_stdout_at_exit() -> None:
 
 
 @contextlib.contextmanager
-def _quiet_c_stdout():
-    sys.stdout.flush()
-    try:
-        fd = sys.stdout.fileno()
-    except (AttributeError, OSError, ValueError):  # no real stdout (captured): nothing to protect
-        yield
-        return
-    saved = os.dup(fd)
+def _quiet_c_output():
+    """fds 1 and 2 on /dev/null for the duration (each only if it is a real file descriptor)."""
+    saved = []
     devnull = os.open(os.devnull, os.O_WRONLY)
     try:
-        os.dup2(devnull, fd)
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+                fd = stream.fileno()
+            except (AttributeError, OSError, ValueError):  # no real stream (captured): nothing to protect
+                continue
+            saved.append((fd, os.dup(fd)))
+            os.dup2(devnull, fd)
         yield
     finally:
-        os.dup2(saved, fd)
-        os.close(saved)
+        for fd, copy in saved:
+            os.dup2(copy, fd)
+            os.close(copy)
         os.close(devnull)
 
 
@@ -53,7 +57,7 @@ def connect(gui: bool = False):
     if not _registered:
         atexit.register(_silence_stdout_at_exit)
         _registered = True
-    with _quiet_c_stdout():
+    with _quiet_c_output():
         import pybullet as p
 
         cid = p.connect(p.GUI if gui else p.DIRECT)
