@@ -19,7 +19,7 @@ from pathlib import Path
 from transitions.extensions import HierarchicalGraphMachine, HierarchicalMachine
 from transitions.extensions.nesting import NestedState
 
-from gesturefsm.errors import ConfigError
+from gesturefsm.errors import ConfigError, content_errors
 from gesturefsm.machine import context as _context  # noqa: F401  (registers the actions and guards)
 from gesturefsm.machine.callbacks import ACTIONS, GUARDS, Call, parse_call
 from gesturefsm.machine.paths import parse_paths
@@ -27,7 +27,7 @@ from gesturefsm.machine.triggers import SPECIAL_GESTURES, Trigger, parse_trigger
 from gesturefsm.recognize.gestureset import GestureSet, load_gestures
 from gesturefsm.robot.mapping import WorkspaceMapping
 from gesturefsm.robot.scene import Scene
-from gesturefsm.yamlio import LINE, Doc, load_yaml
+from gesturefsm.yamlio import LINE, Doc, load_yaml, short
 
 # transitions logs a warning for every trigger the current state does not take; a live
 # loop sends many such (robot.reached, hold marks) on purpose, so only its errors show
@@ -162,6 +162,7 @@ def _calls(doc: Doc, key: str, registry, what: str, check=None) -> list[Call]:
     return out
 
 
+@content_errors(file_arg=1)
 def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: GestureSet | None = None) -> Behaviour:
     top = Doc(data, file, "behaviour", 1)
     top.check_keys(["version", "description", "gestures", "scene", "settings", "initial", "states", "transitions",
@@ -191,7 +192,7 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
             v = sd.get(k)
             name = v.split(":", 1)[1] if isinstance(v, str) and v.startswith(("left:", "right:")) else v
             if v is not None and name not in gestures.names:
-                raise sd.error(f"settings.{k}: {v!r} is not a gesture of {gestures.path} "
+                raise sd.error(f"settings.{k}: {short(v)} is not a gesture of {gestures.path} "
                                "(optionally with a side: left:open_hand)")
             settings[k] = v
     gesture_names = set(gestures.names) | set(SPECIAL_GESTURES)
@@ -204,6 +205,9 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
                              f"(known: {', '.join(mapping.workspaces)})")
         if call.unit.name == "set_from_value" and call.args[0] not in {v.name for v in gestures.values}:
             raise ValueError(f"set_from_value: {call.args[0]!r} is not a value gesture of {gestures.path}")
+        if call.unit.name == "play" and call.args[0] \
+                and call.args[0] not in paths:   # play(nosuchpath) stayed "playing" forever
+            raise ValueError(f"play: no path {call.args[0]!r} (paths: {', '.join(paths) or 'none'})")
 
     paths = {}
     if top.has("paths"):
@@ -278,6 +282,9 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
         except ValueError as e:
             raise td.error(f"transition: {e}") from None
         td.what = f"transition {trig.text!r}"
+        if trig.gesture in (ESTOP, "reset"):   # a user transition on estop left the machine live while stopped
+            raise td.error(f"{td.what}: {trig.gesture} is built in (every state -> {ESTOP}, {ESTOP} -> the initial "
+                           "state); a behaviour may not add transitions on it", "trigger")
         if trig.side is not None and trig.gesture not in gesture_names:
             import difflib
             close = difflib.get_close_matches(trig.gesture, gesture_names, n=1)
@@ -327,6 +334,7 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
     return b
 
 
+@content_errors()
 def load_behaviour(path: str | Path, scene: Scene | None = None, gestures: GestureSet | None = None) -> Behaviour:
     path = Path(path)
     if not path.exists():

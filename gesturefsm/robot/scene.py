@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
-from gesturefsm.errors import ConfigError
+from gesturefsm.errors import ConfigError, content_errors
 from gesturefsm.robot.mapping import WorkspaceMapping, parse_mapping
-from gesturefsm.yamlio import Doc, UniqueNames, load_yaml
+from gesturefsm.yamlio import Doc, UniqueNames, load_yaml, short
 
 VERSION = 1
 AXES = {"x": (1, 0, 0), "-x": (-1, 0, 0), "y": (0, 1, 0), "-y": (0, -1, 0)}
@@ -28,12 +28,12 @@ def _vec(doc: Doc, key: str, n: int = 3, default=None, positive: bool = False) -
         raise doc.error(f"{doc.what}: missing field {key!r}")
     if (not isinstance(v, list) or len(v) != n
             or not all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in v)):
-        raise doc.error(f"{doc.what}.{key} must be a list of {n} numbers, got {v!r}")
+        raise doc.error(f"{doc.what}.{key} must be a list of {n} numbers, got {short(v)}")
     arr = np.array(v, dtype=float)
     if not np.isfinite(arr).all():
-        raise doc.error(f"{doc.what}.{key} must be finite, got {v!r}")
+        raise doc.error(f"{doc.what}.{key} must be finite, got {short(v)}")
     if positive and (arr <= 0).any():
-        raise doc.error(f"{doc.what}.{key} must be positive, got {v!r}")
+        raise doc.error(f"{doc.what}.{key} must be positive, got {short(v)}")
     return arr
 
 
@@ -110,6 +110,7 @@ class Scene:
         return {o.name: o for o in [*self.boxes, *self.drawers, *self.buttons]}
 
 
+@content_errors(file_arg=1)
 def parse_scene(data, file: str) -> Scene:
     top = Doc(data, file, "scene", 1)
     top.check_keys(["version", "description", "table", "boxes", "drawers", "buttons", "poses", "mapping"])
@@ -161,6 +162,7 @@ def parse_scene(data, file: str) -> Scene:
     return Scene(file, table, boxes, drawers, buttons, poses, mapping)
 
 
+@content_errors()
 def load_scene(path: str | Path) -> Scene:
     path = Path(path)
     if not path.exists():

@@ -5,11 +5,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from gesturefsm.errors import ConfigError
+from gesturefsm.errors import ConfigError, content_errors
 from gesturefsm.machine.behaviour import Behaviour, load_behaviour
 from gesturefsm.robot.scene import Box, Button, Drawer, Scene, load_scene
 from gesturefsm.scenario.operator import SKILLS, validate_step
-from gesturefsm.yamlio import Doc, load_yaml
+from gesturefsm.yamlio import Doc, load_yaml, short
 
 VERSION = 1
 CRITERIA = ("box_in_goal", "socket_opened", "socket_closed", "clicks", "no_collision", "no_safety_stop",
@@ -92,7 +92,7 @@ def _criterion(item, file: str, line, scene: Scene, behaviour: Behaviour, what: 
     args: dict = {}
     if kind == "box_in_goal":
         if not isinstance(objs.get(v), Box) or objs[v].goal is None:
-            raise d.error(f"{what}: box_in_goal {v!r} is not a box with a goal in {scene.path}")
+            raise d.error(f"{what}: box_in_goal {short(v)} is not a box with a goal in {scene.path}")
         args = {"box": v}
     elif kind in ("socket_opened", "socket_closed"):
         sd = Doc(v, file, f"{what}.{kind}", d.line)
@@ -120,10 +120,11 @@ def _criterion(item, file: str, line, scene: Scene, behaviour: Behaviour, what: 
     elif kind == "within":
         args = {"seconds": d.number("within", required=True, min=0.1)}
     elif v is not True:
-        raise d.error(f"{what}: {kind} takes true, got {v!r}")
+        raise d.error(f"{what}: {kind} takes true, got {short(v)}")
     return Criterion(kind, args, d.line)
 
 
+@content_errors(file_arg=1)
 def parse_scenario(data, file: str) -> Scenario:
     base = Path(file).parent
     top = Doc(data, file, "scenario", 1)
@@ -177,6 +178,7 @@ def parse_scenario(data, file: str) -> Scenario:
                     str(model_dir) if model_dir else None, str(dynamic_dir) if dynamic_dir else None)
 
 
+@content_errors()
 def load_scenario(path: str | Path) -> Scenario:
     path = Path(path)
     if not path.exists():
