@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gesturefsm.machine.callbacks import OBJECT_KINDS, Param, action, guard
+from gesturefsm.robot.interface import Robot
 from gesturefsm.robot.mapping import LEAP_TO_BASE, WorkspaceMapping
 from gesturefsm.robot.scene import Box, Button, Drawer
 
@@ -41,9 +42,10 @@ class Motion:
 
 
 class Context:
-    """The machine's model: everything an action or guard may touch."""
+    """The machine's model: everything an action or guard may touch. ``sim`` is the robot,
+    any backend of :class:`gesturefsm.robot.interface.Robot`."""
 
-    def __init__(self, sim, controller, mapping: WorkspaceMapping, paths: dict, settings: dict):
+    def __init__(self, sim: Robot, controller, mapping: WorkspaceMapping, paths: dict, settings: dict):
         self.sim = sim
         self.controller = controller
         self.mapping = mapping

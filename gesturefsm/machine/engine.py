@@ -24,8 +24,8 @@ from gesturefsm.machine.triggers import event_triggers
 from gesturefsm.recognize.deterministic import DeterministicRecognizer
 from gesturefsm.recognize.events import NO_HAND, GestureEvent
 from gesturefsm.robot.controller import Controller
+from gesturefsm.robot.interface import Robot, open_robot
 from gesturefsm.robot.scene import Scene
-from gesturefsm.robot.sim import Simulation
 
 
 @dataclass
@@ -49,11 +49,11 @@ class Tick:
 
 
 class Engine:
-    def __init__(self, behaviour: Behaviour, scene: Scene, sim: Simulation | None = None,
+    def __init__(self, behaviour: Behaviour, scene: Scene, sim: Robot | None = None,
                  recognizer=None, gui: bool = False):
         self.behaviour = behaviour
         self.scene = scene
-        self.sim = sim or Simulation(scene, gui=gui)
+        self.sim = sim or open_robot(scene.robot, scene, gui)   # the robot: any backend (named sim for history)
         s = behaviour.settings
         self.controller = Controller(self.sim, max_tool_speed=s["max_speed"])
         self.settings = s
@@ -140,6 +140,7 @@ class Engine:
         eg = self.settings.get("estop_gesture")
         if eg and any(e.kind == "onset" and f"{e.side}:{e.gesture}".endswith(eg) for e in released):
             self.estop()
+        self._robot_state(t)
         c2 = clock()
         for tr in triggers:
             if not ctx.estopped:
@@ -168,12 +169,26 @@ class Engine:
             obs(tick)
         return tick
 
+    def _robot_state(self, t: float) -> None:
+        """The robot's own events become robot.* triggers; the robot is told when not to be
+        commanded; after a pause or a gap in its state the command restarts where it is."""
+        ctx, robot = self.ctx, self.sim
+        for ev in robot.events():
+            ctx.robot_events.append(f"robot__{ev}")
+            ctx.note("robot", f"joint state {ev}")
+            self.safety_events.append((t, f"robot_{ev}"))
+        if robot.take_resync():
+            self.controller.reset()
+            ctx.target = robot.tool_pose()[0].copy()
+            ctx.motion.reanchor()
+        robot.pause("e-stop" if ctx.estopped else "hand lost" if self.stale else None)
+
     # -- motion -------------------------------------------------------------------------
     def _move(self, t: float) -> None:
         ctx = self.ctx
         dt = self.sim.period
         desired = ctx.target
-        frozen = ctx.estopped or self.stale
+        frozen = ctx.estopped or self.stale or self.sim.stale
         if not frozen:
             desired = self._desired(t, dt)
         desired = ctx.mapping.active.clamp(desired)

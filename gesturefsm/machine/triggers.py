@@ -16,7 +16,8 @@ from dataclasses import dataclass
 
 from gesturefsm.recognize.events import KINDS, NO_HAND, NONE, UNKNOWN, GestureEvent
 
-ROBOT_EVENTS = ("reached", "unreachable", "blocked", "attached", "released", "clicked")
+ROBOT_EVENTS = ("reached", "unreachable", "blocked", "attached", "released", "clicked",
+                "stale", "recovered")   # the last two: a real arm's joint state stopped, came back
 SYSTEM = ("estop", "reset", "tick")
 _RX = re.compile(r"^(?:(left|right):)?([A-Za-z_][A-Za-z0-9_]*)(?:\.(onset|offset|hold|[a-z]+)(?::([0-9.]+))?)?$")
 

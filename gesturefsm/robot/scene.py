@@ -105,6 +105,7 @@ class Scene:
     buttons: list[Button] = field(default_factory=list)
     poses: dict[str, np.ndarray] = field(default_factory=dict)   # name -> position (3,)
     mapping: WorkspaceMapping = field(default_factory=WorkspaceMapping)
+    robot: object | None = None   # interface.RobotSpec: which robot backend (None: the sim)
 
     def objects(self) -> dict[str, object]:
         return {o.name: o for o in [*self.boxes, *self.drawers, *self.buttons]}
@@ -112,7 +113,7 @@ class Scene:
 
 def parse_scene(data, file: str) -> Scene:
     top = Doc(data, file, "scene", 1)
-    top.check_keys(["version", "description", "table", "boxes", "drawers", "buttons", "poses", "mapping"])
+    top.check_keys(["version", "description", "table", "boxes", "drawers", "buttons", "poses", "mapping", "robot"])
     top.check_version(VERSION)
     t = top.sub("table") if top.has("table") else Doc({"size": [0.8, 1.2, 0.04], "center": [0.6, 0, -0.02]}, file, "table", 1)
     t.check_keys(["center", "size"])
@@ -158,7 +159,12 @@ def parse_scene(data, file: str) -> Scene:
         for k in pd.keys():
             poses[k] = _vec(pd, k)
     mapping = parse_mapping(top.get("mapping"), file, top.line) if top.has("mapping") else WorkspaceMapping()
-    return Scene(file, table, boxes, drawers, buttons, poses, mapping)
+    robot = None
+    if top.has("robot"):
+        from gesturefsm.robot.interface import parse_robot
+
+        robot = parse_robot(top.get("robot"), file, top.line_of("robot"), "scene.robot")
+    return Scene(file, table, boxes, drawers, buttons, poses, mapping, robot)
 
 
 def load_scene(path: str | Path) -> Scene:

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gesturefsm.robot.interface import nearest_object
 from gesturefsm.robot.model import HOME_Q, TOOL_LENGTH, urdf_file_with_tool
 from gesturefsm.robot.scene import BUTTON_CAP_H, BUTTON_HOUSING_H, Box, Button, Drawer, Scene
 
@@ -88,6 +89,14 @@ class ButtonState:
     clicks: int = 0
     down: bool = False
 
+    def update(self, depth: float, travel: float) -> None:
+        """A click is the cap pushed past 70 % of its travel; it counts again once back above 30 %."""
+        if not self.down and depth > 0.7 * travel:
+            self.down = True
+            self.clicks += 1
+        elif self.down and depth < 0.3 * travel:
+            self.down = False
+
 
 @dataclass
 class ToolHold:
@@ -101,7 +110,12 @@ class ToolHold:
 
 
 class Simulation:
-    """The robot and its scene in one pybullet client (each instance its own)."""
+    """The robot and its scene in one pybullet client (each instance its own): the ``sim``
+    backend of :class:`gesturefsm.robot.interface.Robot`."""
+
+    physics = True     # contacts and every object's state are simulated
+    realtime = False   # runs as fast as the loop steps it
+    stale = False      # its state is never old
 
     def __init__(self, scene: Scene, gui: bool = False, dt: float = 1 / 100, substeps: int = 1,
                  tool_length: float = TOOL_LENGTH):
@@ -221,13 +235,7 @@ class Simulation:
 
     def _update_buttons(self) -> None:
         for b in self.scene.buttons:
-            depth = -self.button_position(b.name)
-            st = self.buttons[b.name]
-            if not st.down and depth > 0.7 * b.travel:
-                st.down = True
-                st.clicks += 1
-            elif st.down and depth < 0.3 * b.travel:
-                st.down = False
+            self.buttons[b.name].update(-self.button_position(b.name), b.travel)
 
     # -- observations ---------------------------------------------------------------
     def q(self) -> np.ndarray:
@@ -256,6 +264,18 @@ class Simulation:
     def clicks(self, name: str) -> int:
         return self.buttons[name].clicks
 
+    def observes(self, name: str) -> bool:
+        return True
+
+    def pause(self, reason: str | None) -> None:
+        """Nothing to do: the controller brings the simulated arm to a stop itself."""
+
+    def take_resync(self) -> bool:
+        return False
+
+    def events(self) -> list[str]:
+        return []
+
     def contacts(self) -> list[tuple[str, str]]:
         """Robot links touching anything but what the tool is meant to touch."""
         p, c = self.p, self.cid
@@ -278,23 +298,7 @@ class Simulation:
     # -- the tool ---------------------------------------------------------------------
     def nearest_object(self) -> tuple[str | None, float, tuple | None]:
         """The object whose action point is nearest the tool tip: (name, distance, socket index)."""
-        tip, _ = self.tool_pose()
-        best = (None, math.inf, None)
-        for box in self.scene.boxes:
-            top = self.box_position(box.name) + np.array([0, 0, box.size[2] / 2])
-            d = float(np.linalg.norm(tip - top))
-            if d < best[1]:
-                best = (box.name, d, None)
-        for dr in self.scene.drawers:
-            for k in range(dr.sockets):
-                d = float(np.linalg.norm(tip - dr.handle_point(k, self.socket_opening(dr.name, k))))
-                if d < best[1]:
-                    best = (dr.name, d, k)
-        for b in self.scene.buttons:
-            d = float(np.linalg.norm(tip - b.action_point))
-            if d < best[1]:
-                best = (b.name, d, None)
-        return best
+        return nearest_object(self.scene, self.tool_pose()[0], self.box_position, self.socket_opening)
 
     def zone_of(self, name: str) -> float:
         return self.scene.objects()[name].zone

@@ -16,6 +16,7 @@ import numpy as np
 
 from gesturefsm.hand.recording import FrameClock, load_any
 from gesturefsm.machine.engine import Engine, Tick
+from gesturefsm.robot.interface import RobotSpec, cannot_check, open_robot
 from gesturefsm.scenario.operator import Operator
 from gesturefsm.scenario.spec import Criterion, Scenario
 
@@ -25,9 +26,11 @@ class Outcome:
     criterion: str
     ok: bool
     why: str
+    checked: bool = True   # False: this robot backend cannot observe what it needs (ok is False then)
 
     def as_dict(self) -> dict:
-        return {"criterion": self.criterion, "ok": self.ok, "why": self.why}
+        d = {"criterion": self.criterion, "ok": self.ok, "why": self.why}
+        return d if self.checked else {**d, "checked": False}
 
 
 @dataclass
@@ -59,6 +62,7 @@ class _Watch:
         self.max_opening: dict[tuple, float] = {}
         self.closed_after_open: dict[tuple, bool] = {}
         self.collisions: list[tuple[float, str]] = []
+        self.contacts_seen = False    # the robot reported contacts at least once (a real arm may never)
         self.gestures: dict[str, int] = {}
         self.done_at: dict[str, float] = {}
 
@@ -71,7 +75,9 @@ class _Watch:
                 self.max_opening[key] = max(self.max_opening.get(key, 0.0), o)
                 if self.max_opening[key] > 0.05 and o < 0.02:
                     self.closed_after_open[key] = True
-        for a, b in sim.contacts():
+        contacts = sim.contacts()
+        self.contacts_seen = self.contacts_seen or contacts is not None
+        for a, b in contacts or ():
             if not self.collisions or self.collisions[-1][1] != f"{a}-{b}":
                 self.collisions.append((round(tick.t, 2), f"{a}-{b}"))
         for e in tick.events:
@@ -79,9 +85,23 @@ class _Watch:
                 self.gestures[e.gesture] = self.gestures.get(e.gesture, 0) + 1
 
 
+def _unobserved(c: Criterion, engine: Engine, watch: _Watch) -> str | None:
+    """What ``c`` needs that the robot does not observe, or None."""
+    sim, a = engine.sim, c.args
+    name = a.get("box") or a.get("drawer") or a.get("button")
+    if name is not None and not sim.observes(name):
+        return f"{name}'s state"
+    if c.kind == "no_collision" and not watch.contacts_seen:
+        return "contact"
+    return None
+
+
 def evaluate(c: Criterion, engine: Engine, watch: _Watch, t: float) -> Outcome:
     sim = engine.sim
     a = c.args
+    missing = _unobserved(c, engine, watch)
+    if missing is not None:
+        return Outcome(c.text, False, cannot_check(sim, missing), checked=False)
     if c.kind == "box_in_goal":
         box = next(b for b in sim.scene.boxes if b.name == a["box"])
         p = sim.box_position(box.name)
@@ -139,8 +159,9 @@ def drive(engine: Engine, frames_until, seconds: float, operator: Operator | Non
     return tick
 
 
-def make_engine(sc: Scenario, gui: bool = False) -> Engine:
-    """The scenario's engine, with its recognizer: the rules, or its trained models."""
+def make_engine(sc: Scenario, gui: bool = False, robot: RobotSpec | None = None) -> Engine:
+    """The scenario's engine, with its recognizer (the rules, or its trained models) and its
+    robot: ``robot``, else the scenario's, else the scene's, else the simulation."""
     recognizer = None
     if sc.model:
         from gesturefsm.recognize import staticmodel
@@ -154,7 +175,7 @@ def make_engine(sc: Scenario, gui: bool = False) -> Engine:
 
         base = recognizer or DeterministicRecognizer(sc.behaviour.gestures)
         recognizer = SpottingRecognizer(base, dynamicmodel.load(sc.dynamic_model))
-    return Engine(sc.behaviour, sc.scene, gui=gui, recognizer=recognizer)
+    return Engine(sc.behaviour, sc.scene, open_robot(robot or sc.robot, sc.scene, gui), recognizer=recognizer)
 
 
 def make_operator(sc: Scenario, seed: int | None = None, skill: str | None = None):
@@ -172,9 +193,11 @@ def make_operator(sc: Scenario, seed: int | None = None, skill: str | None = Non
 
 
 def run(sc: Scenario, seed: int | None = None, skill: str | None = None, realtime: bool = False,
-        gui: bool = False, log_path: str | None = None, progress=None) -> RunResult:
-    """Run one scenario; ``seed``/``skill`` override the operator's (for studies)."""
-    engine = make_engine(sc, gui)
+        gui: bool = False, log_path: str | None = None, progress=None, robot: RobotSpec | None = None) -> RunResult:
+    """Run one scenario; ``seed``/``skill`` override the operator's (for studies); ``robot``
+    the backend. A robot on the wall clock (a real arm) paces the run at real time."""
+    engine = make_engine(sc, gui, robot)
+    realtime = realtime or engine.sim.realtime
     watch = _Watch(engine)
     engine.observers.append(watch)
     logf = open(log_path, "w") if log_path else None

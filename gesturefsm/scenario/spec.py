@@ -42,6 +42,7 @@ class Scenario:
     raw: dict = field(default_factory=dict, repr=False)
     model: str | None = None      # a trained static model, in place of the static rules
     dynamic_model: str | None = None  # a trained dynamic model spotting gestures, in place of the detectors
+    robot: object | None = None       # interface.RobotSpec: the scenario's robot backend (else the scene's)
 
 
 def _path(doc: Doc, key: str, base: Path) -> Path:
@@ -101,7 +102,7 @@ def parse_scenario(data, file: str) -> Scenario:
     base = Path(file).parent
     top = Doc(data, file, "scenario", 1)
     top.check_keys(["version", "description", "scene", "behaviour", "recognizer", "operator", "criteria",
-                    "fail", "time_limit"])
+                    "fail", "time_limit", "robot"])
     top.check_version(VERSION)
     scene = load_scene(_path(top, "scene", base))
     behaviour = load_behaviour(_path(top, "behaviour", base), scene)
@@ -142,9 +143,14 @@ def parse_scenario(data, file: str) -> Scenario:
     if not crit:
         raise top.error("scenario: no criteria: a run must be able to fail")
     fails = [_criterion(c, file, top.line, scene, behaviour, "failure") for c in top.list("fail")]
+    robot = scene.robot
+    if top.has("robot"):
+        from gesturefsm.robot.interface import parse_robot
+
+        robot = parse_robot(top.get("robot"), file, top.line_of("robot"), "scenario.robot")
     return Scenario(file, top.string("description", ""), scene, behaviour, op, crit, fails,
                     top.number("time_limit", 120.0, min=1.0, max=3600.0), data,
-                    str(model_dir) if model_dir else None, str(dynamic_dir) if dynamic_dir else None)
+                    str(model_dir) if model_dir else None, str(dynamic_dir) if dynamic_dir else None, robot)
 
 
 def load_scenario(path: str | Path) -> Scenario:
