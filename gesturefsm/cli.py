@@ -471,19 +471,25 @@ def cmd_run(args) -> int:
     from gesturefsm.scenario.spec import load_scenario
 
     sc = load_scenario(args.scenario)
+    robot = None
+    if args.robot:
+        from gesturefsm.robot.interface import robot_from_cli
+
+        robot = robot_from_cli(args.robot)
     tty = sys.stderr.isatty() and not args.json
 
     def progress(t):
         if tty:
             print(f"\r  {t:6.1f} s simulated", end="", file=sys.stderr, flush=True)
 
-    r = run(sc, seed=args.seed, realtime=args.realtime, gui=args.gui, log_path=args.log, progress=progress)
+    r = run(sc, seed=args.seed, realtime=args.realtime, gui=args.gui, log_path=args.log, progress=progress,
+            robot=robot)
     if tty:
         print(file=sys.stderr)
     lines = [f"{'PASS' if r.success else 'FAIL'} {sc.path}: {r.sim_s:.1f} s simulated in {r.wall_s:.2f} s "
              f"({r.sim_s / max(r.wall_s, 1e-9):.0f}x real time), stopped: {r.stopped}"]
     for o in r.criteria + r.failed_by:
-        lines.append(f"  [{'ok' if o.ok else 'FAILED'}] {o.criterion}: {o.why}")
+        lines.append(f"  [{'ok' if o.ok else 'FAILED' if o.checked else 'NOT CHECKED'}] {o.criterion}: {o.why}")
     lines.append(f"  gestures detected: {', '.join(f'{k} {v}' for k, v in sorted(r.gestures.items())) or 'none'}")
     lines.append(f"  safety events: {', '.join(f'{e} at {t:.1f} s' for t, e in r.safety_events) or 'none'}")
     if r.task_s is not None:
@@ -522,6 +528,38 @@ def cmd_dashboard(args) -> int:
     source = "replay" if args.file and args.source == "synthetic" else args.source
     loop, what, problem = build(source, args.file, args.scenario, args.scene, args.behaviour)
     Dashboard(loop, what, problem=problem).run()
+    return EXIT_OK
+
+
+def cmd_sim_robot(args) -> int:
+    """Our simulated iiwa as a ROS 2 robot over Zenoh, until Ctrl-C (or --seconds)."""
+    from gesturefsm.robot.ros2.config import load_config
+    from gesturefsm.robot.ros2.link import require
+    from gesturefsm.robot.ros2.simrobot import serve
+    from gesturefsm.robot.scene import load_scene
+
+    require()
+    scene = load_scene(args.scene)
+    cfg = load_config(args.config, args.endpoint)
+    stats = serve(scene, cfg, gui=args.gui, seconds=args.seconds,
+                  say=lambda m: print(m, file=sys.stderr, flush=True))
+    _emit(args, "", stats)
+    print(f"sim-robot: {stats['steps']} steps; refused {sum(stats['rejected'].values())} sample(s)"
+          + "".join(f"; {k}: {v}" for k, v in stats["last_error"].items()), file=sys.stderr)
+    return EXIT_OK
+
+
+def cmd_robot_echo(args) -> int:
+    """Print what arrives from and is sent to a ROS 2 arm on the configured topics."""
+    from gesturefsm.robot.ros2.config import load_config
+    from gesturefsm.robot.ros2.echo import watch
+    from gesturefsm.robot.ros2.link import require
+    from gesturefsm.robot.scene import load_scene
+
+    require()
+    scene = load_scene(args.scene) if args.scene else None
+    stats = watch(load_config(args.config, args.endpoint), scene, args.seconds, say=lambda m: print(m, file=sys.stderr, flush=True))
+    _emit(args, "", stats)
     return EXIT_OK
 
 
@@ -635,8 +673,29 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--realtime", action="store_true", help="pace the run at real time")
     r.add_argument("--gui", action="store_true", help="show pybullet's window")
     r.add_argument("--log", help="write every tick as JSON lines here")
+    r.add_argument("--robot", metavar="BACKEND[:CONFIG]", help="robot backend: sim (default) or ros2, "
+                   "optionally with a configuration file (ros2:robots/lbr.yaml)")
     r.add_argument("--json", action="store_true")
     r.set_defaults(func=cmd_run)
+
+    sr = sub.add_parser("sim-robot", help="the simulated iiwa as a ROS 2 robot over Zenoh (to test a bridge)")
+    sr.add_argument("--ros2", action="store_true", required=True, help="speak ROS 2 over Zenoh (the only way)")
+    sr.add_argument("--scene", default="scenes/all_tasks.yaml")
+    sr.add_argument("--config", help="ROS 2 robot configuration (YAML); default: lbr_fri_ros2_stack's names")
+    sr.add_argument("--endpoint", help="Zenoh endpoint to listen on (default: the configuration's)")
+    sr.add_argument("--seconds", type=float, help="stop after this long (default: until Ctrl-C)")
+    sr.add_argument("--gui", action="store_true", help="show pybullet's window")
+    sr.add_argument("--json", action="store_true")
+    sr.set_defaults(func=cmd_sim_robot)
+
+    ec = sub.add_parser("robot-echo", help="print what travels to and from a ROS 2 arm (for setting one up)")
+    ec.add_argument("--ros2", action="store_true", required=True, help="listen over Zenoh (the only way)")
+    ec.add_argument("--config", help="ROS 2 robot configuration (YAML)")
+    ec.add_argument("--endpoint", help="Zenoh endpoint to connect to (default: the configuration's)")
+    ec.add_argument("--scene", help="also show this scene's object poses")
+    ec.add_argument("--seconds", type=float, default=10.0)
+    ec.add_argument("--json", action="store_true")
+    ec.set_defaults(func=cmd_robot_echo)
 
     st = sub.add_parser("study", help="run N seeded operators and report the user-study tables")
     st.add_argument("scenario")

@@ -1,0 +1,355 @@
+"""The ``ros2`` robot backend: a ROS 2 arm reached over Zenoh, as a :class:`Robot`.
+
+It reads ``sensor_msgs/JointState`` as the arm's state and sends one command a
+control period in the configured style. Whatever the arm does, on our side:
+
+- no command leaves before the first joint state, and every command after a start
+  or a restart begins at the measured joints (the rate limit below is anchored
+  there): never a jump;
+- each command moves every joint by at most ``max_joint_speed`` and the tool by at
+  most ``max_tool_speed`` per second, whatever the caller asked;
+- while paused (hand lost, e-stop) or while the joint state is stale (older than
+  ``stale_s``) nothing new is sent: the position styles repeat the last command
+  and the twist style sends zero twists for ``hold_s``, then they go quiet;
+- the joint state going stale and coming back are events (``robot.stale``,
+  ``robot.recovered``); after either pause ends, :meth:`take_resync` tells the loop
+  to restart its command from the measured joints.
+
+Objects come from ``PoseStamped`` topics when the robot side publishes them;
+without them the scene's positions stand in for guards and :meth:`observes` says
+False, so criteria about them cannot be checked.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections import deque
+
+import numpy as np
+
+from gesturefsm.errors import DeviceError
+from gesturefsm.robot.interface import STATE_BACK, STATE_STALE, Hold, nearest_object
+from gesturefsm.robot.ros2.config import Ros2Config
+from gesturefsm.robot.ros2.link import Link
+from gesturefsm.robot.ros2.messages import JOINT_STATE, POSE, STRING, STYLE_TYPES, BadMessage
+from gesturefsm.robot.scene import Button, Drawer, Scene
+from gesturefsm.robot.sim import ButtonState
+
+
+def object_topics(scene: Scene, cfg: Ros2Config) -> dict[str, tuple[str, object, int | None]]:
+    """topic -> (object name, object, socket index): a box, each drawer socket's handle, a button's cap."""
+    tpl = cfg.topic("objects")
+    out = {}
+    for o in scene.objects().values():
+        if isinstance(o, Drawer):
+            for k in range(o.sockets):
+                out[tpl.format(name=f"{o.name}/socket_{k}")] = (o.name, o, k)
+        else:
+            out[tpl.format(name=o.name)] = (o.name, o, None)
+    return out
+
+
+def twist_between(fk, q0: np.ndarray, q1: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """The tool twist (base frame, m/s and rad/s) that takes FK(q0) to FK(q1) in ``dt``."""
+    from scipy.spatial.transform import Rotation
+
+    T0, T1 = fk(q0), fk(q1)
+    lin = (T1[:3, 3] - T0[:3, 3]) / dt
+    ang = Rotation.from_matrix(T1[:3, :3] @ T0[:3, :3].T).as_rotvec() / dt
+    return lin, ang
+
+
+class Ros2Robot:
+    """A ROS 2 arm over Zenoh (see the module docstring for what it guarantees)."""
+
+    physics = False
+    realtime = True
+
+    def __init__(self, scene: Scene, cfg: Ros2Config, clock=time.monotonic):
+        from gesturefsm.robot.ik import IKSolver
+        from gesturefsm.robot.model import joint_limits
+
+        self.scene, self.cfg, self.clock = scene, cfg, clock
+        self.limits = joint_limits()
+        self.link = Link(cfg)
+        self.codec = self.link.codec
+        self.ik = IKSolver()
+        self._lock = threading.Lock()
+        self._got_state = threading.Event()
+        self._q: np.ndarray | None = None
+        self._qd: np.ndarray | None = None
+        self._rx_t = -math.inf
+        self._state_seq = 0
+        self._poses: dict[str, np.ndarray] = {}       # object topic -> position
+        self._contacts: set | None = None              # since the last contacts() call; None: never heard
+        self.hold: Hold | None = None
+        self._time = 0.0
+        self._paused: str | None = None
+        self._stale = False
+        self._events: list[str] = []
+        self._resync = False        # commands may restart: the loop must restart from q() first
+        self._awaiting = False      # ... and until it has, nothing is sent
+        self._last_sent: np.ndarray | None = None
+        self._hold_left = 0
+        self._fk_cache: tuple[bytes, np.ndarray] | None = None
+        self.round_trips: deque = deque(maxlen=100_000)   # s from a command out to the next joint state in
+        self._pending_t: float | None = None
+        self.commands_sent = 0
+        # (monotonic time, what was sent: joints, or (linear, angular) in the message's units,
+        #  the measured joints then): what robot-echo and the tests compare with the far side
+        self.sent_log: deque = deque(maxlen=10_000)
+        self._buttons = {b.name: ButtonState() for b in scene.buttons}
+        self._objects = object_topics(scene, cfg) if cfg.objects else {}
+
+        self.state_key = self.link.subscribe(cfg.topic("joint_states"), JOINT_STATE,
+                                             self.codec.read_joint_state, self._take_state)
+        for topic, (name, obj, k) in self._objects.items():
+            self.link.subscribe(topic, POSE, self.codec.read_pose,
+                                lambda p, topic=topic: self._take_pose(topic, p))
+        if cfg.contacts:
+            self.link.subscribe(cfg.topic("contacts"), STRING, self.codec.read_contacts, self._take_contacts)
+        style = cfg.command
+        self._send = self.link.publisher(cfg.topic(style), STYLE_TYPES[style])
+        self._send_tool = self.link.publisher(cfg.topic("tool"), cfg.tool_type) if cfg.topic("tool") else None
+        if not self._got_state.wait(cfg.connect_timeout_s):
+            self.link.close()
+            raise DeviceError(f"no {JOINT_STATE} on {cfg.topic('joint_states')} (Zenoh key {self.state_key}) "
+                              f"within {cfg.connect_timeout_s:g} s from {cfg.endpoint}: is the robot's "
+                              "zenoh-bridge-ros2dds (or gesturefsm sim-robot --ros2) running?")
+        self._last_sent = self.q()
+
+    # -- what arrives (Zenoh threads) ------------------------------------------------------------
+    def _take_state(self, value) -> None:
+        q, qd = value
+        now = self.clock()
+        with self._lock:
+            self._q, self._qd = q, qd
+            self._rx_t = now
+            self._state_seq += 1
+            if self._pending_t is not None:
+                self.round_trips.append(now - self._pending_t)
+                self._pending_t = None
+        self._got_state.set()
+
+    def _take_pose(self, topic: str, p: np.ndarray) -> None:
+        name, obj, k = self._objects[topic]
+        if isinstance(obj, Button):
+            depth = obj.action_point[2] - p[2]
+            if not (-0.05 < depth < obj.travel * 2 + 0.01):
+                raise BadMessage(f"{topic}: button cap {depth:.3f} m below its top, outside its travel")
+            with self._lock:
+                self._buttons[name].update(depth, obj.travel)
+        elif isinstance(obj, Drawer):
+            opening = float((p - obj.handle_point(k, 0.0)) @ obj.axis_vec)
+            if not (-0.05 < opening < obj.travel + 0.05):
+                raise BadMessage(f"{topic}: socket {opening:.3f} m open, outside its travel")
+        with self._lock:
+            self._poses[topic] = p
+
+    def _take_contacts(self, pairs) -> None:
+        with self._lock:
+            self._contacts = (self._contacts or set()) | set(pairs)
+
+    # -- the protocol ---------------------------------------------------------------------------
+    @property
+    def period(self) -> float:
+        return self.cfg.period
+
+    @property
+    def time(self) -> float:
+        return self._time
+
+    @property
+    def stale(self) -> bool:
+        return self._stale
+
+    def state_age(self) -> float:
+        """Seconds since the last joint state arrived."""
+        with self._lock:
+            return self.clock() - self._rx_t
+
+    def reset(self, seed: int | None = None, q: np.ndarray | None = None) -> None:
+        """Re-read where the arm is (a real arm is not moved by a reset; ``seed`` has nothing to draw)."""
+        if q is not None:
+            raise ValueError("a ROS 2 arm cannot be reset to given joints: move it there first")
+        self.release()
+        self._time = 0.0
+        self._buttons = {b.name: ButtonState() for b in self.scene.buttons}
+        self._last_sent = self.q()
+
+    def q(self) -> np.ndarray:
+        with self._lock:
+            return self._q.copy()
+
+    def qd(self) -> np.ndarray:
+        with self._lock:
+            return np.zeros(7) if self._qd is None else self._qd.copy()
+
+    def _fk(self, q: np.ndarray) -> np.ndarray:
+        key = q.tobytes()
+        if self._fk_cache is None or self._fk_cache[0] != key:
+            self._fk_cache = (key, self.ik.fk(q))
+        return self._fk_cache[1]
+
+    def tool_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        from gesturefsm.robot.ik import matrix_to_quat_xyzw
+
+        T = self._fk(self.q())
+        return T[:3, 3].copy(), matrix_to_quat_xyzw(T[:3, :3])
+
+    def pause(self, reason: str | None) -> None:
+        if reason and not self._paused:
+            self._hold_left = int(round(self.cfg.hold_s / self.period))
+        elif not reason and self._paused:
+            self._resync = self._awaiting = True
+        self._paused = reason
+
+    def take_resync(self) -> bool:
+        if self._resync:
+            self._resync = False
+            self._awaiting = False
+            self._last_sent = self.q()
+            return True
+        return False
+
+    def events(self) -> list[str]:
+        out, self._events = self._events, []
+        return out
+
+    def step(self, q_target: np.ndarray) -> None:
+        """Send one command towards ``q_target`` (within the speed limits), or hold, or nothing."""
+        self._time += self.period
+        fresh = self.state_age() <= self.cfg.stale_s
+        if not fresh and not self._stale:
+            self._stale = True
+            self._events.append(STATE_STALE)
+            self._hold_left = int(round(self.cfg.hold_s / self.period))
+        elif fresh and self._stale:
+            self._stale = False
+            self._events.append(STATE_BACK)
+            self._resync = self._awaiting = True
+        if self._stale or self._paused or self._awaiting:
+            self._hold()
+            return
+        q_target = np.asarray(q_target, float)
+        if q_target.shape != (7,) or not np.isfinite(q_target).all():
+            self._hold()   # a caller's bad command never leaves (and is not a reason to stop holding)
+            return
+        q = self._limited(q_target)
+        if self.cfg.command == "twist":
+            sent = self._twist_values(*twist_between(self._fk, self._last_sent, q, self.period))
+            self._send(self.codec.twist(*sent))
+        else:
+            sent = q
+            self._send(self.codec.command(q))
+        now = self.clock()
+        with self._lock:
+            self._pending_t = now
+            measured = self._q.copy()
+        self.sent_log.append((now, sent, measured))
+        self._last_sent = q
+        self.commands_sent += 1
+
+    def _limited(self, q_target: np.ndarray) -> np.ndarray:
+        """``q_target`` brought within one period's joint and tool travel of the last command."""
+        lim = self.limits
+        dt, last = self.period, self._last_sent
+        step = np.clip(q_target, lim.lower, lim.upper) - last
+        step = np.clip(step, -self.cfg.max_joint_speed * dt, self.cfg.max_joint_speed * dt)
+        moved = float(np.linalg.norm(self._fk(last + step)[:3, 3] - self._fk(last)[:3, 3]))
+        cap = self.cfg.max_tool_speed * dt
+        if moved > cap:
+            step = step * (cap / moved)
+        return last + step
+
+    def _twist_values(self, lin: np.ndarray, ang: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """A tool twist (m/s, rad/s) in the configured units (MoveIt Servo's unitless: / scale, in [-1, 1])."""
+        c = self.cfg
+        if c.twist_units == "unitless":
+            lin = np.clip(lin / c.twist_scale[0], -1, 1)
+            ang = np.clip(ang / c.twist_scale[1], -1, 1)
+        return lin, ang
+
+    def _hold(self) -> None:
+        if self._hold_left <= 0:
+            return
+        self._hold_left -= 1
+        if self.cfg.command == "twist":
+            self._send(self.codec.twist(np.zeros(3), np.zeros(3)))
+        else:
+            self._send(self.codec.command(self._last_sent))
+
+    # -- the tool and the scene ---------------------------------------------------------------------
+    def attach(self) -> str | None:
+        """Tool on; what it holds is what was in the tool's zone (a real tool cannot say)."""
+        if self.hold:
+            return self.hold.name
+        if self._send_tool:
+            self._send_tool(self.codec.tool(True))
+        name, dist, k = self.nearest_object()
+        if name is None or dist > self.zone_of(name) or isinstance(self.scene.objects()[name], Button):
+            return None
+        self.hold = Hold(name, (name, k) if k is not None else None)
+        return name
+
+    def release(self) -> str | None:
+        if self._send_tool:
+            self._send_tool(self.codec.tool(False))
+        name = self.hold.name if self.hold else None
+        self.hold = None
+        return name
+
+    def contacts(self) -> list[tuple[str, str]] | None:
+        with self._lock:
+            if self._contacts is None:
+                return None
+            out, self._contacts = sorted(self._contacts), set()
+        return out
+
+    def nearest_object(self) -> tuple[str | None, float, int | None]:
+        return nearest_object(self.scene, self.tool_pose()[0], self.box_position, self.socket_opening)
+
+    def zone_of(self, name: str) -> float:
+        return self.scene.objects()[name].zone
+
+    def _topic_of(self, name: str, k: int | None = None) -> str | None:
+        if not self._objects:
+            return None
+        return self.cfg.topic("objects").format(name=name if k is None else f"{name}/socket_{k}")
+
+    def box_position(self, name: str) -> np.ndarray:
+        with self._lock:
+            p = self._poses.get(self._topic_of(name))
+        return p.copy() if p is not None else self.scene.objects()[name].position.copy()
+
+    def socket_opening(self, drawer: str, k: int) -> float:
+        with self._lock:
+            p = self._poses.get(self._topic_of(drawer, k))
+        if p is None:
+            return 0.0
+        d = self.scene.objects()[drawer]
+        return float(np.clip((p - d.handle_point(k, 0.0)) @ d.axis_vec, 0.0, d.travel))
+
+    def clicks(self, name: str) -> int:
+        with self._lock:
+            return self._buttons[name].clicks
+
+    def observes(self, name: str) -> bool:
+        obj = self.scene.objects()[name]
+        with self._lock:
+            if isinstance(obj, Drawer):
+                return all(self._topic_of(name, k) in self._poses for k in range(obj.sockets))
+            return self._topic_of(name) in self._poses
+
+    def stats(self) -> dict:
+        """What arrived, what was refused and why, what was sent (for robot-echo and the bench)."""
+        return {**self.link.stats(), "commands_sent": self.commands_sent, "stale": self._stale,
+                "state_age_s": round(self.state_age(), 4)}
+
+    def close(self) -> None:
+        if self._last_sent is not None and not self._stale:
+            self._hold_left = 1
+            self._hold()
+        self.link.close()

@@ -1,0 +1,164 @@
+"""The ROS 2 backend's configuration (YAML), with defaults for lbr_fri_ros2_stack.
+
+Everything a real arm's setup names is here: the Zenoh endpoint, the key
+convention and ROS domain, topics, joint names, the command style, the tool's
+message, and our own safety limits. Parsing needs neither zenoh nor rosbags, so
+``gesturefsm check`` validates a configuration without the ``ros2`` extra.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field, replace
+
+from gesturefsm.yamlio import Doc
+
+STYLES = ("position", "trajectory", "twist")
+KEY_STYLES = ("ros2dds", "rmw_zenoh")
+TOOL_TYPES = ("std_msgs/msg/Bool", "std_msgs/msg/Float64")
+TWIST_UNITS = ("unitless", "speed_units")
+
+# lbr_fri_ros2_stack: robot_name lbr, joints lbr_A1..lbr_A7, controllers in lbr_controllers.yaml,
+# MoveIt Servo's servo_node in the same namespace (moveit_servo.yaml: ~/delta_twist_cmds, unitless, 0.2)
+LBR_JOINTS = tuple(f"lbr_A{i}" for i in range(1, 8))
+DEFAULT_TOPICS = {
+    "joint_states": "/lbr/joint_states",
+    "position": "/lbr/forward_position_controller/commands",
+    "trajectory": "/lbr/joint_trajectory_controller/joint_trajectory",
+    "twist": "/lbr/servo_node/delta_twist_cmds",
+    "tool": "/lbr/tool/command",
+    "contacts": "/gesturefsm/contacts",
+    "objects": "/objects/{name}/pose",
+}
+DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"   # zenoh-bridge-ros2dds's default port, on this machine
+_NAME = re.compile(r"^/?[A-Za-z_~{][A-Za-z0-9_/{}]*$")
+
+
+@dataclass(frozen=True)
+class Ros2Config:
+    endpoint: str = DEFAULT_ENDPOINT       # where the robot side's Zenoh listens (we connect)
+    multicast: bool = False                 # Zenoh multicast scouting (off: the endpoint alone)
+    keys: str = "ros2dds"                   # key expression convention: zenoh-bridge-ros2dds or rmw_zenoh
+    namespace: str = ""                     # ros2dds: the bridge's namespace option, prefixed to keys
+    domain: int = 0                         # ROS_DOMAIN_ID: in rmw_zenoh keys; the bridge's -d otherwise
+    command: str = "position"               # position (Float64MultiArray), trajectory, twist (TwistStamped)
+    rate_hz: float = 100.0
+    joints: tuple[str, ...] = LBR_JOINTS
+    topics: dict = field(default_factory=lambda: dict(DEFAULT_TOPICS))
+    base_frame: str = "lbr_link_0"          # twist and object poses are in this frame
+    twist_units: str = "unitless"           # MoveIt Servo command_in_type
+    twist_scale: tuple[float, float] = (0.2, 0.2)   # its scale: linear m/s, rotational rad/s at 1.0
+    tool_type: str = "std_msgs/msg/Bool"
+    tool_on: float = 1.0                    # Float64 tools: the value for on and for off
+    tool_off: float = 0.0
+    objects: bool = True                    # subscribe to the scene objects' poses
+    contacts: bool = True                   # subscribe to the contacts topic (sim-robot publishes it)
+    stale_s: float = 0.2                    # joint state older than this: stop commanding
+    hold_s: float = 0.1                     # then hold (or send zero twists) this long, then go quiet
+    connect_timeout_s: float = 10.0         # wait this long for the first joint state
+    max_joint_speed: float = 1.5            # rad/s, as the simulated arm's controller
+    max_tool_speed: float = 0.25            # m/s, as the behaviours' max_speed default
+
+    @property
+    def period(self) -> float:
+        return 1.0 / self.rate_hz
+
+    def topic(self, what: str) -> str | None:
+        return self.topics.get(what)
+
+    def with_(self, **kw) -> "Ros2Config":
+        return replace(self, **kw)
+
+
+def _topic(d: Doc, key: str, default: str | None) -> str | None:
+    if not d.has(key):
+        return default
+    v = d.get(key)
+    if v is None:
+        return None
+    if not isinstance(v, str) or not _NAME.match(v) or "//" in v or v.endswith("/"):
+        raise d.error(f"{d.what}.{key} must be a ROS 2 topic name like /lbr/joint_states, got {v!r}", key)
+    return v if v.startswith("/") else "/" + v
+
+
+def parse_config(data, file: str, line: int | None = None) -> Ros2Config:
+    """A :class:`Ros2Config` from YAML data (a mapping; every field optional)."""
+    d = Doc(data or {}, file, "robot (ros2)", line)
+    d.check_keys(["endpoint", "multicast", "keys", "namespace", "domain", "command", "rate_hz", "joints",
+                  "topics", "base_frame", "twist", "tool", "objects", "contacts", "stale_s", "hold_s",
+                  "connect_timeout_s", "max_joint_speed", "max_tool_speed"])
+    c = Ros2Config()
+    endpoint = d.string("endpoint", c.endpoint)
+    if not re.match(r"^(tcp|udp|tls|quic|ws|unixsock-stream)/\S+$", endpoint):
+        raise d.error(f"robot (ros2).endpoint must be a Zenoh locator like tcp/192.168.1.10:7447, "
+                      f"got {endpoint!r}", "endpoint")
+    ns = d.string("namespace", "")
+    if ns and not re.match(r"^/?[A-Za-z_][A-Za-z0-9_/]*$", ns):
+        raise d.error(f"robot (ros2).namespace must be a ROS namespace like /robot1, got {ns!r}", "namespace")
+    joints = d.get("joints", list(c.joints))
+    if (not isinstance(joints, list) or len(joints) != 7 or not all(isinstance(j, str) and j for j in joints)
+            or len(set(joints)) != 7):
+        raise d.error(f"robot (ros2).joints must be the 7 joint names, base first, got {joints!r}", "joints")
+    topics = dict(DEFAULT_TOPICS)
+    if d.has("topics"):
+        td = d.sub("topics")
+        td.check_keys(list(DEFAULT_TOPICS))
+        for k in DEFAULT_TOPICS:
+            topics[k] = _topic(td, k, DEFAULT_TOPICS[k])
+        if topics["objects"] and "{name}" not in topics["objects"]:
+            raise td.error("robot (ros2).topics.objects must contain {name}, e.g. /objects/{name}/pose", "objects")
+    if topics["joint_states"] is None:
+        raise d.error("robot (ros2).topics.joint_states is needed: it is the arm's state")
+    command = d.string("command", c.command, choices=STYLES)
+    if topics[command] is None:
+        raise d.error(f"robot (ros2).topics.{command} is needed for command: {command}", "command")
+    twist_units, scale = c.twist_units, c.twist_scale
+    if d.has("twist"):
+        tw = d.sub("twist")
+        tw.check_keys(["units", "linear", "angular"])
+        twist_units = tw.string("units", twist_units, choices=TWIST_UNITS)
+        scale = (tw.number("linear", scale[0], min=1e-6), tw.number("angular", scale[1], min=1e-6))
+    tool_type, on, off = c.tool_type, c.tool_on, c.tool_off
+    if d.has("tool"):
+        tl = d.sub("tool")
+        tl.check_keys(["type", "on", "off"])
+        tool_type = tl.string("type", tool_type, choices=TOOL_TYPES)
+        on, off = tl.number("on", on), tl.number("off", off)
+        if on == off:
+            raise tl.error("robot (ros2).tool: on and off must differ")
+    stale = d.number("stale_s", c.stale_s, min=0.01, max=5.0)
+    rate = d.number("rate_hz", c.rate_hz, min=1.0, max=1000.0)
+    if stale < 2.0 / rate:
+        raise d.error(f"robot (ros2).stale_s {stale} s is under two control periods at {rate} Hz", "stale_s")
+    return Ros2Config(
+        endpoint=endpoint, multicast=d.boolean("multicast", c.multicast),
+        keys=d.string("keys", c.keys, choices=KEY_STYLES), namespace=ns.strip("/"),
+        domain=int(d.number("domain", c.domain, min=0, max=232)), command=command, rate_hz=rate,
+        joints=tuple(joints), topics=topics, base_frame=d.string("base_frame", c.base_frame),
+        twist_units=twist_units, twist_scale=scale, tool_type=tool_type, tool_on=on, tool_off=off,
+        objects=d.boolean("objects", c.objects) and topics["objects"] is not None,
+        contacts=d.boolean("contacts", c.contacts) and topics["contacts"] is not None,
+        stale_s=stale, hold_s=d.number("hold_s", c.hold_s, min=0.0, max=2.0),
+        connect_timeout_s=d.number("connect_timeout_s", c.connect_timeout_s, min=0.1, max=600.0),
+        max_joint_speed=d.number("max_joint_speed", c.max_joint_speed, min=0.01, max=math.pi),
+        max_tool_speed=d.number("max_tool_speed", c.max_tool_speed, min=0.001, max=2.0))
+
+
+def load_config(path: str | None = None, endpoint: str | None = None) -> Ros2Config:
+    """A configuration file (the defaults without one), its endpoint overridden by ``endpoint``."""
+    from gesturefsm.errors import ConfigError
+    from gesturefsm.yamlio import load_yaml
+
+    data: dict = {}
+    if path:
+        from pathlib import Path
+
+        if not Path(path).exists():
+            raise ConfigError("no such robot configuration file", path)
+        data = load_yaml(path) or {}
+        if not isinstance(data, dict):
+            raise ConfigError(f"a ros2 robot configuration must be a mapping, got {type(data).__name__}", path, 1)
+    if endpoint:
+        data = {**data, "endpoint": endpoint}
+    return parse_config(data, path or "--endpoint", 1 if path else None)

@@ -1,0 +1,175 @@
+"""``gesturefsm sim-robot --ros2``: our pybullet iiwa as a robot that speaks ROS 2 over Zenoh.
+
+It listens on the configured endpoint (where a robot computer's
+zenoh-bridge-ros2dds would), takes commands in all three styles and the tool on
+their configured topics, and publishes ``JointState``, each scene object's
+``PoseStamped`` and the contacts. It steps its physics when a command arrives
+(as a ros2_control loop applies the newest command at its next update) and at
+the control rate on its own when none does, so the world goes on and the state
+keeps coming. Malformed or wrongly-typed commands are counted and never applied.
+"""
+
+from __future__ import annotations
+
+import signal
+import threading
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gesturefsm.robot.ros2.backend import object_topics
+from gesturefsm.robot.ros2.config import Ros2Config
+from gesturefsm.robot.ros2.link import Link
+from gesturefsm.robot.ros2.messages import FLOAT64_ARRAY, JOINT_STATE, POSE, STRING, TRAJECTORY, TWIST
+from gesturefsm.robot.scene import Drawer, Scene
+
+TWIST_TIMEOUT_S = 0.1   # a twist older than this is no longer applied (MoveIt Servo's timeout, shortened)
+
+
+@dataclass
+class Received:
+    """The newest command of each kind (written by Zenoh threads, read by the loop)."""
+
+    target: np.ndarray | None = None
+    twist: tuple[np.ndarray, np.ndarray, float] | None = None   # linear, angular (base frame, SI), time
+    tool: bool | None = None
+    log: list = field(default_factory=list)   # (style, decoded value) when recording
+
+
+class SimRobot:
+    """The simulation behind the bridge; :meth:`run` serves until :meth:`stop`."""
+
+    def __init__(self, scene: Scene, cfg: Ros2Config, gui: bool = False, record: bool = False):
+        from gesturefsm.robot.ik import IKSolver
+        from gesturefsm.robot.sim import Simulation
+
+        self.scene, self.cfg = scene, cfg
+        self.sim = Simulation(scene, gui=gui, dt=cfg.period)
+        self.ik = IKSolver()
+        self.link = Link(cfg, listen=True)
+        self.codec = self.link.codec
+        self.rx = Received()
+        self.record = record
+        self._lock = threading.Lock()
+        self._wake = threading.Event()
+        self._stop = threading.Event()
+        self.steps = 0
+        self.target = self.sim.q()
+        c, t = self.codec, cfg.topic
+        if t("position"):
+            self.link.subscribe(t("position"), FLOAT64_ARRAY, c.read_position, lambda q: self._take("position", q))
+        if t("trajectory"):
+            self.link.subscribe(t("trajectory"), TRAJECTORY, c.read_trajectory,
+                                lambda v: self._take("trajectory", v))
+        if t("twist"):
+            self.link.subscribe(t("twist"), TWIST, c.read_twist, lambda v: self._take("twist", v))
+        if t("tool"):
+            self.link.subscribe(t("tool"), cfg.tool_type, c.read_tool, lambda v: self._take("tool", v))
+        self._pub_state = self.link.publisher(t("joint_states"), JOINT_STATE)
+        self._pub_contacts = self.link.publisher(t("contacts"), STRING) if t("contacts") else None
+        self._pub_objects = {topic: (self.link.publisher(topic, POSE), spec)
+                             for topic, spec in (object_topics(scene, cfg).items() if t("objects") else [])}
+
+    def _take(self, style: str, value) -> None:
+        with self._lock:
+            if self.record:
+                self.rx.log.append((style, value))
+            if style == "position":
+                self.rx.target = value
+            elif style == "trajectory":
+                self.rx.target = value[0]
+            elif style == "twist":
+                lin, ang = value.linear, value.angular
+                if self.cfg.twist_units == "unitless":
+                    lin, ang = lin * self.cfg.twist_scale[0], ang * self.cfg.twist_scale[1]
+                self.rx.twist = (lin, ang, time.monotonic())
+            else:
+                self.rx.tool = value
+        if style != "tool":
+            self._wake.set()
+
+    def stats(self) -> dict:
+        return {**self.link.stats(), "steps": self.steps}
+
+    def step(self) -> None:
+        """Apply the newest commands, advance the physics one period, publish what it sees."""
+        with self._lock:
+            target, self.rx.target = self.rx.target, None
+            twist = self.rx.twist
+            tool, self.rx.tool = self.rx.tool, None
+        if tool is True:
+            self.sim.attach()
+        elif tool is False:
+            self.sim.release()
+        if target is not None:
+            self.target = target
+        elif twist is not None and time.monotonic() - twist[2] <= TWIST_TIMEOUT_S:
+            self.target = self._integrate(twist[0], twist[1])
+        self.sim.step(self.target)
+        self.steps += 1
+        self.publish()
+
+    def _integrate(self, lin: np.ndarray, ang: np.ndarray) -> np.ndarray:
+        """Joints after one period of a tool twist (damped least squares, as MoveIt Servo does)."""
+        J, _ = self.ik.jacobian(self.target)
+        J = J[0]
+        v = np.concatenate([lin, ang])
+        qd = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(6), v)
+        return self.target + qd * self.cfg.period
+
+    def publish(self) -> None:
+        now = time.time()
+        self._pub_state(self.codec.joint_state(self.sim.q(), self.sim.qd(), now))
+        for pub, (name, obj, k) in self._pub_objects.values():
+            pub(self.codec.pose(*self._object_pose(name, obj, k), stamp=now))
+        if self._pub_contacts:
+            self._pub_contacts(self.codec.contacts(self.sim.contacts()))
+
+    def _object_pose(self, name: str, obj, k: int | None) -> tuple[np.ndarray, np.ndarray]:
+        s = self.sim
+        if isinstance(obj, Drawer):
+            return obj.handle_point(k, s.socket_opening(name, k)), np.array([0, 0, 0, 1.0])
+        if k is None and name in s.buttons:
+            return obj.action_point + np.array([0, 0, s.button_position(name)]), np.array([0, 0, 0, 1.0])
+        pos, orn = s.p.getBasePositionAndOrientation(s.bodies[name], physicsClientId=s.cid)
+        return np.array(pos), np.array(orn)
+
+    def run(self, seconds: float | None = None, ready=None) -> None:
+        """Serve: a step on each command, or one a period without; until :meth:`stop` (or ``seconds``)."""
+        period = self.cfg.period
+        end = None if seconds is None else time.monotonic() + seconds
+        self.publish()
+        if ready is not None:
+            ready()
+        deadline = time.monotonic() + period
+        while not self._stop.is_set() and (end is None or time.monotonic() < end):
+            woke = self._wake.wait(max(0.0, deadline - time.monotonic()))
+            self._wake.clear()
+            now = time.monotonic()
+            if woke or now >= deadline:
+                self.step()
+                deadline = now + period
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._wake.set()
+
+    def close(self) -> None:
+        self.link.close()
+        self.sim.close()
+
+
+def serve(scene: Scene, cfg: Ros2Config, gui: bool = False, seconds: float | None = None, say=print) -> dict:
+    """Run a sim-robot until SIGINT/SIGTERM (or ``seconds``); returns its counts."""
+    robot = SimRobot(scene, cfg, gui=gui)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: robot.stop())
+    try:
+        robot.run(seconds, ready=lambda: say(
+            f"sim-robot: listening on {cfg.endpoint} ({cfg.keys} keys), joint states on "
+            f"{robot.codec.key(cfg.topic('joint_states'), JOINT_STATE)}, commands on "
+            f"{cfg.topic(cfg.command)} ({cfg.command})"))
+        return robot.stats()
+    finally:
+        robot.close()
