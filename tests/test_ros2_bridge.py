@@ -1,0 +1,169 @@
+"""The ROS 2 backend and sim-robot over real Zenoh sessions on loopback (no multicast scouting).
+
+Each command style round-trips (what sim-robot decodes equals what the backend
+sent); malformed or wrongly-typed samples are counted and refused on both sides,
+never applied; no command leaves before the first joint state, and none jumps.
+"""
+
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("zenoh")
+pytest.importorskip("rosbags")
+
+from ros2_peers import endpoint, free_port, wait_for  # noqa: E402
+
+from gesturefsm.errors import DeviceError  # noqa: E402
+from gesturefsm.robot.ros2.backend import Ros2Robot  # noqa: E402
+from gesturefsm.robot.ros2.config import parse_config  # noqa: E402
+from gesturefsm.robot.ros2.link import Link  # noqa: E402
+from gesturefsm.robot.ros2.messages import FLOAT64_ARRAY, JOINT_STATE  # noqa: E402
+from gesturefsm.robot.ros2.simrobot import SimRobot  # noqa: E402
+from gesturefsm.robot.scene import load_scene  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENE = load_scene(ROOT / "scenes" / "pick_place.yaml")
+
+
+class FarSide:
+    """A sim-robot serving in a thread of this process (its Zenoh session is its own)."""
+
+    def __init__(self, cfg):
+        self.robot = SimRobot(SCENE, cfg, record=True)
+        self.thread = threading.Thread(target=self.robot.run, daemon=True)
+        self.thread.start()
+
+    def close(self):
+        self.robot.stop()
+        self.thread.join(10)
+        self.robot.close()
+
+
+def config(**kw):
+    return parse_config({"endpoint": endpoint(free_port()), "connect_timeout_s": 60.0, **kw}, "test")
+
+
+@pytest.mark.parametrize("style", ["position", "trajectory", "twist"])
+def test_each_command_style_round_trips(style):
+    cfg = config(command=style)
+    far = FarSide(cfg)
+    robot = Ros2Robot(SCENE, cfg)
+    try:
+        q0 = robot.q()
+        assert np.allclose(q0, far.robot.sim.q(), atol=1e-6)    # the state is the far side's
+        goal = q0 + np.array([0.2, -0.1, 0.1, 0.15, 0.0, -0.1, 0.05])
+        for _ in range(40):
+            robot.step(goal)
+        wait_for(lambda: len([x for x in far.robot.rx.log if x[0] == style]) >= 40, what=f"40 {style} commands")
+        got = [v for s, v in far.robot.rx.log if s == style]
+        sent = [s for _, s, _ in robot.sent_log]
+        assert len(sent) == 40
+        for a, b in zip(sent, got):
+            if style == "position":
+                assert np.array_equal(a, b)
+            elif style == "trajectory":
+                assert np.array_equal(a, b[0]) and abs(b[1] - cfg.period) < 1e-9   # one point, one tick ahead
+            else:
+                assert np.array_equal(a[0], b.linear) and np.array_equal(a[1], b.angular)
+                assert b.frame == cfg.base_frame
+        if style != "twist":
+            # the first command starts at the measured joints, each next one a period's travel on
+            steps = np.diff([q0] + sent, axis=0)
+            assert np.abs(steps).max() <= cfg.max_joint_speed * cfg.period + 1e-9
+            wait_for(lambda: np.abs(robot.q() - sent[-1]).max() < 0.02, what="the far arm to follow")
+        else:
+            lin = np.array([s[0] for s in sent]) * cfg.twist_scale[0]
+            assert np.linalg.norm(lin, axis=1).max() <= cfg.max_tool_speed + 1e-9
+            wait_for(lambda: np.abs(robot.q() - q0).max() > 0.01, what="the far arm to move under twists")
+    finally:
+        robot.close()
+        far.close()
+
+
+def test_the_tool_switches_on_the_far_side_and_objects_come_back():
+    cfg = config()
+    far = FarSide(cfg)
+    robot = Ros2Robot(SCENE, cfg)
+    try:
+        wait_for(lambda: robot.observes("box_a") and robot.observes("box_b"), what="object poses")
+        assert np.allclose(robot.box_position("box_a"), far.robot.sim.box_position("box_a"), atol=1e-4)
+        assert robot.attach() is None                     # nothing in the tool's zone: held nothing
+        wait_for(lambda: ("tool", True) in far.robot.rx.log, what="the tool on")
+        robot.release()
+        wait_for(lambda: ("tool", False) in far.robot.rx.log, what="the tool off")
+        wait_for(lambda: robot.contacts() is not None, what="contacts reported")
+    finally:
+        robot.close()
+        far.close()
+
+
+def test_no_joint_state_means_no_robot_and_a_clear_error():
+    cfg = config(connect_timeout_s=0.5)
+    with pytest.raises(DeviceError, match=r"no sensor_msgs/msg/JointState on /lbr/joint_states \(Zenoh key "
+                                          r"lbr/joint_states\) within 0.5 s from tcp/127.0.0.1:\d+: is the "
+                                          r"robot's zenoh-bridge-ros2dds \(or gesturefsm sim-robot --ros2\) running"):
+        Ros2Robot(SCENE, cfg)
+
+
+def test_malformed_and_wrongly_typed_samples_are_counted_and_never_applied():
+    cfg = config()
+    # a hand-made robot: it listens where a robot would and publishes one good state, then junk
+    arm = Link(cfg, listen=True)
+    c = arm.codec
+    state = arm.publisher(cfg.topic("joint_states"), JOINT_STATE)
+    good = np.linspace(-0.5, 0.5, 7)
+    stop = threading.Event()
+
+    def keep_publishing():
+        while not stop.wait(0.01):
+            state(c.joint_state(good))
+
+    t = threading.Thread(target=keep_publishing, daemon=True)
+    t.start()
+    robot = Ros2Robot(SCENE, cfg)
+    try:
+        stop.set()
+        t.join()
+        n0 = robot.link.stats()["received"][cfg.topic("joint_states")]
+        state(b"\x00\x01\x00\x00\x05")                                     # truncated
+        state(c.tool(True))                                                # a Bool, not a JointState
+        state(c.joint_state(np.full(7, np.inf)))                           # not finite
+        state(other_arms_codec(cfg).joint_state(np.zeros(7)))            # another arm's joint names
+        wait_for(lambda: robot.link.stats()["rejected"].get(cfg.topic("joint_states"), 0) == 4,
+                 what="4 refusals")
+        assert robot.link.stats()["received"][cfg.topic("joint_states")] == n0
+        assert np.array_equal(robot.q(), good)                             # none of them was applied
+        assert "missing" in robot.link.stats()["last_error"][cfg.topic("joint_states")]
+    finally:
+        robot.close()
+        arm.close()
+
+
+def other_arms_codec(cfg):
+    from gesturefsm.robot.ros2.messages import Codec
+
+    return Codec(cfg.with_(joints=tuple(f"joint_a{i}" for i in range(1, 8))))
+
+
+def test_sim_robot_refuses_bad_commands_and_does_not_move():
+    cfg = config()
+    far = FarSide(cfg)
+    robot = Ros2Robot(SCENE, cfg)
+    try:
+        q0 = far.robot.sim.q()
+        pub = robot.link.publisher(cfg.topic("position"), FLOAT64_ARRAY)
+        pub(robot.codec.position(q0 + 1.0)[:20])                 # cut short
+        pub(robot.codec.position(np.full(7, np.nan)))            # not finite
+        pub(robot.codec.position(np.zeros(3)))                   # three joints
+        pub(robot.codec.tool(True))                              # a Bool on the command topic
+        wait_for(lambda: far.robot.stats()["rejected"].get(cfg.topic("position"), 0) == 4, what="4 refusals")
+        steps = far.robot.steps
+        wait_for(lambda: far.robot.steps > steps + 20, what="20 more steps")
+        assert np.abs(far.robot.sim.q() - q0).max() < 1e-3      # the arm stayed where it was
+        assert far.robot.rx.log == []
+    finally:
+        robot.close()
+        far.close()
