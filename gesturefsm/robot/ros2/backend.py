@@ -94,7 +94,8 @@ class Ros2Robot:
         self._last_sent: np.ndarray | None = None
         self._hold_left = 0
         self._fk_cache: tuple[bytes, np.ndarray] | None = None
-        self.round_trips: deque = deque(maxlen=100_000)   # s from a command out to the next joint state in
+        # s from a command out to the first joint state in after it (the oldest unanswered command's)
+        self.round_trips: deque = deque(maxlen=100_000)
         self._pending_t: float | None = None
         self.commands_sent = 0
         # (monotonic time, what was sent: joints, or (linear, angular) in the message's units,
@@ -246,7 +247,8 @@ class Ros2Robot:
             self._send(self.codec.command(q))
         now = self.clock()
         with self._lock:
-            self._pending_t = now
+            if self._pending_t is None:   # the oldest unanswered command: round trips err long, not short
+                self._pending_t = now
             measured = self._q.copy()
         self.sent_log.append((now, sent, measured))
         self._last_sent = q

@@ -3,10 +3,11 @@
 It listens on the configured endpoint (where a robot computer's
 zenoh-bridge-ros2dds would), takes commands in all three styles and the tool on
 their configured topics, and publishes ``JointState``, each scene object's
-``PoseStamped`` and the contacts. It steps its physics when a command arrives
-(as a ros2_control loop applies the newest command at its next update) and at
-the control rate on its own when none does, so the world goes on and the state
-keeps coming. Malformed or wrongly-typed commands are counted and never applied.
+``PoseStamped`` and the contacts. It steps its physics when a command arrives,
+on the thread that received it, and publishes the state at once (as a
+ros2_control loop applies the newest command at its next update), and at the
+control rate on its own when none comes, so the world goes on and the state keeps
+coming. Malformed or wrongly-typed commands are counted and never applied.
 """
 
 from __future__ import annotations
@@ -54,6 +55,8 @@ class SimRobot:
         self._lock = threading.Lock()
         self._wake = threading.Event()
         self._stop = threading.Event()
+        self._step_lock = threading.Lock()   # pybullet is stepped by the loop and by command arrivals
+        self._serving = False
         self.steps = 0
         self.target = self.sim.q()
         c, t = self.codec, cfg.topic
@@ -87,6 +90,11 @@ class SimRobot:
             else:
                 self.rx.tool = value
         if style != "tool":
+            # step here, on the arrival thread: no hand-over to the loop between command and state
+            with self._step_lock:
+                if not self._serving:
+                    return
+                self.step()
             self._wake.set()
 
     def stats(self) -> dict:
@@ -139,7 +147,9 @@ class SimRobot:
         """Serve: a step on each command, or one a period without; until :meth:`stop` (or ``seconds``)."""
         period = self.cfg.period
         end = None if seconds is None else time.monotonic() + seconds
-        self.publish()
+        with self._step_lock:
+            self.publish()
+        self._serving = True
         if ready is not None:
             ready()
         deadline = time.monotonic() + period
@@ -147,17 +157,26 @@ class SimRobot:
             woke = self._wake.wait(max(0.0, deadline - time.monotonic()))
             self._wake.clear()
             now = time.monotonic()
-            if woke or now >= deadline:
-                self.step()
+            if woke:
+                # a command stepped the world: while they come they drive it (with half a period
+                # of slack for their jitter); without them it goes on at the control rate
+                deadline = now + 1.5 * period
+            elif now >= deadline:
+                with self._step_lock:
+                    self.step()
                 deadline = now + period
+        self._serving = False
 
     def stop(self) -> None:
         self._stop.set()
         self._wake.set()
 
     def close(self) -> None:
+        with self._step_lock:
+            self._serving = False
         self.link.close()
-        self.sim.close()
+        with self._step_lock:
+            self.sim.close()
 
 
 def serve(scene: Scene, cfg: Ros2Config, gui: bool = False, seconds: float | None = None, say=print) -> dict:
