@@ -167,3 +167,48 @@ def test_sim_robot_refuses_bad_commands_and_does_not_move():
     finally:
         robot.close()
         far.close()
+
+
+def test_a_pause_holds_then_goes_quiet_and_commands_restart_from_the_measured_joints():
+    cfg = config(hold_s=0.05)
+    far = FarSide(cfg)
+    robot = Ros2Robot(SCENE, cfg)
+    topic = cfg.topic("position")
+    try:
+        q0 = robot.q()
+        goal = q0 + 0.3
+        for _ in range(10):
+            robot.step(goal)
+        last = robot.sent_log[-1][1]
+        robot.pause("hand lost")
+        before = robot.link.stats()["sent"][topic]
+        for _ in range(30):
+            robot.step(goal)                     # the loop goes on; the arm must not be commanded
+        held = robot.link.stats()["sent"][topic] - before
+        assert held == round(cfg.hold_s / cfg.period) and len(robot.sent_log) == 10
+        wait_for(lambda: len([v for s, v in far.robot.rx.log if s == "position"]) == 10 + held, what="holds")
+        assert all(np.array_equal(v, last) for _, v in far.robot.rx.log[10:])   # the last command, repeated
+        robot.pause(None)
+        robot.step(goal)
+        assert len(robot.sent_log) == 10         # not before the loop has restarted from the arm
+        assert robot.take_resync() and not robot.take_resync()
+        robot.step(goal)
+        first = robot.sent_log[-1][1]
+        assert np.abs(first - robot.sent_log[-1][2]).max() <= cfg.max_joint_speed * cfg.period + 1e-9
+    finally:
+        robot.close()
+        far.close()
+
+
+def test_rmw_zenoh_keys_carry_the_commands_too():
+    cfg = config(keys="rmw_zenoh", domain=7)
+    far = FarSide(cfg)
+    robot = Ros2Robot(SCENE, cfg)
+    try:
+        assert robot.state_key == "7/lbr/joint_states/sensor_msgs::msg::dds_::JointState_/*"
+        robot.step(robot.q() + 0.01)
+        wait_for(lambda: len(far.robot.rx.log) == 1, what="one command")
+        assert np.array_equal(far.robot.rx.log[0][1], robot.sent_log[0][1])
+    finally:
+        robot.close()
+        far.close()
