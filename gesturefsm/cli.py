@@ -526,7 +526,12 @@ def cmd_dashboard(args) -> int:
     from gesturefsm.ui.dashboard import Dashboard, build
 
     source = "replay" if args.file and args.source == "synthetic" else args.source
-    loop, what, problem = build(source, args.file, args.scenario, args.scene, args.behaviour)
+    robot = None
+    if args.robot:
+        from gesturefsm.robot.interface import robot_from_cli
+
+        robot = robot_from_cli(args.robot)
+    loop, what, problem = build(source, args.file, args.scenario, args.scene, args.behaviour, robot=robot)
     Dashboard(loop, what, problem=problem).run()
     return EXIT_OK
 
@@ -714,6 +719,7 @@ def build_parser() -> argparse.ArgumentParser:
     db.add_argument("--scenario", help="a scenario file: its scene, behaviour, models and operator")
     db.add_argument("--scene")
     db.add_argument("--behaviour")
+    db.add_argument("--robot", metavar="BACKEND[:CONFIG]", help="robot backend: sim (default) or ros2[:CONFIG]")
     db.set_defaults(func=cmd_dashboard)
 
     d = sub.add_parser("diagram", help="draw a behaviour's state machine")

@@ -343,9 +343,9 @@ class LiveFrames:
 
 def build(source: str = "synthetic", file: str | None = None, scenario: str | None = None,
           scene: str | None = None, behaviour: str | None = None, realtime: bool = True,
-          seconds: float = 1e9) -> tuple[LiveLoop | None, str, str | None]:
+          seconds: float = 1e9, robot=None) -> tuple[LiveLoop | None, str, str | None]:
     """(loop, what the source is, problem): a bad file or a missing device is a problem to show,
-    not an exception."""
+    not an exception. ``robot`` (an interface.RobotSpec) replaces the scene's robot."""
     from pathlib import Path
 
     from gesturefsm.errors import GesturefsmError
@@ -358,12 +358,12 @@ def build(source: str = "synthetic", file: str | None = None, scenario: str | No
             from gesturefsm.scenario.spec import load_scenario
 
             sc = load_scenario(scenario)
-            engine = make_engine(sc)
+            engine = make_engine(sc, robot=robot)
             if source == "synthetic" and not file:
                 op, frames_until, _ = make_operator(sc)
                 return LiveLoop(engine, frames_until, op, realtime, seconds), f"scenario {scenario} ({what})", None
         elif source == "synthetic" and not file:
-            loop, name = demo(seconds, realtime)
+            loop, name = demo(seconds, realtime, robot)
             return loop, name, None
         else:
             from gesturefsm.machine.behaviour import load_behaviour
@@ -371,7 +371,10 @@ def build(source: str = "synthetic", file: str | None = None, scenario: str | No
             from gesturefsm.robot.scene import load_scene
 
             sc_ = load_scene(scene or root / "scenes" / "all_tasks.yaml")
-            engine = Engine(load_behaviour(behaviour or root / "behaviours" / "thesis.yaml", sc_), sc_)
+            from gesturefsm.robot.interface import open_robot
+
+            engine = Engine(load_behaviour(behaviour or root / "behaviours" / "thesis.yaml", sc_), sc_,
+                            open_robot(robot or sc_.robot, sc_))
         if source == "leap":
             from gesturefsm.hand.leap_live import LeapLiveSource
 
@@ -385,7 +388,7 @@ def build(source: str = "synthetic", file: str | None = None, scenario: str | No
         return None, what, f"cannot start: {e}"
 
 
-def demo(seconds: float = 1e9, realtime: bool = True) -> tuple[LiveLoop, str]:
+def demo(seconds: float = 1e9, realtime: bool = True, robot=None) -> tuple[LiveLoop, str]:
     """The shipped demo: all three tasks' scene, the thesis behaviours, a simulated operator."""
     from pathlib import Path
 
@@ -395,8 +398,10 @@ def demo(seconds: float = 1e9, realtime: bool = True) -> tuple[LiveLoop, str]:
     from gesturefsm.scenario.operator import Operator
 
     root = Path(__file__).resolve().parents[2]
+    from gesturefsm.robot.interface import open_robot
+
     scene = load_scene(root / "scenes" / "all_tasks.yaml")
-    engine = Engine(load_behaviour(root / "behaviours" / "thesis.yaml", scene), scene)
+    engine = Engine(load_behaviour(root / "behaviours" / "thesis.yaml", scene), scene, open_robot(robot, scene))
     script = [{"reach": "box_a"}, {"pose": "grab", "seconds": 0.4}, {"reach": "goal:box_a"},
               {"pose": "open_hand", "seconds": 0.6}, {"reach": "button_1"}, {"gesture": "pin"},
               {"pose": "open_hand", "seconds": 1.0}, {"reach": "home"}]

@@ -78,7 +78,7 @@ class LiveLoop:
         self.engine = engine
         self.frames_until = frames_until
         self.operator = operator
-        self.realtime = realtime
+        self.realtime = realtime or engine.sim.realtime   # a real arm runs on the wall clock
         self.seconds = seconds
         self.commands: queue.Queue = queue.Queue()
         self._lock = threading.Lock()
