@@ -205,7 +205,7 @@ def robot_from_cli(text: str) -> RobotSpec:
 
     name, _, cfg = text.partition(":")
     if name not in ROBOTS:
-        raise ConfigError(f"--robot: {ROBOTS.unknown_message(name)}", "--robot")
+        raise ConfigError(ROBOTS.unknown_message(name), "--robot")
     if cfg:
         if not Path(cfg).exists():
             raise ConfigError("no such robot configuration file", cfg)
