@@ -28,7 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from gesturefsm.robot.interface import RobotSpec  # noqa: E402
-from gesturefsm.scenario.runner import drive, make_engine, make_operator  # noqa: E402
+from gesturefsm.scenario.runner import _Watch, drive, evaluate, make_engine, make_operator  # noqa: E402
 from gesturefsm.scenario.spec import load_scenario  # noqa: E402
 
 ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -60,7 +60,7 @@ sc = load_scenario(ROOT / args.scenario)
 cfg_path = Path(f"/tmp/gesturefsm_bench_ros2_{os.getpid()}.yaml")
 cfg_path.write_text(f"command: {args.style}\n")
 spec = lambda ep: RobotSpec("ros2", {"endpoint": ep, "command": args.style, "connect_timeout_s": 120.0}, "b")  # noqa
-bare, loaded, gaps, rates, n_cmd, refused = [], [], [], [], 0, 0
+bare, loaded, gaps, rates, n_cmd, refused, passed, failed = [], [], [], [], 0, 0, [], []
 for run in range(args.runs):
     ep = f"tcp/127.0.0.1:{free_port()}"
     far = sim_robot(ep, cfg_path, str(sc.scene.path))
@@ -83,6 +83,8 @@ for run in range(args.runs):
         # 2. the scenario through it, at real time: recognition, the machine, IK in the same process
         engine = make_engine(sc, robot=spec(ep))
         robot = engine.sim
+        watch = _Watch(engine)
+        engine.observers.append(watch)
         operator, frames_until, finished = make_operator(sc)
         done = {"for": 0.0}
 
@@ -90,7 +92,10 @@ for run in range(args.runs):
             done["for"] = done["for"] + robot.period if finished() else 0.0
             return done["for"] >= 1.0
 
-        drive(engine, frames_until, sc.time_limit, operator, stop, realtime=True)
+        last = drive(engine, frames_until, sc.time_limit, operator, stop, realtime=True)
+        outcomes = [evaluate(c, engine, watch, last.t) for c in sc.criteria]
+        passed.append(all(o.ok for o in outcomes))
+        failed += [o.as_dict() for o in outcomes if not o.ok]
         times = np.array([t for t, _, _ in robot.sent_log])
         loaded += list(robot.round_trips)
         gaps += np.diff(times).tolist()
@@ -110,12 +115,14 @@ figures = {
     "rate_hz": round(float(np.mean(rates)), 2), "scenario_commands": n_cmd,
     "scenario_p50_ms": pct(loaded_ms, 50), "scenario_p99_ms": pct(loaded_ms, 99),
     "gap_p50_ms": pct(gap_ms, 50), "gap_p99_ms": pct(gap_ms, 99), "gaps_over_15ms": int((gap_ms > 15).sum()),
+    "scenario_passed": sum(passed), "failed_criteria": failed[:5],
     "refused": refused, "load_avg_1m": round(os.getloadavg()[0], 2), "cores": os.cpu_count(),
 }
 print(f"bare loopback round trip (command out -> joint state back): p50 {figures['p50_ms']:.2f} ms, "
       f"p99 {figures['p99_ms']:.2f} ms over {len(bare_ms)} commands")
 print(f"under {args.scenario}: rate {figures['rate_hz']:.1f} Hz over {n_cmd} commands (gap p50 "
       f"{figures['gap_p50_ms']:.1f} ms, p99 {figures['gap_p99_ms']:.1f} ms, {figures['gaps_over_15ms']} over 15 ms); "
-      f"round trip p50 {figures['scenario_p50_ms']:.2f} ms, p99 {figures['scenario_p99_ms']:.2f} ms")
+      f"round trip p50 {figures['scenario_p50_ms']:.2f} ms, p99 {figures['scenario_p99_ms']:.2f} ms; "
+      f"passed {sum(passed)} of {len(passed)} run(s)")
 print(f"load average {figures['load_avg_1m']} on {figures['cores']} cores")
 print(json.dumps(figures))
