@@ -55,9 +55,9 @@ def test_each_command_style_round_trips(style):
         q0 = robot.q()
         assert np.allclose(q0, far.robot.sim.q(), atol=1e-6)    # the state is the far side's
         goal = q0 + np.array([0.2, -0.1, 0.1, 0.15, 0.0, -0.1, 0.05])
-        for _ in range(40):
+        for i in range(40):   # one at a time: a burst would let Zenoh drop superseded commands
             robot.step(goal)
-        wait_for(lambda: len([x for x in far.robot.rx.log if x[0] == style]) >= 40, what=f"40 {style} commands")
+            wait_for(lambda: len([x for x in far.robot.rx.log if x[0] == style]) > i, what=f"{style} command {i}")
         got = [v for s, v in far.robot.rx.log if s == style]
         sent = [s for _, s, _ in robot.sent_log]
         assert len(sent) == 40
@@ -113,7 +113,7 @@ def test_malformed_and_wrongly_typed_samples_are_counted_and_never_applied():
     # a hand-made robot: it listens where a robot would and publishes one good state, then junk
     arm = Link(cfg, listen=True)
     c = arm.codec
-    state = arm.publisher(cfg.topic("joint_states"), JOINT_STATE)
+    state = arm.publisher(cfg.topic("joint_states"), JOINT_STATE, must_arrive=True)
     good = np.linspace(-0.5, 0.5, 7)
     stop = threading.Event()
 
@@ -127,6 +127,9 @@ def test_malformed_and_wrongly_typed_samples_are_counted_and_never_applied():
     try:
         stop.set()
         t.join()
+        good = good + 0.1                                  # the last good one: once here, all before it are
+        state(c.joint_state(good))
+        wait_for(lambda: np.array_equal(robot.q(), good), what="the last good state")
         n0 = robot.link.stats()["received"][cfg.topic("joint_states")]
         state(b"\x00\x01\x00\x00\x05")                                     # truncated
         state(c.tool(True))                                                # a Bool, not a JointState
@@ -154,7 +157,7 @@ def test_sim_robot_refuses_bad_commands_and_does_not_move():
     robot = Ros2Robot(SCENE, cfg)
     try:
         q0 = far.robot.sim.q()
-        pub = robot.link.publisher(cfg.topic("position"), FLOAT64_ARRAY)
+        pub = robot.link.publisher(cfg.topic("position"), FLOAT64_ARRAY, must_arrive=True)
         pub(robot.codec.position(q0 + 1.0)[:20])                 # cut short
         pub(robot.codec.position(np.full(7, np.nan)))            # not finite
         pub(robot.codec.position(np.zeros(3)))                   # three joints
@@ -177,16 +180,20 @@ def test_a_pause_holds_then_goes_quiet_and_commands_restart_from_the_measured_jo
     try:
         q0 = robot.q()
         goal = q0 + 0.3
-        for _ in range(10):
+
+        def step_and_wait():   # each command arrives before the next leaves (no burst to drop from)
             robot.step(goal)
+            n = robot.link.stats()["sent"][topic]
+            wait_for(lambda: len(far.robot.rx.log) == n, what=f"command {n}")
+
+        for _ in range(10):
+            step_and_wait()
         last = robot.sent_log[-1][1]
         robot.pause("hand lost")
-        before = robot.link.stats()["sent"][topic]
         for _ in range(30):
-            robot.step(goal)                     # the loop goes on; the arm must not be commanded
-        held = robot.link.stats()["sent"][topic] - before
+            step_and_wait()                      # the loop goes on; the arm must not be commanded
+        held = robot.link.stats()["sent"][topic] - 10
         assert held == round(cfg.hold_s / cfg.period) and len(robot.sent_log) == 10
-        wait_for(lambda: len([v for s, v in far.robot.rx.log if s == "position"]) == 10 + held, what="holds")
         assert all(np.array_equal(v, last) for _, v in far.robot.rx.log[10:])   # the last command, repeated
         robot.pause(None)
         robot.step(goal)

@@ -101,3 +101,16 @@ def test_shipped_robot_configurations_parse():
     assert icube.joints[0] == "joint_a1"
     spec = robot_from_cli(f"ros2:{ROOT / 'robots' / 'iiwa_ros2.yaml'}")
     assert spec.backend == "ros2" and spec.options["command"] == "trajectory"
+
+
+def test_the_tool_pose_quaternion_matches_scipys():
+    from scipy.spatial.transform import Rotation
+
+    from gesturefsm.robot.ros2.backend import quat_xyzw
+
+    for i in range(500):
+        R = Rotation.random(random_state=i)
+        want = R.as_quat() * np.sign(R.as_quat()[3])
+        assert np.allclose(quat_xyzw(R.as_matrix()), want, atol=1e-9)
+    for half_turn in ([1.0, 0, 0, 0], [0, 1.0, 0, 0], [0, 0, 1.0, 0]):   # the trace-negative branches
+        assert np.allclose(np.abs(quat_xyzw(Rotation.from_quat(half_turn).as_matrix())), half_turn)

@@ -61,6 +61,24 @@ def twist_between(fk, q0: np.ndarray, q1: np.ndarray, dt: float) -> tuple[np.nda
     return lin, ang
 
 
+def quat_xyzw(R: np.ndarray) -> np.ndarray:
+    """A rotation matrix's unit quaternion (xyzw, w >= 0), by the largest-diagonal branch
+    (scipy's does the same, at twenty times the cost per call, twice a tick)."""
+    t = R[0, 0] + R[1, 1] + R[2, 2]
+    if t > 0:
+        s = 2.0 * math.sqrt(1.0 + t)
+        q = np.array([(R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s, s / 4])
+    else:
+        i = int(np.argmax(np.diag(R)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * math.sqrt(1.0 + R[i, i] - R[j, j] - R[k, k])
+        q = np.empty(4)
+        q[i], q[j], q[k] = s / 4, (R[j, i] + R[i, j]) / s, (R[k, i] + R[i, k]) / s
+        q[3] = (R[k, j] - R[j, k]) / s
+    q /= np.linalg.norm(q)
+    return -q if q[3] < 0 else q
+
+
 class Ros2Robot:
     """A ROS 2 arm over Zenoh (see the module docstring for what it guarantees)."""
 
@@ -94,6 +112,7 @@ class Ros2Robot:
         self._last_sent: np.ndarray | None = None
         self._hold_left = 0
         self._fk_cache: tuple[bytes, np.ndarray] | None = None
+        self._pose_cache: tuple[bytes, np.ndarray, np.ndarray] | None = None
         # s from a command out to the first joint state in after it (the oldest unanswered command's)
         self.round_trips: deque = deque(maxlen=100_000)
         self._pending_t: float | None = None
@@ -113,7 +132,8 @@ class Ros2Robot:
             self.link.subscribe(cfg.topic("contacts"), STRING, self.codec.read_contacts, self._take_contacts)
         style = cfg.command
         self._send = self.link.publisher(cfg.topic(style), STYLE_TYPES[style])
-        self._send_tool = self.link.publisher(cfg.topic("tool"), cfg.tool_type) if cfg.topic("tool") else None
+        self._send_tool = (self.link.publisher(cfg.topic("tool"), cfg.tool_type, must_arrive=True)
+                           if cfg.topic("tool") else None)
         if not self._got_state.wait(cfg.connect_timeout_s):
             self.link.close()
             raise DeviceError(f"no {JOINT_STATE} on {cfg.topic('joint_states')} (Zenoh key {self.state_key}) "
@@ -195,10 +215,13 @@ class Ros2Robot:
         return self._fk_cache[1]
 
     def tool_pose(self) -> tuple[np.ndarray, np.ndarray]:
-        from gesturefsm.robot.ik import matrix_to_quat_xyzw
-
-        T = self._fk(self.q())
-        return T[:3, 3].copy(), matrix_to_quat_xyzw(T[:3, :3])
+        """From the measured joints by our kinematics (computed once per joint state)."""
+        q = self.q()
+        key = q.tobytes()
+        if self._pose_cache is None or self._pose_cache[0] != key:
+            T = self._fk(q)
+            self._pose_cache = (key, T[:3, 3].copy(), quat_xyzw(T[:3, :3]))
+        return self._pose_cache[1].copy(), self._pose_cache[2].copy()
 
     def pause(self, reason: str | None) -> None:
         if reason and not self._paused:

@@ -69,10 +69,15 @@ class Link:
         self._subs = []
         self._pubs = {}
 
-    def publisher(self, topic: str, typename: str) -> Callable[[bytes], None]:
-        """A function that puts encoded samples on ``topic``."""
+    def publisher(self, topic: str, typename: str, must_arrive: bool = False) -> Callable[[bytes], None]:
+        """A function that puts encoded samples on ``topic``. Streams (a command a period) let
+        Zenoh drop a sample under congestion, as the next one supersedes it; ``must_arrive``
+        ones (the tool switching) wait for room instead."""
+        import zenoh
+
         key = self.codec.key(topic, typename)
-        pub = self.session.declare_publisher(key)
+        cc = zenoh.CongestionControl.BLOCK if must_arrive else zenoh.CongestionControl.DROP
+        pub = self.session.declare_publisher(key, congestion_control=cc)
         self._pubs[topic] = pub
 
         def put(payload: bytes) -> None:
