@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -18,13 +19,47 @@ import numpy as np
 from gesturefsm.errors import ConfigError, GesturefsmError
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+DESCRIPTION = """Drive a robot arm with hand gestures: hand sources -> features -> recognizers ->
+a behaviour state machine -> a simulated KUKA iiwa.
+
+start here:
+  gesturefsm run examples/pick_place.yaml      the main job: a simulated operator picks and places a box
+  gesturefsm dashboard                         the live demo in the terminal (1-4 pages, ? help)
+  gesturefsm recognize --source webcam         what the recognizer sees in your camera, frame by frame
+  gesturefsm check FILE_OR_FOLDER ...          validate YAML files and model folders
+every command: gesturefsm COMMAND --help; --json prints one JSON object on stdout.
+exit codes: 0 ok, 1 a check or scenario failed, 2 bad input or usage (one line on stderr)."""
 
 
 def _emit(args, human: str, obj: dict) -> None:
+    """Human text, and with ``--json`` the one JSON object: then stdout holds only the JSON
+    (pipe it into jq) and the human text goes to stderr."""
+    as_json = getattr(args, "json", False)
     if human:
-        print(human)
-    if getattr(args, "json", False):
+        print(human, file=sys.stderr if as_json else sys.stdout)
+    if as_json:
         print(json.dumps(obj))
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with our one-line usage errors (``gesturefsm run: --seed: must be >= 0, got -5``)."""
+
+    def error(self, message: str):
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: {message}\n")
+
+
+def count(minimum: int):
+    """An argparse type: an integer of at least ``minimum``."""
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+        if v < minimum:
+            raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {v}")
+        return v
+    parse.__name__ = f"count>={minimum}"
+    return parse
 
 
 # -- sources ------------------------------------------------------------------
@@ -38,7 +73,7 @@ def _add_source_args(p: argparse.ArgumentParser, default: str = "synthetic") -> 
                         "webcam[:INDEX] (default: %(default)s)")
     p.add_argument("--file", help="recording to replay (native .npz or leapjs .json), or a video file")
     p.add_argument("--script", help="synthetic hand script (YAML); default: every shipped gesture")
-    p.add_argument("--seed", type=int, default=0, help="human-variability seed of the synthetic hand")
+    p.add_argument("--seed", type=count(0), default=0, help="human-variability seed of the synthetic hand")
     p.add_argument("--realtime", action="store_true", help="pace frames at their recorded timing")
     p.add_argument("--filter", help="position filter, e.g. one-euro:min_cutoff=1,beta=5, or none "
                                     "(camera sources filter by default)")
@@ -571,7 +606,7 @@ def cmd_ik(args) -> int:
     from gesturefsm.robot.ik import IKSolver
 
     try:
-        res = IKSolver().solve(args.pos, args.quat, seed_q=args.seed)
+        res = IKSolver().solve(args.pos, args.quat, seed_q=args.q0)
     except ValueError as e:
         raise ConfigError(str(e), "--pos") from None
     d = res.as_dict()
@@ -605,6 +640,9 @@ def cmd_run(args) -> int:
     from gesturefsm.scenario.runner import run
     from gesturefsm.scenario.spec import load_scenario
 
+    if args.gui and sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or
+                                                                os.environ.get("WAYLAND_DISPLAY")):
+        raise ConfigError("needs a display (DISPLAY is not set): run without --gui, headless", "--gui")
     sc = load_scenario(args.scenario)
     tty = sys.stderr.isatty() and not args.json
 
@@ -644,8 +682,7 @@ def cmd_diagram(args) -> int:
     from gesturefsm.machine.diagram import draw
 
     kind, written = draw(args.behaviour, args.out, scene=args.scene)
-    note = "" if written == args.out else f" (graphviz is not installed: mermaid text instead of {args.out})"
-    _emit(args, f"wrote {written} ({kind}){note}", {"out": written, "format": kind})
+    _emit(args, f"wrote {written} ({kind})", {"out": written, "format": kind})
     return EXIT_OK
 
 
@@ -665,6 +702,9 @@ def cmd_dashboard(args) -> int:
         camera = {"camera": camera_config(args), "model": args.mp_model, "width": args.camera_width or None}
     loop, what, problem = build(source, args.file, args.scenario, args.scene, args.behaviour, camera=camera)
     Dashboard(loop, what, problem=problem).run()
+    if problem:   # said in the app; the shell hears it too
+        print(f"dashboard: {problem}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     return EXIT_OK
 
 
@@ -691,8 +731,15 @@ def _add_dynamic_args(p: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="gesturefsm", description=__doc__.splitlines()[0])
-    sub = p.add_subparsers(dest="command", required=True, metavar="command")
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        ver = version("gesturefsm")
+    except PackageNotFoundError:
+        ver = "unknown (not installed)"
+    p = _Parser(prog="gesturefsm", description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--version", action="version", version=f"gesturefsm {ver}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="command", parser_class=_Parser)
 
     r = sub.add_parser("replay", help="run the hand stage over a source and summarise it")
     _add_source_args(r)
@@ -705,7 +752,7 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--out", required=True, help="dataset folder (DIR/<user>/<label>-<rep>.npz)")
     rec.add_argument("--user", default="synthetic_00")
     rec.add_argument("--label", help="label of a --script recording (default: the script's name)")
-    rec.add_argument("--reps", type=int, default=3)
+    rec.add_argument("--reps", type=count(1), default=3, help="repetitions of each gesture")
     rec.add_argument("--seconds", type=float, default=5.0, help="how long to record a live source (webcam, leap)")
     rec.add_argument("--json", action="store_true")
     rec.set_defaults(func=cmd_record)
@@ -762,8 +809,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_dynamic_args(tr)
     tr.add_argument("--out", required=True, help="model folder to write (weights.safetensors + card.json)")
     tr.add_argument("--timeseries", default="every:10", help="middle, mean or every:K (for recordings)")
-    tr.add_argument("--epochs", type=int, help="training epochs (default: the model's)")
-    tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument("--epochs", type=count(1), help="training epochs (default: the model's)")
+    tr.add_argument("--seed", type=count(0), default=0, help="random seed of the training")
     tr.add_argument("--abstain", help="unknown when e.g. max_prob=0.6,epistemic=0.3 (default max_prob=0.6)")
     _add_data_args(tr)
     tr.set_defaults(func=cmd_train)
@@ -772,27 +819,27 @@ def build_parser() -> argparse.ArgumentParser:
     _add_data_args(t)
     t.add_argument("--out", required=True, help="where to write the tuned gesture file")
     t.add_argument("--test-users", help="also score untuned vs tuned on these users")
-    t.add_argument("--passes", type=int, default=2)
-    t.add_argument("--workers", type=int, default=1, help="score candidates in this many processes")
+    t.add_argument("--passes", type=count(1), default=2, help="coordinate-search passes over the thresholds")
+    t.add_argument("--workers", type=count(1), default=1, help="score candidates in this many processes")
     t.set_defaults(func=cmd_tune)
 
     k = sub.add_parser("ik", help="solve IK for a tool pose in the iiwa's base frame")
     k.add_argument("--pos", type=float, nargs=3, required=True, metavar=("X", "Y", "Z"))
     k.add_argument("--quat", type=float, nargs=4, metavar=("X", "Y", "Z", "W"), help="orientation (xyzw); free if absent")
-    k.add_argument("--seed", type=float, nargs=7, metavar="Q", help="warm-start joints (rad)")
+    k.add_argument("--q0", type=float, nargs=7, metavar="Q", help="warm-start joint angles (rad), 7 of them")
     k.add_argument("--json", action="store_true")
     k.set_defaults(func=cmd_ik)
 
     b = sub.add_parser("bench", help="measurements (ik)")
     b.add_argument("what", choices=["ik"])
-    b.add_argument("--goals", type=int, default=300)
+    b.add_argument("--goals", type=count(1), default=300, help="random reachable goals to solve")
     b.add_argument("--plot", help="save the plane test as a PNG")
     b.add_argument("--json", action="store_true")
     b.set_defaults(func=cmd_bench)
 
     r = sub.add_parser("run", help="run a scenario headless (the main job)")
     r.add_argument("scenario")
-    r.add_argument("--seed", type=int, help="operator seed (default: the scenario's)")
+    r.add_argument("--seed", type=count(0), help="operator seed (default: the scenario's)")
     r.add_argument("--realtime", action="store_true", help="pace the run at real time")
     r.add_argument("--gui", action="store_true", help="show pybullet's window")
     r.add_argument("--log", help="write every tick as JSON lines here")
@@ -801,11 +848,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     st = sub.add_parser("study", help="run N seeded operators and report the user-study tables")
     st.add_argument("scenario")
-    st.add_argument("--operators", type=int, default=20)
+    st.add_argument("--operators", type=count(1), default=20, help="simulated operators (one run each)")
     st.add_argument("--skills", default="default", help="comma-separated skills to draw from "
                     "(novice, default, expert)")
-    st.add_argument("--seed", type=int, default=0, help="first operator seed")
-    st.add_argument("--workers", type=int, default=0, help="local worker processes (default: the cores)")
+    st.add_argument("--seed", type=count(0), default=0, help="first operator seed")
+    st.add_argument("--workers", type=count(0), default=0, help="local worker processes (default 0: the cores)")
     st.add_argument("--ray", metavar="ADDRESS", help="run on a Ray cluster ('local' starts one on this machine)")
     st.add_argument("--json", action="store_true")
     st.set_defaults(func=cmd_study)

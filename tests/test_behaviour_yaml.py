@@ -86,11 +86,22 @@ def test_check_and_diagram_commands(tmp_path, capsys):
     assert "stateDiagram-v2" in text and "interactive__holding_box" in text
     assert "right__grab__onset [near(box)]" in text
     svg = tmp_path / "thesis.svg"
-    assert main(["diagram", str(ROOT / "behaviours" / "thesis.yaml"), "-o", str(svg)]) == 0
+    import shutil
+
     try:
         import graphviz  # noqa: F401
-        assert svg.exists()
-    except ImportError:  # no graphviz here: mermaid text beside it, and the command says so
-        assert (tmp_path / "thesis.md").exists() and "graphviz is not installed" in capsys.readouterr().out
+        have_graphviz = shutil.which("dot") is not None
+    except ImportError:
+        have_graphviz = False
+    if have_graphviz:
+        assert main(["diagram", str(ROOT / "behaviours" / "thesis.yaml"), "-o", str(svg)]) == 0 and svg.exists()
+    else:   # no graphviz here: one line and exit 2, nothing written in its place
+        out.unlink()
+        capsys.readouterr()
+        assert main(["diagram", str(ROOT / "behaviours" / "thesis.yaml"), "-o", str(svg)]) == 2
+        assert capsys.readouterr().err.strip().splitlines() == [
+            "--out: writing .svg needs graphviz (pip install graphviz, and its 'dot' program); "
+            "-o NAME.md writes mermaid text without it"]
+        assert not svg.exists() and not out.exists()
     assert main(["diagram", str(ROOT / "behaviours" / "thesis.yaml"), "-o", str(tmp_path / "x.pdf")]) == 2
     assert "unknown diagram format '.pdf'" in capsys.readouterr().err

@@ -19,8 +19,8 @@ class _Model:
 
 
 def draw(behaviour_path: str, out: str, scene: str | None = None) -> tuple[str, str]:
-    """Write the diagram; returns its kind ("mermaid" or "graphviz") and the file written:
-    for an svg/png asked for where graphviz is missing, mermaid text in ``out`` with ``.md``."""
+    """Write the diagram; returns its kind ("mermaid" or "graphviz") and the file written.
+    An svg/png needs graphviz: without it, a :class:`ConfigError` and nothing written."""
     return _draw(behaviour_path, out, scene)
 
 
@@ -36,10 +36,15 @@ def _draw(behaviour_path: str, out: str, scene: str | None = None) -> tuple[str,
         Path(out).write_text(f"# {b.path}\n\n{b.description}\n\n```mermaid\n{text}\n```\n")
         return "mermaid", out
     if suffix in (".svg", ".png"):
+        import shutil
+
         try:
             import graphviz  # noqa: F401
-        except ImportError:  # mermaid text where graphviz is missing
-            return _draw(behaviour_path, str(Path(out).with_suffix(".md")), scene)
+        except ImportError:
+            graphviz = None
+        if graphviz is None or shutil.which("dot") is None:   # never a quiet .md in its place
+            raise ConfigError(f"writing {suffix} needs graphviz (pip install graphviz, and its 'dot' program); "
+                              "-o NAME.md writes mermaid text without it", "--out")
         m = b.build(_Model(), graph=True, graph_engine="graphviz")
         m.get_graph().draw(out, format=suffix[1:], prog="dot")
         return "graphviz", out
