@@ -47,9 +47,12 @@ def _text(app, selector):
 
 def test_the_demo_runs_at_sensor_rate_and_says_its_source():
     async def script(app, pilot, loop):
-        s = loop.snapshot
-        assert s is not None and s.loop_hz > 80         # the loop keeps ~100 Hz with the UI on top
-        assert app.refreshes >= 10                       # the panels refresh (20 Hz target)
+        # rates are bench/dashboard.py's to measure; here: the loop runs and the panels follow it
+        for _ in range(100):
+            if loop.snapshot is not None and loop.snapshot.tick.t > 0.5 and app.refreshes >= 3:
+                break
+            await pilot.pause(0.1)
+        assert loop.snapshot.tick.t > 0.5 and app.refreshes >= 3
         assert app.sub_title == "source: synthetic hand (demo operator)"
         assert "interactive" in _text(app, "#state")
         assert "path demo stopped" in _text(app, "#playback")
@@ -74,9 +77,11 @@ def test_estop_key_stops_and_reset_resumes():
 def test_typing_an_e_in_a_field_types_it_and_ctrl_e_still_stops():
     async def script(app, pilot, loop):
         await pilot.press("3")
-        await pilot.press(*"wave")
+        await pilot.click("#rec-label")                   # a field takes keys once you are in it
+        await pilot.press(*"wave1")
         await pilot.pause(0.2)
-        assert app.query_one("#rec-label").value == "wave"
+        assert app.query_one("#rec-label").value == "wave1"   # the digit typed, no page change
+        assert app.query_one("TabbedContent").active == "record"
         assert loop.snapshot.tick.state != "estop"
         await pilot.press("ctrl+e")
         await pilot.pause(0.3)
@@ -128,6 +133,7 @@ def test_a_slider_changes_a_threshold_live_and_saves_it(tmp_path):
 def test_recording_a_sample_into_a_dataset_folder(tmp_path):
     async def script(app, pilot, loop):
         await pilot.press("3")
+        await pilot.click("#rec-label")
         await pilot.press(*"wave")
         app.query_one("#rec-seconds").value = "0.5"
         await pilot.click("#record-button")
@@ -150,7 +156,7 @@ def test_a_confusion_matrix_from_the_app(data_dir):
         app.query_one("#eval-dir").value = str(data_dir / "mmhgr")
         app.query_one("#eval-labels").value = str(ROOT / "examples" / "labels" / "mmhgr.yaml")
         await pilot.click("#eval-button")
-        for _ in range(100):
+        for _ in range(600):                              # a worker thread: wait for it, however loaded
             await pilot.pause(0.2)
             if app.last_report:
                 break
@@ -226,3 +232,91 @@ def test_recordings_take_the_next_free_repetition_of_their_label_and_variant(tmp
     assert next_rep(tmp_path, "me", "swipe") == 6
     assert next_rep(tmp_path, "me", "swipe#index") == 1
     assert next_rep(tmp_path, "nobody", "wave") == 1
+
+
+PAGES = {"1": "main", "2": "configure", "3": "record", "4": "evaluate"}
+
+
+def test_every_page_key_works_from_every_page():
+    async def script(app, pilot, loop):
+        tabs = app.query_one("TabbedContent")
+        for start in PAGES:
+            for key, page in PAGES.items():
+                await pilot.press(start)
+                await pilot.press(key)
+                await pilot.pause(0.05)
+                assert tabs.active == page, f"{start} then {key}"
+    _run(script)
+
+
+def test_inside_a_text_field_digits_type_and_f_keys_or_escape_leave():
+    async def script(app, pilot, loop):
+        tabs = app.query_one("TabbedContent")
+        await pilot.press("3")
+        await pilot.click("#rec-user")
+        await pilot.press("end", "0", "1")
+        assert app.query_one("#rec-user").value == "me01" and tabs.active == "record"
+        await pilot.press("f1")                            # F1-F4 switch pages from inside a field
+        assert tabs.active == "main"
+        await pilot.press("3")
+        await pilot.click("#rec-user")
+        await pilot.press("escape", "2")                   # escape leaves the field, 2 is a page again
+        assert tabs.active == "configure"
+    _run(script)
+
+
+def test_up_and_down_move_between_settings():
+    async def script(app, pilot, loop):
+        await pilot.press("2")
+        assert app.focused.id == "setting-0"
+        await pilot.press("down", "down")
+        assert app.focused.id == "setting-2"
+        await pilot.press("up")
+        assert app.focused.id == "setting-1"
+    _run(script)
+
+
+def test_e_stop_is_red_on_the_main_page():
+    async def script(app, pilot, loop):
+        await pilot.press("e")
+        for _ in range(50):
+            await pilot.pause(0.1)
+            if loop.snapshot.tick.safety.get("estop"):
+                break
+        await pilot.pause(0.2)
+        text = app.query_one("#safety").render()
+        spans = [(text.plain[sp.start:sp.end], str(sp.style)) for sp in text.spans]
+        assert any(t == " E-STOP " and "on ansi_red" in style and "bold" in style for t, style in spans), spans
+    _run(script)
+
+
+def _clipped(app) -> list[str]:
+    out = []
+    for pid in ("hand", "gesture", "state", "robot", "joints", "safety", "log", "timing", "playback"):
+        w = app.query_one("#" + pid)
+        lines = str(w.render()).splitlines()
+        box = w.content_region
+        if len(lines) > box.height or max([len(x) for x in lines] or [0]) > box.width:
+            out.append(f"{pid}: {len(lines)} lines in {box.height} rows, {box.width} wide")
+    return out
+
+
+def test_nothing_on_the_main_page_is_clipped_at_150x45_or_120x40():
+    for size in ((150, 45), (120, 40)):
+        async def script(app, pilot, loop):
+            for _ in range(50):
+                await pilot.pause(0.1)
+                if app.refreshes > 3 and "grab" in str(app.query_one("#gesture").render()):
+                    break
+            assert _clipped(app) == []
+            gestures = str(app.query_one("#gesture").render())
+            assert "open_hand" in gestures and "grab" in gestures   # the demo's two are always shown
+        _run(script, size=size)
+
+
+def test_the_event_log_reads_special_gestures_as_states():
+    from gesturefsm.recognize.events import GestureEvent
+    from gesturefsm.ui.panels import event_line
+
+    assert event_line(GestureEvent("onset", "unknown", 3.14159, "right")) == "   3.14 right now    unknown"
+    assert event_line(GestureEvent("hold", "grab", 12.5, "left", 1.0)) == "  12.50 left  hold   grab 1.0 s"

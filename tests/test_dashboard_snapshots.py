@@ -10,9 +10,6 @@ import pytest
 
 from gesturefsm.ui.dashboard import Dashboard, demo
 
-SIZE = (150, 45)
-
-
 def _app():
     loop, source = demo(seconds=2.0, realtime=False)
     app = Dashboard(loop, source, stable=True)
@@ -24,9 +21,10 @@ def _app():
     return app, until_done
 
 
+@pytest.mark.parametrize("size", [(150, 45), (120, 40)], ids=["150x45", "120x40"])
 @pytest.mark.parametrize("page, keys", [("main", ()), ("configure", ("2",)), ("record", ("3",)),
                                         ("evaluate", ("4",)), ("help", ("question_mark",))])
-def test_page(snap_compare, page, keys):
+def test_page(snap_compare, page, keys, size):
     app, until_done = _app()
 
     async def before(pilot):
@@ -34,4 +32,4 @@ def test_page(snap_compare, page, keys):
         for k in keys:
             await pilot.press(k)
         await pilot.pause(0.3)
-    assert snap_compare(app, terminal_size=SIZE, run_before=before)
+    assert snap_compare(app, terminal_size=size, run_before=before)

@@ -18,7 +18,8 @@ from textual.binding import Binding
 from textual.containers import Grid, Horizontal, Vertical, VerticalScroll
 from textual.css.query import NoMatches
 from textual.screen import ModalScreen
-from textual.widgets import Button, Footer, Header, Input, Static, TabbedContent, TabPane
+from rich.text import Text
+from textual.widgets import Button, Footer, Header, Input, Label, Static, TabbedContent, TabPane
 
 from gesturefsm.hand.threaded import LiveFrames  # noqa: F401  (build() and tests use it from here)
 from gesturefsm.ui.live import LiveLoop
@@ -35,8 +36,10 @@ HELP = """keys
   r           reset after an e-stop
   m / p / w   gestures by key: next mode / pinch (play, stop) / swipe left (rewind)
   [ / ]       scrub the path back / forward (playback mode, stopped)
-  1 2 3 4     pages: main, configure, record, evaluate
-  left/right  on the configure page: change the focused setting; tab moves between them
+  1 2 3 4     pages: main, configure, record, evaluate (F1-F4 too, also inside a text field)
+  up/down     on the configure page: the previous / next setting
+  left/right  on the configure page: change the focused setting
+  tab         into the next field; escape leaves a text field (then 1-4, q, m ... are keys again)
   ctrl+s      save the settings as YAML (configure page)
   ?           this help (escape closes it)
   q           quit
@@ -55,7 +58,9 @@ class HelpScreen(ModalScreen):
 class SettingSlider(Static, can_focus=True):
     """One live setting: left/right change it by a step (a slider without a mouse)."""
 
-    BINDINGS = [Binding("left", "nudge(-1)", "less", show=False), Binding("right", "nudge(1)", "more", show=False)]
+    BINDINGS = [Binding("left", "nudge(-1)", "less", show=False), Binding("right", "nudge(1)", "more", show=False),
+                Binding("up", "app.focus_previous", "previous", show=False),
+                Binding("down", "app.focus_next", "next", show=False)]
 
     def __init__(self, setting: Setting, apply, **kw):
         super().__init__(markup=False, **kw)
@@ -82,8 +87,8 @@ class SettingSlider(Static, can_focus=True):
 
 class Dashboard(App):
     CSS = """
-    Grid { grid-size: 3 3; grid-gutter: 0 1; }
-    .panel { border: round $accent; padding: 0 1; }
+    Grid { grid-size: 3 3; grid-gutter: 0 1; grid-rows: 3fr 2fr 2fr; }
+    .panel { border: round $accent; padding: 0 1; height: 100%; }
     #log { column-span: 2; }
     #playback { height: 3; border: round $accent; padding: 0 1; }
     #help { border: thick $accent; background: $panel; padding: 1 2; width: 100; height: auto; }
@@ -101,8 +106,11 @@ class Dashboard(App):
                 Binding("w", "gesture('w')", "rewind", show=False),
                 Binding("left_square_bracket", "scrub(-0.05)", "scrub -", show=False),
                 Binding("right_square_bracket", "scrub(0.05)", "scrub +", show=False),
-                Binding("1", "page('main')", "main"), Binding("2", "page('configure')", "configure"),
-                Binding("3", "page('record')", "record"), Binding("4", "page('evaluate')", "evaluate"),
+                *[Binding(k, f"page_key('{k}', '{name}')", name, priority=True)
+                  for k, name in (("1", "main"), ("2", "configure"), ("3", "record"), ("4", "evaluate"))],
+                *[Binding(f"f{i}", f"page('{name}')", name, priority=True, show=False)
+                  for i, name in enumerate(("main", "configure", "record", "evaluate"), 1)],
+                Binding("escape", "leave_field", "leave the field", show=False),
                 Binding("ctrl+s", "save", "save settings", show=False),
                 Binding("question_mark", "help", "help"), Binding("q", "quit", "quit")]
 
@@ -146,15 +154,21 @@ class Dashboard(App):
                     yield Static("", id="config-note", classes="note", markup=False)
             with TabPane("record", id="record"):
                 with Vertical():
+                    yield Label("dataset folder (DIR/<user>/<label>-<rep>.npz)")
                     yield Input(self.record_dir, placeholder="dataset folder", id="rec-dir")
+                    yield Label("user")
                     yield Input("me", placeholder="user", id="rec-user")
+                    yield Label("label (tab into a field to type; escape leaves it)")
                     yield Input("", placeholder="label, e.g. wave or swipe#palm", id="rec-label")
+                    yield Label("seconds")
                     yield Input("2.0", placeholder="seconds", id="rec-seconds")
                     yield Button("record", id="record-button")
                     yield Static("", id="rec-note", classes="note", markup=False)
             with TabPane("evaluate", id="evaluate"):
                 with Vertical():
+                    yield Label("dataset folder")
                     yield Input("", placeholder="dataset folder DIR/<user>/<label>-<rep>.<ext>", id="eval-dir")
+                    yield Label("label map (optional)")
                     yield Input("", placeholder="label map YAML (optional)", id="eval-labels")
                     yield Button("evaluate the live gesture file", id="eval-button")
                     yield Static("", id="eval-report", classes="note", markup=False)
@@ -194,23 +208,36 @@ class Dashboard(App):
         if s is None:
             return
         t = s.tick
-        self.query_one("#hand", Static).update("hand (top view)\n" + hand_view(s.hand))
-        tops = " ".join(f"{side}: {g}" for side, g in sorted(s.tops.items())) or "-"
-        bars = gesture_bars(t.active.get("right", {}), s.probabilities.get("right"))
+        hand_rows = max(self.query_one("#hand", Static).content_region.height - 2, 5)
+        self.query_one("#hand", Static).update("hand (top view)\n" + hand_view(s.hand, height=hand_rows))
+        tops = "\n".join(f"  {side}: {g}" for side, g in sorted(s.tops.items(), reverse=True)) or "  -"
+        rows = max(self.query_one("#gesture", Static).content_region.height - 2 - max(len(s.tops), 1), 3)
+        bars = gesture_bars(t.active.get("right", {}), s.probabilities.get("right"), rows=rows,
+                            columns=self.query_one("#gesture", Static).content_region.width)
         dyn = "-" if s.last_dynamic is None else f"{s.last_dynamic[0]} (p {s.last_dynamic[1]:.2f}) at {s.last_dynamic[2]:.2f} s"
-        self.query_one("#gesture", Static).update(f"gesture  {tops}\ndynamic  {dyn}\n{bars}")
+        self.query_one("#gesture", Static).update(f"gesture\n{tops}\ndynamic  {dyn}\n{bars}")
         self.query_one("#state", Static).update("machine\n" + t.state.replace(",", "\n"))
         ik_ms = "" if self.stable else f", {s.ik_ms:.2f} ms"
+        xyz = lambda v: " ".join(f"{c:+.3f}" for c in v)   # noqa: E731
         self.query_one("#robot", Static).update(
-            f"tool  {np.round(t.tool, 3).tolist()} m\ntarget {np.round(t.target, 3).tolist()} m\n"
-            f"IK {t.status}, manipulability {s.manipulability:.3f}{ik_ms}")
-        self.query_one("#joints", Static).update(joint_bars(s.q, *s.limits))
-        st = "E-STOP" if t.safety.get("estop") else "holding (hand lost)" if t.safety.get("stale") else "engaged"
-        rec = f"\nrecording {s.recording}" if s.recording else ""
+            f"tool   {xyz(t.tool)} m\ntarget {xyz(t.target)} m\n"
+            f"IK {t.status}, manip. {s.manipulability:.3f}{ik_ms}")
+        jw = max(min(self.query_one("#joints", Static).content_region.width - 17, 20), 5)
+        self.query_one("#joints", Static).update(joint_bars(s.q, *s.limits, width=jw))
+        safety = Text("safety\n")
+        if t.safety.get("estop"):
+            safety.append(" E-STOP ", style="bold white on red")
+            safety.append("  r resets")
+        else:
+            safety.append("holding (hand lost)" if t.safety.get("stale") else "engaged")
+        if s.recording:
+            safety.append(f"\nrecording {s.recording}")
         problem = getattr(loop.frames_until, "problem", None)   # a camera that stopped, said here
-        src = f"\nsource: {problem}" if problem else ""
-        self.query_one("#safety", Static).update(f"safety\n{st}{rec}{src}")
-        self.query_one("#log", Static).update("events\n" + "\n".join(s.events))
+        if problem:
+            safety.append(f"\nsource: {problem}", style="bold")
+        self.query_one("#safety", Static).update(safety)
+        log_rows = max(self.query_one("#log", Static).content_region.height - 1, 1)
+        self.query_one("#log", Static).update("events\n" + "\n".join(s.events[-log_rows:]))
         if self.stable:
             timing = "loop -- Hz (stable view)\n" + "\n".join(f"{k:12s}  -- ms" for k in t.stage_ms)
         else:
@@ -256,14 +283,29 @@ class Dashboard(App):
     def action_scrub(self, fraction: float) -> None:
         self._post("scrub", fraction)
 
+    def action_page_key(self, key: str, name: str) -> None:
+        """``1``-``4``: a page, from any page and any widget; inside a text field the digit is typed."""
+        focused = self.focused
+        if isinstance(focused, Input):
+            focused.insert_text_at_cursor(key)
+            return
+        self.action_page(name)
+
     def action_page(self, name: str) -> None:
+        """Show a page. Only the configure page takes the focus (its first setting): a text field
+        gets it when you tab or click into it, so the page keys keep working."""
         self.query_one(TabbedContent).active = name
-        first = {"configure": "#setting-0", "record": "#rec-label", "evaluate": "#eval-dir"}.get(name)
-        if first:
+        if name == "configure":
             try:
-                self.query_one(first).focus()
+                self.query_one("#setting-0").focus()
             except NoMatches:
                 pass
+        else:
+            self.set_focus(None)
+
+    def action_leave_field(self) -> None:
+        if isinstance(self.focused, Input):
+            self.set_focus(None)
 
     def action_help(self) -> None:
         self.push_screen(HelpScreen())

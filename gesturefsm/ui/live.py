@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from gesturefsm.machine.engine import Engine, Tick
+from gesturefsm.ui.panels import event_line
 
 
 LABEL = re.compile(r"^[A-Za-z][A-Za-z0-9_]*(#[A-Za-z0-9_]+)?$")   # a dataset label[#variant]
@@ -188,7 +189,7 @@ class LiveLoop:
 
         def after_tick(tick: Tick) -> bool:
             for e in tick.events:
-                self.events.append(str(e))
+                self.events.append(event_line(e))
                 if e.source == "dynamic" and e.kind == "onset":
                     self._last_dynamic = (e.gesture, e.probability, e.t)
             for kind, text in tick.notes:

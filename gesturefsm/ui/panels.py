@@ -41,15 +41,43 @@ def joint_bars(q: np.ndarray, lo: np.ndarray, hi: np.ndarray, width: int = 20) -
     return "\n".join(rows)
 
 
-def gesture_bars(active: dict, probabilities: dict | None = None, width: int = 12) -> str:
-    """One line per gesture: on/off, and the probability bar of a learned recognizer."""
-    rows = []
-    for name, on in active.items():
-        p = (probabilities or {}).get(name)
+def gesture_bars(active: dict, probabilities: dict | None = None, width: int = 12,
+                 rows: int | None = None, columns: int = 80) -> str:
+    """One line per gesture: on/off, and the probability bar of a learned recognizer.
+
+    With ``rows``: names alone (rules) go into two columns when ``columns`` allows and one
+    does not fit; otherwise what is on comes first, then the most probable, and the rest
+    is counted on the last line, so the gestures that matter are never cut off."""
+    probs = probabilities or {}
+    names = list(active)
+    if rows is not None and len(names) > rows and not probs and columns >= 32 and (len(names) + 1) // 2 <= rows:
+        half = (len(names) + 1) // 2
+        cells = [f"{'#' if active[n] else '.'} {n:13s}" for n in names]
+        return "\n".join((cells[i] + (" " + cells[i + half] if i + half < len(cells) else "")).rstrip()
+                         for i in range(half))
+    if rows is not None and len(names) > rows:
+        order = {n: i for i, n in enumerate(names)}
+        names.sort(key=lambda n: (not active[n], -probs.get(n, 0.0), order[n]))
+    lines = []
+    for name in names:
+        p = probs.get(name)
         bar = "" if p is None else " " + "#" * int(round(p * width)) + "." * (width - int(round(p * width))) \
             + f" {p:4.2f}"
-        rows.append(f"{'#' if on else '.'} {name:12s}{bar}")
-    return "\n".join(rows)
+        lines.append(f"{'#' if active[name] else '.'} {name:12s}{bar}")
+    if rows is not None and len(lines) > rows:
+        lines = lines[:max(rows - 1, 0)] + [f"  ... {len(lines) - max(rows - 1, 0)} more, all off"]
+    return "\n".join(lines)
+
+
+def event_line(e) -> str:
+    """One event for the log: times to 2 decimals; the special gestures (none, unknown,
+    no_hand) are states the hand is in, not gestures that start and end."""
+    from gesturefsm.recognize.events import SPECIAL
+
+    if e.gesture in SPECIAL:
+        return f"{e.t:7.2f} {e.side:5s} now    {e.gesture}"
+    extra = f" {e.held_s:.1f} s" if e.kind == "hold" else ""
+    return f"{e.t:7.2f} {e.side:5s} {e.kind:6s} {e.gesture}{extra}"
 
 
 def playback_bar(requested: float, reached: float, length: float, width: int = 40) -> str:
