@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 from gesturefsm.errors import ConfigError, content_errors
-from gesturefsm.yamlio import load_yaml
+from gesturefsm.yamlio import KEY_LINES, LINE, load_yaml
 
 
 @content_errors()
@@ -35,9 +36,59 @@ def check_file(path: str | Path) -> str:
 
         parse_scenario(data, str(path))
         return "scenario"
+    if keys - {KEY_LINES, LINE} == {"mapping"}:   # the dashboard's saved mapping.yaml: a scene's mapping: block
+        from gesturefsm.robot.mapping import parse_mapping
+
+        parse_mapping(data["mapping"], str(path), 1)
+        return "mapping"
+    from gesturefsm.yamlio import strip_lines
+
+    plain = strip_lines(data) if isinstance(data, dict) else None
+    if plain and all(isinstance(v, str) for v in plain.values()):   # dataset label -> gesture name
+        from gesturefsm.hand.dataset import load_label_map
+
+        load_label_map(path)
+        return "label map"
     raise ConfigError("not a file gesturefsm knows: a gesture file has static:, dynamic: or values:; a scene table:, "
-                      "boxes:, drawers: or buttons:; a behaviour states:; a scenario operator: and criteria:",
-                      str(path), 1)
+                      "boxes:, drawers: or buttons:; a behaviour states:; a scenario operator: and criteria:; "
+                      "a mapping block mapping:; a label map label: gesture", str(path), 1)
+
+
+@dataclass
+class Checked:
+    """One file or model folder checked: its kind, or the problem found."""
+
+    path: str
+    kind: str | None = None
+    error: str | None = None
+
+
+def check_paths(paths: list[str | Path]) -> list[Checked]:
+    """Check every path: files as :func:`check_file`, model folders (those with a card), and
+    every YAML file under other folders. Every problem is kept: one bad file hides none."""
+    from gesturefsm.errors import GesturefsmError
+    from gesturefsm.recognize.modelcard import CARD
+
+    out: list[Checked] = []
+    for raw in paths:
+        path = Path(raw)
+        if path.is_dir() and not (path / CARD).exists():
+            files = sorted(p for p in path.rglob("*") if p.suffix in (".yaml", ".yml") and p.is_file())
+            models = sorted(p.parent for p in path.rglob(CARD))
+            if not files and not models:
+                out.append(Checked(str(path), error=f"{path}: no YAML files or model folders under it"))
+            targets = [*files, *models]
+        elif not path.exists():
+            out.append(Checked(str(path), error=f"{path}: no such file or folder"))
+            continue
+        else:
+            targets = [path]
+        for t in targets:
+            try:
+                out.append(Checked(str(t), check_file(t)))
+            except GesturefsmError as e:
+                out.append(Checked(str(t), error=str(e)))
+    return out
 
 
 def _check_model(path: str | Path) -> str:

@@ -369,13 +369,18 @@ def cmd_features(args) -> int:
 
 
 def cmd_check(args) -> int:
-    """Validate YAML files; the first error is printed as ``file:line: message``, exit 2."""
-    from gesturefsm.checks import check_file
+    """Validate files and folders (every YAML file under a folder; model folders by their card);
+    every problem is printed as ``file:line: message``, then exit 2 if there was any."""
+    from gesturefsm.checks import check_paths
 
-    kinds = [check_file(path) for path in args.paths]
-    human = "\n".join(f"{path}: ok ({kind})" for path, kind in zip(args.paths, kinds))
-    _emit(args, human, {"ok": True, "files": dict(zip(args.paths, kinds))})
-    return EXIT_OK
+    results = check_paths(args.paths)
+    bad = [r for r in results if r.error]
+    for r in bad:
+        print(r.error, file=sys.stderr)
+    human = "\n".join(f"{r.path}: ok ({r.kind})" for r in results if not r.error)
+    _emit(args, human, {"ok": not bad, "files": {r.path: r.kind for r in results if not r.error},
+                        "problems": [r.error for r in bad]})
+    return EXIT_BAD_INPUT if bad else EXIT_OK
 
 
 def _load_eval_data(args, gs):
@@ -849,8 +854,12 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--json", action="store_true")
     f.set_defaults(func=cmd_features)
 
-    c = sub.add_parser("check", help="validate gesture, scene, behaviour and scenario YAML files")
-    c.add_argument("paths", nargs="+")
+    c = sub.add_parser("check", help="validate gesture, scene, behaviour, scenario and mapping files, model folders",
+                       description="Check any mix of files and folders: every YAML file under a folder, model "
+                                   "folders by their card.json. Every problem is printed (file:line: message), "
+                                   "then the exit code is 2 if there was any.",
+                       epilog="example: gesturefsm check behaviours/ scenes/ gestures/ examples/ dyn/")
+    c.add_argument("paths", nargs="+", help="files and folders to check")
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=cmd_check)
 
