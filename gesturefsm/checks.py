@@ -43,8 +43,12 @@ def check_file(path: str | Path) -> str:
         return "mapping"
     from gesturefsm.yamlio import strip_lines
 
+    from gesturefsm.recognize.gestureset import load_gestures
+
+    # dataset label -> a gesture of the shipped set or none (anything else: nothing we know)
     plain = strip_lines(data) if isinstance(data, dict) else None
-    if plain and all(isinstance(v, str) for v in plain.values()):   # dataset label -> gesture name
+    known = set(load_gestures().names) | {"none"}
+    if plain and all(isinstance(v, str) and v in known for v in plain.values()):
         from gesturefsm.hand.dataset import load_label_map
 
         load_label_map(path)

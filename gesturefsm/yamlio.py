@@ -210,7 +210,7 @@ class Doc:
             if k not in allowed:
                 close = difflib.get_close_matches(str(k), allowed, n=1)
                 hint = f"; did you mean {close[0]!r}?" if close else ""
-                raise self.error(f"{self.what}: unknown field {k!r}{hint} (allowed: {', '.join(allowed)})")
+                raise self.error(f"{self.what}: unknown field {k!r}{hint} (allowed: {', '.join(allowed)})", k)
 
     def check_version(self, supported: int) -> None:
         """Files say ``version: N``; a reader accepts exactly the version it knows."""

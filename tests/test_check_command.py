@@ -49,3 +49,14 @@ def test_check_accepts_the_dashboards_saved_settings(tmp_path, capsys):
 def test_label_maps_are_a_kind_check_knows(capsys):
     assert main(["check", str(ROOT / "examples" / "labels" / "mmhgr.yaml")]) == 0
     assert "ok (label map)" in capsys.readouterr().out
+
+
+def test_an_unknown_key_is_reported_at_its_own_line_with_the_closest_key(tmp_path, capsys):
+    text = (ROOT / "examples" / "pick_place.yaml").read_text().replace("time_limit:", "time_limt:")
+    f = tmp_path / "pick_place.yaml"
+    f.write_text(text.replace("../", str(ROOT) + "/"))
+    line = next(i for i, x in enumerate(text.splitlines(), 1) if x.startswith("time_limt:"))
+    assert line > 3
+    assert main(["check", str(f)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"{f}:{line}: scenario: unknown field 'time_limt'; did you mean 'time_limit'?")

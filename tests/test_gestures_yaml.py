@@ -58,7 +58,7 @@ def test_on_and_off_are_numbers_not_yaml_booleans():
     ("static:\n  - name: k\n    open: index\n    hold: soon\n",
      "g.yaml:14: gesture 'k'.hold must be a number, got 'soon'"),
     ("static:\n  - name: k\n    opn: [index]\n",
-     "g.yaml:12: gesture 'k': unknown field 'opn'; did you mean 'open'?"),
+     "g.yaml:13: gesture 'k': unknown field 'opn'; did you mean 'open'?"),
     ("static:\n  - {name: k, open: index}\n  - {name: k, open: ring}\n",
      "g.yaml:13: gesture 'k': declared twice"),
     ("static:\n  - {name: none, open: index}\n",
