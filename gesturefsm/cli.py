@@ -678,10 +678,38 @@ def cmd_run(args) -> int:
         if tty:
             print(f"\r  {t:6.1f} s simulated", end="", file=sys.stderr, flush=True)
 
+    recorder = None
+    if args.video or args.snapshot:
+        from gesturefsm.robot.render import Recorder, SceneCamera, check_output
+
+        for flag in ("video", "snapshot"):
+            if getattr(args, flag):
+                check_output(getattr(args, flag), f"--{flag}")
+        w, _, h = (args.view_size or "480x360").partition("x")
+        try:
+            camera = SceneCamera(width=int(w), height=int(h))
+        except ValueError:
+            raise ConfigError(f"--view-size is WIDTHxHEIGHT, got {args.view_size!r}", "--view-size") from None
+
+        def observe(engine):
+            nonlocal recorder
+            recorder = Recorder(engine.sim, camera, fps=args.video_fps, keep_all=bool(args.video))
+            return recorder
+    else:
+        observe = None
     r = run(sc, seed=args.seed, realtime=args.realtime, gui=args.gui, log_path=args.log, progress=progress,
-            robot=robot)
+            robot=robot, observe=observe)
     if tty:
         print(file=sys.stderr)
+    if recorder is not None:
+        from gesturefsm.robot.render import write_png
+
+        if args.video:
+            recorder.write_video(args.video)
+            print(f"wrote {args.video} ({len(recorder.frames)} frames)", file=sys.stderr)
+        if args.snapshot and recorder.last is not None:
+            write_png(recorder.last, args.snapshot)
+            print(f"wrote {args.snapshot}", file=sys.stderr)
     lines = [f"{'PASS' if r.success else 'FAIL'} {sc.path}: {r.sim_s:.1f} s simulated in {r.wall_s:.2f} s "
              f"({r.sim_s / max(r.wall_s, 1e-9):.0f}x real time), stopped: {r.stopped}"]
     for o in r.criteria + r.failed_by:
@@ -915,7 +943,11 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scenario")
     r.add_argument("--seed", type=count(0), help="operator seed (default: the scenario's)")
     r.add_argument("--realtime", action="store_true", help="pace the run at real time")
-    r.add_argument("--gui", action="store_true", help="show pybullet's window")
+    r.add_argument("--gui", action="store_true", help="show pybullet's window (needs a display)")
+    r.add_argument("--video", metavar="OUT", help="the run as a .gif or .mp4, drawn offscreen (no display needed)")
+    r.add_argument("--snapshot", metavar="OUT.png", help="the scene at the end of the run as a PNG")
+    r.add_argument("--video-fps", type=float, default=10.0, help="frames per simulated second of --video")
+    r.add_argument("--view-size", metavar="WxH", help="picture size of --video/--snapshot (default 480x360)")
     r.add_argument("--log", help="write every tick as JSON lines here")
     r.add_argument("--robot", metavar="BACKEND[:CONFIG]", help="robot backend: sim (default) or ros2, "
                    "optionally with a configuration file (ros2:robots/lbr.yaml)")

@@ -202,13 +202,19 @@ def camera_frames(cfg: dict):
 
 
 def run(sc: Scenario, seed: int | None = None, skill: str | None = None, realtime: bool = False,
-        gui: bool = False, log_path: str | None = None, progress=None, robot: RobotSpec | None = None) -> RunResult:
+        gui: bool = False, log_path: str | None = None, progress=None, robot: RobotSpec | None = None,
+        observe=None) -> RunResult:
     """Run one scenario; ``seed``/``skill`` override the operator's (for studies); ``robot``
-    the backend. A robot on the wall clock (a real arm) paces the run at real time."""
+    the backend. A robot on the wall clock (a real arm) paces the run at real time.
+    ``observe(engine)`` returns one more observer of every tick (e.g. a video recorder); its
+    ``finish()``, if it has one, is called before the engine closes."""
     engine = make_engine(sc, gui, robot)
     realtime = realtime or engine.sim.realtime
     watch = _Watch(engine)
     engine.observers.append(watch)
+    extra = observe(engine) if observe is not None else None
+    if extra is not None:
+        engine.observers.append(extra)
     logf = open(log_path, "w") if log_path else None
     if logf:
         engine.observers.append(lambda tick: logf.write(json.dumps(_log_row(tick)) + "\n"))
@@ -249,6 +255,8 @@ def run(sc: Scenario, seed: int | None = None, skill: str | None = None, realtim
     finally:
         if logf:
             logf.close()
+        if extra is not None and hasattr(extra, "finish"):
+            extra.finish()
         engine.close()
 
 
