@@ -403,11 +403,15 @@ def _print_report(args, report, title: str) -> None:
 
 
 def _progress(args):
-    if args.json or not sys.stderr.isatty():
-        return None
+    """Training progress on stderr: a line redrawn on a terminal, a line every 10% when piped."""
+    tty = sys.stderr.isatty()
 
     def show(ep, total, loss):
-        print(f"\r  epoch {ep}/{total}  loss {loss:.4f}", end="" if ep < total else "\n", file=sys.stderr, flush=True)
+        if tty:
+            print(f"\r  epoch {ep}/{total}  loss {loss:.4f}", end="" if ep < total else "\n", file=sys.stderr,
+                  flush=True)
+        elif ep == total or ep % max(total // 10, 1) == 0:
+            print(f"  epoch {ep}/{total}  loss {loss:.4f}", file=sys.stderr, flush=True)
     return show
 
 
