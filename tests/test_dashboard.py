@@ -45,6 +45,15 @@ def _text(app, selector):
     return str(app.query_one(selector).render())
 
 
+async def until(pilot, condition, timeout_s: float = 60.0):
+    """Wait for ``condition()`` (the loop acts between its ticks; a loaded machine ticks late)."""
+    for _ in range(int(timeout_s / 0.05)):
+        if condition():
+            return True
+        await pilot.pause(0.05)
+    return condition()
+
+
 def test_the_demo_runs_at_sensor_rate_and_says_its_source():
     async def script(app, pilot, loop):
         # rates are bench/dashboard.py's to measure; here: the loop runs and the panels follow it
@@ -62,15 +71,13 @@ def test_the_demo_runs_at_sensor_rate_and_says_its_source():
 def test_estop_key_stops_and_reset_resumes():
     async def script(app, pilot, loop):
         await pilot.press("e")
-        await pilot.pause(0.3)
-        assert loop.snapshot.tick.state == "estop"
-        assert "E-STOP" in _text(app, "#safety")
+        assert await until(pilot, lambda: loop.snapshot.tick.state == "estop")
+        assert await until(pilot, lambda: "E-STOP" in _text(app, "#safety"))
         await pilot.press("m")                            # nothing else moves it while stopped
         await pilot.pause(0.2)
         assert loop.snapshot.tick.state == "estop"
         await pilot.press("r")
-        await pilot.pause(0.3)
-        assert loop.snapshot.tick.state == "interactive/free"
+        assert await until(pilot, lambda: loop.snapshot.tick.state == "interactive/free")
     _run(script)
 
 
@@ -84,30 +91,25 @@ def test_typing_an_e_in_a_field_types_it_and_ctrl_e_still_stops():
         assert app.query_one("TabbedContent").active == "record"
         assert loop.snapshot.tick.state != "estop"
         await pilot.press("ctrl+e")
-        await pilot.pause(0.3)
-        assert loop.snapshot.tick.state == "estop"
+        assert await until(pilot, lambda: loop.snapshot.tick.state == "estop")
     _run(script)
 
 
 def test_mode_key_switches_mode_and_the_playback_bar_plays_and_scrubs():
     async def script(app, pilot, loop):
         await pilot.press("m")
-        await pilot.pause(0.3)
-        assert loop.snapshot.tick.state == "iterative"
+        assert await until(pilot, lambda: loop.snapshot.tick.state == "iterative")
         await pilot.press("m")
-        await pilot.pause(0.3)
-        assert loop.snapshot.tick.state.startswith("playback")
+        assert await until(pilot, lambda: loop.snapshot.tick.state.startswith("playback"))
         await pilot.press("p")                            # pinch by key: play
-        await pilot.pause(0.5)
-        pb = loop.snapshot.playback
-        assert pb.playing and pb.requested > 0 and "playing" in _text(app, "#playback")
+        assert await until(pilot, lambda: loop.snapshot.playback.playing and loop.snapshot.playback.requested > 0)
+        assert await until(pilot, lambda: "playing" in _text(app, "#playback"))
         await pilot.press("p")                            # and stop
-        await pilot.pause(0.2)
+        assert await until(pilot, lambda: not loop.snapshot.playback.playing)
         before = loop.snapshot.playback.requested
         await pilot.press("right_square_bracket")        # scrub forward by keys
-        await pilot.pause(0.3)
-        pb = loop.snapshot.playback
-        assert not pb.playing and pb.requested > before
+        assert await until(pilot, lambda: loop.snapshot.playback.requested > before)
+        assert not loop.snapshot.playback.playing
     _run(script, make=_still_hand)
 
 
@@ -119,11 +121,10 @@ def test_a_slider_changes_a_threshold_live_and_saves_it(tmp_path):
         assert slider.setting.label == "min_confidence"
         before = loop.engine.recognizer.min_confidence
         await pilot.press("right", "right")
-        await pilot.pause(0.3)
-        assert loop.engine.recognizer.min_confidence == round(before + 0.02, 4)
-        assert "min_confidence = " in _text(app, "#config-note")
+        assert await until(pilot, lambda: loop.engine.recognizer.min_confidence == round(before + 0.02, 4))
+        assert await until(pilot, lambda: "min_confidence = " in _text(app, "#config-note"))
         await pilot.press("ctrl+s")
-        await pilot.pause(0.3)
+        assert await until(pilot, lambda: (tmp_path / "mapping.yaml").exists())
         saved = load_gestures(tmp_path / "gestures.yaml")
         assert saved.min_confidence == round(before + 0.02, 4)
         assert (tmp_path / "mapping.yaml").read_text().count("workspace: table") == 1
@@ -137,8 +138,11 @@ def test_recording_a_sample_into_a_dataset_folder(tmp_path):
         await pilot.press(*"wave")
         app.query_one("#rec-seconds").value = "0.5"
         await pilot.click("#record-button")
-        await pilot.pause(1.5)
         path = tmp_path / "me" / "wave-1.npz"
+        for _ in range(600):                  # 0.5 s of the loop's time, however loaded the machine
+            if path.exists() and any("->" in m for m in loop.messages):
+                break
+            await pilot.pause(0.1)
         assert path.exists(), list(loop.messages)
         frames, meta = load_recording(path)
         assert meta["label"] == "wave" and 40 <= len(frames) <= 60
