@@ -219,3 +219,29 @@ def test_rmw_zenoh_keys_carry_the_commands_too():
     finally:
         robot.close()
         far.close()
+
+
+def test_robot_echo_shows_what_arrives_and_what_is_sent():
+    from gesturefsm.robot.ros2.echo import watch
+
+    cfg = config()
+    far = FarSide(cfg)
+    robot = Ros2Robot(SCENE, cfg)
+    lines: list[str] = []
+    done = threading.Event()
+    try:
+        t = threading.Thread(target=lambda: watch(cfg, SCENE, 600.0, lines.append, min_interval_s=0.0, stop=done))
+        t.start()
+        wait_for(lambda: any(x.startswith("<- /lbr/joint_states: q [") for x in lines), what="a joint state shown")
+        robot.step(robot.q() + 0.01)
+        robot.attach()
+        wait_for(lambda: any(x.startswith("-> /lbr/forward_position_controller/commands: q [") for x in lines),
+                 what="a command shown")
+        wait_for(lambda: "-> /lbr/tool/command: on" in lines, what="the tool shown")
+        done.set()
+        t.join()
+        assert "listening: /objects/box_a/pose (geometry_msgs/msg/PoseStamped) on key objects/box_a/pose" in lines
+        assert any(x.startswith("<- /objects/box_a/pose: at [+0.5500 -0.2000 +0.0250]") for x in lines)
+    finally:
+        robot.close()
+        far.close()

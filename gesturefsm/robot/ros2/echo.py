@@ -25,8 +25,9 @@ def _fmt(v) -> str:
 
 
 def watch(cfg: Ros2Config, scene: Scene | None, seconds: float, say: Callable[[str], None],
-          min_interval_s: float = 0.5) -> dict:
-    """Listen for ``seconds``; print each topic at most every ``min_interval_s``. Returns the counts."""
+          min_interval_s: float = 0.5, stop: threading.Event | None = None) -> dict:
+    """Listen for ``seconds`` (or until ``stop`` is set); print each topic at most every
+    ``min_interval_s``. Returns the counts."""
     from gesturefsm.robot.ros2.backend import object_topics
 
     link = Link(cfg)
@@ -62,7 +63,7 @@ def watch(cfg: Ros2Config, scene: Scene | None, seconds: float, say: Callable[[s
     seen_rejects: dict[str, int] = {}
     end = time.monotonic() + seconds
     try:
-        while time.monotonic() < end:
+        while time.monotonic() < end and not (stop is not None and stop.is_set()):
             time.sleep(min(0.2, max(0.0, end - time.monotonic())))
             st = link.stats()
             for topic, n in st["rejected"].items():
