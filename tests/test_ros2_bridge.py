@@ -17,6 +17,7 @@ pytest.importorskip("rosbags")
 from ros2_peers import endpoint, free_port, wait_for  # noqa: E402
 
 from gesturefsm.errors import DeviceError  # noqa: E402
+from gesturefsm.robot.interface import Robot  # noqa: E402
 from gesturefsm.robot.ros2.backend import Ros2Robot  # noqa: E402
 from gesturefsm.robot.ros2.config import parse_config  # noqa: E402
 from gesturefsm.robot.ros2.link import Link  # noqa: E402
@@ -88,6 +89,7 @@ def test_the_tool_switches_on_the_far_side_and_objects_come_back():
     far = FarSide(cfg)
     robot = Ros2Robot(SCENE, cfg)
     try:
+        assert isinstance(robot, Robot) and isinstance(far.robot.sim, Robot)   # both backends keep the protocol
         wait_for(lambda: robot.observes("box_a") and robot.observes("box_b"), what="object poses")
         assert np.allclose(robot.box_position("box_a"), far.robot.sim.box_position("box_a"), atol=1e-4)
         assert robot.attach() is None                     # nothing in the tool's zone: held nothing
