@@ -194,7 +194,7 @@ def _load_eval_data(args, gs):
     from gesturefsm.hand.dataset import load_label_map, scan, select_users
     from gesturefsm.recognize.evaluate import prepare
 
-    files = select_users(scan(args.data), args.users, args.exclude_users)
+    files = select_users(scan(args.data, args.classes), args.users, args.exclude_users)
     return prepare(files, load_label_map(args.labels), set(gs.names))
 
 
@@ -226,7 +226,7 @@ def cmd_train(args) -> int:
 
     if args.what == "dynamic":
         return _train_dynamic(args)
-    files = select_users(scan(args.data), args.users, args.exclude_users)
+    files = select_users(scan(args.data, args.classes), args.users, args.exclude_users)
     data = load_static(files, load_label_map(args.labels), args.timeseries, feature_set=args.features)
     summary = {"data": str(args.data), "users": sorted(set(data.users)), "timeseries": args.timeseries,
                "seed": args.seed}
@@ -256,7 +256,7 @@ def _load_dynamic_data(args):
     from gesturefsm.hand.dataset import load_label_map, scan, select_users
     from gesturefsm.recognize.dynamicdata import load_dynamic
 
-    files = select_users(scan(args.data), args.users, args.exclude_users)
+    files = select_users(scan(args.data, args.classes), args.users, args.exclude_users)
     return load_dynamic(files, load_label_map(args.labels), None, args.cut)   # the side seen most
 
 
@@ -338,7 +338,7 @@ def _eval_learned(args) -> int:
     if modelcard.format_of(args.model) == dynamicmodel.FORMAT:
         return _eval_dynamic(args, dynamicmodel.load(args.model))
     model = staticmodel.load(args.model)
-    files = select_users(scan(args.data), args.users, args.exclude_users)
+    files = select_users(scan(args.data, args.classes), args.users, args.exclude_users)
     data = load_static(files, load_label_map(args.labels), args.timeseries, feature_set=model.feature_set)
     unknown_labels = sorted(set(data.labels) - set(model.classes))
     if unknown_labels and not args.split:
@@ -422,7 +422,7 @@ def cmd_tune(args) -> int:
         from gesturefsm.hand.dataset import load_label_map, scan, select_users
         from gesturefsm.recognize.evaluate import prepare
 
-        test = prepare(select_users(scan(args.data), args.test_users), load_label_map(args.labels), set(gs.names))
+        test = prepare(select_users(scan(args.data, args.classes), args.test_users), load_label_map(args.labels), set(gs.names))
         untuned = evaluate_deterministic(gs, test, args.side).accuracy
         tuned = evaluate_deterministic(load_gestures(args.out), test, args.side).accuracy
         out.update({"test_untuned": untuned, "test_tuned": tuned})
@@ -528,6 +528,8 @@ def cmd_dashboard(args) -> int:
 def _add_data_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--data", required=True, help="dataset folder DIR/<user>/<label>[#variant]-<rep>.<ext>")
     p.add_argument("--labels", help="YAML map of dataset labels to gesture names or none")
+    p.add_argument("--classes", type=int, choices=[14, 28], default=14,
+                   help="SHREC'17 / DHG folders: the 14 gestures or the 28 (gesture x one finger / whole hand)")
     p.add_argument("--gestures", help="gesture file (default: the shipped gestures/thesis.yaml)")
     p.add_argument("--users", help="only these users (comma-separated)")
     p.add_argument("--exclude-users", help="leave these users out (comma-separated)")

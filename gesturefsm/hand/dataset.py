@@ -35,11 +35,20 @@ def parse_name(stem: str) -> tuple[str, str | None, str | None]:
     return base, None, rep
 
 
-def scan(root: str | Path) -> list[DataFile]:
-    """Every recording under ``root``, sorted by user then file name."""
+def scan(root: str | Path, classes: int = 14) -> list[DataFile]:
+    """Every recording under ``root``, sorted by user then file name; a SHREC'17 / DHG folder
+    (one with a ``*_gestures.txt`` listing) gives its listed sequences, labelled with
+    ``classes`` (14 or 28) names."""
     root = Path(root)
     if not root.is_dir():
         raise DataError("not a directory", str(root))
+    from gesturefsm.hand import shrec
+
+    if (listing := shrec.listing_of(root)) is not None:
+        shrec.check_classes(classes)
+        seqs = sorted(shrec.read_listing(listing), key=lambda q: (q.subject, q.gesture, q.finger, q.essai))
+        return [DataFile(q.path, f"subject_{q.subject}", q.label(classes), f"finger_{q.finger}", str(q.essai))
+                for q in seqs]
     out = []
     for user_dir in sorted(p for p in root.iterdir() if p.is_dir()):
         for f in sorted(user_dir.iterdir()):

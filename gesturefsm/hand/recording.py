@@ -115,7 +115,7 @@ def load_recording(path: str | Path) -> tuple[list[Frame], dict]:
 
 
 def load_any(path: str | Path) -> tuple[list[Frame], dict]:
-    """A native (.npz) or leapjs (.json) recording, chosen by extension."""
+    """A native (.npz), leapjs (.json) or SHREC'17 skeleton (.txt) recording, chosen by extension."""
     from gesturefsm.hand.leapjs import load_leapjs
 
     path = Path(path)
@@ -123,7 +123,12 @@ def load_any(path: str | Path) -> tuple[list[Frame], dict]:
         return load_recording(path)
     if path.suffix == ".json":
         return load_leapjs(path)
-    raise DataError(f"unknown recording type {path.suffix!r} (expected {EXT} or .json)", str(path))
+    if path.suffix == ".txt":
+        from gesturefsm.hand.shrec import load_shrec
+
+        return load_shrec(path)
+    raise DataError(f"unknown recording type {path.suffix!r} (expected {EXT}, .json or SHREC'17 .txt)",
+                    str(path))
 
 
 @SOURCES.register("replay")
