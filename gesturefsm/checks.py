@@ -43,7 +43,7 @@ def _check_model(path: str | Path) -> str:
     """A model folder: loaded exactly as a scenario or ``eval`` would (card, checksum, shapes)."""
     from gesturefsm.recognize import dynamicmodel, modelcard, staticmodel
 
-    if modelcard.format_of(path) == dynamicmodel.FORMAT:
+    if dynamicmodel.is_dynamic(path):
         dynamicmodel.load(path)
         return "dynamic model"
     staticmodel.load(path)

@@ -268,6 +268,8 @@ def _train_dynamic(args) -> int:
         raise ConfigError("--model is for static models; choose a dynamic one with --method", "--model")
     data = _load_dynamic_data(args)
     summary = {"data": str(args.data), "cut": args.cut, "skipped": data.skipped}
+    if args.method == "net":
+        return _train_net(args, data, summary)
     model = dynamicmodel.train(data.tracks, data.labels, data.users, opts=_dynamic_options(args), summary=summary)
     dynamicmodel.save(model, args.out)
     cal = model.card["calibration"]
@@ -275,6 +277,25 @@ def _train_dynamic(args) -> int:
            "samples": len(data.labels), "trained_s": model.card["trained_s"], **cal}
     held = f"; held-out users {cal['heldout_accuracy']:.1%}" if "heldout_accuracy" in cal else ""
     _emit(args, f"trained {model.opts.method} ({model.opts.distance}) on {len(data.labels)} recordings of "
+                f"{len(model.classes)} gestures from {len(set(data.users))} users in {model.card['trained_s']:.1f} s"
+                f"{held}; wrote {args.out}", out)
+    return EXIT_OK
+
+
+def _train_net(args, data, summary) -> int:
+    """Train the landmark network (recognize/dynamicnet.py) and save it."""
+    from gesturefsm.recognize import dynamicnet
+
+    kw = {"seed": args.seed, **({"epochs": args.epochs} if args.epochs else {}),
+          **({"min_prob": args.min_prob} if args.min_prob is not None else {})}
+    model = dynamicnet.train(data.tracks, data.labels, data.users, dynamicnet.NetOptions(**kw),
+                             {**summary, "classes_flag": args.classes}, progress=_progress(args))
+    dynamicnet.save(model, args.out)
+    cal = model.card["calibration"]
+    out = {"out": args.out, "method": "net", "classes": model.classes, "samples": len(data.labels),
+           "parameters": model.card["parameters"], "trained_s": model.card["trained_s"], **cal}
+    held = f"; held-out users {cal['heldout_accuracy']:.1%}" if "heldout_accuracy" in cal else ""
+    _emit(args, f"trained net ({model.card['parameters']} parameters) on {len(data.labels)} recordings of "
                 f"{len(model.classes)} gestures from {len(set(data.users))} users in {model.card['trained_s']:.1f} s"
                 f"{held}; wrote {args.out}", out)
     return EXIT_OK
@@ -290,7 +311,12 @@ def _eval_dynamic(args, model) -> int:
     if unknown_labels and not args.split:
         raise ConfigError(f"labels {', '.join(unknown_labels)} are not gestures of the model; map them with "
                           "--labels", "--labels")
-    if args.split == "users":
+    net = model.opts.method == "net"
+    if args.split == "users" and net:
+        from gesturefsm.recognize import dynamicnet
+
+        folds = dynamicnet.leave_one_user_out(data, model.opts)
+    elif args.split == "users":
         folds = dynamicmodel.leave_one_user_out(data, model.spec, model.opts)
     else:
         all_i = list(range(len(data.tracks)))
@@ -313,10 +339,11 @@ def _eval_dynamic(args, model) -> int:
                     "abstention_rate": sum(b == "unknown" for b in pred) / len(pred),
                     "accuracy_judged": sum(a == b for a, b in judged) / len(judged) if judged else None,
                     "ms_per_query": round(sum(a * n for a, n in ms) / len(truth), 3),
-                    "dtw_per_query": round(float(np.mean(runs)), 1), "templates": int(len(model.templates)),
-                    "method": model.opts.method, "distance": model.opts.distance, "split": args.split or "none"}
-    _print_report(args, report, f"{model.opts.method} ({model.opts.distance}) model {args.model} on {args.data}: "
-                                f"{len(truth)} recordings")
+                    "dtw_per_query": round(float(np.mean(runs)), 1),
+                    "templates": 0 if net else int(len(model.templates)), "method": model.opts.method,
+                    "distance": None if net else model.opts.distance, "split": args.split or "none"}
+    kind = "net" if net else f"{model.opts.method} ({model.opts.distance})"
+    _print_report(args, report, f"{kind} model {args.model} on {args.data}: {len(truth)} recordings")
     if not args.json:
         e = report.extra
         print(f"top class (no abstention) {e['accuracy_top']:.1%}"
@@ -335,7 +362,7 @@ def _eval_learned(args) -> int:
 
     from gesturefsm.recognize import dynamicmodel, modelcard
 
-    if modelcard.format_of(args.model) == dynamicmodel.FORMAT:
+    if dynamicmodel.is_dynamic(args.model):
         return _eval_dynamic(args, dynamicmodel.load(args.model))
     model = staticmodel.load(args.model)
     files = select_users(scan(args.data, args.classes), args.users, args.exclude_users)
@@ -540,8 +567,8 @@ def _add_data_args(p: argparse.ArgumentParser) -> None:
 def _add_dynamic_args(p: argparse.ArgumentParser) -> None:
     from gesturefsm.recognize.dynamicmodel import DISTANCES, METHODS
 
-    p.add_argument("--method", choices=METHODS, default="knn", help="dynamic: knn (each with each), sample, "
-                   "promp-mean (thesis methods 1-3) or promp (likelihood)")
+    p.add_argument("--method", choices=METHODS + ("net",), default="knn", help="dynamic: knn (each with each), "
+                   "sample, promp-mean (thesis methods 1-3), promp (likelihood) or net (a network on hand21 landmarks)")
     p.add_argument("--distance", choices=DISTANCES, default="dtw", help="dynamic template methods' distance")
     p.add_argument("--k", type=int, default=1, help="dynamic knn: neighbours per class")
     p.add_argument("--band", type=float, default=0.1, help="DTW band half-width as a fraction of the length")

@@ -304,7 +304,20 @@ def save(model: DynamicModel, out: str | Path) -> Path:
     return modelcard.write(out, state, card)
 
 
-def load(model_dir: str | Path) -> DynamicModel:
+NET_FORMAT = "gesturefsm-dynamic-net"      # recognize/dynamicnet.py's models, loaded through here too
+
+
+def is_dynamic(model_dir: str | Path) -> bool:
+    """Whether a model folder holds a dynamic model of any kind (templates, ProMPs or a network)."""
+    return modelcard.format_of(model_dir) in (FORMAT, NET_FORMAT)
+
+
+def load(model_dir: str | Path):
+    """A dynamic model folder: a :class:`DynamicModel`, or a network (recognize/dynamicnet.py) by its card."""
+    if modelcard.format_of(model_dir) == NET_FORMAT:
+        from gesturefsm.recognize import dynamicnet
+
+        return dynamicnet.load(model_dir)
     card, state, card_path = modelcard.read(model_dir, FORMAT, VERSION)
     try:
         spec = TrajectorySpec.from_dict(card["trajectory"])

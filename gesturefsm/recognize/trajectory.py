@@ -41,6 +41,8 @@ class Track:
     normal: np.ndarray     # (T, 3)
     direction: np.ndarray  # (T, 3)
     hand_size: float       # median middle-finger length (mcp -> tip), m
+    joints: np.ndarray | None = None   # (T, 5, 5, 3) every joint, for landmark models (recognize/landmarks.py)
+    wrist: np.ndarray | None = None    # (T, 3), NaN where the tracker has none
 
     @classmethod
     def from_hands(cls, t: Sequence[float], hands: Sequence[Hand]) -> "Track":
@@ -50,7 +52,7 @@ class Track:
         size = float(np.median(np.linalg.norm(joints[:, 2, 4] - joints[:, 2, 1], axis=1)))
         return cls(np.asarray(t, float), np.array([h.palm_position for h in hands]), joints[:, :, 4],
                    np.array([h.palm_normal for h in hands]), np.array([h.palm_direction for h in hands]),
-                   max(size, 1e-3))
+                   max(size, 1e-3), joints, np.array([h.wrist for h in hands]))
 
     def __len__(self) -> int:
         return len(self.t)

@@ -1,0 +1,421 @@
+"""A learned dynamic-gesture recognizer: a small 1-D convolutional network on hand21 landmark windows.
+
+The shape of DD-Net (Yang, Li, Wang, Wang 2019), written here from its paper: each
+window is resampled to ``frames`` instants of the normalised hand21 landmarks
+(recognize/landmarks.py); three streams are embedded by 1-D convolutions over time:
+the joint-collection distances (210 pair distances: shape, free of position and
+orientation), the slow motion (frame-to-frame landmark differences) and the fast
+motion (differences every second frame, at half the rate); then convolution blocks
+with pooling, global max pooling and a small classifier. ``filters`` sets the
+width (16: ~0.15 M parameters). The architecture defaults were chosen by
+subject-wise cross-validation on the SHREC'17 train split (bench/shrec.py).
+
+Training augments each window the way skeletons vary: hand scale, a rotation
+about the sensor's axes, speed (a random monotone time warp and a crop of the ends),
+joint noise and dropped frames. Probabilities are calibrated by a softmax
+temperature fitted on held-out users of the training set (a model trained without
+them, then the final one on everyone with the same epochs); ``unknown`` is said
+when the top probability is under ``min_prob``.
+
+The model answers like :class:`~gesturefsm.recognize.dynamicmodel.DynamicModel`
+(``classes``, ``predict(tracks) -> Prediction``), so the spotter, scenarios and
+``gesturefsm eval`` use it unchanged. Queries run one at a time (batch of 1), as
+in the stream.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from gesturefsm.errors import ConfigError, DataError
+from gesturefsm.recognize import landmarks, modelcard
+from gesturefsm.recognize.dynamicmodel import NET_FORMAT, Prediction
+from gesturefsm.recognize.events import UNKNOWN
+
+FORMAT = NET_FORMAT
+VERSION = 1
+N_POINTS = len(landmarks.NAMES)
+
+
+@dataclass
+class NetOptions:
+    """Architecture, training and decision settings (defaults: bench/shrec.py's choice)."""
+
+    method: str = "net"
+    frames: int = 32             # instants a window is resampled to
+    filters: int = 16            # width of the first embedding; the rest scale with it
+    hidden: int = 128            # classifier width
+    dropout: float = 0.1         # in the convolution stack (the classifier's is 0.5)
+    epochs: int = 200
+    batch: int = 128
+    lr: float = 3e-3
+    weight_decay: float = 1e-4
+    augment: bool = True
+    calibrate_share: float = 0.2  # share of the training users held out to fit the temperature
+    min_prob: float = 0.3
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.method != "net":
+            raise ConfigError(f"NetOptions.method is 'net', got {self.method!r}", "--method")
+        if self.frames < 8 or self.frames % 4:
+            raise ConfigError(f"frames must be a multiple of 4 and at least 8, got {self.frames}", "frames")
+        if self.filters < 2 or self.epochs < 1 or self.batch < 2:
+            raise ConfigError("filters and batch must be at least 2 and epochs at least 1", "--epochs")
+        if not 0.0 <= self.calibrate_share < 1.0:
+            raise ConfigError(f"calibrate_share must be in [0, 1), got {self.calibrate_share}", "calibrate_share")
+
+
+# -- inputs ----------------------------------------------------------------------
+def window_points(track) -> tuple[np.ndarray, np.ndarray]:
+    """A track's normalised landmarks ``(T, 21, 3)`` and times ``(T,)``, strictly increasing."""
+    p = landmarks.normalised(landmarks.from_track(track))
+    t = np.asarray(track.t, float)
+    keep = np.concatenate([[True], np.diff(t) > 0])
+    if keep.sum() < 2:
+        raise DataError("a window needs at least two distinct timestamps")
+    return p[keep], t[keep]
+
+
+def resample(p: np.ndarray, t: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Linear interpolation of landmarks ``p`` (T, 21, 3) at times ``u`` (L,) -> (L, 21, 3)."""
+    j = np.clip(np.searchsorted(t, u, side="right") - 1, 0, len(t) - 2)
+    w = np.clip((u - t[j]) / np.maximum(t[j + 1] - t[j], 1e-12), 0.0, 1.0)[:, None, None]
+    return p[j] * (1 - w) + p[j + 1] * w
+
+
+def streams(q: torch.Tensor, pairs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """The network's inputs from resampled landmarks ``q`` (B, L, 21, 3) and flat joint-pair indices
+    ``pairs`` (210,) into a 21 x 21 matrix:
+    joint-collection distances (B, 210, L), slow motion (B, 63, L) and fast motion (B, 63, L/2),
+    channels first."""
+    b, n = q.shape[:2]
+    pts = q.reshape(b * n, N_POINTS, 3)
+    # every pair's distance, then the upper triangle's (index_select on a contiguous last dimension:
+    # a gather over the joint dimension was most of a training step)
+    full = torch.cdist(pts, pts, compute_mode="donot_use_mm_for_euclid_dist").reshape(b, n, N_POINTS * N_POINTS)
+    jcd = full.index_select(2, pairs)
+    flat = q.reshape(b, n, -1)
+    slow = torch.diff(flat, dim=1, prepend=flat[:, :1])
+    half = flat[:, ::2]
+    fast = torch.diff(half, dim=1, prepend=half[:, :1])
+    return jcd.transpose(1, 2), slow.transpose(1, 2), fast.transpose(1, 2)
+
+
+def _rotations(n: int, deg: tuple[float, float, float], g: torch.Generator) -> torch.Tensor:
+    """``n`` random rotations (n, 3, 3): about x, y, z by up to ``deg`` degrees each."""
+    r = torch.eye(3).repeat(n, 1, 1)
+    for axis, lim in enumerate(deg):
+        a = (torch.rand(n, generator=g) * 2 - 1) * math.radians(lim)
+        c, s = torch.cos(a), torch.sin(a)
+        i, k = [(1, 2), (2, 0), (0, 1)][axis]
+        m = torch.eye(3).repeat(n, 1, 1)
+        m[:, i, i], m[:, i, k], m[:, k, i], m[:, k, k] = c, -s, s, c
+        r = m @ r
+    return r
+
+
+def augmented(dense: torch.Tensor, frames: int, g: torch.Generator) -> torch.Tensor:
+    """Random variants of windows ``dense`` (B, D, 21, 3) (resampled evenly to D > ``frames`` instants),
+    resampled to ``frames``: dropped frames (up to 20%, bridged linearly as live resampling does),
+    speed (a power-law time warp, ends cropped up to 10%), rotation (about y up to 20°, x and z up to
+    10°), scale (0.85-1.15) and joint noise (0.02 hand sizes)."""
+    b, d = dense.shape[:2]
+    idx = torch.arange(d).expand(b, d)
+    keep = torch.rand(b, d, generator=g) >= torch.rand(b, 1, generator=g) * 0.2
+    keep[:, 0] = keep[:, -1] = True
+    left = torch.cummax(torch.where(keep, idx, 0), dim=1).values
+    right = d - 1 - torch.cummax(torch.where(keep, d - 1 - idx, 0).flip(1), dim=1).values.flip(1)
+    lo = torch.rand(b, 1, generator=g) * 0.1
+    hi = 1 - torch.rand(b, 1, generator=g) * 0.1
+    gamma = torch.exp((torch.rand(b, 1, generator=g) * 2 - 1) * 0.3)
+    x = (lo + (hi - lo) * torch.linspace(0, 1, frames) ** gamma) * (d - 1)       # (B, L) grid positions
+    f = x.floor().long().clamp(0, d - 2)
+    l_i, r_i = left.gather(1, f), right.gather(1, f + 1)
+    w = ((x - l_i) / (r_i - l_i).clamp(min=1)).clamp(0, 1)[..., None, None]
+    rows = torch.arange(b)[:, None]
+    q = dense[rows, l_i] * (1 - w) + dense[rows, r_i] * w
+    scale = 0.85 + 0.3 * torch.rand(b, 1, 1, 1, generator=g)
+    q = torch.einsum("bij,blkj->blki", _rotations(b, (10.0, 20.0, 10.0), g), q) * scale
+    return q + 0.02 * torch.randn(q.shape, generator=g)
+
+
+def plain(p: np.ndarray, t: np.ndarray, frames: int) -> np.ndarray:
+    """A window resampled evenly to ``frames`` instants (what inference sees)."""
+    return resample(p, t, np.linspace(t[0], t[-1], frames))
+
+
+@contextmanager
+def one_thread():
+    """Run torch on one thread: these layers are too small to gain from a second, and on shared cores
+    two threads waiting on each other made training ten times slower (measured: 177 s against 17 s)."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
+
+
+# -- network ---------------------------------------------------------------------
+def _conv(cin: int, cout: int, k: int) -> nn.Sequential:
+    return nn.Sequential(nn.Conv1d(cin, cout, k, padding=k // 2, bias=False), nn.BatchNorm1d(cout),
+                         nn.LeakyReLU(0.2))
+
+
+def _embed(cin: int, f: int, drop: float) -> nn.Sequential:
+    return nn.Sequential(_conv(cin, 2 * f, 1), nn.Dropout1d(drop), _conv(2 * f, f, 3), nn.Dropout1d(drop),
+                         _conv(f, f, 1), nn.Dropout1d(drop))
+
+
+def _block(cin: int, cout: int, drop: float, pool: bool) -> nn.Sequential:
+    layers = [_conv(cin, cout, 3), _conv(cout, cout, 3)]
+    if pool:
+        layers.append(nn.MaxPool1d(2))
+    layers.append(nn.Dropout1d(drop))
+    return nn.Sequential(*layers)
+
+
+class DDNet(nn.Module):
+    """Resampled landmark windows (B, L, 21, 3) -> class logits, through :func:`streams`."""
+
+    def __init__(self, classes: int, filters: int = 16, hidden: int = 128, dropout: float = 0.1):
+        super().__init__()
+        f = filters
+        i, j = torch.triu_indices(N_POINTS, N_POINTS, 1)
+        self.register_buffer("pairs", i * N_POINTS + j, persistent=False)
+        self.jcd = nn.Sequential(_embed(len(landmarks.PAIRS[0]), f, dropout), nn.MaxPool1d(2))
+        self.slow = nn.Sequential(_embed(3 * N_POINTS, f, dropout), nn.MaxPool1d(2))
+        self.fast = _embed(3 * N_POINTS, f, dropout)
+        self.body = nn.Sequential(_block(3 * f, 2 * f, dropout, True), _block(2 * f, 4 * f, dropout, True),
+                                  _block(4 * f, 8 * f, dropout, False))
+        self.head = nn.Sequential(nn.Linear(8 * f, hidden), nn.BatchNorm1d(hidden), nn.LeakyReLU(0.2),
+                                  nn.Dropout(0.5), nn.Linear(hidden, hidden), nn.BatchNorm1d(hidden),
+                                  nn.LeakyReLU(0.2), nn.Dropout(0.5), nn.Linear(hidden, classes))
+
+    def forward(self, q: torch.Tensor) -> torch.Tensor:
+        jcd, slow, fast = streams(q, self.pairs)
+        x = torch.cat([self.jcd(jcd), self.slow(slow), self.fast(fast)], dim=1)
+        return self.head(self.body(x).amax(dim=-1))
+
+
+def parameter_count(net: nn.Module) -> int:
+    """Trainable parameters."""
+    return sum(p.numel() for p in net.parameters() if p.requires_grad)
+
+
+# -- the model -------------------------------------------------------------------
+@dataclass
+class NetModel:
+    opts: NetOptions
+    classes: list[str]
+    net: DDNet
+    temperature: float = 1.0
+    card: dict = field(default_factory=dict)
+    _frozen: torch.jit.ScriptModule | None = field(default=None, repr=False)
+
+    def logits(self, q: np.ndarray) -> np.ndarray:
+        """Class logits of resampled windows ``q`` (B, L, 21, 3)."""
+        x = torch.as_tensor(q, dtype=torch.float32)
+        with torch.inference_mode():
+            return self.net.eval()(x).numpy().astype(float)
+
+    def logits_one(self, q: np.ndarray) -> np.ndarray:
+        """Logits of one window ``q`` (L, 21, 3) through the traced network with batch norm folded into
+        the convolutions (a third of the eager call's time: the layers are small, the calls are not)."""
+        x = torch.as_tensor(q[None], dtype=torch.float32)
+        with torch.inference_mode():
+            if self._frozen is None:
+                self._frozen = torch.jit.freeze(torch.jit.trace(self.net.eval(), x))
+            return self._frozen(x)[0].numpy().astype(float)
+
+    def probabilities(self, logits: np.ndarray) -> np.ndarray:
+        """Calibrated class probabilities from logits."""
+        z = logits / self.temperature
+        z = z - z.max(-1, keepdims=True)
+        e = np.exp(z)
+        return e / e.sum(-1, keepdims=True)
+
+    def predict_windows(self, windows: list[tuple[np.ndarray, np.ndarray]]) -> Prediction:
+        """Prediction for (landmarks, times) windows, one network call each (batch of 1, as live)."""
+        self._trace()
+        t0 = time.perf_counter()
+        with one_thread():
+            logits = [self.logits_one(plain(p, t, self.opts.frames)) for p, t in windows]
+        ms = (time.perf_counter() - t0) * 1000 / max(len(windows), 1)
+        logits = np.array(logits).reshape(len(windows), len(self.classes))
+        probs = self.probabilities(logits)
+        labels = [UNKNOWN if p.max() < self.opts.min_prob else self.classes[int(p.argmax())] for p in probs]
+        return Prediction(probs, labels, -np.log(probs.max(1) + 1e-12), ms)
+
+    def _trace(self) -> None:
+        """Trace the network once, outside any timing."""
+        if self._frozen is None:
+            with one_thread():
+                self.logits_one(np.zeros((self.opts.frames, N_POINTS, 3)))
+
+    def predict(self, tracks) -> Prediction:
+        """Prediction for :class:`~gesturefsm.recognize.trajectory.Track` windows; ``ms_per_query``
+        includes making the landmarks."""
+        self._trace()
+        t0 = time.perf_counter()
+        windows = [window_points(tr) for tr in tracks]
+        pred = self.predict_windows(windows)
+        pred.ms_per_query = (time.perf_counter() - t0) * 1000 / max(len(tracks), 1)
+        return pred
+
+
+def _fit(windows, y: np.ndarray, n_classes: int, o: NetOptions, progress=None) -> DDNet:
+    """Train a fresh network on (landmarks, times) windows with labels ``y`` (on one thread)."""
+    with one_thread():
+        return _fit_loop(windows, y, n_classes, o, progress)
+
+
+def _fit_loop(windows, y, n_classes, o, progress) -> DDNet:
+    torch.manual_seed(o.seed)
+    rng = np.random.default_rng(o.seed)
+    net = DDNet(n_classes, o.filters, o.hidden, o.dropout)
+    opt = torch.optim.AdamW(net.parameters(), lr=o.lr, weight_decay=o.weight_decay)
+    batch = max(2, min(o.batch, math.ceil(len(y) / 4)))    # small sets: still four steps an epoch
+    steps = o.epochs * math.ceil(len(y) / batch)
+    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=o.lr, total_steps=steps, pct_start=0.1)
+    loss_fn = nn.CrossEntropyLoss(label_smoothing=0.1)
+    g = torch.Generator().manual_seed(o.seed)
+    dense = torch.as_tensor(np.array([plain(p, t, 2 * o.frames if o.augment else o.frames) for p, t in windows]),
+                            dtype=torch.float32)
+    yt = torch.from_numpy(np.asarray(y, np.int64))
+    for ep in range(o.epochs):
+        net.train()
+        order = rng.permutation(len(y))
+        if len(order) % batch == 1:          # batch norm cannot train on a batch of one
+            order = order[:-1]
+        total = 0.0
+        for s in range(0, len(order), batch):
+            idx = order[s:s + batch]
+            q = augmented(dense[idx], o.frames, g) if o.augment else dense[idx]
+            logits = net(q)
+            loss = loss_fn(logits, yt[idx])
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            sched.step()
+            total += float(loss.detach()) * len(idx)
+        if progress is not None:
+            progress(ep + 1, o.epochs, total / len(order))
+    net.eval()
+    return net
+
+
+def fit_temperature(logits: np.ndarray, truth: np.ndarray) -> float:
+    """The softmax temperature minimising held-out negative log-likelihood (grid, then refined)."""
+    def nll(t):
+        z = logits / t
+        z = z - z.max(1, keepdims=True)
+        logp = z - np.log(np.exp(z).sum(1, keepdims=True))
+        return -logp[np.arange(len(truth)), truth].mean()
+    grid = np.logspace(-1.5, 1.5, 61)
+    best = grid[int(np.argmin([nll(t) for t in grid]))]
+    fine = best * np.logspace(-0.05, 0.05, 21)
+    return float(fine[int(np.argmin([nll(t) for t in fine]))])
+
+
+def _calibration_split(users: np.ndarray, share: float, seed: int) -> np.ndarray:
+    """Which recordings to hold out for the temperature: ``share`` of the users (at least one), or
+    with one user, every fifth recording."""
+    names = np.unique(users)
+    if len(names) < 2:
+        return np.arange(len(users)) % 5 == 0
+    k = min(len(names) - 1, max(1, round(share * len(names))))
+    held = np.random.default_rng(seed).choice(names, k, replace=False)
+    return np.isin(users, held)
+
+
+def train(tracks, labels: list[str], users: list[str], opts: NetOptions | None = None, summary: dict | None = None,
+          progress=None, calibrate: bool = True) -> NetModel:
+    """Train on tracks (one per recording) labelled ``labels`` by ``users``; with ``calibrate``, first
+    a model without some users to fit the temperature on them (training takes ~1.8x as long)."""
+    o = opts or NetOptions()
+    classes = sorted(set(labels))
+    if len(classes) < 2:
+        raise ConfigError(f"a dynamic model needs at least two gestures, got {classes}", "--data")
+    t0 = time.perf_counter()
+    windows = [window_points(tr) for tr in tracks]
+    y = np.array([classes.index(c) for c in labels])
+    users_a = np.asarray(users)
+    calib = {}
+    temperature = 1.0
+    if calibrate and o.calibrate_share > 0:
+        held = _calibration_split(users_a, o.calibrate_share, o.seed)
+        if len(set(y[~held])) == len(classes) and held.any():
+            part = _fit(([w for w, h in zip(windows, held) if not h]), y[~held], len(classes), o, progress)
+            m = NetModel(o, classes, part)
+            lg = np.array([m.logits(plain(p, t, o.frames)[None])[0] for (p, t), h in zip(windows, held) if h])
+            temperature = fit_temperature(lg, y[held])
+            calib = {"heldout_users": sorted(set(users_a[held])), "heldout_queries": int(held.sum()),
+                     "heldout_accuracy": round(float((lg.argmax(1) == y[held]).mean()), 4),
+                     "temperature": temperature}
+    net = _fit(windows, y, len(classes), o, progress)
+    card = {"trained_s": round(time.perf_counter() - t0, 2), "samples": len(tracks), "users": sorted(set(users)),
+            "counts": {c: labels.count(c) for c in classes}, "parameters": parameter_count(net),
+            "calibration": calib, **(summary or {})}
+    return NetModel(o, classes, net, temperature, card)
+
+
+def leave_one_user_out(data, opts: NetOptions | None = None):
+    """Train without each user in turn (uncalibrated: the temperature does not change the top class)
+    and predict that user's recordings."""
+    from gesturefsm.recognize.dynamicmodel import Fold
+
+    out = []
+    for u in sorted(set(data.users)):
+        tr = [i for i, x in enumerate(data.users) if x != u]
+        te = [i for i, x in enumerate(data.users) if x == u]
+        part = data.subset(tr)
+        m = train(part.tracks, part.labels, part.users, opts, calibrate=False)
+        out.append(Fold(u, te, m, m.predict([data.tracks[i] for i in te])))
+    return out
+
+
+# -- files -----------------------------------------------------------------------
+def save(model: NetModel, out: str | Path) -> Path:
+    """Write the model folder (weights.safetensors + card.json)."""
+    state = {k: v for k, v in model.net.state_dict().items()}
+    card = {"format": FORMAT, "version": VERSION, "landmarks": landmarks.describe(), "options": asdict(model.opts),
+            "classes": model.classes, "temperature": model.temperature, "training": model.card}
+    return modelcard.write(out, state, card)
+
+
+def load(model_dir: str | Path) -> NetModel:
+    """A saved model; refused when its landmark set, options or weights do not fit this code."""
+    card, state, card_path = modelcard.read(model_dir, FORMAT, VERSION)
+    lm = card.get("landmarks")
+    mine = landmarks.describe()
+    if not isinstance(lm, dict) or lm.get("set") != mine["set"] or lm.get("version") != mine["version"] \
+            or lm.get("names") != mine["names"]:
+        got = f"{lm.get('set')!r} version {lm.get('version')!r}" if isinstance(lm, dict) else repr(lm)
+        raise ConfigError(f"card.json: trained on landmark set {got}, but this code makes "
+                          f"{mine['set']!r} version {mine['version']} ({len(mine['names'])} points); retrain the model",
+                          str(card_path))
+    try:
+        opts = NetOptions(**card["options"])
+        classes = list(card["classes"])
+        temperature = float(card["temperature"])
+    except (KeyError, TypeError, ValueError) as e:
+        raise ConfigError(f"card.json: missing or bad field {e}", str(card_path)) from None
+    net = DDNet(len(classes), opts.filters, opts.hidden, opts.dropout)
+    try:
+        net.load_state_dict(state)
+    except RuntimeError as e:
+        first = str(e).splitlines()[0]
+        raise ConfigError(f"the weights do not fit the card's network: {first}",
+                          str(Path(model_dir) / modelcard.WEIGHTS)) from None
+    net.eval()
+    return NetModel(opts, classes, net, temperature, card.get("training", {}))

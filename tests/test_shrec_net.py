@@ -1,0 +1,107 @@
+"""The landmark network: trained in seconds on a few SHREC'17 gestures, judged on subjects it never saw."""
+
+import json
+
+import numpy as np
+import pytest
+
+from gesturefsm.cli import main
+from gesturefsm.errors import ConfigError
+from gesturefsm.hand.frame import Hand
+from gesturefsm.hand.shrec import hand_of
+from gesturefsm.recognize import dynamicmodel, dynamicnet, landmarks
+
+GESTURES = (1, 7, 9)                  # grab, swipe right, swipe up: three classes, chance is 1/3
+TRAIN, TEST = (2, 3, 4, 7), (10, 11)     # 69 and 41 sequences of these gestures
+
+
+def _subset(data_dir, tmp_path, subjects, name):
+    """A SHREC-layout folder holding only some subjects' sequences of GESTURES (links to the shared files)."""
+    src = data_dir / "shrec17"
+    root = tmp_path / name
+    root.mkdir()
+    for g in GESTURES:
+        (root / f"gesture_{g}").symlink_to((src / f"gesture_{g}").resolve())
+    lines = [l for l in (src / "train_gestures.txt").read_text().splitlines()
+             if int(l.split()[0]) in GESTURES and int(l.split()[2]) in subjects]
+    (root / "train_gestures.txt").write_text("\n".join(lines) + "\n")
+    return root
+
+
+@pytest.fixture(scope="module")
+def trained(data_dir, tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("net")
+    train_dir = _subset(data_dir, tmp, TRAIN, "train")
+    test_dir = _subset(data_dir, tmp, TEST, "test")
+    out = tmp / "m"
+    assert main(["train", "dynamic", "--data", str(train_dir), "--method", "net", "--epochs", "25",
+                 "--out", str(out), "--json"]) == 0
+    return out, test_dir
+
+
+def test_a_net_trained_in_seconds_beats_chance_on_subjects_it_never_saw(trained, capsys):
+    out, test_dir = trained
+    card = json.loads((out / "card.json").read_text())
+    assert card["format"] == "gesturefsm-dynamic-net" and card["landmarks"]["set"] == "hand21"
+    assert card["classes"] == ["grab", "swipe_right", "swipe_up"]
+    assert card["training"]["calibration"]["heldout_users"]          # temperature fitted on held-out subjects
+    capsys.readouterr()
+    assert main(["eval", "--model", str(out), "--data", str(test_dir), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert report["method"] == "net" and sum(report["per_class"][c]["support"] for c in card["classes"]) == 41
+    assert report["accuracy_top"] > 0.6                               # chance: 1/3
+    assert report["accuracy"] <= report["accuracy_top"] and report["ms_per_query"] > 0
+    assert 0 <= report["ece"] <= 1
+
+
+def test_the_card_refuses_a_mismatched_landmark_set(trained):
+    out, _ = trained
+    card_path = out / "card.json"
+    card = json.loads(card_path.read_text())
+    card["landmarks"] = {**card["landmarks"], "set": "mediapipe33", "names": ["nose"] * 33}
+    card_path.write_text(json.dumps(card))
+    with pytest.raises(ConfigError) as e:
+        dynamicmodel.load(out)
+    assert str(e.value) == (f"{card_path}: card.json: trained on landmark set 'mediapipe33' version 1, but this "
+                            "code makes 'hand21' version 1 (21 points); retrain the model")
+
+
+def test_hand21_is_the_same_set_from_a_leap_hand_and_a_shrec_skeleton(data_dir):
+    from gesturefsm.hand.leapjs import load_leapjs
+
+    frames, _ = load_leapjs(next((data_dir / "guinevere" / "01").glob("swipe_left*.json")))
+    leap = next(h for f in frames for h in f.hands if h.side == "right")
+    skeleton = np.loadtxt(data_dir / "shrec17" / "gesture_1/finger_1/subject_2/essai_1/skeletons_world.txt")
+    shrec = hand_of(skeleton[0].reshape(22, 3))
+    for hand in (leap, shrec):
+        p = landmarks.from_hand(hand)
+        assert p.shape == (21, 3) and np.isfinite(p).all()
+        np.testing.assert_array_equal(p[0], hand.wrist)
+        np.testing.assert_array_equal(p[4], hand.joints[0, 4])        # thumb tip
+        np.testing.assert_array_equal(p[9], hand.joints[2, 1])        # middle MCP
+        size = np.linalg.norm(p[9] - p[0])
+        assert 0.05 < size < 0.12                                     # metres, the hand-size unit
+        loc = landmarks.local(p[None])[0]
+        assert abs(np.linalg.norm(loc[9]) - 1.0) < 1e-9 and loc[9, 2] > 0.99   # z runs to the middle knuckle
+    assert landmarks.NAMES[:5] == ("wrist", "thumb_cmc", "thumb_mcp", "thumb_ip", "thumb_tip")
+
+
+def test_a_hand_without_a_wrist_borrows_one_from_its_carp_joints():
+    rng = np.random.default_rng(0)
+    joints = rng.normal(size=(5, 5, 3))
+    hand = Hand(0, "right", 1.0, np.zeros(3), np.array([0, -1.0, 0]), np.array([0, 0, -1.0]), joints)
+    p = landmarks.from_hand(hand)                                     # hand.wrist is NaN
+    np.testing.assert_allclose(p[0], joints[1:, 0].mean(0))
+
+
+def test_augmentation_keeps_a_window_a_window():
+    import torch
+
+    t = np.linspace(0, 1, 40)
+    p = np.zeros((40, 21, 3))
+    p[:, :, 1] = t[:, None]                                           # every point rises steadily
+    dense = torch.as_tensor(dynamicnet.plain(p, t, 64)[None].repeat(8, 0), dtype=torch.float32)
+    q = dynamicnet.augmented(dense, 32, torch.Generator().manual_seed(1)).numpy()
+    assert q.shape == (8, 32, 21, 3) and np.isfinite(q).all()
+    height = q[:, :, :, :].mean(2) @ np.array([0, 1.0, 0])           # rotated a little: y still leads
+    assert (np.diff(height, axis=1) > -0.1).all() and (height[:, -1] - height[:, 0] > 0.5).all()
