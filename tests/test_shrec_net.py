@@ -34,7 +34,7 @@ def trained(data_dir, tmp_path_factory):
     train_dir = _subset(data_dir, tmp, TRAIN, "train")
     test_dir = _subset(data_dir, tmp, TEST, "test")
     out = tmp / "m"
-    assert main(["train", "dynamic", "--data", str(train_dir), "--method", "net", "--epochs", "25",
+    assert main(["train", "dynamic", "--data", str(train_dir), "--method", "net", "--epochs", "15",
                  "--out", str(out), "--json"]) == 0
     return out, test_dir
 
@@ -54,8 +54,10 @@ def test_a_net_trained_in_seconds_beats_chance_on_subjects_it_never_saw(trained,
     assert 0 <= report["ece"] <= 1
 
 
-def test_the_card_refuses_a_mismatched_landmark_set(trained):
-    out, _ = trained
+def test_the_card_refuses_a_mismatched_landmark_set(trained, tmp_path):
+    import shutil
+
+    out = shutil.copytree(trained[0], tmp_path / "m")
     card_path = out / "card.json"
     card = json.loads(card_path.read_text())
     card["landmarks"] = {**card["landmarks"], "set": "mediapipe33", "names": ["nose"] * 33}
@@ -105,3 +107,54 @@ def test_augmentation_keeps_a_window_a_window():
     assert q.shape == (8, 32, 21, 3) and np.isfinite(q).all()
     height = q[:, :, :, :].mean(2) @ np.array([0, 1.0, 0])           # rotated a little: y still leads
     assert (np.diff(height, axis=1) > -0.1).all() and (height[:, -1] - height[:, 0] > 0.5).all()
+
+
+def test_the_net_spots_gestures_in_a_stream_of_skeletons(trained, data_dir):
+    """Test subjects' sequences played one after another, the hand held still before and after each
+    and out of view between them: the streaming spotter cuts them out and the net names them."""
+    from gesturefsm.hand.recording import load_any
+    from gesturefsm.recognize.spotter import DynamicSpotter, SegmenterConfig
+
+    out, test_dir = trained
+    model = dynamicmodel.load(out)
+    listing = [l.split() for l in (test_dir / "train_gestures.txt").read_text().splitlines()]
+    short = [l for l in listing if int(l[6]) <= 90]
+    short = [l for g in GESTURES for l in [m for m in short if int(m[0]) == g][:4]]
+    cfg = SegmenterConfig(on_speed=0.12, off_speed=0.06, quiet_s=0.15, max_s=3.5)   # 30 fps, slower gestures
+    spotter = DynamicSpotter(model, cfg)
+    t, spans = 0.0, []
+    for g, f, s, e, *_ in short:
+        frames, _ = load_any(test_dir / f"gesture_{g}/finger_{f}/subject_{s}/essai_{e}/skeletons_world.txt")
+        hands = [frames[0].hands[0]] * 20 + [fr.hands[0] for fr in frames] + [frames[-1].hands[0]] * 20
+        for _ in range(10):
+            t += 1 / 30
+            spotter.update(t, None)
+        start = t
+        for h in hands:
+            t += 1 / 30
+            spotter.update(t, h)
+        spans.append((start, t, model.classes[GESTURES.index(int(g))]))
+    judged = {}
+    for d in spotter.log:
+        mid = (d.start + d.end) / 2
+        k = next(i for i, (a, b, _) in enumerate(spans) if a <= mid <= b)
+        judged.setdefault(k, d.gesture)
+    assert len(judged) >= 0.75 * len(short), spotter.log             # cut out and judged
+    right = sum(judged[k] == spans[k][2] for k in judged)
+    assert right / len(judged) > 0.6                                  # chance: 1/3
+
+
+def test_a_scenario_takes_the_net_as_its_dynamic_recognizer(trained, tmp_path):
+    from pathlib import Path
+
+    from gesturefsm.recognize.dynamicnet import NetModel
+    from gesturefsm.scenario.spec import load_scenario
+
+    out, _ = trained
+    root = Path(__file__).resolve().parents[1]
+    src = (root / "examples" / "button.yaml").read_text()
+    src = src.replace("../scenes", str(root / "scenes")).replace("../behaviours", str(root / "behaviours"))
+    path = tmp_path / "button_net.yaml"
+    path.write_text(src.replace("operator:", f"recognizer: {{dynamic: {out}}}\noperator:"))
+    sc = load_scenario(path)                       # grab, swipe_right, swipe_up are gestures of the behaviour
+    assert Path(sc.dynamic_model) == out and isinstance(dynamicmodel.load(sc.dynamic_model), NetModel)

@@ -54,7 +54,7 @@ class NetOptions:
     filters: int = 16            # width of the first embedding; the rest scale with it
     hidden: int = 128            # classifier width
     dropout: float = 0.1         # in the convolution stack (the classifier's is 0.5)
-    epochs: int = 200
+    epochs: int = 40
     batch: int = 128
     lr: float = 3e-3
     weight_decay: float = 1e-4
@@ -315,13 +315,14 @@ def _fit_loop(windows, y, n_classes, o, progress) -> DDNet:
 
 
 def fit_temperature(logits: np.ndarray, truth: np.ndarray) -> float:
-    """The softmax temperature minimising held-out negative log-likelihood (grid, then refined)."""
+    """The softmax temperature minimising held-out negative log-likelihood (grid, then refined), within
+    0.25-30: held-out recordings all right would otherwise drive it to zero (certainty from a few)."""
     def nll(t):
         z = logits / t
         z = z - z.max(1, keepdims=True)
         logp = z - np.log(np.exp(z).sum(1, keepdims=True))
         return -logp[np.arange(len(truth)), truth].mean()
-    grid = np.logspace(-1.5, 1.5, 61)
+    grid = np.logspace(np.log10(0.25), np.log10(30.0), 61)
     best = grid[int(np.argmin([nll(t) for t in grid]))]
     fine = best * np.logspace(-0.05, 0.05, 21)
     return float(fine[int(np.argmin([nll(t) for t in fine]))])
