@@ -1,7 +1,7 @@
 """SHREC'17 train split (issue 20): the landmark network against the thesis's DTW 1-NN and ProMPs,
 cross-validated by subject; and guinevere leave-one-user-out with the network.
 
-    python bench/shrec.py [--parts net14,net28,dtw,promp,guinevere] [--folds 5] [--epochs N]
+    python bench/shrec.py [--parts net14,net28,dtw,promp,guinevere,latency] [--folds 5] [--epochs N]
 
 1. ../shared/data/shrec17 (the official *train* split: 20 subjects, 1960 sequences):
    5 folds of 4 subjects each (subjects in numeric order, fold k = every 5th from the
@@ -12,7 +12,10 @@ cross-validated by subject; and guinevere leave-one-user-out with the network.
    log-likelihood, 14 classes. The official test split (8 other subjects) is not
    here: others run it.
 2. ms per query: each held-out window classified alone (batch of 1) with torch on
-   one thread, from the track (landmarks, resampling, network) to the class.
+   one thread, from the track (landmarks, resampling, network) to the class. The
+   ``latency`` part times 300 SHREC windows through the 14-class network alone (the
+   cost does not depend on the weights) in wall and in process CPU time: on shared
+   cores the wall time is mostly waiting for a core, the CPU time is the work.
 3. ../shared/data/guinevere (3 users, Leap): the net trained on two users, tested on
    the third, each in turn; DTW 1-NN's 92.4% is the anchor (bench/dynamic_methods.py).
 Tracks are built from the files' frames directly (Track.from_hands), which for
@@ -122,6 +125,23 @@ def main():
                 print(f"{part}: {r['accuracy']:.1%} (folds sd {r['fold_sd']:.1%}), {r['ms_per_query_p50']:.2f} ms "
                       f"per query p50, {r['train_s_mean']:.0f} s to train a fold", flush=True)
                 out.update({f"{part}_{k}": v for k, v in r.items()})
+    if "latency" in parts:
+        files = scan(DATA / "shrec17")[::6][:300]
+        tracks = [track_of(load_any(f.path)[0]) for f in files]
+        m = dynamicnet.NetModel(dynamicnet.NetOptions(), [str(i) for i in range(14)], dynamicnet.DDNet(14).eval())
+        m.predict(tracks[:5])
+        wall, cpu = [], []
+        for tr in tracks:
+            w0, c0 = time.perf_counter(), time.process_time()
+            m.predict([tr])
+            wall.append((time.perf_counter() - w0) * 1e3)
+            cpu.append((time.process_time() - c0) * 1e3)
+        out.update(latency_ms_wall_p50=round(float(np.median(wall)), 3),
+                   latency_ms_wall_p95=round(float(np.percentile(wall, 95)), 3),
+                   latency_ms_cpu_p50=round(float(np.median(cpu)), 3),
+                   latency_ms_cpu_mean=round(float(np.mean(cpu)), 3), latency_queries=len(tracks))
+        print(f"one window, batch of 1, one thread: wall p50 {np.median(wall):.2f} ms, "
+              f"CPU p50 {np.median(cpu):.2f} ms, CPU mean {np.mean(cpu):.2f} ms")
     if "guinevere" in parts:
         data = load_dynamic(scan(DATA / "guinevere"))
         o = dynamicnet.NetOptions(epochs=args.guinevere_epochs)

@@ -158,6 +158,9 @@ def one_thread():
     """Run torch on one thread: these layers are too small to gain from a second, and on shared cores
     two threads waiting on each other made training ten times slower (measured: 177 s against 17 s)."""
     before = torch.get_num_threads()
+    if before == 1:                 # already: setting it again costs more than a small query
+        yield
+        return
     torch.set_num_threads(1)
     try:
         yield
