@@ -382,7 +382,7 @@ def _load_eval_data(args, gs):
     from gesturefsm.hand.dataset import load_label_map, scan, select_users
     from gesturefsm.recognize.evaluate import prepare
 
-    files = select_users(scan(args.data), args.users, args.exclude_users)
+    files = select_users(scan(args.data, args.classes), args.users, args.exclude_users)
     return prepare(files, load_label_map(args.labels), set(gs.names))
 
 
@@ -414,7 +414,7 @@ def cmd_train(args) -> int:
 
     if args.what == "dynamic":
         return _train_dynamic(args)
-    files = select_users(scan(args.data), args.users, args.exclude_users)
+    files = select_users(scan(args.data, args.classes), args.users, args.exclude_users)
     data = load_static(files, load_label_map(args.labels), args.timeseries, feature_set=args.features)
     summary = {"data": str(args.data), "users": sorted(set(data.users)), "timeseries": args.timeseries,
                "seed": args.seed}
@@ -444,7 +444,7 @@ def _load_dynamic_data(args):
     from gesturefsm.hand.dataset import load_label_map, scan, select_users
     from gesturefsm.recognize.dynamicdata import load_dynamic
 
-    files = select_users(scan(args.data), args.users, args.exclude_users)
+    files = select_users(scan(args.data, args.classes), args.users, args.exclude_users)
     return load_dynamic(files, load_label_map(args.labels), None, args.cut)   # the side seen most
 
 
@@ -456,6 +456,8 @@ def _train_dynamic(args) -> int:
         raise ConfigError("--model is for static models; choose a dynamic one with --method", "--model")
     data = _load_dynamic_data(args)
     summary = {"data": str(args.data), "cut": args.cut, "skipped": data.skipped}
+    if args.method == "net":
+        return _train_net(args, data, summary)
     model = dynamicmodel.train(data.tracks, data.labels, data.users, opts=_dynamic_options(args), summary=summary)
     dynamicmodel.save(model, args.out)
     cal = model.card["calibration"]
@@ -463,6 +465,25 @@ def _train_dynamic(args) -> int:
            "samples": len(data.labels), "trained_s": model.card["trained_s"], **cal}
     held = f"; held-out users {cal['heldout_accuracy']:.1%}" if "heldout_accuracy" in cal else ""
     _emit(args, f"trained {model.opts.method} ({model.opts.distance}) on {len(data.labels)} recordings of "
+                f"{len(model.classes)} gestures from {len(set(data.users))} users in {model.card['trained_s']:.1f} s"
+                f"{held}; wrote {args.out}", out)
+    return EXIT_OK
+
+
+def _train_net(args, data, summary) -> int:
+    """Train the landmark network (recognize/dynamicnet.py) and save it."""
+    from gesturefsm.recognize import dynamicnet
+
+    kw = {"seed": args.seed, **({"epochs": args.epochs} if args.epochs else {}),
+          **({"min_prob": args.min_prob} if args.min_prob is not None else {})}
+    model = dynamicnet.train(data.tracks, data.labels, data.users, dynamicnet.NetOptions(**kw),
+                             {**summary, "classes_flag": args.classes}, progress=_progress(args))
+    dynamicnet.save(model, args.out)
+    cal = model.card["calibration"]
+    out = {"out": args.out, "method": "net", "classes": model.classes, "samples": len(data.labels),
+           "parameters": model.card["parameters"], "trained_s": model.card["trained_s"], **cal}
+    held = f"; held-out users {cal['heldout_accuracy']:.1%}" if "heldout_accuracy" in cal else ""
+    _emit(args, f"trained net ({model.card['parameters']} parameters) on {len(data.labels)} recordings of "
                 f"{len(model.classes)} gestures from {len(set(data.users))} users in {model.card['trained_s']:.1f} s"
                 f"{held}; wrote {args.out}", out)
     return EXIT_OK
@@ -478,7 +499,12 @@ def _eval_dynamic(args, model) -> int:
     if unknown_labels and not args.split:
         raise ConfigError(f"labels {', '.join(unknown_labels)} are not gestures of the model; map them with "
                           "--labels", "--labels")
-    if args.split == "users":
+    net = model.opts.method == "net"
+    if args.split == "users" and net:
+        from gesturefsm.recognize import dynamicnet
+
+        folds = dynamicnet.leave_one_user_out(data, model.opts)
+    elif args.split == "users":
         folds = dynamicmodel.leave_one_user_out(data, model.spec, model.opts)
     else:
         all_i = list(range(len(data.tracks)))
@@ -501,10 +527,11 @@ def _eval_dynamic(args, model) -> int:
                     "abstention_rate": sum(b == "unknown" for b in pred) / len(pred),
                     "accuracy_judged": sum(a == b for a, b in judged) / len(judged) if judged else None,
                     "ms_per_query": round(sum(a * n for a, n in ms) / len(truth), 3),
-                    "dtw_per_query": round(float(np.mean(runs)), 1), "templates": int(len(model.templates)),
-                    "method": model.opts.method, "distance": model.opts.distance, "split": args.split or "none"}
-    _print_report(args, report, f"{model.opts.method} ({model.opts.distance}) model {args.model} on {args.data}: "
-                                f"{len(truth)} recordings")
+                    "dtw_per_query": round(float(np.mean(runs)), 1),
+                    "templates": 0 if net else int(len(model.templates)), "method": model.opts.method,
+                    "distance": None if net else model.opts.distance, "split": args.split or "none"}
+    kind = "net" if net else f"{model.opts.method} ({model.opts.distance})"
+    _print_report(args, report, f"{kind} model {args.model} on {args.data}: {len(truth)} recordings")
     if not args.json:
         e = report.extra
         print(f"top class (no abstention) {e['accuracy_top']:.1%}"
@@ -523,10 +550,10 @@ def _eval_learned(args) -> int:
 
     from gesturefsm.recognize import dynamicmodel, modelcard
 
-    if modelcard.format_of(args.model) == dynamicmodel.FORMAT:
+    if dynamicmodel.is_dynamic(args.model):
         return _eval_dynamic(args, dynamicmodel.load(args.model))
     model = staticmodel.load(args.model)
-    files = select_users(scan(args.data), args.users, args.exclude_users)
+    files = select_users(scan(args.data, args.classes), args.users, args.exclude_users)
     data = load_static(files, load_label_map(args.labels), args.timeseries, feature_set=model.feature_set)
     unknown_labels = sorted(set(data.labels) - set(model.classes))
     if unknown_labels and not args.split:
@@ -610,7 +637,7 @@ def cmd_tune(args) -> int:
         from gesturefsm.hand.dataset import load_label_map, scan, select_users
         from gesturefsm.recognize.evaluate import prepare
 
-        test = prepare(select_users(scan(args.data), args.test_users), load_label_map(args.labels), set(gs.names))
+        test = prepare(select_users(scan(args.data, args.classes), args.test_users), load_label_map(args.labels), set(gs.names))
         untuned = evaluate_deterministic(gs, test, args.side).accuracy
         tuned = evaluate_deterministic(load_gestures(args.out), test, args.side).accuracy
         out.update({"test_untuned": untuned, "test_tuned": tuned})
@@ -773,6 +800,8 @@ def cmd_robot_echo(args) -> int:
 def _add_data_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--data", required=True, help="dataset folder DIR/<user>/<label>[#variant]-<rep>.<ext>")
     p.add_argument("--labels", help="YAML map of dataset labels to gesture names or none")
+    p.add_argument("--classes", type=int, choices=[14, 28], default=14,
+                   help="SHREC'17 / DHG folders: the 14 gestures or the 28 (gesture x one finger / whole hand)")
     p.add_argument("--gestures", help="gesture file (default: the shipped gestures/thesis.yaml)")
     p.add_argument("--users", help="only these users (comma-separated)")
     p.add_argument("--exclude-users", help="leave these users out (comma-separated)")
@@ -783,8 +812,8 @@ def _add_data_args(p: argparse.ArgumentParser) -> None:
 def _add_dynamic_args(p: argparse.ArgumentParser) -> None:
     from gesturefsm.recognize.dynamicmodel import DISTANCES, METHODS
 
-    p.add_argument("--method", choices=METHODS, default="knn", help="dynamic: knn (each with each), sample, "
-                   "promp-mean (thesis methods 1-3) or promp (likelihood)")
+    p.add_argument("--method", choices=METHODS + ("net",), default="knn", help="dynamic: knn (each with each), "
+                   "sample, promp-mean (thesis methods 1-3), promp (likelihood) or net (a network on hand21 landmarks)")
     p.add_argument("--distance", choices=DISTANCES, default="dtw", help="dynamic template methods' distance")
     p.add_argument("--k", type=int, default=1, help="dynamic knn: neighbours per class")
     p.add_argument("--band", type=float, default=0.1, help="DTW band half-width as a fraction of the length")
