@@ -17,6 +17,7 @@ pytest.importorskip("rosbags")
 from ros2_peers import endpoint, free_port, wait_for  # noqa: E402
 
 from gesturefsm.errors import DeviceError  # noqa: E402
+from gesturefsm.robot.interface import Robot  # noqa: E402
 from gesturefsm.robot.ros2.backend import Ros2Robot  # noqa: E402
 from gesturefsm.robot.ros2.config import parse_config  # noqa: E402
 from gesturefsm.robot.ros2.link import Link  # noqa: E402
@@ -88,6 +89,7 @@ def test_the_tool_switches_on_the_far_side_and_objects_come_back():
     far = FarSide(cfg)
     robot = Ros2Robot(SCENE, cfg)
     try:
+        assert isinstance(robot, Robot) and isinstance(far.robot.sim, Robot)   # both backends keep the protocol
         wait_for(lambda: robot.observes("box_a") and robot.observes("box_b"), what="object poses")
         assert np.allclose(robot.box_position("box_a"), far.robot.sim.box_position("box_a"), atol=1e-4)
         assert robot.attach() is None                     # nothing in the tool's zone: held nothing
@@ -216,6 +218,32 @@ def test_rmw_zenoh_keys_carry_the_commands_too():
         robot.step(robot.q() + 0.01)
         wait_for(lambda: len(far.robot.rx.log) == 1, what="one command")
         assert np.array_equal(far.robot.rx.log[0][1], robot.sent_log[0][1])
+    finally:
+        robot.close()
+        far.close()
+
+
+def test_robot_echo_shows_what_arrives_and_what_is_sent():
+    from gesturefsm.robot.ros2.echo import watch
+
+    cfg = config()
+    far = FarSide(cfg)
+    robot = Ros2Robot(SCENE, cfg)
+    lines: list[str] = []
+    done = threading.Event()
+    try:
+        t = threading.Thread(target=lambda: watch(cfg, SCENE, 600.0, lines.append, min_interval_s=0.0, stop=done))
+        t.start()
+        wait_for(lambda: any(x.startswith("<- /lbr/joint_states: q [") for x in lines), what="a joint state shown")
+        robot.step(robot.q() + 0.01)
+        robot.attach()
+        wait_for(lambda: any(x.startswith("-> /lbr/forward_position_controller/commands: q [") for x in lines),
+                 what="a command shown")
+        wait_for(lambda: "-> /lbr/tool/command: on" in lines, what="the tool shown")
+        done.set()
+        t.join()
+        assert "listening: /objects/box_a/pose (geometry_msgs/msg/PoseStamped) on key objects/box_a/pose" in lines
+        assert any(x.startswith("<- /objects/box_a/pose: at [+0.5500 -0.2000 +0.0250]") for x in lines)
     finally:
         robot.close()
         far.close()
