@@ -32,8 +32,8 @@ def recognizer_for_model_dir(gestures: GestureSet, model: str | Path | None):
     """``--model DIR`` as the CLI takes it: a static or a dynamic model folder, told apart by its card."""
     if not model:
         return make_recognizer(gestures)
-    from gesturefsm.recognize import dynamicmodel, modelcard
+    from gesturefsm.recognize import dynamicmodel
 
-    if modelcard.format_of(model) == dynamicmodel.FORMAT:
+    if dynamicmodel.is_dynamic(model):
         return make_recognizer(gestures, dynamic_model=model)
     return make_recognizer(gestures, static_model=model)
