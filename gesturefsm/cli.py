@@ -499,7 +499,9 @@ def cmd_study(args) -> int:
 
     load_scenario(args.scenario)  # bad files fail here, before any worker starts
     out = run_study(args.scenario, args.operators, workers=args.workers, ray_address=args.ray,
-                    skills=args.skills.split(","), seed0=args.seed)
+                    skills=args.skills.split(","), seed0=args.seed, hands=args.hands,
+                    hands_labels=args.hands_labels, model=args.model,
+                    hands_users=args.hands_users.split(",") if args.hands_users else None)
     _emit(args, study_text(out), out)
     return EXIT_OK
 
@@ -646,6 +648,12 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--seed", type=int, default=0, help="first operator seed")
     st.add_argument("--workers", type=int, default=0, help="local worker processes (default: the cores)")
     st.add_argument("--ray", metavar="ADDRESS", help="run on a Ray cluster ('local' starts one on this machine)")
+    st.add_argument("--hands", metavar="DIR", help="real recorded hands for the operators' poses: one person's "
+                    "folder, or a dataset (a row per person)")
+    st.add_argument("--hands-labels", metavar="MAP", help="label map: dataset label -> pose the operator shows")
+    st.add_argument("--hands-users", metavar="U1,U2", help="only these people of --hands")
+    st.add_argument("--model", metavar="MODEL_DIR", help="a trained static model in place of the scenario's "
+                    "recognizer (never one trained on the people of --hands)")
     st.add_argument("--json", action="store_true")
     st.set_defaults(func=cmd_study)
 

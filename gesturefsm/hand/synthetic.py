@@ -12,6 +12,11 @@ Every frame carries its ground-truth ``label``: the pose while it is held (not
 while blending into it), the dynamic gesture while it moves, else ``None``.
 Human variability comes from :class:`Variability`: hand size, speed, pose jitter,
 tremor, sensor noise, ~100 Hz with timestamp jitter, dropped frames, confidence dips.
+
+With a :class:`~gesturefsm.hand.handbank.HandBank` the hand shows the poses the bank
+has with a real person's recorded fingers (and their tracking confidence), carried
+on the synthetic palm's position, orientation and motion; other poses and the
+dynamic gestures' finger motion stay synthetic.
 """
 
 from __future__ import annotations
@@ -73,6 +78,7 @@ class _Key:
     palm: np.ndarray
     direction: np.ndarray
     normal: np.ndarray
+    real: str | None = None   # the bank pose whose recorded fingers are shown, else synthetic
 
 
 @dataclass
@@ -82,6 +88,8 @@ class Segment:
     visible: bool
     # state(s in [0, 1]) -> (params, palm, direction, normal)
     state: Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = field(repr=False)
+    # real(s, t) -> (local joints, confidence): recorded fingers in place of the params, or None
+    real: Callable[[float, float], tuple[np.ndarray, float]] | None = field(default=None, repr=False)
 
 
 def _error(where: tuple, message: str) -> ConfigError:
@@ -107,16 +115,18 @@ def _mirror(v, side: str) -> np.ndarray:
 class Performer:
     """Turns a script into timed segments for one seeded person."""
 
-    def __init__(self, script: list[dict], var: Variability, source_name: str = "<script>"):
+    def __init__(self, script: list[dict], var: Variability, source_name: str = "<script>", bank=None):
         self.var = var
+        self.bank = bank
         self.rng = np.random.default_rng(var.seed)
         rng = self.rng
         self.scale = var.hand_scale if var.hand_scale is not None else float(np.clip(rng.normal(1, 0.07), 0.85, 1.15))
         self.speed = var.speed if var.speed is not None else float(np.clip(rng.normal(1, 0.12), 0.7, 1.4))
         self.geom = HandGeometry(self.scale)
+        self.phase = float(rng.uniform(0, 1000)) if bank is not None else 0.0  # where in the bank's frames
         start = pose("open_hand", self.scale)
         self.key = _Key(start.params.copy(), HOME.copy(), _mirror(start.direction, var.side),
-                        _mirror(start.normal, var.side))
+                        _mirror(start.normal, var.side), self._real("open_hand"))
         self.segments: list[Segment] = []
         for i, step in enumerate(script):
             line = step.get("__line__") if isinstance(step, dict) else None
@@ -147,27 +157,45 @@ class Performer:
             raise _error(where, f"{key} must be a non-negative number, got {v!r}")
         return float(v)
 
-    def _blend_to(self, params, palm, direction, normal, duration, label=None):
+    def _real(self, name: str | None) -> str | None:
+        return name if self.bank is not None and name is not None and self.bank.has(name) else None
+
+    def _shown(self, key: _Key, t: float) -> tuple[np.ndarray, float | None]:
+        """Local joints of ``key``'s fingers at time ``t``: recorded (with their confidence) or synthetic."""
+        if key.real is not None:
+            return self.bank.at(key.real, t, self.phase)
+        return skeleton_local(key.params, self.geom), None
+
+    def _blend_to(self, params, palm, direction, normal, duration, label=None, real=None):
         a = self.key
-        b = _Key(params, palm, direction, normal)
+        b = _Key(params, palm, direction, normal, real)
 
         def state(s, a=a, b=b):
             k = _smooth(s)
             return ((1 - k) * a.params + k * b.params, (1 - k) * a.palm + k * b.palm,
                     (1 - k) * a.direction + k * b.direction, (1 - k) * a.normal + k * b.normal)
 
-        self.segments.append(Segment(duration, label, True, state))
+        fingers = None
+        if a.real is not None or b.real is not None:
+            def fingers(s, t, a=a, b=b):  # from one hand to the other, real or synthetic
+                (la, ca), (lb, cb) = self._shown(a, t), self._shown(b, t)
+                k = _smooth(s)
+                conf = cb if ca is None else ca if cb is None else (1 - k) * ca + k * cb
+                return (1 - k) * la + k * lb, conf
+
+        self.segments.append(Segment(duration, label, True, state, fingers))
         self.key = b
 
     def _hold(self, duration, label, visible=True):
         k = self.key
         params = k.params
-        if label and self.var.pose_jitter_deg:
+        if label and self.var.pose_jitter_deg and k.real is None:
             params = params + self.rng.normal(0, self.var.pose_jitter_deg, k.params.shape)
             if label in POSE_NAMES:
                 params = pose(label, self.scale).settle(params, self.geom)
+        fingers = None if k.real is None else (lambda s, t, k=k: self._shown(k, t))
         self.segments.append(Segment(duration, label, visible,
-                                     lambda s, p=params, k=k: (p, k.palm, k.direction, k.normal)))
+                                     lambda s, p=params, k=k: (p, k.palm, k.direction, k.normal), fingers))
 
     def _step_pose(self, step, where):
         name = step["pose"]
@@ -177,7 +205,8 @@ class Performer:
         blend = self._num(step, "blend", 0.3, where) / self.speed
         hold = self._num(step, "hold", 1.0, where)
         side = self.var.side
-        self._blend_to(p.params.copy(), self.key.palm, _mirror(p.direction, side), _mirror(p.normal, side), blend)
+        self._blend_to(p.params.copy(), self.key.palm, _mirror(p.direction, side), _mirror(p.normal, side), blend,
+                       real=self._real(name))
         self._hold(hold, name)
 
     def _step_move(self, step, where):
@@ -187,7 +216,7 @@ class Performer:
             raise _error(where, f"move needs [x, y, z] in metres, got {target!r}")
         duration = self._num(step, "duration", 0.8, where) / self.speed
         k = self.key
-        self._blend_to(k.params, np.array(target, float), k.direction, k.normal, duration)
+        self._blend_to(k.params, np.array(target, float), k.direction, k.normal, duration, real=k.real)
 
     def _step_hide(self, step, where):
         """Out of view for a while; with ``to: [x, y, z]`` the hand comes back there (a person
@@ -198,7 +227,7 @@ class Performer:
             if not (isinstance(to, (list, tuple)) and len(to) == 3 and all(isinstance(v, (int, float)) for v in to)):
                 raise _error(where, f"hide.to needs [x, y, z] in metres, got {to!r}")
             k = self.key
-            self.key = _Key(k.params, np.array(to, float), k.direction, k.normal)
+            self.key = _Key(k.params, np.array(to, float), k.direction, k.normal, k.real)
 
     def _step_rest(self, step, where):
         self._hold(self._num(step, "rest", 0.5, where), None)
@@ -258,8 +287,9 @@ class Performer:
             self._hold(still, None)
 
     def _with_pose(self, name, where):
+        """The pose a dynamic gesture is made with: synthetic fingers (the gesture moves them)."""
         p = pose(name, self.scale)
-        if not np.allclose(self.key.params, p.params):
+        if self.key.real is not None or not np.allclose(self.key.params, p.params):
             side = self.var.side
             self._blend_to(p.params.copy(), self.key.palm, _mirror(p.direction, side),
                            _mirror(p.normal, side), 0.3 / self.speed)
@@ -271,7 +301,7 @@ class Performer:
             return k.params, k.palm + offset(s), k.direction, k.normal
 
         self.segments.append(Segment(duration, label, True, state))
-        self.key = _Key(k.params, k.palm + offset(1.0), k.direction, k.normal)
+        self.key = _Key(k.params, k.palm + offset(1.0), k.direction, k.normal, k.real)
 
     @property
     def duration(self) -> float:
@@ -283,10 +313,11 @@ class SyntheticHand(SourceBase):
     """A :class:`Performer` sampled like a Leap: ~100 Hz, noisy, sometimes dropping frames."""
 
     def __init__(self, script: list[dict] | None = None, variability: Variability | None = None,
-                 name: str = "<script>"):
+                 name: str = "<script>", bank=None):
+        """``bank``: a :class:`~gesturefsm.hand.handbank.HandBank` whose recorded fingers show its poses."""
         self.var = variability or Variability()
         self.script = script if script is not None else default_script()
-        self.performer = Performer(self.script, self.var, name)
+        self.performer = Performer(self.script, self.var, name, bank)
         self.rate_hz = self.var.rate_hz
 
     @property
@@ -325,14 +356,19 @@ class SyntheticHand(SourceBase):
             if var.tremor_deg:
                 params = params + var.tremor_deg * np.sin(2 * np.pi * 8.0 * t + tremor_phase)
             axes = hand_axes(direction, normal, var.side)
-            local = skeleton_local(params, geom)
+            real_conf = None
+            if seg.real is not None:
+                local, real_conf = seg.real(s, stamp)
+            else:
+                local = skeleton_local(params, geom)
             joints = to_sensor(local, palm, axes)
             if var.noise_m:
                 # AR(1) jitter with the given sd and frame-to-frame correlation
                 rho = var.noise_corr
                 fresh = rng.normal(0, var.noise_m * np.sqrt(1 - rho * rho), (26, 3))
                 noise = fresh if noise is None else rho * noise + fresh
-                joints = joints + noise[:25].reshape(5, 5, 3)
+                if real_conf is None:  # recorded fingers carry their tracker's own noise
+                    joints = joints + noise[:25].reshape(5, 5, 3)
                 palm_seen = palm + noise[25] / 2
             else:
                 palm_seen = palm.copy()
@@ -340,7 +376,9 @@ class SyntheticHand(SourceBase):
             prev_palm = palm
             if dip_left == 0 and var.dip_prob and rng.random() < var.dip_prob:
                 dip_left = int(rng.integers(5, 16))
-            if dip_left:
+            if real_conf is not None:
+                conf = float(real_conf)   # the tracker's confidence in that recorded hand
+            elif dip_left:
                 dip_left -= 1
                 conf = float(rng.uniform(0.15, 0.35))
             else:

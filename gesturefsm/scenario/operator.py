@@ -4,8 +4,10 @@ Like a person watching the arm, the operator moves its hand, looks where the
 tool went, and corrects: each ``reach`` is a series of aimed hand movements
 (minimum-jerk, with undershoot and aim noise that grow with lower skill) and
 reaction pauses, until the tool is within tolerance of the target. Poses and
-gestures are the synthetic hand's own. Skill sets noise, speed, hesitation and
-the chance of a mistake (a wrong pose flashed for a moment).
+gestures are the synthetic hand's own, or, with a hand bank (``hands``), a real
+person's recorded fingers for every pose the bank has (the rest stay synthetic:
+:attr:`Operator.synthetic_poses`). Skill sets noise, speed, hesitation and the
+chance of a mistake (a wrong pose flashed for a moment).
 
 Script steps (plain dicts, as in scenario YAML)::
 
@@ -50,13 +52,44 @@ STEP_KINDS = ("reach", "pose", "gesture", "hold", "wait")
 HAND_HOME = np.array([0.0, 0.20, 0.0])          # palm, Leap frame
 HAND_LO = np.array([-0.20, 0.10, -0.15])         # where a seated person comfortably reaches
 HAND_HI = np.array([0.20, 0.35, 0.15])
+MISTAKES = ("point", "open_hand", "victory")
+
+
+def poses_needed(script: list[dict]) -> set[str]:
+    """Every static pose an operator running ``script`` may show (its start, its steps, its mistakes)."""
+    out = {"open_hand"}
+    for step in script:
+        if "pose" in step:
+            out |= {step["pose"], *MISTAKES}
+        elif "hold" in step:
+            out.add(step["hold"])
+    return out
+
+
+def bank_for(cfg: dict):
+    """The hand bank a scenario's operator config names (``hands``, ``hands_labels``, and
+    ``hands_user`` when ``hands`` holds several people: else the first), or None."""
+    if not cfg.get("hands"):
+        return None
+    from gesturefsm.hand.handbank import load_banks
+
+    banks = load_banks(cfg["hands"], cfg.get("hands_labels"))
+    user = cfg.get("hands_user")
+    if user is None:
+        return banks[0]
+    for b in banks:
+        if b.name == user:
+            return b
+    raise ConfigError(f"no person {user!r} in the hands {cfg['hands']} "
+                      f"(people: {', '.join(b.name for b in banks)})", "hands_user")
 
 
 class Operator:
     """Drives a :class:`SyntheticHand` online from a script, watching the tool."""
 
     def __init__(self, script: list[dict], scene: Scene, skill: str = "default", seed: int = 0,
-                 tolerance: float = 0.012, where: str = "<operator>"):
+                 tolerance: float = 0.012, where: str = "<operator>", bank=None):
+        """``bank``: a :class:`~gesturefsm.hand.handbank.HandBank`: its poses are shown with its recorded fingers."""
         if skill not in SKILLS:
             raise ConfigError(f"unknown skill {skill!r} (known: {', '.join(SKILLS)})", where)
         self.skill = SKILLS[skill]
@@ -64,8 +97,11 @@ class Operator:
         self.rng = np.random.default_rng((seed, 7))
         self.tolerance = tolerance
         self.script = [validate_step(s, scene, where) for s in script]
+        self.bank = bank
         self.hand = SyntheticHand([{"pose": "open_hand", "hold": 0.6}],
-                                  Variability(seed=seed, noise_m=self.skill.noise_m))
+                                  Variability(seed=seed, noise_m=self.skill.noise_m), bank=bank)
+        # poses shown with the synthetic hand because the bank has none of them
+        self.synthetic_poses = sorted(p for p in poses_needed(self.script) if bank is None or not bank.has(p))
         self._frames = iter(self.hand)
         self._next = None
         self.step_i = 0
@@ -124,7 +160,7 @@ class Operator:
         elif kind == "pose":
             if self.rng.random() < sk.mistake and not st.get("mistake"):
                 st["mistake"] = True  # a wrong pose flashed for a moment, as people do
-                wrong = str(self.rng.choice(["point", "open_hand", "victory"]))
+                wrong = str(self.rng.choice(MISTAKES))
                 self._add({"pose": wrong, "hold": 0.06, "blend": 0.08})
                 return
             self._add({"pose": step["pose"], "hold": float(step.get("seconds", 0.4))})

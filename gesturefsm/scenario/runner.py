@@ -16,7 +16,7 @@ import numpy as np
 
 from gesturefsm.hand.recording import FrameClock, load_any
 from gesturefsm.machine.engine import Engine, Tick
-from gesturefsm.scenario.operator import Operator
+from gesturefsm.scenario.operator import Operator, bank_for
 from gesturefsm.scenario.spec import Criterion, Scenario
 
 
@@ -165,18 +165,21 @@ def make_operator(sc: Scenario, seed: int | None = None, skill: str | None = Non
     if skill is not None:
         op_cfg["skill"] = skill
     if "script" in op_cfg:
-        operator = Operator(op_cfg["script"], sc.scene, op_cfg["skill"], op_cfg["seed"], where=sc.path)
+        operator = Operator(op_cfg["script"], sc.scene, op_cfg["skill"], op_cfg["seed"], where=sc.path,
+                            bank=bank_for(op_cfg))
         return operator, operator.frames_until, lambda: operator.done
     clock = FrameClock(load_any(op_cfg["recording"])[0])
     return None, clock, lambda: clock.done
 
 
 def run(sc: Scenario, seed: int | None = None, skill: str | None = None, realtime: bool = False,
-        gui: bool = False, log_path: str | None = None, progress=None) -> RunResult:
-    """Run one scenario; ``seed``/``skill`` override the operator's (for studies)."""
+        gui: bool = False, log_path: str | None = None, progress=None, observers=()) -> RunResult:
+    """Run one scenario; ``seed``/``skill`` override the operator's (for studies); ``observers``
+    see every tick too (a study counting the actions of a run)."""
     engine = make_engine(sc, gui)
     watch = _Watch(engine)
     engine.observers.append(watch)
+    engine.observers.extend(observers)
     logf = open(log_path, "w") if log_path else None
     if logf:
         engine.observers.append(lambda tick: logf.write(json.dumps(_log_row(tick)) + "\n"))

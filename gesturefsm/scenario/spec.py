@@ -127,10 +127,20 @@ def parse_scenario(data, file: str) -> Scenario:
         raise top.error("scenario.recognizer: deterministic, or {model: MODEL_DIR, dynamic: MODEL_DIR} "
                         "(trained static and/or dynamic models)", "recognizer")
     od = top.sub("operator")
-    od.check_keys(["skill", "seed", "script", "recording"])
+    od.check_keys(["skill", "seed", "script", "recording", "hands", "hands_labels", "hands_user"])
     if od.has("script") == od.has("recording"):
         raise od.error("operator: give a script (synthetic hand) or a recording to replay, not both")
     op = {"skill": od.string("skill", "default", choices=SKILLS), "seed": int(od.number("seed", 0, min=0))}
+    if od.has("hands"):  # real recorded hands for the operator's poses
+        if od.has("recording"):
+            raise od.error("operator.hands: real hands perform a script, not a recording", "hands")
+        op["hands"] = str(_path(od, "hands", base))
+        op["hands_labels"] = str(_path(od, "hands_labels", base)) if od.has("hands_labels") else None
+        op["hands_user"] = od.string("hands_user") if od.has("hands_user") else None
+        from gesturefsm.scenario.operator import bank_for
+        bank_for(op)  # a bad folder or label map fails here, naming its line
+    elif od.has("hands_labels") or od.has("hands_user"):
+        raise od.error("operator.hands_labels / hands_user need operator.hands (a folder of recorded hands)")
     if od.has("script"):
         where = file
         op["script"] = [validate_step(s, scene, where) for s in od.list("script", required=True)]

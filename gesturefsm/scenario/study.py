@@ -3,6 +3,12 @@
 Runs are independent, so they run in parallel: local worker processes by default,
 or a Ray cluster (``--ray ADDRESS``; ``local`` starts a one-machine cluster) for
 sweeps larger than one machine. Results are the same either way: each run is seeded.
+
+With real hands (``hands=DIR``) every person in DIR is a row of its own: N seeded
+operators perform the task with that person's recorded poses (``per_hands``).
+Each run also counts the actions nobody asked for (``wrong_actions``): attaches,
+clicks and mode switches beyond what the script's steps call for, read from the
+machine's states tick by tick.
 """
 
 from __future__ import annotations
@@ -12,7 +18,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from gesturefsm.errors import DeviceError
+from gesturefsm.errors import ConfigError, DeviceError
 
 # the pose each dynamic gesture is made with: seeing it is no wrong detection
 GESTURE_POSE = {"pin": "point", "touch": "point", "circle_cw": "point", "circle_ccw": "point",
@@ -27,26 +33,127 @@ def _quiet_worker() -> None:
     os.dup2(devnull, 2)
 
 
+class ActionCount:
+    """Counts, from a run's ticks, the actions the machine took: entries into states that
+    attach or click, and switches of the top-level state (modes)."""
+
+    def __init__(self, behaviour):
+        self.attach_states = {n for n, s in behaviour.all_states.items()
+                              if any(c.unit.name == "attach" for c in s.on_enter)}
+        self.click_states = {n for n, s in behaviour.all_states.items()
+                             if any(c.unit.name == "click" for c in s.on_enter)}
+        self.last: set[str] | None = None
+        self.attaches = self.clicks = self.mode_switches = 0
+        self.log: list[tuple[float, str]] = []
+
+    def __call__(self, tick) -> None:
+        now = set(tick.state.split(","))
+        if self.last is not None and now != self.last:
+            for st in now - self.last:
+                if st in self.attach_states:
+                    self.attaches += 1
+                    self.log.append((round(tick.t, 2), f"attach ({st})"))
+                if st in self.click_states:
+                    self.clicks += 1
+                    self.log.append((round(tick.t, 2), f"click ({st})"))
+            if {s.split("/")[0] for s in now} != {s.split("/")[0] for s in self.last}:
+                self.mode_switches += 1
+                self.log.append((round(tick.t, 2), f"mode {tick.state}"))
+        self.last = now
+
+
+def asked_for(script: list[dict]) -> dict[str, int]:
+    """The actions a script's steps call for: a grab may attach, a pin or touch click,
+    a held point switch modes."""
+    return {"attaches": sum(s.get("pose") == "grab" for s in script),
+            "clicks": sum(s.get("gesture") in ("pin", "touch") for s in script),
+            "mode_switches": sum(s.get("hold") == "point" for s in script)}
+
+
 def _one(args: tuple) -> dict:
-    path, seed, skill = args
+    path, seed, skill, hands, model = (tuple(args) + (None, None))[:5]
     from gesturefsm.scenario.runner import run
     from gesturefsm.scenario.spec import load_scenario
 
     sc = load_scenario(path)
-    r = run(sc, seed=seed, skill=skill)
+    if hands is not None:  # this row's person: their recorded poses
+        sc.operator = {**sc.operator, **hands}
+    if model is not None:
+        sc.model = model
+    script = sc.operator.get("script", [])
+    count = ActionCount(sc.behaviour)
+    r = run(sc, seed=seed, skill=skill, observers=[count])
     expected = {"open_hand"}  # the hand starts open
-    for step in sc.operator.get("script", []):
+    for step in script:
         name = step.get("pose") or step.get("hold") or step.get("gesture")
         expected |= {name, GESTURE_POSE.get(name)}
     wrong = {g: n for g, n in r.gestures.items() if g not in expected}
-    return {"operator": seed, "skill": skill, "success": r.success, "task_s": r.task_s, "sim_s": round(r.sim_s, 2),
-            "wall_s": round(r.wall_s, 3), "gestures": r.gestures, "wrong_detections": sum(wrong.values()),
-            "failed": [o.criterion for o in r.criteria if not o.ok]}
+    asked = asked_for(script)
+    done = {"attaches": count.attaches, "clicks": count.clicks, "mode_switches": count.mode_switches}
+    unasked = {k: max(0, done[k] - asked[k]) for k in done}
+    from gesturefsm.scenario.operator import bank_for, poses_needed
+
+    bank = bank_for(sc.operator) if "script" in sc.operator else None
+    synthetic = sorted(p for p in poses_needed(script) if bank is None or not bank.has(p))
+    return {"operator": seed, "skill": skill, "hands": bank.name if bank else None,
+            "synthetic_poses": synthetic if bank else None, "success": r.success, "task_s": r.task_s,
+            "sim_s": round(r.sim_s, 2), "wall_s": round(r.wall_s, 3), "gestures": r.gestures,
+            "wrong_detections": sum(wrong.values()), "actions": done, "wrong_actions": sum(unasked.values()),
+            "wrong_action_kinds": {k: v for k, v in unasked.items() if v}, "action_log": count.log,
+            "failed": [o.criterion for o in r.criteria if not o.ok] + [o.criterion for o in r.failed_by]}
+
+
+def _check_unseen(model_dir: str, user: str, hands_root: str) -> None:
+    """A learned model is tried on people it never saw: refuse one trained on this person."""
+    from gesturefsm.recognize.modelcard import CARD
+    import json
+    from pathlib import Path
+
+    try:
+        training = json.loads((Path(model_dir) / CARD).read_text()).get("training", {})
+    except (OSError, ValueError):
+        return  # loading the model will say what is wrong with it
+    data = Path(str(training.get("data", "")))
+    if user in training.get("users", []) and data.name in (Path(hands_root).name, Path(hands_root).parent.name):
+        raise ConfigError(f"the model was trained on {user} of {data}: a study tests people it never saw "
+                          f"(train it with --exclude-users {user})", str(model_dir))
 
 
 def run_study(path: str, operators: int, workers: int = 0, ray_address: str | None = None,
-              skills: list[str] = ("default",), seed0: int = 0) -> dict:
-    jobs = [(str(path), seed0 + i, skills[i % len(skills)]) for i in range(operators)]
+              skills: list[str] = ("default",), seed0: int = 0, hands: str | None = None,
+              hands_labels: str | None = None, hands_users: list[str] | None = None,
+              model: str | None = None, models: dict[str, str] | None = None) -> dict:
+    """Run ``operators`` seeded operators of ``path``; with ``hands`` (a folder of recorded hands,
+    read through the label map ``hands_labels``), that many for every person in it (or in
+    ``hands_users``), each a row of ``per_hands``. ``model`` replaces the scenario's recognizer
+    with a trained static model; ``models`` gives one per person (trained without them)."""
+    from gesturefsm.scenario.spec import load_scenario
+
+    people = [None]
+    if hands is None and (hands_users or models):
+        raise ConfigError("hands_users and models need hands (a folder of recorded hands)", "--hands")
+    if hands is None:
+        op = load_scenario(path).operator
+        if op.get("hands"):
+            hands, hands_labels = op["hands"], op.get("hands_labels")
+    if hands is not None:
+        from gesturefsm.hand.handbank import load_banks
+
+        names = [b.name for b in load_banks(hands, hands_labels)]
+        for u in hands_users or ():
+            if u not in names:
+                raise ConfigError(f"no person {u!r} in the hands {hands} (people: {', '.join(names)})", "--hands-users")
+        people = [u for u in names if not hands_users or u in hands_users]
+    jobs = []
+    for user in people:
+        cfg = None if user is None else {"hands": str(hands), "hands_labels": hands_labels, "hands_user": user}
+        m = (models or {}).get(user, model) if user is not None else model
+        if models is not None and user is not None and user not in models:
+            raise ConfigError(f"no model for {user} (models are given for {', '.join(models)})", "models")
+        if m is not None and user is not None:
+            _check_unseen(m, user, hands)
+        jobs += [(str(path), seed0 + i, skills[i % len(skills)], cfg, m) for i in range(operators)]
+    operators = len(jobs)
     if ray_address:
         rows = _ray(jobs, ray_address)
     else:
@@ -62,11 +169,31 @@ def run_study(path: str, operators: int, workers: int = 0, ray_address: str | No
     for r in rows:
         for g, n in r["gestures"].items():
             gestures[g] = gestures.get(g, 0) + n
-    return {"scenario": str(path), "operators": rows, "success_rate": len(ok) / max(len(rows), 1),
-            "task_s_mean": float(np.mean(times)) if times else None,
-            "task_s_median": float(np.median(times)) if times else None,
-            "gestures": gestures, "wrong_detections": sum(r["wrong_detections"] for r in rows),
-            "sim_s": round(sum(r["sim_s"] for r in rows), 2), "wall_s": round(sum(r["wall_s"] for r in rows), 2)}
+    out = {"scenario": str(path), "operators": rows, "success_rate": len(ok) / max(len(rows), 1),
+           "task_s_mean": float(np.mean(times)) if times else None,
+           "task_s_median": float(np.median(times)) if times else None,
+           "gestures": gestures, "wrong_detections": sum(r["wrong_detections"] for r in rows),
+           "wrong_actions": sum(r["wrong_actions"] for r in rows),
+           "sim_s": round(sum(r["sim_s"] for r in rows), 2), "wall_s": round(sum(r["wall_s"] for r in rows), 2)}
+    if hands is not None:
+        out["hands"] = str(hands)
+        out["per_hands"] = per_hands(rows)
+    return out
+
+
+def per_hands(rows: list[dict]) -> dict[str, dict]:
+    """One entry per person whose recorded hands the operators used."""
+    out: dict[str, dict] = {}
+    for name in dict.fromkeys(r["hands"] for r in rows):
+        mine = [r for r in rows if r["hands"] == name]
+        ok = [r for r in mine if r["success"]]
+        out[name] = {"runs": len(mine), "success_rate": len(ok) / len(mine),
+                     "task_s_mean": round(float(np.mean([r["task_s"] for r in ok])), 2) if ok else None,
+                     "wrong_actions": sum(r["wrong_actions"] for r in mine),
+                     "wrong_detections": sum(r["wrong_detections"] for r in mine),
+                     "synthetic_poses": mine[0]["synthetic_poses"],
+                     "failed": sorted({c for r in mine for c in r["failed"]})}
+    return out
 
 
 def _ray(jobs: list, address: str) -> list:
@@ -88,6 +215,8 @@ def _ray(jobs: list, address: str) -> list:
 
 
 def study_text(out: dict) -> str:
+    if "per_hands" in out:
+        return hands_text(out)
     lines = [f"study of {out['scenario']}: {len(out['operators'])} operators",
              f"{'operator':>8} {'skill':>8} {'success':>8} {'time s':>7} {'wrong':>6}  gestures detected"]
     for r in out["operators"]:
@@ -98,4 +227,19 @@ def study_text(out: dict) -> str:
     mean = f"{out['task_s_mean']:.1f} s" if out["task_s_mean"] is not None else "-"
     lines.append(f"success on the first try: {out['success_rate']:.0%}; mean task time {mean}; "
                  f"wrong detections {out['wrong_detections']}")
+    return "\n".join(lines)
+
+
+def hands_text(out: dict) -> str:
+    """The study table with real hands: one row per person."""
+    lines = [f"study of {out['scenario']} with the recorded hands of {out['hands']}: "
+             f"{len(out['operators'])} runs",
+             f"{'hands':>10} {'runs':>5} {'success':>8} {'time s':>7} {'wrong actions':>14}  poses shown synthetic"]
+    for name, h in out["per_hands"].items():
+        t = f"{h['task_s_mean']:.1f}" if h["task_s_mean"] is not None else "-"
+        syn = ", ".join(h["synthetic_poses"]) or "none: every pose is recorded"
+        lines.append(f"{name:>10} {h['runs']:>5} {h['success_rate']:>8.0%} {t:>7} {h['wrong_actions']:>14}  {syn}")
+    mean = f"{out['task_s_mean']:.1f} s" if out["task_s_mean"] is not None else "-"
+    lines.append(f"success on the first try: {out['success_rate']:.0%}; mean task time {mean}; "
+                 f"wrong actions {out['wrong_actions']}; wrong detections {out['wrong_detections']}")
     return "\n".join(lines)
