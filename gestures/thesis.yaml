@@ -7,18 +7,25 @@
 #   touch / apart: fingertip pairs, from distn.<pair> (distance / hand size)
 #   when:          any feature (`gesturefsm features --names`), above or below
 # The order of `static` is the priority when several gestures are on.
+#
+# min_confidence, open.thumb, open.pinky and thumbs_up's `when` were chosen on real
+# hands (shared/data/mmhgr, 18 users) by `python bench/rules_louo.py` (issue 15):
+# coordinate descent towards accuracy with examples/labels/mmhgr.yaml, open palms
+# read as open_hand, fists as grab, no grab or point on poses that mean nothing,
+# refusing any change that makes a synthetic pose worse. Left out in turn, a user
+# the procedure did not see gets 82.2% on average (the author's thresholds: 72.6%).
 version: 1
 description: thesis gesture set
-min_confidence: 0.3          # the author's: a hand below counts as "unknown"
+min_confidence: 0.1          # a hand below counts as "unknown" (the author's 0.3 left 9% of real frames unjudged)
 hold_events: [0.5, 1.0, 2.0] # seconds after onset at which "hold" events fire
 
 latches:
-  open:                      # the author's thresholds, thumb first
-    thumb:  {on: 0.94, off: 0.85}
+  open:                      # the author's thresholds, thumb first, but thumb and pinky chosen on real hands
+    thumb:  {on: 0.86, off: 0.77}
     index:  {on: 0.8,  off: 0.6}
     middle: {on: 0.8,  off: 0.6}
     ring:   {on: 0.8,  off: 0.6}
-    pinky:  {on: 0.8,  off: 0.6}
+    pinky:  {on: 0.82, off: 0.62}
   touch:                     # ~22 mm on / ~30 mm off for an average hand (errata, eq. 5.9)
     default: {on: 0.17, off: 0.23}
     ring_pinky: {on: 0.22, off: 0.28}   # the short pinky's tip sits behind the ring's
@@ -49,7 +56,7 @@ static:
     open: [thumb]
     closed: [index, middle, ring, pinky]
     when:
-      - {feature: dir.thumb.distal.y, above: 0.5, off: 0.3}   # the thumb points up
+      - {feature: dir.thumb.distal.y, above: 0.8, off: 0.6}   # the thumb points up
   - name: point              # eq. 6.11
     open: [index]
     closed: [thumb, middle, ring, pinky]   # thumb closed (ours): else an "L" reads as point
