@@ -101,7 +101,7 @@ def test_hysteresis_onset_hold_offset_and_no_hand():
 
 def test_low_confidence_is_unknown_not_none():
     rec = DeterministicRecognizer(GS)
-    r = rec.update(0.0, {"right": _pf(0.0, **{**FIST, "confidence": 0.2})})["right"]
+    r = rec.update(0.0, {"right": _pf(0.0, **{**FIST, "confidence": GS.min_confidence / 2})})["right"]
     assert r.top == "unknown" and not r.active.any()
     assert [(e.kind, e.gesture) for e in r.events] == [("onset", "unknown")]
 
