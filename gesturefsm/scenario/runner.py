@@ -17,7 +17,7 @@ import numpy as np
 from gesturefsm.hand.recording import FrameClock, load_any
 from gesturefsm.machine.engine import Engine, Tick
 from gesturefsm.robot.interface import RobotSpec, cannot_check, open_robot
-from gesturefsm.scenario.operator import Operator
+from gesturefsm.scenario.operator import Operator, bank_for
 from gesturefsm.scenario.spec import Criterion, Scenario
 
 
@@ -176,7 +176,8 @@ def make_operator(sc: Scenario, seed: int | None = None, skill: str | None = Non
     if skill is not None:
         op_cfg["skill"] = skill
     if "script" in op_cfg:
-        operator = Operator(op_cfg["script"], sc.scene, op_cfg["skill"], op_cfg["seed"], where=sc.path)
+        operator = Operator(op_cfg["script"], sc.scene, op_cfg["skill"], op_cfg["seed"], where=sc.path,
+                            bank=bank_for(op_cfg))
         return operator, operator.frames_until, lambda: operator.done
     if "source" in op_cfg:
         return (None, *camera_frames(op_cfg["source"]))
@@ -203,15 +204,17 @@ def camera_frames(cfg: dict):
 
 def run(sc: Scenario, seed: int | None = None, skill: str | None = None, realtime: bool = False,
         gui: bool = False, log_path: str | None = None, progress=None, robot: RobotSpec | None = None,
-        observe=None) -> RunResult:
+        observe=None, observers=()) -> RunResult:
     """Run one scenario; ``seed``/``skill`` override the operator's (for studies); ``robot``
     the backend. A robot on the wall clock (a real arm) paces the run at real time.
-    ``observe(engine)`` returns one more observer of every tick (e.g. a video recorder); its
-    ``finish()``, if it has one, is called before the engine closes."""
+    ``observers`` see every tick too (a study counting the actions of a run); ``observe(engine)``
+    returns one more (e.g. a video recorder), whose ``finish()``, if it has one, is called
+    before the engine closes."""
     engine = make_engine(sc, gui, robot)
     realtime = realtime or engine.sim.realtime
     watch = _Watch(engine)
     engine.observers.append(watch)
+    engine.observers.extend(observers)
     extra = observe(engine) if observe is not None else None
     if extra is not None:
         engine.observers.append(extra)
