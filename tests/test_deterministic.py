@@ -2,6 +2,7 @@
 
 import json
 from collections import Counter
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -127,10 +128,20 @@ def test_eval_on_mmhgr_reports_accuracy_and_json(data_dir, tmp_path, capsys):
 
 
 def test_tune_on_some_users_helps_on_the_others(data_dir, tmp_path, capsys):
+    # from the author's thresholds (the shipped ones were already chosen on these users)
+    text = Path(GS.path).read_text()
+    for shipped, author in (("min_confidence: 0.1 ", "min_confidence: 0.3 "),
+                            ("thumb:  {on: 0.86, off: 0.77}", "thumb:  {on: 0.94, off: 0.85}"),
+                            ("pinky:  {on: 0.82, off: 0.62}", "pinky:  {on: 0.8,  off: 0.6}"),
+                            ("above: 0.8, off: 0.6}", "above: 0.5, off: 0.3}")):
+        assert shipped in text
+        text = text.replace(shipped, author)
+    (tmp_path / "author.yaml").write_text(text)
     train = ",".join(f"user_{i:02d}" for i in range(1, 13))
     test = ",".join(f"user_{i:02d}" for i in range(13, 19))
     out_file = tmp_path / "tuned.yaml"
     assert main(["tune", "--data", str(data_dir / "mmhgr"), "--labels", "examples/labels/mmhgr.yaml",
+                 "--gestures", str(tmp_path / "author.yaml"),
                  "--users", train, "--test-users", test, "--out", str(out_file), "--json"]) == 0
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert out["after"] > out["before"]
