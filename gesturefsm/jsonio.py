@@ -54,8 +54,9 @@ def depth_of(data: bytes) -> int:
     return int(np.cumsum(np.where(outside & ~quote, step, 0)).max(initial=0))
 
 
-def loads(data: bytes | str, file: str, error: type[ConfigError] = DataError):
-    """Parse JSON text within :data:`MAX_DEPTH` and :data:`MAX_NUMBER_CHARS`."""
+def loads(data: bytes | str, file: str, error: type[ConfigError] = DataError, what: str | None = None):
+    """Parse JSON text within :data:`MAX_DEPTH` and :data:`MAX_NUMBER_CHARS` (``what`` names the
+    document in a syntax error: "card.json is not valid JSON: ...")."""
     raw = data.encode("utf-8", "surrogatepass") if isinstance(data, str) else data
     if len(raw) > MAX_JSON_BYTES:
         raise error(f"{len(raw)} bytes is over the JSON size limit of {MAX_JSON_BYTES}", file)
@@ -73,12 +74,15 @@ def loads(data: bytes | str, file: str, error: type[ConfigError] = DataError):
     except _Limit as e:
         raise error(f"JSON: {e}", file) from None
     except json.JSONDecodeError as e:
+        if what:
+            raise error(f"{what} is not valid JSON: {e.msg}", file, e.lineno) from None
         raise error(f"not valid JSON (truncated?): {e.msg} at column {e.colno}", file, e.lineno) from None
     except (RecursionError, ValueError) as e:   # RecursionError cannot happen below MAX_DEPTH; be sure
         raise error(f"not valid JSON: {e}", file) from None
 
 
-def read_json(path: str | Path, error: type[ConfigError] = DataError, max_bytes: int | None = None):
+def read_json(path: str | Path, error: type[ConfigError] = DataError, max_bytes: int | None = None,
+              what: str | None = None):
     """The JSON document in ``path``, within the limits above (and ``max_bytes``)."""
     path = Path(path)
     max_bytes = MAX_JSON_BYTES if max_bytes is None else max_bytes
@@ -94,4 +98,4 @@ def read_json(path: str | Path, error: type[ConfigError] = DataError, max_bytes:
         raise error(f"cannot read: {e.strerror}", str(path)) from None
     if len(data) > max_bytes:
         raise error(f"over the size limit of {max_bytes} bytes", str(path))
-    return loads(data, str(path), error)
+    return loads(data, str(path), error, what)

@@ -64,7 +64,7 @@ def read(model_dir: str | Path, fmt: str, version: int) -> tuple[dict, dict[str,
     card_path, weights = d / CARD, d / WEIGHTS
     if not card_path.is_file() or not weights.is_file():
         raise ConfigError(f"not a model folder: needs {CARD} and {WEIGHTS}", str(d))
-    card = jsonio.read_json(card_path, ConfigError, MAX_CARD_BYTES)
+    card = jsonio.read_json(card_path, ConfigError, MAX_CARD_BYTES, what=CARD)
     if not isinstance(card, dict) or card.get("format") != fmt or card.get("version") != version:
         got = card.get("format") if isinstance(card, dict) else None
         ver = card.get("version") if isinstance(card, dict) else None
