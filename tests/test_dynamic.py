@@ -194,5 +194,9 @@ def test_check_validates_model_folders(tmp_path, synthetic_model, capsys):
     (out / "card.json").write_text("{")
     assert main(["check", str(out)]) == 2
     assert f"{out / 'card.json'}:1: card.json is not valid JSON" in capsys.readouterr().err
-    assert main(["check", str(tmp_path)]) == 2
-    assert f"{tmp_path}: not a model folder: needs card.json and weights.safetensors" in capsys.readouterr().err
+    assert main(["check", str(tmp_path)]) == 2              # a folder above it: the model inside is found
+    assert f"{out / 'card.json'}:1: card.json is not valid JSON" in capsys.readouterr().err
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert main(["check", str(empty)]) == 2
+    assert f"{empty}: no YAML files or model folders under it" in capsys.readouterr().err

@@ -9,7 +9,7 @@ from gesturefsm.cli import main
 from gesturefsm.errors import ConfigError
 from gesturefsm.hand.frame import Hand
 from gesturefsm.hand.shrec import hand_of
-from gesturefsm.recognize import dynamicmodel, dynamicnet, landmarks
+from gesturefsm.recognize import dynamicmodel, modelcard, dynamicnet, landmarks
 
 GESTURES = (1, 7, 9)                  # grab, swipe right, swipe up: three classes, chance is 1/3
 TRAIN, TEST = (2, 3, 4, 7), (10, 11)     # 69 and 41 sequences of these gestures
@@ -61,7 +61,7 @@ def test_the_card_refuses_a_mismatched_landmark_set(trained, tmp_path):
     card_path = out / "card.json"
     card = json.loads(card_path.read_text())
     card["landmarks"] = {**card["landmarks"], "set": "mediapipe33", "names": ["nose"] * 33}
-    card_path.write_text(json.dumps(card))
+    card_path.write_text(json.dumps(modelcard.seal(card)))   # resealed: the landmark check itself must refuse it
     with pytest.raises(ConfigError) as e:
         dynamicmodel.load(out)
     assert str(e.value) == (f"{card_path}: card.json: trained on landmark set 'mediapipe33' version 1, but this "
