@@ -132,7 +132,8 @@ def test_low_confidence_frames_are_unknown_and_fire_nothing():
     op._add({"pose": "grab", "hold": 0.8, "blend": 0.1})
     frames = op.frames_until(engine.t + 0.8)
     assert any(f.label == "grab" for f in frames)
-    low = [Frame(f.timestamp, tuple(type(h)(**{**{k: getattr(h, k) for k in h.__slots__}, "confidence": 0.1})
+    unsure = engine.behaviour.gestures.min_confidence / 2    # under the gesture file's own threshold
+    low = [Frame(f.timestamp, tuple(type(h)(**{**{k: getattr(h, k) for k in h.__slots__}, "confidence": unsure})
                                      for h in f.hands), f.id) for f in frames]
     for f in low:
         engine.step(f.timestamp, [f])

@@ -5,14 +5,18 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from gesturefsm.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_record_with_negative_reps_is_an_error_not_a_silent_success(tmp_path, capsys):
-    assert main(["record", "--out", str(tmp_path), "--reps", "-1"]) == 2
-    assert capsys.readouterr().err.strip() == "--reps: --reps must be at least 1, got -1"
+    with pytest.raises(SystemExit) as e:                 # refused while the arguments are parsed
+        main(["record", "--out", str(tmp_path), "--reps", "-1"])
+    assert e.value.code == 2
+    assert capsys.readouterr().err.strip() == "gesturefsm record: argument --reps: must be >= 1, got -1"
     assert not any(tmp_path.iterdir())
 
 
