@@ -75,11 +75,16 @@ def _mutate(tree, data, n=3):
     return tree
 
 
-def _only_ours(fn, *args):
+def _only_ours(fn, *args, where=None) -> None:
+    """``fn(*args)`` either accepts the content or raises our error, whose one line names
+    ``where`` (the file) when given; any other exception fails the test as it propagates."""
     try:
         fn(*args)
-    except ConfigError:    # DataError is a ConfigError
-        pass
+    except ConfigError as e:    # DataError is a ConfigError
+        message = str(e)
+        assert message and "\n" not in message.strip(), message
+        if where is not None:
+            assert str(where) in message, message
 
 
 YAML_FILES = {
@@ -99,7 +104,7 @@ def test_fuzzed_yaml_files_give_config_errors_only(kind, data):
     mutated = _mutate(tree, data)
     text = yaml.safe_dump(mutated, sort_keys=False)
     # parse the text as a file next to the original would be (relative paths resolve the same)
-    _only_ours(lambda: parse(loads(text, str(path)), str(path)))
+    _only_ours(lambda: parse(loads(text, str(path)), str(path)), where=path)
 
 
 @FUZZ
@@ -107,7 +112,7 @@ def test_fuzzed_yaml_files_give_config_errors_only(kind, data):
 def test_fuzzed_yaml_bytes_give_config_errors_only(tmp_path, raw):
     f = tmp_path / "x.yaml"
     f.write_bytes(b"version: 1\nstatic:\n" + raw)
-    _only_ours(check_file, f)
+    _only_ours(check_file, f, where=f)
 
 
 @pytest.fixture(scope="module")
@@ -128,7 +133,7 @@ def test_fuzzed_leapjs_json_gives_data_errors_only(tmp_path, leap_frame, data):
         text = text[:cut] + data.draw(st.text(max_size=3)) + text[cut + 1:]
     f = tmp_path / "r.json"
     f.write_text(text)
-    _only_ours(load_leapjs, f)
+    _only_ours(load_leapjs, f, where=f)
 
 
 @pytest.fixture(scope="module")
@@ -162,7 +167,7 @@ def test_fuzzed_npz_gives_data_errors_only(tmp_path, npz_bytes, data):
         raw = bytearray(buf.getvalue())
     f = tmp_path / "r.npz"
     f.write_bytes(bytes(raw))
-    _only_ours(load_recording, f)
+    _only_ours(load_recording, f, where=f)
 
 
 @pytest.fixture(scope="module")
@@ -184,7 +189,7 @@ def test_fuzzed_model_cards_give_config_errors_only(tmp_path, model_dir, data):
     mutated = _mutate(card, data, n=3)
     reseal = data.draw(st.booleans()) and isinstance(mutated, dict)
     (out / "card.json").write_text(json.dumps(modelcard.seal(mutated) if reseal else mutated))
-    _only_ours(check_file, out)
+    _only_ours(check_file, out, where=out)
 
 
 @FUZZ
