@@ -133,13 +133,18 @@ def _synthetic(args):
     return SyntheticHand(variability=Variability(seed=args.seed))
 
 
+def _file_source(file: str) -> str:
+    """The source a file given alone asks for: a video by its suffix, else a recording to replay."""
+    from gesturefsm.hand.video import VIDEO_SUFFIXES
+
+    return "video" if Path(file).suffix.lower() in VIDEO_SUFFIXES else "replay"
+
+
 def open_source(args, reconnect: bool = False):
     """The source the command line asks for."""
     name, index = _source_name(args)
     if name == "synthetic" and args.file:
-        from gesturefsm.hand.video import VIDEO_SUFFIXES
-
-        name = "video" if Path(args.file).suffix.lower() in VIDEO_SUFFIXES else "replay"
+        name = _file_source(args.file)
     if name == "video":
         if not args.file:
             raise ConfigError("--source video needs --file VIDEO", "--file")
@@ -287,8 +292,8 @@ def _record_source(args) -> int:
     as ``OUT/<user>/<label>-<rep>.npz``, at the next free repetition (nothing is overwritten)."""
     from dataclasses import asdict
 
-    from gesturefsm.hand.dataset import parse_name
     from gesturefsm.hand.recording import EXT, save_recording
+    from gesturefsm.ui.live import next_rep
 
     if not args.label:
         raise ConfigError("recording a source needs --label NAME (e.g. wave or swipe#palm)", "--label")
@@ -302,9 +307,7 @@ def _record_source(args) -> int:
             if live and f.timestamp - frames[0].timestamp >= args.seconds:
                 break
     folder = Path(args.out) / args.user
-    reps = [parse_name(p.stem) for p in folder.glob("*")] if folder.is_dir() else []
-    rep = max((int(r) for lab, var, r in reps if r and (f"{lab}#{var}" if var else lab) == args.label),
-              default=0) + 1
+    rep = next_rep(Path(args.out), args.user, args.label)
     meta = {"user": args.user, "label": args.label, "rep": rep, "rate_hz": getattr(src, "rate_hz", 100.0),
             "source": name}
     if hasattr(src, "camera"):
@@ -784,9 +787,7 @@ def cmd_dashboard(args) -> int:
     name, index = _source_name(args)
     source = args.source
     if args.file and name == "synthetic":
-        from gesturefsm.hand.video import VIDEO_SUFFIXES
-
-        source = "video" if Path(args.file).suffix.lower() in VIDEO_SUFFIXES else "replay"
+        source = _file_source(args.file)
     camera = None
     if source.partition(":")[0] in ("video", "webcam"):
         camera = {"camera": camera_config(args), "model": args.mp_model, "width": args.camera_width or None}

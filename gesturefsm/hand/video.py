@@ -17,7 +17,7 @@ from typing import Callable, Iterator
 import numpy as np
 
 from gesturefsm.errors import DataError, DeviceError
-from gesturefsm.hand.camera import CameraConfig, landmarks_to_hand
+from gesturefsm.hand.camera import CameraConfig, landmarks_to_hand, side_of
 from gesturefsm.hand.filters import OneEuroConfig
 from gesturefsm.hand.frame import Frame
 from gesturefsm.hand.mediapipe_hands import HandDetector, open_detector, quiet_stderr
@@ -34,13 +34,20 @@ VIDEO_SUFFIXES = (".mp4", ".m4v", ".mov", ".avi", ".mkv", ".webm", ".mpg", ".mpe
 CAMERA_FILTER = OneEuroConfig(min_cutoff=2.0, beta=2.0)
 
 
+_CV2 = None
+
+
 def _cv2():
-    from gesturefsm.hand.mediapipe_hands import import_mediapipe
+    """OpenCV, imported once (the webcam extra brings it along with MediaPipe)."""
+    global _CV2
+    if _CV2 is None:
+        from gesturefsm.hand.mediapipe_hands import import_mediapipe
 
-    import_mediapipe()   # the webcam extra brings OpenCV along with MediaPipe
-    import cv2
+        import_mediapipe()
+        import cv2
 
-    return cv2
+        _CV2 = cv2
+    return _CV2
 
 
 class _HandIds:
@@ -91,8 +98,6 @@ class CameraSource(SourceBase):
         dets = self.detector.detect(rgb, int(round(t * 1000)))
         c1 = time.perf_counter()
         h, w = bgr.shape[:2]
-        from gesturefsm.hand.camera import side_of
-
         sides = [side_of(d, self.camera.mirrored) for d in dets]
         ids = self._ids.assign(sides)
         hands = tuple(landmarks_to_hand(d, self.camera, w, h, i) for d, i in zip(dets, ids))
