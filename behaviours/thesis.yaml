@@ -3,7 +3,8 @@
 #   grab near a drawer socket: hold it in strict one-axis mode
 #   pin (or touch) near a button: click it
 #   swipes in iterative mode: 10 cm steps the way the hand swiped
-#   playback: pinch plays / stops the path, swipe left rewinds, the left hand's grab scrubs it
+#   playback: pinch plays / stops the path, swipe left rewinds, the left hand's grab scrubs it;
+#     while stopped, the keys key.scrub_back / key.scrub_forward (the dashboard's [ and ]) step along it
 #   hold point for 2 s: next mode (live -> interactive -> iterative -> playback -> live)
 version: 1
 description: the thesis's modes and tasks
@@ -75,6 +76,8 @@ transitions:
   - {trigger: swipe_left, source: playback/player/stopped, actions: [rewind]}
   - {trigger: left:grab.onset, source: playback/timeline/idle, dest: playback/timeline/scrubbing, actions: ["scrub_on(left)"]}
   - {trigger: left:grab.offset, source: playback/timeline/scrubbing, dest: playback/timeline/idle, actions: [scrub_off]}
+  - {trigger: key.scrub_forward, source: playback/player/stopped, actions: ["scrub_step(0.05)"]}
+  - {trigger: key.scrub_back, source: playback/player/stopped, actions: ["scrub_step(-0.05)"]}
   # modes
   - {trigger: point.hold:2, source: live, dest: interactive}
   - {trigger: point.hold:2, source: interactive/free, dest: iterative, unless: near}   # near an object, pointing is for it

@@ -33,7 +33,7 @@ def test_check_accepts_the_dashboards_saved_settings(tmp_path, capsys):
     from gesturefsm.machine.behaviour import load_behaviour
     from gesturefsm.machine.engine import Engine
     from gesturefsm.robot.scene import load_scene
-    from gesturefsm.ui.settings import save_settings
+    from gesturefsm.machine.settings import save_settings
 
     scene = load_scene(ROOT / "scenes" / "all_tasks.yaml")
     engine = Engine(load_behaviour(ROOT / "behaviours" / "thesis.yaml", scene), scene)

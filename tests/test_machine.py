@@ -3,13 +3,14 @@
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from gesturefsm.hand.frame import Frame
+from gesturefsm.machine.drive import drive
 from gesturefsm.machine.behaviour import load_behaviour
 from gesturefsm.machine.engine import Engine
 from gesturefsm.robot.scene import load_scene
 from gesturefsm.scenario.operator import Operator
-from gesturefsm.scenario.runner import drive
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -146,7 +147,8 @@ def test_random_events_and_dropped_frames_never_leave_the_workspace_or_speed_lim
     engine, op = session(script=[{"reach": [0.6, 0.3, 0.3]}, {"reach": [0.3, -0.4, 0.0]},
                                  {"reach": [0.7, 0.0, 0.4]}], skill="novice", seed=3)
     rng = np.random.default_rng(0)
-    triggers = sorted(engine.behaviour.triggers - {"estop", "reset"})
+    # recognizer and robot events (key commands are tested on their own below)
+    triggers = sorted(t for t in engine.behaviour.triggers - {"estop", "reset"} if not t.startswith("key__"))
     ws = engine.ctx.mapping.active
     limit = engine.settings["max_speed"] * engine.sim.period
     tools = [engine.sim.tool_pose()[0]]
@@ -159,6 +161,10 @@ def test_random_events_and_dropped_frames_never_leave_the_workspace_or_speed_lim
             frames = []                                # dropped frames
         for _ in range(rng.poisson(0.3)):
             engine.fire(str(rng.choice(triggers)))     # a burst of random recognizer events
+        if not np.array_equal(engine.ctx.target, prev_target):
+            # only a hold moves the command between ticks: to where the arm can stop, braking
+            assert np.allclose(engine.ctx.target, engine.controller.ik.fk(engine.controller.q_goal)[:3, 3])
+            prev_target = engine.ctx.target.copy()
         tick = engine.step(t, frames)
         op.observe(tick.tool, tick.status, engine.ctx.mapping)
         target = engine.ctx.mapping.active.clamp(tick.target)
@@ -204,4 +210,55 @@ def test_playback_scrubbed_by_the_left_hands_grab_while_the_right_hand_stays():
     scrubbed = [t.tool for t in ticks if "scrubbing" in t.state]
     assert np.linalg.norm(scrubbed[-1] - scrubbed[0]) > 0.03   # and the arm followed it
     assert "playback/timeline/idle" in ticks[-1].state     # let go: scrubbing ends
+    engine.close()
+
+
+def test_keys_go_through_the_engine_and_scrubbing_is_the_behaviours_transition():
+    engine, op = session()
+    assert not engine.press("key.scrub_forward")           # interactive mode takes no scrub key
+    for _ in range(2):
+        assert engine.press("point.hold:2")                 # a key standing in for the mode gesture
+    assert engine.state.startswith("playback")
+    tick = drive(engine, op.frames_until, 0.1, op)
+    assert tick.playback.requested == 0.0 and not tick.playback.playing
+    assert engine.press("key.scrub_forward")                # behaviours/thesis.yaml: scrub_step(0.05)
+    assert engine.ctx.motion.path_s == pytest.approx(0.05 * tick.playback.length)
+    assert engine.press("key.scrub_back") and engine.ctx.motion.path_s == 0.0
+    engine.estop()
+    assert not engine.press("key.scrub_forward")            # an e-stop holds keys as it holds gestures
+    with pytest.raises(ValueError, match="key triggers are key.<command>"):
+        engine.press("key")
+    engine.close()
+
+
+def test_the_estop_gesture_matches_its_own_name_not_a_suffix(tmp_path):
+    from gesturefsm.recognize.events import GestureEvent
+
+    b = tmp_path / "b.yaml"
+    b.write_text((ROOT / "behaviours" / "thesis.yaml").read_text().replace(
+        "settings:\n", "settings:\n  estop_gesture: thumbs_up\n").replace(
+        "../gestures/thesis.yaml", str(ROOT / "gestures" / "thesis.yaml")).replace(
+        "../scenes/all_tasks.yaml", str(ROOT / "scenes" / "all_tasks.yaml")))
+    sc = load_scene(ROOT / "scenes" / "all_tasks.yaml")
+    engine = Engine(load_behaviour(b, sc), sc)
+    assert engine.behaviour.estop_gesture.gesture == "thumbs_up"
+    engine.debounce = lambda events, tops, t: events         # every event released at once
+    fake = [GestureEvent("onset", "thumbs_up", 0.01, side="left")]   # the other hand: not the setting
+    engine.step(0.01, [])
+    engine.debounce = lambda events, tops, t: fake
+    engine.step(0.02, [])
+    assert not engine.ctx.estopped
+    fake[0] = GestureEvent("onset", "thumbs_up", 0.03)
+    engine.step(0.03, [])
+    assert engine.ctx.estopped
+    engine.close()
+
+
+def test_a_tick_carries_what_observers_show():
+    engine, op = session(script=[{"reach": "box_a"}])
+    tick = drive(engine, op.frames_until, 1.0, op)
+    assert set(tick.hand) == {"right"} and len(tick.hand["right"]) > 10
+    assert tick.ik_ms > 0 and tick.manipulability > 0
+    assert tick.playback.path == "demo" and tick.held is None
+    assert tick.selected["right"] == tick.tops.get("right", tick.selected["right"])
     engine.close()

@@ -20,7 +20,9 @@ from ros2_peers import endpoint, free_port, start_sim_robot  # noqa: E402
 from gesturefsm.robot.interface import RobotSpec  # noqa: E402
 from gesturefsm.robot.ros2.config import parse_config  # noqa: E402
 from gesturefsm.robot.ros2.simrobot import SimRobot  # noqa: E402
-from gesturefsm.scenario.runner import _Watch, drive, evaluate, make_engine, make_operator, run  # noqa: E402
+from gesturefsm.machine.drive import drive  # noqa: E402
+from gesturefsm.scenario.criteria import Watch  # noqa: E402
+from gesturefsm.scenario.runner import make_engine, make_operator, run  # noqa: E402
 from gesturefsm.scenario.spec import load_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -101,13 +103,13 @@ def test_without_object_poses_or_contacts_those_criteria_cannot_be_checked():
     engine = make_engine(sc, robot=RobotSpec("ros2", {"endpoint": cfg.endpoint, "objects": False,
                                                       "contacts": False, "connect_timeout_s": 60.0}))
     try:
-        watch = _Watch(engine)
+        watch = Watch(engine)
         engine.observers.append(watch)
         _, frames_until, _ = make_operator(sc)
         drive(engine, frames_until, 0.3, realtime=True)
         # guards use the scene's positions
         assert engine.sim.box_position("box_a").tolist() == sc.scene.objects()["box_a"].position.tolist()
-        out = {o.criterion: o for o in (evaluate(c, engine, watch, 0.3) for c in sc.criteria)}
+        out = {o.criterion: o for o in (c.evaluate(engine, watch, 0.3) for c in sc.criteria)}
         assert out["box_in_goal(box=box_a)"].as_dict() == {
             "criterion": "box_in_goal(box=box_a)", "ok": False, "checked": False,
             "why": "cannot be checked: box_a's state is not observed by this robot backend (no physics)"}

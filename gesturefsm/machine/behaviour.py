@@ -23,11 +23,12 @@ from gesturefsm.errors import ConfigError, content_errors
 from gesturefsm.machine import context as _context  # noqa: F401  (registers the actions and guards)
 from gesturefsm.machine.callbacks import ACTIONS, GUARDS, Call, parse_call
 from gesturefsm.machine.paths import parse_paths
-from gesturefsm.machine.triggers import SPECIAL_GESTURES, Trigger, parse_trigger
+from gesturefsm.machine.triggers import SPECIAL_GESTURES, Trigger, hand_gesture, parse_trigger
 from gesturefsm.recognize.gestureset import GestureSet, load_gestures
 from gesturefsm.robot.mapping import WorkspaceMapping
 from gesturefsm.robot.scene import Scene
 from gesturefsm.yamlio import LINE, Doc, load_yaml, short
+from gesturefsm.registry import did_you_mean
 
 # transitions logs a warning for every trigger the current state does not take; a live
 # loop sends many such (robot.reached, hold marks) on purpose, so only its errors show
@@ -92,6 +93,8 @@ class Behaviour:
     transitions: list[TransitionSpec]
     paths: dict
     all_states: dict[str, StateSpec]
+    clutch: Trigger | None = None          # the arm follows only while this gesture is held
+    estop_gesture: Trigger | None = None   # this gesture's onset e-stops the arm
 
     @property
     def triggers(self) -> set[str]:
@@ -183,6 +186,7 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
                 raise top.error(f"gestures: no such gesture file {str(gpath)!r}")
         gestures = load_gestures(gpath)
     settings = dict(DEFAULT_SETTINGS)
+    hand_gestures: dict[str, Trigger | None] = {}
     if top.has("settings"):
         sd = top.sub("settings")
         sd.check_keys(DEFAULT_SETTINGS)
@@ -190,10 +194,15 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
             settings[k] = sd.number(k, DEFAULT_SETTINGS[k], min=0.0)
         for k in ("clutch", "estop_gesture"):
             v = sd.get(k)
-            name = v.split(":", 1)[1] if isinstance(v, str) and v.startswith(("left:", "right:")) else v
-            if v is not None and name not in gestures.names:
+            if v is None:
+                continue
+            try:
+                hand_gestures[k] = hand_gesture(v) if isinstance(v, str) else None
+            except ValueError:
+                hand_gestures[k] = None
+            if hand_gestures[k] is None or hand_gestures[k].gesture not in gestures.names:
                 raise sd.error(f"settings.{k}: {short(v)} is not a gesture of {gestures.path} "
-                               "(optionally with a side: left:open_hand)")
+                               "(optionally with a side: left:open_hand)", k)
             settings[k] = v
     gesture_names = set(gestures.names) | set(SPECIAL_GESTURES)
     hold_marks = set(gestures.hold_marks)
@@ -266,9 +275,7 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
         if allow_star and name == "*":
             return "*"
         if not isinstance(name, str) or name not in all_states:
-            import difflib
-            close = difflib.get_close_matches(str(name), all_states, n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
+            hint = did_you_mean(str(name), all_states)
             raise doc.error(f"{doc.what}: {what} {name!r} is not a state{hint} (states are named by path, "
                             f"e.g. {next(iter(all_states))!r})")
         return name
@@ -286,9 +293,7 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
             raise td.error(f"{td.what}: {trig.gesture} is built in (every state -> {ESTOP}, {ESTOP} -> the initial "
                            "state); a behaviour may not add transitions on it", "trigger")
         if trig.side is not None and trig.gesture not in gesture_names:
-            import difflib
-            close = difflib.get_close_matches(trig.gesture, gesture_names, n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
+            hint = did_you_mean(trig.gesture, gesture_names)
             raise td.error(f"{td.what}: unknown gesture {trig.gesture!r}{hint} (gestures of {gestures.path})")
         if trig.kind == "hold" and trig.hold_s not in hold_marks:
             raise td.error(f"{td.what}: the gesture file emits hold events at "
@@ -330,7 +335,7 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
                               "and it is not an initial state", file, spec.line)
 
     b = Behaviour(file, top.string("description", ""), gestures, settings, initial, states, transitions,
-                  paths, all_states)
+                  paths, all_states, hand_gestures.get("clutch"), hand_gestures.get("estop_gesture"))
     return b
 
 

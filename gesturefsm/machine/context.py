@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gesturefsm.machine.callbacks import OBJECT_KINDS, Param, action, guard
+from gesturefsm.machine.triggers import robot_trigger
 from gesturefsm.robot.interface import Robot
 from gesturefsm.robot.mapping import LEAP_TO_BASE, WorkspaceMapping
 from gesturefsm.robot.scene import Box, Button, Drawer
@@ -109,7 +110,7 @@ def attach(ctx: Context) -> None:
     name = ctx.sim.attach()
     if name:
         ctx.note("robot", f"attached {name}")
-        ctx.robot_events.append("robot__attached")
+        ctx.robot_events.append(robot_trigger("attached"))
 
 
 @action("detach")
@@ -118,7 +119,7 @@ def detach(ctx: Context) -> None:
     name = ctx.sim.release()
     if name:
         ctx.note("robot", f"released {name}")
-        ctx.robot_events.append("robot__released")
+        ctx.robot_events.append(robot_trigger("released"))
     strict_axis_off(ctx)
 
 
@@ -201,6 +202,18 @@ def scrub_on(ctx: Context, side: str) -> None:
     m.playing = False
     m.scrubbing = True
     m.scrub_anchor = (float(p[0]), m.path_s, side)
+
+
+@action("scrub_step", Param("fraction", float))
+def scrub_step(ctx: Context, fraction: float) -> None:
+    """Move the path position by ``fraction`` of the path's length (a scrub key; negative: back).
+    The tool goes there at the speed limit; the path does not play."""
+    m = ctx.motion
+    m.path = m.path or next(iter(ctx.paths), None)
+    if m.path is None:
+        return
+    length = ctx.paths[m.path].length
+    m.path_s = float(np.clip(m.path_s + fraction * length, 0.0, length))
 
 
 @action("scrub_off", safe=True)

@@ -2,8 +2,11 @@
 
 source -> hand pipeline -> recognizer -> debounce / safety -> machine -> motion
 -> controller -> simulation, with the robot's events fed back to the machine.
-Observers (logs, the dashboard) get a :class:`Tick` after each step and never
-reach into the loop.
+Observers (logs, the dashboard) get a :class:`Tick` after each step: it carries
+all they show, so they never reach into the loop. What a person may ask of the
+loop from outside (an e-stop, a reset, a key standing in for a gesture, a live
+setting) goes through the engine's command methods, from the loop's thread,
+between ticks.
 """
 
 from __future__ import annotations
@@ -20,12 +23,24 @@ from gesturefsm.machine.behaviour import ESTOP, START, Behaviour
 from gesturefsm.machine.callbacks import ACTIONS
 from gesturefsm.machine.context import Context
 from gesturefsm.machine.safety import Debouncer, speed_limited
-from gesturefsm.machine.triggers import event_triggers
+from gesturefsm.machine.triggers import event_triggers, parse_trigger, robot_trigger
 from gesturefsm.recognize.deterministic import DeterministicRecognizer
 from gesturefsm.recognize.events import NO_HAND, GestureEvent
 from gesturefsm.robot.controller import Controller
 from gesturefsm.robot.interface import Robot, open_robot
 from gesturefsm.robot.scene import Scene
+
+
+@dataclass
+class Playback:
+    """Where a path stands: asked for by the machine, and reached by the tool."""
+
+    path: str
+    requested: float      # arc length the machine asks for, m
+    reached: float        # where the tool is along the path, m
+    length: float
+    playing: bool
+    scrubbing: bool
 
 
 @dataclass
@@ -46,9 +61,17 @@ class Tick:
     stage_ms: dict = field(default_factory=dict)   # hand, recognition, machine, motion (IK + sim), per tick
     active: dict = field(default_factory=dict)     # side -> {gesture: on} of the last recognition
     probabilities: dict = field(default_factory=dict)   # side -> {class: p} (learned recognizers)
+    hand: dict = field(default_factory=dict)     # side -> the latest processed frame's values (a hand seen)
+    ik_ms: float = 0.0                           # the last IK solve's time
+    manipulability: float = float("nan")         # at the last IK solution (near 0: near a singularity)
+    playback: Playback | None = None             # the behaviour's current path, when it has paths
+    held: str | None = None                      # what the tool holds
+    selected: dict = field(default_factory=dict)  # side -> the gesture it shows now (its last frame)
 
 
 class Engine:
+    """One behaviour driving one robot: :meth:`step` per control tick, commands between ticks."""
+
     def __init__(self, behaviour: Behaviour, scene: Scene, sim: Robot | None = None,
                  recognizer=None, gui: bool = False):
         self.behaviour = behaviour
@@ -86,14 +109,49 @@ class Engine:
             return False
         return self.ctx.trigger(trigger)
 
+    # -- commands from outside the loop (call between ticks, from the loop's thread) --------
     def estop(self) -> None:
+        """Stop the arm and hold it until :meth:`reset_estop`; every trigger is held meanwhile."""
         self.ctx.estopped = True
         self.safety_events.append((self.t, "estop"))
         self.fire(ESTOP)
 
     def reset_estop(self) -> None:
+        """Leave the e-stop, back to the behaviour's initial state."""
         self.ctx.estopped = False
         self.fire("reset")
+
+    def press(self, trigger: str) -> bool:
+        """A key standing in for a gesture or a key command (``point.hold:2``, ``key.scrub_forward``),
+        in YAML spelling. Refused (False) during an e-stop, as gestures are, or when the current
+        state takes no such trigger; ``ValueError`` when it does not parse."""
+        name = parse_trigger(trigger).name
+        if self.ctx.estopped:
+            return False
+        before = (self.state, self.ctx.motion.path_s)
+        taken = name in self.machine.get_triggers(*self._leaf_states())
+        self.fire(name)
+        return taken or (self.state, self.ctx.motion.path_s) != before
+
+    def _leaf_states(self) -> list[str]:
+        st = self.ctx.state
+        return st if isinstance(st, list) else [st]
+
+    def apply_setting(self, key: str, value) -> None:
+        """Change one live setting (see :mod:`gesturefsm.machine.settings`)."""
+        from gesturefsm.machine.settings import apply_setting
+
+        apply_setting(self, key, value)
+
+    def use_filter(self, spec) -> None:
+        """Smooth hand frames with ``spec`` (a :class:`~gesturefsm.hand.filters.FilterSpec`,
+        e.g. a camera source's default) from now on; before the first tick."""
+        self.hand = HandPipeline(filter_factory=spec.factory())
+
+    @property
+    def joint_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """The arm's (lower, upper) joint limits, rad."""
+        return self.controller.limits.lower, self.controller.limits.upper
 
     # -- one tick ----------------------------------------------------------------------
     def step(self, t: float, frames: list[Frame]) -> Tick:
@@ -137,8 +195,8 @@ class Engine:
         released = self.debounce(events, tops, t)
         triggers = ctx.robot_events + [tr for e in released for tr in event_triggers(e)]
         ctx.robot_events = []
-        eg = self.settings.get("estop_gesture")
-        if eg and any(e.kind == "onset" and f"{e.side}:{e.gesture}".endswith(eg) for e in released):
+        eg = self.behaviour.estop_gesture
+        if eg and any(e.kind == "onset" and e.side == eg.side and e.gesture == eg.gesture for e in released):
             self.estop()
         self._robot_state(t)
         c2 = clock()
@@ -150,31 +208,43 @@ class Engine:
         c4 = clock()
         st = self.controller.status.status
         if st != self._last_status and st in ("reached", "unreachable", "blocked"):
-            ctx.robot_events.append(f"robot__{st}")
+            ctx.robot_events.append(robot_trigger(st))
         self._last_status = st
         for name in self._clicks:
             c = self.sim.clicks(name)
             if c > self._clicks[name]:
                 self._clicks[name] = c
-                ctx.robot_events.append("robot__clicked")
+                ctx.robot_events.append(robot_trigger("clicked"))
                 ctx.note("robot", f"clicked {name}")
         tool = self.sim.tool_pose()[0]
+        ik = self.controller.status.ik
         tick = Tick(t, self.state, released, triggers, tops, ctx.target.copy(), tool, self.controller.q_cmd.copy(),
                     st, {"stale": stale, "estop": ctx.estopped}, ctx.notes,
                     {"hand": t_hand * 1e3, "recognition": t_rec * 1e3, "machine": (c3 - c2) * 1e3,
                      "motion": (c4 - c3) * 1e3}, {k: dict(v) for k, v in self.active.items()},
-                    {k: dict(v) for k, v in self.probabilities.items()})
+                    {k: dict(v) for k, v in self.probabilities.items()},
+                    {s: pf.values for s, pf in ctx.hand.items()}, ik.ms if ik else 0.0,
+                    ik.manipulability if ik else float("nan"), self._playback(tool), self.sim.hold,
+                    dict(self.tops))
         ctx.notes = []
         for obs in self.observers:
             obs(tick)
         return tick
+
+    def _playback(self, tool: np.ndarray) -> Playback | None:
+        ctx, m = self.ctx, self.ctx.motion
+        name = m.path or next(iter(ctx.paths), None)
+        if name is None:
+            return None
+        path = ctx.paths[name]
+        return Playback(name, m.path_s, path.project(tool), path.length, m.playing, m.scrubbing)
 
     def _robot_state(self, t: float) -> None:
         """The robot's own events become robot.* triggers; the robot is told when not to be
         commanded; after a pause or a gap in its state the command restarts where it is."""
         ctx, robot = self.ctx, self.sim
         for ev in robot.events():
-            ctx.robot_events.append(f"robot__{ev}")
+            ctx.robot_events.append(robot_trigger(ev))
             ctx.note("robot", f"joint state {ev}")
             self.safety_events.append((t, f"robot_{ev}"))
         if robot.take_resync():
@@ -236,17 +306,14 @@ class Engine:
                 ACTIONS.get(name).fn(ctx)
             if m.path_s >= path.length:
                 m.playing = False
-                ctx.robot_events.append("robot__reached")
+                ctx.robot_events.append(robot_trigger("reached"))
             return path.at(m.path_s)
         if path is not None and not m.follow:
             return path.at(m.path_s)
         if m.follow:
-            clutch = self.settings.get("clutch")
+            clutch = self.behaviour.clutch
             hand = ctx.hand_point()
-            if clutch:
-                side, _, name = clutch.rpartition(":")
-                clutch_ok = self.tops.get(side or "right") == name
-            if hand is None or (clutch and not clutch_ok):
+            if hand is None or (clutch is not None and self.tops.get(clutch.side) != clutch.gesture):
                 m.reanchor()
                 return ctx.target
             if m.anchor_hand is None:

@@ -4,6 +4,7 @@ Syntax ``[left:|right:]gesture[.kind[:seconds]]``::
 
     grab.onset   grab.offset   point.hold:2   swipe_left (= swipe_left.onset)
     left:grab.onset   unknown   no_hand   robot.reached   robot.unreachable   estop
+    key.scrub_forward   (a command a person gives by key, e.g. on the dashboard)
 
 The right hand is the default side. Each spelling maps to one identifier the
 machine uses (``right__grab__onset``), so diagrams stay readable and YAML stays short.
@@ -19,20 +20,20 @@ from gesturefsm.recognize.events import KINDS, NO_HAND, NONE, UNKNOWN, GestureEv
 ROBOT_EVENTS = ("reached", "unreachable", "blocked", "attached", "released", "clicked",
                 "stale", "recovered")   # the last two: a real arm's joint state stopped, came back
 SYSTEM = ("estop", "reset", "tick")
-_RX = re.compile(r"^(?:(left|right):)?([A-Za-z_][A-Za-z0-9_]*)(?:\.(onset|offset|hold|[a-z]+)(?::([0-9.]+))?)?$")
+_RX = re.compile(r"^(?:(left|right):)?([A-Za-z_][A-Za-z0-9_]*)(?:\.(onset|offset|hold|[a-z][a-z0-9_]*)(?::([0-9.]+))?)?$")
 
 
 @dataclass(frozen=True)
 class Trigger:
-    side: str | None      # None for robot and system events
-    gesture: str          # gesture name, or robot / estop / reset
-    kind: str             # onset, offset, hold, or a robot event
+    side: str | None      # None for robot, key and system events
+    gesture: str          # gesture name, or robot / key / estop / reset
+    kind: str             # onset, offset, hold, a robot event or a key command
     hold_s: float = 0.0
 
     @property
     def name(self) -> str:
-        if self.gesture == "robot":
-            return f"robot__{self.kind}"
+        if self.gesture in ("robot", "key"):
+            return f"{self.gesture}__{self.kind}"
         if self.gesture in SYSTEM:
             return self.gesture
         hold = f"__{self.hold_s:g}s".replace(".", "_") if self.kind == "hold" else ""
@@ -40,8 +41,8 @@ class Trigger:
 
     @property
     def text(self) -> str:
-        if self.gesture == "robot":
-            return f"robot.{self.kind}"
+        if self.gesture in ("robot", "key"):
+            return f"{self.gesture}.{self.kind}"
         if self.gesture in SYSTEM:
             return self.gesture
         side = "" if self.side == "right" else f"{self.side}:"
@@ -59,6 +60,10 @@ def parse_trigger(text: str) -> Trigger:
         if side or kind not in ROBOT_EVENTS:
             raise ValueError(f"robot triggers are robot.<{'|'.join(ROBOT_EVENTS)}>, got {text!r}")
         return Trigger(None, "robot", kind)
+    if gesture == "key":
+        if side or not kind or arg is not None:
+            raise ValueError(f"key triggers are key.<command> (key.scrub_forward), got {text!r}")
+        return Trigger(None, "key", kind)
     if gesture in SYSTEM:
         if side or kind:
             raise ValueError(f"{gesture!r} takes no side or kind")
@@ -69,6 +74,22 @@ def parse_trigger(text: str) -> Trigger:
     if (kind == "hold") != (arg is not None):
         raise ValueError("a hold trigger needs its seconds (gesture.hold:2) and only hold takes them")
     return Trigger(side or "right", gesture, kind, float(arg) if arg else 0.0)
+
+
+def robot_trigger(event: str) -> str:
+    """The machine trigger of one robot event (``attached`` -> ``robot__attached``)."""
+    if event not in ROBOT_EVENTS:
+        raise ValueError(f"no robot event {event!r} (known: {', '.join(ROBOT_EVENTS)})")
+    return Trigger(None, "robot", event).name
+
+
+def hand_gesture(text: str) -> Trigger:
+    """A gesture on a side, as settings name one (``left:open_hand``, ``thumbs_up``): the
+    trigger parser's spelling without a kind. ``ValueError`` otherwise."""
+    t = parse_trigger(text)
+    if t.side is None or "." in text:
+        raise ValueError(f"{text!r} is not a gesture with an optional side (left:open_hand)")
+    return t
 
 
 def event_triggers(e: GestureEvent) -> list[str]:

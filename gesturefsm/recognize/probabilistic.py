@@ -23,6 +23,17 @@ class LearnedRecognizer(DeterministicRecognizer):
         self.model = model
         self.names = tuple(c for c in model.classes)   # table 5.4: one probability per class
 
+    @property
+    def abstain_below(self) -> float | None:
+        """The model says ``unknown`` under this top probability (None: that test is off)."""
+        return self.model.abstain.max_prob
+
+    def set_abstain_below(self, max_prob: float) -> None:
+        """Change the abstention threshold while the loop runs (the other tests stay)."""
+        if not 0.0 <= max_prob <= 1.0:
+            raise ValueError(f"an abstention threshold is a probability in [0, 1], got {max_prob}")
+        self.model.abstain.max_prob = float(max_prob)
+
     def _one(self, st, pf, buf) -> Recognition:
         x, t = pf.values, pf.t
         if x[I_CONF] < self.min_confidence:

@@ -15,22 +15,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gesturefsm.hand.recording import FrameClock, load_any
+from gesturefsm.machine.drive import drive
 from gesturefsm.machine.engine import Engine, Tick
-from gesturefsm.robot.interface import RobotSpec, cannot_check, open_robot
+from gesturefsm.robot.interface import RobotSpec, open_robot
 from gesturefsm.scenario.operator import Operator, bank_for
-from gesturefsm.scenario.spec import Criterion, Scenario
-
-
-@dataclass
-class Outcome:
-    criterion: str
-    ok: bool
-    why: str
-    checked: bool = True   # False: this robot backend cannot observe what it needs (ok is False then)
-
-    def as_dict(self) -> dict:
-        d = {"criterion": self.criterion, "ok": self.ok, "why": self.why}
-        return d if self.checked else {**d, "checked": False}
+from gesturefsm.scenario.criteria import Outcome, Watch
+from gesturefsm.scenario.spec import Scenario
 
 
 @dataclass
@@ -52,111 +42,6 @@ class RunResult:
                 "gestures": self.gestures, "safety_events": self.safety_events,
                 "collisions": self.collisions, "stopped": self.stopped,
                 "failed_by": [o.as_dict() for o in self.failed_by]}
-
-
-class _Watch:
-    """Tracks what criteria need over the run (socket history, collisions, clicks)."""
-
-    def __init__(self, engine: Engine):
-        self.engine = engine
-        self.max_opening: dict[tuple, float] = {}
-        self.closed_after_open: dict[tuple, bool] = {}
-        self.collisions: list[tuple[float, str]] = []
-        self.contacts_seen = False    # the robot reported contacts at least once (a real arm may never)
-        self.gestures: dict[str, int] = {}
-        self.done_at: dict[str, float] = {}
-
-    def __call__(self, tick: Tick) -> None:
-        sim = self.engine.sim
-        for d in sim.scene.drawers:
-            for k in range(d.sockets):
-                o = sim.socket_opening(d.name, k)
-                key = (d.name, k)
-                self.max_opening[key] = max(self.max_opening.get(key, 0.0), o)
-                if self.max_opening[key] > 0.05 and o < 0.02:
-                    self.closed_after_open[key] = True
-        contacts = sim.contacts()
-        self.contacts_seen = self.contacts_seen or contacts is not None
-        for a, b in contacts or ():
-            if not self.collisions or self.collisions[-1][1] != f"{a}-{b}":
-                self.collisions.append((round(tick.t, 2), f"{a}-{b}"))
-        for e in tick.events:
-            if e.kind == "onset" and e.gesture not in ("none", "unknown", "no_hand"):
-                self.gestures[e.gesture] = self.gestures.get(e.gesture, 0) + 1
-
-
-def _unobserved(c: Criterion, engine: Engine, watch: _Watch) -> str | None:
-    """What ``c`` needs that the robot does not observe, or None."""
-    sim, a = engine.sim, c.args
-    name = a.get("box") or a.get("drawer") or a.get("button")
-    if name is not None and not sim.observes(name):
-        return f"{name}'s state"
-    if c.kind == "no_collision" and not watch.contacts_seen:
-        return "contact"
-    return None
-
-
-def evaluate(c: Criterion, engine: Engine, watch: _Watch, t: float) -> Outcome:
-    sim = engine.sim
-    a = c.args
-    missing = _unobserved(c, engine, watch)
-    if missing is not None:
-        return Outcome(c.text, False, cannot_check(sim, missing), checked=False)
-    if c.kind == "box_in_goal":
-        box = next(b for b in sim.scene.boxes if b.name == a["box"])
-        p = sim.box_position(box.name)
-        ok = box.goal.contains(p) and sim.hold is None
-        why = (f"box at {np.round(p, 3).tolist()}, goal {np.round(box.goal.center, 3).tolist()} "
-               f"± {np.round(box.goal.size / 2, 3).tolist()}" + ("; still held" if sim.hold else ""))
-        return Outcome(c.text, ok, why)
-    if c.kind == "socket_opened":
-        m = watch.max_opening.get((a["drawer"], a["socket"]), 0.0)
-        return Outcome(c.text, m >= a["min"] - 1e-3, f"opened to {m:.3f} m at most (needed {a['min']} m)")
-    if c.kind == "socket_closed":
-        key = (a["drawer"], a["socket"])
-        now = sim.socket_opening(*key)
-        ok = watch.closed_after_open.get(key, False) and now <= a["max"]
-        return Outcome(c.text, ok, f"now open {now:.3f} m; {'was' if watch.closed_after_open.get(key) else 'never'} "
-                                   "closed again after opening")
-    if c.kind == "clicks":
-        n = sim.clicks(a["button"])
-        return Outcome(c.text, n == a["count"], f"clicked {n} time(s), wanted {a['count']}")
-    if c.kind == "no_collision":
-        return Outcome(c.text, not watch.collisions,
-                       "no contact" if not watch.collisions else f"contacts: {watch.collisions[:5]}")
-    if c.kind == "no_safety_stop":
-        stops = [e for e in engine.safety_events if e[1] == "estop"]
-        return Outcome(c.text, not stops, "none" if not stops else f"e-stops at {[s[0] for s in stops]}")
-    if c.kind == "state":
-        st = engine.state
-        return Outcome(c.text, st == a["state"] or st.startswith(a["state"] + "/"), f"the machine is in {st}")
-    if c.kind == "within":
-        return Outcome(c.text, t <= a["seconds"], f"took {t:.1f} s (limit {a['seconds']} s)")
-    raise AssertionError(c.kind)
-
-
-def drive(engine: Engine, frames_until, seconds: float, operator: Operator | None = None,
-          stop=None, realtime: bool = False) -> Tick | None:
-    """Step ``engine`` for ``seconds`` of simulated time, feeding it ``frames_until(t)``;
-    ``stop(tick)`` returning True ends early; ``realtime`` paces the ticks at the wall
-    clock. Returns the last tick. The one loop scenarios, tests and the dashboard share."""
-    dt = engine.sim.period
-    t = engine.t
-    end = t + seconds
-    tick = None
-    wall0, t_start = time.perf_counter(), t
-    while t < end - 1e-9:
-        t += dt
-        tick = engine.step(t, frames_until(t))
-        if operator is not None:
-            operator.observe(tick.tool, tick.status, engine.ctx.mapping)
-        if stop is not None and stop(tick):
-            break
-        if realtime:
-            lag = (t - t_start) - (time.perf_counter() - wall0)
-            if lag > 0:
-                time.sleep(lag)
-    return tick
 
 
 def make_engine(sc: Scenario, gui: bool = False, robot: RobotSpec | None = None) -> Engine:
@@ -212,7 +97,7 @@ def run(sc: Scenario, seed: int | None = None, skill: str | None = None, realtim
     before the engine closes."""
     engine = make_engine(sc, gui, robot)
     realtime = realtime or engine.sim.realtime
-    watch = _Watch(engine)
+    watch = Watch(engine)
     engine.observers.append(watch)
     engine.observers.extend(observers)
     extra = observe(engine) if observe is not None else None
@@ -223,10 +108,9 @@ def run(sc: Scenario, seed: int | None = None, skill: str | None = None, realtim
         engine.observers.append(lambda tick: logf.write(json.dumps(_log_row(tick)) + "\n"))
     operator, frames_until, finished = make_operator(sc, seed, skill)
     if "source" in sc.operator:   # camera landmarks jitter: filter as every camera source does
-        from gesturefsm.hand.pipeline import HandPipeline
         from gesturefsm.hand.video import CAMERA_FILTER
 
-        engine.hand = HandPipeline(filter_factory=CAMERA_FILTER.factory())
+        engine.use_filter(CAMERA_FILTER)
         realtime = realtime or sc.operator["source"]["kind"] == "webcam"
     dt = engine.sim.period
     wall0 = time.perf_counter()
@@ -237,7 +121,7 @@ def run(sc: Scenario, seed: int | None = None, skill: str | None = None, realtim
         if progress is not None and k % 100 == 0:
             progress(tick.t)
         if sc.failures and k % 10 == 0:
-            state["failed_by"] = [o for o in (evaluate(c, engine, watch, tick.t) for c in sc.failures) if o.ok]
+            state["failed_by"] = [o for o in (c.evaluate(engine, watch, tick.t) for c in sc.failures) if o.ok]
             if state["failed_by"]:
                 state["stopped"] = "failure criterion"
                 return True
@@ -251,7 +135,7 @@ def run(sc: Scenario, seed: int | None = None, skill: str | None = None, realtim
         tick = drive(engine, frames_until, sc.time_limit, operator, stop, realtime)
         t = tick.t if tick is not None else 0.0
         stopped, failed_by = state["stopped"], state["failed_by"]
-        outcomes = [evaluate(c, engine, watch, t) for c in sc.criteria]
+        outcomes = [c.evaluate(engine, watch, t) for c in sc.criteria]
         ok = all(o.ok for o in outcomes) and not failed_by
         return RunResult(ok, t, time.perf_counter() - wall0, outcomes, round(t, 2) if ok else None,
                          watch.gestures, engine.safety_events, watch.collisions, stopped, failed_by)

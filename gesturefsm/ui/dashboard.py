@@ -24,7 +24,7 @@ from textual.widgets import Button, Footer, Header, Input, Label, Static, Tabbed
 from gesturefsm.hand.threaded import LiveFrames  # noqa: F401  (build() and tests use it from here)
 from gesturefsm.ui.live import LiveLoop
 from gesturefsm.ui.panels import gesture_bars, hand_view, joint_bars, playback_bar
-from gesturefsm.ui.settings import Setting, read_settings
+from gesturefsm.machine.settings import Setting, read_settings
 
 # Keys that stand in for gestures: the behaviour decides what they do, as for the hand.
 KEY_GESTURES = {"m": ("point.hold:2", "next mode (as holding point for 2 s)"),
@@ -104,8 +104,8 @@ class Dashboard(App):
                 Binding("r", "reset", "reset"), Binding("m", "gesture('m')", "mode"),
                 Binding("p", "gesture('p')", "play/stop", show=False),
                 Binding("w", "gesture('w')", "rewind", show=False),
-                Binding("left_square_bracket", "scrub(-0.05)", "scrub -", show=False),
-                Binding("right_square_bracket", "scrub(0.05)", "scrub +", show=False),
+                Binding("left_square_bracket", "scrub('back')", "scrub -", show=False),
+                Binding("right_square_bracket", "scrub('forward')", "scrub +", show=False),
                 *[Binding(k, f"page_key('{k}', '{name}')", name, priority=True)
                   for k, name in (("1", "main"), ("2", "configure"), ("3", "record"), ("4", "evaluate"))],
                 *[Binding(f"f{i}", f"page('{name}')", name, priority=True, show=False)
@@ -276,12 +276,11 @@ class Dashboard(App):
         self._post("reset")
 
     def action_gesture(self, key: str) -> None:
-        from gesturefsm.machine.triggers import parse_trigger
+        self._post("press", KEY_GESTURES[key][0])
 
-        self._post("trigger", parse_trigger(KEY_GESTURES[key][0]).name)
-
-    def action_scrub(self, fraction: float) -> None:
-        self._post("scrub", fraction)
+    def action_scrub(self, direction: str) -> None:
+        """``[`` / ``]``: the behaviour's ``key.scrub_back`` / ``key.scrub_forward`` (playback, stopped)."""
+        self._post("press", f"key.scrub_{direction}")
 
     def action_page_key(self, key: str, name: str) -> None:
         """``1``-``4``: a page, from any page and any widget; inside a text field the digit is typed."""
@@ -403,7 +402,6 @@ def build(source: str = "synthetic", file: str | None = None, scenario: str | No
 
             return LiveLoop(engine, LiveFrames(LeapLiveSource()), None, realtime, seconds), what, None
         if kind in ("video", "webcam"):
-            from gesturefsm.hand.pipeline import HandPipeline
             from gesturefsm.hand.video import VideoSource, WebcamSource
 
             opts = dict(camera or {})
@@ -413,7 +411,7 @@ def build(source: str = "synthetic", file: str | None = None, scenario: str | No
                 src = VideoSource(file, realtime=True, **opts)
             else:
                 src = WebcamSource(int(index or 0), reconnect=True, **opts)
-            engine.hand = HandPipeline(filter_factory=src.default_filter.factory())
+            engine.use_filter(src.default_filter)
             return LiveLoop(engine, LiveFrames(src), None, realtime, seconds), what, None
         if not file:
             return None, what, "replay needs --file RECORDING"

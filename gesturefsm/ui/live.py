@@ -1,10 +1,12 @@
 """The live loop in its own thread, at the sensor rate, for the dashboard to watch.
 
 The loop owns the engine; the dashboard only reads the latest :class:`Snapshot`
-(swapped under a lock, never blocking the loop) and posts commands that the loop
-applies between ticks: e-stop and reset, triggers (keys standing in for
-gestures), live settings and saving them, recording, scrubbing the path. What a
-command did comes back as a line in :attr:`LiveLoop.messages`.
+(made from the engine's :class:`Tick`, swapped under a lock, never blocking the
+loop) and posts commands that the loop hands to the engine's command methods
+between ticks: e-stop and reset, keys standing in for gestures and key commands
+(scrubbing the path is the behaviour's ``key.scrub_*`` transition), live settings
+and saving them, recording. What a command did comes back as a line in
+:attr:`LiveLoop.messages`.
 """
 
 from __future__ import annotations
@@ -19,21 +21,11 @@ from pathlib import Path
 
 import numpy as np
 
-from gesturefsm.machine.engine import Engine, Tick
+from gesturefsm.machine.engine import Engine, Playback, Tick
 from gesturefsm.ui.panels import event_line
 
 
 LABEL = re.compile(r"^[A-Za-z][A-Za-z0-9_]*(#[A-Za-z0-9_]+)?$")   # a dataset label[#variant]
-
-
-@dataclass
-class Playback:
-    path: str
-    requested: float      # arc length the machine asks for, m
-    reached: float        # where the tool is along the path, m
-    length: float
-    playing: bool
-    scrubbing: bool
 
 
 @dataclass
@@ -150,7 +142,7 @@ class LiveLoop:
 
     # -- commands -----------------------------------------------------------------------
     def _apply(self, cmd: tuple, t: float) -> None:
-        from gesturefsm.ui.settings import apply_setting, save_settings
+        from gesturefsm.machine.settings import save_settings
 
         eng = self.engine
         kind = cmd[0]
@@ -158,12 +150,13 @@ class LiveLoop:
             eng.estop()
         elif kind == "reset":
             eng.reset_estop()
-        elif kind == "trigger":
-            if not eng.ctx.estopped:          # keys are gestures: an e-stop holds them too
-                eng.fire(cmd[1])
+        elif kind == "press":             # a key standing in for a gesture, or a key command
+            if not eng.press(cmd[1]):
+                self.say(f"{cmd[1]}: held by the e-stop" if eng.ctx.estopped
+                         else f"{cmd[1]}: not taken in state {eng.state}")
         elif kind == "set":
             try:
-                apply_setting(eng, cmd[1], cmd[2])
+                eng.apply_setting(cmd[1], cmd[2])
                 self.say(f"{cmd[1].split(':', 1)[1]} = {cmd[2]}")
             except (ValueError, KeyError) as e:
                 self.say(f"not applied: {e}")
@@ -179,31 +172,14 @@ class LiveLoop:
                 self.say(f"not recording: {label!r} is not a label (letters, digits, _ and #variant)")
                 return
             self._start_recording(Path(folder), user, label, float(seconds))
-        elif kind == "scrub":
-            m, paths = eng.ctx.motion, eng.ctx.paths
-            name = m.path or next(iter(paths), None)
-            if name is None or m.playing or m.follow or not eng.state.startswith("playback"):
-                self.say("scrub: only in playback mode, while stopped")
-                return
-            m.path = name
-            m.path_s = float(np.clip(m.path_s + cmd[1] * paths[name].length, 0.0, paths[name].length))
         self.events.append(f"{t:7.2f} key   {' '.join(str(c) for c in cmd)}")
-
-    def _playback(self) -> Playback | None:
-        ctx = self.engine.ctx
-        m = ctx.motion
-        name = m.path or next(iter(ctx.paths), None)
-        if name is None:
-            return None
-        path = ctx.paths[name]
-        tool = self.engine.sim.tool_pose()[0]
-        return Playback(name, m.path_s, path.project(tool), path.length, m.playing, m.scrubbing)
 
     def run(self) -> None:
         """The loop (in the dashboard's worker thread): scenarios' ``drive`` with a per-tick hook."""
-        from gesturefsm.scenario.runner import drive
+        from gesturefsm.machine.drive import drive
 
         eng = self.engine
+        limits = eng.joint_limits
         recent: deque = deque(maxlen=50)
 
         def after_tick(tick: Tick) -> bool:
@@ -215,17 +191,14 @@ class LiveLoop:
                 self.events.append(f"{tick.t:7.2f} {kind:5s} {text}")
             recent.append(time.perf_counter())
             hz = (len(recent) - 1) / (recent[-1] - recent[0]) if len(recent) > 1 else 0.0
-            ik = eng.controller.status.ik
             rec = self._rec
             recording = None
             if rec is not None:
                 got = (rec.last_t - rec.t0) if rec.t0 is not None else 0.0
                 recording = f"{rec.label} {got:.1f} / {rec.seconds:.1f} s"
-            snap = Snapshot(tick, {s: pf.values for s, pf in eng.ctx.hand.items()}, tick.q,
-                            (eng.controller.limits.lower, eng.controller.limits.upper),
-                            ik.manipulability if ik else float("nan"), ik.ms if ik else 0.0, hz,
+            snap = Snapshot(tick, tick.hand, tick.q, limits, tick.manipulability, tick.ik_ms, hz,
                             sum(tick.stage_ms.values()), list(self.events)[-12:], dict(tick.probabilities),
-                            self._playback(), recording, dict(eng.tops), self._last_dynamic)
+                            tick.playback, recording, tick.selected, self._last_dynamic)
             with self._lock:
                 self._snap = snap
             while not self.commands.empty():  # keys act between ticks

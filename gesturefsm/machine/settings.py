@@ -1,9 +1,9 @@
-"""What the dashboard's configuration page may change while the loop runs, and saving it as YAML.
+"""What may change while the loop runs (the dashboard's configuration page), and saving it as YAML.
 
 Settings are read from the engine once (the gesture file's thresholds, the same
 ones ``gesturefsm tune`` searches; the abstention threshold of a learned model;
-the workspace mapping) and applied by the live loop between ticks, never from
-the UI thread. A changed gesture file is re-parsed as a whole, so the recognizer
+the workspace mapping) and applied through :meth:`Engine.apply_setting` between
+ticks, never from a UI thread. A changed gesture file is re-parsed as a whole, so the recognizer
 only ever runs a file ``gesturefsm check`` would accept.
 """
 
@@ -66,10 +66,9 @@ def read_settings(engine) -> list[Setting]:
         else:
             lo, hi, step = 0.0, 1.0, 0.01
         out.append(Setting(_path_key(path), tune.label(raw, path), v, lo, hi, step))
-    model = getattr(engine.recognizer, "model", None)
-    if model is not None and hasattr(model, "abstain") and model.abstain.max_prob is not None:
-        out.append(Setting("model:max_prob", "abstain under probability", float(model.abstain.max_prob),
-                           0.0, 1.0, 0.05))
+    below = getattr(engine.recognizer, "abstain_below", None)
+    if below is not None:
+        out.append(Setting("model:max_prob", "abstain under probability", float(below), 0.0, 1.0, 0.05))
     m = engine.ctx.mapping
     out.append(Setting("mapping:scale", "mapping scale", float(m.scale), 0.2, 4.0, 0.1))
     out.append(Setting("mapping:workspace", "workspace", m.workspace, choices=tuple(m.workspaces)))
@@ -78,7 +77,8 @@ def read_settings(engine) -> list[Setting]:
 
 
 def apply_setting(engine, key: str, value) -> None:
-    """Change one setting in the running engine (call from the loop's thread)."""
+    """Change one setting in the running engine (from the loop's thread: use
+    :meth:`Engine.apply_setting`)."""
     if key.startswith("gestures:"):
         gs = engine.behaviour.gestures
         raw = copy.deepcopy(gs.raw)
@@ -87,7 +87,7 @@ def apply_setting(engine, key: str, value) -> None:
         engine.recognizer.set_gestures(new)          # latches keep their state: nothing is dropped
         engine.behaviour.gestures = new
     elif key == "model:max_prob":
-        engine.recognizer.model.abstain.max_prob = float(value)
+        engine.recognizer.set_abstain_below(float(value))
     elif key.startswith("mapping:"):
         name = key.split(":", 1)[1]
         engine.ctx.mapping = engine.ctx.mapping.with_(**{name: value})
