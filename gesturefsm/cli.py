@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from gesturefsm.errors import ConfigError, GesturefsmError
+from gesturefsm.registry import did_you_mean
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 DESCRIPTION = """Drive a robot arm with hand gestures: hand sources -> features -> recognizers ->
@@ -97,10 +98,8 @@ def _add_camera_args(p: argparse.ArgumentParser) -> None:
 def _source_name(args) -> tuple[str, int | None]:
     name, _, arg = (args.source or "synthetic").partition(":")
     if name not in SOURCE_CHOICES:
-        import difflib
 
-        close = difflib.get_close_matches(name, SOURCE_CHOICES, n=1)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
+        hint = did_you_mean(name, SOURCE_CHOICES)
         raise ConfigError(f"unknown source {name!r}{hint} (known: {', '.join(SOURCE_CHOICES)})", "--source")
     if arg and name != "webcam":
         raise ConfigError(f"only webcam takes an index (webcam:1), got {args.source!r}", "--source")

@@ -10,6 +10,13 @@ from gesturefsm.errors import RegistryError
 T = TypeVar("T")
 
 
+def did_you_mean(name: str, choices) -> str:
+    """``"; did you mean 'x'?"`` for the closest of ``choices`` to ``name``, or ``""``: the one
+    hint every "unknown ..." message of the package ends with."""
+    close = difflib.get_close_matches(str(name), list(choices), n=1)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
 class Registry(Generic[T]):
     """A mapping from names to objects of one kind, with "did you mean" on a miss."""
 
@@ -41,8 +48,7 @@ class Registry(Generic[T]):
             raise RegistryError(self.unknown_message(name)) from None
 
     def unknown_message(self, name: str) -> str:
-        close = difflib.get_close_matches(name, self._items, n=1)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
+        hint = did_you_mean(name, self._items)
         known = ", ".join(sorted(self._items))
         return f"unknown {self.kind} {name!r}{hint} (known: {known})"
 

@@ -14,7 +14,6 @@ are floats (YAML 1.1 reads them as strings).
 
 from __future__ import annotations
 
-import difflib
 import re
 from pathlib import Path
 from typing import Any, Iterable
@@ -22,6 +21,7 @@ from typing import Any, Iterable
 import yaml
 
 from gesturefsm.errors import ConfigError
+from gesturefsm.registry import did_you_mean
 
 MAX_YAML_BYTES = 4 * 2**20   # our largest file is a few kB
 MAX_ALIASES = 1000
@@ -208,8 +208,7 @@ class Doc:
         allowed = list(allowed)
         for k in self.keys():
             if k not in allowed:
-                close = difflib.get_close_matches(str(k), allowed, n=1)
-                hint = f"; did you mean {close[0]!r}?" if close else ""
+                hint = did_you_mean(str(k), allowed)
                 raise self.error(f"{self.what}: unknown field {k!r}{hint} (allowed: {', '.join(allowed)})", k)
 
     def check_version(self, supported: int) -> None:

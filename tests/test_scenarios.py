@@ -49,6 +49,9 @@ def test_a_scenario_that_cannot_succeed_says_which_criterion_and_why(tmp_path, c
     (("{reach: button_2}", "{reach: button_9}"), "wrong.yaml:11: reach 'button_9': not an object or pose of the scene"),
     (("{gesture: pin}", "{gesture: pinn}"), "wrong.yaml:12: unknown gesture 'pinn'"),
     (("{within: 45}", "{within: soon}"), "wrong.yaml:20: criterion.within must be a number, got 'soon'"),
+    (("{within: 45}", "{withn: 45}"), "wrong.yaml:20: criterion: one of box_in_goal, socket_opened, socket_closed, "
+                                      "clicks, no_collision, no_safety_stop, state, within per entry, got withn; "
+                                      "did you mean 'within'?"),
     (("../scenes/button.yaml", "../scenes/nope.yaml"), "wrong.yaml:5: scenario.scene: no such file"),
     (("skill: default", "skill: wizard"), "wrong.yaml:8: scenario.operator.skill must be one of expert, default, novice"),
     (("time_limit: 60", "time_limit: -1"), "wrong.yaml:21: scenario.time_limit must be >= 1.0"),

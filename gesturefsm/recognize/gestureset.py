@@ -11,7 +11,6 @@ its parameters. A value gesture maps a feature to 0..1 (eq. 6.1). The order of t
 
 from __future__ import annotations
 
-import difflib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -21,6 +20,7 @@ from gesturefsm.hand.frame import FINGERS
 from gesturefsm.recognize.dynamic import DETECTORS
 from gesturefsm.recognize.events import SPECIAL
 from gesturefsm.yamlio import Doc, UniqueNames, load_yaml, strip_lines
+from gesturefsm.registry import did_you_mean
 
 SHIPPED = Path(__file__).resolve().parents[2] / "gestures" / "thesis.yaml"
 VERSION = 1
@@ -85,8 +85,7 @@ class GestureSet:
 
 def _feature(doc: Doc, name: str) -> str:
     if name not in FEATURE_INDEX:
-        close = difflib.get_close_matches(name, FEATURE_INDEX, n=1)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
+        hint = did_you_mean(name, FEATURE_INDEX)
         raise doc.error(f"{doc.what}: unknown feature {name!r}{hint} "
                         "(`gesturefsm features --names` lists them)")
     return name

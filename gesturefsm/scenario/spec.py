@@ -7,27 +7,12 @@ from pathlib import Path
 
 from gesturefsm.errors import ConfigError, content_errors
 from gesturefsm.machine.behaviour import Behaviour, load_behaviour
-from gesturefsm.robot.scene import Box, Button, Drawer, Scene, load_scene
+from gesturefsm.robot.scene import Scene, load_scene
+from gesturefsm.scenario.criteria import Criterion, parse_criterion
 from gesturefsm.scenario.operator import SKILLS, validate_step
-from gesturefsm.yamlio import Doc, load_yaml, short
+from gesturefsm.yamlio import Doc, load_yaml
 
 VERSION = 1
-CRITERIA = ("box_in_goal", "socket_opened", "socket_closed", "clicks", "no_collision", "no_safety_stop",
-            "state", "within")
-
-
-@dataclass
-class Criterion:
-    kind: str
-    args: dict
-    line: int | None
-
-    @property
-    def text(self) -> str:
-        if not self.args:
-            return self.kind
-        return f"{self.kind}(" + ", ".join(f"{k}={v}" for k, v in self.args.items()) + ")"
-
 
 @dataclass
 class Scenario:
@@ -78,51 +63,6 @@ def _camera_source(od: Doc, base: Path) -> dict:
     out["width"] = int(sd.number("width", 640, min=64, max=4096))
     out["model"] = str(_path(sd, "mp_model", base)) if sd.has("mp_model") else None
     return out
-
-
-def _criterion(item, file: str, line, scene: Scene, behaviour: Behaviour, what: str) -> Criterion:
-    if isinstance(item, str):
-        item = {item: True}
-    d = Doc(item, file, what, line)
-    keys = d.keys()
-    if len(keys) != 1 or keys[0] not in CRITERIA:
-        raise d.error(f"{what}: one of {', '.join(CRITERIA)} per entry, got {', '.join(map(str, keys)) or 'nothing'}")
-    kind = keys[0]
-    v = d.get(kind)
-    objs = scene.objects()
-    args: dict = {}
-    if kind == "box_in_goal":
-        if not isinstance(objs.get(v), Box) or objs[v].goal is None:
-            raise d.error(f"{what}: box_in_goal {short(v)} is not a box with a goal in {scene.path}")
-        args = {"box": v}
-    elif kind in ("socket_opened", "socket_closed"):
-        sd = Doc(v, file, f"{what}.{kind}", d.line)
-        sd.check_keys(["drawer", "socket", "min", "max"])
-        dr = sd.string("drawer", required=True)
-        if not isinstance(objs.get(dr), Drawer):
-            raise sd.error(f"{sd.what}: {dr!r} is not a drawer of {scene.path}")
-        k = sd.number("socket", 0, min=0, max=objs[dr].sockets - 1)
-        args = {"drawer": dr, "socket": int(k)}
-        if kind == "socket_opened":
-            args["min"] = sd.number("min", 0.15, min=0.0, max=objs[dr].travel)
-        else:
-            args["max"] = sd.number("max", 0.02, min=0.0)
-    elif kind == "clicks":
-        sd = Doc(v, file, f"{what}.clicks", d.line)
-        sd.check_keys(["button", "count"])
-        b = sd.string("button", required=True)
-        if not isinstance(objs.get(b), Button):
-            raise sd.error(f"{sd.what}: {b!r} is not a button of {scene.path}")
-        args = {"button": b, "count": int(sd.number("count", 1, min=0))}
-    elif kind == "state":
-        if v not in behaviour.all_states:
-            raise d.error(f"{what}: state {v!r} is not a state of {behaviour.path}")
-        args = {"state": v}
-    elif kind == "within":
-        args = {"seconds": d.number("within", required=True, min=0.1)}
-    elif v is not True:
-        raise d.error(f"{what}: {kind} takes true, got {short(v)}")
-    return Criterion(kind, args, d.line)
 
 
 @content_errors(file_arg=1)
@@ -180,10 +120,10 @@ def parse_scenario(data, file: str) -> Scenario:
             raise od.error("operator.script is empty")
     else:
         op["recording"] = str(_path(od, "recording", base))
-    crit = [_criterion(c, file, top.line, scene, behaviour, "criterion") for c in top.list("criteria", required=True)]
+    crit = [parse_criterion(c, file, top.line, scene, behaviour, "criterion") for c in top.list("criteria", required=True)]
     if not crit:
         raise top.error("scenario: no criteria: a run must be able to fail")
-    fails = [_criterion(c, file, top.line, scene, behaviour, "failure") for c in top.list("fail")]
+    fails = [parse_criterion(c, file, top.line, scene, behaviour, "failure") for c in top.list("fail")]
     robot = scene.robot
     if top.has("robot"):
         from gesturefsm.robot.interface import parse_robot
