@@ -324,3 +324,18 @@ def test_the_event_log_reads_special_gestures_as_states():
 
     assert event_line(GestureEvent("onset", "unknown", 3.14159, "right")) == "   3.14 right now    unknown"
     assert event_line(GestureEvent("hold", "grab", 12.5, "left", 1.0)) == "  12.50 left  hold   grab 1.0 s"
+
+
+def test_a_scenario_shows_its_criteria_live_and_its_result_at_the_end():
+    def make():
+        loop, what, problem = build(scenario=str(ROOT / "examples" / "button.yaml"), realtime=False)
+        assert problem is None
+        return loop, what
+
+    async def script(app, pilot, loop):
+        assert await until(pilot, lambda: loop.snapshot is not None and loop.snapshot.criteria)
+        assert "clicks(button=button_2, count=1)" in _text(app, "#state")
+        assert await until(pilot, lambda: loop.snapshot.result is not None, timeout_s=300)
+        assert loop.snapshot.result == "PASS" and all(o.ok for o in loop.snapshot.criteria)
+        assert await until(pilot, lambda: "criteria PASS" in _text(app, "#state"))
+    _run(script, make=make)

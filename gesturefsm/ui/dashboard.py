@@ -216,7 +216,13 @@ class Dashboard(App):
                             columns=self.query_one("#gesture", Static).content_region.width)
         dyn = "-" if s.last_dynamic is None else f"{s.last_dynamic[0]} (p {s.last_dynamic[1]:.2f}) at {s.last_dynamic[2]:.2f} s"
         self.query_one("#gesture", Static).update(f"gesture\n{tops}\ndynamic  {dyn}\n{bars}")
-        self.query_one("#state", Static).update("machine\n" + t.state.replace(",", "\n"))
+        machine = Text("machine\n" + t.state.replace(",", "\n"))
+        if s.criteria:     # a scenario: its criteria, live, and the result at the end
+            machine.append("\ncriteria" + (f" {s.result}" if s.result else ""),
+                           style=("bold green" if s.result == "PASS" else "bold red") if s.result else "")
+            for o in s.criteria:
+                machine.append(f"\n {'ok' if o.ok else '--'} {o.criterion}", style="green" if o.ok else "")
+        self.query_one("#state", Static).update(machine)
         ik_ms = "" if self.stable else f", {s.ik_ms:.2f} ms"
         xyz = lambda v: " ".join(f"{c:+.3f}" for c in v)   # noqa: E731
         self.query_one("#robot", Static).update(
@@ -383,7 +389,8 @@ def build(source: str = "synthetic", file: str | None = None, scenario: str | No
             engine = make_engine(sc, robot=robot)
             if source == "synthetic" and not file:
                 op, frames_until, _ = make_operator(sc)
-                return LiveLoop(engine, frames_until, op, realtime, seconds), f"scenario {scenario} ({what})", None
+                return (LiveLoop(engine, frames_until, op, realtime, seconds, sc.criteria, sc.time_limit),
+                        f"scenario {scenario} ({what})", None)
         elif source == "synthetic" and not file:
             loop, name = demo(seconds, realtime, robot)
             return loop, name, None

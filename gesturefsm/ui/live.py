@@ -44,6 +44,8 @@ class Snapshot:
     recording: str | None = None     # "label 1.2 / 2.0 s" while recording
     tops: dict = field(default_factory=dict)     # side -> the gesture selected now (last frame seen)
     last_dynamic: tuple | None = None            # (gesture, probability, t) of the latest dynamic gesture
+    criteria: list = field(default_factory=list)  # a scenario's criteria.Outcome, judged every 0.1 s
+    result: str | None = None                    # "PASS" / "FAIL" once a scenario's operator is done
 
 
 @dataclass
@@ -68,8 +70,13 @@ def next_rep(folder: Path, user: str, label: str) -> int:
 
 
 class LiveLoop:
-    def __init__(self, engine: Engine, frames_until, operator=None, realtime: bool = True, seconds: float = 1e9):
+    def __init__(self, engine: Engine, frames_until, operator=None, realtime: bool = True, seconds: float = 1e9,
+                 criteria=(), time_limit: float | None = None):
+        """``criteria`` (a scenario's) are judged live; the result comes once the ``operator``
+        is done and the arm has settled for a second, or at ``time_limit``."""
         self.engine = engine
+        self.criteria = list(criteria)
+        self.time_limit = time_limit
         self.frames_until = frames_until
         self.operator = operator
         self.realtime = realtime or engine.sim.realtime   # a real arm runs on the wall clock
@@ -181,6 +188,14 @@ class LiveLoop:
         eng = self.engine
         limits = eng.joint_limits
         recent: deque = deque(maxlen=50)
+        watch = None
+        if self.criteria:
+            from gesturefsm.scenario.criteria import Watch
+
+            watch = Watch(eng)
+            eng.observers.append(watch)
+        judged: list = []
+        result: list = [None, None]    # PASS / FAIL, and since when the operator is done
 
         def after_tick(tick: Tick) -> bool:
             for e in tick.events:
@@ -196,9 +211,17 @@ class LiveLoop:
             if rec is not None:
                 got = (rec.last_t - rec.t0) if rec.t0 is not None else 0.0
                 recording = f"{rec.label} {got:.1f} / {rec.seconds:.1f} s"
+            if watch is not None and result[0] is None and round(tick.t / eng.sim.period) % 10 == 0:
+                judged[:] = [c.evaluate(eng, watch, tick.t) for c in self.criteria]
+                done = self.operator is not None and self.operator.done
+                result[1] = (result[1] or tick.t) if done else None
+                if (result[1] is not None and tick.t - result[1] >= 1.0) or \
+                        (self.time_limit is not None and tick.t >= self.time_limit):
+                    result[0] = "PASS" if all(o.ok for o in judged) else "FAIL"
+                    self.events.append(f"{tick.t:7.2f} run   {result[0]}")
             snap = Snapshot(tick, tick.hand, tick.q, limits, tick.manipulability, tick.ik_ms, hz,
                             sum(tick.stage_ms.values()), list(self.events)[-12:], dict(tick.probabilities),
-                            tick.playback, recording, tick.selected, self._last_dynamic)
+                            tick.playback, recording, tick.selected, self._last_dynamic, list(judged), result[0])
             with self._lock:
                 self._snap = snap
             while not self.commands.empty():  # keys act between ticks
