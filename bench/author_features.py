@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from gesturefsm.recognize.learned import GPClassifier, BNNClassifier, ece
+from gesturefsm.recognize.static.learned import GPClassifier, BNNClassifier, ece
 
 DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "author-features"
 

@@ -16,8 +16,8 @@ import numpy as np
 import torch
 
 from gesturefsm.hand.dataset import scan
-from gesturefsm.recognize.learned import ece
-from gesturefsm.recognize.staticdata import load_static
+from gesturefsm.recognize.static.learned import ece
+from gesturefsm.recognize.static.data import load_static
 
 ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 ap.add_argument("--iters", type=int, default=40)

@@ -27,11 +27,11 @@ from pathlib import Path
 import numpy as np
 
 from gesturefsm.hand.dataset import scan
-from gesturefsm.recognize import dtw
-from gesturefsm.recognize.dynamicdata import load_dynamic
-from gesturefsm.recognize.dynamicmodel import DynamicModel, Options, leave_one_user_out, train
-from gesturefsm.recognize.learned import ece
-from gesturefsm.recognize.trajectory import TrajectorySpec
+from gesturefsm.recognize.dynamic import dtw
+from gesturefsm.recognize.dynamic.data import load_dynamic
+from gesturefsm.recognize.dynamic.model import DynamicModel, Options, leave_one_user_out, train
+from gesturefsm.recognize.static.learned import ece
+from gesturefsm.recognize.dynamic.trajectory import TrajectorySpec
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / ".." / "shared" / "data" / "guinevere"

@@ -16,10 +16,10 @@ import time
 
 from gesturefsm.hand.pipeline import HandPipeline
 from gesturefsm.hand.synthetic import DYNAMIC_NAMES, SyntheticHand, Variability, mixed_script
-from gesturefsm.recognize import dynamicmodel
-from gesturefsm.recognize.dynamicdata import synthetic_dynamic
-from gesturefsm.recognize.spotter import DynamicSpotter
-from gesturefsm.recognize.streameval import gesture_spans, score_stream
+from gesturefsm.recognize.dynamic import model as dynamicmodel
+from gesturefsm.recognize.dynamic.data import synthetic_dynamic
+from gesturefsm.recognize.dynamic.spotter import DynamicSpotter
+from gesturefsm.recognize.dynamic.streameval import gesture_spans, score_stream
 
 
 def main():

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from gesturefsm.hand.dataset import load_label_map, scan
-from gesturefsm.recognize.gestureset import load_gestures
+from gesturefsm.recognize.rules.gestureset import load_gestures
 from gesturefsm.scenario.study import run_study
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))

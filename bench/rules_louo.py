@@ -33,10 +33,10 @@ from gesturefsm.hand.dataset import load_label_map, scan
 from gesturefsm.hand.features import I_CONF
 from gesturefsm.hand.pipeline import HandPipeline
 from gesturefsm.hand.synthetic import SyntheticHand, Variability
-from gesturefsm.recognize.deterministic import StaticRules
+from gesturefsm.recognize.rules.deterministic import StaticRules
 from gesturefsm.recognize.evaluate import prepare
-from gesturefsm.recognize.gestureset import load_gestures, parse_gestures
-from gesturefsm.recognize.tune import _grid, get_value, label, set_value, thresholds
+from gesturefsm.recognize.rules.gestureset import load_gestures, parse_gestures
+from gesturefsm.recognize.rules.tune import _grid, get_value, label, set_value, thresholds
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / ".." / "shared" / "data"

@@ -34,9 +34,10 @@ import torch
 
 from gesturefsm.hand.dataset import scan
 from gesturefsm.hand.recording import load_any
-from gesturefsm.recognize import dynamicmodel, dynamicnet
-from gesturefsm.recognize.dynamicdata import load_dynamic, track_of
-from gesturefsm.recognize.trajectory import Track
+from gesturefsm.recognize.dynamic import model as dynamicmodel
+from gesturefsm.recognize.dynamic import net as dynamicnet
+from gesturefsm.recognize.dynamic.data import load_dynamic, track_of
+from gesturefsm.recognize.dynamic.trajectory import Track
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / ".." / "shared" / "data"

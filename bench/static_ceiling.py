@@ -35,7 +35,7 @@ import numpy as np
 from gesturefsm.hand.dataset import scan
 from gesturefsm.hand.pipeline import HandPipeline
 from gesturefsm.hand.recording import load_any
-from gesturefsm.recognize.poseset import pose_features
+from gesturefsm.recognize.static.poseset import pose_features
 from static_models import hand_frame, softmax_predict
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -28,11 +28,11 @@ import numpy as np
 import torch
 
 from gesturefsm.hand.dataset import load_label_map, scan
-from gesturefsm.recognize import staticmodel
+from gesturefsm.recognize.static import model as staticmodel
 from gesturefsm.recognize.evaluate import evaluate_deterministic, prepare
-from gesturefsm.recognize.gestureset import load_gestures
-from gesturefsm.recognize.learned import auroc, ece
-from gesturefsm.recognize.staticdata import load_static
+from gesturefsm.recognize.rules.gestureset import load_gestures
+from gesturefsm.recognize.static.learned import auroc, ece
+from gesturefsm.recognize.static.data import load_static
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / ".." / "shared" / "data" / "mmhgr"
@@ -193,7 +193,7 @@ def main() -> int:
 def hand_frame(rows: np.ndarray) -> np.ndarray:
     """Fingertips about the palm (in hand sizes) and bone directions, both in the hand's axes; palm axes."""
     from gesturefsm.hand.features import FEATURE_INDEX, I_HAND_SIZE, S_PALM, S_TIPS
-    from gesturefsm.recognize.poseset import POSE_SETS
+    from gesturefsm.recognize.static.poseset import POSE_SETS
 
     n_idx = [FEATURE_INDEX[f"normal.{a}"] for a in "xyz"]
     d_idx = [FEATURE_INDEX[f"direction.{a}"] for a in "xyz"]

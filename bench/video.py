@@ -40,8 +40,8 @@ from gesturefsm.hand.frame import Frame  # noqa: E402
 from gesturefsm.hand.mediapipe_hands import open_detector  # noqa: E402
 from gesturefsm.hand.pipeline import HandPipeline  # noqa: E402
 from gesturefsm.hand.video import CAMERA_FILTER  # noqa: E402
-from gesturefsm.recognize.deterministic import DeterministicRecognizer  # noqa: E402
-from gesturefsm.recognize.gestureset import load_gestures  # noqa: E402
+from gesturefsm.recognize.rules.deterministic import DeterministicRecognizer  # noqa: E402
+from gesturefsm.recognize.rules.gestureset import load_gestures  # noqa: E402
 
 os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
 import cv2  # noqa: E402

@@ -12,7 +12,7 @@ from gesturefsm.yamlio import KEY_LINES, LINE, load_yaml
 @content_errors()
 def check_file(path: str | Path) -> str:
     """Validate one file and return its kind; raise :class:`ConfigError` at the first problem."""
-    from gesturefsm.recognize.gestureset import parse_gestures
+    from gesturefsm.recognize.rules.gestureset import parse_gestures
 
     from gesturefsm.robot.scene import parse_scene
 
@@ -43,7 +43,7 @@ def check_file(path: str | Path) -> str:
         return "mapping"
     from gesturefsm.yamlio import strip_lines
 
-    from gesturefsm.recognize.gestureset import load_gestures
+    from gesturefsm.recognize.rules.gestureset import load_gestures
 
     # dataset label -> a gesture of the shipped set or none (anything else: nothing we know)
     plain = strip_lines(data) if isinstance(data, dict) else None
@@ -97,7 +97,8 @@ def check_paths(paths: list[str | Path]) -> list[Checked]:
 
 def _check_model(path: str | Path) -> str:
     """A model folder: loaded exactly as a scenario or ``eval`` would (card, checksum, shapes)."""
-    from gesturefsm.recognize import dynamicmodel, modelcard, staticmodel
+    from gesturefsm.recognize.dynamic import model as dynamicmodel
+    from gesturefsm.recognize.static import model as staticmodel
 
     if dynamicmodel.is_dynamic(path):
         dynamicmodel.load(path)

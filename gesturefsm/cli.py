@@ -262,7 +262,7 @@ def cmd_recognize(args) -> int:
     """One JSON line per source frame: what the recognizer selects, what is on, the events."""
     from gesturefsm.hand.pipeline import HandPipeline
     from gesturefsm.recognize.factory import recognizer_for_model_dir
-    from gesturefsm.recognize.gestureset import load_gestures
+    from gesturefsm.recognize.rules.gestureset import load_gestures
     from gesturefsm.recognize.trace import TraceSummary, trace
 
     gs = load_gestures(args.gestures)
@@ -420,8 +420,8 @@ def _progress(args):
 def cmd_train(args) -> int:
     """Train a learned static recognizer and save it (safetensors + card)."""
     from gesturefsm.hand.dataset import load_label_map, scan, select_users
-    from gesturefsm.recognize import staticmodel
-    from gesturefsm.recognize.staticdata import load_static
+    from gesturefsm.recognize.static import model as staticmodel
+    from gesturefsm.recognize.static.data import load_static
 
     if args.what == "dynamic":
         return _train_dynamic(args)
@@ -443,7 +443,7 @@ def cmd_train(args) -> int:
 
 
 def _dynamic_options(args, **over):
-    from gesturefsm.recognize.dynamicmodel import Options
+    from gesturefsm.recognize.dynamic.model import Options
 
     kw = {"method": args.method, "distance": args.distance, "k": args.k, "band": args.band, "seed": args.seed}
     if args.min_prob is not None:
@@ -453,7 +453,7 @@ def _dynamic_options(args, **over):
 
 def _load_dynamic_data(args):
     from gesturefsm.hand.dataset import load_label_map, scan, select_users
-    from gesturefsm.recognize.dynamicdata import load_dynamic
+    from gesturefsm.recognize.dynamic.data import load_dynamic
 
     files = select_users(scan(args.data, args.classes), args.users, args.exclude_users)
     return load_dynamic(files, load_label_map(args.labels), None, args.cut)   # the side seen most
@@ -461,7 +461,7 @@ def _load_dynamic_data(args):
 
 def _train_dynamic(args) -> int:
     """Train a dynamic-gesture model (templates / ProMPs) and save it."""
-    from gesturefsm.recognize import dynamicmodel
+    from gesturefsm.recognize.dynamic import model as dynamicmodel
 
     if args.model != "gp":
         raise ConfigError("--model is for static models; choose a dynamic one with --method", "--model")
@@ -482,8 +482,8 @@ def _train_dynamic(args) -> int:
 
 
 def _train_net(args, data, summary) -> int:
-    """Train the landmark network (recognize/dynamicnet.py) and save it."""
-    from gesturefsm.recognize import dynamicnet
+    """Train the landmark network (recognize/dynamic/net.py) and save it."""
+    from gesturefsm.recognize.dynamic import net as dynamicnet
 
     kw = {"seed": args.seed, **({"epochs": args.epochs} if args.epochs else {}),
           **({"min_prob": args.min_prob} if args.min_prob is not None else {})}
@@ -501,8 +501,8 @@ def _train_net(args, data, summary) -> int:
 
 
 def _eval_dynamic(args, model) -> int:
-    from gesturefsm.recognize import dynamicmodel
-    from gesturefsm.recognize.learned import ece
+    from gesturefsm.recognize.dynamic import model as dynamicmodel
+    from gesturefsm.recognize.static.learned import ece
     from gesturefsm.recognize.report import ConfusionReport
 
     data = _load_dynamic_data(args)
@@ -512,7 +512,7 @@ def _eval_dynamic(args, model) -> int:
                           "--labels", "--labels")
     net = model.opts.method == "net"
     if args.split == "users" and net:
-        from gesturefsm.recognize import dynamicnet
+        from gesturefsm.recognize.dynamic import net as dynamicnet
 
         folds = dynamicnet.leave_one_user_out(data, model.opts)
     elif args.split == "users":
@@ -554,12 +554,12 @@ def _eval_learned(args) -> int:
     import time as _time
 
     from gesturefsm.hand.dataset import load_label_map, scan, select_users
-    from gesturefsm.recognize import staticmodel
-    from gesturefsm.recognize.learned import ece
+    from gesturefsm.recognize.static import model as staticmodel
+    from gesturefsm.recognize.static.learned import ece
     from gesturefsm.recognize.report import ConfusionReport
-    from gesturefsm.recognize.staticdata import load_static
+    from gesturefsm.recognize.static.data import load_static
 
-    from gesturefsm.recognize import dynamicmodel, modelcard
+    from gesturefsm.recognize.dynamic import model as dynamicmodel
 
     if dynamicmodel.is_dynamic(args.model):
         return _eval_dynamic(args, dynamicmodel.load(args.model))
@@ -611,7 +611,7 @@ def _eval_learned(args) -> int:
 def cmd_eval(args) -> int:
     """Score a recognizer on a dataset (frame by frame, as live)."""
     from gesturefsm.recognize.evaluate import evaluate_deterministic
-    from gesturefsm.recognize.gestureset import load_gestures
+    from gesturefsm.recognize.rules.gestureset import load_gestures
 
     if args.model:
         return _eval_learned(args)
@@ -629,8 +629,8 @@ def cmd_tune(args) -> int:
     import yaml
 
     from gesturefsm.recognize.evaluate import evaluate_deterministic
-    from gesturefsm.recognize.gestureset import load_gestures, parse_gestures
-    from gesturefsm.recognize.tune import tune
+    from gesturefsm.recognize.rules.gestureset import load_gestures, parse_gestures
+    from gesturefsm.recognize.rules.tune import tune
 
     gs = load_gestures(args.gestures)
     data = _load_eval_data(args, gs)
@@ -849,7 +849,7 @@ def _add_data_args(p: argparse.ArgumentParser) -> None:
 
 
 def _add_dynamic_args(p: argparse.ArgumentParser) -> None:
-    from gesturefsm.recognize.dynamicmodel import DISTANCES, METHODS
+    from gesturefsm.recognize.dynamic.model import DISTANCES, METHODS
 
     p.add_argument("--method", choices=METHODS + ("net",), default="knn", help="dynamic: knn (each with each), "
                    "sample, promp-mean (thesis methods 1-3), promp (likelihood) or net (a network on hand21 landmarks)")

@@ -18,8 +18,8 @@ mediapipe = pytest.importorskip("mediapipe", reason="the camera path needs the w
 
 from gesturefsm.hand.pipeline import HandPipeline  # noqa: E402
 from gesturefsm.hand.video import VideoSource, WebcamSource  # noqa: E402
-from gesturefsm.recognize.deterministic import DeterministicRecognizer  # noqa: E402
-from gesturefsm.recognize.gestureset import load_gestures  # noqa: E402
+from gesturefsm.recognize.rules.deterministic import DeterministicRecognizer  # noqa: E402
+from gesturefsm.recognize.rules.gestureset import load_gestures  # noqa: E402
 from gesturefsm.recognize.trace import trace  # noqa: E402
 
 OPEN = [(0, 10), (40, 50), (82, 100), (132, 150), (190, 200), (232, 242), (290, 302), (340, 350), (390, 400),

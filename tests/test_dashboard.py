@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 
 from gesturefsm.hand.recording import load_recording
-from gesturefsm.recognize.gestureset import load_gestures
+from gesturefsm.recognize.rules.gestureset import load_gestures
 from gesturefsm.ui.dashboard import Dashboard, build, demo
 from gesturefsm.ui.panels import gesture_bars, hand_view, joint_bars, playback_bar
 

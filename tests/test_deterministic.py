@@ -11,8 +11,8 @@ from gesturefsm.cli import main
 from gesturefsm.hand.features import FEATURE_INDEX, N_FEATURES, ProcessedFrame
 from gesturefsm.hand.pipeline import HandPipeline
 from gesturefsm.hand.synthetic import DYNAMIC_NAMES, SyntheticHand, Variability, wander_script
-from gesturefsm.recognize.deterministic import DeterministicRecognizer
-from gesturefsm.recognize.gestureset import load_gestures
+from gesturefsm.recognize.rules.deterministic import DeterministicRecognizer
+from gesturefsm.recognize.rules.gestureset import load_gestures
 
 GS = load_gestures()
 STATIC = [g.name for g in GS.static]
@@ -163,7 +163,7 @@ def test_tune_in_worker_processes_gives_the_same_file(tmp_path):
     from gesturefsm.hand.dataset import scan
     from gesturefsm.hand.recording import save_recording
     from gesturefsm.recognize.evaluate import prepare
-    from gesturefsm.recognize.tune import tune
+    from gesturefsm.recognize.rules.tune import tune
 
     for rep, seed in enumerate((11, 12)):
         for pose in ("grab", "point", "victory", "open_hand"):

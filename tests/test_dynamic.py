@@ -9,12 +9,13 @@ from gesturefsm.cli import main
 from gesturefsm.errors import ConfigError
 from gesturefsm.hand.pipeline import HandPipeline
 from gesturefsm.hand.synthetic import SyntheticHand, Variability, mixed_script
-from gesturefsm.recognize import dtw, dynamicmodel
-from gesturefsm.recognize.dynamicdata import synthetic_dynamic
-from gesturefsm.recognize.promp import ProMPSet
-from gesturefsm.recognize.spotter import DynamicSpotter
-from gesturefsm.recognize.streameval import gesture_spans, score_stream
-from gesturefsm.recognize.trajectory import Track, TrajectorySpec
+from gesturefsm.recognize.dynamic import dtw
+from gesturefsm.recognize.dynamic import model as dynamicmodel
+from gesturefsm.recognize.dynamic.data import synthetic_dynamic
+from gesturefsm.recognize.dynamic.promp import ProMPSet
+from gesturefsm.recognize.dynamic.spotter import DynamicSpotter
+from gesturefsm.recognize.dynamic.streameval import gesture_spans, score_stream
+from gesturefsm.recognize.dynamic.trajectory import Track, TrajectorySpec
 
 
 def textbook_dtw(a, b, w):

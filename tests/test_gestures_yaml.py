@@ -4,7 +4,7 @@ import pytest
 
 from gesturefsm.cli import main
 from gesturefsm.errors import ConfigError
-from gesturefsm.recognize.gestureset import SHIPPED, load_gestures
+from gesturefsm.recognize.rules.gestureset import SHIPPED, load_gestures
 from gesturefsm.yamlio import loads, strip_lines
 from conftest import at
 

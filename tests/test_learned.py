@@ -7,9 +7,10 @@ import pytest
 
 from gesturefsm.cli import main
 from gesturefsm.errors import ConfigError
-from gesturefsm.recognize import modelcard, staticmodel
-from gesturefsm.recognize.learned import auroc, ece
-from gesturefsm.recognize.poseset import POSE_FEATURES
+from gesturefsm.recognize import modelcard
+from gesturefsm.recognize.static import model as staticmodel
+from gesturefsm.recognize.static.learned import auroc, ece
+from gesturefsm.recognize.static.poseset import POSE_FEATURES
 
 N_F = len(POSE_FEATURES)
 
@@ -97,7 +98,7 @@ def test_train_and_eval_commands_on_real_users(tmp_path, capsys, data_dir):
 
 
 def test_a_model_remembers_its_pose_feature_set(tmp_path):
-    from gesturefsm.recognize.poseset import POSE_SETS
+    from gesturefsm.recognize.static.poseset import POSE_SETS
 
     n = len(POSE_SETS.get("pose_v2").names)
     rng = np.random.default_rng(3)

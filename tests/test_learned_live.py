@@ -7,8 +7,8 @@ import pytest
 
 from gesturefsm.hand.pipeline import HandPipeline
 from gesturefsm.hand.synthetic import SyntheticHand, Variability
-from gesturefsm.recognize import staticmodel
-from gesturefsm.recognize.poseset import pose_features
+from gesturefsm.recognize.static import model as staticmodel
+from gesturefsm.recognize.static.poseset import pose_features
 from gesturefsm.scenario.runner import run
 from gesturefsm.scenario.spec import load_scenario
 

@@ -24,10 +24,11 @@ from gesturefsm.hand.recording import load_recording, save_recording
 from gesturefsm.hand.scripts import load_script
 from gesturefsm.hand.synthetic import SyntheticHand, Variability
 from gesturefsm.machine.behaviour import parse_behaviour
-from gesturefsm.recognize import dynamicmodel, modelcard
-from gesturefsm.recognize.dynamicmodel import DynamicModel, Options
-from gesturefsm.recognize.gestureset import parse_gestures
-from gesturefsm.recognize.trajectory import TrajectorySpec
+from gesturefsm.recognize import modelcard
+from gesturefsm.recognize.dynamic import model as dynamicmodel
+from gesturefsm.recognize.dynamic.model import DynamicModel, Options
+from gesturefsm.recognize.rules.gestureset import parse_gestures
+from gesturefsm.recognize.dynamic.trajectory import TrajectorySpec
 from gesturefsm.robot.scene import parse_scene
 from gesturefsm.scenario.spec import parse_scenario
 from gesturefsm.yamlio import load_yaml, loads, strip_lines

@@ -1,7 +1,6 @@
 """Limits wherever untrusted data enters, each a clear error naming the file and the limit (issue 16, 1 and 9)."""
 
 import io
-import json
 import zipfile
 from pathlib import Path
 

@@ -8,11 +8,13 @@ import pytest
 import torch
 
 from gesturefsm.errors import ConfigError
-from gesturefsm.recognize import dynamicmodel, modelcard, staticmodel
-from gesturefsm.recognize.dynamicmodel import DynamicModel, Options
-from gesturefsm.recognize.learned import ece
-from gesturefsm.recognize.poseset import POSE_FEATURES
-from gesturefsm.recognize.trajectory import TrajectorySpec
+from gesturefsm.recognize import modelcard
+from gesturefsm.recognize.dynamic import model as dynamicmodel
+from gesturefsm.recognize.static import model as staticmodel
+from gesturefsm.recognize.dynamic.model import DynamicModel, Options
+from gesturefsm.recognize.static.learned import ece
+from gesturefsm.recognize.static.poseset import POSE_FEATURES
+from gesturefsm.recognize.dynamic.trajectory import TrajectorySpec
 
 N_F = len(POSE_FEATURES)
 

@@ -9,7 +9,9 @@ from gesturefsm.cli import main
 from gesturefsm.errors import ConfigError
 from gesturefsm.hand.frame import Hand
 from gesturefsm.hand.shrec import hand_of
-from gesturefsm.recognize import dynamicmodel, modelcard, dynamicnet, landmarks
+from gesturefsm.recognize import modelcard, landmarks
+from gesturefsm.recognize.dynamic import model as dynamicmodel
+from gesturefsm.recognize.dynamic import net as dynamicnet
 
 GESTURES = (1, 7, 9)                  # grab, swipe right, swipe up: three classes, chance is 1/3
 TRAIN, TEST = (2, 3, 4, 7), (10, 11)     # 69 and 41 sequences of these gestures
@@ -113,7 +115,7 @@ def test_the_net_spots_gestures_in_a_stream_of_skeletons(trained, data_dir):
     """Test subjects' sequences played one after another, the hand held still before and after each
     and out of view between them: the streaming spotter cuts them out and the net names them."""
     from gesturefsm.hand.recording import load_any
-    from gesturefsm.recognize.spotter import DynamicSpotter, SegmenterConfig
+    from gesturefsm.recognize.dynamic.spotter import DynamicSpotter, SegmenterConfig
 
     out, test_dir = trained
     model = dynamicmodel.load(out)
@@ -147,7 +149,7 @@ def test_the_net_spots_gestures_in_a_stream_of_skeletons(trained, data_dir):
 def test_a_scenario_takes_the_net_as_its_dynamic_recognizer(trained, tmp_path):
     from pathlib import Path
 
-    from gesturefsm.recognize.dynamicnet import NetModel
+    from gesturefsm.recognize.dynamic.net import NetModel
     from gesturefsm.scenario.spec import load_scenario
 
     out, _ = trained

@@ -24,7 +24,7 @@ from gesturefsm.machine import context as _context  # noqa: F401  (registers the
 from gesturefsm.machine.callbacks import ACTIONS, GUARDS, Call, parse_call
 from gesturefsm.machine.paths import parse_paths
 from gesturefsm.machine.triggers import SPECIAL_GESTURES, Trigger, hand_gesture, parse_trigger
-from gesturefsm.recognize.gestureset import GestureSet, load_gestures
+from gesturefsm.recognize.rules.gestureset import GestureSet, load_gestures
 from gesturefsm.robot.mapping import WorkspaceMapping
 from gesturefsm.robot.scene import Scene
 from gesturefsm.yamlio import LINE, Doc, load_yaml, short

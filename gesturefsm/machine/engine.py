@@ -24,7 +24,7 @@ from gesturefsm.machine.callbacks import ACTIONS
 from gesturefsm.machine.context import Context
 from gesturefsm.machine.safety import Debouncer, speed_limited
 from gesturefsm.machine.triggers import event_triggers, parse_trigger, robot_trigger
-from gesturefsm.recognize.deterministic import DeterministicRecognizer
+from gesturefsm.recognize.rules.deterministic import DeterministicRecognizer
 from gesturefsm.recognize.events import NO_HAND, GestureEvent
 from gesturefsm.robot.controller import Controller
 from gesturefsm.robot.interface import Robot, open_robot

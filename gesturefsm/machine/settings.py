@@ -15,8 +15,8 @@ from pathlib import Path
 
 import yaml
 
-from gesturefsm.recognize import tune
-from gesturefsm.recognize.gestureset import parse_gestures
+from gesturefsm.recognize.rules import tune
+from gesturefsm.recognize.rules.gestureset import parse_gestures
 
 
 @dataclass

@@ -17,9 +17,9 @@ from gesturefsm.hand.dataset import DataFile, read_file
 from gesturefsm.hand.features import ProcessedFrame
 from gesturefsm.hand.buffer import HandMemory
 from gesturefsm.hand.pipeline import HandPipeline
-from gesturefsm.recognize.deterministic import DeterministicRecognizer, StaticRules
+from gesturefsm.recognize.rules.deterministic import DeterministicRecognizer, StaticRules
 from gesturefsm.recognize.events import NONE, UNKNOWN
-from gesturefsm.recognize.gestureset import GestureSet
+from gesturefsm.recognize.rules.gestureset import GestureSet
 from gesturefsm.recognize.report import ConfusionReport
 
 

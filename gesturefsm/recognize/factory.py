@@ -4,24 +4,24 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from gesturefsm.recognize.gestureset import GestureSet
+from gesturefsm.recognize.rules.gestureset import GestureSet
 
 
 def make_recognizer(gestures: GestureSet, static_model: str | Path | None = None,
                     dynamic_model: str | Path | None = None):
     """The rules of ``gestures``; a trained static model in place of their static gestures;
     a trained dynamic model spotting gestures in place of their detectors."""
-    from gesturefsm.recognize.deterministic import DeterministicRecognizer
+    from gesturefsm.recognize.rules.deterministic import DeterministicRecognizer
 
     recognizer = None
     if static_model:
-        from gesturefsm.recognize import staticmodel
-        from gesturefsm.recognize.probabilistic import LearnedRecognizer
+        from gesturefsm.recognize.static import model as staticmodel
+        from gesturefsm.recognize.static.live import LearnedRecognizer
 
         recognizer = LearnedRecognizer(staticmodel.load(static_model), gestures)
     if dynamic_model:
-        from gesturefsm.recognize import dynamicmodel
-        from gesturefsm.recognize.spotter import SpottingRecognizer
+        from gesturefsm.recognize.dynamic import model as dynamicmodel
+        from gesturefsm.recognize.dynamic.spotter import SpottingRecognizer
 
         base = recognizer or DeterministicRecognizer(gestures)
         recognizer = SpottingRecognizer(base, dynamicmodel.load(dynamic_model))
@@ -32,7 +32,7 @@ def recognizer_for_model_dir(gestures: GestureSet, model: str | Path | None):
     """``--model DIR`` as the CLI takes it: a static or a dynamic model folder, told apart by its card."""
     if not model:
         return make_recognizer(gestures)
-    from gesturefsm.recognize import dynamicmodel
+    from gesturefsm.recognize.dynamic import model as dynamicmodel
 
     if dynamicmodel.is_dynamic(model):
         return make_recognizer(gestures, dynamic_model=model)

@@ -72,7 +72,7 @@ def from_hand(hand: Hand) -> np.ndarray:
 
 
 def from_track(track) -> np.ndarray:
-    """A :class:`~gesturefsm.recognize.trajectory.Track`'s landmarks ``(T, 21, 3)`` (metres, sensor frame)."""
+    """A :class:`~gesturefsm.recognize.dynamic.trajectory.Track`'s landmarks ``(T, 21, 3)`` (metres, sensor frame)."""
     if track.joints is None:
         raise DataError("this track has no joints (made before landmark models); rebuild it with Track.from_hands")
     p = points(track.joints, track.wrist, track.palm)

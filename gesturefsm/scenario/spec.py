@@ -81,7 +81,8 @@ def parse_scenario(data, file: str) -> Scenario:
         rd.check_keys(["model", "dynamic"])
         if not (rd.has("model") or rd.has("dynamic")):
             raise rd.error("scenario.recognizer: give model (static) and/or dynamic (a trained model folder)")
-        from gesturefsm.recognize import dynamicmodel, staticmodel
+        from gesturefsm.recognize.dynamic import model as dynamicmodel
+        from gesturefsm.recognize.static import model as staticmodel
         if rd.has("model"):
             model_dir = _path(rd, "model", base)
             staticmodel.load(model_dir)  # a broken model fails here, with its reason

@@ -14,7 +14,7 @@ import numpy as np
 from gesturefsm.errors import ConfigError
 from gesturefsm.hand.dataset import DataFile, read_file
 from gesturefsm.hand.pipeline import HandPipeline
-from gesturefsm.recognize.poseset import FEATURE_SET, pose_features
+from gesturefsm.recognize.static.poseset import FEATURE_SET, pose_features
 
 
 @dataclass

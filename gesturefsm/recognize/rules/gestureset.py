@@ -4,7 +4,7 @@ A static gesture is a conjunction of hysteresis latches over named features
 (thesis 6.3: gest_on = AND of its features, gest_off = OR of their negations);
 ``open``/``closed`` name fingers, ``touch``/``apart`` fingertip pairs, ``when``
 any feature. Latches with the same feature and thresholds are shared. A dynamic
-gesture names a detector ``kind`` (see :mod:`gesturefsm.recognize.dynamic`) and
+gesture names a detector ``kind`` (see :mod:`gesturefsm.recognize.rules.detectors`) and
 its parameters. A value gesture maps a feature to 0..1 (eq. 6.1). The order of the
 ``static`` list is the priority when several gestures are on.
 """
@@ -17,12 +17,12 @@ from pathlib import Path
 from gesturefsm.errors import ConfigError, content_errors
 from gesturefsm.hand.features import FEATURE_INDEX, PAIR_NAMES
 from gesturefsm.hand.frame import FINGERS
-from gesturefsm.recognize.dynamic import DETECTORS
+from gesturefsm.recognize.rules.detectors import DETECTORS
 from gesturefsm.recognize.events import SPECIAL
 from gesturefsm.yamlio import Doc, UniqueNames, load_yaml, strip_lines
 from gesturefsm.registry import did_you_mean
 
-SHIPPED = Path(__file__).resolve().parents[2] / "gestures" / "thesis.yaml"
+SHIPPED = Path(__file__).resolve().parents[3] / "gestures" / "thesis.yaml"
 VERSION = 1
 
 

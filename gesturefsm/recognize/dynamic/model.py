@@ -29,10 +29,11 @@ from pathlib import Path
 import numpy as np
 
 from gesturefsm.errors import ConfigError, content_errors
-from gesturefsm.recognize import dtw, modelcard
+from gesturefsm.recognize import modelcard
+from gesturefsm.recognize.dynamic import dtw
 from gesturefsm.recognize.events import UNKNOWN
-from gesturefsm.recognize.promp import ProMPSet
-from gesturefsm.recognize.trajectory import Track, TrajectorySpec
+from gesturefsm.recognize.dynamic.promp import ProMPSet
+from gesturefsm.recognize.dynamic.trajectory import Track, TrajectorySpec
 
 FORMAT = "gesturefsm-dynamic-model"
 VERSION = 2   # 2: the card is sealed (card_sha256); version 1 cards are refused with why
@@ -318,7 +319,7 @@ def save(model: DynamicModel, out: str | Path) -> Path:
     return modelcard.write(out, state, card)
 
 
-NET_FORMAT = "gesturefsm-dynamic-net"      # recognize/dynamicnet.py's models, loaded through here too
+NET_FORMAT = "gesturefsm-dynamic-net"      # recognize/dynamic/net.py's models, loaded through here too
 
 
 def is_dynamic(model_dir: str | Path) -> bool:
@@ -329,9 +330,9 @@ def is_dynamic(model_dir: str | Path) -> bool:
 @content_errors()
 def load(model_dir: str | Path):
     """A saved dynamic model, after every check of :func:`modelcard.read` and of its card's fields;
-    a network (recognize/dynamicnet.py) by its card."""
+    a network (recognize/dynamic/net.py) by its card."""
     if modelcard.format_of(model_dir) == NET_FORMAT:
-        from gesturefsm.recognize import dynamicnet
+        from gesturefsm.recognize.dynamic import net as dynamicnet
 
         return dynamicnet.load(model_dir)
     card, state, card_path = modelcard.read(model_dir, FORMAT, VERSION)

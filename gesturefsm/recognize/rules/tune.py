@@ -14,9 +14,9 @@ import numpy as np
 
 from gesturefsm.hand.features import I_CONF
 from gesturefsm.hand.frame import FINGERS
-from gesturefsm.recognize.deterministic import StaticRules
+from gesturefsm.recognize.rules.deterministic import StaticRules
 from gesturefsm.recognize.evaluate import Prepared, evaluate_deterministic, static_accuracy_independent
-from gesturefsm.recognize.gestureset import GestureSet, parse_gestures
+from gesturefsm.recognize.rules.gestureset import GestureSet, parse_gestures
 
 GRID = np.round(np.arange(0.30, 0.99, 0.02), 2)
 TOUCH_GRID = np.round(np.arange(0.08, 0.40, 0.01), 2)

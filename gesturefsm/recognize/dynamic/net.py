@@ -17,7 +17,7 @@ temperature fitted on held-out users of the training set (a model trained withou
 them, then the final one on everyone with the same epochs); ``unknown`` is said
 when the top probability is under ``min_prob``.
 
-The model answers like :class:`~gesturefsm.recognize.dynamicmodel.DynamicModel`
+The model answers like :class:`~gesturefsm.recognize.dynamic.model.DynamicModel`
 (``classes``, ``predict(tracks) -> Prediction``), so the spotter, scenarios and
 ``gesturefsm eval`` use it unchanged. Queries run one at a time (batch of 1), as
 in the stream.
@@ -37,7 +37,7 @@ from torch import nn
 
 from gesturefsm.errors import ConfigError, DataError
 from gesturefsm.recognize import landmarks, modelcard
-from gesturefsm.recognize.dynamicmodel import NET_FORMAT, Prediction
+from gesturefsm.recognize.dynamic.model import NET_FORMAT, Prediction
 from gesturefsm.recognize.events import UNKNOWN
 
 FORMAT = NET_FORMAT
@@ -266,7 +266,7 @@ class NetModel:
                 self.logits_one(np.zeros((self.opts.frames, N_POINTS, 3)))
 
     def predict(self, tracks) -> Prediction:
-        """Prediction for :class:`~gesturefsm.recognize.trajectory.Track` windows; ``ms_per_query``
+        """Prediction for :class:`~gesturefsm.recognize.dynamic.trajectory.Track` windows; ``ms_per_query``
         includes making the landmarks."""
         self._trace()
         t0 = time.perf_counter()
@@ -376,7 +376,7 @@ def train(tracks, labels: list[str], users: list[str], opts: NetOptions | None =
 def leave_one_user_out(data, opts: NetOptions | None = None):
     """Train without each user in turn (uncalibrated: the temperature does not change the top class)
     and predict that user's recordings."""
-    from gesturefsm.recognize.dynamicmodel import Fold
+    from gesturefsm.recognize.dynamic.model import Fold
 
     out = []
     for u in sorted(set(data.users)):

@@ -14,9 +14,9 @@ import numpy as np
 from gesturefsm.hand.buffer import HandMemory
 from gesturefsm.hand.features import FEATURE_INDEX, I_CONF, ProcessedFrame
 from gesturefsm.hand.frame import SIDES
-from gesturefsm.recognize.dynamic import DETECTORS
+from gesturefsm.recognize.rules.detectors import DETECTORS
 from gesturefsm.recognize.events import NO_HAND, NONE, UNKNOWN, EventTracker, GestureEvent
-from gesturefsm.recognize.gestureset import GestureSet
+from gesturefsm.recognize.rules.gestureset import GestureSet
 
 
 @dataclass

@@ -21,8 +21,8 @@ import torch
 from gesturefsm.errors import ConfigError, content_errors
 from gesturefsm.recognize import modelcard
 from gesturefsm.recognize.events import UNKNOWN
-from gesturefsm.recognize.learned import make
-from gesturefsm.recognize.poseset import FEATURE_SET, POSE_SETS, pose_features
+from gesturefsm.recognize.static.learned import make
+from gesturefsm.recognize.static.poseset import FEATURE_SET, POSE_SETS, pose_features
 
 FORMAT = "gesturefsm-static-model"
 VERSION = 2   # 2: the card is sealed (card_sha256); version 1 cards are refused with why
@@ -195,10 +195,10 @@ def load(model_dir: str | Path) -> StaticModel:
                    modelcard.number(ab.get("epistemic"), "abstain.epistemic", card_path, lo=0, hi=1e3,
                                     optional=True))
     if kind == "gp":
-        from gesturefsm.recognize.learned import GPClassifier
+        from gesturefsm.recognize.static.learned import GPClassifier
         clf = GPClassifier(n_f, len(classes), inducing=int(size))
     else:
-        from gesturefsm.recognize.learned import BNNClassifier
+        from gesturefsm.recognize.static.learned import BNNClassifier
         clf = BNNClassifier(n_f, len(classes), hidden=int(size))
     if "norm.mean" not in state or "norm.std" not in state:
         raise ConfigError("the weights lack the feature normalisation (norm.mean, norm.std)", str(weights))

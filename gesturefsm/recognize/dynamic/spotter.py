@@ -8,7 +8,7 @@ energy rises over ``on_speed`` and ends when it has stayed under ``off_speed`` f
 ``quiet_s``; segments shorter than
 ``min_s`` are ignored and longer than ``max_s`` are cut off (a hand that keeps
 moving is no gesture). The window, with ``pre_s`` before the onset, is classified by
-the :class:`~gesturefsm.recognize.dynamicmodel.DynamicModel`; a named gesture is
+the :class:`~gesturefsm.recognize.dynamic.model.DynamicModel`; a named gesture is
 emitted as onset + offset events (``source="dynamic"``), ``unknown`` only logged.
 After an emission the spotter is deaf for ``refractory_s``.
 
@@ -26,7 +26,7 @@ import numpy as np
 from gesturefsm.errors import DataError
 from gesturefsm.hand.frame import Hand
 from gesturefsm.recognize.events import UNKNOWN, GestureEvent
-from gesturefsm.recognize.trajectory import Track
+from gesturefsm.recognize.dynamic.trajectory import Track
 
 
 @dataclass

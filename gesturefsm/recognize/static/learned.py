@@ -1,6 +1,6 @@
 """Learned static recognizers: a variational GP (gpytorch) and the thesis's Bayesian network.
 
-Both map pose features (:mod:`gesturefsm.recognize.poseset`, standardised with
+Both map pose features (:mod:`gesturefsm.recognize.static.poseset`, standardised with
 the training set's mean and spread, stored in the model) to class probabilities
 and say how sure they are:
 

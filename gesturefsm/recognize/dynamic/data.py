@@ -17,7 +17,7 @@ import numpy as np
 from gesturefsm.errors import ConfigError, DataError
 from gesturefsm.hand.dataset import DataFile, read_file
 from gesturefsm.hand.pipeline import HandPipeline
-from gesturefsm.recognize.trajectory import Track
+from gesturefsm.recognize.dynamic.trajectory import Track
 
 CUTS = ("auto", "all", "labels", "motion")
 
@@ -55,7 +55,7 @@ def track_of(frames, side: str | None = None, label: str | None = None, cut: str
             t.append(pf.t)
             hands.append(pf.hand)
     if cut == "motion":
-        from gesturefsm.recognize.spotter import motion_window
+        from gesturefsm.recognize.dynamic.spotter import motion_window
 
         w = motion_window(np.array(t), hands, near=(min(labelled), max(labelled)) if labelled else None)
         keep = [i for i, ti in enumerate(t) if w[0] <= ti <= w[1]]

@@ -11,10 +11,10 @@ from __future__ import annotations
 import numpy as np
 
 from gesturefsm.hand.features import I_CONF
-from gesturefsm.recognize.deterministic import DeterministicRecognizer, Recognition
+from gesturefsm.recognize.rules.deterministic import DeterministicRecognizer, Recognition
 from gesturefsm.recognize.events import NONE, UNKNOWN
-from gesturefsm.recognize.gestureset import GestureSet
-from gesturefsm.recognize.staticmodel import StaticModel
+from gesturefsm.recognize.rules.gestureset import GestureSet
+from gesturefsm.recognize.static.model import StaticModel
 
 
 class LearnedRecognizer(DeterministicRecognizer):

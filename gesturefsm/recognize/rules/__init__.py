@@ -1,0 +1,1 @@
+"""Deterministic recognition: gesture files, the rules recognizer, its dynamic detectors, threshold tuning."""
