@@ -8,7 +8,7 @@ import pytest
 from gesturefsm.cli import main
 from gesturefsm.errors import ConfigError
 from gesturefsm.robot.controller import Controller
-from gesturefsm.robot.ik import IKSolver, quat_xyzw_to_matrix
+from gesturefsm.robot.ik import IKSolver
 from gesturefsm.robot.mapping import WorkspaceMapping
 from gesturefsm.robot.scene import load_scene
 from gesturefsm.robot.sim import Simulation
@@ -57,17 +57,23 @@ def test_kinematics_of_joints_about_any_axis_equal_pytorch_kinematics():
     np.testing.assert_allclose(J[0], Jt[0], atol=1e-12)
 
 
-def test_one_seed_takes_the_batched_solver_s_steps(ik):
-    # a tracking solve runs a single-seed path; it must be the same algorithm as the batch
+def test_a_tracking_solve_takes_the_same_steps_as_a_batch_of_seeds(ik):
+    # a tracking solve (one seed, every tick) runs its own fast path: the same algorithm as the batch
     rng = np.random.default_rng(3)
     for _ in range(5):
         seed, goal = rng.uniform(-1.5, 1.5, 7), np.array([0.5, 0.1, 0.3]) + rng.uniform(-0.1, 0.1, 3)
         for quat in (None, DOWN):
-            R = None if quat is None else quat_xyzw_to_matrix(quat)
-            one = ik._dls(seed[None], goal, R)
-            two = ik._dls(np.stack([seed, seed]), goal, R)
-            assert one[1] == two[1]
-            np.testing.assert_allclose(one[0][0], two[0][0], atol=1e-9)
+            one = ik.solve(goal, quat, seed_q=seed, restarts=0)
+            two = ik.solve_many(np.stack([seed, seed]), goal, quat)[0]
+            assert one.iterations == two.iterations and one.converged == two.converged
+            np.testing.assert_allclose(one.q, two.q, atol=1e-9)
+
+
+def test_an_unconverged_result_reports_the_errors_of_the_joints_it_returns(ik):
+    r = ik.solve(np.array([1.5, 0.0, 0.3]), DOWN, restarts=0)      # out of reach
+    assert not r.converged
+    T = ik.fk(r.q)
+    assert r.pos_err_m == pytest.approx(np.linalg.norm(T[:3, 3] - [1.5, 0.0, 0.3]), abs=1e-12)
 
 
 def test_ik_reaches_random_reachable_goals_within_1mm_and_1deg(ik):

@@ -98,7 +98,7 @@ class Controller:
         # random restarts cost ~10 ms: at most a few times a second while the goal stays out of reach
         now = self.sim.time
         restarts = now - self._last_restart >= 0.25
-        res = self.ik.solve(pos, quat_xyzw, seed_q=self.q_goal, restarts=restarts)
+        res = self.ik.solve(pos, quat_xyzw, seed_q=self.q_goal, restarts=None if restarts else 0)
         if restarts and not res.converged:
             self._last_restart = now
         jump = np.abs(res.q - self.q_goal).max() if res.converged else 0.0

@@ -25,7 +25,25 @@ ROT_TOL = 1e-3   # rad
 
 
 @dataclass
+class _Seeds:
+    """Where damped least squares left a batch of seeds: joints, and the errors at those joints."""
+
+    q: np.ndarray          # (B, 7)
+    iterations: int
+    ok: np.ndarray         # (B,) converged
+    pos_err: np.ndarray    # (B,) m
+    rot_err: np.ndarray    # (B,) rad
+    J: np.ndarray          # (B, 6, 7) at q
+
+    def take(self, k: int) -> "_Seeds":
+        return _Seeds(self.q[k:k + 1], self.iterations, self.ok[k:k + 1], self.pos_err[k:k + 1],
+                      self.rot_err[k:k + 1], self.J[k:k + 1])
+
+
+@dataclass
 class IKResult:
+    """One solve: the joints, whether they meet the tolerances, and the errors *at those joints*."""
+
     q: np.ndarray
     converged: bool
     pos_err_m: float
@@ -87,6 +105,14 @@ def _rotation_error_one(E: np.ndarray) -> np.ndarray:
     return np.array((vx * k, vy * k, vz * k))
 
 
+def _damping(pos_err):
+    """Damping of the least squares: grows with the error (large steps far away, Gauss-Newton close in)."""
+    return 1e-4 + 0.05 * np.minimum(pos_err, 0.5)
+
+
+MAX_STEP_RAD = 0.5   # no joint moves more than this in one iteration
+
+
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Row-wise cross products of (B, 3) arrays (np.cross costs ~10 us a call in overhead)."""
     return np.stack((a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
@@ -118,7 +144,8 @@ class ChainKinematics:
 
     def __init__(self, chain):
         self.steps = []  # (joint offset (4,4) or None, (K, K@K) or None, link offset (4,4) or None)
-        for f in chain._serial_frames:
+        for name in chain.get_frame_names(exclude_fixed=False):   # root to tool, in chain order
+            f = chain.find_frame(name)
             jo = f.joint.offset.get_matrix()[0].numpy() if f.joint.offset is not None else None
             lo = f.link.offset.get_matrix()[0].numpy() if f.link.offset is not None else None
             if f.joint.joint_type not in ("revolute", "fixed"):
@@ -259,40 +286,57 @@ class IKSolver:
 
     # -- solving ---------------------------------------------------------------
     def solve(self, pos: np.ndarray, quat_xyzw: np.ndarray | None = None,
-              seed_q: np.ndarray | None = None, restarts: bool = True) -> IKResult:
-        """Joints that put the tool tip at ``pos`` (and orientation ``quat_xyzw`` if given)."""
+              seed_q: np.ndarray | None = None, restarts: int | None = None) -> IKResult:
+        """Joints that put the tool tip at ``pos`` (and orientation ``quat_xyzw`` if given), from
+        ``seed_q``; if that does not converge, from ``restarts`` random seeds at once (None: the
+        solver's own number, 0: none)."""
         t0 = time.perf_counter()
+        pos, R_goal = self._goal(pos, quat_xyzw)
+        lo, hi = self.limits.lower, self.limits.upper
+        start = np.minimum(np.maximum(np.asarray(seed_q if seed_q is not None else np.zeros(7), float), lo), hi)
+        best = self._dls(start[None], pos, R_goal)
+        n = self.restarts if restarts is None else int(restarts)
+        ran = 0
+        if not best.ok[0] and n > 0:
+            ran = n
+            many = self._dls(self.rng.uniform(lo, hi, (n, 7)), pos, R_goal)
+            cand = np.flatnonzero(many.ok)
+            if len(cand):
+                # of the solutions, the one closest to the warm start: no needless jumps
+                best = many.take(int(cand[np.argmin(np.abs(many.q[cand] - start).sum(1))]))
+            else:
+                score = many.pos_err + 0.1 * many.rot_err
+                k = int(np.argmin(score))
+                if score[k] < best.pos_err[0] + 0.1 * best.rot_err[0]:
+                    best = many.take(k)
+        return self._result(best, t0, ran)
+
+    def solve_many(self, seeds: np.ndarray, pos: np.ndarray, quat_xyzw: np.ndarray | None = None) -> list[IKResult]:
+        """One damped-least-squares run from each of ``seeds`` (B, 7) at once, no restarts:
+        the batch stops at the first iteration where any seed converges."""
+        t0 = time.perf_counter()
+        pos, R_goal = self._goal(pos, quat_xyzw)
+        lo, hi = self.limits.lower, self.limits.upper
+        out = self._dls(np.minimum(np.maximum(np.atleast_2d(np.asarray(seeds, float)), lo), hi), pos, R_goal)
+        return [self._result(out.take(k), t0, 0) for k in range(len(out.q))]
+
+    @staticmethod
+    def _goal(pos, quat_xyzw) -> tuple[np.ndarray, np.ndarray | None]:
         pos = np.asarray(pos, float)
         if pos.shape != (3,) or not np.isfinite(pos).all():
             raise ValueError(f"IK goal position must be 3 finite numbers, got {pos!r}")
-        R_goal = None
-        if quat_xyzw is not None:
-            quat_xyzw = np.asarray(quat_xyzw, float)
-            if quat_xyzw.shape != (4,) or not np.isfinite(quat_xyzw).all() or quat_xyzw @ quat_xyzw < 1e-18:
-                raise ValueError(f"IK goal quaternion must be 4 finite numbers (xyzw), got {quat_xyzw!r}")
-            R_goal = quat_xyzw_to_matrix(quat_xyzw)
-        lo, hi = self.limits.lower, self.limits.upper
-        start = np.minimum(np.maximum(np.asarray(seed_q if seed_q is not None else np.zeros(7), float), lo), hi)
-        q, it, ok, pe, re_, J = self._dls(start[None], pos, R_goal)
-        n_restarts = 0
-        if not ok[0] and restarts:
-            seeds = self.rng.uniform(lo, hi, (self.restarts, 7))
-            qs, its, oks, pes, res, Js = self._dls(seeds, pos, R_goal)
-            n_restarts = self.restarts
-            cand = np.flatnonzero(oks)
-            if len(cand):
-                # of the solutions, the one closest to the warm start: no needless jumps
-                k = cand[np.argmin(np.abs(qs[cand] - start).sum(1))]
-            else:
-                score = pes + 0.1 * res
-                k = int(np.argmin(score))
-                if score[k] >= pe[0] + 0.1 * re_[0]:
-                    k = None
-            if k is not None:
-                q, it, ok, pe, re_, J = qs[k:k + 1], its, oks[k:k + 1], pes[k:k + 1], res[k:k + 1], Js[k:k + 1]
-        ms = (time.perf_counter() - t0) * 1e3
-        manip = float(np.sqrt(max(np.linalg.det(J[0] @ J[0].T), 0.0)))
-        return IKResult(q[0], bool(ok[0]), float(pe[0]), float(re_[0]), manip, int(it), ms, n_restarts)
+        if quat_xyzw is None:
+            return pos, None
+        quat_xyzw = np.asarray(quat_xyzw, float)
+        if quat_xyzw.shape != (4,) or not np.isfinite(quat_xyzw).all() or quat_xyzw @ quat_xyzw < 1e-18:
+            raise ValueError(f"IK goal quaternion must be 4 finite numbers (xyzw), got {quat_xyzw!r}")
+        return pos, quat_xyzw_to_matrix(quat_xyzw)
+
+    @staticmethod
+    def _result(s: _Seeds, t0: float, restarts: int) -> IKResult:
+        manip = float(np.sqrt(max(np.linalg.det(s.J[0] @ s.J[0].T), 0.0)))
+        return IKResult(s.q[0], bool(s.ok[0]), float(s.pos_err[0]), float(s.rot_err[0]), manip, int(s.iterations),
+                        (time.perf_counter() - t0) * 1e3, restarts)
 
     def _evaluate(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Jacobian and pose at ``q``; a tracking solve starts where the last one ended, so the
@@ -304,41 +348,41 @@ class IKSolver:
             self._last = (q[0].copy(), J, T)
         return J, T
 
-    def _dls(self, q: np.ndarray, pos: np.ndarray, R_goal: np.ndarray | None):
-        """Batched damped least squares from seeds ``q`` (B, 7)."""
+    def _errors(self, q: np.ndarray, pos: np.ndarray, R_goal: np.ndarray | None):
+        """(J, T, e, position errors, rotation errors) at joints ``q`` (B, 7)."""
+        J, T = self._evaluate(q)
+        e_p = pos - T[:, :3, 3]
+        e_r = rotation_error(R_goal, T[:, :3, :3]) if R_goal is not None else np.zeros_like(e_p)
+        e = np.concatenate((e_p, e_r), axis=1) if R_goal is not None else e_p
+        pe = np.sqrt(np.einsum("ij,ij->i", e_p, e_p))   # np.linalg.norm: ~5 us a call at this size
+        re_ = np.sqrt(np.einsum("ij,ij->i", e_r, e_r))
+        return J, T, e, pe, re_
+
+    def _dls(self, q: np.ndarray, pos: np.ndarray, R_goal: np.ndarray | None) -> _Seeds:
+        """Damped least squares from seeds ``q`` (B, 7), joint limits kept by clamping each step.
+        One seed takes :meth:`_dls_one`, the same steps on 1-D arrays: it is the tracking solve of
+        every tick, where the batch's reshapes cost more than its arithmetic."""
         if len(q) == 1:
             return self._dls_one(q, pos, R_goal)
         lo, hi = self.limits.lower, self.limits.upper
         q = q.copy()
         rows = slice(0, 6) if R_goal is not None else slice(0, 3)
         for it in range(1, self.max_iter + 1):
-            J, T = self._evaluate(q)
-            e_p = pos - T[:, :3, 3]
-            if R_goal is not None:
-                e_r = rotation_error(R_goal, T[:, :3, :3])
-                e = np.concatenate((e_p, e_r), axis=1)
-            else:
-                e_r = np.zeros_like(e_p)
-                e = e_p
-            pe = np.sqrt(np.einsum("ij,ij->i", e_p, e_p))   # np.linalg.norm: ~5 us a call at this size
-            re_ = np.sqrt(np.einsum("ij,ij->i", e_r, e_r))
+            J, _, e, pe, re_ = self._errors(q, pos, R_goal)
             ok = (pe < POS_TOL) & (re_ < ROT_TOL)
             if ok.any():
-                return q, it, ok, pe, re_, J
+                return _Seeds(q, it, ok, pe, re_, J)
             Jr = J[:, rows]
-            # damping grows with the error: large steps far away, Gauss-Newton close in
-            lam2 = (1e-4 + 0.05 * np.minimum(pe, 0.5))[:, None, None] ** 2
+            lam2 = _damping(pe)[:, None, None] ** 2
             JJt = Jr @ Jr.transpose(0, 2, 1) + lam2 * np.eye(Jr.shape[1])
             dq = (Jr.transpose(0, 2, 1) @ np.linalg.solve(JJt, e[:, :, None]))[:, :, 0]
             step = np.abs(dq).max(axis=1, keepdims=True)
-            dq *= np.minimum(1.0, 0.5 / np.maximum(step, 1e-12))  # at most 0.5 rad a step
+            dq *= np.minimum(1.0, MAX_STEP_RAD / np.maximum(step, 1e-12))
             q = np.minimum(np.maximum(q + dq, lo), hi)
-        J, _ = self.jacobian(q)
-        return q, self.max_iter, ok, pe, re_, J
+        J, _, _, pe, re_ = self._errors(q, pos, R_goal)     # the errors of the joints returned
+        return _Seeds(q, self.max_iter, (pe < POS_TOL) & (re_ < ROT_TOL), pe, re_, J)
 
-    def _dls_one(self, q: np.ndarray, pos: np.ndarray, R_goal: np.ndarray | None):
-        """The same steps for one seed (1, 7) on 1-D and 2-D arrays: the tracking solve of every
-        tick, where the batched path's reshapes cost more than the arithmetic."""
+    def _dls_one(self, q: np.ndarray, pos: np.ndarray, R_goal: np.ndarray | None) -> _Seeds:
         lo, hi = self.limits.lower, self.limits.upper
         q = q[0].copy()
         e_r = np.zeros(3)
@@ -353,14 +397,14 @@ class IKSolver:
                 e, Jr = e_p, J[:3]
             pe, re_ = math.sqrt(e_p @ e_p), math.sqrt(e_r @ e_r)
             if pe < POS_TOL and re_ < ROT_TOL:
-                return q[None], it, np.array([True]), np.array([pe]), np.array([re_]), J[None]
-            lam = 1e-4 + 0.05 * min(pe, 0.5)
+                return _Seeds(q[None], it, np.array([True]), np.array([pe]), np.array([re_]), J[None])
+            lam = float(_damping(pe))
             JJt = Jr @ Jr.T
             JJt.flat[::len(JJt) + 1] += lam * lam
             dq = Jr.T @ np.linalg.solve(JJt, e)
             step = float(np.abs(dq).max())
-            if step > 0.5:
-                dq *= 0.5 / step  # at most 0.5 rad a step
+            if step > MAX_STEP_RAD:
+                dq *= MAX_STEP_RAD / step
             q = np.minimum(np.maximum(q + dq, lo), hi)
-        J, _ = self.jacobian(q)
-        return q[None], self.max_iter, np.array([False]), np.array([pe]), np.array([re_]), J
+        J, _, _, pe, re_ = self._errors(q[None], pos, R_goal)   # the errors of the joints returned
+        return _Seeds(q[None], self.max_iter, (pe < POS_TOL) & (re_ < ROT_TOL), pe, re_, J)
