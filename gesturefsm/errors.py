@@ -35,6 +35,18 @@ class ConfigError(GesturefsmError):
         return f"{where}: {self.message}"
 
 
+class OptionError(ConfigError):
+    """A library option has a bad value. It names the option as the library spells it
+    (``band``, ``reject_quantile``); the CLI, which owns the flags, says which flag that is."""
+
+    def __init__(self, option: str, message: str):
+        self.option = option
+        super().__init__(message)
+
+    def __str__(self) -> str:
+        return f"{self.option}: {self.message}"
+
+
 class DataError(ConfigError):
     """A recording or dataset file cannot be read (truncated, not JSON, wrong shape)."""
 

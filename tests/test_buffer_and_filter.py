@@ -49,7 +49,7 @@ def test_one_euro_reduces_jitter_of_a_still_hand_and_follows_a_swipe():
 
 
 def test_one_euro_config_errors():
-    with pytest.raises(ConfigError, match="--filter: unknown filter 'kalman'"):
+    with pytest.raises(ConfigError, match="filter: unknown filter 'kalman'"):
         OneEuroConfig.parse("kalman")
     with pytest.raises(ConfigError, match="one-euro has no parameter 'cutoff'"):
         OneEuroConfig.parse("one-euro:cutoff=1")

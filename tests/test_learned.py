@@ -80,7 +80,7 @@ def test_tampered_or_mismatched_models_are_refused(tmp_path):
 def test_abstention_rule_parsing():
     assert staticmodel.Abstain.parse("max_prob=0.7,epistemic=0.2") == staticmodel.Abstain(0.7, None, 0.2)
     assert staticmodel.Abstain.parse("none") == staticmodel.Abstain(None, None, None)
-    with pytest.raises(ConfigError, match="--abstain: unknown abstention test 'confidence'"):
+    with pytest.raises(ConfigError, match="abstain: unknown abstention test 'confidence'"):
         staticmodel.Abstain.parse("confidence=0.5")
 
 
@@ -122,5 +122,5 @@ def test_calibration_fits_a_temperature_on_held_out_users_and_keeps_it(tmp_path)
     assert back.clf.temperature == m.clf.temperature
     np.testing.assert_allclose(back.predict_features(back.features_from_pose(x[:5]))[0],
                                m.predict_features(m.features_from_pose(x[:5]))[0])
-    with pytest.raises(ConfigError, match="--calibrate: calibration needs recordings of at least two users"):
+    with pytest.raises(ConfigError, match="calibrate: calibration needs recordings of at least two users"):
         staticmodel.train(x, labels, "gp", epochs=2, calibrate_users=["u0"] * len(labels))

@@ -155,8 +155,8 @@ def test_a_dynamic_model_says_unknown_for_a_nan_trajectory(tmp_path):
 @pytest.mark.parametrize("change, message", [
     (lambda c: c.update(temperature=0), "card.json: temperature must be positive, got 0"),
     (lambda c: c.update(reject="far"), "card.json: reject must be a finite number, got 'far'"),
-    (lambda c: c["options"].update(min_prob=2), "card.json: min_prob must be a number within [0, 1], got 2"),
-    (lambda c: c["options"].update(k="one"), "card.json: k must be a whole number, got 'one'"),
+    (lambda c: c["options"].update(min_prob=2), "card.json: min_prob: must be a number within [0, 1], got 2"),
+    (lambda c: c["options"].update(k="one"), "card.json: k: must be a whole number, got 'one'"),
     (lambda c: c.update(margin_fit=[1.0]), "card.json: margin_fit must be [a, b] or null, got [1.0]"),
 ])
 def test_a_dynamic_card_with_bad_numbers_does_not_load(tmp_path, change, message):

@@ -82,6 +82,6 @@ def test_a_bad_listing_line_and_a_bad_class_count_are_refused(data_dir, tmp_path
     with pytest.raises(DataError, match=r"train_gestures.txt:1: gesture 9, finger 2, label14 9, label28 17"):
         scan(root)
     (root / "train_gestures.txt").write_text("9 2 3 1 9 18 57\n")
-    with pytest.raises(ConfigError, match="--classes: --classes must be 14 or 28, got 20"):
+    with pytest.raises(ConfigError, match="classes: must be 14 or 28, got 20"):
         scan(root, classes=20)
     assert shrec.listing_of(root) == root / "train_gestures.txt"

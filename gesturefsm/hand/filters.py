@@ -10,7 +10,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from gesturefsm.errors import ConfigError
+from gesturefsm.errors import ConfigError, OptionError
 from gesturefsm.hand.frame import Hand
 
 
@@ -76,7 +76,7 @@ class OneEuroConfig:
     def parse(cls, text: str) -> "OneEuroConfig":
         name, _, rest = text.partition(":")
         if name != "one-euro":
-            raise ConfigError(f"unknown filter {name!r} (known: one-euro)", "--filter")
+            raise OptionError("filter", f"unknown filter {name!r} (known: one-euro)")
         kw = {}
         for part in filter(None, rest.split(",")):
             key, _, val = part.partition("=")
@@ -86,7 +86,7 @@ class OneEuroConfig:
             try:
                 kw[key] = float(val)
             except ValueError:
-                raise ConfigError(f"one-euro {key} must be a number, got {val!r}", "--filter") from None
+                raise OptionError("filter", f"one-euro {key} must be a number, got {val!r}") from None
         cfg = cls(**kw)
         OneEuro(**kw)  # validate
         return cfg

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gesturefsm.errors import ConfigError, DataError
+from gesturefsm.errors import DataError, OptionError
 from gesturefsm.hand.frame import Frame, Hand
 
 RATE_HZ = 30.0
@@ -150,5 +150,5 @@ def load_shrec(path: str | Path) -> tuple[list[Frame], dict]:
 def check_classes(classes: int) -> int:
     """``classes`` if it is 14 or 28 (the label columns of the listing)."""
     if classes not in CLASSES:
-        raise ConfigError(f"--classes must be 14 or 28, got {classes!r}", "--classes")
+        raise OptionError("classes", f"must be 14 or 28, got {classes!r}")
     return classes

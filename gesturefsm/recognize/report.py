@@ -75,8 +75,8 @@ class ConfusionReport:
             matplotlib.use("Agg")
             import matplotlib.pyplot as plt
         except ImportError:
-            from gesturefsm.errors import ConfigError
-            raise ConfigError("--plot needs matplotlib (pip install matplotlib)", "--plot") from None
+            from gesturefsm.errors import OptionError
+            raise OptionError("plot", "needs matplotlib (pip install matplotlib)") from None
         m = self.confusion
         norm = m / np.maximum(m.sum(1, keepdims=True), 1)
         n = len(self.labels)

@@ -201,11 +201,11 @@ def _spec_from_file(name: str, path: Path, overrides: dict) -> RobotSpec:
 
 def robot_from_cli(text: str) -> RobotSpec:
     """``--robot sim``, ``--robot ros2`` or ``--robot ros2:CONFIG.yaml`` (relative to here)."""
-    from gesturefsm.errors import ConfigError
+    from gesturefsm.errors import ConfigError, OptionError
 
     name, _, cfg = text.partition(":")
     if name not in ROBOTS:
-        raise ConfigError(ROBOTS.unknown_message(name), "--robot")
+        raise OptionError("robot", ROBOTS.unknown_message(name))
     if cfg:
         if not Path(cfg).exists():
             raise ConfigError("no such robot configuration file", cfg)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gesturefsm.errors import ConfigError, DeviceError
+from gesturefsm.errors import ConfigError, DeviceError, OptionError
 
 SUFFIXES = (".gif", ".mp4", ".png")
 
@@ -66,7 +66,7 @@ class Recorder:
 
     def __init__(self, sim, camera: SceneCamera | None = None, fps: float = 10.0, keep_all: bool = True):
         if not hasattr(sim, "cid"):
-            raise ConfigError("pictures need the simulated robot (this backend has no scene to draw)", "--video")
+            raise OptionError("video", "pictures need the simulated robot (this backend has no scene to draw)")
         self.sim, self.camera, self.period = sim, camera or SceneCamera(), 1.0 / fps
         self.keep_all = keep_all
         self.frames: list[np.ndarray] = []

@@ -18,7 +18,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from gesturefsm.errors import ConfigError, DeviceError
+from gesturefsm.errors import ConfigError, DeviceError, OptionError
 
 # the pose each dynamic gesture is made with: seeing it is no wrong detection
 GESTURE_POSE = {"pin": "point", "touch": "point", "circle_cw": "point", "circle_ccw": "point",
@@ -131,7 +131,7 @@ def run_study(path: str, operators: int, workers: int = 0, ray_address: str | No
 
     people = [None]
     if hands is None and (hands_users or models):
-        raise ConfigError("hands_users and models need hands (a folder of recorded hands)", "--hands")
+        raise OptionError("hands", "hands_users and models need hands (a folder of recorded hands)")
     if hands is None:
         op = load_scenario(path).operator
         if op.get("hands"):
@@ -142,7 +142,7 @@ def run_study(path: str, operators: int, workers: int = 0, ray_address: str | No
         names = [b.name for b in load_banks(hands, hands_labels)]
         for u in hands_users or ():
             if u not in names:
-                raise ConfigError(f"no person {u!r} in the hands {hands} (people: {', '.join(names)})", "--hands-users")
+                raise OptionError("hands_users", f"no person {u!r} in the hands {hands} (people: {', '.join(names)})")
         people = [u for u in names if not hands_users or u in hands_users]
     jobs = []
     for user in people:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gesturefsm.errors import ConfigError, DataError
+from gesturefsm.errors import DataError, OptionError
 from gesturefsm.hand.dataset import DataFile, read_file
 from gesturefsm.hand.pipeline import HandPipeline
 from gesturefsm.recognize.dynamic.trajectory import Track
@@ -40,7 +40,7 @@ class DynamicData:
 def track_of(frames, side: str | None = None, label: str | None = None, cut: str = "auto") -> Track:
     """The :class:`Track` of one recording's frames (``DataError`` when too few have a hand)."""
     if cut not in CUTS:
-        raise ConfigError(f"--cut must be one of {', '.join(CUTS)}, got {cut!r}", "--cut")
+        raise OptionError("cut", f"must be one of {', '.join(CUTS)}, got {cut!r}")
     labelled = [f.timestamp for f in frames if label is not None and f.label == label]
     if cut == "labels" or (cut == "auto" and labelled):
         frames = [f for f in frames if f.label == label]
@@ -88,7 +88,7 @@ def load_dynamic(files: list[DataFile], label_map: dict[str, str] | None = None,
         out.users.append(f.user)
         out.files.append(str(f.path))
     if not out.tracks:
-        raise ConfigError("no recording with enough hand frames for a trajectory", "--data")
+        raise OptionError("data", "no recording with enough hand frames for a trajectory")
     return out
 
 

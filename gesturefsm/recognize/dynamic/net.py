@@ -35,7 +35,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from gesturefsm.errors import ConfigError, DataError
+from gesturefsm.errors import ConfigError, DataError, OptionError
 from gesturefsm.recognize import landmarks, modelcard
 from gesturefsm.recognize.dynamic.model import NET_FORMAT, Prediction
 from gesturefsm.recognize.events import UNKNOWN
@@ -65,11 +65,11 @@ class NetOptions:
 
     def __post_init__(self) -> None:
         if self.method != "net":
-            raise ConfigError(f"NetOptions.method is 'net', got {self.method!r}", "--method")
+            raise OptionError("method", f"NetOptions.method is 'net', got {self.method!r}")
         if self.frames < 8 or self.frames % 4:
             raise ConfigError(f"frames must be a multiple of 4 and at least 8, got {self.frames}", "frames")
         if self.filters < 2 or self.epochs < 1 or self.batch < 2:
-            raise ConfigError("filters and batch must be at least 2 and epochs at least 1", "--epochs")
+            raise OptionError("epochs", "filters and batch must be at least 2 and epochs at least 1")
         if not 0.0 <= self.calibrate_share < 1.0:
             raise ConfigError(f"calibrate_share must be in [0, 1), got {self.calibrate_share}", "calibrate_share")
 
@@ -349,7 +349,7 @@ def train(tracks, labels: list[str], users: list[str], opts: NetOptions | None =
     o = opts or NetOptions()
     classes = sorted(set(labels))
     if len(classes) < 2:
-        raise ConfigError(f"a dynamic model needs at least two gestures, got {classes}", "--data")
+        raise OptionError("data", f"a dynamic model needs at least two gestures, got {classes}")
     t0 = time.perf_counter()
     windows = [window_points(tr) for tr in tracks]
     y = np.array([classes.index(c) for c in labels])

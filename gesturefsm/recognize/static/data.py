@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gesturefsm.errors import ConfigError
+from gesturefsm.errors import OptionError
 from gesturefsm.hand.dataset import DataFile, read_file
 from gesturefsm.hand.pipeline import HandPipeline
 from gesturefsm.recognize.static.poseset import FEATURE_SET, pose_features
@@ -35,7 +35,7 @@ def parse_timeseries(text: str) -> tuple[str, int]:
             k = 0
         if k >= 1:
             return "every", k
-    raise ConfigError(f"--timeseries must be middle, mean or every:K, got {text!r}", "--timeseries")
+    raise OptionError("timeseries", f"must be middle, mean or every:K, got {text!r}")
 
 
 def load_static(files: list[DataFile], label_map: dict[str, str], timeseries: str = "every:10",
@@ -66,5 +66,5 @@ def load_static(files: list[DataFile], label_map: dict[str, str], timeseries: st
         labels += [label] * len(v)
         users += [f.user] * len(v)
     if not xs:
-        raise ConfigError("no frames with a hand in the data", "--data")
+        raise OptionError("data", "no frames with a hand in the data")
     return StaticData(np.vstack(xs), np.vstack(rows), labels, users)

@@ -262,8 +262,8 @@ MODELS = {"gp": GPClassifier, "bnn": BNNClassifier}
 
 def make(kind: str, n_features: int, n_classes: int):
     if kind not in MODELS:
-        from gesturefsm.errors import ConfigError
-        raise ConfigError(f"unknown model {kind!r} (known: {', '.join(MODELS)})", "--model")
+        from gesturefsm.errors import OptionError
+        raise OptionError("model", f"unknown model {kind!r} (known: {', '.join(MODELS)})")
     return MODELS[kind](n_features, n_classes)
 
 
@@ -285,20 +285,10 @@ def ece(probs: np.ndarray, truth: np.ndarray, bins: int = 15) -> float:
 
 
 def auroc(score_pos: np.ndarray, score_neg: np.ndarray) -> float:
-    """Area under the ROC curve: the chance a positive scores above a negative (ties half)."""
-    s = np.concatenate((score_pos, score_neg))
-    ranks = np.argsort(np.argsort(s, kind="mergesort"), kind="mergesort").astype(float) + 1
-    # average ranks of ties
-    order = np.argsort(s, kind="mergesort")
-    sorted_s = s[order]
-    i = 0
-    while i < len(s):
-        j = i
-        while j + 1 < len(s) and sorted_s[j + 1] == sorted_s[i]:
-            j += 1
-        if j > i:
-            ranks[order[i:j + 1]] = (i + j + 2) / 2
-        i = j + 1
+    """Area under the ROC curve: the chance a positive scores above a negative (ties half),
+    by the Mann-Whitney rank sum (ties take their average rank)."""
+    from scipy.stats import rankdata
+
+    ranks = rankdata(np.concatenate((score_pos, score_neg)))
     n_p, n_n = len(score_pos), len(score_neg)
     return float((ranks[:n_p].sum() - n_p * (n_p + 1) / 2) / (n_p * n_n))
-
