@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gesturefsm.errors import ConfigError, GesturefsmError
+from gesturefsm.errors import ConfigError, GesturefsmError, OptionError
 from gesturefsm.registry import did_you_mean
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
@@ -393,7 +393,7 @@ def _load_eval_data(args, gs):
     return prepare(files, load_label_map(args.labels), set(gs.names))
 
 
-def _print_report(args, report, title: str) -> None:
+def _print_report(args, report, title: str, tail: str = "") -> None:
     if args.plot:
         report.plot(args.plot, title)
     extra = report.extra
@@ -401,7 +401,7 @@ def _print_report(args, report, title: str) -> None:
     if extra.get("accuracy_judged") is not None:
         human += (f"\nabstained (unknown) {extra['abstention_rate']:.1%}; "
                   f"accuracy on judged frames {extra['accuracy_judged']:.1%}")
-    _emit(args, human, report.as_dict())
+    _emit(args, human + (f"\n{tail}" if tail else ""), report.as_dict())
 
 
 def _progress(args):
@@ -501,110 +501,34 @@ def _train_net(args, data, summary) -> int:
 
 
 def _eval_dynamic(args, model) -> int:
-    from gesturefsm.recognize.dynamic import model as dynamicmodel
-    from gesturefsm.recognize.static.learned import ece
-    from gesturefsm.recognize.report import ConfusionReport
+    from gesturefsm.recognize.evaluate import evaluate_dynamic
 
     data = _load_dynamic_data(args)
-    unknown_labels = sorted(set(data.labels) - set(model.classes))
-    if unknown_labels and not args.split:
-        raise ConfigError(f"labels {', '.join(unknown_labels)} are not gestures of the model; map them with "
-                          "--labels", "--labels")
-    net = model.opts.method == "net"
-    if args.split == "users" and net:
-        from gesturefsm.recognize.dynamic import net as dynamicnet
-
-        folds = dynamicnet.leave_one_user_out(data, model.opts)
-    elif args.split == "users":
-        folds = dynamicmodel.leave_one_user_out(data, model.spec, model.opts)
-    else:
-        all_i = list(range(len(data.tracks)))
-        folds = [dynamicmodel.Fold("-", all_i, model, model.predict(data.tracks))]
-    truth, pred, top, probs, ms, runs = [], [], [], [], [], []
-    for f in folds:
-        p = f.prediction
-        truth += [data.labels[i] for i in f.test]
-        pred += p.labels
-        top += [f.model.classes[j] for j in p.probs.argmax(1)]
-        probs.append(p.probs)
-        ms.append((p.ms_per_query, len(f.test)))
-        runs.append(p.dtw_runs)
-    all_p = np.vstack(probs)
-    all_t = np.array([model.classes.index(t) if t in model.classes else -1 for t in truth])
-    report = ConfusionReport.from_pairs(truth, pred, list(model.classes) + ["unknown"])
-    judged = [(a, b) for a, b in zip(truth, pred) if b != "unknown"]
-    report.extra = {"accuracy_top": sum(a == b for a, b in zip(truth, top)) / len(truth),
-                    "ece": ece(all_p, all_t) if (all_t >= 0).all() else None,
-                    "abstention_rate": sum(b == "unknown" for b in pred) / len(pred),
-                    "accuracy_judged": sum(a == b for a, b in judged) / len(judged) if judged else None,
-                    "ms_per_query": round(sum(a * n for a, n in ms) / len(truth), 3),
-                    "dtw_per_query": round(float(np.mean(runs)), 1),
-                    "templates": 0 if net else int(len(model.templates)), "method": model.opts.method,
-                    "distance": None if net else model.opts.distance, "split": args.split or "none"}
-    kind = "net" if net else f"{model.opts.method} ({model.opts.distance})"
-    _print_report(args, report, f"{kind} model {args.model} on {args.data}: {len(truth)} recordings")
-    if not args.json:
-        e = report.extra
-        print(f"top class (no abstention) {e['accuracy_top']:.1%}"
-              + (f", ECE {e['ece']:.3f}" if e["ece"] is not None else "") + f", {e['ms_per_query']:.2f} ms per query")
+    report = evaluate_dynamic(model, data, args.split)
+    e = report.extra
+    kind = "net" if e["method"] == "net" else f"{e['method']} ({e['distance']})"
+    _print_report(args, report, f"{kind} model {args.model} on {args.data}: {report.total} recordings",
+                  f"top class (no abstention) {e['accuracy_top']:.1%}"
+                  + (f", ECE {e['ece']:.3f}" if e["ece"] is not None else "") + f", {e['ms_per_query']:.2f} ms per query")
     return EXIT_OK
 
 
 def _eval_learned(args) -> int:
-    import time as _time
-
     from gesturefsm.hand.dataset import load_label_map, scan, select_users
-    from gesturefsm.recognize.static import model as staticmodel
-    from gesturefsm.recognize.static.learned import ece
-    from gesturefsm.recognize.report import ConfusionReport
-    from gesturefsm.recognize.static.data import load_static
-
     from gesturefsm.recognize.dynamic import model as dynamicmodel
+    from gesturefsm.recognize.evaluate import evaluate_static
+    from gesturefsm.recognize.static import model as staticmodel
+    from gesturefsm.recognize.static.data import load_static
 
     if dynamicmodel.is_dynamic(args.model):
         return _eval_dynamic(args, dynamicmodel.load(args.model))
     model = staticmodel.load(args.model)
     files = select_users(scan(args.data, args.classes), args.users, args.exclude_users)
     data = load_static(files, load_label_map(args.labels), args.timeseries, feature_set=model.feature_set)
-    unknown_labels = sorted(set(data.labels) - set(model.classes))
-    if unknown_labels and not args.split:
-        raise ConfigError(f"labels {', '.join(unknown_labels)} are not classes of the model; map them with --labels",
-                          "--labels")
-    truth, pred, probs = [], [], []
-    if args.split == "users":
-        users = sorted(set(data.users))
-        for u in users:
-            te = np.array([x == u for x in data.users])
-            m = staticmodel.train(data.x[~te], [l for l, t in zip(data.labels, te) if not t], model.kind,
-                                  seed=int(model.card.get("seed", 0)), feature_set=model.feature_set,
-                                  calibrate_users=[u for u, t in zip(data.users, te) if not t]
-                                  if "calibration" in model.card else None)
-            m.abstain = model.abstain
-            p, _, _, lab = m.predict_features(m.features_from_pose(data.x[te]))
-            truth += [l for l, t in zip(data.labels, te) if t]
-            pred += list(lab)
-            probs.append((p, m.classes))
-    else:
-        p, _, _, lab = model.predict_features((data.x - model.mean) / model.std)
-        truth, pred = list(data.labels), list(lab)
-        probs.append((p, model.classes))
-    # calibration over every prediction, by the probability of the top class
-    all_p = np.vstack([p for p, _ in probs])
-    all_t = np.array([model.classes.index(t) if t in model.classes else -1 for t in truth])
-    report = ConfusionReport.from_pairs(truth, pred, list(model.classes) + ["unknown"])
-    judged = [(a, b) for a, b in zip(truth, pred) if b != "unknown"]
-    t0 = _time.perf_counter()
-    for row in data.rows[:200]:
-        model.predict(row)
-    ms = (_time.perf_counter() - t0) / min(200, len(data.rows)) * 1e3
-    report.extra = {"ece": ece(all_p, all_t) if (all_t >= 0).all() else None,
-                    "abstention_rate": sum(b == "unknown" for b in pred) / max(len(pred), 1),
-                    "accuracy_judged": sum(a == b for a, b in judged) / len(judged) if judged else None,
-                    "ms_per_frame": round(ms, 3), "model": model.kind, "split": args.split or "none"}
-    _print_report(args, report, f"{model.kind} model {args.model} on {args.data}: {len(truth)} samples")
-    human_extra = f"ECE {report.extra['ece']:.3f}, {ms:.2f} ms per frame" if report.extra["ece"] is not None else ""
-    if human_extra and not args.json:
-        print(human_extra)
+    report = evaluate_static(model, data, args.split)
+    e = report.extra
+    _print_report(args, report, f"{model.kind} model {args.model} on {args.data}: {report.total} samples",
+                  f"ECE {e['ece']:.3f}, {e['ms_per_frame']:.2f} ms per frame" if e["ece"] is not None else "")
     return EXIT_OK
 
 
@@ -851,9 +775,9 @@ def _add_data_args(p: argparse.ArgumentParser) -> None:
 def _add_dynamic_args(p: argparse.ArgumentParser) -> None:
     from gesturefsm.recognize.dynamic.model import DISTANCES, METHODS
 
-    p.add_argument("--method", choices=METHODS + ("net",), default="knn", help="dynamic: knn (each with each), "
+    p.add_argument("--method", choices=(*METHODS, "net"), default="knn", help="dynamic: knn (each with each), "
                    "sample, promp-mean (thesis methods 1-3), promp (likelihood) or net (a network on hand21 landmarks)")
-    p.add_argument("--distance", choices=DISTANCES, default="dtw", help="dynamic template methods' distance")
+    p.add_argument("--distance", choices=tuple(DISTANCES), default="dtw", help="dynamic template methods' distance")
     p.add_argument("--k", type=int, default=1, help="dynamic knn: neighbours per class")
     p.add_argument("--band", type=float, default=0.1, help="DTW band half-width as a fraction of the length")
     p.add_argument("--min-prob", type=float, help="dynamic: unknown under this top probability")
@@ -1052,6 +976,9 @@ def main(argv: list[str] | None = None) -> int:
         args.file = args.recording
     try:
         return args.func(args)
+    except OptionError as e:      # the library names its option; the flag is the CLI's to name
+        print(f"--{e.option.replace('_', '-')}: {e.message}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except GesturefsmError as e:
         print(f"{e}", file=sys.stderr)
         return EXIT_BAD_INPUT

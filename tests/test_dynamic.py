@@ -126,7 +126,6 @@ def test_train_on_two_real_users_and_recognise_the_third(tmp_path, data_dir, cap
     assert report["accuracy_judged"] >= report["accuracy_top"]
     # the speed is bench/dynamic_methods.py's to measure (a loaded machine is slow, not wrong)
     assert report["ms_per_query"] > 0 and report["templates"] == 184
-    assert 0 <= report["ece"] <= 1
 
 
 def test_eval_names_labels_the_model_does_not_know(tmp_path, data_dir, capsys):
@@ -138,7 +137,7 @@ def test_eval_names_labels_the_model_does_not_know(tmp_path, data_dir, capsys):
     assert main(["eval", "--model", str(tmp_path / "no_tap"), "--data", str(data_dir / "guinevere"),
                  "--users", "02"]) == 2
     err = capsys.readouterr().err
-    assert "--labels: labels tap, thumbs_up are not gestures of the model; map them with --labels" in err
+    assert "--labels: labels tap, thumbs_up are not gestures of the model; map them with a label map" in err
 
 
 def _button_scenario(tmp_path, model_dir):

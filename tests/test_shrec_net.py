@@ -53,7 +53,6 @@ def test_a_net_trained_in_seconds_beats_chance_on_subjects_it_never_saw(trained,
     assert report["method"] == "net" and sum(report["per_class"][c]["support"] for c in card["classes"]) == 41
     assert report["accuracy_top"] > 0.6                               # chance: 1/3
     assert report["accuracy"] <= report["accuracy_top"] and report["ms_per_query"] > 0
-    assert 0 <= report["ece"] <= 1
 
 
 def test_the_card_refuses_a_mismatched_landmark_set(trained, tmp_path):

@@ -22,6 +22,11 @@ FINGERS = ("thumb", "index", "middle", "ring", "pinky")
 JOINTS = ("carp", "mcp", "pip", "dip", "tip")
 BONES = ("metacarpal", "proximal", "intermediate", "distal")
 SIDES = ("left", "right")
+# the one table of directions in the sensor frame (a person's view over a Leap): swipes,
+# steps and detector axes are all spelled from it
+DIRECTIONS = {"left": (-1, 0, 0), "right": (1, 0, 0), "up": (0, 1, 0), "down": (0, -1, 0),
+              "forward": (0, 0, -1), "back": (0, 0, 1)}
+AXIS_NAMES = {"x": "right", "-x": "left", "y": "up", "-y": "down", "z": "back", "-z": "forward"}
 
 _NAN3 = np.full(3, np.nan)
 UNIT_TOL = 0.1       # palm normal and direction are unit vectors (real data: within 1e-6)

@@ -27,17 +27,14 @@ from typing import Callable, Iterator
 import numpy as np
 
 from gesturefsm.errors import ConfigError
-from gesturefsm.hand.frame import Frame, Hand
+from gesturefsm.hand.frame import DIRECTIONS, Frame, Hand
 from gesturefsm.hand.handmodel import _ELBOW, _WRIST, HandGeometry, hand_axes, skeleton_local, to_sensor
 from gesturefsm.hand.poses import POSE_NAMES, pose
 from gesturefsm.hand.source import SOURCES, SourceBase
 
 HOME = np.array([0.0, 0.20, 0.0])  # a comfortable palm position 20 cm above the sensor
 
-SWIPES = {
-    "swipe_left": (-1, 0, 0), "swipe_right": (1, 0, 0), "swipe_up": (0, 1, 0),
-    "swipe_down": (0, -1, 0), "swipe_forward": (0, 0, -1), "swipe_back": (0, 0, 1),
-}
+SWIPES = {f"swipe_{name}": d for name, d in DIRECTIONS.items()}
 DYNAMIC_NAMES = tuple(SWIPES) + ("touch", "pin", "circle_cw", "circle_ccw")
 STEP_KINDS = ("pose", "move", "gesture", "hide", "rest")
 _STEP_OPTIONS = {"pose": ("hold", "blend"), "move": ("duration",), "gesture": ("still", "distance"),

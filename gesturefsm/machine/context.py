@@ -12,14 +12,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from gesturefsm.hand.frame import DIRECTIONS
 from gesturefsm.machine.callbacks import OBJECT_KINDS, Param, action, guard
 from gesturefsm.machine.triggers import robot_trigger
 from gesturefsm.robot.interface import Robot
 from gesturefsm.robot.mapping import LEAP_TO_BASE, WorkspaceMapping
 from gesturefsm.robot.scene import Box, Button, Drawer
 
-HAND_DIRECTIONS = {"left": (-1, 0, 0), "right": (1, 0, 0), "up": (0, 1, 0), "down": (0, -1, 0),
-                   "forward": (0, 0, -1), "back": (0, 0, 1)}  # Leap axes
+HAND_DIRECTIONS = DIRECTIONS   # step_move's directions, in the sensor's axes
 
 
 @dataclass

@@ -1,5 +1,14 @@
 """Running a recognizer over a dataset, frame by frame as live, and scoring it.
 
+One function a kind: :func:`evaluate_deterministic` (the rules, per frame as
+live), :func:`evaluate_static` (a learned static model, per frame),
+:func:`evaluate_dynamic` (a learned dynamic model, per recording). Each returns a
+:class:`ConfusionReport` whose ``extra`` has the same keys where they apply:
+``accuracy_top`` (the top class, no abstention), ``ece``, ``abstention_rate``,
+``accuracy_judged`` (on what was not abstained) and the time a query or frame
+takes. ``split="users"`` scores each user with the same recipe retrained without
+them.
+
 Static gestures are scored per frame (frames of a recording whose frames carry
 their own labels, like synthetic ones, are scored only where labelled: a pose
 is judged once it is held). Dynamic gestures are scored per recording: the first
@@ -12,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gesturefsm.errors import ConfigError
+from gesturefsm.errors import ConfigError, OptionError
 from gesturefsm.hand.dataset import DataFile, read_file
 from gesturefsm.hand.features import ProcessedFrame
 from gesturefsm.hand.buffer import HandMemory
@@ -120,3 +129,87 @@ def static_accuracy_independent(rules: StaticRules, x: np.ndarray, truth: np.nda
     pred = np.where(conf_ok, names[first], UNKNOWN)
     return float((pred == truth).mean())
 
+
+
+def _judged_report(truth: list[str], pred: list[str], top: list[str], probs: np.ndarray,
+                   classes: list[str]) -> ConfusionReport:
+    """The confusion report of learned predictions, with the scores every learned kind shares."""
+    from gesturefsm.recognize.static.learned import ece
+
+    idx = np.array([classes.index(t) if t in classes else -1 for t in truth])
+    report = ConfusionReport.from_pairs(truth, pred, list(classes) + [UNKNOWN])
+    judged = [(a, b) for a, b in zip(truth, pred) if b != UNKNOWN]
+    report.extra = {"accuracy_top": sum(a == b for a, b in zip(truth, top)) / max(len(truth), 1),
+                    # calibration over every prediction, by the probability of the top class
+                    "ece": ece(probs, idx) if len(idx) and (idx >= 0).all() else None,
+                    "abstention_rate": sum(b == UNKNOWN for b in pred) / max(len(pred), 1),
+                    "accuracy_judged": sum(a == b for a, b in judged) / len(judged) if judged else None}
+    return report
+
+
+def _check_labels(labels, classes, split: str | None, what: str) -> None:
+    unknown = sorted(set(labels) - set(classes))
+    if unknown and not split:    # retrained folds learn the data's own labels
+        raise OptionError("labels", f"labels {', '.join(unknown)} are not {what} of the model; map them with "
+                                    "a label map")
+
+
+def evaluate_static(model, data, split: str | None = None, timing_rows: int = 200) -> ConfusionReport:
+    """A learned static model (:mod:`gesturefsm.recognize.static.model`) on ``data`` (its
+    StaticData), frame by frame; ``ms_per_frame`` is the whole live path on one frame."""
+    import time
+
+    from gesturefsm.recognize.static import model as staticmodel
+
+    _check_labels(data.labels, model.classes, split, "classes")
+    truth, pred, top, probs = [], [], [], []
+    if split == "users":
+        for _, te, m in staticmodel.leave_one_user_out(model, data):
+            p, _, _, lab = m.predict_features(m.features_from_pose(data.x[te]))
+            truth += [lab_ for lab_, t in zip(data.labels, te) if t]
+            pred += list(lab)
+            top += [m.classes[j] for j in p.argmax(1)]
+            probs.append(p)
+    else:
+        p, _, _, lab = model.predict_features((data.x - model.mean) / model.std)
+        truth, pred, top = list(data.labels), list(lab), [model.classes[j] for j in p.argmax(1)]
+        probs.append(p)
+    report = _judged_report(truth, pred, top, np.vstack(probs), list(model.classes))
+    t0 = time.perf_counter()
+    for row in data.rows[:timing_rows]:
+        model.predict(row)
+    ms = (time.perf_counter() - t0) / max(min(timing_rows, len(data.rows)), 1) * 1e3
+    report.extra.update({"ms_per_frame": round(ms, 3), "model": model.kind, "split": split or "none"})
+    return report
+
+
+def evaluate_dynamic(model, data, split: str | None = None) -> ConfusionReport:
+    """A learned dynamic model (kNN/ProMP or the landmark net) on ``data`` (its DynamicData), one
+    prediction a recording; ``ms_per_query`` is the model's time a recording."""
+    from gesturefsm.recognize.dynamic import model as dynamicmodel
+
+    _check_labels(data.labels, model.classes, split, "gestures")
+    net = model.opts.method == "net"
+    if split == "users" and net:
+        from gesturefsm.recognize.dynamic import net as dynamicnet
+
+        folds = dynamicnet.leave_one_user_out(data, model.opts)
+    elif split == "users":
+        folds = dynamicmodel.leave_one_user_out(data, model.spec, model.opts)
+    else:
+        folds = [dynamicmodel.Fold("-", list(range(len(data.tracks))), model, model.predict(data.tracks))]
+    truth, pred, top, probs, ms, runs = [], [], [], [], [], []
+    for f in folds:
+        p = f.prediction
+        truth += [data.labels[i] for i in f.test]
+        pred += p.labels
+        top += [f.model.classes[j] for j in p.probs.argmax(1)]
+        probs.append(p.probs)
+        ms.append((p.ms_per_query, len(f.test)))
+        runs.append(p.dtw_runs)
+    report = _judged_report(truth, pred, top, np.vstack(probs), list(model.classes))
+    report.extra.update({"ms_per_query": round(sum(a * n for a, n in ms) / max(len(truth), 1), 3),
+                         "dtw_per_query": round(float(np.mean(runs)), 1),
+                         "templates": 0 if net else int(len(model.templates)), "method": model.opts.method,
+                         "distance": None if net else model.opts.distance, "split": split or "none"})
+    return report

@@ -22,6 +22,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.ndimage import maximum_filter1d, minimum_filter1d
 
+from gesturefsm.registry import Registry
+
 BIG = 1e30
 
 
@@ -127,3 +129,10 @@ def fastdtw_many(query: np.ndarray, templates: np.ndarray, radius: int = 1) -> n
     from scipy.spatial.distance import euclidean
 
     return np.array([fastdtw(query, t, radius=radius, dist=euclidean)[0] for t in templates])
+
+
+# the distances a dynamic model may compare with: name -> f(query, templates, band) -> (N,) distances
+DISTANCES: Registry = Registry("distance")
+DISTANCES.register("dtw", dtw_many)
+DISTANCES.register("fastdtw", lambda query, templates, band: fastdtw_many(query, templates))
+DISTANCES.register("euclidean", lambda query, templates, band: euclidean_many(query, templates))

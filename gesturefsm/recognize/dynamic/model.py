@@ -28,17 +28,37 @@ from pathlib import Path
 
 import numpy as np
 
-from gesturefsm.errors import ConfigError, content_errors
+from gesturefsm.errors import ConfigError, OptionError, content_errors
 from gesturefsm.recognize import modelcard
 from gesturefsm.recognize.dynamic import dtw
 from gesturefsm.recognize.events import UNKNOWN
 from gesturefsm.recognize.dynamic.promp import ProMPSet
 from gesturefsm.recognize.dynamic.trajectory import Track, TrajectorySpec
+from gesturefsm.registry import Registry
 
 FORMAT = "gesturefsm-dynamic-model"
 VERSION = 2   # 2: the card is sealed (card_sha256); version 1 cards are refused with why
-METHODS = ("knn", "sample", "promp-mean", "promp")
-DISTANCES = ("dtw", "fastdtw", "euclidean")
+DISTANCES = dtw.DISTANCES
+
+
+@dataclass(frozen=True)
+class Method:
+    """How a dynamic model keeps its classes: ``templates(series, y, n_classes, promps, rng)`` ->
+    (templates, their classes) compared by a distance, or None when the ProMPs' likelihood
+    scores a query instead."""
+
+    name: str
+    uses_promps: bool
+    templates: object = None
+
+
+METHODS: Registry[Method] = Registry("method")
+METHODS.register("knn", Method("knn", False, lambda series, y, n, promps, rng: (series, y)))
+METHODS.register("sample", Method("sample", False, lambda series, y, n, promps, rng: (
+    series[[rng.choice(np.flatnonzero(y == j)) for j in range(n)]], np.arange(n))))
+METHODS.register("promp-mean", Method("promp-mean", True, lambda series, y, n, promps, rng: (
+    promps.mean_trajectories(), np.arange(n))))
+METHODS.register("promp", Method("promp", True))
 
 
 @dataclass
@@ -59,20 +79,19 @@ class Options:
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
-            raise ConfigError(f"unknown method {self.method!r} (known: {', '.join(METHODS)})", "--method")
+            raise OptionError("method", METHODS.unknown_message(self.method))
         if self.distance not in DISTANCES:
-            raise ConfigError(f"unknown distance {self.distance!r} (known: {', '.join(DISTANCES)})",
-                              "--distance")
+            raise OptionError("distance", DISTANCES.unknown_message(self.distance))
         for name in ("k", "downsample", "basis", "seed"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int):
-                raise ConfigError(f"{name} must be a whole number, got {v!r}", f"--{name}")
+                raise OptionError(name, f"must be a whole number, got {v!r}")
         if self.k < 1 or self.downsample < 1 or self.basis < 1:
-            raise ConfigError("k, downsample and basis must be at least 1", "--k")
+            raise OptionError("k", "k, downsample and basis must be at least 1")
         for name in ("band", "pool", "shrink", "min_prob", "reject_quantile"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= v <= 1.0:
-                raise ConfigError(f"{name} must be a number within [0, 1], got {v!r}", f"--{name.replace('_', '-')}")
+                raise OptionError(name, f"must be a number within [0, 1], got {v!r}")
 
 
 @dataclass
@@ -107,7 +126,7 @@ class DynamicModel:
     def class_distances(self, series: np.ndarray) -> tuple[np.ndarray, int]:
         """One query's badness per class (lower is better) and how many DTWs it took."""
         o, c = self.opts, len(self.classes)
-        if o.method == "promp":
+        if METHODS.get(o.method).templates is None:
             return -self.promps.log_likelihood(series[None])[0], 0
         q = self._compare(series)
         runs = len(self.templates)
@@ -116,9 +135,7 @@ class DynamicModel:
             idx, d, runs = dtw.nearest(q, self.templates, want, o.band)
         else:
             idx = np.arange(len(self.templates))
-            d = {"dtw": lambda: dtw.dtw_many(q, self.templates, o.band),
-                 "fastdtw": lambda: dtw.fastdtw_many(q, self.templates),
-                 "euclidean": lambda: dtw.euclidean_many(q, self.templates)}[o.distance]()
+            d = DISTANCES.get(o.distance)(q, self.templates, o.band)
         fill = d.max() if len(d) else np.inf        # a class not among the nearest is at least this far
         out = np.full(c, fill)
         cls = self.template_class[idx]
@@ -177,16 +194,13 @@ class DynamicModel:
 def _build(series: np.ndarray, y: np.ndarray, classes: list[str], spec: TrajectorySpec, o: Options,
            rng: np.random.Generator) -> DynamicModel:
     """The uncalibrated model: templates and/or ProMPs."""
+    method = METHODS.get(o.method)
     promps = None
-    if o.method in ("promp", "promp-mean"):
+    if method.uses_promps:
         promps = ProMPSet.fit(series, [classes[i] for i in y], o.basis, pool=o.pool, shrink=o.shrink)
-    if o.method == "knn":
-        templates, tcls = series[:, :: o.downsample], y
-    elif o.method == "sample":
-        pick = [rng.choice(np.flatnonzero(y == j)) for j in range(len(classes))]
-        templates, tcls = series[pick][:, :: o.downsample], np.arange(len(classes))
-    elif o.method == "promp-mean":
-        templates, tcls = promps.mean_trajectories()[:, :: o.downsample], np.arange(len(classes))
+    if method.templates is not None:
+        templates, tcls = method.templates(series, y, len(classes), promps, rng)
+        templates = templates[:, :: o.downsample]
     else:
         templates, tcls = np.zeros((0, 1, series.shape[2])), np.zeros(0, int)
     return DynamicModel(spec, o, classes, np.ascontiguousarray(templates), tcls, promps)
@@ -215,7 +229,7 @@ def margin(bad: np.ndarray, method: str) -> np.ndarray:
     (for ``promp``, whose scores are minus log-likelihoods, the log of the gap itself)."""
     s = np.sort(np.atleast_2d(bad), axis=-1)
     gap = np.maximum(s[:, 1] - s[:, 0], 0.0)
-    if method != "promp":
+    if METHODS.get(method).templates is not None:    # distances, not likelihoods
         gap = gap / np.maximum(s[:, 0], 1e-9)
     return np.log(gap + 1e-6)
 
@@ -258,7 +272,7 @@ def train(tracks: list[Track], labels: list[str], users: list[str], spec: Trajec
     spec, o = spec or TrajectorySpec(), opts or Options()
     classes = sorted(set(labels))
     if len(classes) < 2:
-        raise ConfigError(f"a dynamic model needs at least two gestures, got {classes}", "--data")
+        raise OptionError("data", f"a dynamic model needs at least two gestures, got {classes}")
     rng = np.random.default_rng(o.seed)
     t0 = time.perf_counter()
     series = np.array([spec.series(t) for t in tracks])
@@ -343,8 +357,8 @@ def load(model_dir: str | Path):
                 or not np.isfinite(list(spec.channels.values())).all() or spec.width < 1):
             raise ValueError("trajectory: length, scale_m or a channel weight out of range")
         opts = Options(**card["options"])
-    except ConfigError as e:
-        raise ConfigError(f"card.json: {e.message}", str(card_path)) from None
+    except ConfigError as e:   # an option error names the option: in a card, that is its key
+        raise ConfigError(f"card.json: {e}", str(card_path)) from None
     except (KeyError, TypeError, ValueError, AttributeError, OverflowError) as e:
         raise ConfigError(f"card.json: missing or bad field {modelcard.short(str(e))}", str(card_path)) from None
     classes = modelcard.classes(card, card_path)
@@ -371,7 +385,7 @@ def load(model_dir: str | Path):
                                           state["promp.covs"].double().numpy(), spec.length, opts.basis, 1e-6)
         except (KeyError, ValueError, IndexError, np.linalg.LinAlgError) as e:
             raise ConfigError(f"the ProMP weights are not usable: {modelcard.short(str(e))}", str(weights)) from None
-    if opts.method in ("promp", "promp-mean") and promps is None:
+    if METHODS.get(opts.method).uses_promps and promps is None:
         raise ConfigError(f"card.json: method {opts.method} needs ProMP weights the weights file lacks",
                           str(card_path))
     training = card.get("training", {})

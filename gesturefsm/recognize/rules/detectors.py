@@ -14,10 +14,12 @@ import numpy as np
 
 from gesturefsm.hand.buffer import RingBuffer
 from gesturefsm.hand.features import FEATURE_INDEX, S_INDEX_V, S_PALM_V
+from gesturefsm.hand.frame import AXIS_NAMES, DIRECTIONS
 from gesturefsm.registry import Registry
 
 DETECTORS: Registry = Registry("dynamic gesture kind")
-AXES = {"x": (0, 1.0), "-x": (0, -1.0), "y": (1, 1.0), "-y": (1, -1.0), "z": (2, 1.0), "-z": (2, -1.0)}
+# a detector's axis as (index, sign) in the sensor frame
+AXES = {name: (int(np.flatnonzero(DIRECTIONS[d])[0]), float(sum(DIRECTIONS[d]))) for name, d in AXIS_NAMES.items()}
 
 
 class Detector:

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from gesturefsm.errors import ConfigError, content_errors
+from gesturefsm.errors import ConfigError, OptionError, content_errors
 from gesturefsm.recognize import modelcard
 from gesturefsm.recognize.events import UNKNOWN
 from gesturefsm.recognize.static.learned import make
@@ -59,11 +59,11 @@ class Abstain:
         for part in text.split(","):
             k, _, v = part.partition("=")
             if k not in RULES:
-                raise ConfigError(f"unknown abstention test {k!r} (known: {', '.join(RULES)})", "--abstain")
+                raise OptionError("abstain", f"unknown abstention test {k!r} (known: {', '.join(RULES)})")
             try:
                 kw[k] = float(v)
             except ValueError:
-                raise ConfigError(f"abstention {k} must be a number, got {v!r}", "--abstain") from None
+                raise OptionError("abstain", f"abstention {k} must be a number, got {v!r}") from None
         return cls(**kw)
 
 
@@ -114,7 +114,7 @@ def fit_temperature(x: np.ndarray, labels: list[str], users: list[str], kind: st
     ua = np.array(users)
     names = sorted(set(users))
     if len(names) < 2:
-        raise ConfigError("calibration needs recordings of at least two users", "--calibrate")
+        raise OptionError("calibrate", "calibration needs recordings of at least two users")
     halves = [np.isin(ua, names[0::2]), np.isin(ua, names[1::2])]
     lab = np.array(labels, dtype=object)
     scores = np.zeros(len(TEMPERATURES))
@@ -216,3 +216,18 @@ def load(model_dir: str | Path) -> StaticModel:
                           f"{modelcard.short(str(e))}", str(weights)) from None
     clf.temperature = temperature
     return StaticModel(kind, classes, mean, std, clf, rule, card.get("training", {}), fs)
+
+
+def leave_one_user_out(model: StaticModel, data) -> list[tuple[str, np.ndarray, StaticModel]]:
+    """``model``'s recipe (kind, seed, features, calibration, abstention) retrained without each
+    user of ``data`` (a :class:`~gesturefsm.recognize.static.data.StaticData`) in turn:
+    (user, that user's rows as a mask, the model that never saw them)."""
+    out = []
+    for u in sorted(set(data.users)):
+        te = np.array([x == u for x in data.users])
+        m = train(data.x[~te], [lab for lab, t in zip(data.labels, te) if not t], model.kind,
+                  seed=int(model.card.get("seed", 0)), feature_set=model.feature_set,
+                  calibrate_users=[v for v, t in zip(data.users, te) if not t] if "calibration" in model.card else None)
+        m.abstain = model.abstain
+        out.append((u, te, m))
+    return out
