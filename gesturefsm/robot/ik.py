@@ -137,9 +137,9 @@ class ChainKinematics:
     """Forward kinematics and the geometric Jacobian of a pytorch-kinematics serial chain, in numpy.
 
     pytorch-kinematics parses the URDF and holds the structure; this evaluates it.
-    For one configuration a torch call costs ~0.25 ms (measured: bench/ik.py), this
-    path a few tens of microseconds, and the IK loop at sensor rate needs the
-    difference. ``tests/test_robot.py`` pins both to the same numbers.
+    For one configuration a torch call costs several times this path (both measured by
+    ``python bench/ik.py``: ``jacobian_one_config_ms``), and the IK loop at sensor rate
+    needs the difference. ``tests/test_robot.py`` pins both to the same numbers.
     """
 
     def __init__(self, chain):

@@ -50,7 +50,25 @@ def bench_ik(n: int = 300, seed: int = 0, warm_noise_rad: float = 0.02) -> dict:
         warm.append((r.ms, r.converged, r.pos_err_m, r.rot_err_rad))
         r = ik.solve(p, quat, seed_q=HOME_Q)
         cold.append((r.ms, r.converged, r.pos_err_m, r.rot_err_rad))
-    return {"warm": _summary(warm), "cold": _summary(cold), "pybullet": _pybullet(ik, goals), "goals": n}
+    return {"warm": _summary(warm), "cold": _summary(cold), "pybullet": _pybullet(ik, goals), "goals": n,
+            "jacobian_one_config_ms": _jacobian_ms(ik, [q for q, _, _ in goals])}
+
+
+def _jacobian_ms(ik: IKSolver, qs, repeat: int = 3) -> dict:
+    """The Jacobian and pose of one configuration: pytorch-kinematics' own call against our numpy
+    evaluation of its chain (what the IK loop calls several times a tick). Median of ``repeat``."""
+    import time
+
+    out = {}
+    for name, fn in (("pytorch_kinematics", ik.jacobian_torch), ("numpy", ik.jacobian)):
+        runs = []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            for q in qs:
+                fn(q[None])
+            runs.append((time.perf_counter() - t0) / len(qs) * 1e3)
+        out[name] = round(float(np.median(runs)), 4)
+    return out
 
 
 def _pybullet(ik: IKSolver, goals) -> dict:
