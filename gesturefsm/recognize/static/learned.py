@@ -156,7 +156,7 @@ class GPClassifier:
 
     def latent(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Predictive latent mean and variance (N, C) of the whitened variational GP, in numpy:
-        a = L^-1 k(Z, x); mean = a.m + c; var = k(x, x) + a (S - I) a. One frame costs
+        a = L^-1 k(Z, x); mean = a.m + c; var = k(x, x) + a (S - I) a.
         gpytorch's objects rebuild the same algebra on every call, too slow a frame at sensor rate
         (tests pin the two equal; this path's time a frame is ``python bench/static_models.py``'s
         ms_per_frame)."""
