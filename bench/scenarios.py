@@ -12,6 +12,8 @@ import json
 
 from gesturefsm.scenario.study import run_study
 
+from cpuref import python_ns   # this machine's speed, to read the timings by
+
 ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 ap.add_argument("--operators", type=int, default=20)
 ap.add_argument("--skills", default="default")
@@ -25,4 +27,5 @@ for task in ("pick_place", "drawer", "button"):
                      "realtime_factor": round(factor, 1), "wall_fraction_of_sim": round(1 / factor, 4)}
     print(f"{task:10s} success {out['success_rate']:.0%} of {args.operators} ({args.skills}), "
           f"mean task {out['task_s_mean']:.1f} s, {factor:.1f}x real time")
+figures["python_loop_ns"] = python_ns()
 print(json.dumps(figures))

@@ -17,6 +17,8 @@ from gesturefsm.robot.controller import Controller
 from gesturefsm.robot.scene import load_scene
 from gesturefsm.robot.sim import Simulation
 
+from cpuref import python_ns   # this machine's speed, to read the timings by
+
 ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 ap.add_argument("--seconds", type=float, default=20.0)
 args = ap.parse_args()
@@ -43,4 +45,5 @@ figures = {"realtime_factor": round(sim.time / wall, 1), "sim_s": round(sim.time
 print(f"{figures['sim_s']} s simulated in {figures['wall_s']} s: {figures['realtime_factor']}x real time "
       f"({figures['ms_per_tick']} ms a tick, IK p50 {figures['ik_p50_ms']} ms); "
       f"tool within {figures['tracking_err_p95_m'] * 1000:.1f} mm of a moving goal (p95)")
+figures["python_loop_ns"] = python_ns()
 print(json.dumps(figures))
