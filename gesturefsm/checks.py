@@ -41,6 +41,11 @@ def check_file(path: str | Path) -> str:
 
         parse_mapping(data["mapping"], str(path), 1)
         return "mapping"
+    if {"endpoint", "topics", "joints"} & keys:   # robots/*.yaml: how to reach a ROS 2 arm
+        from gesturefsm.robot.ros2.config import parse_config
+
+        parse_config(data, str(path))
+        return "ros2 robot"
     from gesturefsm.yamlio import strip_lines
 
     from gesturefsm.recognize.gestureset import load_gestures
@@ -55,7 +60,7 @@ def check_file(path: str | Path) -> str:
         return "label map"
     raise ConfigError("not a file gesturefsm knows: a gesture file has static:, dynamic: or values:; a scene table:, "
                       "boxes:, drawers: or buttons:; a behaviour states:; a scenario operator: and criteria:; "
-                      "a mapping block mapping:; a label map label: gesture", str(path), 1)
+                      "a mapping block mapping:; a ROS 2 robot endpoint:, topics: or joints:; a label map label: gesture", str(path), 1)
 
 
 @dataclass

@@ -700,7 +700,9 @@ def cmd_run(args) -> int:
     if args.gui and sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or
                                                                 os.environ.get("WAYLAND_DISPLAY")):
         raise ConfigError("needs a display (DISPLAY is not set): run without --gui, headless", "--gui")
-    sc = load_scenario(args.scenario)
+    from gesturefsm import shipped
+
+    sc = load_scenario(shipped.scenario(args.scenario))
     robot = None
     if args.robot:
         from gesturefsm.robot.interface import robot_from_cli
@@ -761,8 +763,11 @@ def cmd_study(args) -> int:
     from gesturefsm.scenario.study import run_study, study_text
     from gesturefsm.scenario.spec import load_scenario
 
-    load_scenario(args.scenario)  # bad files fail here, before any worker starts
-    out = run_study(args.scenario, args.operators, workers=args.workers, ray_address=args.ray,
+    from gesturefsm import shipped
+
+    path = str(shipped.scenario(args.scenario))
+    load_scenario(path)  # bad files fail here, before any worker starts
+    out = run_study(path, args.operators, workers=args.workers, ray_address=args.ray,
                     skills=args.skills.split(","), seed0=args.seed, hands=args.hands,
                     hands_labels=args.hands_labels, model=args.model,
                     hands_users=args.hands_users.split(",") if args.hands_users else None)
@@ -796,7 +801,10 @@ def cmd_dashboard(args) -> int:
         from gesturefsm.robot.interface import robot_from_cli
 
         robot = robot_from_cli(args.robot)
-    loop, what, problem = build(source, args.file, args.scenario, args.scene, args.behaviour, camera=camera,
+    from gesturefsm import shipped
+
+    scenario = str(shipped.scenario(args.scenario)) if args.scenario else None
+    loop, what, problem = build(source, args.file, scenario, args.scene, args.behaviour, camera=camera,
                                 robot=robot)
     Dashboard(loop, what, problem=problem).run()
     if problem:   # said in the app; the shell hears it too
@@ -805,15 +813,29 @@ def cmd_dashboard(args) -> int:
     return EXIT_OK
 
 
+def cmd_examples(args) -> int:
+    """List the shipped scenarios: ``gesturefsm run NAME`` runs one."""
+    from gesturefsm import shipped
+
+    found = shipped.examples()
+    width = max(len(e.name) for e in found)
+    human = "\n".join(f"{e.name:{width}s}  {e.description}" for e in found)
+    human += f"\n(in {shipped.folder() / 'examples'}; run one: gesturefsm run NAME)"
+    _emit(args, human, {"examples": [{"name": e.name, "path": str(e.path), "description": e.description}
+                                     for e in found]})
+    return EXIT_OK
+
+
 def cmd_sim_robot(args) -> int:
     """Our simulated iiwa as a ROS 2 robot over Zenoh, until Ctrl-C (or --seconds)."""
+    from gesturefsm import shipped
     from gesturefsm.robot.ros2.config import load_config
     from gesturefsm.robot.ros2.link import require
     from gesturefsm.robot.ros2.simrobot import serve
     from gesturefsm.robot.scene import load_scene
 
     require()
-    scene = load_scene(args.scene)
+    scene = load_scene(args.scene or shipped.path("scenes/all_tasks.yaml"))
     cfg = load_config(args.config, args.endpoint)
     stats = serve(scene, cfg, gui=args.gui, seconds=args.seconds,
                   say=lambda m: print(m, file=sys.stderr, flush=True))
@@ -990,9 +1012,18 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--json", action="store_true")
     r.set_defaults(func=cmd_run)
 
+    ex = sub.add_parser("examples", help="list the shipped scenarios (gesturefsm run NAME runs one)",
+                        description="List the scenarios shipped with gesturefsm, each with its one-line "
+                                    "description. Run one by name from any directory.",
+                        epilog="examples:\n  gesturefsm examples\n  gesturefsm run pick_place\n"
+                               "  gesturefsm examples --json | jq -r '.examples[].name'",
+                        formatter_class=argparse.RawDescriptionHelpFormatter)
+    ex.add_argument("--json", action="store_true")
+    ex.set_defaults(func=cmd_examples)
+
     sr = sub.add_parser("sim-robot", help="the simulated iiwa as a ROS 2 robot over Zenoh (to test a bridge)")
     sr.add_argument("--ros2", action="store_true", required=True, help="speak ROS 2 over Zenoh (the only way)")
-    sr.add_argument("--scene", default="scenes/all_tasks.yaml")
+    sr.add_argument("--scene", help="the scene to simulate (default: the shipped scenes/all_tasks.yaml)")
     sr.add_argument("--config", help="ROS 2 robot configuration (YAML); default: lbr_fri_ros2_stack's names")
     sr.add_argument("--endpoint", help="Zenoh endpoint to listen on (default: the configuration's)")
     sr.add_argument("--seconds", type=float, help="stop after this long (default: until Ctrl-C)")

@@ -15,6 +15,7 @@ import difflib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from gesturefsm import shipped
 from gesturefsm.errors import ConfigError, content_errors
 from gesturefsm.hand.features import FEATURE_INDEX, PAIR_NAMES
 from gesturefsm.hand.frame import FINGERS
@@ -22,7 +23,7 @@ from gesturefsm.recognize.dynamic import DETECTORS
 from gesturefsm.recognize.events import SPECIAL
 from gesturefsm.yamlio import Doc, UniqueNames, load_yaml, strip_lines
 
-SHIPPED = Path(__file__).resolve().parents[2] / "gestures" / "thesis.yaml"
+SHIPPED = shipped.path("gestures/thesis.yaml")
 VERSION = 1
 
 

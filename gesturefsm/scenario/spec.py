@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -47,7 +48,7 @@ class Scenario:
 
 def _path(doc: Doc, key: str, base: Path) -> Path:
     v = doc.string(key, required=True)
-    p = Path(v) if Path(v).is_absolute() else base / v
+    p = Path(v) if Path(v).is_absolute() else Path(os.path.normpath(base / v))   # as a shell reads ../
     if not p.exists():
         raise doc.error(f"{doc.what}.{key}: no such file {str(p)!r}", key)
     return p

@@ -21,6 +21,7 @@ from textual.screen import ModalScreen
 from rich.text import Text
 from textual.widgets import Button, Footer, Header, Input, Label, Static, TabbedContent, TabPane
 
+from gesturefsm import shipped
 from gesturefsm.hand.threaded import LiveFrames  # noqa: F401  (build() and tests use it from here)
 from gesturefsm.ui.live import LiveLoop
 from gesturefsm.ui.panels import gesture_bars, hand_view, joint_bars, playback_bar
@@ -367,11 +368,8 @@ def build(source: str = "synthetic", file: str | None = None, scenario: str | No
     not an exception. ``source`` is synthetic, replay, leap, video or webcam[:INDEX];
     ``camera``: keyword arguments of the camera sources (camera geometry, model, width);
     ``robot`` (an interface.RobotSpec) replaces the scene's robot."""
-    from pathlib import Path
-
     from gesturefsm.errors import GesturefsmError
 
-    root = Path(__file__).resolve().parents[2]
     kind, _, index = source.partition(":")
     what = {"synthetic": "synthetic hand", "replay": f"replay {file}", "leap": "Leap Motion (live)",
             "video": f"video {file}", "webcam": f"webcam {index or 0}"}.get(kind, source)
@@ -393,10 +391,10 @@ def build(source: str = "synthetic", file: str | None = None, scenario: str | No
             from gesturefsm.machine.engine import Engine
             from gesturefsm.robot.scene import load_scene
 
-            sc_ = load_scene(scene or root / "scenes" / "all_tasks.yaml")
+            sc_ = load_scene(scene or shipped.path("scenes/all_tasks.yaml"))
             from gesturefsm.robot.interface import open_robot
 
-            engine = Engine(load_behaviour(behaviour or root / "behaviours" / "thesis.yaml", sc_), sc_,
+            engine = Engine(load_behaviour(behaviour or shipped.path("behaviours/thesis.yaml"), sc_), sc_,
                             open_robot(robot or sc_.robot, sc_))
         if source == "leap":
             from gesturefsm.hand.leap_live import LeapLiveSource
@@ -426,18 +424,15 @@ def build(source: str = "synthetic", file: str | None = None, scenario: str | No
 
 def demo(seconds: float = 1e9, realtime: bool = True, robot=None) -> tuple[LiveLoop, str]:
     """The shipped demo: all three tasks' scene, the thesis behaviours, a simulated operator."""
-    from pathlib import Path
-
     from gesturefsm.machine.behaviour import load_behaviour
     from gesturefsm.machine.engine import Engine
     from gesturefsm.robot.scene import load_scene
     from gesturefsm.scenario.operator import Operator
 
-    root = Path(__file__).resolve().parents[2]
     from gesturefsm.robot.interface import open_robot
 
-    scene = load_scene(root / "scenes" / "all_tasks.yaml")
-    engine = Engine(load_behaviour(root / "behaviours" / "thesis.yaml", scene), scene, open_robot(robot, scene))
+    scene = load_scene(shipped.path("scenes/all_tasks.yaml"))
+    engine = Engine(load_behaviour(shipped.path("behaviours/thesis.yaml"), scene), scene, open_robot(robot, scene))
     script = [{"reach": "box_a"}, {"pose": "grab", "seconds": 0.4}, {"reach": "goal:box_a"},
               {"pose": "open_hand", "seconds": 0.6}, {"reach": "button_1"}, {"gesture": "pin"},
               {"pose": "open_hand", "seconds": 1.0}, {"reach": "home"}]
