@@ -23,7 +23,8 @@ DESCRIPTION = """Drive a robot arm with hand gestures: hand sources -> features 
 a behaviour state machine -> a simulated KUKA iiwa.
 
 start here:
-  gesturefsm run examples/pick_place.yaml      the main job: a simulated operator picks and places a box
+  gesturefsm run pick_place                    the main job: a simulated operator picks and places a box
+  gesturefsm examples                          the shipped scenarios, each run by name
   gesturefsm dashboard                         the live demo in the terminal (1-4 pages, ? help)
   gesturefsm recognize --source webcam         what the recognizer sees in your camera, frame by frame
   gesturefsm check FILE_OR_FOLDER ...          validate YAML files and model folders
@@ -883,6 +884,15 @@ def _add_dynamic_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cut", default="auto", help="dynamic: gesture window auto, all or labels")
 
 
+def _command(sub, name: str, help: str, description: str, examples: list[str]) -> argparse.ArgumentParser:
+    """A subcommand whose ``--help`` says what it does and shows how it is used."""
+    import textwrap
+
+    return sub.add_parser(name, help=help, description=textwrap.fill(description, 88),
+                          epilog="examples:\n" + "\n".join(f"  {e}" for e in examples),
+                          formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
 def build_parser() -> argparse.ArgumentParser:
     from importlib.metadata import PackageNotFoundError, version
 
@@ -894,13 +904,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"gesturefsm {ver}")
     sub = p.add_subparsers(dest="command", required=True, metavar="command", parser_class=_Parser)
 
-    r = sub.add_parser("replay", help="run the hand stage over a source and summarise it")
+    r = _command(sub, "replay", "run the hand stage over a source and summarise it",
+                 "Run the hand stage (filters, features) over a source and summarise it: frames, hands, dropped "
+                 "frames and why, the gestures the synthetic hand performed.",
+                 ["gesturefsm replay --source synthetic --seed 3 --json",
+                  "gesturefsm replay ../shared/data/guinevere/01/tap-1.json",
+                  "gesturefsm replay run.npz --realtime --filter one-euro:min_cutoff=1,beta=5"])
     _add_source_args(r)
     r.add_argument("recording", nargs="?", help="shorthand for --file RECORDING")
     r.add_argument("--json", action="store_true")
     r.set_defaults(func=cmd_replay)
 
-    rec = sub.add_parser("record", help="record synthetic performances, a video or a live source into a dataset folder")
+    rec = _command(sub, "record", "record synthetic performances, a video or a live source into a dataset folder",
+                 "Record into a dataset folder DIR/<user>/<label>-<rep>.npz: every shipped gesture performed by "
+                 "the synthetic hand, a --script, a video, or a live source for --seconds. Recordings are written "
+                 "in flushed chunks; --recover makes half-written ones whole.",
+                 ["gesturefsm record --source synthetic --out data/ --user me --reps 3",
+                  "gesturefsm record --script my_script.yaml --label wave --out data/",
+                  "gesturefsm record --recover data/"])
     _add_source_args(rec)
     rec.add_argument("--out", help="dataset folder (DIR/<user>/<label>-<rep>.npz); required unless --recover")
     rec.add_argument("--user", default="synthetic_00")
@@ -913,14 +934,13 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--json", action="store_true")
     rec.set_defaults(func=cmd_record)
 
-    rz = sub.add_parser("recognize", help="one JSON line per source frame: the selected gesture, what is on, events",
-                        description="Run any source through the hand stage and a recognizer and write one JSON "
-                                    "line per frame: {frame, t, hand, selected, on, events}. The summary goes to "
-                                    "stderr (--json: also a JSON object as the last stdout line).",
-                        epilog="examples:\n  gesturefsm recognize --source video --file ../shared/data/video/hand.mp4"
-                               "\n  gesturefsm recognize ../shared/data/guinevere/01/tap-1.json --jsonl tap.jsonl --json"
-                               "\n  gesturefsm recognize --source webcam --model gp/",
-                        formatter_class=argparse.RawDescriptionHelpFormatter)
+    rz = _command(sub, "recognize", "one JSON line per source frame: the selected gesture, what is on, events",
+                  "Run any source through the hand stage and a recognizer and write one JSON line per frame: "
+                  "{frame, t, hand, selected, on, events}. The summary goes to stderr (--json: also a JSON "
+                  "object as the last stdout line).",
+                  ["gesturefsm recognize --source video --file ../shared/data/video/hand.mp4",
+                   "gesturefsm recognize ../shared/data/guinevere/01/tap-1.json --jsonl tap.jsonl --json",
+                   "gesturefsm recognize --source webcam --model gp/"])
     _add_source_args(rz)
     rz.add_argument("recording", nargs="?", help="shorthand for --file RECORDING")
     rz.add_argument("--gestures", help="gesture file (default: the shipped gestures/thesis.yaml)")
@@ -930,7 +950,11 @@ def build_parser() -> argparse.ArgumentParser:
     rz.add_argument("--json", action="store_true")
     rz.set_defaults(func=cmd_recognize)
 
-    f = sub.add_parser("features", help="list feature names or dump processed frames as CSV")
+    f = _command(sub, "features", "list feature names or dump processed frames as CSV",
+                 "List the feature names a gesture file can use, or write the processed frames of a source as CSV "
+                 "(one row per frame and hand).",
+                 ["gesturefsm features --names",
+                  "gesturefsm features ../shared/data/mmhgr/user_01/five.json --set author_v1 --csv five.csv"])
     _add_source_args(f)
     f.add_argument("recording", nargs="?", help="shorthand for --file RECORDING")
     f.add_argument("--names", action="store_true", help="only list the feature names")
@@ -940,16 +964,23 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--json", action="store_true")
     f.set_defaults(func=cmd_features)
 
-    c = sub.add_parser("check", help="validate gesture, scene, behaviour, scenario and mapping files, model folders",
-                       description="Check any mix of files and folders: every YAML file under a folder, model "
-                                   "folders by their card.json. Every problem is printed (file:line: message), "
-                                   "then the exit code is 2 if there was any.",
-                       epilog="example: gesturefsm check behaviours/ scenes/ gestures/ examples/ dyn/")
+    c = _command(sub, "check", "validate gesture, scene, behaviour, scenario and mapping files, model folders",
+                 "Check any mix of files and folders: every YAML file under a folder, model folders by their "
+                 "card.json. Every problem is printed (file:line: message), then the exit code is 2 if there "
+                 "was any.",
+                 ["gesturefsm check behaviours/ scenes/ gestures/ examples/",
+                  "gesturefsm check my_behaviour.yaml gp/ dyn/ --json"])
     c.add_argument("paths", nargs="+", help="files and folders to check")
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=cmd_check)
 
-    e = sub.add_parser("eval", help="score a recognizer on a dataset: confusion matrix, accuracy")
+    e = _command(sub, "eval", "score a recognizer on a dataset: confusion matrix, accuracy",
+                 "Score a recognizer on a dataset: accuracy, per-class recall, the confusion matrix, how often it "
+                 "says unknown. The gesture rules by default, or a trained --model; --split users retrains without"
+                 " each user in turn.",
+                 ["gesturefsm eval --data ../shared/data/mmhgr --labels examples/labels/mmhgr.yaml --json",
+                  "gesturefsm eval --model gp/ --data ../shared/data/mmhgr --users user_01,user_02 --plot cm.png",
+                  "gesturefsm eval --model dyn/ --data ../shared/data/guinevere --split users"])
     e.add_argument("--recognizer", default="deterministic", choices=["deterministic", "learned"])
     e.add_argument("--model", help="a trained model folder (gesturefsm train static)")
     e.add_argument("--split", choices=["users"], help="leave-one-user-out: retrain without each user in turn")
@@ -959,8 +990,14 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--cut", default="auto", help="dynamic models: gesture window auto, all or labels")
     e.set_defaults(func=cmd_eval)
 
-    tr = sub.add_parser("train", help="train a learned recognizer (static: gp or bnn; dynamic: templates, ProMP)")
-    tr.add_argument("what", choices=["static", "dynamic"])
+    tr = _command(sub, "train", "train a learned recognizer (static: gp or bnn; dynamic: templates, ProMP)",
+                 "Train a learned recognizer and write it as a model folder (weights.safetensors + card.json): "
+                 "static poses with a GP or a Bayesian network, dynamic gestures with DTW templates, ProMPs or the"
+                 " landmark network.",
+                 ["gesturefsm train static --model gp --data ../shared/data/mmhgr --exclude-users user_01 --out gp/",
+                  "gesturefsm train dynamic --data ../shared/data/guinevere --exclude-users 03 --out dyn/",
+                  "gesturefsm train dynamic --method net --data ../shared/data/shrec17 --epochs 5 --out net/"])
+    tr.add_argument("what", choices=["static", "dynamic"], help="static poses or dynamic (moving) gestures")
     tr.add_argument("--model", choices=["gp", "bnn"], default="gp", help="static model kind")
     tr.add_argument("--calibrate", action="store_true",
                     help="static: fit the softmax temperature on held-out training users (training x2)")
@@ -975,7 +1012,11 @@ def build_parser() -> argparse.ArgumentParser:
     _add_data_args(tr)
     tr.set_defaults(func=cmd_train)
 
-    t = sub.add_parser("tune", help="grid-search gesture thresholds on a dataset, write a tuned copy")
+    t = _command(sub, "tune", "grid-search gesture thresholds on a dataset, write a tuned copy",
+                 "Search the thresholds of a gesture file for the best frame accuracy on a dataset (coordinate "
+                 "search over the values), and write the tuned copy; --test-users scores both on users left out.",
+                 ["gesturefsm tune --data ../shared/data/mmhgr --labels examples/labels/mmhgr.yaml "
+                  "--exclude-users user_01 --test-users user_01 --out tuned.yaml"])
     _add_data_args(t)
     t.add_argument("--out", required=True, help="where to write the tuned gesture file")
     t.add_argument("--test-users", help="also score untuned vs tuned on these users")
@@ -983,22 +1024,36 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--workers", type=count(1), default=1, help="score candidates in this many processes")
     t.set_defaults(func=cmd_tune)
 
-    k = sub.add_parser("ik", help="solve IK for a tool pose in the iiwa's base frame")
+    k = _command(sub, "ik", "solve IK for a tool pose in the iiwa's base frame",
+                 "Solve inverse kinematics for a tool position (and orientation) in the iiwa's base frame, metres "
+                 "and an xyzw quaternion; prints the joint angles and the pose error.",
+                 ["gesturefsm ik --pos 0.5 0 0.1 --quat 1 0 0 0 --json",
+                  "gesturefsm ik --pos 0.4 0.2 0.3 --q0 0 0.5 0 -1.2 0 1 0"])
     k.add_argument("--pos", type=float, nargs=3, required=True, metavar=("X", "Y", "Z"))
     k.add_argument("--quat", type=float, nargs=4, metavar=("X", "Y", "Z", "W"), help="orientation (xyzw); free if absent")
     k.add_argument("--q0", type=float, nargs=7, metavar="Q", help="warm-start joint angles (rad), 7 of them")
     k.add_argument("--json", action="store_true")
     k.set_defaults(func=cmd_ik)
 
-    b = sub.add_parser("bench", help="measurements (ik)")
-    b.add_argument("what", choices=["ik"])
+    b = _command(sub, "bench", "measurements (ik)",
+                 "Measure the IK solver: success rate, time per solve (p50, p99) and errors over random reachable "
+                 "goals, and a plane of goals across the table.",
+                 ["gesturefsm bench ik --goals 100 --json",
+                  "gesturefsm bench ik --plot plane.png"])
+    b.add_argument("what", choices=["ik"], help="what to measure")
     b.add_argument("--goals", type=count(1), default=300, help="random reachable goals to solve")
     b.add_argument("--plot", help="save the plane test as a PNG")
     b.add_argument("--json", action="store_true")
     b.set_defaults(func=cmd_bench)
 
-    r = sub.add_parser("run", help="run a scenario headless (the main job)")
-    r.add_argument("scenario")
+    r = _command(sub, "run", "run a scenario headless (the main job)",
+                 "Run a scenario headless: its scene, behaviour and recognizer with a simulated operator, until "
+                 "its script ends or time runs out; print each success criterion. Exit 0 when all hold, 1 when one"
+                 " fails. SCENARIO is a file or a shipped example's name (gesturefsm examples).",
+                 ["gesturefsm run pick_place",
+                  "gesturefsm run examples/drawer.yaml --log run.jsonl --json",
+                  "gesturefsm run pick_place --video run.gif --snapshot end.png"])
+    r.add_argument("scenario", help="a scenario file, or a shipped example's name (pick_place)")
     r.add_argument("--seed", type=count(0), help="operator seed (default: the scenario's)")
     r.add_argument("--realtime", action="store_true", help="pace the run at real time")
     r.add_argument("--gui", action="store_true", help="show pybullet's window (needs a display)")
@@ -1012,16 +1067,19 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--json", action="store_true")
     r.set_defaults(func=cmd_run)
 
-    ex = sub.add_parser("examples", help="list the shipped scenarios (gesturefsm run NAME runs one)",
-                        description="List the scenarios shipped with gesturefsm, each with its one-line "
-                                    "description. Run one by name from any directory.",
-                        epilog="examples:\n  gesturefsm examples\n  gesturefsm run pick_place\n"
-                               "  gesturefsm examples --json | jq -r '.examples[].name'",
-                        formatter_class=argparse.RawDescriptionHelpFormatter)
+    ex = _command(sub, "examples", "list the shipped scenarios (gesturefsm run NAME runs one)",
+                  "List the scenarios shipped with gesturefsm, each with its one-line description. Run one by "
+                  "name from any directory.",
+                  ["gesturefsm examples", "gesturefsm run pick_place",
+                   "gesturefsm examples --json | jq -r '.examples[].name'"])
     ex.add_argument("--json", action="store_true")
     ex.set_defaults(func=cmd_examples)
 
-    sr = sub.add_parser("sim-robot", help="the simulated iiwa as a ROS 2 robot over Zenoh (to test a bridge)")
+    sr = _command(sub, "sim-robot", "the simulated iiwa as a ROS 2 robot over Zenoh (to test a bridge)",
+                 "Serve the simulated iiwa as a ROS 2 robot over Zenoh (joint states out, commands in), to test "
+                 "the ros2 backend or a bridge without an arm. Needs the ros2 extra.",
+                 ["gesturefsm sim-robot --ros2 --seconds 30",
+                  "gesturefsm sim-robot --ros2 --config robots/lbr.yaml --endpoint tcp/127.0.0.1:7447"])
     sr.add_argument("--ros2", action="store_true", required=True, help="speak ROS 2 over Zenoh (the only way)")
     sr.add_argument("--scene", help="the scene to simulate (default: the shipped scenes/all_tasks.yaml)")
     sr.add_argument("--config", help="ROS 2 robot configuration (YAML); default: lbr_fri_ros2_stack's names")
@@ -1031,7 +1089,10 @@ def build_parser() -> argparse.ArgumentParser:
     sr.add_argument("--json", action="store_true")
     sr.set_defaults(func=cmd_sim_robot)
 
-    ec = sub.add_parser("robot-echo", help="print what travels to and from a ROS 2 arm (for setting one up)")
+    ec = _command(sub, "robot-echo", "print what travels to and from a ROS 2 arm (for setting one up)",
+                 "Print what travels to and from a ROS 2 arm on the configured topics, to check a setup before "
+                 "driving it. Needs the ros2 extra.",
+                 ["gesturefsm robot-echo --ros2 --config robots/lbr.yaml --seconds 5"])
     ec.add_argument("--ros2", action="store_true", required=True, help="listen over Zenoh (the only way)")
     ec.add_argument("--config", help="ROS 2 robot configuration (YAML)")
     ec.add_argument("--endpoint", help="Zenoh endpoint to connect to (default: the configuration's)")
@@ -1040,8 +1101,15 @@ def build_parser() -> argparse.ArgumentParser:
     ec.add_argument("--json", action="store_true")
     ec.set_defaults(func=cmd_robot_echo)
 
-    st = sub.add_parser("study", help="run N seeded operators and report the user-study tables")
-    st.add_argument("scenario")
+    st = _command(sub, "study", "run N seeded operators and report the user-study tables",
+                 "Run many seeded simulated operators of varied skill through a scenario, in parallel, and report "
+                 "the user-study tables (success, task time, detections per gesture, errors). SCENARIO is a file "
+                 "or a shipped example's name.",
+                 ["gesturefsm study button --operators 20 --skills novice,default,expert",
+                  "gesturefsm study examples/pick_place.yaml --operators 4 --workers 2 --json",
+                  "gesturefsm study button --hands ../shared/data/mmhgr "
+                  "--hands-labels examples/labels/mmhgr_hands.yaml"])
+    st.add_argument("scenario", help="a scenario file, or a shipped example's name (button)")
     st.add_argument("--operators", type=count(1), default=20, help="simulated operators (one run each)")
     st.add_argument("--skills", default="default", help="comma-separated skills to draw from "
                     "(novice, default, expert)")
@@ -1057,7 +1125,13 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--json", action="store_true")
     st.set_defaults(func=cmd_study)
 
-    db = sub.add_parser("dashboard", help="the terminal dashboard (textual): the demo, a scenario, a replay, a Leap")
+    db = _command(sub, "dashboard", "the terminal dashboard (textual): the demo, a scenario, a replay, a Leap",
+                 "The terminal dashboard: hand view, gestures, state, robot, safety and the event log, live, with "
+                 "pages to configure, record and evaluate. Keys 1-4 switch pages, e is E-STOP, ? helps.",
+                 ["gesturefsm dashboard",
+                  "gesturefsm dashboard --scenario drawer",
+                  "gesturefsm dashboard --file run.npz",
+                  "gesturefsm dashboard --source webcam"])
     db.add_argument("--source", default="synthetic", metavar="SOURCE",
                     help="synthetic (the demo), replay, leap, video (--file), webcam[:INDEX]")
     db.add_argument("--file", help="replay this recording (or play this video) instead of the synthetic demo")
@@ -1068,8 +1142,12 @@ def build_parser() -> argparse.ArgumentParser:
     db.add_argument("--robot", metavar="BACKEND[:CONFIG]", help="robot backend: sim (default) or ros2[:CONFIG]")
     db.set_defaults(func=cmd_dashboard)
 
-    d = sub.add_parser("diagram", help="draw a behaviour's state machine")
-    d.add_argument("behaviour")
+    d = _command(sub, "diagram", "draw a behaviour's state machine",
+                 "Draw a behaviour's state machine: mermaid text (.md), or an image (.svg, .png) with graphviz "
+                 "installed.",
+                 ["gesturefsm diagram behaviours/thesis.yaml -o thesis.md",
+                  "gesturefsm diagram behaviours/thesis.yaml -o thesis.svg"])
+    d.add_argument("behaviour", help="the behaviour file (YAML) to draw")
     d.add_argument("-o", "--out", required=True, help="out.md (mermaid), out.svg or out.png (graphviz)")
     d.add_argument("--scene", help="scene whose objects and workspaces the behaviour may name")
     d.add_argument("--json", action="store_true")

@@ -83,7 +83,7 @@ def test_version_and_a_help_that_says_where_to_start(capsys):
     assert e.value.code == 0 and capsys.readouterr().out.startswith("gesturefsm ")
     with pytest.raises(SystemExit):
         main(["--help"])
-    assert "gesturefsm run examples/pick_place.yaml" in capsys.readouterr().out
+    assert "gesturefsm run pick_place  " in capsys.readouterr().out
 
 
 def test_json_output_is_only_json_on_stdout(capsys):
