@@ -387,11 +387,20 @@ def cmd_check(args) -> int:
     return EXIT_BAD_INPUT if bad else EXIT_OK
 
 
+def _data_files(args, users: str | None = None, exclude: str | None = None):
+    """The dataset files the flags select, each read with progress on stderr (many files take minutes)."""
+    from gesturefsm.hand.dataset import scan, select_users
+    from gesturefsm.progress import track
+
+    files = select_users(scan(args.data, args.classes), users, exclude)
+    return track(files, f"reading {args.data}", unit="files")
+
+
 def _load_eval_data(args, gs):
-    from gesturefsm.hand.dataset import load_label_map, scan, select_users
+    from gesturefsm.hand.dataset import load_label_map
     from gesturefsm.recognize.evaluate import prepare
 
-    files = select_users(scan(args.data, args.classes), args.users, args.exclude_users)
+    files = _data_files(args, args.users, args.exclude_users)
     return prepare(files, load_label_map(args.labels), set(gs.names))
 
 
@@ -406,33 +415,21 @@ def _print_report(args, report, title: str) -> None:
     _emit(args, human, report.as_dict())
 
 
-def _progress(args):
-    """Training progress on stderr: a line redrawn on a terminal, a line every 10% when piped."""
-    tty = sys.stderr.isatty()
-
-    def show(ep, total, loss):
-        if tty:
-            print(f"\r  epoch {ep}/{total}  loss {loss:.4f}", end="" if ep < total else "\n", file=sys.stderr,
-                  flush=True)
-        elif ep == total or ep % max(total // 10, 1) == 0:
-            print(f"  epoch {ep}/{total}  loss {loss:.4f}", file=sys.stderr, flush=True)
-    return show
-
-
 def cmd_train(args) -> int:
     """Train a learned static recognizer and save it (safetensors + card)."""
-    from gesturefsm.hand.dataset import load_label_map, scan, select_users
+    from gesturefsm.hand.dataset import load_label_map
+    from gesturefsm.progress import epochs
     from gesturefsm.recognize import staticmodel
     from gesturefsm.recognize.staticdata import load_static
 
     if args.what == "dynamic":
         return _train_dynamic(args)
-    files = select_users(scan(args.data, args.classes), args.users, args.exclude_users)
+    files = _data_files(args, args.users, args.exclude_users)
     data = load_static(files, load_label_map(args.labels), args.timeseries, feature_set=args.features)
     summary = {"data": str(args.data), "users": sorted(set(data.users)), "timeseries": args.timeseries,
                "seed": args.seed}
     model = staticmodel.train(data.x, data.labels, args.model, seed=args.seed, epochs=args.epochs,
-                              progress=_progress(args), summary=summary, feature_set=args.features,
+                              progress=epochs(), summary=summary, feature_set=args.features,
                               calibrate_users=data.users if args.calibrate else None)
     model.abstain = staticmodel.Abstain.parse(args.abstain)
     staticmodel.save(model, args.out)
@@ -454,10 +451,10 @@ def _dynamic_options(args, **over):
 
 
 def _load_dynamic_data(args):
-    from gesturefsm.hand.dataset import load_label_map, scan, select_users
+    from gesturefsm.hand.dataset import load_label_map
     from gesturefsm.recognize.dynamicdata import load_dynamic
 
-    files = select_users(scan(args.data, args.classes), args.users, args.exclude_users)
+    files = _data_files(args, args.users, args.exclude_users)
     return load_dynamic(files, load_label_map(args.labels), None, args.cut)   # the side seen most
 
 
@@ -485,12 +482,13 @@ def _train_dynamic(args) -> int:
 
 def _train_net(args, data, summary) -> int:
     """Train the landmark network (recognize/dynamicnet.py) and save it."""
+    from gesturefsm.progress import epochs
     from gesturefsm.recognize import dynamicnet
 
     kw = {"seed": args.seed, **({"epochs": args.epochs} if args.epochs else {}),
           **({"min_prob": args.min_prob} if args.min_prob is not None else {})}
     model = dynamicnet.train(data.tracks, data.labels, data.users, dynamicnet.NetOptions(**kw),
-                             {**summary, "classes_flag": args.classes}, progress=_progress(args))
+                             {**summary, "classes_flag": args.classes}, progress=epochs())
     dynamicnet.save(model, args.out)
     cal = model.card["calibration"]
     out = {"out": args.out, "method": "net", "classes": model.classes, "samples": len(data.labels),
@@ -555,7 +553,7 @@ def _eval_dynamic(args, model) -> int:
 def _eval_learned(args) -> int:
     import time as _time
 
-    from gesturefsm.hand.dataset import load_label_map, scan, select_users
+    from gesturefsm.hand.dataset import load_label_map
     from gesturefsm.recognize import staticmodel
     from gesturefsm.recognize.learned import ece
     from gesturefsm.recognize.report import ConfusionReport
@@ -566,7 +564,7 @@ def _eval_learned(args) -> int:
     if dynamicmodel.is_dynamic(args.model):
         return _eval_dynamic(args, dynamicmodel.load(args.model))
     model = staticmodel.load(args.model)
-    files = select_users(scan(args.data, args.classes), args.users, args.exclude_users)
+    files = _data_files(args, args.users, args.exclude_users)
     data = load_static(files, load_label_map(args.labels), args.timeseries, feature_set=model.feature_set)
     unknown_labels = sorted(set(data.labels) - set(model.classes))
     if unknown_labels and not args.split:
@@ -632,11 +630,13 @@ def cmd_tune(args) -> int:
 
     from gesturefsm.recognize.evaluate import evaluate_deterministic
     from gesturefsm.recognize.gestureset import load_gestures, parse_gestures
+    from gesturefsm.progress import reporter
     from gesturefsm.recognize.tune import tune
 
     gs = load_gestures(args.gestures)
     data = _load_eval_data(args, gs)
-    result = tune(gs, data, passes=args.passes, side=args.side, workers=args.workers)
+    result = tune(gs, data, passes=args.passes, side=args.side, workers=args.workers,
+                  progress=reporter("tuning", "thresholds"))
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     header = (f"# tuned by `gesturefsm tune` from {gs.path} on {args.data}"
               f"{' users ' + args.users if args.users else ''}"
@@ -647,10 +647,10 @@ def cmd_tune(args) -> int:
     human = (f"accuracy on the tuning data: {result.before:.1%} -> {result.after:.1%}; wrote {args.out}\n"
              + "\n".join(f"  {k}: {a} -> {b}" for k, (a, b) in result.changes.items()))
     if args.test_users:
-        from gesturefsm.hand.dataset import load_label_map, scan, select_users
+        from gesturefsm.hand.dataset import load_label_map
         from gesturefsm.recognize.evaluate import prepare
 
-        test = prepare(select_users(scan(args.data, args.classes), args.test_users), load_label_map(args.labels), set(gs.names))
+        test = prepare(_data_files(args, args.test_users), load_label_map(args.labels), set(gs.names))
         untuned = evaluate_deterministic(gs, test, args.side).accuracy
         tuned = evaluate_deterministic(load_gestures(args.out), test, args.side).accuracy
         out.update({"test_untuned": untuned, "test_tuned": tuned})
@@ -761,6 +761,7 @@ def cmd_run(args) -> int:
 
 def cmd_study(args) -> int:
     """Many seeded operators of varied skill: the thesis's user-study tables (7.3-7.5)."""
+    from gesturefsm.progress import reporter
     from gesturefsm.scenario.study import run_study, study_text
     from gesturefsm.scenario.spec import load_scenario
 
@@ -771,7 +772,8 @@ def cmd_study(args) -> int:
     out = run_study(path, args.operators, workers=args.workers, ray_address=args.ray,
                     skills=args.skills.split(","), seed0=args.seed, hands=args.hands,
                     hands_labels=args.hands_labels, model=args.model,
-                    hands_users=args.hands_users.split(",") if args.hands_users else None)
+                    hands_users=args.hands_users.split(",") if args.hands_users else None,
+                    progress=reporter("study", "runs"))
     _emit(args, study_text(out), out)
     return EXIT_OK
 

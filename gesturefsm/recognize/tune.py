@@ -113,11 +113,12 @@ def _score_in_worker(raw: dict) -> float:
 
 
 def tune(gs: GestureSet, data: list[Prepared], passes: int = 2, side: str = "right",
-         workers: int = 1) -> TuneResult:
+         workers: int = 1, progress=None) -> TuneResult:
     """Best thresholds for ``data`` by coordinate descent; returns the tuned raw file.
 
     The candidates of one threshold are independent runs: with ``workers`` > 1 they
     are scored in worker processes (the data goes to each worker once).
+    ``progress(done, total, note)`` is called after each threshold (total: every pass's).
     """
     score = _Scorer(data, gs.path, side)
     pool = None
@@ -128,9 +129,12 @@ def tune(gs: GestureSet, data: list[Prepared], passes: int = 2, side: str = "rig
     raw = copy.deepcopy(gs.raw)
     best = before = score(raw)
     try:
-        for _ in range(passes):
+        steps = len(thresholds(raw))
+        if progress is not None:
+            progress(0, passes * steps, "")
+        for n in range(passes):
             improved = False
-            for path in thresholds(raw):
+            for i, path in enumerate(thresholds(raw)):
                 current = get_value(raw, path) if path[0] in raw else None
                 cands = []
                 for v in _grid(path, current if current is not None else 0.0):
@@ -142,7 +146,11 @@ def tune(gs: GestureSet, data: list[Prepared], passes: int = 2, side: str = "rig
                 for cand, sc in zip(cands, scores):  # first best wins, as in the sequential order
                     if sc > best + 1e-9:
                         best, raw, improved = sc, cand, True
+                if progress is not None:
+                    progress(n * steps + i + 1, passes * steps, f"pass {n + 1}, accuracy {best:.1%}")
             if not improved:
+                if progress is not None:     # converged early: the passes left are not needed
+                    progress(passes * steps, passes * steps, f"converged, accuracy {best:.1%}")
                 break
     finally:
         if pool:

@@ -122,11 +122,12 @@ def _check_unseen(model_dir: str, user: str, hands_root: str) -> None:
 def run_study(path: str, operators: int, workers: int = 0, ray_address: str | None = None,
               skills: list[str] = ("default",), seed0: int = 0, hands: str | None = None,
               hands_labels: str | None = None, hands_users: list[str] | None = None,
-              model: str | None = None, models: dict[str, str] | None = None) -> dict:
+              model: str | None = None, models: dict[str, str] | None = None, progress=None) -> dict:
     """Run ``operators`` seeded operators of ``path``; with ``hands`` (a folder of recorded hands,
     read through the label map ``hands_labels``), that many for every person in it (or in
     ``hands_users``), each a row of ``per_hands``. ``model`` replaces the scenario's recognizer
-    with a trained static model; ``models`` gives one per person (trained without them)."""
+    with a trained static model; ``models`` gives one per person (trained without them).
+    ``progress(done, total)`` is called as runs finish."""
     from gesturefsm.scenario.spec import load_scenario
 
     people = [None]
@@ -154,15 +155,24 @@ def run_study(path: str, operators: int, workers: int = 0, ray_address: str | No
             _check_unseen(m, user, hands)
         jobs += [(str(path), seed0 + i, skills[i % len(skills)], cfg, m) for i in range(operators)]
     operators = len(jobs)
+    rows: list[dict] = []
+    if progress is not None:
+        progress(0, operators)
+
+    def finished(results) -> None:
+        for row in results:       # in job order, as each is ready
+            rows.append(row)
+            if progress is not None:
+                progress(len(rows), operators)
     if ray_address:
-        rows = _ray(jobs, ray_address)
+        finished(_ray(jobs, ray_address))
     else:
         workers = workers or os.cpu_count() or 1
         if workers == 1 or operators == 1:
-            rows = [_one(j) for j in jobs]
+            finished(_one(j) for j in jobs)
         else:
             with ProcessPoolExecutor(max_workers=min(workers, operators), initializer=_quiet_worker) as pool:
-                rows = list(pool.map(_one, jobs))
+                finished(pool.map(_one, jobs))
     ok = [r for r in rows if r["success"]]
     times = [r["task_s"] for r in ok]
     gestures: dict[str, int] = {}
@@ -208,7 +218,7 @@ def _ray(jobs: list, address: str) -> list:
         ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
     try:
         remote = ray.remote(_one)
-        return ray.get([remote.remote(j) for j in jobs])
+        return [ray.get(ref) for ref in [remote.remote(j) for j in jobs]]   # one at a time: progress as they come
     finally:
         if started:
             ray.shutdown()
