@@ -15,7 +15,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import torch
 
 import math
 
@@ -40,6 +39,7 @@ def seal(card: dict) -> dict:
 
 def write(out: str | Path, state: dict, card: dict) -> Path:
     """Save tensors (torch or numpy) and the card (``format``, ``version`` first) into folder ``out``."""
+    import torch   # here, not at the top: every command line imports this module (5 s of torch at load)
     from safetensors.torch import save_file
 
     out = Path(out)
@@ -54,9 +54,10 @@ def write(out: str | Path, state: dict, card: dict) -> Path:
     return out
 
 
-def read(model_dir: str | Path, fmt: str, version: int) -> tuple[dict, dict[str, torch.Tensor], Path]:
+def read(model_dir: str | Path, fmt: str, version: int) -> tuple[dict, dict[str, "torch.Tensor"], Path]:
     """(card, tensors, card path) of a model folder, after checking sizes, format, version, both
     checksums and that every float tensor is finite."""
+    import torch
     from safetensors import SafetensorError
     from safetensors.torch import load_file
 
