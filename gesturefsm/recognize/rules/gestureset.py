@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from gesturefsm import shipped
 from gesturefsm.errors import ConfigError, content_errors
 from gesturefsm.hand.features import FEATURE_INDEX, PAIR_NAMES
 from gesturefsm.hand.frame import FINGERS
@@ -22,7 +23,7 @@ from gesturefsm.recognize.events import SPECIAL
 from gesturefsm.yamlio import Doc, UniqueNames, load_yaml, strip_lines
 from gesturefsm.registry import did_you_mean
 
-SHIPPED = Path(__file__).resolve().parents[3] / "gestures" / "thesis.yaml"
+SHIPPED = shipped.path("gestures/thesis.yaml")
 VERSION = 1
 
 
