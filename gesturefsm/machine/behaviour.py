@@ -37,7 +37,7 @@ VERSION = 1
 SEP = "/"
 ESTOP = "estop"
 BOOT, START = "boot", "start"
-DEFAULT_SETTINGS = {"debounce_s": 0.1, "stale_s": 0.1, "max_speed": 0.25, "clutch": None,
+DEFAULT_SETTINGS = {"debounce_s": 0.1, "release_s": 0.3, "stale_s": 0.1, "max_speed": 0.25, "clutch": None,
                     "estop_gesture": None, "min_confidence": 0.0}
 
 
@@ -186,7 +186,7 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
     if top.has("settings"):
         sd = top.sub("settings")
         sd.check_keys(DEFAULT_SETTINGS)
-        for k in ("debounce_s", "stale_s", "max_speed", "min_confidence"):
+        for k in ("debounce_s", "release_s", "stale_s", "max_speed", "min_confidence"):
             settings[k] = sd.number(k, DEFAULT_SETTINGS[k], min=0.0)
         for k in ("clutch", "estop_gesture"):
             v = sd.get(k)

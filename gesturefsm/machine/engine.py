@@ -20,7 +20,7 @@ from gesturefsm.machine.behaviour import ESTOP, START, Behaviour
 from gesturefsm.machine.callbacks import ACTIONS
 from gesturefsm.machine.context import Context
 from gesturefsm.machine.safety import Debouncer, speed_limited
-from gesturefsm.machine.triggers import event_triggers
+from gesturefsm.machine.triggers import event_triggers, offset_gestures, sided
 from gesturefsm.recognize.deterministic import DeterministicRecognizer
 from gesturefsm.recognize.events import NO_HAND, GestureEvent
 from gesturefsm.robot.controller import Controller
@@ -63,7 +63,8 @@ class Engine:
         self.machine = behaviour.build(self.ctx)
         self._triggers = behaviour.triggers | {START}
         self.fire(START)
-        self.debounce = Debouncer(s["debounce_s"])
+        self.debounce = Debouncer(s["debounce_s"], s["release_s"], offset_gestures(behaviour.triggers),
+                                  urgent=sided(s.get("estop_gesture")))
         self.last_hand_t = -np.inf
         self.stale = True
         self.observers: list[Callable[[Tick], None]] = []
@@ -246,7 +247,8 @@ class Engine:
             if clutch:
                 side, _, name = clutch.rpartition(":")
                 clutch_ok = self.tops.get(side or "right") == name
-            if hand is None or (clutch and not clutch_ok):
+            # a release not yet certain (safety.Debouncer): hold still, so a box let go is let go where it was
+            if hand is None or (clutch and not clutch_ok) or self.debounce.releasing:
                 m.reanchor()
                 return ctx.target
             if m.anchor_hand is None:

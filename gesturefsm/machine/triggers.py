@@ -79,3 +79,21 @@ def event_triggers(e: GestureEvent) -> list[str]:
 
 
 SPECIAL_GESTURES = (NONE, UNKNOWN, NO_HAND)
+
+
+def offset_gestures(triggers) -> set[tuple[str, str]]:
+    """The (side, gesture) pairs whose offsets a behaviour's trigger names react to."""
+    out = set()
+    for name in triggers:
+        parts = name.split("__")
+        if len(parts) == 3 and parts[2] == "offset":
+            out.add((parts[0], parts[1]))
+    return out
+
+
+def sided(spec: str | None) -> set[tuple[str | None, str]]:
+    """A settings gesture (``rock``, ``left:open_hand``) as (side or None for either, gesture) pairs."""
+    if not spec:
+        return set()
+    side, _, name = spec.rpartition(":")
+    return {(side or None, name)}
