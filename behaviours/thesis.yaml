@@ -11,6 +11,7 @@ gestures: ../gestures/thesis.yaml
 scene: ../scenes/all_tasks.yaml   # for checking names; a scenario brings its own scene
 settings:
   debounce_s: 0.1      # a static gesture counts once it has lasted this long
+  release_s: 0.6       # and ends once it has been gone this long (bench/release_hold.py, mmhgr left one user out)
   stale_s: 0.1         # no hand frame for this long: hold the arm
   max_speed: 0.25      # m/s, commanded tool speed
 initial: interactive

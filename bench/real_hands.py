@@ -2,6 +2,7 @@
 
     python bench/real_hands.py [--operators 5] [--tasks pick_place,drawer] [--users ...]
                                [--recognizers rules,learned] [--work DIR] [--workers 2]
+                               [--features pose_hand]
 
 1. Static rules (gestures/thesis.yaml, as shipped) on every shared mmhgr user, scored
    with examples/labels/mmhgr.yaml: accuracy, open_hand recall on open palms, false
@@ -10,8 +11,8 @@
 2. Pick/place and drawer, N seeded operators for every mmhgr user, the operators'
    poses shown with that user's recorded frames (examples/labels/mmhgr_hands.yaml):
    with the rules, and with a learned static model (GP, examples/labels/mmhgr.yaml
-   classes) trained on the other users only: 3 folds of 6 users, each user tried
-   with the model of the fold that left them out.
+   classes, ``--features``: pose_hand by default) trained on the other users only:
+   3 folds of 6 users, each user tried with the model of the fold that left them out.
 Success over all runs and per user, and the actions nobody asked for (attaches,
 clicks, mode switches beyond the script's). The last line is JSON.
 """
@@ -51,18 +52,21 @@ def rules_figures() -> dict:
     return out
 
 
-def fold_models(work: Path, users: list[str]) -> dict[str, str]:
-    """user -> a GP trained without that user's fold (trains the folds it does not find in ``work``)."""
+def fold_models(work: Path, users: list[str], features: str = "pose_v1") -> dict[str, str]:
+    """user -> a GP on ``features`` trained without that user's fold (trains the folds it does not
+    find in ``work``)."""
     models = {}
     for k in range(FOLDS):
         held = users[k::FOLDS]
-        out = work / f"gp_fold{k}"
+        out = work / (f"gp_fold{k}" if features == "pose_v1" else f"gp_{features}_fold{k}")
         if not (out / "card.json").exists():
-            print(f"training the GP without {','.join(held)} ...", file=sys.stderr)
+            print(f"training the GP ({features}) without {','.join(held)} ...", file=sys.stderr)
             subprocess.run([sys.executable, "-m", "gesturefsm.cli", "train", "static", "--model", "gp",
                             "--data", str(MMHGR), "--labels", str(SCORE_LABELS), "--exclude-users",
-                            ",".join(held), "--out", str(out)], check=True, stdout=subprocess.DEVNULL)
+                            ",".join(held), "--features", features, "--out", str(out)],
+                           check=True, stdout=subprocess.DEVNULL)
         card = json.loads((out / "card.json").read_text())
+        assert card["feature_set"] == features
         assert not set(held) & set(card["training"]["users"]), "a fold model saw a user it is tried with"
         models.update({u: str(out) for u in held})
     return models
@@ -76,6 +80,8 @@ def main() -> int:
     ap.add_argument("--recognizers", default="rules,learned")
     ap.add_argument("--work", default="/tmp/gesturefsm-real-hands", help="where the fold models go")
     ap.add_argument("--workers", type=int, default=0)
+    ap.add_argument("--features", default="pose_hand",
+                    help="the learned model's pose feature set (pose_hand: blind to the palm's orientation)")
     args = ap.parse_args()
     rules = rules_figures()
     print(f"rules on shared mmhgr ({len(rules['per_user'])} users): accuracy {rules['accuracy']:.1%}, open_hand "
@@ -92,7 +98,9 @@ def main() -> int:
                      "false_pinch_other_none": round(rules["false_pinch_not_ok"], 4),
                      "rules_per_user": {u: round(s["accuracy"], 4) for u, s in rules["per_user"].items()}}
     studies: dict = {}
-    models = fold_models(Path(args.work), all_users) if "learned" in args.recognizers.split(",") else {}
+    models = fold_models(Path(args.work), all_users, args.features) \
+        if "learned" in args.recognizers.split(",") else {}
+    figures["learned_features"] = args.features
     for rec in args.recognizers.split(","):
         for task in args.tasks.split(","):
             out = run_study(ROOT / "examples" / f"{task}.yaml", args.operators, workers=args.workers,

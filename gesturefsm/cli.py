@@ -942,8 +942,9 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--model", choices=["gp", "bnn"], default="gp", help="static model kind")
     tr.add_argument("--calibrate", action="store_true",
                     help="static: fit the softmax temperature on held-out training users (training x2)")
-    tr.add_argument("--features", choices=["pose_v1", "pose_v2"], default="pose_v1",
-                    help="static: pose feature set (v2 adds bone directions: more accurate, rejects worse)")
+    tr.add_argument("--features", choices=["pose_v1", "pose_v2", "pose_hand"], default="pose_v1",
+                    help="static: pose feature set (v2 adds bone directions: more accurate, rejects worse; "
+                         "pose_hand: nothing that depends on the palm's orientation)")
     _add_dynamic_args(tr)
     tr.add_argument("--out", required=True, help="model folder to write (weights.safetensors + card.json)")
     tr.add_argument("--timeseries", default="every:10", help="middle, mean or every:K (for recordings)")

@@ -109,7 +109,7 @@ def flicker(op, seconds):
 
 def test_the_thesis_behaviour_keeps_a_box_through_a_short_misread_and_the_arm_waits_meanwhile():
     engine, op = carrying()
-    assert engine.settings["release_s"] == 0.3
+    assert engine.settings["release_s"] == 0.6
     flicker(op, 0.08)
     ticks = []
     drive(engine, op.frames_until, 1.2, op, lambda t: ticks.append(t) and False)

@@ -37,7 +37,7 @@ VERSION = 1
 SEP = "/"
 ESTOP = "estop"
 BOOT, START = "boot", "start"
-DEFAULT_SETTINGS = {"debounce_s": 0.1, "release_s": 0.3, "stale_s": 0.1, "max_speed": 0.25, "clutch": None,
+DEFAULT_SETTINGS = {"debounce_s": 0.1, "release_s": 0.6, "stale_s": 0.1, "max_speed": 0.25, "clutch": None,
                     "estop_gesture": None, "min_confidence": 0.0}
 
 

@@ -5,7 +5,12 @@ bone-chain angle differences (wrapped), palm normal and direction (palm up and
 palm down are different poses in mmhgr), and each fingertip's distance from the
 palm over hand size. ``pose_v2`` (111) adds the direction of each proximal,
 intermediate and distal bone in the hand's own axes (x across the palm, y out of
-its back, z from the fingers to the wrist).
+its back, z from the fingers to the wrist). ``pose_hand`` (80) keeps only what does
+not depend on which way the palm faces: open/close, fingertip distances and
+fingertip-palm distances over hand size, the bone directions and the fingertips
+(about the palm, over hand size) in the hand's own axes. mmhgr recorded its fists
+palm sideways; a task holds them palm down: a model that learned the palm's
+orientation as part of the pose reads them as nothing.
 
 Measured on held-out mmhgr users (bench/static_models.py): v2 lifts the GP's
 accuracy on 16 poses by 1.5 points on every fold, but a pose it never saw then
@@ -62,10 +67,29 @@ def _v2(x: np.ndarray) -> np.ndarray:
     return np.column_stack((_v1(x), in_hand))
 
 
+_SHAPE_IDX = np.array([FEATURE_INDEX[n] for n in _PICK if n.startswith(("oc.", "distn."))])
+
+
+def _hand(x: np.ndarray) -> np.ndarray:
+    """Nothing in the sensor's axes: the fingers as the hand itself holds them, whichever way its palm faces."""
+    n = len(x)
+    y_ax, z_ax = -x[:, _N_IDX], -x[:, _D_IDX]
+    axes = np.stack([np.cross(y_ax, z_ax), y_ax, z_ax], 1)
+    bones = x[:, _DIR_IDX.ravel()].reshape(n, len(_BONES), 3)
+    in_hand = np.einsum("nij,nbj->nbi", axes, bones).reshape(n, -1)
+    tips = (x[:, S_TIPS].reshape(n, 5, 3) - x[:, S_PALM][:, None]) / x[:, I_HAND_SIZE, None, None]
+    tips_in_hand = np.einsum("nij,nbj->nbi", axes, tips)
+    return np.column_stack((x[:, _SHAPE_IDX], np.linalg.norm(tips, axis=2), in_hand, tips_in_hand.reshape(n, -1)))
+
+
 _V1_NAMES = tuple(_PICK) + tuple(f"tip_palm_n.{f}" for f in FINGERS)
 POSE_SETS.register("pose_v1", PoseSet("pose_v1", _V1_NAMES, _v1))
 POSE_SETS.register("pose_v2", PoseSet("pose_v2", _V1_NAMES + tuple(f"hand_dir.{f}.{b}.{a}" for f, b in _BONES
                                                                     for a in "xyz"), _v2))
+POSE_SETS.register("pose_hand", PoseSet(
+    "pose_hand", tuple(n for n in _PICK if n.startswith(("oc.", "distn.")))
+    + tuple(f"tip_palm_n.{f}" for f in FINGERS) + tuple(f"hand_dir.{f}.{b}.{a}" for f, b in _BONES for a in "xyz")
+    + tuple(f"hand_tip_n.{f}.{a}" for f in FINGERS for a in "xyz"), _hand))
 FEATURE_SET = "pose_v1"                       # the default
 POSE_FEATURES: tuple[str, ...] = POSE_SETS.get(FEATURE_SET).names
 

@@ -1,0 +1,81 @@
+"""A learned static model that does not see the palm's orientation (issue 15), left one user out.
+
+    python bench/pose_hand.py [--features pose_v1,pose_hand] [--folds 18] [--labels 16|mapped]
+
+The variational GP (``train static``'s) on shared/data/mmhgr, each fold's users held
+out (``--folds 18``: leave one user out), for each feature set: accuracy, ECE over
+every held-out frame pooled (and the folds' mean), abstention at the default rule,
+the confusions that cost most. ``--labels mapped`` scores the 6 classes of
+examples/labels/mmhgr.yaml (what the loop uses) instead of the 16 poses.
+The last line is JSON.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from gesturefsm.hand.dataset import load_label_map, scan
+from gesturefsm.recognize import staticmodel
+from gesturefsm.recognize.staticdata import load_static
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from static_models import mean_of_folds, score  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / ".." / "shared" / "data" / "mmhgr"
+ORIENTATION_ONLY = (("palm", "palm_u", "palm_m"), ("up", "down"))
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--features", default="pose_v1,pose_hand")
+    ap.add_argument("--folds", type=int, default=18)
+    ap.add_argument("--labels", choices=["16", "mapped"], default="16")
+    args = ap.parse_args()
+    torch.set_num_threads(1)
+    files = scan(DATA)
+    figures: dict = {"folds": args.folds, "labels": args.labels}
+    lmap = load_label_map(ROOT / "examples" / "labels" / "mmhgr.yaml") if args.labels == "mapped" else {}
+    for fs in args.features.split(","):
+        data = load_static(files, {}, feature_set=fs)
+        labels = [lmap.get(l, l) for l in data.labels]
+        ua = np.array(data.users)
+        users = sorted(set(data.users))
+        rows, confused, per_user = [], Counter(), {}
+        for k in range(args.folds):
+            held = users[k::args.folds]
+            te = np.isin(ua, held)
+            m = staticmodel.train(data.x[~te], [l for l, t in zip(labels, te) if not t], "gp", feature_set=fs)
+            truth = [l for l, t in zip(labels, te) if t]
+            r = score(m, data.x[te], truth)
+            rows.append(r)
+            pred = np.array(m.classes)[r["_pooled"][0].argmax(1)]
+            confused.update((a, b) for a, b in zip(truth, pred) if a != b)
+            per_user[",".join(held)] = round(r["accuracy"], 4)
+            print(f"{fs} fold {k} ({','.join(held)}): {r['accuracy']:.1%}", file=sys.stderr)
+        out = mean_of_folds(rows)
+        p = np.vstack([r["_pooled"][0] for r in rows])
+        truth = np.concatenate([r["_pooled"][1] for r in rows])
+        out["accuracy_pooled"] = round(float((p.argmax(1) == truth).mean()), 4)
+        # poses mmhgr tells apart by the palm's orientation alone, taken as one
+        group = {c: next((g for g in ORIENTATION_ONLY if c in g), (c,))[0] for c in rows[0]["_pooled"][2]}
+        names = rows[0]["_pooled"][2]
+        out["accuracy_orientation_merged"] = round(float(np.mean(
+            [group[names[a]] == group[names[b]] for a, b in zip(p.argmax(1), truth)])), 4)
+        out["per_fold"] = per_user
+        out["confusions"] = [f"{a}->{b}: {n}" for (a, b), n in confused.most_common(8)]
+        figures[fs] = out
+        print(f"{fs}: {out}", file=sys.stderr)
+    print(json.dumps(figures))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
