@@ -37,18 +37,21 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--features", default="pose_v1,pose_hand")
     ap.add_argument("--folds", type=int, default=18)
-    ap.add_argument("--labels", choices=["16", "mapped"], default="16")
+    ap.add_argument("--labels", default="16",
+                    help="16 (mmhgr's poses), mapped (examples/labels/mmhgr.yaml) or a label map file to "
+                         "train on (scored against both it and mmhgr.yaml)")
     args = ap.parse_args()
     torch.set_num_threads(1)
     files = scan(DATA)
     figures: dict = {"folds": args.folds, "labels": args.labels}
-    lmap = load_label_map(ROOT / "examples" / "labels" / "mmhgr.yaml") if args.labels == "mapped" else {}
+    issue_map = load_label_map(ROOT / "examples" / "labels" / "mmhgr.yaml")
+    lmap = {"16": {}, "mapped": issue_map}.get(args.labels) or load_label_map(args.labels)
     for fs in args.features.split(","):
         data = load_static(files, {}, feature_set=fs)
         labels = [lmap.get(l, l) for l in data.labels]
         ua = np.array(data.users)
         users = sorted(set(data.users))
-        rows, confused, per_user = [], Counter(), {}
+        rows, confused, per_user, issue_hits = [], Counter(), {}, []
         for k in range(args.folds):
             held = users[k::args.folds]
             te = np.isin(ua, held)
@@ -58,6 +61,8 @@ def main() -> int:
             rows.append(r)
             pred = np.array(m.classes)[r["_pooled"][0].argmax(1)]
             confused.update((a, b) for a, b in zip(truth, pred) if a != b)
+            issue_truth = [issue_map.get(l, l) for l, t in zip(data.labels, te) if t]
+            issue_hits += [a == b for a, b in zip(issue_truth, pred)]
             per_user[",".join(held)] = round(r["accuracy"], 4)
             print(f"{fs} fold {k} ({','.join(held)}): {r['accuracy']:.1%}", file=sys.stderr)
         out = mean_of_folds(rows)
@@ -69,6 +74,8 @@ def main() -> int:
         names = rows[0]["_pooled"][2]
         out["accuracy_orientation_merged"] = round(float(np.mean(
             [group[names[a]] == group[names[b]] for a, b in zip(p.argmax(1), truth)])), 4)
+        if lmap and lmap is not issue_map:
+            out["accuracy_on_mmhgr_yaml"] = round(float(np.mean(issue_hits)), 4)
         out["per_fold"] = per_user
         out["confusions"] = [f"{a}->{b}: {n}" for (a, b), n in confused.most_common(8)]
         figures[fs] = out

@@ -52,17 +52,18 @@ def rules_figures() -> dict:
     return out
 
 
-def fold_models(work: Path, users: list[str], features: str = "pose_v1") -> dict[str, str]:
+def fold_models(work: Path, users: list[str], features: str = "pose_v1", labels: Path = SCORE_LABELS) -> dict[str, str]:
     """user -> a GP on ``features`` trained without that user's fold (trains the folds it does not
     find in ``work``)."""
     models = {}
     for k in range(FOLDS):
         held = users[k::FOLDS]
-        out = work / (f"gp_fold{k}" if features == "pose_v1" else f"gp_{features}_fold{k}")
+        out = work / (f"gp_fold{k}" if features == "pose_v1" and labels == SCORE_LABELS
+                      else f"gp_{features}_{Path(labels).stem}_fold{k}")
         if not (out / "card.json").exists():
             print(f"training the GP ({features}) without {','.join(held)} ...", file=sys.stderr)
             subprocess.run([sys.executable, "-m", "gesturefsm.cli", "train", "static", "--model", "gp",
-                            "--data", str(MMHGR), "--labels", str(SCORE_LABELS), "--exclude-users",
+                            "--data", str(MMHGR), "--labels", str(labels), "--exclude-users",
                             ",".join(held), "--features", features, "--out", str(out)],
                            check=True, stdout=subprocess.DEVNULL)
         card = json.loads((out / "card.json").read_text())
@@ -82,6 +83,8 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=0)
     ap.add_argument("--features", default="pose_hand",
                     help="the learned model's pose feature set (pose_hand: blind to the palm's orientation)")
+    ap.add_argument("--learned-labels", default=str(ROOT / "examples" / "labels" / "mmhgr_palm_free.yaml"),
+                    help="the label map the learned model is trained with")
     args = ap.parse_args()
     rules = rules_figures()
     print(f"rules on shared mmhgr ({len(rules['per_user'])} users): accuracy {rules['accuracy']:.1%}, open_hand "
@@ -98,9 +101,10 @@ def main() -> int:
                      "false_pinch_other_none": round(rules["false_pinch_not_ok"], 4),
                      "rules_per_user": {u: round(s["accuracy"], 4) for u, s in rules["per_user"].items()}}
     studies: dict = {}
-    models = fold_models(Path(args.work), all_users, args.features) \
+    models = fold_models(Path(args.work), all_users, args.features, Path(args.learned_labels)) \
         if "learned" in args.recognizers.split(",") else {}
     figures["learned_features"] = args.features
+    figures["learned_labels"] = Path(args.learned_labels).name
     for rec in args.recognizers.split(","):
         for task in args.tasks.split(","):
             out = run_study(ROOT / "examples" / f"{task}.yaml", args.operators, workers=args.workers,

@@ -196,7 +196,8 @@ def test_playback_scrubbed_by_the_left_hands_grab_while_the_right_hand_stays():
         return [Frame(f.timestamp, f.hands + lh, f.id, label=f.label) for f in frames]
 
     ticks = []
-    drive(engine, both, 11.0, op, lambda t: ticks.append(t) and False)
+    # the left hand opens at ~10.6 s (this seed's pace); the grab ends release_s (0.6 s) later
+    drive(engine, both, 12.0, op, lambda t: ticks.append(t) and False)
     states = [t.state for t in ticks]
     assert any("playback/timeline/scrubbing" in s for s in states)
     s_max = max(engine.ctx.motion.path_s, 0.0)
