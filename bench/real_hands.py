@@ -2,7 +2,7 @@
 
     python bench/real_hands.py [--operators 5] [--tasks pick_place,drawer] [--users ...]
                                [--recognizers rules,learned] [--work DIR] [--workers 2]
-                               [--features pose_hand]
+                               [--features pose_hand] [--seed0 0]
 
 1. Static rules (gestures/thesis.yaml, as shipped) on every shared mmhgr user, scored
    with examples/labels/mmhgr.yaml: accuracy, open_hand recall on open palms, false
@@ -76,6 +76,7 @@ def fold_models(work: Path, users: list[str], features: str = "pose_v1", labels:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--operators", type=int, default=5)
+    ap.add_argument("--seed0", type=int, default=0, help="the first operator's seed (to add operators to a run)")
     ap.add_argument("--tasks", default="pick_place,drawer")
     ap.add_argument("--users", help="only these mmhgr users (comma-separated)")
     ap.add_argument("--recognizers", default="rules,learned")
@@ -105,9 +106,11 @@ def main() -> int:
         if "learned" in args.recognizers.split(",") else {}
     figures["learned_features"] = args.features
     figures["learned_labels"] = Path(args.learned_labels).name
+    figures["seeds"] = [args.seed0, args.seed0 + args.operators - 1]
     for rec in args.recognizers.split(","):
         for task in args.tasks.split(","):
             out = run_study(ROOT / "examples" / f"{task}.yaml", args.operators, workers=args.workers,
+                            seed0=args.seed0,
                             hands=str(MMHGR), hands_labels=str(HANDS_LABELS), hands_users=users,
                             models={u: models[u] for u in users} if rec == "learned" else None)
             wrong_kinds: dict[str, int] = {}
