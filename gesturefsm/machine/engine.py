@@ -23,7 +23,7 @@ from gesturefsm.machine.behaviour import ESTOP, START, Behaviour
 from gesturefsm.machine.callbacks import ACTIONS
 from gesturefsm.machine.context import Context
 from gesturefsm.machine.safety import Debouncer, speed_limited
-from gesturefsm.machine.triggers import event_triggers, parse_trigger, robot_trigger
+from gesturefsm.machine.triggers import event_triggers, offset_gestures, parse_trigger, robot_trigger
 from gesturefsm.recognize.rules.deterministic import DeterministicRecognizer
 from gesturefsm.recognize.events import NO_HAND, GestureEvent
 from gesturefsm.robot.controller import Controller
@@ -86,7 +86,8 @@ class Engine:
         self.machine = behaviour.build(self.ctx)
         self._triggers = behaviour.triggers | {START}
         self.fire(START)
-        self.debounce = Debouncer(s["debounce_s"])
+        self.debounce = Debouncer(s["debounce_s"], s["release_s"], offset_gestures(behaviour.triggers),
+                                  urgent={(eg.side, eg.gesture) for eg in [behaviour.estop_gesture] if eg})
         self.last_hand_t = -np.inf
         self.stale = True
         self.observers: list[Callable[[Tick], None]] = []
@@ -313,7 +314,9 @@ class Engine:
         if m.follow:
             clutch = self.behaviour.clutch
             hand = ctx.hand_point()
-            if hand is None or (clutch is not None and self.tops.get(clutch.side) != clutch.gesture):
+            # a release not yet certain (safety.Debouncer): hold still, so a box let go is let go where it was
+            if hand is None or (clutch is not None and self.tops.get(clutch.side) != clutch.gesture) \
+                    or self.debounce.releasing:
                 m.reanchor()
                 return ctx.target
             if m.anchor_hand is None:
