@@ -1,0 +1,232 @@
+"""What every command shares: output (--json), exit codes, argument groups, sources, datasets."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+from gesturefsm.errors import ConfigError
+from gesturefsm.registry import did_you_mean
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def emit(args, human: str, obj: dict) -> None:
+    """Human text, and with ``--json`` the one JSON object: then stdout holds only the JSON
+    (pipe it into jq) and the human text goes to stderr."""
+    as_json = getattr(args, "json", False)
+    if human:
+        print(human, file=sys.stderr if as_json else sys.stdout)
+    if as_json:
+        print(json.dumps(obj))
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with our one-line usage errors (``gesturefsm run: --seed: must be >= 0, got -5``)."""
+
+    def error(self, message: str):
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: {message}\n")
+
+
+def count(minimum: int):
+    """An argparse type: an integer of at least ``minimum``."""
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+        if v < minimum:
+            raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {v}")
+        return v
+    parse.__name__ = f"count>={minimum}"
+    return parse
+
+
+# -- sources ------------------------------------------------------------------
+
+SOURCE_CHOICES = ("synthetic", "replay", "leap", "video", "webcam")
+
+
+def add_source_args(p: argparse.ArgumentParser, default: str = "synthetic") -> None:
+    p.add_argument("--source", default=default, metavar="SOURCE",
+                   help="where frames come from: synthetic, replay, leap, video (--file), "
+                        "webcam[:INDEX] (default: %(default)s)")
+    p.add_argument("--file", help="recording to replay (native .npz or leapjs .json), or a video file")
+    p.add_argument("--script", help="synthetic hand script (YAML); default: every shipped gesture")
+    p.add_argument("--seed", type=count(0), default=0, help="human-variability seed of the synthetic hand")
+    p.add_argument("--realtime", action="store_true", help="pace frames at their recorded timing")
+    p.add_argument("--filter", help="position filter, e.g. one-euro:min_cutoff=1,beta=5, or none "
+                                    "(camera sources filter by default)")
+    add_camera_args(p)
+
+
+def add_camera_args(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("camera sources (video, webcam; docs/camera.md)")
+    g.add_argument("--placement", choices=["desk", "above"], default="desk",
+                   help="desk: in front of the user, facing them (default); above: looking down")
+    g.add_argument("--mirrored", action="store_true", help="the images are a mirrored (selfie) view")
+    g.add_argument("--hand-size", type=float, default=None, metavar="M",
+                   help="your wrist to middle-finger knuckle in metres, for depth (default: an average adult's)")
+    g.add_argument("--hfov", type=float, default=None, metavar="DEG", help="the camera's horizontal field of view")
+    g.add_argument("--camera-width", type=int, default=640, metavar="PX",
+                   help="images are scaled to this width before detection (0: as recorded)")
+    g.add_argument("--mp-model", metavar="FILE", help="a MediaPipe hand_landmarker.task (for mediapipe wheels "
+                                                      "without the bundled legacy model)")
+
+
+def source_name(args) -> tuple[str, int | None]:
+    name, _, arg = (args.source or "synthetic").partition(":")
+    if name not in SOURCE_CHOICES:
+
+        hint = did_you_mean(name, SOURCE_CHOICES)
+        raise ConfigError(f"unknown source {name!r}{hint} (known: {', '.join(SOURCE_CHOICES)})", "--source")
+    if arg and name != "webcam":
+        raise ConfigError(f"only webcam takes an index (webcam:1), got {args.source!r}", "--source")
+    try:
+        index = int(arg) if arg else None
+    except ValueError:
+        raise ConfigError(f"webcam index must be a number, got {arg!r}", "--source") from None
+    return name, index
+
+
+def camera_config(args):
+    """The camera geometry the command line declares."""
+    from gesturefsm.hand.camera import CameraConfig
+
+    kw = {"placement": getattr(args, "placement", "desk"), "mirrored": bool(getattr(args, "mirrored", False))}
+    if getattr(args, "hand_size", None) is not None:
+        kw["hand_size_m"] = args.hand_size
+    if getattr(args, "hfov", None) is not None:
+        kw["hfov_deg"] = args.hfov
+    return CameraConfig(**kw)
+
+
+def synthetic_source(args):
+    from gesturefsm.hand.scripts import load_script
+    from gesturefsm.hand.synthetic import SyntheticHand, Variability
+
+    if args.script:
+        steps, var = load_script(args.script)
+        return SyntheticHand(steps, Variability(**{"seed": args.seed, **var}), args.script)
+    return SyntheticHand(variability=Variability(seed=args.seed))
+
+
+def file_source(file: str) -> str:
+    """The source a file given alone asks for: a video by its suffix, else a recording to replay."""
+    from gesturefsm.hand.video import VIDEO_SUFFIXES
+
+    return "video" if Path(file).suffix.lower() in VIDEO_SUFFIXES else "replay"
+
+
+def open_source(args, reconnect: bool = False):
+    """The source the command line asks for."""
+    name, index = source_name(args)
+    if name == "synthetic" and args.file:
+        name = file_source(args.file)
+    if name == "video":
+        if not args.file:
+            raise ConfigError("--source video needs --file VIDEO", "--file")
+        from gesturefsm.hand.video import VideoSource
+
+        return VideoSource(args.file, camera_config(args), args.mp_model, args.camera_width or None,
+                           realtime=args.realtime)
+    if name == "webcam":
+        from gesturefsm.hand.video import WebcamSource
+
+        return WebcamSource(index or 0, camera_config(args), args.mp_model, args.camera_width or 640,
+                            reconnect=reconnect)
+    if args.file or name == "replay":
+        if not args.file:
+            raise ConfigError("--source replay needs --file RECORDING", "--file")
+        from gesturefsm.hand.recording import ReplaySource
+
+        return ReplaySource(args.file, realtime=args.realtime)
+    if name == "leap":
+        from gesturefsm.hand.leap_live import LeapLiveSource
+
+        return LeapLiveSource()
+    return synthetic_source(args)
+
+
+def filter_factory(args, src=None):
+    """The position filter asked for; else the source's own default (camera sources filter)."""
+    from gesturefsm.hand.filters import OneEuroConfig
+
+    if args.filter == "none":
+        return None
+    if args.filter:
+        return OneEuroConfig.parse(args.filter).factory()
+    default = getattr(src, "default_filter", None)
+    return default.factory() if default is not None else None
+
+
+# -- commands -----------------------------------------------------------------
+
+
+def data_files(args, users: str | None = None, exclude: str | None = None):
+    """The dataset files the flags select, each read with progress on stderr (many files take minutes)."""
+    from gesturefsm.hand.dataset import scan, select_users
+    from gesturefsm.progress import track
+
+    files = select_users(scan(args.data, args.classes), users, exclude)
+    return track(files, f"reading {args.data}", unit="files")
+
+
+def print_report(args, report, title: str, tail: str = "") -> None:
+    if args.plot:
+        report.plot(args.plot, title)
+    extra = report.extra
+    human = f"{title}\n{report.text()}"
+    if extra.get("accuracy_judged") is not None:
+        human += (f"\nabstained (unknown) {extra['abstention_rate']:.1%}; "
+                  f"accuracy on judged frames {extra['accuracy_judged']:.1%}")
+    emit(args, human + (f"\n{tail}" if tail else ""), report.as_dict())
+
+
+def add_data_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--data", required=True, help="dataset folder DIR/<user>/<label>[#variant]-<rep>.<ext>")
+    p.add_argument("--labels", help="YAML map of dataset labels to gesture names or none")
+    p.add_argument("--classes", type=int, choices=[14, 28], default=14,
+                   help="SHREC'17 / DHG folders: the 14 gestures or the 28 (gesture x one finger / whole hand)")
+    p.add_argument("--gestures", help="gesture file (default: the shipped gestures/thesis.yaml)")
+    p.add_argument("--users", help="only these users (comma-separated)")
+    p.add_argument("--exclude-users", help="leave these users out (comma-separated)")
+    p.add_argument("--side", choices=["left", "right"], default="right")
+
+
+def add_dynamic_args(p: argparse.ArgumentParser) -> None:
+    # no choices here: the method and distance registries live with the models (importing them at
+    # parse time costs every command seconds); the library names a misspelt one, with a suggestion
+    p.add_argument("--method", default="knn", help="dynamic: knn (each with each), sample, promp-mean (thesis "
+                   "methods 1-3), promp (likelihood) or net (a network on hand21 landmarks)")
+    p.add_argument("--distance", default="dtw", help="dynamic template methods' distance: dtw, fastdtw, euclidean")
+    p.add_argument("--k", type=int, default=1, help="dynamic knn: neighbours per class")
+    p.add_argument("--band", type=float, default=0.1, help="DTW band half-width as a fraction of the length")
+    p.add_argument("--min-prob", type=float, help="dynamic: unknown under this top probability")
+    p.add_argument("--cut", default="auto", help="dynamic: gesture window auto, all or labels")
+
+
+def _parent(add) -> argparse.ArgumentParser:
+    parent = argparse.ArgumentParser(add_help=False)
+    add(parent)
+    return parent
+
+
+def command(sub, name: str, help: str, description: str, examples: list[str], json: bool = True,
+            source: bool = False) -> argparse.ArgumentParser:
+    """A subcommand whose ``--help`` says what it does and shows how it is used; ``json``: it takes
+    ``--json``, ``source``: it reads frames from a source (the shared parent parsers)."""
+    import textwrap
+
+    parents = ([_parent(add_source_args)] if source else []) + ([_parent(add_json)] if json else [])
+    return sub.add_parser(name, help=help, description=textwrap.fill(description, 88), parents=parents,
+                          epilog="examples:\n" + "\n".join(f"  {e}" for e in examples),
+                          formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
+def add_json(p: argparse.ArgumentParser) -> None:
+    """``--json``: one JSON object on stdout, the human text on stderr."""
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout (human text to stderr)")
