@@ -68,7 +68,7 @@ with torch.no_grad(), gpytorch.settings.fast_pred_var():
     p = (s / s.sum(-2, keepdim=True)).mean(0).T.numpy()
     t0 = time.perf_counter()
     for i in range(20):
-        model(xte[i:i + 1]).mean
+        _ = model(xte[i:i + 1]).mean
     ms = (time.perf_counter() - t0) / 20 * 1e3
 figures = {"accuracy": round(float((p.argmax(1) == y[te]).mean()), 4), "ece": round(ece(p, y[te]), 4),
            "train_s": round(train_s, 1), "train_frames": int((~te).sum()), "ms_per_frame": round(ms, 2)}

@@ -88,7 +88,7 @@ for run in range(args.runs):
         operator, frames_until, finished = make_operator(sc)
         done = {"for": 0.0}
 
-        def stop(tick) -> bool:
+        def stop(tick, done=done, robot=robot, finished=finished) -> bool:
             done["for"] = done["for"] + robot.period if finished() else 0.0
             return done["for"] >= 1.0
 

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import Iterable, Iterator, TextIO, TypeVar
+from typing import TextIO, TypeVar
+from collections.abc import Iterable, Iterator
 
 T = TypeVar("T")
 

@@ -58,7 +58,7 @@ def test_each_command_style_round_trips(style):
         goal = q0 + np.array([0.2, -0.1, 0.1, 0.15, 0.0, -0.1, 0.05])
         for i in range(40):   # one at a time: a burst would let Zenoh drop superseded commands
             robot.step(goal)
-            wait_for(lambda: len([x for x in far.robot.rx.log if x[0] == style]) > i, what=f"{style} command {i}")
+            wait_for(lambda i=i: len([x for x in far.robot.rx.log if x[0] == style]) > i, what=f"{style} command {i}")
         got = [v for s, v in far.robot.rx.log if s == style]
         sent = [s for _, s, _ in robot.sent_log]
         assert len(sent) == 40

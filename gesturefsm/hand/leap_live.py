@@ -6,7 +6,7 @@ The bindings are not on PyPI; without them this source says how to get them.
 from __future__ import annotations
 
 import queue
-from typing import Iterator
+from collections.abc import Iterator
 
 import numpy as np
 

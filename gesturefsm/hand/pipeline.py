@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Iterable, Iterator
+from collections.abc import Iterable, Iterator
 
 from gesturefsm.hand.buffer import HandMemory
 from gesturefsm.hand.features import FeatureExtractor, ProcessedFrame

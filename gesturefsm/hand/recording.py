@@ -21,7 +21,7 @@ import time
 import zipfile
 import zlib
 from pathlib import Path
-from typing import Iterable, Iterator
+from collections.abc import Iterable, Iterator
 
 import numpy as np
 

@@ -22,7 +22,7 @@ dynamic gestures' finger motion stay synthetic.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable, Iterator
+from collections.abc import Callable, Iterator
 
 import numpy as np
 

@@ -12,7 +12,7 @@ import math
 
 import re
 from dataclasses import dataclass
-from typing import Callable
+from collections.abc import Callable
 
 from gesturefsm.registry import Registry
 

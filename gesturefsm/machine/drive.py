@@ -7,7 +7,7 @@ Scenarios, studies, tests and the dashboard all move an :class:`Engine` with
 from __future__ import annotations
 
 import time
-from typing import Callable
+from collections.abc import Callable
 
 from gesturefsm.machine.engine import Engine, Tick
 

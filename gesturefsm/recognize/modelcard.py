@@ -15,6 +15,10 @@ import time
 from pathlib import Path
 
 import numpy as np
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:   # torch is imported where a model is read, not with this module
+    import torch
 
 import math
 

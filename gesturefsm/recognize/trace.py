@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections import Counter
 from dataclasses import asdict, dataclass, field
-from typing import Iterable, Iterator
+from collections.abc import Iterable, Iterator
 
 from gesturefsm.hand.frame import Frame
 from gesturefsm.hand.pipeline import HandPipeline

@@ -12,7 +12,6 @@ its snapshots at ``refresh_hz`` and post commands, so the UI never slows the loo
 
 from __future__ import annotations
 
-import numpy as np
 from textual.app import App, ComposeResult
 from textual.binding import Binding
 from textual.containers import Grid, Horizontal, Vertical, VerticalScroll

@@ -23,7 +23,7 @@ is a position or velocity (a pose is a pose anywhere over the sensor).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import threading
 from collections import Counter
-from typing import Callable
+from collections.abc import Callable
 
 from gesturefsm.errors import DeviceError
 from gesturefsm.robot.ros2.config import Ros2Config
