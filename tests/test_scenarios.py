@@ -48,6 +48,8 @@ def test_a_scenario_that_cannot_succeed_says_which_criterion_and_why(tmp_path, c
 @pytest.mark.parametrize("edit, message", [
     (("{reach: button_2}", "{reach: button_9}"), "wrong.yaml:11: reach 'button_9': not an object or pose of the scene"),
     (("{gesture: pin}", "{gesture: pinn}"), "wrong.yaml:12: unknown gesture 'pinn'"),
+    (("{reach: button_2}", "{reach: button_2, tolerence: 0.01}"),
+     "wrong.yaml:11: reach step: unknown field 'tolerence'; did you mean 'tolerance'?"),
     (("{within: 45}", "{within: soon}"), "wrong.yaml:20: criterion.within must be a number, got 'soon'"),
     (("{within: 45}", "{withn: 45}"), "wrong.yaml:20: criterion: one of box_in_goal, socket_opened, socket_closed, "
                                       "clicks, no_collision, no_safety_stop, state, within per entry, got withn; "

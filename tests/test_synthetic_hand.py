@@ -106,7 +106,11 @@ def test_script_errors_name_file_and_line(tmp_path):
     with pytest.raises(ConfigError, match=r"s.yaml:1: hold must be a non-negative number, got -1"):
         SyntheticHand(load_script(path)[0], name=str(path))
     path.write_text("- {gesture: swipe_left, hold: 2}\n")
-    with pytest.raises(ConfigError, match=r"s.yaml:1: gesture step does not take hold"):
+    with pytest.raises(ConfigError, match=r"s.yaml:1: gesture step: unknown field 'hold' \(allowed: gesture, still, "
+                                          r"distance\)"):
+        SyntheticHand(load_script(path)[0], name=str(path))
+    path.write_text("- {pose: grab,\n   hlod: 2}\n")               # misspelt: its own line, and what was meant
+    with pytest.raises(ConfigError, match=r"s.yaml:2: pose step: unknown field 'hlod'; did you mean 'hold'\?"):
         SyntheticHand(load_script(path)[0], name=str(path))
     path.write_text("steps:\n  - {pose: grab}\nvariability: {sead: 3}\n")
     with pytest.raises(ConfigError, match=r"s.yaml:3: unknown variability field 'sead'"):

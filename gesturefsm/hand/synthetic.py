@@ -31,6 +31,7 @@ from gesturefsm.hand.frame import DIRECTIONS, Frame, Hand
 from gesturefsm.hand.handmodel import _ELBOW, _WRIST, HandGeometry, hand_axes, skeleton_local, to_sensor
 from gesturefsm.hand.poses import POSE_NAMES, pose
 from gesturefsm.hand.source import SOURCES, SourceBase
+from gesturefsm.yamlio import LINE, Doc
 
 HOME = np.array([0.0, 0.20, 0.0])  # a comfortable palm position 20 cm above the sensor
 
@@ -126,13 +127,13 @@ class Performer:
                         _mirror(start.normal, var.side), self._real("open_hand"))
         self.segments: list[Segment] = []
         for i, step in enumerate(script):
-            line = step.get("__line__") if isinstance(step, dict) else None
+            line = step.get(LINE) if isinstance(step, dict) else None
             self._compile(step, (source_name, line, i + 1))
 
     # -- compiling steps --------------------------------------------------------
     def add(self, step: dict, source: str = "<live>") -> None:
         """Append one more step while the hand performs (a closed-loop operator's next move)."""
-        self._compile(step, (source, step.get("__line__"), len(self.segments) + 1))
+        self._compile(step, (source, step.get(LINE), len(self.segments) + 1))
 
     def _compile(self, step: dict, where: tuple) -> None:
         if not isinstance(step, dict):
@@ -140,12 +141,11 @@ class Performer:
         kinds = [k for k in STEP_KINDS if k in step]
         if len(kinds) != 1:
             raise _error(where, f"a step needs exactly one of {', '.join(STEP_KINDS)}")
-        allowed = {kinds[0], "__line__", "__keylines__", *_STEP_OPTIONS[kinds[0]]}
-        extra = sorted(set(step) - allowed)
-        if extra:
-            raise _error(where, f"{kinds[0]} step does not take {', '.join(extra)} "
-                              f"(it takes {', '.join(_STEP_OPTIONS[kinds[0]]) or 'nothing else'})")
         kind = kinds[0]
+        file, line, n = where
+        # an unknown option is an error at its own line, with the closest known one
+        Doc(step, file, f"{kind} step" if line else f"step {n}: {kind} step", line).check_keys(
+            [kind, *_STEP_OPTIONS[kind]])
         getattr(self, f"_step_{kind}")(step, where)
 
     def _num(self, step: dict, key: str, default: float, where: str) -> float:

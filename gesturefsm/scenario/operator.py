@@ -250,7 +250,7 @@ class Operator:
 
 
 def validate_step(step, scene: Scene, where: str) -> dict:
-    from gesturefsm.yamlio import KEY_LINES, LINE
+    from gesturefsm.yamlio import LINE, Doc
 
     line = step.get(LINE) if isinstance(step, dict) else None
     if not isinstance(step, dict):
@@ -261,9 +261,7 @@ def validate_step(step, scene: Scene, where: str) -> dict:
     kind = kinds[0]
     allowed = {"reach": {"socket", "pull", "tolerance", "along", "above"}, "pose": {"seconds"},
                "hold": {"seconds"}, "gesture": set(), "wait": set()}[kind]
-    extra = set(step) - allowed - {kind, LINE, KEY_LINES}
-    if extra:
-        raise ConfigError(f"{kind} step does not take {', '.join(sorted(extra))}", where, line)
+    Doc(step, where, f"{kind} step", line).check_keys([kind, *sorted(allowed)])   # an unknown one at its own line
     v = step[kind]
     objs = scene.objects()
     if kind == "reach":
