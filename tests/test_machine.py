@@ -89,7 +89,7 @@ def test_a_lost_hand_holds_the_arm_and_it_does_not_jump_back():
     until_done(engine, op)
     # the hand leaves for 1 s and comes back 10 cm to the right: the arm holds, and
     # following resumes relative to where it is: no jump
-    op._add({"hide": 1.0, "to": [0.10, 0.2, 0.0]})
+    op.perform({"hide": 1.0, "to": [0.10, 0.2, 0.0]})
     before = engine.sim.tool_pose()[0]
     ticks = []
     drive(engine, op.frames_until, 2.0, op, lambda t: ticks.append(t) and False)
@@ -119,8 +119,8 @@ def test_a_flickering_grab_shorter_than_the_debounce_does_not_attach():
     engine, op = session(script=[{"reach": "box_a"}])
     drive(engine, op.frames_until, 8.0, op, lambda t: op.done)
     op.script += [{"wait": 0.05}]
-    op._add({"pose": "grab", "hold": 0.04, "blend": 0.02})
-    op._add({"pose": "open_hand", "hold": 0.5, "blend": 0.02})
+    op.perform({"pose": "grab", "hold": 0.04, "blend": 0.02})
+    op.perform({"pose": "open_hand", "hold": 0.5, "blend": 0.02})
     drive(engine, op.frames_until, 1.5, op)
     assert engine.sim.hold is None and engine.state == "interactive/free"
     engine.close()
@@ -130,7 +130,7 @@ def test_low_confidence_frames_are_unknown_and_fire_nothing():
     engine, op = session(script=[{"reach": "box_a"}])
     drive(engine, op.frames_until, 8.0, op, lambda t: op.done)
     # the hand makes a fist (grab) over the box while the tracker is unsure of it
-    op._add({"pose": "grab", "hold": 0.8, "blend": 0.1})
+    op.perform({"pose": "grab", "hold": 0.8, "blend": 0.1})
     frames = op.frames_until(engine.t + 0.8)
     assert any(f.label == "grab" for f in frames)
     unsure = engine.behaviour.gestures.min_confidence / 2    # under the gesture file's own threshold

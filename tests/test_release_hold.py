@@ -103,8 +103,8 @@ def carrying(release_s=None):
 
 def flicker(op, seconds):
     """The fist is read as something else for ``seconds``, then is a fist again."""
-    op._add({"pose": "three", "hold": seconds, "blend": 0.01})
-    op._add({"pose": "grab", "hold": 1.0, "blend": 0.01})
+    op.perform({"pose": "three", "hold": seconds, "blend": 0.01})
+    op.perform({"pose": "grab", "hold": 1.0, "blend": 0.01})
 
 
 def test_the_thesis_behaviour_keeps_a_box_through_a_short_misread_and_the_arm_waits_meanwhile():
@@ -127,8 +127,8 @@ def test_the_thesis_behaviour_keeps_a_box_through_a_short_misread_and_the_arm_wa
 def test_while_a_release_is_pending_the_arm_does_not_move_with_the_hand():
     engine, op = carrying()
     # the hand opens (read as none, not open_hand) and moves on at once: the box stays where it was let go
-    op._add({"pose": "three", "hold": 0.02, "blend": 0.01})
-    op._add({"move": [0.10, 0.25, 0.05], "duration": 0.6})
+    op.perform({"pose": "three", "hold": 0.02, "blend": 0.01})
+    op.perform({"move": [0.10, 0.25, 0.05], "duration": 0.6})
     ticks = []
     drive(engine, op.frames_until, 1.5, op, lambda t: ticks.append(t) and False)
     pending = [t for t in ticks if t.state == "interactive/holding_box" and t.tops.get("right") != "grab"]
@@ -141,7 +141,7 @@ def test_while_a_release_is_pending_the_arm_does_not_move_with_the_hand():
 
 def test_estop_during_a_pending_release_stops_at_once():
     engine, op = carrying()
-    op._add({"pose": "three", "hold": 1.0, "blend": 0.01})
+    op.perform({"pose": "three", "hold": 1.0, "blend": 0.01})
     drive(engine, op.frames_until, 2.0, op, lambda t: engine.debounce.releasing)
     assert engine.debounce.releasing and engine.state == "interactive/holding_box"
     engine.estop()

@@ -135,14 +135,16 @@ class Operator:
         self.mapping = mapping
 
     # -- planning ---------------------------------------------------------------------------
-    def _add(self, step: dict) -> None:
+    def perform(self, step: dict) -> None:
+        """Append one hand step (a synthetic-hand script step: pose, move, hide, rest) to what the
+        operator's hand performs next, after what it already plans."""
         self.hand.performer.add(step, "<operator>")
 
     def _plan(self, t: float) -> None:
         """Append hand motion for the current script step (called when the queue is nearly empty)."""
         if self.step_i >= len(self.script):
             self.done = True
-            self._add({"rest": 0.2})
+            self.perform({"rest": 0.2})
             return
         step = self.script[self.step_i]
         st = self._step_state
@@ -151,7 +153,7 @@ class Operator:
             st["started"] = True
             self.started_step_at = t
             if self.rng.random() < sk.hesitation:
-                self._add({"rest": float(self.rng.uniform(0.2, 0.6))})
+                self.perform({"rest": float(self.rng.uniform(0.2, 0.6))})
                 return
         kind = next(k for k in STEP_KINDS if k in step)
         if kind == "reach":
@@ -161,19 +163,19 @@ class Operator:
             if self.rng.random() < sk.mistake and not st.get("mistake"):
                 st["mistake"] = True  # a wrong pose flashed for a moment, as people do
                 wrong = str(self.rng.choice(MISTAKES))
-                self._add({"pose": wrong, "hold": 0.06, "blend": 0.08})
+                self.perform({"pose": wrong, "hold": 0.06, "blend": 0.08})
                 return
-            self._add({"pose": step["pose"], "hold": float(step.get("seconds", 0.4))})
+            self.perform({"pose": step["pose"], "hold": float(step.get("seconds", 0.4))})
             self._next_step(t)
         elif kind == "hold":
-            self._add({"pose": step["hold"], "hold": float(step.get("seconds", 1.0))})
+            self.perform({"pose": step["hold"], "hold": float(step.get("seconds", 1.0))})
             self._next_step(t)
         elif kind == "gesture":
-            self._add({"gesture": step["gesture"]})
-            self._add({"rest": 0.3})
+            self.perform({"gesture": step["gesture"]})
+            self.perform({"rest": 0.3})
             self._next_step(t)
         else:
-            self._add({"rest": float(step["wait"])})
+            self.perform({"rest": float(step["wait"])})
             self._next_step(t)
 
     def _next_step(self, t: float) -> None:
@@ -207,7 +209,7 @@ class Operator:
     def _reach(self, step: dict, t: float) -> bool:
         """One aimed movement towards the step's target; True when the tool is there."""
         if self.tool is None:
-            self._add({"rest": 0.1})
+            self.perform({"rest": 0.1})
             return False
         st = self._step_state
         target = self.target_of(step)
@@ -238,14 +240,14 @@ class Operator:
         if np.linalg.norm(dest - palm) < 0.01 and np.linalg.norm(d_hand) > 0.01:
             # at the edge of comfortable reach: take the hand out of view, bring it back to
             # the middle, and go on from there (relative mapping re-anchors: the arm waits)
-            self._add({"hide": 0.35, "to": [float(v) for v in HAND_HOME]})
-            self._add({"rest": 0.25})
+            self.perform({"hide": 0.35, "to": [float(v) for v in HAND_HOME]})
+            self.perform({"rest": 0.25})
             return False
         dist = float(np.linalg.norm(dest - palm))
-        self._add({"move": [float(v) for v in dest], "duration": 0.15 + dist / sk.hand_speed})
+        self.perform({"move": [float(v) for v in dest], "duration": 0.15 + dist / sk.hand_speed})
         # look: wait for the arm to catch up (its speed is limited) before correcting
         lag = float(np.linalg.norm(want)) / 0.25
-        self._add({"rest": sk.reaction_s + lag})
+        self.perform({"rest": sk.reaction_s + lag})
         return False
 
 
