@@ -28,7 +28,8 @@ def test_a_bank_holds_each_pose_in_its_palm_axes_with_the_trackers_confidence():
     local, conf = bank.at("open_hand", 0.0)
     assert np.isnan(local[:, 0]).all()                          # mmhgr has no carp joints: kept missing
     assert (local[1:, 4, 0] > 0.05).all()                       # open fingertips lie forward of the palm (u)
-    assert 0.0 <= conf <= 1.0
+    recorded = [f.confidence for f in bank.frames["open_hand"]]
+    assert min(recorded) <= conf <= max(recorded)               # the tracker's own confidence
     later, _ = bank.at("open_hand", bank.dwell_s * 3)            # held: the next frames, in turn
     assert not np.allclose(np.nan_to_num(local), np.nan_to_num(later))
 
@@ -55,11 +56,12 @@ def test_a_study_with_real_hands_reports_one_row_per_person():
     assert list(out["per_hands"]) == ["user_01", "user_02"]
     assert [r["hands"] for r in out["operators"]] == ["user_01", "user_02"]
     for name, row in out["per_hands"].items():
-        assert row["runs"] == 1 and 0.0 <= row["success_rate"] <= 1.0
+        mine = [r for r in out["operators"] if r["hands"] == name]   # the row sums that person's runs
+        assert row["runs"] == 1 and row["success_rate"] == float(mine[0]["success"])
         assert row["synthetic_poses"] == []                     # mmhgr has every pose pick/place needs
-        assert row["wrong_actions"] >= 0
+        assert row["wrong_actions"] == mine[0]["wrong_actions"]
     assert all(r["sim_s"] > 5 for r in out["operators"])       # real runs
-    assert 0.0 <= out["success_rate"] <= 1.0
+    assert out["success_rate"] == sum(r["success"] for r in out["operators"]) / 2
     text = study_text(out).splitlines()
     assert sum(line.split()[0] in ("user_01", "user_02") for line in text) == 2
 
