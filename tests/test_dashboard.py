@@ -74,7 +74,8 @@ def test_estop_key_stops_and_reset_resumes():
         assert await until(pilot, lambda: loop.snapshot.tick.state == "estop")
         assert await until(pilot, lambda: "E-STOP" in _text(app, "#safety"))
         await pilot.press("m")                            # nothing else moves it while stopped
-        await pilot.pause(0.2)
+        t = loop.snapshot.tick.t
+        assert await until(pilot, lambda: loop.snapshot.tick.t > t + 0.3)   # the loop took the key and ran on
         assert loop.snapshot.tick.state == "estop"
         await pilot.press("r")
         assert await until(pilot, lambda: loop.snapshot.tick.state == "interactive/free")
@@ -86,8 +87,7 @@ def test_typing_an_e_in_a_field_types_it_and_ctrl_e_still_stops():
         await pilot.press("3")
         await pilot.click("#rec-label")                   # a field takes keys once you are in it
         await pilot.press(*"wave1")
-        await pilot.pause(0.2)
-        assert app.query_one("#rec-label").value == "wave1"   # the digit typed, no page change
+        assert await until(pilot, lambda: app.query_one("#rec-label").value == "wave1")   # the digit typed
         assert app.query_one("TabbedContent").active == "record"
         assert loop.snapshot.tick.state != "estop"
         await pilot.press("ctrl+e")
@@ -116,7 +116,7 @@ def test_mode_key_switches_mode_and_the_playback_bar_plays_and_scrubs():
 def test_a_slider_changes_a_threshold_live_and_saves_it(tmp_path):
     async def script(app, pilot, loop):
         await pilot.press("2")
-        await pilot.pause(0.2)
+        assert await until(pilot, lambda: getattr(app.focused, "setting", None) is not None)
         slider = app.focused
         assert slider.setting.label == "min_confidence"
         before = loop.engine.recognizer.min_confidence
@@ -149,8 +149,7 @@ def test_recording_a_sample_into_a_dataset_folder(tmp_path):
         assert f"-> {path}" in _text(app, "#rec-note")
         app.query_one("#rec-label").value = "not a label!"
         await pilot.click("#record-button")
-        await pilot.pause(0.3)
-        assert "not recording: 'not a label!' is not a label" in _text(app, "#rec-note")
+        assert await until(pilot, lambda: "not recording: 'not a label!' is not a label" in _text(app, "#rec-note"))
     _run(script, record_dir=str(tmp_path))
 
 
@@ -171,12 +170,10 @@ def test_a_confusion_matrix_from_the_app(data_dir):
 def test_help_screen_opens_and_closes():
     async def script(app, pilot, loop):
         await pilot.press("question_mark")
-        await pilot.pause(0.2)
-        assert type(app.screen).__name__ == "HelpScreen"
+        assert await until(pilot, lambda: type(app.screen).__name__ == "HelpScreen")
         assert "E-STOP: always" in str(app.screen.query_one("#help").render())
         await pilot.press("escape")
-        await pilot.pause(0.2)
-        assert type(app.screen).__name__ != "HelpScreen"
+        assert await until(pilot, lambda: type(app.screen).__name__ != "HelpScreen")
     _run(script)
 
 
@@ -191,8 +188,7 @@ def test_a_bad_file_or_a_missing_device_is_a_message_in_the_app(tmp_path):
     async def go():
         app = Dashboard(None, what, problem=problem)
         async with app.run_test(size=(120, 30)) as pilot:
-            await pilot.pause(0.2)
-            assert "not valid JSON" in str(app.query_one("#problem").render())
+            assert await until(pilot, lambda: "not valid JSON" in str(app.query_one("#problem").render()))
             await pilot.press("e", "2", "q")              # keys do nothing harmful without a loop
     asyncio.run(go())
 
@@ -213,13 +209,11 @@ def test_the_demo_operator_finishes_every_task_and_the_panel_shows_the_spotted_g
         app = Dashboard(loop, source, stable=True)
         try:
             async with app.run_test(size=(150, 45)) as pilot:
-                while not loop.done:
-                    await pilot.pause(0.2)
-                await pilot.pause(0.3)
+                assert await until(pilot, lambda: loop.done, timeout_s=600)
                 assert loop.error is None and loop.operator.done
                 assert any("released box_a" in e for e in loop.events)
                 assert any("clicked button_1" in e for e in loop.events)
-                assert "dynamic  pin (p 1.00)" in _text(app, "#gesture")
+                assert await until(pilot, lambda: "dynamic  pin (p 1.00)" in _text(app, "#gesture"))
         finally:
             loop.stop()
     asyncio.run(go())

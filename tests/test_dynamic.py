@@ -113,7 +113,7 @@ def test_spotter_finds_gestures_in_ordinary_motion_and_nothing_else(synthetic_mo
     assert all(0 < lat < 1.5 for lat in sc.onset_latency_s)
 
 
-def test_train_on_two_real_users_and_recognise_the_third(tmp_path, data_dir, capsys):
+def test_train_on_two_real_users_and_recognise_the_third_floor_88pct_under_todays_90pct(tmp_path, data_dir, capsys):
     out = tmp_path / "dyn"
     assert main(["train", "dynamic", "--data", str(data_dir / "guinevere"), "--exclude-users", "03",
                  "--out", str(out), "--json"]) == 0
