@@ -42,12 +42,15 @@ def _out_of(p: np.ndarray, box: tuple[np.ndarray, np.ndarray]) -> float:
 
 @dataclass
 class ControlStatus:
+    """The controller's state after a goal or a tick: ``status`` (idle, moving, unreachable,
+    invalid, ...), the IK outcome behind it and the joint tracking error (rad)."""
     status: str
     ik: IKResult | None = None
     tracking_err_rad: float = 0.0
 
 
 class Controller:
+    """Turns tool pose goals into joint targets each control period, within the joint limits."""
     def __init__(self, sim, ik: IKSolver | None = None, limits: JointLimits | None = None,
                  reach_tol_rad: float = 2e-3, block_err_rad: float = 0.08, block_time_s: float = 0.3,
                  max_joint_jump: float = 0.3, max_tool_speed: float | None = None):
@@ -64,6 +67,7 @@ class Controller:
         self.reset()
 
     def reset(self) -> None:
+        """Forget goals and motion: command and goal are the measured joints, the status idle."""
         self.q_cmd = self.sim.q()
         self.q_goal = self.q_cmd.copy()
         self.v_cmd = np.zeros(7)   # commanded joint velocity, rad/s

@@ -54,6 +54,7 @@ class IKResult:
     restarts: int = 0
 
     def as_dict(self) -> dict:
+        """The result as JSON-ready values (``q`` in rad rounded to 6 places, errors in m and rad, ``ms``)."""
         return {"q": [round(float(v), 6) for v in self.q], "converged": self.converged,
                 "pos_err_m": self.pos_err_m, "rot_err_rad": self.rot_err_rad,
                 "manipulability": self.manipulability, "iterations": self.iterations,
@@ -61,6 +62,7 @@ class IKResult:
 
 
 def quat_xyzw_to_matrix(q: np.ndarray) -> np.ndarray:
+    """The rotation matrix (3, 3) of a quaternion (xyzw; normalised first)."""
     q = np.asarray(q, float)
     x, y, z, w = q / math.sqrt(q @ q)
     return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
@@ -69,6 +71,7 @@ def quat_xyzw_to_matrix(q: np.ndarray) -> np.ndarray:
 
 
 def matrix_to_quat_xyzw(R: np.ndarray) -> np.ndarray:
+    """The unit quaternion (xyzw) of a rotation matrix (3, 3)."""
     from scipy.spatial.transform import Rotation
 
     return Rotation.from_matrix(R).as_quat()
@@ -222,6 +225,7 @@ class ChainKinematics:
         return J, T
 
     def fk(self, q: np.ndarray) -> np.ndarray:
+        """``T_base_tool`` (B, 4, 4) at joints ``q`` (B, dof) or (dof,)."""
         q = np.atleast_2d(q)
         if len(q) == 1:
             return self._single(q[0])[1][None]
@@ -281,6 +285,7 @@ class IKSolver:
         return J.numpy(), T.numpy()
 
     def manipulability(self, q: np.ndarray) -> float:
+        """Yoshikawa's manipulability sqrt(det(J J^T)) at joints ``q`` (rad); 0 at a singularity."""
         J, _ = self.jacobian(q)
         return float(np.sqrt(max(np.linalg.det(J[0] @ J[0].T), 0.0)))
 

@@ -41,6 +41,8 @@ def _summary(rows):
 
 
 def bench_ik(n: int = 300, seed: int = 0, warm_noise_rad: float = 0.02) -> dict:
+    """Solve ``n`` random reachable goals warm (seeded near the answer) and cold (from home),
+    and with pybullet: speed, convergence and errors of each, plus the Jacobian's time (ms)."""
     ik = IKSolver(seed=seed)
     rng = np.random.default_rng(seed + 1)
     goals = reachable_goals(ik, n, seed)
@@ -115,6 +117,7 @@ def plane_test(z: float = 0.1, step: float = 0.1, quat=(1.0, 0.0, 0.0, 0.0)) -> 
 
 
 def plane_text(plane: dict) -> str:
+    """A plane test as a text table of position errors (mm) over x and y; '--' above 10 mm."""
     lines = [f"plane test at z = {plane['z']} m, tool down: position error (mm); '--' = above 10 mm",
              "  y\\x " + "".join(f"{x:6.2f}" for x in plane["xs"])]
     for y, row in zip(plane["ys"], plane["pos_err_m"]):
@@ -123,6 +126,7 @@ def plane_text(plane: dict) -> str:
 
 
 def plane_plot(plane: dict, path: str) -> None:
+    """Draw a plane test's position errors (mm, clipped at 10) as an image saved to ``path``."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

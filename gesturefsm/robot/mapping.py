@@ -27,6 +27,7 @@ NEUTRAL_PALM = np.column_stack(([0, 0, -1.0], [1.0, 0, 0], [0, -1.0, 0]))  # dir
 
 @dataclass(frozen=True)
 class Workspace:
+    """One robot workspace: its axes, start position (m), reachable box (m) and default tool orientation."""
     name: str
     matrix: np.ndarray        # (3, 3) base-link axes -> workspace (eq. 7.2-7.4)
     start: np.ndarray         # (3,) m
@@ -35,9 +36,11 @@ class Workspace:
     orientation: np.ndarray   # (4,) xyzw default tool orientation
 
     def clamp(self, p: np.ndarray) -> np.ndarray:
+        """``p`` (base frame, m) clamped into the reachable box."""
         return np.minimum(np.maximum(p, self.box_start), self.box_start + self.box_size)
 
     def contains(self, p: np.ndarray, margin: float = 1e-6) -> bool:
+        """True when ``p`` (base frame, m) lies in the reachable box, within ``margin`` (m)."""
         return bool(np.all(p >= self.box_start - margin) and np.all(p <= self.box_start + self.box_size + margin))
 
 
@@ -58,6 +61,8 @@ DEFAULT_WORKSPACES = {
 
 @dataclass(frozen=True)
 class WorkspaceMapping:
+    """How hand positions become tool positions: the workspaces, the active one, the scale,
+    whether the orientation is fixed, which hand point drives, and the Leap interaction box (m)."""
     workspaces: dict = field(default_factory=lambda: dict(DEFAULT_WORKSPACES))
     workspace: str = "table"
     scale: float = 1.0
@@ -68,9 +73,11 @@ class WorkspaceMapping:
 
     @property
     def active(self) -> Workspace:
+        """The active :class:`Workspace`."""
         return self.workspaces[self.workspace]
 
     def with_(self, **changes) -> "WorkspaceMapping":
+        """A copy with ``changes`` applied; an unknown workspace name is a :class:`ConfigError`."""
         if "workspace" in changes and changes["workspace"] not in self.workspaces:
             raise ConfigError(f"unknown workspace {changes['workspace']!r} "
                               f"(known: {', '.join(self.workspaces)})")
@@ -111,6 +118,8 @@ class WorkspaceMapping:
 
 @content_errors(file_arg=1)
 def parse_mapping(data, file: str, line: int | None = None) -> WorkspaceMapping:
+    """A :class:`WorkspaceMapping` from YAML data (a mapping); a bad field is a :class:`ConfigError`
+    naming ``file`` and its line."""
     doc = Doc(data, file, "mapping", line)
     doc.check_keys(["workspace", "scale", "fixed_orientation", "point", "interaction_box", "workspaces"])
     spaces = dict(DEFAULT_WORKSPACES)

@@ -22,6 +22,7 @@ FLANGE_Z = 0.045    # link 7 origin to its flange face in this URDF, m
 
 
 def base_urdf_path() -> Path:
+    """The path of pybullet_data's ``kuka_iiwa/model.urdf``."""
     import pybullet_data
 
     return Path(pybullet_data.getDataPath()) / "kuka_iiwa" / "model.urdf"
@@ -68,6 +69,7 @@ def urdf_file_with_tool(tool_length: float = TOOL_LENGTH) -> str:
 
 @dataclass(frozen=True)
 class JointLimits:
+    """The arm's limits, one value a joint: position (rad), velocity (rad/s), acceleration (rad/s^2)."""
     lower: np.ndarray      # (7,) rad
     upper: np.ndarray      # (7,) rad
     velocity: np.ndarray   # (7,) rad/s used by our controller (below the URDF's 10 rad/s)

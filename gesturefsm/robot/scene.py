@@ -39,15 +39,18 @@ def _vec(doc: Doc, key: str, n: int = 3, default=None, positive: bool = False) -
 
 @dataclass
 class Region:
+    """An axis-aligned box in the base frame: centre and size (m)."""
     center: np.ndarray
     size: np.ndarray
 
     def contains(self, p: np.ndarray, margin: float = 0.0) -> bool:
+        """True when ``p`` (m) lies inside, within ``margin`` (m)."""
         return bool(np.all(np.abs(np.asarray(p) - self.center) <= self.size / 2 + margin))
 
 
 @dataclass
 class Box:
+    """A box to pick: size, start position and mass (m, kg), action zone radius (m), optional goal region."""
     name: str
     size: np.ndarray
     position: np.ndarray
@@ -57,11 +60,14 @@ class Box:
 
     @property
     def action_point(self) -> np.ndarray:
+        """The centre of the box's top face (m, base frame) at its scene position."""
         return self.position + np.array([0, 0, self.size[2] / 2])
 
 
 @dataclass
 class Drawer:
+    """A drawer: front face position, shell size (m), slide-out axis, sockets and their travel (m),
+    action zone radius (m)."""
     name: str
     position: np.ndarray     # centre of the shell's front face, bottom edge at position z
     size: np.ndarray         # shell outer size (depth, width, height)
@@ -72,9 +78,11 @@ class Drawer:
 
     @property
     def axis_vec(self) -> np.ndarray:
+        """The unit vector (3,) the sockets slide out along."""
         return np.array(AXES[self.axis], float)
 
     def socket_height(self) -> float:
+        """The height of one socket (m)."""
         return self.size[2] / self.sockets
 
     def handle_point(self, k: int, opening: float = 0.0) -> np.ndarray:
@@ -85,6 +93,7 @@ class Drawer:
 
 @dataclass
 class Button:
+    """A push button on the table: housing position, cap travel, action zone radius and size (m)."""
     name: str
     position: np.ndarray    # housing bottom centre on the table
     travel: float
@@ -93,11 +102,14 @@ class Button:
 
     @property
     def action_point(self) -> np.ndarray:
+        """The top of the button's cap, unpressed (m, base frame)."""
         return self.position + np.array([0, 0, BUTTON_HOUSING_H + BUTTON_CAP_H])
 
 
 @dataclass
 class Scene:
+    """A scene: the table, its boxes, drawers and buttons, named poses (m), the workspace mapping
+    and the robot backend."""
     path: str
     table: Region
     boxes: list[Box] = field(default_factory=list)
@@ -108,11 +120,13 @@ class Scene:
     robot: object | None = None   # interface.RobotSpec: which robot backend (None: the sim)
 
     def objects(self) -> dict[str, object]:
+        """Every object (boxes, drawers, buttons) by name."""
         return {o.name: o for o in [*self.boxes, *self.drawers, *self.buttons]}
 
 
 @content_errors(file_arg=1)
 def parse_scene(data, file: str) -> Scene:
+    """A :class:`Scene` from YAML data; a bad field is a :class:`ConfigError` naming ``file`` and line."""
     top = Doc(data, file, "scene", 1)
     top.check_keys(["version", "description", "table", "boxes", "drawers", "buttons", "poses", "mapping", "robot"])
     top.check_version(VERSION)
@@ -170,6 +184,7 @@ def parse_scene(data, file: str) -> Scene:
 
 @content_errors()
 def load_scene(path: str | Path) -> Scene:
+    """The scene in a YAML file; a missing or bad file is a :class:`ConfigError`."""
     path = Path(path)
     if not path.exists():
         raise ConfigError("no such scene file", str(path))

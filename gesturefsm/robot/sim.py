@@ -64,6 +64,7 @@ def drawer_urdf(d: Drawer) -> str:
 
 
 def button_urdf(b: Button) -> str:
+    """A button as URDF: a fixed housing and a cap on a prismatic joint travelling ``b.travel`` down."""
     s = b.size
     housing = _box_xml("housing", (s, s, BUTTON_HOUSING_H), (0, 0, BUTTON_HOUSING_H / 2), "0.3 0.3 0.3 1")
     cap_geo = f'<geometry><cylinder radius="{s / 3:.4f}" length="{BUTTON_CAP_H:.4f}"/></geometry>'
@@ -86,6 +87,7 @@ def _write(text: str, name: str) -> str:
 
 @dataclass
 class ButtonState:
+    """One button's clicks so far and whether its cap is down now."""
     clicks: int = 0
     down: bool = False
 
@@ -172,6 +174,8 @@ class Simulation:
         return r.q if r.converged else HOME_Q.copy()
 
     def reset(self, seed: int | None = None, q: np.ndarray | None = None) -> None:
+        """Put the arm at ``q`` (home by default) and every object back where the scene has it;
+        release the tool, zero the clicks and the clock."""
         q = self.home_q if q is None else q
         p, c = self.p, self.cid
         self.release()
@@ -191,6 +195,7 @@ class Simulation:
         self._passive_motors()
 
     def close(self) -> None:
+        """Disconnect from pybullet (again: nothing)."""
         if self.cid is not None:
             self.p.disconnect(physicsClientId=self.cid)
             self.cid = None
@@ -231,6 +236,7 @@ class Simulation:
 
     @property
     def period(self) -> float:
+        """The control period (s): ``substeps`` physics steps of ``dt``."""
         return self.substeps * self.dt
 
     def _update_buttons(self) -> None:
@@ -239,10 +245,12 @@ class Simulation:
 
     # -- observations ---------------------------------------------------------------
     def q(self) -> np.ndarray:
+        """The joint positions (rad)."""
         states = self.p.getJointStates(self.robot, list(range(7)), physicsClientId=self.cid)
         return np.array([s[0] for s in states])
 
     def qd(self) -> np.ndarray:
+        """The joint velocities (rad/s)."""
         states = self.p.getJointStates(self.robot, list(range(7)), physicsClientId=self.cid)
         return np.array([s[1] for s in states])
 
@@ -252,28 +260,35 @@ class Simulation:
         return np.array(s[4]), np.array(s[5])
 
     def box_position(self, name: str) -> np.ndarray:
+        """Where a box is now (m, base frame)."""
         pos, _ = self.p.getBasePositionAndOrientation(self.bodies[name], physicsClientId=self.cid)
         return np.array(pos)
 
     def socket_opening(self, drawer: str, k: int) -> float:
+        """How far socket ``k`` of a drawer is open (m)."""
         return float(self.p.getJointState(self.bodies[drawer], k, physicsClientId=self.cid)[0])
 
     def button_position(self, name: str) -> float:
+        """The button cap's joint position (m; 0 up, negative pressed)."""
         return float(self.p.getJointState(self.bodies[name], 0, physicsClientId=self.cid)[0])
 
     def clicks(self, name: str) -> int:
+        """How often a button was pressed since the reset."""
         return self.buttons[name].clicks
 
     def observes(self, name: str) -> bool:
+        """True: the simulation knows every object's state."""
         return True
 
     def pause(self, reason: str | None) -> None:
         """Nothing to do: the controller brings the simulated arm to a stop itself."""
 
     def take_resync(self) -> bool:
+        """False: the simulation never needs a resync."""
         return False
 
     def events(self) -> list[str]:
+        """No events: the simulated arm is never stale."""
         return []
 
     def contacts(self) -> list[tuple[str, str]]:
@@ -301,6 +316,7 @@ class Simulation:
         return nearest_object(self.scene, self.tool_pose()[0], self.box_position, self.socket_opening)
 
     def zone_of(self, name: str) -> float:
+        """The action zone radius of an object (m)."""
         return self.scene.objects()[name].zone
 
     def attach(self) -> str | None:
@@ -330,6 +346,7 @@ class Simulation:
         return None  # buttons are pressed, not held
 
     def release(self) -> str | None:
+        """Tool off: drop what it holds. Returns its name, or None."""
         if not self.hold:
             return None
         name = self.hold.name

@@ -176,14 +176,17 @@ class Ros2Robot:
     # -- the protocol ---------------------------------------------------------------------------
     @property
     def period(self) -> float:
+        """The control period (s): one command sent."""
         return self.cfg.period
 
     @property
     def time(self) -> float:
+        """Seconds of control time since the last reset."""
         return self._time
 
     @property
     def stale(self) -> bool:
+        """True while the arm's joint state is too old to command it."""
         return self._stale
 
     def state_age(self) -> float:
@@ -201,10 +204,12 @@ class Ros2Robot:
         self._last_sent = self.q()
 
     def q(self) -> np.ndarray:
+        """The last measured joints (rad)."""
         with self._lock:
             return self._q.copy()
 
     def qd(self) -> np.ndarray:
+        """The last measured joint velocities (rad/s); zeros when the state gave none."""
         with self._lock:
             return np.zeros(7) if self._qd is None else self._qd.copy()
 
@@ -224,6 +229,7 @@ class Ros2Robot:
         return self._pose_cache[1].copy(), self._pose_cache[2].copy()
 
     def pause(self, reason: str | None) -> None:
+        """Stop commanding the arm (holding it ``hold_s`` first) until called with None, then resync."""
         if reason and not self._paused:
             self._hold_left = int(round(self.cfg.hold_s / self.period))
         elif not reason and self._paused:
@@ -231,6 +237,7 @@ class Ros2Robot:
         self._paused = reason
 
     def take_resync(self) -> bool:
+        """True once after commands may restart (the caller restarts from :meth:`q`)."""
         if self._resync:
             self._resync = False
             self._awaiting = False
@@ -239,6 +246,7 @@ class Ros2Robot:
         return False
 
     def events(self) -> list[str]:
+        """The robot's own events since the last call (``stale``, ``recovered``)."""
         out, self._events = self._events, []
         return out
 
@@ -320,6 +328,7 @@ class Ros2Robot:
         return name
 
     def release(self) -> str | None:
+        """Tool off (sent to the arm). Returns what it held, or None."""
         if self._send_tool:
             self._send_tool(self.codec.tool(False))
         name = self.hold.name if self.hold else None
@@ -327,6 +336,7 @@ class Ros2Robot:
         return name
 
     def contacts(self) -> list[tuple[str, str]] | None:
+        """Link contacts received since the last call, sorted; None when none were ever received."""
         with self._lock:
             if self._contacts is None:
                 return None
@@ -334,9 +344,11 @@ class Ros2Robot:
         return out
 
     def nearest_object(self) -> tuple[str | None, float, int | None]:
+        """The object whose action point is nearest the tool tip: (name, distance in m, socket)."""
         return nearest_object(self.scene, self.tool_pose()[0], self.box_position, self.socket_opening)
 
     def zone_of(self, name: str) -> float:
+        """The action zone radius of an object (m)."""
         return self.scene.objects()[name].zone
 
     def _topic_of(self, name: str, k: int | None = None) -> str | None:
@@ -345,11 +357,13 @@ class Ros2Robot:
         return self.cfg.topic("objects").format(name=name if k is None else f"{name}/socket_{k}")
 
     def box_position(self, name: str) -> np.ndarray:
+        """Where a box is (m, base frame): its received pose, else the scene's position."""
         with self._lock:
             p = self._poses.get(self._topic_of(name))
         return p.copy() if p is not None else self.scene.objects()[name].position.copy()
 
     def socket_opening(self, drawer: str, k: int) -> float:
+        """How far socket ``k`` of a drawer is open (m) from its received handle pose; 0 when unseen."""
         with self._lock:
             p = self._poses.get(self._topic_of(drawer, k))
         if p is None:
@@ -358,10 +372,12 @@ class Ros2Robot:
         return float(np.clip((p - d.handle_point(k, 0.0)) @ d.axis_vec, 0.0, d.travel))
 
     def clicks(self, name: str) -> int:
+        """How often a button was pressed since the reset, counted from its received cap poses."""
         with self._lock:
             return self._buttons[name].clicks
 
     def observes(self, name: str) -> bool:
+        """True when a pose of this object (every socket, for a drawer) has been received."""
         obj = self.scene.objects()[name]
         with self._lock:
             if isinstance(obj, Drawer):
@@ -374,6 +390,7 @@ class Ros2Robot:
                 "state_age_s": round(self.state_age(), 4)}
 
     def close(self) -> None:
+        """Hold the arm where it is (when it was being commanded) and close the Zenoh link."""
         if self._last_sent is not None and not self._stale:
             self._hold_left = 1
             self._hold()

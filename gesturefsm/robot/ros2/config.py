@@ -37,6 +37,8 @@ _NAME = re.compile(r"^/?[A-Za-z_~{][A-Za-z0-9_/{}]*$")
 
 @dataclass(frozen=True)
 class Ros2Config:
+    """How to reach a ROS 2 arm: the Zenoh endpoint, key convention, command kind and rate,
+    joint and topic names, tool messages, and the staleness and speed limits (s, rad/s, m/s)."""
     endpoint: str = DEFAULT_ENDPOINT       # where the robot side's Zenoh listens (we connect)
     multicast: bool = False                 # Zenoh multicast scouting (off: the endpoint alone)
     keys: str = "ros2dds"                   # key expression convention: zenoh-bridge-ros2dds or rmw_zenoh
@@ -62,12 +64,15 @@ class Ros2Config:
 
     @property
     def period(self) -> float:
+        """The command period (s): 1 / ``rate_hz``."""
         return 1.0 / self.rate_hz
 
     def topic(self, what: str) -> str | None:
+        """The topic configured for ``what`` (``joint_states``, ``position``, ``tool``, ...), or None."""
         return self.topics.get(what)
 
     def with_(self, **kw) -> "Ros2Config":
+        """A copy with the fields ``kw`` changed."""
         return replace(self, **kw)
 
 

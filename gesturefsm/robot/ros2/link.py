@@ -34,6 +34,7 @@ def require() -> None:
 
 
 def session_config(cfg: Ros2Config, listen: bool):
+    """The Zenoh config of a peer that listens on (``listen``) or connects to ``cfg.endpoint``."""
     import zenoh
 
     c = zenoh.Config()
@@ -112,11 +113,13 @@ class Link:
         return key
 
     def stats(self) -> dict:
+        """Samples received, rejected and sent per topic, and each topic's last error."""
         with self.lock:
             return {"received": dict(self.received), "rejected": dict(self.rejected), "sent": dict(self.sent),
                     "last_error": dict(self.last_error)}
 
     def close(self) -> None:
+        """Undeclare the subscribers and close the session (errors of a lost peer ignored)."""
         for s in self._subs:
             try:
                 s.undeclare()

@@ -51,6 +51,7 @@ def dds_type_name(typename: str) -> str:
 
 @dataclass
 class Twist:
+    """A tool twist read from a message: linear and angular (3,) vectors and the frame they are in."""
     linear: np.ndarray    # (3,) in the message's units
     angular: np.ndarray   # (3,)
     frame: str
@@ -84,9 +85,11 @@ class Codec:
 
     # -- generic --------------------------------------------------------------------------
     def encode(self, msg, typename: str) -> bytes:
+        """``msg`` serialized as CDR bytes of ROS type ``typename``."""
         return bytes(self.ts.serialize_cdr(msg, typename))
 
     def decode(self, data: bytes, typename: str):
+        """CDR bytes as a ``typename`` message; not a CDR sample or not decodable: :class:`BadMessage`."""
         if len(data) < 4 or data[:4] not in CDR_HEADERS:
             raise BadMessage(f"not a CDR {typename} (header {data[:4].hex() or 'missing'})")
         try:
@@ -117,6 +120,7 @@ class Codec:
 
     # -- joint state ----------------------------------------------------------------------
     def joint_state(self, q: np.ndarray, qd: np.ndarray | None = None, stamp: float | None = None) -> bytes:
+        """A ``sensor_msgs/JointState`` of joints ``q`` (rad) and velocities ``qd`` (rad/s, default 0)."""
         qd = np.zeros(7) if qd is None else np.asarray(qd, float)
         m = self.t[JOINT_STATE](header=self._header("", stamp), name=list(self.cfg.joints),
                                position=np.asarray(q, float), velocity=qd, effort=np.zeros(0))
@@ -133,11 +137,13 @@ class Codec:
 
     # -- commands ---------------------------------------------------------------------------
     def position(self, q: np.ndarray) -> bytes:
+        """A ``Float64MultiArray`` position command of joints ``q`` (rad)."""
         dim = self.t["std_msgs/msg/MultiArrayDimension"](label="joints", size=7, stride=7)
         layout = self.t["std_msgs/msg/MultiArrayLayout"](dim=[dim], data_offset=0)
         return self.encode(self.t[FLOAT64_ARRAY](layout=layout, data=np.asarray(q, float)), FLOAT64_ARRAY)
 
     def read_position(self, data: bytes) -> np.ndarray:
+        """The 7 joints (rad) of a position command; wrong length or not finite: :class:`BadMessage`."""
         m = self.decode(data, FLOAT64_ARRAY)
         if len(m.data) != 7:
             raise BadMessage(f"Float64MultiArray: {len(m.data)} values, the arm has 7 joints")
@@ -168,12 +174,14 @@ class Codec:
         return q, t
 
     def twist(self, linear: np.ndarray, angular: np.ndarray, stamp: float | None = None) -> bytes:
+        """A ``TwistStamped`` in the base frame of ``linear`` and ``angular`` (3,) vectors."""
         v3 = self.t["geometry_msgs/msg/Vector3"]
         tw = self.t["geometry_msgs/msg/Twist"](linear=v3(*map(float, linear)), angular=v3(*map(float, angular)))
         m = self.t[TWIST](header=self._header(self.cfg.base_frame, stamp), twist=tw)
         return self.encode(m, TWIST)
 
     def read_twist(self, data: bytes) -> Twist:
+        """A :class:`Twist` from a ``TwistStamped``; not finite or in another frame: :class:`BadMessage`."""
         m = self.decode(data, TWIST)
         lin = np.array([m.twist.linear.x, m.twist.linear.y, m.twist.linear.z])
         ang = np.array([m.twist.angular.x, m.twist.angular.y, m.twist.angular.z])
@@ -191,12 +199,14 @@ class Codec:
 
     # -- tool ---------------------------------------------------------------------------------
     def tool(self, on: bool) -> bytes:
+        """The tool command for on or off, as the configured tool message type."""
         c = self.cfg
         if c.tool_type == "std_msgs/msg/Bool":
             return self.encode(self.t[c.tool_type](data=bool(on)), c.tool_type)
         return self.encode(self.t[c.tool_type](data=float(c.tool_on if on else c.tool_off)), c.tool_type)
 
     def read_tool(self, data: bytes) -> bool:
+        """Whether a tool message says on (a Float64: the nearer of the on and off values)."""
         c = self.cfg
         m = self.decode(data, c.tool_type)
         if c.tool_type == "std_msgs/msg/Bool":
@@ -208,12 +218,14 @@ class Codec:
 
     # -- objects, contacts -------------------------------------------------------------------------
     def pose(self, pos: np.ndarray, quat_xyzw: np.ndarray = (0, 0, 0, 1), stamp: float | None = None) -> bytes:
+        """A ``PoseStamped`` in the base frame at ``pos`` (m) with orientation ``quat_xyzw``."""
         g = self.t
         p = g["geometry_msgs/msg/Pose"](position=g["geometry_msgs/msg/Point"](*map(float, pos)),
                                         orientation=g["geometry_msgs/msg/Quaternion"](*map(float, quat_xyzw)))
         return self.encode(g[POSE](header=self._header(self.cfg.base_frame, stamp), pose=p), POSE)
 
     def read_pose(self, data: bytes) -> np.ndarray:
+        """The position (3,) of a ``PoseStamped`` in the base frame; else :class:`BadMessage`."""
         m = self.decode(data, POSE)
         if m.header.frame_id != self.cfg.base_frame:
             raise BadMessage(f"PoseStamped: frame {m.header.frame_id!r}, expected {self.cfg.base_frame!r} "
@@ -224,9 +236,11 @@ class Codec:
         return p
 
     def contacts(self, pairs: list[tuple[str, str]]) -> bytes:
+        """A ``String`` listing contact pairs as ``link body`` items joined by commas."""
         return self.encode(self.t[STRING](data=",".join(f"{a} {b}" for a, b in pairs)), STRING)
 
     def read_contacts(self, data: bytes) -> list[tuple[str, str]]:
+        """The (link, body) pairs of a contacts ``String``; an item not ``link body``: :class:`BadMessage`."""
         text = self.decode(data, STRING).data
         out = []
         for item in filter(None, text.split(",")):

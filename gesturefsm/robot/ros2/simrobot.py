@@ -98,6 +98,7 @@ class SimRobot:
             self._wake.set()
 
     def stats(self) -> dict:
+        """The link's sample counts plus the number of physics steps served."""
         return {**self.link.stats(), "steps": self.steps}
 
     def step(self) -> None:
@@ -127,6 +128,7 @@ class SimRobot:
         return self.target + qd * self.cfg.period
 
     def publish(self) -> None:
+        """Publish the joint state, the objects' poses and (when on) the contacts, stamped now."""
         now = time.time()
         self._pub_state(self.codec.joint_state(self.sim.q(), self.sim.qd(), now))
         for pub, (name, obj, k) in self._pub_objects.values():
@@ -168,10 +170,12 @@ class SimRobot:
         self._serving = False
 
     def stop(self) -> None:
+        """Ask :meth:`run` to return."""
         self._stop.set()
         self._wake.set()
 
     def close(self) -> None:
+        """Stop serving, close the Zenoh link, then the simulation."""
         with self._step_lock:
             self._serving = False
         self.link.close()
