@@ -42,10 +42,13 @@ class Prepared:
 
     @property
     def frame_labelled(self) -> bool:
+        """True when some frame carries its own label."""
         return any(lab is not None for _, _, _, lab in self.frames)
 
 
 def map_label(label: str, label_map: dict[str, str], known: set[str], where: str) -> str:
+    """``label`` mapped by ``label_map``; a result that is no known gesture nor ``none`` is a
+    :class:`ConfigError` at ``where``."""
     out = label_map.get(label, label)
     if out != NONE and out not in known:
         raise ConfigError(f"label {label!r} is not a gesture of the gesture file; map it with "
@@ -54,6 +57,7 @@ def map_label(label: str, label_map: dict[str, str], known: set[str], where: str
 
 
 def prepare(files: list[DataFile], label_map: dict[str, str], known: set[str]) -> list[Prepared]:
+    """Each readable recording run through the hand pipeline, with its (and its frames') labels mapped."""
     out = []
     for f in files:
         truth = map_label(f.label, label_map, known, str(f.path))

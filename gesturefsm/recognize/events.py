@@ -20,6 +20,8 @@ KINDS = ("onset", "offset", "hold")
 
 @dataclass(frozen=True, slots=True)
 class GestureEvent:
+    """One gesture event: onset, offset or hold of a gesture at ``t`` (s) on a side, how long it was
+    held (s), its probability, and the kind of recognizer it came from."""
     kind: str
     gesture: str
     t: float
@@ -45,6 +47,8 @@ class EventTracker:
         self._next_mark = 0
 
     def update(self, gesture: str, t: float, probability: float = 1.0) -> list[GestureEvent]:
+        """The events of the gesture selected at ``t`` (s): offset and onset on a change, hold
+        events as it passes the hold marks."""
         out: list[GestureEvent] = []
         if gesture != self.current:
             if self.current not in SPECIAL:

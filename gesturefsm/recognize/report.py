@@ -17,6 +17,7 @@ class ConfusionReport:
 
     @classmethod
     def from_pairs(cls, truth: list[str], pred: list[str], order: list[str] | None = None) -> "ConfusionReport":
+        """A report from true and predicted labels; ``order`` first, the rest sorted."""
         seen = list(dict.fromkeys(list(truth) + list(pred)))
         labels = [l for l in (order or []) if l in seen] + sorted(l for l in seen if l not in (order or []))
         ix = {l: i for i, l in enumerate(labels)}
@@ -27,13 +28,16 @@ class ConfusionReport:
 
     @property
     def total(self) -> int:
+        """The number of predictions counted."""
         return int(self.confusion.sum())
 
     @property
     def accuracy(self) -> float:
+        """The share of predictions that are right (NaN when there are none)."""
         return float(np.trace(self.confusion) / self.total) if self.total else float("nan")
 
     def per_class(self) -> dict[str, dict]:
+        """Each label's support, recall and precision (None when undefined)."""
         out = {}
         m = self.confusion
         for i, l in enumerate(self.labels):
@@ -45,6 +49,7 @@ class ConfusionReport:
         return out
 
     def as_dict(self) -> dict:
+        """The report as JSON-ready values: accuracy, per-class scores, matrix, labels, extras."""
         return {"accuracy": self.accuracy, "per_class": self.per_class(),
                 "confusion": self.confusion.tolist(), "labels": self.labels, **self.extra}
 
@@ -70,6 +75,8 @@ class ConfusionReport:
         return "\n".join(lines)
 
     def plot(self, path: str, title: str = "") -> None:
+        """Draw the row-normalised matrix with its counts to ``path``; needs matplotlib
+        (:class:`OptionError` without it)."""
         try:
             import matplotlib
             matplotlib.use("Agg")

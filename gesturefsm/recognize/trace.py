@@ -29,6 +29,7 @@ class FrameTrace:
     dropped: bool = False    # the sanitizer dropped the frame (a bad timestamp or hand)
 
     def as_dict(self) -> dict:
+        """The frame as a JSON-ready dict (``dropped`` only when the frame was)."""
         d = asdict(self)
         d["t"] = round(self.t, 4)
         if not self.dropped:
@@ -47,6 +48,7 @@ class TraceSummary:
     dropped: int = 0
 
     def add(self, tr: FrameTrace) -> None:
+        """Count one frame: hand present, dropped, the gesture selected, the onsets."""
         self.frames += 1
         self.hand_frames += tr.hand
         self.dropped += tr.dropped
@@ -56,6 +58,7 @@ class TraceSummary:
                 self.onsets[e["gesture"]] += 1
 
     def as_dict(self) -> dict:
+        """The counts as a JSON-ready dict, most common gestures first."""
         return {"frames": self.frames, "hand_frames": self.hand_frames, "dropped": self.dropped,
                 "selected": dict(self.selected.most_common()), "onsets": dict(self.onsets.most_common())}
 

@@ -24,6 +24,8 @@ CUTS = ("auto", "all", "labels", "motion")
 
 @dataclass
 class DynamicData:
+    """A dynamic-gesture dataset: one track a usable recording, with its label, user and file,
+    and the files skipped with why."""
     tracks: list[Track]
     labels: list[str]
     users: list[str]

@@ -96,6 +96,8 @@ class Options:
 
 @dataclass
 class Prediction:
+    """Predictions for N queries: class probabilities (N, C), labels (a class or unknown), best
+    distances (N,), the time per query (ms) and the mean exact DTWs a query took."""
     probs: np.ndarray          # (N, C)
     labels: list[str]          # class or unknown
     best: np.ndarray           # (N,) best distance (template methods) or -log-likelihood (promp)
@@ -105,6 +107,8 @@ class Prediction:
 
 @dataclass
 class DynamicModel:
+    """A trained dynamic model: the trajectory spec, options, classes, templates or ProMPs, and the
+    calibration (temperature, margin fit, reject threshold) with the training card."""
     spec: TrajectorySpec
     opts: Options
     classes: list[str]
@@ -118,6 +122,7 @@ class DynamicModel:
 
     # -- scoring ---------------------------------------------------------------
     def series(self, track: Track) -> np.ndarray:
+        """The compared series (L, D) of a track, as the model's trajectory spec makes it."""
         return self.spec.series(track)
 
     def _compare(self, s: np.ndarray) -> np.ndarray:
@@ -146,6 +151,8 @@ class DynamicModel:
         return out, runs
 
     def probabilities(self, bad: np.ndarray) -> np.ndarray:
+        """Class probabilities (N, C) from badness (N, C): a softmax at the temperature, the top
+        class's share then set from the calibrated margin fit (when there is one)."""
         z = -(bad - bad.min(-1, keepdims=True)) / self.temperature
         e = np.exp(z)
         p = e / e.sum(-1, keepdims=True)
@@ -166,6 +173,7 @@ class DynamicModel:
         return rest
 
     def predict_series(self, series: list[np.ndarray] | np.ndarray) -> Prediction:
+        """A :class:`Prediction` for each series; a series that is not finite is ``unknown``."""
         t0 = time.perf_counter()
         bads, runs = [], 0
         for s in series:
@@ -187,6 +195,7 @@ class DynamicModel:
         return Prediction(probs, labels, best, ms, runs / max(len(bads), 1))
 
     def predict(self, tracks: list[Track]) -> Prediction:
+        """A :class:`Prediction` for each track."""
         return self.predict_series([self.series(t) for t in tracks])
 
 
@@ -269,6 +278,8 @@ def _fit_temperature(bad: np.ndarray, truth: np.ndarray) -> float:
 
 def train(tracks: list[Track], labels: list[str], users: list[str], spec: TrajectorySpec | None = None,
           opts: Options | None = None, summary: dict | None = None) -> DynamicModel:
+    """Train a dynamic model on tracks with their labels and users; the calibration is fitted on
+    held-out users' scores. Fewer than two gestures: :class:`OptionError`."""
     spec, o = spec or TrajectorySpec(), opts or Options()
     classes = sorted(set(labels))
     if len(classes) < 2:
@@ -298,6 +309,7 @@ def train(tracks: list[Track], labels: list[str], users: list[str], spec: Trajec
 
 @dataclass
 class Fold:
+    """One held-out user: the indices of their recordings, the model trained without them, its prediction."""
     user: str
     test: list[int]              # indices of the held-out user's recordings
     model: DynamicModel
@@ -322,6 +334,7 @@ def leave_one_user_out(data, spec: TrajectorySpec | None = None, opts: Options |
 
 # -- files -----------------------------------------------------------------------
 def save(model: DynamicModel, out: str | Path) -> Path:
+    """Write the model as safetensors plus a JSON card at ``out``; returns the path written."""
     state = {"templates": model.templates.astype(np.float64), "template_class": model.template_class.astype(np.int64)}
     if model.promps is not None:
         state["promp.means"] = np.array([p.mean for p in model.promps.promps])

@@ -205,6 +205,7 @@ class DDNet(nn.Module):
                                   nn.LeakyReLU(0.2), nn.Dropout(0.5), nn.Linear(hidden, classes))
 
     def forward(self, q: torch.Tensor) -> torch.Tensor:
+        """Class logits (B, C) of landmark windows ``q`` (B, L, 21, 3)."""
         jcd, slow, fast = streams(q, self.pairs)
         x = torch.cat([self.jcd(jcd), self.slow(slow), self.fast(fast)], dim=1)
         return self.head(self.body(x).amax(dim=-1))
@@ -218,6 +219,8 @@ def parameter_count(net: nn.Module) -> int:
 # -- the model -------------------------------------------------------------------
 @dataclass
 class NetModel:
+    """A trained network recognizer: its options, classes, the network, the softmax temperature and
+    the training card."""
     opts: NetOptions
     classes: list[str]
     net: DDNet

@@ -53,9 +53,11 @@ class ProMP:
         return psi @ w.reshape(self.channels, self.k).T
 
     def mean_trajectory(self, psi: np.ndarray) -> np.ndarray:
+        """The mean trajectory (L, D) over bases ``psi`` (L, K)."""
         return self.trajectory(psi, self.mean)
 
     def sample(self, psi: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+        """``n`` trajectories (n, L, D) with weights drawn from the ProMP's Gaussian."""
         ws = rng.multivariate_normal(self.mean, self.cov, size=n, method="cholesky")
         return np.array([self.trajectory(psi, w) for w in ws])
 
@@ -83,6 +85,8 @@ class ProMPSet:
     @classmethod
     def fit(cls, series: np.ndarray, labels: list[str], k: int = 12, ridge: float = 1e-6,
             pool: float = 1.0, shrink: float = 0.3) -> "ProMPSet":
+        """One ProMP a class from series (N, L, D): ``k`` bases a channel, ridge-fitted weights, covariances
+        pooled across classes by ``pool`` and shrunk towards their diagonal by ``shrink``."""
         series = np.asarray(series, float)
         _, length, channels = series.shape
         psi = basis(length, k)
@@ -111,6 +115,7 @@ class ProMPSet:
         return cls(list(classes), promps, basis(length, k), ridge, chols, logdets)
 
     def weights(self, series: np.ndarray) -> np.ndarray:
+        """The ridge-fitted weights (N, K*D) of series (N, L, D) or (L, D)."""
         return fit_weights(np.asarray(series, float).reshape(-1, *series.shape[-2:]), self.psi, self.ridge)
 
     def log_likelihood(self, series: np.ndarray) -> np.ndarray:
@@ -125,4 +130,5 @@ class ProMPSet:
         return out
 
     def mean_trajectories(self) -> np.ndarray:
+        """Each class's mean trajectory (C, L, D)."""
         return np.array([p.mean_trajectory(self.psi) for p in self.promps])

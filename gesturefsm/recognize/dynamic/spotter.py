@@ -31,6 +31,8 @@ from gesturefsm.recognize.dynamic.trajectory import Track
 
 @dataclass
 class SegmenterConfig:
+    """Motion segmenter settings: on and off speeds (m/s), durations (s), finger weight, and the
+    span (s) and low-pass time constant (s) of the speeds."""
     on_speed: float = 0.25       # m/s
     off_speed: float = 0.15
     quiet_s: float = 0.08
@@ -51,6 +53,7 @@ class MotionSegmenter:
         self.reset()
 
     def reset(self) -> None:
+        """Forget the history and any open segment; the motion energy back to 0."""
         self._hist: deque[tuple[float, np.ndarray, np.ndarray]] = deque()
         self._t = -np.inf
         self.energy = 0.0
@@ -58,6 +61,8 @@ class MotionSegmenter:
         self._quiet_since: float | None = None
 
     def update(self, t: float, hand: Hand | None) -> tuple[float, float] | None:
+        """Feed one frame at ``t`` (s); returns a finished segment's (start, end) times (s), or None.
+        A lost hand (None) voids the open segment."""
         c = self.cfg
         if hand is None:           # a lost hand ends nothing and starts nothing: the segment is void
             self.reset()
@@ -116,6 +121,8 @@ def motion_window(t: np.ndarray, hands: list[Hand], cfg: SegmenterConfig | None 
 
 @dataclass
 class Detection:
+    """One spotted gesture (a class, or unknown): its segment's start and end, when it was emitted
+    (s), its probability and the hand's side."""
     gesture: str                 # a class, or unknown
     start: float
     end: float
@@ -140,10 +147,13 @@ class DynamicSpotter:
         self.log: list[Detection] = []
 
     def reset(self) -> None:
+        """Forget the segmenter's state and the buffered frames."""
         self.segmenter.reset()
         self._buf.clear()
 
     def update(self, t: float, hand: Hand | None) -> Detection | None:
+        """Feed one frame at ``t`` (s); returns a detection of a known gesture when a segment ends,
+        else None (unknowns are logged only)."""
         if hand is None:
             self.reset()
             return None
@@ -165,6 +175,7 @@ class DynamicSpotter:
         return det
 
     def events(self, det: Detection) -> list[GestureEvent]:
+        """A detection as gesture events: an onset and an offset at its emission time."""
         return [GestureEvent("onset", det.gesture, det.t, self.side, 0.0, det.probability, "dynamic"),
                 GestureEvent("offset", det.gesture, det.t, self.side, det.t - det.start, det.probability,
                              "dynamic")]
@@ -185,14 +196,18 @@ class SpottingRecognizer:
             base.use_detectors(False)
 
     def set_gestures(self, gestures) -> None:
+        """Give the base recognizer a new gesture set."""
         self.base.set_gestures(gestures)
 
     def reset(self) -> None:
+        """Reset the base recognizer and every side's spotter."""
         self.base.reset()
         for sp in self.spotters.values():
             sp.reset()
 
     def update(self, t, processed, memory=None, independent: bool = False):
+        """The base recognizer's output for this frame, with each side's spotted gesture added to
+        its fired gestures and events."""
         out = self.base.update(t, processed, memory, independent)
         for side, sp in self.spotters.items():
             pf = processed.get(side)

@@ -17,6 +17,7 @@ from gesturefsm.hand.frame import Frame
 
 @dataclass
 class Span:
+    """One performed gesture in a stream: its name, start and end (s)."""
     gesture: str
     start: float
     end: float
@@ -24,6 +25,8 @@ class Span:
 
 @dataclass
 class StreamScore:
+    """A spotter's score on a stream: gestures performed and detected, false detections, misses,
+    latencies (s) of each detection from its gesture's start and end, and the stream's minutes."""
     performed: int
     detected: int
     false: list = field(default_factory=list)
@@ -34,13 +37,16 @@ class StreamScore:
 
     @property
     def detection_rate(self) -> float:
+        """Detected / performed (NaN when nothing was performed)."""
         return self.detected / self.performed if self.performed else float("nan")
 
     @property
     def false_per_min(self) -> float:
+        """False detections a minute (NaN for an empty stream)."""
         return len(self.false) / self.minutes if self.minutes else float("nan")
 
     def as_dict(self) -> dict:
+        """The score as JSON-ready figures, median latencies (s) included."""
         return {"performed": self.performed, "detected": self.detected,
                 "detection_rate": round(self.detection_rate, 4), "false_detections": len(self.false),
                 "false_per_min": round(self.false_per_min, 3), "minutes": round(self.minutes, 2),
@@ -64,6 +70,8 @@ def gesture_spans(frames: list[Frame], names) -> list[Span]:
 
 def score_stream(spans: list[Span], detections, minutes: float, early_s: float = 0.3,
                  late_s: float = 1.0) -> StreamScore:
+    """Match detections to performed spans: a detection of the same gesture from ``early_s`` before
+    the start to ``late_s`` after the end (s) counts once; the rest are false."""
     sc = StreamScore(len(spans), 0, minutes=minutes)
     used: set[int] = set()
     for sp in spans:

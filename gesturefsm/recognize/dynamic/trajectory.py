@@ -46,6 +46,7 @@ class Track:
 
     @classmethod
     def from_hands(cls, t: Sequence[float], hands: Sequence[Hand]) -> "Track":
+        """A track from hand frames at times ``t`` (s); fewer than 4 frames: :class:`DataError`."""
         if len(hands) < 4:
             raise DataError(f"a trajectory needs at least 4 frames with a hand, got {len(hands)}")
         joints = np.array([h.joints for h in hands])
@@ -59,11 +60,13 @@ class Track:
 
     @property
     def duration(self) -> float:
+        """The track's length in time (s)."""
         return float(self.t[-1] - self.t[0])
 
 
 @dataclass
 class ChannelContext:
+    """What a channel function sees: the track, the reference point, the scale kind and its metres."""
     track: Track
     reference: str
     scale: str
@@ -172,14 +175,17 @@ class TrajectorySpec:
 
     @property
     def width(self) -> int:
+        """The number of values a series frame has (D): the channels' widths summed."""
         return sum(CHANNELS.get(n)[0] for n in self.channels)
 
     def as_dict(self) -> dict:
+        """The spec as a JSON-ready dict (for a model card)."""
         return {"length": self.length, "channels": dict(self.channels), "reference": self.reference,
                 "scale": self.scale, "scale_m": self.scale_m}
 
     @classmethod
     def from_dict(cls, d: dict) -> "TrajectorySpec":
+        """The spec a :meth:`as_dict` dict describes."""
         return cls(int(d["length"]), {k: float(v) for k, v in d["channels"].items()}, d["reference"],
                    d["scale"], float(d["scale_m"]))
 

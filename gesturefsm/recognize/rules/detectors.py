@@ -36,9 +36,11 @@ class Detector:
         self.reset()
 
     def reset(self) -> None:
+        """Forget any gesture in progress (the base detector keeps none)."""
         pass
 
     def ready(self, t: float) -> bool:
+        """True when the refractory period (s) since the last firing has passed at ``t``."""
         return t - self._last_fire >= self.refractory_s
 
     def pose_held(self, top: str, t: float) -> float:
@@ -51,11 +53,14 @@ class Detector:
         return t - self._pose_from
 
     def fired(self, t: float) -> bool:
+        """Record a firing at ``t`` and reset; returns True (the value ``update`` returns)."""
         self._last_fire = t
         self.reset()
         return True
 
     def update(self, t: float, x: np.ndarray, top: str, buf: RingBuffer) -> bool:
+        """Feed one frame at ``t`` (s): features ``x``, the selected static gesture ``top`` and
+        the feature history; True when the gesture fires."""
         raise NotImplementedError
 
 
@@ -71,6 +76,7 @@ class Swipe(Detector):
     CHOICES = {"axis": tuple(AXES)}
 
     def reset(self):
+        """Forget the stroke and the still run before it."""
         self._axis, self._sign = AXES[self.p["axis"]]
         self._sides = [i for i in range(3) if i != self._axis]
         self._still_from = None       # start of the current still run
@@ -80,6 +86,7 @@ class Swipe(Detector):
         self._side_max = 0.0
 
     def update(self, t, x, top, buf):
+        """Feed one frame; True when a stroke along the axis, after a still run, is complete."""
         v = x[S_PALM_V]
         speed = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
         p = self.p
@@ -123,12 +130,14 @@ class Touch(Detector):
     CHOICES = {"axis": tuple(AXES)}
 
     def reset(self):
+        """Forget the push in progress."""
         self._axis, self._sign = AXES[self.p["axis"]]
         self._push_t = None
         self._travel = 0.0
         self._prev_t = None
 
     def update(self, t, x, top, buf):
+        """Feed one frame; True when a push along the axis with the pose held stops far enough on."""
         v = x[S_PALM_V]
         speed = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
         p = self.p
@@ -163,12 +172,14 @@ class Pin(Detector):
     CHOICES = {"axis": tuple(AXES)}
 
     def reset(self):
+        """Forget the tap in progress."""
         self._axis, self._sign = AXES[self.p["axis"]]
         self._tap_t = None
         self._travel = 0.0
         self._prev_t = None
 
     def update(self, t, x, top, buf):
+        """Feed one frame; True when an index tap along the axis, palm still and pose held, ends."""
         p = self.p
         dt = 0.0 if self._prev_t is None else t - self._prev_t
         self._prev_t = t
@@ -211,6 +222,7 @@ class Circle(Detector):
     CHOICES = {"direction": ("cw", "ccw"), "plane": ("xy", "xz", "yz"), "point": ("index", "palm")}
 
     def reset(self):
+        """Take the plane, point and direction from the parameters; ignore history before now."""
         a, b = self.p["plane"]
         prefix = "tip.index" if self.p["point"] == "index" else "palm"
         self._cols = [FEATURE_INDEX[f"{prefix}.{a}"], FEATURE_INDEX[f"{prefix}.{b}"]]
@@ -219,11 +231,14 @@ class Circle(Detector):
         self._since = -math.inf  # ignore history from before the last fire
 
     def fired(self, t):
+        """Record a firing at ``t``; later updates ignore the history before it. Returns True."""
         super().fired(t)
         self._since = t
         return True
 
     def update(self, t, x, top, buf):
+        """Feed one frame; True when the trailing run of motion is a round enough circle in the
+        plane, in the given direction."""
         p = self.p
         if p["pose"] and self.pose_held(top, t) == 0.0 and top != p["pose"]:
             return False

@@ -35,6 +35,7 @@ class Recognition:
 
     @property
     def top_index(self) -> int:
+        """The index of the selected gesture in ``names`` (-1 when it is none of them)."""
         return self.names.index(self.top) if self.top in self.names else -1
 
 
@@ -59,10 +60,13 @@ class StaticRules:
         self.reset()
 
     def reset(self) -> None:
+        """Every latch off and no gesture pending."""
         self.state = np.zeros(len(self.idx), bool)
         self.since = np.full(len(self.names), np.inf)
 
     def update(self, x: np.ndarray, t: float) -> np.ndarray:
+        """Update the latches with frame ``x`` at ``t`` (s); returns which static gestures hold now
+        (their literals true for their ``hold_s``)."""
         u = self.sign * x[self.idx]  # NaN compares False: a missing feature never turns a latch on
         self.state = (u >= self.on) | (self.state & (u >= self.off))
         raw = ~((self.need_true & ~self.state).any(1) | (self.need_false & self.state).any(1))
@@ -78,6 +82,7 @@ class ValueTracker:
         self.lo, self.hi, self.adapt = lo, hi, adapt
 
     def update(self, x: np.ndarray) -> float:
+        """The normalised value in [0, 1] of frame ``x`` (NaN when its feature is missing)."""
         v = float(x[self.i])
         if v != v:
             return float("nan")
@@ -113,9 +118,11 @@ class DeterministicRecognizer:
         self.reset()
 
     def reset(self) -> None:
+        """A fresh state for each side."""
         self._sides = {s: _Side(self.gestures, s, self.detectors) for s in SIDES}
 
     def use_detectors(self, on: bool) -> None:
+        """Turn the gesture set's dynamic detectors on or off."""
         self.detectors = on
         for st in self._sides.values():
             st.detectors = _detectors(self.gestures) if on else []
@@ -135,6 +142,8 @@ class DeterministicRecognizer:
 
     def update(self, t: float, processed: dict[str, ProcessedFrame], memory: HandMemory | None = None,
                independent: bool = False) -> dict[str, Recognition]:
+        """One frame at ``t`` (s): a :class:`Recognition` for each side with a hand, and for each side
+        that lost its hand this frame; ``independent`` frames reset the rules' hold times first."""
         out = {}
         for side, st in self._sides.items():
             pf = processed.get(side)

@@ -43,6 +43,7 @@ class Latch:
 
 @dataclass(frozen=True)
 class StaticGesture:
+    """A static gesture: its name, the latch states it needs, how long they must hold (s), its line."""
     name: str
     literals: tuple[tuple[int, bool], ...]   # (latch index, wanted state)
     hold_s: float
@@ -51,6 +52,7 @@ class StaticGesture:
 
 @dataclass(frozen=True)
 class DynamicGesture:
+    """A dynamic gesture: its name, detector kind and parameters, refractory period (s), its line."""
     name: str
     kind: str
     params: dict
@@ -60,6 +62,7 @@ class DynamicGesture:
 
 @dataclass(frozen=True)
 class ValueGesture:
+    """A value gesture: a feature normalised between ``lo`` and ``hi`` (adapted when ``adapt``), its line."""
     name: str
     feature: str
     lo: float
@@ -70,6 +73,8 @@ class ValueGesture:
 
 @dataclass
 class GestureSet:
+    """A parsed gesture file: its path, minimum confidence, hold event marks (s), latches, the static,
+    dynamic and value gestures, and the raw data."""
     path: str
     min_confidence: float
     hold_marks: tuple[float, ...]
@@ -81,6 +86,7 @@ class GestureSet:
 
     @property
     def names(self) -> list[str]:
+        """Every gesture's name: static, then dynamic, then value."""
         return [g.name for g in self.static] + [g.name for g in self.dynamic] + [g.name for g in self.values]
 
 

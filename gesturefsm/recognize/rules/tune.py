@@ -24,6 +24,7 @@ TOUCH_GRID = np.round(np.arange(0.08, 0.40, 0.01), 2)
 
 @dataclass
 class TuneResult:
+    """A tuning's outcome: the tuned raw gesture file, the score before and after, the changed values."""
     raw: dict
     before: float
     after: float
@@ -34,6 +35,8 @@ CONF_GRID = np.round(np.arange(0.0, 0.61, 0.05), 2)
 
 
 def thresholds(raw: dict) -> list[tuple[str, ...]]:
+    """The paths of a raw gesture file's tunable thresholds: ``min_confidence``, the open and touch
+    latches' ``on``, each static condition's bound."""
     out = [("min_confidence",)] + [("latches", "open", f, "on") for f in FINGERS if f in raw.get("latches", {}).get("open", {})]
     touch = raw.get("latches", {}).get("touch", {})
     out += [("latches", "touch", k, "on") for k in touch]
@@ -51,6 +54,7 @@ def label(raw: dict, path: tuple) -> str:
 
 
 def get_value(raw: dict, path: tuple):
+    """The value at ``path`` (keys and indices) in a raw gesture file."""
     for k in path:
         raw = raw[k]
     return raw

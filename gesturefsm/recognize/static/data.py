@@ -19,6 +19,7 @@ from gesturefsm.recognize.static.poseset import FEATURE_SET, pose_features
 
 @dataclass
 class StaticData:
+    """A static dataset: pose features (N, F), the processed rows they came from, labels and users."""
     x: np.ndarray          # (N, F) pose features, not standardised
     rows: np.ndarray       # (N, F_all) processed-frame rows (for the deterministic recognizer)
     labels: list[str]
@@ -26,6 +27,7 @@ class StaticData:
 
 
 def parse_timeseries(text: str) -> tuple[str, int]:
+    """``middle``, ``mean`` or ``every:K`` as (how, K); anything else is an :class:`OptionError`."""
     if text in ("middle", "mean"):
         return text, 0
     if text.startswith("every:"):
@@ -40,6 +42,8 @@ def parse_timeseries(text: str) -> tuple[str, int]:
 
 def load_static(files: list[DataFile], label_map: dict[str, str], timeseries: str = "every:10",
                 side: str = "right", feature_set: str = FEATURE_SET) -> StaticData:
+    """Pose features of the ``side`` hand from each recording, labels mapped by ``label_map``; a
+    recording of frames in time gives its middle, its mean or every K-th frame (``timeseries``)."""
     how, k = parse_timeseries(timeseries)
     xs, rows, labels, users = [], [], [], []
     for f in files:

@@ -76,6 +76,7 @@ def _gp_model(n_features: int, n_classes: int, inducing: torch.Tensor):
 
 @dataclass
 class Trained:
+    """A trained classifier as saved: its kind, tensors, hyperparameters and training losses."""
     kind: str
     state: dict           # name -> tensor (saved with safetensors)
     hyper: dict
@@ -83,6 +84,7 @@ class Trained:
 
 
 class GPClassifier:
+    """A multiclass variational GP classifier (gpytorch) on standardised pose features."""
     kind = "gp"
 
     def __init__(self, n_features: int, n_classes: int, inducing: int = 64, hyper: dict | None = None):
@@ -99,6 +101,8 @@ class GPClassifier:
 
     def fit(self, x: np.ndarray, y: np.ndarray, epochs: int = 80, lr: float = 0.03, seed: int = 0,
             batch: int = 512, progress=None) -> list:
+        """Train on features ``x`` (N, F) and class indices ``y`` by the variational ELBO;
+        returns the losses, one an epoch."""
         import gpytorch
 
         torch.manual_seed(seed)
@@ -171,6 +175,8 @@ class GPClassifier:
         return mean, np.maximum(var, 1e-12)
 
     def predict(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Mean class probabilities, entropy and mutual information (each over N) of ``x`` (N, F),
+        from fixed Monte Carlo samples of the latent in numpy."""
         mean, var = self.latent(x)
         eps = np.random.default_rng(0).standard_normal((MC_SAMPLES, *mean.shape))  # fixed: same input, same answer
         f = (mean + np.sqrt(var) * eps) / self.temperature
@@ -179,6 +185,7 @@ class GPClassifier:
         return _info(torch.as_tensor(e / e.sum(-1, keepdims=True)))
 
     def predict_torch(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The same from gpytorch's predictive distribution (the reference for :meth:`predict`)."""
         import gpytorch
 
         self.model.eval()
@@ -189,10 +196,12 @@ class GPClassifier:
             return _info(torch.softmax(samples / self.temperature, -1))
 
     def state_dict(self) -> dict:
+        """The model's and likelihood's tensors, prefixed ``model.`` and ``likelihood.``."""
         return {**{f"model.{k}": v for k, v in self.model.state_dict().items()},
                 **{f"likelihood.{k}": v for k, v in self.likelihood.state_dict().items()}}
 
     def load_state_dict(self, state: dict) -> None:
+        """Load tensors written by :meth:`state_dict`."""
         self.model.load_state_dict({k[6:]: v for k, v in state.items() if k.startswith("model.")})
         self.likelihood.load_state_dict({k[11:]: v for k, v in state.items() if k.startswith("likelihood.")})
         self._np = None
@@ -218,6 +227,8 @@ class _BayesLinear(torch.nn.Module):
 
 
 class BNNClassifier(torch.nn.Module):
+    """The thesis's Bayesian neural network: one tanh hidden layer, Gaussian weights learned
+    variationally."""
     kind = "bnn"
 
     def __init__(self, n_features: int, n_classes: int, hidden: int = 50, hyper: dict | None = None):
@@ -233,6 +244,8 @@ class BNNClassifier(torch.nn.Module):
 
     def fit(self, x: np.ndarray, y: np.ndarray, epochs: int = 300, lr: float = 0.01, seed: int = 0,
             batch: int = 512, progress=None) -> list:
+        """Train on features ``x`` (N, F) and class indices ``y`` by the negative ELBO;
+        returns the losses (per sample), one an epoch."""
         torch.manual_seed(seed)
         rng = np.random.default_rng(seed)
         xt = torch.as_tensor(x, dtype=torch.float32)
@@ -253,6 +266,8 @@ class BNNClassifier(torch.nn.Module):
         return _epochs(n, epochs, batch, rng, step, progress)
 
     def predict(self, x: np.ndarray):
+        """Mean class probabilities, entropy and mutual information of ``x`` (N, F), from fixed
+        weight samples."""
         with torch.no_grad():
             g = torch.Generator().manual_seed(0)  # the same input always gets the same answer
             logits = self._logits(torch.as_tensor(np.atleast_2d(x), dtype=torch.float32), MC_SAMPLES, g)
@@ -263,6 +278,7 @@ MODELS = {"gp": GPClassifier, "bnn": BNNClassifier}
 
 
 def make(kind: str, n_features: int, n_classes: int):
+    """A new classifier of ``kind`` (gp, bnn); an unknown kind is an :class:`OptionError`."""
     if kind not in MODELS:
         from gesturefsm.errors import OptionError
         raise OptionError("model", f"unknown model {kind!r} (known: {', '.join(MODELS)})")

@@ -18,6 +18,7 @@ from gesturefsm.recognize.static.model import StaticModel
 
 
 class LearnedRecognizer(DeterministicRecognizer):
+    """The deterministic recognizer with a learned model naming the static pose (or ``unknown``)."""
     def __init__(self, model: StaticModel, gestures: GestureSet):
         super().__init__(gestures)
         self.model = model

@@ -69,6 +69,8 @@ class Abstain:
 
 @dataclass
 class StaticModel:
+    """A trained static model: kind, classes, the training features' mean and spread, the classifier,
+    its abstention, its card and the feature set."""
     kind: str
     classes: list[str]
     mean: np.ndarray
@@ -79,6 +81,7 @@ class StaticModel:
     feature_set: str = FEATURE_SET
 
     def features(self, values: np.ndarray) -> np.ndarray:
+        """Standardised pose features of processed-frame rows."""
         return self.features_from_pose(pose_features(values, self.feature_set))
 
     def features_from_pose(self, x: np.ndarray) -> np.ndarray:
@@ -155,6 +158,7 @@ def train(x: np.ndarray, labels: list[str], kind: str = "gp", seed: int = 0, epo
 
 
 def save(model: StaticModel, out: str | Path) -> Path:
+    """Write the model as safetensors plus a JSON card at ``out``; returns the path written."""
     state = dict(model.clf.state_dict())
     state["norm.mean"] = torch.as_tensor(model.mean)
     state["norm.std"] = torch.as_tensor(model.std)

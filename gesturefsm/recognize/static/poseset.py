@@ -44,6 +44,7 @@ _D_IDX = np.array([FEATURE_INDEX[f"direction.{a}"] for a in "xyz"])
 
 @dataclass(frozen=True)
 class PoseSet:
+    """A named pose feature set: its feature names and the function computing them from rows."""
     name: str
     names: tuple[str, ...]
     fn: Callable[[np.ndarray], np.ndarray]
