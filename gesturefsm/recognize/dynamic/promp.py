@@ -85,8 +85,8 @@ class ProMPSet:
     @classmethod
     def fit(cls, series: np.ndarray, labels: list[str], k: int = 12, ridge: float = 1e-6,
             pool: float = 1.0, shrink: float = 0.3) -> "ProMPSet":
-        """One ProMP a class from series (N, L, D): ``k`` bases a channel, ridge-fitted weights, covariances
-        pooled across classes by ``pool`` and shrunk towards their diagonal by ``shrink``."""
+        """One ProMP a class from series (N, L, D): ``k`` bases a channel, ridge-fitted weights,
+        covariances pooled across classes by ``pool`` and shrunk towards their diagonal by ``shrink``."""
         series = np.asarray(series, float)
         _, length, channels = series.shape
         psi = basis(length, k)
