@@ -24,6 +24,7 @@ class RingBuffer:
         self.count = 0
 
     def append(self, pf: ProcessedFrame) -> None:
+        """Keep one processed frame, overwriting the oldest when full."""
         i = self._next
         self.t[i] = pf.t
         self.values[i] = pf.values
@@ -32,6 +33,7 @@ class RingBuffer:
         self.count = min(self.count + 1, self.capacity)
 
     def clear(self) -> None:
+        """Forget every frame."""
         self._next = 0
         self.count = 0
 
@@ -61,6 +63,7 @@ class RingBuffer:
         return self.values[self._order(n), FEATURE_INDEX[name]]
 
     def latest(self) -> np.ndarray | None:
+        """The newest frame's feature row (F,), or None when empty."""
         return None if self.count == 0 else self.values[(self._next - 1) % self.capacity]
 
 
@@ -71,6 +74,7 @@ class HandMemory:
         self.buffers = {"left": RingBuffer(capacity), "right": RingBuffer(capacity)}
 
     def add(self, processed: dict[str, ProcessedFrame]) -> None:
+        """Append each side's processed frame to that side's buffer."""
         for side, pf in processed.items():
             self.buffers[side].append(pf)
 

@@ -21,6 +21,7 @@ RECORDING_EXTS = (EXT, ".json")
 
 @dataclass(frozen=True)
 class DataFile:
+    """One recording on disk: its path, user, label, and the variant and repetition its name gives."""
     path: Path
     user: str
     label: str

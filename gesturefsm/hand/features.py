@@ -140,6 +140,7 @@ class ProcessedFrame:
         return float(self.values[FEATURE_INDEX[name]])
 
     def as_dict(self) -> dict[str, float]:
+        """The feature vector as feature name -> value."""
         return dict(zip(FEATURE_NAMES, self.values.tolist()))
 
 
@@ -236,6 +237,8 @@ class FeatureExtractor:
         self.low_confidence = 0
 
     def select(self, frame: Frame) -> dict[str, Hand]:
+        """The most confident hand of each side, ignoring (and counting) hands below
+        ``min_confidence``."""
         best: dict[str, Hand] = {}
         for h in frame.hands:
             if h.confidence < self.min_confidence:
@@ -247,6 +250,7 @@ class FeatureExtractor:
         return best
 
     def process(self, frame: Frame) -> dict[str, ProcessedFrame]:
+        """The processed frame of each side's selected hand; a side whose hand is gone starts fresh."""
         out = {}
         chosen = self.select(frame)
         for side in tuple(self._state):

@@ -74,6 +74,7 @@ class OneEuroConfig:
 
     @classmethod
     def parse(cls, text: str) -> "OneEuroConfig":
+        """The config ``--filter`` names; an unknown filter, parameter or value is an error naming it."""
         name, _, rest = text.partition(":")
         if name != "one-euro":
             raise OptionError("filter", f"unknown filter {name!r} (known: one-euro)")
@@ -92,4 +93,5 @@ class OneEuroConfig:
         return cfg
 
     def factory(self):
+        """A function making a fresh :class:`HandFilter` with these parameters (one a hand)."""
         return lambda: HandFilter(min_cutoff=self.min_cutoff, beta=self.beta, d_cutoff=self.d_cutoff)

@@ -38,14 +38,17 @@ class HandGeometry:
 
     @property
     def mcp(self) -> np.ndarray:
+        """The (u, v) of each finger's mcp joint relative to the palm centre (5, 2), m, scaled."""
         return _MCP * self.scale
 
     @property
     def carp(self) -> np.ndarray:
+        """The (u, v) of each finger's carp joint relative to the palm centre (5, 2), m, scaled."""
         return _CARP * self.scale
 
     @property
     def phalanges(self) -> np.ndarray:
+        """Each finger's three moving bone lengths (5, 3), m, scaled."""
         return _PHALANGES * self.scale
 
 

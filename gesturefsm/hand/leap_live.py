@@ -79,6 +79,7 @@ class LeapLiveSource(SourceBase):
             yield Frame(ev.timestamp * 1e-6, hands, int(ev.tracking_frame_id))
 
     def close(self) -> None:
+        """Close the connection to the device (again: nothing)."""
         ctx, self._ctx = getattr(self, "_ctx", None), None
         if ctx is not None:
             ctx.__exit__(None, None, None)

@@ -90,6 +90,7 @@ class LegacyDetector:
         self._first = True
 
     def detect(self, rgb: np.ndarray, t_ms: int) -> list[Landmarks]:
+        """The landmarks of each hand ``solutions.hands`` finds in ``rgb`` (``t_ms`` unused)."""
         if self._first:   # the first call builds the graph and prints TFLite's banner
             self._first = False
             with quiet_stderr():
@@ -105,6 +106,7 @@ class LegacyDetector:
         return out
 
     def close(self) -> None:
+        """Release the ``solutions.hands`` graph."""
         self._hands.close()
 
 
@@ -135,6 +137,8 @@ class TasksDetector:
         self._first = True
 
     def detect(self, rgb: np.ndarray, t_ms: int) -> list[Landmarks]:
+        """The landmarks of each hand the Tasks landmarker finds in ``rgb`` at ``t_ms`` (ms; made
+        increasing, as its video mode needs)."""
         t_ms = max(int(t_ms), self._last_ms + 1)   # the video mode needs increasing timestamps
         self._last_ms = t_ms
         image = self._mp.Image(image_format=self._mp.ImageFormat.SRGB, data=np.ascontiguousarray(rgb))
@@ -148,6 +152,7 @@ class TasksDetector:
                 for i, w, h in zip(r.hand_landmarks, r.hand_world_landmarks, r.handedness)]
 
     def close(self) -> None:
+        """Release the Tasks landmarker."""
         self._lm.close()
 
 

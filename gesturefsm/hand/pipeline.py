@@ -37,12 +37,14 @@ class HandPipeline:
         return HandStep(frame, processed)
 
     def run(self, frames: Iterable[Frame]) -> Iterator[HandStep]:
+        """The steps of ``frames``, leaving out frames the sanitizer dropped."""
         for frame in frames:
             out = self.step(frame)
             if out is not None:
                 yield out
 
     def stats(self) -> dict:
+        """What the sanitizer counted, plus hand changes and hands dropped for low confidence."""
         d = self.sanitizer.counts.as_dict()
         d["hand_changes"] = self.features.hand_changes
         d["low_confidence_hands"] = self.features.low_confidence

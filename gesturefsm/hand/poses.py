@@ -27,6 +27,8 @@ PALM_SIDEWAYS = ((0.0, 0.0, -1.0), (-1.0, 0.0, 0.0))  # thumb up (right hand)
 
 @dataclass(frozen=True)
 class Pose:
+    """A static pose: its name, finger parameters (5, 4) in degrees, and the palm direction and
+    normal of a right hand (sensor frame)."""
     name: str
     params: np.ndarray          # (5, 4) degrees
     direction: tuple            # palm direction and normal for a right hand, sensor frame

@@ -121,6 +121,7 @@ class RecordingWriter:
             self.flush()
 
     def extend(self, frames: Iterable[Frame]) -> None:
+        """Add each of ``frames``."""
         for f in frames:
             self.add(f)
 
@@ -436,4 +437,5 @@ class FrameClock:
 
     @property
     def done(self) -> bool:
+        """True once every frame has been returned."""
         return self._i >= len(self._frames)

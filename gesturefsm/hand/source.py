@@ -35,6 +35,7 @@ class SourceBase:
     rate_hz: float = 100.0
 
     def close(self) -> None:
+        """Nothing to release (sources that hold something override this)."""
         pass
 
     def __enter__(self):
@@ -57,10 +58,12 @@ class SkipCounts:
     first_reason: dict[str, str] = field(default_factory=dict)
 
     def skip(self, reason: str, detail: str) -> None:
+        """Count one frame dropped for ``reason``, keeping the first ``detail`` of each reason."""
         self.skipped[reason] += 1
         self.first_reason.setdefault(reason, detail)
 
     def as_dict(self) -> dict:
+        """Frames in and out and the skipped ones by reason, as a dict."""
         return {"frames_in": self.frames_in, "frames_out": self.frames_out,
                 "skipped": dict(self.skipped)}
 

@@ -81,6 +81,8 @@ class _Key:
 
 @dataclass
 class Segment:
+    """One timed part of a performance: duration (s), label, whether the hand is visible, its state
+    over the part's phase, and recorded fingers to show instead (or None)."""
     duration: float
     label: str | None
     visible: bool
@@ -302,6 +304,7 @@ class Performer:
 
     @property
     def duration(self) -> float:
+        """The whole performance's length (s)."""
         return sum(s.duration for s in self.segments)
 
 
@@ -319,6 +322,7 @@ class SyntheticHand(SourceBase):
 
     @property
     def duration(self) -> float:
+        """The whole performance's length (s)."""
         return self.performer.duration
 
     def __iter__(self) -> Iterator[Frame]:

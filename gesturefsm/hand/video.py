@@ -106,6 +106,7 @@ class CameraSource(SourceBase):
         return Frame(t, hands, index)
 
     def close(self) -> None:
+        """Release the detector (again: nothing)."""
         det, self.detector = getattr(self, "detector", None), None
         if det is not None:
             det.close()
@@ -171,6 +172,7 @@ class VideoSource(CameraSource):
             raise DataError("the video has no frames that decode", str(self.path))
 
     def close(self) -> None:
+        """Release the video file and the detector."""
         cap, self._cap = getattr(self, "_cap", None), None
         if cap is not None:
             cap.release()
@@ -244,6 +246,7 @@ class WebcamSource(CameraSource):
             n += 1
 
     def close(self) -> None:
+        """Release the camera and the detector."""
         cap, self._cap = getattr(self, "_cap", None), None
         if cap is not None:
             cap.release()
