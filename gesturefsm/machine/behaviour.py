@@ -59,6 +59,8 @@ class _GraphMachine(HierarchicalGraphMachine):
 
 @dataclass
 class TransitionSpec:
+    """One transition of a behaviour file: its trigger, source states, destination (None: internal),
+    guards, actions and line."""
     trigger: Trigger
     source: list[str]
     dest: str | None
@@ -69,6 +71,8 @@ class TransitionSpec:
 
 @dataclass
 class StateSpec:
+    """One state of a behaviour file: its full path, children, initial child, whether parallel,
+    enter and exit actions, and line."""
     name: str            # full path
     children: list["StateSpec"] = field(default_factory=list)
     initial: str | None = None
@@ -79,11 +83,14 @@ class StateSpec:
 
     @property
     def leaf(self) -> str:
+        """The state's own name, the last part of its path."""
         return self.name.rsplit(SEP, 1)[-1]
 
 
 @dataclass
 class Behaviour:
+    """A checked behaviour file: its gestures, settings, states, transitions and paths, plus the
+    clutch and e-stop gestures (None when not set)."""
     path: str
     description: str
     gestures: GestureSet
@@ -98,6 +105,7 @@ class Behaviour:
 
     @property
     def triggers(self) -> set[str]:
+        """Every trigger name the machine answers: the transitions' plus e-stop and reset."""
         return {t.trigger.name for t in self.transitions} | {ESTOP, "reset"}
 
     # -- building ------------------------------------------------------------------
@@ -167,6 +175,8 @@ def _calls(doc: Doc, key: str, registry, what: str, check=None) -> list[Call]:
 
 @content_errors(file_arg=1)
 def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: GestureSet | None = None) -> Behaviour:
+    """A :class:`Behaviour` from YAML data, with its scene and gesture files loaded relative to
+    ``file`` unless given; a bad field is a :class:`ConfigError` at its line."""
     top = Doc(data, file, "behaviour", 1)
     top.check_keys(["version", "description", "gestures", "scene", "settings", "initial", "states", "transitions",
                     "paths"])
@@ -341,6 +351,7 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
 
 @content_errors()
 def load_behaviour(path: str | Path, scene: Scene | None = None, gestures: GestureSet | None = None) -> Behaviour:
+    """The behaviour in a YAML file; a missing or bad file is a :class:`ConfigError`."""
     path = Path(path)
     if not path.exists():
         raise ConfigError("no such behaviour file", str(path))

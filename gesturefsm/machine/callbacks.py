@@ -23,17 +23,20 @@ OBJECT_KINDS = ("any", "box", "drawer", "button")
 
 @dataclass(frozen=True)
 class Param:
+    """One parameter of an action or guard: its name, type (float, str, or allowed words), default."""
     name: str
     type: type | tuple          # float, str, or a tuple of allowed words
     default: object = None
 
     @property
     def required(self) -> bool:
+        """True when the parameter has no default."""
         return self.default is None
 
 
 @dataclass(frozen=True)
 class Unit:
+    """A registered action or guard: its name, function, parameters, whether it is safe, and its doc."""
     name: str
     fn: Callable
     params: tuple[Param, ...] = ()
@@ -42,6 +45,8 @@ class Unit:
 
 
 def action(name: str, *params: Param, safe: bool = False):
+    """Register the decorated function as the action ``name`` with ``params``; ``safe`` ones only
+    stop or observe."""
     def deco(fn):
         ACTIONS.register(name, Unit(name, fn, params, safe, (fn.__doc__ or "").strip()))
         return fn
@@ -49,6 +54,7 @@ def action(name: str, *params: Param, safe: bool = False):
 
 
 def guard(name: str, *params: Param):
+    """Register the decorated function as the guard ``name`` with ``params`` (guards are safe)."""
     def deco(fn):
         GUARDS.register(name, Unit(name, fn, params, True, (fn.__doc__ or "").strip()))
         return fn
@@ -60,6 +66,8 @@ _CALL = re.compile(r"^\s*(!)?\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\((.*)\))?\s*$")
 
 @dataclass(frozen=True)
 class Call:
+    """A checked call of an action or guard from YAML: the unit, its arguments, whether negated
+    (``!guard``), and the text written."""
     unit: Unit
     args: tuple
     negate: bool = False

@@ -24,6 +24,8 @@ HAND_DIRECTIONS = DIRECTIONS   # step_move's directions, in the sensor's axes
 
 @dataclass
 class Motion:
+    """Where the arm's motion comes from now: following the hand (anchors, strict axis and range in m),
+    a step goal, queued presses, and path playback or scrubbing."""
     follow: bool = False
     anchor_hand: np.ndarray | None = None   # hand point (Leap) when following (re)started
     anchor_tool: np.ndarray | None = None   # commanded tool position then
@@ -39,6 +41,7 @@ class Motion:
     scrub_anchor: tuple[float, float] | None = None   # (hand x, path s) when the scrub started
 
     def reanchor(self) -> None:
+        """Anchor afresh at the next hand point (the tool does not jump to the hand)."""
         self.anchor_hand = None
 
 
@@ -62,10 +65,13 @@ class Context:
         self.estopped = False
 
     def note(self, kind: str, text: str) -> None:
+        """Keep an event of ``kind`` for the logs of this tick."""
         self.notes.append((kind, text))
 
     # -- helpers for actions --------------------------------------------------------
     def hand_point(self, side: str = "right") -> np.ndarray | None:
+        """The hand point driving the tool (palm or index tip, Leap frame, m) on ``side``; None
+        without a hand."""
         pf = self.hand.get(side)
         if pf is None:
             return None
@@ -73,6 +79,7 @@ class Context:
         return np.array([pf[f"{key}.x"], pf[f"{key}.y"], pf[f"{key}.z"]])
 
     def in_zone(self) -> tuple[str | None, object | None, int | None]:
+        """The object whose action zone the tool is in: (name, object, socket); Nones when none."""
         name, dist, k = self.sim.nearest_object()
         if name is None or dist > self.sim.zone_of(name):
             return None, None, None

@@ -101,6 +101,7 @@ class Engine:
 
     @property
     def state(self) -> str:
+        """The machine's current state (parallel states joined by commas)."""
         st = self.ctx.state
         return ",".join(st) if isinstance(st, list) else st
 
@@ -331,5 +332,6 @@ class Engine:
         return ctx.target
 
     def close(self) -> None:
+        """Close the robot."""
         self.sim.close()
 

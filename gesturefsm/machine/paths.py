@@ -20,6 +20,7 @@ from gesturefsm.yamlio import Doc
 
 @dataclass
 class Path:
+    """A playback path: its points (N, 3) in the base frame (m), actions at point indices, speed (m/s)."""
     name: str
     points: np.ndarray                  # (N, 3) base frame, m
     actions: dict[int, str] = field(default_factory=dict)
@@ -31,6 +32,7 @@ class Path:
 
     @property
     def length(self) -> float:
+        """The path's arc length (m)."""
         return float(self.cum[-1])
 
     def at(self, s: float) -> np.ndarray:
@@ -57,6 +59,8 @@ class Path:
 
 
 def parse_paths(data, file: str, line: int | None, poses: dict[str, np.ndarray], actions) -> dict[str, Path]:
+    """The paths of a behaviour's ``paths`` section: points from the scene's ``poses`` or given
+    positions, actions checked against ``actions``; errors at their line."""
     doc = Doc(data, file, "paths", line)
     out = {}
     for name in doc.keys():

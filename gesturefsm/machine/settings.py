@@ -21,6 +21,7 @@ from gesturefsm.recognize.rules.gestureset import parse_gestures
 
 @dataclass
 class Setting:
+    """One live setting: its key, label, current value, and range and step (numbers) or choices."""
     key: str                      # "gestures:<path>" | "mapping:scale" | "mapping:workspace" | ...
     label: str
     value: float | str | bool
@@ -31,6 +32,7 @@ class Setting:
 
     @property
     def kind(self) -> str:
+        """``choice``, ``bool`` or ``float``: how the setting is edited."""
         if self.choices:
             return "choice"
         return "bool" if isinstance(self.value, bool) else "float"

@@ -25,6 +25,8 @@ _RX = re.compile(r"^(?:(left|right):)?([A-Za-z_][A-Za-z0-9_]*)(?:\.(onset|offset
 
 @dataclass(frozen=True)
 class Trigger:
+    """A machine trigger: the side (None for robot, key and system events), gesture, kind, and hold
+    time (s) of hold triggers."""
     side: str | None      # None for robot, key and system events
     gesture: str          # gesture name, or robot / key / estop / reset
     kind: str             # onset, offset, hold, a robot event or a key command
@@ -32,6 +34,7 @@ class Trigger:
 
     @property
     def name(self) -> str:
+        """The machine's trigger name (``right__open_hand__onset``, ``robot__attached``)."""
         if self.gesture in ("robot", "key"):
             return f"{self.gesture}__{self.kind}"
         if self.gesture in SYSTEM:
@@ -41,6 +44,7 @@ class Trigger:
 
     @property
     def text(self) -> str:
+        """The trigger as behaviour YAML spells it (``open_hand.onset``, ``left:fist.hold:1``)."""
         if self.gesture in ("robot", "key"):
             return f"{self.gesture}.{self.kind}"
         if self.gesture in SYSTEM:
