@@ -30,6 +30,7 @@ class Outcome:
     checked: bool = True   # False: this robot backend cannot observe what it needs (ok is False then)
 
     def as_dict(self) -> dict:
+        """The outcome as a JSON-ready dict (``checked`` only when it could not be checked)."""
         d = {"criterion": self.criterion, "ok": self.ok, "why": self.why}
         return d if self.checked else {**d, "checked": False}
 
@@ -71,6 +72,7 @@ class Kind:
     name = ""
 
     def parse(self, value, d: Doc, scene: Scene, behaviour: Behaviour, what: str) -> dict:
+        """The arguments of the YAML ``value``; the base kind takes ``true`` only (else a :class:`ConfigError`)."""
         if value is not True:
             raise d.error(f"{what}: {self.name} takes true, got {short(value)}")
         return {}
@@ -83,6 +85,7 @@ class Kind:
         return None
 
     def judge(self, args: dict, engine: Engine, watch: Watch, t: float) -> tuple[bool, str]:
+        """(held, why) at ``t`` (s) of the run, from the arguments, the engine and what the watch saw."""
         raise NotImplementedError
 
 
@@ -105,6 +108,7 @@ class Criterion:
 
     @property
     def text(self) -> str:
+        """The criterion as text: its kind, with its arguments in brackets when it has any."""
         if not self.args:
             return self.kind
         return f"{self.kind}(" + ", ".join(f"{k}={v}" for k, v in self.args.items()) + ")"
@@ -142,12 +146,14 @@ class BoxInGoal(Kind):
     name = "box_in_goal"
 
     def parse(self, value, d, scene, behaviour, what):
+        """``{box: NAME}`` for the name of a box with a goal in the scene; else a :class:`ConfigError`."""
         obj = scene.objects().get(value)
         if not isinstance(obj, Box) or obj.goal is None:
             raise d.error(f"{what}: box_in_goal {short(value)} is not a box with a goal in {scene.path}")
         return {"box": value}
 
     def judge(self, args, engine, watch, t):
+        """Held when the box lies in its goal region and the tool no longer holds anything."""
         sim = engine.sim
         box = next(b for b in sim.scene.boxes if b.name == args["box"])
         p = sim.box_position(box.name)
@@ -182,6 +188,7 @@ class SocketOpened(_Socket):
     name, limit = "socket_opened", "min"
 
     def judge(self, args, engine, watch, t):
+        """Held when the socket was opened at least ``min`` (m) at some point of the run."""
         m = watch.max_opening.get((args["drawer"], args["socket"]), 0.0)
         return m >= args["min"] - 1e-3, f"opened to {m:.3f} m at most (needed {args['min']} m)"
 
@@ -193,6 +200,7 @@ class SocketClosed(_Socket):
     name, limit = "socket_closed", "max"
 
     def judge(self, args, engine, watch, t):
+        """Held when the socket was closed again after opening and is open at most ``max`` (m) now."""
         key = (args["drawer"], args["socket"])
         now = engine.sim.socket_opening(*key)
         was = watch.closed_after_open.get(key, False)
@@ -207,6 +215,7 @@ class Clicks(Kind):
     name = "clicks"
 
     def parse(self, value, d, scene, behaviour, what):
+        """``{button: NAME, count: N}`` for a button of the scene (count 1 by default)."""
         sd = Doc(value, d.file, f"{what}.clicks", d.line)
         sd.check_keys(["button", "count"])
         b = sd.string("button", required=True)
@@ -215,6 +224,7 @@ class Clicks(Kind):
         return {"button": b, "count": int(sd.number("count", 1, min=0))}
 
     def judge(self, args, engine, watch, t):
+        """Held when the button was clicked exactly ``count`` times."""
         n = engine.sim.clicks(args["button"])
         return n == args["count"], f"clicked {n} time(s), wanted {args['count']}"
 
@@ -226,9 +236,11 @@ class NoCollision(Kind):
     name = "no_collision"
 
     def needs(self, args, watch):
+        """``contact`` when the robot never reported contacts, else None."""
         return None if watch.contacts_seen else "contact"
 
     def judge(self, args, engine, watch, t):
+        """Held when no robot link touched anything it should not during the run."""
         return not watch.collisions, "no contact" if not watch.collisions else f"contacts: {watch.collisions[:5]}"
 
 
@@ -239,6 +251,7 @@ class NoSafetyStop(Kind):
     name = "no_safety_stop"
 
     def judge(self, args, engine, watch, t):
+        """Held when no e-stop happened during the run."""
         stops = [e for e in engine.safety_events if e[1] == "estop"]
         return not stops, "none" if not stops else f"e-stops at {[s[0] for s in stops]}"
 
@@ -250,11 +263,13 @@ class State(Kind):
     name = "state"
 
     def parse(self, value, d, scene, behaviour, what):
+        """``{state: NAME}`` for a state of the behaviour; else a :class:`ConfigError`."""
         if value not in behaviour.all_states:
             raise d.error(f"{what}: state {value!r} is not a state of {behaviour.path}")
         return {"state": value}
 
     def judge(self, args, engine, watch, t):
+        """Held when the machine is in the state (or one of its children)."""
         st = engine.state
         return st == args["state"] or st.startswith(args["state"] + "/"), f"the machine is in {st}"
 
@@ -266,7 +281,9 @@ class Within(Kind):
     name = "within"
 
     def parse(self, value, d, scene, behaviour, what):
+        """``{seconds: S}`` from the ``within`` field (at least 0.1 s)."""
         return {"seconds": d.number("within", required=True, min=0.1)}
 
     def judge(self, args, engine, watch, t):
+        """Held when ``t`` is at most the time allowed (s)."""
         return t <= args["seconds"], f"took {t:.1f} s (limit {args['seconds']} s)"

@@ -25,6 +25,8 @@ from gesturefsm.scenario.spec import Scenario
 
 @dataclass
 class RunResult:
+    """One scenario run: success, simulated and wall time (s), the criteria's outcomes, the task time
+    (s, None when not done), gestures detected, safety events, collisions, why it stopped, what failed."""
     success: bool
     sim_s: float
     wall_s: float
@@ -37,6 +39,7 @@ class RunResult:
     failed_by: list[Outcome] = field(default_factory=list)
 
     def as_dict(self) -> dict:
+        """The result as a JSON-ready dict (times rounded to ms)."""
         return {"success": self.success, "sim_s": round(self.sim_s, 3), "wall_s": round(self.wall_s, 3),
                 "criteria": [o.as_dict() for o in self.criteria], "task_s": self.task_s,
                 "gestures": self.gestures, "safety_events": self.safety_events,

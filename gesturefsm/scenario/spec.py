@@ -17,6 +17,8 @@ VERSION = 1
 
 @dataclass
 class Scenario:
+    """A checked scenario file: its scene, behaviour, operator, success and failure criteria, time limit
+    (s), and the trained models and robot backend it names (None: the defaults)."""
     path: str
     description: str
     scene: Scene
@@ -68,6 +70,8 @@ def _camera_source(od: Doc, base: Path) -> dict:
 
 @content_errors(file_arg=1)
 def parse_scenario(data, file: str) -> Scenario:
+    """A :class:`Scenario` from YAML data, its files loaded relative to ``file``; a bad field is a
+    :class:`ConfigError` at its line."""
     base = Path(file).parent
     top = Doc(data, file, "scenario", 1)
     top.check_keys(["version", "description", "scene", "behaviour", "recognizer", "operator", "criteria",
@@ -138,6 +142,7 @@ def parse_scenario(data, file: str) -> Scenario:
 
 @content_errors()
 def load_scenario(path: str | Path) -> Scenario:
+    """The scenario in a YAML file; a missing or bad file is a :class:`ConfigError`."""
     path = Path(path)
     if not path.exists():
         raise ConfigError("no such scenario file", str(path))
