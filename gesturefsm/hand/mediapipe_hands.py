@@ -65,9 +65,11 @@ class HandDetector(Protocol):
     label_assumes_mirrored: bool
     name: str
 
-    def detect(self, rgb: np.ndarray, t_ms: int) -> list[Landmarks]: ...
+    def detect(self, rgb: np.ndarray, t_ms: int) -> list[Landmarks]:
+        """The landmarks of each hand found in ``rgb`` (H, W, 3) uint8 at ``t_ms`` (ms)."""
 
-    def close(self) -> None: ...
+    def close(self) -> None:
+        """Release the detector."""
 
 
 def _array(landmarks) -> np.ndarray:

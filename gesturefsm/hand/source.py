@@ -26,7 +26,8 @@ class HandSource(Protocol):
 
     def __iter__(self) -> Iterator[Frame]: ...
 
-    def close(self) -> None: ...
+    def close(self) -> None:
+        """Release the device, file or connection."""
 
 
 class SourceBase:
