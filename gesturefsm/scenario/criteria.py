@@ -72,7 +72,7 @@ class Kind:
     name = ""
 
     def parse(self, value, d: Doc, scene: Scene, behaviour: Behaviour, what: str) -> dict:
-        """The arguments of the YAML ``value``; the base kind takes ``true`` only, else a :class:`ConfigError`."""
+        """The arguments of the YAML ``value``; the base kind takes only ``true`` (else a ConfigError)."""
         if value is not True:
             raise d.error(f"{what}: {self.name} takes true, got {short(value)}")
         return {}
