@@ -45,6 +45,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run ``gesturefsm`` with ``argv`` (default: the command line); returns the exit code.
+    Bad input is one line on stderr and exit 2."""
     parser = build_parser()
     args = parser.parse_args(argv)
     if getattr(args, "recording", None):

@@ -28,6 +28,7 @@ class Parser(argparse.ArgumentParser):
     """argparse with our one-line usage errors (``gesturefsm run: --seed: must be >= 0, got -5``)."""
 
     def error(self, message: str):
+        """Exit 2 with the one line ``PROG: MESSAGE`` on stderr."""
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: {message}\n")
 
 
@@ -51,6 +52,7 @@ SOURCE_CHOICES = ("synthetic", "replay", "leap", "video", "webcam")
 
 
 def add_source_args(p: argparse.ArgumentParser, default: str = "synthetic") -> None:
+    """The options choosing where frames come from (``--source``, ``--file``, ``--script``, ...)."""
     p.add_argument("--source", default=default, metavar="SOURCE",
                    help="where frames come from: synthetic, replay, leap, video (--file), "
                         "webcam[:INDEX] (default: %(default)s)")
@@ -64,6 +66,7 @@ def add_source_args(p: argparse.ArgumentParser, default: str = "synthetic") -> N
 
 
 def add_camera_args(p: argparse.ArgumentParser) -> None:
+    """The camera sources' options: placement, mirroring, hand size (m), field of view, width, model."""
     g = p.add_argument_group("camera sources (video, webcam; docs/camera.md)")
     g.add_argument("--placement", choices=["desk", "above"], default="desk",
                    help="desk: in front of the user, facing them (default); above: looking down")
@@ -78,6 +81,7 @@ def add_camera_args(p: argparse.ArgumentParser) -> None:
 
 
 def source_name(args) -> tuple[str, int | None]:
+    """The ``--source`` name and its webcam index (or None); a bad one is a :class:`ConfigError`."""
     name, _, arg = (args.source or "synthetic").partition(":")
     if name not in SOURCE_CHOICES:
 
@@ -105,6 +109,7 @@ def camera_config(args):
 
 
 def synthetic_source(args):
+    """The synthetic hand of ``--script`` (every shipped gesture without one), seeded by ``--seed``."""
     from gesturefsm.hand.scripts import load_script
     from gesturefsm.hand.synthetic import SyntheticHand, Variability
 
@@ -176,6 +181,7 @@ def data_files(args, users: str | None = None, exclude: str | None = None):
 
 
 def print_report(args, report, title: str, tail: str = "") -> None:
+    """Emit a confusion report (human text, or JSON with ``--json``); with ``--plot``, draw it too."""
     if args.plot:
         report.plot(args.plot, title)
     extra = report.extra
@@ -187,6 +193,7 @@ def print_report(args, report, title: str, tail: str = "") -> None:
 
 
 def add_data_args(p: argparse.ArgumentParser) -> None:
+    """The dataset options: ``--data``, label map, classes, gesture file, users and side."""
     p.add_argument("--data", required=True, help="dataset folder DIR/<user>/<label>[#variant]-<rep>.<ext>")
     p.add_argument("--labels", help="YAML map of dataset labels to gesture names or none")
     p.add_argument("--classes", type=int, choices=[14, 28], default=14,
@@ -198,6 +205,7 @@ def add_data_args(p: argparse.ArgumentParser) -> None:
 
 
 def add_dynamic_args(p: argparse.ArgumentParser) -> None:
+    """The dynamic-model options: method, distance, neighbours, DTW band, minimum probability, cut."""
     # no choices here: the method and distance registries live with the models (importing them at
     # parse time costs every command seconds); the library names a misspelt one, with a suggestion
     p.add_argument("--method", default="knn", help="dynamic: knn (each with each), sample, promp-mean (thesis "

@@ -26,6 +26,7 @@ def cmd_ik(args) -> int:
 
 
 def cmd_bench(args) -> int:
+    """``gesturefsm bench ik``: IK speed and accuracy on random goals, and the plane test."""
     from gesturefsm.robot import ikbench
 
     if args.what != "ik":
