@@ -30,6 +30,8 @@ LABEL = re.compile(r"^[A-Za-z][A-Za-z0-9_]*(#[A-Za-z0-9_]+)?$")   # a dataset la
 
 @dataclass
 class Snapshot:
+    """What the dashboard draws from one tick: the tick, the hand's features, the joints (rad) and
+    their limits, manipulability, timings (ms, Hz), recent events, probabilities, playback, recording."""
     tick: Tick
     hand: dict                       # side -> ProcessedFrame values (the latest)
     q: np.ndarray
@@ -70,6 +72,8 @@ def next_rep(folder: Path, user: str, label: str) -> int:
 
 
 class LiveLoop:
+    """The engine driven by a source (or an operator) in a worker thread; the dashboard reads
+    :attr:`snapshot` and posts commands."""
     def __init__(self, engine: Engine, frames_until, operator=None, realtime: bool = True, seconds: float = 1e9,
                  criteria=(), time_limit: float | None = None):
         """``criteria`` (a scenario's) are judged live; the result comes once the ``operator``
@@ -94,13 +98,16 @@ class LiveLoop:
 
     @property
     def snapshot(self) -> Snapshot | None:
+        """The latest :class:`Snapshot` (None before the first tick)."""
         with self._lock:
             return self._snap
 
     def stop(self) -> None:
+        """Ask the loop to stop."""
         self._stop.set()
 
     def say(self, text: str) -> None:
+        """Add a message for the dashboard to show."""
         self.messages.append(text)
 
     # -- frames, with recording -------------------------------------------------------

@@ -33,6 +33,7 @@ def hand_view(values: dict, width: int = 34, height: int = 11) -> str:
 
 
 def joint_bars(q: np.ndarray, lo: np.ndarray, hi: np.ndarray, width: int = 20) -> str:
+    """One line a joint: its position between its limits as a bar, and its angle (deg)."""
     rows = []
     for i, (a, l, h) in enumerate(zip(q, lo, hi)):
         pos = int((a - l) / (h - l) * (width - 1))
