@@ -43,12 +43,14 @@ class Registry(Generic[T]):
         self._items[name] = item
 
     def get(self, name: str) -> T:
+        """The item registered as ``name``; else a :class:`RegistryError` with a suggestion."""
         try:
             return self._items[name]
         except KeyError:
             raise RegistryError(self.unknown_message(name)) from None
 
     def unknown_message(self, name: str) -> str:
+        """The message for an unknown ``name``: the closest match and every known name."""
         hint = did_you_mean(name, self._items)
         known = ", ".join(sorted(self._items))
         return f"unknown {self.kind} {name!r}{hint} (known: {known})"
@@ -60,4 +62,5 @@ class Registry(Generic[T]):
         return iter(self._items)
 
     def names(self) -> list[str]:
+        """The registered names, in registration order."""
         return list(self._items)

@@ -199,6 +199,7 @@ class Doc:
         return ConfigError(message, self.file, self.line_of(key) if key is not None else self.line)
 
     def keys(self) -> list[str]:
+        """The mapping's keys, without the line markers."""
         return [k for k in self.data if k not in (LINE, KEY_LINES)]
 
     def line_of(self, key: str) -> int | None:
@@ -206,6 +207,7 @@ class Doc:
         return self.data.get(KEY_LINES, {}).get(key, self.line)
 
     def check_keys(self, allowed: Iterable[str]) -> None:
+        """Fail at the field's line on a key not in ``allowed``, naming the closest allowed one."""
         allowed = list(allowed)
         for k in self.keys():
             if k not in allowed:
@@ -219,18 +221,23 @@ class Doc:
             raise self.error(f"version {short(v)} is not supported (this is version {supported})", "version")
 
     def has(self, key: str) -> bool:
+        """True when the mapping has ``key``."""
         return key in self.data
 
     def get(self, key: str, default: Any = None) -> Any:
+        """The value of ``key``, or ``default``, unchecked."""
         return self.data.get(key, default)
 
     def require(self, key: str) -> Any:
+        """The value of ``key``; missing: a :class:`ConfigError`."""
         if key not in self.data:
             raise self.error(f"{self.what}: missing field {key!r}")
         return self.data[key]
 
     def number(self, key: str, default: float | None = None, *, min: float | None = None,
                max: float | None = None, required: bool = False) -> float | None:
+        """The finite number at ``key`` within ``min`` and ``max`` (``default`` when absent, unless
+        ``required``); anything else is a :class:`ConfigError` at its line."""
         if key not in self.data:
             if required:
                 raise self.error(f"{self.what}: missing field {key!r}")
@@ -249,6 +256,8 @@ class Doc:
 
     def string(self, key: str, default: str | None = None, *, required: bool = False,
                choices: Iterable[str] | None = None) -> str | None:
+        """The string at ``key``, one of ``choices`` when given (``default`` when absent, unless
+        ``required``); anything else is a :class:`ConfigError` at its line."""
         if key not in self.data:
             if required:
                 raise self.error(f"{self.what}: missing field {key!r}")
@@ -270,15 +279,18 @@ class Doc:
         return v
 
     def boolean(self, key: str, default: bool = False) -> bool:
+        """The true or false at ``key`` (``default`` when absent); anything else is a :class:`ConfigError`."""
         v = self.data.get(key, default)
         if not isinstance(v, bool):
             raise self.error(f"{self.what}.{key} must be true or false, got {short(v)}", key)
         return v
 
     def sub(self, key: str, what: str | None = None) -> "Doc":
+        """The mapping at ``key`` (required) as a :class:`Doc` described as ``what``."""
         return Doc(self.require(key), self.file, what or f"{self.what}.{key}", self.line)
 
     def list(self, key: str, *, required: bool = False) -> list:
+        """The list at ``key`` (empty when absent, unless ``required``); else a :class:`ConfigError`."""
         if key not in self.data:
             if required:
                 raise self.error(f"{self.what}: missing field {key!r}")
