@@ -61,9 +61,11 @@ class HandBank:
 
     @property
     def poses(self) -> tuple[str, ...]:
+        """The names of the poses the bank has frames of, sorted."""
         return tuple(sorted(self.frames))
 
     def has(self, pose: str) -> bool:
+        """True when the bank has at least one frame of ``pose``."""
         return bool(self.frames.get(pose))
 
     def at(self, pose: str, t: float, phase: float = 0.0) -> tuple[np.ndarray, float]:
