@@ -34,6 +34,8 @@ from gesturefsm.robot.scene import Box, Button, Drawer, Scene
 
 @dataclass(frozen=True)
 class Skill:
+    """How well a simulated operator moves: aim error and undershoot (fractions), hand speed (m/s),
+    reaction pause (s), chances of hesitating and of a wrong pose, hand jitter (m)."""
     aim_sd: float          # relative aim error of a hand movement
     undershoot: float      # mean fraction of the distance a movement falls short
     hand_speed: float      # m/s average hand speed in a movement
@@ -130,6 +132,8 @@ class Operator:
             self._next = None
 
     def observe(self, tool: np.ndarray, status: str, mapping) -> None:
+        """What the operator sees this tick: the tool position (m, base frame), the controller status
+        and the mapping."""
         self.tool = tool
         self.status = status
         self.mapping = mapping
@@ -184,6 +188,8 @@ class Operator:
         self._step_state = {}
 
     def target_of(self, step: dict) -> np.ndarray:
+        """Where a ``reach`` step aims the tool (m, base frame): a position, a pose, a box's goal, or
+        an object's action point, a little above it."""
         target = step["reach"]
         if isinstance(target, list):
             return np.array(target, float)
@@ -252,6 +258,8 @@ class Operator:
 
 
 def validate_step(step, scene: Scene, where: str) -> dict:
+    """``step`` checked against the scene (objects, poses, gestures, numbers); returns it. A bad
+    step is a :class:`ConfigError` at ``where`` and its line."""
     from gesturefsm.yamlio import LINE, Doc
 
     line = step.get(LINE) if isinstance(step, dict) else None

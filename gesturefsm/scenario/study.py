@@ -225,6 +225,8 @@ def _ray(jobs: list, address: str) -> list:
 
 
 def study_text(out: dict) -> str:
+    """The study as a table: one row per operator, then the success rate, mean task time (s) and
+    wrong detections (the real-hands table when the study had hands)."""
     if "per_hands" in out:
         return hands_text(out)
     lines = [f"study of {out['scenario']}: {len(out['operators'])} operators",
