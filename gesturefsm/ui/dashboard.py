@@ -49,9 +49,11 @@ Nothing typed or clicked here moves the robot except through the behaviour."""
 
 
 class HelpScreen(ModalScreen):
+    """The key help, over the dashboard until closed."""
     BINDINGS = [Binding("escape,question_mark,q", "app.pop_screen", "close")]
 
     def compose(self) -> ComposeResult:
+        """The help text."""
         yield Static(HELP, id="help", markup=False)
 
 
@@ -68,9 +70,11 @@ class SettingSlider(Static, can_focus=True):
         self._apply = apply
 
     def on_mount(self) -> None:
+        """Show the setting."""
         self.update(self.text())
 
     def text(self, width: int = 24) -> str:
+        """The setting as one line: its label and a ``width``-wide bar with its value, or ``< value >``."""
         s = self.setting
         if s.kind == "float":
             k = int(round((float(s.value) - s.lo) / (s.hi - s.lo) * (width - 1)))
@@ -79,6 +83,7 @@ class SettingSlider(Static, can_focus=True):
         return f"{s.label:28s} < {s.value} >"
 
     def action_nudge(self, direction: int) -> None:
+        """Left / right: change the setting a step in ``direction`` and apply it."""
         s = self.setting
         s.value = s.nudged(direction)
         self._apply(s.key, s.value)
@@ -86,6 +91,7 @@ class SettingSlider(Static, can_focus=True):
 
 
 class Dashboard(App):
+    """The dashboard app: the main page of panels, the configure page, recording and evaluation."""
     CSS = """
     Grid { grid-size: 3 3; grid-gutter: 0 1; grid-rows: 3fr 2fr 2fr; }
     .panel { border: round $accent; padding: 0 1; height: 100%; }
@@ -132,6 +138,7 @@ class Dashboard(App):
 
     # -- layout ---------------------------------------------------------------------------
     def compose(self) -> ComposeResult:
+        """The pages: main (the panels, or the problem), configure, record and evaluate."""
         yield Header(show_clock=False)
         with TabbedContent(initial="main"):
             with TabPane("main", id="main"):
@@ -175,6 +182,7 @@ class Dashboard(App):
         yield Footer()
 
     def on_mount(self) -> None:
+        """Start the live loop in a worker thread and the panel refresh timer."""
         if self.stable:                     # a blinking cursor would make every snapshot differ
             for field in self.query(Input):
                 field.cursor_blink = False
@@ -185,11 +193,13 @@ class Dashboard(App):
             self.set_interval(1.0 / self.refresh_hz, self.refresh_panels)
 
     def on_unmount(self) -> None:
+        """Stop the live loop."""
         if self.loop is not None:
             self.loop.stop()
 
     # -- the main page ----------------------------------------------------------------------
     def refresh_panels(self) -> None:
+        """Redraw the panels from the loop's latest snapshot."""
         try:
             self._refresh()
         except NoMatches:  # the screen is going away (quit): nothing left to draw
@@ -268,6 +278,7 @@ class Dashboard(App):
         self._post("set", key, value)
 
     def action_estop(self) -> None:
+        """``ctrl+e``: stop the arm now."""
         self._post("estop")
 
     def action_estop_key(self) -> None:
@@ -279,9 +290,11 @@ class Dashboard(App):
         self._post("estop")
 
     def action_reset(self) -> None:
+        """``r``: leave the e-stop, back to the behaviour's initial state."""
         self._post("reset")
 
     def action_gesture(self, key: str) -> None:
+        """``m`` / ``p`` / ``w``: the gesture that key stands in for."""
         self._post("press", KEY_GESTURES[key][0])
 
     def action_scrub(self, direction: str) -> None:
@@ -309,16 +322,20 @@ class Dashboard(App):
             self.set_focus(None)
 
     def action_leave_field(self) -> None:
+        """``escape``: leave the text field."""
         if isinstance(self.focused, Input):
             self.set_focus(None)
 
     def action_help(self) -> None:
+        """``?``: the key help."""
         self.push_screen(HelpScreen())
 
     def action_save(self) -> None:
+        """``ctrl+s``: save the settings to the settings folder."""
         self._post("save", self.query_one("#settings-dir", Input).value or "settings")
 
     def on_button_pressed(self, event: Button.Pressed) -> None:
+        """The save, record and evaluate buttons."""
         bid = event.button.id
         if bid == "save":
             self.action_save()
@@ -328,6 +345,7 @@ class Dashboard(App):
             self.start_evaluation()
 
     def start_recording(self) -> None:
+        """Record the ``label`` for ``seconds`` into the dataset folder (bad seconds: a message)."""
         if self.loop is None:
             return
         try:
@@ -340,6 +358,7 @@ class Dashboard(App):
                    self.query_one("#rec-label", Input).value.strip(), seconds)
 
     def start_evaluation(self) -> None:
+        """Evaluate the gesture set on a dataset folder in a worker thread; the report shows below."""
         if self.loop is None:
             return
         folder = self.query_one("#eval-dir", Input).value.strip()
