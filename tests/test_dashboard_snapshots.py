@@ -1,7 +1,7 @@
 """Snapshots of the dashboard's pages at a fixed terminal size (pytest-textual-snapshot).
 
 The demo runs 2 s of simulated time as fast as it can and stops, so every run
-shows the same instant; ``stable`` hides the wall-clock figures (rates,
+shows the same instant (the robot view: the last state it copied, at 1.76 s); ``stable`` hides the wall-clock figures (rates,
 latencies). After a deliberate change of the layout: ``pytest tests/test_dashboard_snapshots.py
 --snapshot-update`` and look at the new SVGs in tests/__snapshots__/.
 """
@@ -15,9 +15,10 @@ def _app():
     app = Dashboard(loop, source, stable=True)
 
     async def until_done(pilot):
-        while not loop.done:
+        # the loop's last tick, and the robot view drawn from the last state it copied
+        while not (loop.done and app.view is not None and app.view.caught_up()):
             await pilot.pause(0.1)
-        await pilot.pause(0.3)      # a refresh after the last tick
+        await pilot.pause(0.3)      # a refresh after both
     return app, until_done
 
 

@@ -24,7 +24,7 @@ from textual.widgets import Button, Footer, Header, Input, Label, Static, Tabbed
 from gesturefsm import shipped
 from gesturefsm.hand.threaded import LiveFrames  # noqa: F401  (build() and tests use it from here)
 from gesturefsm.ui.live import LiveLoop
-from gesturefsm.ui.panels import gesture_bars, hand_view, joint_bars, playback_bar
+from gesturefsm.ui.panels import gesture_bars, hand_view, joint_bars, latest_lines, playback_bar
 from gesturefsm.ui.settings import Setting, read_settings
 
 # Keys that stand in for gestures: the behaviour decides what they do, as for the hand.
@@ -90,7 +90,6 @@ class Dashboard(App):
     CSS = """
     Grid { grid-size: 3 3; grid-gutter: 0 1; grid-rows: 3fr 2fr 2fr; }
     .panel { border: round $accent; padding: 0 1; height: 100%; }
-    #log { column-span: 2; }
     #playback { height: 3; border: round $accent; padding: 0 1; }
     #help { border: thick $accent; background: $panel; padding: 1 2; width: 100; height: auto; }
     HelpScreen { align: center middle; }
@@ -116,9 +115,11 @@ class Dashboard(App):
                 Binding("question_mark", "help", "help"), Binding("q", "quit", "quit")]
 
     def __init__(self, loop: LiveLoop | None, source: str, refresh_hz: float = 25.0, stable: bool = False,
-                 problem: str | None = None, record_dir: str = "recordings", settings_dir: str = "settings"):
+                 problem: str | None = None, record_dir: str = "recordings", settings_dir: str = "settings",
+                 robot_view: bool = True):
         """``stable``: show no wall-clock figures (rates, latencies), for snapshot tests.
-        ``problem``: the source could not start; the app says why instead of running a loop."""
+        ``problem``: the source could not start; the app says why instead of running a loop.
+        ``robot_view``: draw the scene (in a process of its own; bench/robot_view.py compares)."""
         super().__init__()
         self.loop = loop
         self.source = source
@@ -130,6 +131,8 @@ class Dashboard(App):
         self.settings_dir = settings_dir
         self.settings = read_settings(loop.engine) if loop is not None else []
         self.last_report: str | None = None
+        self.view = None          # the robot view's renderer (ui/robotview.py), for a simulated scene
+        self.robot_view = robot_view
 
     # -- layout ---------------------------------------------------------------------------
     def compose(self) -> ComposeResult:
@@ -141,7 +144,8 @@ class Dashboard(App):
                                  id="problem", classes="panel", markup=False)
                 else:
                     with Grid():
-                        for pid in ("hand", "gesture", "state", "robot", "joints", "safety", "log", "timing"):
+                        for pid in ("hand", "gesture", "view", "robot", "joints", "safety", "log", "state",
+                                    "timing"):
                             yield Static(id=pid, classes="panel", markup=False)
                     yield Static(id="playback", markup=False)
             with TabPane("configure", id="configure"):
@@ -182,12 +186,25 @@ class Dashboard(App):
         self.title = "gesturefsm"
         self.sub_title = f"source: {self.source}"
         if self.loop is not None:
+            self._start_view()
             self.run_worker(self.loop.run, thread=True, exclusive=True, name="live-loop", group="loop")
             self.set_interval(1.0 / self.refresh_hz, self.refresh_panels)
 
     def on_unmount(self) -> None:
         if self.loop is not None:
             self.loop.stop()
+        if self.view is not None:
+            self.view.close()
+
+    def _start_view(self) -> None:
+        """The robot view draws in a process of its own, from copies of the scene's state the
+        loop makes a few times per simulated second (an observer registered before the loop starts)."""
+        from gesturefsm.ui.robotview import RobotView
+
+        engine = self.loop.engine
+        if self.robot_view and hasattr(engine.sim, "cid") and getattr(engine.scene, "path", None):
+            self.view = RobotView(engine.sim, engine.scene).start()
+            engine.observers.append(self.view.observe)
 
     # -- the main page ----------------------------------------------------------------------
     def refresh_panels(self) -> None:
@@ -237,8 +254,10 @@ class Dashboard(App):
         if problem:
             safety.append(f"\nsource: {problem}", style="bold")
         self.query_one("#safety", Static).update(safety)
-        log_rows = max(self.query_one("#log", Static).content_region.height - 1, 1)
-        self.query_one("#log", Static).update("events\n" + "\n".join(s.events[-log_rows:]))
+        self._refresh_view()
+        log = self.query_one("#log", Static).content_region
+        self.query_one("#log", Static).update("events\n" + "\n".join(latest_lines(s.events, log.width,
+                                                                                   log.height - 1)))
         if self.stable:
             timing = "loop -- Hz (stable view)\n" + "\n".join(f"{k:12s}  -- ms" for k in t.stage_ms)
         else:
@@ -253,6 +272,21 @@ class Dashboard(App):
             self.query_one("#playback", Static).update(
                 f"path {pb.path} {what} {playback_bar(pb.requested, pb.reached, pb.length)} "
                 f"R {pb.requested:.2f} / T {pb.reached:.2f} of {pb.length:.2f} m")
+
+    def _refresh_view(self) -> None:
+        panel = self.query_one("#view", Static)
+        if self.view is None:
+            if self.refreshes <= 1:
+                panel.update("robot view\n" + ("off" if not self.robot_view else
+                                                "none: this robot backend has no simulated scene"))
+            return
+        box = panel.content_region
+        self.view.resize(box.width, box.height - 1)
+        if self.view.poll() or self.refreshes <= 1:
+            head = "robot view" if self.view.image_t is None else f"robot view  t {self.view.image_t:.2f} s"
+            if not self.stable and self.view.render_ms is not None:
+                head += f", drawn in {self.view.render_ms:.0f} ms"
+            panel.update(Text(head + "\n").append_text(self.view.text()))
 
     # -- actions ------------------------------------------------------------------------------
     def _post(self, *cmd) -> None:

@@ -80,6 +80,23 @@ def event_line(e) -> str:
     return f"{e.t:7.2f} {e.side:5s} {e.kind:6s} {e.gesture}{extra}"
 
 
+def latest_lines(lines: list[str], width: int, rows: int) -> list[str]:
+    """The newest of ``lines`` that fit ``rows`` rows of ``width`` columns, oldest first, less
+    the indent they share (the times stay aligned): a line wider than the panel takes the rows
+    it wraps to, so the newest is never pushed out."""
+    tail = list(lines)[-rows:] if rows > 0 else []
+    indent = min((len(x) - len(x.lstrip()) for x in tail), default=0)
+    out, used = [], 0
+    for line in reversed(tail):
+        line = line[indent:].rstrip()
+        need = max(-(-len(line) // max(width, 1)), 1)
+        if used + need > rows:
+            break
+        out.append(line)
+        used += need
+    return out[::-1]
+
+
 def playback_bar(requested: float, reached: float, length: float, width: int = 40) -> str:
     """``[----R===T------]``: R the position asked for, T where the tool is (``X`` both)."""
     if length <= 0:
