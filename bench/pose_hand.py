@@ -22,8 +22,8 @@ import numpy as np
 import torch
 
 from gesturefsm.hand.dataset import load_label_map, scan
-from gesturefsm.recognize import staticmodel
-from gesturefsm.recognize.staticdata import load_static
+from gesturefsm.recognize.static import model as staticmodel
+from gesturefsm.recognize.static.data import load_static
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from static_models import mean_of_folds, score  # noqa: E402

@@ -33,7 +33,7 @@ from gesturefsm.hand.pipeline import HandPipeline
 from gesturefsm.hand.synthetic import SyntheticHand, Variability
 from gesturefsm.machine.safety import Debouncer
 from gesturefsm.recognize.factory import make_recognizer
-from gesturefsm.recognize.gestureset import load_gestures
+from gesturefsm.recognize.rules.gestureset import load_gestures
 
 ROOT = Path(__file__).resolve().parents[1]
 MMHGR = ROOT / ".." / "shared" / "data" / "mmhgr"

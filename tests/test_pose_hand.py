@@ -10,7 +10,7 @@ from scipy.spatial.transform import Rotation
 from gesturefsm.hand.features import compute_features
 from gesturefsm.hand.frame import Hand
 from gesturefsm.hand.synthetic import SyntheticHand, Variability
-from gesturefsm.recognize.poseset import POSE_SETS, pose_features
+from gesturefsm.recognize.static.poseset import POSE_SETS, pose_features
 
 
 def a_fist() -> Hand:

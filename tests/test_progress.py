@@ -71,8 +71,8 @@ def test_tuning_reports_each_threshold_and_the_accuracy_so_far(tmp_path):
     from gesturefsm.hand.recording import save_recording
     from gesturefsm.hand.synthetic import SyntheticHand, Variability
     from gesturefsm.recognize.evaluate import prepare
-    from gesturefsm.recognize.gestureset import load_gestures
-    from gesturefsm.recognize.tune import thresholds, tune
+    from gesturefsm.recognize.rules.gestureset import load_gestures
+    from gesturefsm.recognize.rules.tune import thresholds, tune
 
     gs = load_gestures()
     (tmp_path / "u1").mkdir()

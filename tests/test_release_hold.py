@@ -16,7 +16,7 @@ from gesturefsm.machine.safety import Debouncer
 from gesturefsm.recognize.events import EventTracker
 from gesturefsm.robot.scene import load_scene
 from gesturefsm.scenario.operator import Operator
-from gesturefsm.scenario.runner import drive
+from gesturefsm.machine.drive import drive
 from gesturefsm.yamlio import load_yaml
 
 ROOT = Path(__file__).resolve().parents[1]
