@@ -35,8 +35,10 @@ def main() -> int:
         p, _, _ = m.predict((xte - mean) / std)
         acc = float((p.argmax(1) == yte).mean())
         figures[kind] = {"accuracy": round(acc, 4), "ece": round(ece(p, yte), 4), "train_s": round(train_s, 1)}
-        print(f"{kind}: test accuracy {acc:.2%} (the author's network: 99.64%), ECE {figures[kind]['ece']}, "
-              f"trained in {train_s:.1f} s on {len(xtr)} frames")
+        print(
+            f"{kind}: test accuracy {acc:.2%} (the author's network: 99.64%), ECE {figures[kind]['ece']}, "
+            f"trained in {train_s:.1f} s on {len(xtr)} frames"
+        )
     print(json.dumps(figures))
     return 0
 

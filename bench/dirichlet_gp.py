@@ -42,7 +42,8 @@ class Dirichlet(gpytorch.models.ExactGP):
         self.mean = gpytorch.means.ConstantMean(batch_shape=torch.Size((c,)))
         self.cov = gpytorch.kernels.ScaleKernel(
             gpytorch.kernels.RBFKernel(batch_shape=torch.Size((c,)), ard_num_dims=xtr.shape[1]),
-            batch_shape=torch.Size((c,)))
+            batch_shape=torch.Size((c,)),
+        )
         self.cov.base_kernel.lengthscale = float(np.sqrt(xtr.shape[1]))
 
     def forward(self, x):
@@ -68,10 +69,17 @@ with torch.no_grad(), gpytorch.settings.fast_pred_var():
     p = (s / s.sum(-2, keepdim=True)).mean(0).T.numpy()
     t0 = time.perf_counter()
     for i in range(20):
-        _ = model(xte[i:i + 1]).mean
+        _ = model(xte[i : i + 1]).mean
     ms = (time.perf_counter() - t0) / 20 * 1e3
-figures = {"accuracy": round(float((p.argmax(1) == y[te]).mean()), 4), "ece": round(ece(p, y[te]), 4),
-           "train_s": round(train_s, 1), "train_frames": int((~te).sum()), "ms_per_frame": round(ms, 2)}
-print(f"Dirichlet GP: {figures['accuracy']:.1%}, ECE {figures['ece']}, {figures['train_s']} s to train on "
-      f"{figures['train_frames']} frames (cubic in frames), {figures['ms_per_frame']} ms a frame")
+figures = {
+    "accuracy": round(float((p.argmax(1) == y[te]).mean()), 4),
+    "ece": round(ece(p, y[te]), 4),
+    "train_s": round(train_s, 1),
+    "train_frames": int((~te).sum()),
+    "ms_per_frame": round(ms, 2),
+}
+print(
+    f"Dirichlet GP: {figures['accuracy']:.1%}, ECE {figures['ece']}, {figures['train_s']} s to train on "
+    f"{figures['train_frames']} frames (cubic in frames), {figures['ms_per_frame']} ms a frame"
+)
 print(json.dumps(figures))

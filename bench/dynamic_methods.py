@@ -48,9 +48,15 @@ def folds(data, opts, spec=None, max_queries=None):
         probs.append(p.probs)
         truth.append(t)
         labels += p.labels
-    return {"accuracy": right / n, "ms_per_query": float(np.mean(ms)), "queries": n,
-            "probs": np.vstack(probs), "truth": np.concatenate(truth), "labels": labels,
-            "classes": f.model.classes}
+    return {
+        "accuracy": right / n,
+        "ms_per_query": float(np.mean(ms)),
+        "queries": n,
+        "probs": np.vstack(probs),
+        "truth": np.concatenate(truth),
+        "labels": labels,
+        "classes": f.model.classes,
+    }
 
 
 def main():
@@ -59,8 +65,10 @@ def main():
     args = ap.parse_args()
     t0 = time.perf_counter()
     data = load_dynamic(scan(DATA))
-    print(f"loaded {len(data.tracks)} recordings of {len(set(data.labels))} gestures, "
-          f"{len(set(data.users))} users in {time.perf_counter() - t0:.1f} s")
+    print(
+        f"loaded {len(data.tracks)} recordings of {len(set(data.labels))} gestures, "
+        f"{len(set(data.users))} users in {time.perf_counter() - t0:.1f} s"
+    )
     out = {}
 
     print("\n1. method x distance (train on 2 users, test on the 3rd, 3 folds)")
@@ -79,31 +87,42 @@ def main():
 
     print("\n2. channels (knn, exact DTW)")
     for name, spec in [
-            ("palm, eq. 6.38 min-max", TrajectorySpec(channels={"palm": 1.0}, scale="minmax")),
-            ("palm, metres", TrajectorySpec(channels={"palm": 1.0})),
-            ("palm + fingertips", TrajectorySpec(channels={"palm": 1.0, "tips": 1.0})),
-            ("default (tuned on these folds)", TrajectorySpec())]:
+        ("palm, eq. 6.38 min-max", TrajectorySpec(channels={"palm": 1.0}, scale="minmax")),
+        ("palm, metres", TrajectorySpec(channels={"palm": 1.0})),
+        ("palm + fingertips", TrajectorySpec(channels={"palm": 1.0, "tips": 1.0})),
+        ("default (tuned on these folds)", TrajectorySpec()),
+    ]:
         r = folds(data, Options(), spec)
         print(f"  {name:32s} {r['accuracy']:7.1%}")
-        out["channels_" + name.split(" (")[0].replace(", ", "_").replace(" + ", "_").replace(" ", "_")
-            .replace(".", "").replace("-", "")] = round(r["accuracy"], 4)
+        out[
+            "channels_"
+            + name.split(" (")[0]
+            .replace(", ", "_")
+            .replace(" + ", "_")
+            .replace(" ", "_")
+            .replace(".", "")
+            .replace("-", "")
+        ] = round(r["accuracy"], 4)
 
-    cands = {"palm + fingertips": {"palm": 1.0, "tips": 1.0},
-             "palm + curl + pinch + orientation": {"palm": 2.0, "curl": 2.0, "pinch": 1.0, "normal": 1.0,
-                                                    "direction": 1.0},
-             "default": dict(TrajectorySpec().channels),
-             "default, equal weights": {k: 1.0 for k in TrajectorySpec().channels},
-             "palm + velocity + fingertips": {"palm": 1.0, "palm_velocity": 1.0, "tips": 1.0}}
+    cands = {
+        "palm + fingertips": {"palm": 1.0, "tips": 1.0},
+        "palm + curl + pinch + orientation": {"palm": 2.0, "curl": 2.0, "pinch": 1.0, "normal": 1.0, "direction": 1.0},
+        "default": dict(TrajectorySpec().channels),
+        "default, equal weights": {k: 1.0 for k in TrajectorySpec().channels},
+        "palm + velocity + fingertips": {"palm": 1.0, "palm_velocity": 1.0, "tips": 1.0},
+    }
     right = n = 0
     picks = []
     for u in sorted(set(data.users)):
         inner_data = data.subset(i for i, x in enumerate(data.users) if x != u)
-        inner = {name: folds(inner_data, Options(), TrajectorySpec(channels=ch))["accuracy"]
-                 for name, ch in cands.items()}
+        inner = {
+            name: folds(inner_data, Options(), TrajectorySpec(channels=ch))["accuracy"] for name, ch in cands.items()
+        }
         best = max(inner, key=inner.get)
         picks.append(best)
-        m = train(inner_data.tracks, inner_data.labels, inner_data.users, TrajectorySpec(channels=cands[best]),
-                  Options())
+        m = train(
+            inner_data.tracks, inner_data.labels, inner_data.users, TrajectorySpec(channels=cands[best]), Options()
+        )
         te = [i for i, x in enumerate(data.users) if x == u]
         p = m.predict([data.tracks[i] for i in te])
         right += sum(m.classes[j] == data.labels[i] for j, i in zip(p.probs.argmax(1), te))
@@ -118,10 +137,8 @@ def main():
     unk = lab == "unknown"
     judged = float((lab[~unk] == names[~unk]).mean())
     e = ece(r["probs"], r["truth"])
-    print(f"  top class {r['accuracy']:.1%}; unknown {unk.mean():.1%}; named and right {judged:.1%}; "
-          f"ECE {e:.3f}")
-    out.update(knn_unknown_rate=round(float(unk.mean()), 4), knn_accuracy_judged=round(judged, 4),
-               knn_ece=round(e, 4))
+    print(f"  top class {r['accuracy']:.1%}; unknown {unk.mean():.1%}; named and right {judged:.1%}; ECE {e:.3f}")
+    out.update(knn_unknown_rate=round(float(unk.mean()), 4), knn_accuracy_judged=round(judged, 4), knn_ece=round(e, 4))
 
     print("\n4. each with each against all other recordings")
     full = train(data.tracks, data.labels, data.users)
@@ -136,15 +153,20 @@ def main():
         runs.append(r_)
         if i % 10 == 0:
             t1 = time.perf_counter()
-            dtw.dtw_many(s[::full.opts.downsample], m.templates, full.opts.band)
+            dtw.dtw_many(s[:: full.opts.downsample], m.templates, full.opts.band)
             ms_all.append((time.perf_counter() - t1) * 1e3)
     n_t = len(series) - 1
-    print(f"  {n_t} templates: p50 {np.median(ms):.2f} ms, p95 {np.percentile(ms, 95):.2f} ms per query; "
-          f"{np.mean(runs):.0f} exact DTWs after pruning; all {n_t} without pruning {np.median(ms_all):.2f} ms")
-    out.update(templates=n_t, each_with_each_ms_p50=round(float(np.median(ms)), 3),
-               each_with_each_ms_p95=round(float(np.percentile(ms, 95)), 3),
-               dtw_runs_per_query=round(float(np.mean(runs)), 1),
-               unpruned_ms_p50=round(float(np.median(ms_all)), 3))
+    print(
+        f"  {n_t} templates: p50 {np.median(ms):.2f} ms, p95 {np.percentile(ms, 95):.2f} ms per query; "
+        f"{np.mean(runs):.0f} exact DTWs after pruning; all {n_t} without pruning {np.median(ms_all):.2f} ms"
+    )
+    out.update(
+        templates=n_t,
+        each_with_each_ms_p50=round(float(np.median(ms)), 3),
+        each_with_each_ms_p95=round(float(np.percentile(ms, 95)), 3),
+        dtw_runs_per_query=round(float(np.mean(runs)), 1),
+        unpruned_ms_p50=round(float(np.median(ms_all)), 3),
+    )
     out["bench_s"] = round(time.perf_counter() - t0, 1)
     print(json.dumps(out))
 

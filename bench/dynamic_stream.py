@@ -30,8 +30,10 @@ def main():
     t0 = time.perf_counter()
     data = synthetic_dynamic(users=6, reps=3, seed=args.seed)
     model = dynamicmodel.train(data.tracks, data.labels, data.users)
-    print(f"trained on {len(data.tracks)} synthetic recordings ({len(data.skipped)} without a motion segment) "
-          f"in {time.perf_counter() - t0:.1f} s; held-out users {model.card['calibration']['heldout_accuracy']:.1%}")
+    print(
+        f"trained on {len(data.tracks)} synthetic recordings ({len(data.skipped)} without a motion segment) "
+        f"in {time.perf_counter() - t0:.1f} s; held-out users {model.card['calibration']['heldout_accuracy']:.1%}"
+    )
     frames = list(SyntheticHand(mixed_script(args.seed + 1, args.gestures), Variability(seed=args.seed + 777)))
     minutes = (frames[-1].timestamp - frames[0].timestamp) / 60
     spotter = DynamicSpotter(model)
@@ -46,17 +48,21 @@ def main():
             detections.append(d)
     us = (time.perf_counter() - t1) / n * 1e6
     sc = score_stream(gesture_spans(frames, DYNAMIC_NAMES), detections, minutes)
-    print(f"{minutes:.1f} min stream, {sc.performed} gestures: detected {sc.detection_rate:.1%}, "
-          f"{len(sc.false)} false ({sc.false_per_min:.2f}/min); segments classified {len(spotter.log)}, "
-          f"of them unknown {sum(d.gesture == 'unknown' for d in spotter.log)}")
+    print(
+        f"{minutes:.1f} min stream, {sc.performed} gestures: detected {sc.detection_rate:.1%}, "
+        f"{len(sc.false)} false ({sc.false_per_min:.2f}/min); segments classified {len(spotter.log)}, "
+        f"of them unknown {sum(d.gesture == 'unknown' for d in spotter.log)}"
+    )
     for m in sc.missed:
         print(f"  missed {m.gesture} at {m.start:.2f} s")
     for d in sc.false:
         print(f"  false {d.gesture} at {d.t:.2f} s (p {d.probability:.2f})")
     out = sc.as_dict()
     out["spotter_us_per_frame"] = round(us, 1)
-    print(f"latency p50: {out['onset_to_event_s_p50']} s from onset, {out['end_to_event_s_p50']} s from the end; "
-          f"{us:.0f} us per frame")
+    print(
+        f"latency p50: {out['onset_to_event_s_p50']} s from onset, {out['end_to_event_s_p50']} s from the end; "
+        f"{us:.0f} us per frame"
+    )
     print(json.dumps(out))
 
 

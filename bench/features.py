@@ -83,8 +83,10 @@ def main() -> int:
         "real_frames": len(real_frames),
     }
     print(f"features: {figures['us_per_frame']} us per hand-frame (synthetic, {hand_frames} hand-frames)")
-    print(f"replay into the ring buffer (load + sanitize + features + buffer): "
-          f"{figures['replay_frames_per_s']} frames/s; load only {figures['replay_load_only_frames_per_s']} frames/s")
+    print(
+        f"replay into the ring buffer (load + sanitize + features + buffer): "
+        f"{figures['replay_frames_per_s']} frames/s; load only {figures['replay_load_only_frames_per_s']} frames/s"
+    )
     print(f"real leapjs frames through the hand pipeline: {figures['real_leapjs_us_per_frame']} us per frame")
     print(json.dumps(figures))
     return 0

@@ -20,8 +20,10 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-TESTS = ["tests/test_reliability_fuzz.py",
-         "tests/test_reliability_limits.py::test_random_goals_in_random_workspaces_keep_tool_speed_and_box_every_tick"]
+TESTS = [
+    "tests/test_reliability_fuzz.py",
+    "tests/test_reliability_limits.py::test_random_goals_in_random_workspaces_keep_tool_speed_and_box_every_tick",
+]
 
 
 def main() -> int:
@@ -29,8 +31,11 @@ def main() -> int:
     ap.add_argument("--examples", type=int, default=500, help="hypothesis examples per test")
     ap.add_argument("--seed", type=int, default=None, help="hypothesis seed (default: random)")
     args = ap.parse_args()
-    env = {**os.environ, "GESTUREFSM_FUZZ_EXAMPLES": str(args.examples),
-           "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
+    env = {
+        **os.environ,
+        "GESTUREFSM_FUZZ_EXAMPLES": str(args.examples),
+        "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]),
+    }
     cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *TESTS]
     if args.seed is not None:
         cmd.append(f"--hypothesis-seed={args.seed}")
@@ -41,8 +46,16 @@ def main() -> int:
     summary = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else ""
     passed = int(m.group(1)) if (m := re.search(r"(\d+) passed", summary)) else 0
     failed = int(m.group(1)) if (m := re.search(r"(\d+) failed", summary)) else 0
-    print(json.dumps({"examples_per_test": args.examples, "tests_passed": passed, "tests_failed": failed,
-                      "seconds": round(seconds, 1)}))
+    print(
+        json.dumps(
+            {
+                "examples_per_test": args.examples,
+                "tests_passed": passed,
+                "tests_failed": failed,
+                "seconds": round(seconds, 1),
+            }
+        )
+    )
     return 0 if proc.returncode == 0 else 1
 
 

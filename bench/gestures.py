@@ -58,9 +58,14 @@ def synthetic(gs, seeds):
             for name in r.fired:
                 hits += name == label
                 wrong += name != label
-    return {"static_accuracy": right / total, "static_accuracy_judged": judged_right / judged,
-            "dynamic_detection": hits / (seeds * len(DYNAMIC_NAMES)), "dynamic_wrong_fires": wrong,
-            "frames_per_s": frames / rec_s, "us_per_frame": rec_s / frames * 1e6}
+    return {
+        "static_accuracy": right / total,
+        "static_accuracy_judged": judged_right / judged,
+        "dynamic_detection": hits / (seeds * len(DYNAMIC_NAMES)),
+        "dynamic_wrong_fires": wrong,
+        "frames_per_s": frames / rec_s,
+        "us_per_frame": rec_s / frames * 1e6,
+    }
 
 
 def false_fires(gs, seeds, seconds=60):
@@ -86,10 +91,14 @@ def mmhgr_folds(gs, folds=3):
         test = [d for d in data if d.file.user in test_users]
         result = tune(gs, train)
         tuned = parse_gestures(result.raw, gs.path)
-        out.append({"test_users": sorted(test_users),
-                    "untuned": evaluate_deterministic(gs, test).accuracy,
-                    "tuned": evaluate_deterministic(tuned, test).accuracy,
-                    "tuned_on_train": result.after})
+        out.append(
+            {
+                "test_users": sorted(test_users),
+                "untuned": evaluate_deterministic(gs, test).accuracy,
+                "tuned": evaluate_deterministic(tuned, test).accuracy,
+                "tuned_on_train": result.after,
+            }
+        )
     return out
 
 
@@ -100,21 +109,28 @@ def main() -> int:
     gs = load_gestures()
     syn = synthetic(gs, args.seeds)
     rate, fires, minutes = false_fires(gs, args.seeds)
-    print(f"synthetic ({args.seeds} seeded people): static {syn['static_accuracy']:.1%} of held frames "
-          f"({syn['static_accuracy_judged']:.1%} of frames not abstained), dynamic detected "
-          f"{syn['dynamic_detection']:.1%}, wrong fires {syn['dynamic_wrong_fires']}")
+    print(
+        f"synthetic ({args.seeds} seeded people): static {syn['static_accuracy']:.1%} of held frames "
+        f"({syn['static_accuracy_judged']:.1%} of frames not abstained), dynamic detected "
+        f"{syn['dynamic_detection']:.1%}, wrong fires {syn['dynamic_wrong_fires']}"
+    )
     print(f"ordinary motion: {rate:.2f} false fires per minute over {minutes:.1f} min {fires}")
     print(f"speed: {syn['frames_per_s']:.0f} frames/s ({syn['us_per_frame']:.0f} us per frame, whole set)")
-    figures = {"static_accuracy": round(syn["static_accuracy"], 4),
-               "static_accuracy_judged": round(syn["static_accuracy_judged"], 4),
-               "dynamic_detection": round(syn["dynamic_detection"], 4),
-               "false_fires_per_min": round(rate, 3),
-               "frames_per_s": round(syn["frames_per_s"]), "us_per_frame": round(syn["us_per_frame"], 1)}
+    figures = {
+        "static_accuracy": round(syn["static_accuracy"], 4),
+        "static_accuracy_judged": round(syn["static_accuracy_judged"], 4),
+        "dynamic_detection": round(syn["dynamic_detection"], 4),
+        "false_fires_per_min": round(rate, 3),
+        "frames_per_s": round(syn["frames_per_s"]),
+        "us_per_frame": round(syn["us_per_frame"], 1),
+    }
     if (DATA / "mmhgr").is_dir():
         folds = mmhgr_folds(gs)
         for f in folds:
-            print(f"mmhgr, test users {','.join(u[-2:] for u in f['test_users'])}: untuned {f['untuned']:.1%}, "
-                  f"tuned on the other 12 {f['tuned']:.1%}")
+            print(
+                f"mmhgr, test users {','.join(u[-2:] for u in f['test_users'])}: untuned {f['untuned']:.1%}, "
+                f"tuned on the other 12 {f['tuned']:.1%}"
+            )
         figures["mmhgr_untuned_accuracy"] = round(sum(f["untuned"] for f in folds) / len(folds), 4)
         figures["mmhgr_tuned_heldout_accuracy"] = round(sum(f["tuned"] for f in folds) / len(folds), 4)
     print(json.dumps(figures))

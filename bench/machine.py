@@ -30,8 +30,13 @@ t0 = time.perf_counter()
 for tr in seq:
     engine.fire(tr)
 dt = time.perf_counter() - t0
-figures = {"events_per_s": round(args.events / dt), "us_per_event": round(dt / args.events * 1e6, 1),
-           "triggers": len(triggers)}
-print(f"{args.events} random triggers of {len(triggers)} kinds: {figures['events_per_s']} events/s "
-      f"({figures['us_per_event']} us each, actions and guards included)")
+figures = {
+    "events_per_s": round(args.events / dt),
+    "us_per_event": round(dt / args.events * 1e6, 1),
+    "triggers": len(triggers),
+}
+print(
+    f"{args.events} random triggers of {len(triggers)} kinds: {figures['events_per_s']} events/s "
+    f"({figures['us_per_event']} us each, actions and guards included)"
+)
 print(json.dumps(figures))

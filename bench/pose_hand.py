@@ -37,9 +37,12 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--features", default="pose_v1,pose_hand")
     ap.add_argument("--folds", type=int, default=18)
-    ap.add_argument("--labels", default="16",
-                    help="16 (mmhgr's poses), mapped (examples/labels/mmhgr.yaml) or a label map file to "
-                         "train on (scored against both it and mmhgr.yaml)")
+    ap.add_argument(
+        "--labels",
+        default="16",
+        help="16 (mmhgr's poses), mapped (examples/labels/mmhgr.yaml) or a label map file to "
+        "train on (scored against both it and mmhgr.yaml)",
+    )
     args = ap.parse_args()
     torch.set_num_threads(1)
     files = scan(DATA)
@@ -53,7 +56,7 @@ def main() -> int:
         users = sorted(set(data.users))
         rows, confused, per_user, issue_hits = [], Counter(), {}, []
         for k in range(args.folds):
-            held = users[k::args.folds]
+            held = users[k :: args.folds]
             te = np.isin(ua, held)
             m = staticmodel.train(data.x[~te], [l for l, t in zip(labels, te) if not t], "gp", feature_set=fs)
             truth = [l for l, t in zip(labels, te) if t]
@@ -72,8 +75,9 @@ def main() -> int:
         # poses mmhgr tells apart by the palm's orientation alone, taken as one
         group = {c: next((g for g in ORIENTATION_ONLY if c in g), (c,))[0] for c in rows[0]["_pooled"][2]}
         names = rows[0]["_pooled"][2]
-        out["accuracy_orientation_merged"] = round(float(np.mean(
-            [group[names[a]] == group[names[b]] for a, b in zip(p.argmax(1), truth)])), 4)
+        out["accuracy_orientation_merged"] = round(
+            float(np.mean([group[names[a]] == group[names[b]] for a, b in zip(p.argmax(1), truth)])), 4
+        )
         if lmap and lmap is not issue_map:
             out["accuracy_on_mmhgr_yaml"] = round(float(np.mean(issue_hits)), 4)
         out["per_fold"] = per_user

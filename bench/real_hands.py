@@ -47,8 +47,7 @@ def rules_figures() -> dict:
     x, truth, labels, users = mmhgr_frames(load_label_map(SCORE_LABELS))
     pred = predict(gs.raw, x)
     out = scores(pred, truth, labels)
-    out["per_user"] = {u: scores(pred[users == u], truth[users == u], labels[users == u])
-                       for u in sorted(set(users))}
+    out["per_user"] = {u: scores(pred[users == u], truth[users == u], labels[users == u]) for u in sorted(set(users))}
     return out
 
 
@@ -58,14 +57,36 @@ def fold_models(work: Path, users: list[str], features: str = "pose_v1", labels:
     models = {}
     for k in range(FOLDS):
         held = users[k::FOLDS]
-        out = work / (f"gp_fold{k}" if features == "pose_v1" and labels == SCORE_LABELS
-                      else f"gp_{features}_{Path(labels).stem}_fold{k}")
+        out = work / (
+            f"gp_fold{k}"
+            if features == "pose_v1" and labels == SCORE_LABELS
+            else f"gp_{features}_{Path(labels).stem}_fold{k}"
+        )
         if not (out / "card.json").exists():
             print(f"training the GP ({features}) without {','.join(held)} ...", file=sys.stderr)
-            subprocess.run([sys.executable, "-m", "gesturefsm.cli", "train", "static", "--model", "gp",
-                            "--data", str(MMHGR), "--labels", str(labels), "--exclude-users",
-                            ",".join(held), "--features", features, "--out", str(out)],
-                           check=True, stdout=subprocess.DEVNULL)
+            subprocess.run(
+                [
+                    sys.executable,
+                    "-m",
+                    "gesturefsm.cli",
+                    "train",
+                    "static",
+                    "--model",
+                    "gp",
+                    "--data",
+                    str(MMHGR),
+                    "--labels",
+                    str(labels),
+                    "--exclude-users",
+                    ",".join(held),
+                    "--features",
+                    features,
+                    "--out",
+                    str(out),
+                ],
+                check=True,
+                stdout=subprocess.DEVNULL,
+            )
         card = json.loads((out / "card.json").read_text())
         assert card["feature_set"] == features
         assert not set(held) & set(card["training"]["users"]), "a fold model saw a user it is tried with"
@@ -82,52 +103,77 @@ def main() -> int:
     ap.add_argument("--recognizers", default="rules,learned")
     ap.add_argument("--work", default="/tmp/gesturefsm-real-hands", help="where the fold models go")
     ap.add_argument("--workers", type=int, default=0)
-    ap.add_argument("--features", default="pose_hand",
-                    help="the learned model's pose feature set (pose_hand: blind to the palm's orientation)")
-    ap.add_argument("--learned-labels", default=str(ROOT / "examples" / "labels" / "mmhgr_palm_free.yaml"),
-                    help="the label map the learned model is trained with")
+    ap.add_argument(
+        "--features",
+        default="pose_hand",
+        help="the learned model's pose feature set (pose_hand: blind to the palm's orientation)",
+    )
+    ap.add_argument(
+        "--learned-labels",
+        default=str(ROOT / "examples" / "labels" / "mmhgr_palm_free.yaml"),
+        help="the label map the learned model is trained with",
+    )
     args = ap.parse_args()
     rules = rules_figures()
-    print(f"rules on shared mmhgr ({len(rules['per_user'])} users): accuracy {rules['accuracy']:.1%}, open_hand "
-          f"recall {rules['open_hand_recall']:.1%}, grab recall {rules['grab_recall']:.1%}, false grab "
-          f"{rules['false_grab']:.1%} pinch {rules['false_pinch']:.1%} (on ok {rules['pinch_on_ok']:.1%}, "
-          f"other none poses {rules['false_pinch_not_ok']:.1%}) point {rules['false_point']:.1%}", file=sys.stderr)
+    print(
+        f"rules on shared mmhgr ({len(rules['per_user'])} users): accuracy {rules['accuracy']:.1%}, open_hand "
+        f"recall {rules['open_hand_recall']:.1%}, grab recall {rules['grab_recall']:.1%}, false grab "
+        f"{rules['false_grab']:.1%} pinch {rules['false_pinch']:.1%} (on ok {rules['pinch_on_ok']:.1%}, "
+        f"other none poses {rules['false_pinch_not_ok']:.1%}) point {rules['false_point']:.1%}",
+        file=sys.stderr,
+    )
     all_users = sorted({f.user for f in scan(MMHGR)})
     users = args.users.split(",") if args.users else all_users
-    figures: dict = {"rules_accuracy": round(rules["accuracy"], 4),
-                     "open_hand_recall": round(rules["open_hand_recall"], 4),
-                     "grab_recall": round(rules["grab_recall"], 4),
-                     "false_fire_rate": {g: round(rules[f"false_{g}"], 4) for g in ("grab", "pinch", "point")},
-                     "false_pinch_on_ok": round(rules["pinch_on_ok"], 4),
-                     "false_pinch_other_none": round(rules["false_pinch_not_ok"], 4),
-                     "rules_per_user": {u: round(s["accuracy"], 4) for u, s in rules["per_user"].items()}}
+    figures: dict = {
+        "rules_accuracy": round(rules["accuracy"], 4),
+        "open_hand_recall": round(rules["open_hand_recall"], 4),
+        "grab_recall": round(rules["grab_recall"], 4),
+        "false_fire_rate": {g: round(rules[f"false_{g}"], 4) for g in ("grab", "pinch", "point")},
+        "false_pinch_on_ok": round(rules["pinch_on_ok"], 4),
+        "false_pinch_other_none": round(rules["false_pinch_not_ok"], 4),
+        "rules_per_user": {u: round(s["accuracy"], 4) for u, s in rules["per_user"].items()},
+    }
     studies: dict = {}
-    models = fold_models(Path(args.work), all_users, args.features, Path(args.learned_labels)) \
-        if "learned" in args.recognizers.split(",") else {}
+    models = (
+        fold_models(Path(args.work), all_users, args.features, Path(args.learned_labels))
+        if "learned" in args.recognizers.split(",")
+        else {}
+    )
     figures["learned_features"] = args.features
     figures["learned_labels"] = Path(args.learned_labels).name
     figures["seeds"] = [args.seed0, args.seed0 + args.operators - 1]
     for rec in args.recognizers.split(","):
         for task in args.tasks.split(","):
-            out = run_study(ROOT / "examples" / f"{task}.yaml", args.operators, workers=args.workers,
-                            seed0=args.seed0,
-                            hands=str(MMHGR), hands_labels=str(HANDS_LABELS), hands_users=users,
-                            models={u: models[u] for u in users} if rec == "learned" else None)
+            out = run_study(
+                ROOT / "examples" / f"{task}.yaml",
+                args.operators,
+                workers=args.workers,
+                seed0=args.seed0,
+                hands=str(MMHGR),
+                hands_labels=str(HANDS_LABELS),
+                hands_users=users,
+                models={u: models[u] for u in users} if rec == "learned" else None,
+            )
             wrong_kinds: dict[str, int] = {}
             for r in out["operators"]:
                 for k, v in r["wrong_action_kinds"].items():
                     wrong_kinds[k] = wrong_kinds.get(k, 0) + v
             studies[f"{task}_{rec}"] = {
-                "success_rate": round(out["success_rate"], 4), "runs": len(out["operators"]),
-                "wrong_actions": out["wrong_actions"], "wrong_action_kinds": wrong_kinds,
+                "success_rate": round(out["success_rate"], 4),
+                "runs": len(out["operators"]),
+                "wrong_actions": out["wrong_actions"],
+                "wrong_action_kinds": wrong_kinds,
                 "task_s_mean": round(out["task_s_mean"], 2) if out["task_s_mean"] else None,
                 "per_hands": {u: round(h["success_rate"], 3) for u, h in out["per_hands"].items()},
                 "failed": sorted({c for r in out["operators"] for c in r["failed"]}),
-                "wall_s": out["wall_s"]}
-            print(f"{task:10s} {rec:7s}: success {out['success_rate']:.1%} of {len(out['operators'])} runs, wrong "
-                  f"actions {out['wrong_actions']} {wrong_kinds}; per user "
-                  + " ".join(f"{u[-2:]}:{h['success_rate']:.0%}" for u, h in out["per_hands"].items()),
-                  file=sys.stderr)
+                "wall_s": out["wall_s"],
+            }
+            print(
+                f"{task:10s} {rec:7s}: success {out['success_rate']:.1%} of {len(out['operators'])} runs, wrong "
+                f"actions {out['wrong_actions']} {wrong_kinds}; per user "
+                + " ".join(f"{u[-2:]}:{h['success_rate']:.0%}" for u, h in out["per_hands"].items()),
+                file=sys.stderr,
+            )
     if studies:
         rates = [s["success_rate"] * s["runs"] for s in studies.values()]
         figures["success_rate"] = round(sum(rates) / sum(s["runs"] for s in studies.values()), 4)

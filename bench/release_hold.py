@@ -41,9 +41,14 @@ HANDS_LABELS = ROOT / "examples" / "labels" / "mmhgr_hands.yaml"
 GRID = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0)
 TICK = 0.01
 KEEP = 0.95
-CARRY = [{"pose": "open_hand", "hold": 0.8}, {"pose": "grab", "hold": 0.6},
-         {"move": [0.08, 0.24, 0.04], "duration": 2.0}, {"move": [-0.08, 0.20, -0.04], "duration": 2.0},
-         {"pose": "grab", "hold": 1.4}, {"pose": "open_hand", "hold": 1.5}]
+CARRY = [
+    {"pose": "open_hand", "hold": 0.8},
+    {"pose": "grab", "hold": 0.6},
+    {"move": [0.08, 0.24, 0.04], "duration": 2.0},
+    {"move": [-0.08, 0.20, -0.04], "duration": 2.0},
+    {"pose": "grab", "hold": 1.4},
+    {"pose": "open_hand", "hold": 1.5},
+]
 
 
 def stream(bank, seed: int, model: str | None) -> tuple[list, float]:
@@ -85,8 +90,11 @@ def replay(ticks: list, opening: float, release_s: float) -> dict:
                     drop = drop if drop is not None else t
                 else:
                     end = t
-    return {"started": start is not None, "dropped": drop is not None,
-            "latency_s": None if end is None else end - opening}
+    return {
+        "started": start is not None,
+        "dropped": drop is not None,
+        "latency_s": None if end is None else end - opening,
+    }
 
 
 def choose(runs: dict, users: list[str]) -> float:
@@ -113,26 +121,41 @@ def main() -> int:
             ticks, opening = stream(banks[u], seed, args.model)
             for r in GRID:
                 runs[u][r].append(replay(ticks, opening, r))
-        print(u, " ".join(f"{r:g}:{sum(x['dropped'] for x in runs[u][r])}/{sum(x['started'] for x in runs[u][r])}"
-                          for r in GRID), file=sys.stderr)
+        print(
+            u,
+            " ".join(
+                f"{r:g}:{sum(x['dropped'] for x in runs[u][r])}/{sum(x['started'] for x in runs[u][r])}" for r in GRID
+            ),
+            file=sys.stderr,
+        )
     curve = {}
     for r in GRID:
         got = [x for u in users for x in runs[u][r] if x["started"]]
         lat = [x["latency_s"] for x in got if x["latency_s"] is not None]
-        curve[f"{r:g}"] = {"kept": round(float(np.mean([not x["dropped"] for x in got])), 4) if got else None,
-                           "latency_s_median": round(float(np.median(lat)), 3) if lat else None}
+        curve[f"{r:g}"] = {
+            "kept": round(float(np.mean([not x["dropped"] for x in got])), 4) if got else None,
+            "latency_s_median": round(float(np.median(lat)), 3) if lat else None,
+        }
     louo = {u: choose(runs, [v for v in users if v != u]) for u in users}
     held = [x for u in users for x in runs[u][louo[u]] if x["started"]]
     shipped = choose(runs, users)
-    figures = {"release_s_chosen_all_users": shipped, "release_s_louo": louo,
-               "louo_kept_rate": round(float(np.mean([not x["dropped"] for x in held])), 4),
-               "louo_started_rate": round(float(np.mean([x["started"] for u in users for x in runs[u][louo[u]]])), 4),
-               "louo_latency_s_median": round(float(np.median([x["latency_s"] for x in held
-                                                               if x["latency_s"] is not None])), 3),
-               "curve": curve, "runs_per_user": args.seeds, "model": args.model or "rules"}
+    figures = {
+        "release_s_chosen_all_users": shipped,
+        "release_s_louo": louo,
+        "louo_kept_rate": round(float(np.mean([not x["dropped"] for x in held])), 4),
+        "louo_started_rate": round(float(np.mean([x["started"] for u in users for x in runs[u][louo[u]]])), 4),
+        "louo_latency_s_median": round(
+            float(np.median([x["latency_s"] for x in held if x["latency_s"] is not None])), 3
+        ),
+        "curve": curve,
+        "runs_per_user": args.seeds,
+        "model": args.model or "rules",
+    }
     for r, c in curve.items():
-        print(f"release_s {r}: carries kept {c['kept']}, median release latency {c['latency_s_median']} s",
-              file=sys.stderr)
+        print(
+            f"release_s {r}: carries kept {c['kept']}, median release latency {c['latency_s_median']} s",
+            file=sys.stderr,
+        )
     print(json.dumps(figures))
     return 0
 

@@ -30,15 +30,15 @@ ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 ap.add_argument("--seconds", type=float, default=20.0, help="of each run (real time)")
 args = ap.parse_args()
 
-copy_ms: dict[float, float] = {}       # wall time: the copy's own work and any wait for the GIL
-copy_cpu_ms: list[float] = []         # the loop thread's CPU time in the copy: its own work
+copy_ms: dict[float, float] = {}  # wall time: the copy's own work and any wait for the GIL
+copy_cpu_ms: list[float] = []  # the loop thread's CPU time in the copy: its own work
 _observe = robotview.RobotView.observe
 
 
 def timed_observe(self, tick):
     before, t0, c0 = self._next, time.perf_counter(), time.thread_time()
     _observe(self, tick)
-    if self._next != before:      # this tick copied (the others return at once)
+    if self._next != before:  # this tick copied (the others return at once)
         copy_ms[tick.t] = (time.perf_counter() - t0) * 1e3
         copy_cpu_ms.append((time.thread_time() - c0) * 1e3)
 
@@ -55,7 +55,7 @@ async def one(view: bool) -> dict:
     app = Dashboard(loop, source, robot_view=view)
     async with app.run_test(size=(150, 45)) as pilot:
         await pilot.pause(2.0)
-        if view:       # the renderer process starts: measure once it draws
+        if view:  # the renderer process starts: measure once it draws
             for _ in range(600):
                 if app.view.frames:
                     break
@@ -72,28 +72,43 @@ async def one(view: bool) -> dict:
             render_ms = app.view.render_ms
     loop.stop()
     work = np.array([ms + copy_ms.get(t, 0.0) for t, ms in ticks[n0:n1]])
-    out = {"tick_p50_ms": round(float(np.percentile(work, 50)), 3),
-           "tick_p99_ms": round(float(np.percentile(work, 99)), 3), "tick_max_ms": round(float(work.max()), 3),
-           "loop_hz": round((n1 - n0) / (w1 - w0), 1)}
+    out = {
+        "tick_p50_ms": round(float(np.percentile(work, 50)), 3),
+        "tick_p99_ms": round(float(np.percentile(work, 99)), 3),
+        "tick_max_ms": round(float(work.max()), 3),
+        "loop_hz": round((n1 - n0) / (w1 - w0), 1),
+    }
     if view:
         copies = list(copy_ms.values())
-        out.update({"pictures_per_s": round((f1 - f0) / (w1 - w0), 2), "render_ms_last": round(render_ms, 2),
-                    "copy_state_ms_mean": round(float(np.mean(copies)), 3) if copies else None,
-                    "copy_state_cpu_ms_mean": round(float(np.mean(copy_cpu_ms)), 3) if copy_cpu_ms else None,
-                    "half_blocks_ms": round(text_ms, 2)})
+        out.update(
+            {
+                "pictures_per_s": round((f1 - f0) / (w1 - w0), 2),
+                "render_ms_last": round(render_ms, 2),
+                "copy_state_ms_mean": round(float(np.mean(copies)), 3) if copies else None,
+                "copy_state_cpu_ms_mean": round(float(np.mean(copy_cpu_ms)), 3) if copy_cpu_ms else None,
+                "half_blocks_ms": round(text_ms, 2),
+            }
+        )
     return out
 
 
 async def main() -> dict:
     off = await one(False)
     on = await one(True)
-    return {"seconds": args.seconds, "load_avg_1min": round(os.getloadavg()[0], 2),
-            **{f"{k}_view_off": v for k, v in off.items()}, **{f"{k}_view_on": v for k, v in on.items()}}
+    return {
+        "seconds": args.seconds,
+        "load_avg_1min": round(os.getloadavg()[0], 2),
+        **{f"{k}_view_off": v for k, v in off.items()},
+        **{f"{k}_view_on": v for k, v in on.items()},
+    }
 
 
 figures = asyncio.run(main())
-print(f"tick p99 {figures['tick_p99_ms_view_off']} ms without the view, {figures['tick_p99_ms_view_on']} ms with it; "
-      f"{figures['pictures_per_s_view_on']} pictures/s, {figures['render_ms_last_view_on']} ms each in the renderer "
-      f"process, {figures['copy_state_ms_mean_view_on']} ms of copying on the loop's thread "
-      f"({figures['copy_state_cpu_ms_mean_view_on']} ms of its CPU)", file=sys.stderr)
+print(
+    f"tick p99 {figures['tick_p99_ms_view_off']} ms without the view, {figures['tick_p99_ms_view_on']} ms with it; "
+    f"{figures['pictures_per_s_view_on']} pictures/s, {figures['render_ms_last_view_on']} ms each in the renderer "
+    f"process, {figures['copy_state_ms_mean_view_on']} ms of copying on the loop's thread "
+    f"({figures['copy_state_cpu_ms_mean_view_on']} ms of its CPU)",
+    file=sys.stderr,
+)
 print(json.dumps(figures))

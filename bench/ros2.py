@@ -47,9 +47,25 @@ def free_port() -> int:
 
 def sim_robot(ep: str, cfg_path: Path, scene: str) -> subprocess.Popen:
     env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    return subprocess.Popen([sys.executable, "-m", "gesturefsm.cli", "sim-robot", "--ros2", "--scene", scene,
-                             "--endpoint", ep, "--config", str(cfg_path)], cwd=ROOT, env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "gesturefsm.cli",
+            "sim-robot",
+            "--ros2",
+            "--scene",
+            scene,
+            "--endpoint",
+            ep,
+            "--config",
+            str(cfg_path),
+        ],
+        cwd=ROOT,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
 
 
 def pct(a, q) -> float:
@@ -110,19 +126,34 @@ cfg_path.unlink(missing_ok=True)
 
 bare_ms, loaded_ms, gap_ms = (np.array(x) * 1e3 for x in (bare, loaded, gaps))
 figures = {
-    "style": args.style, "scenario": args.scenario, "runs": args.runs,
-    "p50_ms": pct(bare_ms, 50), "p99_ms": pct(bare_ms, 99), "bare_commands": len(bare_ms),
-    "rate_hz": round(float(np.mean(rates)), 2), "scenario_commands": n_cmd,
-    "scenario_p50_ms": pct(loaded_ms, 50), "scenario_p99_ms": pct(loaded_ms, 99),
-    "gap_p50_ms": pct(gap_ms, 50), "gap_p99_ms": pct(gap_ms, 99), "gaps_over_15ms": int((gap_ms > 15).sum()),
-    "scenario_passed": sum(passed), "failed_criteria": failed[:5],
-    "refused": refused, "load_avg_1m": round(os.getloadavg()[0], 2), "cores": os.cpu_count(),
+    "style": args.style,
+    "scenario": args.scenario,
+    "runs": args.runs,
+    "p50_ms": pct(bare_ms, 50),
+    "p99_ms": pct(bare_ms, 99),
+    "bare_commands": len(bare_ms),
+    "rate_hz": round(float(np.mean(rates)), 2),
+    "scenario_commands": n_cmd,
+    "scenario_p50_ms": pct(loaded_ms, 50),
+    "scenario_p99_ms": pct(loaded_ms, 99),
+    "gap_p50_ms": pct(gap_ms, 50),
+    "gap_p99_ms": pct(gap_ms, 99),
+    "gaps_over_15ms": int((gap_ms > 15).sum()),
+    "scenario_passed": sum(passed),
+    "failed_criteria": failed[:5],
+    "refused": refused,
+    "load_avg_1m": round(os.getloadavg()[0], 2),
+    "cores": os.cpu_count(),
 }
-print(f"bare loopback round trip (command out -> joint state back): p50 {figures['p50_ms']:.2f} ms, "
-      f"p99 {figures['p99_ms']:.2f} ms over {len(bare_ms)} commands")
-print(f"under {args.scenario}: rate {figures['rate_hz']:.1f} Hz over {n_cmd} commands (gap p50 "
-      f"{figures['gap_p50_ms']:.1f} ms, p99 {figures['gap_p99_ms']:.1f} ms, {figures['gaps_over_15ms']} over 15 ms); "
-      f"round trip p50 {figures['scenario_p50_ms']:.2f} ms, p99 {figures['scenario_p99_ms']:.2f} ms; "
-      f"passed {sum(passed)} of {len(passed)} run(s)")
+print(
+    f"bare loopback round trip (command out -> joint state back): p50 {figures['p50_ms']:.2f} ms, "
+    f"p99 {figures['p99_ms']:.2f} ms over {len(bare_ms)} commands"
+)
+print(
+    f"under {args.scenario}: rate {figures['rate_hz']:.1f} Hz over {n_cmd} commands (gap p50 "
+    f"{figures['gap_p50_ms']:.1f} ms, p99 {figures['gap_p99_ms']:.1f} ms, {figures['gaps_over_15ms']} over 15 ms); "
+    f"round trip p50 {figures['scenario_p50_ms']:.2f} ms, p99 {figures['scenario_p99_ms']:.2f} ms; "
+    f"passed {sum(passed)} of {len(passed)} run(s)"
+)
 print(f"load average {figures['load_avg_1m']} on {figures['cores']} cores")
 print(json.dumps(figures))

@@ -42,8 +42,8 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / ".." / "shared" / "data"
 OPEN_PALMS = ("five", "palm")
 FALSE_GOAL, OPEN_GOAL = 0.01, 0.95
-GRAB_GOAL = 0.90   # not an issue goal, but a fist read as none lets go of the box: the loop needs it
-MIN_CONFIDENCE_FLOOR = 0.1   # below this a tracked hand is noise: the rules must be able to say unknown
+GRAB_GOAL = 0.90  # not an issue goal, but a fist read as none lets go of the box: the loop needs it
+MIN_CONFIDENCE_FLOOR = 0.1  # below this a tracked hand is noise: the rules must be able to say unknown
 
 
 def mmhgr_frames(label_map: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -94,10 +94,12 @@ def scores(pred: np.ndarray, truth: np.ndarray, labels: np.ndarray) -> dict:
     none = truth == "none"
     ok = labels == "ok"
     palms = np.isin(labels, OPEN_PALMS)
-    out = {"accuracy": float((pred == truth).mean()),
-           "open_hand_recall": float((pred[palms] == "open_hand").mean()) if palms.any() else None,
-           "unknown": float((pred == "unknown").mean()),
-           "grab_recall": float((pred[truth == "grab"] == "grab").mean()) if (truth == "grab").any() else None}
+    out = {
+        "accuracy": float((pred == truth).mean()),
+        "open_hand_recall": float((pred[palms] == "open_hand").mean()) if palms.any() else None,
+        "unknown": float((pred == "unknown").mean()),
+        "grab_recall": float((pred[truth == "grab"] == "grab").mean()) if (truth == "grab").any() else None,
+    }
     for g in ("grab", "pinch", "point"):
         out[f"false_{g}"] = float((pred[none] == g).mean()) if none.any() else 0.0
     out["false_pinch_not_ok"] = float((pred[none & ~ok] == "pinch").mean()) if (none & ~ok).any() else 0.0
@@ -174,7 +176,7 @@ def choose(raw: dict, x, truth, labels, syn_x, syn_truth, passes: int = 2) -> tu
                 else:
                     c_on, c_off = on.copy(), off.copy()
                     idx = fast.latches[path]
-                    shift = fast.rules.sign[idx] * v - on[idx]   # the band keeps its width, as set_value
+                    shift = fast.rules.sign[idx] * v - on[idx]  # the band keeps its width, as set_value
                     c_on[idx] += shift
                     c_off[idx] += shift
                 sc = objective(scores(fast.predict(c_on, c_conf), truth, labels))
@@ -196,13 +198,23 @@ def louo(raw: dict, x, truth, labels, users, syn_x, syn_truth, passes: int) -> d
         test = users == u
         chosen, _ = choose(raw, x[~test], truth[~test], labels[~test], syn_x, syn_truth, passes)
         pred_chosen[test] = predict(chosen, x[test])
-        print(f"  {u}: untuned {(pred_untuned[test] == truth[test]).mean():.1%}, "
-              f"chosen on the other users {(pred_chosen[test] == truth[test]).mean():.1%}", file=sys.stderr)
-    per_user = {u: {"untuned": round(float((pred_untuned[users == u] == truth[users == u]).mean()), 4),
-                    "chosen": round(float((pred_chosen[users == u] == truth[users == u]).mean()), 4)}
-                for u in sorted(set(users))}
-    return {"untuned": scores(pred_untuned, truth, labels), "louo": scores(pred_chosen, truth, labels),
-            "per_user": per_user}
+        print(
+            f"  {u}: untuned {(pred_untuned[test] == truth[test]).mean():.1%}, "
+            f"chosen on the other users {(pred_chosen[test] == truth[test]).mean():.1%}",
+            file=sys.stderr,
+        )
+    per_user = {
+        u: {
+            "untuned": round(float((pred_untuned[users == u] == truth[users == u]).mean()), 4),
+            "chosen": round(float((pred_chosen[users == u] == truth[users == u]).mean()), 4),
+        }
+        for u in sorted(set(users))
+    }
+    return {
+        "untuned": scores(pred_untuned, truth, labels),
+        "louo": scores(pred_chosen, truth, labels),
+        "per_user": per_user,
+    }
 
 
 def one_file(path: str, args, x, truth, labels, users, syn_x, syn_truth) -> dict:
@@ -214,14 +226,18 @@ def one_file(path: str, args, x, truth, labels, users, syn_x, syn_truth) -> dict
         out.update(louo(gs.raw, x, truth, labels, users, syn_x, syn_truth, args.passes))
         for k in ("untuned", "louo"):
             s = out[k]
-            print(f"{k}: accuracy {s['accuracy']:.1%}, open_hand recall {s['open_hand_recall']:.1%}, grab recall "
-                  f"{s['grab_recall']:.1%}, false grab {s['false_grab']:.1%} point {s['false_point']:.1%} pinch "
-                  f"{s['false_pinch']:.1%} (not ok {s['false_pinch_not_ok']:.1%}), unknown {s['unknown']:.1%}",
-                  file=sys.stderr)
+            print(
+                f"{k}: accuracy {s['accuracy']:.1%}, open_hand recall {s['open_hand_recall']:.1%}, grab recall "
+                f"{s['grab_recall']:.1%}, false grab {s['false_grab']:.1%} point {s['false_point']:.1%} pinch "
+                f"{s['false_pinch']:.1%} (not ok {s['false_pinch_not_ok']:.1%}), unknown {s['unknown']:.1%}",
+                file=sys.stderr,
+            )
     chosen, _ = choose(gs.raw, x, truth, labels, syn_x, syn_truth, args.passes)
-    changes = {label(chosen, p): (get_value(gs.raw, p) if p[0] in gs.raw else None, get_value(chosen, p))
-               for p in thresholds(chosen)
-               if (get_value(gs.raw, p) if p[0] in gs.raw else None) != get_value(chosen, p)}
+    changes = {
+        label(chosen, p): (get_value(gs.raw, p) if p[0] in gs.raw else None, get_value(chosen, p))
+        for p in thresholds(chosen)
+        if (get_value(gs.raw, p) if p[0] in gs.raw else None) != get_value(chosen, p)
+    }
     print(f"chosen on all 18 users: {changes}", file=sys.stderr)
     out["chosen_on_all"] = changes
     out["chosen_on_all_scores"] = scores(predict(chosen, x), truth, labels)
@@ -229,6 +245,7 @@ def one_file(path: str, args, x, truth, labels, users, syn_x, syn_truth) -> dict
         import yaml
 
         from gesturefsm.yamlio import strip_lines
+
         dest = Path(args.out) if len(args.gestures) == 1 else Path(args.out) / Path(path).name
         dest.write_text(yaml.safe_dump(strip_lines(chosen), sort_keys=False))
     return out
@@ -236,12 +253,18 @@ def one_file(path: str, args, x, truth, labels, users, syn_x, syn_truth) -> dict
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--gestures", nargs="+", default=[str(ROOT / "gestures" / "thesis.yaml")],
-                    help="gesture files (rule structures) to compare, each by leave one user out")
+    ap.add_argument(
+        "--gestures",
+        nargs="+",
+        default=[str(ROOT / "gestures" / "thesis.yaml")],
+        help="gesture files (rule structures) to compare, each by leave one user out",
+    )
     ap.add_argument("--passes", type=int, default=2)
     ap.add_argument("--no-folds", action="store_true", help="only choose on all 18 users")
-    ap.add_argument("--out", help="write the gesture file chosen on all 18 users here (YAML; a folder "
-                    "when several files are compared)")
+    ap.add_argument(
+        "--out",
+        help="write the gesture file chosen on all 18 users here (YAML; a folder when several files are compared)",
+    )
     args = ap.parse_args()
     label_map = load_label_map(ROOT / "examples" / "labels" / "mmhgr.yaml")
     x, truth, labels, users = mmhgr_frames(label_map)

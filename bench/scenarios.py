@@ -12,7 +12,7 @@ import json
 
 from gesturefsm.scenario.study import run_study
 
-from cpuref import python_ns   # this machine's speed, to read the timings by
+from cpuref import python_ns  # this machine's speed, to read the timings by
 
 ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 ap.add_argument("--operators", type=int, default=20)
@@ -23,9 +23,15 @@ figures = {}
 for task in ("pick_place", "drawer", "button"):
     out = run_study(f"examples/{task}.yaml", args.operators, workers=1, skills=args.skills.split(","))
     factor = out["sim_s"] / out["wall_s"]
-    figures[task] = {"success_rate": out["success_rate"], "task_s_mean": round(out["task_s_mean"] or 0, 2),
-                     "realtime_factor": round(factor, 1), "wall_fraction_of_sim": round(1 / factor, 4)}
-    print(f"{task:10s} success {out['success_rate']:.0%} of {args.operators} ({args.skills}), "
-          f"mean task {out['task_s_mean']:.1f} s, {factor:.1f}x real time")
+    figures[task] = {
+        "success_rate": out["success_rate"],
+        "task_s_mean": round(out["task_s_mean"] or 0, 2),
+        "realtime_factor": round(factor, 1),
+        "wall_fraction_of_sim": round(1 / factor, 4),
+    }
+    print(
+        f"{task:10s} success {out['success_rate']:.0%} of {args.operators} ({args.skills}), "
+        f"mean task {out['task_s_mean']:.1f} s, {factor:.1f}x real time"
+    )
 figures["python_loop_ns"] = python_ns()
 print(json.dumps(figures))

@@ -90,12 +90,19 @@ def cross_validate(kind, tracks, labels, users, groups, epochs=None, log=print):
         ms_all.append(ms)
         right += int((top == truth).sum())
         n += len(te_i)
-        log(f"  {kind} fold {k} (subjects {', '.join(h.split('_')[1] for h in held)}): {acc:.1%} of {len(te_i)}, "
-            f"trained in {train_s[-1]:.0f} s, {np.median(ms):.2f} ms per query (p50)")
+        log(
+            f"  {kind} fold {k} (subjects {', '.join(h.split('_')[1] for h in held)}): {acc:.1%} of {len(te_i)}, "
+            f"trained in {train_s[-1]:.0f} s, {np.median(ms):.2f} ms per query (p50)"
+        )
     ms = np.concatenate(ms_all)
-    return {"accuracy": right / n, "fold_accuracy": [round(a, 4) for a in accs],
-            "fold_sd": round(float(np.std(accs)), 4), "ms_per_query_p50": round(float(np.median(ms)), 3),
-            "ms_per_query_mean": round(float(ms.mean()), 3), "train_s_mean": round(float(np.mean(train_s)), 1)}
+    return {
+        "accuracy": right / n,
+        "fold_accuracy": [round(a, 4) for a in accs],
+        "fold_sd": round(float(np.std(accs)), 4),
+        "ms_per_query_p50": round(float(np.median(ms)), 3),
+        "ms_per_query_mean": round(float(ms.mean()), 3),
+        "train_s_mean": round(float(np.mean(train_s)), 1),
+    }
 
 
 def main():
@@ -109,8 +116,10 @@ def main():
     torch.set_num_threads(1)
     parts = args.parts.split(",")
     t0 = time.perf_counter()
-    out = {"net_parameters_14": dynamicnet.parameter_count(dynamicnet.DDNet(14)),
-           "net_options": {k: v for k, v in dynamicnet.NetOptions().__dict__.items()}}
+    out = {
+        "net_parameters_14": dynamicnet.parameter_count(dynamicnet.DDNet(14)),
+        "net_options": {k: v for k, v in dynamicnet.NetOptions().__dict__.items()},
+    }
     if any(p in parts for p in ("net14", "net28", "dtw", "promp")):
         tracks, labels28, users = shrec_tracks(28)
         labels14 = [l.rsplit("_", 1)[0] for l in labels28]
@@ -119,12 +128,19 @@ def main():
             groups = [groups[int(i)] for i in args.only_folds.split(",")]
         out["folds"] = [[int(s.split("_")[1]) for s in g] for g in groups]
         print(f"SHREC'17 train split: {len(tracks)} sequences, {len(set(users))} subjects, folds {out['folds']}")
-        for part, kind, labels in (("net14", "net", labels14), ("net28", "net", labels28),
-                                   ("dtw", "knn", labels14), ("promp", "promp", labels14)):
+        for part, kind, labels in (
+            ("net14", "net", labels14),
+            ("net28", "net", labels28),
+            ("dtw", "knn", labels14),
+            ("promp", "promp", labels14),
+        ):
             if part in parts:
                 r = cross_validate(kind, tracks, labels, users, groups, args.epochs, lambda s: print(s, flush=True))
-                print(f"{part}: {r['accuracy']:.1%} (folds sd {r['fold_sd']:.1%}), {r['ms_per_query_p50']:.2f} ms "
-                      f"per query p50, {r['train_s_mean']:.0f} s to train a fold", flush=True)
+                print(
+                    f"{part}: {r['accuracy']:.1%} (folds sd {r['fold_sd']:.1%}), {r['ms_per_query_p50']:.2f} ms "
+                    f"per query p50, {r['train_s_mean']:.0f} s to train a fold",
+                    flush=True,
+                )
                 out.update({f"{part}_{k}": v for k, v in r.items()})
     if "latency" in parts:
         files = scan(DATA / "shrec17")[::6][:300]
@@ -137,12 +153,17 @@ def main():
             m.predict([tr])
             wall.append((time.perf_counter() - w0) * 1e3)
             cpu.append((time.process_time() - c0) * 1e3)
-        out.update(latency_ms_wall_p50=round(float(np.median(wall)), 3),
-                   latency_ms_wall_p95=round(float(np.percentile(wall, 95)), 3),
-                   latency_ms_cpu_p50=round(float(np.median(cpu)), 3),
-                   latency_ms_cpu_mean=round(float(np.mean(cpu)), 3), latency_queries=len(tracks))
-        print(f"one window, batch of 1, one thread: wall p50 {np.median(wall):.2f} ms, "
-              f"CPU p50 {np.median(cpu):.2f} ms, CPU mean {np.mean(cpu):.2f} ms")
+        out.update(
+            latency_ms_wall_p50=round(float(np.median(wall)), 3),
+            latency_ms_wall_p95=round(float(np.percentile(wall, 95)), 3),
+            latency_ms_cpu_p50=round(float(np.median(cpu)), 3),
+            latency_ms_cpu_mean=round(float(np.mean(cpu)), 3),
+            latency_queries=len(tracks),
+        )
+        print(
+            f"one window, batch of 1, one thread: wall p50 {np.median(wall):.2f} ms, "
+            f"CPU p50 {np.median(cpu):.2f} ms, CPU mean {np.mean(cpu):.2f} ms"
+        )
     if "guinevere" in parts:
         data = load_dynamic(scan(DATA / "guinevere"))
         o = dynamicnet.NetOptions(epochs=args.guinevere_epochs)
@@ -159,9 +180,13 @@ def main():
             n += len(te)
             ms_all.append(ms)
             print(f"  guinevere user {u}: {accs[u]:.1%} of {len(te)}", flush=True)
-        out.update(guinevere_net_accuracy=round(right / n, 4), guinevere_net_user_accuracy=accs,
-                   guinevere_net_ms_per_query_p50=round(float(np.median(np.concatenate(ms_all))), 3),
-                   guinevere_net_epochs=args.guinevere_epochs, guinevere_dtw_anchor=0.924)
+        out.update(
+            guinevere_net_accuracy=round(right / n, 4),
+            guinevere_net_user_accuracy=accs,
+            guinevere_net_ms_per_query_p50=round(float(np.median(np.concatenate(ms_all))), 3),
+            guinevere_net_epochs=args.guinevere_epochs,
+            guinevere_dtw_anchor=0.924,
+        )
         print(f"guinevere leave-one-user-out, net: {right / n:.1%} (DTW 1-NN: 92.4%)")
     out["bench_s"] = round(time.perf_counter() - t0, 1)
     print(json.dumps(out))

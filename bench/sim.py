@@ -17,7 +17,7 @@ from gesturefsm.robot.controller import Controller
 from gesturefsm.robot.scene import load_scene
 from gesturefsm.robot.sim import Simulation
 
-from cpuref import python_ns   # this machine's speed, to read the timings by
+from cpuref import python_ns  # this machine's speed, to read the timings by
 
 ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 ap.add_argument("--seconds", type=float, default=20.0)
@@ -39,11 +39,18 @@ for k in range(ticks):
     if k > 200:
         errs.append(np.linalg.norm(sim.tool_pose()[0] - goal))
 wall = time.perf_counter() - t0
-figures = {"realtime_factor": round(sim.time / wall, 1), "sim_s": round(sim.time, 2), "wall_s": round(wall, 3),
-           "ms_per_tick": round(wall / ticks * 1e3, 3), "ik_p50_ms": round(float(np.median(ik_ms)), 3),
-           "tracking_err_p95_m": round(float(np.percentile(errs, 95)), 4)}
-print(f"{figures['sim_s']} s simulated in {figures['wall_s']} s: {figures['realtime_factor']}x real time "
-      f"({figures['ms_per_tick']} ms a tick, IK p50 {figures['ik_p50_ms']} ms); "
-      f"tool within {figures['tracking_err_p95_m'] * 1000:.1f} mm of a moving goal (p95)")
+figures = {
+    "realtime_factor": round(sim.time / wall, 1),
+    "sim_s": round(sim.time, 2),
+    "wall_s": round(wall, 3),
+    "ms_per_tick": round(wall / ticks * 1e3, 3),
+    "ik_p50_ms": round(float(np.median(ik_ms)), 3),
+    "tracking_err_p95_m": round(float(np.percentile(errs, 95)), 4),
+}
+print(
+    f"{figures['sim_s']} s simulated in {figures['wall_s']} s: {figures['realtime_factor']}x real time "
+    f"({figures['ms_per_tick']} ms a tick, IK p50 {figures['ik_p50_ms']} ms); "
+    f"tool within {figures['tracking_err_p95_m'] * 1000:.1f} mm of a moving goal (p95)"
+)
 figures["python_loop_ns"] = python_ns()
 print(json.dumps(figures))

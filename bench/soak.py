@@ -48,7 +48,7 @@ def main() -> dict:
     cycles = [0]
 
     def cycling(t: float):
-        if op.done:   # the script again, from wherever the arm is: the demo never runs out
+        if op.done:  # the script again, from wherever the arm is: the demo never runs out
             op.step_i, op.done, op._step_state = 0, False, {}
             cycles[0] += 1
         return frames_until(t)
@@ -68,7 +68,7 @@ def main() -> dict:
         c1 = time.perf_counter()
         if t - state["t0"] >= args.warmup:
             tick_ms.append((c1 - c0) * 1e3)
-            late.append((c1 - state["wall0"]) - (t - state["t0"]))   # s behind the tick's deadline
+            late.append((c1 - state["wall0"]) - (t - state["t0"]))  # s behind the tick's deadline
         if not rss or t - rss[-1][0] >= 10.0:
             rss.append((t, rss_mb()))
         return out
@@ -76,7 +76,7 @@ def main() -> dict:
     eng.step = timed_step
     stop = threading.Event()
 
-    def reader():   # the UI's side: a snapshot 20 times a second
+    def reader():  # the UI's side: a snapshot 20 times a second
         while not stop.is_set():
             snap = loop.snapshot
             if snap is not None:
@@ -96,20 +96,28 @@ def main() -> dict:
     start, end = after[0][1], after[-1][1]
     late = np.array(late)
     times = np.array(tick_ms)
-    return {"seconds": args.seconds, "ticks": int(len(times)), "wall_s": round(wall, 1),
-            "rss_start_mb": round(start, 1), "rss_end_mb": round(end, 1),
-            "rss_max_mb": round(max(m for _, m in after), 1),
-            "rss_growth_pct": round(100 * (end - start) / start, 2),
-            "tick_p50_ms": round(float(np.percentile(times, 50)), 3),
-            "tick_p99_ms": round(float(np.percentile(times, 99)), 3),
-            "tick_max_ms": round(float(times.max()), 1),
-            "missed_ticks": int((late > dt).sum()), "missed_pct": round(100 * float((late > dt).mean()), 3),
-            "scripts_done": cycles[0]}
+    return {
+        "seconds": args.seconds,
+        "ticks": int(len(times)),
+        "wall_s": round(wall, 1),
+        "rss_start_mb": round(start, 1),
+        "rss_end_mb": round(end, 1),
+        "rss_max_mb": round(max(m for _, m in after), 1),
+        "rss_growth_pct": round(100 * (end - start) / start, 2),
+        "tick_p50_ms": round(float(np.percentile(times, 50)), 3),
+        "tick_p99_ms": round(float(np.percentile(times, 99)), 3),
+        "tick_max_ms": round(float(times.max()), 1),
+        "missed_ticks": int((late > dt).sum()),
+        "missed_pct": round(100 * float((late > dt).mean()), 3),
+        "scripts_done": cycles[0],
+    }
 
 
 if __name__ == "__main__":
     figures = main()
-    print(f"{figures['ticks']} ticks in {figures['wall_s']} s: RSS {figures['rss_start_mb']} -> "
-          f"{figures['rss_end_mb']} MB ({figures['rss_growth_pct']:+.2f} %), tick p99 {figures['tick_p99_ms']} ms, "
-          f"{figures['missed_ticks']} missed ({figures['missed_pct']} %)")
+    print(
+        f"{figures['ticks']} ticks in {figures['wall_s']} s: RSS {figures['rss_start_mb']} -> "
+        f"{figures['rss_end_mb']} MB ({figures['rss_growth_pct']:+.2f} %), tick p99 {figures['tick_p99_ms']} ms, "
+        f"{figures['missed_ticks']} missed ({figures['missed_pct']} %)"
+    )
     print(json.dumps(figures))

@@ -40,7 +40,7 @@ from static_models import hand_frame, softmax_predict
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / ".." / "shared" / "data" / "mmhgr"
-PAIRS = {"palm": "down", "palm_u": "up", "down": "palm", "up": "palm_u"}   # differ by the four fingers alone
+PAIRS = {"palm": "down", "palm_u": "up", "down": "palm", "up": "palm_u"}  # differ by the four fingers alone
 
 
 def load(side: str = "right"):
@@ -55,8 +55,9 @@ def load(side: str = "right"):
             if step is None or side not in step.processed:
                 continue
             hands = [h for h in raw[i]["hands"] if h.get("type") == side]
-            fingers = sorted((p for p in raw[i]["pointables"] if hands and p["handId"] == hands[0]["id"]),
-                             key=lambda p: p["type"])
+            fingers = sorted(
+                (p for p in raw[i]["pointables"] if hands and p["handId"] == hands[0]["id"]), key=lambda p: p["type"]
+            )
             flags.append([bool(p["extended"]) for p in fingers] if len(fingers) == 5 else [None] * 5)
             rows.append(step.processed[side].values)
             labels.append(f.label)
@@ -66,7 +67,7 @@ def load(side: str = "right"):
 
 def families(quick: bool) -> dict:
     """name -> fit_predict(x_train, y_train, x_test) -> labels."""
-    out = {"softmax_regression": lambda x, y, xt: softmax_predict(x, list(y), xt)}   # ours, always there
+    out = {"softmax_regression": lambda x, y, xt: softmax_predict(x, list(y), xt)}  # ours, always there
     try:
         from sklearn.ensemble import ExtraTreesClassifier, HistGradientBoostingClassifier
         from sklearn.neighbors import KNeighborsClassifier
@@ -78,12 +79,14 @@ def families(quick: bool) -> dict:
 
     def sk(make):
         return lambda x, y, xt: make().fit(x, y).predict(xt)
+
     out["svm_rbf"] = sk(_svm)
     out["knn_15"] = sk(lambda: make_pipeline(StandardScaler(), KNeighborsClassifier(15)))
     out["extra_trees"] = sk(lambda: ExtraTreesClassifier(100 if quick else 500, random_state=0))
     if not quick:
-        out["mlp_128"] = sk(lambda: make_pipeline(StandardScaler(), MLPClassifier((128,), alpha=1e-2, max_iter=800,
-                                                                                  random_state=0)))
+        out["mlp_128"] = sk(
+            lambda: make_pipeline(StandardScaler(), MLPClassifier((128,), alpha=1e-2, max_iter=800, random_state=0))
+        )
         out["gradient_boosting"] = sk(lambda: HistGradientBoostingClassifier(max_iter=200, random_state=0))
     return out
 
@@ -147,19 +150,26 @@ def main() -> int:
                 best = (acc, f"{fam}/{fs}", pred)
     acc, name, pred = best
     ok = pred == y
-    figures["best"] = {"model": name, "accuracy": round(acc, 4),
-                       "per_user": {str(u): round(float(ok[users == u].mean()), 3) for u in sorted(set(users))}}
-    figures["best"]["confusions"] = [f"{t}->{p}: {n}" for (t, p), n in
-                                     Counter((t, p) for t, p in zip(y, pred) if t != p).most_common(8)]
+    figures["best"] = {
+        "model": name,
+        "accuracy": round(acc, 4),
+        "per_user": {str(u): round(float(ok[users == u].mean()), 3) for u in sorted(set(users))},
+    }
+    figures["best"]["confusions"] = [
+        f"{t}->{p}: {n}" for (t, p), n in Counter((t, p) for t, p in zip(y, pred) if t != p).most_common(8)
+    ]
     known = np.array([f[0] is not None for f in flags])
     four = np.array([f[1:] if f[0] is not None else [False] * 4 for f in flags], dtype=bool)
     contra = known & ((np.isin(y, ["palm", "palm_u"]) & ~four.any(1)) | (np.isin(y, ["up", "down"]) & four.all(1)))
     figures["tracker_contradicts"] = {
-        "frames": int(contra.sum()), "share": round(float(contra.mean()), 4),
+        "frames": int(contra.sum()),
+        "share": round(float(contra.mean()), 4),
         "best_accuracy_on_them": round(float(ok[contra].mean()), 3) if contra.any() else None,
         "best_calls_them_the_pair": round(float(np.mean([PAIRS[t] == p for t, p in zip(y[contra], pred[contra])])), 3)
-        if contra.any() else None,
-        "best_accuracy_on_the_rest": round(float(ok[~contra].mean()), 4)}
+        if contra.any()
+        else None,
+        "best_accuracy_on_the_rest": round(float(ok[~contra].mean()), 4),
+    }
     figures["with_user_frames"] = with_user_frames(feats["hand_frame"], y, users)
     if figures["with_user_frames"]:
         print(f"svm_rbf/hand_frame given k frames of each pose of the held-out user: {figures['with_user_frames']}")

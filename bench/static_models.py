@@ -43,9 +43,18 @@ def score(model, x, labels):
     truth = np.array([model.classes.index(l) for l in labels])
     acc = float((p.argmax(1) == truth).mean())
     unk = lab == "unknown"
-    judged = float((np.array(lab, dtype=object)[~unk] == np.array(labels, dtype=object)[~unk]).mean()) if (~unk).any() else None
-    return {"accuracy": acc, "ece": ece(p, truth), "abstention_rate": float(unk.mean()), "accuracy_judged": judged,
-            "_pooled": (p, truth, tuple(model.classes))}
+    judged = (
+        float((np.array(lab, dtype=object)[~unk] == np.array(labels, dtype=object)[~unk]).mean())
+        if (~unk).any()
+        else None
+    )
+    return {
+        "accuracy": acc,
+        "ece": ece(p, truth),
+        "abstention_rate": float(unk.mean()),
+        "accuracy_judged": judged,
+        "_pooled": (p, truth, tuple(model.classes)),
+    }
 
 
 def mean_of_folds(rows):
@@ -83,8 +92,11 @@ def main() -> int:
     ap.add_argument("--folds", type=int, default=3)
     ap.add_argument("--quick", action="store_true", help="fewer epochs (a smoke run, not the figures)")
     ap.add_argument("--features", default="pose_v1", help="pose feature set (pose_v1, pose_v2)")
-    ap.add_argument("--parts", default="poses,mapped,rejection,training",
-                    help="which measurements (comma-separated): poses, mapped, rejection, training")
+    ap.add_argument(
+        "--parts",
+        default="poses,mapped,rejection,training",
+        help="which measurements (comma-separated): poses, mapped, rejection, training",
+    )
     args = ap.parse_args()
     torch.set_num_threads(1)
     epochs = {"gp": 10, "bnn": 50} if args.quick else {"gp": None, "bnn": None}
@@ -100,9 +112,10 @@ def main() -> int:
     for kind in ("gp", "bnn") if "poses" in parts else ():
         rows, ms = [], []
         for k in range(args.folds):
-            te = np.isin(ua, users[k::args.folds])
-            m = staticmodel.train(data.x[~te], [l for l, t in zip(data.labels, te) if not t], kind,
-                                  epochs=epochs[kind], **fs)
+            te = np.isin(ua, users[k :: args.folds])
+            m = staticmodel.train(
+                data.x[~te], [l for l, t in zip(data.labels, te) if not t], kind, epochs=epochs[kind], **fs
+            )
             rows.append(score(m, data.x[te], [l for l, t in zip(data.labels, te) if t]))
             ms.append(ms_per_frame(m, data.x[te]))
         figures[f"mmhgr16_{kind}"] = mean_of_folds(rows)
@@ -117,18 +130,21 @@ def main() -> int:
         prep = prepare(files, lmap, set(gs.names))
         det = []
         for k in range(args.folds):
-            test_users = set(users[k::args.folds])
+            test_users = set(users[k :: args.folds])
             det.append(evaluate_deterministic(gs, [d for d in prep if d.file.user in test_users]).accuracy)
         figures["mapped_rules"] = {"accuracy": round(float(np.mean(det)), 4)}
         for kind in ("gp", "bnn"):
             rows = []
             for k in range(args.folds):
-                te = np.isin(ua, users[k::args.folds])
-                m = staticmodel.train(data.x[~te], [l for l, t in zip(mapped, te) if not t], kind, epochs=epochs[kind],
-                                      **fs)
+                te = np.isin(ua, users[k :: args.folds])
+                m = staticmodel.train(
+                    data.x[~te], [l for l, t in zip(mapped, te) if not t], kind, epochs=epochs[kind], **fs
+                )
                 rows.append(score(m, data.x[te], [l for l, t in zip(mapped, te) if t]))
             figures[f"mapped_{kind}"] = mean_of_folds(rows)
-        print(f"mapped (6 classes): rules {figures['mapped_rules']}, gp {figures['mapped_gp']}, bnn {figures['mapped_bnn']}")
+        print(
+            f"mapped (6 classes): rules {figures['mapped_rules']}, gp {figures['mapped_gp']}, bnn {figures['mapped_bnn']}"
+        )
 
     # 3. rejection of a pose never seen, on every fold (one fold alone swings by 0.04)
     if "rejection" in parts:
@@ -137,19 +153,31 @@ def main() -> int:
         for kind in ("gp", "bnn"):
             folds = []
             for k in range(args.folds):
-                te = np.isin(ua, users[k::args.folds])
-                m = staticmodel.train(data.x[~te & seen], [l for l, t, s in zip(data.labels, te, seen) if not t and s],
-                                      kind, epochs=epochs[kind], **fs)
+                te = np.isin(ua, users[k :: args.folds])
+                m = staticmodel.train(
+                    data.x[~te & seen],
+                    [l for l, t, s in zip(data.labels, te, seen) if not t and s],
+                    kind,
+                    epochs=epochs[kind],
+                    **fs,
+                )
                 p, ent, epi, lab = m.predict_features(m.features_from_pose(data.x[te]))
                 novel = ~seen[te]
-                folds.append({"auroc_epistemic": auroc(epi[novel], epi[~novel]),
-                              "auroc_max_prob": auroc(-p.max(1)[novel], -p.max(1)[~novel]),
-                              "auroc_entropy": auroc(ent[novel], ent[~novel]),
-                              "unknown_share": float((lab[novel] == "unknown").mean()),
-                              "known_unknown_share": float((lab[~novel] == "unknown").mean())})
-            figures[f"reject_{kind}"] = {"pose": out_pose, **mean_of(folds),
-                                         "auroc_max_prob_folds": [round(f["auroc_max_prob"], 3) for f in folds],
-                                         "auroc_epistemic_folds": [round(f["auroc_epistemic"], 3) for f in folds]}
+                folds.append(
+                    {
+                        "auroc_epistemic": auroc(epi[novel], epi[~novel]),
+                        "auroc_max_prob": auroc(-p.max(1)[novel], -p.max(1)[~novel]),
+                        "auroc_entropy": auroc(ent[novel], ent[~novel]),
+                        "unknown_share": float((lab[novel] == "unknown").mean()),
+                        "known_unknown_share": float((lab[~novel] == "unknown").mean()),
+                    }
+                )
+            figures[f"reject_{kind}"] = {
+                "pose": out_pose,
+                **mean_of(folds),
+                "auroc_max_prob_folds": [round(f["auroc_max_prob"], 3) for f in folds],
+                "auroc_epistemic_folds": [round(f["auroc_epistemic"], 3) for f in folds],
+            }
             print(f"rejection of unseen pose {out_pose!r}, {kind}: {figures[f'reject_{kind}']}")
 
     # 4. training time for 10,000 frames
@@ -166,10 +194,15 @@ def main() -> int:
     if "calibrated" in parts:
         rows, temps = [], []
         for k in range(args.folds):
-            te = np.isin(ua, users[k::args.folds])
-            m = staticmodel.train(data.x[~te], [l for l, t in zip(data.labels, te) if not t], "gp",
-                                  epochs=epochs["gp"], calibrate_users=[u for u, t in zip(data.users, te) if not t],
-                                  **fs)
+            te = np.isin(ua, users[k :: args.folds])
+            m = staticmodel.train(
+                data.x[~te],
+                [l for l, t in zip(data.labels, te) if not t],
+                "gp",
+                epochs=epochs["gp"],
+                calibrate_users=[u for u, t in zip(data.users, te) if not t],
+                **fs,
+            )
             rows.append(score(m, data.x[te], [l for l, t in zip(data.labels, te) if t]))
             temps.append(m.clf.temperature)
         figures["mmhgr16_gp_calibrated"] = {**mean_of_folds(rows), "temperatures": temps}
@@ -180,11 +213,19 @@ def main() -> int:
         accs = []
         hf = hand_frame(data.rows)
         for k in range(args.folds):
-            te = np.isin(ua, users[k::args.folds])
-            accs.append(softmax_regression(hf[~te], [l for l, t in zip(data.labels, te) if not t], hf[te],
-                                           [l for l, t in zip(data.labels, te) if t]))
-        figures["baseline_logistic_hand_frame"] = {"accuracy": round(float(np.mean(accs)), 4),
-                                                   "folds": [round(a, 4) for a in accs]}
+            te = np.isin(ua, users[k :: args.folds])
+            accs.append(
+                softmax_regression(
+                    hf[~te],
+                    [l for l, t in zip(data.labels, te) if not t],
+                    hf[te],
+                    [l for l, t in zip(data.labels, te) if t],
+                )
+            )
+        figures["baseline_logistic_hand_frame"] = {
+            "accuracy": round(float(np.mean(accs)), 4),
+            "folds": [round(a, 4) for a in accs],
+        }
         print(f"softmax regression on hand-frame features: {figures['baseline_logistic_hand_frame']}")
     print(json.dumps(figures))
     return 0
@@ -201,7 +242,7 @@ def hand_frame(rows: np.ndarray) -> np.ndarray:
     axes = np.stack([np.cross(y_ax, z_ax), y_ax, z_ax], 1)
     tips = (rows[:, S_TIPS].reshape(len(rows), 5, 3) - rows[:, S_PALM][:, None]) / rows[:, I_HAND_SIZE, None, None]
     tips = np.einsum("nij,nbj->nbi", axes, tips).reshape(len(rows), -1)
-    bones = POSE_SETS.get("pose_v2").fn(rows)[:, len(POSE_SETS.get("pose_v1").names):]
+    bones = POSE_SETS.get("pose_v2").fn(rows)[:, len(POSE_SETS.get("pose_v1").names) :]
     return np.column_stack((tips, bones, rows[:, n_idx], rows[:, d_idx]))
 
 
@@ -220,6 +261,7 @@ def softmax_predict(x, labels, x_test, l2: float = 1e-3) -> list[str]:
         loss = torch.nn.functional.cross_entropy(xt @ w + b, yt) + l2 * (w * w).sum()
         loss.backward()
         return loss
+
     opt.step(closure)
     with torch.no_grad():
         pred = (torch.as_tensor((x_test - mean) / std) @ w + b).argmax(1).numpy()

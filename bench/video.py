@@ -47,8 +47,21 @@ os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
 import cv2  # noqa: E402
 
 VIDEO = ROOT / ".." / "shared" / "data" / "video" / "hand.mp4"
-OPEN = [(0, 10), (40, 50), (82, 100), (132, 150), (190, 200), (232, 242), (290, 302), (340, 350), (390, 400),
-        (432, 442), (480, 492), (532, 542), (582, 600)]     # read off the video by eye (tests/test_camera_video.py)
+OPEN = [
+    (0, 10),
+    (40, 50),
+    (82, 100),
+    (132, 150),
+    (190, 200),
+    (232, 242),
+    (290, 302),
+    (340, 350),
+    (390, 400),
+    (432, 442),
+    (480, 492),
+    (532, 542),
+    (582, 600),
+]  # read off the video by eye (tests/test_camera_video.py)
 
 
 def run_size(video: Path, width: int, complexity: int) -> tuple[dict, list]:
@@ -69,8 +82,9 @@ def run_size(video: Path, width: int, complexity: int) -> tuple[dict, list]:
         if not ok:
             break
         if img.shape[1] != width:
-            img = cv2.resize(img, (width, int(round(img.shape[0] * width / img.shape[1]))),
-                             interpolation=cv2.INTER_AREA)
+            img = cv2.resize(
+                img, (width, int(round(img.shape[0] * width / img.shape[1]))), interpolation=cv2.INTER_AREA
+            )
         rgb = cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
         c1 = clock()
         found = det.detect(rgb, int(n * 1000 / fps))
@@ -83,25 +97,35 @@ def run_size(video: Path, width: int, complexity: int) -> tuple[dict, list]:
         if step is not None:
             rec.update(step.frame.timestamp, step.processed, pipe.memory)
         c5 = clock()
-        for k, a, b in (("decode", c0, c1), ("mediapipe", c1, c2), ("mapping", c2, c3), ("hand_stage", c3, c4),
-                        ("rules", c4, c5)):
+        for k, a, b in (
+            ("decode", c0, c1),
+            ("mediapipe", c1, c2),
+            ("mapping", c2, c3),
+            ("hand_stage", c3, c4),
+            ("rules", c4, c5),
+        ):
             ms[k].append((b - a) * 1e3)
         dets.append((found, w, h))
         n += 1
     det.close()
-    warm = slice(5, None)   # the first frames build MediaPipe's graph
+    warm = slice(5, None)  # the first frames build MediaPipe's graph
     stage = {k: round(float(np.mean(v[warm])), 3) for k, v in ms.items()}
     total = np.sum([v[warm] for v in ms.values()], axis=0)
-    out = {"frames": n, "ms_per_stage": stage, "ms_per_frame": round(float(np.mean(total)), 2),
-           "p95_ms": round(float(np.percentile(total, 95)), 2), "fps": round(1e3 / float(np.mean(total)), 1),
-           "hand_found_pct": round(100.0 * sum(bool(f) for f, _, _ in dets) / n, 1)}
+    out = {
+        "frames": n,
+        "ms_per_stage": stage,
+        "ms_per_frame": round(float(np.mean(total)), 2),
+        "p95_ms": round(float(np.percentile(total, 95)), 2),
+        "fps": round(1e3 / float(np.mean(total)), 1),
+        "hand_found_pct": round(100.0 * sum(bool(f) for f, _, _ in dets) / n, 1),
+    }
     return out, dets
 
 
 def _smooth(x: np.ndarray, k: int = 15) -> np.ndarray:
     """Centred moving average over k frames (0.5 s at 30 fps), edges by reflection."""
     pad = k // 2
-    xp = np.concatenate((x[pad:0:-1], x, x[-2:-pad - 2:-1]))
+    xp = np.concatenate((x[pad:0:-1], x, x[-2 : -pad - 2 : -1]))
     kern = np.ones(k) / k
     return np.stack([np.convolve(xp[:, j], kern, mode="valid") for j in range(x.shape[1])], axis=1)
 
@@ -115,10 +139,10 @@ def jitter(dets: list, fps: float, settings: list[tuple[float, float]]) -> dict:
         hands.append(landmarks_to_hand(right[0], cam, w, h, 1) if right else None)
     keep = [i for i, h in enumerate(hands) if h is not None]
     # the palm drives the robot; the fingers of this video move while the palm stays put
-    pts = np.array([hands[i].palm_position for i in keep])   # (n, 3)
+    pts = np.array([hands[i].palm_position for i in keep])  # (n, 3)
     t = np.array(keep) / fps
-    ref_still = _smooth(pts, 15)       # 0.5 s: what the hand did, without the jitter
-    ref_moving = _smooth(pts, 5)       # 0.17 s: follows motion with little lag of its own
+    ref_still = _smooth(pts, 15)  # 0.5 s: what the hand did, without the jitter
+    ref_moving = _smooth(pts, 5)  # 0.17 s: follows motion with little lag of its own
     speed = np.linalg.norm(np.gradient(ref_still, t, axis=0), axis=1)
     still = speed < 0.03
     moving = speed > 0.10
@@ -139,11 +163,16 @@ def jitter(dets: list, fps: float, settings: list[tuple[float, float]]) -> dict:
         s, m = err(np.array(out))
         table.append({"min_cutoff": min_cutoff, "beta": beta, "still_mm": round(s, 2), "moving_mm": round(m, 2)})
     least_lag = min(r["moving_mm"] for r in table)
-    ok = [r for r in table if r["moving_mm"] <= 1.25 * least_lag]   # follows a moving palm nearly as well as any
+    ok = [r for r in table if r["moving_mm"] <= 1.25 * least_lag]  # follows a moving palm nearly as well as any
     best = min(ok or table, key=lambda r: r["still_mm"])
-    return {"still_frames": int(still.sum()), "moving_frames": int(moving.sum()),
-            "raw_still_mm": round(raw_still, 2), "raw_moving_mm": round(raw_moving, 2), "grid": table,
-            "best": best}
+    return {
+        "still_frames": int(still.sum()),
+        "moving_frames": int(moving.sum()),
+        "raw_still_mm": round(raw_still, 2),
+        "raw_moving_mm": round(raw_moving, 2),
+        "grid": table,
+        "best": best,
+    }
 
 
 def shapes(dets: list) -> dict:
@@ -167,8 +196,10 @@ def shapes(dets: list) -> dict:
                 j = landmarks_to_hand(found[0], cam, w, h, 1).joints[:, 1:]
                 lengths.append(np.linalg.norm(np.diff(j, axis=1), axis=2).ravel())
         lengths = np.array(lengths)
-        out[shape] = {"open_hand_oc_mean": [round(float(v), 3) for v in np.mean(vals, axis=0)],
-                      "bone_length_cv_median": round(float(np.median(lengths.std(0) / lengths.mean(0))), 3)}
+        out[shape] = {
+            "open_hand_oc_mean": [round(float(v), 3) for v in np.mean(vals, axis=0)],
+            "bone_length_cv_median": round(float(np.median(lengths.std(0) / lengths.mean(0))), 3),
+        }
     return out
 
 
@@ -184,27 +215,47 @@ def main() -> None:
         results[f"{width}x{width * 9 // 16}"] = r
         if dets640 is None:
             dets640 = dets
-        print(f"{width}x{width * 9 // 16}: {r['ms_per_frame']:.1f} ms a frame ({r['fps']:.1f} frames/s, "
-              f"p95 {r['p95_ms']:.1f} ms), hand in {r['hand_found_pct']}% of frames; per stage "
-              + ", ".join(f"{k} {v:.2f}" for k, v in r["ms_per_stage"].items()), file=sys.stderr)
+        print(
+            f"{width}x{width * 9 // 16}: {r['ms_per_frame']:.1f} ms a frame ({r['fps']:.1f} frames/s, "
+            f"p95 {r['p95_ms']:.1f} ms), hand in {r['hand_found_pct']}% of frames; per stage "
+            + ", ".join(f"{k} {v:.2f}" for k, v in r["ms_per_stage"].items()),
+            file=sys.stderr,
+        )
     grid = [(mc, b) for mc in (0.3, 0.5, 1.0, 2.0, 4.0) for b in (0.5, 2.0, 5.0, 10.0, 20.0)]
     jit = jitter(dets640, 30.0, grid)
     sh = shapes(dets640)
-    print(f"still hand: {jit['still_frames']} frames, jitter {jit['raw_still_mm']} mm raw -> "
-          f"{jit['best']['still_mm']} mm with one-euro min_cutoff={jit['best']['min_cutoff']}, "
-          f"beta={jit['best']['beta']} (moving {jit['raw_moving_mm']} -> {jit['best']['moving_mm']} mm)",
-          file=sys.stderr)
+    print(
+        f"still hand: {jit['still_frames']} frames, jitter {jit['raw_still_mm']} mm raw -> "
+        f"{jit['best']['still_mm']} mm with one-euro min_cutoff={jit['best']['min_cutoff']}, "
+        f"beta={jit['best']['beta']} (moving {jit['raw_moving_mm']} -> {jit['best']['moving_mm']} mm)",
+        file=sys.stderr,
+    )
     for k, v in sh.items():
-        print(f"shape {k}: open-hand oc {v['open_hand_oc_mean']}, bone length CV {v['bone_length_cv_median']}",
-              file=sys.stderr)
+        print(
+            f"shape {k}: open-hand oc {v['open_hand_oc_mean']}, bone length CV {v['bone_length_cv_median']}",
+            file=sys.stderr,
+        )
     first = next(iter(results.values()))
-    default = next(r for r in jit["grid"] if (r["min_cutoff"], r["beta"]) == (CAMERA_FILTER.min_cutoff,
-                                                                              CAMERA_FILTER.beta))
-    print(json.dumps({"ms_per_frame": first["ms_per_frame"], "fps": first["fps"], "sizes": results,
-                      "complexity": args.complexity, "load_avg_1min": round(os.getloadavg()[0], 2),
-                      "jitter_still_raw_mm": jit["raw_still_mm"], "jitter_still_filtered_mm": default["still_mm"],
-                      "moving_raw_mm": jit["raw_moving_mm"], "moving_filtered_mm": default["moving_mm"],
-                      "jitter": jit, "shapes": sh}))
+    default = next(
+        r for r in jit["grid"] if (r["min_cutoff"], r["beta"]) == (CAMERA_FILTER.min_cutoff, CAMERA_FILTER.beta)
+    )
+    print(
+        json.dumps(
+            {
+                "ms_per_frame": first["ms_per_frame"],
+                "fps": first["fps"],
+                "sizes": results,
+                "complexity": args.complexity,
+                "load_avg_1min": round(os.getloadavg()[0], 2),
+                "jitter_still_raw_mm": jit["raw_still_mm"],
+                "jitter_still_filtered_mm": default["still_mm"],
+                "moving_raw_mm": jit["raw_moving_mm"],
+                "moving_filtered_mm": default["moving_mm"],
+                "jitter": jit,
+                "shapes": sh,
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -36,12 +36,12 @@ def check_file(path: str | Path) -> str:
 
         parse_scenario(data, str(path))
         return "scenario"
-    if keys - {KEY_LINES, LINE} == {"mapping"}:   # the dashboard's saved mapping.yaml: a scene's mapping: block
+    if keys - {KEY_LINES, LINE} == {"mapping"}:  # the dashboard's saved mapping.yaml: a scene's mapping: block
         from gesturefsm.robot.mapping import parse_mapping
 
         parse_mapping(data["mapping"], str(path), 1)
         return "mapping"
-    if {"endpoint", "topics", "joints"} & keys:   # robots/*.yaml: how to reach a ROS 2 arm
+    if {"endpoint", "topics", "joints"} & keys:  # robots/*.yaml: how to reach a ROS 2 arm
         from gesturefsm.robot.ros2.config import parse_config
 
         parse_config(data, str(path))
@@ -58,9 +58,13 @@ def check_file(path: str | Path) -> str:
 
         load_label_map(path)
         return "label map"
-    raise ConfigError("not a file gesturefsm knows: a gesture file has static:, dynamic: or values:; a scene table:, "
-                      "boxes:, drawers: or buttons:; a behaviour states:; a scenario operator: and criteria:; "
-                      "a mapping block mapping:; a ROS 2 robot endpoint:, topics: or joints:; a label map label: gesture", str(path), 1)
+    raise ConfigError(
+        "not a file gesturefsm knows: a gesture file has static:, dynamic: or values:; a scene table:, "
+        "boxes:, drawers: or buttons:; a behaviour states:; a scenario operator: and criteria:; "
+        "a mapping block mapping:; a ROS 2 robot endpoint:, topics: or joints:; a label map label: gesture",
+        str(path),
+        1,
+    )
 
 
 @dataclass

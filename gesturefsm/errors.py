@@ -63,8 +63,22 @@ class RegistryError(GesturefsmError, KeyError):
 
 
 # what bad content makes Python and the readers we use raise, beyond the errors we raise on purpose
-CONTENT_ERRORS = (TypeError, ValueError, KeyError, IndexError, AttributeError, OverflowError, RecursionError,
-                  ArithmeticError, EOFError, OSError, zlib.error, struct.error, zipfile.BadZipFile, yaml.YAMLError)
+CONTENT_ERRORS = (
+    TypeError,
+    ValueError,
+    KeyError,
+    IndexError,
+    AttributeError,
+    OverflowError,
+    RecursionError,
+    ArithmeticError,
+    EOFError,
+    OSError,
+    zlib.error,
+    struct.error,
+    zipfile.BadZipFile,
+    yaml.YAMLError,
+)
 
 
 def content_errors(kind: type[ConfigError] = ConfigError, file_arg: int = 0):
@@ -89,5 +103,7 @@ def content_errors(kind: type[ConfigError] = ConfigError, file_arg: int = 0):
                 if isinstance(e, OSError) and e.strerror:
                     raise kind(f"cannot read: {e.strerror}", where) from None
                 raise kind(f"cannot read it: {type(e).__name__}: {str(e)[:80]}", where) from None
+
         return wrapper
+
     return deco

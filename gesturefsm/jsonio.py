@@ -17,9 +17,9 @@ import numpy as np
 
 from gesturefsm.errors import ConfigError, DataError
 
-MAX_JSON_BYTES = 256 * 2**20   # the largest shared leapjs file is 2.3 MB: a hundred times that
-MAX_DEPTH = 64                 # leapjs frames nest 5 deep, model cards 4
-MAX_NUMBER_CHARS = 64          # digits of an integer (a microsecond timestamp has 16)
+MAX_JSON_BYTES = 256 * 2**20  # the largest shared leapjs file is 2.3 MB: a hundred times that
+MAX_DEPTH = 64  # leapjs frames nest 5 deep, model cards 4
+MAX_NUMBER_CHARS = 64  # digits of an integer (a microsecond timestamp has 16)
 
 
 class _Limit(ValueError):
@@ -49,7 +49,7 @@ def depth_of(data: bytes) -> int:
     if not len(s):
         return 0
     quote = s == 34
-    outside = (np.cumsum(quote, dtype=np.uint8) & 1) == 0   # parity survives uint8 wrap-around
+    outside = (np.cumsum(quote, dtype=np.uint8) & 1) == 0  # parity survives uint8 wrap-around
     step = np.where(s == 91, 1, 0) + np.where(s == 123, 1, 0) - np.where(s == 93, 1, 0) - np.where(s == 125, 1, 0)
     return int(np.cumsum(np.where(outside & ~quote, step, 0)).max(initial=0))
 
@@ -77,12 +77,13 @@ def loads(data: bytes | str, file: str, error: type[ConfigError] = DataError, wh
         if what:
             raise error(f"{what} is not valid JSON: {e.msg}", file, e.lineno) from None
         raise error(f"not valid JSON (truncated?): {e.msg} at column {e.colno}", file, e.lineno) from None
-    except (RecursionError, ValueError) as e:   # RecursionError cannot happen below MAX_DEPTH; be sure
+    except (RecursionError, ValueError) as e:  # RecursionError cannot happen below MAX_DEPTH; be sure
         raise error(f"not valid JSON: {e}", file) from None
 
 
-def read_json(path: str | Path, error: type[ConfigError] = DataError, max_bytes: int | None = None,
-              what: str | None = None):
+def read_json(
+    path: str | Path, error: type[ConfigError] = DataError, max_bytes: int | None = None, what: str | None = None
+):
     """The JSON document in ``path``, within the limits above (and ``max_bytes``)."""
     path = Path(path)
     max_bytes = MAX_JSON_BYTES if max_bytes is None else max_bytes
@@ -93,7 +94,7 @@ def read_json(path: str | Path, error: type[ConfigError] = DataError, max_bytes:
         if size > max_bytes:
             raise error(f"{size} bytes is over the size limit of {max_bytes}", str(path))
         with open(path, "rb") as f:
-            data = f.read(max_bytes + 1)   # a file that grows (or /dev/zero) stops at the limit
+            data = f.read(max_bytes + 1)  # a file that grows (or /dev/zero) stops at the limit
     except OSError as e:
         raise error(f"cannot read: {e.strerror}", str(path)) from None
     if len(data) > max_bytes:

@@ -18,8 +18,15 @@ T = TypeVar("T")
 class Progress:
     """``with Progress("study", 20, "operators") as p: ... p.advance()``: a bar or lines on stderr."""
 
-    def __init__(self, what: str, total: int, unit: str = "", stream: TextIO | None = None,
-                 tty: bool | None = None, steps: int = 10):
+    def __init__(
+        self,
+        what: str,
+        total: int,
+        unit: str = "",
+        stream: TextIO | None = None,
+        tty: bool | None = None,
+        steps: int = 10,
+    ):
         """``tty``: draw a bar (default: when ``stream``, stderr by default, is a terminal);
         ``steps``: how many lines a piped run prints over the whole job."""
         self.what, self.total, self.unit = what, max(int(total), 0), unit
@@ -27,7 +34,7 @@ class Progress:
         self.tty = self.stream.isatty() if tty is None else tty
         self.steps = max(int(steps), 1)
         self.done = 0
-        self._said = 0          # the last tenth (step) a piped line was printed for
+        self._said = 0  # the last tenth (step) a piped line was printed for
         self._bar = self._task = None
         self._t0 = time.monotonic()
 
@@ -35,13 +42,25 @@ class Progress:
         self._t0 = time.monotonic()
         if self.tty:
             from rich.console import Console
-            from rich.progress import (BarColumn, MofNCompleteColumn, Progress as Bar, TextColumn,
-                                       TimeElapsedColumn, TimeRemainingColumn)
+            from rich.progress import (
+                BarColumn,
+                MofNCompleteColumn,
+                Progress as Bar,
+                TextColumn,
+                TimeElapsedColumn,
+                TimeRemainingColumn,
+            )
 
-            self._bar = Bar(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                            TextColumn(self.unit), TimeElapsedColumn(), TimeRemainingColumn(),
-                            TextColumn("{task.fields[note]}"),
-                            console=Console(file=self.stream, force_terminal=True))
+            self._bar = Bar(
+                TextColumn("{task.description}"),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TextColumn(self.unit),
+                TimeElapsedColumn(),
+                TimeRemainingColumn(),
+                TextColumn("{task.fields[note]}"),
+                console=Console(file=self.stream, force_terminal=True),
+            )
             self._bar.start()
             self._task = self._bar.add_task(self.what, total=self.total or None, note="")
         return self
@@ -90,7 +109,7 @@ def reporter(what: str, unit: str = "", **kw):
 
     def show(done: int, total: int, note: str = "") -> None:
         p = state.get("p")
-        if p is None or p.total != total or done < p.done:    # a new job (calibration, then the final fit)
+        if p is None or p.total != total or done < p.done:  # a new job (calibration, then the final fit)
             if p is not None:
                 p.__exit__(None, None, None)
             p = state["p"] = Progress(what, total, unit, **kw).__enter__()
@@ -98,6 +117,7 @@ def reporter(what: str, unit: str = "", **kw):
         if done >= total:
             p.__exit__(None, None, None)
             state.pop("p")
+
     return show
 
 

@@ -24,9 +24,9 @@ import yaml
 from gesturefsm.errors import ConfigError
 from gesturefsm.registry import did_you_mean
 
-MAX_YAML_BYTES = 4 * 2**20   # our largest file is a few kB
+MAX_YAML_BYTES = 4 * 2**20  # our largest file is a few kB
 MAX_ALIASES = 1000
-MAX_NODES = 200_000          # nodes after alias expansion
+MAX_NODES = 200_000  # nodes after alias expansion
 MAX_DEPTH = 64
 
 LINE = "__line__"
@@ -60,16 +60,17 @@ _LineLoader.yaml_implicit_resolvers = {
     for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()
 }
 _LineLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF"))
+    "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF")
+)
 # YAML 1.2 floats without a dot (1e-3, 9e1); 1.1's resolver needs the dot. Checked after 1.1's int.
 _LineLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"))
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"), list("-+0123456789")
+)
 
 
 def short(v: Any, limit: int = 60) -> str:
     """``repr(v)`` for an error message, cut to ``limit`` characters (a value may be a big tree)."""
-    if isinstance(v, (dict, list)) and len(v) > 20:   # never build the repr of a huge tree
+    if isinstance(v, (dict, list)) and len(v) > 20:  # never build the repr of a huge tree
         return f"a {type(v).__name__} of {len(v)} items"
     text = repr(strip_lines(v) if isinstance(v, (dict, list)) else v)
     return text if len(text) <= limit else text[: limit - 3] + "..."
@@ -96,14 +97,16 @@ def _check_graph(root, name: str) -> None:
             on_path.discard(key)
             size[key] = 1 + sum(size[id(c)] for c in children(node))
             if size[key] > MAX_NODES:
-                raise ConfigError(f"aliases expand to more than {MAX_NODES} nodes (limit)", name,
-                                  node.start_mark.line + 1)
+                raise ConfigError(
+                    f"aliases expand to more than {MAX_NODES} nodes (limit)", name, node.start_mark.line + 1
+                )
             continue
         if key in size:
             continue
         if key in on_path:
-            raise ConfigError("an alias refers to its own anchor (a recursive structure)", name,
-                              node.start_mark.line + 1)
+            raise ConfigError(
+                "an alias refers to its own anchor (a recursive structure)", name, node.start_mark.line + 1
+            )
         if depth > MAX_DEPTH:
             raise ConfigError(f"nested deeper than {MAX_DEPTH} levels (limit)", name, node.start_mark.line + 1)
         on_path.add(key)
@@ -119,7 +122,7 @@ def load_yaml(path: str | Path) -> Any:
         if path.is_dir():
             raise ConfigError("is a folder, not a YAML file", str(path))
         with open(path, "rb") as f:
-            data = f.read(MAX_YAML_BYTES + 1)   # /dev/zero, or a file still growing, stops here
+            data = f.read(MAX_YAML_BYTES + 1)  # /dev/zero, or a file still growing, stops here
     except OSError as e:
         raise ConfigError(f"cannot read: {e.strerror}", str(path)) from None
     if len(data) > MAX_YAML_BYTES:
@@ -150,7 +153,7 @@ def loads(text: str, name: str = "<string>") -> Any:
         raise ConfigError(f"over the YAML size limit of {MAX_YAML_BYTES} bytes", name)
     loader = None
     try:
-        loader = _Aliases(text)   # the reader checks the characters here (a NUL byte), so inside the try
+        loader = _Aliases(text)  # the reader checks the characters here (a NUL byte), so inside the try
         loader.name = name
         node = loader.get_single_node()
         if node is None:
@@ -163,13 +166,17 @@ def loads(text: str, name: str = "<string>") -> Any:
         mark = getattr(e, "problem_mark", None)
         if isinstance(e, yaml.reader.ReaderError):
             ch = chr(e.character) if isinstance(e.character, int) else e.character
-            raise ConfigError(f"not valid YAML: character {ch!r} at position {e.position} is not "
-                              "allowed", name, text[: e.position].count("\n") + 1) from None
-        raise ConfigError(f"not valid YAML: {getattr(e, 'problem', None) or e}", name,
-                          mark.line + 1 if mark else None) from None
+            raise ConfigError(
+                f"not valid YAML: character {ch!r} at position {e.position} is not allowed",
+                name,
+                text[: e.position].count("\n") + 1,
+            ) from None
+        raise ConfigError(
+            f"not valid YAML: {getattr(e, 'problem', None) or e}", name, mark.line + 1 if mark else None
+        ) from None
     except RecursionError:
         raise ConfigError(f"nested deeper than {MAX_DEPTH} levels (limit)", name) from None
-    except (TypeError, ValueError, OverflowError) as e:   # e.g. an unhashable key: `{[1]: 2}`
+    except (TypeError, ValueError, OverflowError) as e:  # e.g. an unhashable key: `{[1]: 2}`
         raise ConfigError(f"not valid YAML: {short(str(e))}", name) from None
     finally:
         if loader is not None:
@@ -234,8 +241,15 @@ class Doc:
             raise self.error(f"{self.what}: missing field {key!r}")
         return self.data[key]
 
-    def number(self, key: str, default: float | None = None, *, min: float | None = None,
-               max: float | None = None, required: bool = False) -> float | None:
+    def number(
+        self,
+        key: str,
+        default: float | None = None,
+        *,
+        min: float | None = None,
+        max: float | None = None,
+        required: bool = False,
+    ) -> float | None:
         """The finite number at ``key`` within ``min`` and ``max`` (``default`` when absent, unless
         ``required``); anything else is a :class:`ConfigError` at its line."""
         if key not in self.data:
@@ -254,8 +268,9 @@ class Doc:
             raise self.error(f"{self.what}.{key} must be <= {max}, got {v!r}", key)
         return v
 
-    def string(self, key: str, default: str | None = None, *, required: bool = False,
-               choices: Iterable[str] | None = None) -> str | None:
+    def string(
+        self, key: str, default: str | None = None, *, required: bool = False, choices: Iterable[str] | None = None
+    ) -> str | None:
         """The string at ``key``, one of ``choices`` when given (``default`` when absent, unless
         ``required``); anything else is a :class:`ConfigError` at its line."""
         if key not in self.data:

@@ -22,11 +22,21 @@ def endpoint(port: int) -> str:
     return f"tcp/127.0.0.1:{port}"
 
 
-def start_sim_robot(port: int, scene: str = "scenes/pick_place.yaml", log: Path | None = None,
-                    config: str | None = None) -> subprocess.Popen:
+def start_sim_robot(
+    port: int, scene: str = "scenes/pick_place.yaml", log: Path | None = None, config: str | None = None
+) -> subprocess.Popen:
     """``gesturefsm sim-robot --ros2`` in its own process, listening on ``port``."""
-    cmd = [sys.executable, "-m", "gesturefsm.cli", "sim-robot", "--ros2", "--scene", str(ROOT / scene),
-           "--endpoint", endpoint(port)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "gesturefsm.cli",
+        "sim-robot",
+        "--ros2",
+        "--scene",
+        str(ROOT / scene),
+        "--endpoint",
+        endpoint(port),
+    ]
     if config:
         cmd += ["--config", config]
     env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}

@@ -20,6 +20,7 @@ def _frames(n=30, seed=0):
 
 def _with_hand(frame, **changes):
     from dataclasses import replace
+
     return Frame(frame.timestamp, (replace(frame.hands[0], **changes),), frame.id)
 
 
@@ -30,7 +31,7 @@ def test_nan_and_inf_hands_are_dropped_and_counted():
     frames[6] = _with_hand(frames[6], joints=np.where(np.ones((5, 5, 3), bool), np.inf, bad.joints))
     pipe = HandPipeline()
     steps = list(pipe.run(frames))
-    assert len(steps) == len(frames)           # the frames stay, their bad hands go
+    assert len(steps) == len(frames)  # the frames stay, their bad hands go
     assert steps[5].processed == {} and steps[6].processed == {}
     assert pipe.stats()["skipped"] == {"bad_hand": 2}
     assert all(np.isfinite(s.processed["right"].values).sum() > 200 for s in steps if s.processed)
@@ -65,8 +66,9 @@ def test_a_hand_id_change_restarts_velocity_instead_of_jumping():
     # from frame 20 on, the "same" hand has a new id and sits 30 cm to the right
     for i in range(20, 40):
         h = frames[i].hands[0]
-        frames[i] = _with_hand(frames[i], id=99, palm_position=h.palm_position + [0.3, 0, 0],
-                               joints=h.joints + [0.3, 0, 0])
+        frames[i] = _with_hand(
+            frames[i], id=99, palm_position=h.palm_position + [0.3, 0, 0], joints=h.joints + [0.3, 0, 0]
+        )
     pipe = HandPipeline()
     steps = list(pipe.run(frames))
     speeds = [s.processed["right"]["index_speed"] for s in steps]
@@ -89,15 +91,15 @@ def test_non_json_and_wrong_shape_are_clear_errors(tmp_path):
     (tmp_path / "b.json").write_text('{"hello": 1}')
     with pytest.raises(DataError, match="not valid JSON"):
         load_leapjs(tmp_path / "a.json")
-    with pytest.raises(DataError, match=r'b.json:1: not a leapjs recording'):
+    with pytest.raises(DataError, match=r"b.json:1: not a leapjs recording"):
         load_leapjs(tmp_path / "b.json")
 
 
 def test_leapjs_frames_with_odd_content_parse_to_counted_skips(tmp_path):
     frames = [
-        {"id": 1, "timestamp": 1000, "hands": [], "pointables": []},                 # no hand
+        {"id": 1, "timestamp": 1000, "hands": [], "pointables": []},  # no hand
         {"id": 2, "timestamp": 2000, "hands": [{"id": 7, "type": "right"}], "pointables": []},  # empty hand
-        {"id": 3, "hands": []},                                                     # no timestamp
+        {"id": 3, "hands": []},  # no timestamp
         "garbage",
     ]
     path = tmp_path / "odd.json"

@@ -36,8 +36,10 @@ def test_pipeline_memory_is_bounded_at_300_frames_by_default():
 
 
 def test_one_euro_reduces_jitter_of_a_still_hand_and_follows_a_swipe():
-    noisy = SyntheticHand([{"pose": "open_hand", "hold": 2.0}, {"gesture": "swipe_right"}],
-                          Variability(seed=3, noise_m=0.003, drop_prob=0.0))
+    noisy = SyntheticHand(
+        [{"pose": "open_hand", "hold": 2.0}, {"gesture": "swipe_right"}],
+        Variability(seed=3, noise_m=0.003, drop_prob=0.0),
+    )
     raw = HandPipeline()
     filt = HandPipeline(filter_factory=OneEuroConfig.parse("one-euro:min_cutoff=1,beta=5").factory())
     frames = list(noisy)

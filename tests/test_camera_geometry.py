@@ -29,7 +29,7 @@ def test_world_landmarks_map_back_to_the_same_hand(placement, mirrored):
         cfg = CameraConfig(placement=placement, mirrored=mirrored, hand_size_m=_own_size(hand), shape="world")
         back = landmarks_to_hand(hand_to_landmarks(hand, cfg, 640, 360), cfg, 640, 360, hand_id=7)
         assert back.side == hand.side and back.id == 7
-        np.testing.assert_allclose(back.joints[:, 1:], hand.joints[:, 1:], atol=1e-9)   # every knuckle to tip
+        np.testing.assert_allclose(back.joints[:, 1:], hand.joints[:, 1:], atol=1e-9)  # every knuckle to tip
         np.testing.assert_allclose(back.wrist, hand.wrist, atol=1e-9)
         # the metacarpals run from the wrist, the thumb's has zero length at its base
         np.testing.assert_allclose(back.joints[1:, 0], np.tile(hand.wrist, (4, 1)), atol=1e-9)
@@ -67,8 +67,9 @@ def test_a_hand_smaller_than_declared_reads_further_away():
 
 
 def test_handedness_conventions_of_both_detectors():
-    lm = lambda label, mirrored_convention: Landmarks(np.zeros((21, 3)), np.zeros((21, 3)), label, 0.9,
-                                                      mirrored_convention)
+    lm = lambda label, mirrored_convention: Landmarks(
+        np.zeros((21, 3)), np.zeros((21, 3)), label, 0.9, mirrored_convention
+    )
     # the legacy solution names hands as if every image were a selfie view
     assert side_of(lm("Left", True), mirrored=False) == "right"
     assert side_of(lm("Left", True), mirrored=True) == "left"

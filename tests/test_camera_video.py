@@ -22,10 +22,23 @@ from gesturefsm.recognize.rules.deterministic import DeterministicRecognizer  # 
 from gesturefsm.recognize.rules.gestureset import load_gestures  # noqa: E402
 from gesturefsm.recognize.trace import trace  # noqa: E402
 
-OPEN = [(0, 10), (40, 50), (82, 100), (132, 150), (190, 200), (232, 242), (290, 302), (340, 350), (390, 400),
-        (432, 442), (480, 492), (532, 542), (582, 600)]
+OPEN = [
+    (0, 10),
+    (40, 50),
+    (82, 100),
+    (132, 150),
+    (190, 200),
+    (232, 242),
+    (290, 302),
+    (340, 350),
+    (390, 400),
+    (432, 442),
+    (480, 492),
+    (532, 542),
+    (582, 600),
+]
 FISTS = [(262, 278), (610, 620)]
-THUMB_ON_INDEX = [(312, 330)]   # the other three fingers straight
+THUMB_ON_INDEX = [(312, 330)]  # the other three fingers straight
 FINGERS = ("thumb", "index", "middle", "ring", "pinky")
 OC = [FEATURE_INDEX[f"oc.{f}"] for f in FINGERS]
 
@@ -57,7 +70,7 @@ def test_a_hand_is_found_in_nearly_every_frame(video):
 
 def test_open_hand_stretches_have_five_open_fingers_and_select_open_hand(video):
     frames = _frames(OPEN)
-    open_thresholds = np.array([0.94, 0.8, 0.8, 0.8, 0.8])   # gestures/thesis.yaml: open latches, on
+    open_thresholds = np.array([0.94, 0.8, 0.8, 0.8, 0.8])  # gestures/thesis.yaml: open latches, on
     five_open = [bool((video["oc"][i] >= open_thresholds).all()) for i in frames if i in video["oc"]]
     assert np.mean(five_open) >= 0.85
     selected = [video["rows"][i].selected for i in frames]
@@ -103,7 +116,7 @@ def _cut(src, dest, frames: int) -> None:
 def test_a_truncated_video_is_one_line_naming_the_file(tmp_path, capsys, data_dir):
     half = tmp_path / "half.mp4"
     data = (data_dir / "video" / "hand.mp4").read_bytes()
-    half.write_bytes(data[: len(data) // 2])       # its index (moov) is at the end: nothing decodes
+    half.write_bytes(data[: len(data) // 2])  # its index (moov) is at the end: nothing decodes
     assert main(["replay", "--source", "video", "--file", str(half)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"{half}: cannot read this as a video (truncated, corrupt, or not a video file)"]
@@ -112,12 +125,15 @@ def test_a_truncated_video_is_one_line_naming_the_file(tmp_path, capsys, data_di
 def test_a_video_corrupt_in_the_middle_keeps_what_decoded_and_says_so(tmp_path, data_dir):
     bad = tmp_path / "corrupt.mp4"
     data = bytearray((data_dir / "video" / "hand.mp4").read_bytes())
-    data[40_000:400_000] = bytes(360_000)      # from about the 40th frame on
+    data[40_000:400_000] = bytes(360_000)  # from about the 40th frame on
     bad.write_bytes(bytes(data))
     src = VideoSource(bad)
     got = []
-    with pytest.raises(DataError, match=r"corrupt.mp4: the video ended after \d+ of its 621 frames "
-                                        r"\(truncated or corrupt\)"):
+    with pytest.raises(
+        DataError,
+        match=r"corrupt.mp4: the video ended after \d+ of its 621 frames "
+        r"\(truncated or corrupt\)",
+    ):
         for f in src:
             got.append(f)
     assert 10 < len(got) < 621 and all(f.hands for f in got[:10])
@@ -147,17 +163,18 @@ def test_mediapipe_without_the_legacy_model_asks_for_a_task_file(monkeypatch, ca
 def test_no_mediapipe_is_one_line_naming_the_install(monkeypatch, capsys, data_dir):
     import sys
 
-    monkeypatch.setitem(sys.modules, "mediapipe", None)    # what an install without the extra sees
+    monkeypatch.setitem(sys.modules, "mediapipe", None)  # what an install without the extra sees
     assert main(["replay", "--source", "video", "--file", str(data_dir / "video" / "hand.mp4")]) == 2
-    assert capsys.readouterr().err.strip().splitlines() == [
-        "camera sources need MediaPipe: pip install -e '.[webcam]'"]
+    assert capsys.readouterr().err.strip().splitlines() == ["camera sources need MediaPipe: pip install -e '.[webcam]'"]
 
 
 def test_no_camera_is_one_line_and_exit_2(capsys):
     assert main(["replay", "--source", "webcam:57"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["no camera at index 57 (OpenCV could not open it); try another --source webcam:INDEX, "
-                   "or --source video --file FILE"]
+    assert err == [
+        "no camera at index 57 (OpenCV could not open it); try another --source webcam:INDEX, "
+        "or --source video --file FILE"
+    ]
 
 
 class _Unplugged:
@@ -193,9 +210,9 @@ def test_a_camera_that_stops_is_reported_and_the_source_resumes(data_dir):
 
     def factory(index):
         if not cams:
-            cams.append(_Unplugged(data_dir / "video" / "hand.mp4", good=5, gap=10 ** 9, log=log))
-        else:          # reconnecting opens a working camera again
-            cams.append(_Unplugged(data_dir / "video" / "hand.mp4", good=10 ** 9, gap=0, log=log))
+            cams.append(_Unplugged(data_dir / "video" / "hand.mp4", good=5, gap=10**9, log=log))
+        else:  # reconnecting opens a working camera again
+            cams.append(_Unplugged(data_dir / "video" / "hand.mp4", good=10**9, gap=0, log=log))
         return cams[-1]
 
     src = WebcamSource(0, timeout_s=0.2, reconnect=True, capture_factory=factory)
@@ -204,14 +221,14 @@ def test_a_camera_that_stops_is_reported_and_the_source_resumes(data_dir):
     problems = []
     import threading
 
-    def watch():   # what the dashboard shows while the source blocks
+    def watch():  # what the dashboard shows while the source blocks
         while len(problems) < 1:
             if src.problem:
                 problems.append(src.problem)
 
     w = threading.Thread(target=watch, daemon=True)
     w.start()
-    after = next(it)            # blocks through the outage, then resumes on the new camera
+    after = next(it)  # blocks through the outage, then resumes on the new camera
     w.join(timeout=5)
     assert all(f.hands for f in first) and after.hands
     assert problems and problems[0].startswith("camera 0 delivered no frame for ")
@@ -232,10 +249,27 @@ def test_the_dashboard_without_a_camera_shows_a_message(tmp_path):
 def test_recording_a_video_writes_our_native_format(tmp_path, data_dir):
     clip = tmp_path / "clip.mp4"
     _cut(data_dir / "video" / "hand.mp4", clip, 20)
-    assert main(["record", "--source", "video", "--file", str(clip), "--label", "wave", "--out",
-                 str(tmp_path / "data"), "--user", "me"]) == 0
-    assert main(["record", "--file", str(clip), "--label", "wave", "--out", str(tmp_path / "data"),
-                 "--user", "me"]) == 0      # a second take is rep 2, never over the first
+    assert (
+        main(
+            [
+                "record",
+                "--source",
+                "video",
+                "--file",
+                str(clip),
+                "--label",
+                "wave",
+                "--out",
+                str(tmp_path / "data"),
+                "--user",
+                "me",
+            ]
+        )
+        == 0
+    )
+    assert (
+        main(["record", "--file", str(clip), "--label", "wave", "--out", str(tmp_path / "data"), "--user", "me"]) == 0
+    )  # a second take is rep 2, never over the first
     from gesturefsm.hand.recording import load_recording
 
     frames, header = load_recording(tmp_path / "data" / "me" / "wave-2.npz")
@@ -255,8 +289,8 @@ def test_a_scenario_can_take_its_hand_from_a_video(tmp_path, data_dir):
     _cut(data_dir / "video" / "hand.mp4", clip, 90)
     sc = tmp_path / "video.yaml"
     sc.write_text(f"""version: 1
-scene: {root / 'scenes' / 'pick_place.yaml'}
-behaviour: {root / 'behaviours' / 'thesis.yaml'}
+scene: {root / "scenes" / "pick_place.yaml"}
+behaviour: {root / "behaviours" / "thesis.yaml"}
 operator:
   source: {{kind: video, file: {clip}, placement: desk}}
 criteria:

@@ -26,7 +26,7 @@ def test_check_reports_every_problem_then_exits_2(tmp_path, capsys):
     err = captured.err.strip().splitlines()
     assert len(err) == 2
     assert err[0].startswith(f"{bad_a}:3: ") and err[1] == f"{missing}: no such file or folder"
-    assert f"{good}: ok (scene)" in captured.out            # the good file is still checked
+    assert f"{good}: ok (scene)" in captured.out  # the good file is still checked
 
 
 def test_check_accepts_the_dashboards_saved_settings(tmp_path, capsys):

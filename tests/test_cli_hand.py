@@ -31,8 +31,10 @@ def test_features_names_and_csv(tmp_path, capsys, data_dir):
     assert main(["features", "--names"]) == 0
     assert capsys.readouterr().out.split() == list(FEATURE_NAMES)
     csv = tmp_path / "f.csv"
-    assert main(["features", str(data_dir / "mmhgr" / "user_03" / "two.json"), "--set", "author_v1",
-                 "--csv", str(csv)]) == 0
+    assert (
+        main(["features", str(data_dir / "mmhgr" / "user_03" / "two.json"), "--set", "author_v1", "--csv", str(csv)])
+        == 0
+    )
     lines = csv.read_text().splitlines()
     assert lines[0].split(",")[:3] == ["t", "v1.wrist.pitch", "v1.wrist.yaw"]
     assert len(lines) > 5 and len(lines[1].split(",")) == 58
@@ -40,8 +42,9 @@ def test_features_names_and_csv(tmp_path, capsys, data_dir):
 
 def test_usage_errors_exit_2(capsys):
     assert main(["replay", "--source", "kinect"]) == 2
-    assert capsys.readouterr().err.strip() == ("--source: unknown source 'kinect' "
-                                               "(known: synthetic, replay, leap, video, webcam)")
+    assert capsys.readouterr().err.strip() == (
+        "--source: unknown source 'kinect' (known: synthetic, replay, leap, video, webcam)"
+    )
     assert main(["replay", "--source", "webcm"]) == 2
     assert "did you mean 'webcam'?" in capsys.readouterr().err
     assert main(["replay", "--source", "replay"]) == 2
@@ -51,25 +54,38 @@ def test_usage_errors_exit_2(capsys):
 def test_live_leap_without_bindings_says_how_to_install(capsys):
     try:
         import leap  # noqa: F401
+
         pytest.skip("Ultraleap bindings are installed here")
     except ImportError:
         pass
     from gesturefsm.hand.leap_live import LeapLiveSource
+
     with pytest.raises(DeviceError, match="Ultraleap's Python bindings"):
         LeapLiveSource()
     assert main(["replay", "--source", "leap"]) == 2
     assert "leapc-python-bindings" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["study", "examples/button.yaml", "--operators", "0"], "gesturefsm study: argument --operators: must be >= 1, got 0"),
-    (["study", "examples/button.yaml", "--workers", "-1"], "gesturefsm study: argument --workers: must be >= 0, got -1"),
-    (["run", "examples/button.yaml", "--seed", "-5"], "gesturefsm run: argument --seed: must be >= 0, got -5"),
-    (["bench", "ik", "--goals", "0"], "gesturefsm bench: argument --goals: must be >= 1, got 0"),
-    (["train", "static", "--data", "x", "--out", "y", "--epochs", "0"],
-     "gesturefsm train: argument --epochs: must be >= 1, got 0"),
-    (["record", "--out", "x", "--reps", "-1"], "gesturefsm record: argument --reps: must be >= 1, got -1"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (
+            ["study", "examples/button.yaml", "--operators", "0"],
+            "gesturefsm study: argument --operators: must be >= 1, got 0",
+        ),
+        (
+            ["study", "examples/button.yaml", "--workers", "-1"],
+            "gesturefsm study: argument --workers: must be >= 0, got -1",
+        ),
+        (["run", "examples/button.yaml", "--seed", "-5"], "gesturefsm run: argument --seed: must be >= 0, got -5"),
+        (["bench", "ik", "--goals", "0"], "gesturefsm bench: argument --goals: must be >= 1, got 0"),
+        (
+            ["train", "static", "--data", "x", "--out", "y", "--epochs", "0"],
+            "gesturefsm train: argument --epochs: must be >= 1, got 0",
+        ),
+        (["record", "--out", "x", "--reps", "-1"], "gesturefsm record: argument --reps: must be >= 1, got -1"),
+    ],
+)
 def test_a_bad_count_is_one_line_and_exit_2(argv, message, capsys):
     with pytest.raises(SystemExit) as e:
         main(argv)
@@ -91,7 +107,7 @@ def test_json_output_is_only_json_on_stdout(capsys):
 
     assert main(["ik", "--pos", "0.5", "0", "0.1", "--quat", "1", "0", "0", "0", "--json"]) == 0
     out, err = capsys.readouterr()
-    assert json.loads(out)["converged"] is True      # the whole of stdout parses
+    assert json.loads(out)["converged"] is True  # the whole of stdout parses
     assert "converged" in err
 
 
@@ -100,4 +116,5 @@ def test_gui_without_a_display_is_one_line_not_a_hang(monkeypatch, capsys):
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     assert main(["run", "examples/button.yaml", "--gui"]) == 2
     assert capsys.readouterr().err.strip().splitlines() == [
-        "--gui: needs a display (DISPLAY is not set): run without --gui, headless"]
+        "--gui: needs a display (DISPLAY is not set): run without --gui, headless"
+    ]

@@ -48,5 +48,5 @@ def test_every_example_in_the_help_is_a_valid_command_line(name):
     for example in _examples(COMMANDS[name]):
         words = shlex.split(example.split(" | ")[0])
         assert words[0] == "gesturefsm"
-        args = build_parser().parse_args(words[1:])   # a bad flag exits 2 here
+        args = build_parser().parse_args(words[1:])  # a bad flag exits 2 here
         assert args.command == words[1]

@@ -38,6 +38,7 @@ def _run(script, size=(150, 45), make=demo, **kw):
                 return await script(app, pilot, loop)
         finally:
             loop.stop()
+
     return asyncio.run(go())
 
 
@@ -65,6 +66,7 @@ def test_the_demo_runs_at_sensor_rate_and_says_its_source():
         assert app.sub_title == "source: synthetic hand (demo operator)"
         assert "interactive" in _text(app, "#state")
         assert "path demo stopped" in _text(app, "#playback")
+
     _run(script)
 
 
@@ -73,25 +75,27 @@ def test_estop_key_stops_and_reset_resumes():
         await pilot.press("e")
         assert await until(pilot, lambda: loop.snapshot.tick.state == "estop")
         assert await until(pilot, lambda: "E-STOP" in _text(app, "#safety"))
-        await pilot.press("m")                            # nothing else moves it while stopped
+        await pilot.press("m")  # nothing else moves it while stopped
         t = loop.snapshot.tick.t
-        assert await until(pilot, lambda: loop.snapshot.tick.t > t + 0.3)   # the loop took the key and ran on
+        assert await until(pilot, lambda: loop.snapshot.tick.t > t + 0.3)  # the loop took the key and ran on
         assert loop.snapshot.tick.state == "estop"
         await pilot.press("r")
         assert await until(pilot, lambda: loop.snapshot.tick.state == "interactive/free")
+
     _run(script)
 
 
 def test_typing_an_e_in_a_field_types_it_and_ctrl_e_still_stops():
     async def script(app, pilot, loop):
         await pilot.press("3")
-        await pilot.click("#rec-label")                   # a field takes keys once you are in it
+        await pilot.click("#rec-label")  # a field takes keys once you are in it
         await pilot.press(*"wave1")
-        assert await until(pilot, lambda: app.query_one("#rec-label").value == "wave1")   # the digit typed
+        assert await until(pilot, lambda: app.query_one("#rec-label").value == "wave1")  # the digit typed
         assert app.query_one("TabbedContent").active == "record"
         assert loop.snapshot.tick.state != "estop"
         await pilot.press("ctrl+e")
         assert await until(pilot, lambda: loop.snapshot.tick.state == "estop")
+
     _run(script)
 
 
@@ -101,15 +105,16 @@ def test_mode_key_switches_mode_and_the_playback_bar_plays_and_scrubs():
         assert await until(pilot, lambda: loop.snapshot.tick.state == "iterative")
         await pilot.press("m")
         assert await until(pilot, lambda: loop.snapshot.tick.state.startswith("playback"))
-        await pilot.press("p")                            # pinch by key: play
+        await pilot.press("p")  # pinch by key: play
         assert await until(pilot, lambda: loop.snapshot.playback.playing and loop.snapshot.playback.requested > 0)
         assert await until(pilot, lambda: "playing" in _text(app, "#playback"))
-        await pilot.press("p")                            # and stop
+        await pilot.press("p")  # and stop
         assert await until(pilot, lambda: not loop.snapshot.playback.playing)
         before = loop.snapshot.playback.requested
-        await pilot.press("right_square_bracket")        # scrub forward by keys
+        await pilot.press("right_square_bracket")  # scrub forward by keys
         assert await until(pilot, lambda: loop.snapshot.playback.requested > before)
         assert not loop.snapshot.playback.playing
+
     _run(script, make=_still_hand)
 
 
@@ -128,6 +133,7 @@ def test_a_slider_changes_a_threshold_live_and_saves_it(tmp_path):
         saved = load_gestures(tmp_path / "gestures.yaml")
         assert saved.min_confidence == round(before + 0.02, 4)
         assert (tmp_path / "mapping.yaml").read_text().count("workspace: table") == 1
+
     _run(script, settings_dir=str(tmp_path))
 
 
@@ -139,7 +145,7 @@ def test_recording_a_sample_into_a_dataset_folder(tmp_path):
         app.query_one("#rec-seconds").value = "0.5"
         await pilot.click("#record-button")
         path = tmp_path / "me" / "wave-1.npz"
-        for _ in range(600):                  # 0.5 s of the loop's time, however loaded the machine
+        for _ in range(600):  # 0.5 s of the loop's time, however loaded the machine
             if path.exists() and any("->" in m for m in loop.messages):
                 break
             await pilot.pause(0.1)
@@ -150,6 +156,7 @@ def test_recording_a_sample_into_a_dataset_folder(tmp_path):
         app.query_one("#rec-label").value = "not a label!"
         await pilot.click("#record-button")
         assert await until(pilot, lambda: "not recording: 'not a label!' is not a label" in _text(app, "#rec-note"))
+
     _run(script, record_dir=str(tmp_path))
 
 
@@ -159,11 +166,12 @@ def test_a_confusion_matrix_from_the_app(data_dir):
         app.query_one("#eval-dir").value = str(data_dir / "mmhgr")
         app.query_one("#eval-labels").value = str(ROOT / "examples" / "labels" / "mmhgr.yaml")
         await pilot.click("#eval-button")
-        for _ in range(600):                              # a worker thread: wait for it, however loaded
+        for _ in range(600):  # a worker thread: wait for it, however loaded
             await pilot.pause(0.2)
             if app.last_report:
                 break
         assert "recall" in app.last_report and "accuracy" in app.last_report, app.last_report
+
     _run(script)
 
 
@@ -174,6 +182,7 @@ def test_help_screen_opens_and_closes():
         assert "E-STOP: always" in str(app.screen.query_one("#help").render())
         await pilot.press("escape")
         assert await until(pilot, lambda: type(app.screen).__name__ != "HelpScreen")
+
     _run(script)
 
 
@@ -189,7 +198,8 @@ def test_a_bad_file_or_a_missing_device_is_a_message_in_the_app(tmp_path):
         app = Dashboard(None, what, problem=problem)
         async with app.run_test(size=(120, 30)) as pilot:
             assert await until(pilot, lambda: "not valid JSON" in str(app.query_one("#problem").render()))
-            await pilot.press("e", "2", "q")              # keys do nothing harmful without a loop
+            await pilot.press("e", "2", "q")  # keys do nothing harmful without a loop
+
     asyncio.run(go())
 
 
@@ -197,8 +207,10 @@ def test_panels_render_plain_text():
     assert "no hand" in hand_view({})
     bars = joint_bars(np.zeros(7), -np.ones(7), np.ones(7))
     assert bars.count("\n") == 6 and "j7" in bars
-    assert gesture_bars({"grab": True, "point": False}, {"grab": 0.75, "point": 0.25}, width=4) == \
-        "# grab         ###. 0.75\n. point        #... 0.25"
+    assert (
+        gesture_bars({"grab": True, "point": False}, {"grab": 0.75, "point": 0.25}, width=4)
+        == "# grab         ###. 0.75\n. point        #... 0.25"
+    )
     assert playback_bar(0.5, 0.25, 1.0, width=9) == "[--T=R----]"
     assert playback_bar(1.0, 1.0, 1.0, width=5) == "[----X]"
 
@@ -216,6 +228,7 @@ def test_the_demo_operator_finishes_every_task_and_the_panel_shows_the_spotted_g
                 assert await until(pilot, lambda: "dynamic  pin (p 1.00)" in _text(app, "#gesture"))
         finally:
             loop.stop()
+
     asyncio.run(go())
 
 
@@ -226,7 +239,7 @@ def test_recordings_take_the_next_free_repetition_of_their_label_and_variant(tmp
     for name in ("wave-1", "wave-3", "swipe#palm-2", "swipe-5"):
         (tmp_path / "me" / f"{name}.npz").write_bytes(b"")
     assert next_rep(tmp_path, "me", "wave") == 4
-    assert next_rep(tmp_path, "me", "swipe#palm") == 3            # a variant counts on its own
+    assert next_rep(tmp_path, "me", "swipe#palm") == 3  # a variant counts on its own
     assert next_rep(tmp_path, "me", "swipe") == 6
     assert next_rep(tmp_path, "me", "swipe#index") == 1
     assert next_rep(tmp_path, "nobody", "wave") == 1
@@ -244,6 +257,7 @@ def test_every_page_key_works_from_every_page():
                 await pilot.press(key)
                 await pilot.pause(0.05)
                 assert tabs.active == page, f"{start} then {key}"
+
     _run(script)
 
 
@@ -254,12 +268,13 @@ def test_inside_a_text_field_digits_type_and_f_keys_or_escape_leave():
         await pilot.click("#rec-user")
         await pilot.press("end", "0", "1")
         assert app.query_one("#rec-user").value == "me01" and tabs.active == "record"
-        await pilot.press("f1")                            # F1-F4 switch pages from inside a field
+        await pilot.press("f1")  # F1-F4 switch pages from inside a field
         assert tabs.active == "main"
         await pilot.press("3")
         await pilot.click("#rec-user")
-        await pilot.press("escape", "2")                   # escape leaves the field, 2 is a page again
+        await pilot.press("escape", "2")  # escape leaves the field, 2 is a page again
         assert tabs.active == "configure"
+
     _run(script)
 
 
@@ -271,6 +286,7 @@ def test_up_and_down_move_between_settings():
         assert app.focused.id == "setting-2"
         await pilot.press("up")
         assert app.focused.id == "setting-1"
+
     _run(script)
 
 
@@ -283,8 +299,9 @@ def test_e_stop_is_red_on_the_main_page():
                 break
         await pilot.pause(0.2)
         text = app.query_one("#safety").render()
-        spans = [(text.plain[sp.start:sp.end], str(sp.style)) for sp in text.spans]
+        spans = [(text.plain[sp.start : sp.end], str(sp.style)) for sp in text.spans]
         assert any(t == " E-STOP " and "on ansi_red" in style and "bold" in style for t, style in spans), spans
+
     _run(script)
 
 
@@ -301,6 +318,7 @@ def _clipped(app) -> list[str]:
 
 def test_nothing_on_the_main_page_is_clipped_at_150x45_or_120x40():
     for size in ((150, 45), (120, 40)):
+
         async def script(app, pilot, loop):
             for _ in range(50):
                 await pilot.pause(0.1)
@@ -308,7 +326,8 @@ def test_nothing_on_the_main_page_is_clipped_at_150x45_or_120x40():
                     break
             assert _clipped(app) == []
             gestures = str(app.query_one("#gesture").render())
-            assert "open_hand" in gestures and "grab" in gestures   # the demo's two are always shown
+            assert "open_hand" in gestures and "grab" in gestures  # the demo's two are always shown
+
         _run(script, size=size)
 
 
@@ -332,4 +351,5 @@ def test_a_scenario_shows_its_criteria_live_and_its_result_at_the_end():
         assert await until(pilot, lambda: loop.snapshot.result is not None, timeout_s=300)
         assert loop.snapshot.result == "PASS" and all(o.ok for o in loop.snapshot.criteria)
         assert await until(pilot, lambda: "criteria PASS" in _text(app, "#state"))
+
     _run(script, make=make)

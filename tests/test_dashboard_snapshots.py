@@ -10,6 +10,7 @@ import pytest
 
 from gesturefsm.ui.dashboard import Dashboard, demo
 
+
 def _app():
     loop, source = demo(seconds=2.0, realtime=False)
     app = Dashboard(loop, source, stable=True)
@@ -18,13 +19,16 @@ def _app():
         # the loop's last tick, and the robot view drawn from the last state it copied
         while not (loop.done and app.view is not None and app.view.caught_up()):
             await pilot.pause(0.1)
-        await pilot.pause(0.3)      # a refresh after both
+        await pilot.pause(0.3)  # a refresh after both
+
     return app, until_done
 
 
 @pytest.mark.parametrize("size", [(150, 45), (120, 40)], ids=["150x45", "120x40"])
-@pytest.mark.parametrize("page, keys", [("main", ()), ("configure", ("2",)), ("record", ("3",)),
-                                        ("evaluate", ("4",)), ("help", ("question_mark",))])
+@pytest.mark.parametrize(
+    "page, keys",
+    [("main", ()), ("configure", ("2",)), ("record", ("3",)), ("evaluate", ("4",)), ("help", ("question_mark",))],
+)
 def test_page(snap_compare, page, keys, size):
     app, until_done = _app()
 
@@ -33,4 +37,5 @@ def test_page(snap_compare, page, keys, size):
         for k in keys:
             await pilot.press(k)
         await pilot.pause(0.3)
+
     assert snap_compare(app, terminal_size=size, run_before=before)

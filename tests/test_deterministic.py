@@ -54,13 +54,13 @@ def test_dynamic_gestures_are_detected_and_nothing_else_fires(performances):
     wrong = 0
     for perf in performances:
         for label, r in perf:
-            for name in (r.fired if r else []):
+            for name in r.fired if r else []:
                 if name == label:
                     hits[name] += 1
                 else:
                     wrong += 1
     assert sum(hits.values()) / (len(DYNAMIC_NAMES) * len(performances)) >= 0.95
-    assert max(hits.values()) <= len(performances)   # each performed gesture fires once
+    assert max(hits.values()) <= len(performances)  # each performed gesture fires once
     assert wrong == 0
 
 
@@ -95,9 +95,15 @@ def test_hysteresis_onset_hold_offset_and_no_hand():
         t += 0.01
     events += [(e.kind, e.gesture, round(e.held_s, 2)) for e in rec.update(t, {})["right"].events]
     # grab holds through the band and ends only when the index passes its "on" threshold
-    assert events == [("onset", "grab", 0.0), ("hold", "grab", 0.5), ("hold", "grab", 1.0),
-                      ("offset", "grab", 1.3), ("onset", "point", 0.0),
-                      ("offset", "point", 0.05), ("onset", "no_hand", 0.0)]
+    assert events == [
+        ("onset", "grab", 0.0),
+        ("hold", "grab", 0.5),
+        ("hold", "grab", 1.0),
+        ("offset", "grab", 1.3),
+        ("onset", "point", 0.0),
+        ("offset", "point", 0.05),
+        ("onset", "no_hand", 0.0),
+    ]
 
 
 def test_low_confidence_is_unknown_not_none():
@@ -109,15 +115,27 @@ def test_low_confidence_is_unknown_not_none():
 
 def test_value_gesture_maps_pinch_distance_to_0_1():
     rec = DeterministicRecognizer(GS)
-    vals = [rec.update(i * 0.01, {"right": _pf(i * 0.01, dist__thumb_index=d)})["right"].values["pinch_value"]
-            for i, d in enumerate([0.0, 0.05, 0.10, 0.14, 0.07])]
+    vals = [
+        rec.update(i * 0.01, {"right": _pf(i * 0.01, dist__thumb_index=d)})["right"].values["pinch_value"]
+        for i, d in enumerate([0.0, 0.05, 0.10, 0.14, 0.07])
+    ]
     assert vals[:3] == pytest.approx([0.0, 0.5, 1.0])
     assert vals[3] == 1.0 and vals[4] == pytest.approx(0.5)  # running max grew to 0.14
 
 
 def test_eval_on_mmhgr_reports_accuracy_and_json(data_dir, tmp_path, capsys):
-    args = ["eval", "--recognizer", "deterministic", "--data", str(data_dir / "mmhgr"),
-            "--labels", "examples/labels/mmhgr.yaml", "--json", "--plot", str(tmp_path / "cm.png")]
+    args = [
+        "eval",
+        "--recognizer",
+        "deterministic",
+        "--data",
+        str(data_dir / "mmhgr"),
+        "--labels",
+        "examples/labels/mmhgr.yaml",
+        "--json",
+        "--plot",
+        str(tmp_path / "cm.png"),
+    ]
     assert main(args) == 0
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert set(out) >= {"accuracy", "per_class", "confusion", "labels", "abstention_rate"}
@@ -130,19 +148,39 @@ def test_eval_on_mmhgr_reports_accuracy_and_json(data_dir, tmp_path, capsys):
 def test_tune_on_some_users_helps_on_the_others(data_dir, tmp_path, capsys):
     # from the author's thresholds (the shipped ones were already chosen on these users)
     text = Path(GS.path).read_text()
-    for shipped, author in (("min_confidence: 0.1 ", "min_confidence: 0.3 "),
-                            ("thumb:  {on: 0.86, off: 0.77}", "thumb:  {on: 0.94, off: 0.85}"),
-                            ("pinky:  {on: 0.82, off: 0.62}", "pinky:  {on: 0.8,  off: 0.6}"),
-                            ("above: 0.8, off: 0.6}", "above: 0.5, off: 0.3}")):
+    for shipped, author in (
+        ("min_confidence: 0.1 ", "min_confidence: 0.3 "),
+        ("thumb:  {on: 0.86, off: 0.77}", "thumb:  {on: 0.94, off: 0.85}"),
+        ("pinky:  {on: 0.82, off: 0.62}", "pinky:  {on: 0.8,  off: 0.6}"),
+        ("above: 0.8, off: 0.6}", "above: 0.5, off: 0.3}"),
+    ):
         assert shipped in text
         text = text.replace(shipped, author)
     (tmp_path / "author.yaml").write_text(text)
     train = ",".join(f"user_{i:02d}" for i in range(1, 13))
     test = ",".join(f"user_{i:02d}" for i in range(13, 19))
     out_file = tmp_path / "tuned.yaml"
-    assert main(["tune", "--data", str(data_dir / "mmhgr"), "--labels", "examples/labels/mmhgr.yaml",
-                 "--gestures", str(tmp_path / "author.yaml"),
-                 "--users", train, "--test-users", test, "--out", str(out_file), "--json"]) == 0
+    assert (
+        main(
+            [
+                "tune",
+                "--data",
+                str(data_dir / "mmhgr"),
+                "--labels",
+                "examples/labels/mmhgr.yaml",
+                "--gestures",
+                str(tmp_path / "author.yaml"),
+                "--users",
+                train,
+                "--test-users",
+                test,
+                "--out",
+                str(out_file),
+                "--json",
+            ]
+        )
+        == 0
+    )
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert out["after"] > out["before"]
     assert out["test_tuned"] > out["test_untuned"] + 0.05
@@ -152,10 +190,15 @@ def test_tune_on_some_users_helps_on_the_others(data_dir, tmp_path, capsys):
 def test_unmapped_labels_and_unknown_users_are_usage_errors(data_dir, capsys):
     assert main(["eval", "--data", str(data_dir / "mmhgr")]) == 2
     err = capsys.readouterr().err.strip()
-    assert err.endswith("label 'C' is not a gesture of the gesture file; map it with --labels "
-                        "(to a gesture name or none)")
-    assert main(["eval", "--data", str(data_dir / "mmhgr"), "--labels", "examples/labels/mmhgr.yaml",
-                 "--users", "user_99"]) == 2
+    assert err.endswith(
+        "label 'C' is not a gesture of the gesture file; map it with --labels (to a gesture name or none)"
+    )
+    assert (
+        main(
+            ["eval", "--data", str(data_dir / "mmhgr"), "--labels", "examples/labels/mmhgr.yaml", "--users", "user_99"]
+        )
+        == 2
+    )
     assert "--users: no user 'user_99' in the data" in capsys.readouterr().err
 
 

@@ -19,8 +19,11 @@ def lacking_docstrings(package: Path) -> list[str]:
                 out.append(f"{where}:{node.lineno} {node.name}")
             if isinstance(node, ast.ClassDef):
                 for m in node.body:
-                    if (isinstance(m, (ast.FunctionDef, ast.AsyncFunctionDef)) and not m.name.startswith("_")
-                            and not ast.get_docstring(m)):
+                    if (
+                        isinstance(m, (ast.FunctionDef, ast.AsyncFunctionDef))
+                        and not m.name.startswith("_")
+                        and not ast.get_docstring(m)
+                    ):
                         out.append(f"{where}:{m.lineno} {node.name}.{m.name}")
     return out
 
@@ -28,9 +31,11 @@ def lacking_docstrings(package: Path) -> list[str]:
 def test_the_check_finds_what_lacks_a_docstring(tmp_path):
     pkg = tmp_path / "pkg"
     pkg.mkdir()
-    (pkg / "mod.py").write_text('def said():\n    """Said."""\n\n\ndef bare():\n    pass\n\n\n'
-                                'def _private():\n    pass\n\n\nclass Thing:\n    """A thing."""\n\n'
-                                '    def method(self):\n        pass\n\n    def _helper(self):\n        pass\n')
+    (pkg / "mod.py").write_text(
+        'def said():\n    """Said."""\n\n\ndef bare():\n    pass\n\n\n'
+        'def _private():\n    pass\n\n\nclass Thing:\n    """A thing."""\n\n'
+        "    def method(self):\n        pass\n\n    def _helper(self):\n        pass\n"
+    )
     assert lacking_docstrings(pkg) == ["pkg/mod.py:5 bare", "pkg/mod.py:16 Thing.method"]
 
 

@@ -47,7 +47,7 @@ def test_pruned_nearest_neighbours_are_the_exact_ones():
     idx, d, runs = dtw.nearest(q, templates, k=5)
     full = dtw.dtw_many(q, templates)
     np.testing.assert_allclose(d, np.sort(full)[:5])
-    assert runs < len(templates)          # the lower bound spared some
+    assert runs < len(templates)  # the lower bound spared some
 
 
 def test_promp_learns_a_gesture_and_conditions_on_a_via_point():
@@ -109,20 +109,33 @@ def test_spotter_finds_gestures_in_ordinary_motion_and_nothing_else(synthetic_mo
     minutes = (frames[-1].timestamp - frames[0].timestamp) / 60
     sc = score_stream(gesture_spans(frames, synthetic_model.classes), found, minutes)
     assert sc.detected >= 7 and len(sc.false) <= 1, (sc.missed, sc.false)
-    assert any(d.gesture == "unknown" for d in spotter.log)      # ordinary motion was judged and refused
+    assert any(d.gesture == "unknown" for d in spotter.log)  # ordinary motion was judged and refused
     assert all(0 < lat < 1.5 for lat in sc.onset_latency_s)
 
 
 def test_train_on_two_real_users_and_recognise_the_third_floor_88pct_under_todays_90pct(tmp_path, data_dir, capsys):
     out = tmp_path / "dyn"
-    assert main(["train", "dynamic", "--data", str(data_dir / "guinevere"), "--exclude-users", "03",
-                 "--out", str(out), "--json"]) == 0
+    assert (
+        main(
+            [
+                "train",
+                "dynamic",
+                "--data",
+                str(data_dir / "guinevere"),
+                "--exclude-users",
+                "03",
+                "--out",
+                str(out),
+                "--json",
+            ]
+        )
+        == 0
+    )
     trained = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert trained["samples"] == 184 and len(trained["classes"]) == 17
-    assert main(["eval", "--model", str(out), "--data", str(data_dir / "guinevere"), "--users", "03",
-                 "--json"]) == 0
+    assert main(["eval", "--model", str(out), "--data", str(data_dir / "guinevere"), "--users", "03", "--json"]) == 0
     report = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert report["accuracy_top"] >= 0.88          # 90.2% measured; the plain palm path gets 47%
+    assert report["accuracy_top"] >= 0.88  # 90.2% measured; the plain palm path gets 47%
     assert report["accuracy_judged"] >= report["accuracy_top"]
     # the speed is bench/dynamic_methods.py's to measure (a loaded machine is slow, not wrong)
     assert report["ms_per_query"] > 0 and report["templates"] == 184
@@ -131,11 +144,24 @@ def test_train_on_two_real_users_and_recognise_the_third_floor_88pct_under_today
 def test_eval_names_labels_the_model_does_not_know(tmp_path, data_dir, capsys):
     one = tmp_path / "drop.yaml"
     one.write_text("".join(f"{g}: none\n" for g in ("tap", "thumbs_up")))
-    main(["train", "dynamic", "--data", str(data_dir / "guinevere"), "--users", "01", "--labels", str(one),
-          "--out", str(tmp_path / "no_tap")])
+    main(
+        [
+            "train",
+            "dynamic",
+            "--data",
+            str(data_dir / "guinevere"),
+            "--users",
+            "01",
+            "--labels",
+            str(one),
+            "--out",
+            str(tmp_path / "no_tap"),
+        ]
+    )
     capsys.readouterr()
-    assert main(["eval", "--model", str(tmp_path / "no_tap"), "--data", str(data_dir / "guinevere"),
-                 "--users", "02"]) == 2
+    assert (
+        main(["eval", "--model", str(tmp_path / "no_tap"), "--data", str(data_dir / "guinevere"), "--users", "02"]) == 2
+    )
     err = capsys.readouterr().err
     assert "--labels: labels tap, thumbs_up are not gestures of the model; map them with a label map" in err
 
@@ -164,7 +190,7 @@ def test_a_learned_pin_clicks_the_button_and_without_pin_nothing_clicks(tmp_path
     dynamicmodel.save(dynamicmodel.train(no_pin.tracks, no_pin.labels, no_pin.users), tmp_path / "no_pin")
     result = run(load_scenario(_button_scenario(tmp_path, tmp_path / "no_pin")))
     clicks = {o.criterion: o.ok for o in result.criteria}
-    assert not clicks["clicks(button=button_2, count=1)"]        # the rules' pin detector is not there
+    assert not clicks["clicks(button=button_2, count=1)"]  # the rules' pin detector is not there
     assert clicks["clicks(button=button_1, count=0)"] and clicks["no_collision"]
 
 
@@ -194,7 +220,7 @@ def test_check_validates_model_folders(tmp_path, synthetic_model, capsys):
     (out / "card.json").write_text("{")
     assert main(["check", str(out)]) == 2
     assert f"{out / 'card.json'}:1: card.json is not valid JSON" in capsys.readouterr().err
-    assert main(["check", str(tmp_path)]) == 2              # a folder above it: the model inside is found
+    assert main(["check", str(tmp_path)]) == 2  # a folder above it: the model inside is found
     assert f"{out / 'card.json'}:1: card.json is not valid JSON" in capsys.readouterr().err
     empty = tmp_path / "empty"
     empty.mkdir()

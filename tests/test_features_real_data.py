@@ -10,7 +10,7 @@ from gesturefsm.hand.featuresets import AUTHOR_V1_NAMES, author_v1
 from gesturefsm.hand.leapjs import load_leapjs
 from gesturefsm.hand.pipeline import HandPipeline
 
-OPEN = np.array([0.94, 0.8, 0.8, 0.8, 0.8])    # the author's thresholds, thumb first
+OPEN = np.array([0.94, 0.8, 0.8, 0.8, 0.8])  # the author's thresholds, thumb first
 CLOSED = np.array([0.85, 0.6, 0.6, 0.6, 0.6])
 
 

@@ -30,11 +30,30 @@ latches:
 
 def test_shipped_set_has_the_thesis_gestures_in_priority_order():
     gs = load_gestures()
-    assert [g.name for g in gs.static] == ["italian", "spock", "respectful", "pinch", "rock", "victory",
-                                           "thumbs_up", "point", "grab", "open_hand"]
-    assert {d.name for d in gs.dynamic} == {"swipe_left", "swipe_right", "swipe_up", "swipe_down",
-                                            "swipe_forward", "swipe_back", "touch", "pin",
-                                            "circle_cw", "circle_ccw"}
+    assert [g.name for g in gs.static] == [
+        "italian",
+        "spock",
+        "respectful",
+        "pinch",
+        "rock",
+        "victory",
+        "thumbs_up",
+        "point",
+        "grab",
+        "open_hand",
+    ]
+    assert {d.name for d in gs.dynamic} == {
+        "swipe_left",
+        "swipe_right",
+        "swipe_up",
+        "swipe_down",
+        "swipe_forward",
+        "swipe_back",
+        "touch",
+        "pin",
+        "circle_cw",
+        "circle_ccw",
+    }
     assert [v.name for v in gs.values] == ["pinch_value"]
     # open/closed of one finger share one latch; grab and open_hand use the same five
     grab = next(g for g in gs.static if g.name == "grab")
@@ -46,32 +65,47 @@ def test_on_and_off_are_numbers_not_yaml_booleans():
     assert strip_lines(loads("a: {on: 1, off: 2, yes: 3}")) == {"a": {"on": 1, "off": 2, "yes": 3}}
 
 
-@pytest.mark.parametrize("body, message", [
-    ("static:\n  - name: fist\n    closed: [thumb, indx]\n",
-     "g.yaml:12: gesture 'fist': unknown finger 'indx'"),
-    ("static:\n  - name: up\n    when:\n      - {feature: dir.thumb.distal.yy, above: 0.5}\n",
-     "g.yaml:14: gesture 'up' condition: unknown feature 'dir.thumb.distal.yy'; did you mean 'dir.thumb.distal.y'?"),
-    ("static:\n  - name: up\n    when:\n      - {feature: palm.y, above: 0.1, off: 0.2}\n",
-     "g.yaml:14: gesture 'up' condition: on 0.1 is below off 0.2; a rising condition needs on >= off"),
-    ("static:\n  - name: k\n    touch: [thumb_toe]\n",
-     "g.yaml:12: gesture 'k': unknown fingertip pair 'thumb_toe'"),
-    ("static:\n  - name: k\n    open: index\n    hold: soon\n",
-     "g.yaml:14: gesture 'k'.hold must be a number, got 'soon'"),
-    ("static:\n  - name: k\n    opn: [index]\n",
-     "g.yaml:13: gesture 'k': unknown field 'opn'; did you mean 'open'?"),
-    ("static:\n  - {name: k, open: index}\n  - {name: k, open: ring}\n",
-     "g.yaml:13: gesture 'k': declared twice"),
-    ("static:\n  - {name: none, open: index}\n",
-     "g.yaml:12: gesture 'none': the name is reserved"),
-    ("dynamic:\n  - {name: s, kind: swip}\n",
-     "g.yaml:12: gesture 's': unknown dynamic gesture kind 'swip'; did you mean 'swipe'?"),
-    ("dynamic:\n  - {name: s, kind: swipe, axis: w}\n",
-     "g.yaml:12: gesture 's'.axis must be one of x, -x, y, -y, z, -z, got 'w'"),
-    ("dynamic:\n  - {name: t, kind: touch, pose: point}\n",
-     "g.yaml:12: gesture 't': pose 'point' is not a static gesture of this file"),
-    ("static:\n  - {name: k, open: index\n",
-     "g.yaml:13: not valid YAML"),
-])
+@pytest.mark.parametrize(
+    "body, message",
+    [
+        ("static:\n  - name: fist\n    closed: [thumb, indx]\n", "g.yaml:12: gesture 'fist': unknown finger 'indx'"),
+        (
+            "static:\n  - name: up\n    when:\n      - {feature: dir.thumb.distal.yy, above: 0.5}\n",
+            "g.yaml:14: gesture 'up' condition: unknown feature 'dir.thumb.distal.yy'; did you mean 'dir.thumb.distal.y'?",
+        ),
+        (
+            "static:\n  - name: up\n    when:\n      - {feature: palm.y, above: 0.1, off: 0.2}\n",
+            "g.yaml:14: gesture 'up' condition: on 0.1 is below off 0.2; a rising condition needs on >= off",
+        ),
+        (
+            "static:\n  - name: k\n    touch: [thumb_toe]\n",
+            "g.yaml:12: gesture 'k': unknown fingertip pair 'thumb_toe'",
+        ),
+        (
+            "static:\n  - name: k\n    open: index\n    hold: soon\n",
+            "g.yaml:14: gesture 'k'.hold must be a number, got 'soon'",
+        ),
+        (
+            "static:\n  - name: k\n    opn: [index]\n",
+            "g.yaml:13: gesture 'k': unknown field 'opn'; did you mean 'open'?",
+        ),
+        ("static:\n  - {name: k, open: index}\n  - {name: k, open: ring}\n", "g.yaml:13: gesture 'k': declared twice"),
+        ("static:\n  - {name: none, open: index}\n", "g.yaml:12: gesture 'none': the name is reserved"),
+        (
+            "dynamic:\n  - {name: s, kind: swip}\n",
+            "g.yaml:12: gesture 's': unknown dynamic gesture kind 'swip'; did you mean 'swipe'?",
+        ),
+        (
+            "dynamic:\n  - {name: s, kind: swipe, axis: w}\n",
+            "g.yaml:12: gesture 's'.axis must be one of x, -x, y, -y, z, -z, got 'w'",
+        ),
+        (
+            "dynamic:\n  - {name: t, kind: touch, pose: point}\n",
+            "g.yaml:12: gesture 't': pose 'point' is not a static gesture of this file",
+        ),
+        ("static:\n  - {name: k, open: index\n", "g.yaml:13: not valid YAML"),
+    ],
+)
 def test_mistakes_are_reported_at_their_line(tmp_path, body, message):
     with pytest.raises(ConfigError) as e:
         _parse(HEADER + body, tmp_path)

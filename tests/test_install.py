@@ -37,25 +37,30 @@ DASHBOARD_DEMO = textwrap.dedent("""
 def installed(tmp_path_factory) -> Path:
     """A venv outside the repository (reusing this environment's packages) with the wheel in it."""
     tmp = tmp_path_factory.mktemp("wheel")
-    src = tmp / "src"          # the package alone: no repository-root folders to fall back on
+    src = tmp / "src"  # the package alone: no repository-root folders to fall back on
     shutil.copytree(ROOT / "gesturefsm", src / "gesturefsm", ignore=shutil.ignore_patterns("__pycache__"))
     for f in ("pyproject.toml", "README.md"):
         shutil.copy(ROOT / f, src / f)
     pip = [sys.executable, "-m", "pip", "--disable-pip-version-check", "-q"]
-    subprocess.run(pip + ["wheel", "--no-deps", "--no-build-isolation", "--no-index", str(src), "-w", str(tmp)],
-                   check=True, cwd=tmp)
-    wheel, = tmp.glob("gesturefsm-*.whl")
+    subprocess.run(
+        pip + ["wheel", "--no-deps", "--no-build-isolation", "--no-index", str(src), "-w", str(tmp)],
+        check=True,
+        cwd=tmp,
+    )
+    (wheel,) = tmp.glob("gesturefsm-*.whl")
     venv = tmp / "venv"
     subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", "--without-pip", str(venv)], check=True)
-    subprocess.run(pip + ["--python", str(venv / "bin" / "python"), "install", "--no-deps", "--no-index",
-                          str(wheel)], check=True)
+    subprocess.run(
+        pip + ["--python", str(venv / "bin" / "python"), "install", "--no-deps", "--no-index", str(wheel)], check=True
+    )
     return venv
 
 
 def _in(venv: Path, cwd: Path, *cmd: str) -> subprocess.CompletedProcess:
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}   # only the installed copy
-    return subprocess.run([str(venv / "bin" / cmd[0]), *cmd[1:]], cwd=cwd, env=env, capture_output=True,
-                          text=True, timeout=600)
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # only the installed copy
+    return subprocess.run(
+        [str(venv / "bin" / cmd[0]), *cmd[1:]], cwd=cwd, env=env, capture_output=True, text=True, timeout=600
+    )
 
 
 @pytest.mark.slow

@@ -34,7 +34,7 @@ def test_gp_numpy_predictor_equals_gpytorch():
 
 def test_calibration_helpers():
     p = np.array([[0.9, 0.1], [0.8, 0.2], [0.6, 0.4], [0.7, 0.3]])
-    assert ece(p, np.array([0, 0, 0, 0])) == pytest.approx(0.25)   # right every time, 75% sure on average
+    assert ece(p, np.array([0, 0, 0, 0])) == pytest.approx(0.25)  # right every time, 75% sure on average
     assert auroc(np.array([3.0, 4.0]), np.array([1.0, 2.0])) == 1.0
     assert auroc(np.array([1.0, 2.0]), np.array([1.0, 2.0])) == 0.5
 
@@ -69,9 +69,11 @@ def test_tampered_or_mismatched_models_are_refused(tmp_path):
         staticmodel.load(tmp_path / "m")
     staticmodel.save(staticmodel.train(x, labels, "bnn", epochs=5), tmp_path / "n")
     card = json.loads((tmp_path / "n" / "card.json").read_text())
-    card["feature_set"] = "pose_v0"   # sealed again: a model made by other code, not an edit
+    card["feature_set"] = "pose_v0"  # sealed again: a model made by other code, not an edit
     (tmp_path / "n" / "card.json").write_text(json.dumps(modelcard.seal(card)))
-    with pytest.raises(ConfigError, match="trained on features 'pose_v0' that are not this code's \\(pose_v1, pose_v2\\)"):
+    with pytest.raises(
+        ConfigError, match="trained on features 'pose_v0' that are not this code's \\(pose_v1, pose_v2\\)"
+    ):
         staticmodel.load(tmp_path / "n")
     with pytest.raises(ConfigError, match="not a model folder"):
         staticmodel.load(tmp_path)
@@ -86,12 +88,32 @@ def test_abstention_rule_parsing():
 
 def test_train_and_eval_commands_on_real_users(tmp_path, capsys, data_dir):
     held_out = "user_02,user_09,user_16"
-    assert main(["train", "static", "--model", "bnn", "--data", str(data_dir / "mmhgr"), "--exclude-users",
-                 held_out, "--out", str(tmp_path / "bnn"), "--json"]) == 0
+    assert (
+        main(
+            [
+                "train",
+                "static",
+                "--model",
+                "bnn",
+                "--data",
+                str(data_dir / "mmhgr"),
+                "--exclude-users",
+                held_out,
+                "--out",
+                str(tmp_path / "bnn"),
+                "--json",
+            ]
+        )
+        == 0
+    )
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert len(out["classes"]) == 16
-    assert main(["eval", "--model", str(tmp_path / "bnn"), "--data", str(data_dir / "mmhgr"), "--users",
-                 held_out, "--json"]) == 0
+    assert (
+        main(
+            ["eval", "--model", str(tmp_path / "bnn"), "--data", str(data_dir / "mmhgr"), "--users", held_out, "--json"]
+        )
+        == 0
+    )
     rep = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert set(rep) >= {"accuracy", "ece", "abstention_rate", "accuracy_judged", "confusion", "labels"}
     assert rep["accuracy_judged"] > 0.85 and rep["ece"] < 0.1
@@ -104,8 +126,9 @@ def test_a_model_remembers_its_pose_feature_set(tmp_path):
     rng = np.random.default_rng(3)
     centres = rng.normal(0, 3, (2, n))
     y = rng.integers(0, 2, 200)
-    m = staticmodel.train(centres[y] + rng.normal(0, 1, (200, n)), [f"c{i}" for i in y], "gp", epochs=5,
-                          feature_set="pose_v2")
+    m = staticmodel.train(
+        centres[y] + rng.normal(0, 1, (200, n)), [f"c{i}" for i in y], "gp", epochs=5, feature_set="pose_v2"
+    )
     back = staticmodel.load(staticmodel.save(m, tmp_path / "v2"))
     assert back.feature_set == "pose_v2" and len(back.mean) == n == 111
     card = json.loads((tmp_path / "v2" / "card.json").read_text())
@@ -120,7 +143,8 @@ def test_calibration_fits_a_temperature_on_held_out_users_and_keeps_it(tmp_path)
     assert m.card["calibration"]["split"] == [["u0", "u2"], ["u1", "u3"]]
     back = staticmodel.load(staticmodel.save(m, tmp_path / "cal"))
     assert back.clf.temperature == m.clf.temperature
-    np.testing.assert_allclose(back.predict_features(back.features_from_pose(x[:5]))[0],
-                               m.predict_features(m.features_from_pose(x[:5]))[0])
+    np.testing.assert_allclose(
+        back.predict_features(back.features_from_pose(x[:5]))[0], m.predict_features(m.features_from_pose(x[:5]))[0]
+    )
     with pytest.raises(ConfigError, match="calibrate: calibration needs recordings of at least two users"):
         staticmodel.train(x, labels, "gp", epochs=2, calibrate_users=["u0"] * len(labels))

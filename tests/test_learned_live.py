@@ -52,7 +52,7 @@ def test_pick_and_place_with_the_learned_recognizer(tmp_path, model_dir):
 
 
 def test_a_pose_the_model_never_saw_does_not_pick(tmp_path):
-    x, labels = synthetic_poses(["open_hand", "point", "pinch", "victory"])   # no grab
+    x, labels = synthetic_poses(["open_hand", "point", "pinch", "victory"])  # no grab
     m = staticmodel.train(x, labels, "bnn", seed=0)
     sc = _scenario(tmp_path, staticmodel.save(m, tmp_path / "nograb"))
     r = run(sc, seed=0)

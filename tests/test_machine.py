@@ -38,19 +38,24 @@ def until_done(engine, op, seconds=40.0):
 
 
 def test_interactive_mode_follows_the_hand_and_picks_a_box():
-    engine, op = session(script=[{"reach": "box_a"}, {"pose": "grab", "seconds": 0.4},
-                                 {"reach": [0.45, -0.2, 0.12]}])
+    engine, op = session(script=[{"reach": "box_a"}, {"pose": "grab", "seconds": 0.4}, {"reach": [0.45, -0.2, 0.12]}])
     ticks = until_done(engine, op)
     assert engine.state == "interactive/holding_box"
     assert engine.sim.hold.name == "box_a"
-    assert engine.sim.box_position("box_a")[2] > 0.07       # lifted
+    assert engine.sim.box_position("box_a")[2] > 0.07  # lifted
     assert any("attached box_a" in n[1] for t in ticks for n in t.notes)
     engine.close()
 
 
 def test_mode_switch_by_holding_point_and_iterative_swipes():
-    engine, op = session(script=[{"hold": "point", "seconds": 2.4}, {"pose": "open_hand", "seconds": 0.4},
-                                 {"gesture": "swipe_left"}, {"wait": 1.5}])
+    engine, op = session(
+        script=[
+            {"hold": "point", "seconds": 2.4},
+            {"pose": "open_hand", "seconds": 0.4},
+            {"gesture": "swipe_left"},
+            {"wait": 1.5},
+        ]
+    )
     ticks = until_done(engine, op)
     assert engine.state == "iterative"
     start = next(t.tool for t in ticks if t.state == "iterative")
@@ -61,22 +66,30 @@ def test_mode_switch_by_holding_point_and_iterative_swipes():
 
 
 def test_playback_mode_plays_the_path():
-    engine, op = session(script=[{"hold": "point", "seconds": 2.4}, {"pose": "open_hand", "seconds": 0.3},
-                                 {"hold": "point", "seconds": 2.4}, {"pose": "open_hand", "seconds": 0.3},
-                                 {"pose": "pinch", "seconds": 0.4}, {"pose": "open_hand", "seconds": 6.0}])
+    engine, op = session(
+        script=[
+            {"hold": "point", "seconds": 2.4},
+            {"pose": "open_hand", "seconds": 0.3},
+            {"hold": "point", "seconds": 2.4},
+            {"pose": "open_hand", "seconds": 0.3},
+            {"pose": "pinch", "seconds": 0.4},
+            {"pose": "open_hand", "seconds": 6.0},
+        ]
+    )
     ticks = until_done(engine, op, 40)
     states = [t.state for t in ticks]
     assert any("playback/player/playing" in s for s in states)
     path = engine.behaviour.paths["demo"]
     visited = np.array([t.tool for t in ticks if "playing" in t.state])
     far = path.points[1]
-    assert np.min(np.linalg.norm(visited - far, axis=1)) < 0.01   # went through the path's second point
+    assert np.min(np.linalg.norm(visited - far, axis=1)) < 0.01  # went through the path's second point
     engine.close()
 
 
 def test_live_mode_from_a_behaviour_that_starts_there():
-    engine, op = session(scene="pick_place", behaviour="examples/behaviours/pinch_and_clutch.yaml",
-                         script=[{"reach": [0.5, 0.1, 0.15]}])
+    engine, op = session(
+        scene="pick_place", behaviour="examples/behaviours/pinch_and_clutch.yaml", script=[{"reach": [0.5, 0.1, 0.15]}]
+    )
     # no left hand: the clutch is open, so the arm must not follow
     ticks = until_done(engine, op, 6)
     assert engine.state == "live/free"
@@ -101,15 +114,15 @@ def test_a_lost_hand_holds_the_arm_and_it_does_not_jump_back():
 
 def test_estop_stops_every_motion_from_any_state_until_reset():
     engine, op = session(script=[{"reach": [0.45, -0.25, 0.12]}])
-    drive(engine, op.frames_until, 0.6, op)          # moving now
+    drive(engine, op.frames_until, 0.6, op)  # moving now
     engine.estop()
     assert engine.state == "estop"
     ticks = []
     drive(engine, op.frames_until, 2.0, op, lambda t: ticks.append(t) and False)
     speeds = np.linalg.norm(np.diff([t.tool for t in ticks[20:]], axis=0), axis=1) / engine.sim.period
-    assert speeds.max() < 0.01                       # stopped after braking
+    assert speeds.max() < 0.01  # stopped after braking
     engine.fire("right__grab__onset")
-    assert engine.state == "estop"                   # nothing else moves it
+    assert engine.state == "estop"  # nothing else moves it
     engine.reset_estop()
     assert engine.state == "interactive/free"
     engine.close()
@@ -133,9 +146,15 @@ def test_low_confidence_frames_are_unknown_and_fire_nothing():
     op.perform({"pose": "grab", "hold": 0.8, "blend": 0.1})
     frames = op.frames_until(engine.t + 0.8)
     assert any(f.label == "grab" for f in frames)
-    unsure = engine.behaviour.gestures.min_confidence / 2    # under the gesture file's own threshold
-    low = [Frame(f.timestamp, tuple(type(h)(**{**{k: getattr(h, k) for k in h.__slots__}, "confidence": unsure})
-                                     for h in f.hands), f.id) for f in frames]
+    unsure = engine.behaviour.gestures.min_confidence / 2  # under the gesture file's own threshold
+    low = [
+        Frame(
+            f.timestamp,
+            tuple(type(h)(**{**{k: getattr(h, k) for k in h.__slots__}, "confidence": unsure}) for h in f.hands),
+            f.id,
+        )
+        for f in frames
+    ]
     for f in low:
         engine.step(f.timestamp, [f])
     assert engine.tops["right"] == "unknown"
@@ -144,8 +163,11 @@ def test_low_confidence_frames_are_unknown_and_fire_nothing():
 
 
 def test_random_events_and_dropped_frames_never_leave_the_workspace_or_speed_limit():
-    engine, op = session(script=[{"reach": [0.6, 0.3, 0.3]}, {"reach": [0.3, -0.4, 0.0]},
-                                 {"reach": [0.7, 0.0, 0.4]}], skill="novice", seed=3)
+    engine, op = session(
+        script=[{"reach": [0.6, 0.3, 0.3]}, {"reach": [0.3, -0.4, 0.0]}, {"reach": [0.7, 0.0, 0.4]}],
+        skill="novice",
+        seed=3,
+    )
     rng = np.random.default_rng(0)
     # recognizer and robot events (key commands are tested on their own below)
     triggers = sorted(t for t in engine.behaviour.triggers - {"estop", "reset"} if not t.startswith("key__"))
@@ -158,9 +180,9 @@ def test_random_events_and_dropped_frames_never_leave_the_workspace_or_speed_lim
         t += engine.sim.period
         frames = op.frames_until(t)
         if rng.random() < 0.2:
-            frames = []                                # dropped frames
+            frames = []  # dropped frames
         for _ in range(rng.poisson(0.3)):
-            engine.fire(str(rng.choice(triggers)))     # a burst of random recognizer events
+            engine.fire(str(rng.choice(triggers)))  # a burst of random recognizer events
         if not np.array_equal(engine.ctx.target, prev_target):
             # only a hold moves the command between ticks: to where the arm can stop, braking
             assert np.allclose(engine.ctx.target, engine.controller.ik.fk(engine.controller.q_goal)[:3, 3])
@@ -185,12 +207,24 @@ def test_playback_scrubbed_by_the_left_hands_grab_while_the_right_hand_stays():
     """Two hands at once: the playback mode's parallel regions."""
     from gesturefsm.hand.synthetic import SyntheticHand, Variability
 
-    engine, op = session(script=[{"hold": "point", "seconds": 2.4}, {"pose": "open_hand", "seconds": 0.3},
-                                 {"hold": "point", "seconds": 2.4}, {"pose": "open_hand", "seconds": 8.0}])
-    left = SyntheticHand([{"pose": "open_hand", "hold": 6.5}, {"pose": "grab", "hold": 0.5},
-                          {"move": [0.12, 0.2, 0.0], "duration": 1.5}, {"pose": "grab", "hold": 0.5},
-                          {"pose": "open_hand", "hold": 1.0}],
-                         Variability(seed=5, side="left", drop_prob=0.0))
+    engine, op = session(
+        script=[
+            {"hold": "point", "seconds": 2.4},
+            {"pose": "open_hand", "seconds": 0.3},
+            {"hold": "point", "seconds": 2.4},
+            {"pose": "open_hand", "seconds": 8.0},
+        ]
+    )
+    left = SyntheticHand(
+        [
+            {"pose": "open_hand", "hold": 6.5},
+            {"pose": "grab", "hold": 0.5},
+            {"move": [0.12, 0.2, 0.0], "duration": 1.5},
+            {"pose": "grab", "hold": 0.5},
+            {"pose": "open_hand", "hold": 1.0},
+        ],
+        Variability(seed=5, side="left", drop_prob=0.0),
+    )
     left_frames = list(left)
     k = [0]
 
@@ -207,26 +241,26 @@ def test_playback_scrubbed_by_the_left_hands_grab_while_the_right_hand_stays():
     states = [t.state for t in ticks]
     assert any("playback/timeline/scrubbing" in s for s in states)
     s_max = max(engine.ctx.motion.path_s, 0.0)
-    assert s_max > 0.05                     # the left hand moved the path index along
+    assert s_max > 0.05  # the left hand moved the path index along
     scrubbed = [t.tool for t in ticks if "scrubbing" in t.state]
-    assert np.linalg.norm(scrubbed[-1] - scrubbed[0]) > 0.03   # and the arm followed it
-    assert "playback/timeline/idle" in ticks[-1].state     # let go: scrubbing ends
+    assert np.linalg.norm(scrubbed[-1] - scrubbed[0]) > 0.03  # and the arm followed it
+    assert "playback/timeline/idle" in ticks[-1].state  # let go: scrubbing ends
     engine.close()
 
 
 def test_keys_go_through_the_engine_and_scrubbing_is_the_behaviours_transition():
     engine, op = session()
-    assert not engine.press("key.scrub_forward")           # interactive mode takes no scrub key
+    assert not engine.press("key.scrub_forward")  # interactive mode takes no scrub key
     for _ in range(2):
-        assert engine.press("point.hold:2")                 # a key standing in for the mode gesture
+        assert engine.press("point.hold:2")  # a key standing in for the mode gesture
     assert engine.state.startswith("playback")
     tick = drive(engine, op.frames_until, 0.1, op)
     assert tick.playback.requested == 0.0 and not tick.playback.playing
-    assert engine.press("key.scrub_forward")                # behaviours/thesis.yaml: scrub_step(0.05)
+    assert engine.press("key.scrub_forward")  # behaviours/thesis.yaml: scrub_step(0.05)
     assert engine.ctx.motion.path_s == pytest.approx(0.05 * tick.playback.length)
     assert engine.press("key.scrub_back") and engine.ctx.motion.path_s == 0.0
     engine.estop()
-    assert not engine.press("key.scrub_forward")            # an e-stop holds keys as it holds gestures
+    assert not engine.press("key.scrub_forward")  # an e-stop holds keys as it holds gestures
     with pytest.raises(ValueError, match="key triggers are key.<command>"):
         engine.press("key")
     engine.close()
@@ -236,15 +270,18 @@ def test_the_estop_gesture_matches_its_own_name_not_a_suffix(tmp_path):
     from gesturefsm.recognize.events import GestureEvent
 
     b = tmp_path / "b.yaml"
-    b.write_text((ROOT / "behaviours" / "thesis.yaml").read_text().replace(
-        "settings:\n", "settings:\n  estop_gesture: thumbs_up\n").replace(
-        "../gestures/thesis.yaml", str(ROOT / "gestures" / "thesis.yaml")).replace(
-        "../scenes/all_tasks.yaml", str(ROOT / "scenes" / "all_tasks.yaml")))
+    b.write_text(
+        (ROOT / "behaviours" / "thesis.yaml")
+        .read_text()
+        .replace("settings:\n", "settings:\n  estop_gesture: thumbs_up\n")
+        .replace("../gestures/thesis.yaml", str(ROOT / "gestures" / "thesis.yaml"))
+        .replace("../scenes/all_tasks.yaml", str(ROOT / "scenes" / "all_tasks.yaml"))
+    )
     sc = load_scene(ROOT / "scenes" / "all_tasks.yaml")
     engine = Engine(load_behaviour(b, sc), sc)
     assert engine.behaviour.estop_gesture.gesture == "thumbs_up"
-    engine.debounce = lambda events, tops, t: events         # every event released at once
-    fake = [GestureEvent("onset", "thumbs_up", 0.01, side="left")]   # the other hand: not the setting
+    engine.debounce = lambda events, tops, t: events  # every event released at once
+    fake = [GestureEvent("onset", "thumbs_up", 0.01, side="left")]  # the other hand: not the setting
     engine.step(0.01, [])
     engine.debounce = lambda events, tops, t: fake
     engine.step(0.02, [])

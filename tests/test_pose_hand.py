@@ -22,8 +22,16 @@ def turned(h: Hand, rot: Rotation) -> Hand:
     """The same hand, turned about its palm centre (and moved, as a pose is a pose anywhere)."""
     r = rot.as_matrix()
     p = h.palm_position + np.array([0.05, 0.02, -0.03])
-    return Hand(h.id, h.side, h.confidence, p, r @ h.palm_normal, r @ h.palm_direction,
-                (h.joints - h.palm_position) @ r.T + p, wrist=(h.wrist - h.palm_position) @ r.T + p)
+    return Hand(
+        h.id,
+        h.side,
+        h.confidence,
+        p,
+        r @ h.palm_normal,
+        r @ h.palm_direction,
+        (h.joints - h.palm_position) @ r.T + p,
+        wrist=(h.wrist - h.palm_position) @ r.T + p,
+    )
 
 
 def row(h: Hand) -> np.ndarray:

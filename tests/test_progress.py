@@ -35,7 +35,7 @@ def test_a_terminal_gets_a_bar_redrawn_in_place():
 def test_training_progress_restarts_for_each_fit_and_shows_the_loss():
     out = io.StringIO()
     show = epochs(stream=out, tty=False, steps=2)
-    for fit in range(2):            # a calibration fit, then the final one
+    for fit in range(2):  # a calibration fit, then the final one
         for ep in range(1, 5):
             show(ep, 4, 1.0 / ep)
     lines = out.getvalue().splitlines()
@@ -50,12 +50,30 @@ def test_track_yields_every_item_in_order():
 
 
 def test_eval_over_many_files_reports_reading_them_on_stderr_only(tmp_path, capsys):
-    assert main(["record", "--source", "synthetic", "--out", str(tmp_path), "--user", "u1", "--reps", "2",
-                 "--script", str(_script(tmp_path)), "--label", "grab"]) == 0
+    assert (
+        main(
+            [
+                "record",
+                "--source",
+                "synthetic",
+                "--out",
+                str(tmp_path),
+                "--user",
+                "u1",
+                "--reps",
+                "2",
+                "--script",
+                str(_script(tmp_path)),
+                "--label",
+                "grab",
+            ]
+        )
+        == 0
+    )
     capsys.readouterr()
     assert main(["eval", "--data", str(tmp_path), "--json"]) == 0
     out, err = capsys.readouterr()
-    assert json.loads(out)["recordings"] == 2           # stdout: the JSON object alone
+    assert json.loads(out)["recordings"] == 2  # stdout: the JSON object alone
     reading = [m for m in map(LINE.match, err.splitlines()) if m]
     assert reading and reading[-1]["what"] == f"reading {tmp_path}" and reading[-1]["pct"] == "100"
 
@@ -76,8 +94,9 @@ def test_tuning_reports_each_threshold_and_the_accuracy_so_far(tmp_path):
 
     gs = load_gestures()
     (tmp_path / "u1").mkdir()
-    save_recording(tmp_path / "u1" / "grab-1.npz",
-                   list(SyntheticHand([{"pose": "grab", "hold": 0.3}], Variability(seed=1))))
+    save_recording(
+        tmp_path / "u1" / "grab-1.npz", list(SyntheticHand([{"pose": "grab", "hold": 0.3}], Variability(seed=1)))
+    )
     data = prepare(scan(tmp_path), {}, set(gs.names))
     calls = []
     tune(gs, data, passes=2, progress=lambda done, total, note: calls.append((done, total, note)))

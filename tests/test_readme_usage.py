@@ -17,7 +17,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def usage_block(readme: str) -> str:
     """The first fenced block after the set-up block (the one under "Set up and run")."""
-    after_setup = readme[readme.index("## Set up and run"):]
+    after_setup = readme[readme.index("## Set up and run") :]
     blocks = re.findall(r"^```bash\n(.*?)^```", after_setup, re.S | re.M)
     return blocks[1]
 
@@ -61,15 +61,15 @@ def fresh_clone(dest: Path) -> Path:
 def test_the_usage_block_is_the_kind_a_reader_can_paste():
     block = usage_block((ROOT / "README.md").read_text())
     assert block.startswith("gesturefsm ") and "..." not in block
-    assert "dashboard" not in block        # interactive: a block of its own
+    assert "dashboard" not in block  # interactive: a block of its own
     assert len(commands(block)) >= 20
 
 
 @pytest.mark.slow
 def test_every_command_of_the_usage_block_runs_in_order_in_a_fresh_clone(tmp_path, data_dir):
     clone = fresh_clone(tmp_path / "clone")
-    (tmp_path / "shared").symlink_to(data_dir.parent.resolve())     # ../shared/data, read in place
-    bin_dir = tmp_path / "bin"       # `gesturefsm` is this interpreter with the copy's package
+    (tmp_path / "shared").symlink_to(data_dir.parent.resolve())  # ../shared/data, read in place
+    bin_dir = tmp_path / "bin"  # `gesturefsm` is this interpreter with the copy's package
     bin_dir.mkdir()
     (bin_dir / "gesturefsm").write_text(f'#!/bin/sh\nexec "{sys.executable}" -m gesturefsm.cli "$@"\n')
     (bin_dir / "gesturefsm").chmod(0o755)
@@ -77,13 +77,29 @@ def test_every_command_of_the_usage_block_runs_in_order_in_a_fresh_clone(tmp_pat
     timings = []
     for cmd in commands(usage_block((clone / "README.md").read_text())):
         t0 = time.monotonic()
-        r = subprocess.run(["bash", "-euo", "pipefail", "-c", cmd], cwd=clone, env=env, capture_output=True,
-                           text=True, timeout=900, stdin=subprocess.DEVNULL)
+        r = subprocess.run(
+            ["bash", "-euo", "pipefail", "-c", cmd],
+            cwd=clone,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=900,
+            stdin=subprocess.DEVNULL,
+        )
         timings.append((round(time.monotonic() - t0, 1), cmd.split("#")[0].strip()))
         assert r.returncode == 0, f"{cmd}\nexit {r.returncode}\n{r.stderr[-3000:]}"
         if "--json" in cmd:
-            json.loads(r.stdout)     # stdout is the JSON object alone
-    print("\n".join(f"{t:6.1f} s  {c}" for t, c in timings))   # where the time goes (pytest -s)
-    for made in ("run.jsonl", "pick_place.png", "thesis.md", "data/me/grab-1.npz", "data/me/wave-1.npz",
-                 "wave.jsonl", "five.csv", "gp/card.json", "dyn/card.json"):
+            json.loads(r.stdout)  # stdout is the JSON object alone
+    print("\n".join(f"{t:6.1f} s  {c}" for t, c in timings))  # where the time goes (pytest -s)
+    for made in (
+        "run.jsonl",
+        "pick_place.png",
+        "thesis.md",
+        "data/me/grab-1.npz",
+        "data/me/wave-1.npz",
+        "wave.jsonl",
+        "five.csv",
+        "gp/card.json",
+        "dyn/card.json",
+    ):
         assert (clone / made).is_file(), made

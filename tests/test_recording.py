@@ -13,8 +13,9 @@ from gesturefsm.hand.synthetic import SyntheticHand, Variability
 
 
 def test_round_trip_is_exact(tmp_path):
-    frames = list(SyntheticHand([{"pose": "grab", "hold": 0.5}, {"hide": 0.1}, {"gesture": "swipe_left"}],
-                                Variability(seed=4)))
+    frames = list(
+        SyntheticHand([{"pose": "grab", "hold": 0.5}, {"hide": 0.1}, {"gesture": "swipe_left"}], Variability(seed=4))
+    )
     path = save_recording(tmp_path / "u" / "grab-1.npz", frames, user="u", label="grab", rate_hz=100.0)
     back, header = load_recording(path)
     assert header["format"] == "gesturefsm-recording" and header["version"] == 1 and header["user"] == "u"
@@ -45,8 +46,24 @@ def test_dataset_names_and_mixed_formats(tmp_path, data_dir):
     assert parse_name("fist_moved") == ("fist_moved", None, None)
     (tmp_path / "03").mkdir()
     shutil.copy(data_dir / "guinevere" / "03" / "tap-1.json", tmp_path / "03" / "tap-1.json")
-    assert main(["record", "--out", str(tmp_path), "--user", "synth", "--reps", "1",
-                 "--script", str(_script(tmp_path)), "--label", "tap"]) == 0
+    assert (
+        main(
+            [
+                "record",
+                "--out",
+                str(tmp_path),
+                "--user",
+                "synth",
+                "--reps",
+                "1",
+                "--script",
+                str(_script(tmp_path)),
+                "--label",
+                "tap",
+            ]
+        )
+        == 0
+    )
     files = scan(tmp_path)
     assert [(f.user, f.label, f.path.suffix) for f in files] == [("03", "tap", ".json"), ("synth", "tap", ".npz")]
 

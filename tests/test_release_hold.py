@@ -36,11 +36,10 @@ def machine_sees(tops: list[str], release_s: float, offsets=None, urgent=frozens
 
 
 def test_one_frame_of_none_in_a_held_fist_is_not_a_release():
-    fist = ["grab"] * 30 + ["none"] * 5 + ["grab"] * 30    # 50 ms read as none mid-carry
+    fist = ["grab"] * 30 + ["none"] * 5 + ["grab"] * 30  # 50 ms read as none mid-carry
     assert machine_sees(fist, release_s=0.3) == ["grab.onset@11"]
     # without the hold the box would be let go and taken again
-    assert machine_sees(fist, release_s=0.0) == ["grab.onset@11", "grab.offset@31", "none.onset@31",
-                                                  "grab.onset@46"]
+    assert machine_sees(fist, release_s=0.0) == ["grab.onset@11", "grab.offset@31", "none.onset@31", "grab.onset@46"]
 
 
 def test_a_real_release_ends_the_gesture_after_release_s_and_none_follows_in_order():
@@ -52,16 +51,26 @@ def test_another_gesture_waits_for_the_held_ones_offset_and_comes_after_it():
     # a fist read as point for 0.15 s mid-carry is not a release either
     assert machine_sees(["grab"] * 30 + ["point"] * 15 + ["grab"] * 30, release_s=0.3) == ["grab.onset@11"]
     # grab -> open_hand: the box is let go release_s after the fist went, and open_hand counts then
-    assert machine_sees(["grab"] * 30 + ["none"] * 3 + ["open_hand"] * 40, release_s=0.3) == \
-        ["grab.onset@11", "grab.offset@61", "none.onset@61", "open_hand.onset@61"]
-    assert machine_sees(["grab"] * 30 + ["open_hand"] * 40, release_s=0.3) == \
-        ["grab.onset@11", "grab.offset@61", "open_hand.onset@61"]
+    assert machine_sees(["grab"] * 30 + ["none"] * 3 + ["open_hand"] * 40, release_s=0.3) == [
+        "grab.onset@11",
+        "grab.offset@61",
+        "none.onset@61",
+        "open_hand.onset@61",
+    ]
+    assert machine_sees(["grab"] * 30 + ["open_hand"] * 40, release_s=0.3) == [
+        "grab.onset@11",
+        "grab.offset@61",
+        "open_hand.onset@61",
+    ]
 
 
 def test_only_offsets_the_behaviour_listens_to_are_held_back():
     tops = ["open_hand"] * 30 + ["none"] * 30
-    assert machine_sees(tops, 0.3, offsets={("right", "grab")}) == \
-        ["open_hand.onset@11", "open_hand.offset@31", "none.onset@31"]
+    assert machine_sees(tops, 0.3, offsets={("right", "grab")}) == [
+        "open_hand.onset@11",
+        "open_hand.offset@31",
+        "none.onset@31",
+    ]
 
 
 def test_losing_the_hand_while_a_release_is_pending_keeps_holding_until_it_is_back():
@@ -69,8 +78,12 @@ def test_losing_the_hand_while_a_release_is_pending_keeps_holding_until_it_is_ba
     assert machine_sees(tops, release_s=0.3) == ["grab.onset@11", "no_hand.onset@36"]
     # back with an open hand instead: the grab ends release_s later, as any offset
     tops = ["grab"] * 30 + ["none"] * 5 + ["no_hand"] * 40 + ["open_hand"] * 40
-    assert machine_sees(tops, release_s=0.3) == ["grab.onset@11", "no_hand.onset@36", "grab.offset@106",
-                                                  "open_hand.onset@106"]
+    assert machine_sees(tops, release_s=0.3) == [
+        "grab.onset@11",
+        "no_hand.onset@36",
+        "grab.offset@106",
+        "open_hand.onset@106",
+    ]
 
 
 def test_the_estop_gesture_is_not_delayed_by_a_pending_release():
@@ -78,7 +91,7 @@ def test_the_estop_gesture_is_not_delayed_by_a_pending_release():
     without = machine_sees(tops, release_s=0.0)
     assert without[-1].startswith("rock.onset@")
     with_hold = machine_sees(tops, release_s=1.0, urgent={(None, "rock")})
-    assert with_hold[-1] == without[-1] and with_hold[-3].startswith("grab.offset@")   # the same tick, in order
+    assert with_hold[-1] == without[-1] and with_hold[-3].startswith("grab.offset@")  # the same tick, in order
     # not urgent, it would wait the whole second
     assert machine_sees(tops, release_s=1.0)[-1] != without[-1]
 
@@ -94,8 +107,9 @@ def session(release_s=None, script=()):
 
 def carrying(release_s=None):
     """An engine whose operator holds box_a, lifted."""
-    engine, op = session(release_s, [{"reach": "box_a"}, {"pose": "grab", "seconds": 0.4},
-                                     {"reach": [0.45, -0.2, 0.14]}])
+    engine, op = session(
+        release_s, [{"reach": "box_a"}, {"pose": "grab", "seconds": 0.4}, {"reach": [0.45, -0.2, 0.14]}]
+    )
     drive(engine, op.frames_until, 30.0, op, lambda t: op.done)
     assert engine.state == "interactive/holding_box"
     return engine, op
@@ -116,7 +130,7 @@ def test_the_thesis_behaviour_keeps_a_box_through_a_short_misread_and_the_arm_wa
     assert engine.sim.hold is not None and engine.sim.hold.name == "box_a"
     assert all(t.state == "interactive/holding_box" for t in ticks)
     engine.close()
-    engine, op = carrying(release_s=0.0)                  # as before: let go, taken again
+    engine, op = carrying(release_s=0.0)  # as before: let go, taken again
     flicker(op, 0.08)
     ticks = []
     drive(engine, op.frames_until, 1.2, op, lambda t: ticks.append(t) and False)
@@ -134,7 +148,7 @@ def test_while_a_release_is_pending_the_arm_does_not_move_with_the_hand():
     pending = [t for t in ticks if t.state == "interactive/holding_box" and t.tops.get("right") != "grab"]
     assert pending, "the release was never pending"
     tools = np.array([t.tool for t in pending])
-    assert np.max(np.linalg.norm(tools - tools[0], axis=1)) < 0.003   # braking only, no new motion
+    assert np.max(np.linalg.norm(tools - tools[0], axis=1)) < 0.003  # braking only, no new motion
     assert engine.state == "interactive/free" and engine.sim.hold is None
     engine.close()
 

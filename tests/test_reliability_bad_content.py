@@ -32,8 +32,10 @@ def test_a_nul_byte_in_yaml_is_a_clear_error(tmp_path, capsys):
     # yaml's ReaderError is raised when the loader is made, which used to be outside the try
     f = tmp_path / "g.yaml"
     f.write_bytes(b"version: 1\nstatic: []\x00\n")
-    assert _error_line(capsys, ["check", str(f)]) == \
-        f"{f}:2: not valid YAML: character '\\x00' at position 21 is not allowed"
+    assert (
+        _error_line(capsys, ["check", str(f)])
+        == f"{f}:2: not valid YAML: character '\\x00' at position 21 is not allowed"
+    )
 
 
 def test_a_non_utf8_leapjs_file_is_a_clear_error(tmp_path, capsys):
@@ -94,20 +96,23 @@ def test_a_truncated_member_in_a_valid_zip_is_a_clear_error_not_zlib(tmp_path, c
     with zipfile.ZipFile(path) as zf:
         info = zf.getinfo("joints.npy")
     start = info.header_offset + 30 + len(info.filename) + len(info.extra)
-    raw[start + 40: start + info.compress_size - 10] = b"\x00" * (info.compress_size - 50)
+    raw[start + 40 : start + info.compress_size - 10] = b"\x00" * (info.compress_size - 50)
     path.write_bytes(bytes(raw))
     line = _error_line(capsys, ["replay", "--file", str(path)])
     assert line.startswith(f"{path}: not a gesturefsm recording (truncated or not an .npz): ")
 
 
-@pytest.mark.parametrize("field, value, message", [
-    ("seed", "abc", "variability.seed must be a whole number, got 'abc'"),
-    ("rate_hz", 0, "variability.rate_hz must be >= 1 and <= 1000, got 0"),
-    ("rate_hz", -100, "variability.rate_hz must be >= 1 and <= 1000, got -100"),   # used to loop forever
-    ("speed", 0, "variability.speed must be > 0 and <= 10, got 0"),
-    ("noise_m", -1, "variability.noise_m must be >= 0 and <= 0.1, got -1"),
-    ("side", "both", "variability.side must be left or right, got 'both'"),
-])
+@pytest.mark.parametrize(
+    "field, value, message",
+    [
+        ("seed", "abc", "variability.seed must be a whole number, got 'abc'"),
+        ("rate_hz", 0, "variability.rate_hz must be >= 1 and <= 1000, got 0"),
+        ("rate_hz", -100, "variability.rate_hz must be >= 1 and <= 1000, got -100"),  # used to loop forever
+        ("speed", 0, "variability.speed must be > 0 and <= 10, got 0"),
+        ("noise_m", -1, "variability.noise_m must be >= 0 and <= 0.1, got -1"),
+        ("side", "both", "variability.side must be left or right, got 'both'"),
+    ],
+)
 def test_bad_script_variability_is_a_clear_error(tmp_path, capsys, field, value, message):
     f = tmp_path / "s.yaml"
     f.write_text(f"variability:\n  {field}: {json.dumps(value)}\nsteps:\n  - {{pose: point, hold: 0.5}}\n")

@@ -35,16 +35,31 @@ from gesturefsm.yamlio import load_yaml, loads, strip_lines
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = int(os.environ.get("GESTUREFSM_FUZZ_EXAMPLES", 25))
-FUZZ = settings(max_examples=EXAMPLES, deadline=None, derandomize="GESTUREFSM_FUZZ_EXAMPLES" not in os.environ,
-                suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow,
-                                       HealthCheck.data_too_large])
+FUZZ = settings(
+    max_examples=EXAMPLES,
+    deadline=None,
+    derandomize="GESTUREFSM_FUZZ_EXAMPLES" not in os.environ,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow, HealthCheck.data_too_large],
+)
 
 # any value a YAML or JSON document can hold, odd ones included
-leaves = st.one_of(st.none(), st.booleans(), st.integers(-10**30, 10**30), st.floats(allow_nan=False),
-                   st.text(max_size=12), st.just(""), st.just("nan"), st.just(".inf"), st.just(-1), st.just(0))
-values = st.recursive(leaves, lambda inner: st.one_of(st.lists(inner, max_size=4),
-                                                      st.dictionaries(st.text(max_size=8), inner, max_size=4)),
-                      max_leaves=12)
+leaves = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(-(10**30), 10**30),
+    st.floats(allow_nan=False),
+    st.text(max_size=12),
+    st.just(""),
+    st.just("nan"),
+    st.just(".inf"),
+    st.just(-1),
+    st.just(0),
+)
+values = st.recursive(
+    leaves,
+    lambda inner: st.one_of(st.lists(inner, max_size=4), st.dictionaries(st.text(max_size=8), inner, max_size=4)),
+    max_leaves=12,
+)
 
 
 def _paths(tree, prefix=()):
@@ -81,7 +96,7 @@ def _only_ours(fn, *args, where=None) -> None:
     ``where`` (the file) when given; any other exception fails the test as it propagates."""
     try:
         fn(*args)
-    except ConfigError as e:    # DataError is a ConfigError
+    except ConfigError as e:  # DataError is a ConfigError
         message = str(e)
         assert message and "\n" not in message.strip(), message
         if where is not None:
@@ -129,9 +144,9 @@ def leap_frame():
 def test_fuzzed_leapjs_json_gives_data_errors_only(tmp_path, leap_frame, data):
     doc = _mutate({"frames": 3, "data": leap_frame}, data, n=5)
     text = json.dumps(doc)
-    if data.draw(st.booleans()):   # and broken text: cut, or a byte changed
+    if data.draw(st.booleans()):  # and broken text: cut, or a byte changed
         cut = data.draw(st.integers(0, len(text)))
-        text = text[:cut] + data.draw(st.text(max_size=3)) + text[cut + 1:]
+        text = text[:cut] + data.draw(st.text(max_size=3)) + text[cut + 1 :]
     f = tmp_path / "r.json"
     f.write_text(text)
     _only_ours(load_leapjs, f, where=f)
@@ -153,8 +168,8 @@ def test_fuzzed_npz_gives_data_errors_only(tmp_path, npz_bytes, data):
         for _ in range(data.draw(st.integers(1, 8))):
             raw[data.draw(st.integers(0, len(raw) - 1))] = data.draw(st.integers(0, 255))
     elif how == "cut":
-        raw = raw[:data.draw(st.integers(0, len(raw)))]
-    else:   # a well-formed zip whose arrays are wrong: another dtype, shape or header
+        raw = raw[: data.draw(st.integers(0, len(raw)))]
+    else:  # a well-formed zip whose arrays are wrong: another dtype, shape or header
         with np.load(io.BytesIO(bytes(raw))) as z:
             arrays = {k: z[k] for k in z.files}
         name = data.draw(st.sampled_from(sorted(arrays)))
@@ -175,8 +190,16 @@ def test_fuzzed_npz_gives_data_errors_only(tmp_path, npz_bytes, data):
 def model_dir(tmp_path_factory):
     spec = TrajectorySpec()
     templates = np.random.default_rng(1).normal(size=(4, spec.length // 2, spec.width))
-    m = DynamicModel(spec, Options(), ["a", "b"], templates, np.array([0, 0, 1, 1]), temperature=1.0,
-                     margin_fit=(1.0, 0.0), reject=3.0)
+    m = DynamicModel(
+        spec,
+        Options(),
+        ["a", "b"],
+        templates,
+        np.array([0, 0, 1, 1]),
+        temperature=1.0,
+        margin_fit=(1.0, 0.0),
+        reject=3.0,
+    )
     return dynamicmodel.save(m, tmp_path_factory.mktemp("model") / "d")
 
 
@@ -194,9 +217,14 @@ def test_fuzzed_model_cards_give_config_errors_only(tmp_path, model_dir, data):
 
 
 @FUZZ
-@given(var=st.dictionaries(st.sampled_from(sorted(Variability.__dataclass_fields__)), values, max_size=4),
-       steps=st.lists(st.one_of(values, st.fixed_dictionaries({"pose": st.sampled_from(["point", "grab", "x"]),
-                                                                "hold": values})), min_size=1, max_size=3))
+@given(
+    var=st.dictionaries(st.sampled_from(sorted(Variability.__dataclass_fields__)), values, max_size=4),
+    steps=st.lists(
+        st.one_of(values, st.fixed_dictionaries({"pose": st.sampled_from(["point", "grab", "x"]), "hold": values})),
+        min_size=1,
+        max_size=3,
+    ),
+)
 def test_fuzzed_scripts_give_config_errors_only(tmp_path, var, steps):
     f = tmp_path / "s.yaml"
     f.write_text(yaml.safe_dump({"variability": var, "steps": steps}))
@@ -204,6 +232,6 @@ def test_fuzzed_scripts_give_config_errors_only(tmp_path, var, steps):
     def run():
         s, v = load_script(f)
         src = SyntheticHand(s, Variability(**{"seed": 0, **v}), str(f))
-        list(islice(iter(src), 300))   # rate_hz: -100 used to loop forever here
+        list(islice(iter(src), 300))  # rate_hz: -100 used to loop forever here
 
     _only_ours(run)

@@ -17,10 +17,17 @@ from gesturefsm.hand.synthetic import SyntheticHand, Variability
 
 ROOT = Path(__file__).resolve().parents[1]
 
-BOMB = """version: 1
+BOMB = (
+    """version: 1
 description: &a0 [x, x, x, x, x, x, x, x, x]
-""" + "".join(f"d{i}: &a{i} [*a{i - 1}, *a{i - 1}, *a{i - 1}, *a{i - 1}, *a{i - 1}, *a{i - 1}, *a{i - 1}, *a{i - 1}, "
-              f"*a{i - 1}]\n" for i in range(1, 9)) + "static: *a8\n"
+"""
+    + "".join(
+        f"d{i}: &a{i} [*a{i - 1}, *a{i - 1}, *a{i - 1}, *a{i - 1}, *a{i - 1}, *a{i - 1}, *a{i - 1}, *a{i - 1}, "
+        f"*a{i - 1}]\n"
+        for i in range(1, 9)
+    )
+    + "static: *a8\n"
+)
 
 
 def _one_line_error(capsys, argv) -> str:
@@ -64,8 +71,10 @@ def test_a_scene_of_dev_zero_is_a_size_error_not_a_hang(tmp_path, capsys):
     f = tmp_path / "b.yaml"
     lines = [ln for ln in beh.splitlines() if not ln.startswith(("scene:", "gestures:"))]
     f.write_text("scene: /dev/zero\n" + "\n".join(lines) + "\n")
-    assert _one_line_error(capsys, ["check", str(f)]) == \
-        f"/dev/zero: over the YAML size limit of {yamlio.MAX_YAML_BYTES} bytes"
+    assert (
+        _one_line_error(capsys, ["check", str(f)])
+        == f"/dev/zero: over the YAML size limit of {yamlio.MAX_YAML_BYTES} bytes"
+    )
 
 
 def test_an_error_message_never_prints_an_expanded_tree(tmp_path):
@@ -90,12 +99,15 @@ def test_a_huge_json_file_is_refused_before_reading(tmp_path, monkeypatch):
         jsonio.read_json(f)
 
 
-@pytest.mark.parametrize("text, message", [
-    ("[" * 65 + "]" * 65, "JSON nested 65 deep (limit 64)"),
-    ("[" * 100000 + "]" * 100000, "JSON nested 100000 deep (limit 64)"),
-    ('{"data": [{"id": ' + "9" * 5000 + "}]}", "JSON: a number of 5000 digits (limit 64)"),
-    ('{"data": [{"hands": [{"id": Infinity}]}]}', "JSON: Infinity is not a number JSON allows"),
-])
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("[" * 65 + "]" * 65, "JSON nested 65 deep (limit 64)"),
+        ("[" * 100000 + "]" * 100000, "JSON nested 100000 deep (limit 64)"),
+        ('{"data": [{"id": ' + "9" * 5000 + "}]}", "JSON: a number of 5000 digits (limit 64)"),
+        ('{"data": [{"hands": [{"id": Infinity}]}]}', "JSON: Infinity is not a number JSON allows"),
+    ],
+)
 def test_leapjs_json_limits_are_clear_errors(tmp_path, text, message):
     f = tmp_path / "r.json"
     f.write_text(text)
@@ -116,7 +128,7 @@ def _npz_bytes(arrays: dict) -> bytes:
 
 def test_an_npz_zip_bomb_is_refused_by_declared_sizes(tmp_path, monkeypatch):
     f = tmp_path / "bomb.npz"
-    f.write_bytes(_npz_bytes({"frame_t": np.zeros(3_000_000)}))   # 24 MB of zeros in ~25 kB
+    f.write_bytes(_npz_bytes({"frame_t": np.zeros(3_000_000)}))  # 24 MB of zeros in ~25 kB
     assert f.stat().st_size < 100_000
     monkeypatch.setattr(recording, "MAX_MEMBER_BYTES", 1 << 20)
     with pytest.raises(DataError, match=r"bomb.npz: member frame_t.npy declares 24000128 bytes \(limit 1048576\)"):

@@ -44,21 +44,30 @@ size = st.tuples(st.floats(0.02, 0.5), st.floats(0.02, 0.6), st.floats(0.02, 0.5
 goal = st.tuples(st.floats(-1.0, 1.2), st.floats(-1.0, 1.0), st.floats(-0.3, 1.2))
 
 
-@settings(max_examples=int(os.environ.get("GESTUREFSM_FUZZ_EXAMPLES", 12)), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(boxes=st.lists(st.tuples(corner, size), min_size=2, max_size=3),
-       goals=st.lists(goal, min_size=3, max_size=5), seed=st.integers(0, 2**16))
+@settings(
+    max_examples=int(os.environ.get("GESTUREFSM_FUZZ_EXAMPLES", 12)),
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
+@given(
+    boxes=st.lists(st.tuples(corner, size), min_size=2, max_size=3),
+    goals=st.lists(goal, min_size=3, max_size=5),
+    seed=st.integers(0, 2**16),
+)
 def test_random_goals_in_random_workspaces_keep_tool_speed_and_box_every_tick(world, boxes, goals, seed):
     sim = world
     sim.reset()
     ctl = Controller(sim, max_tool_speed=SPEED)
     rng = np.random.default_rng(seed)
-    spaces = [Workspace(f"w{k}", np.eye(3), np.zeros(3), np.array(b, float), np.array(s, float), DOWN)
-              for k, (b, s) in enumerate(boxes)]
+    spaces = [
+        Workspace(f"w{k}", np.eye(3), np.zeros(3), np.array(b, float), np.array(s, float), DOWN)
+        for k, (b, s) in enumerate(boxes)
+    ]
     ctl.workspace = spaces[0]
     p_prev = ctl.ik.fk(ctl.q_cmd)[:3, 3]
     envelope = allowed(out_of(p_prev, ctl.workspace), np.inf)
     for g in goals:
-        if rng.random() < 0.5:   # a workspace switch, often mid-motion
+        if rng.random() < 0.5:  # a workspace switch, often mid-motion
             ctl.workspace = spaces[int(rng.integers(len(spaces)))]
             envelope = allowed(out_of(p_prev, ctl.workspace), np.inf)
         ctl.set_goal(np.array(g), DOWN if rng.random() < 0.7 else None)
@@ -88,10 +97,10 @@ def test_far_goals_in_a_large_box_never_exceed_the_tool_speed(tmp_path):
     t = 0.0
     for k in range(8):
         ws = engine.ctx.mapping.active
-        engine.ctx.target = ws.box_start + rng.random(3) * ws.box_size   # a far goal, each second
+        engine.ctx.target = ws.box_start + rng.random(3) * ws.box_size  # a far goal, each second
         for _ in range(100):
             t += engine.sim.period
-            engine.last_hand_t = t   # a hand is in view: the arm is not held
+            engine.last_hand_t = t  # a hand is in view: the arm is not held
             engine.step(t, [])
             p = ctl.ik.fk(ctl.q_cmd)[:3, 3]
             worst = max(worst, np.linalg.norm(p - p_prev) / engine.sim.period)
@@ -107,7 +116,7 @@ def test_after_a_workspace_switch_the_target_is_inside_the_new_box_at_once():
     t = 0.0
     engine.ctx.mapping = engine.ctx.mapping.with_(workspace="table")
     engine.ctx.target = np.array([0.5, 0.3, 0.3])
-    for _ in range(30):   # mid-motion
+    for _ in range(30):  # mid-motion
         t += engine.sim.period
         engine.last_hand_t = t
         engine.step(t, [])
@@ -115,7 +124,7 @@ def test_after_a_workspace_switch_the_target_is_inside_the_new_box_at_once():
     ws = engine.ctx.mapping.active
     p_prev = ctl.ik.fk(ctl.q_cmd)[:3, 3]
     out_prev = out_of(p_prev, ws)
-    assert out_prev > 0.05   # the arm is in the old box, far from the new one
+    assert out_prev > 0.05  # the arm is in the old box, far from the new one
     envelope = allowed(out_prev, np.inf)
     for _ in range(300):
         t += engine.sim.period
@@ -127,5 +136,5 @@ def test_after_a_workspace_switch_the_target_is_inside_the_new_box_at_once():
         out_prev = out_of(p, ws)
         assert out_prev <= envelope + 1e-9
         p_prev, envelope = p, allowed(out_prev, envelope)
-    assert out_prev <= BOX_TOL_M   # and the arm got there
+    assert out_prev <= BOX_TOL_M  # and the arm got there
     engine.close()

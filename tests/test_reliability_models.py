@@ -36,7 +36,7 @@ def _edit_card(folder, change, reseal=True):
 
 
 def test_nan_features_are_unknown_never_a_confident_class(static_model):
-    m = dataclasses.replace(static_model, abstain=staticmodel.Abstain(None, None, None))   # never abstains
+    m = dataclasses.replace(static_model, abstain=staticmodel.Abstain(None, None, None))  # never abstains
     z = np.zeros((3, N_F))
     z[1, 4] = np.nan
     z[2, :] = np.inf
@@ -45,7 +45,7 @@ def test_nan_features_are_unknown_never_a_confident_class(static_model):
 
 
 def test_nan_probabilities_are_unknown_even_with_abstention_off(static_model):
-    class Broken:   # a classifier whose output went NaN (NaN < max_prob is false: it used to say class 0)
+    class Broken:  # a classifier whose output went NaN (NaN < max_prob is false: it used to say class 0)
         def predict(self, z):
             n = len(z)
             return np.full((n, 3), np.nan), np.full(n, np.nan), np.full(n, np.nan)
@@ -61,11 +61,14 @@ def test_nan_probabilities_never_report_ece_zero():
     assert ece(np.array([[0.9, 0.1]]), np.array([0])) == pytest.approx(0.1)
 
 
-@pytest.mark.parametrize("value, message", [
-    (0, "card.json: temperature must be positive, got 0"),
-    (-2.0, "card.json: temperature must be positive, got -2"),
-    ("warm", "card.json: temperature must be a finite number, got 'warm'"),
-])
+@pytest.mark.parametrize(
+    "value, message",
+    [
+        (0, "card.json: temperature must be positive, got 0"),
+        (-2.0, "card.json: temperature must be positive, got -2"),
+        ("warm", "card.json: temperature must be a finite number, got 'warm'"),
+    ],
+)
 def test_a_card_with_a_bad_temperature_does_not_load(tmp_path, static_model, value, message):
     out = staticmodel.save(static_model, tmp_path / "m")
     path = _edit_card(out, lambda c: c.update(temperature=value))
@@ -85,8 +88,13 @@ def test_a_nan_or_infinite_temperature_does_not_load(tmp_path, static_model, lit
 
 
 def test_a_zero_norm_std_does_not_load(tmp_path, static_model):
-    m = staticmodel.StaticModel(static_model.kind, static_model.classes, static_model.mean,
-                                np.where(np.arange(N_F) == 7, 0.0, static_model.std), static_model.clf)
+    m = staticmodel.StaticModel(
+        static_model.kind,
+        static_model.classes,
+        static_model.mean,
+        np.where(np.arange(N_F) == 7, 0.0, static_model.std),
+        static_model.clf,
+    )
     out = staticmodel.save(m, tmp_path / "m")
     with pytest.raises(ConfigError, match="weights.safetensors: norm.std must be positive: feature 7 has 0"):
         staticmodel.load(out)
@@ -97,7 +105,7 @@ def test_nan_weights_do_not_load(tmp_path, static_model):
     m = staticmodel.load(out)
     with torch.no_grad():
         m.clf.l1.mu[0, 0] = float("nan")
-    staticmodel.save(m, tmp_path / "n")   # saved with honest checksums: the values themselves are refused
+    staticmodel.save(m, tmp_path / "n")  # saved with honest checksums: the values themselves are refused
     with pytest.raises(ConfigError, match="weights.safetensors: tensor 'l1.mu' holds non-finite values"):
         staticmodel.load(tmp_path / "n")
 
@@ -115,8 +123,10 @@ def test_a_version_1_card_is_refused_with_the_reason(tmp_path, static_model):
     path = _edit_card(out, lambda c: (c.update(version=1), c.pop("card_sha256")), reseal=False)
     with pytest.raises(ConfigError) as e:
         staticmodel.load(out)
-    assert str(e.value) == (f"{path}: card.json: version 1 cards carry no checksum of their own, so a changed "
-                            "card could not be detected (version 2 seals it): train the model again")
+    assert str(e.value) == (
+        f"{path}: card.json: version 1 cards carry no checksum of their own, so a changed "
+        "card could not be detected (version 2 seals it): train the model again"
+    )
 
 
 def test_a_card_missing_classes_is_a_clear_error(tmp_path, static_model):
@@ -152,13 +162,16 @@ def test_a_dynamic_model_says_unknown_for_a_nan_trajectory(tmp_path):
     assert pred.labels == ["a", "unknown"]
 
 
-@pytest.mark.parametrize("change, message", [
-    (lambda c: c.update(temperature=0), "card.json: temperature must be positive, got 0"),
-    (lambda c: c.update(reject="far"), "card.json: reject must be a finite number, got 'far'"),
-    (lambda c: c["options"].update(min_prob=2), "card.json: min_prob: must be a number within [0, 1], got 2"),
-    (lambda c: c["options"].update(k="one"), "card.json: k: must be a whole number, got 'one'"),
-    (lambda c: c.update(margin_fit=[1.0]), "card.json: margin_fit must be [a, b] or null, got [1.0]"),
-])
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (lambda c: c.update(temperature=0), "card.json: temperature must be positive, got 0"),
+        (lambda c: c.update(reject="far"), "card.json: reject must be a finite number, got 'far'"),
+        (lambda c: c["options"].update(min_prob=2), "card.json: min_prob: must be a number within [0, 1], got 2"),
+        (lambda c: c["options"].update(k="one"), "card.json: k: must be a whole number, got 'one'"),
+        (lambda c: c.update(margin_fit=[1.0]), "card.json: margin_fit must be [a, b] or null, got [1.0]"),
+    ],
+)
 def test_a_dynamic_card_with_bad_numbers_does_not_load(tmp_path, change, message):
     _, out = _dynamic(tmp_path)
     path = _edit_card(out, change)

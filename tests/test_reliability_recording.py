@@ -45,16 +45,17 @@ def test_sigkill_mid_recording_keeps_every_complete_chunk(tmp_path, capsys):
     child = subprocess.Popen([sys.executable, "-c", CHILD, str(target)], stdout=subprocess.PIPE, text=True, env=env)
     try:
         written = 0
-        while written < 200:   # wait on the condition (ten chunks on disk), not on the clock
+        while written < 200:  # wait on the condition (ten chunks on disk), not on the clock
             line = child.stdout.readline()
             assert line, "the recorder died"
             written = int(line)
     finally:
         child.send_signal(signal.SIGKILL)
         child.wait()
-    assert not target.exists() and part_path(target).exists()   # only the temporary name, never a torn .npz
+    assert not target.exists() and part_path(target).exists()  # only the temporary name, never a torn .npz
     # loading the folder reports the half-written file and skips it, it does not break
     from gesturefsm.hand.dataset import scan
+
     save_recording(tmp_path / "u" / "point-1.npz", _frames(), user="u", label="point")
     assert [f.path.name for f in scan(tmp_path)] == ["point-1.npz"]
     assert "grab-1.npz.part: skipped: a half-written recording" in capsys.readouterr().err
@@ -73,7 +74,7 @@ def test_frames_are_on_disk_before_the_recording_ends(tmp_path):
     frames = _frames()
     w.extend(frames[:25])
     size = part_path(tmp_path / "r.npz").stat().st_size
-    assert w.frames_written == 20 and size > 1000   # two chunks written and flushed
+    assert w.frames_written == 20 and size > 1000  # two chunks written and flushed
     w.extend(frames[25:])
     path = w.close()
     assert len(load_recording(path)[0]) == len(frames) and not part_path(path).exists()
@@ -82,13 +83,15 @@ def test_frames_are_on_disk_before_the_recording_ends(tmp_path):
 def test_a_truncated_recording_in_a_folder_is_reported_and_skipped(tmp_path, capsys):
     good = save_recording(tmp_path / "u" / "point-1.npz", _frames(), user="u", label="point")
     bad = tmp_path / "u" / "point-2.npz"
-    bad.write_bytes(good.read_bytes()[:3000])   # what the old writer left after a SIGKILL
+    bad.write_bytes(good.read_bytes()[:3000])  # what the old writer left after a SIGKILL
     assert main(["eval", "--data", str(tmp_path), "--json"]) == 0
     captured = capsys.readouterr()
     report = json.loads(captured.out.strip().splitlines()[-1])
-    assert sum(map(sum, report["confusion"])) > 0   # the good file was scored
+    assert sum(map(sum, report["confusion"])) > 0  # the good file was scored
     line = next(ln for ln in captured.err.splitlines() if str(bad) in ln)
-    assert line.startswith(f"{bad}: not a gesturefsm recording (truncated or not an .npz)") and line.endswith(": skipped")
+    assert line.startswith(f"{bad}: not a gesturefsm recording (truncated or not an .npz)") and line.endswith(
+        ": skipped"
+    )
 
 
 def test_recording_never_overwrites_an_existing_file_unasked(tmp_path, capsys):
@@ -99,8 +102,10 @@ def test_recording_never_overwrites_an_existing_file_unasked(tmp_path, capsys):
     before = (tmp_path / "synthetic_00" / "wave-1.npz").read_bytes()
     capsys.readouterr()
     assert main(args) == 2
-    assert capsys.readouterr().err.strip() == \
-        f"{tmp_path / 'synthetic_00' / 'wave-1.npz'}: already exists (pass --overwrite to replace it)"
+    assert (
+        capsys.readouterr().err.strip()
+        == f"{tmp_path / 'synthetic_00' / 'wave-1.npz'}: already exists (pass --overwrite to replace it)"
+    )
     assert (tmp_path / "synthetic_00" / "wave-1.npz").read_bytes() == before
     assert main(args + ["--overwrite", "--seed", "3"]) == 0
     assert (tmp_path / "synthetic_00" / "wave-1.npz").read_bytes() != before
@@ -108,7 +113,10 @@ def test_recording_never_overwrites_an_existing_file_unasked(tmp_path, capsys):
 
 def test_a_writer_refuses_to_start_over_a_half_written_file(tmp_path):
     w = RecordingWriter(tmp_path / "r.npz", chunk_frames=5)
-    w.extend(_frames()[:7])   # and then the process dies (nothing closes it)
-    with pytest.raises(DataError, match=r"r.npz.part: a half-written recording is in the way: keep what it holds "
-                                        r"with gesturefsm record --recover"):
+    w.extend(_frames()[:7])  # and then the process dies (nothing closes it)
+    with pytest.raises(
+        DataError,
+        match=r"r.npz.part: a half-written recording is in the way: keep what it holds "
+        r"with gesturefsm record --recover",
+    ):
         RecordingWriter(tmp_path / "r.npz")

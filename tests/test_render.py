@@ -15,17 +15,33 @@ def test_a_run_as_a_gif_and_its_last_frame_as_a_png(tmp_path, capsys):
     from PIL import Image
 
     gif, png = tmp_path / "button.gif", tmp_path / "button.png"
-    assert main(["run", str(ROOT / "examples" / "button.yaml"), "--video", str(gif), "--snapshot", str(png),
-                 "--video-fps", "2", "--view-size", "160x120"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                str(ROOT / "examples" / "button.yaml"),
+                "--video",
+                str(gif),
+                "--snapshot",
+                str(png),
+                "--video-fps",
+                "2",
+                "--view-size",
+                "160x120",
+            ]
+        )
+        == 0
+    )
     with Image.open(gif) as im:
-        assert im.size == (160, 120) and im.n_frames >= 10      # ~8 s of simulated time at 2 frames/s
+        assert im.size == (160, 120) and im.n_frames >= 10  # ~8 s of simulated time at 2 frames/s
     last = np.asarray(Image.open(png).convert("RGB"))
     assert last.shape == (120, 160, 3)
-    assert last.std() > 10                                    # a scene, not a blank image
+    assert last.std() > 10  # a scene, not a blank image
     assert f"wrote {gif}" in capsys.readouterr().err
 
 
 def test_an_unknown_picture_format_is_one_line(tmp_path, capsys):
     assert main(["run", str(ROOT / "examples" / "button.yaml"), "--video", str(tmp_path / "x.avi")]) == 2
     assert capsys.readouterr().err.strip().splitlines() == [
-        f"--video: {tmp_path / 'x.avi'}: write .gif or .mp4 (a video) or .png (one image)"]
+        f"--video: {tmp_path / 'x.avi'}: write .gif or .mp4 (a video) or .png (one image)"
+    ]

@@ -45,7 +45,8 @@ def test_kinematics_of_joints_about_any_axis_equal_pytorch_kinematics():
         f'<joint name="j{i}" type="revolute"><parent link="l{i}"/><child link="l{i + 1}"/>'
         f'<origin xyz="0.1 0.02 0.3" rpy="0.3 -0.2 0.5"/><axis xyz="{axis}"/>'
         f'<limit lower="-3" upper="3" effort="1" velocity="1"/></joint>'
-        for i, axis in enumerate(("0 1 0", "0.6 0 0.8", "0 0 1")))
+        for i, axis in enumerate(("0 1 0", "0.6 0 0.8", "0 0 1"))
+    )
     urdf = f'<robot name="tilted">{links}{joints}</robot>'
     chain = pk.build_serial_chain_from_urdf(urdf.encode(), "l3").to(dtype=torch.float64)
     kin = ChainKinematics(chain)
@@ -70,7 +71,7 @@ def test_a_tracking_solve_takes_the_same_steps_as_a_batch_of_seeds(ik):
 
 
 def test_an_unconverged_result_reports_the_errors_of_the_joints_it_returns(ik):
-    r = ik.solve(np.array([1.5, 0.0, 0.3]), DOWN, restarts=0)      # out of reach
+    r = ik.solve(np.array([1.5, 0.0, 0.3]), DOWN, restarts=0)  # out of reach
     assert not r.converged
     T = ik.fk(r.q)
     assert r.pos_err_m == pytest.approx(np.linalg.norm(T[:3, 3] - [1.5, 0.0, 0.3]), abs=1e-12)
@@ -205,19 +206,32 @@ def test_mapping_clamps_to_the_interaction_box_and_the_workspace():
     assert m.active.contains(far)
     np.testing.assert_allclose(m.position(np.array([0.05, 0.2, 0.0])) - centre, [0, -0.05, 0], atol=1e-9)
     half = m.with_(scale=0.5)
-    np.testing.assert_allclose(half.position(np.array([0.05, 0.2, 0.0])) - half.position(m.box_center), [0, -0.025, 0], atol=1e-9)
-    assert m.with_(fixed_orientation=False).orientation(np.array([0, 0, -1.0]), np.array([0, -1.0, 0])) == pytest.approx(DOWN)
+    np.testing.assert_allclose(
+        half.position(np.array([0.05, 0.2, 0.0])) - half.position(m.box_center), [0, -0.025, 0], atol=1e-9
+    )
+    assert m.with_(fixed_orientation=False).orientation(
+        np.array([0, 0, -1.0]), np.array([0, -1.0, 0])
+    ) == pytest.approx(DOWN)
     with pytest.raises(ConfigError, match="unknown workspace 'ceiling'"):
         m.with_(workspace="ceiling")
 
 
-@pytest.mark.parametrize("body, message", [
-    ("boxes:\n  - {name: b, position: [0.5, 0]}\n", "s.yaml:3: object 'b'.position must be a list of 3 numbers"),
-    ("boxes:\n  - {name: b, position: [0.5, 0, 0], mass: -1}\n", "s.yaml:3: object 'b'.mass must be >= 0.001"),
-    ("drawers:\n  - {name: d, position: [0.8, 0, 0], travel: 0.5}\n", "s.yaml:3: object 'd'.travel 0.5 m is more than the drawer is deep"),
-    ("buttons:\n  - {name: x, position: [0.5, 0, 0], colour: red}\n", "s.yaml:3: object 'x': unknown field 'colour'"),
-    ("mapping: {workspace: ceiling}\n", "s.yaml:2: mapping.workspace 'ceiling' is not defined"),
-])
+@pytest.mark.parametrize(
+    "body, message",
+    [
+        ("boxes:\n  - {name: b, position: [0.5, 0]}\n", "s.yaml:3: object 'b'.position must be a list of 3 numbers"),
+        ("boxes:\n  - {name: b, position: [0.5, 0, 0], mass: -1}\n", "s.yaml:3: object 'b'.mass must be >= 0.001"),
+        (
+            "drawers:\n  - {name: d, position: [0.8, 0, 0], travel: 0.5}\n",
+            "s.yaml:3: object 'd'.travel 0.5 m is more than the drawer is deep",
+        ),
+        (
+            "buttons:\n  - {name: x, position: [0.5, 0, 0], colour: red}\n",
+            "s.yaml:3: object 'x': unknown field 'colour'",
+        ),
+        ("mapping: {workspace: ceiling}\n", "s.yaml:2: mapping.workspace 'ceiling' is not defined"),
+    ],
+)
 def test_scene_errors_name_file_and_line(tmp_path, body, message):
     path = tmp_path / "s.yaml"
     path.write_text("version: 1\n" + body)

@@ -54,9 +54,9 @@ def test_each_command_style_round_trips(style):
     robot = Ros2Robot(SCENE, cfg)
     try:
         q0 = robot.q()
-        assert np.allclose(q0, far.robot.sim.q(), atol=1e-6)    # the state is the far side's
+        assert np.allclose(q0, far.robot.sim.q(), atol=1e-6)  # the state is the far side's
         goal = q0 + np.array([0.2, -0.1, 0.1, 0.15, 0.0, -0.1, 0.05])
-        for i in range(40):   # one at a time: a burst would let Zenoh drop superseded commands
+        for i in range(40):  # one at a time: a burst would let Zenoh drop superseded commands
             robot.step(goal)
             wait_for(lambda i=i: len([x for x in far.robot.rx.log if x[0] == style]) > i, what=f"{style} command {i}")
         got = [v for s, v in far.robot.rx.log if s == style]
@@ -66,7 +66,7 @@ def test_each_command_style_round_trips(style):
             if style == "position":
                 assert np.array_equal(a, b)
             elif style == "trajectory":
-                assert np.array_equal(a, b[0]) and abs(b[1] - cfg.period) < 1e-9   # one point, one tick ahead
+                assert np.array_equal(a, b[0]) and abs(b[1] - cfg.period) < 1e-9  # one point, one tick ahead
             else:
                 assert np.array_equal(a[0], b.linear) and np.array_equal(a[1], b.angular)
                 assert b.frame == cfg.base_frame
@@ -89,10 +89,10 @@ def test_the_tool_switches_on_the_far_side_and_objects_come_back():
     far = FarSide(cfg)
     robot = Ros2Robot(SCENE, cfg)
     try:
-        assert isinstance(robot, Robot) and isinstance(far.robot.sim, Robot)   # both backends keep the protocol
+        assert isinstance(robot, Robot) and isinstance(far.robot.sim, Robot)  # both backends keep the protocol
         wait_for(lambda: robot.observes("box_a") and robot.observes("box_b"), what="object poses")
         assert np.allclose(robot.box_position("box_a"), far.robot.sim.box_position("box_a"), atol=1e-4)
-        assert robot.attach() is None                     # nothing in the tool's zone: held nothing
+        assert robot.attach() is None  # nothing in the tool's zone: held nothing
         wait_for(lambda: ("tool", True) in far.robot.rx.log, what="the tool on")
         robot.release()
         wait_for(lambda: ("tool", False) in far.robot.rx.log, what="the tool off")
@@ -104,9 +104,12 @@ def test_the_tool_switches_on_the_far_side_and_objects_come_back():
 
 def test_no_joint_state_means_no_robot_and_a_clear_error():
     cfg = config(connect_timeout_s=0.5)
-    with pytest.raises(DeviceError, match=r"no sensor_msgs/msg/JointState on /lbr/joint_states \(Zenoh key "
-                                          r"lbr/joint_states\) within 0.5 s from tcp/127.0.0.1:\d+: is the "
-                                          r"robot's zenoh-bridge-ros2dds \(or gesturefsm sim-robot --ros2\) running"):
+    with pytest.raises(
+        DeviceError,
+        match=r"no sensor_msgs/msg/JointState on /lbr/joint_states \(Zenoh key "
+        r"lbr/joint_states\) within 0.5 s from tcp/127.0.0.1:\d+: is the "
+        r"robot's zenoh-bridge-ros2dds \(or gesturefsm sim-robot --ros2\) running",
+    ):
         Ros2Robot(SCENE, cfg)
 
 
@@ -129,18 +132,17 @@ def test_malformed_and_wrongly_typed_samples_are_counted_and_never_applied():
     try:
         stop.set()
         t.join()
-        good = good + 0.1                                  # the last good one: once here, all before it are
+        good = good + 0.1  # the last good one: once here, all before it are
         state(c.joint_state(good))
         wait_for(lambda: np.array_equal(robot.q(), good), what="the last good state")
         n0 = robot.link.stats()["received"][cfg.topic("joint_states")]
-        state(b"\x00\x01\x00\x00\x05")                                     # truncated
-        state(c.tool(True))                                                # a Bool, not a JointState
-        state(c.joint_state(np.full(7, np.inf)))                           # not finite
-        state(other_arms_codec(cfg).joint_state(np.zeros(7)))            # another arm's joint names
-        wait_for(lambda: robot.link.stats()["rejected"].get(cfg.topic("joint_states"), 0) == 4,
-                 what="4 refusals")
+        state(b"\x00\x01\x00\x00\x05")  # truncated
+        state(c.tool(True))  # a Bool, not a JointState
+        state(c.joint_state(np.full(7, np.inf)))  # not finite
+        state(other_arms_codec(cfg).joint_state(np.zeros(7)))  # another arm's joint names
+        wait_for(lambda: robot.link.stats()["rejected"].get(cfg.topic("joint_states"), 0) == 4, what="4 refusals")
         assert robot.link.stats()["received"][cfg.topic("joint_states")] == n0
-        assert np.array_equal(robot.q(), good)                             # none of them was applied
+        assert np.array_equal(robot.q(), good)  # none of them was applied
         assert "missing" in robot.link.stats()["last_error"][cfg.topic("joint_states")]
     finally:
         robot.close()
@@ -160,14 +162,14 @@ def test_sim_robot_refuses_bad_commands_and_does_not_move():
     try:
         q0 = far.robot.sim.q()
         pub = robot.link.publisher(cfg.topic("position"), FLOAT64_ARRAY, must_arrive=True)
-        pub(robot.codec.position(q0 + 1.0)[:20])                 # cut short
-        pub(robot.codec.position(np.full(7, np.nan)))            # not finite
-        pub(robot.codec.position(np.zeros(3)))                   # three joints
-        pub(robot.codec.tool(True))                              # a Bool on the command topic
+        pub(robot.codec.position(q0 + 1.0)[:20])  # cut short
+        pub(robot.codec.position(np.full(7, np.nan)))  # not finite
+        pub(robot.codec.position(np.zeros(3)))  # three joints
+        pub(robot.codec.tool(True))  # a Bool on the command topic
         wait_for(lambda: far.robot.stats()["rejected"].get(cfg.topic("position"), 0) == 4, what="4 refusals")
         steps = far.robot.steps
         wait_for(lambda: far.robot.steps > steps + 20, what="20 more steps")
-        assert np.abs(far.robot.sim.q() - q0).max() < 1e-3      # the arm stayed where it was
+        assert np.abs(far.robot.sim.q() - q0).max() < 1e-3  # the arm stayed where it was
         assert far.robot.rx.log == []
     finally:
         robot.close()
@@ -183,7 +185,7 @@ def test_a_pause_holds_then_goes_quiet_and_commands_restart_from_the_measured_jo
         q0 = robot.q()
         goal = q0 + 0.3
 
-        def step_and_wait():   # each command arrives before the next leaves (no burst to drop from)
+        def step_and_wait():  # each command arrives before the next leaves (no burst to drop from)
             robot.step(goal)
             n = robot.link.stats()["sent"][topic]
             wait_for(lambda: len(far.robot.rx.log) == n, what=f"command {n}")
@@ -193,13 +195,13 @@ def test_a_pause_holds_then_goes_quiet_and_commands_restart_from_the_measured_jo
         last = robot.sent_log[-1][1]
         robot.pause("hand lost")
         for _ in range(30):
-            step_and_wait()                      # the loop goes on; the arm must not be commanded
+            step_and_wait()  # the loop goes on; the arm must not be commanded
         held = robot.link.stats()["sent"][topic] - 10
         assert held == round(cfg.hold_s / cfg.period) and len(robot.sent_log) == 10
-        assert all(np.array_equal(v, last) for _, v in far.robot.rx.log[10:])   # the last command, repeated
+        assert all(np.array_equal(v, last) for _, v in far.robot.rx.log[10:])  # the last command, repeated
         robot.pause(None)
         robot.step(goal)
-        assert len(robot.sent_log) == 10         # not before the loop has restarted from the arm
+        assert len(robot.sent_log) == 10  # not before the loop has restarted from the arm
         assert robot.take_resync() and not robot.take_resync()
         robot.step(goal)
         first = robot.sent_log[-1][1]
@@ -237,8 +239,10 @@ def test_robot_echo_shows_what_arrives_and_what_is_sent():
         wait_for(lambda: any(x.startswith("<- /lbr/joint_states: q [") for x in lines), what="a joint state shown")
         robot.step(robot.q() + 0.01)
         robot.attach()
-        wait_for(lambda: any(x.startswith("-> /lbr/forward_position_controller/commands: q [") for x in lines),
-                 what="a command shown")
+        wait_for(
+            lambda: any(x.startswith("-> /lbr/forward_position_controller/commands: q [") for x in lines),
+            what="a command shown",
+        )
         wait_for(lambda: "-> /lbr/tool/command: on" in lines, what="the tool shown")
         done.set()
         t.join()

@@ -21,8 +21,9 @@ def test_keys_follow_zenoh_bridge_ros2dds_by_default_and_rmw_zenoh_on_request():
     assert Codec(parse_config({"namespace": "/bot1"}, "x")).key("/chatter", STRING) == "bot1/chatter"
     rmw = Codec(parse_config({"keys": "rmw_zenoh", "domain": 2}, "x"))
     # the example of rmw_zenoh's design document, hash and all
-    assert rmw.key("/chatter", STRING) == ("2/chatter/std_msgs::msg::dds_::String_/"
-                                           "RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18")
+    assert rmw.key("/chatter", STRING) == (
+        "2/chatter/std_msgs::msg::dds_::String_/RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18"
+    )
     assert rmw.key("/chatter", STRING, subscribe=True) == "2/chatter/std_msgs::msg::dds_::String_/*"
     att = rmw.attachment()
     assert len(att) == 8 + 8 + 1 + 16 and att[16] == 16 and int.from_bytes(att[:8], "little") == 1
@@ -42,7 +43,9 @@ def test_each_message_decodes_to_what_was_encoded():
     assert c.read_tool(c.tool(True)) is True and c.read_tool(c.tool(False)) is False
     assert c.read_pose(c.pose([0.5, -0.2, 0.025])).tolist() == [0.5, -0.2, 0.025]
     assert c.read_contacts(c.contacts([("link_3", "table"), ("tool", "box_a")])) == [
-        ("link_3", "table"), ("tool", "box_a")]
+        ("link_3", "table"),
+        ("tool", "box_a"),
+    ]
     f = Codec(parse_config({"tool": {"type": "std_msgs/msg/Float64", "on": 0.0, "off": 0.08}}, "x"))
     assert f.read_tool(f.tool(True)) is True and f.read_tool(f.tool(False)) is False
 
@@ -52,18 +55,20 @@ def test_joint_states_are_reordered_by_name_and_refused_when_wrong():
     ts = c.t
     hdr = c._header()
     names = list(reversed(LBR_JOINTS))
-    msg = ts["sensor_msgs/msg/JointState"](header=hdr, name=names, position=np.arange(7.0),
-                                          velocity=np.zeros(0), effort=np.zeros(0))
+    msg = ts["sensor_msgs/msg/JointState"](
+        header=hdr, name=names, position=np.arange(7.0), velocity=np.zeros(0), effort=np.zeros(0)
+    )
     q, qd = c.read_joint_state(c.encode(msg, "sensor_msgs/msg/JointState"))
     assert q.tolist() == list(reversed(range(7))) and qd is None
-    bad = ts["sensor_msgs/msg/JointState"](header=hdr, name=["a1", "a2"], position=np.zeros(2),
-                                          velocity=np.zeros(0), effort=np.zeros(0))
+    bad = ts["sensor_msgs/msg/JointState"](
+        header=hdr, name=["a1", "a2"], position=np.zeros(2), velocity=np.zeros(0), effort=np.zeros(0)
+    )
     with pytest.raises(BadMessage, match="joints lbr_A1, .* missing"):
         c.read_joint_state(c.encode(bad, "sensor_msgs/msg/JointState"))
     with pytest.raises(BadMessage, match="not a CDR"):
         c.read_joint_state(b"\xff\xff junk")
     with pytest.raises(BadMessage, match="cannot decode"):
-        c.read_joint_state(c.tool(True))             # a Bool where a JointState belongs
+        c.read_joint_state(c.tool(True))  # a Bool where a JointState belongs
     with pytest.raises(BadMessage, match="not finite"):
         c.read_position(c.position(np.full(7, np.nan)))
     with pytest.raises(BadMessage, match="7 joints"):
@@ -75,8 +80,11 @@ def test_joint_states_are_reordered_by_name_and_refused_when_wrong():
 def test_a_bad_configuration_names_file_line_and_field(tmp_path):
     p = tmp_path / "arm.yaml"
     p.write_text("endpoint: tcp/10.0.0.2:7447\ncommand: velocity\n")
-    with pytest.raises(ConfigError, match=r"arm.yaml:2: robot \(ros2\).command must be one of position, "
-                                          r"trajectory, twist, got 'velocity'"):
+    with pytest.raises(
+        ConfigError,
+        match=r"arm.yaml:2: robot \(ros2\).command must be one of position, "
+        r"trajectory, twist, got 'velocity'",
+    ):
         load_config(str(p))
     p.write_text("topics:\n  joint_state: /js\n")
     with pytest.raises(ConfigError, match=r"arm.yaml:2: .*unknown field 'joint_state'; did you mean 'joint_states'"):
@@ -95,7 +103,7 @@ def test_a_bad_configuration_names_file_line_and_field(tmp_path):
 
 def test_shipped_robot_configurations_parse():
     lbr = load_config(str(ROOT / "robots" / "lbr.yaml"))
-    assert lbr == parse_config({}, "defaults")          # the file is the defaults, written out
+    assert lbr == parse_config({}, "defaults")  # the file is the defaults, written out
     icube = load_config(str(ROOT / "robots" / "iiwa_ros2.yaml"))
     assert icube.command == "trajectory" and icube.topic("trajectory") == "/iiwa_arm_controller/joint_trajectory"
     assert icube.joints[0] == "joint_a1"
@@ -112,5 +120,5 @@ def test_the_tool_pose_quaternion_matches_scipys():
         R = Rotation.random(random_state=i)
         want = R.as_quat() * np.sign(R.as_quat()[3])
         assert np.allclose(quat_xyzw(R.as_matrix()), want, atol=1e-9)
-    for half_turn in ([1.0, 0, 0, 0], [0, 1.0, 0, 0], [0, 0, 1.0, 0]):   # the trace-negative branches
+    for half_turn in ([1.0, 0, 0, 0], [0, 1.0, 0, 0], [0, 0, 1.0, 0]):  # the trace-negative branches
         assert np.allclose(np.abs(quat_xyzw(Rotation.from_quat(half_turn).as_matrix())), half_turn)

@@ -45,7 +45,8 @@ def test_pick_place_through_the_bridge_passes_the_criteria_it_passes_in_the_sim(
     simulated = run(sc)
     assert simulated.success
     assert [o.as_dict() | {"why": ""} for o in bridged.criteria] == [
-        o.as_dict() | {"why": ""} for o in simulated.criteria], [o.as_dict() for o in bridged.criteria]
+        o.as_dict() | {"why": ""} for o in simulated.criteria
+    ], [o.as_dict() for o in bridged.criteria]
     assert bridged.success and bridged.stopped == "script done"
 
 
@@ -59,12 +60,12 @@ def test_a_sim_robot_killed_mid_run_makes_the_bridge_hold_report_stale_and_resum
     topic = cfg.topic(cfg.command)
     operator, frames_until, _ = make_operator(sc)
     try:
-        drive(engine, frames_until, 2.0, operator, realtime=True)       # on its way to the box
+        drive(engine, frames_until, 2.0, operator, realtime=True)  # on its way to the box
         moving = robot.commands_sent
         assert moving > 100
         proc.kill()
         proc.wait(60)
-        events = lambda: [e for _, e in engine.safety_events]          # noqa: E731
+        events = lambda: [e for _, e in engine.safety_events]  # noqa: E731
         drive(engine, frames_until, 120.0, operator, stop=lambda tick: "robot_stale" in events(), realtime=True)
         assert "robot_stale" in events() and robot.stale
         sent_at_stale, new_at_stale = robot.link.stats()["sent"][topic], robot.commands_sent
@@ -75,18 +76,17 @@ def test_a_sim_robot_killed_mid_run_makes_the_bridge_hold_report_stale_and_resum
         assert robot.link.stats()["sent"][topic] <= sent_at_stale + hold_ticks
         last_before = robot.sent_log[-1][1].copy()
 
-        proc = start_sim_robot(port, log=tmp_path / "second.log")       # a new robot, at its home pose
-        drive(engine, frames_until, 120.0, operator, stop=lambda tick: "robot_recovered" in events(),
-              realtime=True)
+        proc = start_sim_robot(port, log=tmp_path / "second.log")  # a new robot, at its home pose
+        drive(engine, frames_until, 120.0, operator, stop=lambda tick: "robot_recovered" in events(), realtime=True)
         assert "robot_recovered" in events() and not robot.stale
         t_back = max(t for t, _, _ in robot.sent_log)
         drive(engine, frames_until, 1.0, operator, realtime=True)
         after = [(s, m) for t, s, m in robot.sent_log if t > t_back]
-        assert len(after) > 20                                           # commanding again
+        assert len(after) > 20  # commanding again
         first, measured = after[0]
         step = cfg.max_joint_speed * cfg.period
-        assert np.abs(first - measured).max() <= step + 1e-9             # from where the arm is, not a jump
-        assert np.abs(measured - last_before).max() > 10 * step          # ... which is not where it was told
+        assert np.abs(first - measured).max() <= step + 1e-9  # from where the arm is, not a jump
+        assert np.abs(measured - last_before).max() > 10 * step  # ... which is not where it was told
         assert np.abs(np.diff([s for s, _ in after], axis=0)).max() <= step + 1e-9
     finally:
         engine.close()
@@ -100,8 +100,12 @@ def test_without_object_poses_or_contacts_those_criteria_cannot_be_checked():
     far = SimRobot(sc.scene, cfg)
     thread = threading.Thread(target=far.run, daemon=True)
     thread.start()
-    engine = make_engine(sc, robot=RobotSpec("ros2", {"endpoint": cfg.endpoint, "objects": False,
-                                                      "contacts": False, "connect_timeout_s": 60.0}))
+    engine = make_engine(
+        sc,
+        robot=RobotSpec(
+            "ros2", {"endpoint": cfg.endpoint, "objects": False, "contacts": False, "connect_timeout_s": 60.0}
+        ),
+    )
     try:
         watch = Watch(engine)
         engine.observers.append(watch)
@@ -111,10 +115,14 @@ def test_without_object_poses_or_contacts_those_criteria_cannot_be_checked():
         assert engine.sim.box_position("box_a").tolist() == sc.scene.objects()["box_a"].position.tolist()
         out = {o.criterion: o for o in (c.evaluate(engine, watch, 0.3) for c in sc.criteria)}
         assert out["box_in_goal(box=box_a)"].as_dict() == {
-            "criterion": "box_in_goal(box=box_a)", "ok": False, "checked": False,
-            "why": "cannot be checked: box_a's state is not observed by this robot backend (no physics)"}
-        assert out["no_collision"].why == ("cannot be checked: contact is not observed by this robot "
-                                           "backend (no physics)")
+            "criterion": "box_in_goal(box=box_a)",
+            "ok": False,
+            "checked": False,
+            "why": "cannot be checked: box_a's state is not observed by this robot backend (no physics)",
+        }
+        assert out["no_collision"].why == (
+            "cannot be checked: contact is not observed by this robot backend (no physics)"
+        )
         assert out["no_safety_stop"].ok and out["no_safety_stop"].checked
     finally:
         engine.close()

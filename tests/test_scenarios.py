@@ -17,16 +17,16 @@ TASKS = ["pick_place", "drawer", "button"]
 def test_each_task_succeeds_for_20_seeded_operators(task):
     out = run_study(ROOT / "examples" / f"{task}.yaml", 20, workers=2)
     assert out["success_rate"] >= 0.95, [o for o in out["operators"] if not o["success"]]
-    assert out["sim_s"] > 20 * 5   # real runs, several seconds each
+    assert out["sim_s"] > 20 * 5  # real runs, several seconds each
 
 
 def test_run_command_prints_criteria_and_json(tmp_path, capsys):
     log = tmp_path / "run.jsonl"
     assert main(["run", str(ROOT / "examples" / "button.yaml"), "--log", str(log), "--json"]) == 0
     captured = capsys.readouterr()
-    result = json.loads(captured.out)                 # with --json, stdout is the JSON object alone
+    result = json.loads(captured.out)  # with --json, stdout is the JSON object alone
     assert result["success"] is True and set(result) >= {"success", "sim_s", "wall_s", "criteria"}
-    assert any(line.startswith("PASS") for line in captured.err.splitlines())   # the human text
+    assert any(line.startswith("PASS") for line in captured.err.splitlines())  # the human text
     assert all(c["ok"] for c in result["criteria"])
     rows = [json.loads(line) for line in log.read_text().splitlines()]
     assert len(rows) > 300 and {"t", "state", "tool", "q", "events", "target"} <= set(rows[0])
@@ -41,23 +41,38 @@ def test_a_scenario_that_cannot_succeed_says_which_criterion_and_why(tmp_path, c
     assert main(["run", str(path), "--json"]) == 1
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     failed = [c for c in result["criteria"] if not c["ok"]]
-    assert failed == [{"criterion": "clicks(button=button_3, count=1)", "ok": False,
-                       "why": "clicked 0 time(s), wanted 1"}]
+    assert failed == [
+        {"criterion": "clicks(button=button_3, count=1)", "ok": False, "why": "clicked 0 time(s), wanted 1"}
+    ]
 
 
-@pytest.mark.parametrize("edit, message", [
-    (("{reach: button_2}", "{reach: button_9}"), "wrong.yaml:11: reach 'button_9': not an object or pose of the scene"),
-    (("{gesture: pin}", "{gesture: pinn}"), "wrong.yaml:12: unknown gesture 'pinn'"),
-    (("{reach: button_2}", "{reach: button_2, tolerence: 0.01}"),
-     "wrong.yaml:11: reach step: unknown field 'tolerence'; did you mean 'tolerance'?"),
-    (("{within: 45}", "{within: soon}"), "wrong.yaml:20: criterion.within must be a number, got 'soon'"),
-    (("{within: 45}", "{withn: 45}"), "wrong.yaml:20: criterion: one of box_in_goal, socket_opened, socket_closed, "
-                                      "clicks, no_collision, no_safety_stop, state, within per entry, got withn; "
-                                      "did you mean 'within'?"),
-    (("../scenes/button.yaml", "../scenes/nope.yaml"), "wrong.yaml:5: scenario.scene: no such file"),
-    (("skill: default", "skill: wizard"), "wrong.yaml:8: scenario.operator.skill must be one of expert, default, novice"),
-    (("time_limit: 60", "time_limit: -1"), "wrong.yaml:21: scenario.time_limit must be >= 1.0"),
-])
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (
+            ("{reach: button_2}", "{reach: button_9}"),
+            "wrong.yaml:11: reach 'button_9': not an object or pose of the scene",
+        ),
+        (("{gesture: pin}", "{gesture: pinn}"), "wrong.yaml:12: unknown gesture 'pinn'"),
+        (
+            ("{reach: button_2}", "{reach: button_2, tolerence: 0.01}"),
+            "wrong.yaml:11: reach step: unknown field 'tolerence'; did you mean 'tolerance'?",
+        ),
+        (("{within: 45}", "{within: soon}"), "wrong.yaml:20: criterion.within must be a number, got 'soon'"),
+        (
+            ("{within: 45}", "{withn: 45}"),
+            "wrong.yaml:20: criterion: one of box_in_goal, socket_opened, socket_closed, "
+            "clicks, no_collision, no_safety_stop, state, within per entry, got withn; "
+            "did you mean 'within'?",
+        ),
+        (("../scenes/button.yaml", "../scenes/nope.yaml"), "wrong.yaml:5: scenario.scene: no such file"),
+        (
+            ("skill: default", "skill: wizard"),
+            "wrong.yaml:8: scenario.operator.skill must be one of expert, default, novice",
+        ),
+        (("time_limit: 60", "time_limit: -1"), "wrong.yaml:21: scenario.time_limit must be >= 1.0"),
+    ],
+)
 def test_broken_scenarios_exit_2_with_file_and_line(tmp_path, capsys, edit, message):
     text = (ROOT / "examples" / "button.yaml").read_text().replace(*edit)
     text = text.replace("scene: ../", f"scene: {ROOT}/").replace("behaviour: ../", f"behaviour: {ROOT}/")
@@ -70,8 +85,20 @@ def test_broken_scenarios_exit_2_with_file_and_line(tmp_path, capsys, edit, mess
 
 
 def test_study_command_reports_the_user_study_table(capsys):
-    assert main(["study", str(ROOT / "examples" / "drawer.yaml"), "--operators", "3", "--skills",
-                 "novice,default,expert", "--json"]) == 0
+    assert (
+        main(
+            [
+                "study",
+                str(ROOT / "examples" / "drawer.yaml"),
+                "--operators",
+                "3",
+                "--skills",
+                "novice,default,expert",
+                "--json",
+            ]
+        )
+        == 0
+    )
     captured = capsys.readouterr()
     result = json.loads(captured.out)
     assert [o["skill"] for o in result["operators"]] == ["novice", "default", "expert"]

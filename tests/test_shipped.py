@@ -20,8 +20,9 @@ def test_examples_lists_every_shipped_scenario_with_its_description(capsys):
     assert main(["examples"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].split(None, 1) == ["button", "click the middle button once"]
-    assert any(line.startswith("pick_place ") and line.endswith("pick box_a and place it in its goal region")
-               for line in lines)
+    assert any(
+        line.startswith("pick_place ") and line.endswith("pick box_a and place it in its goal region") for line in lines
+    )
     assert lines[-1] == f"(in {shipped.folder() / 'examples'}; run one: gesturefsm run NAME)"
 
 
@@ -35,9 +36,11 @@ def test_examples_json_is_one_object_naming_each_file(capsys):
 
 def test_run_by_a_misspelt_name_suggests_the_shipped_one(capsys):
     assert main(["run", "pick_plce"]) == 2
-    assert capsys.readouterr().err == ("pick_plce: no such scenario file or shipped example; did you mean "
-                                       "'pick_place'? (shipped: button, button_learned_pin, drawer, pick_place; "
-                                       "gesturefsm examples describes them)\n")
+    assert capsys.readouterr().err == (
+        "pick_plce: no such scenario file or shipped example; did you mean "
+        "'pick_place'? (shipped: button, button_learned_pin, drawer, pick_place; "
+        "gesturefsm examples describes them)\n"
+    )
 
 
 def test_a_path_is_never_taken_for_a_name(capsys):
@@ -60,8 +63,10 @@ def test_check_accepts_every_shipped_file(capsys):
     """All but the learned-pin example, whose model is trained first (its header says how)."""
     assert main(["check", *[str(shipped.folder() / name) for name in shipped.FOLDERS]]) == 2
     err = capsys.readouterr().err.splitlines()
-    assert err == [f"{shipped.folder()}/examples/button_learned_pin.yaml:11: scenario.recognizer.dynamic: "
-                   f"no such file '{shipped.folder()}/models/dynamic_synthetic'"]
+    assert err == [
+        f"{shipped.folder()}/examples/button_learned_pin.yaml:11: scenario.recognizer.dynamic: "
+        f"no such file '{shipped.folder()}/models/dynamic_synthetic'"
+    ]
 
 
 def test_check_knows_a_ros2_robot_configuration(capsys):

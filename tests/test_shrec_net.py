@@ -13,8 +13,8 @@ from gesturefsm.recognize import modelcard, landmarks
 from gesturefsm.recognize.dynamic import model as dynamicmodel
 from gesturefsm.recognize.dynamic import net as dynamicnet
 
-GESTURES = (1, 7, 9)                  # grab, swipe right, swipe up: three classes, chance is 1/3
-TRAIN, TEST = (2, 3, 4, 7), (10, 11)     # 69 and 41 sequences of these gestures
+GESTURES = (1, 7, 9)  # grab, swipe right, swipe up: three classes, chance is 1/3
+TRAIN, TEST = (2, 3, 4, 7), (10, 11)  # 69 and 41 sequences of these gestures
 
 
 def _subset(data_dir, tmp_path, subjects, name):
@@ -24,8 +24,11 @@ def _subset(data_dir, tmp_path, subjects, name):
     root.mkdir()
     for g in GESTURES:
         (root / f"gesture_{g}").symlink_to((src / f"gesture_{g}").resolve())
-    lines = [l for l in (src / "train_gestures.txt").read_text().splitlines()
-             if int(l.split()[0]) in GESTURES and int(l.split()[2]) in subjects]
+    lines = [
+        l
+        for l in (src / "train_gestures.txt").read_text().splitlines()
+        if int(l.split()[0]) in GESTURES and int(l.split()[2]) in subjects
+    ]
     (root / "train_gestures.txt").write_text("\n".join(lines) + "\n")
     return root
 
@@ -36,8 +39,24 @@ def trained(data_dir, tmp_path_factory):
     train_dir = _subset(data_dir, tmp, TRAIN, "train")
     test_dir = _subset(data_dir, tmp, TEST, "test")
     out = tmp / "m"
-    assert main(["train", "dynamic", "--data", str(train_dir), "--method", "net", "--epochs", "15",
-                 "--out", str(out), "--json"]) == 0
+    assert (
+        main(
+            [
+                "train",
+                "dynamic",
+                "--data",
+                str(train_dir),
+                "--method",
+                "net",
+                "--epochs",
+                "15",
+                "--out",
+                str(out),
+                "--json",
+            ]
+        )
+        == 0
+    )
     return out, test_dir
 
 
@@ -46,12 +65,12 @@ def test_a_net_trained_in_seconds_beats_chance_on_subjects_it_never_saw(trained,
     card = json.loads((out / "card.json").read_text())
     assert card["format"] == "gesturefsm-dynamic-net" and card["landmarks"]["set"] == "hand21"
     assert card["classes"] == ["grab", "swipe_right", "swipe_up"]
-    assert card["training"]["calibration"]["heldout_users"]          # temperature fitted on held-out subjects
+    assert card["training"]["calibration"]["heldout_users"]  # temperature fitted on held-out subjects
     capsys.readouterr()
     assert main(["eval", "--model", str(out), "--data", str(test_dir), "--json"]) == 0
     report = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert report["method"] == "net" and sum(report["per_class"][c]["support"] for c in card["classes"]) == 41
-    assert report["accuracy_top"] > 0.6                               # chance: 1/3
+    assert report["accuracy_top"] > 0.6  # chance: 1/3
     assert report["accuracy"] <= report["accuracy_top"] and report["ms_per_query"] > 0
 
 
@@ -62,11 +81,13 @@ def test_the_card_refuses_a_mismatched_landmark_set(trained, tmp_path):
     card_path = out / "card.json"
     card = json.loads(card_path.read_text())
     card["landmarks"] = {**card["landmarks"], "set": "mediapipe33", "names": ["nose"] * 33}
-    card_path.write_text(json.dumps(modelcard.seal(card)))   # resealed: the landmark check itself must refuse it
+    card_path.write_text(json.dumps(modelcard.seal(card)))  # resealed: the landmark check itself must refuse it
     with pytest.raises(ConfigError) as e:
         dynamicmodel.load(out)
-    assert str(e.value) == (f"{card_path}: card.json: trained on landmark set 'mediapipe33' version 1, but this "
-                            "code makes 'hand21' version 1 (21 points); retrain the model")
+    assert str(e.value) == (
+        f"{card_path}: card.json: trained on landmark set 'mediapipe33' version 1, but this "
+        "code makes 'hand21' version 1 (21 points); retrain the model"
+    )
 
 
 def test_hand21_is_the_same_set_from_a_leap_hand_and_a_shrec_skeleton(data_dir):
@@ -80,12 +101,12 @@ def test_hand21_is_the_same_set_from_a_leap_hand_and_a_shrec_skeleton(data_dir):
         p = landmarks.from_hand(hand)
         assert p.shape == (21, 3) and np.isfinite(p).all()
         np.testing.assert_array_equal(p[0], hand.wrist)
-        np.testing.assert_array_equal(p[4], hand.joints[0, 4])        # thumb tip
-        np.testing.assert_array_equal(p[9], hand.joints[2, 1])        # middle MCP
+        np.testing.assert_array_equal(p[4], hand.joints[0, 4])  # thumb tip
+        np.testing.assert_array_equal(p[9], hand.joints[2, 1])  # middle MCP
         size = np.linalg.norm(p[9] - p[0])
-        assert 0.05 < size < 0.12                                     # metres, the hand-size unit
+        assert 0.05 < size < 0.12  # metres, the hand-size unit
         loc = landmarks.local(p[None])[0]
-        assert abs(np.linalg.norm(loc[9]) - 1.0) < 1e-9 and loc[9, 2] > 0.99   # z runs to the middle knuckle
+        assert abs(np.linalg.norm(loc[9]) - 1.0) < 1e-9 and loc[9, 2] > 0.99  # z runs to the middle knuckle
     assert landmarks.NAMES[:5] == ("wrist", "thumb_cmc", "thumb_mcp", "thumb_ip", "thumb_tip")
 
 
@@ -93,7 +114,7 @@ def test_a_hand_without_a_wrist_borrows_one_from_its_carp_joints():
     rng = np.random.default_rng(0)
     joints = rng.normal(size=(5, 5, 3))
     hand = Hand(0, "right", 1.0, np.zeros(3), np.array([0, -1.0, 0]), np.array([0, 0, -1.0]), joints)
-    p = landmarks.from_hand(hand)                                     # hand.wrist is NaN
+    p = landmarks.from_hand(hand)  # hand.wrist is NaN
     np.testing.assert_allclose(p[0], joints[1:, 0].mean(0))
 
 
@@ -102,11 +123,11 @@ def test_augmentation_keeps_a_window_a_window():
 
     t = np.linspace(0, 1, 40)
     p = np.zeros((40, 21, 3))
-    p[:, :, 1] = t[:, None]                                           # every point rises steadily
+    p[:, :, 1] = t[:, None]  # every point rises steadily
     dense = torch.as_tensor(dynamicnet.plain(p, t, 64)[None].repeat(8, 0), dtype=torch.float32)
     q = dynamicnet.augmented(dense, 32, torch.Generator().manual_seed(1)).numpy()
     assert q.shape == (8, 32, 21, 3) and np.isfinite(q).all()
-    height = q[:, :, :, :].mean(2) @ np.array([0, 1.0, 0])           # rotated a little: y still leads
+    height = q[:, :, :, :].mean(2) @ np.array([0, 1.0, 0])  # rotated a little: y still leads
     assert (np.diff(height, axis=1) > -0.1).all() and (height[:, -1] - height[:, 0] > 0.5).all()
 
 
@@ -121,7 +142,7 @@ def test_the_net_spots_gestures_in_a_stream_of_skeletons(trained, data_dir):
     listing = [l.split() for l in (test_dir / "train_gestures.txt").read_text().splitlines()]
     short = [l for l in listing if int(l[6]) <= 90]
     short = [l for g in GESTURES for l in [m for m in short if int(m[0]) == g][:4]]
-    cfg = SegmenterConfig(on_speed=0.12, off_speed=0.06, quiet_s=0.15, max_s=3.5)   # 30 fps, slower gestures
+    cfg = SegmenterConfig(on_speed=0.12, off_speed=0.06, quiet_s=0.15, max_s=3.5)  # 30 fps, slower gestures
     spotter = DynamicSpotter(model, cfg)
     t, spans = 0.0, []
     for g, f, s, e, *_ in short:
@@ -140,9 +161,9 @@ def test_the_net_spots_gestures_in_a_stream_of_skeletons(trained, data_dir):
         mid = (d.start + d.end) / 2
         k = next(i for i, (a, b, _) in enumerate(spans) if a <= mid <= b)
         judged.setdefault(k, d.gesture)
-    assert len(judged) >= 0.75 * len(short), spotter.log             # cut out and judged
+    assert len(judged) >= 0.75 * len(short), spotter.log  # cut out and judged
     right = sum(judged[k] == spans[k][2] for k in judged)
-    assert right / len(judged) > 0.6                                  # chance: 1/3
+    assert right / len(judged) > 0.6  # chance: 1/3
 
 
 def test_a_scenario_takes_the_net_as_its_dynamic_recognizer(trained, tmp_path):
@@ -157,5 +178,5 @@ def test_a_scenario_takes_the_net_as_its_dynamic_recognizer(trained, tmp_path):
     src = src.replace("../scenes", str(root / "scenes")).replace("../behaviours", str(root / "behaviours"))
     path = tmp_path / "button_net.yaml"
     path.write_text(src.replace("operator:", f"recognizer: {{dynamic: {out}}}\noperator:"))
-    sc = load_scenario(path)                       # grab, swipe_right, swipe_up are gestures of the behaviour
+    sc = load_scenario(path)  # grab, swipe_right, swipe_up are gestures of the behaviour
     assert Path(sc.dynamic_model) == out and isinstance(dynamicmodel.load(sc.dynamic_model), NetModel)

@@ -12,7 +12,7 @@ from gesturefsm.hand import shrec
 from gesturefsm.hand.dataset import scan
 from gesturefsm.hand.recording import load_any
 
-ONE = "gesture_9/finger_2/subject_3/essai_1/skeletons_world.txt"     # swipe up, whole hand
+ONE = "gesture_9/finger_2/subject_3/essai_1/skeletons_world.txt"  # swipe up, whole hand
 
 
 def test_the_shared_train_split_is_20_subjects_and_1960_sequences(data_dir):
@@ -32,13 +32,13 @@ def test_a_sequence_maps_into_our_frame_in_metres_and_sensor_axes(data_dir):
     hands = [f.hands[0] for f in frames]
     assert all(h.side == "right" and not h.problems() for h in hands)
     h = hands[0]
-    assert np.isnan(h.joints[1:, 0]).all()                       # no metacarpal bases but the thumb's ...
+    assert np.isnan(h.joints[1:, 0]).all()  # no metacarpal bases but the thumb's ...
     np.testing.assert_array_equal(h.joints[0, 0], h.joints[0, 1])  # ... of zero length, as the Leap's
-    assert 0.05 < np.linalg.norm(h.joints[2, 1] - h.wrist) < 0.12   # wrist to middle knuckle, metres
-    assert h.palm_normal[2] < -0.8                                # the palm faces the camera (-z)
-    assert h.palm_direction[1] > 0.8                              # fingers up
+    assert 0.05 < np.linalg.norm(h.joints[2, 1] - h.wrist) < 0.12  # wrist to middle knuckle, metres
+    assert h.palm_normal[2] < -0.8  # the palm faces the camera (-z)
+    assert h.palm_direction[1] > 0.8  # fingers up
     palm_y = np.array([x.palm_position[1] for x in hands])
-    assert palm_y[-1] - palm_y[0] > 0.05                          # a swipe up goes up (+y)
+    assert palm_y[-1] - palm_y[0] > 0.05  # a swipe up goes up (+y)
 
 
 def test_replay_and_features_run_on_a_skeleton_file(data_dir, capsys):
@@ -60,8 +60,10 @@ def test_a_listing_naming_a_missing_file_is_refused_with_its_line(data_dir, tmp_
     root = _copy_one(data_dir, tmp_path, "9 2 3 1 9 18 57\n9 2 3 2 9 18 60\n")
     with pytest.raises(DataError) as e:
         scan(root)
-    assert str(e.value) == (f"{root / 'train_gestures.txt'}:2: names "
-                            "gesture_9/finger_2/subject_3/essai_2/skeletons_world.txt, which does not exist")
+    assert str(e.value) == (
+        f"{root / 'train_gestures.txt'}:2: names "
+        "gesture_9/finger_2/subject_3/essai_2/skeletons_world.txt, which does not exist"
+    )
     assert main(["train", "dynamic", "--data", str(root), "--out", str(tmp_path / "m")]) == 2
     assert f"{root / 'train_gestures.txt'}:2: names" in capsys.readouterr().err
 

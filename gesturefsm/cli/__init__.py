@@ -53,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
         args.file = args.recording
     try:
         return args.func(args)
-    except OptionError as e:      # the library names its option; the flag is the CLI's to name
+    except OptionError as e:  # the library names its option; the flag is the CLI's to name
         print(f"--{e.option.replace('_', '-')}: {e.message}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except GesturefsmError as e:

@@ -34,6 +34,7 @@ class Parser(argparse.ArgumentParser):
 
 def count(minimum: int):
     """An argparse type: an integer of at least ``minimum``."""
+
     def parse(text: str) -> int:
         try:
             v = int(text)
@@ -42,6 +43,7 @@ def count(minimum: int):
         if v < minimum:
             raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {v}")
         return v
+
     parse.__name__ = f"count>={minimum}"
     return parse
 
@@ -53,38 +55,59 @@ SOURCE_CHOICES = ("synthetic", "replay", "leap", "video", "webcam")
 
 def add_source_args(p: argparse.ArgumentParser, default: str = "synthetic") -> None:
     """The options choosing where frames come from (``--source``, ``--file``, ``--script``, ...)."""
-    p.add_argument("--source", default=default, metavar="SOURCE",
-                   help="where frames come from: synthetic, replay, leap, video (--file), "
-                        "webcam[:INDEX] (default: %(default)s)")
+    p.add_argument(
+        "--source",
+        default=default,
+        metavar="SOURCE",
+        help="where frames come from: synthetic, replay, leap, video (--file), webcam[:INDEX] (default: %(default)s)",
+    )
     p.add_argument("--file", help="recording to replay (native .npz or leapjs .json), or a video file")
     p.add_argument("--script", help="synthetic hand script (YAML); default: every shipped gesture")
     p.add_argument("--seed", type=count(0), default=0, help="human-variability seed of the synthetic hand")
     p.add_argument("--realtime", action="store_true", help="pace frames at their recorded timing")
-    p.add_argument("--filter", help="position filter, e.g. one-euro:min_cutoff=1,beta=5, or none "
-                                    "(camera sources filter by default)")
+    p.add_argument(
+        "--filter",
+        help="position filter, e.g. one-euro:min_cutoff=1,beta=5, or none (camera sources filter by default)",
+    )
     add_camera_args(p)
 
 
 def add_camera_args(p: argparse.ArgumentParser) -> None:
     """The camera sources' options: placement, mirroring, hand size (m), field of view, width, model."""
     g = p.add_argument_group("camera sources (video, webcam; docs/camera.md)")
-    g.add_argument("--placement", choices=["desk", "above"], default="desk",
-                   help="desk: in front of the user, facing them (default); above: looking down")
+    g.add_argument(
+        "--placement",
+        choices=["desk", "above"],
+        default="desk",
+        help="desk: in front of the user, facing them (default); above: looking down",
+    )
     g.add_argument("--mirrored", action="store_true", help="the images are a mirrored (selfie) view")
-    g.add_argument("--hand-size", type=float, default=None, metavar="M",
-                   help="your wrist to middle-finger knuckle in metres, for depth (default: an average adult's)")
+    g.add_argument(
+        "--hand-size",
+        type=float,
+        default=None,
+        metavar="M",
+        help="your wrist to middle-finger knuckle in metres, for depth (default: an average adult's)",
+    )
     g.add_argument("--hfov", type=float, default=None, metavar="DEG", help="the camera's horizontal field of view")
-    g.add_argument("--camera-width", type=int, default=640, metavar="PX",
-                   help="images are scaled to this width before detection (0: as recorded)")
-    g.add_argument("--mp-model", metavar="FILE", help="a MediaPipe hand_landmarker.task (for mediapipe wheels "
-                                                      "without the bundled legacy model)")
+    g.add_argument(
+        "--camera-width",
+        type=int,
+        default=640,
+        metavar="PX",
+        help="images are scaled to this width before detection (0: as recorded)",
+    )
+    g.add_argument(
+        "--mp-model",
+        metavar="FILE",
+        help="a MediaPipe hand_landmarker.task (for mediapipe wheels without the bundled legacy model)",
+    )
 
 
 def source_name(args) -> tuple[str, int | None]:
     """The ``--source`` name and its webcam index (or None); a bad one is a :class:`ConfigError`."""
     name, _, arg = (args.source or "synthetic").partition(":")
     if name not in SOURCE_CHOICES:
-
         hint = did_you_mean(name, SOURCE_CHOICES)
         raise ConfigError(f"unknown source {name!r}{hint} (known: {', '.join(SOURCE_CHOICES)})", "--source")
     if arg and name != "webcam":
@@ -136,13 +159,15 @@ def open_source(args, reconnect: bool = False):
             raise ConfigError("--source video needs --file VIDEO", "--file")
         from gesturefsm.hand.video import VideoSource
 
-        return VideoSource(args.file, camera_config(args), args.mp_model, args.camera_width or None,
-                           realtime=args.realtime)
+        return VideoSource(
+            args.file, camera_config(args), args.mp_model, args.camera_width or None, realtime=args.realtime
+        )
     if name == "webcam":
         from gesturefsm.hand.video import WebcamSource
 
-        return WebcamSource(index or 0, camera_config(args), args.mp_model, args.camera_width or 640,
-                            reconnect=reconnect)
+        return WebcamSource(
+            index or 0, camera_config(args), args.mp_model, args.camera_width or 640, reconnect=reconnect
+        )
     if args.file or name == "replay":
         if not args.file:
             raise ConfigError("--source replay needs --file RECORDING", "--file")
@@ -187,8 +212,10 @@ def print_report(args, report, title: str, tail: str = "") -> None:
     extra = report.extra
     human = f"{title}\n{report.text()}"
     if extra.get("accuracy_judged") is not None:
-        human += (f"\nabstained (unknown) {extra['abstention_rate']:.1%}; "
-                  f"accuracy on judged frames {extra['accuracy_judged']:.1%}")
+        human += (
+            f"\nabstained (unknown) {extra['abstention_rate']:.1%}; "
+            f"accuracy on judged frames {extra['accuracy_judged']:.1%}"
+        )
     emit(args, human + (f"\n{tail}" if tail else ""), report.as_dict())
 
 
@@ -196,8 +223,13 @@ def add_data_args(p: argparse.ArgumentParser) -> None:
     """The dataset options: ``--data``, label map, classes, gesture file, users and side."""
     p.add_argument("--data", required=True, help="dataset folder DIR/<user>/<label>[#variant]-<rep>.<ext>")
     p.add_argument("--labels", help="YAML map of dataset labels to gesture names or none")
-    p.add_argument("--classes", type=int, choices=[14, 28], default=14,
-                   help="SHREC'17 / DHG folders: the 14 gestures or the 28 (gesture x one finger / whole hand)")
+    p.add_argument(
+        "--classes",
+        type=int,
+        choices=[14, 28],
+        default=14,
+        help="SHREC'17 / DHG folders: the 14 gestures or the 28 (gesture x one finger / whole hand)",
+    )
     p.add_argument("--gestures", help="gesture file (default: the shipped gestures/thesis.yaml)")
     p.add_argument("--users", help="only these users (comma-separated)")
     p.add_argument("--exclude-users", help="leave these users out (comma-separated)")
@@ -208,8 +240,12 @@ def add_dynamic_args(p: argparse.ArgumentParser) -> None:
     """The dynamic-model options: method, distance, neighbours, DTW band, minimum probability, cut."""
     # no choices here: the method and distance registries live with the models (importing them at
     # parse time costs every command seconds); the library names a misspelt one, with a suggestion
-    p.add_argument("--method", default="knn", help="dynamic: knn (each with each), sample, promp-mean (thesis "
-                   "methods 1-3), promp (likelihood) or net (a network on hand21 landmarks)")
+    p.add_argument(
+        "--method",
+        default="knn",
+        help="dynamic: knn (each with each), sample, promp-mean (thesis "
+        "methods 1-3), promp (likelihood) or net (a network on hand21 landmarks)",
+    )
     p.add_argument("--distance", default="dtw", help="dynamic template methods' distance: dtw, fastdtw, euclidean")
     p.add_argument("--k", type=int, default=1, help="dynamic knn: neighbours per class")
     p.add_argument("--band", type=float, default=0.1, help="DTW band half-width as a fraction of the length")
@@ -223,16 +259,22 @@ def _parent(add) -> argparse.ArgumentParser:
     return parent
 
 
-def command(sub, name: str, help: str, description: str, examples: list[str], json: bool = True,
-            source: bool = False) -> argparse.ArgumentParser:
+def command(
+    sub, name: str, help: str, description: str, examples: list[str], json: bool = True, source: bool = False
+) -> argparse.ArgumentParser:
     """A subcommand whose ``--help`` says what it does and shows how it is used; ``json``: it takes
     ``--json``, ``source``: it reads frames from a source (the shared parent parsers)."""
     import textwrap
 
     parents = ([_parent(add_source_args)] if source else []) + ([_parent(add_json)] if json else [])
-    return sub.add_parser(name, help=help, description=textwrap.fill(description, 88), parents=parents,
-                          epilog="examples:\n" + "\n".join(f"  {e}" for e in examples),
-                          formatter_class=argparse.RawDescriptionHelpFormatter)
+    return sub.add_parser(
+        name,
+        help=help,
+        description=textwrap.fill(description, 88),
+        parents=parents,
+        epilog="examples:\n" + "\n".join(f"  {e}" for e in examples),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
 
 
 def add_json(p: argparse.ArgumentParser) -> None:

@@ -5,7 +5,15 @@ from __future__ import annotations
 import sys
 
 
-from gesturefsm.cli.common import (EXIT_BAD_INPUT, EXIT_OK, add_camera_args, source_name, camera_config, file_source, command)
+from gesturefsm.cli.common import (
+    EXIT_BAD_INPUT,
+    EXIT_OK,
+    add_camera_args,
+    source_name,
+    camera_config,
+    file_source,
+    command,
+)
 
 
 def cmd_dashboard(args) -> int:
@@ -28,10 +36,9 @@ def cmd_dashboard(args) -> int:
     from gesturefsm import shipped
 
     scenario = str(shipped.scenario(args.scenario)) if args.scenario else None
-    loop, what, problem = build(source, args.file, scenario, args.scene, args.behaviour, camera=camera,
-                                robot=robot)
+    loop, what, problem = build(source, args.file, scenario, args.scene, args.behaviour, camera=camera, robot=robot)
     Dashboard(loop, what, problem=problem).run()
-    if problem:   # said in the app; the shell hears it too
+    if problem:  # said in the app; the shell hears it too
         print(f"dashboard: {problem}", file=sys.stderr)
         return EXIT_BAD_INPUT
     return EXIT_OK
@@ -39,15 +46,26 @@ def cmd_dashboard(args) -> int:
 
 def register(sub) -> None:
     """Add this module's commands to the ``gesturefsm`` parser."""
-    db = command(sub, "dashboard", "the terminal dashboard (textual): the demo, a scenario, a replay, a Leap",
-                 "The terminal dashboard: hand view, gestures, state, robot, safety and the event log, live, with "
-                 "pages to configure, record and evaluate. Keys 1-4 switch pages, e is E-STOP, ? helps.",
-                 ["gesturefsm dashboard",
-                  "gesturefsm dashboard --scenario drawer",
-                  "gesturefsm dashboard --file run.npz",
-                  "gesturefsm dashboard --source webcam"], json=False)
-    db.add_argument("--source", default="synthetic", metavar="SOURCE",
-                    help="synthetic (the demo), replay, leap, video (--file), webcam[:INDEX]")
+    db = command(
+        sub,
+        "dashboard",
+        "the terminal dashboard (textual): the demo, a scenario, a replay, a Leap",
+        "The terminal dashboard: hand view, gestures, state, robot, safety and the event log, live, with "
+        "pages to configure, record and evaluate. Keys 1-4 switch pages, e is E-STOP, ? helps.",
+        [
+            "gesturefsm dashboard",
+            "gesturefsm dashboard --scenario drawer",
+            "gesturefsm dashboard --file run.npz",
+            "gesturefsm dashboard --source webcam",
+        ],
+        json=False,
+    )
+    db.add_argument(
+        "--source",
+        default="synthetic",
+        metavar="SOURCE",
+        help="synthetic (the demo), replay, leap, video (--file), webcam[:INDEX]",
+    )
     db.add_argument("--file", help="replay this recording (or play this video) instead of the synthetic demo")
     add_camera_args(db)
     db.add_argument("--scenario", help="a scenario file: its scene, behaviour, models and operator")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 
 
-from gesturefsm.cli.common import (EXIT_BAD_INPUT, EXIT_OK, emit, command)
+from gesturefsm.cli.common import EXIT_BAD_INPUT, EXIT_OK, emit, command
 
 
 def cmd_check(args) -> int:
@@ -18,8 +18,11 @@ def cmd_check(args) -> int:
     for r in bad:
         print(r.error, file=sys.stderr)
     human = "\n".join(f"{r.path}: ok ({r.kind})" for r in results if not r.error)
-    emit(args, human, {"ok": not bad, "files": {r.path: r.kind for r in results if not r.error},
-                        "problems": [r.error for r in bad]})
+    emit(
+        args,
+        human,
+        {"ok": not bad, "files": {r.path: r.kind for r in results if not r.error}, "problems": [r.error for r in bad]},
+    )
     return EXIT_BAD_INPUT if bad else EXIT_OK
 
 
@@ -34,20 +37,31 @@ def cmd_diagram(args) -> int:
 
 def register(sub) -> None:
     """Add this module's commands to the ``gesturefsm`` parser."""
-    c = command(sub, "check", "validate gesture, scene, behaviour, scenario and mapping files, model folders",
-                 "Check any mix of files and folders: every YAML file under a folder, model folders by their "
-                 "card.json. Every problem is printed (file:line: message), then the exit code is 2 if there "
-                 "was any.",
-                 ["gesturefsm check behaviours/ scenes/ gestures/ examples/",
-                  "gesturefsm check my_behaviour.yaml gp/ dyn/ --json"])
+    c = command(
+        sub,
+        "check",
+        "validate gesture, scene, behaviour, scenario and mapping files, model folders",
+        "Check any mix of files and folders: every YAML file under a folder, model folders by their "
+        "card.json. Every problem is printed (file:line: message), then the exit code is 2 if there "
+        "was any.",
+        [
+            "gesturefsm check behaviours/ scenes/ gestures/ examples/",
+            "gesturefsm check my_behaviour.yaml gp/ dyn/ --json",
+        ],
+    )
     c.add_argument("paths", nargs="+", help="files and folders to check")
     c.set_defaults(func=cmd_check)
 
-    d = command(sub, "diagram", "draw a behaviour's state machine",
-                 "Draw a behaviour's state machine: mermaid text (.md), or an image (.svg, .png) with graphviz "
-                 "installed.",
-                 ["gesturefsm diagram behaviours/thesis.yaml -o thesis.md",
-                  "gesturefsm diagram behaviours/thesis.yaml -o thesis.svg"])
+    d = command(
+        sub,
+        "diagram",
+        "draw a behaviour's state machine",
+        "Draw a behaviour's state machine: mermaid text (.md), or an image (.svg, .png) with graphviz installed.",
+        [
+            "gesturefsm diagram behaviours/thesis.yaml -o thesis.md",
+            "gesturefsm diagram behaviours/thesis.yaml -o thesis.svg",
+        ],
+    )
     d.add_argument("behaviour", help="the behaviour file (YAML) to draw")
     d.add_argument("-o", "--out", required=True, help="out.md (mermaid), out.svg or out.png (graphviz)")
     d.add_argument("--scene", help="scene whose objects and workspaces the behaviour may name")

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from gesturefsm.errors import ConfigError
-from gesturefsm.cli.common import (EXIT_FAILED, EXIT_OK, emit, count, open_source, filter_factory, command)
+from gesturefsm.cli.common import EXIT_FAILED, EXIT_OK, emit, count, open_source, filter_factory, command
 
 
 def cmd_replay(args) -> int:
@@ -35,14 +35,22 @@ def cmd_replay(args) -> int:
     wall = time.perf_counter() - wall0
     stats = pipe.stats()
     sim_s = (t_last - t_first) if t_first is not None else 0.0
-    out = {"source": type(src).__name__, **stats, "hand_frames": sides, "labels": labels,
-           "sim_s": round(sim_s, 3), "wall_s": round(wall, 3),
-           "frames_per_s": round(stats["frames_in"] / wall, 1) if wall > 0 else None}
+    out = {
+        "source": type(src).__name__,
+        **stats,
+        "hand_frames": sides,
+        "labels": labels,
+        "sim_s": round(sim_s, 3),
+        "wall_s": round(wall, 3),
+        "frames_per_s": round(stats["frames_in"] / wall, 1) if wall > 0 else None,
+    }
     skipped = ", ".join(f"{k} {v}" for k, v in stats["skipped"].items()) or "none"
-    human = (f"{out['source']}: {stats['frames_in']} frames ({sim_s:.1f} s) in {wall:.2f} s wall, "
-             f"{out['frames_per_s']} frames/s\n"
-             f"  hands: right {sides['right']}, left {sides['left']}; skipped: {skipped}; "
-             f"hand id changes {stats['hand_changes']}, low-confidence hands {stats['low_confidence_hands']}")
+    human = (
+        f"{out['source']}: {stats['frames_in']} frames ({sim_s:.1f} s) in {wall:.2f} s wall, "
+        f"{out['frames_per_s']} frames/s\n"
+        f"  hands: right {sides['right']}, left {sides['left']}; skipped: {skipped}; "
+        f"hand id changes {stats['hand_changes']}, low-confidence hands {stats['low_confidence_hands']}"
+    )
     if labels:
         human += "\n  labels: " + ", ".join(f"{k} {v}" for k, v in sorted(labels.items()))
     emit(args, human, out)
@@ -81,8 +89,17 @@ def cmd_record(args) -> int:
         seed = args.seed * 100003 + i
         src = SyntheticHand(steps, Variability(**{**var, "seed": seed}), args.script or "<default>")
         path = out / f"{label}-{rep}{EXT}"
-        save_recording(path, src, overwrite=args.overwrite, user=args.user, label=label, rep=rep,
-                       rate_hz=src.rate_hz, source="synthetic", seed=seed)
+        save_recording(
+            path,
+            src,
+            overwrite=args.overwrite,
+            user=args.user,
+            label=label,
+            rep=rep,
+            rate_hz=src.rate_hz,
+            source="synthetic",
+            seed=seed,
+        )
         written.append(str(path))
     emit(args, f"wrote {len(written)} recordings to {out}", {"written": len(written), "dir": str(out)})
     return EXIT_OK
@@ -130,15 +147,20 @@ def _record_source(args) -> int:
     name = type(src).__name__
     frames = []
     with src:
-        live = getattr(src, "live", False)   # a device runs until --seconds; files end by themselves
+        live = getattr(src, "live", False)  # a device runs until --seconds; files end by themselves
         for f in src:
             frames.append(f)
             if live and f.timestamp - frames[0].timestamp >= args.seconds:
                 break
     folder = Path(args.out) / args.user
     rep = next_rep(Path(args.out), args.user, args.label)
-    meta = {"user": args.user, "label": args.label, "rep": rep, "rate_hz": getattr(src, "rate_hz", 100.0),
-            "source": name}
+    meta = {
+        "user": args.user,
+        "label": args.label,
+        "rep": rep,
+        "rate_hz": getattr(src, "rate_hz", 100.0),
+        "source": name,
+    }
     if hasattr(src, "camera"):
         cam = asdict(src.camera)
         cam["box_center"] = [float(v) for v in cam["box_center"]]
@@ -147,8 +169,11 @@ def _record_source(args) -> int:
         meta["file"] = str(src.path)
     path = save_recording(folder / f"{args.label}-{rep}{EXT}", frames, **meta)
     hands = sum(bool(f.hands) for f in frames)
-    emit(args, f"recorded {len(frames)} frames ({hands} with a hand) from {name} -> {path}",
-          {"written": 1, "path": str(path), "frames": len(frames), "hand_frames": hands})
+    emit(
+        args,
+        f"recorded {len(frames)} frames ({hands} with a hand) from {name} -> {path}",
+        {"written": 1, "path": str(path), "frames": len(frames), "hand_frames": hands},
+    )
     return EXIT_OK
 
 
@@ -157,9 +182,12 @@ def _recover(args) -> int:
     from gesturefsm.hand.recording import recover
 
     done = recover(args.recover, overwrite=args.overwrite)
-    lines = [f"{d['part']}: {d['error']}" if "error" in d else
-             f"{d['path']}: recovered {d['frames']} frames ({d['chunks']} chunks; {d['lost_bytes']} bytes cut short)"
-             for d in done]
+    lines = [
+        f"{d['part']}: {d['error']}"
+        if "error" in d
+        else f"{d['path']}: recovered {d['frames']} frames ({d['chunks']} chunks; {d['lost_bytes']} bytes cut short)"
+        for d in done
+    ]
     emit(args, "\n".join(lines) or f"no half-written recordings under {args.recover}", {"recovered": done})
     return EXIT_OK if all("error" not in d for d in done) else EXIT_FAILED
 
@@ -202,39 +230,63 @@ def cmd_features(args) -> int:
 
 def register(sub) -> None:
     """Add this module's commands to the ``gesturefsm`` parser."""
-    r = command(sub, "replay", "run the hand stage over a source and summarise it",
-                 "Run the hand stage (filters, features) over a source and summarise it: frames, hands, dropped "
-                 "frames and why, the gestures the synthetic hand performed.",
-                 ["gesturefsm replay --source synthetic --seed 3 --json",
-                  "gesturefsm replay ../shared/data/guinevere/01/tap-1.json",
-                  "gesturefsm replay run.npz --realtime --filter one-euro:min_cutoff=1,beta=5"], source=True)
+    r = command(
+        sub,
+        "replay",
+        "run the hand stage over a source and summarise it",
+        "Run the hand stage (filters, features) over a source and summarise it: frames, hands, dropped "
+        "frames and why, the gestures the synthetic hand performed.",
+        [
+            "gesturefsm replay --source synthetic --seed 3 --json",
+            "gesturefsm replay ../shared/data/guinevere/01/tap-1.json",
+            "gesturefsm replay run.npz --realtime --filter one-euro:min_cutoff=1,beta=5",
+        ],
+        source=True,
+    )
     r.add_argument("recording", nargs="?", help="shorthand for --file RECORDING")
     r.set_defaults(func=cmd_replay)
 
-    rec = command(sub, "record", "record synthetic performances, a video or a live source into a dataset folder",
-                 "Record into a dataset folder DIR/<user>/<label>-<rep>.npz: every shipped gesture performed by "
-                 "the synthetic hand, a --script, a video, or a live source for --seconds. Recordings are written "
-                 "in flushed chunks; --recover makes half-written ones whole.",
-                 ["gesturefsm record --source synthetic --out data/ --user me --reps 3",
-                  "gesturefsm record --script my_script.yaml --label wave --out data/",
-                  "gesturefsm record --recover data/"], source=True)
+    rec = command(
+        sub,
+        "record",
+        "record synthetic performances, a video or a live source into a dataset folder",
+        "Record into a dataset folder DIR/<user>/<label>-<rep>.npz: every shipped gesture performed by "
+        "the synthetic hand, a --script, a video, or a live source for --seconds. Recordings are written "
+        "in flushed chunks; --recover makes half-written ones whole.",
+        [
+            "gesturefsm record --source synthetic --out data/ --user me --reps 3",
+            "gesturefsm record --script my_script.yaml --label wave --out data/",
+            "gesturefsm record --recover data/",
+        ],
+        source=True,
+    )
     rec.add_argument("--out", help="dataset folder (DIR/<user>/<label>-<rep>.npz); required unless --recover")
     rec.add_argument("--user", default="synthetic_00")
     rec.add_argument("--label", help="label of a --script recording (default: the script's name)")
     rec.add_argument("--reps", type=count(1), default=3, help="repetitions of each gesture")
     rec.add_argument("--seconds", type=float, default=5.0, help="how long to record a live source (webcam, leap)")
     rec.add_argument("--overwrite", action="store_true", help="replace recordings that already exist")
-    rec.add_argument("--recover", metavar="DIR",
-                     help="make every half-written recording (*.npz.part) under DIR whole from its complete chunks")
+    rec.add_argument(
+        "--recover",
+        metavar="DIR",
+        help="make every half-written recording (*.npz.part) under DIR whole from its complete chunks",
+    )
     rec.set_defaults(func=cmd_record)
 
-    rz = command(sub, "recognize", "one JSON line per source frame: the selected gesture, what is on, events",
-                  "Run any source through the hand stage and a recognizer and write one JSON line per frame: "
-                  "{frame, t, hand, selected, on, events}. The summary goes to stderr (--json: also a JSON "
-                  "object as the last stdout line).",
-                  ["gesturefsm recognize --source video --file ../shared/data/video/hand.mp4",
-                   "gesturefsm recognize ../shared/data/guinevere/01/tap-1.json --jsonl tap.jsonl --json",
-                   "gesturefsm recognize --source webcam --model gp/"], source=True)
+    rz = command(
+        sub,
+        "recognize",
+        "one JSON line per source frame: the selected gesture, what is on, events",
+        "Run any source through the hand stage and a recognizer and write one JSON line per frame: "
+        "{frame, t, hand, selected, on, events}. The summary goes to stderr (--json: also a JSON "
+        "object as the last stdout line).",
+        [
+            "gesturefsm recognize --source video --file ../shared/data/video/hand.mp4",
+            "gesturefsm recognize ../shared/data/guinevere/01/tap-1.json --jsonl tap.jsonl --json",
+            "gesturefsm recognize --source webcam --model gp/",
+        ],
+        source=True,
+    )
     rz.add_argument("recording", nargs="?", help="shorthand for --file RECORDING")
     rz.add_argument("--gestures", help="gesture file (default: the shipped gestures/thesis.yaml)")
     rz.add_argument("--model", help="a trained static or dynamic model folder in place of the rules")
@@ -242,11 +294,18 @@ def register(sub) -> None:
     rz.add_argument("--jsonl", metavar="OUT", help="write the per-frame lines here instead of stdout")
     rz.set_defaults(func=cmd_recognize)
 
-    f = command(sub, "features", "list feature names or dump processed frames as CSV",
-                 "List the feature names a gesture file can use, or write the processed frames of a source as CSV "
-                 "(one row per frame and hand).",
-                 ["gesturefsm features --names",
-                  "gesturefsm features ../shared/data/mmhgr/user_01/five.json --set author_v1 --csv five.csv"], source=True)
+    f = command(
+        sub,
+        "features",
+        "list feature names or dump processed frames as CSV",
+        "List the feature names a gesture file can use, or write the processed frames of a source as CSV "
+        "(one row per frame and hand).",
+        [
+            "gesturefsm features --names",
+            "gesturefsm features ../shared/data/mmhgr/user_01/five.json --set author_v1 --csv five.csv",
+        ],
+        source=True,
+    )
     f.add_argument("recording", nargs="?", help="shorthand for --file RECORDING")
     f.add_argument("--names", action="store_true", help="only list the feature names")
     f.add_argument("--set", choices=["full", "author_v1"], default="full")

@@ -6,7 +6,16 @@ from pathlib import Path
 
 
 from gesturefsm.errors import ConfigError
-from gesturefsm.cli.common import (EXIT_OK, emit, count, data_files, print_report, add_data_args, add_dynamic_args, command)
+from gesturefsm.cli.common import (
+    EXIT_OK,
+    emit,
+    count,
+    data_files,
+    print_report,
+    add_data_args,
+    add_dynamic_args,
+    command,
+)
 
 
 def _load_eval_data(args, gs):
@@ -28,18 +37,39 @@ def cmd_train(args) -> int:
         return _train_dynamic(args)
     files = data_files(args, args.users, args.exclude_users)
     data = load_static(files, load_label_map(args.labels), args.timeseries, feature_set=args.features)
-    summary = {"data": str(args.data), "users": sorted(set(data.users)), "timeseries": args.timeseries,
-               "seed": args.seed}
-    model = staticmodel.train(data.x, data.labels, args.model, seed=args.seed, epochs=args.epochs,
-                              progress=epochs(), summary=summary, feature_set=args.features,
-                              calibrate_users=data.users if args.calibrate else None)
+    summary = {
+        "data": str(args.data),
+        "users": sorted(set(data.users)),
+        "timeseries": args.timeseries,
+        "seed": args.seed,
+    }
+    model = staticmodel.train(
+        data.x,
+        data.labels,
+        args.model,
+        seed=args.seed,
+        epochs=args.epochs,
+        progress=epochs(),
+        summary=summary,
+        feature_set=args.features,
+        calibrate_users=data.users if args.calibrate else None,
+    )
     model.abstain = staticmodel.Abstain.parse(args.abstain)
     staticmodel.save(model, args.out)
-    out = {"out": args.out, "model": args.model, "classes": model.classes, "samples": len(data.labels),
-           "temperature": float(model.clf.temperature),
-           "trained_s": model.card["trained_s"]}
-    emit(args, f"trained {args.model} on {len(data.labels)} samples of {len(model.classes)} classes from "
-                f"{len(summary['users'])} users in {model.card['trained_s']:.1f} s; wrote {args.out}", out)
+    out = {
+        "out": args.out,
+        "model": args.model,
+        "classes": model.classes,
+        "samples": len(data.labels),
+        "temperature": float(model.clf.temperature),
+        "trained_s": model.card["trained_s"],
+    }
+    emit(
+        args,
+        f"trained {args.model} on {len(data.labels)} samples of {len(model.classes)} classes from "
+        f"{len(summary['users'])} users in {model.card['trained_s']:.1f} s; wrote {args.out}",
+        out,
+    )
     return EXIT_OK
 
 
@@ -57,7 +87,7 @@ def _load_dynamic_data(args):
     from gesturefsm.recognize.dynamic.data import load_dynamic
 
     files = data_files(args, args.users, args.exclude_users)
-    return load_dynamic(files, load_label_map(args.labels), None, args.cut)   # the side seen most
+    return load_dynamic(files, load_label_map(args.labels), None, args.cut)  # the side seen most
 
 
 def _train_dynamic(args) -> int:
@@ -73,12 +103,23 @@ def _train_dynamic(args) -> int:
     model = dynamicmodel.train(data.tracks, data.labels, data.users, opts=_dynamic_options(args), summary=summary)
     dynamicmodel.save(model, args.out)
     cal = model.card["calibration"]
-    out = {"out": args.out, "method": model.opts.method, "distance": model.opts.distance, "classes": model.classes,
-           "samples": len(data.labels), "trained_s": model.card["trained_s"], **cal}
+    out = {
+        "out": args.out,
+        "method": model.opts.method,
+        "distance": model.opts.distance,
+        "classes": model.classes,
+        "samples": len(data.labels),
+        "trained_s": model.card["trained_s"],
+        **cal,
+    }
     held = f"; held-out users {cal['heldout_accuracy']:.1%}" if "heldout_accuracy" in cal else ""
-    emit(args, f"trained {model.opts.method} ({model.opts.distance}) on {len(data.labels)} recordings of "
-                f"{len(model.classes)} gestures from {len(set(data.users))} users in {model.card['trained_s']:.1f} s"
-                f"{held}; wrote {args.out}", out)
+    emit(
+        args,
+        f"trained {model.opts.method} ({model.opts.distance}) on {len(data.labels)} recordings of "
+        f"{len(model.classes)} gestures from {len(set(data.users))} users in {model.card['trained_s']:.1f} s"
+        f"{held}; wrote {args.out}",
+        out,
+    )
     return EXIT_OK
 
 
@@ -87,18 +128,38 @@ def _train_net(args, data, summary) -> int:
     from gesturefsm.progress import epochs
     from gesturefsm.recognize.dynamic import net as dynamicnet
 
-    kw = {"seed": args.seed, **({"epochs": args.epochs} if args.epochs else {}),
-          **({"min_prob": args.min_prob} if args.min_prob is not None else {})}
-    model = dynamicnet.train(data.tracks, data.labels, data.users, dynamicnet.NetOptions(**kw),
-                             {**summary, "classes_flag": args.classes}, progress=epochs())
+    kw = {
+        "seed": args.seed,
+        **({"epochs": args.epochs} if args.epochs else {}),
+        **({"min_prob": args.min_prob} if args.min_prob is not None else {}),
+    }
+    model = dynamicnet.train(
+        data.tracks,
+        data.labels,
+        data.users,
+        dynamicnet.NetOptions(**kw),
+        {**summary, "classes_flag": args.classes},
+        progress=epochs(),
+    )
     dynamicnet.save(model, args.out)
     cal = model.card["calibration"]
-    out = {"out": args.out, "method": "net", "classes": model.classes, "samples": len(data.labels),
-           "parameters": model.card["parameters"], "trained_s": model.card["trained_s"], **cal}
+    out = {
+        "out": args.out,
+        "method": "net",
+        "classes": model.classes,
+        "samples": len(data.labels),
+        "parameters": model.card["parameters"],
+        "trained_s": model.card["trained_s"],
+        **cal,
+    }
     held = f"; held-out users {cal['heldout_accuracy']:.1%}" if "heldout_accuracy" in cal else ""
-    emit(args, f"trained net ({model.card['parameters']} parameters) on {len(data.labels)} recordings of "
-                f"{len(model.classes)} gestures from {len(set(data.users))} users in {model.card['trained_s']:.1f} s"
-                f"{held}; wrote {args.out}", out)
+    emit(
+        args,
+        f"trained net ({model.card['parameters']} parameters) on {len(data.labels)} recordings of "
+        f"{len(model.classes)} gestures from {len(set(data.users))} users in {model.card['trained_s']:.1f} s"
+        f"{held}; wrote {args.out}",
+        out,
+    )
     return EXIT_OK
 
 
@@ -109,9 +170,14 @@ def _eval_dynamic(args, model) -> int:
     report = evaluate_dynamic(model, data, args.split)
     e = report.extra
     kind = "net" if e["method"] == "net" else f"{e['method']} ({e['distance']})"
-    print_report(args, report, f"{kind} model {args.model} on {args.data}: {report.total} recordings",
-                  f"top class (no abstention) {e['accuracy_top']:.1%}"
-                  + (f", ECE {e['ece']:.3f}" if e["ece"] is not None else "") + f", {e['ms_per_query']:.2f} ms per query")
+    print_report(
+        args,
+        report,
+        f"{kind} model {args.model} on {args.data}: {report.total} recordings",
+        f"top class (no abstention) {e['accuracy_top']:.1%}"
+        + (f", ECE {e['ece']:.3f}" if e["ece"] is not None else "")
+        + f", {e['ms_per_query']:.2f} ms per query",
+    )
     return EXIT_OK
 
 
@@ -129,8 +195,12 @@ def _eval_learned(args) -> int:
     data = load_static(files, load_label_map(args.labels), args.timeseries, feature_set=model.feature_set)
     report = evaluate_static(model, data, args.split)
     e = report.extra
-    print_report(args, report, f"{model.kind} model {args.model} on {args.data}: {report.total} samples",
-                  f"ECE {e['ece']:.3f}, {e['ms_per_frame']:.2f} ms per frame" if e["ece"] is not None else "")
+    print_report(
+        args,
+        report,
+        f"{model.kind} model {args.model} on {args.data}: {report.total} samples",
+        f"ECE {e['ece']:.3f}, {e['ms_per_frame']:.2f} ms per frame" if e["ece"] is not None else "",
+    )
     return EXIT_OK
 
 
@@ -161,17 +231,21 @@ def cmd_tune(args) -> int:
 
     gs = load_gestures(args.gestures)
     data = _load_eval_data(args, gs)
-    result = tune(gs, data, passes=args.passes, side=args.side, workers=args.workers,
-                  progress=reporter("tuning", "thresholds"))
+    result = tune(
+        gs, data, passes=args.passes, side=args.side, workers=args.workers, progress=reporter("tuning", "thresholds")
+    )
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    header = (f"# tuned by `gesturefsm tune` from {gs.path} on {args.data}"
-              f"{' users ' + args.users if args.users else ''}"
-              f"{' without ' + args.exclude_users if args.exclude_users else ''}\n")
+    header = (
+        f"# tuned by `gesturefsm tune` from {gs.path} on {args.data}"
+        f"{' users ' + args.users if args.users else ''}"
+        f"{' without ' + args.exclude_users if args.exclude_users else ''}\n"
+    )
     Path(args.out).write_text(header + yaml.safe_dump(result.raw, sort_keys=False))
     parse_gestures(result.raw, args.out)
     out = {"before": result.before, "after": result.after, "changes": result.changes, "out": args.out}
-    human = (f"accuracy on the tuning data: {result.before:.1%} -> {result.after:.1%}; wrote {args.out}\n"
-             + "\n".join(f"  {k}: {a} -> {b}" for k, (a, b) in result.changes.items()))
+    human = f"accuracy on the tuning data: {result.before:.1%} -> {result.after:.1%}; wrote {args.out}\n" + "\n".join(
+        f"  {k}: {a} -> {b}" for k, (a, b) in result.changes.items()
+    )
     if args.test_users:
         from gesturefsm.hand.dataset import load_label_map
         from gesturefsm.recognize.evaluate import prepare
@@ -187,13 +261,19 @@ def cmd_tune(args) -> int:
 
 def register(sub) -> None:
     """Add this module's commands to the ``gesturefsm`` parser."""
-    e = command(sub, "eval", "score a recognizer on a dataset: confusion matrix, accuracy",
-                 "Score a recognizer on a dataset: accuracy, per-class recall, the confusion matrix, how often it "
-                 "says unknown. The gesture rules by default, or a trained --model; --split users retrains without"
-                 " each user in turn.",
-                 ["gesturefsm eval --data ../shared/data/mmhgr --labels examples/labels/mmhgr.yaml --json",
-                  "gesturefsm eval --model gp/ --data ../shared/data/mmhgr --users user_01,user_02 --plot cm.png",
-                  "gesturefsm eval --model dyn/ --data ../shared/data/guinevere --split users"])
+    e = command(
+        sub,
+        "eval",
+        "score a recognizer on a dataset: confusion matrix, accuracy",
+        "Score a recognizer on a dataset: accuracy, per-class recall, the confusion matrix, how often it "
+        "says unknown. The gesture rules by default, or a trained --model; --split users retrains without"
+        " each user in turn.",
+        [
+            "gesturefsm eval --data ../shared/data/mmhgr --labels examples/labels/mmhgr.yaml --json",
+            "gesturefsm eval --model gp/ --data ../shared/data/mmhgr --users user_01,user_02 --plot cm.png",
+            "gesturefsm eval --model dyn/ --data ../shared/data/guinevere --split users",
+        ],
+    )
     e.add_argument("--recognizer", default="deterministic", choices=["deterministic", "learned"])
     e.add_argument("--model", help="a trained model folder (gesturefsm train static)")
     e.add_argument("--split", choices=["users"], help="leave-one-user-out: retrain without each user in turn")
@@ -203,20 +283,33 @@ def register(sub) -> None:
     e.add_argument("--cut", default="auto", help="dynamic models: gesture window auto, all or labels")
     e.set_defaults(func=cmd_eval)
 
-    tr = command(sub, "train", "train a learned recognizer (static: gp or bnn; dynamic: templates, ProMP)",
-                 "Train a learned recognizer and write it as a model folder (weights.safetensors + card.json): "
-                 "static poses with a GP or a Bayesian network, dynamic gestures with DTW templates, ProMPs or the"
-                 " landmark network.",
-                 ["gesturefsm train static --model gp --data ../shared/data/mmhgr --exclude-users user_01 --out gp/",
-                  "gesturefsm train dynamic --data ../shared/data/guinevere --exclude-users 03 --out dyn/",
-                  "gesturefsm train dynamic --method net --data ../shared/data/shrec17 --epochs 5 --out net/"])
+    tr = command(
+        sub,
+        "train",
+        "train a learned recognizer (static: gp or bnn; dynamic: templates, ProMP)",
+        "Train a learned recognizer and write it as a model folder (weights.safetensors + card.json): "
+        "static poses with a GP or a Bayesian network, dynamic gestures with DTW templates, ProMPs or the"
+        " landmark network.",
+        [
+            "gesturefsm train static --model gp --data ../shared/data/mmhgr --exclude-users user_01 --out gp/",
+            "gesturefsm train dynamic --data ../shared/data/guinevere --exclude-users 03 --out dyn/",
+            "gesturefsm train dynamic --method net --data ../shared/data/shrec17 --epochs 5 --out net/",
+        ],
+    )
     tr.add_argument("what", choices=["static", "dynamic"], help="static poses or dynamic (moving) gestures")
     tr.add_argument("--model", choices=["gp", "bnn"], default="gp", help="static model kind")
-    tr.add_argument("--calibrate", action="store_true",
-                    help="static: fit the softmax temperature on held-out training users (training x2)")
-    tr.add_argument("--features", choices=["pose_v1", "pose_v2", "pose_hand"], default="pose_v1",
-                    help="static: pose feature set (v2 adds bone directions: more accurate, rejects worse; "
-                         "pose_hand: nothing that depends on the palm's orientation)")
+    tr.add_argument(
+        "--calibrate",
+        action="store_true",
+        help="static: fit the softmax temperature on held-out training users (training x2)",
+    )
+    tr.add_argument(
+        "--features",
+        choices=["pose_v1", "pose_v2", "pose_hand"],
+        default="pose_v1",
+        help="static: pose feature set (v2 adds bone directions: more accurate, rejects worse; "
+        "pose_hand: nothing that depends on the palm's orientation)",
+    )
     add_dynamic_args(tr)
     tr.add_argument("--out", required=True, help="model folder to write (weights.safetensors + card.json)")
     tr.add_argument("--timeseries", default="every:10", help="middle, mean or every:K (for recordings)")
@@ -226,11 +319,17 @@ def register(sub) -> None:
     add_data_args(tr)
     tr.set_defaults(func=cmd_train)
 
-    t = command(sub, "tune", "grid-search gesture thresholds on a dataset, write a tuned copy",
-                 "Search the thresholds of a gesture file for the best frame accuracy on a dataset (coordinate "
-                 "search over the values), and write the tuned copy; --test-users scores both on users left out.",
-                 ["gesturefsm tune --data ../shared/data/mmhgr --labels examples/labels/mmhgr.yaml "
-                  "--exclude-users user_01 --test-users user_01 --out tuned.yaml"])
+    t = command(
+        sub,
+        "tune",
+        "grid-search gesture thresholds on a dataset, write a tuned copy",
+        "Search the thresholds of a gesture file for the best frame accuracy on a dataset (coordinate "
+        "search over the values), and write the tuned copy; --test-users scores both on users left out.",
+        [
+            "gesturefsm tune --data ../shared/data/mmhgr --labels examples/labels/mmhgr.yaml "
+            "--exclude-users user_01 --test-users user_01 --out tuned.yaml"
+        ],
+    )
     add_data_args(t)
     t.add_argument("--out", required=True, help="where to write the tuned gesture file")
     t.add_argument("--test-users", help="also score untuned vs tuned on these users")

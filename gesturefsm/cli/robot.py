@@ -6,7 +6,7 @@ import sys
 
 
 from gesturefsm.errors import ConfigError
-from gesturefsm.cli.common import (EXIT_FAILED, EXIT_OK, emit, count, command)
+from gesturefsm.cli.common import EXIT_FAILED, EXIT_OK, emit, count, command
 
 
 def cmd_ik(args) -> int:
@@ -18,9 +18,11 @@ def cmd_ik(args) -> int:
     except ValueError as e:
         raise ConfigError(str(e), "--pos") from None
     d = res.as_dict()
-    human = (f"{'converged' if res.converged else 'NOT converged'}: q = {', '.join(f'{v:.4f}' for v in res.q)}\n"
-             f"  position error {res.pos_err_m * 1e3:.3f} mm, orientation error {res.rot_err_rad:.2e} rad, "
-             f"manipulability {res.manipulability:.4f}, {res.ms:.2f} ms")
+    human = (
+        f"{'converged' if res.converged else 'NOT converged'}: q = {', '.join(f'{v:.4f}' for v in res.q)}\n"
+        f"  position error {res.pos_err_m * 1e3:.3f} mm, orientation error {res.rot_err_rad:.2e} rad, "
+        f"manipulability {res.manipulability:.4f}, {res.ms:.2f} ms"
+    )
     emit(args, human, d)
     return EXIT_OK if res.converged else EXIT_FAILED
 
@@ -37,9 +39,12 @@ def cmd_bench(args) -> int:
         ikbench.plane_plot(plane, args.plot)
     err = [e for row in plane["pos_err_m"] for e in row]
     out["plane"] = {"cells": len(err), "under_1mm": sum(e < 1e-3 for e in err), "under_1cm": sum(e < 1e-2 for e in err)}
-    lines = [f"{k:8s} success {v['success_rate']:.1%}  p50 {v['p50_ms']:.2f} ms  p99 {v['p99_ms']:.2f} ms  "
-             f"max pos err {v['max_pos_err_m'] or float('nan'):.2e} m  max rot err {v['max_rot_err_rad'] or float('nan'):.2e} rad"
-             for k, v in out.items() if isinstance(v, dict) and "p50_ms" in v]
+    lines = [
+        f"{k:8s} success {v['success_rate']:.1%}  p50 {v['p50_ms']:.2f} ms  p99 {v['p99_ms']:.2f} ms  "
+        f"max pos err {v['max_pos_err_m'] or float('nan'):.2e} m  max rot err {v['max_rot_err_rad'] or float('nan'):.2e} rad"
+        for k, v in out.items()
+        if isinstance(v, dict) and "p50_ms" in v
+    ]
     emit(args, "\n".join(lines) + "\n" + ikbench.plane_text(plane), out)
     return EXIT_OK
 
@@ -55,11 +60,13 @@ def cmd_sim_robot(args) -> int:
     require()
     scene = load_scene(args.scene or shipped.path("scenes/all_tasks.yaml"))
     cfg = load_config(args.config, args.endpoint)
-    stats = serve(scene, cfg, gui=args.gui, seconds=args.seconds,
-                  say=lambda m: print(m, file=sys.stderr, flush=True))
+    stats = serve(scene, cfg, gui=args.gui, seconds=args.seconds, say=lambda m: print(m, file=sys.stderr, flush=True))
     emit(args, "", stats)
-    print(f"sim-robot: {stats['steps']} steps; refused {sum(stats['rejected'].values())} sample(s)"
-          + "".join(f"; {k}: {v}" for k, v in stats["last_error"].items()), file=sys.stderr)
+    print(
+        f"sim-robot: {stats['steps']} steps; refused {sum(stats['rejected'].values())} sample(s)"
+        + "".join(f"; {k}: {v}" for k, v in stats["last_error"].items()),
+        file=sys.stderr,
+    )
     return EXIT_OK
 
 
@@ -72,38 +79,60 @@ def cmd_robot_echo(args) -> int:
 
     require()
     scene = load_scene(args.scene) if args.scene else None
-    stats = watch(load_config(args.config, args.endpoint), scene, args.seconds, say=lambda m: print(m, file=sys.stderr, flush=True))
+    stats = watch(
+        load_config(args.config, args.endpoint),
+        scene,
+        args.seconds,
+        say=lambda m: print(m, file=sys.stderr, flush=True),
+    )
     emit(args, "", stats)
     return EXIT_OK
 
 
 def register(sub) -> None:
     """Add this module's commands to the ``gesturefsm`` parser."""
-    k = command(sub, "ik", "solve IK for a tool pose in the iiwa's base frame",
-                 "Solve inverse kinematics for a tool position (and orientation) in the iiwa's base frame, metres "
-                 "and an xyzw quaternion; prints the joint angles and the pose error.",
-                 ["gesturefsm ik --pos 0.5 0 0.1 --quat 1 0 0 0 --json",
-                  "gesturefsm ik --pos 0.4 0.2 0.3 --q0 0 0.5 0 -1.2 0 1 0"])
+    k = command(
+        sub,
+        "ik",
+        "solve IK for a tool pose in the iiwa's base frame",
+        "Solve inverse kinematics for a tool position (and orientation) in the iiwa's base frame, metres "
+        "and an xyzw quaternion; prints the joint angles and the pose error.",
+        [
+            "gesturefsm ik --pos 0.5 0 0.1 --quat 1 0 0 0 --json",
+            "gesturefsm ik --pos 0.4 0.2 0.3 --q0 0 0.5 0 -1.2 0 1 0",
+        ],
+    )
     k.add_argument("--pos", type=float, nargs=3, required=True, metavar=("X", "Y", "Z"))
-    k.add_argument("--quat", type=float, nargs=4, metavar=("X", "Y", "Z", "W"), help="orientation (xyzw); free if absent")
+    k.add_argument(
+        "--quat", type=float, nargs=4, metavar=("X", "Y", "Z", "W"), help="orientation (xyzw); free if absent"
+    )
     k.add_argument("--q0", type=float, nargs=7, metavar="Q", help="warm-start joint angles (rad), 7 of them")
     k.set_defaults(func=cmd_ik)
 
-    b = command(sub, "bench", "measurements (ik)",
-                 "Measure the IK solver: success rate, time per solve (p50, p99) and errors over random reachable "
-                 "goals, and a plane of goals across the table.",
-                 ["gesturefsm bench ik --goals 100 --json",
-                  "gesturefsm bench ik --plot plane.png"])
+    b = command(
+        sub,
+        "bench",
+        "measurements (ik)",
+        "Measure the IK solver: success rate, time per solve (p50, p99) and errors over random reachable "
+        "goals, and a plane of goals across the table.",
+        ["gesturefsm bench ik --goals 100 --json", "gesturefsm bench ik --plot plane.png"],
+    )
     b.add_argument("what", choices=["ik"], help="what to measure")
     b.add_argument("--goals", type=count(1), default=300, help="random reachable goals to solve")
     b.add_argument("--plot", help="save the plane test as a PNG")
     b.set_defaults(func=cmd_bench)
 
-    sr = command(sub, "sim-robot", "the simulated iiwa as a ROS 2 robot over Zenoh (to test a bridge)",
-                 "Serve the simulated iiwa as a ROS 2 robot over Zenoh (joint states out, commands in), to test "
-                 "the ros2 backend or a bridge without an arm. Needs the ros2 extra.",
-                 ["gesturefsm sim-robot --ros2 --seconds 30",
-                  "gesturefsm sim-robot --ros2 --config robots/lbr.yaml --endpoint tcp/127.0.0.1:7447"])
+    sr = command(
+        sub,
+        "sim-robot",
+        "the simulated iiwa as a ROS 2 robot over Zenoh (to test a bridge)",
+        "Serve the simulated iiwa as a ROS 2 robot over Zenoh (joint states out, commands in), to test "
+        "the ros2 backend or a bridge without an arm. Needs the ros2 extra.",
+        [
+            "gesturefsm sim-robot --ros2 --seconds 30",
+            "gesturefsm sim-robot --ros2 --config robots/lbr.yaml --endpoint tcp/127.0.0.1:7447",
+        ],
+    )
     sr.add_argument("--ros2", action="store_true", required=True, help="speak ROS 2 over Zenoh (the only way)")
     sr.add_argument("--scene", help="the scene to simulate (default: the shipped scenes/all_tasks.yaml)")
     sr.add_argument("--config", help="ROS 2 robot configuration (YAML); default: lbr_fri_ros2_stack's names")
@@ -112,10 +141,14 @@ def register(sub) -> None:
     sr.add_argument("--gui", action="store_true", help="show pybullet's window")
     sr.set_defaults(func=cmd_sim_robot)
 
-    ec = command(sub, "robot-echo", "print what travels to and from a ROS 2 arm (for setting one up)",
-                 "Print what travels to and from a ROS 2 arm on the configured topics, to check a setup before "
-                 "driving it. Needs the ros2 extra.",
-                 ["gesturefsm robot-echo --ros2 --config robots/lbr.yaml --seconds 5"])
+    ec = command(
+        sub,
+        "robot-echo",
+        "print what travels to and from a ROS 2 arm (for setting one up)",
+        "Print what travels to and from a ROS 2 arm on the configured topics, to check a setup before "
+        "driving it. Needs the ros2 extra.",
+        ["gesturefsm robot-echo --ros2 --config robots/lbr.yaml --seconds 5"],
+    )
     ec.add_argument("--ros2", action="store_true", required=True, help="listen over Zenoh (the only way)")
     ec.add_argument("--config", help="ROS 2 robot configuration (YAML)")
     ec.add_argument("--endpoint", help="Zenoh endpoint to connect to (default: the configuration's)")

@@ -7,7 +7,7 @@ import sys
 
 
 from gesturefsm.errors import ConfigError
-from gesturefsm.cli.common import (EXIT_FAILED, EXIT_OK, emit, count, command)
+from gesturefsm.cli.common import EXIT_FAILED, EXIT_OK, emit, count, command
 
 
 def cmd_run(args) -> int:
@@ -15,8 +15,11 @@ def cmd_run(args) -> int:
     from gesturefsm.scenario.runner import run
     from gesturefsm.scenario.spec import load_scenario
 
-    if args.gui and sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or
-                                                                os.environ.get("WAYLAND_DISPLAY")):
+    if (
+        args.gui
+        and sys.platform.startswith("linux")
+        and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    ):
         raise ConfigError("needs a display (DISPLAY is not set): run without --gui, headless", "--gui")
     from gesturefsm import shipped
 
@@ -51,8 +54,16 @@ def cmd_run(args) -> int:
             return recorder
     else:
         observe = None
-    r = run(sc, seed=args.seed, realtime=args.realtime, gui=args.gui, log_path=args.log, progress=progress,
-            robot=robot, observe=observe)
+    r = run(
+        sc,
+        seed=args.seed,
+        realtime=args.realtime,
+        gui=args.gui,
+        log_path=args.log,
+        progress=progress,
+        robot=robot,
+        observe=observe,
+    )
     if tty:
         print(file=sys.stderr)
     if recorder is not None:
@@ -64,8 +75,10 @@ def cmd_run(args) -> int:
         if args.snapshot and recorder.last is not None:
             write_png(recorder.last, args.snapshot)
             print(f"wrote {args.snapshot}", file=sys.stderr)
-    lines = [f"{'PASS' if r.success else 'FAIL'} {sc.path}: {r.sim_s:.1f} s simulated in {r.wall_s:.2f} s "
-             f"({r.sim_s / max(r.wall_s, 1e-9):.0f}x real time), stopped: {r.stopped}"]
+    lines = [
+        f"{'PASS' if r.success else 'FAIL'} {sc.path}: {r.sim_s:.1f} s simulated in {r.wall_s:.2f} s "
+        f"({r.sim_s / max(r.wall_s, 1e-9):.0f}x real time), stopped: {r.stopped}"
+    ]
     for o in r.criteria + r.failed_by:
         lines.append(f"  [{'ok' if o.ok else 'FAILED' if o.checked else 'NOT CHECKED'}] {o.criterion}: {o.why}")
     lines.append(f"  gestures detected: {', '.join(f'{k} {v}' for k, v in sorted(r.gestures.items())) or 'none'}")
@@ -86,11 +99,19 @@ def cmd_study(args) -> int:
 
     path = str(shipped.scenario(args.scenario))
     load_scenario(path)  # bad files fail here, before any worker starts
-    out = run_study(path, args.operators, workers=args.workers, ray_address=args.ray,
-                    skills=args.skills.split(","), seed0=args.seed, hands=args.hands,
-                    hands_labels=args.hands_labels, model=args.model,
-                    hands_users=args.hands_users.split(",") if args.hands_users else None,
-                    progress=reporter("study", "runs"))
+    out = run_study(
+        path,
+        args.operators,
+        workers=args.workers,
+        ray_address=args.ray,
+        skills=args.skills.split(","),
+        seed0=args.seed,
+        hands=args.hands,
+        hands_labels=args.hands_labels,
+        model=args.model,
+        hands_users=args.hands_users.split(",") if args.hands_users else None,
+        progress=reporter("study", "runs"),
+    )
     emit(args, study_text(out), out)
     return EXIT_OK
 
@@ -103,20 +124,27 @@ def cmd_examples(args) -> int:
     width = max(len(e.name) for e in found)
     human = "\n".join(f"{e.name:{width}s}  {e.description}" for e in found)
     human += f"\n(in {shipped.folder() / 'examples'}; run one: gesturefsm run NAME)"
-    emit(args, human, {"examples": [{"name": e.name, "path": str(e.path), "description": e.description}
-                                     for e in found]})
+    emit(
+        args, human, {"examples": [{"name": e.name, "path": str(e.path), "description": e.description} for e in found]}
+    )
     return EXIT_OK
 
 
 def register(sub) -> None:
     """Add this module's commands to the ``gesturefsm`` parser."""
-    r = command(sub, "run", "run a scenario headless (the main job)",
-                 "Run a scenario headless: its scene, behaviour and recognizer with a simulated operator, until "
-                 "its script ends or time runs out; print each success criterion. Exit 0 when all hold, 1 when one"
-                 " fails. SCENARIO is a file or a shipped example's name (gesturefsm examples).",
-                 ["gesturefsm run pick_place",
-                  "gesturefsm run examples/drawer.yaml --log run.jsonl --json",
-                  "gesturefsm run pick_place --video run.gif --snapshot end.png"])
+    r = command(
+        sub,
+        "run",
+        "run a scenario headless (the main job)",
+        "Run a scenario headless: its scene, behaviour and recognizer with a simulated operator, until "
+        "its script ends or time runs out; print each success criterion. Exit 0 when all hold, 1 when one"
+        " fails. SCENARIO is a file or a shipped example's name (gesturefsm examples).",
+        [
+            "gesturefsm run pick_place",
+            "gesturefsm run examples/drawer.yaml --log run.jsonl --json",
+            "gesturefsm run pick_place --video run.gif --snapshot end.png",
+        ],
+    )
     r.add_argument("scenario", help="a scenario file, or a shipped example's name (pick_place)")
     r.add_argument("--seed", type=count(0), help="operator seed (default: the scenario's)")
     r.add_argument("--realtime", action="store_true", help="pace the run at real time")
@@ -126,36 +154,53 @@ def register(sub) -> None:
     r.add_argument("--video-fps", type=float, default=10.0, help="frames per simulated second of --video")
     r.add_argument("--view-size", metavar="WxH", help="picture size of --video/--snapshot (default 480x360)")
     r.add_argument("--log", help="write every tick as JSON lines here")
-    r.add_argument("--robot", metavar="BACKEND[:CONFIG]", help="robot backend: sim (default) or ros2, "
-                   "optionally with a configuration file (ros2:robots/lbr.yaml)")
+    r.add_argument(
+        "--robot",
+        metavar="BACKEND[:CONFIG]",
+        help="robot backend: sim (default) or ros2, optionally with a configuration file (ros2:robots/lbr.yaml)",
+    )
     r.set_defaults(func=cmd_run)
 
-    ex = command(sub, "examples", "list the shipped scenarios (gesturefsm run NAME runs one)",
-                  "List the scenarios shipped with gesturefsm, each with its one-line description. Run one by "
-                  "name from any directory.",
-                  ["gesturefsm examples", "gesturefsm run pick_place",
-                   "gesturefsm examples --json | jq -r '.examples[].name'"])
+    ex = command(
+        sub,
+        "examples",
+        "list the shipped scenarios (gesturefsm run NAME runs one)",
+        "List the scenarios shipped with gesturefsm, each with its one-line description. Run one by "
+        "name from any directory.",
+        ["gesturefsm examples", "gesturefsm run pick_place", "gesturefsm examples --json | jq -r '.examples[].name'"],
+    )
     ex.set_defaults(func=cmd_examples)
 
-    st = command(sub, "study", "run N seeded operators and report the user-study tables",
-                 "Run many seeded simulated operators of varied skill through a scenario, in parallel, and report "
-                 "the user-study tables (success, task time, detections per gesture, errors). SCENARIO is a file "
-                 "or a shipped example's name.",
-                 ["gesturefsm study button --operators 20 --skills novice,default,expert",
-                  "gesturefsm study examples/pick_place.yaml --operators 4 --workers 2 --json",
-                  "gesturefsm study button --hands ../shared/data/mmhgr "
-                  "--hands-labels examples/labels/mmhgr_hands.yaml"])
+    st = command(
+        sub,
+        "study",
+        "run N seeded operators and report the user-study tables",
+        "Run many seeded simulated operators of varied skill through a scenario, in parallel, and report "
+        "the user-study tables (success, task time, detections per gesture, errors). SCENARIO is a file "
+        "or a shipped example's name.",
+        [
+            "gesturefsm study button --operators 20 --skills novice,default,expert",
+            "gesturefsm study examples/pick_place.yaml --operators 4 --workers 2 --json",
+            "gesturefsm study button --hands ../shared/data/mmhgr --hands-labels examples/labels/mmhgr_hands.yaml",
+        ],
+    )
     st.add_argument("scenario", help="a scenario file, or a shipped example's name (button)")
     st.add_argument("--operators", type=count(1), default=20, help="simulated operators (one run each)")
-    st.add_argument("--skills", default="default", help="comma-separated skills to draw from "
-                    "(novice, default, expert)")
+    st.add_argument("--skills", default="default", help="comma-separated skills to draw from (novice, default, expert)")
     st.add_argument("--seed", type=count(0), default=0, help="first operator seed")
     st.add_argument("--workers", type=count(0), default=0, help="local worker processes (default 0: the cores)")
     st.add_argument("--ray", metavar="ADDRESS", help="run on a Ray cluster ('local' starts one on this machine)")
-    st.add_argument("--hands", metavar="DIR", help="real recorded hands for the operators' poses: one person's "
-                    "folder, or a dataset (a row per person)")
+    st.add_argument(
+        "--hands",
+        metavar="DIR",
+        help="real recorded hands for the operators' poses: one person's folder, or a dataset (a row per person)",
+    )
     st.add_argument("--hands-labels", metavar="MAP", help="label map: dataset label -> pose the operator shows")
     st.add_argument("--hands-users", metavar="U1,U2", help="only these people of --hands")
-    st.add_argument("--model", metavar="MODEL_DIR", help="a trained static model in place of the scenario's "
-                    "recognizer (never one trained on the people of --hands)")
+    st.add_argument(
+        "--model",
+        metavar="MODEL_DIR",
+        help="a trained static model in place of the scenario's "
+        "recognizer (never one trained on the people of --hands)",
+    )
     st.set_defaults(func=cmd_study)

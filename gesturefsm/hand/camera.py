@@ -33,14 +33,12 @@ from gesturefsm.hand.frame import Hand
 # landmark of each of our joints (finger, joint): carp, mcp, pip, dip, tip. The thumb's
 # metacarpal has zero length at the CMC joint, as in the Leap's model; the other
 # metacarpals run from the wrist to the knuckles.
-JOINT_LANDMARKS = np.array([[1, 1, 2, 3, 4],
-                            [0, 5, 6, 7, 8],
-                            [0, 9, 10, 11, 12],
-                            [0, 13, 14, 15, 16],
-                            [0, 17, 18, 19, 20]])
+JOINT_LANDMARKS = np.array(
+    [[1, 1, 2, 3, 4], [0, 5, 6, 7, 8], [0, 9, 10, 11, 12], [0, 13, 14, 15, 16], [0, 17, 18, 19, 20]]
+)
 WRIST, INDEX_MCP, MIDDLE_MCP, PINKY_MCP = 0, 5, 9, 17
 _KNUCKLES = (5, 9, 13, 17)
-PALM_FROM_WRIST = 0.6   # the palm centre sits this far from the wrist to the knuckles (our hand model: 0.61)
+PALM_FROM_WRIST = 0.6  # the palm centre sits this far from the wrist to the knuckles (our hand model: 0.61)
 
 # camera axes -> sensor axes (rows: sensor x, y, z in camera coordinates)
 PLACEMENTS = {
@@ -50,7 +48,7 @@ PLACEMENTS = {
 BOX_CENTER = np.array([0.0, 0.2, 0.0])  # the interaction box centre (robot/mapping.py's default)
 # which landmarks give the hand's shape (bench/video.py compares them on the real video)
 SHAPES = ("image", "world")
-AVERAGE_HAND_M = 0.095   # wrist to middle-finger knuckle of an average adult hand (MediaPipe's model: ~0.09)
+AVERAGE_HAND_M = 0.095  # wrist to middle-finger knuckle of an average adult hand (MediaPipe's model: ~0.09)
 
 
 @dataclass(frozen=True)
@@ -69,8 +67,7 @@ class CameraConfig:
         if self.shape not in SHAPES:
             raise ConfigError(f"camera shape {self.shape!r} is not one of {', '.join(SHAPES)}", "shape")
         if self.placement not in PLACEMENTS:
-            raise ConfigError(f"camera placement {self.placement!r} is not one of {', '.join(PLACEMENTS)}",
-                              "placement")
+            raise ConfigError(f"camera placement {self.placement!r} is not one of {', '.join(PLACEMENTS)}", "placement")
         for name, lo, hi in (("hfov_deg", 10.0, 170.0), ("hand_size_m", 0.03, 0.3), ("distance_m", 0.05, 5.0)):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and lo <= v <= hi):
@@ -118,8 +115,9 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / n if n > 1e-9 else np.full(3, np.nan)
 
 
-def palm_axes(joints_wrist: np.ndarray, index_mcp: np.ndarray, middle_mcp: np.ndarray, pinky_mcp: np.ndarray,
-              side: str) -> tuple[np.ndarray, np.ndarray]:
+def palm_axes(
+    joints_wrist: np.ndarray, index_mcp: np.ndarray, middle_mcp: np.ndarray, pinky_mcp: np.ndarray, side: str
+) -> tuple[np.ndarray, np.ndarray]:
     """(normal, direction) of a palm from its wrist and three knuckles (any right-handed axes).
 
     The normal points out of the palm's inner side; direction from the wrist towards the
@@ -142,10 +140,10 @@ def landmarks_to_hand(lm: Landmarks, cfg: CameraConfig, width: int, height: int,
     v = image[:, 1] * height
     if cfg.shape == "world":
         world = np.asarray(lm.world, float).reshape(21, 3).copy()
-    else:   # the image landmarks as a shape: pixels, with depth on the x scale (MediaPipe's)
+    else:  # the image landmarks as a shape: pixels, with depth on the x scale (MediaPipe's)
         world = np.column_stack((u, v, image[:, 2] * width))
         world -= world.mean(0)
-    if cfg.mirrored:   # undo the selfie view's reflection, so the geometry is the real hand's
+    if cfg.mirrored:  # undo the selfie view's reflection, so the geometry is the real hand's
         world[:, 0] = -world[:, 0]
         u = width - u
     side = side_of(lm, cfg.mirrored)
@@ -166,15 +164,17 @@ def landmarks_to_hand(lm: Landmarks, cfg: CameraConfig, width: int, height: int,
     R = cfg.rotation
     anchor = np.array([0.0, 0.0, cfg.distance_m])
     palm = R @ (palm_cam - anchor) + cfg.box_center
-    points = (world - palm_w) @ R.T + palm           # (21, 3) sensor axes
+    points = (world - palm_w) @ R.T + palm  # (21, 3) sensor axes
     joints = points[JOINT_LANDMARKS]
     normal, direction = palm_axes(points[WRIST], points[INDEX_MCP], points[MIDDLE_MCP], points[PINKY_MCP], side)
-    return Hand(hand_id, side, float(min(max(lm.score, 0.0), 1.0)), palm, normal, direction, joints,
-                wrist=points[WRIST].copy())
+    return Hand(
+        hand_id, side, float(min(max(lm.score, 0.0), 1.0)), palm, normal, direction, joints, wrist=points[WRIST].copy()
+    )
 
 
-def hand_to_landmarks(hand: Hand, cfg: CameraConfig, width: int, height: int,
-                      label_assumes_mirrored: bool = True) -> Landmarks:
+def hand_to_landmarks(
+    hand: Hand, cfg: CameraConfig, width: int, height: int, label_assumes_mirrored: bool = True
+) -> Landmarks:
     """The inverse: what an ideal detector would report for ``hand`` (for tests and the docs).
 
     Needs the hand's wrist and finger joints; the thumb's CMC is its carp joint. World
@@ -189,7 +189,7 @@ def hand_to_landmarks(hand: Hand, cfg: CameraConfig, width: int, height: int,
             idx = JOINT_LANDMARKS[f, j]
             if not (f > 0 and j == 0):
                 pts[idx] = hand.joints[f, j]
-    cam = (pts - cfg.box_center) @ R + anchor        # sensor -> camera (R is orthonormal)
+    cam = (pts - cfg.box_center) @ R + anchor  # sensor -> camera (R is orthonormal)
     fpx = cfg.focal_px(width)
     u = cam[:, 0] / cam[:, 2] * fpx + width / 2
     v = cam[:, 1] / cam[:, 2] * fpx + height / 2

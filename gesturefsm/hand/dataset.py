@@ -22,6 +22,7 @@ RECORDING_EXTS = (EXT, ".json")
 @dataclass(frozen=True)
 class DataFile:
     """One recording on disk: its path, user, label, and the variant and repetition its name gives."""
+
     path: Path
     user: str
     label: str
@@ -55,14 +56,17 @@ def scan(root: str | Path, classes: int = 14) -> list[DataFile]:
     if (listing := shrec.listing_of(root)) is not None:
         shrec.check_classes(classes)
         seqs = sorted(shrec.read_listing(listing), key=lambda q: (q.subject, q.gesture, q.finger, q.essai))
-        return [DataFile(q.path, f"subject_{q.subject}", q.label(classes), f"finger_{q.finger}", str(q.essai))
-                for q in seqs]
+        return [
+            DataFile(q.path, f"subject_{q.subject}", q.label(classes), f"finger_{q.finger}", str(q.essai)) for q in seqs
+        ]
     out = []
     for user_dir in sorted(p for p in root.iterdir() if p.is_dir()):
         for f in sorted(user_dir.iterdir()):
             if f.name.endswith((EXT + PART, EXT + ".tmp")):
-                report(f"{f}: skipped: a half-written recording (gesturefsm record --recover {root} "
-                       "keeps its complete chunks)")
+                report(
+                    f"{f}: skipped: a half-written recording (gesturefsm record --recover {root} "
+                    "keeps its complete chunks)"
+                )
                 continue
             if f.suffix in RECORDING_EXTS and f.is_file():
                 label, variant, rep = parse_name(f.stem)
@@ -98,8 +102,11 @@ def load_label_map(path: str | Path | None) -> dict[str, str]:
     out = {}
     for k, v in strip_lines(doc).items():
         if not isinstance(v, str):
-            raise ConfigError(f"label {short(k)} must map to a gesture name or none, got {short(v)}", str(path),
-                              doc.get(KEY_LINES, {}).get(k, doc.get(LINE)))
+            raise ConfigError(
+                f"label {short(k)} must map to a gesture name or none, got {short(v)}",
+                str(path),
+                doc.get(KEY_LINES, {}).get(k, doc.get(LINE)),
+            )
         out[str(k)] = v
     return out
 

@@ -144,8 +144,7 @@ class ProcessedFrame:
         return dict(zip(FEATURE_NAMES, self.values.tolist()))
 
 
-def compute_features(hand: Hand, palm_v: np.ndarray, index_v: np.ndarray,
-                     out: np.ndarray | None = None) -> np.ndarray:
+def compute_features(hand: Hand, palm_v: np.ndarray, index_v: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """Fill the feature vector of one hand; velocities come from the caller's state."""
     x = np.empty(N_FEATURES) if out is None else out
     x[I_VISIBLE] = 1.0
@@ -197,8 +196,11 @@ def compute_features(hand: Hand, palm_v: np.ndarray, index_v: np.ndarray,
 
     base = d[:, 0].copy()
     sgn = -1.0 if hand.side == "left" else 1.0  # lateral = direction x normal, towards the thumb
-    ref = (0.5 * dx + sgn * (dy * nz - dz * ny), 0.5 * dy + sgn * (dz * nx - dx * nz),
-           0.5 * dz + sgn * (dx * ny - dy * nx))
+    ref = (
+        0.5 * dx + sgn * (dy * nz - dz * ny),
+        0.5 * dy + sgn * (dz * nx - dx * nz),
+        0.5 * dz + sgn * (dx * ny - dy * nx),
+    )
     rn = math.sqrt(ref[0] ** 2 + ref[1] ** 2 + ref[2] ** 2)
     base[0] = (ref[0] / rn, ref[1] / rn, ref[2] / rn) if rn > 1e-12 else (math.nan,) * 3
     cos = np.einsum("fk,fk->f", base, d[:, 3])

@@ -20,7 +20,16 @@ from itertools import combinations
 import numpy as np
 
 from gesturefsm.hand.features import (
-    FEATURE_INDEX, I_HAND_SIZE, S_DIR_WRIST, S_ED, S_ED_WRIST, S_PALM, S_PITCH, S_TIPS, S_YAW, pitch_yaw,
+    FEATURE_INDEX,
+    I_HAND_SIZE,
+    S_DIR_WRIST,
+    S_ED,
+    S_ED_WRIST,
+    S_PALM,
+    S_PITCH,
+    S_TIPS,
+    S_YAW,
+    pitch_yaw,
 )
 from gesturefsm.hand.frame import BONES, FINGERS
 

@@ -24,8 +24,9 @@ class OneEuro:
 
     def __init__(self, min_cutoff: float = 1.0, beta: float = 5.0, d_cutoff: float = 1.0):
         if min_cutoff <= 0 or d_cutoff <= 0 or beta < 0:
-            raise ConfigError(f"one-euro: min_cutoff and d_cutoff must be > 0 and beta >= 0 "
-                              f"(got {min_cutoff}, {d_cutoff}, {beta})")
+            raise ConfigError(
+                f"one-euro: min_cutoff and d_cutoff must be > 0 and beta >= 0 (got {min_cutoff}, {d_cutoff}, {beta})"
+            )
         self.min_cutoff, self.beta, self.d_cutoff = min_cutoff, beta, d_cutoff
         self._x = None
         self._dx = None
@@ -82,8 +83,9 @@ class OneEuroConfig:
         for part in filter(None, rest.split(",")):
             key, _, val = part.partition("=")
             if key not in cls.__dataclass_fields__:
-                raise ConfigError(f"one-euro has no parameter {key!r} "
-                                  f"(known: {', '.join(cls.__dataclass_fields__)})", "--filter")
+                raise ConfigError(
+                    f"one-euro has no parameter {key!r} (known: {', '.join(cls.__dataclass_fields__)})", "--filter"
+                )
             try:
                 kw[key] = float(val)
             except ValueError:

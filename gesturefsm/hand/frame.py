@@ -24,14 +24,20 @@ BONES = ("metacarpal", "proximal", "intermediate", "distal")
 SIDES = ("left", "right")
 # the one table of directions in the sensor frame (a person's view over a Leap): swipes,
 # steps and detector axes are all spelled from it
-DIRECTIONS = {"left": (-1, 0, 0), "right": (1, 0, 0), "up": (0, 1, 0), "down": (0, -1, 0),
-              "forward": (0, 0, -1), "back": (0, 0, 1)}
+DIRECTIONS = {
+    "left": (-1, 0, 0),
+    "right": (1, 0, 0),
+    "up": (0, 1, 0),
+    "down": (0, -1, 0),
+    "forward": (0, 0, -1),
+    "back": (0, 0, 1),
+}
 AXIS_NAMES = {"x": "right", "-x": "left", "y": "up", "-y": "down", "z": "back", "-z": "forward"}
 
 _NAN3 = np.full(3, np.nan)
-UNIT_TOL = 0.1       # palm normal and direction are unit vectors (real data: within 1e-6)
-ORTHO_TOL = 0.1      # |cos| between them (real data: below 2e-6); 0.1 is 84 degrees
-MAX_BONE_M = 0.12    # no human finger bone is this long (the longest metacarpal is about 0.08 m)
+UNIT_TOL = 0.1  # palm normal and direction are unit vectors (real data: within 1e-6)
+ORTHO_TOL = 0.1  # |cos| between them (real data: below 2e-6); 0.1 is 84 degrees
+MAX_BONE_M = 0.12  # no human finger bone is this long (the longest metacarpal is about 0.08 m)
 
 
 @dataclass(slots=True)
@@ -90,7 +96,7 @@ class Hand:
         v = self.joints[:, 1:] - self.joints[:, :-1]
         with np.errstate(invalid="ignore"):
             length = np.sqrt(np.einsum("fbk,fbk->fb", v, v))
-        long = np.argwhere(length > MAX_BONE_M)   # NaN (a missing carp) compares false
+        long = np.argwhere(length > MAX_BONE_M)  # NaN (a missing carp) compares false
         if len(long):
             f, b = long[0]
             out.append(f"{FINGERS[f]} {BONES[b]} bone is {length[f, b]:.2f} m long (limit {MAX_BONE_M})")

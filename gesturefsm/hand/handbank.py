@@ -37,7 +37,7 @@ from gesturefsm.hand.source import FrameSanitizer
 from gesturefsm.yamlio import KEY_LINES, LINE, load_yaml
 
 NONE = "none"
-DWELL_S = 0.1   # seconds from one recorded frame to the next while a pose is held
+DWELL_S = 0.1  # seconds from one recorded frame to the next while a pose is held
 
 
 @dataclass(frozen=True)
@@ -56,7 +56,7 @@ class HandBank:
     name: str
     source: str
     frames: dict[str, list[BankFrame]] = field(default_factory=dict)
-    labels: dict[str, list[str]] = field(default_factory=dict)   # pose -> the dataset labels it came from
+    labels: dict[str, list[str]] = field(default_factory=dict)  # pose -> the dataset labels it came from
     dwell_s: float = DWELL_S
 
     @property
@@ -150,11 +150,18 @@ def _load_cached(root: str, labels, dwell_s: float) -> tuple[HandBank, ...]:
             continue
         line = lines.get(label)
         if label not in seen:
-            raise ConfigError(f"label map names {label!r}, which no recording in {root} has "
-                              f"(labels there: {', '.join(seen)})", where, line)
+            raise ConfigError(
+                f"label map names {label!r}, which no recording in {root} has (labels there: {', '.join(seen)})",
+                where,
+                line,
+            )
         if pose != NONE and pose not in POSE_NAMES:
-            raise ConfigError(f"label {label!r} maps to {pose!r}, not a pose the operator can show "
-                              f"(poses: {', '.join(POSE_NAMES)}, or none)", where, line)
+            raise ConfigError(
+                f"label {label!r} maps to {pose!r}, not a pose the operator can show "
+                f"(poses: {', '.join(POSE_NAMES)}, or none)",
+                where,
+                line,
+            )
     banks: dict[str, HandBank] = {}
     for f in files:
         pose = label_map.get(f.label, f.label)
@@ -166,6 +173,9 @@ def _load_cached(root: str, labels, dwell_s: float) -> tuple[HandBank, ...]:
             bank.frames.setdefault(pose, []).extend(got)
             bank.labels.setdefault(pose, []).append(f.label)
     if not banks:
-        raise ConfigError(f"no recording in {root} shows a pose the operator can show "
-                          f"(labels there: {', '.join(seen)}; map them with a label map)", where)
+        raise ConfigError(
+            f"no recording in {root} shows a pose the operator can show "
+            f"(labels there: {', '.join(seen)}; map them with a label map)",
+            where,
+        )
     return tuple(banks[u] for u in sorted(banks))

@@ -24,8 +24,9 @@ from scipy.optimize import least_squares
 _MCP = np.array([[-0.020, 0.028], [0.040, 0.022], [0.042, 0.002], [0.038, -0.016], [0.032, -0.033]])
 _CARP = np.array([[-0.020, 0.028], [-0.028, 0.012], [-0.025, 0.002], [-0.022, -0.010], [-0.020, -0.020]])
 # proximal, intermediate, distal (for the thumb: the anatomical metacarpal, proximal, distal)
-_PHALANGES = np.array([[0.046, 0.032, 0.024], [0.040, 0.023, 0.017], [0.045, 0.027, 0.018],
-                       [0.042, 0.026, 0.018], [0.033, 0.019, 0.017]])
+_PHALANGES = np.array(
+    [[0.046, 0.032, 0.024], [0.040, 0.023, 0.017], [0.045, 0.027, 0.018], [0.042, 0.026, 0.018], [0.033, 0.019, 0.017]]
+)
 _WRIST = np.array([-0.065, 0.0, 0.0])
 _ELBOW = np.array([-0.300, 0.0, 0.020])
 
@@ -91,7 +92,7 @@ def skeleton_local(params: np.ndarray, geom: HandGeometry) -> np.ndarray:
 
 def hand_axes(direction: np.ndarray, normal: np.ndarray, side: str) -> np.ndarray:
     """Rotation ``(3, 3)`` whose columns are the local u, v, w axes in the sensor frame."""
-    d = direction / math.sqrt(direction @ direction)   # math: np.linalg.norm costs ~5 us a call
+    d = direction / math.sqrt(direction @ direction)  # math: np.linalg.norm costs ~5 us a call
     n = normal - (normal @ d) * d
     n /= math.sqrt(n @ n)
     lat = np.array((d[1] * n[2] - d[2] * n[1], d[2] * n[0] - d[0] * n[2], d[0] * n[1] - d[1] * n[0]))
@@ -105,8 +106,9 @@ def to_sensor(local: np.ndarray, palm: np.ndarray, axes: np.ndarray) -> np.ndarr
     return palm + local @ axes.T
 
 
-def solve_tips(params: np.ndarray, geom: HandGeometry, fingers: list[int],
-               target: np.ndarray, free: dict[int, list[int]]) -> np.ndarray:
+def solve_tips(
+    params: np.ndarray, geom: HandGeometry, fingers: list[int], target: np.ndarray, free: dict[int, list[int]]
+) -> np.ndarray:
     """Adjust the ``free`` parameter columns of ``fingers`` so their tips meet ``target`` (local).
 
     Used to build touching poses (pinch, italian) for any hand size.

@@ -14,9 +14,11 @@ from gesturefsm.errors import DeviceError
 from gesturefsm.hand.frame import Frame, Hand
 from gesturefsm.hand.source import SOURCES, SourceBase
 
-INSTALL_HINT = ("the live Leap source needs Ultraleap's Python bindings (module 'leap'): install the "
-                "Ultraleap Gemini tracking service, then `pip install` the leapc-python-bindings "
-                "project from Ultraleap's GitHub; or use --source synthetic / a recording")
+INSTALL_HINT = (
+    "the live Leap source needs Ultraleap's Python bindings (module 'leap'): install the "
+    "Ultraleap Gemini tracking service, then `pip install` the leapc-python-bindings "
+    "project from Ultraleap's GitHub; or use --source synthetic / a recording"
+)
 
 
 def _v(p) -> np.ndarray:
@@ -34,10 +36,18 @@ def convert_hand(h) -> Hand:
     import leap  # noqa: F401  (only reached when the bindings imported)
 
     side = "left" if str(h.type).lower().endswith("left") else "right"
-    return Hand(int(h.id), side, float(h.confidence), _v(h.palm.position),
-                np.array((h.palm.normal.x, h.palm.normal.y, h.palm.normal.z)),
-                np.array((h.palm.direction.x, h.palm.direction.y, h.palm.direction.z)),
-                joints, _v(h.palm.velocity), _v(h.arm.next_joint), _v(h.arm.prev_joint))
+    return Hand(
+        int(h.id),
+        side,
+        float(h.confidence),
+        _v(h.palm.position),
+        np.array((h.palm.normal.x, h.palm.normal.y, h.palm.normal.z)),
+        np.array((h.palm.direction.x, h.palm.direction.y, h.palm.direction.z)),
+        joints,
+        _v(h.palm.velocity),
+        _v(h.arm.next_joint),
+        _v(h.arm.prev_joint),
+    )
 
 
 @SOURCES.register("leap")
@@ -73,8 +83,10 @@ class LeapLiveSource(SourceBase):
             try:
                 ev = self._queue.get(timeout=self.timeout_s)
             except queue.Empty:
-                raise DeviceError(f"no frame from the Leap device for {self.timeout_s} s "
-                                  "(is it plugged in and the tracking service running?)") from None
+                raise DeviceError(
+                    f"no frame from the Leap device for {self.timeout_s} s "
+                    "(is it plugged in and the tracking service running?)"
+                ) from None
             hands = tuple(convert_hand(h) for h in ev.hands)
             yield Frame(ev.timestamp * 1e-6, hands, int(ev.tracking_frame_id))
 

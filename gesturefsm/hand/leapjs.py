@@ -21,7 +21,7 @@ from gesturefsm.hand.frame import Frame, Hand
 from gesturefsm.hand.source import SOURCES, SourceBase
 
 MM = 1e-3
-MAX_FRAMES = 2_000_000   # 5.5 hours at 100 Hz; the JSON size limit usually comes first
+MAX_FRAMES = 2_000_000  # 5.5 hours at 100 Hz; the JSON size limit usually comes first
 _JOINT_KEYS = ("carpPosition", "mcpPosition", "pipPosition", "dipPosition", "tipPosition")
 _NAN3 = np.full(3, np.nan)
 
@@ -71,18 +71,20 @@ def parse_frame(raw: dict, index: int, independent: bool) -> Frame:
                 for j, key in enumerate(_JOINT_KEYS):
                     joints[f, j] = _vec(p, key, MM)
         side = h.get("type")
-        hands.append(Hand(
-            id=_int(h.get("id"), -1),
-            side=side if isinstance(side, str) else "?",
-            confidence=_float(h, "confidence", 1.0),
-            palm_position=_vec(h, "palmPosition", MM),
-            palm_normal=_vec(h, "palmNormal"),
-            palm_direction=_vec(h, "direction"),
-            joints=joints,
-            palm_velocity=_vec(h, "palmVelocity", MM),
-            wrist=_vec(h, "wrist", MM),
-            elbow=_vec(h, "elbow", MM),
-        ))
+        hands.append(
+            Hand(
+                id=_int(h.get("id"), -1),
+                side=side if isinstance(side, str) else "?",
+                confidence=_float(h, "confidence", 1.0),
+                palm_position=_vec(h, "palmPosition", MM),
+                palm_normal=_vec(h, "palmNormal"),
+                palm_direction=_vec(h, "direction"),
+                joints=joints,
+                palm_velocity=_vec(h, "palmVelocity", MM),
+                wrist=_vec(h, "wrist", MM),
+                elbow=_vec(h, "elbow", MM),
+            )
+        )
     if independent:
         t = index * 0.01
     else:
@@ -97,23 +99,22 @@ def load_leapjs(path: str | Path) -> tuple[list[Frame], dict]:
     Raises :class:`DataError` naming the file (and line for broken JSON).
     """
     path = Path(path)
-    doc = jsonio.read_json(path, DataError)   # size, depth, number length and NaN limits
+    doc = jsonio.read_json(path, DataError)  # size, depth, number length and NaN limits
     if isinstance(doc, list):
         raw_frames, static = doc, False
     elif isinstance(doc, dict) and isinstance(doc.get("data"), list):
         raw_frames, static = doc["data"], doc.get("static", False)
-        if not isinstance(static, bool):   # bool("false") is True: every frame would be independent
+        if not isinstance(static, bool):  # bool("false") is True: every frame would be independent
             raise DataError(f'"static" must be true or false, got {static!r:.40}', str(path))
     else:
-        raise DataError("not a leapjs recording: expected a list of frames or "
-                        '{"data": [frame, ...]}', str(path), 1)
+        raise DataError('not a leapjs recording: expected a list of frames or {"data": [frame, ...]}', str(path), 1)
     if len(raw_frames) > MAX_FRAMES:
         raise DataError(f"{len(raw_frames)} frames is over the limit of {MAX_FRAMES}", str(path))
     frames = []
     for i, f in enumerate(raw_frames):
         try:
             frames.append(parse_frame(f, i, static))
-        except (TypeError, ValueError, OverflowError, KeyError, AttributeError) as e:   # content we did not foresee
+        except (TypeError, ValueError, OverflowError, KeyError, AttributeError) as e:  # content we did not foresee
             raise DataError(f"frame {i}: cannot read it ({type(e).__name__})", str(path)) from None
     rates = [f.get("currentFrameRate") for f in raw_frames[:50] if isinstance(f, dict)]
     rates = [r for r in rates if isinstance(r, (int, float)) and not isinstance(r, bool) and 0 < r <= 10_000]

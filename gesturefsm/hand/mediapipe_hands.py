@@ -23,9 +23,11 @@ from gesturefsm.errors import ConfigError, DeviceError
 from gesturefsm.hand.camera import Landmarks
 
 INSTALL_HINT = "camera sources need MediaPipe: pip install -e '.[webcam]'"
-NO_MODEL_HINT = ("this mediapipe ({version}) has no bundled hand model (the legacy solutions.hands "
-                 "left the wheels after 0.10.21): pass --mp-model hand_landmarker.task, or "
-                 "pip install 'mediapipe<=0.10.21'")
+NO_MODEL_HINT = (
+    "this mediapipe ({version}) has no bundled hand model (the legacy solutions.hands "
+    "left the wheels after 0.10.21): pass --mp-model hand_landmarker.task, or "
+    "pip install 'mediapipe<=0.10.21'"
+)
 
 # the C++ side logs through glog and TFLite prints to stderr: keep our one-line contract
 os.environ.setdefault("GLOG_minloglevel", "2")
@@ -81,19 +83,23 @@ class LegacyDetector:
 
     label_assumes_mirrored = True
 
-    def __init__(self, mp, max_hands: int = 2, complexity: int = 1, min_detection: float = 0.5,
-                 min_tracking: float = 0.5):
+    def __init__(
+        self, mp, max_hands: int = 2, complexity: int = 1, min_detection: float = 0.5, min_tracking: float = 0.5
+    ):
         self.name = f"mediapipe {mp.__version__} solutions.hands (complexity {complexity})"
         with quiet_stderr():
-            self._hands = mp.solutions.hands.Hands(static_image_mode=False, max_num_hands=max_hands,
-                                                   model_complexity=complexity,
-                                                   min_detection_confidence=min_detection,
-                                                   min_tracking_confidence=min_tracking)
+            self._hands = mp.solutions.hands.Hands(
+                static_image_mode=False,
+                max_num_hands=max_hands,
+                model_complexity=complexity,
+                min_detection_confidence=min_detection,
+                min_tracking_confidence=min_tracking,
+            )
         self._first = True
 
     def detect(self, rgb: np.ndarray, t_ms: int) -> list[Landmarks]:
         """The landmarks of each hand ``solutions.hands`` finds in ``rgb`` (``t_ms`` unused)."""
-        if self._first:   # the first call builds the graph and prints TFLite's banner
+        if self._first:  # the first call builds the graph and prints TFLite's banner
             self._first = False
             with quiet_stderr():
                 r = self._hands.process(rgb)
@@ -117,8 +123,9 @@ class TasksDetector:
 
     label_assumes_mirrored = False
 
-    def __init__(self, mp, model: str | Path, max_hands: int = 2, min_detection: float = 0.5,
-                 min_tracking: float = 0.5):
+    def __init__(
+        self, mp, model: str | Path, max_hands: int = 2, min_detection: float = 0.5, min_tracking: float = 0.5
+    ):
         path = Path(model)
         if not path.is_file():
             raise ConfigError("no such MediaPipe model file (a hand_landmarker.task)", str(path))
@@ -126,10 +133,13 @@ class TasksDetector:
 
         self._mp = mp
         self.name = f"mediapipe {mp.__version__} tasks HandLandmarker ({path.name})"
-        opts = vision.HandLandmarkerOptions(base_options=BaseOptions(model_asset_path=str(path)),
-                                            running_mode=vision.RunningMode.VIDEO, num_hands=max_hands,
-                                            min_hand_detection_confidence=min_detection,
-                                            min_tracking_confidence=min_tracking)
+        opts = vision.HandLandmarkerOptions(
+            base_options=BaseOptions(model_asset_path=str(path)),
+            running_mode=vision.RunningMode.VIDEO,
+            num_hands=max_hands,
+            min_hand_detection_confidence=min_detection,
+            min_tracking_confidence=min_tracking,
+        )
         try:
             with quiet_stderr():
                 self._lm = vision.HandLandmarker.create_from_options(opts)
@@ -141,7 +151,7 @@ class TasksDetector:
     def detect(self, rgb: np.ndarray, t_ms: int) -> list[Landmarks]:
         """The landmarks of each hand the Tasks landmarker finds in ``rgb`` at ``t_ms`` (ms; made
         increasing, as its video mode needs)."""
-        t_ms = max(int(t_ms), self._last_ms + 1)   # the video mode needs increasing timestamps
+        t_ms = max(int(t_ms), self._last_ms + 1)  # the video mode needs increasing timestamps
         self._last_ms = t_ms
         image = self._mp.Image(image_format=self._mp.ImageFormat.SRGB, data=np.ascontiguousarray(rgb))
         if self._first:
@@ -150,8 +160,10 @@ class TasksDetector:
                 r = self._lm.detect_for_video(image, t_ms)
         else:
             r = self._lm.detect_for_video(image, t_ms)
-        return [Landmarks(_array(w), _array(i), h[0].category_name, float(h[0].score), False)
-                for i, w, h in zip(r.hand_landmarks, r.hand_world_landmarks, r.handedness)]
+        return [
+            Landmarks(_array(w), _array(i), h[0].category_name, float(h[0].score), False)
+            for i, w, h in zip(r.hand_landmarks, r.hand_world_landmarks, r.handedness)
+        ]
 
     def close(self) -> None:
         """Release the Tasks landmarker."""

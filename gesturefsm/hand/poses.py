@@ -21,7 +21,7 @@ THUMB_CLOSED = (75.0, 40.0, 45.0, 40.0)
 THUMB_UP = (5.0, 0.0, 3.0, 3.0)
 SPREAD = (12.0, 0.0, -10.0, -22.0)  # abduction of index..pinky in an open hand
 
-PALM_DOWN = ((0.0, 0.0, -1.0), (0.0, -1.0, 0.0))      # direction, normal (right hand)
+PALM_DOWN = ((0.0, 0.0, -1.0), (0.0, -1.0, 0.0))  # direction, normal (right hand)
 PALM_SIDEWAYS = ((0.0, 0.0, -1.0), (-1.0, 0.0, 0.0))  # thumb up (right hand)
 
 
@@ -29,9 +29,10 @@ PALM_SIDEWAYS = ((0.0, 0.0, -1.0), (-1.0, 0.0, 0.0))  # thumb up (right hand)
 class Pose:
     """A static pose: its name, finger parameters (5, 4) in degrees, and the palm direction and
     normal of a right hand (sensor frame)."""
+
     name: str
-    params: np.ndarray          # (5, 4) degrees
-    direction: tuple            # palm direction and normal for a right hand, sensor frame
+    params: np.ndarray  # (5, 4) degrees
+    direction: tuple  # palm direction and normal for a right hand, sensor frame
     normal: tuple
 
     def settle(self, params: np.ndarray, geom: HandGeometry) -> np.ndarray:
@@ -101,8 +102,23 @@ def _base(name: str, geom: HandGeometry) -> Pose:
     return Pose(name, params.astype(float), d, n)
 
 
-POSE_NAMES = ("open_hand", "grab", "pinch", "point", "respectful", "spock", "rock",
-              "victory", "italian", "thumbs_up", "one", "two", "three", "four", "five")
+POSE_NAMES = (
+    "open_hand",
+    "grab",
+    "pinch",
+    "point",
+    "respectful",
+    "spock",
+    "rock",
+    "victory",
+    "italian",
+    "thumbs_up",
+    "one",
+    "two",
+    "three",
+    "four",
+    "five",
+)
 
 
 @lru_cache(maxsize=512)

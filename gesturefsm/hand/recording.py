@@ -32,22 +32,40 @@ from gesturefsm.hand.source import SOURCES, SourceBase
 FORMAT = "gesturefsm-recording"
 VERSION = 1
 EXT = ".npz"
-PART = ".part"                    # a recording being written: <name>.npz.part (a journal of chunks)
+PART = ".part"  # a recording being written: <name>.npz.part (a journal of chunks)
 JOURNAL = "gesturefsm-recording-journal"
 _RECORD = struct.Struct("<8sQI")  # magic, payload bytes, CRC-32 of the payload
 _MAGIC = b"GFSMCHNK"
 _VEC_FIELDS = ("palm_position", "palm_normal", "palm_direction", "palm_velocity", "wrist", "elbow")
-MAX_FRAMES = 2_000_000            # 5.5 hours at 100 Hz (a 20 M-frame file took 5 GB)
-MAX_MEMBER_BYTES = 1 << 30        # one array, uncompressed, as the zip declares it
-MAX_TOTAL_BYTES = 2 << 30         # all arrays together
+MAX_FRAMES = 2_000_000  # 5.5 hours at 100 Hz (a 20 M-frame file took 5 GB)
+MAX_MEMBER_BYTES = 1 << 30  # one array, uncompressed, as the zip declares it
+MAX_TOTAL_BYTES = 2 << 30  # all arrays together
 MAX_HEADER_BYTES = 1 << 20
 # array kinds (numpy dtype.kind) each field may have: "frame_independent" as strings marked every frame independent
-_KINDS = {"frame_t": "fiu", "frame_id": "iu", "frame_label": "iu", "frame_independent": "b",
-          "hand_frame": "iu", "hand_id": "iu", "hand_side": "iu", "hand_confidence": "fiu", "joints": "fiu",
-          "header": "u"}
-_SHAPES = {"frame_t": (-1,), "frame_id": (-1,), "frame_label": (-1,), "frame_independent": (-1,),
-           "hand_frame": (-1,), "hand_id": (-1,), "hand_side": (-1,), "hand_confidence": (-1,),
-           "joints": (-1, 5, 5, 3), **{f: (-1, 3) for f in _VEC_FIELDS}}
+_KINDS = {
+    "frame_t": "fiu",
+    "frame_id": "iu",
+    "frame_label": "iu",
+    "frame_independent": "b",
+    "hand_frame": "iu",
+    "hand_id": "iu",
+    "hand_side": "iu",
+    "hand_confidence": "fiu",
+    "joints": "fiu",
+    "header": "u",
+}
+_SHAPES = {
+    "frame_t": (-1,),
+    "frame_id": (-1,),
+    "frame_label": (-1,),
+    "frame_independent": (-1,),
+    "hand_frame": (-1,),
+    "hand_id": (-1,),
+    "hand_side": (-1,),
+    "hand_confidence": (-1,),
+    "joints": (-1, 5, 5, 3),
+    **{f: (-1, 3) for f in _VEC_FIELDS},
+}
 
 
 def _arrays(frames: list[Frame]) -> tuple[dict[str, np.ndarray], list[str]]:
@@ -87,8 +105,9 @@ class RecordingWriter:
     it. Use it as a context manager: an exception leaves the ``.part`` to :func:`recover`.
     """
 
-    def __init__(self, path: str | Path, *, overwrite: bool = False, chunk_frames: int = 100,
-                 chunk_s: float = 1.0, **meta):
+    def __init__(
+        self, path: str | Path, *, overwrite: bool = False, chunk_frames: int = 100, chunk_s: float = 1.0, **meta
+    ):
         self.path = Path(path)
         self.part = part_path(self.path)
         self.overwrite = overwrite
@@ -96,9 +115,11 @@ class RecordingWriter:
             if self.path.exists():
                 raise DataError("already exists (pass --overwrite to replace it)", str(self.path))
             if self.part.exists():
-                raise DataError("a half-written recording is in the way: keep what it holds with "
-                                f"gesturefsm record --recover {self.path.parent}, or pass --overwrite",
-                                str(self.part))
+                raise DataError(
+                    "a half-written recording is in the way: keep what it holds with "
+                    f"gesturefsm record --recover {self.path.parent}, or pass --overwrite",
+                    str(self.part),
+                )
         self.chunk_frames, self.chunk_s = chunk_frames, chunk_s
         self.meta = meta
         self.frames_written = 0
@@ -116,8 +137,9 @@ class RecordingWriter:
         """One frame; written to disk with its chunk."""
         self._buffer.append(frame)
         b = self._buffer
-        if len(b) >= self.chunk_frames or (not frame.independent and not b[0].independent
-                                           and frame.timestamp - b[0].timestamp >= self.chunk_s):
+        if len(b) >= self.chunk_frames or (
+            not frame.independent and not b[0].independent and frame.timestamp - b[0].timestamp >= self.chunk_s
+        ):
             self.flush()
 
     def extend(self, frames: Iterable[Frame]) -> None:
@@ -156,7 +178,7 @@ class RecordingWriter:
         if exc_type is None:
             self.close()
         else:
-            self._fh.close()   # the .part keeps every chunk written: recover() makes a recording of it
+            self._fh.close()  # the .part keeps every chunk written: recover() makes a recording of it
 
 
 def _read_journal(part: Path) -> tuple[dict, list[dict], int]:
@@ -169,9 +191,9 @@ def _read_journal(part: Path) -> tuple[dict, list[dict], int]:
     records, pos = [], 0
     while pos + _RECORD.size <= len(data):
         magic, n, crc = _RECORD.unpack_from(data, pos)
-        payload = data[pos + _RECORD.size: pos + _RECORD.size + n]
+        payload = data[pos + _RECORD.size : pos + _RECORD.size + n]
         if magic != _MAGIC or len(payload) != n or zlib.crc32(payload) != crc:
-            break   # a chunk cut short by the crash (or damaged): it and what follows are lost
+            break  # a chunk cut short by the crash (or damaged): it and what follows are lost
         records.append(payload)
         pos += _RECORD.size + n
     if not records:
@@ -205,14 +227,22 @@ def finish(part: str | Path, path: str | Path, overwrite: bool = False, **extra)
             if name == "hand_frame":
                 a = a + n_frames
             elif name == "frame_label":
-                a = remap[a]   # -1 indexes the appended -1
+                a = remap[a]  # -1 indexes the appended -1
             merged[name].append(a)
         n_frames += len(c["frame_t"])
     empty, _ = _arrays([])
     arrays = {name: np.concatenate(v) if v else empty[name] for name, v in merged.items()}
-    header = {"format": FORMAT, "version": VERSION, "units": {"length": "m", "time": "s"},
-              "axes": "leap (x right, y up, z towards the user)", "labels": labels,
-              "frames": n_frames, "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"), **meta, **extra}
+    header = {
+        "format": FORMAT,
+        "version": VERSION,
+        "units": {"length": "m", "time": "s"},
+        "axes": "leap (x right, y up, z towards the user)",
+        "labels": labels,
+        "frames": n_frames,
+        "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        **meta,
+        **extra,
+    }
     arrays["header"] = np.frombuffer(json.dumps(header).encode(), dtype=np.uint8)
     tmp = path.with_name(path.name + ".tmp")
     with open(tmp, "wb") as fh:
@@ -223,7 +253,7 @@ def finish(part: str | Path, path: str | Path, overwrite: bool = False, **extra)
         os.replace(tmp, path)
     else:
         try:
-            os.link(tmp, path)   # fails if path appeared meanwhile: never replace a recording unasked
+            os.link(tmp, path)  # fails if path appeared meanwhile: never replace a recording unasked
         except FileExistsError:
             tmp.unlink()
             raise DataError("already exists (pass --overwrite to replace it)", str(path)) from None
@@ -265,8 +295,9 @@ def _read_npz(source, where: str) -> dict[str, np.ndarray]:
             total = sum(i.file_size for i in infos)
             big = max(infos, key=lambda i: i.file_size, default=None)
             if big is not None and big.file_size > MAX_MEMBER_BYTES:
-                raise DataError(f"member {big.filename} declares {big.file_size} bytes (limit {MAX_MEMBER_BYTES})",
-                                where)
+                raise DataError(
+                    f"member {big.filename} declares {big.file_size} bytes (limit {MAX_MEMBER_BYTES})", where
+                )
             if total > MAX_TOTAL_BYTES:
                 raise DataError(f"members declare {total} bytes in all (limit {MAX_TOTAL_BYTES})", where)
             out = {}
@@ -274,8 +305,10 @@ def _read_npz(source, where: str) -> dict[str, np.ndarray]:
                 name = info.filename[:-4] if info.filename.endswith(".npy") else info.filename
                 with zf.open(info) as fh:
                     version = np.lib.format.read_magic(fh)
-                    read = {(1, 0): np.lib.format.read_array_header_1_0,
-                            (2, 0): np.lib.format.read_array_header_2_0}.get(version)
+                    read = {
+                        (1, 0): np.lib.format.read_array_header_1_0,
+                        (2, 0): np.lib.format.read_array_header_2_0,
+                    }.get(version)
                     if read is None:
                         raise DataError(f"field {name}: .npy version {version} is not supported", where)
                     shape, fortran, dtype = read(fh)
@@ -283,8 +316,10 @@ def _read_npz(source, where: str) -> dict[str, np.ndarray]:
                         raise DataError(f"field {name} holds Python objects (never unpickled)", where)
                     need = int(np.prod(shape, dtype=object)) * dtype.itemsize
                     if need > info.file_size:
-                        raise DataError(f"field {name} declares shape {shape} ({need} bytes) in a member of "
-                                        f"{info.file_size} bytes", where)
+                        raise DataError(
+                            f"field {name} declares shape {shape} ({need} bytes) in a member of {info.file_size} bytes",
+                            where,
+                        )
                     arr = np.frombuffer(fh.read(need), dtype=dtype)
                     if arr.nbytes != need:
                         raise DataError(f"field {name} is truncated", where)
@@ -294,8 +329,16 @@ def _read_npz(source, where: str) -> dict[str, np.ndarray]:
         raise DataError("no such file", where) from None
     except IsADirectoryError:
         raise DataError("is a folder, not a recording", where) from None
-    except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, NotImplementedError, RuntimeError,
-            OverflowError) as e:
+    except (
+        zipfile.BadZipFile,
+        zlib.error,
+        EOFError,
+        OSError,
+        ValueError,
+        NotImplementedError,
+        RuntimeError,
+        OverflowError,
+    ) as e:
         raise DataError(f"not a gesturefsm recording (truncated or not an .npz): {str(e)[:120]}", where) from None
 
 
@@ -323,8 +366,9 @@ def load_recording(path: str | Path) -> tuple[list[Frame], dict]:
     if header.get("format") != FORMAT:
         raise DataError(f"header.format is {str(header.get('format'))[:40]!r}, expected {FORMAT!r}", where)
     if header.get("version") != VERSION:
-        raise DataError(f"header.version {str(header.get('version'))[:20]!r} is not supported "
-                        f"(this is version {VERSION})", where)
+        raise DataError(
+            f"header.version {str(header.get('version'))[:20]!r} is not supported (this is version {VERSION})", where
+        )
     for name, shape in _SHAPES.items():
         if name not in data:
             raise DataError(f"field {name} is missing", where)
@@ -332,8 +376,9 @@ def load_recording(path: str | Path) -> tuple[list[Frame], dict]:
         if arr.ndim != len(shape) or any(s != -1 and s != a for s, a in zip(shape, arr.shape)):
             raise DataError(f"field {name} has shape {arr.shape}, expected {shape}", where)
         if arr.dtype.kind not in _KINDS.get(name, "fiu"):
-            raise DataError(f"field {name} has type {arr.dtype}, expected {_kind_names(_KINDS.get(name, 'fiu'))}",
-                            where)
+            raise DataError(
+                f"field {name} has type {arr.dtype}, expected {_kind_names(_KINDS.get(name, 'fiu'))}", where
+            )
     n, m = len(data["frame_t"]), len(data["hand_frame"])
     if n > MAX_FRAMES:
         raise DataError(f"{n} frames is over the limit of {MAX_FRAMES}", where)
@@ -361,13 +406,30 @@ def load_recording(path: str | Path) -> tuple[list[Frame], dict]:
     per_frame: list[list[Hand]] = [[] for _ in range(n)]
     vec = {name: data[name] for name in _VEC_FIELDS}
     for k in range(m):
-        per_frame[int(data["hand_frame"][k])].append(Hand(
-            int(data["hand_id"][k]), SIDES[int(data["hand_side"][k])], float(data["hand_confidence"][k]),
-            vec["palm_position"][k], vec["palm_normal"][k], vec["palm_direction"][k], data["joints"][k],
-            vec["palm_velocity"][k], vec["wrist"][k], vec["elbow"][k]))
-    frames = [Frame(float(data["frame_t"][i]), tuple(per_frame[i]), int(data["frame_id"][i]),
-                    bool(data["frame_independent"][i]), labels[lab[i]] if lab[i] >= 0 else None)
-              for i in range(n)]
+        per_frame[int(data["hand_frame"][k])].append(
+            Hand(
+                int(data["hand_id"][k]),
+                SIDES[int(data["hand_side"][k])],
+                float(data["hand_confidence"][k]),
+                vec["palm_position"][k],
+                vec["palm_normal"][k],
+                vec["palm_direction"][k],
+                data["joints"][k],
+                vec["palm_velocity"][k],
+                vec["wrist"][k],
+                vec["elbow"][k],
+            )
+        )
+    frames = [
+        Frame(
+            float(data["frame_t"][i]),
+            tuple(per_frame[i]),
+            int(data["frame_id"][i]),
+            bool(data["frame_independent"][i]),
+            labels[lab[i]] if lab[i] >= 0 else None,
+        )
+        for i in range(n)
+    ]
     return frames, header
 
 
@@ -389,8 +451,7 @@ def load_any(path: str | Path) -> tuple[list[Frame], dict]:
         from gesturefsm.hand.shrec import load_shrec
 
         return load_shrec(path)
-    raise DataError(f"unknown recording type {path.suffix!r} (expected {EXT}, .json or SHREC'17 .txt)",
-                    str(path))
+    raise DataError(f"unknown recording type {path.suffix!r} (expected {EXT}, .json or SHREC'17 .txt)", str(path))
 
 
 @SOURCES.register("replay")
@@ -431,9 +492,10 @@ class FrameClock:
     def __call__(self, t: float) -> list[Frame]:
         start = self._i
         while self._i < len(self._frames) and (
-                self._frames[self._i].independent or self._frames[self._i].timestamp - self._t0 <= t):
+            self._frames[self._i].independent or self._frames[self._i].timestamp - self._t0 <= t
+        ):
             self._i += 1
-        return self._frames[start:self._i]
+        return self._frames[start : self._i]
 
     @property
     def done(self) -> bool:

@@ -10,12 +10,18 @@ from gesturefsm.yamlio import KEY_LINES, LINE, load_yaml, short, strip_lines
 
 # field: (kind, low, high, low_open) of a script's variability; None means the default draw
 _RANGES = {
-    "seed": ("int", 0, 2**63 - 1, False), "hand_scale": ("num?", 0.5, 2.0, False),
-    "speed": ("num?", 0.0, 10.0, True), "pose_jitter_deg": ("num", 0.0, 90.0, False),
-    "tremor_deg": ("num", 0.0, 45.0, False), "noise_m": ("num", 0.0, 0.1, False),
-    "noise_corr": ("num", 0.0, 0.999, False), "rate_hz": ("num", 1.0, 1000.0, False),
-    "timestamp_jitter_s": ("num", 0.0, 0.1, False), "drop_prob": ("num", 0.0, 0.99, False),
-    "dip_prob": ("num", 0.0, 1.0, False), "side": ("side", None, None, False),
+    "seed": ("int", 0, 2**63 - 1, False),
+    "hand_scale": ("num?", 0.5, 2.0, False),
+    "speed": ("num?", 0.0, 10.0, True),
+    "pose_jitter_deg": ("num", 0.0, 90.0, False),
+    "tremor_deg": ("num", 0.0, 45.0, False),
+    "noise_m": ("num", 0.0, 0.1, False),
+    "noise_corr": ("num", 0.0, 0.999, False),
+    "rate_hz": ("num", 1.0, 1000.0, False),
+    "timestamp_jitter_s": ("num", 0.0, 0.1, False),
+    "drop_prob": ("num", 0.0, 0.99, False),
+    "dip_prob": ("num", 0.0, 1.0, False),
+    "side": ("side", None, None, False),
 }
 
 
@@ -58,8 +64,9 @@ def load_script(path: str | Path) -> tuple[list[dict], dict]:
         fields = Variability.__dataclass_fields__
         for k in var:
             if k not in (LINE, KEY_LINES) and k not in fields:
-                raise ConfigError(f"unknown variability field {short(k)} (known: {', '.join(fields)})",
-                                  str(path), var.get(LINE))
+                raise ConfigError(
+                    f"unknown variability field {short(k)} (known: {', '.join(fields)})", str(path), var.get(LINE)
+                )
         _check_variability(var, str(path))
         var = strip_lines(var)
         doc = doc.get("steps")

@@ -36,9 +36,23 @@ RATE_HZ = 30.0
 SKELETON_FILE = "skeletons_world.txt"
 LISTING_GLOB = "*_gestures.txt"
 N_JOINTS = 22
-GESTURES = ("grab", "tap", "expand", "pinch", "rotation_cw", "rotation_ccw", "swipe_right", "swipe_left",
-            "swipe_up", "swipe_down", "swipe_x", "swipe_plus", "swipe_v", "shake")
-FINGER_MODES = {1: "finger", 2: "hand"}     # finger_1: one finger, finger_2: the whole hand
+GESTURES = (
+    "grab",
+    "tap",
+    "expand",
+    "pinch",
+    "rotation_cw",
+    "rotation_ccw",
+    "swipe_right",
+    "swipe_left",
+    "swipe_up",
+    "swipe_down",
+    "swipe_x",
+    "swipe_plus",
+    "swipe_v",
+    "shake",
+)
+FINGER_MODES = {1: "finger", 2: "hand"}  # finger_1: one finger, finger_2: the whole hand
 CLASSES = (14, 28)
 
 
@@ -47,8 +61,8 @@ class Sequence:
     """One line of a listing: where the skeletons are and what they show."""
 
     path: Path
-    gesture: int        # 1..14
-    finger: int         # 1 one finger, 2 whole hand
+    gesture: int  # 1..14
+    finger: int  # 1 one finger, 2 whole hand
     subject: int
     essai: int
     frames: int
@@ -80,12 +94,18 @@ def read_listing(listing: str | Path) -> list[Sequence]:
         try:
             g, f, s, e, l14, l28, n = (int(p) for p in parts)
         except ValueError:
-            raise DataError(f"expected 7 integers 'gesture finger subject essai label14 label28 frames', "
-                            f"got {raw.strip()!r}", str(listing), i) from None
+            raise DataError(
+                f"expected 7 integers 'gesture finger subject essai label14 label28 frames', got {raw.strip()!r}",
+                str(listing),
+                i,
+            ) from None
         if not (1 <= g <= len(GESTURES)) or f not in FINGER_MODES or l14 != g or l28 != (g - 1) * 2 + f:
-            raise DataError(f"gesture {g}, finger {f}, label14 {l14}, label28 {l28} do not fit "
-                            "1..14, 1..2, label14 = gesture, label28 = (gesture - 1) * 2 + finger",
-                            str(listing), i)
+            raise DataError(
+                f"gesture {g}, finger {f}, label14 {l14}, label28 {l28} do not fit "
+                "1..14, 1..2, label14 = gesture, label28 = (gesture - 1) * 2 + finger",
+                str(listing),
+                i,
+            )
         path = root / f"gesture_{g}" / f"finger_{f}" / f"subject_{s}" / f"essai_{e}" / SKELETON_FILE
         if not path.is_file():
             raise DataError(f"names {path.relative_to(root)}, which does not exist", str(listing), i)
@@ -109,8 +129,9 @@ def read_skeletons(path: str | Path) -> np.ndarray:
             continue
         parts = raw.split()
         if len(parts) != 3 * N_JOINTS:
-            raise DataError(f"expected {3 * N_JOINTS} numbers ({N_JOINTS} joints x 3), got {len(parts)} "
-                            "(truncated?)", str(path), i)
+            raise DataError(
+                f"expected {3 * N_JOINTS} numbers ({N_JOINTS} joints x 3), got {len(parts)} (truncated?)", str(path), i
+            )
         try:
             row = np.array([float(p) for p in parts])
         except ValueError as e:
@@ -132,7 +153,7 @@ def hand_of(skeleton: np.ndarray, index: int = 0) -> Hand:
     wrist, palm = skeleton[0], skeleton[1]
     joints = np.full((5, 5, 3), np.nan)
     joints[:, 1:] = skeleton[2:].reshape(5, 4, 3)
-    joints[0, 0] = joints[0, 1]                       # the thumb's metacarpal has zero length
+    joints[0, 0] = joints[0, 1]  # the thumb's metacarpal has zero length
     direction = _unit(joints[2, 1] - wrist)
     across = joints[1, 1] - joints[4, 1]
     normal = np.cross(across, direction)

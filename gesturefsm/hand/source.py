@@ -65,8 +65,7 @@ class SkipCounts:
 
     def as_dict(self) -> dict:
         """Frames in and out and the skipped ones by reason, as a dict."""
-        return {"frames_in": self.frames_in, "frames_out": self.frames_out,
-                "skipped": dict(self.skipped)}
+        return {"frames_in": self.frames_in, "frames_out": self.frames_out, "skipped": dict(self.skipped)}
 
 
 class FrameSanitizer:
@@ -90,7 +89,7 @@ class FrameSanitizer:
         self.counts = SkipCounts()
         self.max_jump_s = max_jump_s
         self._last_t = -np.inf
-        self._jumped: float | None = None   # time of a frame dropped for jumping ahead
+        self._jumped: float | None = None  # time of a frame dropped for jumping ahead
 
     def __call__(self, frame: Frame) -> Frame | None:
         c = self.counts

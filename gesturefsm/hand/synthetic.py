@@ -38,8 +38,13 @@ HOME = np.array([0.0, 0.20, 0.0])  # a comfortable palm position 20 cm above the
 SWIPES = {f"swipe_{name}": d for name, d in DIRECTIONS.items()}
 DYNAMIC_NAMES = tuple(SWIPES) + ("touch", "pin", "circle_cw", "circle_ccw")
 STEP_KINDS = ("pose", "move", "gesture", "hide", "rest")
-_STEP_OPTIONS = {"pose": ("hold", "blend"), "move": ("duration",), "gesture": ("still", "distance"),
-                 "hide": ("to",), "rest": ()}
+_STEP_OPTIONS = {
+    "pose": ("hold", "blend"),
+    "move": ("duration",),
+    "gesture": ("still", "distance"),
+    "hide": ("to",),
+    "rest": (),
+}
 
 
 @dataclass(frozen=True)
@@ -47,23 +52,32 @@ class Variability:
     """How human and how noisy the performance is. ``seed`` makes it repeatable."""
 
     seed: int = 0
-    hand_scale: float | None = None      # None: drawn around 1.0 (sd 0.07)
-    speed: float | None = None           # None: drawn around 1.0 (sd 0.12)
-    pose_jitter_deg: float = 4.0         # per-joint offset, new for every held pose
+    hand_scale: float | None = None  # None: drawn around 1.0 (sd 0.07)
+    speed: float | None = None  # None: drawn around 1.0 (sd 0.12)
+    pose_jitter_deg: float = 4.0  # per-joint offset, new for every held pose
     tremor_deg: float = 0.8
-    noise_m: float = 0.0015              # sensor noise per joint and axis (sd)
-    noise_corr: float = 0.9              # frame-to-frame correlation: the Leap's jitter is slow
+    noise_m: float = 0.0015  # sensor noise per joint and axis (sd)
+    noise_corr: float = 0.9  # frame-to-frame correlation: the Leap's jitter is slow
     rate_hz: float = 100.0
     timestamp_jitter_s: float = 0.0008
     drop_prob: float = 0.005
-    dip_prob: float = 0.002              # chance per frame that a confidence dip starts
+    dip_prob: float = 0.002  # chance per frame that a confidence dip starts
     side: str = "right"
 
     @classmethod
     def perfect(cls, seed: int = 0, **kw) -> "Variability":
         """No noise at all: for tests that need exact geometry."""
-        base = dict(seed=seed, hand_scale=1.0, speed=1.0, pose_jitter_deg=0.0, tremor_deg=0.0,
-                    noise_m=0.0, timestamp_jitter_s=0.0, drop_prob=0.0, dip_prob=0.0)
+        base = dict(
+            seed=seed,
+            hand_scale=1.0,
+            speed=1.0,
+            pose_jitter_deg=0.0,
+            tremor_deg=0.0,
+            noise_m=0.0,
+            timestamp_jitter_s=0.0,
+            drop_prob=0.0,
+            dip_prob=0.0,
+        )
         base.update(kw)
         return cls(**base)
 
@@ -76,13 +90,14 @@ class _Key:
     palm: np.ndarray
     direction: np.ndarray
     normal: np.ndarray
-    real: str | None = None   # the bank pose whose recorded fingers are shown, else synthetic
+    real: str | None = None  # the bank pose whose recorded fingers are shown, else synthetic
 
 
 @dataclass
 class Segment:
     """One timed part of a performance: duration (s), label, whether the hand is visible, its state
     over the part's phase, and recorded fingers to show instead (or None)."""
+
     duration: float
     label: str | None
     visible: bool
@@ -102,7 +117,7 @@ def _smooth(s: float) -> float:
 
 
 def _min_jerk(s: float) -> float:
-    return s ** 3 * (10 - 15 * s + 6 * s * s)
+    return s**3 * (10 - 15 * s + 6 * s * s)
 
 
 def _mirror(v, side: str) -> np.ndarray:
@@ -125,8 +140,13 @@ class Performer:
         self.geom = HandGeometry(self.scale)
         self.phase = float(rng.uniform(0, 1000)) if bank is not None else 0.0  # where in the bank's frames
         start = pose("open_hand", self.scale)
-        self.key = _Key(start.params.copy(), HOME.copy(), _mirror(start.direction, var.side),
-                        _mirror(start.normal, var.side), self._real("open_hand"))
+        self.key = _Key(
+            start.params.copy(),
+            HOME.copy(),
+            _mirror(start.direction, var.side),
+            _mirror(start.normal, var.side),
+            self._real("open_hand"),
+        )
         self.segments: list[Segment] = []
         for i, step in enumerate(script):
             line = step.get(LINE) if isinstance(step, dict) else None
@@ -147,7 +167,8 @@ class Performer:
         file, line, n = where
         # an unknown option is an error at its own line, with the closest known one
         Doc(step, file, f"{kind} step" if line else f"step {n}: {kind} step", line).check_keys(
-            [kind, *_STEP_OPTIONS[kind]])
+            [kind, *_STEP_OPTIONS[kind]]
+        )
         getattr(self, f"_step_{kind}")(step, where)
 
     def _num(self, step: dict, key: str, default: float, where: str) -> float:
@@ -171,11 +192,16 @@ class Performer:
 
         def state(s, a=a, b=b):
             k = _smooth(s)
-            return ((1 - k) * a.params + k * b.params, (1 - k) * a.palm + k * b.palm,
-                    (1 - k) * a.direction + k * b.direction, (1 - k) * a.normal + k * b.normal)
+            return (
+                (1 - k) * a.params + k * b.params,
+                (1 - k) * a.palm + k * b.palm,
+                (1 - k) * a.direction + k * b.direction,
+                (1 - k) * a.normal + k * b.normal,
+            )
 
         fingers = None
         if a.real is not None or b.real is not None:
+
             def fingers(s, t, a=a, b=b):  # from one hand to the other, real or synthetic
                 (la, ca), (lb, cb) = self._shown(a, t), self._shown(b, t)
                 k = _smooth(s)
@@ -193,8 +219,9 @@ class Performer:
             if label in POSE_NAMES:
                 params = pose(label, self.scale).settle(params, self.geom)
         fingers = None if k.real is None else (lambda s, t, k=k: self._shown(k, t))
-        self.segments.append(Segment(duration, label, visible,
-                                     lambda s, p=params, k=k: (p, k.palm, k.direction, k.normal), fingers))
+        self.segments.append(
+            Segment(duration, label, visible, lambda s, p=params, k=k: (p, k.palm, k.direction, k.normal), fingers)
+        )
 
     def _step_pose(self, step, where):
         name = step["pose"]
@@ -204,14 +231,21 @@ class Performer:
         blend = self._num(step, "blend", 0.3, where) / self.speed
         hold = self._num(step, "hold", 1.0, where)
         side = self.var.side
-        self._blend_to(p.params.copy(), self.key.palm, _mirror(p.direction, side), _mirror(p.normal, side), blend,
-                       real=self._real(name))
+        self._blend_to(
+            p.params.copy(),
+            self.key.palm,
+            _mirror(p.direction, side),
+            _mirror(p.normal, side),
+            blend,
+            real=self._real(name),
+        )
         self._hold(hold, name)
 
     def _step_move(self, step, where):
         target = step["move"]
-        if not (isinstance(target, (list, tuple)) and len(target) == 3
-                and all(isinstance(v, (int, float)) for v in target)):
+        if not (
+            isinstance(target, (list, tuple)) and len(target) == 3 and all(isinstance(v, (int, float)) for v in target)
+        ):
             raise _error(where, f"move needs [x, y, z] in metres, got {target!r}")
         duration = self._num(step, "duration", 0.8, where) / self.speed
         k = self.key
@@ -290,8 +324,9 @@ class Performer:
         p = pose(name, self.scale)
         if self.key.real is not None or not np.allclose(self.key.params, p.params):
             side = self.var.side
-            self._blend_to(p.params.copy(), self.key.palm, _mirror(p.direction, side),
-                           _mirror(p.normal, side), 0.3 / self.speed)
+            self._blend_to(
+                p.params.copy(), self.key.palm, _mirror(p.direction, side), _mirror(p.normal, side), 0.3 / self.speed
+            )
 
     def _path(self, duration, label, offset):
         k = self.key
@@ -312,8 +347,13 @@ class Performer:
 class SyntheticHand(SourceBase):
     """A :class:`Performer` sampled like a Leap: ~100 Hz, noisy, sometimes dropping frames."""
 
-    def __init__(self, script: list[dict] | None = None, variability: Variability | None = None,
-                 name: str = "<script>", bank=None):
+    def __init__(
+        self,
+        script: list[dict] | None = None,
+        variability: Variability | None = None,
+        name: str = "<script>",
+        bank=None,
+    ):
         """``bank``: a :class:`~gesturefsm.hand.handbank.HandBank` whose recorded fingers show its poses."""
         self.var = variability or Variability()
         self.script = script if script is not None else default_script()
@@ -378,7 +418,7 @@ class SyntheticHand(SourceBase):
             if dip_left == 0 and var.dip_prob and rng.random() < var.dip_prob:
                 dip_left = int(rng.integers(5, 16))
             if real_conf is not None:
-                conf = float(real_conf)   # the tracker's confidence in that recorded hand
+                conf = float(real_conf)  # the tracker's confidence in that recorded hand
             elif dip_left:
                 dip_left -= 1
                 conf = float(rng.uniform(0.15, 0.35))
@@ -386,8 +426,9 @@ class SyntheticHand(SourceBase):
                 conf = min(1.0, max(0.0, float(rng.normal(0.97, 0.02))))
             wrist = to_sensor(_WRIST * geom.scale, palm, axes)
             elbow = to_sensor(_ELBOW * geom.scale, palm, axes)
-            hand = Hand(hand_id, var.side, conf, palm_seen, axes[:, 2].copy(), axes[:, 0].copy(),
-                        joints, vel, wrist, elbow)
+            hand = Hand(
+                hand_id, var.side, conf, palm_seen, axes[:, 2].copy(), axes[:, 0].copy(), joints, vel, wrist, elbow
+            )
             yield Frame(stamp, (hand,), frame_id, label=seg.label)
 
 
@@ -402,8 +443,11 @@ def default_script(reps: int = 1) -> list[dict]:
     return steps
 
 
-def wander_script(seed: int, seconds: float = 60.0, poses: tuple[str, ...] = ("open_hand", "grab", "point",
-                  "pinch", "victory", "rock", "thumbs_up")) -> list[dict]:
+def wander_script(
+    seed: int,
+    seconds: float = 60.0,
+    poses: tuple[str, ...] = ("open_hand", "grab", "point", "pinch", "victory", "rock", "thumbs_up"),
+) -> list[dict]:
     """Ordinary hand motion that is no dynamic gesture: unhurried moves about the
     workspace, pose changes and pauses. For measuring false fires."""
     rng = np.random.default_rng(seed)
@@ -426,8 +470,9 @@ def wander_script(seed: int, seconds: float = 60.0, poses: tuple[str, ...] = ("o
     return steps
 
 
-def mixed_script(seed: int, gestures: int = 40, names: tuple[str, ...] = DYNAMIC_NAMES,
-                 idle_s: tuple[float, float] = (4.0, 8.0)) -> list[dict]:
+def mixed_script(
+    seed: int, gestures: int = 40, names: tuple[str, ...] = DYNAMIC_NAMES, idle_s: tuple[float, float] = (4.0, 8.0)
+) -> list[dict]:
     """Ordinary motion (:func:`wander_script`) with a dynamic gesture after every stretch:
     for measuring spotting in a continuous stream."""
     rng = np.random.default_rng((seed, 2))

@@ -18,7 +18,7 @@ class LiveFrames:
             try:
                 for f in source:
                     self._q.put(f)
-            except Exception as e:   # a device that goes away: said in the app
+            except Exception as e:  # a device that goes away: said in the app
                 self.error = f"{type(e).__name__}: {e}"
 
         threading.Thread(target=pump, daemon=True, name="live-source").start()

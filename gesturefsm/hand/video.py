@@ -62,7 +62,7 @@ class _HandIds:
         """Ids for this frame's hands, given their sides in detection order."""
         ids, seen = [], set()
         for side in sides:
-            if side in seen:          # a second hand of one side: its own id, never the first's
+            if side in seen:  # a second hand of one side: its own id, never the first's
                 ids.append(self._new())
                 continue
             seen.add(side)
@@ -83,8 +83,13 @@ class CameraSource(SourceBase):
 
     default_filter = CAMERA_FILTER
 
-    def __init__(self, camera: CameraConfig | None = None, detector: HandDetector | None = None,
-                 model: str | None = None, complexity: int = 1):
+    def __init__(
+        self,
+        camera: CameraConfig | None = None,
+        detector: HandDetector | None = None,
+        model: str | None = None,
+        complexity: int = 1,
+    ):
         self.camera = camera or CameraConfig()
         self.detector = detector or open_detector(model, complexity=complexity)
         self._ids = _HandIds()
@@ -125,9 +130,16 @@ class VideoSource(CameraSource):
     as they decode, or at the video's own rate with ``realtime``. ``width`` rescales each
     image first (None: as recorded)."""
 
-    def __init__(self, path: str | Path, camera: CameraConfig | None = None, model: str | None = None,
-                 width: int | None = 640, realtime: bool = False, complexity: int = 1,
-                 detector: HandDetector | None = None):
+    def __init__(
+        self,
+        path: str | Path,
+        camera: CameraConfig | None = None,
+        model: str | None = None,
+        width: int | None = 640,
+        realtime: bool = False,
+        complexity: int = 1,
+        detector: HandDetector | None = None,
+    ):
         self.path = Path(path)
         where = str(self.path)
         if not self.path.is_file():
@@ -166,8 +178,9 @@ class VideoSource(CameraSource):
             n += 1
         # a damaged file decodes up to the damage and then reads as ended
         if self.declared_frames and n < self.declared_frames - 1:
-            raise DataError(f"the video ended after {n} of its {self.declared_frames} frames "
-                            "(truncated or corrupt)", str(self.path))
+            raise DataError(
+                f"the video ended after {n} of its {self.declared_frames} frames (truncated or corrupt)", str(self.path)
+            )
         if n == 0:
             raise DataError("the video has no frames that decode", str(self.path))
 
@@ -188,12 +201,21 @@ class WebcamSource(CameraSource):
     arm), and reopens the camera until it comes back; without, it raises
     :class:`DeviceError` after ``timeout_s``."""
 
-    live = True   # frames keep coming until the consumer stops
+    live = True  # frames keep coming until the consumer stops
 
-    def __init__(self, index: int = 0, camera: CameraConfig | None = None, model: str | None = None,
-                 width: int = 640, height: int = 360, timeout_s: float = 2.0, reconnect: bool = False,
-                 complexity: int = 1, detector: HandDetector | None = None,
-                 capture_factory: Callable[[int], object] | None = None):
+    def __init__(
+        self,
+        index: int = 0,
+        camera: CameraConfig | None = None,
+        model: str | None = None,
+        width: int = 640,
+        height: int = 360,
+        timeout_s: float = 2.0,
+        reconnect: bool = False,
+        complexity: int = 1,
+        detector: HandDetector | None = None,
+        capture_factory: Callable[[int], object] | None = None,
+    ):
         cv2 = _cv2()
         self.index = index
         self.width, self.height = width or 640, height
@@ -203,8 +225,10 @@ class WebcamSource(CameraSource):
         self._open = capture_factory or cv2.VideoCapture
         self._cap = self._connect()
         if self._cap is None:
-            raise DeviceError(f"no camera at index {index} (OpenCV could not open it); "
-                              "try another --source webcam:INDEX, or --source video --file FILE")
+            raise DeviceError(
+                f"no camera at index {index} (OpenCV could not open it); "
+                "try another --source webcam:INDEX, or --source video --file FILE"
+            )
         self.rate_hz = 30.0
         super().__init__(camera, detector, model, complexity)
 

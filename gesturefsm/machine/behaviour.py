@@ -38,8 +38,15 @@ VERSION = 1
 SEP = "/"
 ESTOP = "estop"
 BOOT, START = "boot", "start"
-DEFAULT_SETTINGS = {"debounce_s": 0.1, "release_s": 0.6, "stale_s": 0.1, "max_speed": 0.25, "clutch": None,
-                    "estop_gesture": None, "min_confidence": 0.0}
+DEFAULT_SETTINGS = {
+    "debounce_s": 0.1,
+    "release_s": 0.6,
+    "stale_s": 0.1,
+    "max_speed": 0.25,
+    "clutch": None,
+    "estop_gesture": None,
+    "min_confidence": 0.0,
+}
 
 
 class _State(NestedState):
@@ -61,6 +68,7 @@ class _GraphMachine(HierarchicalGraphMachine):
 class TransitionSpec:
     """One transition of a behaviour file: its trigger, source states, destination (None: internal),
     guards, actions and line."""
+
     trigger: Trigger
     source: list[str]
     dest: str | None
@@ -73,7 +81,8 @@ class TransitionSpec:
 class StateSpec:
     """One state of a behaviour file: its full path, children, initial child, whether parallel,
     enter and exit actions, and line."""
-    name: str            # full path
+
+    name: str  # full path
     children: list["StateSpec"] = field(default_factory=list)
     initial: str | None = None
     parallel: bool = False
@@ -91,6 +100,7 @@ class StateSpec:
 class Behaviour:
     """A checked behaviour file: its gestures, settings, states, transitions and paths, plus the
     clutch and e-stop gestures (None when not set)."""
+
     path: str
     description: str
     gestures: GestureSet
@@ -100,8 +110,8 @@ class Behaviour:
     transitions: list[TransitionSpec]
     paths: dict
     all_states: dict[str, StateSpec]
-    clutch: Trigger | None = None          # the arm follows only while this gesture is held
-    estop_gesture: Trigger | None = None   # this gesture's onset e-stops the arm
+    clutch: Trigger | None = None  # the arm follows only while this gesture is held
+    estop_gesture: Trigger | None = None  # this gesture's onset e-stops the arm
 
     @property
     def triggers(self) -> set[str]:
@@ -112,8 +122,7 @@ class Behaviour:
     def _state_dicts(self, states: list[StateSpec], bind) -> list[dict]:
         out = []
         for s in states:
-            d = {"name": s.leaf, "on_enter": [bind(c) for c in s.on_enter],
-                 "on_exit": [bind(c) for c in s.on_exit]}
+            d = {"name": s.leaf, "on_enter": [bind(c) for c in s.on_enter], "on_exit": [bind(c) for c in s.on_exit]}
             if s.children:
                 kids = self._state_dicts(s.children, bind)
                 if s.parallel:
@@ -127,10 +136,14 @@ class Behaviour:
     def _transition_dicts(self, bind) -> list[dict]:
         out = []
         for t in self.transitions:
-            d = {"trigger": t.trigger.name, "source": t.source if len(t.source) > 1 else t.source[0],
-                 "dest": t.dest, "conditions": [bind(g) for g in t.guards if not g.negate],
-                 "unless": [bind(g) for g in t.guards if g.negate],
-                 "after": [bind(a) for a in t.actions]}
+            d = {
+                "trigger": t.trigger.name,
+                "source": t.source if len(t.source) > 1 else t.source[0],
+                "dest": t.dest,
+                "conditions": [bind(g) for g in t.guards if not g.negate],
+                "unless": [bind(g) for g in t.guards if g.negate],
+                "after": [bind(a) for a in t.actions],
+            }
             out.append(d)
         out.append({"trigger": ESTOP, "source": "*", "dest": ESTOP})
         out.append({"trigger": "reset", "source": ESTOP, "dest": self.initial})
@@ -138,6 +151,7 @@ class Behaviour:
 
     def build(self, model, graph: bool = False, graph_engine: str = "mermaid"):
         """A transitions machine over ``model`` (callbacks get the model as their context)."""
+
         def bind(call: Call):
             fn, args = call.unit.fn, call.args
 
@@ -154,14 +168,22 @@ class Behaviour:
         states.append({"name": BOOT})
         transitions = self._transition_dicts(bind)
         transitions.append({"trigger": START, "source": BOOT, "dest": self.initial})
-        kw = dict(model=model, states=states, transitions=transitions, initial=BOOT,
-                  auto_transitions=False, ignore_invalid_triggers=True, queued=True)
+        kw = dict(
+            model=model,
+            states=states,
+            transitions=transitions,
+            initial=BOOT,
+            auto_transitions=False,
+            ignore_invalid_triggers=True,
+            queued=True,
+        )
         if graph:
             return _GraphMachine(**kw, graph_engine=graph_engine, show_conditions=True)
         return _Machine(**kw)
 
 
 # -- loading -------------------------------------------------------------------------
+
 
 def _calls(doc: Doc, key: str, registry, what: str, check=None) -> list[Call]:
     out = []
@@ -178,8 +200,9 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
     """A :class:`Behaviour` from YAML data, with its scene and gesture files loaded relative to
     ``file`` unless given; a bad field is a :class:`ConfigError` at its line."""
     top = Doc(data, file, "behaviour", 1)
-    top.check_keys(["version", "description", "gestures", "scene", "settings", "initial", "states", "transitions",
-                    "paths"])
+    top.check_keys(
+        ["version", "description", "gestures", "scene", "settings", "initial", "states", "transitions", "paths"]
+    )
     top.check_version(VERSION)
     if scene is None and top.has("scene"):  # the scene names resolve against when none is given
         from gesturefsm.robot.scene import load_scene
@@ -211,8 +234,11 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
             except ValueError:
                 hand_gestures[k] = None
             if hand_gestures[k] is None or hand_gestures[k].gesture not in gestures.names:
-                raise sd.error(f"settings.{k}: {short(v)} is not a gesture of {gestures.path} "
-                               "(optionally with a side: left:open_hand)", k)
+                raise sd.error(
+                    f"settings.{k}: {short(v)} is not a gesture of {gestures.path} "
+                    "(optionally with a side: left:open_hand)",
+                    k,
+                )
             settings[k] = v
     gesture_names = set(gestures.names) | set(SPECIAL_GESTURES)
     hold_marks = set(gestures.hold_marks)
@@ -220,12 +246,14 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
 
     def check_call(call: Call) -> None:
         if call.unit.name == "switch_workspace" and call.args[0] not in mapping.workspaces:
-            raise ValueError(f"switch_workspace: unknown workspace {call.args[0]!r} "
-                             f"(known: {', '.join(mapping.workspaces)})")
+            raise ValueError(
+                f"switch_workspace: unknown workspace {call.args[0]!r} (known: {', '.join(mapping.workspaces)})"
+            )
         if call.unit.name == "set_from_value" and call.args[0] not in {v.name for v in gestures.values}:
             raise ValueError(f"set_from_value: {call.args[0]!r} is not a value gesture of {gestures.path}")
-        if call.unit.name == "play" and call.args[0] \
-                and call.args[0] not in paths:   # play(nosuchpath) stayed "playing" forever
+        if (
+            call.unit.name == "play" and call.args[0] and call.args[0] not in paths
+        ):  # play(nosuchpath) stayed "playing" forever
             raise ValueError(f"play: no path {call.args[0]!r} (paths: {', '.join(paths) or 'none'})")
 
     paths = {}
@@ -244,13 +272,18 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
             sd.what = f"state {name!r}"
             sd.check_keys(["name", "description", "initial", "children", "parallel", "on_enter", "on_exit"])
             if SEP in name or name in (ESTOP, BOOT):
-                raise sd.error(f"{sd.what}: a state name may not contain {SEP!r} or be {ESTOP!r} or {BOOT!r} (built in)")
+                raise sd.error(
+                    f"{sd.what}: a state name may not contain {SEP!r} or be {ESTOP!r} or {BOOT!r} (built in)"
+                )
             full = f"{prefix}{name}"
             if full in all_states:
                 raise sd.error(f"{sd.what}: declared twice")
-            spec = StateSpec(full, line=sd.line,
-                             on_enter=_calls(sd, "on_enter", ACTIONS, sd.what, check_call),
-                             on_exit=_calls(sd, "on_exit", ACTIONS, sd.what, check_call))
+            spec = StateSpec(
+                full,
+                line=sd.line,
+                on_enter=_calls(sd, "on_enter", ACTIONS, sd.what, check_call),
+                on_exit=_calls(sd, "on_exit", ACTIONS, sd.what, check_call),
+            )
             all_states[full] = spec
             if sd.has("children") and sd.has("parallel"):
                 raise sd.error(f"{sd.what}: give children or parallel, not both")
@@ -263,8 +296,10 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
                     if init is None:
                         raise sd.error(f"{sd.what}: has children but no initial state")
                     if init not in {c.leaf for c in spec.children}:
-                        raise sd.error(f"{sd.what}: initial {init!r} is not one of its children "
-                                       f"({', '.join(c.leaf for c in spec.children)})")
+                        raise sd.error(
+                            f"{sd.what}: initial {init!r} is not one of its children "
+                            f"({', '.join(c.leaf for c in spec.children)})"
+                        )
                     spec.initial = init
             elif sd.has("initial"):
                 raise sd.error(f"{sd.what}: initial is only for states with children")
@@ -278,16 +313,17 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
     if initial is None:
         raise top.error("behaviour: missing the initial state (initial: NAME)")
     if initial not in all_states:
-        raise top.error(f"behaviour: initial state {initial!r} is not declared "
-                        f"(states: {', '.join(all_states)})")
+        raise top.error(f"behaviour: initial state {initial!r} is not declared (states: {', '.join(all_states)})")
 
     def state_ref(doc: Doc, name, what: str, allow_star=False) -> str:
         if allow_star and name == "*":
             return "*"
         if not isinstance(name, str) or name not in all_states:
             hint = did_you_mean(str(name), all_states)
-            raise doc.error(f"{doc.what}: {what} {name!r} is not a state{hint} (states are named by path, "
-                            f"e.g. {next(iter(all_states))!r})")
+            raise doc.error(
+                f"{doc.what}: {what} {name!r} is not a state{hint} (states are named by path, "
+                f"e.g. {next(iter(all_states))!r})"
+            )
         return name
 
     transitions = []
@@ -299,28 +335,36 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
         except ValueError as e:
             raise td.error(f"transition: {e}") from None
         td.what = f"transition {trig.text!r}"
-        if trig.gesture in (ESTOP, "reset"):   # a user transition on estop left the machine live while stopped
-            raise td.error(f"{td.what}: {trig.gesture} is built in (every state -> {ESTOP}, {ESTOP} -> the initial "
-                           "state); a behaviour may not add transitions on it", "trigger")
+        if trig.gesture in (ESTOP, "reset"):  # a user transition on estop left the machine live while stopped
+            raise td.error(
+                f"{td.what}: {trig.gesture} is built in (every state -> {ESTOP}, {ESTOP} -> the initial "
+                "state); a behaviour may not add transitions on it",
+                "trigger",
+            )
         if trig.side is not None and trig.gesture not in gesture_names:
             hint = did_you_mean(trig.gesture, gesture_names)
             raise td.error(f"{td.what}: unknown gesture {trig.gesture!r}{hint} (gestures of {gestures.path})")
         if trig.kind == "hold" and trig.hold_s not in hold_marks:
-            raise td.error(f"{td.what}: the gesture file emits hold events at "
-                           f"{', '.join(f'{m:g}' for m in sorted(hold_marks))} s, not {trig.hold_s:g} s")
+            raise td.error(
+                f"{td.what}: the gesture file emits hold events at "
+                f"{', '.join(f'{m:g}' for m in sorted(hold_marks))} s, not {trig.hold_s:g} s"
+            )
         src = td.get("source", "*")
         sources = [state_ref(td, s, "source", allow_star=True) for s in (src if isinstance(src, list) else [src])]
         dest = td.get("dest")
         if dest is not None:
             dest = state_ref(td, dest, "dest")
         guards = _calls(td, "guard", GUARDS, td.what) + [
-            Call(c.unit, c.args, True, c.text) for c in _calls(td, "unless", GUARDS, td.what)]
+            Call(c.unit, c.args, True, c.text) for c in _calls(td, "unless", GUARDS, td.what)
+        ]
         actions = _calls(td, "actions", ACTIONS, td.what, check_call)
         if trig.gesture in ("unknown", "no_hand"):
             unsafe = [a.unit.name for a in actions if not a.unit.safe]
             if unsafe:
-                raise td.error(f"{td.what}: {trig.gesture} may only stop or observe; "
-                               f"{', '.join(unsafe)} would act on a recognition nobody made")
+                raise td.error(
+                    f"{td.what}: {trig.gesture} may only stop or observe; "
+                    f"{', '.join(unsafe)} would act on a recognition nobody made"
+                )
         transitions.append(TransitionSpec(trig, sources, dest, guards, actions, td.line))
 
     # every declared state must be entered somehow: the initial state, a transition's dest,
@@ -341,11 +385,25 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
             todo.append(f"{name}{SEP}{spec.initial}")
     for name, spec in all_states.items():
         if name not in entered:
-            raise ConfigError(f"state {name!r} is never reached: no transition leads to it "
-                              "and it is not an initial state", file, spec.line)
+            raise ConfigError(
+                f"state {name!r} is never reached: no transition leads to it and it is not an initial state",
+                file,
+                spec.line,
+            )
 
-    b = Behaviour(file, top.string("description", ""), gestures, settings, initial, states, transitions,
-                  paths, all_states, hand_gestures.get("clutch"), hand_gestures.get("estop_gesture"))
+    b = Behaviour(
+        file,
+        top.string("description", ""),
+        gestures,
+        settings,
+        initial,
+        states,
+        transitions,
+        paths,
+        all_states,
+        hand_gestures.get("clutch"),
+        hand_gestures.get("estop_gesture"),
+    )
     return b
 
 

@@ -24,8 +24,9 @@ OBJECT_KINDS = ("any", "box", "drawer", "button")
 @dataclass(frozen=True)
 class Param:
     """One parameter of an action or guard: its name, type (float, str, or allowed words), default."""
+
     name: str
-    type: type | tuple          # float, str, or a tuple of allowed words
+    type: type | tuple  # float, str, or a tuple of allowed words
     default: object = None
 
     @property
@@ -37,6 +38,7 @@ class Param:
 @dataclass(frozen=True)
 class Unit:
     """A registered action or guard: its name, function, parameters, whether it is safe, and its doc."""
+
     name: str
     fn: Callable
     params: tuple[Param, ...] = ()
@@ -47,17 +49,21 @@ class Unit:
 def action(name: str, *params: Param, safe: bool = False):
     """Register the decorated function as the action ``name`` with ``params``; ``safe`` ones only
     stop or observe."""
+
     def deco(fn):
         ACTIONS.register(name, Unit(name, fn, params, safe, (fn.__doc__ or "").strip()))
         return fn
+
     return deco
 
 
 def guard(name: str, *params: Param):
     """Register the decorated function as the guard ``name`` with ``params`` (guards are safe)."""
+
     def deco(fn):
         GUARDS.register(name, Unit(name, fn, params, True, (fn.__doc__ or "").strip()))
         return fn
+
     return deco
 
 
@@ -68,6 +74,7 @@ _CALL = re.compile(r"^\s*(!)?\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\((.*)\))?\s*$")
 class Call:
     """A checked call of an action or guard from YAML: the unit, its arguments, whether negated
     (``!guard``), and the text written."""
+
     unit: Unit
     args: tuple
     negate: bool = False
@@ -87,8 +94,10 @@ def parse_call(text: str, registry: Registry, extra_check=None) -> Call:
     unit = registry.get(name)
     raw = [a.strip() for a in argtext.split(",")] if argtext and argtext.strip() else []
     if len(raw) > len(unit.params):
-        raise ValueError(f"{name} takes at most {len(unit.params)} argument(s) "
-                         f"({', '.join(p.name for p in unit.params) or 'none'}), got {len(raw)}")
+        raise ValueError(
+            f"{name} takes at most {len(unit.params)} argument(s) "
+            f"({', '.join(p.name for p in unit.params) or 'none'}), got {len(raw)}"
+        )
     args = []
     for i, p in enumerate(unit.params):
         if i >= len(raw):
@@ -102,7 +111,7 @@ def parse_call(text: str, registry: Registry, extra_check=None) -> Call:
                 v = float(a)
             except ValueError:
                 raise ValueError(f"{name}: argument {p.name!r} must be a number, got {a!r}") from None
-            if not math.isfinite(v):   # step_move(left, nan) left the target NaN for the rest of the run
+            if not math.isfinite(v):  # step_move(left, nan) left the target NaN for the rest of the run
                 raise ValueError(f"{name}: argument {p.name!r} must be a finite number, got {a!r}")
             args.append(v)
         elif isinstance(p.type, tuple):

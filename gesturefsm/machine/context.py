@@ -19,26 +19,27 @@ from gesturefsm.robot.interface import Robot
 from gesturefsm.robot.mapping import LEAP_TO_BASE, WorkspaceMapping
 from gesturefsm.robot.scene import Box, Button, Drawer
 
-HAND_DIRECTIONS = DIRECTIONS   # step_move's directions, in the sensor's axes
+HAND_DIRECTIONS = DIRECTIONS  # step_move's directions, in the sensor's axes
 
 
 @dataclass
 class Motion:
     """Where the arm's motion comes from now: following the hand (anchors, strict axis and range in m),
     a step goal, queued presses, and path playback or scrubbing."""
+
     follow: bool = False
-    anchor_hand: np.ndarray | None = None   # hand point (Leap) when following (re)started
-    anchor_tool: np.ndarray | None = None   # commanded tool position then
-    strict_axis: np.ndarray | None = None   # unit vector: follow only along it
-    strict_range: tuple[float, float] = (-np.inf, np.inf)   # along the axis, base frame
+    anchor_hand: np.ndarray | None = None  # hand point (Leap) when following (re)started
+    anchor_tool: np.ndarray | None = None  # commanded tool position then
+    strict_axis: np.ndarray | None = None  # unit vector: follow only along it
+    strict_range: tuple[float, float] = (-np.inf, np.inf)  # along the axis, base frame
     step_goal: np.ndarray | None = None
-    press: list = field(default_factory=list)   # queued press targets (button clicks)
+    press: list = field(default_factory=list)  # queued press targets (button clicks)
     press_button: str | None = None
     path: str | None = None
     path_s: float = 0.0
     playing: bool = False
     scrubbing: bool = False
-    scrub_anchor: tuple[float, float] | None = None   # (hand x, path s) when the scrub started
+    scrub_anchor: tuple[float, float] | None = None  # (hand x, path s) when the scrub started
 
     def reanchor(self) -> None:
         """Anchor afresh at the next hand point (the tool does not jump to the hand)."""
@@ -56,12 +57,12 @@ class Context:
         self.paths = paths
         self.settings = settings
         self.motion = Motion()
-        self.target = sim.tool_pose()[0].copy()      # the commanded tool position
+        self.target = sim.tool_pose()[0].copy()  # the commanded tool position
         self.params: dict[str, float] = {"speed": settings.get("max_speed", 0.25)}
-        self.values: dict[str, float] = {}           # latest value gestures (right hand)
-        self.hand: dict[str, object] = {}            # side -> latest ProcessedFrame
-        self.notes: list[tuple[str, str]] = []       # (kind, text) events for logs
-        self.robot_events: list[str] = []            # robot.* triggers to fire next tick
+        self.values: dict[str, float] = {}  # latest value gestures (right hand)
+        self.hand: dict[str, object] = {}  # side -> latest ProcessedFrame
+        self.notes: list[tuple[str, str]] = []  # (kind, text) events for logs
+        self.robot_events: list[str] = []  # robot.* triggers to fire next tick
         self.estopped = False
 
     def note(self, kind: str, text: str) -> None:
@@ -87,6 +88,7 @@ class Context:
 
 
 # -- actions ------------------------------------------------------------------------
+
 
 @action("follow_on")
 def follow_on(ctx: Context) -> None:
@@ -249,8 +251,13 @@ def set_scale(ctx: Context, scale: float) -> None:
     ctx.motion.reanchor()
 
 
-@action("set_from_value", Param("value", str), Param("param", ("scale", "speed")),
-        Param("low", float, 0.0), Param("high", float, 1.0))
+@action(
+    "set_from_value",
+    Param("value", str),
+    Param("param", ("scale", "speed")),
+    Param("low", float, 0.0),
+    Param("high", float, 1.0),
+)
 def set_from_value(ctx: Context, value: str, param: str, low: float, high: float) -> None:
     """Set ``scale`` or ``speed`` from a value gesture (0..1 -> low..high), e.g. pinch distance."""
     v = ctx.values.get(value)
@@ -270,6 +277,7 @@ def log(ctx: Context, message: str) -> None:
 
 
 # -- guards -----------------------------------------------------------------------
+
 
 @guard("near", Param("kind", OBJECT_KINDS, "any"))
 def near(ctx: Context, kind: str) -> bool:

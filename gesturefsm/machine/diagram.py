@@ -42,9 +42,12 @@ def _draw(behaviour_path: str, out: str, scene: str | None = None) -> tuple[str,
             import graphviz  # noqa: F401
         except ImportError:
             graphviz = None
-        if graphviz is None or shutil.which("dot") is None:   # never a quiet .md in its place
-            raise ConfigError(f"writing {suffix} needs graphviz (pip install graphviz, and its 'dot' program); "
-                              "-o NAME.md writes mermaid text without it", "--out")
+        if graphviz is None or shutil.which("dot") is None:  # never a quiet .md in its place
+            raise ConfigError(
+                f"writing {suffix} needs graphviz (pip install graphviz, and its 'dot' program); "
+                "-o NAME.md writes mermaid text without it",
+                "--out",
+            )
         m = b.build(_Model(), graph=True, graph_engine="graphviz")
         m.get_graph().draw(out, format=suffix[1:], prog="dot")
         return "graphviz", out
@@ -53,12 +56,18 @@ def _draw(behaviour_path: str, out: str, scene: str | None = None) -> tuple[str,
 
 def _mermaid_ids(text: str) -> str:
     """Mermaid ids may not contain '/': our state paths do."""
+
     def fix(match):
         return match.group(0).replace("/", "__")
+
     # ids appear after 'as ', in transitions 'a --> b', and in 'Class id', '[*] --> id'
     text = re.sub(r"(?<=as )[\w/]+", fix, text)
-    text = re.sub(r"^(\s*)([\w/]+)(\s*-->\s*)([\w/*\[\]]+)", lambda m: m.group(1) + m.group(2).replace("/", "__")
-                  + m.group(3) + m.group(4).replace("/", "__"), text, flags=re.M)
+    text = re.sub(
+        r"^(\s*)([\w/]+)(\s*-->\s*)([\w/*\[\]]+)",
+        lambda m: m.group(1) + m.group(2).replace("/", "__") + m.group(3) + m.group(4).replace("/", "__"),
+        text,
+        flags=re.M,
+    )
     text = re.sub(r"(?<=--> )[\w/]+", fix, text)
     text = re.sub(r"(?<=Class )[\w/]+", fix, text)
     text = re.sub(r"(?<=state )[\w/]+(?= \{)", fix, text)

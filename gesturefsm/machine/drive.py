@@ -12,8 +12,14 @@ from collections.abc import Callable
 from gesturefsm.machine.engine import Engine, Tick
 
 
-def drive(engine: Engine, frames_until, seconds: float, operator=None,
-          stop: Callable[[Tick], bool] | None = None, realtime: bool = False) -> Tick | None:
+def drive(
+    engine: Engine,
+    frames_until,
+    seconds: float,
+    operator=None,
+    stop: Callable[[Tick], bool] | None = None,
+    realtime: bool = False,
+) -> Tick | None:
     """Step ``engine`` for ``seconds`` of simulated time, feeding it ``frames_until(t)``.
 
     ``operator`` (a simulated person, or None) sees the tool after each tick, as a person

@@ -36,8 +36,8 @@ class Playback:
     """Where a path stands: asked for by the machine, and reached by the tool."""
 
     path: str
-    requested: float      # arc length the machine asks for, m
-    reached: float        # where the tool is along the path, m
+    requested: float  # arc length the machine asks for, m
+    reached: float  # where the tool is along the path, m
     length: float
     playing: bool
     scrubbing: bool
@@ -58,25 +58,26 @@ class Tick:
     status: str
     safety: dict
     notes: list = field(default_factory=list)
-    stage_ms: dict = field(default_factory=dict)   # hand, recognition, machine, motion (IK + sim), per tick
-    active: dict = field(default_factory=dict)     # side -> {gesture: on} of the last recognition
-    probabilities: dict = field(default_factory=dict)   # side -> {class: p} (learned recognizers)
-    hand: dict = field(default_factory=dict)     # side -> the latest processed frame's values (a hand seen)
-    ik_ms: float = 0.0                           # the last IK solve's time
-    manipulability: float = float("nan")         # at the last IK solution (near 0: near a singularity)
-    playback: Playback | None = None             # the behaviour's current path, when it has paths
-    held: str | None = None                      # what the tool holds
+    stage_ms: dict = field(default_factory=dict)  # hand, recognition, machine, motion (IK + sim), per tick
+    active: dict = field(default_factory=dict)  # side -> {gesture: on} of the last recognition
+    probabilities: dict = field(default_factory=dict)  # side -> {class: p} (learned recognizers)
+    hand: dict = field(default_factory=dict)  # side -> the latest processed frame's values (a hand seen)
+    ik_ms: float = 0.0  # the last IK solve's time
+    manipulability: float = float("nan")  # at the last IK solution (near 0: near a singularity)
+    playback: Playback | None = None  # the behaviour's current path, when it has paths
+    held: str | None = None  # what the tool holds
     selected: dict = field(default_factory=dict)  # side -> the gesture it shows now (its last frame)
 
 
 class Engine:
     """One behaviour driving one robot: :meth:`step` per control tick, commands between ticks."""
 
-    def __init__(self, behaviour: Behaviour, scene: Scene, sim: Robot | None = None,
-                 recognizer=None, gui: bool = False):
+    def __init__(
+        self, behaviour: Behaviour, scene: Scene, sim: Robot | None = None, recognizer=None, gui: bool = False
+    ):
         self.behaviour = behaviour
         self.scene = scene
-        self.sim = sim or open_robot(scene.robot, scene, gui)   # the robot: any backend (named sim for history)
+        self.sim = sim or open_robot(scene.robot, scene, gui)  # the robot: any backend (named sim for history)
         s = behaviour.settings
         self.controller = Controller(self.sim, max_tool_speed=s["max_speed"])
         self.settings = s
@@ -86,8 +87,12 @@ class Engine:
         self.machine = behaviour.build(self.ctx)
         self._triggers = behaviour.triggers | {START}
         self.fire(START)
-        self.debounce = Debouncer(s["debounce_s"], s["release_s"], offset_gestures(behaviour.triggers),
-                                  urgent={(eg.side, eg.gesture) for eg in [behaviour.estop_gesture] if eg})
+        self.debounce = Debouncer(
+            s["debounce_s"],
+            s["release_s"],
+            offset_gestures(behaviour.triggers),
+            urgent={(eg.side, eg.gesture) for eg in [behaviour.estop_gesture] if eg},
+        )
         self.last_hand_t = -np.inf
         self.stale = True
         self.observers: list[Callable[[Tick], None]] = []
@@ -171,8 +176,9 @@ class Engine:
             t_hand += c1 - c0
             if hs is None:
                 continue
-            recs = self.recognizer.update(frame.timestamp, hs.processed, self.hand.memory,
-                                          independent=frame.independent)
+            recs = self.recognizer.update(
+                frame.timestamp, hs.processed, self.hand.memory, independent=frame.independent
+            )
             t_rec += clock() - c1
             for side, r in recs.items():
                 events += r.events
@@ -220,14 +226,28 @@ class Engine:
                 ctx.note("robot", f"clicked {name}")
         tool = self.sim.tool_pose()[0]
         ik = self.controller.status.ik
-        tick = Tick(t, self.state, released, triggers, tops, ctx.target.copy(), tool, self.controller.q_cmd.copy(),
-                    st, {"stale": stale, "estop": ctx.estopped}, ctx.notes,
-                    {"hand": t_hand * 1e3, "recognition": t_rec * 1e3, "machine": (c3 - c2) * 1e3,
-                     "motion": (c4 - c3) * 1e3}, {k: dict(v) for k, v in self.active.items()},
-                    {k: dict(v) for k, v in self.probabilities.items()},
-                    {s: pf.values for s, pf in ctx.hand.items()}, ik.ms if ik else 0.0,
-                    ik.manipulability if ik else float("nan"), self._playback(tool), self.sim.hold,
-                    dict(self.tops))
+        tick = Tick(
+            t,
+            self.state,
+            released,
+            triggers,
+            tops,
+            ctx.target.copy(),
+            tool,
+            self.controller.q_cmd.copy(),
+            st,
+            {"stale": stale, "estop": ctx.estopped},
+            ctx.notes,
+            {"hand": t_hand * 1e3, "recognition": t_rec * 1e3, "machine": (c3 - c2) * 1e3, "motion": (c4 - c3) * 1e3},
+            {k: dict(v) for k, v in self.active.items()},
+            {k: dict(v) for k, v in self.probabilities.items()},
+            {s: pf.values for s, pf in ctx.hand.items()},
+            ik.ms if ik else 0.0,
+            ik.manipulability if ik else float("nan"),
+            self._playback(tool),
+            self.sim.hold,
+            dict(self.tops),
+        )
         ctx.notes = []
         for obs in self.observers:
             obs(tick)
@@ -264,7 +284,7 @@ class Engine:
         if not frozen:
             desired = self._desired(t, dt)
         ws = ctx.mapping.active
-        self.controller.workspace = ws   # the controller keeps the box and the speed on what it commands
+        self.controller.workspace = ws  # the controller keeps the box and the speed on what it commands
         desired = ws.clamp(desired)
         speed = min(ctx.params.get("speed", self.settings["max_speed"]), self.settings["max_speed"])
         # clamped again: after a workspace switch the old target may lie outside the new box
@@ -273,7 +293,8 @@ class Engine:
             pf = ctx.hand.get("right")
             quat = ctx.mapping.orientation(
                 None if pf is None else np.array([pf["direction.x"], pf["direction.y"], pf["direction.z"]]),
-                None if pf is None else np.array([pf["normal.x"], pf["normal.y"], pf["normal.z"]]))
+                None if pf is None else np.array([pf["normal.x"], pf["normal.y"], pf["normal.z"]]),
+            )
             self.controller.set_goal(ctx.target, quat)
         self.controller.tick()
 
@@ -283,7 +304,8 @@ class Engine:
         if m.press:
             goal = m.press[0]
             if np.linalg.norm(tool - goal) < 0.004 or (
-                    np.linalg.norm(ctx.target - goal) < 1e-6 and self.controller.status.status in ("reached", "blocked")):
+                np.linalg.norm(ctx.target - goal) < 1e-6 and self.controller.status.status in ("reached", "blocked")
+            ):
                 m.press.pop(0)
                 if not m.press:
                     m.reanchor()
@@ -316,8 +338,11 @@ class Engine:
             clutch = self.behaviour.clutch
             hand = ctx.hand_point()
             # a release not yet certain (safety.Debouncer): hold still, so a box let go is let go where it was
-            if hand is None or (clutch is not None and self.tops.get(clutch.side) != clutch.gesture) \
-                    or self.debounce.releasing:
+            if (
+                hand is None
+                or (clutch is not None and self.tops.get(clutch.side) != clutch.gesture)
+                or self.debounce.releasing
+            ):
                 m.reanchor()
                 return ctx.target
             if m.anchor_hand is None:
@@ -334,4 +359,3 @@ class Engine:
     def close(self) -> None:
         """Close the robot."""
         self.sim.close()
-

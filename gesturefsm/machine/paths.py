@@ -1,12 +1,12 @@
 """Paths for playback (thesis 7.1.4): poses with actions at points, in YAML.
 
-    paths:
-      demo:
-        speed: 0.1            # m/s along the path
-        points:
-          - {pose: home}
-          - {position: [0.5, 0.2, 0.1], action: attach}
-          - {position: [0.5, -0.2, 0.1], action: detach}
+paths:
+  demo:
+    speed: 0.1            # m/s along the path
+    points:
+      - {pose: home}
+      - {position: [0.5, 0.2, 0.1], action: attach}
+      - {position: [0.5, -0.2, 0.1], action: detach}
 """
 
 from __future__ import annotations
@@ -21,8 +21,9 @@ from gesturefsm.yamlio import Doc
 @dataclass
 class Path:
     """A playback path: its points (N, 3) in the base frame (m), actions at point indices, speed (m/s)."""
+
     name: str
-    points: np.ndarray                  # (N, 3) base frame, m
+    points: np.ndarray  # (N, 3) base frame, m
     actions: dict[int, str] = field(default_factory=dict)
     speed: float = 0.1
 
@@ -79,8 +80,12 @@ def parse_paths(data, file: str, line: int | None, poses: dict[str, np.ndarray],
                 pts.append(poses[pose])
             else:
                 v = p.get("position")
-                if not (isinstance(v, list) and len(v) == 3 and all(isinstance(a, (int, float)) for a in v)
-                        and np.isfinite(np.array(v, float)).all()):
+                if not (
+                    isinstance(v, list)
+                    and len(v) == 3
+                    and all(isinstance(a, (int, float)) for a in v)
+                    and np.isfinite(np.array(v, float)).all()
+                ):
                     raise p.error(f"{p.what}.position must be [x, y, z] of finite numbers, got {str(v)[:60]}")
                 pts.append(np.array(v, float))
             if p.has("action"):

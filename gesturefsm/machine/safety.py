@@ -41,8 +41,13 @@ class Debouncer:
       that hand wait with it, so the machine sees them in order, or not at all).
     """
 
-    def __init__(self, debounce_s: float, release_s: float = 0.0, offsets: set[tuple[str, str]] | None = None,
-                 urgent: set[tuple[str | None, str]] = frozenset()):
+    def __init__(
+        self,
+        debounce_s: float,
+        release_s: float = 0.0,
+        offsets: set[tuple[str, str]] | None = None,
+        urgent: set[tuple[str | None, str]] = frozenset(),
+    ):
         """``offsets``: the (side, gesture) pairs whose offsets are held back (those the behaviour
         has a trigger for; None: every static gesture's). ``urgent``: (side or None for either,
         gesture) pairs whose onsets never wait for a held-back offset."""
@@ -50,11 +55,11 @@ class Debouncer:
         self.release_s = release_s
         self.offsets = offsets
         self.urgent = set(urgent)
-        self.pending: dict[str, GestureEvent] = {}   # side -> onset not yet released
-        self.live: dict[str, str] = {}               # side -> gesture whose onset was released
-        self.suspended: dict[str, str] = {}          # side -> gesture live when the hand was lost
-        self.ending: dict[str, GestureEvent] = {}    # side -> offset of the live gesture, held back
-        self._after: dict[str, list[GestureEvent]] = {}   # side -> special events that came after it
+        self.pending: dict[str, GestureEvent] = {}  # side -> onset not yet released
+        self.live: dict[str, str] = {}  # side -> gesture whose onset was released
+        self.suspended: dict[str, str] = {}  # side -> gesture live when the hand was lost
+        self.ending: dict[str, GestureEvent] = {}  # side -> offset of the live gesture, held back
+        self._after: dict[str, list[GestureEvent]] = {}  # side -> special events that came after it
 
     @property
     def releasing(self) -> bool:
@@ -72,7 +77,7 @@ class Debouncer:
         out.append(off)
         after = self._after.pop(side, [])
         if after:
-            out.append(after[-1])      # where the hand is now (none, no_hand), once
+            out.append(after[-1])  # where the hand is now (none, no_hand), once
 
     def __call__(self, events: list[GestureEvent], tops: dict[str, str], t: float) -> list[GestureEvent]:
         out = []
@@ -89,19 +94,19 @@ class Debouncer:
                     self._after.setdefault(side, []).append(e)
                     continue
                 elif e.kind == "onset" and e.gesture == self.ending[side].gesture:
-                    del self.ending[side]                    # back before release_s: it never ended
+                    del self.ending[side]  # back before release_s: it never ended
                     self._after.pop(side, None)
                     continue
             if e.kind == "offset" and side in losing and self.live.get(side) == e.gesture:
-                self.suspended[side] = self.live.pop(side)   # lost sight, not let go
+                self.suspended[side] = self.live.pop(side)  # lost sight, not let go
                 continue
             if e.kind == "onset" and side in self.suspended and e.gesture not in (NO_HAND, UNKNOWN):
                 held = self.suspended.pop(side)
                 if e.gesture == held:
-                    self.live[side] = held                   # back, still holding: carry on
+                    self.live[side] = held  # back, still holding: carry on
                     continue
                 off = GestureEvent("offset", held, e.t, side, source=e.source)
-                if self._holds_back(side, held):             # back with another: it ends as any offset
+                if self._holds_back(side, held):  # back with another: it ends as any offset
                     self.live[side], self.ending[side] = held, off
                     if e.gesture == NONE:
                         self._after.setdefault(side, []).append(e)
@@ -118,7 +123,7 @@ class Debouncer:
                 self.pending[e.side] = e
             elif e.kind == "offset":
                 if self.pending.get(e.side) is not None and self.pending[e.side].gesture == e.gesture:
-                    del self.pending[e.side]          # too short: swallow the pair
+                    del self.pending[e.side]  # too short: swallow the pair
                 elif self.live.get(e.side) == e.gesture:
                     if self._holds_back(side, e.gesture):
                         self.ending[side] = e
@@ -134,7 +139,7 @@ class Debouncer:
             if tops.get(side) == e.gesture and t - e.t >= self.debounce_s:
                 if side in self.ending:
                     if (side, e.gesture) not in self.urgent and (None, e.gesture) not in self.urgent:
-                        continue                      # after the held gesture's offset, in order
+                        continue  # after the held gesture's offset, in order
                     self._end(side, out)
                 del self.pending[side]
                 self.live[side] = e.gesture

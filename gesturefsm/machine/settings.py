@@ -22,7 +22,8 @@ from gesturefsm.recognize.rules.gestureset import parse_gestures
 @dataclass
 class Setting:
     """One live setting: its key, label, current value, and range and step (numbers) or choices."""
-    key: str                      # "gestures:<path>" | "mapping:scale" | "mapping:workspace" | ...
+
+    key: str  # "gestures:<path>" | "mapping:scale" | "mapping:workspace" | ...
     label: str
     value: float | str | bool
     lo: float = 0.0
@@ -86,14 +87,14 @@ def apply_setting(engine, key: str, value) -> None:
         raw = copy.deepcopy(gs.raw)
         tune.set_value(raw, _key_path(key), float(value))
         new = parse_gestures(raw, gs.path)
-        engine.recognizer.set_gestures(new)          # latches keep their state: nothing is dropped
+        engine.recognizer.set_gestures(new)  # latches keep their state: nothing is dropped
         engine.behaviour.gestures = new
     elif key == "model:max_prob":
         engine.recognizer.set_abstain_below(float(value))
     elif key.startswith("mapping:"):
         name = key.split(":", 1)[1]
         engine.ctx.mapping = engine.ctx.mapping.with_(**{name: value})
-        engine.ctx.motion.reanchor()                 # no jump: the next follow starts from here
+        engine.ctx.motion.reanchor()  # no jump: the next follow starts from here
     else:
         raise KeyError(f"no live setting {key!r}")
 
@@ -108,7 +109,13 @@ def save_settings(engine, folder: str | Path) -> list[Path]:
     g.write_text(f"# saved from the dashboard; started from {gs.path}\n" + yaml.safe_dump(gs.raw, sort_keys=False))
     m = engine.ctx.mapping
     mp = folder / "mapping.yaml"
-    block = {"mapping": {"workspace": m.workspace, "scale": float(m.scale),
-                         "fixed_orientation": bool(m.fixed_orientation), "point": m.point}}
+    block = {
+        "mapping": {
+            "workspace": m.workspace,
+            "scale": float(m.scale),
+            "fixed_orientation": bool(m.fixed_orientation),
+            "point": m.point,
+        }
+    }
     mp.write_text("# saved from the dashboard: paste into a scene file\n" + yaml.safe_dump(block, sort_keys=False))
     return [g, mp]

@@ -17,19 +17,30 @@ from dataclasses import dataclass
 
 from gesturefsm.recognize.events import KINDS, NO_HAND, NONE, UNKNOWN, GestureEvent
 
-ROBOT_EVENTS = ("reached", "unreachable", "blocked", "attached", "released", "clicked",
-                "stale", "recovered")   # the last two: a real arm's joint state stopped, came back
+ROBOT_EVENTS = (
+    "reached",
+    "unreachable",
+    "blocked",
+    "attached",
+    "released",
+    "clicked",
+    "stale",
+    "recovered",
+)  # the last two: a real arm's joint state stopped, came back
 SYSTEM = ("estop", "reset", "tick")
-_RX = re.compile(r"^(?:(left|right):)?([A-Za-z_][A-Za-z0-9_]*)(?:\.(onset|offset|hold|[a-z][a-z0-9_]*)(?::([0-9.]+))?)?$")
+_RX = re.compile(
+    r"^(?:(left|right):)?([A-Za-z_][A-Za-z0-9_]*)(?:\.(onset|offset|hold|[a-z][a-z0-9_]*)(?::([0-9.]+))?)?$"
+)
 
 
 @dataclass(frozen=True)
 class Trigger:
     """A machine trigger: the side (None for robot, key and system events), gesture, kind, and hold
     time (s) of hold triggers."""
-    side: str | None      # None for robot, key and system events
-    gesture: str          # gesture name, or robot / key / estop / reset
-    kind: str             # onset, offset, hold, a robot event or a key command
+
+    side: str | None  # None for robot, key and system events
+    gesture: str  # gesture name, or robot / key / estop / reset
+    kind: str  # onset, offset, hold, a robot event or a key command
     hold_s: float = 0.0
 
     @property

@@ -51,8 +51,10 @@ def map_label(label: str, label_map: dict[str, str], known: set[str], where: str
     :class:`ConfigError` at ``where``."""
     out = label_map.get(label, label)
     if out != NONE and out not in known:
-        raise ConfigError(f"label {label!r} is not a gesture of the gesture file; map it with "
-                          f"--labels (to a gesture name or none)", where)
+        raise ConfigError(
+            f"label {label!r} is not a gesture of the gesture file; map it with --labels (to a gesture name or none)",
+            where,
+        )
     return out
 
 
@@ -118,8 +120,7 @@ def evaluate_deterministic(gs: GestureSet, data: list[Prepared], side: str = "ri
     return report
 
 
-def static_accuracy_independent(rules: StaticRules, x: np.ndarray, truth: np.ndarray,
-                                conf_ok: np.ndarray) -> float:
+def static_accuracy_independent(rules: StaticRules, x: np.ndarray, truth: np.ndarray, conf_ok: np.ndarray) -> float:
     """Accuracy of static rules over independent frames ``x (N, F)`` in one vectorised pass.
 
     Independent frames have no latch history, so each latch is simply value vs ``on``.
@@ -134,28 +135,31 @@ def static_accuracy_independent(rules: StaticRules, x: np.ndarray, truth: np.nda
     return float((pred == truth).mean())
 
 
-
-def _judged_report(truth: list[str], pred: list[str], top: list[str], probs: np.ndarray,
-                   classes: list[str]) -> ConfusionReport:
+def _judged_report(
+    truth: list[str], pred: list[str], top: list[str], probs: np.ndarray, classes: list[str]
+) -> ConfusionReport:
     """The confusion report of learned predictions, with the scores every learned kind shares."""
     from gesturefsm.recognize.static.learned import ece
 
     idx = np.array([classes.index(t) if t in classes else -1 for t in truth])
     report = ConfusionReport.from_pairs(truth, pred, list(classes) + [UNKNOWN])
     judged = [(a, b) for a, b in zip(truth, pred) if b != UNKNOWN]
-    report.extra = {"accuracy_top": sum(a == b for a, b in zip(truth, top)) / max(len(truth), 1),
-                    # calibration over every prediction, by the probability of the top class
-                    "ece": ece(probs, idx) if len(idx) and (idx >= 0).all() else None,
-                    "abstention_rate": sum(b == UNKNOWN for b in pred) / max(len(pred), 1),
-                    "accuracy_judged": sum(a == b for a, b in judged) / len(judged) if judged else None}
+    report.extra = {
+        "accuracy_top": sum(a == b for a, b in zip(truth, top)) / max(len(truth), 1),
+        # calibration over every prediction, by the probability of the top class
+        "ece": ece(probs, idx) if len(idx) and (idx >= 0).all() else None,
+        "abstention_rate": sum(b == UNKNOWN for b in pred) / max(len(pred), 1),
+        "accuracy_judged": sum(a == b for a, b in judged) / len(judged) if judged else None,
+    }
     return report
 
 
 def _check_labels(labels, classes, split: str | None, what: str) -> None:
     unknown = sorted(set(labels) - set(classes))
-    if unknown and not split:    # retrained folds learn the data's own labels
-        raise OptionError("labels", f"labels {', '.join(unknown)} are not {what} of the model; map them with "
-                                    "a label map")
+    if unknown and not split:  # retrained folds learn the data's own labels
+        raise OptionError(
+            "labels", f"labels {', '.join(unknown)} are not {what} of the model; map them with a label map"
+        )
 
 
 def evaluate_static(model, data, split: str | None = None, timing_rows: int = 200) -> ConfusionReport:
@@ -212,8 +216,14 @@ def evaluate_dynamic(model, data, split: str | None = None) -> ConfusionReport:
         ms.append((p.ms_per_query, len(f.test)))
         runs.append(p.dtw_runs)
     report = _judged_report(truth, pred, top, np.vstack(probs), list(model.classes))
-    report.extra.update({"ms_per_query": round(sum(a * n for a, n in ms) / max(len(truth), 1), 3),
-                         "dtw_per_query": round(float(np.mean(runs)), 1),
-                         "templates": 0 if net else int(len(model.templates)), "method": model.opts.method,
-                         "distance": None if net else model.opts.distance, "split": split or "none"})
+    report.extra.update(
+        {
+            "ms_per_query": round(sum(a * n for a, n in ms) / max(len(truth), 1), 3),
+            "dtw_per_query": round(float(np.mean(runs)), 1),
+            "templates": 0 if net else int(len(model.templates)),
+            "method": model.opts.method,
+            "distance": None if net else model.opts.distance,
+            "split": split or "none",
+        }
+    )
     return report

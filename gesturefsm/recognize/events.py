@@ -22,13 +22,14 @@ KINDS = ("onset", "offset", "hold")
 class GestureEvent:
     """One gesture event: onset, offset or hold of a gesture at ``t`` (s) on a side, how long it was
     held (s), its probability, and the kind of recognizer it came from."""
+
     kind: str
     gesture: str
     t: float
     side: str = "right"
     held_s: float = 0.0
     probability: float = 1.0
-    source: str = "static"   # static | dynamic | value
+    source: str = "static"  # static | dynamic | value
 
     def __str__(self) -> str:
         extra = f" {self.held_s:.1f}s" if self.kind == "hold" else ""
@@ -58,7 +59,10 @@ class EventTracker:
         elif gesture not in SPECIAL:
             held = t - self.since
             while self._next_mark < len(self.hold_marks) and held >= self.hold_marks[self._next_mark]:
-                out.append(GestureEvent("hold", gesture, t, self.side, self.hold_marks[self._next_mark],
-                                        probability, self.source))
+                out.append(
+                    GestureEvent(
+                        "hold", gesture, t, self.side, self.hold_marks[self._next_mark], probability, self.source
+                    )
+                )
                 self._next_mark += 1
         return out

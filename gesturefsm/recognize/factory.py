@@ -7,8 +7,9 @@ from pathlib import Path
 from gesturefsm.recognize.rules.gestureset import GestureSet
 
 
-def make_recognizer(gestures: GestureSet, static_model: str | Path | None = None,
-                    dynamic_model: str | Path | None = None):
+def make_recognizer(
+    gestures: GestureSet, static_model: str | Path | None = None, dynamic_model: str | Path | None = None
+):
     """The rules of ``gestures``; a trained static model in place of their static gestures;
     a trained dynamic model spotting gestures in place of their detectors."""
     from gesturefsm.recognize.rules.deterministic import DeterministicRecognizer

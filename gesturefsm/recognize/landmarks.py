@@ -28,16 +28,22 @@ from gesturefsm.hand.frame import FINGERS, Hand
 LANDMARK_SET = "hand21"
 VERSION = 1
 _JOINT_NAMES = {0: ("cmc", "mcp", "ip", "tip")}
-NAMES = ("wrist",) + tuple(f"{finger}_{j}" for f, finger in enumerate(FINGERS)
-                           for j in _JOINT_NAMES.get(f, ("mcp", "pip", "dip", "tip")))
+NAMES = ("wrist",) + tuple(
+    f"{finger}_{j}" for f, finger in enumerate(FINGERS) for j in _JOINT_NAMES.get(f, ("mcp", "pip", "dip", "tip"))
+)
 WRIST, MIDDLE_MCP = 0, 9
-PAIRS = np.triu_indices(len(NAMES), 1)            # 210 joint pairs, for distance features
+PAIRS = np.triu_indices(len(NAMES), 1)  # 210 joint pairs, for distance features
 
 
 def describe() -> dict:
     """What a model card records about the landmarks it was trained on."""
-    return {"set": LANDMARK_SET, "version": VERSION, "names": list(NAMES),
-            "units": "hand sizes (median wrist to middle MCP)", "axes": "sensor: x right, y up, z towards the user"}
+    return {
+        "set": LANDMARK_SET,
+        "version": VERSION,
+        "names": list(NAMES),
+        "units": "hand sizes (median wrist to middle MCP)",
+        "axes": "sensor: x right, y up, z towards the user",
+    }
 
 
 def _wrists(joints: np.ndarray, wrist: np.ndarray, palm: np.ndarray | None) -> np.ndarray:
@@ -60,8 +66,11 @@ def points(joints: np.ndarray, wrist: np.ndarray, palm: np.ndarray | None = None
     """``joints`` (..., 5, 5, 3) and ``wrist`` (..., 3) -> landmarks (..., 21, 3), same units and axes."""
     joints = np.asarray(joints, float)
     flat_j = joints.reshape(-1, 5, 5, 3)
-    flat_w = _wrists(flat_j, np.asarray(wrist, float).reshape(-1, 3),
-                     None if palm is None else np.asarray(palm, float).reshape(-1, 3))
+    flat_w = _wrists(
+        flat_j,
+        np.asarray(wrist, float).reshape(-1, 3),
+        None if palm is None else np.asarray(palm, float).reshape(-1, 3),
+    )
     out = np.concatenate([flat_w[:, None], flat_j[:, :, 1:].reshape(-1, 20, 3)], axis=1)
     return out.reshape(joints.shape[:-3] + (21, 3))
 
@@ -106,7 +115,7 @@ def hand_axes(p: np.ndarray) -> np.ndarray:
 def local(p: np.ndarray) -> np.ndarray:
     """Landmarks ``(T, 21, 3)`` in each frame's hand axes, about the wrist, in hand sizes."""
     r = hand_axes(p)
-    return np.einsum("tij,tkj->tki", r, p - p[:, WRIST:WRIST + 1]) / hand_size(p)
+    return np.einsum("tij,tkj->tki", r, p - p[:, WRIST : WRIST + 1]) / hand_size(p)
 
 
 def distances(p: np.ndarray) -> np.ndarray:

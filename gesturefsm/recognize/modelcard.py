@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from typing import TYPE_CHECKING
 
-if TYPE_CHECKING:   # torch is imported where a model is read, not with this module
+if TYPE_CHECKING:  # torch is imported where a model is read, not with this module
     import torch
 
 import math
@@ -26,14 +26,15 @@ from gesturefsm import jsonio
 from gesturefsm.errors import ConfigError
 
 WEIGHTS, CARD = "weights.safetensors", "card.json"
-MAX_CARD_BYTES = 4 * 2**20        # cards are a few kB
-MAX_WEIGHTS_BYTES = 512 * 2**20   # the largest model we train (knn templates of every recording) is ~20 MB
-SEALED_SINCE = 2                  # card versions from this one carry card_sha256
+MAX_CARD_BYTES = 4 * 2**20  # cards are a few kB
+MAX_WEIGHTS_BYTES = 512 * 2**20  # the largest model we train (knn templates of every recording) is ~20 MB
+SEALED_SINCE = 2  # card versions from this one carry card_sha256
 
 
 def _canonical(card: dict) -> bytes:
-    return json.dumps({k: v for k, v in card.items() if k != "card_sha256"}, sort_keys=True,
-                      separators=(",", ":"), allow_nan=False).encode()
+    return json.dumps(
+        {k: v for k, v in card.items() if k != "card_sha256"}, sort_keys=True, separators=(",", ":"), allow_nan=False
+    ).encode()
 
 
 def seal(card: dict) -> dict:
@@ -43,17 +44,24 @@ def seal(card: dict) -> dict:
 
 def write(out: str | Path, state: dict, card: dict) -> Path:
     """Save tensors (torch or numpy) and the card (``format``, ``version`` first) into folder ``out``."""
-    import torch   # here, not at the top: every command line imports this module (5 s of torch at load)
+    import torch  # here, not at the top: every command line imports this module (5 s of torch at load)
     from safetensors.torch import save_file
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    tensors = {k: (torch.as_tensor(v) if isinstance(v, np.ndarray) else v).detach().contiguous().clone()
-               for k, v in state.items()}
+    tensors = {
+        k: (torch.as_tensor(v) if isinstance(v, np.ndarray) else v).detach().contiguous().clone()
+        for k, v in state.items()
+    }
     weights = out / WEIGHTS
     save_file(tensors, str(weights))
-    card = seal({**card, "weights_sha256": hashlib.sha256(weights.read_bytes()).hexdigest(),
-                 "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")})
+    card = seal(
+        {
+            **card,
+            "weights_sha256": hashlib.sha256(weights.read_bytes()).hexdigest(),
+            "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        }
+    )
     (out / CARD).write_text(json.dumps(card, indent=2, allow_nan=False))
     return out
 
@@ -74,18 +82,20 @@ def read(model_dir: str | Path, fmt: str, version: int) -> tuple[dict, dict[str,
         got = card.get("format") if isinstance(card, dict) else None
         ver = card.get("version") if isinstance(card, dict) else None
         if got == fmt and isinstance(ver, int) and not isinstance(ver, bool) and ver < SEALED_SINCE <= version:
-            raise ConfigError(f"{CARD}: version {ver} cards carry no checksum of their own, so a changed card "
-                              f"could not be detected (version {SEALED_SINCE} seals it): train the model again",
-                              str(card_path))
-        raise ConfigError(f"{CARD}: format {got!r} version {ver!r} is not {fmt!r} version {version}",
-                          str(card_path))
+            raise ConfigError(
+                f"{CARD}: version {ver} cards carry no checksum of their own, so a changed card "
+                f"could not be detected (version {SEALED_SINCE} seals it): train the model again",
+                str(card_path),
+            )
+        raise ConfigError(f"{CARD}: format {got!r} version {ver!r} is not {fmt!r} version {version}", str(card_path))
     try:
         sealed = hashlib.sha256(_canonical(card)).hexdigest() == card.get("card_sha256")
-    except ValueError:   # allow_nan=False: cannot happen after jsonio, which refuses NaN
+    except ValueError:  # allow_nan=False: cannot happen after jsonio, which refuses NaN
         sealed = False
     if not sealed:
-        raise ConfigError(f"{CARD} does not match its card_sha256 (edited or damaged since it was saved)",
-                          str(card_path))
+        raise ConfigError(
+            f"{CARD} does not match its card_sha256 (edited or damaged since it was saved)", str(card_path)
+        )
     try:
         size = weights.stat().st_size
         if size > MAX_WEIGHTS_BYTES:
@@ -94,8 +104,9 @@ def read(model_dir: str | Path, fmt: str, version: int) -> tuple[dict, dict[str,
     except OSError as e:
         raise ConfigError(f"cannot read: {e.strerror}", str(weights)) from None
     if hashlib.sha256(data).hexdigest() != card.get("weights_sha256"):
-        raise ConfigError(f"{WEIGHTS} does not match the card's weights_sha256 "
-                          "(changed or damaged since it was saved)", str(weights))
+        raise ConfigError(
+            f"{WEIGHTS} does not match the card's weights_sha256 (changed or damaged since it was saved)", str(weights)
+        )
     try:
         state = load_file(str(weights))
     except (SafetensorError, OSError, ValueError) as e:
@@ -110,8 +121,16 @@ def read(model_dir: str | Path, fmt: str, version: int) -> tuple[dict, dict[str,
     return card, state, card_path
 
 
-def number(v, what: str, card_path: Path, *, positive: bool = False, lo: float | None = None,
-           hi: float | None = None, optional: bool = False) -> float | None:
+def number(
+    v,
+    what: str,
+    card_path: Path,
+    *,
+    positive: bool = False,
+    lo: float | None = None,
+    hi: float | None = None,
+    optional: bool = False,
+) -> float | None:
     """A card's number ``what``: finite, > 0 with ``positive``, within [lo, hi]; ``optional`` allows null."""
     if v is None and optional:
         return None
@@ -134,8 +153,7 @@ def short(v) -> str:
 def classes(card: dict, card_path: Path) -> list[str]:
     """The card's class names: a non-empty list of distinct, non-empty strings."""
     c = card.get("classes")
-    if (not isinstance(c, list) or not c or not all(isinstance(x, str) and x for x in c)
-            or len(set(c)) != len(c)):
+    if not isinstance(c, list) or not c or not all(isinstance(x, str) and x for x in c) or len(set(c)) != len(c):
         raise ConfigError(f"{CARD}: classes must be a list of distinct names, got {short(c)}", str(card_path))
     return list(c)
 

@@ -43,15 +43,22 @@ class ConfusionReport:
         for i, l in enumerate(self.labels):
             support = int(m[i].sum())
             predicted = int(m[:, i].sum())
-            out[l] = {"support": support,
-                      "recall": float(m[i, i] / support) if support else None,
-                      "precision": float(m[i, i] / predicted) if predicted else None}
+            out[l] = {
+                "support": support,
+                "recall": float(m[i, i] / support) if support else None,
+                "precision": float(m[i, i] / predicted) if predicted else None,
+            }
         return out
 
     def as_dict(self) -> dict:
         """The report as JSON-ready values: accuracy, per-class scores, matrix, labels, extras."""
-        return {"accuracy": self.accuracy, "per_class": self.per_class(),
-                "confusion": self.confusion.tolist(), "labels": self.labels, **self.extra}
+        return {
+            "accuracy": self.accuracy,
+            "per_class": self.per_class(),
+            "confusion": self.confusion.tolist(),
+            "labels": self.labels,
+            **self.extra,
+        }
 
     def text(self) -> str:
         """The matrix as text; with more than 8 labels the columns are numbered (rows say which is which)
@@ -59,17 +66,21 @@ class ConfusionReport:
         numbered = len(self.labels) > 8
         name_w = max(11, *(len(l) for l in self.labels)) + (5 if numbered else 1)
         w = max(5, len(str(int(self.confusion.max(initial=0)))) + 1) if numbered else name_w
-        cols = [str(i + 1) for i in range(len(self.labels))] if numbered else [l[:w - 1] for l in self.labels]
+        cols = [str(i + 1) for i in range(len(self.labels))] if numbered else [l[: w - 1] for l in self.labels]
         head = "true \\ pred".ljust(name_w) + "".join(c.rjust(w) for c in cols) + "  recall"
         lines = [head]
         pc = self.per_class()
         for i, l in enumerate(self.labels):
             r = pc[l]["recall"]
             row = f"{i + 1:>3} {l}" if numbered else l
-            lines.append(row.ljust(name_w) + "".join(str(v).rjust(w) for v in self.confusion[i])
-                         + (f"  {r:6.1%}" if r is not None else "       -"))
-        prec = "".join((f"{pc[l]['precision']:.0%}" if pc[l]["precision"] is not None else "-").rjust(w)
-                       for l in self.labels)
+            lines.append(
+                row.ljust(name_w)
+                + "".join(str(v).rjust(w) for v in self.confusion[i])
+                + (f"  {r:6.1%}" if r is not None else "       -")
+            )
+        prec = "".join(
+            (f"{pc[l]['precision']:.0%}" if pc[l]["precision"] is not None else "-").rjust(w) for l in self.labels
+        )
         lines.append("precision".ljust(name_w) + prec)
         lines.append(f"accuracy {self.accuracy:.1%} over {self.total}")
         return "\n".join(lines)
@@ -79,10 +90,12 @@ class ConfusionReport:
         (:class:`OptionError` without it)."""
         try:
             import matplotlib
+
             matplotlib.use("Agg")
             import matplotlib.pyplot as plt
         except ImportError:
             from gesturefsm.errors import OptionError
+
             raise OptionError("plot", "needs matplotlib (pip install matplotlib)") from None
         m = self.confusion
         norm = m / np.maximum(m.sum(1, keepdims=True), 1)
@@ -96,8 +109,15 @@ class ConfusionReport:
         for i in range(n):
             for j in range(n):
                 if m[i, j]:
-                    ax.text(j, i, str(m[i, j]), ha="center", va="center",
-                            color="white" if norm[i, j] > 0.5 else "black", fontsize=7)
+                    ax.text(
+                        j,
+                        i,
+                        str(m[i, j]),
+                        ha="center",
+                        va="center",
+                        color="white" if norm[i, j] > 0.5 else "black",
+                        fontsize=7,
+                    )
         ax.set_title(title or f"accuracy {self.accuracy:.1%}")
         fig.tight_layout()
         fig.savefig(path, dpi=120)

@@ -26,7 +26,7 @@ class FrameTrace:
     selected: str
     on: list[str] = field(default_factory=list)
     events: list[dict] = field(default_factory=list)
-    dropped: bool = False    # the sanitizer dropped the frame (a bad timestamp or hand)
+    dropped: bool = False  # the sanitizer dropped the frame (a bad timestamp or hand)
 
     def as_dict(self) -> dict:
         """The frame as a JSON-ready dict (``dropped`` only when the frame was)."""
@@ -59,19 +59,27 @@ class TraceSummary:
 
     def as_dict(self) -> dict:
         """The counts as a JSON-ready dict, most common gestures first."""
-        return {"frames": self.frames, "hand_frames": self.hand_frames, "dropped": self.dropped,
-                "selected": dict(self.selected.most_common()), "onsets": dict(self.onsets.most_common())}
+        return {
+            "frames": self.frames,
+            "hand_frames": self.hand_frames,
+            "dropped": self.dropped,
+            "selected": dict(self.selected.most_common()),
+            "onsets": dict(self.onsets.most_common()),
+        }
 
     def text(self) -> str:
         """Human lines: how often each gesture was selected."""
         share = ", ".join(f"{g} {n} ({n / max(self.frames, 1):.0%})" for g, n in self.selected.most_common())
         onsets = ", ".join(f"{g} {n}" for g, n in self.onsets.most_common()) or "none"
-        return (f"{self.frames} frames, a hand in {self.hand_frames}, {self.dropped} dropped by the sanitizer\n"
-                f"  selected: {share}\n  onsets: {onsets}")
+        return (
+            f"{self.frames} frames, a hand in {self.hand_frames}, {self.dropped} dropped by the sanitizer\n"
+            f"  selected: {share}\n  onsets: {onsets}"
+        )
 
 
-def trace(frames: Iterable[Frame], recognizer, pipeline: HandPipeline | None = None,
-          side: str = "right") -> Iterator[FrameTrace]:
+def trace(
+    frames: Iterable[Frame], recognizer, pipeline: HandPipeline | None = None, side: str = "right"
+) -> Iterator[FrameTrace]:
     """Run ``frames`` through the hand stage and ``recognizer``; one trace per frame for ``side``.
 
     ``selected`` is what the recognizer selects now (thesis table 5.3), ``no_hand`` while
@@ -87,8 +95,7 @@ def trace(frames: Iterable[Frame], recognizer, pipeline: HandPipeline | None = N
         recs = recognizer.update(frame.timestamp, step.processed, pipeline.memory, independent=frame.independent)
         events, on = [], []
         for s, r in recs.items():
-            events += [{"kind": e.kind, "gesture": e.gesture, "side": e.side, "source": e.source}
-                       for e in r.events]
+            events += [{"kind": e.kind, "gesture": e.gesture, "side": e.side, "source": e.source} for e in r.events]
             if s == side:
                 selected = r.top
                 on = [n for n, a in zip(r.names, r.active.tolist()) if a] + list(r.fired)

@@ -29,7 +29,7 @@ import numpy as np
 from gesturefsm.robot.ik import IKResult, IKSolver
 from gesturefsm.robot.model import JointLimits, joint_limits
 
-BOX_TOL_M = 1e-3        # "inside the box": to the IK's accuracy
+BOX_TOL_M = 1e-3  # "inside the box": to the IK's accuracy
 TRANSIT_SLACK_M = 0.01  # on the way into a new box, how far a step may stray from the closest approach
 
 STATUSES = ("idle", "moving", "reached", "unreachable", "blocked", "invalid")
@@ -44,6 +44,7 @@ def _out_of(p: np.ndarray, box: tuple[np.ndarray, np.ndarray]) -> float:
 class ControlStatus:
     """The controller's state after a goal or a tick: ``status`` (idle, moving, unreachable,
     invalid, ...), the IK outcome behind it and the joint tracking error (rad)."""
+
     status: str
     ik: IKResult | None = None
     tracking_err_rad: float = 0.0
@@ -51,9 +52,18 @@ class ControlStatus:
 
 class Controller:
     """Turns tool pose goals into joint targets each control period, within the joint limits."""
-    def __init__(self, sim, ik: IKSolver | None = None, limits: JointLimits | None = None,
-                 reach_tol_rad: float = 2e-3, block_err_rad: float = 0.08, block_time_s: float = 0.3,
-                 max_joint_jump: float = 0.3, max_tool_speed: float | None = None):
+
+    def __init__(
+        self,
+        sim,
+        ik: IKSolver | None = None,
+        limits: JointLimits | None = None,
+        reach_tol_rad: float = 2e-3,
+        block_err_rad: float = 0.08,
+        block_time_s: float = 0.3,
+        max_joint_jump: float = 0.3,
+        max_tool_speed: float | None = None,
+    ):
         self.sim = sim
         self.ik = ik or IKSolver()
         self.limits = limits or joint_limits()
@@ -70,32 +80,43 @@ class Controller:
         """Forget goals and motion: command and goal are the measured joints, the status idle."""
         self.q_cmd = self.sim.q()
         self.q_goal = self.q_cmd.copy()
-        self.v_cmd = np.zeros(7)   # commanded joint velocity, rad/s
-        self.speed = 0.0           # its largest component
+        self.v_cmd = np.zeros(7)  # commanded joint velocity, rad/s
+        self.speed = 0.0  # its largest component
         self.status = ControlStatus("idle")
         self._blocked_for = 0.0
         self.goal_pos = self.sim.tool_pose()[0]
         self._last_goal = None
         self._last_restart = -1e9
         self._p_cmd = self.ik.fk(self.q_cmd)[:3, 3].copy()  # tool tip of the commanded joints
-        self._box_key = None   # the box the envelope below belongs to
-        self._envelope = 0.0   # m: how far outside the box the commanded tool may be
+        self._box_key = None  # the box the envelope below belongs to
+        self._envelope = 0.0  # m: how far outside the box the commanded tool may be
 
     def set_goal(self, pos: np.ndarray, quat_xyzw: np.ndarray | None = None) -> ControlStatus:
         """Aim at a tool pose (base frame). Returns the IK outcome; the arm moves on ``tick``."""
         pos = np.asarray(pos, float)
-        if pos.shape != (3,) or not np.isfinite(pos).all() or (
-                quat_xyzw is not None and not np.isfinite(np.asarray(quat_xyzw, float)).all()):
+        if (
+            pos.shape != (3,)
+            or not np.isfinite(pos).all()
+            or (quat_xyzw is not None and not np.isfinite(np.asarray(quat_xyzw, float)).all())
+        ):
             self.status = ControlStatus("invalid")
             return self.status
         quat = None if quat_xyzw is None else np.asarray(quat_xyzw, float)
         box = self._box()
         if box is not None:
             pos = np.minimum(np.maximum(pos, box[0]), box[1])  # never aim outside the workspace
-        same = (self._last_goal is not None and np.abs(pos - self._last_goal[0]).max() < self.resolve_m
-                and ((quat is None and self._last_goal[1] is None) or (
-                    quat is not None and self._last_goal[1] is not None
-                    and abs(abs(quat @ self._last_goal[1]) - 1.0) < 1e-6)))
+        same = (
+            self._last_goal is not None
+            and np.abs(pos - self._last_goal[0]).max() < self.resolve_m
+            and (
+                (quat is None and self._last_goal[1] is None)
+                or (
+                    quat is not None
+                    and self._last_goal[1] is not None
+                    and abs(abs(quat @ self._last_goal[1]) - 1.0) < 1e-6
+                )
+            )
+        )
         if same and self.status.status != "unreachable":
             return self.status  # the hand held still: no new IK
         self._last_goal = (pos.copy(), None if quat is None else quat.copy())
@@ -168,7 +189,7 @@ class Controller:
         p = self.ik.fk(q_new)[:3, 3]
         if box is not None:
             key = (box[0].tobytes(), box[1].tobytes())
-            if key != self._box_key:   # a new box: start from where the tool is
+            if key != self._box_key:  # a new box: start from where the tool is
                 o = _out_of(p0, box)
                 self._box_key, self._envelope = key, BOX_TOL_M if o <= BOX_TOL_M else o + TRANSIT_SLACK_M
             r = self._envelope

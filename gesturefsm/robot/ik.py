@@ -20,24 +20,30 @@ import torch
 
 from gesturefsm.robot.model import TOOL_LENGTH, TOOL_LINK, JointLimits, joint_limits, urdf_with_tool
 
-POS_TOL = 1e-4   # m
-ROT_TOL = 1e-3   # rad
+POS_TOL = 1e-4  # m
+ROT_TOL = 1e-3  # rad
 
 
 @dataclass
 class _Seeds:
     """Where damped least squares left a batch of seeds: joints, and the errors at those joints."""
 
-    q: np.ndarray          # (B, 7)
+    q: np.ndarray  # (B, 7)
     iterations: int
-    ok: np.ndarray         # (B,) converged
-    pos_err: np.ndarray    # (B,) m
-    rot_err: np.ndarray    # (B,) rad
-    J: np.ndarray          # (B, 6, 7) at q
+    ok: np.ndarray  # (B,) converged
+    pos_err: np.ndarray  # (B,) m
+    rot_err: np.ndarray  # (B,) rad
+    J: np.ndarray  # (B, 6, 7) at q
 
     def take(self, k: int) -> "_Seeds":
-        return _Seeds(self.q[k:k + 1], self.iterations, self.ok[k:k + 1], self.pos_err[k:k + 1],
-                      self.rot_err[k:k + 1], self.J[k:k + 1])
+        return _Seeds(
+            self.q[k : k + 1],
+            self.iterations,
+            self.ok[k : k + 1],
+            self.pos_err[k : k + 1],
+            self.rot_err[k : k + 1],
+            self.J[k : k + 1],
+        )
 
 
 @dataclass
@@ -55,19 +61,29 @@ class IKResult:
 
     def as_dict(self) -> dict:
         """The result as JSON-ready values (``q`` in rad rounded to 6 places, errors in m and rad, ``ms``)."""
-        return {"q": [round(float(v), 6) for v in self.q], "converged": self.converged,
-                "pos_err_m": self.pos_err_m, "rot_err_rad": self.rot_err_rad,
-                "manipulability": self.manipulability, "iterations": self.iterations,
-                "restarts": self.restarts, "ms": round(self.ms, 3)}
+        return {
+            "q": [round(float(v), 6) for v in self.q],
+            "converged": self.converged,
+            "pos_err_m": self.pos_err_m,
+            "rot_err_rad": self.rot_err_rad,
+            "manipulability": self.manipulability,
+            "iterations": self.iterations,
+            "restarts": self.restarts,
+            "ms": round(self.ms, 3),
+        }
 
 
 def quat_xyzw_to_matrix(q: np.ndarray) -> np.ndarray:
     """The rotation matrix (3, 3) of a quaternion (xyzw; normalised first)."""
     q = np.asarray(q, float)
     x, y, z, w = q / math.sqrt(q @ q)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def matrix_to_quat_xyzw(R: np.ndarray) -> np.ndarray:
@@ -83,13 +99,14 @@ def rotation_error(R_goal: np.ndarray, R: np.ndarray) -> np.ndarray:
         return _rotation_error_one(R_goal @ R[0].T)[None]
     E = R_goal @ R.transpose(0, 2, 1)
     v = np.stack((E[:, 2, 1] - E[:, 1, 2], E[:, 0, 2] - E[:, 2, 0], E[:, 1, 0] - E[:, 0, 1]), axis=1)
-    s = 0.5 * np.linalg.norm(v, axis=1)                 # sin(angle)
-    c = 0.5 * (np.trace(E, axis1=1, axis2=2) - 1.0)     # cos(angle)
+    s = 0.5 * np.linalg.norm(v, axis=1)  # sin(angle)
+    c = 0.5 * (np.trace(E, axis1=1, axis2=2) - 1.0)  # cos(angle)
     ang = np.arctan2(s, c)
     out = v * np.where(s > 1e-9, ang / np.maximum(2 * s, 1e-12), 0.5)[:, None]
     near_pi = ang > np.pi - 1e-3  # v vanishes at 180 degrees: take the axis from the diagonal
     for b in np.flatnonzero(near_pi):
         from scipy.spatial.transform import Rotation
+
         out[b] = Rotation.from_matrix(E[b]).as_rotvec()
     return out
 
@@ -103,6 +120,7 @@ def _rotation_error_one(E: np.ndarray) -> np.ndarray:
     ang = math.atan2(s, cos)
     if ang > math.pi - 1e-3:
         from scipy.spatial.transform import Rotation
+
         return Rotation.from_matrix(E).as_rotvec()
     k = ang / (2 * s) if s > 1e-9 else 0.5
     return np.array((vx * k, vy * k, vz * k))
@@ -113,13 +131,19 @@ def _damping(pos_err):
     return 1e-4 + 0.05 * np.minimum(pos_err, 0.5)
 
 
-MAX_STEP_RAD = 0.5   # no joint moves more than this in one iteration
+MAX_STEP_RAD = 0.5  # no joint moves more than this in one iteration
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Row-wise cross products of (B, 3) arrays (np.cross costs ~10 us a call in overhead)."""
-    return np.stack((a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
-                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]), axis=1)
+    return np.stack(
+        (
+            a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+            a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+            a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0],
+        ),
+        axis=1,
+    )
 
 
 def _flat(m: np.ndarray) -> tuple[float, ...]:
@@ -130,10 +154,20 @@ def _flat(m: np.ndarray) -> tuple[float, ...]:
 def _compose(x, y, z, a, b, c, d, e, f, g, h, i, m):
     """(t, R) @ m for a transform in plain floats (t = x, y, z; R = a..i row-major; m as _flat)."""
     m0, m1, m2, m3, m4, m5, m6, m7, m8, tx, ty, tz = m
-    return (x + a * tx + b * ty + c * tz, y + d * tx + e * ty + f * tz, z + g * tx + h * ty + i * tz,
-            a * m0 + b * m3 + c * m6, a * m1 + b * m4 + c * m7, a * m2 + b * m5 + c * m8,
-            d * m0 + e * m3 + f * m6, d * m1 + e * m4 + f * m7, d * m2 + e * m5 + f * m8,
-            g * m0 + h * m3 + i * m6, g * m1 + h * m4 + i * m7, g * m2 + h * m5 + i * m8)
+    return (
+        x + a * tx + b * ty + c * tz,
+        y + d * tx + e * ty + f * tz,
+        z + g * tx + h * ty + i * tz,
+        a * m0 + b * m3 + c * m6,
+        a * m1 + b * m4 + c * m7,
+        a * m2 + b * m5 + c * m8,
+        d * m0 + e * m3 + f * m6,
+        d * m1 + e * m4 + f * m7,
+        d * m2 + e * m5 + f * m8,
+        g * m0 + h * m3 + i * m6,
+        g * m1 + h * m4 + i * m7,
+        g * m2 + h * m5 + i * m8,
+    )
 
 
 class ChainKinematics:
@@ -147,7 +181,7 @@ class ChainKinematics:
 
     def __init__(self, chain):
         self.steps = []  # (joint offset (4,4) or None, (K, K@K) or None, link offset (4,4) or None)
-        for name in chain.get_frame_names(exclude_fixed=False):   # root to tool, in chain order
+        for name in chain.get_frame_names(exclude_fixed=False):  # root to tool, in chain order
             f = chain.find_frame(name)
             jo = f.joint.offset.get_matrix()[0].numpy() if f.joint.offset is not None else None
             lo = f.link.offset.get_matrix()[0].numpy() if f.link.offset is not None else None
@@ -213,13 +247,26 @@ class ChainKinematics:
             else:
                 axes.append((a * ux + b * uy + c * uz, d * ux + e * uy + f * uz, g * ux + h * uy + i * uz))
                 v = 1.0 - co  # Rodrigues: I + sin K + (1 - cos) K K
-                turn = (1 + v * (ux * ux - 1), -si * uz + v * ux * uy, si * uy + v * ux * uz,
-                        si * uz + v * ux * uy, 1 + v * (uy * uy - 1), -si * ux + v * uy * uz,
-                        -si * uy + v * ux * uz, si * ux + v * uy * uz, 1 + v * (uz * uz - 1), 0.0, 0.0, 0.0)
+                turn = (
+                    1 + v * (ux * ux - 1),
+                    -si * uz + v * ux * uy,
+                    si * uy + v * ux * uz,
+                    si * uz + v * ux * uy,
+                    1 + v * (uy * uy - 1),
+                    -si * ux + v * uy * uz,
+                    -si * uy + v * ux * uz,
+                    si * ux + v * uy * uz,
+                    1 + v * (uz * uz - 1),
+                    0.0,
+                    0.0,
+                    0.0,
+                )
                 x, y, z, a, b, c, d, e, f, g, h, i = _compose(x, y, z, a, b, c, d, e, f, g, h, i, turn)
         x, y, z, a, b, c, d, e, f, g, h, i = _compose(x, y, z, a, b, c, d, e, f, g, h, i, self._tail)
-        lin = [(ay * (z - pz) - az * (y - py), az * (x - px) - ax * (z - pz), ax * (y - py) - ay * (x - px))
-               for (px, py, pz), (ax, ay, az) in zip(pos, axes)]
+        lin = [
+            (ay * (z - pz) - az * (y - py), az * (x - px) - ax * (z - pz), ax * (y - py) - ay * (x - px))
+            for (px, py, pz), (ax, ay, az) in zip(pos, axes)
+        ]
         J = np.array((*zip(*lin), *zip(*axes)))
         T = np.array(((a, b, c, x), (d, e, f, y), (g, h, i, z), (0.0, 0.0, 0.0, 1.0)))
         return J, T
@@ -259,8 +306,14 @@ def _chain(tool_length: float):
 class IKSolver:
     """IK for the tool tip of one robot model; reuse it (the chain is built once)."""
 
-    def __init__(self, tool_length: float = TOOL_LENGTH, limits: JointLimits | None = None,
-                 max_iter: int = 60, restarts: int = 24, seed: int = 0):
+    def __init__(
+        self,
+        tool_length: float = TOOL_LENGTH,
+        limits: JointLimits | None = None,
+        max_iter: int = 60,
+        restarts: int = 24,
+        seed: int = 0,
+    ):
         self.chain, self.kin = _chain(tool_length)
         self._last = None  # (q, J, T) of the last single-configuration evaluation
         self.limits = limits or joint_limits()
@@ -290,8 +343,13 @@ class IKSolver:
         return float(np.sqrt(max(np.linalg.det(J[0] @ J[0].T), 0.0)))
 
     # -- solving ---------------------------------------------------------------
-    def solve(self, pos: np.ndarray, quat_xyzw: np.ndarray | None = None,
-              seed_q: np.ndarray | None = None, restarts: int | None = None) -> IKResult:
+    def solve(
+        self,
+        pos: np.ndarray,
+        quat_xyzw: np.ndarray | None = None,
+        seed_q: np.ndarray | None = None,
+        restarts: int | None = None,
+    ) -> IKResult:
         """Joints that put the tool tip at ``pos`` (and orientation ``quat_xyzw`` if given), from
         ``seed_q``; if that does not converge, from ``restarts`` random seeds at once (None: the
         solver's own number, 0: none)."""
@@ -340,8 +398,16 @@ class IKSolver:
     @staticmethod
     def _result(s: _Seeds, t0: float, restarts: int) -> IKResult:
         manip = float(np.sqrt(max(np.linalg.det(s.J[0] @ s.J[0].T), 0.0)))
-        return IKResult(s.q[0], bool(s.ok[0]), float(s.pos_err[0]), float(s.rot_err[0]), manip, int(s.iterations),
-                        (time.perf_counter() - t0) * 1e3, restarts)
+        return IKResult(
+            s.q[0],
+            bool(s.ok[0]),
+            float(s.pos_err[0]),
+            float(s.rot_err[0]),
+            manip,
+            int(s.iterations),
+            (time.perf_counter() - t0) * 1e3,
+            restarts,
+        )
 
     def _evaluate(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Jacobian and pose at ``q``; a tracking solve starts where the last one ended, so the
@@ -359,7 +425,7 @@ class IKSolver:
         e_p = pos - T[:, :3, 3]
         e_r = rotation_error(R_goal, T[:, :3, :3]) if R_goal is not None else np.zeros_like(e_p)
         e = np.concatenate((e_p, e_r), axis=1) if R_goal is not None else e_p
-        pe = np.sqrt(np.einsum("ij,ij->i", e_p, e_p))   # np.linalg.norm: ~5 us a call at this size
+        pe = np.sqrt(np.einsum("ij,ij->i", e_p, e_p))  # np.linalg.norm: ~5 us a call at this size
         re_ = np.sqrt(np.einsum("ij,ij->i", e_r, e_r))
         return J, T, e, pe, re_
 
@@ -384,7 +450,7 @@ class IKSolver:
             step = np.abs(dq).max(axis=1, keepdims=True)
             dq *= np.minimum(1.0, MAX_STEP_RAD / np.maximum(step, 1e-12))
             q = np.minimum(np.maximum(q + dq, lo), hi)
-        J, _, _, pe, re_ = self._errors(q, pos, R_goal)     # the errors of the joints returned
+        J, _, _, pe, re_ = self._errors(q, pos, R_goal)  # the errors of the joints returned
         return _Seeds(q, self.max_iter, (pe < POS_TOL) & (re_ < ROT_TOL), pe, re_, J)
 
     def _dls_one(self, q: np.ndarray, pos: np.ndarray, R_goal: np.ndarray | None) -> _Seeds:
@@ -405,11 +471,11 @@ class IKSolver:
                 return _Seeds(q[None], it, np.array([True]), np.array([pe]), np.array([re_]), J[None])
             lam = float(_damping(pe))
             JJt = Jr @ Jr.T
-            JJt.flat[::len(JJt) + 1] += lam * lam
+            JJt.flat[:: len(JJt) + 1] += lam * lam
             dq = Jr.T @ np.linalg.solve(JJt, e)
             step = float(np.abs(dq).max())
             if step > MAX_STEP_RAD:
                 dq *= MAX_STEP_RAD / step
             q = np.minimum(np.maximum(q + dq, lo), hi)
-        J, _, _, pe, re_ = self._errors(q[None], pos, R_goal)   # the errors of the joints returned
+        J, _, _, pe, re_ = self._errors(q[None], pos, R_goal)  # the errors of the joints returned
         return _Seeds(q[None], self.max_iter, (pe < POS_TOL) & (re_ < ROT_TOL), pe, re_, J)

@@ -34,10 +34,13 @@ def _summary(rows):
     ok = np.array([r[1] for r in rows])
     pe = np.array([r[2] for r in rows])
     re_ = np.array([r[3] for r in rows])
-    return {"p50_ms": round(float(np.percentile(ms, 50)), 3), "p99_ms": round(float(np.percentile(ms, 99)), 3),
-            "success_rate": round(float(ok.mean()), 4),
-            "max_pos_err_m": float(pe[ok].max()) if ok.any() else None,
-            "max_rot_err_rad": float(re_[ok].max()) if ok.any() else None}
+    return {
+        "p50_ms": round(float(np.percentile(ms, 50)), 3),
+        "p99_ms": round(float(np.percentile(ms, 99)), 3),
+        "success_rate": round(float(ok.mean()), 4),
+        "max_pos_err_m": float(pe[ok].max()) if ok.any() else None,
+        "max_rot_err_rad": float(re_[ok].max()) if ok.any() else None,
+    }
 
 
 def bench_ik(n: int = 300, seed: int = 0, warm_noise_rad: float = 0.02) -> dict:
@@ -48,12 +51,17 @@ def bench_ik(n: int = 300, seed: int = 0, warm_noise_rad: float = 0.02) -> dict:
     goals = reachable_goals(ik, n, seed)
     warm, cold = [], []
     for q, p, quat in goals:
-        r = ik.solve(p, quat, seed_q=q + rng.normal(0, warm_noise_rad, 7))   # tracking: the last solution
+        r = ik.solve(p, quat, seed_q=q + rng.normal(0, warm_noise_rad, 7))  # tracking: the last solution
         warm.append((r.ms, r.converged, r.pos_err_m, r.rot_err_rad))
         r = ik.solve(p, quat, seed_q=HOME_Q)
         cold.append((r.ms, r.converged, r.pos_err_m, r.rot_err_rad))
-    return {"warm": _summary(warm), "cold": _summary(cold), "pybullet": _pybullet(ik, goals), "goals": n,
-            "jacobian_one_config_ms": _jacobian_ms(ik, [q for q, _, _ in goals])}
+    return {
+        "warm": _summary(warm),
+        "cold": _summary(cold),
+        "pybullet": _pybullet(ik, goals),
+        "goals": n,
+        "jacobian_one_config_ms": _jacobian_ms(ik, [q for q, _, _ in goals]),
+    }
 
 
 def _jacobian_ms(ik: IKSolver, qs, repeat: int = 3) -> dict:
@@ -85,10 +93,19 @@ def _pybullet(ik: IKSolver, goals) -> dict:
             for j, v in enumerate(HOME_Q):
                 p.resetJointState(robot, j, float(v), physicsClientId=cid)
             t0 = time.perf_counter()
-            sol = p.calculateInverseKinematics(robot, 7, pos.tolist(), quat.tolist(), lowerLimits=lo,
-                                               upperLimits=hi, jointRanges=[h - l for l, h in zip(lo, hi)],
-                                               restPoses=HOME_Q.tolist(), maxNumIterations=100,
-                                               residualThreshold=1e-5, physicsClientId=cid)
+            sol = p.calculateInverseKinematics(
+                robot,
+                7,
+                pos.tolist(),
+                quat.tolist(),
+                lowerLimits=lo,
+                upperLimits=hi,
+                jointRanges=[h - l for l, h in zip(lo, hi)],
+                restPoses=HOME_Q.tolist(),
+                maxNumIterations=100,
+                residualThreshold=1e-5,
+                physicsClientId=cid,
+            )
             ms = (time.perf_counter() - t0) * 1e3
             T = ik.fk(np.array(sol[:7]))
             pe = float(np.linalg.norm(T[:3, 3] - pos))
@@ -118,8 +135,10 @@ def plane_test(z: float = 0.1, step: float = 0.1, quat=(1.0, 0.0, 0.0, 0.0)) -> 
 
 def plane_text(plane: dict) -> str:
     """A plane test as a text table of position errors (mm) over x and y; '--' above 10 mm."""
-    lines = [f"plane test at z = {plane['z']} m, tool down: position error (mm); '--' = above 10 mm",
-             "  y\\x " + "".join(f"{x:6.2f}" for x in plane["xs"])]
+    lines = [
+        f"plane test at z = {plane['z']} m, tool down: position error (mm); '--' = above 10 mm",
+        "  y\\x " + "".join(f"{x:6.2f}" for x in plane["xs"]),
+    ]
     for y, row in zip(plane["ys"], plane["pos_err_m"]):
         lines.append(f"{y:6.2f} " + "".join(f"{e * 1e3:6.2f}" if e < 0.01 else "    --" for e in row))
     return "\n".join(lines)
@@ -128,13 +147,18 @@ def plane_text(plane: dict) -> str:
 def plane_plot(plane: dict, path: str) -> None:
     """Draw a plane test's position errors (mm, clipped at 10) as an image saved to ``path``."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     err = np.array(plane["pos_err_m"]) * 1e3
     fig, ax = plt.subplots(figsize=(6, 6))
-    im = ax.imshow(np.minimum(err, 10), origin="lower", cmap="viridis",
-                   extent=[plane["xs"][0], plane["xs"][-1], plane["ys"][0], plane["ys"][-1]])
+    im = ax.imshow(
+        np.minimum(err, 10),
+        origin="lower",
+        cmap="viridis",
+        extent=[plane["xs"][0], plane["xs"][-1], plane["ys"][0], plane["ys"][-1]],
+    )
     fig.colorbar(im, label="position error, mm (clipped at 10)")
     ax.set_xlabel("x, m")
     ax.set_ylabel("y, m")

@@ -25,8 +25,8 @@ from gesturefsm.registry import Registry
 from gesturefsm.robot.scene import Scene
 
 # events a backend may report (the machine's robot.<event> triggers)
-STATE_STALE = "stale"          # the joint state stopped coming: the robot holds, commands stop
-STATE_BACK = "recovered"       # it came back: the command restarts from the measured joints
+STATE_STALE = "stale"  # the joint state stopped coming: the robot holds, commands stop
+STATE_BACK = "recovered"  # it came back: the command restarts from the measured joints
 
 
 @dataclass
@@ -42,9 +42,9 @@ class Robot(Protocol):
     """What every backend offers (see :class:`gesturefsm.robot.sim.Simulation`)."""
 
     scene: Scene
-    hold: Hold | None      # what the tool holds, None when nothing
-    physics: bool          # True when contacts and object states are simulated, not measured
-    realtime: bool         # True when the robot runs on the wall clock: the loop must be paced
+    hold: Hold | None  # what the tool holds, None when nothing
+    physics: bool  # True when contacts and object states are simulated, not measured
+    realtime: bool  # True when the robot runs on the wall clock: the loop must be paced
 
     @property
     def period(self) -> float:
@@ -137,8 +137,9 @@ def _check_sim(spec: RobotSpec) -> None:
     if spec.options:
         from gesturefsm.errors import ConfigError
 
-        raise ConfigError(f"robot: the sim backend takes no options, got {', '.join(map(str, spec.options))}",
-                          spec.file, spec.line)
+        raise ConfigError(
+            f"robot: the sim backend takes no options, got {', '.join(map(str, spec.options))}", spec.file, spec.line
+        )
 
 
 def _open_sim(spec: RobotSpec, scene: Scene, gui: bool) -> Robot:
@@ -222,8 +223,12 @@ def open_robot(spec: RobotSpec | None, scene: Scene, gui: bool = False) -> Robot
     return ROBOTS.get(spec.backend).open(spec, scene, gui)
 
 
-def nearest_object(scene: Scene, tip: np.ndarray, box_position: Callable[[str], np.ndarray],
-                   socket_opening: Callable[[str, int], float]) -> tuple[str | None, float, int | None]:
+def nearest_object(
+    scene: Scene,
+    tip: np.ndarray,
+    box_position: Callable[[str], np.ndarray],
+    socket_opening: Callable[[str, int], float],
+) -> tuple[str | None, float, int | None]:
     """The object whose action point (a box's top, a socket's handle, a button's cap) is
     nearest ``tip``: (name, distance, socket index or None)."""
     best: tuple[str | None, float, int | None] = (None, float("inf"), None)

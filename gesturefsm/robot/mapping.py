@@ -28,12 +28,13 @@ NEUTRAL_PALM = np.column_stack(([0, 0, -1.0], [1.0, 0, 0], [0, -1.0, 0]))  # dir
 @dataclass(frozen=True)
 class Workspace:
     """One robot workspace: its axes, start position (m), reachable box (m) and default tool orientation."""
+
     name: str
-    matrix: np.ndarray        # (3, 3) base-link axes -> workspace (eq. 7.2-7.4)
-    start: np.ndarray         # (3,) m
-    box_start: np.ndarray     # (3,) corner of the reachable box (eq. 5.15-5.19), base frame
-    box_size: np.ndarray      # (3,)
-    orientation: np.ndarray   # (4,) xyzw default tool orientation
+    matrix: np.ndarray  # (3, 3) base-link axes -> workspace (eq. 7.2-7.4)
+    start: np.ndarray  # (3,) m
+    box_start: np.ndarray  # (3,) corner of the reachable box (eq. 5.15-5.19), base frame
+    box_size: np.ndarray  # (3,)
+    orientation: np.ndarray  # (4,) xyzw default tool orientation
 
     def clamp(self, p: np.ndarray) -> np.ndarray:
         """``p`` (base frame, m) clamped into the reachable box."""
@@ -45,17 +46,30 @@ class Workspace:
 
 
 def _ws(name, matrix, start, box_start, box_size, quat) -> Workspace:
-    return Workspace(name, np.array(matrix, float), np.array(start, float), np.array(box_start, float),
-                     np.array(box_size, float), np.array(quat, float))
+    return Workspace(
+        name,
+        np.array(matrix, float),
+        np.array(start, float),
+        np.array(box_start, float),
+        np.array(box_size, float),
+        np.array(quat, float),
+    )
 
 
 DEFAULT_WORKSPACES = {
     # the thesis's three (eq. 5.15-5.20, 7.2-7.4), orientations for our tool frame
     "above": _ws("above", np.eye(3), [0, 0, 0.85], [-0.35, -0.35, 0.6], [0.7, 0.7, 0.55], [0, 0, 0, 1]),
-    "wall": _ws("wall", [[0, 1, 0], [-1, 0, 0], [0, 0, 1]], [0.7, 0, 0.1], [0.4, -0.2, 0.2],
-                [0.3, 0.4, 0.55], [0, 0.7071068, 0, 0.7071068]),
-    "table": _ws("table", [[0, 1, 0], [-1, 0, 0], [0, 0, 1]], [0.55, 0, -0.12], [0.3, -0.4, 0.0],
-                 [0.5, 0.8, 0.45], [1, 0, 0, 0]),
+    "wall": _ws(
+        "wall",
+        [[0, 1, 0], [-1, 0, 0], [0, 0, 1]],
+        [0.7, 0, 0.1],
+        [0.4, -0.2, 0.2],
+        [0.3, 0.4, 0.55],
+        [0, 0.7071068, 0, 0.7071068],
+    ),
+    "table": _ws(
+        "table", [[0, 1, 0], [-1, 0, 0], [0, 0, 1]], [0.55, 0, -0.12], [0.3, -0.4, 0.0], [0.5, 0.8, 0.45], [1, 0, 0, 0]
+    ),
 }
 
 
@@ -63,11 +77,12 @@ DEFAULT_WORKSPACES = {
 class WorkspaceMapping:
     """How hand positions become tool positions: the workspaces, the active one, the scale,
     whether the orientation is fixed, which hand point drives, and the Leap interaction box (m)."""
+
     workspaces: dict = field(default_factory=lambda: dict(DEFAULT_WORKSPACES))
     workspace: str = "table"
     scale: float = 1.0
     fixed_orientation: bool = True
-    point: str = "palm"            # palm | index: which hand point drives the tool
+    point: str = "palm"  # palm | index: which hand point drives the tool
     box_center: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.2, 0.0]))
     box_size: np.ndarray = field(default_factory=lambda: np.array([0.235, 0.235, 0.148]))
 
@@ -79,8 +94,7 @@ class WorkspaceMapping:
     def with_(self, **changes) -> "WorkspaceMapping":
         """A copy with ``changes`` applied; an unknown workspace name is a :class:`ConfigError`."""
         if "workspace" in changes and changes["workspace"] not in self.workspaces:
-            raise ConfigError(f"unknown workspace {changes['workspace']!r} "
-                              f"(known: {', '.join(self.workspaces)})")
+            raise ConfigError(f"unknown workspace {changes['workspace']!r} (known: {', '.join(self.workspaces)})")
         return replace(self, **changes)
 
     def clamp_leap(self, p: np.ndarray) -> np.ndarray:
@@ -99,8 +113,9 @@ class WorkspaceMapping:
         """A hand displacement (Leap frame) as a tool displacement (base frame), scaled."""
         return self.scale * (self.active.matrix @ (LEAP_TO_BASE @ np.asarray(d_leap, float)))
 
-    def orientation(self, palm_direction: np.ndarray | None = None,
-                    palm_normal: np.ndarray | None = None) -> np.ndarray:
+    def orientation(
+        self, palm_direction: np.ndarray | None = None, palm_normal: np.ndarray | None = None
+    ) -> np.ndarray:
         """Tool quaternion (xyzw): the default, or the palm's rotation applied to it."""
         from gesturefsm.robot.ik import matrix_to_quat_xyzw, quat_xyzw_to_matrix
 
@@ -154,8 +169,13 @@ def parse_mapping(data, file: str, line: int | None = None) -> WorkspaceMapping:
     ws = doc.string("workspace", "table")
     if ws not in spaces:
         raise doc.error(f"mapping.workspace {ws!r} is not defined (workspaces: {', '.join(spaces)})")
-    mp = WorkspaceMapping(spaces, ws, doc.number("scale", 1.0, min=0.05, max=10.0),
-                          doc.boolean("fixed_orientation", True), doc.string("point", "palm", choices=("palm", "index")))
+    mp = WorkspaceMapping(
+        spaces,
+        ws,
+        doc.number("scale", 1.0, min=0.05, max=10.0),
+        doc.boolean("fixed_orientation", True),
+        doc.string("point", "palm", choices=("palm", "index")),
+    )
     if doc.has("interaction_box"):
         ib = doc.sub("interaction_box", "mapping.interaction_box")
         ib.check_keys(["center", "size"])

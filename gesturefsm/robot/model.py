@@ -18,7 +18,7 @@ import numpy as np
 JOINT_NAMES = tuple(f"lbr_iiwa_joint_{i}" for i in range(1, 8))
 TOOL_LINK = "suction_tool"
 TOOL_LENGTH = 0.06  # flange to suction cup tip, m
-FLANGE_Z = 0.045    # link 7 origin to its flange face in this URDF, m
+FLANGE_Z = 0.045  # link 7 origin to its flange face in this URDF, m
 
 
 def base_urdf_path() -> Path:
@@ -70,9 +70,10 @@ def urdf_file_with_tool(tool_length: float = TOOL_LENGTH) -> str:
 @dataclass(frozen=True)
 class JointLimits:
     """The arm's limits, one value a joint: position (rad), velocity (rad/s), acceleration (rad/s^2)."""
-    lower: np.ndarray      # (7,) rad
-    upper: np.ndarray      # (7,) rad
-    velocity: np.ndarray   # (7,) rad/s used by our controller (below the URDF's 10 rad/s)
+
+    lower: np.ndarray  # (7,) rad
+    upper: np.ndarray  # (7,) rad
+    velocity: np.ndarray  # (7,) rad/s used by our controller (below the URDF's 10 rad/s)
     acceleration: np.ndarray  # (7,) rad/s^2
 
 

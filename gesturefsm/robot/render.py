@@ -34,12 +34,13 @@ class SceneCamera:
         """An RGB image ``(height, width, 3)`` uint8 of ``sim`` (a pybullet Simulation) now."""
         import pybullet as p
 
-        view = p.computeViewMatrixFromYawPitchRoll(self.target, self.distance_m, self.yaw_deg, self.pitch_deg,
-                                                   0.0, 2, physicsClientId=sim.cid)
-        proj = p.computeProjectionMatrixFOV(self.fov_deg, self.width / self.height, 0.05, 10.0,
-                                            physicsClientId=sim.cid)
-        _, _, rgba, _, _ = p.getCameraImage(self.width, self.height, view, proj, renderer=p.ER_TINY_RENDERER,
-                                            physicsClientId=sim.cid)
+        view = p.computeViewMatrixFromYawPitchRoll(
+            self.target, self.distance_m, self.yaw_deg, self.pitch_deg, 0.0, 2, physicsClientId=sim.cid
+        )
+        proj = p.computeProjectionMatrixFOV(self.fov_deg, self.width / self.height, 0.05, 10.0, physicsClientId=sim.cid)
+        _, _, rgba, _, _ = p.getCameraImage(
+            self.width, self.height, view, proj, renderer=p.ER_TINY_RENDERER, physicsClientId=sim.cid
+        )
         return np.asarray(rgba, dtype=np.uint8).reshape(self.height, self.width, 4)[:, :, :3].copy()
 
 
@@ -100,8 +101,9 @@ class Recorder:
             from PIL import Image
 
             images = [Image.fromarray(f) for f in self.frames]
-            images[0].save(path, save_all=True, append_images=images[1:], duration=int(self.period * 1000),
-                           loop=0, optimize=True)
+            images[0].save(
+                path, save_all=True, append_images=images[1:], duration=int(self.period * 1000), loop=0, optimize=True
+            )
         return path
 
 

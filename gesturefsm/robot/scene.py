@@ -26,8 +26,11 @@ def _vec(doc: Doc, key: str, n: int = 3, default=None, positive: bool = False) -
     v = doc.get(key, default)
     if v is None:
         raise doc.error(f"{doc.what}: missing field {key!r}")
-    if (not isinstance(v, list) or len(v) != n
-            or not all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in v)):
+    if (
+        not isinstance(v, list)
+        or len(v) != n
+        or not all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in v)
+    ):
         raise doc.error(f"{doc.what}.{key} must be a list of {n} numbers, got {short(v)}")
     arr = np.array(v, dtype=float)
     if not np.isfinite(arr).all():
@@ -40,6 +43,7 @@ def _vec(doc: Doc, key: str, n: int = 3, default=None, positive: bool = False) -
 @dataclass
 class Region:
     """An axis-aligned box in the base frame: centre and size (m)."""
+
     center: np.ndarray
     size: np.ndarray
 
@@ -51,6 +55,7 @@ class Region:
 @dataclass
 class Box:
     """A box to pick: size, start position and mass (m, kg), action zone radius (m), optional goal region."""
+
     name: str
     size: np.ndarray
     position: np.ndarray
@@ -68,10 +73,11 @@ class Box:
 class Drawer:
     """A drawer: front face position, shell size (m), slide-out axis, sockets and their travel (m),
     action zone radius (m)."""
+
     name: str
-    position: np.ndarray     # centre of the shell's front face, bottom edge at position z
-    size: np.ndarray         # shell outer size (depth, width, height)
-    axis: str                # the direction the sockets slide out
+    position: np.ndarray  # centre of the shell's front face, bottom edge at position z
+    size: np.ndarray  # shell outer size (depth, width, height)
+    axis: str  # the direction the sockets slide out
     sockets: int
     travel: float
     zone: float
@@ -94,8 +100,9 @@ class Drawer:
 @dataclass
 class Button:
     """A push button on the table: housing position, cap travel, action zone radius and size (m)."""
+
     name: str
-    position: np.ndarray    # housing bottom centre on the table
+    position: np.ndarray  # housing bottom centre on the table
     travel: float
     zone: float
     size: float = 0.06
@@ -110,14 +117,15 @@ class Button:
 class Scene:
     """A scene: the table, its boxes, drawers and buttons, named poses (m), the workspace mapping
     and the robot backend."""
+
     path: str
     table: Region
     boxes: list[Box] = field(default_factory=list)
     drawers: list[Drawer] = field(default_factory=list)
     buttons: list[Button] = field(default_factory=list)
-    poses: dict[str, np.ndarray] = field(default_factory=dict)   # name -> position (3,)
+    poses: dict[str, np.ndarray] = field(default_factory=dict)  # name -> position (3,)
     mapping: WorkspaceMapping = field(default_factory=WorkspaceMapping)
-    robot: object | None = None   # interface.RobotSpec: which robot backend (None: the sim)
+    robot: object | None = None  # interface.RobotSpec: which robot backend (None: the sim)
 
     def objects(self) -> dict[str, object]:
         """Every object (boxes, drawers, buttons) by name."""
@@ -130,7 +138,11 @@ def parse_scene(data, file: str) -> Scene:
     top = Doc(data, file, "scene", 1)
     top.check_keys(["version", "description", "table", "boxes", "drawers", "buttons", "poses", "mapping", "robot"])
     top.check_version(VERSION)
-    t = top.sub("table") if top.has("table") else Doc({"size": [0.8, 1.2, 0.04], "center": [0.6, 0, -0.02]}, file, "table", 1)
+    t = (
+        top.sub("table")
+        if top.has("table")
+        else Doc({"size": [0.8, 1.2, 0.04], "center": [0.6, 0, -0.02]}, file, "table", 1)
+    )
     t.check_keys(["center", "size"])
     table = Region(_vec(t, "center"), _vec(t, "size", positive=True))
     named = UniqueNames("object").claim
@@ -145,8 +157,16 @@ def parse_scene(data, file: str) -> Scene:
             g = d.sub("goal", f"{d.what}.goal")
             g.check_keys(["center", "size"])
             goal = Region(_vec(g, "center"), _vec(g, "size", positive=True))
-        boxes.append(Box(name, _vec(d, "size", default=[0.05, 0.05, 0.05], positive=True), _vec(d, "position"),
-                         d.number("mass", 0.2, min=0.001), d.number("zone", 0.03, min=0.001), goal))
+        boxes.append(
+            Box(
+                name,
+                _vec(d, "size", default=[0.05, 0.05, 0.05], positive=True),
+                _vec(d, "position"),
+                d.number("mass", 0.2, min=0.001),
+                d.number("zone", 0.03, min=0.001),
+                goal,
+            )
+        )
     drawers = []
     for item in top.list("drawers"):
         d = Doc(item, file, "drawer", top.line)
@@ -159,15 +179,30 @@ def parse_scene(data, file: str) -> Scene:
         travel = d.number("travel", 0.2, min=0.01)
         if travel > size[0] * 0.9:
             raise d.error(f"{d.what}.travel {travel} m is more than the drawer is deep ({size[0]} m)")
-        drawers.append(Drawer(name, _vec(d, "position"), size, d.string("axis", "-x", choices=AXES),
-                              int(sockets), travel, d.number("zone", 0.04, min=0.001)))
+        drawers.append(
+            Drawer(
+                name,
+                _vec(d, "position"),
+                size,
+                d.string("axis", "-x", choices=AXES),
+                int(sockets),
+                travel,
+                d.number("zone", 0.04, min=0.001),
+            )
+        )
     buttons = []
     for item in top.list("buttons"):
         d = Doc(item, file, "button", top.line)
         name = named(d)
         d.check_keys(["name", "position", "travel", "zone"])
-        buttons.append(Button(name, _vec(d, "position"), d.number("travel", 0.012, min=0.002, max=0.03),
-                              d.number("zone", 0.03, min=0.001)))
+        buttons.append(
+            Button(
+                name,
+                _vec(d, "position"),
+                d.number("travel", 0.012, min=0.002, max=0.03),
+                d.number("zone", 0.03, min=0.001),
+            )
+        )
     poses = {}
     if top.has("poses"):
         pd = top.sub("poses")

@@ -20,21 +20,25 @@ from gesturefsm.robot.interface import nearest_object
 from gesturefsm.robot.model import HOME_Q, TOOL_LENGTH, urdf_file_with_tool
 from gesturefsm.robot.scene import BUTTON_CAP_H, BUTTON_HOUSING_H, Box, Button, Drawer, Scene
 
-SPRING_FORCE = 6.0      # N holding a button cap up
-SOCKET_FRICTION = 5.0   # N resisting a socket's slide when nobody holds it
+SPRING_FORCE = 6.0  # N holding a button cap up
+SOCKET_FRICTION = 5.0  # N resisting a socket's slide when nobody holds it
 
 
 def _box_xml(name, size, xyz, rgba="0.7 0.7 0.7 1"):
     sx, sy, sz = size
     x, y, z = xyz
     geo = f'<geometry><box size="{sx:.4f} {sy:.4f} {sz:.4f}"/></geometry>'
-    return (f'<visual><origin xyz="{x:.4f} {y:.4f} {z:.4f}"/>{geo}<material name="{name}"><color rgba="{rgba}"/>'
-            f'</material></visual><collision><origin xyz="{x:.4f} {y:.4f} {z:.4f}"/>{geo}</collision>')
+    return (
+        f'<visual><origin xyz="{x:.4f} {y:.4f} {z:.4f}"/>{geo}<material name="{name}"><color rgba="{rgba}"/>'
+        f'</material></visual><collision><origin xyz="{x:.4f} {y:.4f} {z:.4f}"/>{geo}</collision>'
+    )
 
 
 def _inertial(mass=0.5):
-    return (f'<inertial><mass value="{mass}"/><inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" '
-            f'izz="0.001"/></inertial>')
+    return (
+        f'<inertial><mass value="{mass}"/><inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" '
+        f'izz="0.001"/></inertial>'
+    )
 
 
 def drawer_urdf(d: Drawer) -> str:
@@ -55,10 +59,12 @@ def drawer_urdf(d: Drawer) -> str:
         body = _box_xml("socket", (inner_d, inner_w, inner_h), (-inner_d / 2, 0, 0), "0.8 0.6 0.3 1")
         handle = _box_xml("handle", (0.02, 0.06, 0.02), (0.01, 0, 0), "0.2 0.2 0.2 1")
         parts.append(f'<link name="socket_{k}">{_inertial(0.3)}{body}{handle}</link>')
-        parts.append(f'<joint name="slide_{k}" type="prismatic"><parent link="shell"/><child link="socket_{k}"/>'
-                     f'<origin xyz="0 0 {k * h + h / 2:.4f}"/><axis xyz="1 0 0"/>'
-                     f'<limit lower="0" upper="{d.travel:.4f}" effort="200" velocity="2"/>'
-                     f'<dynamics damping="2.0" friction="0.0"/></joint>')
+        parts.append(
+            f'<joint name="slide_{k}" type="prismatic"><parent link="shell"/><child link="socket_{k}"/>'
+            f'<origin xyz="0 0 {k * h + h / 2:.4f}"/><axis xyz="1 0 0"/>'
+            f'<limit lower="0" upper="{d.travel:.4f}" effort="200" velocity="2"/>'
+            f'<dynamics damping="2.0" friction="0.0"/></joint>'
+        )
     parts.append("</robot>")
     return "".join(parts)
 
@@ -68,14 +74,18 @@ def button_urdf(b: Button) -> str:
     s = b.size
     housing = _box_xml("housing", (s, s, BUTTON_HOUSING_H), (0, 0, BUTTON_HOUSING_H / 2), "0.3 0.3 0.3 1")
     cap_geo = f'<geometry><cylinder radius="{s / 3:.4f}" length="{BUTTON_CAP_H:.4f}"/></geometry>'
-    cap = (f'<visual><origin xyz="0 0 {BUTTON_CAP_H / 2:.4f}"/>{cap_geo}<material name="red"><color rgba="0.9 0.1 0.1 1"/>'
-           f'</material></visual><collision><origin xyz="0 0 {BUTTON_CAP_H / 2:.4f}"/>{cap_geo}</collision>')
-    return (f'<robot name="{b.name}"><link name="housing">{_inertial(0)}{housing}</link>'
-            f'<link name="cap">{_inertial(0.05)}{cap}</link>'
-            f'<joint name="press" type="prismatic"><parent link="housing"/><child link="cap"/>'
-            f'<origin xyz="0 0 {BUTTON_HOUSING_H:.4f}"/><axis xyz="0 0 1"/>'
-            f'<limit lower="{-b.travel:.4f}" upper="0" effort="50" velocity="1"/>'
-            f'<dynamics damping="0.5"/></joint></robot>')
+    cap = (
+        f'<visual><origin xyz="0 0 {BUTTON_CAP_H / 2:.4f}"/>{cap_geo}<material name="red"><color rgba="0.9 0.1 0.1 1"/>'
+        f'</material></visual><collision><origin xyz="0 0 {BUTTON_CAP_H / 2:.4f}"/>{cap_geo}</collision>'
+    )
+    return (
+        f'<robot name="{b.name}"><link name="housing">{_inertial(0)}{housing}</link>'
+        f'<link name="cap">{_inertial(0.05)}{cap}</link>'
+        f'<joint name="press" type="prismatic"><parent link="housing"/><child link="cap"/>'
+        f'<origin xyz="0 0 {BUTTON_HOUSING_H:.4f}"/><axis xyz="0 0 1"/>'
+        f'<limit lower="{-b.travel:.4f}" upper="0" effort="50" velocity="1"/>'
+        f'<dynamics damping="0.5"/></joint></robot>'
+    )
 
 
 def _write(text: str, name: str) -> str:
@@ -88,6 +98,7 @@ def _write(text: str, name: str) -> str:
 @dataclass
 class ButtonState:
     """One button's clicks so far and whether its cap is down now."""
+
     clicks: int = 0
     down: bool = False
 
@@ -107,7 +118,7 @@ class ToolHold:
     name: str
     constraint: int | None = None
     socket: tuple[str, int] | None = None
-    grab_offset: float = 0.0      # socket opening minus the tool's position along the axis at attach
+    grab_offset: float = 0.0  # socket opening minus the tool's position along the axis at attach
     events: list = field(default_factory=list)
 
 
@@ -115,12 +126,13 @@ class Simulation:
     """The robot and its scene in one pybullet client (each instance its own): the ``sim``
     backend of :class:`gesturefsm.robot.interface.Robot`."""
 
-    physics = True     # contacts and every object's state are simulated
-    realtime = False   # runs as fast as the loop steps it
-    stale = False      # its state is never old
+    physics = True  # contacts and every object's state are simulated
+    realtime = False  # runs as fast as the loop steps it
+    stale = False  # its state is never old
 
-    def __init__(self, scene: Scene, gui: bool = False, dt: float = 1 / 100, substeps: int = 1,
-                 tool_length: float = TOOL_LENGTH):
+    def __init__(
+        self, scene: Scene, gui: bool = False, dt: float = 1 / 100, substeps: int = 1, tool_length: float = TOOL_LENGTH
+    ):
         from gesturefsm.robot.bullet import connect
 
         p, self.cid = connect(gui)
@@ -131,29 +143,41 @@ class Simulation:
         p.setTimeStep(dt, physicsClientId=self.cid)
         t = scene.table
         col = p.createCollisionShape(p.GEOM_BOX, halfExtents=(t.size / 2).tolist(), physicsClientId=self.cid)
-        vis = p.createVisualShape(p.GEOM_BOX, halfExtents=(t.size / 2).tolist(), rgbaColor=[0.6, 0.5, 0.4, 1],
-                                  physicsClientId=self.cid)
+        vis = p.createVisualShape(
+            p.GEOM_BOX, halfExtents=(t.size / 2).tolist(), rgbaColor=[0.6, 0.5, 0.4, 1], physicsClientId=self.cid
+        )
         self.table = p.createMultiBody(0, col, vis, t.center.tolist(), physicsClientId=self.cid)
-        self.robot = p.loadURDF(urdf_file_with_tool(tool_length), useFixedBase=True, physicsClientId=self.cid,
-                                flags=p.URDF_USE_INERTIA_FROM_FILE)
+        self.robot = p.loadURDF(
+            urdf_file_with_tool(tool_length),
+            useFixedBase=True,
+            physicsClientId=self.cid,
+            flags=p.URDF_USE_INERTIA_FROM_FILE,
+        )
         self.tool_link = 7  # the fixed tool joint is the eighth joint
         self.names: dict[int, str] = {self.table: "table", self.robot: "robot"}
         self.bodies: dict[str, int] = {}
         for box in scene.boxes:
             half = (box.size / 2).tolist()
             col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=self.cid)
-            vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=[0.2, 0.5, 0.9, 1],
-                                      physicsClientId=self.cid)
-            self.bodies[box.name] = p.createMultiBody(box.mass, col, vis, box.position.tolist(),
-                                                      physicsClientId=self.cid)
+            vis = p.createVisualShape(
+                p.GEOM_BOX, halfExtents=half, rgbaColor=[0.2, 0.5, 0.9, 1], physicsClientId=self.cid
+            )
+            self.bodies[box.name] = p.createMultiBody(
+                box.mass, col, vis, box.position.tolist(), physicsClientId=self.cid
+            )
         for d in scene.drawers:
             yaw = math.atan2(d.axis_vec[1], d.axis_vec[0])
-            self.bodies[d.name] = p.loadURDF(_write(drawer_urdf(d), d.name), d.position.tolist(),
-                                             p.getQuaternionFromEuler([0, 0, yaw]), useFixedBase=True,
-                                             physicsClientId=self.cid)
+            self.bodies[d.name] = p.loadURDF(
+                _write(drawer_urdf(d), d.name),
+                d.position.tolist(),
+                p.getQuaternionFromEuler([0, 0, yaw]),
+                useFixedBase=True,
+                physicsClientId=self.cid,
+            )
         for b in scene.buttons:
-            self.bodies[b.name] = p.loadURDF(_write(button_urdf(b), b.name), b.position.tolist(),
-                                             useFixedBase=True, physicsClientId=self.cid)
+            self.bodies[b.name] = p.loadURDF(
+                _write(button_urdf(b), b.name), b.position.tolist(), useFixedBase=True, physicsClientId=self.cid
+            )
         self.names.update({v: k for k, v in self.bodies.items()})
         self.hold: ToolHold | None = None
         self.buttons = {b.name: ButtonState() for b in scene.buttons}
@@ -182,8 +206,9 @@ class Simulation:
         for j, v in enumerate(q):
             p.resetJointState(self.robot, j, float(v), physicsClientId=c)
         for box in self.scene.boxes:
-            p.resetBasePositionAndOrientation(self.bodies[box.name], box.position.tolist(), [0, 0, 0, 1],
-                                              physicsClientId=c)
+            p.resetBasePositionAndOrientation(
+                self.bodies[box.name], box.position.tolist(), [0, 0, 0, 1], physicsClientId=c
+            )
         for d in self.scene.drawers:
             for k in range(d.sockets):
                 p.resetJointState(self.bodies[d.name], k, 0.0, physicsClientId=c)
@@ -210,23 +235,42 @@ class Simulation:
     def _passive_motors(self) -> None:
         p, c = self.p, self.cid
         for b in self.scene.buttons:
-            p.setJointMotorControl2(self.bodies[b.name], 0, p.POSITION_CONTROL, targetPosition=0.0,
-                                    force=SPRING_FORCE, positionGain=0.3, physicsClientId=c)
+            p.setJointMotorControl2(
+                self.bodies[b.name],
+                0,
+                p.POSITION_CONTROL,
+                targetPosition=0.0,
+                force=SPRING_FORCE,
+                positionGain=0.3,
+                physicsClientId=c,
+            )
         for d in self.scene.drawers:
             held = self.hold.socket if self.hold and self.hold.socket else None
             for k in range(d.sockets):
                 if held == (d.name, k):
                     continue
-                p.setJointMotorControl2(self.bodies[d.name], k, p.VELOCITY_CONTROL, targetVelocity=0.0,
-                                        force=SOCKET_FRICTION, physicsClientId=c)
+                p.setJointMotorControl2(
+                    self.bodies[d.name],
+                    k,
+                    p.VELOCITY_CONTROL,
+                    targetVelocity=0.0,
+                    force=SOCKET_FRICTION,
+                    physicsClientId=c,
+                )
 
     def step(self, q_target: np.ndarray) -> None:
         """Advance one control period (``substeps * dt``) with the arm servoing to ``q_target``."""
         p, c = self.p, self.cid
         self.q_target = np.asarray(q_target, float)
-        p.setJointMotorControlArray(self.robot, list(range(7)), p.POSITION_CONTROL,
-                                    targetPositions=self.q_target.tolist(), forces=[300.0] * 7,
-                                    positionGains=[0.9] * 7, physicsClientId=c)
+        p.setJointMotorControlArray(
+            self.robot,
+            list(range(7)),
+            p.POSITION_CONTROL,
+            targetPositions=self.q_target.tolist(),
+            forces=[300.0] * 7,
+            positionGains=[0.9] * 7,
+            physicsClientId=c,
+        )
         for _ in range(self.substeps):
             if self.hold and self.hold.socket:
                 self._drive_socket()
@@ -333,8 +377,18 @@ class Simulation:
             pos, borne = p.getBasePositionAndOrientation(self.bodies[name], physicsClientId=c)
             inv_p, inv_o = p.invertTransform(tip.tolist(), orn.tolist())
             rel_p, rel_o = p.multiplyTransforms(inv_p, inv_o, pos, borne)
-            cons = p.createConstraint(self.robot, self.tool_link, self.bodies[name], -1, p.JOINT_FIXED,
-                                      [0, 0, 0], rel_p, [0, 0, 0], rel_o, physicsClientId=c)
+            cons = p.createConstraint(
+                self.robot,
+                self.tool_link,
+                self.bodies[name],
+                -1,
+                p.JOINT_FIXED,
+                [0, 0, 0],
+                rel_p,
+                [0, 0, 0],
+                rel_o,
+                physicsClientId=c,
+            )
             p.changeConstraint(cons, maxForce=200, physicsClientId=c)
             self.hold = ToolHold(name, constraint=cons)
             return name
@@ -362,5 +416,12 @@ class Simulation:
         d = next(dr for dr in self.scene.drawers if dr.name == name)
         tip, _ = self.tool_pose()
         want = float(np.clip(tip @ d.axis_vec + self.hold.grab_offset, 0.0, d.travel))
-        self.p.setJointMotorControl2(self.bodies[name], k, self.p.POSITION_CONTROL, targetPosition=want,
-                                     force=200.0, positionGain=0.8, physicsClientId=self.cid)
+        self.p.setJointMotorControl2(
+            self.bodies[name],
+            k,
+            self.p.POSITION_CONTROL,
+            targetPosition=want,
+            force=200.0,
+            positionGain=0.8,
+            physicsClientId=self.cid,
+        )

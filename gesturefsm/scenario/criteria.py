@@ -27,7 +27,7 @@ class Outcome:
     criterion: str
     ok: bool
     why: str
-    checked: bool = True   # False: this robot backend cannot observe what it needs (ok is False then)
+    checked: bool = True  # False: this robot backend cannot observe what it needs (ok is False then)
 
     def as_dict(self) -> dict:
         """The outcome as a JSON-ready dict (``checked`` only when it could not be checked)."""
@@ -43,7 +43,7 @@ class Watch:
         self.max_opening: dict[tuple, float] = {}
         self.closed_after_open: dict[tuple, bool] = {}
         self.collisions: list[tuple[float, str]] = []
-        self.contacts_seen = False    # the robot reported contacts at least once (a real arm may never)
+        self.contacts_seen = False  # the robot reported contacts at least once (a real arm may never)
         self.gestures: dict[str, int] = {}
 
     def __call__(self, tick: Tick) -> None:
@@ -139,6 +139,7 @@ def parse_criterion(item, file: str, line, scene: Scene, behaviour: Behaviour, w
 
 # -- the kinds ----------------------------------------------------------------------
 
+
 @kind
 class BoxInGoal(Kind):
     """``box_in_goal: BOX``: the box rests in its goal region, let go of."""
@@ -157,8 +158,10 @@ class BoxInGoal(Kind):
         sim = engine.sim
         box = next(b for b in sim.scene.boxes if b.name == args["box"])
         p = sim.box_position(box.name)
-        why = (f"box at {np.round(p, 3).tolist()}, goal {np.round(box.goal.center, 3).tolist()} "
-               f"± {np.round(box.goal.size / 2, 3).tolist()}" + ("; still held" if sim.hold else ""))
+        why = (
+            f"box at {np.round(p, 3).tolist()}, goal {np.round(box.goal.center, 3).tolist()} "
+            f"± {np.round(box.goal.size / 2, 3).tolist()}" + ("; still held" if sim.hold else "")
+        )
         return box.goal.contains(p) and sim.hold is None, why
 
 
@@ -204,8 +207,9 @@ class SocketClosed(_Socket):
         key = (args["drawer"], args["socket"])
         now = engine.sim.socket_opening(*key)
         was = watch.closed_after_open.get(key, False)
-        return was and now <= args["max"], \
-            f"now open {now:.3f} m; {'was' if was else 'never'} closed again after opening"
+        return was and now <= args[
+            "max"
+        ], f"now open {now:.3f} m; {'was' if was else 'never'} closed again after opening"
 
 
 @kind

@@ -36,13 +36,14 @@ from gesturefsm.robot.scene import Box, Button, Drawer, Scene
 class Skill:
     """How well a simulated operator moves: aim error and undershoot (fractions), hand speed (m/s),
     reaction pause (s), chances of hesitating and of a wrong pose, hand jitter (m)."""
-    aim_sd: float          # relative aim error of a hand movement
-    undershoot: float      # mean fraction of the distance a movement falls short
-    hand_speed: float      # m/s average hand speed in a movement
-    reaction_s: float      # pause to look after a movement
-    hesitation: float      # chance of an extra pause before a step
-    mistake: float         # chance of flashing a wrong pose before a pose step
-    noise_m: float         # sensor-ish jitter of the synthetic hand
+
+    aim_sd: float  # relative aim error of a hand movement
+    undershoot: float  # mean fraction of the distance a movement falls short
+    hand_speed: float  # m/s average hand speed in a movement
+    reaction_s: float  # pause to look after a movement
+    hesitation: float  # chance of an extra pause before a step
+    mistake: float  # chance of flashing a wrong pose before a pose step
+    noise_m: float  # sensor-ish jitter of the synthetic hand
 
 
 SKILLS = {
@@ -51,8 +52,8 @@ SKILLS = {
     "novice": Skill(0.20, 0.18, 0.20, 0.35, 0.20, 0.08, 0.0025),
 }
 STEP_KINDS = ("reach", "pose", "gesture", "hold", "wait")
-HAND_HOME = np.array([0.0, 0.20, 0.0])          # palm, Leap frame
-HAND_LO = np.array([-0.20, 0.10, -0.15])         # where a seated person comfortably reaches
+HAND_HOME = np.array([0.0, 0.20, 0.0])  # palm, Leap frame
+HAND_LO = np.array([-0.20, 0.10, -0.15])  # where a seated person comfortably reaches
 HAND_HI = np.array([0.20, 0.35, 0.15])
 MISTAKES = ("point", "open_hand", "victory")
 
@@ -82,15 +83,24 @@ def bank_for(cfg: dict):
     for b in banks:
         if b.name == user:
             return b
-    raise ConfigError(f"no person {user!r} in the hands {cfg['hands']} "
-                      f"(people: {', '.join(b.name for b in banks)})", "hands_user")
+    raise ConfigError(
+        f"no person {user!r} in the hands {cfg['hands']} (people: {', '.join(b.name for b in banks)})", "hands_user"
+    )
 
 
 class Operator:
     """Drives a :class:`SyntheticHand` online from a script, watching the tool."""
 
-    def __init__(self, script: list[dict], scene: Scene, skill: str = "default", seed: int = 0,
-                 tolerance: float = 0.012, where: str = "<operator>", bank=None):
+    def __init__(
+        self,
+        script: list[dict],
+        scene: Scene,
+        skill: str = "default",
+        seed: int = 0,
+        tolerance: float = 0.012,
+        where: str = "<operator>",
+        bank=None,
+    ):
         """``bank``: a :class:`~gesturefsm.hand.handbank.HandBank`: its poses are shown with its recorded fingers."""
         if skill not in SKILLS:
             raise ConfigError(f"unknown skill {skill!r} (known: {', '.join(SKILLS)})", where)
@@ -100,8 +110,9 @@ class Operator:
         self.tolerance = tolerance
         self.script = [validate_step(s, scene, where) for s in script]
         self.bank = bank
-        self.hand = SyntheticHand([{"pose": "open_hand", "hold": 0.6}],
-                                  Variability(seed=seed, noise_m=self.skill.noise_m), bank=bank)
+        self.hand = SyntheticHand(
+            [{"pose": "open_hand", "hold": 0.6}], Variability(seed=seed, noise_m=self.skill.noise_m), bank=bank
+        )
         # poses shown with the synthetic hand because the bank has none of them
         self.synthetic_poses = sorted(p for p in poses_needed(self.script) if bank is None or not bank.has(p))
         self._frames = iter(self.hand)
@@ -209,8 +220,9 @@ class Operator:
 
     def _from_above(self, step: dict) -> bool:
         v = step["reach"]
-        return isinstance(v, str) and not v.startswith("goal:") and isinstance(
-            self.scene.objects().get(v), (Box, Button))
+        return (
+            isinstance(v, str) and not v.startswith("goal:") and isinstance(self.scene.objects().get(v), (Box, Button))
+        )
 
     def _reach(self, step: dict, t: float) -> bool:
         """One aimed movement towards the step's target; True when the tool is there."""
@@ -269,9 +281,14 @@ def validate_step(step, scene: Scene, where: str) -> dict:
     if len(kinds) != 1:
         raise ConfigError(f"an operator step needs exactly one of {', '.join(STEP_KINDS)}", where, line)
     kind = kinds[0]
-    allowed = {"reach": {"socket", "pull", "tolerance", "along", "above"}, "pose": {"seconds"},
-               "hold": {"seconds"}, "gesture": set(), "wait": set()}[kind]
-    Doc(step, where, f"{kind} step", line).check_keys([kind, *sorted(allowed)])   # an unknown one at its own line
+    allowed = {
+        "reach": {"socket", "pull", "tolerance", "along", "above"},
+        "pose": {"seconds"},
+        "hold": {"seconds"},
+        "gesture": set(),
+        "wait": set(),
+    }[kind]
+    Doc(step, where, f"{kind} step", line).check_keys([kind, *sorted(allowed)])  # an unknown one at its own line
     v = step[kind]
     objs = scene.objects()
     if kind == "reach":
@@ -284,9 +301,12 @@ def validate_step(step, scene: Scene, where: str) -> dict:
             if v[5:] not in objs or not isinstance(objs[v[5:]], Box) or objs[v[5:]].goal is None:
                 raise ConfigError(f"reach {v!r}: no box {v[5:]!r} with a goal in the scene", where, line)
         elif v not in objs and v not in scene.poses:
-            raise ConfigError(f"reach {v!r}: not an object or pose of the scene "
-                              f"(objects: {', '.join(objs) or 'none'}; poses: {', '.join(scene.poses) or 'none'})",
-                              where, line)
+            raise ConfigError(
+                f"reach {v!r}: not an object or pose of the scene "
+                f"(objects: {', '.join(objs) or 'none'}; poses: {', '.join(scene.poses) or 'none'})",
+                where,
+                line,
+            )
         if "socket" in step:
             if not isinstance(objs.get(v), Drawer) or not (0 <= int(step["socket"]) < objs[v].sockets):
                 raise ConfigError(f"reach {v!r}: socket {step['socket']!r} is not a socket of a drawer", where, line)

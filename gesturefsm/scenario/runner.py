@@ -27,6 +27,7 @@ from gesturefsm.scenario.spec import Scenario
 class RunResult:
     """One scenario run: success, simulated and wall time (s), the criteria's outcomes, the task time
     (s, None when not done), gestures detected, safety events, collisions, why it stopped, what failed."""
+
     success: bool
     sim_s: float
     wall_s: float
@@ -40,11 +41,18 @@ class RunResult:
 
     def as_dict(self) -> dict:
         """The result as a JSON-ready dict (times rounded to ms)."""
-        return {"success": self.success, "sim_s": round(self.sim_s, 3), "wall_s": round(self.wall_s, 3),
-                "criteria": [o.as_dict() for o in self.criteria], "task_s": self.task_s,
-                "gestures": self.gestures, "safety_events": self.safety_events,
-                "collisions": self.collisions, "stopped": self.stopped,
-                "failed_by": [o.as_dict() for o in self.failed_by]}
+        return {
+            "success": self.success,
+            "sim_s": round(self.sim_s, 3),
+            "wall_s": round(self.wall_s, 3),
+            "criteria": [o.as_dict() for o in self.criteria],
+            "task_s": self.task_s,
+            "gestures": self.gestures,
+            "safety_events": self.safety_events,
+            "collisions": self.collisions,
+            "stopped": self.stopped,
+            "failed_by": [o.as_dict() for o in self.failed_by],
+        }
 
 
 def make_engine(sc: Scenario, gui: bool = False, robot: RobotSpec | None = None) -> Engine:
@@ -64,8 +72,9 @@ def make_operator(sc: Scenario, seed: int | None = None, skill: str | None = Non
     if skill is not None:
         op_cfg["skill"] = skill
     if "script" in op_cfg:
-        operator = Operator(op_cfg["script"], sc.scene, op_cfg["skill"], op_cfg["seed"], where=sc.path,
-                            bank=bank_for(op_cfg))
+        operator = Operator(
+            op_cfg["script"], sc.scene, op_cfg["skill"], op_cfg["seed"], where=sc.path, bank=bank_for(op_cfg)
+        )
         return operator, operator.frames_until, lambda: operator.done
     if "source" in op_cfg:
         return (None, *camera_frames(op_cfg["source"]))
@@ -90,9 +99,18 @@ def camera_frames(cfg: dict):
     return live, lambda: False
 
 
-def run(sc: Scenario, seed: int | None = None, skill: str | None = None, realtime: bool = False,
-        gui: bool = False, log_path: str | None = None, progress=None, robot: RobotSpec | None = None,
-        observe=None, observers=()) -> RunResult:
+def run(
+    sc: Scenario,
+    seed: int | None = None,
+    skill: str | None = None,
+    realtime: bool = False,
+    gui: bool = False,
+    log_path: str | None = None,
+    progress=None,
+    robot: RobotSpec | None = None,
+    observe=None,
+    observers=(),
+) -> RunResult:
     """Run one scenario; ``seed``/``skill`` override the operator's (for studies); ``robot``
     the backend. A robot on the wall clock (a real arm) paces the run at real time.
     ``observers`` see every tick too (a study counting the actions of a run); ``observe(engine)``
@@ -110,7 +128,7 @@ def run(sc: Scenario, seed: int | None = None, skill: str | None = None, realtim
     if logf:
         engine.observers.append(lambda tick: logf.write(json.dumps(_log_row(tick)) + "\n"))
     operator, frames_until, finished = make_operator(sc, seed, skill)
-    if "source" in sc.operator:   # camera landmarks jitter: filter as every camera source does
+    if "source" in sc.operator:  # camera landmarks jitter: filter as every camera source does
         from gesturefsm.hand.video import CAMERA_FILTER
 
         engine.use_filter(CAMERA_FILTER)
@@ -140,8 +158,18 @@ def run(sc: Scenario, seed: int | None = None, skill: str | None = None, realtim
         stopped, failed_by = state["stopped"], state["failed_by"]
         outcomes = [c.evaluate(engine, watch, t) for c in sc.criteria]
         ok = all(o.ok for o in outcomes) and not failed_by
-        return RunResult(ok, t, time.perf_counter() - wall0, outcomes, round(t, 2) if ok else None,
-                         watch.gestures, engine.safety_events, watch.collisions, stopped, failed_by)
+        return RunResult(
+            ok,
+            t,
+            time.perf_counter() - wall0,
+            outcomes,
+            round(t, 2) if ok else None,
+            watch.gestures,
+            engine.safety_events,
+            watch.collisions,
+            stopped,
+            failed_by,
+        )
     finally:
         if logf:
             logf.close()
@@ -151,8 +179,16 @@ def run(sc: Scenario, seed: int | None = None, skill: str | None = None, realtim
 
 
 def _log_row(tick: Tick) -> dict:
-    return {"t": round(tick.t, 4), "state": tick.state, "tops": tick.tops, "status": tick.status,
-            "events": [[e.kind, e.gesture, e.side, round(e.held_s, 2)] for e in tick.events],
-            "triggers": tick.triggers, "target": np.round(tick.target, 5).tolist(),
-            "tool": np.round(tick.tool, 5).tolist(), "q": np.round(tick.q, 5).tolist(),
-            "safety": tick.safety, "notes": tick.notes}
+    return {
+        "t": round(tick.t, 4),
+        "state": tick.state,
+        "tops": tick.tops,
+        "status": tick.status,
+        "events": [[e.kind, e.gesture, e.side, round(e.held_s, 2)] for e in tick.events],
+        "triggers": tick.triggers,
+        "target": np.round(tick.target, 5).tolist(),
+        "tool": np.round(tick.tool, 5).tolist(),
+        "q": np.round(tick.q, 5).tolist(),
+        "safety": tick.safety,
+        "notes": tick.notes,
+    }

@@ -15,27 +15,29 @@ from gesturefsm.yamlio import Doc, load_yaml
 
 VERSION = 1
 
+
 @dataclass
 class Scenario:
     """A checked scenario file: its scene, behaviour, operator, success and failure criteria, time limit
     (s), and the trained models and robot backend it names (None: the defaults)."""
+
     path: str
     description: str
     scene: Scene
     behaviour: Behaviour
-    operator: dict            # skill, seed, script or recording
+    operator: dict  # skill, seed, script or recording
     criteria: list[Criterion]
     failures: list[Criterion]
     time_limit: float
     raw: dict = field(default_factory=dict, repr=False)
-    model: str | None = None      # a trained static model, in place of the static rules
+    model: str | None = None  # a trained static model, in place of the static rules
     dynamic_model: str | None = None  # a trained dynamic model spotting gestures, in place of the detectors
-    robot: object | None = None       # interface.RobotSpec: the scenario's robot backend (else the scene's)
+    robot: object | None = None  # interface.RobotSpec: the scenario's robot backend (else the scene's)
 
 
 def _path(doc: Doc, key: str, base: Path) -> Path:
     v = doc.string(key, required=True)
-    p = Path(v) if Path(v).is_absolute() else Path(os.path.normpath(base / v))   # as a shell reads ../
+    p = Path(v) if Path(v).is_absolute() else Path(os.path.normpath(base / v))  # as a shell reads ../
     if not p.exists():
         raise doc.error(f"{doc.what}.{key}: no such file {str(p)!r}", key)
     return p
@@ -46,8 +48,7 @@ def _camera_source(od: Doc, base: Path) -> dict:
     from gesturefsm.hand.camera import CameraConfig, PLACEMENTS
 
     sd = od.sub("source", "operator.source")
-    sd.check_keys(["kind", "file", "index", "placement", "mirrored", "hand_size_m", "hfov_deg", "width",
-                   "mp_model"])
+    sd.check_keys(["kind", "file", "index", "placement", "mirrored", "hand_size_m", "hfov_deg", "width", "mp_model"])
     kind = sd.string("kind", required=True, choices=("video", "webcam"))
     out: dict = {"kind": kind}
     if kind == "video":
@@ -56,8 +57,10 @@ def _camera_source(od: Doc, base: Path) -> dict:
         raise sd.error("operator.source: a webcam takes an index, not a file", "file")
     else:
         out["index"] = int(sd.number("index", 0, min=0, max=63))
-    geometry = {"placement": sd.string("placement", "desk", choices=tuple(PLACEMENTS)),
-                "mirrored": sd.boolean("mirrored", False)}
+    geometry = {
+        "placement": sd.string("placement", "desk", choices=tuple(PLACEMENTS)),
+        "mirrored": sd.boolean("mirrored", False),
+    }
     if sd.has("hand_size_m"):
         geometry["hand_size_m"] = sd.number("hand_size_m", min=0.03, max=0.3)
     if sd.has("hfov_deg"):
@@ -74,8 +77,20 @@ def parse_scenario(data, file: str) -> Scenario:
     :class:`ConfigError` at its line."""
     base = Path(file).parent
     top = Doc(data, file, "scenario", 1)
-    top.check_keys(["version", "description", "scene", "behaviour", "recognizer", "operator", "criteria",
-                    "fail", "time_limit", "robot"])
+    top.check_keys(
+        [
+            "version",
+            "description",
+            "scene",
+            "behaviour",
+            "recognizer",
+            "operator",
+            "criteria",
+            "fail",
+            "time_limit",
+            "robot",
+        ]
+    )
     top.check_version(VERSION)
     scene = load_scene(_path(top, "scene", base))
     behaviour = load_behaviour(_path(top, "behaviour", base), scene)
@@ -88,6 +103,7 @@ def parse_scenario(data, file: str) -> Scenario:
             raise rd.error("scenario.recognizer: give model (static) and/or dynamic (a trained model folder)")
         from gesturefsm.recognize.dynamic import model as dynamicmodel
         from gesturefsm.recognize.static import model as staticmodel
+
         if rd.has("model"):
             model_dir = _path(rd, "model", base)
             staticmodel.load(model_dir)  # a broken model fails here, with its reason
@@ -96,16 +112,23 @@ def parse_scenario(data, file: str) -> Scenario:
             dyn = dynamicmodel.load(dynamic_dir)
             unused = sorted(set(dyn.classes) - set(behaviour.gestures.names))
             if unused:
-                raise rd.error(f"scenario.recognizer.dynamic: the model's gestures {', '.join(unused)} are not "
-                               f"in the gesture file {behaviour.gestures.path}", "dynamic")
+                raise rd.error(
+                    f"scenario.recognizer.dynamic: the model's gestures {', '.join(unused)} are not "
+                    f"in the gesture file {behaviour.gestures.path}",
+                    "dynamic",
+                )
     elif rec != "deterministic":
-        raise top.error("scenario.recognizer: deterministic, or {model: MODEL_DIR, dynamic: MODEL_DIR} "
-                        "(trained static and/or dynamic models)", "recognizer")
+        raise top.error(
+            "scenario.recognizer: deterministic, or {model: MODEL_DIR, dynamic: MODEL_DIR} "
+            "(trained static and/or dynamic models)",
+            "recognizer",
+        )
     od = top.sub("operator")
     od.check_keys(["skill", "seed", "script", "recording", "source", "hands", "hands_labels", "hands_user"])
     if sum(od.has(k) for k in ("script", "recording", "source")) != 1:
-        raise od.error("operator: give one of script (synthetic hand), recording (to replay) or source "
-                       "(a video or a webcam)")
+        raise od.error(
+            "operator: give one of script (synthetic hand), recording (to replay) or source (a video or a webcam)"
+        )
     op = {"skill": od.string("skill", "default", choices=SKILLS), "seed": int(od.number("seed", 0, min=0))}
     if od.has("hands"):  # real recorded hands for the operator's poses
         if not od.has("script"):
@@ -114,6 +137,7 @@ def parse_scenario(data, file: str) -> Scenario:
         op["hands_labels"] = str(_path(od, "hands_labels", base)) if od.has("hands_labels") else None
         op["hands_user"] = od.string("hands_user") if od.has("hands_user") else None
         from gesturefsm.scenario.operator import bank_for
+
         bank_for(op)  # a bad folder or label map fails here, naming its line
     elif od.has("hands_labels") or od.has("hands_user"):
         raise od.error("operator.hands_labels / hands_user need operator.hands (a folder of recorded hands)")
@@ -126,7 +150,9 @@ def parse_scenario(data, file: str) -> Scenario:
             raise od.error("operator.script is empty")
     else:
         op["recording"] = str(_path(od, "recording", base))
-    crit = [parse_criterion(c, file, top.line, scene, behaviour, "criterion") for c in top.list("criteria", required=True)]
+    crit = [
+        parse_criterion(c, file, top.line, scene, behaviour, "criterion") for c in top.list("criteria", required=True)
+    ]
     if not crit:
         raise top.error("scenario: no criteria: a run must be able to fail")
     fails = [parse_criterion(c, file, top.line, scene, behaviour, "failure") for c in top.list("fail")]
@@ -135,9 +161,20 @@ def parse_scenario(data, file: str) -> Scenario:
         from gesturefsm.robot.interface import parse_robot
 
         robot = parse_robot(top.get("robot"), file, top.line_of("robot"), "scenario.robot")
-    return Scenario(file, top.string("description", ""), scene, behaviour, op, crit, fails,
-                    top.number("time_limit", 120.0, min=1.0, max=3600.0), data,
-                    str(model_dir) if model_dir else None, str(dynamic_dir) if dynamic_dir else None, robot)
+    return Scenario(
+        file,
+        top.string("description", ""),
+        scene,
+        behaviour,
+        op,
+        crit,
+        fails,
+        top.number("time_limit", 120.0, min=1.0, max=3600.0),
+        data,
+        str(model_dir) if model_dir else None,
+        str(dynamic_dir) if dynamic_dir else None,
+        robot,
+    )
 
 
 @content_errors()

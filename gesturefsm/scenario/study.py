@@ -21,8 +21,13 @@ import numpy as np
 from gesturefsm.errors import ConfigError, DeviceError, OptionError
 
 # the pose each dynamic gesture is made with: seeing it is no wrong detection
-GESTURE_POSE = {"pin": "point", "touch": "point", "circle_cw": "point", "circle_ccw": "point",
-                **{f"swipe_{d}": "open_hand" for d in ("left", "right", "up", "down", "forward", "back")}}
+GESTURE_POSE = {
+    "pin": "point",
+    "touch": "point",
+    "circle_cw": "point",
+    "circle_ccw": "point",
+    **{f"swipe_{d}": "open_hand" for d in ("left", "right", "up", "down", "forward", "back")},
+}
 
 
 def _quiet_worker() -> None:
@@ -38,10 +43,12 @@ class ActionCount:
     attach or click, and switches of the top-level state (modes)."""
 
     def __init__(self, behaviour):
-        self.attach_states = {n for n, s in behaviour.all_states.items()
-                              if any(c.unit.name == "attach" for c in s.on_enter)}
-        self.click_states = {n for n, s in behaviour.all_states.items()
-                             if any(c.unit.name == "click" for c in s.on_enter)}
+        self.attach_states = {
+            n for n, s in behaviour.all_states.items() if any(c.unit.name == "attach" for c in s.on_enter)
+        }
+        self.click_states = {
+            n for n, s in behaviour.all_states.items() if any(c.unit.name == "click" for c in s.on_enter)
+        }
         self.last: set[str] | None = None
         self.attaches = self.clicks = self.mode_switches = 0
         self.log: list[tuple[float, str]] = []
@@ -65,9 +72,11 @@ class ActionCount:
 def asked_for(script: list[dict]) -> dict[str, int]:
     """The actions a script's steps call for: a grab may attach, a pin or touch click,
     a held point switch modes."""
-    return {"attaches": sum(s.get("pose") == "grab" for s in script),
-            "clicks": sum(s.get("gesture") in ("pin", "touch") for s in script),
-            "mode_switches": sum(s.get("hold") == "point" for s in script)}
+    return {
+        "attaches": sum(s.get("pose") == "grab" for s in script),
+        "clicks": sum(s.get("gesture") in ("pin", "touch") for s in script),
+        "mode_switches": sum(s.get("hold") == "point" for s in script),
+    }
 
 
 def _one(args: tuple) -> dict:
@@ -95,12 +104,23 @@ def _one(args: tuple) -> dict:
 
     bank = bank_for(sc.operator) if "script" in sc.operator else None
     synthetic = sorted(p for p in poses_needed(script) if bank is None or not bank.has(p))
-    return {"operator": seed, "skill": skill, "hands": bank.name if bank else None,
-            "synthetic_poses": synthetic if bank else None, "success": r.success, "task_s": r.task_s,
-            "sim_s": round(r.sim_s, 2), "wall_s": round(r.wall_s, 3), "gestures": r.gestures,
-            "wrong_detections": sum(wrong.values()), "actions": done, "wrong_actions": sum(unasked.values()),
-            "wrong_action_kinds": {k: v for k, v in unasked.items() if v}, "action_log": count.log,
-            "failed": [o.criterion for o in r.criteria if not o.ok] + [o.criterion for o in r.failed_by]}
+    return {
+        "operator": seed,
+        "skill": skill,
+        "hands": bank.name if bank else None,
+        "synthetic_poses": synthetic if bank else None,
+        "success": r.success,
+        "task_s": r.task_s,
+        "sim_s": round(r.sim_s, 2),
+        "wall_s": round(r.wall_s, 3),
+        "gestures": r.gestures,
+        "wrong_detections": sum(wrong.values()),
+        "actions": done,
+        "wrong_actions": sum(unasked.values()),
+        "wrong_action_kinds": {k: v for k, v in unasked.items() if v},
+        "action_log": count.log,
+        "failed": [o.criterion for o in r.criteria if not o.ok] + [o.criterion for o in r.failed_by],
+    }
 
 
 def _check_unseen(model_dir: str, user: str, hands_root: str) -> None:
@@ -115,14 +135,27 @@ def _check_unseen(model_dir: str, user: str, hands_root: str) -> None:
         return  # loading the model will say what is wrong with it
     data = Path(str(training.get("data", "")))
     if user in training.get("users", []) and data.name in (Path(hands_root).name, Path(hands_root).parent.name):
-        raise ConfigError(f"the model was trained on {user} of {data}: a study tests people it never saw "
-                          f"(train it with --exclude-users {user})", str(model_dir))
+        raise ConfigError(
+            f"the model was trained on {user} of {data}: a study tests people it never saw "
+            f"(train it with --exclude-users {user})",
+            str(model_dir),
+        )
 
 
-def run_study(path: str, operators: int, workers: int = 0, ray_address: str | None = None,
-              skills: list[str] = ("default",), seed0: int = 0, hands: str | None = None,
-              hands_labels: str | None = None, hands_users: list[str] | None = None,
-              model: str | None = None, models: dict[str, str] | None = None, progress=None) -> dict:
+def run_study(
+    path: str,
+    operators: int,
+    workers: int = 0,
+    ray_address: str | None = None,
+    skills: list[str] = ("default",),
+    seed0: int = 0,
+    hands: str | None = None,
+    hands_labels: str | None = None,
+    hands_users: list[str] | None = None,
+    model: str | None = None,
+    models: dict[str, str] | None = None,
+    progress=None,
+) -> dict:
     """Run ``operators`` seeded operators of ``path``; with ``hands`` (a folder of recorded hands,
     read through the label map ``hands_labels``), that many for every person in it (or in
     ``hands_users``), each a row of ``per_hands``. ``model`` replaces the scenario's recognizer
@@ -160,10 +193,11 @@ def run_study(path: str, operators: int, workers: int = 0, ray_address: str | No
         progress(0, operators)
 
     def finished(results) -> None:
-        for row in results:       # in job order, as each is ready
+        for row in results:  # in job order, as each is ready
             rows.append(row)
             if progress is not None:
                 progress(len(rows), operators)
+
     if ray_address:
         finished(_ray(jobs, ray_address))
     else:
@@ -179,12 +213,18 @@ def run_study(path: str, operators: int, workers: int = 0, ray_address: str | No
     for r in rows:
         for g, n in r["gestures"].items():
             gestures[g] = gestures.get(g, 0) + n
-    out = {"scenario": str(path), "operators": rows, "success_rate": len(ok) / max(len(rows), 1),
-           "task_s_mean": float(np.mean(times)) if times else None,
-           "task_s_median": float(np.median(times)) if times else None,
-           "gestures": gestures, "wrong_detections": sum(r["wrong_detections"] for r in rows),
-           "wrong_actions": sum(r["wrong_actions"] for r in rows),
-           "sim_s": round(sum(r["sim_s"] for r in rows), 2), "wall_s": round(sum(r["wall_s"] for r in rows), 2)}
+    out = {
+        "scenario": str(path),
+        "operators": rows,
+        "success_rate": len(ok) / max(len(rows), 1),
+        "task_s_mean": float(np.mean(times)) if times else None,
+        "task_s_median": float(np.median(times)) if times else None,
+        "gestures": gestures,
+        "wrong_detections": sum(r["wrong_detections"] for r in rows),
+        "wrong_actions": sum(r["wrong_actions"] for r in rows),
+        "sim_s": round(sum(r["sim_s"] for r in rows), 2),
+        "wall_s": round(sum(r["wall_s"] for r in rows), 2),
+    }
     if hands is not None:
         out["hands"] = str(hands)
         out["per_hands"] = per_hands(rows)
@@ -197,12 +237,15 @@ def per_hands(rows: list[dict]) -> dict[str, dict]:
     for name in dict.fromkeys(r["hands"] for r in rows):
         mine = [r for r in rows if r["hands"] == name]
         ok = [r for r in mine if r["success"]]
-        out[name] = {"runs": len(mine), "success_rate": len(ok) / len(mine),
-                     "task_s_mean": round(float(np.mean([r["task_s"] for r in ok])), 2) if ok else None,
-                     "wrong_actions": sum(r["wrong_actions"] for r in mine),
-                     "wrong_detections": sum(r["wrong_detections"] for r in mine),
-                     "synthetic_poses": mine[0]["synthetic_poses"],
-                     "failed": sorted({c for r in mine for c in r["failed"]})}
+        out[name] = {
+            "runs": len(mine),
+            "success_rate": len(ok) / len(mine),
+            "task_s_mean": round(float(np.mean([r["task_s"] for r in ok])), 2) if ok else None,
+            "wrong_actions": sum(r["wrong_actions"] for r in mine),
+            "wrong_detections": sum(r["wrong_detections"] for r in mine),
+            "synthetic_poses": mine[0]["synthetic_poses"],
+            "failed": sorted({c for r in mine for c in r["failed"]}),
+        }
     return out
 
 
@@ -218,7 +261,7 @@ def _ray(jobs: list, address: str) -> list:
         ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
     try:
         remote = ray.remote(_one)
-        return [ray.get(ref) for ref in [remote.remote(j) for j in jobs]]   # one at a time: progress as they come
+        return [ray.get(ref) for ref in [remote.remote(j) for j in jobs]]  # one at a time: progress as they come
     finally:
         if started:
             ray.shutdown()
@@ -229,29 +272,38 @@ def study_text(out: dict) -> str:
     wrong detections (the real-hands table when the study had hands)."""
     if "per_hands" in out:
         return hands_text(out)
-    lines = [f"study of {out['scenario']}: {len(out['operators'])} operators",
-             f"{'operator':>8} {'skill':>8} {'success':>8} {'time s':>7} {'wrong':>6}  gestures detected"]
+    lines = [
+        f"study of {out['scenario']}: {len(out['operators'])} operators",
+        f"{'operator':>8} {'skill':>8} {'success':>8} {'time s':>7} {'wrong':>6}  gestures detected",
+    ]
     for r in out["operators"]:
         t = f"{r['task_s']:.1f}" if r["task_s"] is not None else "-"
         g = ", ".join(f"{k} {v}" for k, v in sorted(r["gestures"].items()))
-        lines.append(f"{r['operator']:>8} {r['skill']:>8} {'yes' if r['success'] else 'NO':>8} {t:>7} "
-                     f"{r['wrong_detections']:>6}  {g}")
+        lines.append(
+            f"{r['operator']:>8} {r['skill']:>8} {'yes' if r['success'] else 'NO':>8} {t:>7} "
+            f"{r['wrong_detections']:>6}  {g}"
+        )
     mean = f"{out['task_s_mean']:.1f} s" if out["task_s_mean"] is not None else "-"
-    lines.append(f"success on the first try: {out['success_rate']:.0%}; mean task time {mean}; "
-                 f"wrong detections {out['wrong_detections']}")
+    lines.append(
+        f"success on the first try: {out['success_rate']:.0%}; mean task time {mean}; "
+        f"wrong detections {out['wrong_detections']}"
+    )
     return "\n".join(lines)
 
 
 def hands_text(out: dict) -> str:
     """The study table with real hands: one row per person."""
-    lines = [f"study of {out['scenario']} with the recorded hands of {out['hands']}: "
-             f"{len(out['operators'])} runs",
-             f"{'hands':>10} {'runs':>5} {'success':>8} {'time s':>7} {'wrong actions':>14}  poses shown synthetic"]
+    lines = [
+        f"study of {out['scenario']} with the recorded hands of {out['hands']}: {len(out['operators'])} runs",
+        f"{'hands':>10} {'runs':>5} {'success':>8} {'time s':>7} {'wrong actions':>14}  poses shown synthetic",
+    ]
     for name, h in out["per_hands"].items():
         t = f"{h['task_s_mean']:.1f}" if h["task_s_mean"] is not None else "-"
         syn = ", ".join(h["synthetic_poses"]) or "none: every pose is recorded"
         lines.append(f"{name:>10} {h['runs']:>5} {h['success_rate']:>8.0%} {t:>7} {h['wrong_actions']:>14}  {syn}")
     mean = f"{out['task_s_mean']:.1f} s" if out["task_s_mean"] is not None else "-"
-    lines.append(f"success on the first try: {out['success_rate']:.0%}; mean task time {mean}; "
-                 f"wrong actions {out['wrong_actions']}; wrong detections {out['wrong_detections']}")
+    lines.append(
+        f"success on the first try: {out['success_rate']:.0%}; mean task time {mean}; "
+        f"wrong actions {out['wrong_actions']}; wrong detections {out['wrong_detections']}"
+    )
     return "\n".join(lines)

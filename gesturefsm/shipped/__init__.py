@@ -22,6 +22,7 @@ FOLDERS = ("gestures", "behaviours", "scenes", "examples", "robots")
 @dataclass
 class Example:
     """A shipped scenario: ``gesturefsm run NAME`` runs it."""
+
     name: str
     path: Path
     description: str
@@ -30,9 +31,10 @@ class Example:
 def folder() -> Path:
     """The folder holding the shipped files."""
     root = resources.files(__name__)
-    if not isinstance(root, Path):   # a zipped install: our YAML loaders read real files
-        raise GesturefsmError(f"gesturefsm's shipped files are inside an archive ({root}); install it unpacked "
-                              "(pip install does)")
+    if not isinstance(root, Path):  # a zipped install: our YAML loaders read real files
+        raise GesturefsmError(
+            f"gesturefsm's shipped files are inside an archive ({root}); install it unpacked (pip install does)"
+        )
     return root
 
 
@@ -58,11 +60,14 @@ def scenario(name_or_path: str) -> Path:
     (``pick_place``). An unknown name says which names there are and which is closest."""
     given = Path(name_or_path)
     if given.exists() or given.suffix or len(given.parts) > 1:
-        return given        # a path: its loader says if it is missing or wrong
+        return given  # a path: its loader says if it is missing or wrong
     names = [e.name for e in examples()]
     if name_or_path in names:
         return folder() / "examples" / f"{name_or_path}.yaml"
     close = difflib.get_close_matches(name_or_path, names, n=1)
     hint = f"did you mean {close[0]!r}? " if close else ""
-    raise ConfigError(f"no such scenario file or shipped example; {hint}(shipped: {', '.join(names)}; "
-                      "gesturefsm examples describes them)", name_or_path)
+    raise ConfigError(
+        f"no such scenario file or shipped example; {hint}(shipped: {', '.join(names)}; "
+        "gesturefsm examples describes them)",
+        name_or_path,
+    )

@@ -27,9 +27,11 @@ from gesturefsm.machine.settings import Setting, read_settings
 from gesturefsm.ui.panels import gesture_bars, hand_view, joint_bars, latest_lines, playback_bar
 
 # Keys that stand in for gestures: the behaviour decides what they do, as for the hand.
-KEY_GESTURES = {"m": ("point.hold:2", "next mode (as holding point for 2 s)"),
-                "p": ("pinch.onset", "pinch: play / stop the path in playback"),
-                "w": ("swipe_left", "swipe left: rewind in playback, a step in iterative")}
+KEY_GESTURES = {
+    "m": ("point.hold:2", "next mode (as holding point for 2 s)"),
+    "p": ("pinch.onset", "pinch: play / stop the path in playback"),
+    "w": ("swipe_left", "swipe left: rewind in playback, a step in iterative"),
+}
 
 HELP = """keys
   e, ctrl+e   E-STOP: always (e types an e in a text field; ctrl+e stops there too)
@@ -50,6 +52,7 @@ Nothing typed or clicked here moves the robot except through the behaviour."""
 
 class HelpScreen(ModalScreen):
     """The key help, over the dashboard until closed."""
+
     BINDINGS = [Binding("escape,question_mark,q", "app.pop_screen", "close")]
 
     def compose(self) -> ComposeResult:
@@ -60,9 +63,12 @@ class HelpScreen(ModalScreen):
 class SettingSlider(Static, can_focus=True):
     """One live setting: left/right change it by a step (a slider without a mouse)."""
 
-    BINDINGS = [Binding("left", "nudge(-1)", "less", show=False), Binding("right", "nudge(1)", "more", show=False),
-                Binding("up", "app.focus_previous", "previous", show=False),
-                Binding("down", "app.focus_next", "next", show=False)]
+    BINDINGS = [
+        Binding("left", "nudge(-1)", "less", show=False),
+        Binding("right", "nudge(1)", "more", show=False),
+        Binding("up", "app.focus_previous", "previous", show=False),
+        Binding("down", "app.focus_next", "next", show=False),
+    ]
 
     def __init__(self, setting: Setting, apply, **kw):
         super().__init__(markup=False, **kw)
@@ -92,6 +98,7 @@ class SettingSlider(Static, can_focus=True):
 
 class Dashboard(App):
     """The dashboard app: the main page of panels, the configure page, recording and evaluation."""
+
     CSS = """
     Grid { grid-size: 3 3; grid-gutter: 0 1; grid-rows: 3fr 2fr 2fr; }
     .panel { border: round $accent; padding: 0 1; height: 100%; }
@@ -104,24 +111,40 @@ class Dashboard(App):
     .row { height: auto; }
     .note { height: auto; padding: 0 1; }
     """
-    BINDINGS = [Binding("e", "estop_key", "E-STOP", priority=True),
-                Binding("ctrl+e", "estop", "E-STOP", priority=True, show=False),
-                Binding("r", "reset", "reset"), Binding("m", "gesture('m')", "mode"),
-                Binding("p", "gesture('p')", "play/stop", show=False),
-                Binding("w", "gesture('w')", "rewind", show=False),
-                Binding("left_square_bracket", "scrub('back')", "scrub -", show=False),
-                Binding("right_square_bracket", "scrub('forward')", "scrub +", show=False),
-                *[Binding(k, f"page_key('{k}', '{name}')", name, priority=True)
-                  for k, name in (("1", "main"), ("2", "configure"), ("3", "record"), ("4", "evaluate"))],
-                *[Binding(f"f{i}", f"page('{name}')", name, priority=True, show=False)
-                  for i, name in enumerate(("main", "configure", "record", "evaluate"), 1)],
-                Binding("escape", "leave_field", "leave the field", show=False),
-                Binding("ctrl+s", "save", "save settings", show=False),
-                Binding("question_mark", "help", "help"), Binding("q", "quit", "quit")]
+    BINDINGS = [
+        Binding("e", "estop_key", "E-STOP", priority=True),
+        Binding("ctrl+e", "estop", "E-STOP", priority=True, show=False),
+        Binding("r", "reset", "reset"),
+        Binding("m", "gesture('m')", "mode"),
+        Binding("p", "gesture('p')", "play/stop", show=False),
+        Binding("w", "gesture('w')", "rewind", show=False),
+        Binding("left_square_bracket", "scrub('back')", "scrub -", show=False),
+        Binding("right_square_bracket", "scrub('forward')", "scrub +", show=False),
+        *[
+            Binding(k, f"page_key('{k}', '{name}')", name, priority=True)
+            for k, name in (("1", "main"), ("2", "configure"), ("3", "record"), ("4", "evaluate"))
+        ],
+        *[
+            Binding(f"f{i}", f"page('{name}')", name, priority=True, show=False)
+            for i, name in enumerate(("main", "configure", "record", "evaluate"), 1)
+        ],
+        Binding("escape", "leave_field", "leave the field", show=False),
+        Binding("ctrl+s", "save", "save settings", show=False),
+        Binding("question_mark", "help", "help"),
+        Binding("q", "quit", "quit"),
+    ]
 
-    def __init__(self, loop: LiveLoop | None, source: str, refresh_hz: float = 25.0, stable: bool = False,
-                 problem: str | None = None, record_dir: str = "recordings", settings_dir: str = "settings",
-                 robot_view: bool = True):
+    def __init__(
+        self,
+        loop: LiveLoop | None,
+        source: str,
+        refresh_hz: float = 25.0,
+        stable: bool = False,
+        problem: str | None = None,
+        record_dir: str = "recordings",
+        settings_dir: str = "settings",
+        robot_view: bool = True,
+    ):
         """``stable``: show no wall-clock figures (rates, latencies), for snapshot tests.
         ``problem``: the source could not start; the app says why instead of running a loop.
         ``robot_view``: draw the scene (in a process of its own; bench/robot_view.py compares)."""
@@ -136,7 +159,7 @@ class Dashboard(App):
         self.settings_dir = settings_dir
         self.settings = read_settings(loop.engine) if loop is not None else []
         self.last_report: str | None = None
-        self.view = None          # the robot view's renderer (ui/robotview.py), for a simulated scene
+        self.view = None  # the robot view's renderer (ui/robotview.py), for a simulated scene
         self.robot_view = robot_view
 
     # -- layout ---------------------------------------------------------------------------
@@ -146,12 +169,15 @@ class Dashboard(App):
         with TabbedContent(initial="main"):
             with TabPane("main", id="main"):
                 if self.problem:
-                    yield Static(f"source: {self.source}\n\n{self.problem}\n\nNothing is running; q quits.",
-                                 id="problem", classes="panel", markup=False)
+                    yield Static(
+                        f"source: {self.source}\n\n{self.problem}\n\nNothing is running; q quits.",
+                        id="problem",
+                        classes="panel",
+                        markup=False,
+                    )
                 else:
                     with Grid():
-                        for pid in ("hand", "gesture", "view", "robot", "joints", "safety", "log", "state",
-                                    "timing"):
+                        for pid in ("hand", "gesture", "view", "robot", "joints", "safety", "log", "state", "timing"):
                             yield Static(id=pid, classes="panel", markup=False)
                     yield Static(id="playback", markup=False)
             with TabPane("configure", id="configure"):
@@ -159,8 +185,9 @@ class Dashboard(App):
                     for i, s in enumerate(self.settings):
                         yield SettingSlider(s, self._set, id=f"setting-{i}")
                     with Horizontal(classes="row"):
-                        yield Input(self.settings_dir, placeholder="folder for gestures.yaml + mapping.yaml",
-                                    id="settings-dir")
+                        yield Input(
+                            self.settings_dir, placeholder="folder for gestures.yaml + mapping.yaml", id="settings-dir"
+                        )
                         yield Button("save (ctrl+s)", id="save")
                     yield Static("", id="config-note", classes="note", markup=False)
             with TabPane("record", id="record"):
@@ -187,7 +214,7 @@ class Dashboard(App):
 
     def on_mount(self) -> None:
         """Start the live loop in a worker thread and the panel refresh timer."""
-        if self.stable:                     # a blinking cursor would make every snapshot differ
+        if self.stable:  # a blinking cursor would make every snapshot differ
             for field in self.query(Input):
                 field.cursor_blink = False
         self.title = "gesturefsm"
@@ -239,22 +266,32 @@ class Dashboard(App):
         self.query_one("#hand", Static).update("hand (top view)\n" + hand_view(s.hand, height=hand_rows))
         tops = "\n".join(f"  {side}: {g}" for side, g in sorted(s.tops.items(), reverse=True)) or "  -"
         rows = max(self.query_one("#gesture", Static).content_region.height - 2 - max(len(s.tops), 1), 3)
-        bars = gesture_bars(t.active.get("right", {}), s.probabilities.get("right"), rows=rows,
-                            columns=self.query_one("#gesture", Static).content_region.width)
-        dyn = "-" if s.last_dynamic is None else f"{s.last_dynamic[0]} (p {s.last_dynamic[1]:.2f}) at {s.last_dynamic[2]:.2f} s"
+        bars = gesture_bars(
+            t.active.get("right", {}),
+            s.probabilities.get("right"),
+            rows=rows,
+            columns=self.query_one("#gesture", Static).content_region.width,
+        )
+        dyn = (
+            "-"
+            if s.last_dynamic is None
+            else f"{s.last_dynamic[0]} (p {s.last_dynamic[1]:.2f}) at {s.last_dynamic[2]:.2f} s"
+        )
         self.query_one("#gesture", Static).update(f"gesture\n{tops}\ndynamic  {dyn}\n{bars}")
         machine = Text("machine\n" + t.state.replace(",", "\n"))
-        if s.criteria:     # a scenario: its criteria, live, and the result at the end
-            machine.append("\ncriteria" + (f" {s.result}" if s.result else ""),
-                           style=("bold green" if s.result == "PASS" else "bold red") if s.result else "")
+        if s.criteria:  # a scenario: its criteria, live, and the result at the end
+            machine.append(
+                "\ncriteria" + (f" {s.result}" if s.result else ""),
+                style=("bold green" if s.result == "PASS" else "bold red") if s.result else "",
+            )
             for o in s.criteria:
                 machine.append(f"\n {'ok' if o.ok else '--'} {o.criterion}", style="green" if o.ok else "")
         self.query_one("#state", Static).update(machine)
         ik_ms = "" if self.stable else f", {s.ik_ms:.2f} ms"
-        xyz = lambda v: " ".join(f"{c:+.3f}" for c in v)   # noqa: E731
+        xyz = lambda v: " ".join(f"{c:+.3f}" for c in v)  # noqa: E731
         self.query_one("#robot", Static).update(
-            f"tool   {xyz(t.tool)} m\ntarget {xyz(t.target)} m\n"
-            f"IK {t.status}, manip. {s.manipulability:.3f}{ik_ms}")
+            f"tool   {xyz(t.tool)} m\ntarget {xyz(t.target)} m\nIK {t.status}, manip. {s.manipulability:.3f}{ik_ms}"
+        )
         jw = max(min(self.query_one("#joints", Static).content_region.width - 17, 20), 5)
         self.query_one("#joints", Static).update(joint_bars(s.q, *s.limits, width=jw))
         safety = Text("safety\n")
@@ -265,19 +302,19 @@ class Dashboard(App):
             safety.append("holding (hand lost)" if t.safety.get("stale") else "engaged")
         if s.recording:
             safety.append(f"\nrecording {s.recording}")
-        problem = getattr(loop.frames_until, "problem", None)   # a camera that stopped, said here
+        problem = getattr(loop.frames_until, "problem", None)  # a camera that stopped, said here
         if problem:
             safety.append(f"\nsource: {problem}", style="bold")
         self.query_one("#safety", Static).update(safety)
         self._refresh_view()
         log = self.query_one("#log", Static).content_region
-        self.query_one("#log", Static).update("events\n" + "\n".join(latest_lines(s.events, log.width,
-                                                                                   log.height - 1)))
+        self.query_one("#log", Static).update("events\n" + "\n".join(latest_lines(s.events, log.width, log.height - 1)))
         if self.stable:
             timing = "loop -- Hz (stable view)\n" + "\n".join(f"{k:12s}  -- ms" for k in t.stage_ms)
         else:
-            timing = (f"loop {s.loop_hz:5.1f} Hz, tick {s.tick_ms:.2f} ms\n"
-                      + "\n".join(f"{k:12s}{v:6.2f} ms" for k, v in t.stage_ms.items()))
+            timing = f"loop {s.loop_hz:5.1f} Hz, tick {s.tick_ms:.2f} ms\n" + "\n".join(
+                f"{k:12s}{v:6.2f} ms" for k, v in t.stage_ms.items()
+            )
         self.query_one("#timing", Static).update(timing)
         pb = s.playback
         if pb is None:
@@ -286,14 +323,17 @@ class Dashboard(App):
             what = "playing" if pb.playing else "scrubbing" if pb.scrubbing else "stopped"
             self.query_one("#playback", Static).update(
                 f"path {pb.path} {what} {playback_bar(pb.requested, pb.reached, pb.length)} "
-                f"R {pb.requested:.2f} / T {pb.reached:.2f} of {pb.length:.2f} m")
+                f"R {pb.requested:.2f} / T {pb.reached:.2f} of {pb.length:.2f} m"
+            )
 
     def _refresh_view(self) -> None:
         panel = self.query_one("#view", Static)
         if self.view is None:
             if self.refreshes <= 1:
-                panel.update("robot view\n" + ("off" if not self.robot_view else
-                                                "none: this robot backend has no simulated scene"))
+                panel.update(
+                    "robot view\n"
+                    + ("off" if not self.robot_view else "none: this robot backend has no simulated scene")
+                )
             return
         box = panel.content_region
         self.view.resize(box.width, box.height - 1)
@@ -387,9 +427,13 @@ class Dashboard(App):
         except ValueError:
             self.loop.say("not recording: seconds must be a number")
             return
-        self._post("record", self.query_one("#rec-dir", Input).value or "recordings",
-                   self.query_one("#rec-user", Input).value or "me",
-                   self.query_one("#rec-label", Input).value.strip(), seconds)
+        self._post(
+            "record",
+            self.query_one("#rec-dir", Input).value or "recordings",
+            self.query_one("#rec-user", Input).value or "me",
+            self.query_one("#rec-label", Input).value.strip(),
+            seconds,
+        )
 
     def start_evaluation(self) -> None:
         """Evaluate the gesture set on a dataset folder in a worker thread; the report shows below."""
@@ -418,9 +462,17 @@ class Dashboard(App):
         self.run_worker(work, thread=True, name="evaluate", group="evaluate")
 
 
-def build(source: str = "synthetic", file: str | None = None, scenario: str | None = None,
-          scene: str | None = None, behaviour: str | None = None, realtime: bool = True,
-          seconds: float = 1e9, camera: dict | None = None, robot=None) -> tuple[LiveLoop | None, str, str | None]:
+def build(
+    source: str = "synthetic",
+    file: str | None = None,
+    scenario: str | None = None,
+    scene: str | None = None,
+    behaviour: str | None = None,
+    realtime: bool = True,
+    seconds: float = 1e9,
+    camera: dict | None = None,
+    robot=None,
+) -> tuple[LiveLoop | None, str, str | None]:
     """(loop, what the source is, problem): a bad file or a missing device is a problem to show,
     not an exception. ``source`` is synthetic, replay, leap, video or webcam[:INDEX];
     ``camera``: keyword arguments of the camera sources (camera geometry, model, width);
@@ -428,8 +480,13 @@ def build(source: str = "synthetic", file: str | None = None, scenario: str | No
     from gesturefsm.errors import GesturefsmError
 
     kind, _, index = source.partition(":")
-    what = {"synthetic": "synthetic hand", "replay": f"replay {file}", "leap": "Leap Motion (live)",
-            "video": f"video {file}", "webcam": f"webcam {index or 0}"}.get(kind, source)
+    what = {
+        "synthetic": "synthetic hand",
+        "replay": f"replay {file}",
+        "leap": "Leap Motion (live)",
+        "video": f"video {file}",
+        "webcam": f"webcam {index or 0}",
+    }.get(kind, source)
     try:
         if scenario:
             from gesturefsm.scenario.runner import make_engine, make_operator
@@ -439,8 +496,11 @@ def build(source: str = "synthetic", file: str | None = None, scenario: str | No
             engine = make_engine(sc, robot=robot)
             if source == "synthetic" and not file:
                 op, frames_until, _ = make_operator(sc)
-                return (LiveLoop(engine, frames_until, op, realtime, seconds, sc.criteria, sc.time_limit),
-                        f"scenario {scenario} ({what})", None)
+                return (
+                    LiveLoop(engine, frames_until, op, realtime, seconds, sc.criteria, sc.time_limit),
+                    f"scenario {scenario} ({what})",
+                    None,
+                )
         elif source == "synthetic" and not file:
             loop, name = demo(seconds, realtime, robot)
             return loop, name, None
@@ -452,8 +512,11 @@ def build(source: str = "synthetic", file: str | None = None, scenario: str | No
             sc_ = load_scene(scene or shipped.path("scenes/all_tasks.yaml"))
             from gesturefsm.robot.interface import open_robot
 
-            engine = Engine(load_behaviour(behaviour or shipped.path("behaviours/thesis.yaml"), sc_), sc_,
-                            open_robot(robot or sc_.robot, sc_))
+            engine = Engine(
+                load_behaviour(behaviour or shipped.path("behaviours/thesis.yaml"), sc_),
+                sc_,
+                open_robot(robot or sc_.robot, sc_),
+            )
         if source == "leap":
             from gesturefsm.hand.leap_live import LeapLiveSource
 
@@ -490,8 +553,15 @@ def demo(seconds: float = 1e9, realtime: bool = True, robot=None) -> tuple[LiveL
 
     scene = load_scene(shipped.path("scenes/all_tasks.yaml"))
     engine = Engine(load_behaviour(shipped.path("behaviours/thesis.yaml"), scene), scene, open_robot(robot, scene))
-    script = [{"reach": "box_a"}, {"pose": "grab", "seconds": 0.4}, {"reach": "goal:box_a"},
-              {"pose": "open_hand", "seconds": 0.6}, {"reach": "button_1"}, {"gesture": "pin"},
-              {"pose": "open_hand", "seconds": 1.0}, {"reach": "home"}]
+    script = [
+        {"reach": "box_a"},
+        {"pose": "grab", "seconds": 0.4},
+        {"reach": "goal:box_a"},
+        {"pose": "open_hand", "seconds": 0.6},
+        {"reach": "button_1"},
+        {"gesture": "pin"},
+        {"pose": "open_hand", "seconds": 1.0},
+        {"reach": "home"},
+    ]
     op = Operator(script, scene, "default", 0)
     return LiveLoop(engine, op.frames_until, op, realtime=realtime, seconds=seconds), "synthetic hand (demo operator)"

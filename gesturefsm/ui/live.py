@@ -25,29 +25,30 @@ from gesturefsm.machine.engine import Engine, Playback, Tick
 from gesturefsm.ui.panels import event_line
 
 
-LABEL = re.compile(r"^[A-Za-z][A-Za-z0-9_]*(#[A-Za-z0-9_]+)?$")   # a dataset label[#variant]
+LABEL = re.compile(r"^[A-Za-z][A-Za-z0-9_]*(#[A-Za-z0-9_]+)?$")  # a dataset label[#variant]
 
 
 @dataclass
 class Snapshot:
     """What the dashboard draws from one tick: the tick, the hand's features, the joints (rad) and
     their limits, manipulability, timings (ms, Hz), recent events, probabilities, playback, recording."""
+
     tick: Tick
-    hand: dict                       # side -> ProcessedFrame values (the latest)
+    hand: dict  # side -> ProcessedFrame values (the latest)
     q: np.ndarray
     limits: tuple[np.ndarray, np.ndarray]
     manipulability: float
     ik_ms: float
     loop_hz: float
     tick_ms: float
-    events: list = field(default_factory=list)   # recent event strings, newest last
-    probabilities: dict = field(default_factory=dict)   # side -> {class: p} (learned recognizers)
+    events: list = field(default_factory=list)  # recent event strings, newest last
+    probabilities: dict = field(default_factory=dict)  # side -> {class: p} (learned recognizers)
     playback: Playback | None = None
-    recording: str | None = None     # "label 1.2 / 2.0 s" while recording
-    tops: dict = field(default_factory=dict)     # side -> the gesture selected now (last frame seen)
-    last_dynamic: tuple | None = None            # (gesture, probability, t) of the latest dynamic gesture
+    recording: str | None = None  # "label 1.2 / 2.0 s" while recording
+    tops: dict = field(default_factory=dict)  # side -> the gesture selected now (last frame seen)
+    last_dynamic: tuple | None = None  # (gesture, probability, t) of the latest dynamic gesture
     criteria: list = field(default_factory=list)  # a scenario's criteria.Outcome, judged every 0.1 s
-    result: str | None = None                    # "PASS" / "FAIL" once a scenario's operator is done
+    result: str | None = None  # "PASS" / "FAIL" once a scenario's operator is done
 
 
 @dataclass
@@ -55,7 +56,7 @@ class _Recording:
     path: Path
     label: str
     seconds: float
-    writer: object               # a RecordingWriter: frames are on disk as they arrive
+    writer: object  # a RecordingWriter: frames are on disk as they arrive
     frames: int = 0
     t0: float | None = None
     last_t: float = 0.0
@@ -67,15 +68,25 @@ def next_rep(folder: Path, user: str, label: str) -> int:
 
     d = Path(folder) / user
     names = [parse_name(f.stem) for f in d.glob("*")] if d.is_dir() else []
-    return max((int(rep) for lab, var, rep in names if rep and (f"{lab}#{var}" if var else lab) == label),
-               default=0) + 1
+    return (
+        max((int(rep) for lab, var, rep in names if rep and (f"{lab}#{var}" if var else lab) == label), default=0) + 1
+    )
 
 
 class LiveLoop:
     """The engine driven by a source (or an operator) in a worker thread; the dashboard reads
     :attr:`snapshot` and posts commands."""
-    def __init__(self, engine: Engine, frames_until, operator=None, realtime: bool = True, seconds: float = 1e9,
-                 criteria=(), time_limit: float | None = None):
+
+    def __init__(
+        self,
+        engine: Engine,
+        frames_until,
+        operator=None,
+        realtime: bool = True,
+        seconds: float = 1e9,
+        criteria=(),
+        time_limit: float | None = None,
+    ):
         """``criteria`` (a scenario's) are judged live; the result comes once the ``operator``
         is done and the arm has settled for a second, or at ``time_limit``."""
         self.engine = engine
@@ -83,7 +94,7 @@ class LiveLoop:
         self.time_limit = time_limit
         self.frames_until = frames_until
         self.operator = operator
-        self.realtime = realtime or engine.sim.realtime   # a real arm runs on the wall clock
+        self.realtime = realtime or engine.sim.realtime  # a real arm runs on the wall clock
         self.seconds = seconds
         self.commands: queue.Queue = queue.Queue()
         self._lock = threading.Lock()
@@ -119,7 +130,7 @@ class LiveLoop:
                 rec.t0 = frames[0].timestamp
             try:
                 rec.writer.extend(frames)
-            except OSError as e:   # the disk is full or gone: say so, keep what is on disk
+            except OSError as e:  # the disk is full or gone: say so, keep what is on disk
                 self._rec = None
                 self.say(f"recording stopped: {rec.path}: {e.strerror} (record --recover keeps what was written)")
                 return frames
@@ -164,10 +175,11 @@ class LiveLoop:
             eng.estop()
         elif kind == "reset":
             eng.reset_estop()
-        elif kind == "press":             # a key standing in for a gesture, or a key command
+        elif kind == "press":  # a key standing in for a gesture, or a key command
             if not eng.press(cmd[1]):
-                self.say(f"{cmd[1]}: held by the e-stop" if eng.ctx.estopped
-                         else f"{cmd[1]}: not taken in state {eng.state}")
+                self.say(
+                    f"{cmd[1]}: held by the e-stop" if eng.ctx.estopped else f"{cmd[1]}: not taken in state {eng.state}"
+                )
         elif kind == "set":
             try:
                 eng.apply_setting(cmd[1], cmd[2])
@@ -202,7 +214,7 @@ class LiveLoop:
             watch = Watch(eng)
             eng.observers.append(watch)
         judged: list = []
-        result: list = [None, None]    # PASS / FAIL, and since when the operator is done
+        result: list = [None, None]  # PASS / FAIL, and since when the operator is done
 
         def after_tick(tick: Tick) -> bool:
             for e in tick.events:
@@ -222,13 +234,29 @@ class LiveLoop:
                 judged[:] = [c.evaluate(eng, watch, tick.t) for c in self.criteria]
                 done = self.operator is not None and self.operator.done
                 result[1] = (result[1] or tick.t) if done else None
-                if (result[1] is not None and tick.t - result[1] >= 1.0) or \
-                        (self.time_limit is not None and tick.t >= self.time_limit):
+                if (result[1] is not None and tick.t - result[1] >= 1.0) or (
+                    self.time_limit is not None and tick.t >= self.time_limit
+                ):
                     result[0] = "PASS" if all(o.ok for o in judged) else "FAIL"
                     self.events.append(f"{tick.t:7.2f} run   {result[0]}")
-            snap = Snapshot(tick, tick.hand, tick.q, limits, tick.manipulability, tick.ik_ms, hz,
-                            sum(tick.stage_ms.values()), list(self.events)[-12:], dict(tick.probabilities),
-                            tick.playback, recording, tick.selected, self._last_dynamic, list(judged), result[0])
+            snap = Snapshot(
+                tick,
+                tick.hand,
+                tick.q,
+                limits,
+                tick.manipulability,
+                tick.ik_ms,
+                hz,
+                sum(tick.stage_ms.values()),
+                list(self.events)[-12:],
+                dict(tick.probabilities),
+                tick.playback,
+                recording,
+                tick.selected,
+                self._last_dynamic,
+                list(judged),
+                result[0],
+            )
             with self._lock:
                 self._snap = snap
             while not self.commands.empty():  # keys act between ticks
@@ -239,6 +267,6 @@ class LiveLoop:
             drive(eng, self._frames, self.seconds, self.operator, after_tick, self.realtime)
         except Exception as e:  # shown in the app, not as a traceback
             self.error = f"{type(e).__name__}: {e}"
-        if self._rec is not None:   # stopped mid-recording: keep what was recorded, as a shorter sample
+        if self._rec is not None:  # stopped mid-recording: keep what was recorded, as a shorter sample
             self._finish_recording()
         self.done = True

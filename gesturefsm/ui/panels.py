@@ -27,7 +27,7 @@ def hand_view(values: dict, width: int = 34, height: int = 11) -> str:
     for f in ("thumb", "index", "middle", "ring", "pinky"):
         put(v[FEATURE_INDEX[f"tip.{f}.x"]], v[FEATURE_INDEX[f"tip.{f}.z"]], f[0])
     y = v[FEATURE_INDEX["palm.y"]]
-    marker = "O" if y < 0.15 else "o" if y < 0.25 else "."   # eq. 7.8: nearer the sensor, bigger
+    marker = "O" if y < 0.15 else "o" if y < 0.25 else "."  # eq. 7.8: nearer the sensor, bigger
     put(v[FEATURE_INDEX["palm.x"]], v[FEATURE_INDEX["palm.z"]], marker)
     return "\n".join("".join(r) for r in grid) + f"\n  palm height {y * 100:4.1f} cm"
 
@@ -42,8 +42,9 @@ def joint_bars(q: np.ndarray, lo: np.ndarray, hi: np.ndarray, width: int = 20) -
     return "\n".join(rows)
 
 
-def gesture_bars(active: dict, probabilities: dict | None = None, width: int = 12,
-                 rows: int | None = None, columns: int = 80) -> str:
+def gesture_bars(
+    active: dict, probabilities: dict | None = None, width: int = 12, rows: int | None = None, columns: int = 80
+) -> str:
     """One line per gesture: on/off, and the probability bar of a learned recognizer.
 
     With ``rows``: names alone (rules) go into two columns when ``columns`` allows and one
@@ -54,19 +55,23 @@ def gesture_bars(active: dict, probabilities: dict | None = None, width: int = 1
     if rows is not None and len(names) > rows and not probs and columns >= 32 and (len(names) + 1) // 2 <= rows:
         half = (len(names) + 1) // 2
         cells = [f"{'#' if active[n] else '.'} {n:13s}" for n in names]
-        return "\n".join((cells[i] + (" " + cells[i + half] if i + half < len(cells) else "")).rstrip()
-                         for i in range(half))
+        return "\n".join(
+            (cells[i] + (" " + cells[i + half] if i + half < len(cells) else "")).rstrip() for i in range(half)
+        )
     if rows is not None and len(names) > rows:
         order = {n: i for i, n in enumerate(names)}
         names.sort(key=lambda n: (not active[n], -probs.get(n, 0.0), order[n]))
     lines = []
     for name in names:
         p = probs.get(name)
-        bar = "" if p is None else " " + "#" * int(round(p * width)) + "." * (width - int(round(p * width))) \
-            + f" {p:4.2f}"
+        bar = (
+            ""
+            if p is None
+            else " " + "#" * int(round(p * width)) + "." * (width - int(round(p * width))) + f" {p:4.2f}"
+        )
         lines.append(f"{'#' if active[name] else '.'} {name:12s}{bar}")
     if rows is not None and len(lines) > rows:
-        lines = lines[:max(rows - 1, 0)] + [f"  ... {len(lines) - max(rows - 1, 0)} more, all off"]
+        lines = lines[: max(rows - 1, 0)] + [f"  ... {len(lines) - max(rows - 1, 0)} more, all off"]
     return "\n".join(lines)
 
 

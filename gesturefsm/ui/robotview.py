@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-SUPERSAMPLE = 2    # rendered at twice the cells' pixels and averaged: edges without stair steps
+SUPERSAMPLE = 2  # rendered at twice the cells' pixels and averaged: edges without stair steps
 # the whole arm and the table, a little closer than --video's camera: a panel has few pixels
 VIEW = {"target": (0.45, 0.0, 0.28), "distance_m": 1.4, "yaw_deg": 60.0, "pitch_deg": -30.0}
 
@@ -29,9 +29,9 @@ class SceneState:
     """What the picture needs of the scene at one instant (pybullet's xyzw quaternions)."""
 
     t: float
-    q: np.ndarray                                       # the arm's joint angles (rad)
-    poses: dict[str, tuple] = field(default_factory=dict)      # object -> (xyz, xyzw)
-    joints: dict[str, list] = field(default_factory=dict)      # object -> its joints' positions
+    q: np.ndarray  # the arm's joint angles (rad)
+    poses: dict[str, tuple] = field(default_factory=dict)  # object -> (xyz, xyzw)
+    joints: dict[str, list] = field(default_factory=dict)  # object -> its joints' positions
 
 
 def read_state(sim, t: float) -> SceneState:
@@ -69,7 +69,7 @@ def _serve(scene_path: str) -> None:
     import select
     import sys
 
-    out = os.fdopen(os.dup(1), "wb")       # pictures only: pybullet's own prints go nowhere
+    out = os.fdopen(os.dup(1), "wb")  # pictures only: pybullet's own prints go nowhere
     devnull = os.open(os.devnull, os.O_WRONLY)
     os.dup2(devnull, 1)
     from gesturefsm.robot.render import SceneCamera
@@ -81,23 +81,27 @@ def _serve(scene_path: str) -> None:
     try:
         while True:
             line = inp.readline()
-            while line and select.select([inp], [], [], 0)[0]:   # a newer request waits: take that
+            while line and select.select([inp], [], [], 0)[0]:  # a newer request waits: take that
                 line = inp.readline() or line
             if not line or not line.strip():
                 return
             msg = json.loads(line)
-            state = SceneState(msg["t"], np.array(msg["q"]), {k: tuple(v) for k, v in msg["poses"].items()},
-                               msg["joints"])
+            state = SceneState(
+                msg["t"], np.array(msg["q"]), {k: tuple(v) for k, v in msg["poses"].items()}, msg["joints"]
+            )
             cols, rows = msg["size"]
             apply_state(sim, state)
             camera = SceneCamera(**VIEW, width=cols * SUPERSAMPLE, height=2 * rows * SUPERSAMPLE)
             t0 = time.perf_counter()
             image = downsample(camera.image(sim), SUPERSAMPLE)
             ms = (time.perf_counter() - t0) * 1e3
-            out.write(json.dumps({"t": state.t, "h": image.shape[0], "w": image.shape[1], "ms": ms}).encode()
-                      + b"\n" + image.tobytes())
+            out.write(
+                json.dumps({"t": state.t, "h": image.shape[0], "w": image.shape[1], "ms": ms}).encode()
+                + b"\n"
+                + image.tobytes()
+            )
             out.flush()
-    except (BrokenPipeError, KeyboardInterrupt):   # the dashboard went away
+    except (BrokenPipeError, KeyboardInterrupt):  # the dashboard went away
         return
     finally:
         sim.close()
@@ -105,8 +109,12 @@ def _serve(scene_path: str) -> None:
 
 def _request(state: SceneState, size: tuple[int, int]) -> bytes:
     poses = {k: [list(xyz), list(quat)] for k, (xyz, quat) in state.poses.items()}
-    return (json.dumps({"t": state.t, "q": [float(a) for a in state.q], "poses": poses, "joints": state.joints,
-                        "size": list(size)}) + "\n").encode()
+    return (
+        json.dumps(
+            {"t": state.t, "q": [float(a) for a in state.q], "poses": poses, "joints": state.joints, "size": list(size)}
+        )
+        + "\n"
+    ).encode()
 
 
 def downsample(image: np.ndarray, k: int) -> np.ndarray:
@@ -123,16 +131,15 @@ def half_blocks(image: np.ndarray):
     from rich.text import Text
 
     out = Text(no_wrap=True, overflow="crop")
-    rgb = [[tuple(px) for px in row] for row in image.tolist()]   # Python ints: rich takes them fast
-    styles: dict = {}        # most cells repeat a colour pair (the background, the table)
+    rgb = [[tuple(px) for px in row] for row in image.tolist()]  # Python ints: rich takes them fast
+    styles: dict = {}  # most cells repeat a colour pair (the background, the table)
     for r in range(0, len(rgb) - 1, 2):
         top, bottom = rgb[r], rgb[r + 1]
         run, style = 0, None
         for c in range(len(top)):
             s = styles.get((top[c], bottom[c]))
             if s is None:
-                s = styles[top[c], bottom[c]] = Style(color=Color.from_rgb(*top[c]),
-                                                      bgcolor=Color.from_rgb(*bottom[c]))
+                s = styles[top[c], bottom[c]] = Style(color=Color.from_rgb(*top[c]), bgcolor=Color.from_rgb(*bottom[c]))
             if s != style and run:
                 out.append("▀" * run, style)
                 run = 0
@@ -161,8 +168,8 @@ class RobotView:
         self.frames = 0
         self._next = 0.0
         self._lock = threading.Lock()
-        self._latest: SceneState | None = None     # copied, not yet sent
-        self._sent: SceneState | None = None       # the last one sent
+        self._latest: SceneState | None = None  # copied, not yet sent
+        self._sent: SceneState | None = None  # the last one sent
         self._busy = False
         self._shown = 0
         self._conn = self._proc = None
@@ -174,11 +181,15 @@ class RobotView:
         import sys
         from pathlib import Path
 
-        here = str(Path(__file__).resolve().parents[2])     # this copy of gesturefsm, whatever the path says
+        here = str(Path(__file__).resolve().parents[2])  # this copy of gesturefsm, whatever the path says
         env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [here, os.environ.get("PYTHONPATH")]))}
-        self._proc = subprocess.Popen([sys.executable, "-m", "gesturefsm.ui.robotview", str(self.scene.path)],
-                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-                                      env=env)
+        self._proc = subprocess.Popen(
+            [sys.executable, "-m", "gesturefsm.ui.robotview", str(self.scene.path)],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            env=env,
+        )
         self._conn = self._proc.stdin
         threading.Thread(target=self._read, args=(self._proc.stdout,), daemon=True, name="robot-view").start()
         return self
@@ -212,14 +223,14 @@ class RobotView:
             if not self._busy:
                 self._send()
 
-    def _send(self) -> None:      # with the lock held
+    def _send(self) -> None:  # with the lock held
         state, self._latest = self._latest, None
         if state is None or self._conn is None:
             return
         try:
             self._conn.write(_request(state, self.size))
             self._conn.flush()
-        except (OSError, ValueError):     # the renderer is gone: the panel says so
+        except (OSError, ValueError):  # the renderer is gone: the panel says so
             self._conn = None
             return
         self._sent, self._busy = state, True
@@ -244,13 +255,19 @@ class RobotView:
 
     @property
     def alive(self) -> bool:
+        """The renderer process runs and its pipe is open."""
         return self._proc is not None and self._proc.poll() is None and self._conn is not None
 
     def caught_up(self) -> bool:
         """The picture shown is of the last state copied, at the panel's size (for tests)."""
         with self._lock:
-            return (not self._busy and self._latest is None and self.image is not None
-                    and self.image.shape[1] == self.size[0] and self.image.shape[0] == 2 * self.size[1])
+            return (
+                not self._busy
+                and self._latest is None
+                and self.image is not None
+                and self.image.shape[1] == self.size[0]
+                and self.image.shape[0] == 2 * self.size[1]
+            )
 
     def text(self):
         """The picture as half-block Text (or a line saying why there is none yet)."""
@@ -266,7 +283,7 @@ class RobotView:
             conn, self._conn = self._conn, None
         if conn is not None:
             try:
-                conn.close()          # end of input: the renderer returns
+                conn.close()  # end of input: the renderer returns
             except OSError:
                 pass
         if self._proc is not None:

@@ -26,17 +26,23 @@ CUTS = ("auto", "all", "labels", "motion")
 class DynamicData:
     """A dynamic-gesture dataset: one track a usable recording, with its label, user and file,
     and the files skipped with why."""
+
     tracks: list[Track]
     labels: list[str]
     users: list[str]
     files: list[str]
-    skipped: dict[str, str]      # file -> why it gave no track
+    skipped: dict[str, str]  # file -> why it gave no track
 
     def subset(self, keep) -> "DynamicData":
         """The recordings at indices ``keep``."""
         keep = list(keep)
-        return DynamicData([self.tracks[i] for i in keep], [self.labels[i] for i in keep],
-                           [self.users[i] for i in keep], [self.files[i] for i in keep], {})
+        return DynamicData(
+            [self.tracks[i] for i in keep],
+            [self.labels[i] for i in keep],
+            [self.users[i] for i in keep],
+            [self.files[i] for i in keep],
+            {},
+        )
 
 
 def track_of(frames, side: str | None = None, label: str | None = None, cut: str = "auto") -> Track:
@@ -65,8 +71,9 @@ def track_of(frames, side: str | None = None, label: str | None = None, cut: str
     return Track.from_hands(t, hands)
 
 
-def load_dynamic(files: list[DataFile], label_map: dict[str, str] | None = None, side: str | None = None,
-                 cut: str = "auto") -> DynamicData:
+def load_dynamic(
+    files: list[DataFile], label_map: dict[str, str] | None = None, side: str | None = None, cut: str = "auto"
+) -> DynamicData:
     """Every recording's track; a map to ``none`` drops a label; files without enough hand frames
     are skipped and named in ``skipped``."""
     label_map = label_map or {}
@@ -94,8 +101,9 @@ def load_dynamic(files: list[DataFile], label_map: dict[str, str] | None = None,
     return out
 
 
-def synthetic_dynamic(users: int = 6, reps: int = 3, names: tuple[str, ...] | None = None, cut: str = "motion",
-                      seed: int = 0) -> DynamicData:
+def synthetic_dynamic(
+    users: int = 6, reps: int = 3, names: tuple[str, ...] | None = None, cut: str = "motion", seed: int = 0
+) -> DynamicData:
     """Recordings of the synthetic hand's dynamic gestures by ``users`` seeded people (in memory)."""
     from gesturefsm.hand.synthetic import DYNAMIC_NAMES, SyntheticHand, Variability
 

@@ -41,7 +41,7 @@ def point_costs(query: np.ndarray, templates: np.ndarray, w: int) -> np.ndarray:
     q2 = np.einsum("ld,ld->l", query, query)
     t2 = np.einsum("nld,nld->nl", templates, templates)
     sq = q2[None, :, None] + t2[:, None, :] - 2.0 * np.matmul(query[None], templates.transpose(0, 2, 1))
-    j = np.arange(length)[:, None] + np.arange(-w, w + 1)[None]          # (L, 2w+1) columns
+    j = np.arange(length)[:, None] + np.arange(-w, w + 1)[None]  # (L, 2w+1) columns
     inside = (j >= 0) & (j < length)
     band = sq[:, np.arange(length)[:, None], np.clip(j, 0, length - 1)]
     return np.where(inside, np.sqrt(np.maximum(band, 0.0)), BIG)
@@ -59,7 +59,7 @@ def dtw_many(query: np.ndarray, templates: np.ndarray, band: float | None = 0.1)
         return np.zeros(0)
     w = window(length, band)
     c = point_costs(np.asarray(query, float), templates, w)
-    valid = c[0] < BIG                       # (L, 2w+1): j = i - w + k inside 0..L-1
+    valid = c[0] < BIG  # (L, 2w+1): j = i - w + k inside 0..L-1
     # row 0: only j >= 0 exist, D[0, j] = sum of c[0, 0..j]
     row = np.where(valid[0], c[:, 0, :], 0.0)
     d = np.where(valid[0], np.cumsum(row, axis=1), BIG)
@@ -71,14 +71,16 @@ def dtw_many(query: np.ndarray, templates: np.ndarray, band: float | None = 0.1)
         s = np.cumsum(ci, axis=1)
         d = s + np.minimum.accumulate(a - s, axis=1)
         d = np.where(valid[i] & (d < BIG / 2), d, BIG)
-    return d[:, w].copy()      # row L-1, column L-1
+    return d[:, w].copy()  # row L-1, column L-1
 
 
 def envelope(query: np.ndarray, w: int) -> tuple[np.ndarray, np.ndarray]:
     """Running min and max of the query over +-w samples, per channel."""
     size = 2 * w + 1
-    return (minimum_filter1d(query, size, axis=0, mode="nearest"),
-            maximum_filter1d(query, size, axis=0, mode="nearest"))
+    return (
+        minimum_filter1d(query, size, axis=0, mode="nearest"),
+        maximum_filter1d(query, size, axis=0, mode="nearest"),
+    )
 
 
 def lb_keogh(query: np.ndarray, templates: np.ndarray, band: float | None = 0.1) -> np.ndarray:
@@ -90,8 +92,9 @@ def lb_keogh(query: np.ndarray, templates: np.ndarray, band: float | None = 0.1)
     return np.sqrt(np.einsum("nld,nld->nl", excess, excess)).sum(1)
 
 
-def nearest(query: np.ndarray, templates: np.ndarray, k: int = 1, band: float | None = 0.1,
-            batch: int = 24) -> tuple[np.ndarray, np.ndarray, int]:
+def nearest(
+    query: np.ndarray, templates: np.ndarray, k: int = 1, band: float | None = 0.1, batch: int = 24
+) -> tuple[np.ndarray, np.ndarray, int]:
     """The ``k`` nearest templates by exact DTW: (indices, distances, how many DTWs were run).
 
     Templates are visited in order of their lower bound; once the next bound is no
@@ -107,7 +110,7 @@ def nearest(query: np.ndarray, templates: np.ndarray, k: int = 1, band: float | 
     while done < n:
         if len(best_d) >= k and lb[order[done]] >= best_d[k - 1]:
             break
-        take = order[done:done + batch]
+        take = order[done : done + batch]
         d = dtw_many(query, templates[take], band)
         best_d = np.concatenate([best_d, d])
         best_i = np.concatenate([best_i, take])

@@ -37,7 +37,7 @@ from gesturefsm.recognize.dynamic.trajectory import Track, TrajectorySpec
 from gesturefsm.registry import Registry
 
 FORMAT = "gesturefsm-dynamic-model"
-VERSION = 2   # 2: the card is sealed (card_sha256); version 1 cards are refused with why
+VERSION = 2  # 2: the card is sealed (card_sha256); version 1 cards are refused with why
 DISTANCES = dtw.DISTANCES
 
 
@@ -54,10 +54,21 @@ class Method:
 
 METHODS: Registry[Method] = Registry("method")
 METHODS.register("knn", Method("knn", False, lambda series, y, n, promps, rng: (series, y)))
-METHODS.register("sample", Method("sample", False, lambda series, y, n, promps, rng: (
-    series[[rng.choice(np.flatnonzero(y == j)) for j in range(n)]], np.arange(n))))
-METHODS.register("promp-mean", Method("promp-mean", True, lambda series, y, n, promps, rng: (
-    promps.mean_trajectories(), np.arange(n))))
+METHODS.register(
+    "sample",
+    Method(
+        "sample",
+        False,
+        lambda series, y, n, promps, rng: (
+            series[[rng.choice(np.flatnonzero(y == j)) for j in range(n)]],
+            np.arange(n),
+        ),
+    ),
+)
+METHODS.register(
+    "promp-mean",
+    Method("promp-mean", True, lambda series, y, n, promps, rng: (promps.mean_trajectories(), np.arange(n))),
+)
 METHODS.register("promp", Method("promp", True))
 
 
@@ -68,11 +79,11 @@ class Options:
     method: str = "knn"
     distance: str = "dtw"
     k: int = 1
-    band: float = 0.1            # Sakoe-Chiba half-width, fraction of the length
-    downsample: int = 2          # template methods compare every n-th sample (100 -> 50)
-    basis: int = 12              # ProMP basis functions
-    pool: float = 1.0            # ProMP: share of the pooled covariance
-    shrink: float = 0.3          # ProMP: shrinkage towards the diagonal
+    band: float = 0.1  # Sakoe-Chiba half-width, fraction of the length
+    downsample: int = 2  # template methods compare every n-th sample (100 -> 50)
+    basis: int = 12  # ProMP basis functions
+    pool: float = 1.0  # ProMP: share of the pooled covariance
+    shrink: float = 0.3  # ProMP: shrinkage towards the diagonal
     min_prob: float = 0.5
     reject_quantile: float = 0.99
     seed: int = 0
@@ -98,26 +109,28 @@ class Options:
 class Prediction:
     """Predictions for N queries: class probabilities (N, C), labels (a class or unknown), best
     distances (N,), the time per query (ms) and the mean exact DTWs a query took."""
-    probs: np.ndarray          # (N, C)
-    labels: list[str]          # class or unknown
-    best: np.ndarray           # (N,) best distance (template methods) or -log-likelihood (promp)
+
+    probs: np.ndarray  # (N, C)
+    labels: list[str]  # class or unknown
+    best: np.ndarray  # (N,) best distance (template methods) or -log-likelihood (promp)
     ms_per_query: float
-    dtw_runs: float = 0.0      # mean exact DTWs per query after pruning (knn + dtw)
+    dtw_runs: float = 0.0  # mean exact DTWs per query after pruning (knn + dtw)
 
 
 @dataclass
 class DynamicModel:
     """A trained dynamic model: the trajectory spec, options, classes, templates or ProMPs, and the
     calibration (temperature, margin fit, reject threshold) with the training card."""
+
     spec: TrajectorySpec
     opts: Options
     classes: list[str]
-    templates: np.ndarray                  # (N, L', D) compared series (template methods)
-    template_class: np.ndarray             # (N,) class index
+    templates: np.ndarray  # (N, L', D) compared series (template methods)
+    template_class: np.ndarray  # (N,) class index
     promps: ProMPSet | None = None
     temperature: float = 1.0
-    margin_fit: tuple[float, float] | None = None   # (a, b): p(top right) = sigmoid(a * margin + b)
-    reject: float = np.inf                 # best distance (or -log-likelihood) beyond this: unknown
+    margin_fit: tuple[float, float] | None = None  # (a, b): p(top right) = sigmoid(a * margin + b)
+    reject: float = np.inf  # best distance (or -log-likelihood) beyond this: unknown
     card: dict = field(default_factory=dict)
 
     # -- scoring ---------------------------------------------------------------
@@ -141,7 +154,7 @@ class DynamicModel:
         else:
             idx = np.arange(len(self.templates))
             d = DISTANCES.get(o.distance)(q, self.templates, o.band)
-        fill = d.max() if len(d) else np.inf        # a class not among the nearest is at least this far
+        fill = d.max() if len(d) else np.inf  # a class not among the nearest is at least this far
         out = np.full(c, fill)
         cls = self.template_class[idx]
         for j in range(c):
@@ -178,7 +191,7 @@ class DynamicModel:
         bads, runs = [], 0
         for s in series:
             s = np.asarray(s, float)
-            if not np.isfinite(s).all():   # fail closed: no distance to a NaN means anything
+            if not np.isfinite(s).all():  # fail closed: no distance to a NaN means anything
                 bads.append(np.full(len(self.classes), np.nan))
                 continue
             b, r = self.class_distances(s)
@@ -189,9 +202,12 @@ class DynamicModel:
         probs = self.probabilities(bad)
         best = bad.min(1)
         # NaN compares false with every threshold: a row that is not finite is unknown outright
-        labels = [UNKNOWN if (not np.isfinite(p).all() or not np.isfinite(b) or p.max() < self.opts.min_prob
-                              or b > self.reject) else self.classes[int(p.argmax())]
-                  for p, b in zip(probs, best)]
+        labels = [
+            UNKNOWN
+            if (not np.isfinite(p).all() or not np.isfinite(b) or p.max() < self.opts.min_prob or b > self.reject)
+            else self.classes[int(p.argmax())]
+            for p, b in zip(probs, best)
+        ]
         return Prediction(probs, labels, best, ms, runs / max(len(bads), 1))
 
     def predict(self, tracks: list[Track]) -> Prediction:
@@ -200,8 +216,9 @@ class DynamicModel:
 
 
 # -- training --------------------------------------------------------------------
-def _build(series: np.ndarray, y: np.ndarray, classes: list[str], spec: TrajectorySpec, o: Options,
-           rng: np.random.Generator) -> DynamicModel:
+def _build(
+    series: np.ndarray, y: np.ndarray, classes: list[str], spec: TrajectorySpec, o: Options, rng: np.random.Generator
+) -> DynamicModel:
     """The uncalibrated model: templates and/or ProMPs."""
     method = METHODS.get(o.method)
     promps = None
@@ -238,7 +255,7 @@ def margin(bad: np.ndarray, method: str) -> np.ndarray:
     (for ``promp``, whose scores are minus log-likelihoods, the log of the gap itself)."""
     s = np.sort(np.atleast_2d(bad), axis=-1)
     gap = np.maximum(s[:, 1] - s[:, 0], 0.0)
-    if METHODS.get(method).templates is not None:    # distances, not likelihoods
+    if METHODS.get(method).templates is not None:  # distances, not likelihoods
         gap = gap / np.maximum(s[:, 0], 1e-9)
     return np.log(gap + 1e-6)
 
@@ -247,7 +264,7 @@ def _fit_margin(bad: np.ndarray, truth: np.ndarray, method: str) -> tuple[float,
     """Logistic regression of 'the top class is right' on the margin (Newton steps, two parameters)."""
     m = margin(bad, method)
     right = (bad.argmin(1) == truth).astype(float)
-    if right.min() == right.max():          # all right or all wrong: nothing to fit a slope to
+    if right.min() == right.max():  # all right or all wrong: nothing to fit a slope to
         p = np.clip(right.mean(), 0.02, 0.98)
         return 0.0, float(np.log(p / (1 - p)))
     x = np.column_stack([m, np.ones_like(m)])
@@ -276,8 +293,14 @@ def _fit_temperature(bad: np.ndarray, truth: np.ndarray) -> float:
     return best_t
 
 
-def train(tracks: list[Track], labels: list[str], users: list[str], spec: TrajectorySpec | None = None,
-          opts: Options | None = None, summary: dict | None = None) -> DynamicModel:
+def train(
+    tracks: list[Track],
+    labels: list[str],
+    users: list[str],
+    spec: TrajectorySpec | None = None,
+    opts: Options | None = None,
+    summary: dict | None = None,
+) -> DynamicModel:
     """Train a dynamic model on tracks with their labels and users; the calibration is fitted on
     held-out users' scores. Fewer than two gestures: :class:`OptionError`."""
     spec, o = spec or TrajectorySpec(), opts or Options()
@@ -298,26 +321,36 @@ def train(tracks: list[Track], labels: list[str], users: list[str], spec: Trajec
         best_right = bad.min(1)[right]
         if len(best_right):
             model.reject = float(np.quantile(best_right, o.reject_quantile))
-        calib.update(heldout_accuracy=round(float(right.mean()), 4), temperature=model.temperature,
-                     margin_fit=list(model.margin_fit),
-                     reject=model.reject)
-    model.card = {"trained_s": round(time.perf_counter() - t0, 2), "samples": len(tracks),
-                  "users": sorted(set(users)), "counts": {c: labels.count(c) for c in classes},
-                  "calibration": calib, **(summary or {})}
+        calib.update(
+            heldout_accuracy=round(float(right.mean()), 4),
+            temperature=model.temperature,
+            margin_fit=list(model.margin_fit),
+            reject=model.reject,
+        )
+    model.card = {
+        "trained_s": round(time.perf_counter() - t0, 2),
+        "samples": len(tracks),
+        "users": sorted(set(users)),
+        "counts": {c: labels.count(c) for c in classes},
+        "calibration": calib,
+        **(summary or {}),
+    }
     return model
 
 
 @dataclass
 class Fold:
     """One held-out user: the indices of their recordings, the model trained without them, its prediction."""
+
     user: str
-    test: list[int]              # indices of the held-out user's recordings
+    test: list[int]  # indices of the held-out user's recordings
     model: DynamicModel
     prediction: Prediction
 
 
-def leave_one_user_out(data, spec: TrajectorySpec | None = None, opts: Options | None = None,
-                       max_queries: int | None = None) -> list[Fold]:
+def leave_one_user_out(
+    data, spec: TrajectorySpec | None = None, opts: Options | None = None, max_queries: int | None = None
+) -> list[Fold]:
     """Train without each user in turn and predict that user's recordings (``max_queries``: only
     that many of them, evenly spread, for slow distances)."""
     out = []
@@ -339,14 +372,21 @@ def save(model: DynamicModel, out: str | Path) -> Path:
     if model.promps is not None:
         state["promp.means"] = np.array([p.mean for p in model.promps.promps])
         state["promp.covs"] = np.array([p.cov for p in model.promps.promps])
-    card = {"format": FORMAT, "version": VERSION, "trajectory": model.spec.as_dict(),
-            "options": model.opts.__dict__, "classes": model.classes, "temperature": model.temperature,
-            "margin_fit": list(model.margin_fit) if model.margin_fit is not None else None,
-            "reject": model.reject if np.isfinite(model.reject) else None, "training": model.card}
+    card = {
+        "format": FORMAT,
+        "version": VERSION,
+        "trajectory": model.spec.as_dict(),
+        "options": model.opts.__dict__,
+        "classes": model.classes,
+        "temperature": model.temperature,
+        "margin_fit": list(model.margin_fit) if model.margin_fit is not None else None,
+        "reject": model.reject if np.isfinite(model.reject) else None,
+        "training": model.card,
+    }
     return modelcard.write(out, state, card)
 
 
-NET_FORMAT = "gesturefsm-dynamic-net"      # recognize/dynamic/net.py's models, loaded through here too
+NET_FORMAT = "gesturefsm-dynamic-net"  # recognize/dynamic/net.py's models, loaded through here too
 
 
 def is_dynamic(model_dir: str | Path) -> bool:
@@ -366,11 +406,16 @@ def load(model_dir: str | Path):
     weights = Path(model_dir) / modelcard.WEIGHTS
     try:
         spec = TrajectorySpec.from_dict(card["trajectory"])
-        if (not 2 <= spec.length <= 10_000 or not np.isfinite(spec.scale_m) or spec.scale_m <= 0
-                or not np.isfinite(list(spec.channels.values())).all() or spec.width < 1):
+        if (
+            not 2 <= spec.length <= 10_000
+            or not np.isfinite(spec.scale_m)
+            or spec.scale_m <= 0
+            or not np.isfinite(list(spec.channels.values())).all()
+            or spec.width < 1
+        ):
             raise ValueError("trajectory: length, scale_m or a channel weight out of range")
         opts = Options(**card["options"])
-    except ConfigError as e:   # an option error names the option: in a card, that is its key
+    except ConfigError as e:  # an option error names the option: in a card, that is its key
         raise ConfigError(f"card.json: {e}", str(card_path)) from None
     except (KeyError, TypeError, ValueError, AttributeError, OverflowError) as e:
         raise ConfigError(f"card.json: missing or bad field {modelcard.short(str(e))}", str(card_path)) from None
@@ -386,21 +431,40 @@ def load(model_dir: str | Path):
     templates = state["templates"].double().numpy()
     tcls = state["template_class"].numpy()
     if templates.ndim != 3 or (len(templates) and templates.shape[2] != spec.width):
-        raise ConfigError(f"templates of shape {tuple(templates.shape)} do not fit trajectories of "
-                          f"{spec.width} channels", str(weights))
+        raise ConfigError(
+            f"templates of shape {tuple(templates.shape)} do not fit trajectories of {spec.width} channels",
+            str(weights),
+        )
     if tcls.shape != (len(templates),) or (len(tcls) and (tcls.min() < 0 or tcls.max() >= len(classes))):
-        raise ConfigError(f"template_class must give each of the {len(templates)} templates one of the "
-                          f"{len(classes)} classes", str(weights))
+        raise ConfigError(
+            f"template_class must give each of the {len(templates)} templates one of the {len(classes)} classes",
+            str(weights),
+        )
     promps = None
     if "promp.means" in state:
         try:
-            promps = ProMPSet.from_params(classes, state["promp.means"].double().numpy(),
-                                          state["promp.covs"].double().numpy(), spec.length, opts.basis, 1e-6)
+            promps = ProMPSet.from_params(
+                classes,
+                state["promp.means"].double().numpy(),
+                state["promp.covs"].double().numpy(),
+                spec.length,
+                opts.basis,
+                1e-6,
+            )
         except (KeyError, ValueError, IndexError, np.linalg.LinAlgError) as e:
             raise ConfigError(f"the ProMP weights are not usable: {modelcard.short(str(e))}", str(weights)) from None
     if METHODS.get(opts.method).uses_promps and promps is None:
-        raise ConfigError(f"card.json: method {opts.method} needs ProMP weights the weights file lacks",
-                          str(card_path))
+        raise ConfigError(f"card.json: method {opts.method} needs ProMP weights the weights file lacks", str(card_path))
     training = card.get("training", {})
-    return DynamicModel(spec, opts, classes, templates, tcls, promps, temperature,
-                        margin_fit, np.inf if reject is None else reject, training if isinstance(training, dict) else {})
+    return DynamicModel(
+        spec,
+        opts,
+        classes,
+        templates,
+        tcls,
+        promps,
+        temperature,
+        margin_fit,
+        np.inf if reject is None else reject,
+        training if isinstance(training, dict) else {},
+    )

@@ -50,10 +50,10 @@ class NetOptions:
     """Architecture, training and decision settings (defaults: bench/shrec.py's choice)."""
 
     method: str = "net"
-    frames: int = 32             # instants a window is resampled to
-    filters: int = 16            # width of the first embedding; the rest scale with it
-    hidden: int = 128            # classifier width
-    dropout: float = 0.1         # in the convolution stack (the classifier's is 0.5)
+    frames: int = 32  # instants a window is resampled to
+    filters: int = 16  # width of the first embedding; the rest scale with it
+    hidden: int = 128  # classifier width
+    dropout: float = 0.1  # in the convolution stack (the classifier's is 0.5)
     epochs: int = 40
     batch: int = 128
     lr: float = 3e-3
@@ -137,7 +137,7 @@ def augmented(dense: torch.Tensor, frames: int, g: torch.Generator) -> torch.Ten
     lo = torch.rand(b, 1, generator=g) * 0.1
     hi = 1 - torch.rand(b, 1, generator=g) * 0.1
     gamma = torch.exp((torch.rand(b, 1, generator=g) * 2 - 1) * 0.3)
-    x = (lo + (hi - lo) * torch.linspace(0, 1, frames) ** gamma) * (d - 1)       # (B, L) grid positions
+    x = (lo + (hi - lo) * torch.linspace(0, 1, frames) ** gamma) * (d - 1)  # (B, L) grid positions
     f = x.floor().long().clamp(0, d - 2)
     l_i, r_i = left.gather(1, f), right.gather(1, f + 1)
     w = ((x - l_i) / (r_i - l_i).clamp(min=1)).clamp(0, 1)[..., None, None]
@@ -158,7 +158,7 @@ def one_thread():
     """Run torch on one thread: these layers are too small to gain from a second, and on shared cores
     two threads waiting on each other made training ten times slower (measured: 177 s against 17 s)."""
     before = torch.get_num_threads()
-    if before == 1:                 # already: setting it again costs more than a small query
+    if before == 1:  # already: setting it again costs more than a small query
         yield
         return
     torch.set_num_threads(1)
@@ -170,13 +170,18 @@ def one_thread():
 
 # -- network ---------------------------------------------------------------------
 def _conv(cin: int, cout: int, k: int) -> nn.Sequential:
-    return nn.Sequential(nn.Conv1d(cin, cout, k, padding=k // 2, bias=False), nn.BatchNorm1d(cout),
-                         nn.LeakyReLU(0.2))
+    return nn.Sequential(nn.Conv1d(cin, cout, k, padding=k // 2, bias=False), nn.BatchNorm1d(cout), nn.LeakyReLU(0.2))
 
 
 def _embed(cin: int, f: int, drop: float) -> nn.Sequential:
-    return nn.Sequential(_conv(cin, 2 * f, 1), nn.Dropout1d(drop), _conv(2 * f, f, 3), nn.Dropout1d(drop),
-                         _conv(f, f, 1), nn.Dropout1d(drop))
+    return nn.Sequential(
+        _conv(cin, 2 * f, 1),
+        nn.Dropout1d(drop),
+        _conv(2 * f, f, 3),
+        nn.Dropout1d(drop),
+        _conv(f, f, 1),
+        nn.Dropout1d(drop),
+    )
 
 
 def _block(cin: int, cout: int, drop: float, pool: bool) -> nn.Sequential:
@@ -198,11 +203,22 @@ class DDNet(nn.Module):
         self.jcd = nn.Sequential(_embed(len(landmarks.PAIRS[0]), f, dropout), nn.MaxPool1d(2))
         self.slow = nn.Sequential(_embed(3 * N_POINTS, f, dropout), nn.MaxPool1d(2))
         self.fast = _embed(3 * N_POINTS, f, dropout)
-        self.body = nn.Sequential(_block(3 * f, 2 * f, dropout, True), _block(2 * f, 4 * f, dropout, True),
-                                  _block(4 * f, 8 * f, dropout, False))
-        self.head = nn.Sequential(nn.Linear(8 * f, hidden), nn.BatchNorm1d(hidden), nn.LeakyReLU(0.2),
-                                  nn.Dropout(0.5), nn.Linear(hidden, hidden), nn.BatchNorm1d(hidden),
-                                  nn.LeakyReLU(0.2), nn.Dropout(0.5), nn.Linear(hidden, classes))
+        self.body = nn.Sequential(
+            _block(3 * f, 2 * f, dropout, True),
+            _block(2 * f, 4 * f, dropout, True),
+            _block(4 * f, 8 * f, dropout, False),
+        )
+        self.head = nn.Sequential(
+            nn.Linear(8 * f, hidden),
+            nn.BatchNorm1d(hidden),
+            nn.LeakyReLU(0.2),
+            nn.Dropout(0.5),
+            nn.Linear(hidden, hidden),
+            nn.BatchNorm1d(hidden),
+            nn.LeakyReLU(0.2),
+            nn.Dropout(0.5),
+            nn.Linear(hidden, classes),
+        )
 
     def forward(self, q: torch.Tensor) -> torch.Tensor:
         """Class logits (B, C) of landmark windows ``q`` (B, L, 21, 3)."""
@@ -221,6 +237,7 @@ def parameter_count(net: nn.Module) -> int:
 class NetModel:
     """A trained network recognizer: its options, classes, the network, the softmax temperature and
     the training card."""
+
     opts: NetOptions
     classes: list[str]
     net: DDNet
@@ -290,22 +307,23 @@ def _fit_loop(windows, y, n_classes, o, progress) -> DDNet:
     rng = np.random.default_rng(o.seed)
     net = DDNet(n_classes, o.filters, o.hidden, o.dropout)
     opt = torch.optim.AdamW(net.parameters(), lr=o.lr, weight_decay=o.weight_decay)
-    batch = max(2, min(o.batch, math.ceil(len(y) / 4)))    # small sets: still four steps an epoch
+    batch = max(2, min(o.batch, math.ceil(len(y) / 4)))  # small sets: still four steps an epoch
     steps = o.epochs * math.ceil(len(y) / batch)
     sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=o.lr, total_steps=steps, pct_start=0.1)
     loss_fn = nn.CrossEntropyLoss(label_smoothing=0.1)
     g = torch.Generator().manual_seed(o.seed)
-    dense = torch.as_tensor(np.array([plain(p, t, 2 * o.frames if o.augment else o.frames) for p, t in windows]),
-                            dtype=torch.float32)
+    dense = torch.as_tensor(
+        np.array([plain(p, t, 2 * o.frames if o.augment else o.frames) for p, t in windows]), dtype=torch.float32
+    )
     yt = torch.from_numpy(np.asarray(y, np.int64))
     for ep in range(o.epochs):
         net.train()
         order = rng.permutation(len(y))
-        if len(order) % batch == 1:          # batch norm cannot train on a batch of one
+        if len(order) % batch == 1:  # batch norm cannot train on a batch of one
             order = order[:-1]
         total = 0.0
         for s in range(0, len(order), batch):
-            idx = order[s:s + batch]
+            idx = order[s : s + batch]
             q = augmented(dense[idx], o.frames, g) if o.augment else dense[idx]
             logits = net(q)
             loss = loss_fn(logits, yt[idx])
@@ -323,11 +341,13 @@ def _fit_loop(windows, y, n_classes, o, progress) -> DDNet:
 def fit_temperature(logits: np.ndarray, truth: np.ndarray) -> float:
     """The softmax temperature minimising held-out negative log-likelihood (grid, then refined), within
     0.25-30: held-out recordings all right would otherwise drive it to zero (certainty from a few)."""
+
     def nll(t):
         z = logits / t
         z = z - z.max(1, keepdims=True)
         logp = z - np.log(np.exp(z).sum(1, keepdims=True))
         return -logp[np.arange(len(truth)), truth].mean()
+
     grid = np.logspace(np.log10(0.25), np.log10(30.0), 61)
     best = grid[int(np.argmin([nll(t) for t in grid]))]
     fine = best * np.logspace(-0.05, 0.05, 21)
@@ -345,8 +365,15 @@ def _calibration_split(users: np.ndarray, share: float, seed: int) -> np.ndarray
     return np.isin(users, held)
 
 
-def train(tracks, labels: list[str], users: list[str], opts: NetOptions | None = None, summary: dict | None = None,
-          progress=None, calibrate: bool = True) -> NetModel:
+def train(
+    tracks,
+    labels: list[str],
+    users: list[str],
+    opts: NetOptions | None = None,
+    summary: dict | None = None,
+    progress=None,
+    calibrate: bool = True,
+) -> NetModel:
     """Train on tracks (one per recording) labelled ``labels`` by ``users``; with ``calibrate``, first
     a model without some users to fit the temperature on them (training takes ~1.8x as long)."""
     o = opts or NetOptions()
@@ -366,13 +393,22 @@ def train(tracks, labels: list[str], users: list[str], opts: NetOptions | None =
             m = NetModel(o, classes, part)
             lg = np.array([m.logits(plain(p, t, o.frames)[None])[0] for (p, t), h in zip(windows, held) if h])
             temperature = fit_temperature(lg, y[held])
-            calib = {"heldout_users": sorted(set(users_a[held])), "heldout_queries": int(held.sum()),
-                     "heldout_accuracy": round(float((lg.argmax(1) == y[held]).mean()), 4),
-                     "temperature": temperature}
+            calib = {
+                "heldout_users": sorted(set(users_a[held])),
+                "heldout_queries": int(held.sum()),
+                "heldout_accuracy": round(float((lg.argmax(1) == y[held]).mean()), 4),
+                "temperature": temperature,
+            }
     net = _fit(windows, y, len(classes), o, progress)
-    card = {"trained_s": round(time.perf_counter() - t0, 2), "samples": len(tracks), "users": sorted(set(users)),
-            "counts": {c: labels.count(c) for c in classes}, "parameters": parameter_count(net),
-            "calibration": calib, **(summary or {})}
+    card = {
+        "trained_s": round(time.perf_counter() - t0, 2),
+        "samples": len(tracks),
+        "users": sorted(set(users)),
+        "counts": {c: labels.count(c) for c in classes},
+        "parameters": parameter_count(net),
+        "calibration": calib,
+        **(summary or {}),
+    }
     return NetModel(o, classes, net, temperature, card)
 
 
@@ -395,8 +431,15 @@ def leave_one_user_out(data, opts: NetOptions | None = None):
 def save(model: NetModel, out: str | Path) -> Path:
     """Write the model folder (weights.safetensors + card.json)."""
     state = {k: v for k, v in model.net.state_dict().items()}
-    card = {"format": FORMAT, "version": VERSION, "landmarks": landmarks.describe(), "options": asdict(model.opts),
-            "classes": model.classes, "temperature": model.temperature, "training": model.card}
+    card = {
+        "format": FORMAT,
+        "version": VERSION,
+        "landmarks": landmarks.describe(),
+        "options": asdict(model.opts),
+        "classes": model.classes,
+        "temperature": model.temperature,
+        "training": model.card,
+    }
     return modelcard.write(out, state, card)
 
 
@@ -405,12 +448,18 @@ def load(model_dir: str | Path) -> NetModel:
     card, state, card_path = modelcard.read(model_dir, FORMAT, VERSION)
     lm = card.get("landmarks")
     mine = landmarks.describe()
-    if not isinstance(lm, dict) or lm.get("set") != mine["set"] or lm.get("version") != mine["version"] \
-            or lm.get("names") != mine["names"]:
+    if (
+        not isinstance(lm, dict)
+        or lm.get("set") != mine["set"]
+        or lm.get("version") != mine["version"]
+        or lm.get("names") != mine["names"]
+    ):
         got = f"{lm.get('set')!r} version {lm.get('version')!r}" if isinstance(lm, dict) else repr(lm)
-        raise ConfigError(f"card.json: trained on landmark set {got}, but this code makes "
-                          f"{mine['set']!r} version {mine['version']} ({len(mine['names'])} points); retrain the model",
-                          str(card_path))
+        raise ConfigError(
+            f"card.json: trained on landmark set {got}, but this code makes "
+            f"{mine['set']!r} version {mine['version']} ({len(mine['names'])} points); retrain the model",
+            str(card_path),
+        )
     try:
         opts = NetOptions(**card["options"])
         classes = list(card["classes"])
@@ -422,7 +471,8 @@ def load(model_dir: str | Path) -> NetModel:
         net.load_state_dict(state)
     except RuntimeError as e:
         first = str(e).splitlines()[0]
-        raise ConfigError(f"the weights do not fit the card's network: {first}",
-                          str(Path(model_dir) / modelcard.WEIGHTS)) from None
+        raise ConfigError(
+            f"the weights do not fit the card's network: {first}", str(Path(model_dir) / modelcard.WEIGHTS)
+        ) from None
     net.eval()
     return NetModel(opts, classes, net, temperature, card.get("training", {}))

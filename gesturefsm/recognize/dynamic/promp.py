@@ -34,7 +34,7 @@ def basis(length: int, k: int, width: float | None = None) -> np.ndarray:
 def fit_weights(y: np.ndarray, psi: np.ndarray, ridge: float = 1e-6) -> np.ndarray:
     """Ridge regression of each demonstration's weights: (N, L, D) -> (N, K*D), channel-major."""
     k = psi.shape[1]
-    proj = np.linalg.solve(psi.T @ psi + ridge * np.eye(k), psi.T)      # (K, L)
+    proj = np.linalg.solve(psi.T @ psi + ridge * np.eye(k), psi.T)  # (K, L)
     w = np.einsum("kl,nld->ndk", proj, np.asarray(y, float))
     return w.reshape(len(y), -1)
 
@@ -63,7 +63,7 @@ class ProMP:
 
     def condition(self, psi: np.ndarray, phase_index: int, y: np.ndarray, noise: float = 1e-4) -> "ProMP":
         """The ProMP given that the trajectory passes through ``y`` (D,) at sample ``phase_index``."""
-        h = np.kron(np.eye(self.channels), psi[phase_index][None])     # (D, K*D)
+        h = np.kron(np.eye(self.channels), psi[phase_index][None])  # (D, K*D)
         s = h @ self.cov @ h.T + noise * np.eye(self.channels)
         gain = self.cov @ h.T @ np.linalg.inv(s)
         mean = self.mean + gain @ (y - h @ self.mean)
@@ -83,8 +83,15 @@ class ProMPSet:
     _logdet: np.ndarray
 
     @classmethod
-    def fit(cls, series: np.ndarray, labels: list[str], k: int = 12, ridge: float = 1e-6,
-            pool: float = 1.0, shrink: float = 0.3) -> "ProMPSet":
+    def fit(
+        cls,
+        series: np.ndarray,
+        labels: list[str],
+        k: int = 12,
+        ridge: float = 1e-6,
+        pool: float = 1.0,
+        shrink: float = 0.3,
+    ) -> "ProMPSet":
         """One ProMP a class from series (N, L, D): ``k`` bases a channel, ridge-fitted weights,
         covariances pooled across classes by ``pool`` and shrunk towards their diagonal by ``shrink``."""
         series = np.asarray(series, float)
@@ -105,8 +112,9 @@ class ProMPSet:
         return cls.from_params(classes, means, np.array(covs), length, k, ridge)
 
     @classmethod
-    def from_params(cls, classes: list[str], means: np.ndarray, covs: np.ndarray, length: int, k: int,
-                    ridge: float) -> "ProMPSet":
+    def from_params(
+        cls, classes: list[str], means: np.ndarray, covs: np.ndarray, length: int, k: int, ridge: float
+    ) -> "ProMPSet":
         """Rebuild from saved means (C, K*D) and covariances (C, K*D, K*D)."""
         channels = means.shape[1] // k
         chols = [np.linalg.cholesky(c) for c in covs]

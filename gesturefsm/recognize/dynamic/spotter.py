@@ -33,15 +33,16 @@ from gesturefsm.recognize.dynamic.trajectory import Track
 class SegmenterConfig:
     """Motion segmenter settings: on and off speeds (m/s), durations (s), finger weight, and the
     span (s) and low-pass time constant (s) of the speeds."""
-    on_speed: float = 0.25       # m/s
+
+    on_speed: float = 0.25  # m/s
     off_speed: float = 0.15
     quiet_s: float = 0.08
     min_s: float = 0.15
     max_s: float = 2.0
     pre_s: float = 0.08
     finger_weight: float = 1.0
-    lag_s: float = 0.05          # speeds over this span
-    tau_s: float = 0.03          # low-pass of the speeds
+    lag_s: float = 0.05  # speeds over this span
+    tau_s: float = 0.03  # low-pass of the speeds
     refractory_s: float = 0.3
 
 
@@ -64,7 +65,7 @@ class MotionSegmenter:
         """Feed one frame at ``t`` (s); returns a finished segment's (start, end) times (s), or None.
         A lost hand (None) voids the open segment."""
         c = self.cfg
-        if hand is None:           # a lost hand ends nothing and starts nothing: the segment is void
+        if hand is None:  # a lost hand ends nothing and starts nothing: the segment is void
             self.reset()
             return None
         if t <= self._t:
@@ -87,7 +88,7 @@ class MotionSegmenter:
             if e > c.on_speed:
                 self._start, self._quiet_since = t, None
             return None
-        if t - self._start > c.max_s:          # moving on and on: not a gesture; wait for stillness
+        if t - self._start > c.max_s:  # moving on and on: not a gesture; wait for stillness
             if e < c.off_speed:
                 self._start = None
             return None
@@ -104,8 +105,9 @@ class MotionSegmenter:
         return None
 
 
-def motion_window(t: np.ndarray, hands: list[Hand], cfg: SegmenterConfig | None = None,
-                  near: tuple[float, float] | None = None) -> tuple[float, float]:
+def motion_window(
+    t: np.ndarray, hands: list[Hand], cfg: SegmenterConfig | None = None, near: tuple[float, float] | None = None
+) -> tuple[float, float]:
     """The segment the segmenter finds in a recording: the longest, or the one overlapping ``near`` most."""
     seg = MotionSegmenter(cfg)
     found = [w for ti, h in zip(t, hands) if (w := seg.update(float(ti), h)) is not None]
@@ -116,6 +118,7 @@ def motion_window(t: np.ndarray, hands: list[Hand], cfg: SegmenterConfig | None 
         if near is None:
             return w[1] - w[0]
         return min(w[1], near[1]) - max(w[0], near[0])
+
     return max(found, key=score)
 
 
@@ -123,10 +126,11 @@ def motion_window(t: np.ndarray, hands: list[Hand], cfg: SegmenterConfig | None 
 class Detection:
     """One spotted gesture (a class, or unknown): its segment's start and end, when it was emitted
     (s), its probability and the hand's side."""
-    gesture: str                 # a class, or unknown
+
+    gesture: str  # a class, or unknown
     start: float
     end: float
-    t: float                     # when it was emitted
+    t: float  # when it was emitted
     probability: float
     side: str = "right"
 
@@ -135,7 +139,7 @@ class Detection:
 class DynamicSpotter:
     """One hand's stream -> detections of the model's gestures."""
 
-    model: object                # DynamicModel
+    model: object  # DynamicModel
     cfg: SegmenterConfig = field(default_factory=SegmenterConfig)
     side: str = "right"
 
@@ -176,9 +180,10 @@ class DynamicSpotter:
 
     def events(self, det: Detection) -> list[GestureEvent]:
         """A detection as gesture events: an onset and an offset at its emission time."""
-        return [GestureEvent("onset", det.gesture, det.t, self.side, 0.0, det.probability, "dynamic"),
-                GestureEvent("offset", det.gesture, det.t, self.side, det.t - det.start, det.probability,
-                             "dynamic")]
+        return [
+            GestureEvent("onset", det.gesture, det.t, self.side, 0.0, det.probability, "dynamic"),
+            GestureEvent("offset", det.gesture, det.t, self.side, det.t - det.start, det.probability, "dynamic"),
+        ]
 
 
 class SpottingRecognizer:

@@ -18,6 +18,7 @@ from gesturefsm.hand.frame import Frame
 @dataclass
 class Span:
     """One performed gesture in a stream: its name, start and end (s)."""
+
     gesture: str
     start: float
     end: float
@@ -27,12 +28,13 @@ class Span:
 class StreamScore:
     """A spotter's score on a stream: gestures performed and detected, false detections, misses,
     latencies (s) of each detection from its gesture's start and end, and the stream's minutes."""
+
     performed: int
     detected: int
     false: list = field(default_factory=list)
     missed: list = field(default_factory=list)
-    onset_latency_s: list = field(default_factory=list)     # emission - gesture start
-    end_latency_s: list = field(default_factory=list)       # emission - gesture end
+    onset_latency_s: list = field(default_factory=list)  # emission - gesture start
+    end_latency_s: list = field(default_factory=list)  # emission - gesture end
     minutes: float = 0.0
 
     @property
@@ -47,12 +49,16 @@ class StreamScore:
 
     def as_dict(self) -> dict:
         """The score as JSON-ready figures, median latencies (s) included."""
-        return {"performed": self.performed, "detected": self.detected,
-                "detection_rate": round(self.detection_rate, 4), "false_detections": len(self.false),
-                "false_per_min": round(self.false_per_min, 3), "minutes": round(self.minutes, 2),
-                "onset_to_event_s_p50": round(float(np.median(self.onset_latency_s)), 3)
-                if self.onset_latency_s else None,
-                "end_to_event_s_p50": round(float(np.median(self.end_latency_s)), 3) if self.end_latency_s else None}
+        return {
+            "performed": self.performed,
+            "detected": self.detected,
+            "detection_rate": round(self.detection_rate, 4),
+            "false_detections": len(self.false),
+            "false_per_min": round(self.false_per_min, 3),
+            "minutes": round(self.minutes, 2),
+            "onset_to_event_s_p50": round(float(np.median(self.onset_latency_s)), 3) if self.onset_latency_s else None,
+            "end_to_event_s_p50": round(float(np.median(self.end_latency_s)), 3) if self.end_latency_s else None,
+        }
 
 
 def gesture_spans(frames: list[Frame], names) -> list[Span]:
@@ -68,8 +74,9 @@ def gesture_spans(frames: list[Frame], names) -> list[Span]:
     return out
 
 
-def score_stream(spans: list[Span], detections, minutes: float, early_s: float = 0.3,
-                 late_s: float = 1.0) -> StreamScore:
+def score_stream(
+    spans: list[Span], detections, minutes: float, early_s: float = 0.3, late_s: float = 1.0
+) -> StreamScore:
     """Match detections to performed spans: a detection of the same gesture from ``early_s`` before
     the start to ``late_s`` after the end (s) counts once; the rest are false."""
     sc = StreamScore(len(spans), 0, minutes=minutes)

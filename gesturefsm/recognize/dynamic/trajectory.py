@@ -35,14 +35,14 @@ SCALES = ("fixed", "minmax", "extent")
 class Track:
     """The raw signals of one hand over a window, sensor frame, metres, seconds."""
 
-    t: np.ndarray          # (T,)
-    palm: np.ndarray       # (T, 3)
-    tips: np.ndarray       # (T, 5, 3) fingertips
-    normal: np.ndarray     # (T, 3)
+    t: np.ndarray  # (T,)
+    palm: np.ndarray  # (T, 3)
+    tips: np.ndarray  # (T, 5, 3) fingertips
+    normal: np.ndarray  # (T, 3)
     direction: np.ndarray  # (T, 3)
-    hand_size: float       # median middle-finger length (mcp -> tip), m
-    joints: np.ndarray | None = None   # (T, 5, 5, 3) every joint, for landmark models (recognize/landmarks.py)
-    wrist: np.ndarray | None = None    # (T, 3), NaN where the tracker has none
+    hand_size: float  # median middle-finger length (mcp -> tip), m
+    joints: np.ndarray | None = None  # (T, 5, 5, 3) every joint, for landmark models (recognize/landmarks.py)
+    wrist: np.ndarray | None = None  # (T, 3), NaN where the tracker has none
 
     @classmethod
     def from_hands(cls, t: Sequence[float], hands: Sequence[Hand]) -> "Track":
@@ -51,9 +51,16 @@ class Track:
             raise DataError(f"a trajectory needs at least 4 frames with a hand, got {len(hands)}")
         joints = np.array([h.joints for h in hands])
         size = float(np.median(np.linalg.norm(joints[:, 2, 4] - joints[:, 2, 1], axis=1)))
-        return cls(np.asarray(t, float), np.array([h.palm_position for h in hands]), joints[:, :, 4],
-                   np.array([h.palm_normal for h in hands]), np.array([h.palm_direction for h in hands]),
-                   max(size, 1e-3), joints, np.array([h.wrist for h in hands]))
+        return cls(
+            np.asarray(t, float),
+            np.array([h.palm_position for h in hands]),
+            joints[:, :, 4],
+            np.array([h.palm_normal for h in hands]),
+            np.array([h.palm_direction for h in hands]),
+            max(size, 1e-3),
+            joints,
+            np.array([h.wrist for h in hands]),
+        )
 
     def __len__(self) -> int:
         return len(self.t)
@@ -67,6 +74,7 @@ class Track:
 @dataclass
 class ChannelContext:
     """What a channel function sees: the track, the reference point, the scale kind and its metres."""
+
     track: Track
     reference: str
     scale: str
@@ -91,6 +99,7 @@ def _channel(name: str, width: int):
     def deco(fn):
         CHANNELS.register(name, (width, fn))
         return fn
+
     return deco
 
 
@@ -161,8 +170,7 @@ class TrajectorySpec:
         if self.length < 4:
             raise ConfigError(f"trajectory length must be at least 4, got {self.length}", "length")
         if self.reference not in REFERENCES:
-            raise ConfigError(f"reference must be one of {', '.join(REFERENCES)}, got {self.reference!r}",
-                              "reference")
+            raise ConfigError(f"reference must be one of {', '.join(REFERENCES)}, got {self.reference!r}", "reference")
         if self.scale not in SCALES:
             raise ConfigError(f"scale must be one of {', '.join(SCALES)}, got {self.scale!r}", "scale")
         if not self.channels:
@@ -180,14 +188,24 @@ class TrajectorySpec:
 
     def as_dict(self) -> dict:
         """The spec as a JSON-ready dict (for a model card)."""
-        return {"length": self.length, "channels": dict(self.channels), "reference": self.reference,
-                "scale": self.scale, "scale_m": self.scale_m}
+        return {
+            "length": self.length,
+            "channels": dict(self.channels),
+            "reference": self.reference,
+            "scale": self.scale,
+            "scale_m": self.scale_m,
+        }
 
     @classmethod
     def from_dict(cls, d: dict) -> "TrajectorySpec":
         """The spec a :meth:`as_dict` dict describes."""
-        return cls(int(d["length"]), {k: float(v) for k, v in d["channels"].items()}, d["reference"],
-                   d["scale"], float(d["scale_m"]))
+        return cls(
+            int(d["length"]),
+            {k: float(v) for k, v in d["channels"].items()},
+            d["reference"],
+            d["scale"],
+            float(d["scale_m"]),
+        )
 
     def series(self, track: Track) -> np.ndarray:
         """The weighted, resampled series ``(length, width)`` of one window."""
@@ -199,7 +217,7 @@ class TrajectorySpec:
 def resample(t: np.ndarray, x: np.ndarray, length: int) -> np.ndarray:
     """Cubic interpolation of ``x`` (T, D) at ``length`` evenly spaced instants over ``t``'s span."""
     t = np.asarray(t, float)
-    keep = np.concatenate([[True], np.diff(t) > 0])   # a spline needs strictly increasing time
+    keep = np.concatenate([[True], np.diff(t) > 0])  # a spline needs strictly increasing time
     t, x = t[keep], x[keep]
     if len(t) < 2:
         raise DataError("a trajectory needs at least two distinct timestamps")

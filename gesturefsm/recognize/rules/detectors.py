@@ -71,17 +71,25 @@ class Swipe(Detector):
     Fires when the stroke ends (main speed back under ``main_speed``) if the palm
     covered ``min_distance`` at speed: a short poke (touch) is no swipe."""
 
-    PARAMS = {"axis": "x", "main_speed": 0.4, "side_speed": 0.1, "still_s": 0.2,
-              "still_speed": 0.1, "max_gap_s": 0.3, "max_stroke_s": 1.0, "min_distance": 0.08}
+    PARAMS = {
+        "axis": "x",
+        "main_speed": 0.4,
+        "side_speed": 0.1,
+        "still_s": 0.2,
+        "still_speed": 0.1,
+        "max_gap_s": 0.3,
+        "max_stroke_s": 1.0,
+        "min_distance": 0.08,
+    }
     CHOICES = {"axis": tuple(AXES)}
 
     def reset(self):
         """Forget the stroke and the still run before it."""
         self._axis, self._sign = AXES[self.p["axis"]]
         self._sides = [i for i in range(3) if i != self._axis]
-        self._still_from = None       # start of the current still run
-        self._still_run = 0.0         # length of the last completed still run
-        self._still_end = -math.inf   # when it ended
+        self._still_from = None  # start of the current still run
+        self._still_run = 0.0  # length of the last completed still run
+        self._still_end = -math.inf  # when it ended
         self._stroke_t = None
         self._side_max = 0.0
 
@@ -99,8 +107,7 @@ class Swipe(Detector):
             else:
                 self._still_from = None
             main = self._sign * v[self._axis]
-            if (main > p["main_speed"] and self._still_run >= p["still_s"]
-                    and t - self._still_end <= p["max_gap_s"]):
+            if main > p["main_speed"] and self._still_run >= p["still_s"] and t - self._still_end <= p["max_gap_s"]:
                 self._stroke_t = self._prev_t = t
                 self._dist = 0.0
                 self._side_max = max(abs(v[i]) for i in self._sides)
@@ -125,8 +132,16 @@ class Touch(Detector):
     ``min_travel`` metres), then stop (speed < ``stop_speed``) within ``window_s`` while
     still pointing (eq. 6.28-6.30, on the palm velocity as the thesis)."""
 
-    PARAMS = {"axis": "-z", "main_speed": 0.3, "stop_speed": 0.15, "window_s": 0.8,
-              "dominance": 0.7, "min_travel": 0.02, "pose": "point", "pose_hold_s": 0.2}
+    PARAMS = {
+        "axis": "-z",
+        "main_speed": 0.3,
+        "stop_speed": 0.15,
+        "window_s": 0.8,
+        "dominance": 0.7,
+        "min_travel": 0.02,
+        "pose": "point",
+        "pose_hold_s": 0.2,
+    }
     CHOICES = {"axis": tuple(AXES)}
 
     def reset(self):
@@ -155,8 +170,7 @@ class Touch(Detector):
             self._travel += max(along, 0.0) * dt
             if t - self._push_t > p["window_s"]:
                 self._push_t = None
-            elif (speed < p["stop_speed"] and top == p["pose"] and self._travel >= p["min_travel"]
-                  and self.ready(t)):
+            elif speed < p["stop_speed"] and top == p["pose"] and self._travel >= p["min_travel"] and self.ready(t):
                 return self.fired(t)
         return False
 
@@ -167,8 +181,16 @@ class Pin(Detector):
     ``tip_speed`` for at least ``min_travel`` metres (eq. 6.31-6.32); fires when the tip
     stops at the bottom of the tap. The travel keeps sensor jitter from tapping."""
 
-    PARAMS = {"axis": "-y", "tip_speed": 0.25, "palm_still": 0.1, "dominance": 0.6,
-              "min_travel": 0.015, "pose": "point", "pose_hold_s": 0.3, "max_tap_s": 0.5}
+    PARAMS = {
+        "axis": "-y",
+        "tip_speed": 0.25,
+        "palm_still": 0.1,
+        "dominance": 0.6,
+        "min_travel": 0.015,
+        "pose": "point",
+        "pose_hold_s": 0.3,
+        "max_tap_s": 0.5,
+    }
     CHOICES = {"axis": tuple(AXES)}
 
     def reset(self):
@@ -216,9 +238,19 @@ class Circle(Detector):
     the user sees it). With ``pose`` set, that static gesture must be held throughout:
     a hand changing pose sweeps its fingertips through loops too."""
 
-    PARAMS = {"direction": "cw", "plane": "xy", "point": "index", "min_turns": 0.85,
-              "min_radius": 0.02, "max_radius": 0.2, "roundness": 0.4, "window_s": 1.6,
-              "min_speed": 0.1, "min_duration_s": 0.4, "pose": ""}
+    PARAMS = {
+        "direction": "cw",
+        "plane": "xy",
+        "point": "index",
+        "min_turns": 0.85,
+        "min_radius": 0.02,
+        "max_radius": 0.2,
+        "roundness": 0.4,
+        "window_s": 1.6,
+        "min_speed": 0.1,
+        "min_duration_s": 0.4,
+        "pose": "",
+    }
     CHOICES = {"direction": ("cw", "ccw"), "plane": ("xy", "xz", "yz"), "point": ("index", "palm")}
 
     def reset(self):
@@ -248,7 +280,7 @@ class Circle(Detector):
         ts, rows = buf.window(p["window_s"])
         speed = rows[:, self._speed_col]
         slow = np.flatnonzero((speed < 0.5 * p["min_speed"]) | (ts <= self._since))
-        start = slow[-1] + 1 if len(slow) else 0   # only the trailing run of motion
+        start = slow[-1] + 1 if len(slow) else 0  # only the trailing run of motion
         if len(ts) - start < 20 or ts[-1] - ts[start] < p["min_duration_s"]:
             return False
         if p["pose"] and self._pose_from > ts[start]:

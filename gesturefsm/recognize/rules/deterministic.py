@@ -25,12 +25,12 @@ class Recognition:
 
     t: float
     side: str
-    names: tuple[str, ...]           # static gesture names, priority order
-    active: np.ndarray               # (G,) bool, several may be on
-    top: str                         # selected static gesture, or none / unknown / no_hand
-    fired: list[str] = field(default_factory=list)      # dynamic gestures completed this frame
+    names: tuple[str, ...]  # static gesture names, priority order
+    active: np.ndarray  # (G,) bool, several may be on
+    top: str  # selected static gesture, or none / unknown / no_hand
+    fired: list[str] = field(default_factory=list)  # dynamic gestures completed this frame
     values: dict[str, float] = field(default_factory=dict)
-    probabilities: np.ndarray | None = None             # probabilistic recognizers only
+    probabilities: np.ndarray | None = None  # probabilistic recognizers only
     events: list[GestureEvent] = field(default_factory=list)
 
     @property
@@ -130,8 +130,9 @@ class DeterministicRecognizer:
     def set_gestures(self, gestures: GestureSet) -> None:
         """New thresholds while running (the same gestures and latches): every latch keeps its
         state, so a held gesture is not dropped and re-detected by the change itself."""
-        if [(l.feature, l.above) for l in gestures.latches] != [(l.feature, l.above) for l in self.gestures.latches] \
-                or tuple(g.name for g in gestures.static) != tuple(g.name for g in self.gestures.static):
+        if [(l.feature, l.above) for l in gestures.latches] != [
+            (l.feature, l.above) for l in self.gestures.latches
+        ] or tuple(g.name for g in gestures.static) != tuple(g.name for g in self.gestures.static):
             raise ValueError("set_gestures changes thresholds only; rebuild the recognizer for new gestures")
         for st in self._sides.values():
             old, new = st.rules, StaticRules(gestures)
@@ -140,8 +141,13 @@ class DeterministicRecognizer:
         self.gestures = gestures
         self.min_confidence = gestures.min_confidence
 
-    def update(self, t: float, processed: dict[str, ProcessedFrame], memory: HandMemory | None = None,
-               independent: bool = False) -> dict[str, Recognition]:
+    def update(
+        self,
+        t: float,
+        processed: dict[str, ProcessedFrame],
+        memory: HandMemory | None = None,
+        independent: bool = False,
+    ) -> dict[str, Recognition]:
         """One frame at ``t`` (s): a :class:`Recognition` for each side with a hand, and for each side
         that lost its hand this frame; ``independent`` frames reset the rules' hold times first."""
         out = {}
@@ -153,8 +159,14 @@ class DeterministicRecognizer:
                     st.rules.reset()
                     for _, d in st.detectors:
                         d.reset()
-                    out[side] = Recognition(t, side, self.names, np.zeros(len(self.names), bool), NO_HAND,
-                                            events=st.tracker.update(NO_HAND, t))
+                    out[side] = Recognition(
+                        t,
+                        side,
+                        self.names,
+                        np.zeros(len(self.names), bool),
+                        NO_HAND,
+                        events=st.tracker.update(NO_HAND, t),
+                    )
                 continue
             if independent:
                 st.rules.reset()

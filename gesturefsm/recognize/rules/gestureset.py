@@ -44,8 +44,9 @@ class Latch:
 @dataclass(frozen=True)
 class StaticGesture:
     """A static gesture: its name, the latch states it needs, how long they must hold (s), its line."""
+
     name: str
-    literals: tuple[tuple[int, bool], ...]   # (latch index, wanted state)
+    literals: tuple[tuple[int, bool], ...]  # (latch index, wanted state)
     hold_s: float
     line: int | None
 
@@ -53,6 +54,7 @@ class StaticGesture:
 @dataclass(frozen=True)
 class DynamicGesture:
     """A dynamic gesture: its name, detector kind and parameters, refractory period (s), its line."""
+
     name: str
     kind: str
     params: dict
@@ -63,6 +65,7 @@ class DynamicGesture:
 @dataclass(frozen=True)
 class ValueGesture:
     """A value gesture: a feature normalised between ``lo`` and ``hi`` (adapted when ``adapt``), its line."""
+
     name: str
     feature: str
     lo: float
@@ -75,6 +78,7 @@ class ValueGesture:
 class GestureSet:
     """A parsed gesture file: its path, minimum confidence, hold event marks (s), latches, the static,
     dynamic and value gestures, and the raw data."""
+
     path: str
     min_confidence: float
     hold_marks: tuple[float, ...]
@@ -93,8 +97,7 @@ class GestureSet:
 def _feature(doc: Doc, name: str) -> str:
     if name not in FEATURE_INDEX:
         hint = did_you_mean(name, FEATURE_INDEX)
-        raise doc.error(f"{doc.what}: unknown feature {name!r}{hint} "
-                        "(`gesturefsm features --names` lists them)")
+        raise doc.error(f"{doc.what}: unknown feature {name!r}{hint} (`gesturefsm features --names` lists them)")
     return name
 
 
@@ -116,11 +119,15 @@ def _thresholds(doc: Doc, above: bool, on_key: str = "on", off_key: str = "off")
     on = doc.number(on_key, required=True)
     off = doc.number(off_key, on)
     if above and on < off:
-        raise doc.error(f"{doc.what}: on {on} is below off {off}; a rising condition needs on >= off "
-                        "(it turns on at 'on' and stays on until it falls under 'off')")
+        raise doc.error(
+            f"{doc.what}: on {on} is below off {off}; a rising condition needs on >= off "
+            "(it turns on at 'on' and stays on until it falls under 'off')"
+        )
     if not above and on > off:
-        raise doc.error(f"{doc.what}: on {on} is above off {off}; a falling condition needs on <= off "
-                        "(it turns on under 'on' and stays on until it rises over 'off')")
+        raise doc.error(
+            f"{doc.what}: on {on} is above off {off}; a falling condition needs on <= off "
+            "(it turns on under 'on' and stays on until it rises over 'off')"
+        )
     return on, off
 
 
@@ -141,8 +148,9 @@ class _Builder:
 def parse_gestures(data, file: str) -> GestureSet:
     """Build a :class:`GestureSet` from loaded YAML (with line markers)."""
     top = Doc(data, file, "gesture file", 1)
-    top.check_keys(["version", "description", "min_confidence", "hold_events", "latches",
-                    "static", "dynamic", "values"])
+    top.check_keys(
+        ["version", "description", "min_confidence", "hold_events", "latches", "static", "dynamic", "values"]
+    )
     top.check_version(VERSION)
     min_conf = top.number("min_confidence", 0.3, min=0.0, max=1.0)
     marks = top.list("hold_events") or [0.5, 1.0, 2.0]
@@ -240,10 +248,10 @@ def parse_gestures(data, file: str) -> GestureSet:
     for d in dynamic:
         pose = d.params.get("pose")
         if pose and pose not in static_names:  # "" means any pose
-            raise ConfigError(f"gesture {d.name!r}: pose {pose!r} is not a static gesture of this file",
-                              file, d.line)
-    return GestureSet(file, min_conf, tuple(float(m) for m in marks), b.latches, static, dynamic,
-                      values, strip_lines(data))
+            raise ConfigError(f"gesture {d.name!r}: pose {pose!r} is not a static gesture of this file", file, d.line)
+    return GestureSet(
+        file, min_conf, tuple(float(m) for m in marks), b.latches, static, dynamic, values, strip_lines(data)
+    )
 
 
 @content_errors()

@@ -25,6 +25,7 @@ TOUCH_GRID = np.round(np.arange(0.08, 0.40, 0.01), 2)
 @dataclass
 class TuneResult:
     """A tuning's outcome: the tuned raw gesture file, the score before and after, the changed values."""
+
     raw: dict
     before: float
     after: float
@@ -37,7 +38,9 @@ CONF_GRID = np.round(np.arange(0.0, 0.61, 0.05), 2)
 def thresholds(raw: dict) -> list[tuple[str, ...]]:
     """The paths of a raw gesture file's tunable thresholds: ``min_confidence``, the open and touch
     latches' ``on``, each static condition's bound."""
-    out = [("min_confidence",)] + [("latches", "open", f, "on") for f in FINGERS if f in raw.get("latches", {}).get("open", {})]
+    out = [("min_confidence",)] + [
+        ("latches", "open", f, "on") for f in FINGERS if f in raw.get("latches", {}).get("open", {})
+    ]
     touch = raw.get("latches", {}).get("touch", {})
     out += [("latches", "touch", k, "on") for k in touch]
     for i, g in enumerate(raw.get("static", [])):
@@ -116,8 +119,9 @@ def _score_in_worker(raw: dict) -> float:
     return _SCORER(raw)
 
 
-def tune(gs: GestureSet, data: list[Prepared], passes: int = 2, side: str = "right",
-         workers: int = 1, progress=None) -> TuneResult:
+def tune(
+    gs: GestureSet, data: list[Prepared], passes: int = 2, side: str = "right", workers: int = 1, progress=None
+) -> TuneResult:
     """Best thresholds for ``data`` by coordinate descent; returns the tuned raw file.
 
     The candidates of one threshold are independent runs: with ``workers`` > 1 they
@@ -153,15 +157,17 @@ def tune(gs: GestureSet, data: list[Prepared], passes: int = 2, side: str = "rig
                 if progress is not None:
                     progress(n * steps + i + 1, passes * steps, f"pass {n + 1}, accuracy {best:.1%}")
             if not improved:
-                if progress is not None:     # converged early: the passes left are not needed
+                if progress is not None:  # converged early: the passes left are not needed
                     progress(passes * steps, passes * steps, f"converged, accuracy {best:.1%}")
                 break
     finally:
         if pool:
             pool.shutdown()
+
     def value(r, p):
         return r.get(p[0], gs.min_confidence) if p == ("min_confidence",) else get_value(r, p)
 
-    changes = {label(raw, p): (value(gs.raw, p), value(raw, p))
-               for p in thresholds(raw) if value(gs.raw, p) != value(raw, p)}
+    changes = {
+        label(raw, p): (value(gs.raw, p), value(raw, p)) for p in thresholds(raw) if value(gs.raw, p) != value(raw, p)
+    }
     return TuneResult(raw, before, best, changes)

@@ -20,8 +20,9 @@ from gesturefsm.recognize.static.poseset import FEATURE_SET, pose_features
 @dataclass
 class StaticData:
     """A static dataset: pose features (N, F), the processed rows they came from, labels and users."""
-    x: np.ndarray          # (N, F) pose features, not standardised
-    rows: np.ndarray       # (N, F_all) processed-frame rows (for the deterministic recognizer)
+
+    x: np.ndarray  # (N, F) pose features, not standardised
+    rows: np.ndarray  # (N, F_all) processed-frame rows (for the deterministic recognizer)
     labels: list[str]
     users: list[str]
 
@@ -40,8 +41,13 @@ def parse_timeseries(text: str) -> tuple[str, int]:
     raise OptionError("timeseries", f"must be middle, mean or every:K, got {text!r}")
 
 
-def load_static(files: list[DataFile], label_map: dict[str, str], timeseries: str = "every:10",
-                side: str = "right", feature_set: str = FEATURE_SET) -> StaticData:
+def load_static(
+    files: list[DataFile],
+    label_map: dict[str, str],
+    timeseries: str = "every:10",
+    side: str = "right",
+    feature_set: str = FEATURE_SET,
+) -> StaticData:
     """Pose features of the ``side`` hand from each recording, labels mapped by ``label_map``; a
     recording of frames in time gives its middle, its mean or every K-th frame (``timeseries``)."""
     how, k = parse_timeseries(timeseries)
@@ -62,7 +68,7 @@ def load_static(files: list[DataFile], label_map: dict[str, str], timeseries: st
                 v = v[len(v) // 2][None]
             elif how == "mean":
                 cut = len(v) // 10
-                v = v[cut:len(v) - cut or None].mean(0, keepdims=True)
+                v = v[cut : len(v) - cut or None].mean(0, keepdims=True)
             else:
                 v = v[::k]
         rows.append(v)

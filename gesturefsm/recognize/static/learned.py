@@ -43,7 +43,7 @@ def _epochs(n: int, epochs: int, batch: int, rng, step, progress=None) -> list:
         perm = torch.as_tensor(rng.permutation(n))
         total = 0.0
         for i in range(0, n, batch):
-            idx = perm[i:i + batch]
+            idx = perm[i : i + batch]
             total += step(idx) * len(idx)
         losses.append(total / n)
         if progress:
@@ -52,6 +52,7 @@ def _epochs(n: int, epochs: int, batch: int, rng, step, progress=None) -> list:
 
 
 # -- the GP ----------------------------------------------------------------------------
+
 
 def _gp_model(n_features: int, n_classes: int, inducing: torch.Tensor):
     import gpytorch
@@ -62,11 +63,13 @@ def _gp_model(n_features: int, n_classes: int, inducing: torch.Tensor):
             dist = gpytorch.variational.CholeskyVariationalDistribution(inducing.size(-2), batch_shape=batch)
             strat = gpytorch.variational.IndependentMultitaskVariationalStrategy(
                 gpytorch.variational.VariationalStrategy(self, inducing, dist, learn_inducing_locations=True),
-                num_tasks=n_classes)
+                num_tasks=n_classes,
+            )
             super().__init__(strat)
             self.mean_module = gpytorch.means.ConstantMean(batch_shape=batch)
             self.covar_module = gpytorch.kernels.ScaleKernel(
-                gpytorch.kernels.RBFKernel(ard_num_dims=n_features, batch_shape=batch), batch_shape=batch)
+                gpytorch.kernels.RBFKernel(ard_num_dims=n_features, batch_shape=batch), batch_shape=batch
+            )
 
         def forward(self, x):
             return gpytorch.distributions.MultivariateNormal(self.mean_module(x), self.covar_module(x))
@@ -77,14 +80,16 @@ def _gp_model(n_features: int, n_classes: int, inducing: torch.Tensor):
 @dataclass
 class Trained:
     """A trained classifier as saved: its kind, tensors, hyperparameters and training losses."""
+
     kind: str
-    state: dict           # name -> tensor (saved with safetensors)
+    state: dict  # name -> tensor (saved with safetensors)
     hyper: dict
     losses: list
 
 
 class GPClassifier:
     """A multiclass variational GP classifier (gpytorch) on standardised pose features."""
+
     kind = "gp"
 
     def __init__(self, n_features: int, n_classes: int, inducing: int = 64, hyper: dict | None = None):
@@ -97,10 +102,18 @@ class GPClassifier:
         self.model.covar_module.base_kernel.lengthscale = float(np.sqrt(n_features))
         self.likelihood = gpytorch.likelihoods.SoftmaxLikelihood(num_classes=n_classes, mixing_weights=False)
         self.n_classes = n_classes
-        self.temperature = 1.0   # latent / T before the softmax (fitted on held-out users, see staticmodel)
+        self.temperature = 1.0  # latent / T before the softmax (fitted on held-out users, see staticmodel)
 
-    def fit(self, x: np.ndarray, y: np.ndarray, epochs: int = 80, lr: float = 0.03, seed: int = 0,
-            batch: int = 512, progress=None) -> list:
+    def fit(
+        self,
+        x: np.ndarray,
+        y: np.ndarray,
+        epochs: int = 80,
+        lr: float = 0.03,
+        seed: int = 0,
+        batch: int = 512,
+        progress=None,
+    ) -> list:
         """Train on features ``x`` (N, F) and class indices ``y`` by the variational ELBO;
         returns the losses, one an epoch."""
         import gpytorch
@@ -142,21 +155,28 @@ class GPClassifier:
         import gpytorch
 
         base = self.model.variational_strategy.base_variational_strategy
-        z = base.inducing_points.detach().double().numpy()                       # (C, M, F)
+        z = base.inducing_points.detach().double().numpy()  # (C, M, F)
         vd = base._variational_distribution
-        m = vd.variational_mean.detach().double().numpy()                           # (C, M)
-        chol = vd.chol_variational_covar.detach().double().numpy()                  # (C, M, M)
+        m = vd.variational_mean.detach().double().numpy()  # (C, M)
+        chol = vd.chol_variational_covar.detach().double().numpy()  # (C, M, M)
         chol = np.tril(chol)
         ls = self.model.covar_module.base_kernel.lengthscale.detach().double().numpy()[:, 0, :]  # (C, F)
-        out = self.model.covar_module.outputscale.detach().double().numpy()        # (C,)
+        out = self.model.covar_module.outputscale.detach().double().numpy()  # (C,)
         const = self.model.mean_module.constant.detach().double().numpy().reshape(-1)  # (C,)
         jitter = gpytorch.settings.variational_cholesky_jitter.value(torch.float32)
         zs = z / ls[:, None, :]
         d2 = ((zs[:, :, None, :] - zs[:, None, :, :]) ** 2).sum(-1)
         kzz = out[:, None, None] * np.exp(-0.5 * d2) + jitter * np.eye(z.shape[1])
         linv = np.linalg.inv(np.linalg.cholesky(kzz))
-        self._np = {"zs": zs, "ls": ls, "out": out, "const": const, "linv": linv, "m": m,
-                    "d": chol @ chol.transpose(0, 2, 1) - np.eye(z.shape[1])}
+        self._np = {
+            "zs": zs,
+            "ls": ls,
+            "out": out,
+            "const": const,
+            "linv": linv,
+            "m": m,
+            "d": chol @ chol.transpose(0, 2, 1) - np.eye(z.shape[1]),
+        }
 
     def latent(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Predictive latent mean and variance (N, C) of the whitened variational GP, in numpy:
@@ -167,8 +187,8 @@ class GPClassifier:
         if getattr(self, "_np", None) is None:
             self.compile()
         p = self._np
-        xs = np.atleast_2d(x)[:, None, None, :] / p["ls"][None, :, None, :]       # (N, C, 1, F)
-        k = p["out"][None, :, None] * np.exp(-0.5 * ((xs - p["zs"][None]) ** 2).sum(-1))   # (N, C, M)
+        xs = np.atleast_2d(x)[:, None, None, :] / p["ls"][None, :, None, :]  # (N, C, 1, F)
+        k = p["out"][None, :, None] * np.exp(-0.5 * ((xs - p["zs"][None]) ** 2).sum(-1))  # (N, C, M)
         a = np.einsum("cmn,Ncn->Ncm", p["linv"], k)
         mean = np.einsum("Ncm,cm->Nc", a, p["m"]) + p["const"]
         var = p["out"] + np.einsum("Ncm,cmn,Ncn->Nc", a, p["d"], a)
@@ -191,14 +211,16 @@ class GPClassifier:
         self.model.eval()
         self.likelihood.eval()
         with torch.no_grad(), gpytorch.settings.fast_pred_var(), gpytorch.settings.num_likelihood_samples(MC_SAMPLES):
-            f = self.model(torch.as_tensor(np.atleast_2d(x), dtype=torch.float32))   # latent (N, C)
-            samples = f.rsample(torch.Size([MC_SAMPLES]))                            # (S, N, C)
+            f = self.model(torch.as_tensor(np.atleast_2d(x), dtype=torch.float32))  # latent (N, C)
+            samples = f.rsample(torch.Size([MC_SAMPLES]))  # (S, N, C)
             return _info(torch.softmax(samples / self.temperature, -1))
 
     def state_dict(self) -> dict:
         """The model's and likelihood's tensors, prefixed ``model.`` and ``likelihood.``."""
-        return {**{f"model.{k}": v for k, v in self.model.state_dict().items()},
-                **{f"likelihood.{k}": v for k, v in self.likelihood.state_dict().items()}}
+        return {
+            **{f"model.{k}": v for k, v in self.model.state_dict().items()},
+            **{f"likelihood.{k}": v for k, v in self.likelihood.state_dict().items()},
+        }
 
     def load_state_dict(self, state: dict) -> None:
         """Load tensors written by :meth:`state_dict`."""
@@ -208,6 +230,7 @@ class GPClassifier:
 
 
 # -- the thesis's BNN ------------------------------------------------------------------------
+
 
 class _BayesLinear(torch.nn.Module):
     """Mean-field Gaussian weights with a Normal(0, 1) prior, no bias (as the author's network)."""
@@ -223,12 +246,13 @@ class _BayesLinear(torch.nn.Module):
 
     def kl(self) -> torch.Tensor:
         sigma = torch.nn.functional.softplus(self.rho)
-        return (0.5 * (sigma ** 2 + self.mu ** 2 - 1) - torch.log(sigma)).sum()
+        return (0.5 * (sigma**2 + self.mu**2 - 1) - torch.log(sigma)).sum()
 
 
 class BNNClassifier(torch.nn.Module):
     """The thesis's Bayesian neural network: one tanh hidden layer, Gaussian weights learned
     variationally."""
+
     kind = "bnn"
 
     def __init__(self, n_features: int, n_classes: int, hidden: int = 50, hyper: dict | None = None):
@@ -242,8 +266,16 @@ class BNNClassifier(torch.nn.Module):
         h = torch.tanh(torch.einsum("nf,sfh->snh", x, self.l1.sample(s, generator)))
         return torch.einsum("snh,shc->snc", h, self.l2.sample(s, generator))
 
-    def fit(self, x: np.ndarray, y: np.ndarray, epochs: int = 300, lr: float = 0.01, seed: int = 0,
-            batch: int = 512, progress=None) -> list:
+    def fit(
+        self,
+        x: np.ndarray,
+        y: np.ndarray,
+        epochs: int = 300,
+        lr: float = 0.01,
+        seed: int = 0,
+        batch: int = 512,
+        progress=None,
+    ) -> list:
         """Train on features ``x`` (N, F) and class indices ``y`` by the negative ELBO;
         returns the losses (per sample), one an epoch."""
         torch.manual_seed(seed)
@@ -255,9 +287,13 @@ class BNNClassifier(torch.nn.Module):
 
         def step(idx):
             logits = self._logits(xt[idx], 4)
-            nll = torch.nn.functional.cross_entropy(logits.reshape(-1, logits.shape[-1]),
-                                                    yt[idx].repeat(4), reduction="mean") * n
-            loss = nll + self.l1.kl() + self.l2.kl()   # the negative ELBO, for the whole data set
+            nll = (
+                torch.nn.functional.cross_entropy(
+                    logits.reshape(-1, logits.shape[-1]), yt[idx].repeat(4), reduction="mean"
+                )
+                * n
+            )
+            loss = nll + self.l1.kl() + self.l2.kl()  # the negative ELBO, for the whole data set
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -281,6 +317,7 @@ def make(kind: str, n_features: int, n_classes: int):
     """A new classifier of ``kind`` (gp, bnn); an unknown kind is an :class:`OptionError`."""
     if kind not in MODELS:
         from gesturefsm.errors import OptionError
+
         raise OptionError("model", f"unknown model {kind!r} (known: {', '.join(MODELS)})")
     return MODELS[kind](n_features, n_classes)
 

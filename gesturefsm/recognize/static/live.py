@@ -19,10 +19,11 @@ from gesturefsm.recognize.static.model import StaticModel
 
 class LearnedRecognizer(DeterministicRecognizer):
     """The deterministic recognizer with a learned model naming the static pose (or ``unknown``)."""
+
     def __init__(self, model: StaticModel, gestures: GestureSet):
         super().__init__(gestures)
         self.model = model
-        self.names = tuple(c for c in model.classes)   # table 5.4: one probability per class
+        self.names = tuple(c for c in model.classes)  # table 5.4: one probability per class
 
     @property
     def abstain_below(self) -> float | None:
@@ -42,7 +43,7 @@ class LearnedRecognizer(DeterministicRecognizer):
             top = UNKNOWN
         else:
             p, _, _, labels = self.model.predict(x)
-            probs = np.nan_to_num(p[0], nan=0.0, posinf=0.0, neginf=0.0)   # the model said unknown then
+            probs = np.nan_to_num(p[0], nan=0.0, posinf=0.0, neginf=0.0)  # the model said unknown then
             top = str(labels[0])
             if top == "none":
                 top = NONE

@@ -25,7 +25,7 @@ from gesturefsm.recognize.static.learned import make
 from gesturefsm.recognize.static.poseset import FEATURE_SET, POSE_SETS, pose_features
 
 FORMAT = "gesturefsm-static-model"
-VERSION = 2   # 2: the card is sealed (card_sha256); version 1 cards are refused with why
+VERSION = 2  # 2: the card is sealed (card_sha256); version 1 cards are refused with why
 RULES = ("max_prob", "entropy", "epistemic")
 
 
@@ -71,6 +71,7 @@ class Abstain:
 class StaticModel:
     """A trained static model: kind, classes, the training features' mean and spread, the classifier,
     its abstention, its card and the feature set."""
+
     kind: str
     classes: list[str]
     mean: np.ndarray
@@ -106,8 +107,15 @@ class StaticModel:
 TEMPERATURES = np.round(np.linspace(0.5, 3.0, 26), 2)
 
 
-def fit_temperature(x: np.ndarray, labels: list[str], users: list[str], kind: str, seed: int = 0,
-                    epochs: int | None = None, feature_set: str = FEATURE_SET) -> tuple[float, dict]:
+def fit_temperature(
+    x: np.ndarray,
+    labels: list[str],
+    users: list[str],
+    kind: str,
+    seed: int = 0,
+    epochs: int | None = None,
+    feature_set: str = FEATURE_SET,
+) -> tuple[float, dict]:
     """The softmax temperature that makes a model honest about users it never saw.
 
     The training users are split in two halves; a model trained on each half
@@ -134,9 +142,17 @@ def fit_temperature(x: np.ndarray, labels: list[str], users: list[str], kind: st
     return best, {"temperature": best, "split": [names[0::2], names[1::2]]}
 
 
-def train(x: np.ndarray, labels: list[str], kind: str = "gp", seed: int = 0, epochs: int | None = None,
-          progress=None, summary: dict | None = None, feature_set: str = FEATURE_SET,
-          calibrate_users: list[str] | None = None) -> StaticModel:
+def train(
+    x: np.ndarray,
+    labels: list[str],
+    kind: str = "gp",
+    seed: int = 0,
+    epochs: int | None = None,
+    progress=None,
+    summary: dict | None = None,
+    feature_set: str = FEATURE_SET,
+    calibrate_users: list[str] | None = None,
+) -> StaticModel:
     """Fit a model on pose features ``x`` (N, F) of ``feature_set`` (unstandardised) and their labels;
     with ``calibrate_users`` (each row's user) also fit its temperature (:func:`fit_temperature`)."""
     classes = sorted(set(labels))
@@ -151,9 +167,14 @@ def train(x: np.ndarray, labels: list[str], kind: str = "gp", seed: int = 0, epo
     calib = {}
     if calibrate_users is not None:
         clf.temperature, calib = fit_temperature(x, labels, calibrate_users, kind, seed, epochs, feature_set)
-    card = {"trained_s": round(time.perf_counter() - t0, 2), "final_loss": losses[-1] if losses else None,
-            "samples": int(len(x)), "counts": {c: int((y == i).sum()) for i, c in enumerate(classes)},
-            **({"calibration": calib} if calib else {}), **(summary or {})}
+    card = {
+        "trained_s": round(time.perf_counter() - t0, 2),
+        "final_loss": losses[-1] if losses else None,
+        "samples": int(len(x)),
+        "counts": {c: int((y == i).sum()) for i, c in enumerate(classes)},
+        **({"calibration": calib} if calib else {}),
+        **(summary or {}),
+    }
     return StaticModel(kind, classes, mean, std, clf, Abstain(), card, feature_set)
 
 
@@ -162,10 +183,18 @@ def save(model: StaticModel, out: str | Path) -> Path:
     state = dict(model.clf.state_dict())
     state["norm.mean"] = torch.as_tensor(model.mean)
     state["norm.std"] = torch.as_tensor(model.std)
-    card = {"format": FORMAT, "version": VERSION, "model": model.kind, "feature_set": model.feature_set,
-            "features": list(POSE_SETS.get(model.feature_set).names), "classes": model.classes,
-            "hyper": getattr(model.clf, "hyper", {}), "abstain": model.abstain.__dict__,
-            "temperature": float(model.clf.temperature), "training": model.card}
+    card = {
+        "format": FORMAT,
+        "version": VERSION,
+        "model": model.kind,
+        "feature_set": model.feature_set,
+        "features": list(POSE_SETS.get(model.feature_set).names),
+        "classes": model.classes,
+        "hyper": getattr(model.clf, "hyper", {}),
+        "abstain": model.abstain.__dict__,
+        "temperature": float(model.clf.temperature),
+        "training": model.card,
+    }
     return modelcard.write(out, state, card)
 
 
@@ -175,10 +204,12 @@ def load(model_dir: str | Path) -> StaticModel:
     card, state, card_path = modelcard.read(model_dir, FORMAT, VERSION)
     weights = Path(model_dir) / modelcard.WEIGHTS
     fs = card.get("feature_set")
-    if (not isinstance(fs, str) or fs not in POSE_SETS
-            or card.get("features") != list(POSE_SETS.get(fs).names)):
-        raise ConfigError(f"card.json: the model was trained on features {modelcard.short(fs)} that are not "
-                          f"this code's ({', '.join(POSE_SETS.names())})", str(card_path))
+    if not isinstance(fs, str) or fs not in POSE_SETS or card.get("features") != list(POSE_SETS.get(fs).names):
+        raise ConfigError(
+            f"card.json: the model was trained on features {modelcard.short(fs)} that are not "
+            f"this code's ({', '.join(POSE_SETS.names())})",
+            str(card_path),
+        )
     classes = modelcard.classes(card, card_path)
     kind = card.get("model")
     if kind not in ("gp", "bnn"):
@@ -189,35 +220,42 @@ def load(model_dir: str | Path) -> StaticModel:
     if not isinstance(hyper, dict) or not isinstance(ab, dict) or not isinstance(card.get("training", {}), dict):
         raise ConfigError("card.json: hyper, abstain and training must be objects", str(card_path))
     size_key = "inducing" if kind == "gp" else "hidden"
-    size = modelcard.number(hyper.get(size_key, 64 if kind == "gp" else 50), f"hyper.{size_key}", card_path,
-                            lo=1, hi=4096)
+    size = modelcard.number(
+        hyper.get(size_key, 64 if kind == "gp" else 50), f"hyper.{size_key}", card_path, lo=1, hi=4096
+    )
     if size != int(size):
         raise ConfigError(f"card.json: hyper.{size_key} must be a whole number, got {size:g}", str(card_path))
     temperature = modelcard.number(card.get("temperature", 1.0), "temperature", card_path, positive=True, hi=1e3)
-    rule = Abstain(modelcard.number(ab.get("max_prob"), "abstain.max_prob", card_path, lo=0, hi=1, optional=True),
-                   modelcard.number(ab.get("entropy"), "abstain.entropy", card_path, lo=0, hi=1e3, optional=True),
-                   modelcard.number(ab.get("epistemic"), "abstain.epistemic", card_path, lo=0, hi=1e3,
-                                    optional=True))
+    rule = Abstain(
+        modelcard.number(ab.get("max_prob"), "abstain.max_prob", card_path, lo=0, hi=1, optional=True),
+        modelcard.number(ab.get("entropy"), "abstain.entropy", card_path, lo=0, hi=1e3, optional=True),
+        modelcard.number(ab.get("epistemic"), "abstain.epistemic", card_path, lo=0, hi=1e3, optional=True),
+    )
     if kind == "gp":
         from gesturefsm.recognize.static.learned import GPClassifier
+
         clf = GPClassifier(n_f, len(classes), inducing=int(size))
     else:
         from gesturefsm.recognize.static.learned import BNNClassifier
+
         clf = BNNClassifier(n_f, len(classes), hidden=int(size))
     if "norm.mean" not in state or "norm.std" not in state:
         raise ConfigError("the weights lack the feature normalisation (norm.mean, norm.std)", str(weights))
     mean, std = state.pop("norm.mean").double().numpy(), state.pop("norm.std").double().numpy()
     if mean.shape != (n_f,) or std.shape != (n_f,):
-        raise ConfigError(f"norm.mean and norm.std must have {n_f} values, got {mean.shape} and {std.shape}",
-                          str(weights))
+        raise ConfigError(
+            f"norm.mean and norm.std must have {n_f} values, got {mean.shape} and {std.shape}", str(weights)
+        )
     if not (std > 0).all():
-        raise ConfigError(f"norm.std must be positive: feature {int(np.argmin(std > 0))} has {std.min():g}",
-                          str(weights))
+        raise ConfigError(
+            f"norm.std must be positive: feature {int(np.argmin(std > 0))} has {std.min():g}", str(weights)
+        )
     try:
         clf.load_state_dict(state)
     except (RuntimeError, KeyError, ValueError, TypeError) as e:
-        raise ConfigError(f"the weights do not fit a {kind} model of {len(classes)} classes: "
-                          f"{modelcard.short(str(e))}", str(weights)) from None
+        raise ConfigError(
+            f"the weights do not fit a {kind} model of {len(classes)} classes: {modelcard.short(str(e))}", str(weights)
+        ) from None
     clf.temperature = temperature
     return StaticModel(kind, classes, mean, std, clf, rule, card.get("training", {}), fs)
 
@@ -229,9 +267,14 @@ def leave_one_user_out(model: StaticModel, data) -> list[tuple[str, np.ndarray, 
     out = []
     for u in sorted(set(data.users)):
         te = np.array([x == u for x in data.users])
-        m = train(data.x[~te], [lab for lab, t in zip(data.labels, te) if not t], model.kind,
-                  seed=int(model.card.get("seed", 0)), feature_set=model.feature_set,
-                  calibrate_users=[v for v, t in zip(data.users, te) if not t] if "calibration" in model.card else None)
+        m = train(
+            data.x[~te],
+            [lab for lab, t in zip(data.labels, te) if not t],
+            model.kind,
+            seed=int(model.card.get("seed", 0)),
+            feature_set=model.feature_set,
+            calibrate_users=[v for v, t in zip(data.users, te) if not t] if "calibration" in model.card else None,
+        )
         m.abstain = model.abstain
         out.append((u, te, m))
     return out

@@ -31,12 +31,14 @@ from gesturefsm.hand.features import FEATURE_INDEX, FEATURE_NAMES, I_HAND_SIZE, 
 from gesturefsm.hand.frame import BONES, FINGERS
 from gesturefsm.registry import Registry
 
-_PICK = ([n for n in FEATURE_NAMES if n.startswith("oc.")]
-         + [n for n in FEATURE_NAMES if n.startswith("distn.")]
-         + [n for n in FEATURE_NAMES if n.startswith("ed.") and not n.startswith("ed.wrist")]
-         + ["normal.x", "normal.y", "normal.z", "direction.x", "direction.y", "direction.z"])
+_PICK = (
+    [n for n in FEATURE_NAMES if n.startswith("oc.")]
+    + [n for n in FEATURE_NAMES if n.startswith("distn.")]
+    + [n for n in FEATURE_NAMES if n.startswith("ed.") and not n.startswith("ed.wrist")]
+    + ["normal.x", "normal.y", "normal.z", "direction.x", "direction.y", "direction.z"]
+)
 _IDX = np.array([FEATURE_INDEX[n] for n in _PICK])
-_BONES = [(f, b) for f in FINGERS for b in BONES[1:]]          # no metacarpal: it needs the carp joint
+_BONES = [(f, b) for f in FINGERS for b in BONES[1:]]  # no metacarpal: it needs the carp joint
 _DIR_IDX = np.array([[FEATURE_INDEX[f"dir.{f}.{b}.{a}"] for a in "xyz"] for f, b in _BONES])
 _N_IDX = np.array([FEATURE_INDEX[f"normal.{a}"] for a in "xyz"])
 _D_IDX = np.array([FEATURE_INDEX[f"direction.{a}"] for a in "xyz"])
@@ -45,6 +47,7 @@ _D_IDX = np.array([FEATURE_INDEX[f"direction.{a}"] for a in "xyz"])
 @dataclass(frozen=True)
 class PoseSet:
     """A named pose feature set: its feature names and the function computing them from rows."""
+
     name: str
     names: tuple[str, ...]
     fn: Callable[[np.ndarray], np.ndarray]
@@ -62,7 +65,7 @@ def _v1(x: np.ndarray) -> np.ndarray:
 
 def _v2(x: np.ndarray) -> np.ndarray:
     y_ax, z_ax = -x[:, _N_IDX], -x[:, _D_IDX]
-    axes = np.stack([np.cross(y_ax, z_ax), y_ax, z_ax], 1)             # (N, 3, 3): rows are the hand's axes
+    axes = np.stack([np.cross(y_ax, z_ax), y_ax, z_ax], 1)  # (N, 3, 3): rows are the hand's axes
     bones = x[:, _DIR_IDX.ravel()].reshape(len(x), len(_BONES), 3)
     in_hand = np.einsum("nij,nbj->nbi", axes, bones).reshape(len(x), -1)
     return np.column_stack((_v1(x), in_hand))
@@ -85,13 +88,21 @@ def _hand(x: np.ndarray) -> np.ndarray:
 
 _V1_NAMES = tuple(_PICK) + tuple(f"tip_palm_n.{f}" for f in FINGERS)
 POSE_SETS.register("pose_v1", PoseSet("pose_v1", _V1_NAMES, _v1))
-POSE_SETS.register("pose_v2", PoseSet("pose_v2", _V1_NAMES + tuple(f"hand_dir.{f}.{b}.{a}" for f, b in _BONES
-                                                                    for a in "xyz"), _v2))
-POSE_SETS.register("pose_hand", PoseSet(
-    "pose_hand", tuple(n for n in _PICK if n.startswith(("oc.", "distn.")))
-    + tuple(f"tip_palm_n.{f}" for f in FINGERS) + tuple(f"hand_dir.{f}.{b}.{a}" for f, b in _BONES for a in "xyz")
-    + tuple(f"hand_tip_n.{f}.{a}" for f in FINGERS for a in "xyz"), _hand))
-FEATURE_SET = "pose_v1"                       # the default
+POSE_SETS.register(
+    "pose_v2", PoseSet("pose_v2", _V1_NAMES + tuple(f"hand_dir.{f}.{b}.{a}" for f, b in _BONES for a in "xyz"), _v2)
+)
+POSE_SETS.register(
+    "pose_hand",
+    PoseSet(
+        "pose_hand",
+        tuple(n for n in _PICK if n.startswith(("oc.", "distn.")))
+        + tuple(f"tip_palm_n.{f}" for f in FINGERS)
+        + tuple(f"hand_dir.{f}.{b}.{a}" for f, b in _BONES for a in "xyz")
+        + tuple(f"hand_tip_n.{f}.{a}" for f in FINGERS for a in "xyz"),
+        _hand,
+    ),
+)
+FEATURE_SET = "pose_v1"  # the default
 POSE_FEATURES: tuple[str, ...] = POSE_SETS.get(FEATURE_SET).names
 
 

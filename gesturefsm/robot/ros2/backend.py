@@ -100,15 +100,15 @@ class Ros2Robot:
         self._qd: np.ndarray | None = None
         self._rx_t = -math.inf
         self._state_seq = 0
-        self._poses: dict[str, np.ndarray] = {}       # object topic -> position
-        self._contacts: set | None = None              # since the last contacts() call; None: never heard
+        self._poses: dict[str, np.ndarray] = {}  # object topic -> position
+        self._contacts: set | None = None  # since the last contacts() call; None: never heard
         self.hold: Hold | None = None
         self._time = 0.0
         self._paused: str | None = None
         self._stale = False
         self._events: list[str] = []
-        self._resync = False        # commands may restart: the loop must restart from q() first
-        self._awaiting = False      # ... and until it has, nothing is sent
+        self._resync = False  # commands may restart: the loop must restart from q() first
+        self._awaiting = False  # ... and until it has, nothing is sent
         self._last_sent: np.ndarray | None = None
         self._hold_left = 0
         self._fk_cache: tuple[bytes, np.ndarray] | None = None
@@ -123,22 +123,25 @@ class Ros2Robot:
         self._buttons = {b.name: ButtonState() for b in scene.buttons}
         self._objects = object_topics(scene, cfg) if cfg.objects else {}
 
-        self.state_key = self.link.subscribe(cfg.topic("joint_states"), JOINT_STATE,
-                                             self.codec.read_joint_state, self._take_state)
+        self.state_key = self.link.subscribe(
+            cfg.topic("joint_states"), JOINT_STATE, self.codec.read_joint_state, self._take_state
+        )
         for topic, (name, obj, k) in self._objects.items():
-            self.link.subscribe(topic, POSE, self.codec.read_pose,
-                                lambda p, topic=topic: self._take_pose(topic, p))
+            self.link.subscribe(topic, POSE, self.codec.read_pose, lambda p, topic=topic: self._take_pose(topic, p))
         if cfg.contacts:
             self.link.subscribe(cfg.topic("contacts"), STRING, self.codec.read_contacts, self._take_contacts)
         style = cfg.command
         self._send = self.link.publisher(cfg.topic(style), STYLE_TYPES[style])
-        self._send_tool = (self.link.publisher(cfg.topic("tool"), cfg.tool_type, must_arrive=True)
-                           if cfg.topic("tool") else None)
+        self._send_tool = (
+            self.link.publisher(cfg.topic("tool"), cfg.tool_type, must_arrive=True) if cfg.topic("tool") else None
+        )
         if not self._got_state.wait(cfg.connect_timeout_s):
             self.link.close()
-            raise DeviceError(f"no {JOINT_STATE} on {cfg.topic('joint_states')} (Zenoh key {self.state_key}) "
-                              f"within {cfg.connect_timeout_s:g} s from {cfg.endpoint}: is the robot's "
-                              "zenoh-bridge-ros2dds (or gesturefsm sim-robot --ros2) running?")
+            raise DeviceError(
+                f"no {JOINT_STATE} on {cfg.topic('joint_states')} (Zenoh key {self.state_key}) "
+                f"within {cfg.connect_timeout_s:g} s from {cfg.endpoint}: is the robot's "
+                "zenoh-bridge-ros2dds (or gesturefsm sim-robot --ros2) running?"
+            )
         self._last_sent = self.q()
 
     # -- what arrives (Zenoh threads) ------------------------------------------------------------
@@ -267,7 +270,7 @@ class Ros2Robot:
             return
         q_target = np.asarray(q_target, float)
         if q_target.shape != (7,) or not np.isfinite(q_target).all():
-            self._hold()   # a caller's bad command never leaves (and is not a reason to stop holding)
+            self._hold()  # a caller's bad command never leaves (and is not a reason to stop holding)
             return
         q = self._limited(q_target)
         if self.cfg.command == "twist":
@@ -278,7 +281,7 @@ class Ros2Robot:
             self._send(self.codec.command(q))
         now = self.clock()
         with self._lock:
-            if self._pending_t is None:   # the oldest unanswered command: round trips err long, not short
+            if self._pending_t is None:  # the oldest unanswered command: round trips err long, not short
                 self._pending_t = now
             measured = self._q.copy()
         self.sent_log.append((now, sent, measured))
@@ -386,8 +389,12 @@ class Ros2Robot:
 
     def stats(self) -> dict:
         """What arrived, what was refused and why, what was sent (for robot-echo and the bench)."""
-        return {**self.link.stats(), "commands_sent": self.commands_sent, "stale": self._stale,
-                "state_age_s": round(self.state_age(), 4)}
+        return {
+            **self.link.stats(),
+            "commands_sent": self.commands_sent,
+            "stale": self._stale,
+            "state_age_s": round(self.state_age(), 4),
+        }
 
     def close(self) -> None:
         """Hold the arm where it is (when it was being commanded) and close the Zenoh link."""

@@ -31,7 +31,7 @@ DEFAULT_TOPICS = {
     "contacts": "/gesturefsm/contacts",
     "objects": "/objects/{name}/pose",
 }
-DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"   # zenoh-bridge-ros2dds's default port, on this machine
+DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"  # zenoh-bridge-ros2dds's default port, on this machine
 _NAME = re.compile(r"^/?[A-Za-z_~{][A-Za-z0-9_/{}]*$")
 
 
@@ -39,28 +39,29 @@ _NAME = re.compile(r"^/?[A-Za-z_~{][A-Za-z0-9_/{}]*$")
 class Ros2Config:
     """How to reach a ROS 2 arm: the Zenoh endpoint, key convention, command kind and rate,
     joint and topic names, tool messages, and the staleness and speed limits (s, rad/s, m/s)."""
-    endpoint: str = DEFAULT_ENDPOINT       # where the robot side's Zenoh listens (we connect)
-    multicast: bool = False                 # Zenoh multicast scouting (off: the endpoint alone)
-    keys: str = "ros2dds"                   # key expression convention: zenoh-bridge-ros2dds or rmw_zenoh
-    namespace: str = ""                     # ros2dds: the bridge's namespace option, prefixed to keys
-    domain: int = 0                         # ROS_DOMAIN_ID: in rmw_zenoh keys; the bridge's -d otherwise
-    command: str = "position"               # position (Float64MultiArray), trajectory, twist (TwistStamped)
+
+    endpoint: str = DEFAULT_ENDPOINT  # where the robot side's Zenoh listens (we connect)
+    multicast: bool = False  # Zenoh multicast scouting (off: the endpoint alone)
+    keys: str = "ros2dds"  # key expression convention: zenoh-bridge-ros2dds or rmw_zenoh
+    namespace: str = ""  # ros2dds: the bridge's namespace option, prefixed to keys
+    domain: int = 0  # ROS_DOMAIN_ID: in rmw_zenoh keys; the bridge's -d otherwise
+    command: str = "position"  # position (Float64MultiArray), trajectory, twist (TwistStamped)
     rate_hz: float = 100.0
     joints: tuple[str, ...] = LBR_JOINTS
     topics: dict = field(default_factory=lambda: dict(DEFAULT_TOPICS))
-    base_frame: str = "lbr_link_0"          # twist and object poses are in this frame
-    twist_units: str = "unitless"           # MoveIt Servo command_in_type
-    twist_scale: tuple[float, float] = (0.2, 0.2)   # its scale: linear m/s, rotational rad/s at 1.0
+    base_frame: str = "lbr_link_0"  # twist and object poses are in this frame
+    twist_units: str = "unitless"  # MoveIt Servo command_in_type
+    twist_scale: tuple[float, float] = (0.2, 0.2)  # its scale: linear m/s, rotational rad/s at 1.0
     tool_type: str = "std_msgs/msg/Bool"
-    tool_on: float = 1.0                    # Float64 tools: the value for on and for off
+    tool_on: float = 1.0  # Float64 tools: the value for on and for off
     tool_off: float = 0.0
-    objects: bool = True                    # subscribe to the scene objects' poses
-    contacts: bool = True                   # subscribe to the contacts topic (sim-robot publishes it)
-    stale_s: float = 0.2                    # joint state older than this: stop commanding
-    hold_s: float = 0.1                     # then hold (or send zero twists) this long, then go quiet
-    connect_timeout_s: float = 10.0         # wait this long for the first joint state
-    max_joint_speed: float = 1.5            # rad/s, as the simulated arm's controller
-    max_tool_speed: float = 0.25            # m/s, as the behaviours' max_speed default
+    objects: bool = True  # subscribe to the scene objects' poses
+    contacts: bool = True  # subscribe to the contacts topic (sim-robot publishes it)
+    stale_s: float = 0.2  # joint state older than this: stop commanding
+    hold_s: float = 0.1  # then hold (or send zero twists) this long, then go quiet
+    connect_timeout_s: float = 10.0  # wait this long for the first joint state
+    max_joint_speed: float = 1.5  # rad/s, as the simulated arm's controller
+    max_tool_speed: float = 0.25  # m/s, as the behaviours' max_speed default
 
     @property
     def period(self) -> float:
@@ -90,20 +91,45 @@ def _topic(d: Doc, key: str, default: str | None) -> str | None:
 def parse_config(data, file: str, line: int | None = None) -> Ros2Config:
     """A :class:`Ros2Config` from YAML data (a mapping; every field optional)."""
     d = Doc(data or {}, file, "robot (ros2)", line)
-    d.check_keys(["endpoint", "multicast", "keys", "namespace", "domain", "command", "rate_hz", "joints",
-                  "topics", "base_frame", "twist", "tool", "objects", "contacts", "stale_s", "hold_s",
-                  "connect_timeout_s", "max_joint_speed", "max_tool_speed"])
+    d.check_keys(
+        [
+            "endpoint",
+            "multicast",
+            "keys",
+            "namespace",
+            "domain",
+            "command",
+            "rate_hz",
+            "joints",
+            "topics",
+            "base_frame",
+            "twist",
+            "tool",
+            "objects",
+            "contacts",
+            "stale_s",
+            "hold_s",
+            "connect_timeout_s",
+            "max_joint_speed",
+            "max_tool_speed",
+        ]
+    )
     c = Ros2Config()
     endpoint = d.string("endpoint", c.endpoint)
     if not re.match(r"^(tcp|udp|tls|quic|ws|unixsock-stream)/\S+$", endpoint):
-        raise d.error(f"robot (ros2).endpoint must be a Zenoh locator like tcp/192.168.1.10:7447, "
-                      f"got {endpoint!r}", "endpoint")
+        raise d.error(
+            f"robot (ros2).endpoint must be a Zenoh locator like tcp/192.168.1.10:7447, got {endpoint!r}", "endpoint"
+        )
     ns = d.string("namespace", "")
     if ns and not re.match(r"^/?[A-Za-z_][A-Za-z0-9_/]*$", ns):
         raise d.error(f"robot (ros2).namespace must be a ROS namespace like /robot1, got {ns!r}", "namespace")
     joints = d.get("joints", list(c.joints))
-    if (not isinstance(joints, list) or len(joints) != 7 or not all(isinstance(j, str) and j for j in joints)
-            or len(set(joints)) != 7):
+    if (
+        not isinstance(joints, list)
+        or len(joints) != 7
+        or not all(isinstance(j, str) and j for j in joints)
+        or len(set(joints)) != 7
+    ):
         raise d.error(f"robot (ros2).joints must be the 7 joint names, base first, got {joints!r}", "joints")
     topics = dict(DEFAULT_TOPICS)
     if d.has("topics"):
@@ -137,17 +163,29 @@ def parse_config(data, file: str, line: int | None = None) -> Ros2Config:
     if stale < 2.0 / rate:
         raise d.error(f"robot (ros2).stale_s {stale} s is under two control periods at {rate} Hz", "stale_s")
     return Ros2Config(
-        endpoint=endpoint, multicast=d.boolean("multicast", c.multicast),
-        keys=d.string("keys", c.keys, choices=KEY_STYLES), namespace=ns.strip("/"),
-        domain=int(d.number("domain", c.domain, min=0, max=232)), command=command, rate_hz=rate,
-        joints=tuple(joints), topics=topics, base_frame=d.string("base_frame", c.base_frame),
-        twist_units=twist_units, twist_scale=scale, tool_type=tool_type, tool_on=on, tool_off=off,
+        endpoint=endpoint,
+        multicast=d.boolean("multicast", c.multicast),
+        keys=d.string("keys", c.keys, choices=KEY_STYLES),
+        namespace=ns.strip("/"),
+        domain=int(d.number("domain", c.domain, min=0, max=232)),
+        command=command,
+        rate_hz=rate,
+        joints=tuple(joints),
+        topics=topics,
+        base_frame=d.string("base_frame", c.base_frame),
+        twist_units=twist_units,
+        twist_scale=scale,
+        tool_type=tool_type,
+        tool_on=on,
+        tool_off=off,
         objects=d.boolean("objects", c.objects) and topics["objects"] is not None,
         contacts=d.boolean("contacts", c.contacts) and topics["contacts"] is not None,
-        stale_s=stale, hold_s=d.number("hold_s", c.hold_s, min=0.0, max=2.0),
+        stale_s=stale,
+        hold_s=d.number("hold_s", c.hold_s, min=0.0, max=2.0),
         connect_timeout_s=d.number("connect_timeout_s", c.connect_timeout_s, min=0.1, max=600.0),
         max_joint_speed=d.number("max_joint_speed", c.max_joint_speed, min=0.01, max=math.pi),
-        max_tool_speed=d.number("max_tool_speed", c.max_tool_speed, min=0.001, max=2.0))
+        max_tool_speed=d.number("max_tool_speed", c.max_tool_speed, min=0.001, max=2.0),
+    )
 
 
 def load_config(path: str | None = None, endpoint: str | None = None) -> Ros2Config:

@@ -24,8 +24,14 @@ def _fmt(v) -> str:
     return "[" + " ".join(f"{x:+.4f}" for x in np.asarray(v, float)) + "]"
 
 
-def watch(cfg: Ros2Config, scene: Scene | None, seconds: float, say: Callable[[str], None],
-          min_interval_s: float = 0.5, stop: threading.Event | None = None) -> dict:
+def watch(
+    cfg: Ros2Config,
+    scene: Scene | None,
+    seconds: float,
+    say: Callable[[str], None],
+    min_interval_s: float = 0.5,
+    stop: threading.Event | None = None,
+) -> dict:
     """Listen for ``seconds`` (or until ``stop`` is set); print each topic at most every
     ``min_interval_s``. Returns the counts."""
     from gesturefsm.robot.ros2.backend import object_topics
@@ -45,9 +51,10 @@ def watch(cfg: Ros2Config, scene: Scene | None, seconds: float, say: Callable[[s
 
     subs = [(t("joint_states"), JOINT_STATE, c.read_joint_state, "<-", lambda v: f"q {_fmt(v[0])}")]
     for style, typ, dec, fmt in (
-            ("position", FLOAT64_ARRAY, c.read_position, lambda q: f"q {_fmt(q)}"),
-            ("trajectory", TRAJECTORY, c.read_trajectory, lambda v: f"q {_fmt(v[0])} in {v[1] * 1e3:.1f} ms"),
-            ("twist", TWIST, c.read_twist, lambda v: f"linear {_fmt(v.linear)} angular {_fmt(v.angular)}")):
+        ("position", FLOAT64_ARRAY, c.read_position, lambda q: f"q {_fmt(q)}"),
+        ("trajectory", TRAJECTORY, c.read_trajectory, lambda v: f"q {_fmt(v[0])} in {v[1] * 1e3:.1f} ms"),
+        ("twist", TWIST, c.read_twist, lambda v: f"linear {_fmt(v.linear)} angular {_fmt(v.angular)}"),
+    ):
         if t(style):
             subs.append((t(style), typ, dec, "->", fmt))
     if t("tool"):

@@ -44,7 +44,7 @@ def session_config(cfg: Ros2Config, listen: bool):
     if not listen:
         # retry quickly: a robot that restarts is back in well under a second, not the default 4 s
         c.insert_json5("connect/retry", '{"period_init_ms": 100, "period_max_ms": 500, "period_increase_factor": 2}')
-        c.insert_json5("connect/timeout_ms", "-1")   # do not fail when the robot is not up yet
+        c.insert_json5("connect/timeout_ms", "-1")  # do not fail when the robot is not up yet
         c.insert_json5("connect/exit_on_failure", "false")
     return c
 
@@ -63,9 +63,9 @@ class Link:
         except Exception as e:  # zenoh raises ZError for a bad or busy endpoint
             raise DeviceError(f"zenoh: cannot {'listen on' if listen else 'connect to'} {cfg.endpoint}: {e}") from None
         self.lock = threading.Lock()
-        self.received: Counter = Counter()     # topic -> samples taken
-        self.rejected: Counter = Counter()     # topic -> samples refused
-        self.last_error: dict[str, str] = {}   # topic -> why the last one was refused
+        self.received: Counter = Counter()  # topic -> samples taken
+        self.rejected: Counter = Counter()  # topic -> samples refused
+        self.last_error: dict[str, str] = {}  # topic -> why the last one was refused
         self.sent: Counter = Counter()
         self._subs = []
         self._pubs = {}
@@ -91,8 +91,9 @@ class Link:
 
         return put
 
-    def subscribe(self, topic: str, typename: str, decode: Callable[[bytes], object],
-                  take: Callable[[object], None]) -> str:
+    def subscribe(
+        self, topic: str, typename: str, decode: Callable[[bytes], object], take: Callable[[object], None]
+    ) -> str:
         """Call ``take(decode(payload))`` for each sample; a sample ``decode`` (or ``take``) refuses
         with :class:`BadMessage` is counted, never taken. Returns the key."""
         key = self.codec.key(topic, typename, subscribe=True)
@@ -115,8 +116,12 @@ class Link:
     def stats(self) -> dict:
         """Samples received, rejected and sent per topic, and each topic's last error."""
         with self.lock:
-            return {"received": dict(self.received), "rejected": dict(self.rejected), "sent": dict(self.sent),
-                    "last_error": dict(self.last_error)}
+            return {
+                "received": dict(self.received),
+                "rejected": dict(self.rejected),
+                "sent": dict(self.sent),
+                "last_error": dict(self.last_error),
+            }
 
     def close(self) -> None:
         """Undeclare the subscribers and close the session (errors of a lost peer ignored)."""

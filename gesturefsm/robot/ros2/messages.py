@@ -30,7 +30,7 @@ TWIST = "geometry_msgs/msg/TwistStamped"
 POSE = "geometry_msgs/msg/PoseStamped"
 STRING = "std_msgs/msg/String"
 STYLE_TYPES = {"position": FLOAT64_ARRAY, "trajectory": TRAJECTORY, "twist": TWIST}
-CDR_HEADERS = (b"\x00\x00\x00\x00", b"\x00\x01\x00\x00")   # CDR big- and little-endian, no options
+CDR_HEADERS = (b"\x00\x00\x00\x00", b"\x00\x01\x00\x00")  # CDR big- and little-endian, no options
 
 
 class BadMessage(ValueError):
@@ -52,8 +52,9 @@ def dds_type_name(typename: str) -> str:
 @dataclass
 class Twist:
     """A tool twist read from a message: linear and angular (3,) vectors and the frame they are in."""
-    linear: np.ndarray    # (3,) in the message's units
-    angular: np.ndarray   # (3,)
+
+    linear: np.ndarray  # (3,) in the message's units
+    angular: np.ndarray  # (3,)
     frame: str
 
 
@@ -101,7 +102,8 @@ class Codec:
         s = time.time() if stamp is None else stamp
         sec = int(math.floor(s))
         return self.t["std_msgs/msg/Header"](
-            stamp=self.t["builtin_interfaces/msg/Time"](sec=sec, nanosec=int((s - sec) * 1e9)), frame_id=frame)
+            stamp=self.t["builtin_interfaces/msg/Time"](sec=sec, nanosec=int((s - sec) * 1e9)), frame_id=frame
+        )
 
     def _joints_in_order(self, names, values, what: str) -> np.ndarray:
         """``values`` reordered to the configured joints (names as the message gives them)."""
@@ -122,8 +124,13 @@ class Codec:
     def joint_state(self, q: np.ndarray, qd: np.ndarray | None = None, stamp: float | None = None) -> bytes:
         """A ``sensor_msgs/JointState`` of joints ``q`` (rad) and velocities ``qd`` (rad/s, default 0)."""
         qd = np.zeros(7) if qd is None else np.asarray(qd, float)
-        m = self.t[JOINT_STATE](header=self._header("", stamp), name=list(self.cfg.joints),
-                               position=np.asarray(q, float), velocity=qd, effort=np.zeros(0))
+        m = self.t[JOINT_STATE](
+            header=self._header("", stamp),
+            name=list(self.cfg.joints),
+            position=np.asarray(q, float),
+            velocity=qd,
+            effort=np.zeros(0),
+        )
         return self.encode(m, JOINT_STATE)
 
     def read_joint_state(self, data: bytes) -> tuple[np.ndarray, np.ndarray | None]:
@@ -156,8 +163,12 @@ class Codec:
         """One point, reached ``dt`` from now (header stamp zero: start on receipt)."""
         sec = int(dt)
         point = self.t["trajectory_msgs/msg/JointTrajectoryPoint"](
-            positions=np.asarray(q, float), velocities=np.zeros(0), accelerations=np.zeros(0), effort=np.zeros(0),
-            time_from_start=self.t["builtin_interfaces/msg/Duration"](sec=sec, nanosec=int(round((dt - sec) * 1e9))))
+            positions=np.asarray(q, float),
+            velocities=np.zeros(0),
+            accelerations=np.zeros(0),
+            effort=np.zeros(0),
+            time_from_start=self.t["builtin_interfaces/msg/Duration"](sec=sec, nanosec=int(round((dt - sec) * 1e9))),
+        )
         m = self.t[TRAJECTORY](header=self._header("", 0.0), joint_names=list(self.cfg.joints), points=[point])
         return self.encode(m, TRAJECTORY)
 
@@ -220,16 +231,20 @@ class Codec:
     def pose(self, pos: np.ndarray, quat_xyzw: np.ndarray = (0, 0, 0, 1), stamp: float | None = None) -> bytes:
         """A ``PoseStamped`` in the base frame at ``pos`` (m) with orientation ``quat_xyzw``."""
         g = self.t
-        p = g["geometry_msgs/msg/Pose"](position=g["geometry_msgs/msg/Point"](*map(float, pos)),
-                                        orientation=g["geometry_msgs/msg/Quaternion"](*map(float, quat_xyzw)))
+        p = g["geometry_msgs/msg/Pose"](
+            position=g["geometry_msgs/msg/Point"](*map(float, pos)),
+            orientation=g["geometry_msgs/msg/Quaternion"](*map(float, quat_xyzw)),
+        )
         return self.encode(g[POSE](header=self._header(self.cfg.base_frame, stamp), pose=p), POSE)
 
     def read_pose(self, data: bytes) -> np.ndarray:
         """The position (3,) of a ``PoseStamped`` in the base frame; else :class:`BadMessage`."""
         m = self.decode(data, POSE)
         if m.header.frame_id != self.cfg.base_frame:
-            raise BadMessage(f"PoseStamped: frame {m.header.frame_id!r}, expected {self.cfg.base_frame!r} "
-                             "(object poses must be in the robot's base frame)")
+            raise BadMessage(
+                f"PoseStamped: frame {m.header.frame_id!r}, expected {self.cfg.base_frame!r} "
+                "(object poses must be in the robot's base frame)"
+            )
         p = np.array([m.pose.position.x, m.pose.position.y, m.pose.position.z])
         if not np.isfinite(p).all():
             raise BadMessage("PoseStamped: position not finite")

@@ -25,7 +25,7 @@ from gesturefsm.robot.ros2.link import Link
 from gesturefsm.robot.ros2.messages import FLOAT64_ARRAY, JOINT_STATE, POSE, STRING, TRAJECTORY, TWIST
 from gesturefsm.robot.scene import Drawer, Scene
 
-TWIST_TIMEOUT_S = 0.1   # a twist older than this is no longer applied (MoveIt Servo's timeout, shortened)
+TWIST_TIMEOUT_S = 0.1  # a twist older than this is no longer applied (MoveIt Servo's timeout, shortened)
 
 
 @dataclass
@@ -33,9 +33,9 @@ class Received:
     """The newest command of each kind (written by Zenoh threads, read by the loop)."""
 
     target: np.ndarray | None = None
-    twist: tuple[np.ndarray, np.ndarray, float] | None = None   # linear, angular (base frame, SI), time
+    twist: tuple[np.ndarray, np.ndarray, float] | None = None  # linear, angular (base frame, SI), time
     tool: bool | None = None
-    log: list = field(default_factory=list)   # (style, decoded value) when recording
+    log: list = field(default_factory=list)  # (style, decoded value) when recording
 
 
 class SimRobot:
@@ -55,7 +55,7 @@ class SimRobot:
         self._lock = threading.Lock()
         self._wake = threading.Event()
         self._stop = threading.Event()
-        self._step_lock = threading.Lock()   # pybullet is stepped by the loop and by command arrivals
+        self._step_lock = threading.Lock()  # pybullet is stepped by the loop and by command arrivals
         self._serving = False
         self.steps = 0
         self.target = self.sim.q()
@@ -63,16 +63,17 @@ class SimRobot:
         if t("position"):
             self.link.subscribe(t("position"), FLOAT64_ARRAY, c.read_position, lambda q: self._take("position", q))
         if t("trajectory"):
-            self.link.subscribe(t("trajectory"), TRAJECTORY, c.read_trajectory,
-                                lambda v: self._take("trajectory", v))
+            self.link.subscribe(t("trajectory"), TRAJECTORY, c.read_trajectory, lambda v: self._take("trajectory", v))
         if t("twist"):
             self.link.subscribe(t("twist"), TWIST, c.read_twist, lambda v: self._take("twist", v))
         if t("tool"):
             self.link.subscribe(t("tool"), cfg.tool_type, c.read_tool, lambda v: self._take("tool", v))
         self._pub_state = self.link.publisher(t("joint_states"), JOINT_STATE)
         self._pub_contacts = self.link.publisher(t("contacts"), STRING) if t("contacts") else None
-        self._pub_objects = {topic: (self.link.publisher(topic, POSE), spec)
-                             for topic, spec in (object_topics(scene, cfg).items() if t("objects") else [])}
+        self._pub_objects = {
+            topic: (self.link.publisher(topic, POSE), spec)
+            for topic, spec in (object_topics(scene, cfg).items() if t("objects") else [])
+        }
 
     def _take(self, style: str, value) -> None:
         with self._lock:
@@ -189,10 +190,14 @@ def serve(scene: Scene, cfg: Ros2Config, gui: bool = False, seconds: float | Non
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: robot.stop())
     try:
-        robot.run(seconds, ready=lambda: say(
-            f"sim-robot: listening on {cfg.endpoint} ({cfg.keys} keys), joint states on "
-            f"{robot.codec.key(cfg.topic('joint_states'), JOINT_STATE)}, commands on "
-            f"{cfg.topic(cfg.command)} ({cfg.command})"))
+        robot.run(
+            seconds,
+            ready=lambda: say(
+                f"sim-robot: listening on {cfg.endpoint} ({cfg.keys} keys), joint states on "
+                f"{robot.codec.key(cfg.topic('joint_states'), JOINT_STATE)}, commands on "
+                f"{cfg.topic(cfg.command)} ({cfg.command})"
+            ),
+        )
         return robot.stats()
     finally:
         robot.close()
