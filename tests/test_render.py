@@ -1,5 +1,6 @@
 """Seeing the robot without a display: a run drawn offscreen into a GIF and a PNG."""
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -45,3 +46,11 @@ def test_an_unknown_picture_format_is_one_line(tmp_path, capsys):
     assert capsys.readouterr().err.strip().splitlines() == [
         f"--video: {tmp_path / 'x.avi'}: write .gif or .mp4 (a video) or .png (one image)"
     ]
+
+
+def test_a_study_leaves_a_picture_of_each_runs_end(tmp_path, capsys):
+    assert main(["study", "button", "--operators", "2", "--workers", "1", "--snapshots", str(tmp_path), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    names = sorted(p.name for p in tmp_path.glob("*.png"))
+    assert names == [Path(r["snapshot"]).name for r in out["operators"]]
+    assert names == [f"{r['operator']:03d}-{'pass' if r['success'] else 'fail'}.png" for r in out["operators"]]

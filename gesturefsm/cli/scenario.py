@@ -111,6 +111,7 @@ def cmd_study(args) -> int:
         model=args.model,
         hands_users=args.hands_users.split(",") if args.hands_users else None,
         progress=reporter("study", "runs"),
+        snapshots=args.snapshots,
     )
     emit(args, study_text(out), out)
     return EXIT_OK
@@ -181,6 +182,7 @@ def register(sub) -> None:
         [
             "gesturefsm study button --operators 20 --skills novice,default,expert",
             "gesturefsm study examples/pick_place.yaml --operators 4 --workers 2 --json",
+            "gesturefsm study button --operators 3 --snapshots ends/",
             "gesturefsm study button --hands ../shared/data/mmhgr --hands-labels examples/labels/mmhgr_hands.yaml",
         ],
     )
@@ -202,5 +204,10 @@ def register(sub) -> None:
         metavar="MODEL_DIR",
         help="a trained static model in place of the scenario's "
         "recognizer (never one trained on the people of --hands)",
+    )
+    st.add_argument(
+        "--snapshots",
+        metavar="DIR",
+        help="a PNG of each run's scene at its end, drawn offscreen: DIR/[PERSON-]SEED-pass|fail.png",
     )
     st.set_defaults(func=cmd_study)

@@ -14,6 +14,7 @@ machine's states tick by tick.
 from __future__ import annotations
 
 import os
+from pathlib import Path
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
@@ -80,7 +81,7 @@ def asked_for(script: list[dict]) -> dict[str, int]:
 
 
 def _one(args: tuple) -> dict:
-    path, seed, skill, hands, model = (tuple(args) + (None, None))[:5]
+    path, seed, skill, hands, model, snapshots = (tuple(args) + (None, None, None))[:6]
     from gesturefsm.scenario.runner import run
     from gesturefsm.scenario.spec import load_scenario
 
@@ -91,7 +92,23 @@ def _one(args: tuple) -> dict:
         sc.model = model
     script = sc.operator.get("script", [])
     count = ActionCount(sc.behaviour)
-    r = run(sc, seed=seed, skill=skill, observers=[count])
+    recorder = []
+
+    def observe(engine):  # the scene at the end of the run, drawn offscreen
+        from gesturefsm.robot.render import Recorder
+
+        recorder.append(Recorder(engine.sim, keep_all=False))
+        return recorder[0]
+
+    r = run(sc, seed=seed, skill=skill, observers=[count], observe=observe if snapshots else None)
+    snapshot = None
+    if recorder and recorder[0].last is not None:
+        from gesturefsm.robot.render import write_png
+
+        who = f"{hands['hands_user']}-" if hands else ""
+        snapshot = str(
+            write_png(recorder[0].last, Path(snapshots) / f"{who}{seed:03d}-{'pass' if r.success else 'fail'}.png")
+        )
     expected = {"open_hand"}  # the hand starts open
     for step in script:
         name = step.get("pose") or step.get("hold") or step.get("gesture")
@@ -120,6 +137,7 @@ def _one(args: tuple) -> dict:
         "wrong_action_kinds": {k: v for k, v in unasked.items() if v},
         "action_log": count.log,
         "failed": [o.criterion for o in r.criteria if not o.ok] + [o.criterion for o in r.failed_by],
+        **({"snapshot": snapshot} if snapshot else {}),
     }
 
 
@@ -155,12 +173,14 @@ def run_study(
     model: str | None = None,
     models: dict[str, str] | None = None,
     progress=None,
+    snapshots: str | None = None,
 ) -> dict:
     """Run ``operators`` seeded operators of ``path``; with ``hands`` (a folder of recorded hands,
     read through the label map ``hands_labels``), that many for every person in it (or in
     ``hands_users``), each a row of ``per_hands``. ``model`` replaces the scenario's recognizer
     with a trained static model; ``models`` gives one per person (trained without them).
-    ``progress(done, total)`` is called as runs finish."""
+    ``progress(done, total)`` is called as runs finish. ``snapshots``: a folder where each run
+    leaves a picture of its scene at the end (``<person>-<seed>-pass|fail.png``)."""
     from gesturefsm.scenario.spec import load_scenario
 
     people = [None]
@@ -186,7 +206,7 @@ def run_study(
             raise ConfigError(f"no model for {user} (models are given for {', '.join(models)})", "models")
         if m is not None and user is not None:
             _check_unseen(m, user, hands)
-        jobs += [(str(path), seed0 + i, skills[i % len(skills)], cfg, m) for i in range(operators)]
+        jobs += [(str(path), seed0 + i, skills[i % len(skills)], cfg, m, snapshots) for i in range(operators)]
     operators = len(jobs)
     rows: list[dict] = []
     if progress is not None:
