@@ -72,7 +72,7 @@ def test_tampered_or_mismatched_models_are_refused(tmp_path):
     card["feature_set"] = "pose_v0"  # sealed again: a model made by other code, not an edit
     (tmp_path / "n" / "card.json").write_text(json.dumps(modelcard.seal(card)))
     with pytest.raises(
-        ConfigError, match="trained on features 'pose_v0' that are not this code's \\(pose_v1, pose_v2\\)"
+        ConfigError, match="trained on features 'pose_v0' that are not this code's \\(pose_v1, pose_v2, pose_hand\\)"
     ):
         staticmodel.load(tmp_path / "n")
     with pytest.raises(ConfigError, match="not a model folder"):
