@@ -102,11 +102,16 @@ def _train_dynamic(args) -> int:
         return _train_net(args, data, summary)
     model = dynamicmodel.train(data.tracks, data.labels, data.users, opts=_dynamic_options(args), summary=summary)
     dynamicmodel.save(model, args.out)
+    what = f"{model.opts.method} ({model.opts.distance})"
+    return _trained(args, data, model, what, {"method": model.opts.method, "distance": model.opts.distance})
+
+
+def _trained(args, data, model, what: str, extra: dict) -> int:
+    """Say what a dynamic training made (the same lines for every method)."""
     cal = model.card["calibration"]
     out = {
         "out": args.out,
-        "method": model.opts.method,
-        "distance": model.opts.distance,
+        **extra,
         "classes": model.classes,
         "samples": len(data.labels),
         "trained_s": model.card["trained_s"],
@@ -115,9 +120,8 @@ def _train_dynamic(args) -> int:
     held = f"; held-out users {cal['heldout_accuracy']:.1%}" if "heldout_accuracy" in cal else ""
     emit(
         args,
-        f"trained {model.opts.method} ({model.opts.distance}) on {len(data.labels)} recordings of "
-        f"{len(model.classes)} gestures from {len(set(data.users))} users in {model.card['trained_s']:.1f} s"
-        f"{held}; wrote {args.out}",
+        f"trained {what} on {len(data.labels)} recordings of {len(model.classes)} gestures from "
+        f"{len(set(data.users))} users in {model.card['trained_s']:.1f} s{held}; wrote {args.out}",
         out,
     )
     return EXIT_OK
@@ -142,25 +146,8 @@ def _train_net(args, data, summary) -> int:
         progress=epochs(),
     )
     dynamicnet.save(model, args.out)
-    cal = model.card["calibration"]
-    out = {
-        "out": args.out,
-        "method": "net",
-        "classes": model.classes,
-        "samples": len(data.labels),
-        "parameters": model.card["parameters"],
-        "trained_s": model.card["trained_s"],
-        **cal,
-    }
-    held = f"; held-out users {cal['heldout_accuracy']:.1%}" if "heldout_accuracy" in cal else ""
-    emit(
-        args,
-        f"trained net ({model.card['parameters']} parameters) on {len(data.labels)} recordings of "
-        f"{len(model.classes)} gestures from {len(set(data.users))} users in {model.card['trained_s']:.1f} s"
-        f"{held}; wrote {args.out}",
-        out,
-    )
-    return EXIT_OK
+    n = model.card["parameters"]
+    return _trained(args, data, model, f"net ({n} parameters)", {"method": "net", "parameters": n})
 
 
 def _eval_dynamic(args, model) -> int:

@@ -37,10 +37,16 @@ class Playback:
 
     path: str
     requested: float  # arc length the machine asks for, m
-    reached: float  # where the tool is along the path, m
     length: float
     playing: bool
     scrubbing: bool
+    curve: object = field(repr=False, default=None)  # the machine.paths.Path itself
+    tool: np.ndarray | None = field(repr=False, default=None)  # the tool's position this tick
+
+    @property
+    def reached(self) -> float:
+        """Where the tool is along the path, m: projected only when an observer asks (not every tick)."""
+        return self.curve.project(self.tool)
 
 
 @dataclass
@@ -135,14 +141,18 @@ class Engine:
         name = parse_trigger(trigger).name
         if self.ctx.estopped:
             return False
-        before = (self.state, self.ctx.motion.path_s)
         taken = name in self.machine.get_triggers(*self._leaf_states())
         self.fire(name)
-        return taken or (self.state, self.ctx.motion.path_s) != before
+        return taken
 
     def _leaf_states(self) -> list[str]:
+        """The active states and their ancestors (a transition may leave from a parent state)."""
         st = self.ctx.state
-        return st if isinstance(st, list) else [st]
+        out: set[str] = set()
+        for leaf in st if isinstance(st, list) else [st]:
+            parts = leaf.split("/")
+            out.update("/".join(parts[: k + 1]) for k in range(len(parts)))
+        return sorted(out)
 
     def apply_setting(self, key: str, value) -> None:
         """Change one live setting (see :mod:`gesturefsm.machine.settings`)."""
@@ -259,7 +269,7 @@ class Engine:
         if name is None:
             return None
         path = ctx.paths[name]
-        return Playback(name, m.path_s, path.project(tool), path.length, m.playing, m.scrubbing)
+        return Playback(name, m.path_s, path.length, m.playing, m.scrubbing, path, tool)
 
     def _robot_state(self, t: float) -> None:
         """The robot's own events become robot.* triggers; the robot is told when not to be
