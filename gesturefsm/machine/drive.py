@@ -34,7 +34,7 @@ def drive(
         t += dt
         tick = engine.step(t, frames_until(t))
         if operator is not None:
-            operator.observe(tick.tool, tick.status, engine.ctx.mapping)
+            operator.observe(tick.tool, tick.status, engine.ctx.mapping, tick.held)
         if stop is not None and stop(tick):
             break
         if realtime:

@@ -14,6 +14,8 @@ Script steps (plain dicts, as in scenario YAML)::
     {reach: box_a}                 # an object's action point (or goal:box_a, or [x, y, z])
     {reach: drawer, socket: 1, pull: 0.15}   # a socket's handle, or pulled out by 0.15 m
     {pose: grab}                   # make a pose and keep it
+    {pose: grab, until: held}      # ... and keep showing it until the tool holds something
+    {pose: open_hand, until: released, patience: 3}   # ... until it holds nothing (at most 3 s more)
     {gesture: pin}                 # a dynamic gesture
     {hold: point, seconds: 2.2}    # hold a pose (mode switch)
     {wait: 0.5}
@@ -28,6 +30,7 @@ import numpy as np
 from gesturefsm.errors import ConfigError
 from gesturefsm.hand.poses import POSE_NAMES
 from gesturefsm.hand.synthetic import DYNAMIC_NAMES, SyntheticHand, Variability
+from gesturefsm.registry import did_you_mean
 from gesturefsm.robot.mapping import LEAP_TO_BASE
 from gesturefsm.robot.scene import Box, Button, Drawer, Scene
 
@@ -56,6 +59,10 @@ HAND_HOME = np.array([0.0, 0.20, 0.0])  # palm, Leap frame
 HAND_LO = np.array([-0.20, 0.10, -0.15])  # where a seated person comfortably reaches
 HAND_HI = np.array([0.20, 0.35, 0.15])
 MISTAKES = ("point", "open_hand", "victory")
+# what a person watching the arm waits for after a pose: the tool holding something, or not
+UNTIL = ("held", "released")
+PATIENCE_S = 3.0  # how much longer than ``seconds`` a person keeps a pose the arm does not answer
+UNTIL_STEP_S = 0.1  # a pose kept for the arm is extended this much at a time
 
 
 def poses_needed(script: list[dict]) -> set[str]:
@@ -120,6 +127,7 @@ class Operator:
         self.step_i = 0
         self._step_state: dict = {}
         self.tool = None
+        self.held = None
         self.mapping = scene.mapping
         self.done = False
         self.started_step_at = 0.0
@@ -142,12 +150,13 @@ class Operator:
             out.append(self._next)
             self._next = None
 
-    def observe(self, tool: np.ndarray, status: str, mapping) -> None:
-        """What the operator sees this tick: the tool position (m, base frame), the controller status
-        and the mapping."""
+    def observe(self, tool: np.ndarray, status: str, mapping, held=None) -> None:
+        """What the operator sees this tick: the tool position (m, base frame), the controller status,
+        the mapping and what the tool holds (None: nothing)."""
         self.tool = tool
         self.status = status
         self.mapping = mapping
+        self.held = held
 
     # -- planning ---------------------------------------------------------------------------
     def perform(self, step: dict) -> None:
@@ -180,8 +189,15 @@ class Operator:
                 wrong = str(self.rng.choice(MISTAKES))
                 self.perform({"pose": wrong, "hold": 0.06, "blend": 0.08})
                 return
-            self.perform({"pose": step["pose"], "hold": float(step.get("seconds", 0.4))})
-            self._next_step(t)
+            if "until" not in step:
+                self.perform({"pose": step["pose"], "hold": float(step.get("seconds", 0.4))})
+                self._next_step(t)
+            elif self._keep_pose(step, t):
+                first = float(step.get("seconds", 0.4))
+                self.perform({"pose": step["pose"], "hold": UNTIL_STEP_S if st.get("shown") else first})
+                st["shown"] = True
+            else:
+                self._next_step(t)
         elif kind == "hold":
             self.perform({"pose": step["hold"], "hold": float(step.get("seconds", 1.0))})
             self._next_step(t)
@@ -192,6 +208,21 @@ class Operator:
         else:
             self.perform({"rest": float(step["wait"])})
             self._next_step(t)
+
+    def _keep_pose(self, step: dict, t: float) -> bool:
+        """True while a pose step with ``until`` should go on: the arm has not answered (the tool
+        holds something, or nothing) and the person's patience has not run out."""
+        st = self._step_state
+        if not st.get("shown"):
+            return True
+        answered = (self.held is not None) == (step["until"] == "held")
+        if answered:
+            return False
+        waited = t - self.started_step_at - float(step.get("seconds", 0.4))
+        if waited > float(step.get("patience", PATIENCE_S)):
+            self.log.append((t, f"step {self.step_i + 1}: the arm did not answer the {step['pose']}"))
+            return False
+        return True
 
     def _next_step(self, t: float) -> None:
         self.log.append((t, f"step {self.step_i + 1} done"))
@@ -283,7 +314,7 @@ def validate_step(step, scene: Scene, where: str) -> dict:
     kind = kinds[0]
     allowed = {
         "reach": {"socket", "pull", "tolerance", "along", "above"},
-        "pose": {"seconds"},
+        "pose": {"seconds", "until", "patience"},
         "hold": {"seconds"},
         "gesture": set(),
         "wait": set(),
@@ -313,13 +344,20 @@ def validate_step(step, scene: Scene, where: str) -> dict:
     elif kind in ("pose", "hold"):
         if v not in POSE_NAMES:
             raise ConfigError(f"unknown pose {v!r} (known: {', '.join(POSE_NAMES)})", where, line)
+        if "until" in step and step["until"] not in UNTIL:
+            raise ConfigError(
+                f"pose.until must be {' or '.join(UNTIL)}, got {step['until']!r}"
+                f"{did_you_mean(str(step['until']), UNTIL)}",
+                where,
+                line,
+            )
     elif kind == "gesture":
         if v not in DYNAMIC_NAMES:
             raise ConfigError(f"unknown gesture {v!r} (known: {', '.join(DYNAMIC_NAMES)})", where, line)
     else:
         if not isinstance(v, (int, float)) or v < 0:
             raise ConfigError(f"wait needs seconds >= 0, got {v!r}", where, line)
-    for k in ("seconds", "pull", "tolerance", "above"):
+    for k in ("seconds", "pull", "tolerance", "above", "patience"):
         if k in step and (not isinstance(step[k], (int, float)) or isinstance(step[k], bool) or step[k] < 0):
             raise ConfigError(f"{kind}.{k} must be a number >= 0, got {step[k]!r}", where, line)
     return step

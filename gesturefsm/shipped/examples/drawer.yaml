@@ -9,11 +9,11 @@ operator:
   seed: 0
   script:
     - {reach: drawer, socket: 1}
-    - {pose: grab, seconds: 0.4}
+    - {pose: grab, seconds: 0.4, until: held}
     - {reach: drawer, socket: 1, pull: 0.17, along: [-1, 0, 0]}
     - {wait: 0.3}
     - {reach: drawer, socket: 1, pull: 0.0, along: [-1, 0, 0]}
-    - {pose: open_hand, seconds: 0.5}
+    - {pose: open_hand, seconds: 0.5, until: released}
     - {reach: [0.64, 0.0, 0.2]}
 criteria:
   - {socket_opened: {drawer: drawer, socket: 1, min: 0.15}}

@@ -10,10 +10,10 @@ operator:
   seed: 0
   script:
     - {reach: box_a}
-    - {pose: grab, seconds: 0.4}
+    - {pose: grab, seconds: 0.4, until: held}
     - {reach: [0.55, -0.05, 0.12]}
     - {reach: goal:box_a}
-    - {pose: open_hand, seconds: 0.5}
+    - {pose: open_hand, seconds: 0.5, until: released}
     - {reach: [0.5, 0.2, 0.15]}
 criteria:
   - {box_in_goal: box_a}
