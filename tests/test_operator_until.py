@@ -70,3 +70,17 @@ def test_the_shipped_tasks_keep_their_grab_until_the_arm_takes_it():
         script = yaml.safe_load((ROOT / "examples" / f"{task}.yaml").read_text())["operator"]["script"]
         poses = {s["pose"]: s.get("until") for s in script if "pose" in s}
         assert poses == {"grab": "held", "open_hand": "released"}, task
+
+
+def test_a_person_who_flashes_a_wrong_pose_does_so_before_the_pose_not_while_keeping_it():
+    from dataclasses import replace
+
+    op = person([{"pose": "grab", "seconds": 0.4, "until": "held", "patience": 1.0}, {"wait": 1}])
+    op.skill = replace(op.skill, mistake=1.0)  # a wrong pose before every pose step
+    shown = []
+    for k in range(1, 400):
+        op.observe(np.zeros(3), "idle", SCENE.mapping, None)
+        shown += [f.label for f in op.frames_until(k / 100) if op.step_i == 0]
+    first_grab = shown.index("grab")
+    assert set(shown[:first_grab]) - {None} <= {"open_hand", "point", "victory"}  # the flash, then the fist
+    assert set(shown[first_grab:]) <= {"grab", None}  # kept (unlabelled while kept on), never flashed again

@@ -184,7 +184,7 @@ class Operator:
             if self._reach(step, t):
                 self._next_step(t)
         elif kind == "pose":
-            if self.rng.random() < sk.mistake and not st.get("mistake"):
+            if not st.get("shown") and not st.get("mistake") and self.rng.random() < sk.mistake:
                 st["mistake"] = True  # a wrong pose flashed for a moment, as people do
                 wrong = str(self.rng.choice(MISTAKES))
                 self.perform({"pose": wrong, "hold": 0.06, "blend": 0.08})
@@ -193,8 +193,10 @@ class Operator:
                 self.perform({"pose": step["pose"], "hold": float(step.get("seconds", 0.4))})
                 self._next_step(t)
             elif self._keep_pose(step, t):
-                first = float(step.get("seconds", 0.4))
-                self.perform({"pose": step["pose"], "hold": UNTIL_STEP_S if st.get("shown") else first})
+                if st.get("shown"):  # keep the hand as it is (a bank's frames of the pose go on in turn)
+                    self.perform({"rest": UNTIL_STEP_S})
+                else:
+                    self.perform({"pose": step["pose"], "hold": float(step.get("seconds", 0.4))})
                 st["shown"] = True
             else:
                 self._next_step(t)
