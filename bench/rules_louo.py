@@ -22,7 +22,6 @@ The last line is JSON.
 from __future__ import annotations
 
 import argparse
-import copy
 import json
 import sys
 from pathlib import Path
@@ -30,20 +29,14 @@ from pathlib import Path
 import numpy as np
 
 from gesturefsm.hand.dataset import load_label_map, scan
-from gesturefsm.hand.features import I_CONF
-from gesturefsm.hand.pipeline import HandPipeline
-from gesturefsm.hand.synthetic import SyntheticHand, Variability
-from gesturefsm.recognize.rules.deterministic import StaticRules
 from gesturefsm.recognize.evaluate import prepare
-from gesturefsm.recognize.rules.gestureset import load_gestures, parse_gestures
-from gesturefsm.recognize.rules.tune import _grid, get_value, label, set_value, thresholds
+from gesturefsm.recognize.rules.calibrate import choose_thresholds, predict, synthetic_guard
+from gesturefsm.recognize.rules.calibrate import scores as rule_scores
+from gesturefsm.recognize.rules.gestureset import load_gestures
+from gesturefsm.recognize.rules.tune import get_value, label, thresholds
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / ".." / "shared" / "data"
-OPEN_PALMS = ("five", "palm")
-FALSE_GOAL, OPEN_GOAL = 0.01, 0.95
-GRAB_GOAL = 0.90  # not an issue goal, but a fist read as none lets go of the box: the loop needs it
-MIN_CONFIDENCE_FLOOR = 0.1  # below this a tracked hand is noise: the rules must be able to say unknown
 
 
 def mmhgr_frames(label_map: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -63,131 +56,27 @@ def mmhgr_frames(label_map: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, n
     return np.array(rows), truth, labels, np.array(users)
 
 
-def synthetic_frames(seeds: int = 10, every: int = 4) -> tuple[np.ndarray, np.ndarray]:
-    """Features and labels of the synthetic hand's held poses (every ``every``-th frame)."""
-    rows, labels = [], []
-    for seed in range(seeds):
-        for i, st in enumerate(HandPipeline().run(SyntheticHand(variability=Variability(seed=seed)))):
-            pf = st.processed.get("right")
-            if pf is not None and st.frame.label is not None and i % every == 0:
-                rows.append(pf.values)
-                labels.append(st.frame.label)
-    return np.array(rows), np.array(labels)
-
-
-def predict(raw: dict, x: np.ndarray, file: str = "<rules>") -> np.ndarray:
-    """Each independent frame's selected gesture (``none``, ``unknown`` included): the latches
-    of a frame with no history are value against ``on``; a gesture is on when none of its
-    literals is violated; the first one on wins."""
-    gs = parse_gestures(raw, file)
-    rules = StaticRules(gs)
-    state = (rules.sign * x[:, rules.idx] >= rules.on).astype(np.float32)
-    violated = (1.0 - state) @ rules.need_true.T.astype(np.float32) + state @ rules.need_false.T.astype(np.float32)
-    on = violated < 0.5
-    first = np.where(on.any(1), on.argmax(1), len(rules.names))
-    names = np.array(list(rules.names) + ["none", "unknown"])
-    return names[np.where(x[:, I_CONF] >= gs.min_confidence, first, len(rules.names) + 1)]
-
-
 def scores(pred: np.ndarray, truth: np.ndarray, labels: np.ndarray) -> dict:
-    """The issue's figures for one set of predictions."""
-    none = truth == "none"
-    ok = labels == "ok"
-    palms = np.isin(labels, OPEN_PALMS)
+    """The issue's figures for one set of predictions (the library's, and pinch on mmhgr's ``ok``
+    apart from the other none poses)."""
+    s = rule_scores(pred, truth)
+    none, ok = truth == "none", labels == "ok"
     out = {
-        "accuracy": float((pred == truth).mean()),
-        "open_hand_recall": float((pred[palms] == "open_hand").mean()) if palms.any() else None,
-        "unknown": float((pred == "unknown").mean()),
-        "grab_recall": float((pred[truth == "grab"] == "grab").mean()) if (truth == "grab").any() else None,
+        "accuracy": s["accuracy"],
+        "open_hand_recall": s["recall_open_hand"],
+        "unknown": s["unknown"],
+        "grab_recall": s["recall_grab"],
     }
     for g in ("grab", "pinch", "point"):
-        out[f"false_{g}"] = float((pred[none] == g).mean()) if none.any() else 0.0
+        out[f"false_{g}"] = s[f"false_{g}"]
     out["false_pinch_not_ok"] = float((pred[none & ~ok] == "pinch").mean()) if (none & ~ok).any() else 0.0
     out["pinch_on_ok"] = float((pred[ok] == "pinch").mean()) if ok.any() else None
     return out
 
 
-def objective(s: dict) -> float:
-    """Accuracy, less what the false-fire and open-palm goals miss by (each counts double)."""
-    miss = sum(max(0.0, s[f"false_{g}"] - FALSE_GOAL) for g in ("grab", "point"))
-    miss += max(0.0, OPEN_GOAL - (s["open_hand_recall"] or 0.0))
-    miss += max(0.0, GRAB_GOAL - (s["grab_recall"] or 0.0))
-    return s["accuracy"] - 2.0 * miss
-
-
-class _Fast:
-    """The rules of one gesture file over fixed frames, with thresholds changed in place: each
-    threshold of the file is traced once to the latches it sets, so a candidate costs a
-    comparison of arrays, not a parse."""
-
-    def __init__(self, raw: dict, x: np.ndarray):
-        gs = parse_gestures(raw, "<rules>")
-        self.rules = rules = StaticRules(gs)
-        self.u = rules.sign * x[:, rules.idx]
-        self.conf = x[:, I_CONF]
-        self.nt = rules.need_true.T.astype(np.float32)
-        self.nf = rules.need_false.T.astype(np.float32)
-        self.names = np.array(list(rules.names) + ["none", "unknown"])
-        self.latches: dict[tuple, np.ndarray] = {}
-        for path in thresholds(raw):
-            if path == ("min_confidence",):
-                continue
-            probe = copy.deepcopy(raw)
-            set_value(probe, path, float(get_value(raw, path)) + 0.0123)
-            self.latches[path] = np.flatnonzero(StaticRules(parse_gestures(probe, "<rules>")).on != rules.on)
-
-    def predict(self, on: np.ndarray, min_confidence: float, off: np.ndarray | None = None) -> np.ndarray:
-        """With ``off``: what a stream of such frames is sure to show whatever each latch's history
-        (a latch may still be on down to ``off``): needed-on latches at ``on``, needed-off ones at ``off``."""
-        state = (self.u >= on).astype(np.float32)
-        sticky = state if off is None else (self.u >= off).astype(np.float32)
-        violated = (1.0 - state) @ self.nt + sticky @ self.nf
-        live = violated < 0.5
-        n = len(self.rules.names)
-        first = np.where(live.any(1), live.argmax(1), n)
-        return self.names[np.where(self.conf >= min_confidence, first, n + 1)]
-
-
-def choose(raw: dict, x, truth, labels, syn_x, syn_truth, passes: int = 2) -> tuple[dict, float]:
-    """Coordinate descent of every threshold on (x, truth); refuses synthetic regressions."""
-    raw = copy.deepcopy(raw)
-    fast, syn = _Fast(raw, x), _Fast(raw, syn_x)
-    on, off = fast.rules.on.copy(), fast.rules.off.copy()
-    conf = float(raw.get("min_confidence", 0.3))
-    # the synthetic hand is a stream: judge it where the hysteresis could leave any latch, per pose
-    names = sorted(set(syn_truth))
-
-    def syn_recall(c_on, c_off, c_conf):
-        p = syn.predict(c_on, c_conf, c_off)
-        return np.array([(p[syn_truth == n] == n).mean() for n in names])
-
-    syn_floor = syn_recall(on, off, conf) - 0.002
-    best = objective(scores(fast.predict(on, conf), truth, labels))
-    for _ in range(passes):
-        improved = False
-        for path in thresholds(raw):
-            current = get_value(raw, path) if path[0] in raw else None
-            for v in _grid(path, current if current is not None else 0.0):
-                if v == current or (path == ("min_confidence",) and v < MIN_CONFIDENCE_FLOOR):
-                    continue
-                c_on, c_off, c_conf = on, off, conf
-                if path == ("min_confidence",):
-                    c_conf = float(v)
-                else:
-                    c_on, c_off = on.copy(), off.copy()
-                    idx = fast.latches[path]
-                    shift = fast.rules.sign[idx] * v - on[idx]  # the band keeps its width, as set_value
-                    c_on[idx] += shift
-                    c_off[idx] += shift
-                sc = objective(scores(fast.predict(c_on, c_conf), truth, labels))
-                if sc > best + 1e-9 and (syn_recall(c_on, c_off, c_conf) >= syn_floor).all():
-                    best, on, off, conf, improved = sc, c_on, c_off, c_conf, True
-                    set_value(raw, path, v)
-                    current = v
-        if not improved:
-            break
-    parse_gestures(raw, "<rules>")  # the chosen file is one the checker accepts
-    return raw, best
+def choose(raw: dict, x, truth, syn_x, syn_truth, passes: int = 2) -> dict:
+    """The thresholds chosen on (x, truth), refusing synthetic regressions (the library's search)."""
+    return choose_thresholds(raw, x, truth, (syn_x, syn_truth), passes=passes).raw
 
 
 def louo(raw: dict, x, truth, labels, users, syn_x, syn_truth, passes: int) -> dict:
@@ -196,7 +85,7 @@ def louo(raw: dict, x, truth, labels, users, syn_x, syn_truth, passes: int) -> d
     pred_chosen = np.empty_like(pred_untuned)
     for u in sorted(set(users)):
         test = users == u
-        chosen, _ = choose(raw, x[~test], truth[~test], labels[~test], syn_x, syn_truth, passes)
+        chosen = choose(raw, x[~test], truth[~test], syn_x, syn_truth, passes)
         pred_chosen[test] = predict(chosen, x[test])
         print(
             f"  {u}: untuned {(pred_untuned[test] == truth[test]).mean():.1%}, "
@@ -232,7 +121,7 @@ def one_file(path: str, args, x, truth, labels, users, syn_x, syn_truth) -> dict
                 f"{s['false_pinch']:.1%} (not ok {s['false_pinch_not_ok']:.1%}), unknown {s['unknown']:.1%}",
                 file=sys.stderr,
             )
-    chosen, _ = choose(gs.raw, x, truth, labels, syn_x, syn_truth, args.passes)
+    chosen = choose(gs.raw, x, truth, syn_x, syn_truth, args.passes)
     changes = {
         label(chosen, p): (get_value(gs.raw, p) if p[0] in gs.raw else None, get_value(chosen, p))
         for p in thresholds(chosen)
@@ -268,7 +157,7 @@ def main() -> int:
     args = ap.parse_args()
     label_map = load_label_map(ROOT / "examples" / "labels" / "mmhgr.yaml")
     x, truth, labels, users = mmhgr_frames(label_map)
-    syn_x, syn_truth = synthetic_frames()
+    syn_x, syn_truth = synthetic_guard()
     out = {}
     for path in args.gestures:
         out[path] = one_file(path, args, x, truth, labels, users, syn_x, syn_truth)

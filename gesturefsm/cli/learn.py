@@ -246,6 +246,62 @@ def cmd_tune(args) -> int:
     return EXIT_OK
 
 
+def cmd_calibrate(args) -> int:
+    """Tune a gesture file's thresholds to one person's recorded poses; write the person's copy."""
+    import yaml
+
+    from gesturefsm.hand.dataset import load_label_map, person_files, select_users
+    from gesturefsm.recognize.evaluate import prepare
+    from gesturefsm.recognize.rules.calibrate import calibrate, frames_of, predict, scores, synthetic_guard
+    from gesturefsm.recognize.rules.gestureset import load_gestures, parse_gestures
+    from gesturefsm.yamlio import strip_lines
+
+    gs = load_gestures(args.gestures)
+    files = select_users(person_files(args.data), args.users, args.exclude_users)
+    people = sorted({f.user for f in files})
+    if len(people) != 1:
+        raise ConfigError(
+            f"calibration is for one person; this holds {len(people)} ({', '.join(people)}): pick one with --users",
+            args.data,
+        )
+    data = prepare(files, load_label_map(args.labels), set(gs.names))
+    x, truth = frames_of(data, args.side)
+    if len(truth) == 0:
+        raise ConfigError(f"no {args.side} hand in any recording", args.data)
+    missing = [g for g in ("open_hand", "grab") if g in gs.names and g not in set(truth)]
+    guard = synthetic_guard(seeds=args.guard_seeds) if args.guard_seeds else None
+    choice = calibrate(gs.raw, x, truth, guard, reach=args.reach)
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    header = (
+        f"# calibrated by `gesturefsm calibrate` from {gs.path} to {people[0]}'s {len(truth)} frames in {args.data}\n"
+    )
+    Path(args.out).write_text(header + yaml.safe_dump(strip_lines(choice.raw), sort_keys=False))
+    parse_gestures(choice.raw, args.out)
+    was, now = scores(predict(gs.raw, x), truth), scores(predict(choice.raw, x), truth)
+    counts = {g: int((truth == g).sum()) for g in sorted(set(truth))}
+    out = {
+        "person": people[0],
+        "frames": counts,
+        "accuracy_before": was["accuracy"],
+        "accuracy_after": now["accuracy"],
+        "objective_before": choice.before,
+        "objective_after": choice.after,
+        "changes": {k: list(v) for k, v in choice.changes.items()},
+        "missing": missing,
+        "out": args.out,
+    }
+    human = (
+        f"{people[0]}: {len(truth)} frames ({', '.join(f'{g} {n}' for g, n in counts.items())})\n"
+        f"on these frames (the ones calibrated on): accuracy {was['accuracy']:.1%} -> {now['accuracy']:.1%}; "
+        f"wrote {args.out}\n"
+        + ("\n".join(f"  {k}: {a} -> {b}" for k, (a, b) in choice.changes.items()) or "  no threshold changed")
+    )
+    if missing:
+        human += f"\nno frames of {', '.join(missing)}: record them too, or their thresholds stay the file's guess"
+    emit(args, human, out)
+    return EXIT_OK
+
+
 def register(sub) -> None:
     """Add this module's commands to the ``gesturefsm`` parser."""
     e = command(
@@ -323,3 +379,31 @@ def register(sub) -> None:
     t.add_argument("--passes", type=count(1), default=2, help="coordinate-search passes over the thresholds")
     t.add_argument("--workers", type=count(1), default=1, help="score candidates in this many processes")
     t.set_defaults(func=cmd_tune)
+
+    c = command(
+        sub,
+        "calibrate",
+        "tune the gesture thresholds to one person's recorded poses",
+        "Tune a gesture file's thresholds to one person's hands from a few recordings of each pose (the "
+        "dashboard's record page writes them: DIR/<person>/<label>-<rep>.json; labels are gesture names, "
+        "or mapped with --labels, none for a pose that should select nothing). Each threshold moves at most "
+        "--reach from the file's, only for a gain of more than one frame, and never so that a textbook "
+        "pose of the synthetic hand reads worse. Writes the person's copy of the gesture file.",
+        [
+            "gesturefsm calibrate --data recordings/alice --out alice.yaml",
+            "gesturefsm calibrate --data ../shared/data/mmhgr --users user_07 "
+            "--labels examples/labels/mmhgr.yaml --out user_07.yaml --json",
+        ],
+    )
+    add_data_args(c)
+    c.add_argument("--out", required=True, help="where to write the person's gesture file")
+    c.add_argument(
+        "--reach", type=float, default=0.16, help="how far a threshold may move from the file's (default 0.16)"
+    )
+    c.add_argument(
+        "--guard-seeds",
+        type=count(0),
+        default=3,
+        help="synthetic people whose textbook poses must not read worse (0: no guard)",
+    )
+    c.set_defaults(func=cmd_calibrate)

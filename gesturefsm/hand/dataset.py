@@ -44,6 +44,18 @@ def parse_name(stem: str) -> tuple[str, str | None, str | None]:
     return base, None, rep
 
 
+def person_files(root: str | Path) -> list[DataFile]:
+    """The recordings of one person's folder (``<label>-<rep>.<ext>`` files, the folder's name the
+    user), or, when it holds ``<user>/`` folders instead, of the whole dataset (:func:`scan`)."""
+    root = Path(root)
+    if not root.is_dir():
+        raise DataError("not a directory", str(root))
+    own = sorted(f for f in root.iterdir() if f.is_file() and f.suffix in RECORDING_EXTS)
+    if own:
+        return [DataFile(f, root.name, *parse_name(f.stem)) for f in own]
+    return scan(root)
+
+
 def scan(root: str | Path, classes: int = 14) -> list[DataFile]:
     """Every recording under ``root``, sorted by user then file name; a SHREC'17 / DHG folder
     (one with a ``*_gestures.txt`` listing) gives its listed sequences, labelled with

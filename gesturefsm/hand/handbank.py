@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from gesturefsm.errors import ConfigError, DataError
-from gesturefsm.hand.dataset import RECORDING_EXTS, DataFile, load_label_map, parse_name, scan
+from gesturefsm.hand.dataset import DataFile, load_label_map, person_files
 from gesturefsm.hand.frame import Hand
 from gesturefsm.hand.handmodel import hand_axes
 from gesturefsm.hand.poses import POSE_NAMES
@@ -118,10 +118,7 @@ def _files(root: Path) -> list[DataFile]:
     """A dataset folder (``<user>/`` folders) or one person's folder."""
     if not root.is_dir():
         raise DataError("hands: not a directory", str(root))
-    own = sorted(f for f in root.iterdir() if f.is_file() and f.suffix in RECORDING_EXTS)
-    if own:
-        return [DataFile(f, root.name, *parse_name(f.stem)) for f in own]
-    return scan(root)
+    return person_files(root)
 
 
 def load_banks(root: str | Path, labels=None, dwell_s: float = DWELL_S) -> list[HandBank]:
