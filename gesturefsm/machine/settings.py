@@ -48,7 +48,8 @@ class Setting:
         return round(min(self.hi, max(self.lo, float(self.value) + direction * self.step)), 4)
 
 
-def _path_key(path: tuple) -> str:
+def threshold_key(path: tuple) -> str:
+    """The live-setting key of a gesture file's threshold (a :func:`tune.thresholds` path)."""
     return "gestures:" + "/".join(str(p) for p in path)
 
 
@@ -68,7 +69,7 @@ def read_settings(engine) -> list[Setting]:
             lo, hi, step = v - 1.0, v + 1.0, 0.05
         else:
             lo, hi, step = 0.0, 1.0, 0.01
-        out.append(Setting(_path_key(path), tune.label(raw, path), v, lo, hi, step))
+        out.append(Setting(threshold_key(path), tune.label(raw, path), v, lo, hi, step))
     below = getattr(engine.recognizer, "abstain_below", None)
     if below is not None:
         out.append(Setting("model:max_prob", "abstain under probability", float(below), 0.0, 1.0, 0.05))

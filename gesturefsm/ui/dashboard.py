@@ -5,12 +5,14 @@ gestures on/off with probability bars for learned recognizers; the machine's sta
 path; tool, target, IK status and manipulability; joints against limits; safety;
 events; per-stage latency and loop rate; the playback bar), **configure** (live
 thresholds, abstention, mapping; saved as YAML), **record** (recordings into a
-dataset folder), **evaluate** (a confusion matrix of the live gesture file on a
+dataset folder; the live thresholds calibrated to one user's recordings), **evaluate** (a confusion matrix of the live gesture file on a
 dataset). The loop runs in its own thread at the sensor rate; the pages read
 its snapshots at ``refresh_hz`` and post commands, so the UI never slows the loop.
 """
 
 from __future__ import annotations
+
+from pathlib import Path
 
 from textual.app import App, ComposeResult
 from textual.binding import Binding
@@ -202,6 +204,8 @@ class Dashboard(App):
                     yield Input("2.0", placeholder="seconds", id="rec-seconds")
                     yield Button("record", id="record-button")
                     yield Static("", id="rec-note", classes="note", markup=False)
+                    yield Button("calibrate the gestures to this user's recordings", id="calibrate-button")
+                    yield Static("", id="cal-note", classes="note", markup=False)
             with TabPane("evaluate", id="evaluate"):
                 with Vertical():
                     yield Label("dataset folder")
@@ -417,6 +421,8 @@ class Dashboard(App):
             self.start_recording()
         elif bid == "eval-button":
             self.start_evaluation()
+        elif bid == "calibrate-button":
+            self.start_calibration()
 
     def start_recording(self) -> None:
         """Record the ``label`` for ``seconds`` into the dataset folder (bad seconds: a message)."""
@@ -434,6 +440,43 @@ class Dashboard(App):
             self.query_one("#rec-label", Input).value.strip(),
             seconds,
         )
+
+    def start_calibration(self) -> None:
+        """Calibrate the live gesture file's thresholds to the user's recordings in the dataset
+        folder (labels: gesture names, or ``none``), in a worker thread; the changed thresholds go
+        to the loop as settings, applied between ticks (ctrl+s saves them)."""
+        if self.loop is None:
+            return
+        folder = Path(self.query_one("#rec-dir", Input).value or "recordings")
+        user = self.query_one("#rec-user", Input).value or "me"
+        out = self.query_one("#cal-note", Static)
+        out.update(f"calibrating to {folder / user} ...")
+        gestures = self.loop.engine.behaviour.gestures
+
+        def work() -> None:
+            from gesturefsm.errors import GesturefsmError
+            from gesturefsm.hand.dataset import person_files
+            from gesturefsm.machine.settings import threshold_key
+            from gesturefsm.recognize.evaluate import prepare
+            from gesturefsm.recognize.rules.calibrate import calibrate, frames_of, synthetic_guard
+
+            try:
+                data = prepare(person_files(folder / user), {}, set(gestures.names))
+                x, truth = frames_of(data)
+                if not len(truth):
+                    raise GesturefsmError(f"{folder / user}: no right hand in the recordings")
+                choice = calibrate(gestures.raw, x, truth, synthetic_guard(seeds=1))
+                for path, value in choice.moved.items():
+                    self._post("set", threshold_key(path), value)
+                counts = ", ".join(f"{g} {int((truth == g).sum())}" for g in sorted(set(truth)))
+                text = f"calibrated to {user}'s {len(truth)} frames ({counts}): " + (
+                    "; ".join(f"{k} {a} -> {b}" for k, (a, b) in choice.changes.items()) or "no threshold changed"
+                )
+            except (GesturefsmError, ValueError) as e:
+                text = f"not calibrated: {e}"
+            self.call_from_thread(out.update, text)
+
+        self.run_worker(work, thread=True, name="calibrate", group="calibrate")
 
     def start_evaluation(self) -> None:
         """Evaluate the gesture set on a dataset folder in a worker thread; the report shows below."""

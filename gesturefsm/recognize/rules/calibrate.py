@@ -123,12 +123,13 @@ class FastRules:
 @dataclass
 class Choice:
     """A threshold search's outcome: the chosen raw file, the objective before and after, and the
-    thresholds it changed (``name: (before, after)``)."""
+    thresholds it changed (``name: (before, after)``; ``moved``: threshold path -> new value)."""
 
     raw: dict
     before: float
     after: float
     changes: dict[str, tuple]
+    moved: dict[tuple, float] = field(default_factory=dict)
 
 
 def choose_thresholds(
@@ -189,12 +190,13 @@ def choose_thresholds(
         if not improved:
             break
     parse_gestures(raw, "<rules>")  # the chosen file is one the checker accepts
-    changes = {
-        label(raw, p): (get_value(start, p) if p[0] in start else None, get_value(raw, p))
+    moved = {
+        p: get_value(raw, p)
         for p in thresholds(raw)
         if (get_value(start, p) if p[0] in start else None) != get_value(raw, p)
     }
-    return Choice(raw, before, best, changes)
+    changes = {label(raw, p): (get_value(start, p) if p[0] in start else None, v) for p, v in moved.items()}
+    return Choice(raw, before, best, changes, moved)
 
 
 CALIBRATION_REACH = 0.16  # how far one person's frames may move a threshold from the shipped file's
