@@ -98,7 +98,9 @@ def cmd_study(args) -> int:
     from gesturefsm import shipped
 
     path = str(shipped.scenario(args.scenario))
-    load_scenario(path)  # bad files fail here, before any worker starts
+    sc = load_scenario(path)  # bad files fail here, before any worker starts
+    if args.gestures:
+        sc.use_gestures(args.gestures)
     out = run_study(
         path,
         args.operators,
@@ -109,6 +111,7 @@ def cmd_study(args) -> int:
         hands=args.hands,
         hands_labels=args.hands_labels,
         model=args.model,
+        gestures=args.gestures,
         hands_users=args.hands_users.split(",") if args.hands_users else None,
         progress=reporter("study", "runs"),
         snapshots=args.snapshots,
@@ -184,6 +187,8 @@ def register(sub) -> None:
             "gesturefsm study examples/pick_place.yaml --operators 4 --workers 2 --json",
             "gesturefsm study button --operators 3 --snapshots ends/",
             "gesturefsm study button --hands ../shared/data/mmhgr --hands-labels examples/labels/mmhgr_hands.yaml",
+            "gesturefsm study pick_place --hands ../shared/data/mmhgr/user_15 --hands-labels "
+            "examples/labels/mmhgr_hands.yaml --gestures user_15.yaml",
         ],
     )
     st.add_argument("scenario", help="a scenario file, or a shipped example's name (button)")
@@ -199,6 +204,11 @@ def register(sub) -> None:
     )
     st.add_argument("--hands-labels", metavar="MAP", help="label map: dataset label -> pose the operator shows")
     st.add_argument("--hands-users", metavar="U1,U2", help="only these people of --hands")
+    st.add_argument(
+        "--gestures",
+        metavar="FILE",
+        help="a gesture file in place of the behaviour's (e.g. one calibrated to the person: gesturefsm calibrate)",
+    )
     st.add_argument(
         "--model",
         metavar="MODEL_DIR",

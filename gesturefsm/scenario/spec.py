@@ -34,6 +34,20 @@ class Scenario:
     dynamic_model: str | None = None  # a trained dynamic model spotting gestures, in place of the detectors
     robot: object | None = None  # interface.RobotSpec: the scenario's robot backend (else the scene's)
 
+    def use_gestures(self, path: str) -> None:
+        """Recognise with the gesture file ``path`` (e.g. a person's calibrated copy) in place of the
+        behaviour's; it must define the same gestures, since the behaviour's triggers name them."""
+        from gesturefsm.recognize.rules.gestureset import load_gestures
+
+        gs = load_gestures(path)
+        if set(gs.names) != set(self.behaviour.gestures.names):
+            differ = sorted(set(gs.names) ^ set(self.behaviour.gestures.names))
+            raise ConfigError(
+                f"the gestures differ from the behaviour's {self.behaviour.gestures.path} in {', '.join(differ)}",
+                str(path),
+            )
+        self.behaviour.gestures = gs
+
 
 def _path(doc: Doc, key: str, base: Path) -> Path:
     v = doc.string(key, required=True)

@@ -81,7 +81,7 @@ def asked_for(script: list[dict]) -> dict[str, int]:
 
 
 def _one(args: tuple) -> dict:
-    path, seed, skill, hands, model, snapshots = (tuple(args) + (None, None, None))[:6]
+    path, seed, skill, hands, model, snapshots, gestures = (tuple(args) + (None,) * 4)[:7]
     from gesturefsm.scenario.runner import run
     from gesturefsm.scenario.spec import load_scenario
 
@@ -90,6 +90,8 @@ def _one(args: tuple) -> dict:
         sc.operator = {**sc.operator, **hands}
     if model is not None:
         sc.model = model
+    if gestures is not None:
+        sc.use_gestures(gestures)
     script = sc.operator.get("script", [])
     count = ActionCount(sc.behaviour)
     recorder = []
@@ -174,13 +176,15 @@ def run_study(
     models: dict[str, str] | None = None,
     progress=None,
     snapshots: str | None = None,
+    gestures: str | dict[str, str] | None = None,
 ) -> dict:
     """Run ``operators`` seeded operators of ``path``; with ``hands`` (a folder of recorded hands,
     read through the label map ``hands_labels``), that many for every person in it (or in
     ``hands_users``), each a row of ``per_hands``. ``model`` replaces the scenario's recognizer
     with a trained static model; ``models`` gives one per person (trained without them).
     ``progress(done, total)`` is called as runs finish. ``snapshots``: a folder where each run
-    leaves a picture of its scene at the end (``<person>-<seed>-pass|fail.png``)."""
+    leaves a picture of its scene at the end (``<person>-<seed>-pass|fail.png``). ``gestures``: a
+    gesture file in place of the behaviour's, or one per person (e.g. calibrated to them)."""
     from gesturefsm.scenario.spec import load_scenario
 
     people = [None]
@@ -206,7 +210,10 @@ def run_study(
             raise ConfigError(f"no model for {user} (models are given for {', '.join(models)})", "models")
         if m is not None and user is not None:
             _check_unseen(m, user, hands)
-        jobs += [(str(path), seed0 + i, skills[i % len(skills)], cfg, m, snapshots) for i in range(operators)]
+        g = gestures.get(user) if isinstance(gestures, dict) else gestures
+        if isinstance(gestures, dict) and g is None:
+            raise ConfigError(f"no gesture file for {user} (given for {', '.join(gestures)})", "gestures")
+        jobs += [(str(path), seed0 + i, skills[i % len(skills)], cfg, m, snapshots, g) for i in range(operators)]
     operators = len(jobs)
     rows: list[dict] = []
     if progress is not None:
