@@ -12,7 +12,11 @@
    poses shown with that user's recorded frames (examples/labels/mmhgr_hands.yaml):
    with the rules, and with a learned static model (GP, examples/labels/mmhgr.yaml
    classes, ``--features``: pose_hand by default) trained on the other users only:
-   3 folds of 6 users, each user tried with the model of the fold that left them out.
+   3 folds of 6 users, each user tried with the model of the fold that left them out;
+   and (``calibrated``) with the rules calibrated to the person: thresholds chosen on the
+   other 17 users (bench/rules_louo.py's procedure), then ``calibrate`` on 3 frames of each
+   of the person's poses (frames 0, 4, 8 of 12); the operator then shows only the person's
+   *other* frames, so the loop never sees a frame the calibration saw.
 Success over all runs and per user, and the actions nobody asked for (attaches,
 clicks, mode switches beyond the script's). The last line is JSON.
 """
@@ -94,13 +98,49 @@ def fold_models(work: Path, users: list[str], features: str = "pose_v1", labels:
     return models
 
 
+def calibrated_files(work: Path, users: list[str]) -> tuple[dict[str, str], Path]:
+    """user -> the rules calibrated to that user (from thresholds chosen without them), and a
+    copy of mmhgr holding only the frames no calibration saw (the operator's hands)."""
+    import yaml
+
+    from calibrate import mmhgr_indexed
+
+    from gesturefsm.recognize.rules.calibrate import calibrate, choose_thresholds, synthetic_guard
+    from gesturefsm.yamlio import strip_lines
+
+    out, hands = work / "calibrated", work / "hands_not_calibrated_on"
+    files = {u: out / f"{u}.yaml" for u in users}
+    if not all(f.exists() for f in files.values()):
+        raw = load_gestures().raw
+        x, truth, _, who, index = mmhgr_indexed(load_label_map(SCORE_LABELS))
+        seen = index % 4 == 0  # frames 0, 4, 8 of each recording: the calibration's
+        guard = synthetic_guard()
+        out.mkdir(parents=True, exist_ok=True)
+        for u in users:
+            print(f"calibrating the rules to {u} ...", file=sys.stderr)
+            mine = who == u
+            base = choose_thresholds(raw, x[~mine], truth[~mine], guard).raw
+            tuned = calibrate(base, x[mine & seen], truth[mine & seen], guard)
+            files[u].write_text(yaml.safe_dump(strip_lines(tuned.raw), sort_keys=False))
+    for u in users:
+        for f in sorted((MMHGR / u).glob("*.json")):
+            dest = hands / u / f.name
+            if not dest.exists():
+                doc = json.loads(f.read_text())
+                doc["data"] = [fr for i, fr in enumerate(doc["data"]) if i % 4 != 0]
+                doc["frames"] = len(doc["data"])
+                dest.parent.mkdir(parents=True, exist_ok=True)
+                dest.write_text(json.dumps(doc))
+    return {u: str(f) for u, f in files.items()}, hands
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--operators", type=int, default=5)
     ap.add_argument("--seed0", type=int, default=0, help="the first operator's seed (to add operators to a run)")
     ap.add_argument("--tasks", default="pick_place,drawer")
     ap.add_argument("--users", help="only these mmhgr users (comma-separated)")
-    ap.add_argument("--recognizers", default="rules,learned")
+    ap.add_argument("--recognizers", default="rules,learned,calibrated")
     ap.add_argument("--work", default="/tmp/gesturefsm-real-hands", help="where the fold models go")
     ap.add_argument("--workers", type=int, default=0)
     ap.add_argument(
@@ -142,6 +182,9 @@ def main() -> int:
     figures["learned_features"] = args.features
     figures["learned_labels"] = Path(args.learned_labels).name
     figures["seeds"] = [args.seed0, args.seed0 + args.operators - 1]
+    calibrated, calibrated_hands = (
+        calibrated_files(Path(args.work), users) if "calibrated" in args.recognizers.split(",") else ({}, None)
+    )
     for rec in args.recognizers.split(","):
         for task in args.tasks.split(","):
             out = run_study(
@@ -149,10 +192,11 @@ def main() -> int:
                 args.operators,
                 workers=args.workers,
                 seed0=args.seed0,
-                hands=str(MMHGR),
+                hands=str(calibrated_hands if rec == "calibrated" else MMHGR),
                 hands_labels=str(HANDS_LABELS),
                 hands_users=users,
                 models={u: models[u] for u in users} if rec == "learned" else None,
+                gestures=calibrated if rec == "calibrated" else None,
             )
             wrong_kinds: dict[str, int] = {}
             for r in out["operators"]:
@@ -166,6 +210,11 @@ def main() -> int:
                 "task_s_mean": round(out["task_s_mean"], 2) if out["task_s_mean"] else None,
                 "per_hands": {u: round(h["success_rate"], 3) for u, h in out["per_hands"].items()},
                 "failed": sorted({c for r in out["operators"] for c in r["failed"]}),
+                "runs_not_clean": [  # failed, or an action nobody asked for: who, which seed, what happened
+                    {"hands": r["hands"], "seed": r["operator"], "success": r["success"], "log": r["action_log"]}
+                    for r in out["operators"]
+                    if not r["success"] or r["wrong_actions"]
+                ],
                 "wall_s": out["wall_s"],
             }
             print(
