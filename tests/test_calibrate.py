@@ -6,10 +6,14 @@ import shutil
 import numpy as np
 import pytest
 
+from pathlib import Path
+
 from gesturefsm.cli import main
 from gesturefsm.recognize.rules.calibrate import calibrate, choose_thresholds, predict, scores
 from gesturefsm.recognize.rules.gestureset import load_gestures
 from gesturefsm.recognize.rules.tune import get_value, thresholds
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_calibrate_writes_a_checked_gesture_file_for_one_person(tmp_path, capsys, data_dir):
@@ -76,3 +80,22 @@ def _frames_where_index_opens_at(level, n=20):
         x[:, FEATURE_INDEX[f"oc.{f}"]] = 0.1
     x[:, FEATURE_INDEX["oc.index"]] = level
     return x, np.array(["point"] * n)
+
+
+def test_a_study_runs_with_a_persons_gesture_file_and_refuses_one_with_other_gestures(tmp_path, capsys, data_dir):
+    import yaml
+
+    hands = ["--hands", str(data_dir / "mmhgr" / "user_15"), "--hands-labels", "examples/labels/mmhgr_hands.yaml"]
+    mine = tmp_path / "user_15.yaml"
+    raw = load_gestures().raw
+    raw["latches"]["open"]["middle"] = {"on": 0.9, "off": 0.7}  # as user_15's calibration chose
+    mine.write_text(yaml.safe_dump(raw, sort_keys=False))
+    args = ["study", "pick_place", "--operators", "1", "--workers", "1", *hands, "--json"]
+    assert main([*args, "--gestures", str(mine)]) == 0
+    assert json.loads(capsys.readouterr().out)["per_hands"]["user_15"]["runs"] == 1
+    raw["static"] = [g for g in raw["static"] if g["name"] != "pinch"]
+    mine.write_text(yaml.safe_dump(raw, sort_keys=False))
+    assert main([*args, "--gestures", str(mine)]) == 2
+    err = capsys.readouterr().err.strip()
+    shipped = ROOT / "gesturefsm" / "shipped" / "gestures" / "thesis.yaml"
+    assert err == f"{mine}: the gestures differ from the behaviour's {shipped} in pinch", err

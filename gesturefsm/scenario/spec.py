@@ -43,7 +43,8 @@ class Scenario:
         if set(gs.names) != set(self.behaviour.gestures.names):
             differ = sorted(set(gs.names) ^ set(self.behaviour.gestures.names))
             raise ConfigError(
-                f"the gestures differ from the behaviour's {self.behaviour.gestures.path} in {', '.join(differ)}",
+                f"the gestures differ from the behaviour's {os.path.normpath(self.behaviour.gestures.path)} "
+                f"in {', '.join(differ)}",
                 str(path),
             )
         self.behaviour.gestures = gs
