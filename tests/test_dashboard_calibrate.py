@@ -27,15 +27,13 @@ AS_RECORDED = {
 }
 
 
-def test_the_record_pages_calibrate_button_applies_the_persons_thresholds_live(tmp_path, data_dir):
-    me = tmp_path / "me"
-    me.mkdir()
-    for pose, name in AS_RECORDED.items():
-        shutil.copy(data_dir / "mmhgr" / "user_15" / f"{pose}.json", me / f"{name}.json")
+def _press_calibrate(record_dir, check) -> None:
+    """Open the demo dashboard, press the record page's calibrate button, wait for its note,
+    then ``await check(note, loop, before, pilot)`` (``before``: the live gesture file at the start)."""
 
     async def go():
         loop, source = demo()
-        app = Dashboard(loop, source, record_dir=str(tmp_path))
+        app = Dashboard(loop, source, record_dir=str(record_dir))
         try:
             async with app.run_test(size=(150, 45)) as pilot:
                 await pilot.pause(0.6)
@@ -47,40 +45,37 @@ def test_the_record_pages_calibrate_button_applies_the_persons_thresholds_live(t
                     if note().startswith(("calibrated", "not calibrated")):
                         break
                     await pilot.pause(0.1)
-                assert note().startswith("calibrated to me's 192 frames (grab 12, none 120, open_hand 24"), note()
-                assert "open.middle.on 0.8 -> " in note()
-                for _ in range(600):
-                    live = loop.engine.behaviour.gestures.raw
-                    if get_value(live, ("latches", "open", "middle", "on")) != 0.8:
-                        break
-                    await pilot.pause(0.1)
-                moved = [p for p in thresholds(before) if get_value(live, p) != get_value(before, p)]
-                assert ("latches", "open", "middle", "on") in moved
-                assert all(abs(get_value(live, p) - get_value(before, p)) <= 0.16 + 1e-9 for p in moved)
+                await check(note(), loop, before, pilot)
         finally:
             loop.stop()
 
     asyncio.run(go())
+
+
+def test_the_record_pages_calibrate_button_applies_the_persons_thresholds_live(tmp_path, data_dir):
+    me = tmp_path / "me"
+    me.mkdir()
+    for pose, name in AS_RECORDED.items():
+        shutil.copy(data_dir / "mmhgr" / "user_15" / f"{pose}.json", me / f"{name}.json")
+
+    async def check(note, loop, before, pilot):
+        assert note.startswith("calibrated to me's 192 frames (grab 12, none 120, open_hand 24"), note
+        assert "open.middle.on 0.8 -> " in note
+        for _ in range(600):
+            live = loop.engine.behaviour.gestures.raw
+            if get_value(live, ("latches", "open", "middle", "on")) != 0.8:
+                break
+            await pilot.pause(0.1)
+        moved = [p for p in thresholds(before) if get_value(live, p) != get_value(before, p)]
+        assert ("latches", "open", "middle", "on") in moved
+        assert all(abs(get_value(live, p) - get_value(before, p)) <= 0.16 + 1e-9 for p in moved)
+
+    _press_calibrate(tmp_path, check)
 
 
 def test_calibrating_with_no_recordings_says_so_and_changes_nothing(tmp_path):
-    async def go():
-        loop, source = demo()
-        app = Dashboard(loop, source, record_dir=str(tmp_path))
-        try:
-            async with app.run_test(size=(150, 45)) as pilot:
-                await pilot.pause(0.6)
-                before = loop.engine.behaviour.gestures.raw
-                await pilot.press("3")
-                await pilot.click("#calibrate-button")
-                note = lambda: str(app.query_one("#cal-note").render())  # noqa: E731
-                for _ in range(600):
-                    if note().startswith("not calibrated"):
-                        break
-                    await pilot.pause(0.1)
-                assert note() == f"not calibrated: {tmp_path / 'me'}: not a directory", note()
-                assert loop.engine.behaviour.gestures.raw is before
-        finally:
-            loop.stop()
+    async def check(note, loop, before, pilot):
+        assert note == f"not calibrated: {tmp_path / 'me'}: not a directory", note
+        assert loop.engine.behaviour.gestures.raw is before
 
-    asyncio.run(go())
+    _press_calibrate(tmp_path, check)

@@ -252,7 +252,8 @@ def cmd_calibrate(args) -> int:
 
     from gesturefsm.hand.dataset import load_label_map, person_files, select_users
     from gesturefsm.recognize.evaluate import prepare
-    from gesturefsm.recognize.rules.calibrate import calibrate, frames_of, predict, scores, synthetic_guard
+    from gesturefsm.recognize.evaluate import frames_of
+    from gesturefsm.recognize.rules.calibrate import calibrate, predict, scores, synthetic_guard
     from gesturefsm.recognize.rules.gestureset import load_gestures, parse_gestures
     from gesturefsm.yamlio import strip_lines
 

@@ -78,6 +78,22 @@ def prepare(files: list[DataFile], label_map: dict[str, str], known: set[str]) -
     return out
 
 
+def frames_of(data, side: str = "right") -> tuple[np.ndarray, np.ndarray]:
+    """Processed frames (N, F) of ``side`` in prepared recordings
+    (:func:`~gesturefsm.recognize.evaluate.prepare`), and each one's label (the frame's own, else
+    its recording's)."""
+    rows, truth = [], []
+    for d in data:
+        for _, processed, _, lab in d.frames:
+            pf = processed.get(side)
+            if pf is not None:
+                rows.append(pf.values)
+                truth.append(lab if lab is not None else d.truth)
+    if not rows:
+        return np.zeros((0, 0)), np.array([], dtype=str)
+    return np.array(rows), np.array(truth)
+
+
 def evaluate_deterministic(gs: GestureSet, data: list[Prepared], side: str = "right") -> ConfusionReport:
     """Frame-level static scores and recording-level dynamic scores of one gesture set."""
     dynamic = {d.name for d in gs.dynamic}

@@ -457,8 +457,8 @@ class Dashboard(App):
             from gesturefsm.errors import GesturefsmError
             from gesturefsm.hand.dataset import person_files
             from gesturefsm.machine.settings import threshold_key
-            from gesturefsm.recognize.evaluate import prepare
-            from gesturefsm.recognize.rules.calibrate import calibrate, frames_of, synthetic_guard
+            from gesturefsm.recognize.evaluate import frames_of, prepare
+            from gesturefsm.recognize.rules.calibrate import calibrate, synthetic_guard
 
             try:
                 data = prepare(person_files(folder / user), {}, set(gestures.names))

@@ -231,19 +231,3 @@ def synthetic_guard(seeds: int = 10, every: int = 4) -> tuple[np.ndarray, np.nda
                 rows.append(pf.values)
                 labels.append(st.frame.label)
     return np.array(rows), np.array(labels)
-
-
-def frames_of(data, side: str = "right") -> tuple[np.ndarray, np.ndarray]:
-    """Processed frames (N, F) of ``side`` in prepared recordings
-    (:func:`~gesturefsm.recognize.evaluate.prepare`), and each one's label (the frame's own, else
-    its recording's)."""
-    rows, truth = [], []
-    for d in data:
-        for _, processed, _, lab in d.frames:
-            pf = processed.get(side)
-            if pf is not None:
-                rows.append(pf.values)
-                truth.append(lab if lab is not None else d.truth)
-    if not rows:
-        return np.zeros((0, 0)), np.array([], dtype=str)
-    return np.array(rows), np.array(truth)

@@ -15,7 +15,7 @@ import numpy as np
 from gesturefsm.hand.features import I_CONF
 from gesturefsm.hand.frame import FINGERS
 from gesturefsm.recognize.rules.deterministic import StaticRules
-from gesturefsm.recognize.evaluate import Prepared, evaluate_deterministic, static_accuracy_independent
+from gesturefsm.recognize.evaluate import Prepared, evaluate_deterministic, frames_of, static_accuracy_independent
 from gesturefsm.recognize.rules.gestureset import GestureSet, parse_gestures
 
 GRID = np.round(np.arange(0.30, 0.99, 0.02), 2)
@@ -89,15 +89,7 @@ class _Scorer:
         self.data, self.file, self.side = data, file, side
         self.independent = all(ind for d in data for _, _, ind, _ in d.frames)
         if self.independent:
-            rows, truth = [], []
-            for d in data:
-                for _, processed, _, _ in d.frames:
-                    pf = processed.get(side)
-                    if pf is not None:
-                        rows.append(pf.values)
-                        truth.append(d.truth)
-            self.x = np.array(rows)
-            self.truth = np.array(truth)
+            self.x, self.truth = frames_of(data, side)
 
     def __call__(self, raw: dict) -> float:
         gs = parse_gestures(raw, self.file)
