@@ -1,7 +1,9 @@
 """SHREC'17 train split (issue 20): the landmark network against the thesis's DTW 1-NN and ProMPs,
-cross-validated by subject; and guinevere leave-one-user-out with the network.
+cross-validated by subject; guinevere leave-one-user-out with the network, from scratch or pre-trained
+on SHREC'17 and fine-tuned; the cost of a live query.
 
-    python bench/shrec.py [--parts net14,net28,dtw,promp,guinevere,latency] [--folds 5] [--epochs N]
+    python bench/shrec.py [--parts net14,net28,dtw,promp,guinevere,guinevere_ft,latency]
+                          [--folds 5] [--only-folds 3,4] [--epochs N] [--filters F] [--frames L]
 
 1. ../shared/data/shrec17 (the official *train* split: 20 subjects, 1960 sequences):
    5 folds of 4 subjects each (subjects in numeric order, fold k = every 5th from the
@@ -9,15 +11,21 @@ cross-validated by subject; and guinevere leave-one-user-out with the network.
    papers report it; the temperature does not change the top class, so the folds
    train without the calibration model) for the net with 14 and 28 classes, DTW
    1-NN (the default trajectory, exact banded DTW, LB_Keogh pruning) and the ProMP
-   log-likelihood, 14 classes. The official test split (8 other subjects) is not
-   here: others run it.
+   log-likelihood, 14 classes. ``--epochs/--filters/--frames`` set the network's
+   (default: NetOptions', the architecture chosen with this bench on folds 3-4; see the
+   README). The official test split (8 other subjects) is not here: others run it.
 2. ms per query: each held-out window classified alone (batch of 1) with torch on
    one thread, from the track (landmarks, resampling, network) to the class. The
-   ``latency`` part times 300 SHREC windows through the 14-class network alone (the
-   cost does not depend on the weights) in wall and in process CPU time: on shared
-   cores the wall time is mostly waiting for a core, the CPU time is the work.
-3. ../shared/data/guinevere (3 users, Leap): the net trained on two users, tested on
-   the third, each in turn; DTW 1-NN's 92.4% is the anchor (bench/dynamic_methods.py).
+   ``latency`` part times 300 SHREC windows through a 14-class network alone (the
+   cost does not depend on the weights) in wall and in process CPU time, the live path
+   and the torch path it replaced interleaved: on shared cores the wall time is mostly
+   waiting for a core, the CPU time is the work.
+3. ../shared/data/guinevere (3 users, Leap): ``guinevere``, the net trained on two users,
+   tested on the third, each in turn; ``guinevere_ft``, the net pre-trained on the whole
+   SHREC'17 train split (14 classes; hand21 is both trackers') and fine-tuned on the two
+   users, the fine-tuning setting (or training from scratch) chosen per held-out user by
+   leave-one-user-out over the two training users alone. DTW 1-NN's 92.4% is the anchor
+   (bench/dynamic_methods.py).
 Tracks are built from the files' frames directly (Track.from_hands), which for
 these clean one-hand files equals what ``gesturefsm train`` builds through the hand
 pipeline (checked on the first file) in a third of the time.
@@ -28,6 +36,8 @@ import argparse
 import json
 import time
 from pathlib import Path
+
+import sys
 
 import numpy as np
 import torch
@@ -40,6 +50,7 @@ from gesturefsm.recognize.dynamic.data import load_dynamic, track_of
 from gesturefsm.recognize.dynamic.trajectory import Track
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "bench"))  # cpuref
 DATA = ROOT / ".." / "shared" / "data"
 
 
@@ -70,19 +81,22 @@ def timed_queries(model, tracks):
     return np.array(top), np.array(ms)
 
 
-def cross_validate(kind, tracks, labels, users, groups, epochs=None, log=print):
-    accs, ms_all, right, n, train_s = [], [], 0, 0, []
+def cross_validate(kind, tracks, labels, users, groups, net_kw=None, log=print, names=None):
+    net_kw = net_kw or {}
+    names = names or list(range(len(groups)))
+    accs, ms_all, right, n, train_s, train_cpu = [], [], 0, 0, [], []
     for k, held in enumerate(groups):
         te = np.isin(users, held)
         tr_i, te_i = np.flatnonzero(~te), np.flatnonzero(te)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         part = ([tracks[i] for i in tr_i], [labels[i] for i in tr_i], [users[i] for i in tr_i])
         if kind == "net":
-            o = dynamicnet.NetOptions(**({"epochs": epochs} if epochs else {}))
+            o = dynamicnet.NetOptions(**net_kw)
             m = dynamicnet.train(*part, o, calibrate=False)
         else:
             m = dynamicmodel.train(*part, opts=dynamicmodel.Options(method=kind))
         train_s.append(time.perf_counter() - t0)
+        train_cpu.append(time.process_time() - c0)
         top, ms = timed_queries(m, [tracks[i] for i in te_i])
         truth = np.array([m.classes.index(labels[i]) for i in te_i])
         acc = float((top == truth).mean())
@@ -91,8 +105,8 @@ def cross_validate(kind, tracks, labels, users, groups, epochs=None, log=print):
         right += int((top == truth).sum())
         n += len(te_i)
         log(
-            f"  {kind} fold {k} (subjects {', '.join(h.split('_')[1] for h in held)}): {acc:.1%} of {len(te_i)}, "
-            f"trained in {train_s[-1]:.0f} s, {np.median(ms):.2f} ms per query (p50)"
+            f"  {kind} fold {names[k]} (subjects {', '.join(h.split('_')[1] for h in held)}): {acc:.1%} of {len(te_i)}, "
+            f"trained in {train_s[-1]:.0f} s ({train_cpu[-1]:.0f} s CPU), {np.median(ms):.2f} ms per query (p50)"
         )
     ms = np.concatenate(ms_all)
     return {
@@ -102,7 +116,132 @@ def cross_validate(kind, tracks, labels, users, groups, epochs=None, log=print):
         "ms_per_query_p50": round(float(np.median(ms)), 3),
         "ms_per_query_mean": round(float(ms.mean()), 3),
         "train_s_mean": round(float(np.mean(train_s)), 1),
+        "train_cpu_s_mean": round(float(np.mean(train_cpu)), 1),
     }
+
+
+# Fine-tuning settings tried on guinevere, chosen per held-out user by leave-one-user-out over the
+# other two users alone (train on one, test on the other, both ways); listed cheapest first, the
+# first of equals wins. "scratch" is the network trained on guinevere alone, as in the guinevere part.
+FT_GRID = (
+    {"init": "scratch", "epochs": 150, "lr": 3e-3},
+    {"init": "shrec", "epochs": 50, "lr": 1e-3},
+    {"init": "shrec", "epochs": 50, "lr": 3e-3},
+    {"init": "shrec", "epochs": 150, "lr": 1e-3},
+    {"init": "shrec", "epochs": 150, "lr": 3e-3},
+)
+
+
+def _accuracy(model, data, idx):
+    top, ms = timed_queries(model, [data.tracks[i] for i in idx])
+    truth = np.array([model.classes.index(data.labels[i]) for i in idx])
+    return int((top == truth).sum()), len(idx), ms
+
+
+def guinevere_finetuned(net_kw, log=print):
+    """guinevere, a user never trained on: the network pre-trained on the whole SHREC'17 train split
+    (14 classes) and fine-tuned on the two other users, the setting chosen on those two alone."""
+    tracks, labels28, users = shrec_tracks(28)
+    labels14 = [l.rsplit("_", 1)[0] for l in labels28]
+    c0 = time.process_time()
+    pre = dynamicnet.train(tracks, labels14, users, dynamicnet.NetOptions(**net_kw), calibrate=False)
+    pre_cpu = time.process_time() - c0
+    log(f"  pre-trained on SHREC'17 ({len(tracks)} sequences, 14 classes) in {pre_cpu:.0f} s CPU")
+    data = load_dynamic(scan(DATA / "guinevere"))
+    people = sorted(set(data.users))
+
+    def fit(idx, cfg):
+        part = data.subset(idx)
+        kw = {**net_kw, "epochs": cfg["epochs"], "lr": cfg["lr"]}
+        init = pre if cfg["init"] == "shrec" else None
+        return dynamicnet.train(
+            part.tracks, part.labels, part.users, dynamicnet.NetOptions(**kw), calibrate=False, init=init
+        )
+
+    by_user, chosen, inner_all, right, n, ms_all = {}, {}, {}, 0, 0, []
+    for u in people:
+        rest = [p for p in people if p != u]
+        inner = []
+        for cfg in FT_GRID:
+            r = m = 0
+            for a in rest:
+                tr = [i for i, x in enumerate(data.users) if x == a]
+                te = [i for i, x in enumerate(data.users) if x in rest and x != a]
+                k, nn_, _ = _accuracy(fit(tr, cfg), data, te)
+                r, m = r + k, m + nn_
+            inner.append(r / m)
+            log(f"  held out {u}: inner {cfg} {r / m:.1%}")
+        best = int(np.argmax(inner))  # the first of equals
+        cfg = FT_GRID[best]
+        tr = [i for i, x in enumerate(data.users) if x != u]
+        te = [i for i, x in enumerate(data.users) if x == u]
+        k, m, ms = _accuracy(fit(tr, cfg), data, te)
+        by_user[u], chosen[u], inner_all[u] = round(k / m, 4), cfg, [round(a, 4) for a in inner]
+        right, n = right + k, n + m
+        ms_all.append(ms)
+        log(f"  guinevere user {u}: {k / m:.1%} of {m} with {cfg} (chosen on users {', '.join(rest)})")
+    log(f"guinevere, a user never trained on, pre-trained on SHREC'17 and fine-tuned: {right / n:.1%}")
+    return {
+        "guinevere_ft_accuracy": round(right / n, 4),
+        "guinevere_ft_user_accuracy": by_user,
+        "guinevere_ft_chosen": chosen,
+        "guinevere_ft_inner_accuracy": inner_all,
+        "guinevere_ft_grid": list(FT_GRID),
+        "guinevere_ft_pretrain_cpu_s": round(pre_cpu, 1),
+        "guinevere_ft_ms_per_query_p50": round(float(np.median(np.concatenate(ms_all))), 3),
+    }
+
+
+def latency(net_kw) -> dict:
+    """ms a query, batch of 1, one thread, from the track to the class: the live path (landmarks,
+    resampling and the folded network, NetModel.predict) and, in the same run for comparison, the torch
+    path it replaced (window_points, plain, the traced and frozen network), in wall and CPU time."""
+    from cpuref import python_ns
+
+    files = scan(DATA / "shrec17")[::6][:300]
+    tracks = [track_of(load_any(f.path)[0]) for f in files]
+    o = dynamicnet.NetOptions(**net_kw)
+    net = dynamicnet.DDNet(14, o.filters, o.hidden, o.dropout).eval()
+    m = dynamicnet.NetModel(o, [str(i) for i in range(14)], net)
+    x = torch.zeros(1, o.frames, dynamicnet.N_POINTS, 3)
+    with torch.inference_mode():
+        frozen = torch.jit.freeze(torch.jit.trace(net, x))
+
+    def torch_path(tr):
+        q = dynamicnet.plain(*dynamicnet.window_points(tr), o.frames)
+        with torch.inference_mode():
+            return frozen(torch.as_tensor(q[None], dtype=torch.float32))[0].numpy()
+
+    paths = {"live": lambda tr: m.predict([tr]), "torch": torch_path}
+    for f in paths.values():
+        for tr in tracks[:10]:
+            f(tr)
+    times = {k: ([], []) for k in paths}
+    for tr in tracks:  # the two paths interleaved: the same load for both
+        for k, f in paths.items():
+            w0, c0 = time.perf_counter(), time.process_time()
+            f(tr)
+            times[k][0].append((time.perf_counter() - w0) * 1e3)
+            times[k][1].append((time.process_time() - c0) * 1e3)
+    wall, cpu = times["live"]
+    res = dict(
+        latency_ms_wall_p50=round(float(np.median(wall)), 3),
+        latency_ms_wall_p95=round(float(np.percentile(wall, 95)), 3),
+        latency_ms_cpu_p50=round(float(np.median(cpu)), 3),
+        latency_ms_cpu_mean=round(float(np.mean(cpu)), 3),
+        latency_torch_path_ms_cpu_p50=round(float(np.median(times["torch"][1])), 3),
+        latency_queries=len(tracks),
+        latency_frames=o.frames,
+        latency_filters=o.filters,
+        python_loop_ns=python_ns(),
+    )
+    print(
+        f"one window, batch of 1, one thread: wall p50 {res['latency_ms_wall_p50']:.2f} ms, CPU p50 "
+        f"{res['latency_ms_cpu_p50']:.2f} ms, CPU mean {res['latency_ms_cpu_mean']:.2f} ms (the torch path "
+        f"it replaced: CPU p50 {res['latency_torch_path_ms_cpu_p50']:.2f} ms); a Python loop step "
+        f"{res['python_loop_ns']} ns"
+    )
+    return res
 
 
 def main():
@@ -111,22 +250,30 @@ def main():
     ap.add_argument("--folds", type=int, default=5)
     ap.add_argument("--only-folds", help="run only these fold indices (comma-separated), e.g. for a quick look")
     ap.add_argument("--epochs", type=int, help="net epochs (default: NetOptions')")
+    ap.add_argument("--filters", type=int, help="net width (default: NetOptions')")
+    ap.add_argument("--frames", type=int, help="instants a window is resampled to (default: NetOptions')")
     ap.add_argument("--guinevere-epochs", type=int, default=150)
     args = ap.parse_args()
     torch.set_num_threads(1)
     parts = args.parts.split(",")
+    net_kw = {k: getattr(args, k) for k in ("epochs", "filters", "frames") if getattr(args, k)}
     t0 = time.perf_counter()
     out = {
-        "net_parameters_14": dynamicnet.parameter_count(dynamicnet.DDNet(14)),
-        "net_options": {k: v for k, v in dynamicnet.NetOptions().__dict__.items()},
+        "net_parameters_14": dynamicnet.parameter_count(
+            dynamicnet.DDNet(14, net_kw.get("filters", dynamicnet.NetOptions().filters))
+        ),
+        "net_options": {k: v for k, v in dynamicnet.NetOptions(**net_kw).__dict__.items()},
     }
     if any(p in parts for p in ("net14", "net28", "dtw", "promp")):
         tracks, labels28, users = shrec_tracks(28)
         labels14 = [l.rsplit("_", 1)[0] for l in labels28]
         groups = subject_folds(users, args.folds)
+        names = list(range(len(groups)))
         if args.only_folds:
-            groups = [groups[int(i)] for i in args.only_folds.split(",")]
+            names = [int(i) for i in args.only_folds.split(",")]
+            groups = [groups[i] for i in names]
         out["folds"] = [[int(s.split("_")[1]) for s in g] for g in groups]
+        out["fold_index"] = names
         print(f"SHREC'17 train split: {len(tracks)} sequences, {len(set(users))} subjects, folds {out['folds']}")
         for part, kind, labels in (
             ("net14", "net", labels14),
@@ -135,7 +282,7 @@ def main():
             ("promp", "promp", labels14),
         ):
             if part in parts:
-                r = cross_validate(kind, tracks, labels, users, groups, args.epochs, lambda s: print(s, flush=True))
+                r = cross_validate(kind, tracks, labels, users, groups, net_kw, lambda s: print(s, flush=True), names)
                 print(
                     f"{part}: {r['accuracy']:.1%} (folds sd {r['fold_sd']:.1%}), {r['ms_per_query_p50']:.2f} ms "
                     f"per query p50, {r['train_s_mean']:.0f} s to train a fold",
@@ -143,27 +290,7 @@ def main():
                 )
                 out.update({f"{part}_{k}": v for k, v in r.items()})
     if "latency" in parts:
-        files = scan(DATA / "shrec17")[::6][:300]
-        tracks = [track_of(load_any(f.path)[0]) for f in files]
-        m = dynamicnet.NetModel(dynamicnet.NetOptions(), [str(i) for i in range(14)], dynamicnet.DDNet(14).eval())
-        m.predict(tracks[:5])
-        wall, cpu = [], []
-        for tr in tracks:
-            w0, c0 = time.perf_counter(), time.process_time()
-            m.predict([tr])
-            wall.append((time.perf_counter() - w0) * 1e3)
-            cpu.append((time.process_time() - c0) * 1e3)
-        out.update(
-            latency_ms_wall_p50=round(float(np.median(wall)), 3),
-            latency_ms_wall_p95=round(float(np.percentile(wall, 95)), 3),
-            latency_ms_cpu_p50=round(float(np.median(cpu)), 3),
-            latency_ms_cpu_mean=round(float(np.mean(cpu)), 3),
-            latency_queries=len(tracks),
-        )
-        print(
-            f"one window, batch of 1, one thread: wall p50 {np.median(wall):.2f} ms, "
-            f"CPU p50 {np.median(cpu):.2f} ms, CPU mean {np.mean(cpu):.2f} ms"
-        )
+        out.update(latency(net_kw))
     if "guinevere" in parts:
         data = load_dynamic(scan(DATA / "guinevere"))
         o = dynamicnet.NetOptions(epochs=args.guinevere_epochs)
@@ -188,6 +315,8 @@ def main():
             guinevere_dtw_anchor=0.924,
         )
         print(f"guinevere leave-one-user-out, net: {right / n:.1%} (DTW 1-NN: 92.4%)")
+    if "guinevere_ft" in parts:
+        out.update(guinevere_finetuned(net_kw, lambda s: print(s, flush=True)))
     out["bench_s"] = round(time.perf_counter() - t0, 1)
     print(json.dumps(out))
 

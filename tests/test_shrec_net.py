@@ -180,3 +180,23 @@ def test_a_scenario_takes_the_net_as_its_dynamic_recognizer(trained, tmp_path):
     path.write_text(src.replace("operator:", f"recognizer: {{dynamic: {out}}}\noperator:"))
     sc = load_scenario(path)  # grab, swipe_right, swipe_up are gestures of the behaviour
     assert Path(sc.dynamic_model) == out and isinstance(dynamicmodel.load(sc.dynamic_model), NetModel)
+
+
+def test_a_live_query_computes_what_the_trained_network_computes(trained, data_dir):
+    """The one-window path (landmarks resampled then normalised, the network folded into numpy products)
+    gives the torch network's logits on the evenly resampled window, to float rounding."""
+    import torch
+    from gesturefsm.hand.recording import load_any
+    from gesturefsm.recognize.dynamic.data import track_of
+
+    model = dynamicmodel.load(trained[0])
+    folded = dynamicnet.FoldedNet(model.net)
+    for path in sorted((data_dir / "shrec17" / "gesture_9").glob("finger_*/subject_1[01]/essai_1/skeletons_world.txt")):
+        track = track_of(load_any(path)[0])
+        track.t[5] = track.t[4]  # a repeated timestamp: dropped as the training windows drop it
+        q = dynamicnet.plain(*dynamicnet.window_points(track), model.opts.frames)
+        np.testing.assert_allclose(dynamicnet.query_window(track, model.opts.frames), q, atol=1e-5)
+        with torch.inference_mode():
+            want = model.net.eval()(torch.as_tensor(q[None], dtype=torch.float32))[0].numpy()
+        np.testing.assert_allclose(folded(q), want, rtol=1e-4, atol=1e-4)
+        assert model.predict([track]).labels[0] in model.classes + ["unknown"]

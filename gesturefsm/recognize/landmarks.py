@@ -92,12 +92,24 @@ def from_track(track) -> np.ndarray:
 
 def hand_size(p: np.ndarray) -> float:
     """Median wrist -> middle-MCP distance of landmarks ``(T, 21, 3)``."""
-    return max(float(np.median(np.linalg.norm(p[:, MIDDLE_MCP] - p[:, WRIST], axis=-1))), 1e-6)
+    d = p[:, MIDDLE_MCP] - p[:, WRIST]
+    # np.median's value from a sort of the few lengths: np.median itself costs ~30 us a call, a
+    # tenth of a live query's landmark work
+    s = np.sort(np.sqrt(np.einsum("ij,ij->i", d, d)))
+    n = len(s)
+    med = s[n // 2] if n % 2 else (s[n // 2 - 1] + s[n // 2]) / 2
+    return max(float(med), 1e-6)
+
+
+def centre_and_size(p: np.ndarray) -> tuple[np.ndarray, float]:
+    """The origin (the mean wrist, ``(3,)``) and unit (:func:`hand_size`) :func:`normalised` uses."""
+    return p[:, WRIST].mean(0), hand_size(p)
 
 
 def normalised(p: np.ndarray) -> np.ndarray:
     """A window of landmarks ``(T, 21, 3)`` about its mean wrist, in hand sizes, sensor axes."""
-    return (p - p[:, WRIST].mean(0)) / hand_size(p)
+    centre, size = centre_and_size(p)
+    return (p - centre) / size
 
 
 def hand_axes(p: np.ndarray) -> np.ndarray:

@@ -153,6 +153,31 @@ def plain(p: np.ndarray, t: np.ndarray, frames: int) -> np.ndarray:
     return resample(p, t, np.linspace(t[0], t[-1], frames))
 
 
+def query_window(track, frames: int) -> np.ndarray:
+    """``plain(*window_points(track), frames)`` as float32 ``(frames, 21, 3)``, made for one live query:
+    the landmarks are resampled first and normalised after (the mean wrist and the hand size still
+    over every frame), which interpolation's weights summing to one make the same numbers, on
+    ``frames`` instants instead of the window's T; no copy of the kept frames."""
+    p = landmarks.from_track(track)
+    t = np.asarray(track.t, float)
+    kept = np.flatnonzero(np.concatenate([[True], t[1:] > t[:-1]]))
+    if len(kept) < 2:
+        raise DataError("a window needs at least two distinct timestamps")
+    centre, size = landmarks.centre_and_size(p)
+    tk = t[kept]
+    u = np.linspace(tk[0], tk[-1], frames)
+    # resample()'s interval, clip(searchsorted(tk, u) - 1, 0, n - 2), without the clip: u starts at tk[0]
+    j = np.searchsorted(tk[1:-1], u, side="right")
+    w = ((u - tk[j]) / (tk[j + 1] - tk[j]))[:, None]  # kept times increase strictly: w is in [0, 1]
+    lo, hi = (kept[j], kept[j + 1]) if len(kept) < len(t) else (j, j + 1)
+    flat = p.reshape(len(p), -1)
+    a = flat[lo]
+    q = a + (flat[hi] - a) * w
+    q -= np.tile(centre, N_POINTS)
+    q *= 1.0 / size
+    return q.astype(np.float32).reshape(frames, N_POINTS, 3)
+
+
 @contextmanager
 def one_thread():
     """Run torch on one thread: these layers are too small to gain from a second, and on shared cores
@@ -232,6 +257,129 @@ def parameter_count(net: nn.Module) -> int:
     return sum(p.numel() for p in net.parameters() if p.requires_grad)
 
 
+# OpenBLAS (numpy's) runs a product of more than 2^18 multiply-adds on every core: a live query must
+# leave the other core alone, so larger products (the wider networks' first) are split by rows
+_ONE_CORE_MACS = 1 << 18
+
+
+def _matmul(x: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """``x @ w`` on one core: split by rows when the product would pass OpenBLAS's threading threshold."""
+    per_row = x.shape[1] * w.shape[1]
+    if x.shape[0] * per_row <= _ONE_CORE_MACS:
+        return x @ w
+    step = max(1, _ONE_CORE_MACS // per_row)
+    return np.concatenate([x[i : i + step] @ w for i in range(0, len(x), step)])
+
+
+def _folded_conv(seq: nn.Sequential) -> tuple[int, np.ndarray, np.ndarray]:
+    """A conv + batch-norm block as (kernel, weights (K*Cin, Cout), bias (Cout,)) for time-major input:
+    row ``o*Cin + c`` of the weights takes input channel c at time offset ``o - K//2``."""
+    conv, bn = seq[0], seq[1]
+    scale = bn.weight / torch.sqrt(bn.running_var + bn.eps)
+    w = conv.weight * scale[:, None, None]  # (Cout, Cin, K)
+    out, cin, k = w.shape
+    wt = w.permute(2, 1, 0).reshape(k * cin, out)
+    return (
+        k,
+        np.ascontiguousarray(wt.numpy(), np.float32),
+        (bn.bias - bn.running_mean * scale).numpy().astype(np.float32),
+    )
+
+
+def _folded_linear(lin: nn.Linear, bn: nn.BatchNorm1d | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """A linear layer (and the batch norm after it) as (weights (Cin, Cout), bias)."""
+    w, b = lin.weight, lin.bias
+    if bn is not None:
+        scale = bn.weight / torch.sqrt(bn.running_var + bn.eps)
+        w, b = w * scale[:, None], (b - bn.running_mean) * scale + bn.bias
+    return np.ascontiguousarray(w.T.numpy(), np.float32), b.numpy().astype(np.float32)
+
+
+def _folded_stack(seq: nn.Module) -> list:
+    """A convolution stack as steps: ``(k, w, b)`` a convolution + batch norm + leaky ReLU, ``None`` a
+    max-pool by 2; dropout drops out (eval)."""
+    steps = []
+    for mod in seq:
+        if isinstance(mod, nn.Sequential) and isinstance(mod[0], nn.Conv1d):
+            if mod[0].kernel_size[0] not in (1, 3):
+                raise TypeError(f"no folded form for a kernel of {mod[0].kernel_size[0]}")
+            steps.append(_folded_conv(mod))
+        elif isinstance(mod, nn.Sequential):
+            steps += _folded_stack(mod)
+        elif isinstance(mod, nn.MaxPool1d):
+            steps.append(None)
+        elif not isinstance(mod, (nn.Dropout, nn.Dropout1d)):
+            raise TypeError(f"no folded form for {type(mod).__name__}")
+    return steps
+
+
+def _leaky(y: np.ndarray) -> np.ndarray:
+    """LeakyReLU(0.2) in place (``max(y, 0.2 y)``)."""
+    return np.maximum(y, 0.2 * y, out=y)
+
+
+class FoldedNet:
+    """A :class:`DDNet`'s eval-mode forward for one window in numpy float32: time-major, batch norm
+    folded into the weights, each convolution one matrix product. The same function as
+    ``net.eval()(q[None])[0]`` to float rounding (tests/test_shrec_net.py). At batch 1 the layers are
+    tiny and a torch call costs several microseconds whatever its size, so the traced, frozen network
+    spent most of a query around its products (bench/shrec.py's latency part). Built from the
+    network as it is: rebuild it after changing the weights."""
+
+    def __init__(self, net: DDNet):
+        with torch.no_grad():
+            self.jcd, self.slow, self.fast, self.body = (
+                _folded_stack(s) for s in (net.jcd, net.slow, net.fast, net.body)
+            )
+            h = net.head
+            self.head = [_folded_linear(h[0], h[1]), _folded_linear(h[4], h[5]), _folded_linear(h[8])]
+        i, j = landmarks.PAIRS
+        # the 210 pair differences as one product: +1 at the first joint, -1 at the second (exact)
+        self.pair_diff = np.zeros((N_POINTS, len(i)), np.float32)
+        self.pair_diff[i, np.arange(len(i))] = 1.0
+        self.pair_diff[j, np.arange(len(i))] = -1.0
+
+    @staticmethod
+    def _run(steps: list, x: np.ndarray) -> np.ndarray:
+        """A folded stack on time-major ``x`` (T, C)."""
+        for step in steps:
+            if step is None:
+                n = x.shape[0] // 2
+                x = x[: 2 * n].reshape(n, 2, -1).max(1)
+                continue
+            k, w, b = step
+            if k > 1:  # the K shifted copies side by side (zero padding), then one product
+                pad = k // 2
+                xp = np.zeros((x.shape[0] + 2 * pad, x.shape[1]), np.float32)
+                xp[pad:-pad] = x
+                x = np.concatenate([xp[o : o + len(x)] for o in range(k)], axis=1)
+            z = _matmul(x, w)
+            z += b
+            x = _leaky(z)
+        return x
+
+    def __call__(self, q: np.ndarray) -> np.ndarray:
+        """Logits ``(C,)`` of one resampled window ``q`` (L, 21, 3)."""
+        q = np.asarray(q, np.float32)
+        n = q.shape[0]
+        # per coordinate and contiguous: numpy multiplies a strided stack without BLAS, ~25x slower
+        d = np.ascontiguousarray(q.transpose(2, 0, 1)) @ self.pair_diff  # (3, L, 210)
+        d *= d
+        jcd = np.sqrt(d[0] + d[1] + d[2])
+        flat = q.reshape(n, -1)
+        slow = np.diff(flat, axis=0, prepend=flat[:1])
+        half = flat[::2]
+        fast = np.diff(half, axis=0, prepend=half[:1])
+        x = np.concatenate([self._run(self.jcd, jcd), self._run(self.slow, slow), self._run(self.fast, fast)], 1)
+        x = self._run(self.body, x).max(0)
+        for i, (w, b) in enumerate(self.head):
+            # a vector times a matrix: einsum's own loop, ~3x faster here than BLAS's gemv (and one core)
+            x = np.einsum("i,ij->j", x, w) + b
+            if i < len(self.head) - 1:
+                x = _leaky(x)
+        return x
+
+
 # -- the model -------------------------------------------------------------------
 @dataclass
 class NetModel:
@@ -243,7 +391,7 @@ class NetModel:
     net: DDNet
     temperature: float = 1.0
     card: dict = field(default_factory=dict)
-    _frozen: torch.jit.ScriptModule | None = field(default=None, repr=False)
+    _folded: FoldedNet | None = field(default=None, repr=False)
 
     def logits(self, q: np.ndarray) -> np.ndarray:
         """Class logits of resampled windows ``q`` (B, L, 21, 3)."""
@@ -252,13 +400,9 @@ class NetModel:
             return self.net.eval()(x).numpy().astype(float)
 
     def logits_one(self, q: np.ndarray) -> np.ndarray:
-        """Logits of one window ``q`` (L, 21, 3) through the traced network with batch norm folded into
-        the convolutions (a third of the eager call's time: the layers are small, the calls are not)."""
-        x = torch.as_tensor(q[None], dtype=torch.float32)
-        with torch.inference_mode():
-            if self._frozen is None:
-                self._frozen = torch.jit.freeze(torch.jit.trace(self.net.eval(), x))
-            return self._frozen(x)[0].numpy().astype(float)
+        """Logits of one window ``q`` (L, 21, 3) through the :class:`FoldedNet` (made on the first call)."""
+        self._fold()
+        return self._folded(q).astype(float)
 
     def probabilities(self, logits: np.ndarray) -> np.ndarray:
         """Calibrated class probabilities from logits."""
@@ -267,45 +411,58 @@ class NetModel:
         e = np.exp(z)
         return e / e.sum(-1, keepdims=True)
 
-    def predict_windows(self, windows: list[tuple[np.ndarray, np.ndarray]]) -> Prediction:
-        """Prediction for (landmarks, times) windows, one network call each (batch of 1, as live)."""
-        self._trace()
-        t0 = time.perf_counter()
-        with one_thread():
-            logits = [self.logits_one(plain(p, t, self.opts.frames)) for p, t in windows]
-        ms = (time.perf_counter() - t0) * 1000 / max(len(windows), 1)
-        logits = np.array(logits).reshape(len(windows), len(self.classes))
-        probs = self.probabilities(logits)
+    def _answer(self, logits: np.ndarray, ms: float) -> Prediction:
+        """A :class:`Prediction` from logits (N, C)."""
+        probs = self.probabilities(logits.reshape(-1, len(self.classes)))
         labels = [UNKNOWN if p.max() < self.opts.min_prob else self.classes[int(p.argmax())] for p in probs]
         return Prediction(probs, labels, -np.log(probs.max(1) + 1e-12), ms)
 
-    def _trace(self) -> None:
-        """Trace the network once, outside any timing."""
-        if self._frozen is None:
-            with one_thread():
-                self.logits_one(np.zeros((self.opts.frames, N_POINTS, 3)))
+    def predict_windows(self, windows: list[tuple[np.ndarray, np.ndarray]]) -> Prediction:
+        """Prediction for (landmarks, times) windows, one network call each (batch of 1, as live)."""
+        self._fold()
+        t0 = time.perf_counter()
+        logits = np.array([self._folded(plain(p, t, self.opts.frames)) for p, t in windows], float)
+        ms = (time.perf_counter() - t0) * 1000 / max(len(windows), 1)
+        return self._answer(logits, ms)
+
+    def _fold(self) -> None:
+        """Fold the network once, outside any timing."""
+        if self._folded is None:
+            self._folded = FoldedNet(self.net.eval())
 
     def predict(self, tracks) -> Prediction:
-        """Prediction for :class:`~gesturefsm.recognize.dynamic.trajectory.Track` windows; ``ms_per_query``
-        includes making the landmarks."""
-        self._trace()
+        """Prediction for :class:`~gesturefsm.recognize.dynamic.trajectory.Track` windows, one at a time
+        (batch of 1, as live); ``ms_per_query`` includes making the landmarks."""
+        self._fold()
         t0 = time.perf_counter()
-        windows = [window_points(tr) for tr in tracks]
-        pred = self.predict_windows(windows)
-        pred.ms_per_query = (time.perf_counter() - t0) * 1000 / max(len(tracks), 1)
-        return pred
+        logits = np.array([self._folded(query_window(tr, self.opts.frames)) for tr in tracks], float)
+        return self._answer(logits, (time.perf_counter() - t0) * 1000 / max(len(tracks), 1))
 
 
-def _fit(windows, y: np.ndarray, n_classes: int, o: NetOptions, progress=None) -> DDNet:
-    """Train a fresh network on (landmarks, times) windows with labels ``y`` (on one thread)."""
+def _fit(windows, y: np.ndarray, n_classes: int, o: NetOptions, progress=None, init: DDNet | None = None) -> DDNet:
+    """Train a network on (landmarks, times) windows with labels ``y`` (on one thread): a fresh one, or
+    one starting from ``init``'s weights (all but the last layer, whose classes differ)."""
     with one_thread():
-        return _fit_loop(windows, y, n_classes, o, progress)
+        return _fit_loop(windows, y, n_classes, o, progress, init)
 
 
-def _fit_loop(windows, y, n_classes, o, progress) -> DDNet:
+def _start_from(net: DDNet, init: DDNet) -> None:
+    """Copy ``init``'s weights into ``net`` except the classifier's last layer."""
+    last = f"head.{len(net.head) - 1}."
+    mine = net.state_dict()
+    theirs = {k: v for k, v in init.state_dict().items() if not k.startswith(last)}
+    bad = [k for k, v in theirs.items() if k not in mine or mine[k].shape != v.shape]
+    if bad:
+        raise ConfigError(f"the pre-trained network does not fit these options ({bad[0]})", "init")
+    net.load_state_dict(theirs, strict=False)
+
+
+def _fit_loop(windows, y, n_classes, o, progress, init=None) -> DDNet:
     torch.manual_seed(o.seed)
     rng = np.random.default_rng(o.seed)
     net = DDNet(n_classes, o.filters, o.hidden, o.dropout)
+    if init is not None:
+        _start_from(net, init)
     opt = torch.optim.AdamW(net.parameters(), lr=o.lr, weight_decay=o.weight_decay)
     batch = max(2, min(o.batch, math.ceil(len(y) / 4)))  # small sets: still four steps an epoch
     steps = o.epochs * math.ceil(len(y) / batch)
@@ -373,9 +530,12 @@ def train(
     summary: dict | None = None,
     progress=None,
     calibrate: bool = True,
+    init: NetModel | None = None,
 ) -> NetModel:
     """Train on tracks (one per recording) labelled ``labels`` by ``users``; with ``calibrate``, first
-    a model without some users to fit the temperature on them (training takes ~1.8x as long)."""
+    a model without some users to fit the temperature on them (training takes ~1.8x as long). With
+    ``init``, a model of the same width trained on other data (hand21 is every tracker's), the
+    networks start from its weights: fine-tuning, for data sets too small to learn from scratch."""
     o = opts or NetOptions()
     classes = sorted(set(labels))
     if len(classes) < 2:
@@ -389,7 +549,8 @@ def train(
     if calibrate and o.calibrate_share > 0:
         held = _calibration_split(users_a, o.calibrate_share, o.seed)
         if len(set(y[~held])) == len(classes) and held.any():
-            part = _fit(([w for w, h in zip(windows, held) if not h]), y[~held], len(classes), o, progress)
+            keep = [w for w, h in zip(windows, held) if not h]
+            part = _fit(keep, y[~held], len(classes), o, progress, init and init.net)
             m = NetModel(o, classes, part)
             lg = np.array([m.logits(plain(p, t, o.frames)[None])[0] for (p, t), h in zip(windows, held) if h])
             temperature = fit_temperature(lg, y[held])
@@ -399,7 +560,7 @@ def train(
                 "heldout_accuracy": round(float((lg.argmax(1) == y[held]).mean()), 4),
                 "temperature": temperature,
             }
-    net = _fit(windows, y, len(classes), o, progress)
+    net = _fit(windows, y, len(classes), o, progress, init and init.net)
     card = {
         "trained_s": round(time.perf_counter() - t0, 2),
         "samples": len(tracks),
@@ -407,6 +568,11 @@ def train(
         "counts": {c: labels.count(c) for c in classes},
         "parameters": parameter_count(net),
         "calibration": calib,
+        **(
+            {"pretrained": {"classes": init.classes, **{k: init.card.get(k) for k in ("samples", "data")}}}
+            if init
+            else {}
+        ),
         **(summary or {}),
     }
     return NetModel(o, classes, net, temperature, card)
