@@ -210,7 +210,8 @@ def latency(net_kw) -> dict:
     def torch_path(tr):
         q = dynamicnet.plain(*dynamicnet.window_points(tr), o.frames)
         with torch.inference_mode():
-            return frozen(torch.as_tensor(q[None], dtype=torch.float32))[0].numpy()
+            logits = frozen(torch.as_tensor(q[None], dtype=torch.float32)).numpy().astype(float)
+        return m._answer(logits, 0.0)  # the same probabilities and labels as predict's
 
     paths = {"live": lambda tr: m.predict([tr]), "torch": torch_path}
     for f in paths.values():

@@ -257,33 +257,29 @@ def parameter_count(net: nn.Module) -> int:
     return sum(p.numel() for p in net.parameters() if p.requires_grad)
 
 
-# OpenBLAS (numpy's) runs a product of more than 2^18 multiply-adds on every core: a live query must
-# leave the other core alone, so larger products (the wider networks' first) are split by rows
-_ONE_CORE_MACS = 1 << 18
+# Products of at least this many multiply-adds go through torch's (one thread), the rest numpy's:
+# measured on this machine, numpy's OpenBLAS is the faster for the small ones (2-8 us against 5-9
+# us) and up to twice as slow for the last blocks' few long rows (60 us against 34 us for 4 x 384 x
+# 128); OpenBLAS would also take both cores for a product of more than 2^18.
+_TORCH_MACS = 1 << 16
 
 
-def _matmul(x: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """``x @ w`` on one core: split by rows when the product would pass OpenBLAS's threading threshold."""
-    per_row = x.shape[1] * w.shape[1]
-    if x.shape[0] * per_row <= _ONE_CORE_MACS:
+def _matmul(x: np.ndarray, w: np.ndarray, wt: torch.Tensor) -> np.ndarray:
+    """``x @ w`` (``wt`` is ``w`` as a tensor) by whichever library is faster at its size."""
+    if x.shape[0] * x.shape[1] * w.shape[1] < _TORCH_MACS:
         return x @ w
-    step = max(1, _ONE_CORE_MACS // per_row)
-    return np.concatenate([x[i : i + step] @ w for i in range(0, len(x), step)])
+    return torch.mm(torch.from_numpy(x), wt).numpy()
 
 
-def _folded_conv(seq: nn.Sequential) -> tuple[int, np.ndarray, np.ndarray]:
-    """A conv + batch-norm block as (kernel, weights (K*Cin, Cout), bias (Cout,)) for time-major input:
-    row ``o*Cin + c`` of the weights takes input channel c at time offset ``o - K//2``."""
+def _folded_conv(seq: nn.Sequential) -> tuple[int, np.ndarray, torch.Tensor, np.ndarray]:
+    """A conv + batch-norm block as (kernel, weights (K*Cin, Cout), the same as a tensor, bias (Cout,))
+    for time-major input: row ``o*Cin + c`` of the weights takes input channel c at time ``o - K//2``."""
     conv, bn = seq[0], seq[1]
     scale = bn.weight / torch.sqrt(bn.running_var + bn.eps)
     w = conv.weight * scale[:, None, None]  # (Cout, Cin, K)
     out, cin, k = w.shape
-    wt = w.permute(2, 1, 0).reshape(k * cin, out)
-    return (
-        k,
-        np.ascontiguousarray(wt.numpy(), np.float32),
-        (bn.bias - bn.running_mean * scale).numpy().astype(np.float32),
-    )
+    wt = np.ascontiguousarray(w.permute(2, 1, 0).reshape(k * cin, out).numpy(), np.float32)
+    return k, wt, torch.from_numpy(wt), (bn.bias - bn.running_mean * scale).numpy().astype(np.float32)
 
 
 def _folded_linear(lin: nn.Linear, bn: nn.BatchNorm1d | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -296,12 +292,12 @@ def _folded_linear(lin: nn.Linear, bn: nn.BatchNorm1d | None = None) -> tuple[np
 
 
 def _folded_stack(seq: nn.Module) -> list:
-    """A convolution stack as steps: ``(k, w, b)`` a convolution + batch norm + leaky ReLU, ``None`` a
+    """A convolution stack as steps: ``(k, w, wt, b)`` a convolution + batch norm + leaky ReLU, ``None`` a
     max-pool by 2; dropout drops out (eval)."""
     steps = []
     for mod in seq:
         if isinstance(mod, nn.Sequential) and isinstance(mod[0], nn.Conv1d):
-            if mod[0].kernel_size[0] not in (1, 3):
+            if mod[0].kernel_size[0] not in (1, 3) or mod[0].padding[0] != mod[0].kernel_size[0] // 2:
                 raise TypeError(f"no folded form for a kernel of {mod[0].kernel_size[0]}")
             steps.append(_folded_conv(mod))
         elif isinstance(mod, nn.Sequential):
@@ -324,7 +320,8 @@ class FoldedNet:
     ``net.eval()(q[None])[0]`` to float rounding (tests/test_shrec_net.py). At batch 1 the layers are
     tiny and a torch call costs several microseconds whatever its size, so the traced, frozen network
     spent most of a query around its products (bench/shrec.py's latency part). Built from the
-    network as it is: rebuild it after changing the weights."""
+    network as it is: rebuild it after changing the weights. Call it under :func:`one_thread`: on
+    two threads torch's products wait on each other (measured at load: 0.9 ms for one of 34 us)."""
 
     def __init__(self, net: DDNet):
         with torch.no_grad():
@@ -347,13 +344,15 @@ class FoldedNet:
                 n = x.shape[0] // 2
                 x = x[: 2 * n].reshape(n, 2, -1).max(1)
                 continue
-            k, w, b = step
-            if k > 1:  # the K shifted copies side by side (zero padding), then one product
-                pad = k // 2
-                xp = np.zeros((x.shape[0] + 2 * pad, x.shape[1]), np.float32)
-                xp[pad:-pad] = x
-                x = np.concatenate([xp[o : o + len(x)] for o in range(k)], axis=1)
-            z = _matmul(x, w)
+            k, w, wt, b = step
+            if k == 3:  # the shifted copies side by side (zero padding), then one product
+                t, c = x.shape
+                cols = np.zeros((t, 3 * c), np.float32)
+                cols[1:, :c] = x[:-1]
+                cols[:, c : 2 * c] = x
+                cols[:-1, 2 * c :] = x[1:]
+                x = cols
+            z = _matmul(x, w, wt)
             z += b
             x = _leaky(z)
         return x
@@ -402,7 +401,8 @@ class NetModel:
     def logits_one(self, q: np.ndarray) -> np.ndarray:
         """Logits of one window ``q`` (L, 21, 3) through the :class:`FoldedNet` (made on the first call)."""
         self._fold()
-        return self._folded(q).astype(float)
+        with one_thread():
+            return self._folded(q).astype(float)
 
     def probabilities(self, logits: np.ndarray) -> np.ndarray:
         """Calibrated class probabilities from logits."""
@@ -421,7 +421,8 @@ class NetModel:
         """Prediction for (landmarks, times) windows, one network call each (batch of 1, as live)."""
         self._fold()
         t0 = time.perf_counter()
-        logits = np.array([self._folded(plain(p, t, self.opts.frames)) for p, t in windows], float)
+        with one_thread():  # its larger products are torch's: two threads on busy cores wait on each other
+            logits = np.array([self._folded(plain(p, t, self.opts.frames)) for p, t in windows], float)
         ms = (time.perf_counter() - t0) * 1000 / max(len(windows), 1)
         return self._answer(logits, ms)
 
@@ -435,7 +436,8 @@ class NetModel:
         (batch of 1, as live); ``ms_per_query`` includes making the landmarks."""
         self._fold()
         t0 = time.perf_counter()
-        logits = np.array([self._folded(query_window(tr, self.opts.frames)) for tr in tracks], float)
+        with one_thread():
+            logits = np.array([self._folded(query_window(tr, self.opts.frames)) for tr in tracks], float)
         return self._answer(logits, (time.perf_counter() - t0) * 1000 / max(len(tracks), 1))
 
 
