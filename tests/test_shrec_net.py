@@ -200,3 +200,28 @@ def test_a_live_query_computes_what_the_trained_network_computes(trained, data_d
             want = model.net.eval()(torch.as_tensor(q[None], dtype=torch.float32))[0].numpy()
         np.testing.assert_allclose(folded(q), want, rtol=1e-4, atol=1e-4)
         assert model.predict([track]).labels[0] in model.classes + ["unknown"]
+
+
+def test_a_net_fine_tunes_from_another_nets_weights(trained, tmp_path, capsys):
+    """--init: the new net starts from the trained one's layers (hand21 is shared, so a SHREC'17 net
+    can start a Leap one); its card says so; a method other than net refuses the flag."""
+    import torch
+
+    out, test_dir = trained
+    tuned = tmp_path / "tuned"
+    args = ["train", "dynamic", "--data", str(test_dir), "--method", "net", "--epochs", "1", "--json"]
+    assert main([*args, "--init", str(out), "--out", str(tuned)]) == 0
+    card = json.loads((tuned / "card.json").read_text())
+    assert card["training"]["pretrained"]["classes"] == ["grab", "swipe_right", "swipe_up"]
+    assert card["training"]["init"] == str(out)
+    pre, net = dynamicmodel.load(out).net, dynamicmodel.load(tuned).net
+    # one epoch at the peak learning rate's first tenth: the first layer moved only a little from its start
+    w0, w1 = pre.jcd[0][0][0].weight.detach(), net.jcd[0][0][0].weight.detach()
+    assert 0 < float((w1 - w0).norm()) < 0.5 * float(w0.norm())
+    assert not torch.equal(w0, w1)
+    capsys.readouterr()
+    knn = ["train", "dynamic", "--data", str(test_dir), "--init", str(out), "--out", str(tmp_path / "k")]
+    assert main(knn) == 2
+    assert capsys.readouterr().err.strip().splitlines()[-1] == (
+        "--init: only the landmark network starts from a model (train dynamic --method net)"
+    )

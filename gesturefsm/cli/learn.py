@@ -33,6 +33,8 @@ def cmd_train(args) -> int:
     from gesturefsm.recognize.static import model as staticmodel
     from gesturefsm.recognize.static.data import load_static
 
+    if args.init and (args.what != "dynamic" or args.method != "net"):
+        raise ConfigError("only the landmark network starts from a model (train dynamic --method net)", "--init")
     if args.what == "dynamic":
         return _train_dynamic(args)
     files = data_files(args, args.users, args.exclude_users)
@@ -137,13 +139,23 @@ def _train_net(args, data, summary) -> int:
         **({"epochs": args.epochs} if args.epochs else {}),
         **({"min_prob": args.min_prob} if args.min_prob is not None else {}),
     }
+    init = None
+    if args.init:
+        from gesturefsm.recognize.dynamic import model as dynamicmodel
+
+        init = dynamicmodel.load(args.init)
+        if not isinstance(init, dynamicnet.NetModel):
+            raise ConfigError(f"{args.init} is a {init.opts.method} model, not a landmark network", "--init")
+        o = init.opts  # the shape must be the pre-trained one's
+        kw.update(frames=o.frames, filters=o.filters, hidden=o.hidden, dropout=o.dropout)
     model = dynamicnet.train(
         data.tracks,
         data.labels,
         data.users,
         dynamicnet.NetOptions(**kw),
-        {**summary, "classes_flag": args.classes},
+        {**summary, "classes_flag": args.classes, **({"init": str(args.init)} if init else {})},
         progress=epochs(),
+        init=init,
     )
     dynamicnet.save(model, args.out)
     n = model.card["parameters"]
@@ -358,6 +370,11 @@ def register(sub) -> None:
     tr.add_argument("--out", required=True, help="model folder to write (weights.safetensors + card.json)")
     tr.add_argument("--timeseries", default="every:10", help="middle, mean or every:K (for recordings)")
     tr.add_argument("--epochs", type=count(1), help="training epochs (default: the model's)")
+    tr.add_argument(
+        "--init",
+        help="dynamic net: start from this trained net's weights, all but the last layer (fine-tuning: "
+        "hand21 is every tracker's, e.g. a SHREC'17 net tuned on Leap recordings)",
+    )
     tr.add_argument("--seed", type=count(0), default=0, help="random seed of the training")
     tr.add_argument("--abstain", help="unknown when e.g. max_prob=0.6,epistemic=0.3 (default max_prob=0.6)")
     add_data_args(tr)
