@@ -201,7 +201,7 @@ def latency(net_kw) -> dict:
     files = scan(DATA / "shrec17")[::6][:300]
     tracks = [track_of(load_any(f.path)[0]) for f in files]
     o = dynamicnet.NetOptions(**net_kw)
-    net = dynamicnet.DDNet(14, o.filters, o.hidden, o.dropout).eval()
+    net = dynamicnet.DDNet(14, o.filters, o.hidden, o.dropout, o.pose).eval()
     m = dynamicnet.NetModel(o, [str(i) for i in range(14)], net)
     x = torch.zeros(1, o.frames, dynamicnet.N_POINTS, 3)
     with torch.inference_mode():
@@ -253,15 +253,16 @@ def main():
     ap.add_argument("--epochs", type=int, help="net epochs (default: NetOptions')")
     ap.add_argument("--filters", type=int, help="net width (default: NetOptions')")
     ap.add_argument("--frames", type=int, help="instants a window is resampled to (default: NetOptions')")
+    ap.add_argument("--pose", action="store_true", help="the net's fourth stream, the landmarks (orientation)")
     ap.add_argument("--guinevere-epochs", type=int, default=150)
     args = ap.parse_args()
     torch.set_num_threads(1)
     parts = args.parts.split(",")
-    net_kw = {k: getattr(args, k) for k in ("epochs", "filters", "frames") if getattr(args, k)}
+    net_kw = {k: getattr(args, k) for k in ("epochs", "filters", "frames", "pose") if getattr(args, k)}
     t0 = time.perf_counter()
     out = {
         "net_parameters_14": dynamicnet.parameter_count(
-            dynamicnet.DDNet(14, net_kw.get("filters", dynamicnet.NetOptions().filters))
+            dynamicnet.DDNet(14, net_kw.get("filters", 16), pose=net_kw.get("pose", False))
         ),
         "net_options": {k: v for k, v in dynamicnet.NetOptions(**net_kw).__dict__.items()},
     }
@@ -294,7 +295,7 @@ def main():
         out.update(latency(net_kw))
     if "guinevere" in parts:
         data = load_dynamic(scan(DATA / "guinevere"))
-        o = dynamicnet.NetOptions(epochs=args.guinevere_epochs)
+        o = dynamicnet.NetOptions(**{**net_kw, "epochs": args.guinevere_epochs})
         right, n, accs, ms_all = 0, 0, {}, []
         for u in sorted(set(data.users)):
             tr = [i for i, x in enumerate(data.users) if x != u]
@@ -313,6 +314,7 @@ def main():
             guinevere_net_user_accuracy=accs,
             guinevere_net_ms_per_query_p50=round(float(np.median(np.concatenate(ms_all))), 3),
             guinevere_net_epochs=args.guinevere_epochs,
+            guinevere_net_pose=bool(args.pose),
             guinevere_dtw_anchor=0.924,
         )
         print(f"guinevere leave-one-user-out, net: {right / n:.1%} (DTW 1-NN: 92.4%)")

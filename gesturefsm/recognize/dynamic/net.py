@@ -53,6 +53,7 @@ class NetOptions:
     frames: int = 32  # instants a window is resampled to
     filters: int = 16  # width of the first embedding; the rest scale with it
     hidden: int = 128  # classifier width
+    pose: bool = False  # a fourth stream, the landmarks themselves: the hand's orientation (DD-Net has none)
     dropout: float = 0.1  # in the convolution stack (the classifier's is 0.5)
     epochs: int = 40
     batch: int = 128
@@ -220,7 +221,7 @@ def _block(cin: int, cout: int, drop: float, pool: bool) -> nn.Sequential:
 class DDNet(nn.Module):
     """Resampled landmark windows (B, L, 21, 3) -> class logits, through :func:`streams`."""
 
-    def __init__(self, classes: int, filters: int = 16, hidden: int = 128, dropout: float = 0.1):
+    def __init__(self, classes: int, filters: int = 16, hidden: int = 128, dropout: float = 0.1, pose: bool = False):
         super().__init__()
         f = filters
         i, j = torch.triu_indices(N_POINTS, N_POINTS, 1)
@@ -228,8 +229,11 @@ class DDNet(nn.Module):
         self.jcd = nn.Sequential(_embed(len(landmarks.PAIRS[0]), f, dropout), nn.MaxPool1d(2))
         self.slow = nn.Sequential(_embed(3 * N_POINTS, f, dropout), nn.MaxPool1d(2))
         self.fast = _embed(3 * N_POINTS, f, dropout)
+        # the window's landmarks about its mean wrist: JCD and motion are blind to a still hand's
+        # orientation (thumbs up against thumbs down), which some gesture sets turn on
+        self.pose = nn.Sequential(_embed(3 * N_POINTS, f, dropout), nn.MaxPool1d(2)) if pose else None
         self.body = nn.Sequential(
-            _block(3 * f, 2 * f, dropout, True),
+            _block((4 if pose else 3) * f, 2 * f, dropout, True),
             _block(2 * f, 4 * f, dropout, True),
             _block(4 * f, 8 * f, dropout, False),
         )
@@ -248,7 +252,10 @@ class DDNet(nn.Module):
     def forward(self, q: torch.Tensor) -> torch.Tensor:
         """Class logits (B, C) of landmark windows ``q`` (B, L, 21, 3)."""
         jcd, slow, fast = streams(q, self.pairs)
-        x = torch.cat([self.jcd(jcd), self.slow(slow), self.fast(fast)], dim=1)
+        parts = [self.jcd(jcd), self.slow(slow), self.fast(fast)]
+        if self.pose is not None:
+            parts.append(self.pose(q.reshape(q.shape[0], q.shape[1], -1).transpose(1, 2)))
+        x = torch.cat(parts, dim=1)
         return self.head(self.body(x).amax(dim=-1))
 
 
@@ -328,6 +335,7 @@ class FoldedNet:
             self.jcd, self.slow, self.fast, self.body = (
                 _folded_stack(s) for s in (net.jcd, net.slow, net.fast, net.body)
             )
+            self.pose = None if net.pose is None else _folded_stack(net.pose)
             h = net.head
             self.head = [_folded_linear(h[0], h[1]), _folded_linear(h[4], h[5]), _folded_linear(h[8])]
         i, j = landmarks.PAIRS
@@ -369,7 +377,10 @@ class FoldedNet:
         slow = np.diff(flat, axis=0, prepend=flat[:1])
         half = flat[::2]
         fast = np.diff(half, axis=0, prepend=half[:1])
-        x = np.concatenate([self._run(self.jcd, jcd), self._run(self.slow, slow), self._run(self.fast, fast)], 1)
+        parts = [self._run(self.jcd, jcd), self._run(self.slow, slow), self._run(self.fast, fast)]
+        if self.pose is not None:
+            parts.append(self._run(self.pose, flat))
+        x = np.concatenate(parts, 1)
         x = self._run(self.body, x).max(0)
         for i, (w, b) in enumerate(self.head):
             # a vector times a matrix: einsum's own loop, ~3x faster here than BLAS's gemv (and one core)
@@ -462,7 +473,7 @@ def _start_from(net: DDNet, init: DDNet) -> None:
 def _fit_loop(windows, y, n_classes, o, progress, init=None) -> DDNet:
     torch.manual_seed(o.seed)
     rng = np.random.default_rng(o.seed)
-    net = DDNet(n_classes, o.filters, o.hidden, o.dropout)
+    net = DDNet(n_classes, o.filters, o.hidden, o.dropout, o.pose)
     if init is not None:
         _start_from(net, init)
     opt = torch.optim.AdamW(net.parameters(), lr=o.lr, weight_decay=o.weight_decay)
@@ -634,7 +645,7 @@ def load(model_dir: str | Path) -> NetModel:
         temperature = float(card["temperature"])
     except (KeyError, TypeError, ValueError) as e:
         raise ConfigError(f"card.json: missing or bad field {e}", str(card_path)) from None
-    net = DDNet(len(classes), opts.filters, opts.hidden, opts.dropout)
+    net = DDNet(len(classes), opts.filters, opts.hidden, opts.dropout, opts.pose)
     try:
         net.load_state_dict(state)
     except RuntimeError as e:
