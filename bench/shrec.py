@@ -130,6 +130,14 @@ FT_GRID = (
     {"init": "shrec", "epochs": 150, "lr": 1e-3},
     {"init": "shrec", "epochs": 150, "lr": 3e-3},
 )
+# With --pose: the network with and without its fourth stream (the landmarks: orientation), from
+# scratch or pre-trained on SHREC'17 with that stream.
+FT_GRID_POSE = (
+    {"init": "scratch", "epochs": 150, "lr": 3e-3, "pose": False},
+    {"init": "scratch", "epochs": 150, "lr": 3e-3, "pose": True},
+    {"init": "shrec", "epochs": 50, "lr": 1e-3, "pose": True},
+    {"init": "shrec", "epochs": 150, "lr": 1e-3, "pose": True},
+)
 
 
 def _accuracy(model, data, idx):
@@ -150,9 +158,11 @@ def guinevere_finetuned(net_kw, log=print):
     data = load_dynamic(scan(DATA / "guinevere"))
     people = sorted(set(data.users))
 
+    grid = FT_GRID_POSE if net_kw.get("pose") else FT_GRID
+
     def fit(idx, cfg):
         part = data.subset(idx)
-        kw = {**net_kw, "epochs": cfg["epochs"], "lr": cfg["lr"]}
+        kw = {**net_kw, "epochs": cfg["epochs"], "lr": cfg["lr"], "pose": cfg.get("pose", False)}
         init = pre if cfg["init"] == "shrec" else None
         return dynamicnet.train(
             part.tracks, part.labels, part.users, dynamicnet.NetOptions(**kw), calibrate=False, init=init
@@ -162,7 +172,7 @@ def guinevere_finetuned(net_kw, log=print):
     for u in people:
         rest = [p for p in people if p != u]
         inner = []
-        for cfg in FT_GRID:
+        for cfg in grid:
             r = m = 0
             for a in rest:
                 tr = [i for i, x in enumerate(data.users) if x == a]
@@ -172,7 +182,7 @@ def guinevere_finetuned(net_kw, log=print):
             inner.append(r / m)
             log(f"  held out {u}: inner {cfg} {r / m:.1%}")
         best = int(np.argmax(inner))  # the first of equals
-        cfg = FT_GRID[best]
+        cfg = grid[best]
         tr = [i for i, x in enumerate(data.users) if x != u]
         te = [i for i, x in enumerate(data.users) if x == u]
         k, m, ms = _accuracy(fit(tr, cfg), data, te)
@@ -186,7 +196,7 @@ def guinevere_finetuned(net_kw, log=print):
         "guinevere_ft_user_accuracy": by_user,
         "guinevere_ft_chosen": chosen,
         "guinevere_ft_inner_accuracy": inner_all,
-        "guinevere_ft_grid": list(FT_GRID),
+        "guinevere_ft_grid": list(grid),
         "guinevere_ft_pretrain_cpu_s": round(pre_cpu, 1),
         "guinevere_ft_ms_per_query_p50": round(float(np.median(np.concatenate(ms_all))), 3),
     }

@@ -225,3 +225,21 @@ def test_a_net_fine_tunes_from_another_nets_weights(trained, tmp_path, capsys):
     assert capsys.readouterr().err.strip().splitlines()[-1] == (
         "--init: only the landmark network starts from a model (train dynamic --method net)"
     )
+
+
+@pytest.mark.parametrize("filters, frames, pose", [(16, 32, True), (32, 48, False)])
+def test_the_folded_network_is_the_torch_network_for_every_shape(filters, frames, pose):
+    import torch
+
+    torch.manual_seed(0)
+    net = dynamicnet.DDNet(5, filters, pose=pose)
+    with torch.no_grad():  # batch-norm statistics away from the identity, so that folding them matters
+        for m in net.modules():
+            if isinstance(m, torch.nn.BatchNorm1d):
+                m.running_mean.normal_(0, 0.3), m.running_var.uniform_(0.5, 2.0)
+                m.weight.normal_(1, 0.2), m.bias.normal_(0, 0.2)
+    net.eval()
+    q = np.random.default_rng(0).normal(size=(frames, 21, 3)).astype(np.float32)
+    with torch.inference_mode():
+        want = net(torch.from_numpy(q[None]))[0].numpy()
+    np.testing.assert_allclose(dynamicnet.FoldedNet(net)(q), want, rtol=1e-4, atol=1e-5)
