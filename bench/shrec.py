@@ -306,14 +306,22 @@ def main():
     if "guinevere" in parts:
         data = load_dynamic(scan(DATA / "guinevere"))
         o = dynamicnet.NetOptions(**{**net_kw, "epochs": args.guinevere_epochs})
-        right, n, accs, ms_all = 0, 0, {}, []
+        right, n, accs, ms_all, fit_acc, recall, confused = 0, 0, {}, [], {}, {}, {}
         for u in sorted(set(data.users)):
             tr = [i for i, x in enumerate(data.users) if x != u]
             te = [i for i, x in enumerate(data.users) if x == u]
             part = data.subset(tr)
             m = dynamicnet.train(part.tracks, part.labels, part.users, o, calibrate=False)
+            own, _ = timed_queries(m, part.tracks)
+            fit_acc[u] = round(float(np.mean([m.classes[k] == c for k, c in zip(own, part.labels)])), 4)
             top, ms = timed_queries(m, [data.tracks[i] for i in te])
             truth = np.array([m.classes.index(data.labels[i]) for i in te])
+            for k, t in zip(top, truth):  # what the held-out users' gestures were taken for
+                r = recall.setdefault(m.classes[t], [0, 0])
+                r[0], r[1] = r[0] + int(k == t), r[1] + 1
+                if k != t:
+                    pair = f"{m.classes[t]} -> {m.classes[k]}"
+                    confused[pair] = confused.get(pair, 0) + 1
             accs[u] = round(float((top == truth).mean()), 4)
             right += int((top == truth).sum())
             n += len(te)
@@ -325,6 +333,9 @@ def main():
             guinevere_net_ms_per_query_p50=round(float(np.median(np.concatenate(ms_all))), 3),
             guinevere_net_epochs=args.guinevere_epochs,
             guinevere_net_pose=bool(args.pose),
+            guinevere_net_training_users_accuracy=fit_acc,
+            guinevere_net_recall={c: f"{r}/{k}" for c, (r, k) in sorted(recall.items())},
+            guinevere_net_confusions=dict(sorted(confused.items(), key=lambda x: -x[1])[:12]),
             guinevere_dtw_anchor=0.924,
         )
         print(f"guinevere leave-one-user-out, net: {right / n:.1%} (DTW 1-NN: 92.4%)")
