@@ -219,6 +219,10 @@ def test_a_net_fine_tunes_from_another_nets_weights(trained, tmp_path, capsys):
     w0, w1 = pre.jcd[0][0][0].weight.detach(), net.jcd[0][0][0].weight.detach()
     assert 0 < float((w1 - w0).norm()) < 0.5 * float(w0.norm())
     assert not torch.equal(w0, w1)
+    posed = tmp_path / "posed"
+    assert main([*args, "--pose", "--out", str(posed)]) == 0  # the stream that sees the hand's orientation
+    model = dynamicmodel.load(posed)
+    assert model.opts.pose and model.net.pose is not None
     capsys.readouterr()
     knn = ["train", "dynamic", "--data", str(test_dir), "--init", str(out), "--out", str(tmp_path / "k")]
     assert main(knn) == 2

@@ -35,6 +35,8 @@ def cmd_train(args) -> int:
 
     if args.init and (args.what != "dynamic" or args.method != "net"):
         raise ConfigError("only the landmark network starts from a model (train dynamic --method net)", "--init")
+    if args.pose and (args.what != "dynamic" or args.method != "net"):
+        raise ConfigError("the pose stream is the landmark network's (train dynamic --method net)", "--pose")
     if args.what == "dynamic":
         return _train_dynamic(args)
     files = data_files(args, args.users, args.exclude_users)
@@ -138,6 +140,7 @@ def _train_net(args, data, summary) -> int:
         "seed": args.seed,
         **({"epochs": args.epochs} if args.epochs else {}),
         **({"min_prob": args.min_prob} if args.min_prob is not None else {}),
+        **({"pose": True} if args.pose else {}),
     }
     init = None
     if args.init:
@@ -147,7 +150,7 @@ def _train_net(args, data, summary) -> int:
         if not isinstance(init, dynamicnet.NetModel):
             raise ConfigError(f"{args.init} is a {init.opts.method} model, not a landmark network", "--init")
         o = init.opts  # the shape must be the pre-trained one's
-        kw.update(frames=o.frames, filters=o.filters, hidden=o.hidden, dropout=o.dropout)
+        kw.update(frames=o.frames, filters=o.filters, hidden=o.hidden, dropout=o.dropout, pose=o.pose)
     model = dynamicnet.train(
         data.tracks,
         data.labels,
@@ -370,6 +373,12 @@ def register(sub) -> None:
     tr.add_argument("--out", required=True, help="model folder to write (weights.safetensors + card.json)")
     tr.add_argument("--timeseries", default="every:10", help="middle, mean or every:K (for recordings)")
     tr.add_argument("--epochs", type=count(1), help="training epochs (default: the model's)")
+    tr.add_argument(
+        "--pose",
+        action="store_true",
+        help="dynamic net: a fourth stream, the landmarks themselves, for gestures told apart by the hand's "
+        "orientation (thumbs up / down; guinevere: 84%% against 62%% without, README)",
+    )
     tr.add_argument(
         "--init",
         help="dynamic net: start from this trained net's weights, all but the last layer (fine-tuning: "
