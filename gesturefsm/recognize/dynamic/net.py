@@ -8,7 +8,10 @@ orientation), the slow motion (frame-to-frame landmark differences) and the fast
 motion (differences every second frame, at half the rate); then convolution blocks
 with pooling, global max pooling and a small classifier. ``filters`` sets the
 width (16: ~0.15 M parameters). The architecture defaults were chosen by
-subject-wise cross-validation on the SHREC'17 train split (bench/shrec.py).
+subject-wise cross-validation on the SHREC'17 train split (bench/shrec.py, README:
+against 32 filters, 48 frames and 80 epochs). ``pose`` adds a fourth stream, the
+landmarks themselves: the three above are blind to a still hand's orientation, which
+some gesture sets (guinevere's thumbs up / down) turn on.
 
 Training augments each window the way skeletons vary: hand scale, a rotation
 about the sensor's axes, speed (a random monotone time warp and a crop of the ends),
@@ -20,7 +23,8 @@ when the top probability is under ``min_prob``.
 The model answers like :class:`~gesturefsm.recognize.dynamic.model.DynamicModel`
 (``classes``, ``predict(tracks) -> Prediction``), so the spotter, scenarios and
 ``gesturefsm eval`` use it unchanged. Queries run one at a time (batch of 1), as
-in the stream.
+in the stream, through :class:`FoldedNet` (numpy, batch norm folded in): the same
+function as the torch network, without torch's per-layer cost at batch 1.
 """
 
 from __future__ import annotations
