@@ -4,6 +4,7 @@ import asyncio
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from gesturefsm.hand.recording import load_recording
 from gesturefsm.recognize.rules.gestureset import load_gestures
@@ -11,6 +12,8 @@ from gesturefsm.ui.dashboard import Dashboard, build, demo
 from gesturefsm.ui.panels import gesture_bars, hand_view, joint_bars, playback_bar
 
 ROOT = Path(__file__).resolve().parents[1]
+# a key waits for the screen to take it, then the test waits for what it does (conftest.py says why)
+pytestmark = pytest.mark.usefixtures("pilot_waits_on_conditions")
 
 
 def _still_hand():
@@ -47,11 +50,14 @@ def _text(app, selector):
 
 
 async def until(pilot, condition, timeout_s: float = 60.0):
-    """Wait for ``condition()`` (the loop acts between its ticks; a loaded machine ticks late)."""
+    """Wait for ``condition()`` (the loop acts between its ticks; a loaded machine ticks late).
+    The app runs while this sleeps; ``pilot.pause`` would also walk every widget each time,
+    which 20 times a second took the GIL from the loop (a 40 s demo ran 1.7x slower)."""
     for _ in range(int(timeout_s / 0.05)):
         if condition():
             return True
-        await pilot.pause(0.05)
+        await asyncio.sleep(0.05)
+    await pilot.pause()
     return condition()
 
 
@@ -152,7 +158,7 @@ def test_recording_a_sample_into_a_dataset_folder(tmp_path):
         assert path.exists(), list(loop.messages)
         frames, meta = load_recording(path)
         assert meta["label"] == "wave" and 40 <= len(frames) <= 60
-        assert f"-> {path}" in _text(app, "#rec-note")
+        assert await until(pilot, lambda: f"-> {path}" in _text(app, "#rec-note"))  # at the next refresh
         app.query_one("#rec-label").value = "not a label!"
         await pilot.click("#record-button")
         assert await until(pilot, lambda: "not recording: 'not a label!' is not a label" in _text(app, "#rec-note"))
@@ -255,8 +261,7 @@ def test_every_page_key_works_from_every_page():
             for key, page in PAGES.items():
                 await pilot.press(start)
                 await pilot.press(key)
-                await pilot.pause(0.05)
-                assert tabs.active == page, f"{start} then {key}"
+                assert await until(pilot, lambda page=page: tabs.active == page), f"{start} then {key}"
 
     _run(script)
 
@@ -267,13 +272,14 @@ def test_inside_a_text_field_digits_type_and_f_keys_or_escape_leave():
         await pilot.press("3")
         await pilot.click("#rec-user")
         await pilot.press("end", "0", "1")
-        assert app.query_one("#rec-user").value == "me01" and tabs.active == "record"
+        assert await until(pilot, lambda: app.query_one("#rec-user").value == "me01")
+        assert tabs.active == "record"
         await pilot.press("f1")  # F1-F4 switch pages from inside a field
-        assert tabs.active == "main"
+        assert await until(pilot, lambda: tabs.active == "main")
         await pilot.press("3")
         await pilot.click("#rec-user")
         await pilot.press("escape", "2")  # escape leaves the field, 2 is a page again
-        assert tabs.active == "configure"
+        assert await until(pilot, lambda: tabs.active == "configure")
 
     _run(script)
 
@@ -281,11 +287,11 @@ def test_inside_a_text_field_digits_type_and_f_keys_or_escape_leave():
 def test_up_and_down_move_between_settings():
     async def script(app, pilot, loop):
         await pilot.press("2")
-        assert app.focused.id == "setting-0"
+        assert await until(pilot, lambda: getattr(app.focused, "id", None) == "setting-0")
         await pilot.press("down", "down")
-        assert app.focused.id == "setting-2"
+        assert await until(pilot, lambda: getattr(app.focused, "id", None) == "setting-2")
         await pilot.press("up")
-        assert app.focused.id == "setting-1"
+        assert await until(pilot, lambda: getattr(app.focused, "id", None) == "setting-1")
 
     _run(script)
 
@@ -347,7 +353,7 @@ def test_a_scenario_shows_its_criteria_live_and_its_result_at_the_end():
 
     async def script(app, pilot, loop):
         assert await until(pilot, lambda: loop.snapshot is not None and loop.snapshot.criteria)
-        assert "clicks(button=button_2, count=1)" in _text(app, "#state")
+        assert await until(pilot, lambda: "clicks(button=button_2, count=1)" in _text(app, "#state"))
         assert await until(pilot, lambda: loop.snapshot.result is not None, timeout_s=300)
         assert loop.snapshot.result == "PASS" and all(o.ok for o in loop.snapshot.criteria)
         assert await until(pilot, lambda: "criteria PASS" in _text(app, "#state"))
