@@ -261,6 +261,7 @@ class BNNClassifier(torch.nn.Module):
         self.l1 = _BayesLinear(n_features, hidden)
         self.l2 = _BayesLinear(hidden, n_classes)
         self.temperature = 1.0
+        self._fixed = None  # (weights' versions, l1 samples, l2 samples): predict's, drawn once
 
     def _logits(self, x: torch.Tensor, s: int, generator: torch.Generator | None = None) -> torch.Tensor:
         h = torch.tanh(torch.einsum("nf,sfh->snh", x, self.l1.sample(s, generator)))
@@ -301,12 +302,23 @@ class BNNClassifier(torch.nn.Module):
 
         return _epochs(n, epochs, batch, rng, step, progress)
 
+    def _fixed_samples(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """The weight samples :meth:`predict` uses (seed 0: the same input always gets the same
+        answer). Drawing them was most of a live frame's time (a few ms in 15 ms), so they are
+        drawn again only when a weight changes (training, loading: each bumps the tensor's version)."""
+        key = tuple((p.data_ptr(), p._version) for p in (self.l1.mu, self.l1.rho, self.l2.mu, self.l2.rho))
+        if self._fixed is None or self._fixed[0] != key:
+            g = torch.Generator().manual_seed(0)
+            self._fixed = (key, self.l1.sample(MC_SAMPLES, g), self.l2.sample(MC_SAMPLES, g))
+        return self._fixed[1], self._fixed[2]
+
     def predict(self, x: np.ndarray):
         """Mean class probabilities, entropy and mutual information of ``x`` (N, F), from fixed
         weight samples."""
         with torch.no_grad():
-            g = torch.Generator().manual_seed(0)  # the same input always gets the same answer
-            logits = self._logits(torch.as_tensor(np.atleast_2d(x), dtype=torch.float32), MC_SAMPLES, g)
+            w1, w2 = self._fixed_samples()
+            h = torch.tanh(torch.einsum("nf,sfh->snh", torch.as_tensor(np.atleast_2d(x), dtype=torch.float32), w1))
+            logits = torch.einsum("snh,shc->snc", h, w2)
             return _info(torch.softmax(logits / self.temperature, -1))
 
 
