@@ -1,6 +1,13 @@
+import os
 from pathlib import Path
 
 import pytest
+
+# torch (and OpenBLAS) on one thread in the tests and the commands they start, before torch is
+# imported: their tensors are small, and on shared cores (a loaded machine, or two pytest-xdist
+# workers on two cores) two threads waiting on each other made a BNN frame 10x slower (measured:
+# 7 ms on one thread, 78 ms on two); OMP_NUM_THREADS set by the caller wins
+os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 SHARED = Path(__file__).resolve().parents[1] / ".." / "shared"
 DATA = SHARED / "data"

@@ -29,8 +29,14 @@ def synthetic_poses(poses, seeds=range(6)):
 
 
 @pytest.fixture(scope="module")
-def model_dir(tmp_path_factory):
-    x, labels = synthetic_poses(["open_hand", "grab", "point", "pinch", "victory"])
+def poses():
+    """Five poses, six seeded performances each, through the hand stage: made once."""
+    return synthetic_poses(["open_hand", "grab", "point", "pinch", "victory"])
+
+
+@pytest.fixture(scope="module")
+def model_dir(tmp_path_factory, poses):
+    x, labels = poses
     m = staticmodel.train(x, labels, "bnn", seed=0)
     return staticmodel.save(m, tmp_path_factory.mktemp("model") / "bnn")
 
@@ -51,8 +57,11 @@ def test_pick_and_place_with_the_learned_recognizer(tmp_path, model_dir):
     assert all(r.gestures.get("grab", 0) >= 1 for r in results)
 
 
-def test_a_pose_the_model_never_saw_does_not_pick(tmp_path):
-    x, labels = synthetic_poses(["open_hand", "point", "pinch", "victory"])  # no grab
+def test_a_pose_the_model_never_saw_does_not_pick(tmp_path, poses):
+    # no grab: the other poses' samples, as synthetic_poses(["open_hand", "point", "pinch", "victory"])
+    # makes them (each pose is its own seeded performance)
+    keep = [i for i, name in enumerate(poses[1]) if name != "grab"]
+    x, labels = poses[0][keep], [poses[1][i] for i in keep]
     m = staticmodel.train(x, labels, "bnn", seed=0)
     sc = _scenario(tmp_path, staticmodel.save(m, tmp_path / "nograb"))
     r = run(sc, seed=0)
