@@ -64,11 +64,9 @@ async def until(pilot, condition, timeout_s: float = 60.0):
 def test_the_demo_runs_at_sensor_rate_and_says_its_source():
     async def script(app, pilot, loop):
         # rates are bench/dashboard.py's to measure; here: the loop runs and the panels follow it
-        for _ in range(100):
-            if loop.snapshot is not None and loop.snapshot.tick.t > 0.5 and app.refreshes >= 3:
-                break
-            await pilot.pause(0.1)
-        assert loop.snapshot.tick.t > 0.5 and app.refreshes >= 3
+        assert await until(
+            pilot, lambda: loop.snapshot is not None and loop.snapshot.tick.t > 0.5 and app.refreshes >= 3
+        )
         assert app.sub_title == "source: synthetic hand (demo operator)"
         assert "interactive" in _text(app, "#state")
         assert "path demo stopped" in _text(app, "#playback")
@@ -298,15 +296,16 @@ def test_up_and_down_move_between_settings():
 
 def test_e_stop_is_red_on_the_main_page():
     async def script(app, pilot, loop):
+        def spans():
+            text = app.query_one("#safety").render()
+            return [(text.plain[sp.start : sp.end], str(sp.style)) for sp in text.spans]
+
+        def red():
+            return any(t == " E-STOP " and "on ansi_red" in style and "bold" in style for t, style in spans())
+
         await pilot.press("e")
-        for _ in range(50):
-            await pilot.pause(0.1)
-            if loop.snapshot.tick.safety.get("estop"):
-                break
-        await pilot.pause(0.2)
-        text = app.query_one("#safety").render()
-        spans = [(text.plain[sp.start : sp.end], str(sp.style)) for sp in text.spans]
-        assert any(t == " E-STOP " and "on ansi_red" in style and "bold" in style for t, style in spans), spans
+        assert await until(pilot, lambda: loop.snapshot.tick.safety.get("estop"))
+        assert await until(pilot, red), spans()  # at the panel's next refresh
 
     _run(script)
 
@@ -326,10 +325,7 @@ def test_nothing_on_the_main_page_is_clipped_at_150x45_or_120x40():
     for size in ((150, 45), (120, 40)):
 
         async def script(app, pilot, loop):
-            for _ in range(50):
-                await pilot.pause(0.1)
-                if app.refreshes > 3 and "grab" in str(app.query_one("#gesture").render()):
-                    break
+            assert await until(pilot, lambda: app.refreshes > 3 and "grab" in str(app.query_one("#gesture").render()))
             assert _clipped(app) == []
             gestures = str(app.query_one("#gesture").render())
             assert "open_hand" in gestures and "grab" in gestures  # the demo's two are always shown
