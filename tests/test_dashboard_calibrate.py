@@ -3,8 +3,12 @@
 import asyncio
 import shutil
 
+import pytest
+
 from gesturefsm.recognize.rules.tune import get_value, thresholds
 from gesturefsm.ui.dashboard import Dashboard, demo
+
+pytestmark = pytest.mark.usefixtures("pilot_waits_on_conditions")
 
 # mmhgr's poses named as the record page names them: a gesture, or none
 AS_RECORDED = {
