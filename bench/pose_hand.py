@@ -48,7 +48,8 @@ def main() -> int:
     files = scan(DATA)
     figures: dict = {"folds": args.folds, "labels": args.labels}
     issue_map = load_label_map(ROOT / "examples" / "labels" / "mmhgr.yaml")
-    lmap = {"16": {}, "mapped": issue_map}.get(args.labels) or load_label_map(args.labels)
+    named = {"16": {}, "mapped": issue_map}
+    lmap = named[args.labels] if args.labels in named else load_label_map(args.labels)  # {} is falsy: no `or`
     for fs in args.features.split(","):
         data = load_static(files, {}, feature_set=fs)
         labels = [lmap.get(l, l) for l in data.labels]
