@@ -25,8 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gesturefsm.hand.dataset import load_label_map, scan
-from gesturefsm.recognize.evaluate import prepare
+from gesturefsm.hand.dataset import load_label_map
 from gesturefsm.recognize.rules.calibrate import (
     CALIBRATION_REACH,
     calibrate,
@@ -37,28 +36,12 @@ from gesturefsm.recognize.rules.calibrate import (
 )
 from gesturefsm.recognize.rules.gestureset import load_gestures
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from rules_louo import mmhgr_indexed  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[1]
-MMHGR = ROOT / ".." / "shared" / "data" / "mmhgr"
 LABELS = ROOT / "examples" / "labels" / "mmhgr.yaml"
 FIGURES = ("accuracy", "recall_open_hand", "recall_grab", "false_grab", "false_point", "false_pinch")
-
-
-def mmhgr_indexed(label_map: dict):
-    """Every right-hand frame of shared mmhgr: features, truth, dataset label, user, index in its recording."""
-    files = scan(MMHGR)
-    data = prepare(files, {}, {f.label for f in files})
-    rows, labels, users, index = [], [], [], []
-    for d in data:
-        for i, (_, processed, _, _) in enumerate(d.frames):
-            pf = processed.get("right")
-            if pf is not None:
-                rows.append(pf.values)
-                labels.append(d.file.label)
-                users.append(d.file.user)
-                index.append(i)
-    labels = np.array(labels)
-    truth = np.array([label_map.get(lab, lab) for lab in labels])
-    return np.array(rows), truth, labels, np.array(users), np.array(index)
 
 
 def main() -> int:

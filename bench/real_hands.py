@@ -36,7 +36,7 @@ from gesturefsm.recognize.rules.gestureset import load_gestures
 from gesturefsm.scenario.study import run_study
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from rules_louo import mmhgr_frames, predict, scores  # noqa: E402
+from rules_louo import mmhgr_frames, mmhgr_indexed, predict, scores  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 MMHGR = ROOT / ".." / "shared" / "data" / "mmhgr"
@@ -102,8 +102,6 @@ def calibrated_files(work: Path, users: list[str]) -> tuple[dict[str, str], Path
     """user -> the rules calibrated to that user (from thresholds chosen without them), and a
     copy of mmhgr holding only the frames no calibration saw (the operator's hands)."""
     import yaml
-
-    from calibrate import mmhgr_indexed
 
     from gesturefsm.recognize.rules.calibrate import calibrate, choose_thresholds, synthetic_guard
     from gesturefsm.yamlio import strip_lines

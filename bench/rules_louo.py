@@ -39,21 +39,28 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / ".." / "shared" / "data"
 
 
-def mmhgr_frames(label_map: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(features (N, F), truth, dataset label, user) of every right-hand frame of shared mmhgr."""
+def mmhgr_indexed(label_map: dict):
+    """Every right-hand frame of shared mmhgr: features (N, F), truth, dataset label, user, and
+    the frame's index in its recording."""
     files = scan(DATA / "mmhgr")
     data = prepare(files, {}, {f.label for f in files})
-    rows, labels, users = [], [], []
+    rows, labels, users, index = [], [], [], []
     for d in data:
-        for _, processed, _, _ in d.frames:
+        for i, (_, processed, _, _) in enumerate(d.frames):
             pf = processed.get("right")
             if pf is not None:
                 rows.append(pf.values)
                 labels.append(d.file.label)
                 users.append(d.file.user)
+                index.append(i)
     labels = np.array(labels)
     truth = np.array([label_map.get(lab, lab) for lab in labels])
-    return np.array(rows), truth, labels, np.array(users)
+    return np.array(rows), truth, labels, np.array(users), np.array(index)
+
+
+def mmhgr_frames(label_map: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(features (N, F), truth, dataset label, user) of every right-hand frame of shared mmhgr."""
+    return mmhgr_indexed(label_map)[:4]
 
 
 def scores(pred: np.ndarray, truth: np.ndarray, labels: np.ndarray) -> dict:

@@ -266,9 +266,14 @@ def cmd_calibrate(args) -> int:
     import yaml
 
     from gesturefsm.hand.dataset import load_label_map, person_files, select_users
-    from gesturefsm.recognize.evaluate import prepare
-    from gesturefsm.recognize.evaluate import frames_of
-    from gesturefsm.recognize.rules.calibrate import calibrate, predict, scores, synthetic_guard
+    from gesturefsm.recognize.rules.calibrate import (
+        CALIBRATION_REACH,
+        calibrate,
+        person_frames,
+        predict,
+        scores,
+        synthetic_guard,
+    )
     from gesturefsm.recognize.rules.gestureset import load_gestures, parse_gestures
     from gesturefsm.yamlio import strip_lines
 
@@ -280,13 +285,10 @@ def cmd_calibrate(args) -> int:
             f"calibration is for one person; this holds {len(people)} ({', '.join(people)}): pick one with --users",
             args.data,
         )
-    data = prepare(files, load_label_map(args.labels), set(gs.names))
-    x, truth = frames_of(data, args.side)
-    if len(truth) == 0:
-        raise ConfigError(f"no {args.side} hand in any recording", args.data)
+    x, truth = person_frames(files, gs.names, load_label_map(args.labels), args.side, args.data)
     missing = [g for g in ("open_hand", "grab") if g in gs.names and g not in set(truth)]
     guard = synthetic_guard(seeds=args.guard_seeds) if args.guard_seeds else None
-    choice = calibrate(gs.raw, x, truth, guard, reach=args.reach)
+    choice = calibrate(gs.raw, x, truth, guard, reach=CALIBRATION_REACH if args.reach is None else args.reach)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     header = (
         f"# calibrated by `gesturefsm calibrate` from {gs.path} to {people[0]}'s {len(truth)} frames in {args.data}\n"
@@ -424,9 +426,7 @@ def register(sub) -> None:
     )
     add_data_args(c)
     c.add_argument("--out", required=True, help="where to write the person's gesture file")
-    c.add_argument(
-        "--reach", type=float, default=0.16, help="how far a threshold may move from the file's (default 0.16)"
-    )
+    c.add_argument("--reach", type=float, help="how far a threshold may move from the file's (default 0.16)")
     c.add_argument(
         "--guard-seeds",
         type=count(0),

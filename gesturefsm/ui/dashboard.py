@@ -457,14 +457,10 @@ class Dashboard(App):
             from gesturefsm.errors import GesturefsmError
             from gesturefsm.hand.dataset import person_files
             from gesturefsm.machine.settings import threshold_key
-            from gesturefsm.recognize.evaluate import frames_of, prepare
-            from gesturefsm.recognize.rules.calibrate import calibrate, synthetic_guard
+            from gesturefsm.recognize.rules.calibrate import calibrate, person_frames, synthetic_guard
 
             try:
-                data = prepare(person_files(folder / user), {}, set(gestures.names))
-                x, truth = frames_of(data)
-                if not len(truth):
-                    raise GesturefsmError(f"{folder / user}: no right hand in the recordings")
+                x, truth = person_frames(person_files(folder / user), gestures.names, where=str(folder / user))
                 choice = calibrate(gestures.raw, x, truth, synthetic_guard(seeds=1))
                 for path, value in choice.moved.items():
                     self._post("set", threshold_key(path), value)

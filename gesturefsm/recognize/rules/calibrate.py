@@ -231,3 +231,16 @@ def synthetic_guard(seeds: int = 10, every: int = 4) -> tuple[np.ndarray, np.nda
                 rows.append(pf.values)
                 labels.append(st.frame.label)
     return np.array(rows), np.array(labels)
+
+
+def person_frames(files, gesture_names, label_map: dict | None = None, side: str = "right", where: str = ""):
+    """(frames (N, F), labels) of ``side`` in one person's recordings ``files``, labels mapped by
+    ``label_map`` onto ``gesture_names`` or ``none``: what :func:`calibrate` takes. No hand at all
+    is a :class:`ConfigError` at ``where``."""
+    from gesturefsm.errors import ConfigError
+    from gesturefsm.recognize.evaluate import frames_of, prepare
+
+    x, truth = frames_of(prepare(files, label_map or {}, set(gesture_names)), side)
+    if len(truth) == 0:
+        raise ConfigError(f"no {side} hand in any recording", where)
+    return x, truth
