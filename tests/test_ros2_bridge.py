@@ -238,12 +238,19 @@ def test_robot_echo_shows_what_arrives_and_what_is_sent():
         t.start()
         wait_for(lambda: any(x.startswith("<- /lbr/joint_states: q [") for x in lines), what="a joint state shown")
         robot.step(robot.q() + 0.01)
-        robot.attach()
         wait_for(
             lambda: any(x.startswith("-> /lbr/forward_position_controller/commands: q [") for x in lines),
             what="a command shown",
         )
-        wait_for(lambda: "-> /lbr/tool/command: on" in lines, what="the tool shown")
+
+        def switch_on() -> bool:
+            # The tool is switched once, not streamed: one put before the echo's late
+            # declaration has reached the robot's session is lost, so switch again.
+            robot.release()
+            robot.attach()
+            return "-> /lbr/tool/command: on" in lines
+
+        wait_for(switch_on, what="the tool shown", poll=0.5)
         done.set()
         t.join()
         assert "listening: /objects/box_a/pose (geometry_msgs/msg/PoseStamped) on key objects/box_a/pose" in lines
