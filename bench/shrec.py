@@ -4,6 +4,7 @@ on SHREC'17 and fine-tuned; the cost of a live query.
 
     python bench/shrec.py [--parts net14,net28,dtw,promp,guinevere,guinevere_ft,latency]
                           [--folds 5] [--only-folds 3,4] [--epochs N] [--filters F] [--frames L]
+                          [--members M] [--candidates 1,3,5]
 
 1. ../shared/data/shrec17 (the official *train* split: 20 subjects, 1960 sequences):
    5 folds of 4 subjects each (subjects in numeric order, fold k = every 5th from the
@@ -14,12 +15,25 @@ on SHREC'17 and fine-tuned; the cost of a live query.
    log-likelihood, 14 classes. ``--epochs/--filters/--frames`` set the network's
    (default: NetOptions', the architecture chosen with this bench on folds 3-4; see the
    README). The official test split (8 other subjects) is not here: others run it.
+   ``--members M`` trains M independently seeded networks a fold (member k: seed k, so member 0 is
+   the single net) and reports, from the same members, every ensemble size in ``--candidates`` up to
+   M (the first N members), by their mean logits (the model's output) and by their mean
+   probabilities (for the comparison).
+   The ensemble size, stated before any ensemble ran (issue 20): NetOptions.members is the
+   smallest N in {1, 3, 5} whose pooled 5-fold 14-class accuracy (top class of the mean logits)
+   is within 0.3 points of the best of the three, provided its live query (``latency``, CPU p50)
+   is at most 2 ms and the CLI's full training (reading, the calibration ensemble on 16
+   subjects, the final one on 20) at most 15 min of a core; the 28-class figures are reported,
+   not chosen on. The logits, not the probabilities, are averaged unless the probabilities'
+   mean is the better by at least 0.3 points on the same folds (one logit vector takes one
+   temperature, fitted to the ensemble, and keeps the single net's code for the probabilities).
 2. ms per query: each held-out window classified alone (batch of 1) with torch on
    one thread, from the track (landmarks, resampling, network) to the class. The
    ``latency`` part times 300 SHREC windows through a 14-class network alone (the
    cost does not depend on the weights) in wall and in process CPU time, the live path
-   and the torch path it replaced interleaved: on shared cores the wall time is mostly
-   waiting for a core, the CPU time is the work.
+   (for every ensemble size in ``--candidates``) and the torch path it replaced (one network)
+   interleaved: on shared cores the wall time is mostly waiting for a core, the CPU time is the
+   work.
 3. ../shared/data/guinevere (3 users, Leap): ``guinevere``, the net trained on two users,
    tested on the third, each in turn; ``guinevere_ft``, the net pre-trained on the whole
    SHREC'17 train split (14 classes; hand21 is both trackers') and fine-tuned on the two
@@ -35,6 +49,7 @@ The last line is JSON.
 import argparse
 import json
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import sys
@@ -81,10 +96,27 @@ def timed_queries(model, tracks):
     return np.array(top), np.array(ms)
 
 
-def cross_validate(kind, tracks, labels, users, groups, net_kw=None, log=print, names=None):
+def _softmax(z):
+    e = np.exp(z - z.max(-1, keepdims=True))
+    return e / e.sum(-1, keepdims=True)
+
+
+def ensemble_tops(model, tracks, sizes):
+    """Top classes of the first N members' mean logits and mean probabilities (temperature 1), for
+    each N in ``sizes``: ``{N: (logit tops, probability tops)}``."""
+    folded = dynamicnet.FoldedNet(model.net)
+    with dynamicnet.one_thread():
+        z = np.array([folded.member_logits(dynamicnet.query_window(tr, model.opts.frames)) for tr in tracks], float)
+    return {n: (z[:, :n].mean(1).argmax(1), _softmax(z[:, :n]).mean(1).argmax(1)) for n in sizes}
+
+
+def cross_validate(kind, tracks, labels, users, groups, net_kw=None, log=print, names=None, sizes=()):
     net_kw = net_kw or {}
     names = names or list(range(len(groups)))
     accs, ms_all, right, n, train_s, train_cpu = [], [], 0, 0, [], []
+    members = dynamicnet.NetOptions(**net_kw).members if kind == "net" else 1
+    sizes = [k for k in sizes if k <= members] if kind == "net" else []
+    ens = {k: {"logits": [0, []], "probs": [0, []]} for k in sizes}  # right in all, per fold
     for k, held in enumerate(groups):
         te = np.isin(users, held)
         tr_i, te_i = np.flatnonzero(~te), np.flatnonzero(te)
@@ -100,6 +132,18 @@ def cross_validate(kind, tracks, labels, users, groups, net_kw=None, log=print, 
         top, ms = timed_queries(m, [tracks[i] for i in te_i])
         truth = np.array([m.classes.index(labels[i]) for i in te_i])
         acc = float((top == truth).mean())
+        if sizes:
+            tops = ensemble_tops(m, [tracks[i] for i in te_i], sizes)
+            if members in tops and not np.array_equal(tops[members][0], top):  # the model's own answer
+                log(f"    note: {int((tops[members][0] != top).sum())} tops differ from the model's (rounding)")
+            for size, (tl, tp) in tops.items():
+                for way, t in (("logits", tl), ("probs", tp)):
+                    ens[size][way][0] += int((t == truth).sum())
+                    ens[size][way][1].append(round(float((t == truth).mean()), 4))
+            log(
+                "    ensembles (first N members, mean logits / mean probabilities): "
+                + ", ".join(f"N={k} {ens[k]['logits'][1][-1]:.1%} / {ens[k]['probs'][1][-1]:.1%}" for k in sizes)
+            )
         accs.append(acc)
         ms_all.append(ms)
         right += int((top == truth).sum())
@@ -109,7 +153,13 @@ def cross_validate(kind, tracks, labels, users, groups, net_kw=None, log=print, 
             f"trained in {train_s[-1]:.0f} s ({train_cpu[-1]:.0f} s CPU), {np.median(ms):.2f} ms per query (p50)"
         )
     ms = np.concatenate(ms_all)
+    by_size = {
+        f"{way}_{k}": {"accuracy": round(ens[k][way][0] / n, 4), "fold_accuracy": ens[k][way][1]}
+        for k in sizes
+        for way in ("logits", "probs")
+    }
     return {
+        **({"members": members, "ensembles": by_size} if kind == "net" else {}),
         "accuracy": right / n,
         "fold_accuracy": [round(a, 4) for a in accs],
         "fold_sd": round(float(np.std(accs)), 4),
@@ -117,6 +167,7 @@ def cross_validate(kind, tracks, labels, users, groups, net_kw=None, log=print, 
         "ms_per_query_mean": round(float(ms.mean()), 3),
         "train_s_mean": round(float(np.mean(train_s)), 1),
         "train_cpu_s_mean": round(float(np.mean(train_cpu)), 1),
+        "train_cpu_s": [round(c, 1) for c in train_cpu],
     }
 
 
@@ -202,17 +253,25 @@ def guinevere_finetuned(net_kw, log=print):
     }
 
 
-def latency(net_kw) -> dict:
+def latency(net_kw, sizes=()) -> dict:
     """ms a query, batch of 1, one thread, from the track to the class: the live path (landmarks,
     resampling and the folded network, NetModel.predict) and, in the same run for comparison, the torch
-    path it replaced (window_points, plain, the traced and frozen network), in wall and CPU time."""
+    path it replaced (window_points, plain, the traced and frozen network), in wall and CPU time; and
+    the live path of an ensemble of each size in ``sizes`` (its members stacked in one FoldedNet), with,
+    for the largest, its members run one FoldedNet after another (what stacking saves)."""
     from cpuref import python_ns
 
     files = scan(DATA / "shrec17")[::6][:300]
     tracks = [track_of(load_any(f.path)[0]) for f in files]
     o = dynamicnet.NetOptions(**net_kw)
-    net = dynamicnet.DDNet(14, o.filters, o.hidden, o.dropout, o.pose).eval()
-    m = dynamicnet.NetModel(o, [str(i) for i in range(14)], net)
+
+    def model_of(n):
+        nets = [dynamicnet.DDNet(14, o.filters, o.hidden, o.dropout, o.pose).eval() for _ in range(n)]
+        net = nets[0] if n == 1 else dynamicnet.Ensemble(nets).eval()
+        return dynamicnet.NetModel(replace(o, members=n), [str(i) for i in range(14)], net)
+
+    m = model_of(o.members)
+    net = dynamicnet.members_of(m.net)[0]
     x = torch.zeros(1, o.frames, dynamicnet.N_POINTS, 3)
     with torch.inference_mode():
         frozen = torch.jit.freeze(torch.jit.trace(net, x))
@@ -224,6 +283,19 @@ def latency(net_kw) -> dict:
         return m._answer(logits, 0.0)  # the same probabilities and labels as predict's
 
     paths = {"live": lambda tr: m.predict([tr]), "torch": torch_path}
+    for n in sizes:
+        paths[f"live_{n}"] = (lambda e: lambda tr: e.predict([tr]))(model_of(n))
+    if sizes and max(sizes) > 1:
+        big = max(sizes)
+        singles = [dynamicnet.FoldedNet(x) for x in dynamicnet.members_of(model_of(big).net)]
+
+        def one_after_another(tr):
+            q = dynamicnet.query_window(tr, o.frames)
+            with dynamicnet.one_thread():
+                logits = np.mean([f(q) for f in singles], 0).astype(float)
+            return m._answer(logits[None], 0.0)
+
+        paths[f"loop_{big}"] = one_after_another
     for f in paths.values():
         for tr in tracks[:10]:
             f(tr)
@@ -241,6 +313,17 @@ def latency(net_kw) -> dict:
         latency_ms_cpu_p50=round(float(np.median(cpu)), 3),
         latency_ms_cpu_mean=round(float(np.mean(cpu)), 3),
         latency_torch_path_ms_cpu_p50=round(float(np.median(times["torch"][1])), 3),
+        latency_members=o.members,
+        latency_ms_cpu_p50_by_members={
+            k.split("_")[1]: round(float(np.median(v[1])), 3) for k, v in times.items() if k.startswith("live_")
+        },
+        latency_ms_wall_p50_by_members={
+            k.split("_")[1]: round(float(np.median(v[0])), 3) for k, v in times.items() if k.startswith("live_")
+        },
+        **{
+            f"latency_ms_cpu_p50_{k}_members_one_after_another": round(float(np.median(v[1])), 3)
+            for k, v in ((k.split("_")[1], v) for k, v in times.items() if k.startswith("loop_"))
+        },
         latency_queries=len(tracks),
         latency_frames=o.frames,
         latency_filters=o.filters,
@@ -252,6 +335,8 @@ def latency(net_kw) -> dict:
         f"it replaced: CPU p50 {res['latency_torch_path_ms_cpu_p50']:.2f} ms); a Python loop step "
         f"{res['python_loop_ns']} ns"
     )
+    if sizes:
+        print(f"by ensemble size, CPU p50 ms: {res['latency_ms_cpu_p50_by_members']}")
     return res
 
 
@@ -264,11 +349,18 @@ def main():
     ap.add_argument("--filters", type=int, help="net width (default: NetOptions')")
     ap.add_argument("--frames", type=int, help="instants a window is resampled to (default: NetOptions')")
     ap.add_argument("--pose", action="store_true", help="the net's fourth stream, the landmarks (orientation)")
+    ap.add_argument("--members", type=int, help="net: ensemble size trained (default: NetOptions')")
+    ap.add_argument(
+        "--candidates",
+        default="1,3,5",
+        help="net: ensemble sizes reported from the first N of the --members trained, and timed by latency",
+    )
     ap.add_argument("--guinevere-epochs", type=int, default=150)
     args = ap.parse_args()
     torch.set_num_threads(1)
     parts = args.parts.split(",")
-    net_kw = {k: getattr(args, k) for k in ("epochs", "filters", "frames", "pose") if getattr(args, k)}
+    net_kw = {k: getattr(args, k) for k in ("epochs", "filters", "frames", "pose", "members") if getattr(args, k)}
+    sizes = [int(k) for k in args.candidates.split(",")] if args.candidates else []
     t0 = time.perf_counter()
     out = {
         "net_parameters_14": dynamicnet.parameter_count(
@@ -294,7 +386,9 @@ def main():
             ("promp", "promp", labels14),
         ):
             if part in parts:
-                r = cross_validate(kind, tracks, labels, users, groups, net_kw, lambda s: print(s, flush=True), names)
+                r = cross_validate(
+                    kind, tracks, labels, users, groups, net_kw, lambda s: print(s, flush=True), names, sizes
+                )
                 print(
                     f"{part}: {r['accuracy']:.1%} (folds sd {r['fold_sd']:.1%}), {r['ms_per_query_p50']:.2f} ms "
                     f"per query p50, {r['train_s_mean']:.0f} s to train a fold",
@@ -302,7 +396,7 @@ def main():
                 )
                 out.update({f"{part}_{k}": v for k, v in r.items()})
     if "latency" in parts:
-        out.update(latency(net_kw))
+        out.update(latency(net_kw, sizes))
     if "guinevere" in parts:
         data = load_dynamic(scan(DATA / "guinevere"))
         o = dynamicnet.NetOptions(**{**net_kw, "epochs": args.guinevere_epochs})

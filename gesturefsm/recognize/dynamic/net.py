@@ -32,7 +32,7 @@ from __future__ import annotations
 import math
 import time
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -67,6 +67,8 @@ class NetOptions:
     calibrate_share: float = 0.2  # share of the training users held out to fit the temperature
     min_prob: float = 0.3
     seed: int = 0
+    # independently seeded networks (member k trains with seed + k) whose logits are averaged
+    members: int = 1
 
     def __post_init__(self) -> None:
         if self.method != "net":
@@ -75,6 +77,8 @@ class NetOptions:
             raise ConfigError(f"frames must be a multiple of 4 and at least 8, got {self.frames}", "frames")
         if self.filters < 2 or self.epochs < 1 or self.batch < 2:
             raise OptionError("epochs", "filters and batch must be at least 2 and epochs at least 1")
+        if self.members < 1:
+            raise OptionError("members", f"NetOptions.members must be at least 1, got {self.members}")
         if not 0.0 <= self.calibrate_share < 1.0:
             raise ConfigError(f"calibrate_share must be in [0, 1), got {self.calibrate_share}", "calibrate_share")
 
@@ -263,6 +267,32 @@ class DDNet(nn.Module):
         return self.head(self.body(x).amax(dim=-1))
 
 
+class Ensemble(nn.Module):
+    """Independently trained :class:`DDNet` members of one shape: their logits averaged (B, C).
+
+    The logits, not the probabilities, are averaged: the ensemble is then one logit vector like a
+    single network, so one softmax temperature is fitted to it as to a single net (on the ensemble's
+    held-out logits), and the members' last layers fold into one average. On the SHREC'17 folds the
+    two averages gave nearly the same top class (bench/shrec.py's ``net14_prob_average`` figures)."""
+
+    def __init__(self, nets: list[DDNet]):
+        super().__init__()
+        self.members = nn.ModuleList(nets)
+
+    def member_logits(self, q: torch.Tensor) -> torch.Tensor:
+        """Every member's class logits (N, B, C) of landmark windows ``q`` (B, L, 21, 3)."""
+        return torch.stack([m(q) for m in self.members])
+
+    def forward(self, q: torch.Tensor) -> torch.Tensor:
+        """The members' mean class logits (B, C) of landmark windows ``q`` (B, L, 21, 3)."""
+        return self.member_logits(q).mean(0)
+
+
+def members_of(net: nn.Module) -> list[DDNet]:
+    """The networks of a model's ``net``: an :class:`Ensemble`'s members, or the one :class:`DDNet`."""
+    return list(net.members) if isinstance(net, Ensemble) else [net]
+
+
 def parameter_count(net: nn.Module) -> int:
     """Trainable parameters."""
     return sum(p.numel() for p in net.parameters() if p.requires_grad)
@@ -282,42 +312,76 @@ def _matmul(x: np.ndarray, w: np.ndarray, wt: torch.Tensor) -> np.ndarray:
     return torch.mm(torch.from_numpy(x), wt).numpy()
 
 
-def _folded_conv(seq: nn.Sequential) -> tuple[int, np.ndarray, torch.Tensor, np.ndarray]:
-    """A conv + batch-norm block as (kernel, weights (K*Cin, Cout), the same as a tensor, bias (Cout,))
-    for time-major input: row ``o*Cin + c`` of the weights takes input channel c at time ``o - K//2``."""
-    conv, bn = seq[0], seq[1]
-    scale = bn.weight / torch.sqrt(bn.running_var + bn.eps)
-    w = conv.weight * scale[:, None, None]  # (Cout, Cin, K)
-    out, cin, k = w.shape
-    wt = np.ascontiguousarray(w.permute(2, 1, 0).reshape(k * cin, out).numpy(), np.float32)
-    return k, wt, torch.from_numpy(wt), (bn.bias - bn.running_mean * scale).numpy().astype(np.float32)
+def _member_matmul(x: np.ndarray, w: np.ndarray, wt: torch.Tensor) -> np.ndarray:
+    """Every member's ``x[n] @ w[n]`` (N, T, Cout) in one call: one member's as :func:`_matmul`, more
+    members' as one stacked product (numpy's for the small ones, torch's ``bmm`` for the large)."""
+    if x.shape[0] == 1:
+        return _matmul(x[0], w[0], wt)[None]
+    if x.size * w.shape[2] < _TORCH_MACS:
+        return np.matmul(x, w)
+    return torch.bmm(torch.from_numpy(np.ascontiguousarray(x)), wt).numpy()
 
 
-def _folded_linear(lin: nn.Linear, bn: nn.BatchNorm1d | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """A linear layer (and the batch norm after it) as (weights (Cin, Cout), bias)."""
-    w, b = lin.weight, lin.bias
-    if bn is not None:
+def _folded_conv(seqs: list) -> tuple:
+    """The members' conv + batch-norm blocks as ``("conv", kernel, weights (N, K*Cin, Cout), the same as a
+    tensor (one member: its (K*Cin, Cout)), bias (N, 1, Cout))`` for time-major input: row ``o*Cin + c``
+    of a member's weights takes input channel c at time ``o - K//2``."""
+    ws, bs = [], []
+    for seq in seqs:
+        conv, bn = seq[0], seq[1]
         scale = bn.weight / torch.sqrt(bn.running_var + bn.eps)
-        w, b = w * scale[:, None], (b - bn.running_mean) * scale + bn.bias
-    return np.ascontiguousarray(w.T.numpy(), np.float32), b.numpy().astype(np.float32)
+        w = conv.weight * scale[:, None, None]  # (Cout, Cin, K)
+        out, cin, k = w.shape
+        ws.append(w.permute(2, 1, 0).reshape(k * cin, out))
+        bs.append(bn.bias - bn.running_mean * scale)
+    w = np.ascontiguousarray(torch.stack(ws).numpy(), np.float32)
+    wt = torch.from_numpy(w[0] if len(seqs) == 1 else w)
+    return "conv", k, w, wt, torch.stack(bs).numpy().astype(np.float32)[:, None, :]
 
 
-def _folded_stack(seq: nn.Module) -> list:
-    """A convolution stack as steps: ``(k, w, wt, b)`` a convolution + batch norm + leaky ReLU, ``None`` a
-    max-pool by 2; dropout drops out (eval)."""
+def _folded_linear(lins: list, bns: list | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The members' linear layers (and the batch norms after them) as (weights (N, Cin, Cout), bias (N, Cout))."""
+    ws, bs = [], []
+    for lin, bn in zip(lins, bns or [None] * len(lins)):
+        w, b = lin.weight, lin.bias
+        if bn is not None:
+            scale = bn.weight / torch.sqrt(bn.running_var + bn.eps)
+            w, b = w * scale[:, None], (b - bn.running_mean) * scale + bn.bias
+        ws.append(w.T)
+        bs.append(b)
+    return np.ascontiguousarray(torch.stack(ws).numpy(), np.float32), torch.stack(bs).numpy().astype(np.float32)
+
+
+def _folded_stack(seqs: list) -> list:
+    """The members' convolution stacks (one module each, of one shape) as steps: ``("conv", ...)`` a
+    convolution + batch norm + leaky ReLU (:func:`_folded_conv`), ``("pool",)`` a max-pool by 2;
+    dropout drops out (eval)."""
     steps = []
-    for mod in seq:
+    for mods in zip(*seqs):
+        mod = mods[0]
         if isinstance(mod, nn.Sequential) and isinstance(mod[0], nn.Conv1d):
             if mod[0].kernel_size[0] not in (1, 3) or mod[0].padding[0] != mod[0].kernel_size[0] // 2:
                 raise TypeError(f"no folded form for a kernel of {mod[0].kernel_size[0]}")
-            steps.append(_folded_conv(mod))
+            steps.append(_folded_conv(mods))
         elif isinstance(mod, nn.Sequential):
-            steps += _folded_stack(mod)
+            steps += _folded_stack(mods)
         elif isinstance(mod, nn.MaxPool1d):
-            steps.append(None)
+            steps.append(("pool",))
         elif not isinstance(mod, (nn.Dropout, nn.Dropout1d)):
             raise TypeError(f"no folded form for {type(mod).__name__}")
     return steps
+
+
+def _shared_input(steps: list) -> list:
+    """A stream's steps with its first (kernel-1) convolution made one product for every member: the
+    members read the same input, so their weights sit side by side, ``("shared", (Cin, N*Cout), tensor,
+    bias (N*Cout,), N)``."""
+    kind, k, w, _, b = steps[0]
+    if kind != "conv" or k != 1:
+        raise TypeError("a stream's first layer is a kernel-1 convolution")
+    n, cin, cout = w.shape
+    side = np.ascontiguousarray(w.transpose(1, 0, 2).reshape(cin, n * cout))
+    return [("shared", side, torch.from_numpy(side), b.reshape(-1), n), *steps[1:]]
 
 
 def _leaky(y: np.ndarray) -> np.ndarray:
@@ -326,22 +390,30 @@ def _leaky(y: np.ndarray) -> np.ndarray:
 
 
 class FoldedNet:
-    """A :class:`DDNet`'s eval-mode forward for one window in numpy float32: time-major, batch norm
-    folded into the weights, each convolution one matrix product. The same function as
+    """A :class:`DDNet`'s (or an :class:`Ensemble`'s) eval-mode forward for one window in numpy float32:
+    time-major, batch norm folded into the weights, each convolution one matrix product for all the
+    members at once (their first layers side by side, the rest stacked). The same function as
     ``net.eval()(q[None])[0]`` to float rounding (tests/test_shrec_net.py). At batch 1 the layers are
     tiny and a torch call costs several microseconds whatever its size, so the traced, frozen network
     spent most of a query around its products (bench/shrec.py's latency part). Built from the
     network as it is: rebuild it after changing the weights. Call it under :func:`one_thread`: on
     two threads torch's products wait on each other (measured at load: 0.9 ms for one of 34 us)."""
 
-    def __init__(self, net: DDNet):
+    def __init__(self, net: nn.Module):
+        nets = members_of(net)
+        self.members = len(nets)
         with torch.no_grad():
-            self.jcd, self.slow, self.fast, self.body = (
-                _folded_stack(s) for s in (net.jcd, net.slow, net.fast, net.body)
+            self.jcd, self.slow, self.fast = (
+                _shared_input(_folded_stack([getattr(m, s) for m in nets])) for s in ("jcd", "slow", "fast")
             )
-            self.pose = None if net.pose is None else _folded_stack(net.pose)
-            h = net.head
-            self.head = [_folded_linear(h[0], h[1]), _folded_linear(h[4], h[5]), _folded_linear(h[8])]
+            self.pose = None if nets[0].pose is None else _shared_input(_folded_stack([m.pose for m in nets]))
+            self.body = _folded_stack([m.body for m in nets])
+            hs = [m.head for m in nets]
+            self.head = [
+                _folded_linear([h[0] for h in hs], [h[1] for h in hs]),
+                _folded_linear([h[4] for h in hs], [h[5] for h in hs]),
+                _folded_linear([h[8] for h in hs]),
+            ]
         i, j = landmarks.PAIRS
         # the 210 pair differences as one product: +1 at the first joint, -1 at the second (exact)
         self.pair_diff = np.zeros((N_POINTS, len(i)), np.float32)
@@ -350,27 +422,36 @@ class FoldedNet:
 
     @staticmethod
     def _run(steps: list, x: np.ndarray) -> np.ndarray:
-        """A folded stack on time-major ``x`` (T, C)."""
+        """Folded steps on time-major ``x``: (T, C) before a ``shared`` step, else (N, T, C)."""
         for step in steps:
-            if step is None:
-                n = x.shape[0] // 2
-                x = x[: 2 * n].reshape(n, 2, -1).max(1)
+            kind = step[0]
+            if kind == "pool":
+                m, t, c = x.shape
+                x = x[:, : t // 2 * 2].reshape(m, t // 2, 2, c).max(2)
                 continue
-            k, w, wt, b = step
+            if kind == "shared":  # (T, Cin) -> every member's channels side by side -> (N, T, Cout)
+                _, w, wt, b, m = step
+                z = _matmul(x, w, wt)
+                z += b
+                x = _leaky(z).reshape(len(z), m, -1).transpose(1, 0, 2)
+                if m > 1:
+                    x = np.ascontiguousarray(x)
+                continue
+            _, k, w, wt, b = step
             if k == 3:  # the shifted copies side by side (zero padding), then one product
-                t, c = x.shape
-                cols = np.zeros((t, 3 * c), np.float32)
-                cols[1:, :c] = x[:-1]
-                cols[:, c : 2 * c] = x
-                cols[:-1, 2 * c :] = x[1:]
+                m, t, c = x.shape
+                cols = np.zeros((m, t, 3 * c), np.float32)
+                cols[:, 1:, :c] = x[:, :-1]
+                cols[:, :, c : 2 * c] = x
+                cols[:, :-1, 2 * c :] = x[:, 1:]
                 x = cols
-            z = _matmul(x, w, wt)
+            z = _member_matmul(x, w, wt)
             z += b
             x = _leaky(z)
         return x
 
-    def __call__(self, q: np.ndarray) -> np.ndarray:
-        """Logits ``(C,)`` of one resampled window ``q`` (L, 21, 3)."""
+    def member_logits(self, q: np.ndarray) -> np.ndarray:
+        """Every member's logits ``(N, C)`` of one resampled window ``q`` (L, 21, 3)."""
         q = np.asarray(q, np.float32)
         n = q.shape[0]
         # per coordinate and contiguous: numpy multiplies a strided stack without BLAS, ~25x slower
@@ -384,25 +465,30 @@ class FoldedNet:
         parts = [self._run(self.jcd, jcd), self._run(self.slow, slow), self._run(self.fast, fast)]
         if self.pose is not None:
             parts.append(self._run(self.pose, flat))
-        x = np.concatenate(parts, 1)
-        x = self._run(self.body, x).max(0)
+        x = np.concatenate(parts, 2)
+        x = self._run(self.body, x).max(1)  # (N, C)
         for i, (w, b) in enumerate(self.head):
-            # a vector times a matrix: einsum's own loop, ~3x faster here than BLAS's gemv (and one core)
-            x = np.einsum("i,ij->j", x, w) + b
+            # vectors times matrices: einsum's own loop, ~3x faster here than BLAS's gemv (and one core)
+            x = np.einsum("ni,nij->nj", x, w) + b
             if i < len(self.head) - 1:
                 x = _leaky(x)
         return x
+
+    def __call__(self, q: np.ndarray) -> np.ndarray:
+        """Logits ``(C,)`` of one resampled window ``q`` (L, 21, 3): the members' mean (:class:`Ensemble`)."""
+        x = self.member_logits(q)
+        return x[0] if self.members == 1 else x.mean(0)
 
 
 # -- the model -------------------------------------------------------------------
 @dataclass
 class NetModel:
-    """A trained network recognizer: its options, classes, the network, the softmax temperature and
-    the training card."""
+    """A trained network recognizer: its options, classes, the network (a :class:`DDNet`, or an
+    :class:`Ensemble` of ``opts.members`` of them), the softmax temperature and the training card."""
 
     opts: NetOptions
     classes: list[str]
-    net: DDNet
+    net: DDNet | Ensemble
     temperature: float = 1.0
     card: dict = field(default_factory=dict)
     _folded: FoldedNet | None = field(default=None, repr=False)
@@ -461,6 +547,19 @@ def _fit(windows, y: np.ndarray, n_classes: int, o: NetOptions, progress=None, i
     one starting from ``init``'s weights (all but the last layer, whose classes differ)."""
     with one_thread():
         return _fit_loop(windows, y, n_classes, o, progress, init)
+
+
+def _fit_members(windows, y, n_classes: int, o: NetOptions, progress=None, init=None) -> DDNet | Ensemble:
+    """``o.members`` networks trained one after another, member k with seed ``o.seed + k`` (so a
+    member is the same network whatever the ensemble's size, and member 0 is the single net of
+    ``seed``); member k of a pre-trained ``init`` starts member k (modulo its size). One member is
+    a plain :class:`DDNet`, more an :class:`Ensemble`."""
+    starts = members_of(init) if init is not None else [None]
+    nets = [
+        _fit(windows, y, n_classes, replace(o, seed=o.seed + k), progress, starts[k % len(starts)])
+        for k in range(o.members)
+    ]
+    return nets[0] if len(nets) == 1 else Ensemble(nets).eval()
 
 
 def _start_from(net: DDNet, init: DDNet) -> None:
@@ -551,6 +650,9 @@ def train(
 ) -> NetModel:
     """Train on tracks (one per recording) labelled ``labels`` by ``users``; with ``calibrate``, first
     a model without some users to fit the temperature on them (training takes ~1.8x as long). With
+    ``opts.members`` above 1, that many networks each time (seeds ``seed + k``), the temperature fitted
+    to their mean logits on the held-out users (one split for all members: the ensemble's
+    temperature needs users none of its members saw), ``members`` times the training. With
     ``init``, a model of the same width trained on other data (hand21 is every tracker's), the
     networks start from its weights: fine-tuning, for data sets too small to learn from scratch."""
     o = opts or NetOptions()
@@ -567,7 +669,7 @@ def train(
         held = _calibration_split(users_a, o.calibrate_share, o.seed)
         if len(set(y[~held])) == len(classes) and held.any():
             keep = [w for w, h in zip(windows, held) if not h]
-            part = _fit(keep, y[~held], len(classes), o, progress, init and init.net)
+            part = _fit_members(keep, y[~held], len(classes), o, progress, init and init.net)
             m = NetModel(o, classes, part)
             lg = np.array([m.logits(plain(p, t, o.frames)[None])[0] for (p, t), h in zip(windows, held) if h])
             temperature = fit_temperature(lg, y[held])
@@ -577,7 +679,7 @@ def train(
                 "heldout_accuracy": round(float((lg.argmax(1) == y[held]).mean()), 4),
                 "temperature": temperature,
             }
-    net = _fit(windows, y, len(classes), o, progress, init and init.net)
+    net = _fit_members(windows, y, len(classes), o, progress, init and init.net)
     card = {
         "trained_s": round(time.perf_counter() - t0, 2),
         "samples": len(tracks),
@@ -612,7 +714,8 @@ def leave_one_user_out(data, opts: NetOptions | None = None):
 
 # -- files -----------------------------------------------------------------------
 def save(model: NetModel, out: str | Path) -> Path:
-    """Write the model folder (weights.safetensors + card.json)."""
+    """Write the model folder (weights.safetensors + card.json); an ensemble's weights are its members'
+    under ``members.K.``, a single network's as before ensembles."""
     state = {k: v for k, v in model.net.state_dict().items()}
     card = {
         "format": FORMAT,
@@ -627,7 +730,8 @@ def save(model: NetModel, out: str | Path) -> Path:
 
 
 def load(model_dir: str | Path) -> NetModel:
-    """A saved model; refused when its landmark set, options or weights do not fit this code."""
+    """A saved model (one network or an ensemble, by its card's ``members``); refused when its landmark
+    set, options or weights do not fit this code."""
     card, state, card_path = modelcard.read(model_dir, FORMAT, VERSION)
     lm = card.get("landmarks")
     mine = landmarks.describe()
@@ -644,12 +748,14 @@ def load(model_dir: str | Path) -> NetModel:
             str(card_path),
         )
     try:
-        opts = NetOptions(**card["options"])
+        # folders from before ensembles have no "members": one network
+        opts = NetOptions(**{"members": 1, **card["options"]})
         classes = list(card["classes"])
         temperature = float(card["temperature"])
     except (KeyError, TypeError, ValueError) as e:
         raise ConfigError(f"card.json: missing or bad field {e}", str(card_path)) from None
-    net = DDNet(len(classes), opts.filters, opts.hidden, opts.dropout, opts.pose)
+    nets = [DDNet(len(classes), opts.filters, opts.hidden, opts.dropout, opts.pose) for _ in range(opts.members)]
+    net = nets[0] if len(nets) == 1 else Ensemble(nets)
     try:
         net.load_state_dict(state)
     except RuntimeError as e:
