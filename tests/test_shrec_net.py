@@ -214,15 +214,17 @@ def test_a_net_fine_tunes_from_another_nets_weights(trained, tmp_path, capsys):
     card = json.loads((tuned / "card.json").read_text())
     assert card["training"]["pretrained"]["classes"] == ["grab", "swipe_right", "swipe_up"]
     assert card["training"]["init"] == str(out)
-    pre, net = dynamicmodel.load(out).net, dynamicmodel.load(tuned).net
+    # the first members: member k starts from the pre-trained ensemble's member k
+    pre, net = (dynamicnet.members_of(dynamicmodel.load(m).net)[0] for m in (out, tuned))
     # one epoch at the peak learning rate's first tenth: the first layer moved only a little from its start
     w0, w1 = pre.jcd[0][0][0].weight.detach(), net.jcd[0][0][0].weight.detach()
     assert 0 < float((w1 - w0).norm()) < 0.5 * float(w0.norm())
     assert not torch.equal(w0, w1)
     posed = tmp_path / "posed"
-    assert main([*args, "--pose", "--out", str(posed)]) == 0  # the stream that sees the hand's orientation
+    # the stream that sees the hand's orientation (one network is enough to show it)
+    assert main([*args, "--pose", "--members", "1", "--out", str(posed)]) == 0
     model = dynamicmodel.load(posed)
-    assert model.opts.pose and model.net.pose is not None
+    assert model.opts.pose and all(m.pose is not None for m in dynamicnet.members_of(model.net))
     capsys.readouterr()
     knn = ["train", "dynamic", "--data", str(test_dir), "--init", str(out), "--out", str(tmp_path / "k")]
     assert main(knn) == 2
@@ -231,19 +233,103 @@ def test_a_net_fine_tunes_from_another_nets_weights(trained, tmp_path, capsys):
     )
 
 
-@pytest.mark.parametrize("filters, frames, pose", [(16, 32, True), (32, 48, False)])
-def test_the_folded_network_is_the_torch_network_for_every_shape(filters, frames, pose):
+def _random_net(classes, filters=16, pose=False, seed=0):
+    """An untrained network whose batch-norm statistics are away from the identity, so that folding
+    them matters."""
     import torch
 
-    torch.manual_seed(0)
-    net = dynamicnet.DDNet(5, filters, pose=pose)
-    with torch.no_grad():  # batch-norm statistics away from the identity, so that folding them matters
+    torch.manual_seed(seed)
+    net = dynamicnet.DDNet(classes, filters, pose=pose)
+    with torch.no_grad():
         for m in net.modules():
             if isinstance(m, torch.nn.BatchNorm1d):
                 m.running_mean.normal_(0, 0.3), m.running_var.uniform_(0.5, 2.0)
                 m.weight.normal_(1, 0.2), m.bias.normal_(0, 0.2)
-    net.eval()
+    return net.eval()
+
+
+@pytest.mark.parametrize("filters, frames, pose", [(16, 32, True), (32, 48, False)])
+def test_the_folded_network_is_the_torch_network_for_every_shape(filters, frames, pose):
+    import torch
+
+    net = _random_net(5, filters, pose)
     q = np.random.default_rng(0).normal(size=(frames, 21, 3)).astype(np.float32)
     with torch.inference_mode():
         want = net(torch.from_numpy(q[None]))[0].numpy()
     np.testing.assert_allclose(dynamicnet.FoldedNet(net)(q), want, rtol=1e-4, atol=1e-5)
+
+
+@pytest.mark.parametrize("members, pose", [(3, False), (2, True)])
+def test_an_ensembles_folded_network_is_its_torch_network(members, pose):
+    """All the members in one folded pass give each member's torch logits, and their mean is the
+    ensemble's output."""
+    import torch
+
+    ens = dynamicnet.Ensemble([_random_net(5, 16, pose, seed=k) for k in range(members)]).eval()
+    q = np.random.default_rng(1).normal(size=(32, 21, 3)).astype(np.float32)
+    with torch.inference_mode():
+        each = ens.member_logits(torch.from_numpy(q[None]))[:, 0].numpy()
+        want = ens(torch.from_numpy(q[None]))[0].numpy()
+    folded = dynamicnet.FoldedNet(ens)
+    assert folded.members == members and len({round(float(e[0]), 3) for e in each}) == members  # apart
+    np.testing.assert_allclose(folded.member_logits(q), each, rtol=1e-4, atol=1e-5)
+    np.testing.assert_allclose(folded(q), want, rtol=1e-4, atol=1e-5)
+    np.testing.assert_allclose(want, each.mean(0), rtol=1e-5, atol=1e-6)
+
+
+@pytest.fixture(scope="module")
+def test_data(trained):
+    from gesturefsm.hand.dataset import scan
+    from gesturefsm.recognize.dynamic.data import load_dynamic
+
+    return load_dynamic(scan(trained[1]))
+
+
+def test_an_ensemble_is_its_seeded_members_and_saves_and_loads(test_data, tmp_path):
+    """Member k trains as the single net of seed k would (so an ensemble's first member is the single
+    net); the folder holds every member and loads to the same logits and temperature."""
+    import torch
+
+    d = test_data
+    one = dynamicnet.train(d.tracks, d.labels, d.users, dynamicnet.NetOptions(epochs=2, members=1), calibrate=False)
+    opts = dynamicnet.NetOptions(epochs=2, members=2)
+    ens = dynamicnet.train(d.tracks, d.labels, d.users, opts)
+    assert isinstance(ens.net, dynamicnet.Ensemble) and ens.card["calibration"]["heldout_users"]
+    first, second = ens.net.members
+    w = [m.jcd[0][0][0].weight for m in (one.net, first, second)]
+    assert torch.equal(w[0], w[1]) and not torch.equal(w[1], w[2])
+    dynamicnet.save(ens, tmp_path / "ens")
+    back = dynamicmodel.load(tmp_path / "ens")
+    assert back.opts.members == 2 and back.temperature == ens.temperature and len(back.net.members) == 2
+    q = np.array([dynamicnet.plain(*dynamicnet.window_points(t), 32) for t in d.tracks[:5]])
+    np.testing.assert_array_equal(back.logits(q), ens.logits(q))
+    assert back.predict(d.tracks[:5]).labels == ens.predict(d.tracks[:5]).labels
+
+
+def test_a_model_folder_from_before_ensembles_still_loads(test_data, tmp_path):
+    """A card without ``members`` (written before ensembles) is one network, its weights unprefixed."""
+    from safetensors.numpy import load_file
+
+    d = test_data
+    m = dynamicnet.train(d.tracks, d.labels, d.users, dynamicnet.NetOptions(epochs=1, members=1), calibrate=False)
+    out = dynamicnet.save(m, tmp_path / "old")
+    card_path = tmp_path / "old" / "card.json"
+    card = json.loads(card_path.read_text())
+    del card["options"]["members"]
+    card_path.write_text(json.dumps(modelcard.seal(card)))
+    assert not any(k.startswith("members.") for k in load_file(tmp_path / "old" / modelcard.WEIGHTS))
+    old = dynamicmodel.load(out)
+    assert old.opts.members == 1 and isinstance(old.net, dynamicnet.DDNet)
+    assert old.predict(d.tracks[:3]).labels == m.predict(d.tracks[:3]).labels
+
+
+def test_the_cli_trains_an_ensemble_and_only_of_the_net(trained, tmp_path, capsys):
+    _, test_dir = trained
+    args = ["train", "dynamic", "--data", str(test_dir), "--epochs", "1", "--members", "2", "--json"]
+    assert main([*args, "--method", "net", "--out", str(tmp_path / "e")]) == 0
+    assert json.loads((tmp_path / "e" / "card.json").read_text())["options"]["members"] == 2
+    capsys.readouterr()
+    assert main([*args, "--out", str(tmp_path / "k")]) == 2  # the kNN model
+    assert capsys.readouterr().err.strip().splitlines()[-1] == (
+        "--members: an ensemble is the landmark network's (train dynamic --method net)"
+    )

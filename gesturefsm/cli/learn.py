@@ -37,6 +37,8 @@ def cmd_train(args) -> int:
         raise ConfigError("only the landmark network starts from a model (train dynamic --method net)", "--init")
     if args.pose and (args.what != "dynamic" or args.method != "net"):
         raise ConfigError("the pose stream is the landmark network's (train dynamic --method net)", "--pose")
+    if args.members and (args.what != "dynamic" or args.method != "net"):
+        raise ConfigError("an ensemble is the landmark network's (train dynamic --method net)", "--members")
     if args.what == "dynamic":
         return _train_dynamic(args)
     files = data_files(args, args.users, args.exclude_users)
@@ -141,6 +143,7 @@ def _train_net(args, data, summary) -> int:
         **({"epochs": args.epochs} if args.epochs else {}),
         **({"min_prob": args.min_prob} if args.min_prob is not None else {}),
         **({"pose": True} if args.pose else {}),
+        **({"members": args.members} if args.members else {}),
     }
     init = None
     if args.init:
@@ -385,6 +388,11 @@ def register(sub) -> None:
         "--init",
         help="dynamic net: start from this trained net's weights, all but the last layer (fine-tuning: "
         "hand21 is every tracker's, e.g. a SHREC'17 net tuned on Leap recordings)",
+    )
+    tr.add_argument(
+        "--members",
+        type=count(1),
+        help="dynamic net: independently seeded networks averaged (default: NetOptions.members, README)",
     )
     tr.add_argument("--seed", type=count(0), default=0, help="random seed of the training")
     tr.add_argument("--abstain", help="unknown when e.g. max_prob=0.6,epistemic=0.3 (default max_prob=0.6)")

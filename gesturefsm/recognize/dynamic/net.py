@@ -18,7 +18,9 @@ about the sensor's axes, speed (a random monotone time warp and a crop of the en
 joint noise and dropped frames. Probabilities are calibrated by a softmax
 temperature fitted on held-out users of the training set (a model trained without
 them, then the final one on everyone with the same epochs); ``unknown`` is said
-when the top probability is under ``min_prob``.
+when the top probability is under ``min_prob``. ``members`` trains that many networks with
+seeds ``seed``, ``seed + 1``, ... (an :class:`Ensemble`) and averages their logits; the temperature is
+then fitted to the ensemble's mean logits.
 
 The model answers like :class:`~gesturefsm.recognize.dynamic.model.DynamicModel`
 (``classes``, ``predict(tracks) -> Prediction``), so the spotter, scenarios and
@@ -67,8 +69,9 @@ class NetOptions:
     calibrate_share: float = 0.2  # share of the training users held out to fit the temperature
     min_prob: float = 0.3
     seed: int = 0
-    # independently seeded networks (member k trains with seed + k) whose logits are averaged
-    members: int = 1
+    # independently seeded networks (member k trains with seed + k) whose logits are averaged; 3 chosen
+    # by subject-wise cross-validation on SHREC'17 against 1 and 5 (bench/shrec.py, README)
+    members: int = 3
 
     def __post_init__(self) -> None:
         if self.method != "net":
@@ -686,6 +689,7 @@ def train(
         "users": sorted(set(users)),
         "counts": {c: labels.count(c) for c in classes},
         "parameters": parameter_count(net),
+        "parameters_per_member": parameter_count(members_of(net)[0]),
         "calibration": calib,
         **(
             {"pretrained": {"classes": init.classes, **{k: init.card.get(k) for k in ("samples", "data")}}}
