@@ -139,7 +139,7 @@ def cross_validate(kind, tracks, labels, users, groups, net_kw=None, log=print, 
             for size, (tl, tp) in tops.items():
                 for way, t in (("logits", tl), ("probs", tp)):
                     ens[size][way][0] += int((t == truth).sum())
-                    ens[size][way][1].append(round(float((t == truth).mean()), 4))
+                    ens[size][way][1].append(float((t == truth).mean()))
             log(
                 "    ensembles (first N members, mean logits / mean probabilities): "
                 + ", ".join(f"N={k} {ens[k]['logits'][1][-1]:.1%} / {ens[k]['probs'][1][-1]:.1%}" for k in sizes)
@@ -154,7 +154,10 @@ def cross_validate(kind, tracks, labels, users, groups, net_kw=None, log=print, 
         )
     ms = np.concatenate(ms_all)
     by_size = {
-        f"{way}_{k}": {"accuracy": round(ens[k][way][0] / n, 4), "fold_accuracy": ens[k][way][1]}
+        f"{way}_{k}": {
+            "accuracy": round(ens[k][way][0] / n, 4),
+            "fold_accuracy": [round(a, 4) for a in ens[k][way][1]],
+        }
         for k in sizes
         for way in ("logits", "probs")
     }
