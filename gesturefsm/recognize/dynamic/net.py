@@ -275,8 +275,9 @@ class Ensemble(nn.Module):
 
     The logits, not the probabilities, are averaged: the ensemble is then one logit vector like a
     single network, so one softmax temperature is fitted to it as to a single net (on the ensemble's
-    held-out logits), and the members' last layers fold into one average. On the SHREC'17 folds the
-    probabilities' mean was the worse by 0.2 points (bench/shrec.py's ``net14_ensembles``, README)."""
+    held-out logits), and the code for a single net's probabilities serves unchanged. On the SHREC'17
+    folds the probabilities' mean was the worse by 0.2 points (bench/shrec.py's ``net14_ensembles``,
+    README)."""
 
     def __init__(self, nets: list[DDNet]):
         super().__init__()
