@@ -79,6 +79,25 @@ def test_a_truncated_skeleton_line_is_refused_with_its_line(data_dir, tmp_path):
     assert str(e.value) == f"{path}:5: expected 66 numbers (22 joints x 3), got 40 (truncated?)"
 
 
+def test_a_skeleton_file_cut_at_a_line_end_is_refused_against_its_listing(data_dir, tmp_path, capsys):
+    root = _copy_one(data_dir, tmp_path, "9 2 3 1 9 18 57\n")
+    path = root / ONE
+    path.write_text("\n".join(path.read_text().splitlines()[:10]) + "\n")
+    with pytest.raises(DataError) as e:
+        load_any(path)
+    listing = (root / "train_gestures.txt").resolve()
+    assert str(e.value) == f"{path}: 10 skeleton lines, but {listing}:1 lists 57 frames (cut short?)"
+    assert main(["replay", str(path), "--json"]) == 2
+    assert capsys.readouterr().err.strip().endswith("lists 57 frames (cut short?)")
+
+
+def test_a_shrec_folder_without_its_listing_says_what_it_lacks(data_dir, tmp_path):
+    root = _copy_one(data_dir, tmp_path, "")
+    (root / "train_gestures.txt").unlink()
+    with pytest.raises(DataError, match=r"a SHREC'17 / DHG folder without its listing: put its \*_gestures.txt"):
+        scan(root)
+
+
 def test_a_bad_listing_line_and_a_bad_class_count_are_refused(data_dir, tmp_path):
     root = _copy_one(data_dir, tmp_path, "9 2 3 1 9 17 57\n")
     with pytest.raises(DataError, match=r"train_gestures.txt:1: gesture 9, finger 2, label14 9, label28 17"):

@@ -84,6 +84,12 @@ def scan(root: str | Path, classes: int = 14) -> list[DataFile]:
                 label, variant, rep = parse_name(f.stem)
                 out.append(DataFile(f, user_dir.name, label, variant, rep))
     if not out:
+        if any(root.glob("gesture_*/finger_*")):
+            raise DataError(
+                f"a SHREC'17 / DHG folder without its listing: put its {shrec.LISTING_GLOB} "
+                "(one line a sequence) at the top",
+                str(root),
+            )
         raise DataError(f"no recordings ({' or '.join(RECORDING_EXTS)}) in <user>/ folders", str(root))
     return out
 

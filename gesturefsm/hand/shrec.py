@@ -25,6 +25,7 @@ Mapping into our :class:`~gesturefsm.hand.frame.Frame` (sensor frame, metres):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -161,9 +162,44 @@ def hand_of(skeleton: np.ndarray, index: int = 0) -> Hand:
     return Hand(index, "right", 1.0, palm.copy(), normal, direction, joints, wrist=wrist.copy())
 
 
+@lru_cache(maxsize=8)
+def _listed_frames(listing: str, mtime_ns: int) -> dict[tuple[int, ...], tuple[int, int]]:
+    """(gesture, finger, subject, essai) -> (frames, line) of a listing's well-formed lines."""
+    out = {}
+    for i, raw in enumerate(Path(listing).read_text().splitlines(), 1):
+        parts = raw.split()
+        if len(parts) == 7 and all(p.isdigit() for p in parts):
+            g, f, s, e, _, _, n = map(int, parts)
+            out[(g, f, s, e)] = (n, i)
+    return out
+
+
+def listed_frames(path: str | Path) -> tuple[int, Path, int] | None:
+    """How many frames the folder's listing says a skeleton file has: (frames, listing, line),
+    or None for a file outside a SHREC layout or not listed."""
+    path = Path(path).resolve()
+    parts = path.parts
+    if len(parts) < 6:
+        return None
+    try:
+        key = tuple(int(parts[-k].rsplit("_", 1)[1]) for k in (5, 4, 3, 2))
+    except (IndexError, ValueError):
+        return None
+    listing = listing_of(path.parents[4])
+    if listing is None:
+        return None
+    got = _listed_frames(str(listing), listing.stat().st_mtime_ns).get(key)
+    return None if got is None else (got[0], listing, got[1])
+
+
 def load_shrec(path: str | Path) -> tuple[list[Frame], dict]:
-    """The frames of one ``skeletons_world.txt`` and a header (``rate_hz``, ``format``)."""
+    """The frames of one ``skeletons_world.txt`` and a header (``rate_hz``, ``format``). A file with
+    fewer or more frames than its folder's listing says (cut at a line's end, say) is a
+    :class:`DataError`: a line cut in its middle is caught by :func:`read_skeletons`."""
     sk = read_skeletons(path)
+    if (listed := listed_frames(path)) is not None and listed[0] != len(sk):
+        n, listing, line = listed
+        raise DataError(f"{len(sk)} skeleton lines, but {listing}:{line} lists {n} frames (cut short?)", str(path))
     frames = [Frame(i / RATE_HZ, (hand_of(s),), i) for i, s in enumerate(sk)]
     return frames, {"rate_hz": RATE_HZ, "static": False, "format": "shrec17"}
 
