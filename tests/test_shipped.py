@@ -72,3 +72,16 @@ def test_check_accepts_every_shipped_file(capsys):
 def test_check_knows_a_ros2_robot_configuration(capsys):
     assert main(["check", str(ROOT / "robots" / "lbr.yaml")]) == 0
     assert capsys.readouterr().out.endswith("lbr.yaml: ok (ros2 robot)\n")
+
+
+def test_the_readmes_shipped_paths_work_from_any_directory(tmp_path, monkeypatch):
+    from gesturefsm.hand.dataset import load_label_map
+    from gesturefsm.recognize.rules.gestureset import load_gestures
+
+    monkeypatch.chdir(tmp_path)
+    assert load_label_map("examples/labels/mmhgr.yaml")["index"] == "point"
+    assert "grab" in load_gestures("gestures/thesis.yaml").names
+    assert shipped.resolve("examples/labels/nope.yaml") == Path("examples/labels/nope.yaml")  # its loader says
+    (tmp_path / "examples" / "labels").mkdir(parents=True)
+    (tmp_path / "examples" / "labels" / "mmhgr.yaml").write_text("index: none\n")
+    assert load_label_map("examples/labels/mmhgr.yaml")["index"] == "none"  # a file of one's own comes first

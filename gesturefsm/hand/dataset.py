@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from gesturefsm import shipped
 from gesturefsm.errors import ConfigError, DataError, content_errors
 import sys
 
@@ -114,6 +115,7 @@ def load_label_map(path: str | Path | None) -> dict[str, str]:
     """A YAML mapping dataset label -> gesture name or ``none``."""
     if path is None:
         return {}
+    path = shipped.resolve(path)
     doc = load_yaml(path)
     if not isinstance(doc, dict):
         raise ConfigError("a label map is a mapping of dataset label: gesture name (or none)", str(path), 1)

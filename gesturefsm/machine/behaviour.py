@@ -19,6 +19,7 @@ from pathlib import Path
 from transitions.extensions import HierarchicalGraphMachine, HierarchicalMachine
 from transitions.extensions.nesting import NestedState
 
+from gesturefsm import shipped
 from gesturefsm.errors import ConfigError, content_errors
 from gesturefsm.machine import context as _context  # noqa: F401  (registers the actions and guards)
 from gesturefsm.machine.callbacks import ACTIONS, GUARDS, Call, parse_call
@@ -410,7 +411,7 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
 @content_errors()
 def load_behaviour(path: str | Path, scene: Scene | None = None, gestures: GestureSet | None = None) -> Behaviour:
     """The behaviour in a YAML file; a missing or bad file is a :class:`ConfigError`."""
-    path = Path(path)
+    path = shipped.resolve(path)
     if not path.exists():
         raise ConfigError("no such behaviour file", str(path))
     return parse_behaviour(load_yaml(path), str(path), scene, gestures)

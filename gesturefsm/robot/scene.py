@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gesturefsm import shipped
 from gesturefsm.errors import ConfigError, content_errors
 from gesturefsm.robot.mapping import WorkspaceMapping, parse_mapping
 from gesturefsm.yamlio import Doc, UniqueNames, load_yaml, short
@@ -220,7 +221,7 @@ def parse_scene(data, file: str) -> Scene:
 @content_errors()
 def load_scene(path: str | Path) -> Scene:
     """The scene in a YAML file; a missing or bad file is a :class:`ConfigError`."""
-    path = Path(path)
+    path = shipped.resolve(path)
     if not path.exists():
         raise ConfigError("no such scene file", str(path))
     return parse_scene(load_yaml(path), str(path))

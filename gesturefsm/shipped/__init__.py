@@ -43,6 +43,18 @@ def path(relative: str) -> Path:
     return folder() / relative
 
 
+def resolve(given: str | Path) -> Path:
+    """``given`` if it exists; else, for a relative path in the shipped layout
+    (``examples/labels/mmhgr.yaml``, ``gestures/thesis.yaml``), the shipped file, so the paths
+    the README and ``--help`` give work from any directory; else ``given`` (its loader says
+    it is missing)."""
+    p = Path(given)
+    if p.exists() or p.is_absolute() or not p.parts or p.parts[0] not in FOLDERS:
+        return p
+    inside = folder() / p
+    return inside if inside.is_file() else p
+
+
 def examples() -> list[Example]:
     """Every shipped scenario (examples/*.yaml), by name, with its own description."""
     from gesturefsm.yamlio import load_yaml

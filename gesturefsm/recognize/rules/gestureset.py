@@ -257,5 +257,5 @@ def parse_gestures(data, file: str) -> GestureSet:
 @content_errors()
 def load_gestures(path: str | Path | None = None) -> GestureSet:
     """A gesture file (the shipped thesis set when ``path`` is None)."""
-    path = Path(path) if path else SHIPPED
+    path = shipped.resolve(path) if path else SHIPPED
     return parse_gestures(load_yaml(path), str(path))
