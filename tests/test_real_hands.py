@@ -144,15 +144,48 @@ def test_a_scenario_names_its_hands_and_a_bad_one_fails_when_loaded(tmp_path):
     person = _one_pose_bank(tmp_path)
     text = (ROOT / "examples" / "pick_place.yaml").read_text()
     text = text.replace("scene: ../", f"scene: {ROOT}/").replace("behaviour: ../", f"behaviour: {ROOT}/")
-    good = text.replace("  skill: default\n", f"  skill: default\n  hands: {person}\n")
+    (tmp_path / "good_map.yaml").write_text("five: open_hand\n")
+    good = text.replace("  skill: default\n", f"  skill: default\n  hands: {person}\n  hands_labels: good_map.yaml\n")
     (tmp_path / "good.yaml").write_text(good)
     sc = load_scenario(tmp_path / "good.yaml")
-    assert sc.operator["hands"] == str(person) and sc.operator["hands_labels"] is None
+    assert sc.operator["hands"] == str(person) and sc.operator["hands_labels"] == str(tmp_path / "good_map.yaml")
     (tmp_path / "map.yaml").write_text("five: open_hand\nok: pinch\n")
-    bad = good.replace(f"  hands: {person}\n", f"  hands: {person}\n  hands_labels: map.yaml\n")
+    bad = good.replace("good_map.yaml", "map.yaml")
     (tmp_path / "bad.yaml").write_text(bad)
     with pytest.raises(ConfigError, match=r"map.yaml:2: label map names 'ok'"):
         load_scenario(tmp_path / "bad.yaml")
+
+
+def test_hands_that_show_none_of_the_scripts_poses_ask_for_a_label_map(tmp_path, capsys):
+    person = _one_pose_bank(tmp_path)  # 'five' is a pose of its own name, but pick/place shows grab and open_hand
+    text = (ROOT / "examples" / "pick_place.yaml").read_text()
+    text = text.replace("scene: ../", f"scene: {ROOT}/").replace("behaviour: ../", f"behaviour: {ROOT}/")
+    text = text.replace("  skill: default\n", f"  skill: default\n  hands: {person}\n")
+    (tmp_path / "s.yaml").write_text(text)
+    line = text.splitlines().index(f"  hands: {person}") + 1
+    with pytest.raises(ConfigError) as e:
+        load_scenario(tmp_path / "s.yaml")
+    assert str(e.value) == (
+        f"{tmp_path / 's.yaml'}:{line}: operator.hands: no recording of user_01 in {person} shows a pose this "
+        "script shows (grab, open_hand; recorded: five): map the dataset's labels to poses with a label map "
+        "(hands_labels)"
+    )
+    args = ["study", "pick_place", "--hands", str(person), "--operators", "1", "--workers", "1"]
+    assert main(args) == 2
+    assert capsys.readouterr().err.startswith(f"--hands: no recording of user_01 in {person} shows a pose")
+    assert main(["study", "pick_place", "--hands-labels", str(HANDS_LABELS), "--operators", "1"]) == 2
+    assert capsys.readouterr().err == "--hands-labels: needs hands (a folder of recorded hands)\n"
+
+
+def test_a_scenarios_unknown_hands_user_is_named_at_its_line(tmp_path):
+    text = (ROOT / "examples" / "pick_place.yaml").read_text()
+    text = text.replace("scene: ../", f"scene: {ROOT}/").replace("behaviour: ../", f"behaviour: {ROOT}/")
+    extra = f"  hands: {MMHGR}\n  hands_labels: {HANDS_LABELS}\n  hands_user: user_77\n"
+    text = text.replace("  skill: default\n", "  skill: default\n" + extra)
+    (tmp_path / "s.yaml").write_text(text)
+    line = text.splitlines().index("  hands_user: user_77") + 1
+    with pytest.raises(ConfigError, match=rf"s.yaml:{line}: operator.hands_user: no person 'user_77' in the hands"):
+        load_scenario(tmp_path / "s.yaml")
 
 
 def test_a_learned_model_trained_on_the_person_tested_is_refused(tmp_path):

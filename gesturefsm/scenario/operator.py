@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gesturefsm.errors import ConfigError
+from gesturefsm.errors import ConfigError, OptionError
 from gesturefsm.hand.poses import POSE_NAMES
 from gesturefsm.hand.synthetic import DYNAMIC_NAMES, SyntheticHand, Variability
 from gesturefsm.registry import did_you_mean
@@ -76,6 +76,25 @@ def poses_needed(script: list[dict]) -> set[str]:
     return out
 
 
+def shown_poses(script: list[dict]) -> set[str]:
+    """The poses a script asks the operator to show on purpose (its start, its pose and hold
+    steps): what a bank of recorded hands is for."""
+    return {"open_hand"} | {s["pose"] for s in script if "pose" in s} | {s["hold"] for s in script if "hold" in s}
+
+
+def check_bank_covers(bank, script: list[dict], hands: str) -> None:
+    """A :class:`ConfigError` (option ``hands``) when ``bank`` holds none of the poses ``script``
+    shows: the run would be the synthetic hand's alone, most likely for want of a label map."""
+    wanted = shown_poses(script)
+    if not any(bank.has(p) for p in wanted):
+        raise OptionError(
+            "hands",
+            f"no recording of {bank.name} in {hands} shows a pose this script shows "
+            f"({', '.join(sorted(wanted))}; recorded: {', '.join(bank.poses) or 'none'}): "
+            "map the dataset's labels to poses with a label map (hands_labels)",
+        )
+
+
 def bank_for(cfg: dict):
     """The hand bank a scenario's operator config names (``hands``, ``hands_labels``, and
     ``hands_user`` when ``hands`` holds several people: else the first), or None."""
@@ -90,8 +109,8 @@ def bank_for(cfg: dict):
     for b in banks:
         if b.name == user:
             return b
-    raise ConfigError(
-        f"no person {user!r} in the hands {cfg['hands']} (people: {', '.join(b.name for b in banks)})", "hands_user"
+    raise OptionError(
+        "hands_user", f"no person {user!r} in the hands {cfg['hands']} (people: {', '.join(b.name for b in banks)})"
     )
 
 

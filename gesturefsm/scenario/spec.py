@@ -6,7 +6,7 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from gesturefsm.errors import ConfigError, content_errors
+from gesturefsm.errors import ConfigError, OptionError, content_errors
 from gesturefsm.machine.behaviour import Behaviour, load_behaviour
 from gesturefsm.robot.scene import Scene, load_scene
 from gesturefsm.scenario.criteria import Criterion, parse_criterion
@@ -151,9 +151,6 @@ def parse_scenario(data, file: str) -> Scenario:
         op["hands"] = str(_path(od, "hands", base))
         op["hands_labels"] = str(_path(od, "hands_labels", base)) if od.has("hands_labels") else None
         op["hands_user"] = od.string("hands_user") if od.has("hands_user") else None
-        from gesturefsm.scenario.operator import bank_for
-
-        bank_for(op)  # a bad folder or label map fails here, naming its line
     elif od.has("hands_labels") or od.has("hands_user"):
         raise od.error("operator.hands_labels / hands_user need operator.hands (a folder of recorded hands)")
     if od.has("source"):
@@ -163,6 +160,13 @@ def parse_scenario(data, file: str) -> Scenario:
         op["script"] = [validate_step(s, scene, where) for s in od.list("script", required=True)]
         if not op["script"]:
             raise od.error("operator.script is empty")
+        if op.get("hands"):  # a bad folder or label map fails here, naming its line
+            from gesturefsm.scenario.operator import bank_for, check_bank_covers
+
+            try:
+                check_bank_covers(bank_for(op), op["script"], op["hands"])
+            except OptionError as e:
+                raise od.error(f"operator.{e.option}: {e.message}", e.option) from None
     else:
         op["recording"] = str(_path(od, "recording", base))
     crit = [

@@ -188,8 +188,9 @@ def run_study(
     from gesturefsm.scenario.spec import load_scenario
 
     people = [None]
-    if hands is None and (hands_users or models):
-        raise OptionError("hands", "hands_users and models need hands (a folder of recorded hands)")
+    if hands is None and (hands_users or models or hands_labels):
+        given = "hands_users" if hands_users else "models" if models else "hands_labels"
+        raise OptionError(given, "needs hands (a folder of recorded hands)")
     if hands is None:
         op = load_scenario(path).operator
         if op.get("hands"):
@@ -197,11 +198,20 @@ def run_study(
     if hands is not None:
         from gesturefsm.hand.handbank import load_banks
 
-        names = [b.name for b in load_banks(hands, hands_labels)]
+        banks = load_banks(hands, hands_labels)
+        names = [b.name for b in banks]
         for u in hands_users or ():
             if u not in names:
                 raise OptionError("hands_users", f"no person {u!r} in the hands {hands} (people: {', '.join(names)})")
         people = [u for u in names if not hands_users or u in hands_users]
+        script = load_scenario(path).operator.get("script")
+        if script is None:
+            raise OptionError("hands", "real hands perform a script: this scenario's operator has none")
+        from gesturefsm.scenario.operator import check_bank_covers
+
+        for b in banks:
+            if b.name in people:
+                check_bank_covers(b, script, str(hands))
     jobs = []
     for user in people:
         cfg = None if user is None else {"hands": str(hands), "hands_labels": hands_labels, "hands_user": user}
