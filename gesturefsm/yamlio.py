@@ -302,7 +302,7 @@ class Doc:
 
     def sub(self, key: str, what: str | None = None) -> "Doc":
         """The mapping at ``key`` (required) as a :class:`Doc` described as ``what``."""
-        return Doc(self.require(key), self.file, what or f"{self.what}.{key}", self.line)
+        return Doc(self.require(key), self.file, what or f"{self.what}.{key}", self.line_of(key))
 
     def list(self, key: str, *, required: bool = False) -> list:
         """The list at ``key`` (empty when absent, unless ``required``); else a :class:`ConfigError`."""

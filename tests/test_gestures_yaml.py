@@ -112,6 +112,12 @@ def test_mistakes_are_reported_at_their_line(tmp_path, body, message):
     assert str(e.value).startswith(at(tmp_path, message))
 
 
+def test_a_section_that_is_not_a_mapping_is_named_at_its_own_line(tmp_path):
+    with pytest.raises(ConfigError) as e:
+        _parse("version: 1\nlatches: 5\n", tmp_path)
+    assert str(e.value) == at(tmp_path, "g.yaml:2: gesture file.latches must be a mapping, got int")
+
+
 def test_falling_thresholds_must_be_ordered_too(tmp_path):
     with pytest.raises(ConfigError, match=r"g.yaml:10: latches.touch.default: on 0.3 is above off 0.2"):
         _parse(HEADER.replace("{on: 0.17, off: 0.23}", "{on: 0.3, off: 0.2}"), tmp_path)
