@@ -92,7 +92,9 @@ def test_a_study_runs_with_a_persons_gesture_file_and_refuses_one_with_other_ges
     mine.write_text(yaml.safe_dump(raw, sort_keys=False))
     args = ["study", "pick_place", "--operators", "1", "--workers", "1", *hands, "--json"]
     assert main([*args, "--gestures", str(mine)]) == 0
-    assert json.loads(capsys.readouterr().out)["per_hands"]["user_15"]["runs"] == 1
+    out = json.loads(capsys.readouterr().out)
+    assert out["per_hands"]["user_15"]["runs"] == 1
+    assert out["gesture_files"] == [str(mine)] and out["per_hands"]["user_15"]["gesture_file"] == str(mine)
     raw["static"] = [g for g in raw["static"] if g["name"] != "pinch"]
     mine.write_text(yaml.safe_dump(raw, sort_keys=False))
     assert main([*args, "--gestures", str(mine)]) == 2

@@ -133,6 +133,7 @@ def _one(args: tuple) -> dict:
         "sim_s": round(r.sim_s, 2),
         "wall_s": round(r.wall_s, 3),
         "gestures": r.gestures,
+        "gesture_file": os.path.normpath(sc.behaviour.gestures.path),
         "wrong_detections": sum(wrong.values()),
         "actions": done,
         "wrong_actions": sum(unasked.values()),
@@ -246,17 +247,18 @@ def run_study(
                 finished(pool.map(_one, jobs))
     ok = [r for r in rows if r["success"]]
     times = [r["task_s"] for r in ok]
-    gestures: dict[str, int] = {}
+    counts: dict[str, int] = {}
     for r in rows:
         for g, n in r["gestures"].items():
-            gestures[g] = gestures.get(g, 0) + n
+            counts[g] = counts.get(g, 0) + n
     out = {
         "scenario": str(path),
         "operators": rows,
         "success_rate": len(ok) / max(len(rows), 1),
         "task_s_mean": float(np.mean(times)) if times else None,
         "task_s_median": float(np.median(times)) if times else None,
-        "gestures": gestures,
+        "gestures": counts,
+        "gesture_files": sorted({r["gesture_file"] for r in rows}),
         "wrong_detections": sum(r["wrong_detections"] for r in rows),
         "wrong_actions": sum(r["wrong_actions"] for r in rows),
         "sim_s": round(sum(r["sim_s"] for r in rows), 2),
@@ -281,6 +283,7 @@ def per_hands(rows: list[dict]) -> dict[str, dict]:
             "wrong_actions": sum(r["wrong_actions"] for r in mine),
             "wrong_detections": sum(r["wrong_detections"] for r in mine),
             "synthetic_poses": mine[0]["synthetic_poses"],
+            "gesture_file": mine[0]["gesture_file"],
             "failed": sorted({c for r in mine for c in r["failed"]}),
         }
     return out
