@@ -45,6 +45,44 @@ def test_calibrating_on_a_dataset_of_many_people_asks_for_one(tmp_path, capsys, 
     assert not (tmp_path / "x.yaml").exists()
 
 
+def test_calibrate_refuses_a_bad_out_or_reach_before_any_work(tmp_path, capsys, data_dir):
+    args = ["calibrate", "--data", str(data_dir / "mmhgr" / "user_15"), "--labels", "examples/labels/mmhgr.yaml"]
+    assert main([*args, "--out", str(tmp_path)]) == 2
+    assert capsys.readouterr().err == f"--out: {tmp_path} is a folder; give a file name\n"
+    for bad in ("0", "-0.1", "nan"):
+        with pytest.raises(SystemExit) as e:
+            main([*args, "--out", str(tmp_path / "x.yaml"), "--reach", bad])
+        assert e.value.code == 2
+        assert capsys.readouterr().err.endswith(f"argument --reach: must be a finite number > 0, got {bad}\n")
+
+
+def test_a_label_map_is_blamed_at_its_own_line(tmp_path, capsys, data_dir):
+    person = ["calibrate", "--data", str(data_dir / "mmhgr" / "user_15"), "--out", str(tmp_path / "x.yaml")]
+    text = (ROOT / "examples" / "labels" / "mmhgr.yaml").read_text()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("index: point", "index: pointy"))
+    line = bad.read_text().splitlines().index("index: pointy") + 1
+    assert main([*person, "--labels", str(bad)]) == 2
+    assert capsys.readouterr().err.startswith(
+        f"{bad}:{line}: label 'index' maps to 'pointy', which is not a gesture of the gesture file (gestures: "
+    )
+    bad.write_text(text + "wave_hello: grab\n")  # a label this person's recordings lack: said, then ignored
+    assert main([*person, "--labels", str(bad), "--guard-seeds", "0"]) == 0
+    assert f"{bad}:{len(text.splitlines()) + 1}: label map names 'wave_hello', which no recording" in (
+        capsys.readouterr().err
+    )
+    bad.write_text("".join(f"{ln.split(':')[0]}: none\n" for ln in text.splitlines() if ": " in ln))
+    assert main([*person, "--labels", str(bad)]) == 2
+    assert (
+        capsys.readouterr()
+        .err.strip()
+        .endswith(
+            "user_15: no frames of open_hand nor grab: nothing to calibrate the hand's opening on "
+            "(map the poses that show them with --labels)"
+        )
+    )
+
+
 def test_a_threshold_moves_only_for_a_gain_of_more_than_one_frame():
     raw = load_gestures().raw  # open.index.on 0.8: an index opened to 0.7 is closed, the hand a fist
     x, truth = _frames_where_index_opens_at(0.7, n=1)

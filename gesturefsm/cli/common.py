@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -46,6 +47,30 @@ def count(minimum: int):
 
     parse.__name__ = f"count>={minimum}"
     return parse
+
+
+def positive(text: str) -> float:
+    """An argparse type: a finite number above zero."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not math.isfinite(v) or v <= 0:
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
+    return v
+
+
+def output_file(path: str, flag: str = "--out") -> Path:
+    """``path`` as a file to write, checked before any work: not a folder, its folder creatable."""
+    p = Path(path)
+    if p.is_dir():
+        raise ConfigError(f"{path} is a folder; give a file name", flag)
+    for parent in p.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise ConfigError(f"{parent} is a file, not a folder", flag)
+            break
+    return p
 
 
 # -- sources ------------------------------------------------------------------

@@ -15,6 +15,8 @@ from gesturefsm.cli.common import (
     add_data_args,
     add_dynamic_args,
     command,
+    output_file,
+    positive,
 )
 
 
@@ -231,6 +233,7 @@ def cmd_tune(args) -> int:
     from gesturefsm.recognize.rules.gestureset import load_gestures, parse_gestures
     from gesturefsm.recognize.rules.tune import tune
 
+    output_file(args.out)
     gs = load_gestures(args.gestures)
     data = _load_eval_data(args, gs)
     result = tune(
@@ -265,7 +268,7 @@ def cmd_calibrate(args) -> int:
     """Tune a gesture file's thresholds to one person's recorded poses; write the person's copy."""
     import yaml
 
-    from gesturefsm.hand.dataset import load_label_map, person_files, select_users
+    from gesturefsm.hand.dataset import check_labels_seen, load_label_map, person_files, select_users
     from gesturefsm.recognize.rules.calibrate import (
         CALIBRATION_REACH,
         calibrate,
@@ -277,6 +280,7 @@ def cmd_calibrate(args) -> int:
     from gesturefsm.recognize.rules.gestureset import load_gestures, parse_gestures
     from gesturefsm.yamlio import strip_lines
 
+    output_file(args.out)
     gs = load_gestures(args.gestures)
     files = select_users(person_files(args.data), args.users, args.exclude_users)
     people = sorted({f.user for f in files})
@@ -285,8 +289,16 @@ def cmd_calibrate(args) -> int:
             f"calibration is for one person; this holds {len(people)} ({', '.join(people)}): pick one with --users",
             args.data,
         )
-    x, truth = person_frames(files, gs.names, load_label_map(args.labels), args.side, args.data)
+    label_map = load_label_map(args.labels)
+    check_labels_seen(label_map, files, args.data, strict=False)
+    x, truth = person_frames(files, gs.names, label_map, args.side, args.data)
     missing = [g for g in ("open_hand", "grab") if g in gs.names and g not in set(truth)]
+    if len(missing) == 2:
+        raise ConfigError(
+            "no frames of open_hand nor grab: nothing to calibrate the hand's opening on "
+            "(map the poses that show them with --labels)",
+            args.data,
+        )
     guard = synthetic_guard(seeds=args.guard_seeds) if args.guard_seeds else None
     choice = calibrate(gs.raw, x, truth, guard, reach=CALIBRATION_REACH if args.reach is None else args.reach)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
@@ -426,7 +438,7 @@ def register(sub) -> None:
     )
     add_data_args(c)
     c.add_argument("--out", required=True, help="where to write the person's gesture file")
-    c.add_argument("--reach", type=float, help="how far a threshold may move from the file's (default 0.16)")
+    c.add_argument("--reach", type=positive, help="how far a threshold may move from the file's (default 0.16)")
     c.add_argument(
         "--guard-seeds",
         type=count(0),

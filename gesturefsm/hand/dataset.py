@@ -111,8 +111,23 @@ def read_file(f: DataFile) -> tuple[list, dict] | None:
         return None
 
 
+class LabelMap(dict):
+    """A label map (dataset label -> gesture name or ``none``) that remembers its file and each
+    label's line, so a mapping to no known gesture is named where it is written."""
+
+    path: str | None = None
+    lines: dict[str, int] = {}
+
+
+def map_line(label_map: dict[str, str], label: str) -> tuple[str, int | None]:
+    """The file and line that map ``label`` (``<label map>`` for a map given as a plain dict)."""
+    if isinstance(label_map, LabelMap) and label_map.path:
+        return label_map.path, label_map.lines.get(label)
+    return "<label map>", None
+
+
 def load_label_map(path: str | Path | None) -> dict[str, str]:
-    """A YAML mapping dataset label -> gesture name or ``none``."""
+    """A YAML mapping dataset label -> gesture name or ``none`` (a :class:`LabelMap`)."""
     if path is None:
         return {}
     path = shipped.resolve(path)
@@ -128,7 +143,27 @@ def load_label_map(path: str | Path | None) -> dict[str, str]:
                 doc.get(KEY_LINES, {}).get(k, doc.get(LINE)),
             )
         out[str(k)] = v
-    return out
+    found = LabelMap(out)
+    found.path, found.lines = str(path), {str(k): n for k, n in doc.get(KEY_LINES, {}).items()}
+    return found
+
+
+def check_labels_seen(label_map: dict[str, str], files: list[DataFile], root: str | Path, strict: bool = True) -> None:
+    """A :class:`ConfigError` at the map's line for a label no file in ``files`` has (a misspelt
+    label would otherwise map nothing, silently); not ``strict``: a line on stderr for each (a
+    dataset-wide map read on one person, who may lack a pose, as mmhgr's user_13 lacks two)."""
+    seen = sorted({f.label for f in files})
+    for label in label_map:
+        if label not in seen:
+            file, line = map_line(label_map, label)
+            e = ConfigError(
+                f"label map names {label!r}, which no recording in {root} has (labels there: {', '.join(seen)})",
+                file,
+                line,
+            )
+            if strict:
+                raise e
+            report(f"{e}: ignored")
 
 
 def select_users(files: list[DataFile], users: str | None, exclude: str | None = None) -> list[DataFile]:

@@ -28,13 +28,12 @@ from pathlib import Path
 import numpy as np
 
 from gesturefsm.errors import ConfigError, DataError
-from gesturefsm.hand.dataset import DataFile, load_label_map, person_files
+from gesturefsm.hand.dataset import DataFile, check_labels_seen, load_label_map, map_line, person_files
 from gesturefsm.hand.frame import Hand
 from gesturefsm.hand.handmodel import hand_axes
 from gesturefsm.hand.poses import POSE_NAMES
 from gesturefsm.hand.recording import load_any
 from gesturefsm.hand.source import FrameSanitizer
-from gesturefsm.yamlio import KEY_LINES, LINE, load_yaml
 
 NONE = "none"
 DWELL_S = 0.1  # seconds from one recorded frame to the next while a pose is held
@@ -103,15 +102,13 @@ def _frames_of(path: Path) -> list[BankFrame]:
     return out
 
 
-def _label_map(labels) -> tuple[dict[str, str], str, dict]:
-    """(label -> pose, where, label -> line) from a label map file, a dict or None."""
+def _label_map(labels) -> dict[str, str]:
+    """label -> pose from a label map file (a :class:`LabelMap`, with its lines), a dict or None."""
     if labels is None:
-        return {}, "<no label map>", {}
+        return {}
     if isinstance(labels, dict):
-        return dict(labels), "<label map>", {}
-    raw = load_yaml(labels)
-    lines = raw.get(KEY_LINES, {}) if isinstance(raw, dict) else {}
-    return load_label_map(labels), str(labels), lines
+        return dict(labels)
+    return load_label_map(labels)
 
 
 def _files(root: Path) -> list[DataFile]:
@@ -139,20 +136,13 @@ def _key(labels):
 @lru_cache(maxsize=8)
 def _load_cached(root: str, labels, dwell_s: float) -> tuple[HandBank, ...]:
     # studies load the same banks for every run of a worker: read them once
-    label_map, where, lines = _label_map(dict(labels) if isinstance(labels, tuple) else labels)
+    label_map = _label_map(dict(labels) if isinstance(labels, tuple) else labels)
     files = _files(Path(root))
     seen = sorted({f.label for f in files})
+    check_labels_seen(label_map, files, root)
     for label, pose in label_map.items():
-        if label in (LINE, KEY_LINES):
-            continue
-        line = lines.get(label)
-        if label not in seen:
-            raise ConfigError(
-                f"label map names {label!r}, which no recording in {root} has (labels there: {', '.join(seen)})",
-                where,
-                line,
-            )
         if pose != NONE and pose not in POSE_NAMES:
+            where, line = map_line(label_map, label)
             raise ConfigError(
                 f"label {label!r} maps to {pose!r}, not a pose the operator can show "
                 f"(poses: {', '.join(POSE_NAMES)}, or none)",
@@ -173,6 +163,6 @@ def _load_cached(root: str, labels, dwell_s: float) -> tuple[HandBank, ...]:
         raise ConfigError(
             f"no recording in {root} shows a pose the operator can show "
             f"(labels there: {', '.join(seen)}; map them with a label map)",
-            where,
+            map_line(label_map, "")[0] if label_map else "<no label map>",
         )
     return tuple(banks[u] for u in sorted(banks))

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gesturefsm.errors import ConfigError, OptionError
-from gesturefsm.hand.dataset import DataFile, read_file
+from gesturefsm.hand.dataset import DataFile, LabelMap, map_line, read_file
 from gesturefsm.hand.features import ProcessedFrame
 from gesturefsm.hand.buffer import HandMemory
 from gesturefsm.hand.pipeline import HandPipeline
@@ -50,6 +50,14 @@ def map_label(label: str, label_map: dict[str, str], known: set[str], where: str
     """``label`` mapped by ``label_map``; a result that is no known gesture nor ``none`` is a
     :class:`ConfigError` at ``where``."""
     out = label_map.get(label, label)
+    if out != NONE and out not in known and label in label_map and isinstance(label_map, LabelMap):
+        file, line = map_line(label_map, label)
+        raise ConfigError(
+            f"label {label!r} maps to {out!r}, which is not a gesture of the gesture file "
+            f"(gestures: {', '.join(sorted(known))}, or none)",
+            file,
+            line,
+        )
     if out != NONE and out not in known:
         raise ConfigError(
             f"label {label!r} is not a gesture of the gesture file; map it with --labels (to a gesture name or none)",
