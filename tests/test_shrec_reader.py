@@ -106,3 +106,43 @@ def test_a_bad_listing_line_and_a_bad_class_count_are_refused(data_dir, tmp_path
     with pytest.raises(ConfigError, match="classes: must be 14 or 28, got 20"):
         scan(root, classes=20)
     assert shrec.listing_of(root) == root / "train_gestures.txt"
+
+
+def _mini_shrec(data_dir, tmp_path):
+    """Swipes up and down, one finger and whole hand, of subjects 2 and 3: a small SHREC folder."""
+    src, root = data_dir / "shrec17", tmp_path / "mini"
+    keep = []
+    for line in (src / "train_gestures.txt").read_text().splitlines():
+        g, f, s, e = map(int, line.split()[:4])
+        if g in (9, 10) and s in (2, 3) and e <= 2:
+            rel = f"gesture_{g}/finger_{f}/subject_{s}/essai_{e}/skeletons_world.txt"
+            if (src / rel).is_file():
+                (root / rel).parent.mkdir(parents=True, exist_ok=True)
+                shutil.copy(src / rel, root / rel)
+                keep.append(line)
+    (root / "train_gestures.txt").write_text("\n".join(keep) + "\n")
+    return root
+
+
+def test_eval_takes_the_class_count_from_the_model_and_refuses_another(data_dir, tmp_path, capsys):
+    root, model = _mini_shrec(data_dir, tmp_path), tmp_path / "m28"
+    assert main(["train", "dynamic", "--data", str(root), "--classes", "28", "--out", str(model), "--json"]) == 0
+    assert set(json.loads(capsys.readouterr().out)["classes"]) == {
+        "swipe_up_finger",
+        "swipe_up_hand",
+        "swipe_down_finger",
+        "swipe_down_hand",
+    }
+    assert main(["eval", "--model", str(model), "--data", str(root), "--json"]) == 0  # 28, as the model's
+    assert json.loads(capsys.readouterr().out)["accuracy"] > 0.5
+    assert main(["eval", "--model", str(model), "--data", str(root), "--classes", "14"]) == 2
+    assert capsys.readouterr().err == f"--classes: the model {model} knows SHREC's 28 classes, not 14\n"
+
+
+def test_classes_is_refused_on_a_folder_that_is_not_shrecs(data_dir, tmp_path, capsys):
+    args = ["train", "dynamic", "--data", str(data_dir / "guinevere"), "--classes", "28", "--out", str(tmp_path / "m")]
+    assert main(args) == 2
+    assert capsys.readouterr().err == (
+        f"--classes: only for SHREC'17 / DHG folders (with a *_gestures.txt listing); {data_dir / 'guinevere'} has none\n"
+    )
+    assert not (tmp_path / "m").exists()

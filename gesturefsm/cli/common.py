@@ -226,7 +226,17 @@ def data_files(args, users: str | None = None, exclude: str | None = None):
     from gesturefsm.hand.dataset import scan, select_users
     from gesturefsm.progress import track
 
-    files = select_users(scan(args.data, args.classes), users, exclude)
+    from gesturefsm.hand.shrec import listing_of
+
+    classes = getattr(args, "classes", None)
+    is_shrec = Path(args.data).is_dir() and listing_of(args.data) is not None
+    if classes is not None and not is_shrec:
+        raise ConfigError(
+            f"only for SHREC'17 / DHG folders (with a *_gestures.txt listing); {args.data} has none", "--classes"
+        )
+    if is_shrec:
+        args.classes = classes or 14  # what the model card records
+    files = select_users(scan(args.data, classes or 14), users, exclude)
     return track(files, f"reading {args.data}", unit="files")
 
 
@@ -252,8 +262,8 @@ def add_data_args(p: argparse.ArgumentParser) -> None:
         "--classes",
         type=int,
         choices=[14, 28],
-        default=14,
-        help="SHREC'17 / DHG folders: the 14 gestures or the 28 (gesture x one finger / whole hand)",
+        help="SHREC'17 / DHG folders: the 14 gestures or the 28 (gesture x one finger / whole hand); "
+        "default 14, or a model's own",
     )
     p.add_argument("--gestures", help="gesture file (default: the shipped gestures/thesis.yaml)")
     p.add_argument("--users", help="only these users (comma-separated)")

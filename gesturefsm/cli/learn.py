@@ -193,7 +193,15 @@ def _eval_learned(args) -> int:
     from gesturefsm.recognize.static.data import load_static
 
     if dynamicmodel.is_dynamic(args.model):
-        return _eval_dynamic(args, dynamicmodel.load(args.model))
+        from gesturefsm.hand.shrec import classes_of, listing_of
+
+        model = dynamicmodel.load(args.model)
+        own = classes_of(model.classes)
+        if own is not None and args.classes not in (None, own):
+            raise ConfigError(f"the model {args.model} knows SHREC's {own} classes, not {args.classes}", "--classes")
+        if own is not None and args.classes is None and listing_of(args.data):
+            args.classes = own
+        return _eval_dynamic(args, model)
     model = staticmodel.load(args.model)
     files = data_files(args, args.users, args.exclude_users)
     data = load_static(files, load_label_map(args.labels), args.timeseries, feature_set=model.feature_set)

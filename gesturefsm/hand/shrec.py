@@ -204,6 +204,20 @@ def load_shrec(path: str | Path) -> tuple[list[Frame], dict]:
     return frames, {"rate_hz": RATE_HZ, "static": False, "format": "shrec17"}
 
 
+def classes_of(names) -> int | None:
+    """14 or 28 when ``names`` are all SHREC'17 class names of that column, else None."""
+    names = set(names)
+    for n in CLASSES:
+        if names and names <= {q for g in range(1, len(GESTURES) + 1) for q in _labels(g, n)}:
+            return n
+    return None
+
+
+def _labels(gesture: int, classes: int) -> list[str]:
+    name = GESTURES[gesture - 1]
+    return [name] if classes == 14 else [f"{name}_{mode}" for mode in FINGER_MODES.values()]
+
+
 def check_classes(classes: int) -> int:
     """``classes`` if it is 14 or 28 (the label columns of the listing)."""
     if classes not in CLASSES:
