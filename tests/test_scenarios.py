@@ -110,3 +110,19 @@ def test_study_on_a_local_ray_cluster():
     pytest.importorskip("ray")
     out = run_study(ROOT / "examples" / "button.yaml", 2, ray_address="local")
     assert len(out["operators"]) == 2
+
+
+def test_a_study_fails_only_below_the_success_asked_for(tmp_path, capsys):
+    text = (ROOT / "examples" / "button.yaml").read_text()
+    text = text.replace("scene: ../", f"scene: {ROOT}/").replace("behaviour: ../", f"behaviour: {ROOT}/")
+    (tmp_path / "rushed.yaml").write_text(text.replace("time_limit: 60", "time_limit: 1"))  # no click in 1 s
+    args = ["study", str(tmp_path / "rushed.yaml"), "--operators", "2", "--workers", "1"]
+    assert main(args) == 0  # a study reports ...
+    capsys.readouterr()
+    assert main([*args, "--min-success", "0.5", "--json"]) == 1  # ... and fails below what is asked
+    out = json.loads(capsys.readouterr().out)
+    assert out["success_rate"] == 0.0 and out["min_success"] == 0.5
+    with pytest.raises(SystemExit) as e:
+        main([*args, "--min-success", "95"])
+    assert e.value.code == 2
+    assert capsys.readouterr().err.endswith("argument --min-success: must be from 0 to 1, got 95\n")

@@ -60,6 +60,17 @@ def positive(text: str) -> float:
     return v
 
 
+def rate(text: str) -> float:
+    """An argparse type: a number from 0 to 1."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not 0.0 <= v <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be from 0 to 1, got {text}")
+    return v
+
+
 def output_file(path: str, flag: str = "--out") -> Path:
     """``path`` as a file to write, checked before any work: not a folder, its folder creatable."""
     p = Path(path)

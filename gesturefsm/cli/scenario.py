@@ -7,7 +7,7 @@ import sys
 
 
 from gesturefsm.errors import ConfigError
-from gesturefsm.cli.common import EXIT_FAILED, EXIT_OK, emit, count, command
+from gesturefsm.cli.common import EXIT_FAILED, EXIT_OK, emit, count, command, rate
 
 
 def cmd_run(args) -> int:
@@ -116,8 +116,13 @@ def cmd_study(args) -> int:
         progress=reporter("study", "runs"),
         snapshots=args.snapshots,
     )
-    emit(args, study_text(out), out)
-    return EXIT_OK
+    below = args.min_success is not None and out["success_rate"] < args.min_success
+    human = study_text(out)
+    if args.min_success is not None:
+        out["min_success"] = args.min_success
+        human += f"\nsuccess {out['success_rate']:.1%} {'<' if below else '>='} the {args.min_success:.1%} asked for"
+    emit(args, human, out)
+    return EXIT_FAILED if below else EXIT_OK
 
 
 def cmd_examples(args) -> int:
@@ -186,6 +191,7 @@ def register(sub) -> None:
             "gesturefsm study button --operators 20 --skills novice,default,expert",
             "gesturefsm study examples/pick_place.yaml --operators 4 --workers 2 --json",
             "gesturefsm study button --operators 3 --snapshots ends/",
+            "gesturefsm study button --operators 4 --min-success 0.75",
             "gesturefsm study button --hands ../shared/data/mmhgr --hands-labels examples/labels/mmhgr_hands.yaml",
             "gesturefsm study pick_place --hands ../shared/data/mmhgr/user_15 --hands-labels "
             "examples/labels/mmhgr_hands.yaml --gestures user_15.yaml",
@@ -219,5 +225,11 @@ def register(sub) -> None:
         "--snapshots",
         metavar="DIR",
         help="a PNG of each run's scene at its end, drawn offscreen: DIR/[PERSON-]SEED-pass|fail.png",
+    )
+    st.add_argument(
+        "--min-success",
+        type=rate,
+        metavar="RATE",
+        help="exit 1 when the success rate is below RATE (0-1), e.g. 0.95 in CI; without it a study only reports",
     )
     st.set_defaults(func=cmd_study)
