@@ -440,8 +440,8 @@ def register(sub) -> None:
         "pose of the synthetic hand reads worse. Writes the person's copy of the gesture file.",
         [
             "gesturefsm calibrate --data recordings/alice --out alice.yaml",
-            "gesturefsm calibrate --data ../shared/data/mmhgr --users user_07 "
-            "--labels examples/labels/mmhgr.yaml --out user_07.yaml --json",
+            "gesturefsm calibrate --data ../shared/data/mmhgr --users user_15 "
+            "--labels examples/labels/mmhgr.yaml --out user_15.yaml --json",
         ],
     )
     add_data_args(c)
