@@ -49,12 +49,16 @@ def count(minimum: int):
     return parse
 
 
-def positive(text: str) -> float:
-    """An argparse type: a finite number above zero."""
+def _number(text: str) -> float:
     try:
-        v = float(text)
+        return float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+
+
+def positive(text: str) -> float:
+    """An argparse type: a finite number above zero."""
+    v = _number(text)
     if not math.isfinite(v) or v <= 0:
         raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
     return v
@@ -62,10 +66,7 @@ def positive(text: str) -> float:
 
 def rate(text: str) -> float:
     """An argparse type: a number from 0 to 1."""
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    v = _number(text)
     if not 0.0 <= v <= 1.0:
         raise argparse.ArgumentTypeError(f"must be from 0 to 1, got {text}")
     return v
