@@ -387,21 +387,37 @@ def save(model: DynamicModel, out: str | Path) -> Path:
 
 
 NET_FORMAT = "gesturefsm-dynamic-net"  # recognize/dynamic/net.py's models, loaded through here too
+ENSEMBLE_FORMAT = "gesturefsm-dynamic-ensemble"  # recognize/dynamic/ensemble.py's
+
+
+@dataclass(frozen=True)
+class Kind:
+    """A kind of dynamic model folder, told apart by its card's ``format``: ``load(model_dir)`` reads one
+    (every kind answers ``classes`` and ``predict(tracks) -> Prediction``)."""
+
+    format: str
+    load: object
+
+
+KINDS: Registry[Kind] = Registry("dynamic model format")
 
 
 def is_dynamic(model_dir: str | Path) -> bool:
-    """Whether a model folder holds a dynamic model of any kind (templates, ProMPs or a network)."""
-    return modelcard.format_of(model_dir) in (FORMAT, NET_FORMAT)
+    """Whether a model folder holds a dynamic model of any kind (templates, ProMPs, a network, an ensemble)."""
+    return modelcard.format_of(model_dir) in KINDS
 
 
 @content_errors()
 def load(model_dir: str | Path):
-    """A saved dynamic model, after every check of :func:`modelcard.read` and of its card's fields;
-    a network (recognize/dynamic/net.py) by its card."""
-    if modelcard.format_of(model_dir) == NET_FORMAT:
-        from gesturefsm.recognize.dynamic import net as dynamicnet
+    """A saved dynamic model of any kind in :data:`KINDS`, by its card's format (a folder of no known
+    kind is refused as the templates' loader refuses it: its format named)."""
+    fmt = modelcard.format_of(model_dir)
+    return KINDS.get(fmt).load(model_dir) if fmt in KINDS else load_templates(model_dir)
 
-        return dynamicnet.load(model_dir)
+
+@content_errors()
+def load_templates(model_dir: str | Path) -> DynamicModel:
+    """A saved template / ProMP model, after every check of :func:`modelcard.read` and of its card's fields."""
     card, state, card_path = modelcard.read(model_dir, FORMAT, VERSION)
     weights = Path(model_dir) / modelcard.WEIGHTS
     try:
@@ -468,3 +484,20 @@ def load(model_dir: str | Path):
         np.inf if reject is None else reject,
         training if isinstance(training, dict) else {},
     )
+
+
+def _load_net(model_dir):
+    from gesturefsm.recognize.dynamic import net as dynamicnet
+
+    return dynamicnet.load(model_dir)
+
+
+def _load_ensemble(model_dir):
+    from gesturefsm.recognize.dynamic import ensemble
+
+    return ensemble.load(model_dir)
+
+
+KINDS.register(FORMAT, Kind(FORMAT, load_templates))
+KINDS.register(NET_FORMAT, Kind(NET_FORMAT, _load_net))
+KINDS.register(ENSEMBLE_FORMAT, Kind(ENSEMBLE_FORMAT, _load_ensemble))
