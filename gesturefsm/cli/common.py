@@ -244,7 +244,8 @@ def add_dynamic_args(p: argparse.ArgumentParser) -> None:
         "--method",
         default="knn",
         help="dynamic: knn (each with each), sample, promp-mean (thesis "
-        "methods 1-3), promp (likelihood) or net (a network on hand21 landmarks)",
+        "methods 1-3), promp (likelihood), net (a network on hand21 landmarks) or ensemble "
+        "(knn with exact DTW and net, their log-probabilities weighted)",
     )
     p.add_argument("--distance", default="dtw", help="dynamic template methods' distance: dtw, fastdtw, euclidean")
     p.add_argument("--k", type=int, default=1, help="dynamic knn: neighbours per class")

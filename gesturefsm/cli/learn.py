@@ -35,8 +35,10 @@ def cmd_train(args) -> int:
 
     if args.init and (args.what != "dynamic" or args.method != "net"):
         raise ConfigError("only the landmark network starts from a model (train dynamic --method net)", "--init")
-    if args.pose and (args.what != "dynamic" or args.method != "net"):
+    if args.pose and (args.what != "dynamic" or args.method not in ("net", "ensemble")):
         raise ConfigError("the pose stream is the landmark network's (train dynamic --method net)", "--pose")
+    if args.weight is not None and (args.what != "dynamic" or args.method != "ensemble"):
+        raise ConfigError("--weight is the ensemble's (train dynamic --method ensemble)", "--weight")
     if args.what == "dynamic":
         return _train_dynamic(args)
     files = data_files(args, args.users, args.exclude_users)
@@ -104,6 +106,8 @@ def _train_dynamic(args) -> int:
     summary = {"data": str(args.data), "cut": args.cut, "skipped": data.skipped}
     if args.method == "net":
         return _train_net(args, data, summary)
+    if args.method == "ensemble":
+        return _train_ensemble(args, data, summary)
     model = dynamicmodel.train(data.tracks, data.labels, data.users, opts=_dynamic_options(args), summary=summary)
     dynamicmodel.save(model, args.out)
     what = f"{model.opts.method} ({model.opts.distance})"
@@ -165,13 +169,39 @@ def _train_net(args, data, summary) -> int:
     return _trained(args, data, model, f"net ({n} parameters)", {"method": "net", "parameters": n})
 
 
+def _train_ensemble(args, data, summary) -> int:
+    """Train the kNN (DTW) + landmark-network ensemble (recognize/dynamic/ensemble.py) and save it."""
+    from gesturefsm.progress import epochs
+    from gesturefsm.recognize.dynamic import ensemble
+    from gesturefsm.recognize.dynamic import net as dynamicnet
+
+    if args.weight is not None and not 0.0 <= args.weight <= 1.0:
+        raise ConfigError(f"must be within [0, 1] (the kNN member's share), got {args.weight}", "--weight")
+    net_kw = {"seed": args.seed, "pose": bool(args.pose), **({"epochs": args.epochs} if args.epochs else {})}
+    model = ensemble.train(
+        data.tracks,
+        data.labels,
+        data.users,
+        _dynamic_options(args, method="knn", min_prob=0.5),
+        dynamicnet.NetOptions(**net_kw),
+        weight=args.weight,
+        min_prob=0.5 if args.min_prob is None else args.min_prob,
+        summary={**summary, "classes_flag": args.classes},
+        progress=epochs(),
+    )
+    ensemble.save(model, args.out)
+    w = model.opts.weights
+    what = f"ensemble (kNN {w[0]:.2f} + net {w[1]:.2f})"
+    return _trained(args, data, model, what, {"method": "ensemble", "weights": w})
+
+
 def _eval_dynamic(args, model) -> int:
     from gesturefsm.recognize.evaluate import evaluate_dynamic
 
     data = _load_dynamic_data(args)
     report = evaluate_dynamic(model, data, args.split)
     e = report.extra
-    kind = "net" if e["method"] == "net" else f"{e['method']} ({e['distance']})"
+    kind = e["method"] if e["distance"] is None else f"{e['method']} ({e['distance']})"
     print_report(
         args,
         report,
@@ -385,6 +415,12 @@ def register(sub) -> None:
         "--init",
         help="dynamic net: start from this trained net's weights, all but the last layer (fine-tuning: "
         "hand21 is every tracker's, e.g. a SHREC'17 net tuned on Leap recordings)",
+    )
+    tr.add_argument(
+        "--weight",
+        type=float,
+        help="dynamic ensemble: the kNN member's weight in [0, 1], the net's the rest (default: chosen by "
+        "leave-one-user-out on --data's users, which trains the members once a user more)",
     )
     tr.add_argument("--seed", type=count(0), default=0, help="random seed of the training")
     tr.add_argument("--abstain", help="unknown when e.g. max_prob=0.6,epistemic=0.3 (default max_prob=0.6)")

@@ -208,13 +208,17 @@ def evaluate_static(model, data, split: str | None = None, timing_rows: int = 20
 
 
 def evaluate_dynamic(model, data, split: str | None = None) -> ConfusionReport:
-    """A learned dynamic model (kNN/ProMP or the landmark net) on ``data`` (its DynamicData), one
+    """A learned dynamic model (kNN/ProMP, the landmark net or their ensemble) on ``data`` (its DynamicData), one
     prediction a recording; ``ms_per_query`` is the model's time a recording."""
     from gesturefsm.recognize.dynamic import model as dynamicmodel
 
     _check_labels(data.labels, model.classes, split, "gestures")
-    net = model.opts.method == "net"
-    if split == "users" and net:
+    net = model.opts.method in ("net", "ensemble")  # no templates, no distance of its own
+    if split == "users" and model.opts.method == "ensemble":
+        from gesturefsm.recognize.dynamic import ensemble
+
+        folds = ensemble.leave_one_user_out(data, model)
+    elif split == "users" and net:
         from gesturefsm.recognize.dynamic import net as dynamicnet
 
         folds = dynamicnet.leave_one_user_out(data, model.opts)
