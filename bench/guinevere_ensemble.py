@@ -28,6 +28,10 @@ recall and the confusions; unknown rate at min_prob 0.5; and ms per query p50, e
 query alone (batch of 1, one thread), the ensemble and each member. After the
 figures, and marked as hindsight (not used for any choice): the outer accuracy every
 weight of the grid would have given, to show how much the choice cost.
+Also after the figures, to say why: query by query, where each member is right or
+wrong (either right: the ceiling of any choice between the two), and every query the
+kNN member gets wrong with what the net answered; each member's unknown rate and ECE
+by its own rule.
 The last line is JSON.
 """
 
@@ -87,6 +91,8 @@ def main():
     hindsight = {f"{w:.2f}": 0 for w in ensemble.WEIGHT_GRID}
     n = 0
     train_s = {}
+    both = {"knn_right_net_wrong": 0, "knn_wrong_net_right": 0, "both_wrong": 0, "both_wrong_same_answer": 0}
+    knn_errors, member_labels, member_probs = [], {"knn": [], "net": []}, {"knn": [], "net": []}
     for u in people:
         tr = [i for i, x in enumerate(data.users) if x != u]
         te = [i for i, x in enumerate(data.users) if x == u]
@@ -108,8 +114,21 @@ def main():
         for _ in range(2):  # warm: the net folds itself on its first query
             m.predict(q[:1])
         pe, labels, ms_e = timed(m.predict, q)
-        pk, _, ms_k = timed(knn.predict, q)
-        pn, _, ms_n = timed(net.predict, q)
+        pk, lab_k, ms_k = timed(knn.predict, q)
+        pn, lab_n, ms_n = timed(net.predict, q)
+        ok_k, ok_n = pk.argmax(1) == truth, pn.argmax(1) == truth
+        both["knn_right_net_wrong"] += int((ok_k & ~ok_n).sum())
+        both["knn_wrong_net_right"] += int((~ok_k & ok_n).sum())
+        both["both_wrong"] += int((~ok_k & ~ok_n).sum())
+        both["both_wrong_same_answer"] += int((~ok_k & ~ok_n & (pk.argmax(1) == pn.argmax(1))).sum())
+        for j in np.flatnonzero(~ok_k):
+            knn_errors.append(
+                f"{u} {m.classes[truth[j]]}: kNN {m.classes[pk[j].argmax()]}, net {m.classes[pn[j].argmax()]} "
+                f"(net p(true) {pn[j, truth[j]]:.2f})"
+            )
+        for k, lab, pp in (("knn", lab_k, pk), ("net", lab_n, pn)):
+            member_labels[k] += lab
+            member_probs[k].append(pp)
         for k, p, t in (("ensemble", pe, ms_e), ("knn", pk, ms_k), ("net", pn, ms_n)):
             r = int((p.argmax(1) == truth).sum())
             right[k] += r
@@ -156,6 +175,13 @@ def main():
         ece=round(float(ece(probs_all, truth_all)), 4),
         recall_ensemble_knn_net={c: f"{a}/{b}/{d} of {e}" for c, (a, b, d, e) in sorted(recall.items())},
         confusions=dict(sorted(confused.items(), key=lambda x: -x[1])[:12]),
+        per_query=both,
+        either_right_accuracy=round(1 - both["both_wrong"] / n, 4),
+        knn_errors=knn_errors,
+        knn_unknown_rate=round(float(np.mean([x == "unknown" for x in member_labels["knn"]])), 4),
+        net_unknown_rate=round(float(np.mean([x == "unknown" for x in member_labels["net"]])), 4),
+        knn_ece=round(float(ece(np.vstack(member_probs["knn"]), truth_all)), 4),
+        net_ece=round(float(ece(np.vstack(member_probs["net"]), truth_all)), 4),
         hindsight_accuracy_by_knn_weight={w: round(v / n, 4) for w, v in hindsight.items()},
         train_cpu_s=train_s,
         queries=n,
@@ -167,6 +193,11 @@ def main():
         f"guinevere, a user never trained on: ensemble {acc['ensemble']:.1%} (kNN alone {acc['knn']:.1%}, "
         f"net alone {acc['net']:.1%}; goal 93%), {p50['ensemble']:.2f} ms a query p50 (kNN {p50['knn']:.2f}, "
         f"net {p50['net']:.2f})"
+    )
+    print(
+        f"query by query: kNN right and net wrong {both['knn_right_net_wrong']}, kNN wrong and net right "
+        f"{both['knn_wrong_net_right']}, both wrong {both['both_wrong']} ({both['both_wrong_same_answer']} with "
+        f"the same answer); kNN's errors:\n  " + "\n  ".join(knn_errors)
     )
     print(json.dumps(out))
 
