@@ -1,6 +1,6 @@
 """guinevere, a user never trained on (issue 20): exact-DTW 1-NN and the landmark network, combined.
 
-    python bench/guinevere_ensemble.py [--epochs 150]
+    python bench/guinevere_ensemble.py [--epochs 150] [--channels default|nested]
 
 The members, fixed before any run: DTW 1-NN as ``gesturefsm train dynamic`` makes it
 (Options(): the default trajectory channels, exact banded DTW, k = 1, its margin
@@ -28,6 +28,11 @@ recall and the confusions; unknown rate at min_prob 0.5; and ms per query p50, e
 query alone (batch of 1, one thread), the ensemble and each member. After the
 figures, and marked as hindsight (not used for any choice): the outer accuracy every
 weight of the grid would have given, to show how much the choice cost.
+``--channels nested`` (added after the first run, the same rule otherwise): the kNN
+member's channels are not the defaults (designed on these folds) but chosen for each
+held-out user u, before the weight, from bench/dynamic_methods.py's five candidate
+sets by leave-one-user-out over the two other users alone (kNN alone, the most
+accurate set, the first listed among equals), as that bench's honest 92.4% row does.
 Also after the figures, to say why: query by query, where each member is right or
 wrong (either right: the ceiling of any choice between the two), and every query the
 kNN member gets wrong with what the net answered; each member's unknown rate and ECE
@@ -49,6 +54,7 @@ from gesturefsm.recognize.dynamic import ensemble
 from gesturefsm.recognize.dynamic import model as dynamicmodel
 from gesturefsm.recognize.dynamic import net as dynamicnet
 from gesturefsm.recognize.dynamic.data import load_dynamic
+from gesturefsm.recognize.dynamic.trajectory import TrajectorySpec
 from gesturefsm.recognize.static.learned import ece
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -68,10 +74,35 @@ def timed(f, tracks):
     return np.array(probs), labels, np.array(ms)
 
 
+# bench/dynamic_methods.py's five candidate channel sets, in its order
+CHANNEL_SETS = {
+    "palm + fingertips": {"palm": 1.0, "tips": 1.0},
+    "palm + curl + pinch + orientation": {"palm": 2.0, "curl": 2.0, "pinch": 1.0, "normal": 1.0, "direction": 1.0},
+    "default": dict(TrajectorySpec().channels),
+    "default, equal weights": {k: 1.0 for k in TrajectorySpec().channels},
+    "palm + velocity + fingertips": {"palm": 1.0, "palm_velocity": 1.0, "tips": 1.0},
+}
+
+
+def nested_channels(part):
+    """(TrajectorySpec, name): the candidate set whose kNN is the most accurate by leave-one-user-out
+    over ``part``'s users (the first listed among equals)."""
+    acc = {}
+    for name, ch in CHANNEL_SETS.items():
+        r = n = 0
+        for f in dynamicmodel.leave_one_user_out(part, TrajectorySpec(channels=ch), dynamicmodel.Options()):
+            r += sum(f.model.classes[j] == part.labels[i] for j, i in zip(f.prediction.probs.argmax(1), f.test))
+            n += len(f.test)
+        acc[name] = r / n
+    best = max(acc, key=acc.get)
+    return TrajectorySpec(channels=CHANNEL_SETS[best]), best
+
+
 def main():
     """Nested leave-one-user-out of the DTW + net ensemble on guinevere; the last line is JSON."""
     ap = argparse.ArgumentParser()
     ap.add_argument("--epochs", type=int, default=150, help="the net member's epochs (guinevere's 150)")
+    ap.add_argument("--channels", choices=["default", "nested"], default="default", help="the kNN member's channels")
     args = ap.parse_args()
     torch.set_num_threads(1)
     from cpuref import python_ns
@@ -91,6 +122,8 @@ def main():
     hindsight = {f"{w:.2f}": 0 for w in ensemble.WEIGHT_GRID}
     n = 0
     train_s = {}
+    channels = {}
+    out["channels"] = args.channels
     both = {"knn_right_net_wrong": 0, "knn_wrong_net_right": 0, "both_wrong": 0, "both_wrong_same_answer": 0}
     knn_errors, member_labels, member_probs = [], {"knn": [], "net": []}, {"knn": [], "net": []}
     for u in people:
@@ -98,7 +131,14 @@ def main():
         te = [i for i, x in enumerate(data.users) if x == u]
         part = data.subset(tr)
         c0 = time.process_time()
-        m = ensemble.train(part.tracks, part.labels, part.users, knn_opts, net_opts, log=lambda s: print(s, flush=True))
+        spec = None
+        if args.channels == "nested":
+            spec, picked = nested_channels(part)
+            channels[u] = picked
+            print(f"  held out {u}: channels {picked} (chosen on the other two users)", flush=True)
+        m = ensemble.train(
+            part.tracks, part.labels, part.users, knn_opts, net_opts, log=lambda s: print(s, flush=True), knn_spec=spec
+        )
         train_s[u] = round(time.process_time() - c0, 1)
         cal = m.card["calibration"]
         chosen[u] = {"knn_weight": cal["weight"], "temperature": round(cal["temperature"], 4)}
@@ -184,6 +224,7 @@ def main():
         net_ece=round(float(ece(np.vstack(member_probs["net"]), truth_all)), 4),
         hindsight_accuracy_by_knn_weight={w: round(v / n, 4) for w, v in hindsight.items()},
         train_cpu_s=train_s,
+        channels_chosen=channels,
         queries=n,
         goal=0.93,
         python_loop_ns=python_ns(),

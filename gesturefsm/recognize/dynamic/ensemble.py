@@ -181,16 +181,16 @@ def choose_weight(p_first: np.ndarray, p_second: np.ndarray, truth: np.ndarray, 
 
 
 # -- training ----------------------------------------------------------------------
-def _train_members(tracks, labels, users, knn_opts, net_opts, progress=None) -> list:
+def _train_members(tracks, labels, users, knn_opts, net_opts, progress=None, knn_spec=None) -> list:
     from gesturefsm.recognize.dynamic import net as dynamicnet
 
     return [
-        dynamicmodel.train(tracks, labels, users, opts=knn_opts),
+        dynamicmodel.train(tracks, labels, users, knn_spec, knn_opts),
         dynamicnet.train(tracks, labels, users, net_opts, progress=progress),
     ]
 
 
-def heldout_probabilities(tracks, labels, users, knn_opts=None, net_opts=None, log=None):
+def heldout_probabilities(tracks, labels, users, knn_opts=None, net_opts=None, log=None, knn_spec=None):
     """Each user's recordings scored by the two members (kNN, net) trained on the other users, as they
     train for the ensemble (calibrated): (kNN probabilities, net probabilities, truth, users), columns
     in the sorted classes' order."""
@@ -203,7 +203,7 @@ def heldout_probabilities(tracks, labels, users, knn_opts=None, net_opts=None, l
         sub = [tracks[i] for i in tr], [labels[i] for i in tr], [users[i] for i in tr]
         if len(set(sub[1])) < 2:
             continue
-        knn, net = _train_members(*sub, knn_opts, net_opts)
+        knn, net = _train_members(*sub, knn_opts, net_opts, knn_spec=knn_spec)
         q = [tracks[i] for i in te]
         pk.append(_aligned(knn, knn.predict(q), classes).probs)
         pn.append(_aligned(net, net.predict(q), classes).probs)
@@ -227,11 +227,13 @@ def train(
     summary: dict | None = None,
     progress=None,
     log=None,
+    knn_spec=None,
 ) -> EnsembleModel:
     """Train a kNN (exact DTW) member and a landmark-network member on the same recordings and combine
     them; ``weight`` is the kNN member's (the net's is 1 - weight), or ``None``: chosen with the
     temperature by :func:`choose_weight` on leave-one-user-out over ``users`` (every member trained
-    once a user more: the net's training dominates)."""
+    once a user more: the net's training dominates). ``knn_spec``: the kNN member's trajectory channels
+    (default: TrajectorySpec's)."""
     from gesturefsm.recognize.dynamic import net as dynamicnet
 
     knn_opts = knn_opts or dynamicmodel.Options()
@@ -245,7 +247,7 @@ def train(
     if weight is None:
         if len(set(users)) < 2:
             raise OptionError("weight", "choosing the weight needs at least two users (leave-one-user-out): give one")
-        pk, pn, truth, _ = heldout_probabilities(tracks, labels, users, knn_opts, net_opts, log)
+        pk, pn, truth, _ = heldout_probabilities(tracks, labels, users, knn_opts, net_opts, log, knn_spec)
         c = choose_weight(pk, pn, truth, floor)
         weight, temperature = c.weight, c.temperature
         calib = {
@@ -262,7 +264,7 @@ def train(
         temperature = 1.0
         calib = {"weight": float(weight), "temperature": temperature, "given": True}
     opts = EnsembleOptions(weights=[float(weight), 1.0 - float(weight)], temperature=temperature, min_prob=min_prob)
-    members = _train_members(tracks, labels, users, knn_opts, net_opts, progress)
+    members = _train_members(tracks, labels, users, knn_opts, net_opts, progress, knn_spec)
     card = {
         "trained_s": round(time.perf_counter() - t0, 2),
         "samples": len(tracks),
