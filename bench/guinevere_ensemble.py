@@ -36,7 +36,8 @@ accurate set, the first listed among equals), as that bench's honest 92.4% row d
 Also after the figures, to say why: query by query, where each member is right or
 wrong (either right: the ceiling of any choice between the two), and every query the
 kNN member gets wrong with what the net answered; each member's unknown rate and ECE
-by its own rule.
+by its own rule; and (added after the first run) the ECE and the share of top
+probabilities under 0.5 at the chosen weight with T = 1, against the fitted T.
 The last line is JSON.
 """
 
@@ -125,6 +126,7 @@ def main():
     channels = {}
     out["channels"] = args.channels
     both = {"knn_right_net_wrong": 0, "knn_wrong_net_right": 0, "both_wrong": 0, "both_wrong_same_answer": 0}
+    probs_t1 = []
     knn_errors, member_labels, member_probs = [], {"knn": [], "net": []}, {"knn": [], "net": []}
     for u in people:
         tr = [i for i, x in enumerate(data.users) if x != u]
@@ -174,6 +176,9 @@ def main():
             right[k] += r
             by_user[k][u] = round(r / len(te), 4)
             ms[k].append(t)
+        # the temperature's part (diagnostic, after the first run): the chosen weight at T = 1
+        p1 = ensemble.softmax(ensemble.combine([pk, pn], m.opts.weights, m.opts.floor))
+        probs_t1.append(p1)
         for w in ensemble.WEIGHT_GRID:  # hindsight only: reported, never chosen from
             z = ensemble.combine([pk, pn], [w, 1 - w], m.opts.floor)
             hindsight[f"{w:.2f}"] += int((z.argmax(1) == truth).sum())
@@ -220,6 +225,9 @@ def main():
         knn_errors=knn_errors,
         knn_unknown_rate=round(float(np.mean([x == "unknown" for x in member_labels["knn"]])), 4),
         net_unknown_rate=round(float(np.mean([x == "unknown" for x in member_labels["net"]])), 4),
+        ece_at_t1=round(float(ece(np.vstack(probs_t1), truth_all)), 4),
+        under_min_prob_at_t=round(float((probs_all.max(1) < 0.5).mean()), 4),
+        under_min_prob_at_t1=round(float((np.vstack(probs_t1).max(1) < 0.5).mean()), 4),
         knn_ece=round(float(ece(np.vstack(member_probs["knn"]), truth_all)), 4),
         net_ece=round(float(ece(np.vstack(member_probs["net"]), truth_all)), 4),
         hindsight_accuracy_by_knn_weight={w: round(v / n, 4) for w, v in hindsight.items()},

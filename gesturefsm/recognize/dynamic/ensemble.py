@@ -103,8 +103,16 @@ class EnsembleModel:
         return [m.opts.method for m in self.members]
 
     def member_predictions(self, tracks) -> list[Prediction]:
-        """Each member's :class:`Prediction` of ``tracks``, columns in this model's class order."""
-        return [_aligned(m, m.predict(tracks), self.classes) for m in self.members]
+        """Each member's :class:`Prediction` of ``tracks``, columns in this model's class order; a member
+        of weight 0 is not asked (its answer would be multiplied by nothing): uniform, in no time."""
+        out = []
+        for m, w in zip(self.members, self.opts.weights):
+            if w == 0.0:
+                n, c = len(tracks), len(self.classes)
+                out.append(Prediction(np.full((n, c), 1.0 / c), [UNKNOWN] * n, np.zeros(n), 0.0))
+            else:
+                out.append(_aligned(m, m.predict(tracks), self.classes))
+        return out
 
     def _answer(self, preds: list[Prediction], ms: float) -> Prediction:
         """The combined :class:`Prediction` from the members'."""
@@ -122,11 +130,14 @@ class EnsembleModel:
         return Prediction(probs, labels, best, ms, runs)
 
     def predict(self, tracks) -> Prediction:
-        """A :class:`Prediction` for each track; ``ms_per_query`` is every member's work a track."""
+        """A :class:`Prediction` for each track; ``ms_per_query`` is the members' own times a track (each
+        as it times itself: the net's one-off folding is outside) plus the combination's."""
         tracks = list(tracks)
-        t0 = time.perf_counter()
         preds = self.member_predictions(tracks)
-        return self._answer(preds, (time.perf_counter() - t0) * 1000 / max(len(tracks), 1))
+        t0 = time.perf_counter()
+        out = self._answer(preds, 0.0)
+        out.ms_per_query = sum(p.ms_per_query for p in preds) + (time.perf_counter() - t0) * 1000 / max(len(tracks), 1)
+        return out
 
 
 def _aligned(model, pred: Prediction, classes: list[str]) -> Prediction:
