@@ -181,3 +181,13 @@ def test_the_spotter_cuts_gestures_out_of_a_stream_and_the_ensemble_names_them(t
     assert len(judged) >= 0.75 * len(files), spotter.log
     named = [k for k in judged if judged[k] != "unknown"]
     assert named and sum(judged[k] == spans[k][2] for k in named) / len(named) > 0.5, (judged, spans)
+
+
+def test_weight_is_the_ensembles_option_and_a_share(tmp_path, capsys):
+    base = ["train", "dynamic", "--data", str(tmp_path), "--out", str(tmp_path / "e")]
+    assert main([*base, "--method", "knn", "--weight", "0.5"]) == 2
+    assert "--weight: --weight is the ensemble's (train dynamic --method ensemble)" in capsys.readouterr().err
+    assert main([*base, "--method", "ensemble", "--weight", "1.5"]) == 2
+    assert "--weight: must be within [0, 1] (the kNN member's share), got 1.5" in capsys.readouterr().err
+    with pytest.raises(ConfigError, match="weight: an ensemble needs a weight in"):
+        ensemble.EnsembleOptions(weights=[0.7, 0.7])

@@ -39,6 +39,8 @@ def cmd_train(args) -> int:
         raise ConfigError("the pose stream is the landmark network's (train dynamic --method net)", "--pose")
     if args.weight is not None and (args.what != "dynamic" or args.method != "ensemble"):
         raise ConfigError("--weight is the ensemble's (train dynamic --method ensemble)", "--weight")
+    if args.weight is not None and not 0.0 <= args.weight <= 1.0:
+        raise ConfigError(f"must be within [0, 1] (the kNN member's share), got {args.weight}", "--weight")
     if args.what == "dynamic":
         return _train_dynamic(args)
     files = data_files(args, args.users, args.exclude_users)
@@ -175,8 +177,6 @@ def _train_ensemble(args, data, summary) -> int:
     from gesturefsm.recognize.dynamic import ensemble
     from gesturefsm.recognize.dynamic import net as dynamicnet
 
-    if args.weight is not None and not 0.0 <= args.weight <= 1.0:
-        raise ConfigError(f"must be within [0, 1] (the kNN member's share), got {args.weight}", "--weight")
     net_kw = {"seed": args.seed, "pose": bool(args.pose), **({"epochs": args.epochs} if args.epochs else {})}
     model = ensemble.train(
         data.tracks,
