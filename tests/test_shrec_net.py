@@ -331,5 +331,5 @@ def test_the_cli_trains_an_ensemble_and_only_of_the_net(trained, tmp_path, capsy
     capsys.readouterr()
     assert main([*args, "--out", str(tmp_path / "k")]) == 2  # the kNN model
     assert capsys.readouterr().err.strip().splitlines()[-1] == (
-        "--members: an ensemble is the landmark network's (train dynamic --method net)"
+        "--members: the networks averaged are the landmark network's (train dynamic --method net or ensemble)"
     )

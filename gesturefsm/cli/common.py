@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -46,6 +47,42 @@ def count(minimum: int):
 
     parse.__name__ = f"count>={minimum}"
     return parse
+
+
+def _number(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+
+
+def positive(text: str) -> float:
+    """An argparse type: a finite number above zero."""
+    v = _number(text)
+    if not math.isfinite(v) or v <= 0:
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
+    return v
+
+
+def rate(text: str) -> float:
+    """An argparse type: a number from 0 to 1."""
+    v = _number(text)
+    if not 0.0 <= v <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be from 0 to 1, got {text}")
+    return v
+
+
+def output_file(path: str, flag: str = "--out") -> Path:
+    """``path`` as a file to write, checked before any work: not a folder, its folder creatable."""
+    p = Path(path)
+    if p.is_dir():
+        raise ConfigError(f"{path} is a folder; give a file name", flag)
+    for parent in p.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise ConfigError(f"{parent} is a file, not a folder", flag)
+            break
+    return p
 
 
 # -- sources ------------------------------------------------------------------
@@ -201,7 +238,17 @@ def data_files(args, users: str | None = None, exclude: str | None = None):
     from gesturefsm.hand.dataset import scan, select_users
     from gesturefsm.progress import track
 
-    files = select_users(scan(args.data, args.classes), users, exclude)
+    from gesturefsm.hand.shrec import listing_of
+
+    classes = getattr(args, "classes", None)
+    is_shrec = Path(args.data).is_dir() and listing_of(args.data) is not None
+    if classes is not None and not is_shrec:
+        raise ConfigError(
+            f"only for SHREC'17 / DHG folders (with a *_gestures.txt listing); {args.data} has none", "--classes"
+        )
+    if is_shrec:
+        args.classes = classes or 14  # what the model card records
+    files = select_users(scan(args.data, classes or 14), users, exclude)
     return track(files, f"reading {args.data}", unit="files")
 
 
@@ -227,8 +274,8 @@ def add_data_args(p: argparse.ArgumentParser) -> None:
         "--classes",
         type=int,
         choices=[14, 28],
-        default=14,
-        help="SHREC'17 / DHG folders: the 14 gestures or the 28 (gesture x one finger / whole hand)",
+        help="SHREC'17 / DHG folders: the 14 gestures or the 28 (gesture x one finger / whole hand); "
+        "default 14, or a model's own",
     )
     p.add_argument("--gestures", help="gesture file (default: the shipped gestures/thesis.yaml)")
     p.add_argument("--users", help="only these users (comma-separated)")
@@ -244,7 +291,8 @@ def add_dynamic_args(p: argparse.ArgumentParser) -> None:
         "--method",
         default="knn",
         help="dynamic: knn (each with each), sample, promp-mean (thesis "
-        "methods 1-3), promp (likelihood) or net (a network on hand21 landmarks)",
+        "methods 1-3), promp (likelihood), net (a network on hand21 landmarks) or ensemble "
+        "(knn with exact DTW and net, their log-probabilities weighted)",
     )
     p.add_argument("--distance", default="dtw", help="dynamic template methods' distance: dtw, fastdtw, euclidean")
     p.add_argument("--k", type=int, default=1, help="dynamic knn: neighbours per class")

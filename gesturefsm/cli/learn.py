@@ -15,6 +15,8 @@ from gesturefsm.cli.common import (
     add_data_args,
     add_dynamic_args,
     command,
+    output_file,
+    positive,
 )
 
 
@@ -35,10 +37,16 @@ def cmd_train(args) -> int:
 
     if args.init and (args.what != "dynamic" or args.method != "net"):
         raise ConfigError("only the landmark network starts from a model (train dynamic --method net)", "--init")
-    if args.pose and (args.what != "dynamic" or args.method != "net"):
+    if args.pose and (args.what != "dynamic" or args.method not in ("net", "ensemble")):
         raise ConfigError("the pose stream is the landmark network's (train dynamic --method net)", "--pose")
-    if args.members and (args.what != "dynamic" or args.method != "net"):
-        raise ConfigError("an ensemble is the landmark network's (train dynamic --method net)", "--members")
+    if args.members and (args.what != "dynamic" or args.method not in ("net", "ensemble")):
+        raise ConfigError(
+            "the networks averaged are the landmark network's (train dynamic --method net or ensemble)", "--members"
+        )
+    if args.weight is not None and (args.what != "dynamic" or args.method != "ensemble"):
+        raise ConfigError("--weight is the ensemble's (train dynamic --method ensemble)", "--weight")
+    if args.weight is not None and not 0.0 <= args.weight <= 1.0:
+        raise ConfigError(f"must be within [0, 1] (the kNN member's share), got {args.weight}", "--weight")
     if args.what == "dynamic":
         return _train_dynamic(args)
     files = data_files(args, args.users, args.exclude_users)
@@ -106,6 +114,8 @@ def _train_dynamic(args) -> int:
     summary = {"data": str(args.data), "cut": args.cut, "skipped": data.skipped}
     if args.method == "net":
         return _train_net(args, data, summary)
+    if args.method == "ensemble":
+        return _train_ensemble(args, data, summary)
     model = dynamicmodel.train(data.tracks, data.labels, data.users, opts=_dynamic_options(args), summary=summary)
     dynamicmodel.save(model, args.out)
     what = f"{model.opts.method} ({model.opts.distance})"
@@ -168,13 +178,42 @@ def _train_net(args, data, summary) -> int:
     return _trained(args, data, model, f"net ({n} parameters)", {"method": "net", "parameters": n})
 
 
+def _train_ensemble(args, data, summary) -> int:
+    """Train the kNN (DTW) + landmark-network ensemble (recognize/dynamic/ensemble.py) and save it."""
+    from gesturefsm.progress import epochs
+    from gesturefsm.recognize.dynamic import ensemble
+    from gesturefsm.recognize.dynamic import net as dynamicnet
+
+    net_kw = {
+        "seed": args.seed,
+        "pose": bool(args.pose),
+        **({"epochs": args.epochs} if args.epochs else {}),
+        **({"members": args.members} if args.members else {}),
+    }
+    model = ensemble.train(
+        data.tracks,
+        data.labels,
+        data.users,
+        _dynamic_options(args, method="knn", min_prob=0.5),
+        dynamicnet.NetOptions(**net_kw),
+        weight=args.weight,
+        min_prob=0.5 if args.min_prob is None else args.min_prob,
+        summary={**summary, "classes_flag": args.classes},
+        progress=epochs(),
+    )
+    ensemble.save(model, args.out)
+    w = model.opts.weights
+    what = f"ensemble (kNN {w[0]:.2f} + net {w[1]:.2f})"
+    return _trained(args, data, model, what, {"method": "ensemble", "weights": w})
+
+
 def _eval_dynamic(args, model) -> int:
     from gesturefsm.recognize.evaluate import evaluate_dynamic
 
     data = _load_dynamic_data(args)
     report = evaluate_dynamic(model, data, args.split)
     e = report.extra
-    kind = "net" if e["method"] == "net" else f"{e['method']} ({e['distance']})"
+    kind = e["method"] if e["distance"] is None else f"{e['method']} ({e['distance']})"
     print_report(
         args,
         report,
@@ -194,7 +233,15 @@ def _eval_learned(args) -> int:
     from gesturefsm.recognize.static.data import load_static
 
     if dynamicmodel.is_dynamic(args.model):
-        return _eval_dynamic(args, dynamicmodel.load(args.model))
+        from gesturefsm.hand.shrec import classes_of, listing_of
+
+        model = dynamicmodel.load(args.model)
+        own = classes_of(model.classes)
+        if own is not None and args.classes not in (None, own):
+            raise ConfigError(f"the model {args.model} knows SHREC's {own} classes, not {args.classes}", "--classes")
+        if own is not None and args.classes is None and listing_of(args.data):
+            args.classes = own
+        return _eval_dynamic(args, model)
     model = staticmodel.load(args.model)
     files = data_files(args, args.users, args.exclude_users)
     data = load_static(files, load_label_map(args.labels), args.timeseries, feature_set=model.feature_set)
@@ -234,6 +281,7 @@ def cmd_tune(args) -> int:
     from gesturefsm.recognize.rules.gestureset import load_gestures, parse_gestures
     from gesturefsm.recognize.rules.tune import tune
 
+    output_file(args.out)
     gs = load_gestures(args.gestures)
     data = _load_eval_data(args, gs)
     result = tune(
@@ -268,7 +316,7 @@ def cmd_calibrate(args) -> int:
     """Tune a gesture file's thresholds to one person's recorded poses; write the person's copy."""
     import yaml
 
-    from gesturefsm.hand.dataset import load_label_map, person_files, select_users
+    from gesturefsm.hand.dataset import check_labels_seen, load_label_map, person_files, select_users
     from gesturefsm.recognize.rules.calibrate import (
         CALIBRATION_REACH,
         calibrate,
@@ -280,6 +328,7 @@ def cmd_calibrate(args) -> int:
     from gesturefsm.recognize.rules.gestureset import load_gestures, parse_gestures
     from gesturefsm.yamlio import strip_lines
 
+    output_file(args.out)
     gs = load_gestures(args.gestures)
     files = select_users(person_files(args.data), args.users, args.exclude_users)
     people = sorted({f.user for f in files})
@@ -288,8 +337,16 @@ def cmd_calibrate(args) -> int:
             f"calibration is for one person; this holds {len(people)} ({', '.join(people)}): pick one with --users",
             args.data,
         )
-    x, truth = person_frames(files, gs.names, load_label_map(args.labels), args.side, args.data)
+    label_map = load_label_map(args.labels)
+    check_labels_seen(label_map, files, args.data, strict=False)
+    x, truth = person_frames(files, gs.names, label_map, args.side, args.data)
     missing = [g for g in ("open_hand", "grab") if g in gs.names and g not in set(truth)]
+    if len(missing) == 2:
+        raise ConfigError(
+            "no frames of open_hand nor grab: nothing to calibrate the hand's opening on "
+            "(map the poses that show them with --labels)",
+            args.data,
+        )
     guard = synthetic_guard(seeds=args.guard_seeds) if args.guard_seeds else None
     choice = calibrate(gs.raw, x, truth, guard, reach=CALIBRATION_REACH if args.reach is None else args.reach)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
@@ -392,7 +449,14 @@ def register(sub) -> None:
     tr.add_argument(
         "--members",
         type=count(1),
-        help="dynamic net: independently seeded networks averaged (default: NetOptions.members, README)",
+        help="dynamic net (and the ensemble's net): independently seeded networks averaged (default: "
+        "NetOptions.members, README)",
+    )
+    tr.add_argument(
+        "--weight",
+        type=float,
+        help="dynamic ensemble: the kNN member's weight in [0, 1], the net's the rest (default: chosen by "
+        "leave-one-user-out on --data's users, which trains the members once a user more)",
     )
     tr.add_argument("--seed", type=count(0), default=0, help="random seed of the training")
     tr.add_argument("--abstain", help="unknown when e.g. max_prob=0.6,epistemic=0.3 (default max_prob=0.6)")
@@ -428,13 +492,13 @@ def register(sub) -> None:
         "pose of the synthetic hand reads worse. Writes the person's copy of the gesture file.",
         [
             "gesturefsm calibrate --data recordings/alice --out alice.yaml",
-            "gesturefsm calibrate --data ../shared/data/mmhgr --users user_07 "
-            "--labels examples/labels/mmhgr.yaml --out user_07.yaml --json",
+            "gesturefsm calibrate --data ../shared/data/mmhgr --users user_15 "
+            "--labels examples/labels/mmhgr.yaml --out user_15.yaml --json",
         ],
     )
     add_data_args(c)
     c.add_argument("--out", required=True, help="where to write the person's gesture file")
-    c.add_argument("--reach", type=float, help="how far a threshold may move from the file's (default 0.16)")
+    c.add_argument("--reach", type=positive, help="how far a threshold may move from the file's (default 0.16)")
     c.add_argument(
         "--guard-seeds",
         type=count(0),

@@ -133,6 +133,7 @@ def _one(args: tuple) -> dict:
         "sim_s": round(r.sim_s, 2),
         "wall_s": round(r.wall_s, 3),
         "gestures": r.gestures,
+        "gesture_file": os.path.normpath(sc.behaviour.gestures.path),
         "wrong_detections": sum(wrong.values()),
         "actions": done,
         "wrong_actions": sum(unasked.values()),
@@ -188,8 +189,9 @@ def run_study(
     from gesturefsm.scenario.spec import load_scenario
 
     people = [None]
-    if hands is None and (hands_users or models):
-        raise OptionError("hands", "hands_users and models need hands (a folder of recorded hands)")
+    if hands is None and (hands_users or models or hands_labels):
+        given = "hands_users" if hands_users else "models" if models else "hands_labels"
+        raise OptionError(given, "needs hands (a folder of recorded hands)")
     if hands is None:
         op = load_scenario(path).operator
         if op.get("hands"):
@@ -197,11 +199,20 @@ def run_study(
     if hands is not None:
         from gesturefsm.hand.handbank import load_banks
 
-        names = [b.name for b in load_banks(hands, hands_labels)]
+        banks = load_banks(hands, hands_labels)
+        names = [b.name for b in banks]
         for u in hands_users or ():
             if u not in names:
                 raise OptionError("hands_users", f"no person {u!r} in the hands {hands} (people: {', '.join(names)})")
         people = [u for u in names if not hands_users or u in hands_users]
+        script = load_scenario(path).operator.get("script")
+        if script is None:
+            raise OptionError("hands", "real hands perform a script: this scenario's operator has none")
+        from gesturefsm.scenario.operator import check_bank_covers
+
+        for b in banks:
+            if b.name in people:
+                check_bank_covers(b, script, str(hands))
     jobs = []
     for user in people:
         cfg = None if user is None else {"hands": str(hands), "hands_labels": hands_labels, "hands_user": user}
@@ -236,17 +247,18 @@ def run_study(
                 finished(pool.map(_one, jobs))
     ok = [r for r in rows if r["success"]]
     times = [r["task_s"] for r in ok]
-    gestures: dict[str, int] = {}
+    counts: dict[str, int] = {}
     for r in rows:
         for g, n in r["gestures"].items():
-            gestures[g] = gestures.get(g, 0) + n
+            counts[g] = counts.get(g, 0) + n
     out = {
         "scenario": str(path),
         "operators": rows,
         "success_rate": len(ok) / max(len(rows), 1),
         "task_s_mean": float(np.mean(times)) if times else None,
         "task_s_median": float(np.median(times)) if times else None,
-        "gestures": gestures,
+        "gestures": counts,
+        "gesture_files": sorted({r["gesture_file"] for r in rows}),
         "wrong_detections": sum(r["wrong_detections"] for r in rows),
         "wrong_actions": sum(r["wrong_actions"] for r in rows),
         "sim_s": round(sum(r["sim_s"] for r in rows), 2),
@@ -271,6 +283,7 @@ def per_hands(rows: list[dict]) -> dict[str, dict]:
             "wrong_actions": sum(r["wrong_actions"] for r in mine),
             "wrong_detections": sum(r["wrong_detections"] for r in mine),
             "synthetic_poses": mine[0]["synthetic_poses"],
+            "gesture_file": mine[0]["gesture_file"],
             "failed": sorted({c for r in mine for c in r["failed"]}),
         }
     return out
