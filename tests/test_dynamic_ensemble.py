@@ -36,7 +36,20 @@ def trained(data_dir, tmp_path_factory):
     tmp = tmp_path_factory.mktemp("ens")
     data = _subset(data_dir, tmp / "guin")
     out = tmp / "e"
-    args = ["train", "dynamic", "--method", "ensemble", "--pose", "--epochs", "30", "--data", str(data)]
+    # one network in the net member (--members 1): the combination is under test, not the net's size
+    args = [
+        "train",
+        "dynamic",
+        "--method",
+        "ensemble",
+        "--pose",
+        "--epochs",
+        "30",
+        "--members",
+        "1",
+        "--data",
+        str(data),
+    ]
     assert main([*args, "--exclude-users", "03", "--out", str(out), "--json"]) == 0
     return out, data
 
