@@ -85,6 +85,18 @@ def output_file(path: str, flag: str = "--out") -> Path:
     return p
 
 
+def output_model(path: str, overwrite: bool = False, flag: str = "--out") -> Path:
+    """``path`` as a model folder to write, checked before any training: not a file, and not a
+    model already (its card.json) unless ``overwrite``: a trained model is never lost silently."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise ConfigError(f"{path} is a file; a model is a folder", flag)
+    if (p / "card.json").exists() and not overwrite:
+        raise ConfigError(f"{path} holds a model already; --overwrite replaces it", flag)
+    output_file(str(p / "card.json"), flag)  # its folder can be made
+    return p
+
+
 # -- sources ------------------------------------------------------------------
 
 SOURCE_CHOICES = ("synthetic", "replay", "leap", "video", "webcam")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 
@@ -16,6 +17,7 @@ from gesturefsm.cli.common import (
     add_dynamic_args,
     command,
     output_file,
+    output_model,
     positive,
 )
 
@@ -43,7 +45,9 @@ def cmd_train(args) -> int:
         raise ConfigError("--weight is the ensemble's (train dynamic --method ensemble)", "--weight")
     if args.weight is not None and not 0.0 <= args.weight <= 1.0:
         raise ConfigError(f"must be within [0, 1] (the kNN member's share), got {args.weight}", "--weight")
+    output_model(args.out, args.overwrite)
     if args.what == "dynamic":
+        _check_dynamic_args(args)
         return _train_dynamic(args)
     files = data_files(args, args.users, args.exclude_users)
     data = load_static(files, load_label_map(args.labels), args.timeseries, feature_set=args.features)
@@ -81,6 +85,35 @@ def cmd_train(args) -> int:
         out,
     )
     return EXIT_OK
+
+
+def _check_dynamic_args(args) -> None:
+    """What train dynamic can refuse before reading any data: the method, and the model --init
+    starts from (a landmark net, whose shape, pose stream included, fine-tuning keeps)."""
+    from gesturefsm.recognize.dynamic import model as dynamicmodel
+    from gesturefsm.registry import did_you_mean
+
+    methods = [*dynamicmodel.METHODS.names(), "net", "ensemble"]
+    if args.method not in methods:
+        raise ConfigError(
+            f"unknown method {args.method!r}{did_you_mean(args.method, methods)} (known: {', '.join(methods)})",
+            "--method",
+        )
+    if not args.init:
+        return
+    from gesturefsm.recognize.dynamic import net as dynamicnet
+
+    init = dynamicmodel.load(args.init)
+    if not isinstance(init, dynamicnet.NetModel):
+        raise ConfigError(f"{args.init} is a {init.opts.method} model, not a landmark network", "--init")
+    if args.pose and not init.opts.pose:
+        raise ConfigError(
+            f"the net in {args.init} has no pose stream, and fine-tuning keeps its shape: "
+            "train without --init, or start from a net trained with --pose",
+            "--pose",
+        )
+    if init.opts.pose and not args.pose:
+        print(f"--init {args.init}: its pose stream comes with it", file=sys.stderr)
 
 
 def _dynamic_options(args, **over):
@@ -154,9 +187,7 @@ def _train_net(args, data, summary) -> int:
     if args.init:
         from gesturefsm.recognize.dynamic import model as dynamicmodel
 
-        init = dynamicmodel.load(args.init)
-        if not isinstance(init, dynamicnet.NetModel):
-            raise ConfigError(f"{args.init} is a {init.opts.method} model, not a landmark network", "--init")
+        init = dynamicmodel.load(args.init)  # a landmark net: _check_dynamic_args made sure
         o = init.opts  # the shape must be the pre-trained one's
         kw.update(frames=o.frames, filters=o.filters, hidden=o.hidden, dropout=o.dropout, pose=o.pose)
     model = dynamicnet.train(
@@ -423,6 +454,7 @@ def register(sub) -> None:
     )
     add_dynamic_args(tr)
     tr.add_argument("--out", required=True, help="model folder to write (weights.safetensors + card.json)")
+    tr.add_argument("--overwrite", action="store_true", help="replace the model already in --out")
     tr.add_argument("--timeseries", default="every:10", help="middle, mean or every:K (for recordings)")
     tr.add_argument("--epochs", type=count(1), help="training epochs (default: the model's)")
     tr.add_argument(
