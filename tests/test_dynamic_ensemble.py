@@ -139,7 +139,7 @@ def test_eval_judges_it_on_a_user_never_trained_on_at_least_as_well_as_its_weake
         assert main(["eval", "--model", str(d), "--data", str(data), "--users", "03", "--json"]) == 0
         scores[name] = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     e = scores["ensemble"]
-    assert e["method"] == "ensemble" and e["ms_per_query"] > 0 and e["templates"] == 0
+    assert e["method"] == "ensemble" and e["ms_per_query"] > 0 and "templates" not in e
     # measured: ensemble 75.0% (kNN weight 0.25), kNN 90.6%, net 71.9% of user 03's 32 recordings
     assert e["accuracy_top"] >= min(scores["knn"]["accuracy_top"], scores["net"]["accuracy_top"])
     assert e["accuracy_top"] > 2 / len(GESTURES)  # chance is 1/6

@@ -134,7 +134,8 @@ def test_eval_takes_the_class_count_from_the_model_and_refuses_another(data_dir,
         "swipe_down_hand",
     }
     assert main(["eval", "--model", str(model), "--data", str(root), "--json"]) == 0  # 28, as the model's
-    assert json.loads(capsys.readouterr().out)["accuracy"] > 0.5
+    out = json.loads(capsys.readouterr().out)
+    assert out["accuracy"] > 0.5 and out["skipped"] == 0 and out["templates"] > 0
     assert main(["eval", "--model", str(model), "--data", str(root), "--classes", "14"]) == 2
     assert capsys.readouterr().err == f"--classes: the model {model} knows SHREC's 28 classes, not 14\n"
 

@@ -264,8 +264,9 @@ def data_files(args, users: str | None = None, exclude: str | None = None):
     return track(files, f"reading {args.data}", unit="files")
 
 
-def print_report(args, report, title: str, tail: str = "") -> None:
-    """Emit a confusion report (human text, or JSON with ``--json``); with ``--plot``, draw it too."""
+def print_report(args, report, title: str, tail: str = "", unit: str = "frames") -> None:
+    """Emit a confusion report (human text, or JSON with ``--json``); with ``--plot``, draw it too.
+    ``unit``: what was judged one by one (frames, or recordings for dynamic models)."""
     if args.plot:
         report.plot(args.plot, title)
     extra = report.extra
@@ -273,7 +274,7 @@ def print_report(args, report, title: str, tail: str = "") -> None:
     if extra.get("accuracy_judged") is not None:
         human += (
             f"\nabstained (unknown) {extra['abstention_rate']:.1%}; "
-            f"accuracy on judged frames {extra['accuracy_judged']:.1%}"
+            f"accuracy on judged {unit} {extra['accuracy_judged']:.1%}"
         )
     emit(args, human + (f"\n{tail}" if tail else ""), report.as_dict())
 

@@ -234,14 +234,16 @@ def _eval_dynamic(args, model) -> int:
     data = _load_dynamic_data(args)
     report = evaluate_dynamic(model, data, args.split)
     e = report.extra
-    kind = e["method"] if e["distance"] is None else f"{e['method']} ({e['distance']})"
+    kind = e["method"] if e.get("distance") is None else f"{e['method']} ({e['distance']})"
     print_report(
         args,
         report,
-        f"{kind} model {args.model} on {args.data}: {report.total} recordings",
+        f"{kind} model {args.model} on {args.data}: {report.total} recordings"
+        + (f" ({e['skipped']} files skipped, named above)" if e["skipped"] else ""),
         f"top class (no abstention) {e['accuracy_top']:.1%}"
         + (f", ECE {e['ece']:.3f}" if e["ece"] is not None else "")
         + f", {e['ms_per_query']:.2f} ms per query",
+        unit="recordings",
     )
     return EXIT_OK
 

@@ -247,11 +247,17 @@ def evaluate_dynamic(model, data, split: str | None = None) -> ConfusionReport:
     report.extra.update(
         {
             "ms_per_query": round(sum(a * n for a, n in ms) / max(len(truth), 1), 3),
-            "dtw_per_query": round(float(np.mean(runs)), 1),
-            "templates": 0 if net else int(len(model.templates)),
             "method": model.opts.method,
-            "distance": None if net else model.opts.distance,
             "split": split or "none",
+            "skipped": len(data.skipped),
         }
     )
+    if not net:  # what only a template model has: a net (or the ensemble) would report zeros
+        report.extra.update(
+            {
+                "dtw_per_query": round(float(np.mean(runs)), 1),
+                "templates": int(len(model.templates)),
+                "distance": model.opts.distance,
+            }
+        )
     return report
