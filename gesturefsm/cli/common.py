@@ -311,7 +311,7 @@ def add_dynamic_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--k", type=int, default=1, help="dynamic knn: neighbours per class")
     p.add_argument("--band", type=float, default=0.1, help="DTW band half-width as a fraction of the length")
     p.add_argument("--min-prob", type=float, help="dynamic: unknown under this top probability")
-    p.add_argument("--cut", default="auto", help="dynamic: gesture window auto, all or labels")
+    p.add_argument("--cut", default="auto", help="dynamic: gesture window auto, all, labels or motion")
 
 
 def _parent(add) -> argparse.ArgumentParser:

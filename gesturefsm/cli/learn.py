@@ -424,13 +424,13 @@ def register(sub) -> None:
     e.add_argument("--timeseries", default="every:10", help="middle, mean or every:K (for recordings)")
     add_data_args(e)
     e.add_argument("--plot", help="save the confusion matrix as a PNG")
-    e.add_argument("--cut", default="auto", help="dynamic models: gesture window auto, all or labels")
+    e.add_argument("--cut", default="auto", help="dynamic models: gesture window auto, all, labels or motion")
     e.set_defaults(func=cmd_eval)
 
     tr = command(
         sub,
         "train",
-        "train a learned recognizer (static: gp or bnn; dynamic: templates, ProMP)",
+        "train a learned recognizer (static: gp or bnn; dynamic: DTW templates, ProMP, the landmark net, an ensemble)",
         "Train a learned recognizer and write it as a model folder (weights.safetensors + card.json): "
         "static poses with a GP or a Bayesian network, dynamic gestures with DTW templates, ProMPs or the"
         " landmark network.",
