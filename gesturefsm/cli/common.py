@@ -85,6 +85,18 @@ def output_file(path: str, flag: str = "--out") -> Path:
     return p
 
 
+def output_model(path: str, overwrite: bool = False, flag: str = "--out") -> Path:
+    """``path`` as a model folder to write, checked before any training: not a file, and not a
+    model already (its card.json) unless ``overwrite``: a trained model is never lost silently."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise ConfigError(f"{path} is a file; a model is a folder", flag)
+    if (p / "card.json").exists() and not overwrite:
+        raise ConfigError(f"{path} holds a model already; --overwrite replaces it", flag)
+    output_file(str(p / "card.json"), flag)  # its folder can be made
+    return p
+
+
 # -- sources ------------------------------------------------------------------
 
 SOURCE_CHOICES = ("synthetic", "replay", "leap", "video", "webcam")
@@ -252,8 +264,9 @@ def data_files(args, users: str | None = None, exclude: str | None = None):
     return track(files, f"reading {args.data}", unit="files")
 
 
-def print_report(args, report, title: str, tail: str = "") -> None:
-    """Emit a confusion report (human text, or JSON with ``--json``); with ``--plot``, draw it too."""
+def print_report(args, report, title: str, tail: str = "", unit: str = "frames") -> None:
+    """Emit a confusion report (human text, or JSON with ``--json``); with ``--plot``, draw it too.
+    ``unit``: what was judged one by one (frames, or recordings for dynamic models)."""
     if args.plot:
         report.plot(args.plot, title)
     extra = report.extra
@@ -261,7 +274,7 @@ def print_report(args, report, title: str, tail: str = "") -> None:
     if extra.get("accuracy_judged") is not None:
         human += (
             f"\nabstained (unknown) {extra['abstention_rate']:.1%}; "
-            f"accuracy on judged frames {extra['accuracy_judged']:.1%}"
+            f"accuracy on judged {unit} {extra['accuracy_judged']:.1%}"
         )
     emit(args, human + (f"\n{tail}" if tail else ""), report.as_dict())
 
@@ -298,7 +311,7 @@ def add_dynamic_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--k", type=int, default=1, help="dynamic knn: neighbours per class")
     p.add_argument("--band", type=float, default=0.1, help="DTW band half-width as a fraction of the length")
     p.add_argument("--min-prob", type=float, help="dynamic: unknown under this top probability")
-    p.add_argument("--cut", default="auto", help="dynamic: gesture window auto, all or labels")
+    p.add_argument("--cut", default="auto", help="dynamic: gesture window auto, all, labels or motion")
 
 
 def _parent(add) -> argparse.ArgumentParser:
