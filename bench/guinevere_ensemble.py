@@ -113,7 +113,7 @@ def main():
     people = sorted(set(data.users))
     print(f"guinevere: {len(data.tracks)} recordings, {len(set(data.labels))} gestures, users {', '.join(people)}")
     knn_opts = dynamicmodel.Options()
-    net_opts = dynamicnet.NetOptions(pose=True, epochs=args.epochs)
+    net_opts = dynamicnet.NetOptions(pose=True, epochs=args.epochs, members=ensemble.NET_MEMBERS)
     out = {"net_epochs": args.epochs, "net_pose": True, "weight_grid": list(ensemble.WEIGHT_GRID)}
     kinds = ("ensemble", "knn", "net")
     right = {k: 0 for k in kinds}

@@ -219,7 +219,7 @@ def _train_ensemble(args, data, summary) -> int:
         "seed": args.seed,
         "pose": bool(args.pose),
         **({"epochs": args.epochs} if args.epochs else {}),
-        **({"members": args.members} if args.members else {}),
+        "members": args.members or ensemble.NET_MEMBERS,
     }
     model = ensemble.train(
         data.tracks,
@@ -484,7 +484,7 @@ def register(sub) -> None:
         "--members",
         type=count(1),
         help="dynamic net (and the ensemble's net): independently seeded networks averaged (default: "
-        "NetOptions.members, README)",
+        "NetOptions.members, 3; the ensemble's net 1: README)",
     )
     tr.add_argument(
         "--weight",

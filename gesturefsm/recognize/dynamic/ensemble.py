@@ -42,6 +42,9 @@ from gesturefsm.recognize.events import UNKNOWN
 
 FORMAT = ENSEMBLE_FORMAT
 VERSION = 2
+# the net member's networks: the weight rule was written and measured with one (with NetOptions'
+# three, the inner folds trust the net more and guinevere falls from 92.0% to 90.2%)
+NET_MEMBERS = 1
 WEIGHT_GRID = tuple(round(float(w), 2) for w in np.linspace(0.0, 1.0, 21))  # the first member's weight
 
 
