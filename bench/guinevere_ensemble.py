@@ -104,6 +104,9 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--epochs", type=int, default=150, help="the net member's epochs (guinevere's 150)")
     ap.add_argument("--channels", choices=["default", "nested"], default="default", help="the kNN member's channels")
+    ap.add_argument(
+        "--members", type=int, default=ensemble.NET_MEMBERS, help="networks averaged in the net member (default 1)"
+    )
     args = ap.parse_args()
     torch.set_num_threads(1)
     from cpuref import python_ns
@@ -113,7 +116,7 @@ def main():
     people = sorted(set(data.users))
     print(f"guinevere: {len(data.tracks)} recordings, {len(set(data.labels))} gestures, users {', '.join(people)}")
     knn_opts = dynamicmodel.Options()
-    net_opts = dynamicnet.NetOptions(pose=True, epochs=args.epochs, members=ensemble.NET_MEMBERS)
+    net_opts = dynamicnet.NetOptions(pose=True, epochs=args.epochs, members=args.members)
     out = {"net_epochs": args.epochs, "net_pose": True, "weight_grid": list(ensemble.WEIGHT_GRID)}
     kinds = ("ensemble", "knn", "net")
     right = {k: 0 for k in kinds}
