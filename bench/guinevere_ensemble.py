@@ -117,7 +117,12 @@ def main():
     print(f"guinevere: {len(data.tracks)} recordings, {len(set(data.labels))} gestures, users {', '.join(people)}")
     knn_opts = dynamicmodel.Options()
     net_opts = dynamicnet.NetOptions(pose=True, epochs=args.epochs, members=args.members)
-    out = {"net_epochs": args.epochs, "net_pose": True, "weight_grid": list(ensemble.WEIGHT_GRID)}
+    out = {
+        "net_epochs": args.epochs,
+        "net_pose": True,
+        "net_members": args.members,
+        "weight_grid": list(ensemble.WEIGHT_GRID),
+    }
     kinds = ("ensemble", "knn", "net")
     right = {k: 0 for k in kinds}
     by_user = {k: {} for k in kinds}
