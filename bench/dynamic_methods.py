@@ -37,6 +37,16 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / ".." / "shared" / "data" / "guinevere"
 
 
+# the candidate channel sets of the honest row: chosen per held-out user on the other two
+CHANNEL_SETS = {
+    "palm + fingertips": {"palm": 1.0, "tips": 1.0},
+    "palm + curl + pinch + orientation": {"palm": 2.0, "curl": 2.0, "pinch": 1.0, "normal": 1.0, "direction": 1.0},
+    "default": dict(TrajectorySpec().channels),
+    "default, equal weights": {k: 1.0 for k in TrajectorySpec().channels},
+    "palm + velocity + fingertips": {"palm": 1.0, "palm_velocity": 1.0, "tips": 1.0},
+}
+
+
 def folds(data, opts, spec=None, max_queries=None):
     right, n, ms, probs, truth, labels = 0, 0, [], [], [], []
     for f in leave_one_user_out(data, spec, opts, max_queries):
@@ -104,13 +114,7 @@ def main():
             .replace("-", "")
         ] = round(r["accuracy"], 4)
 
-    cands = {
-        "palm + fingertips": {"palm": 1.0, "tips": 1.0},
-        "palm + curl + pinch + orientation": {"palm": 2.0, "curl": 2.0, "pinch": 1.0, "normal": 1.0, "direction": 1.0},
-        "default": dict(TrajectorySpec().channels),
-        "default, equal weights": {k: 1.0 for k in TrajectorySpec().channels},
-        "palm + velocity + fingertips": {"palm": 1.0, "palm_velocity": 1.0, "tips": 1.0},
-    }
+    cands = CHANNEL_SETS
     right = n = 0
     picks = []
     for u in sorted(set(data.users)):

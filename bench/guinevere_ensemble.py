@@ -59,7 +59,10 @@ from gesturefsm.recognize.dynamic.trajectory import TrajectorySpec
 from gesturefsm.recognize.static.learned import ece
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "bench"))  # cpuref
+sys.path.insert(0, str(ROOT / "bench"))  # cpuref, dynamic_methods
+
+from dynamic_methods import CHANNEL_SETS  # noqa: E402  (its five candidate sets, in its order)
+
 DATA = ROOT / ".." / "shared" / "data" / "guinevere"
 
 
@@ -73,16 +76,6 @@ def timed(f, tracks):
         probs.append(p.probs[0])
         labels.append(p.labels[0])
     return np.array(probs), labels, np.array(ms)
-
-
-# bench/dynamic_methods.py's five candidate channel sets, in its order
-CHANNEL_SETS = {
-    "palm + fingertips": {"palm": 1.0, "tips": 1.0},
-    "palm + curl + pinch + orientation": {"palm": 2.0, "curl": 2.0, "pinch": 1.0, "normal": 1.0, "direction": 1.0},
-    "default": dict(TrajectorySpec().channels),
-    "default, equal weights": {k: 1.0 for k in TrajectorySpec().channels},
-    "palm + velocity + fingertips": {"palm": 1.0, "palm_velocity": 1.0, "tips": 1.0},
-}
 
 
 def nested_channels(part):
