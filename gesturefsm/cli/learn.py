@@ -51,8 +51,7 @@ def cmd_train(args) -> int:
         raise ConfigError(f"must be within [0, 1] (the kNN member's share), got {args.weight}", "--weight")
     output_model(args.out, args.overwrite)
     if args.what == "dynamic":
-        _check_dynamic_args(args)
-        return _train_dynamic(args)
+        return _train_dynamic(args, _check_dynamic_args(args))
     files = data_files(args, args.users, args.exclude_users)
     data = load_static(files, load_label_map(args.labels), args.timeseries, feature_set=args.features)
     summary = {
@@ -91,9 +90,10 @@ def cmd_train(args) -> int:
     return EXIT_OK
 
 
-def _check_dynamic_args(args) -> None:
+def _check_dynamic_args(args):
     """What train dynamic can refuse before reading any data: the method, and the model --init
-    starts from (a landmark net, whose shape, pose stream included, fine-tuning keeps)."""
+    starts from (a landmark net, whose shape, pose stream included, fine-tuning keeps). Returns
+    that model, loaded (or None)."""
     from gesturefsm.recognize.dynamic import model as dynamicmodel
     from gesturefsm.registry import did_you_mean
 
@@ -104,7 +104,7 @@ def _check_dynamic_args(args) -> None:
             "--method",
         )
     if not args.init:
-        return
+        return None
     from gesturefsm.recognize.dynamic import net as dynamicnet
 
     init = dynamicmodel.load(args.init)
@@ -118,6 +118,7 @@ def _check_dynamic_args(args) -> None:
         )
     if init.opts.pose and not args.pose:
         print(f"--init {args.init}: its pose stream comes with it", file=sys.stderr)
+    return init
 
 
 def _dynamic_options(args, **over):
@@ -137,8 +138,8 @@ def _load_dynamic_data(args):
     return load_dynamic(files, load_label_map(args.labels), None, args.cut)  # the side seen most
 
 
-def _train_dynamic(args) -> int:
-    """Train a dynamic-gesture model (templates / ProMPs) and save it."""
+def _train_dynamic(args, init=None) -> int:
+    """Train a dynamic-gesture model (templates, ProMPs, the net from ``init``, an ensemble) and save it."""
     from gesturefsm.recognize.dynamic import model as dynamicmodel
 
     if args.model != "gp":
@@ -146,7 +147,7 @@ def _train_dynamic(args) -> int:
     data = _load_dynamic_data(args)
     summary = {"data": str(args.data), "cut": args.cut, "skipped": data.skipped}
     if args.method == "net":
-        return _train_net(args, data, summary)
+        return _train_net(args, data, summary, init)
     if args.method == "ensemble":
         return _train_ensemble(args, data, summary)
     model = dynamicmodel.train(data.tracks, data.labels, data.users, opts=_dynamic_options(args), summary=summary)
@@ -176,7 +177,7 @@ def _trained(args, data, model, what: str, extra: dict) -> int:
     return EXIT_OK
 
 
-def _train_net(args, data, summary) -> int:
+def _train_net(args, data, summary, init=None) -> int:
     """Train the landmark network (recognize/dynamic/net.py) and save it."""
     from gesturefsm.progress import epochs
     from gesturefsm.recognize.dynamic import net as dynamicnet
@@ -188,11 +189,7 @@ def _train_net(args, data, summary) -> int:
         **({"pose": True} if args.pose else {}),
         **({"members": args.members} if args.members else {}),
     }
-    init = None
-    if args.init:
-        from gesturefsm.recognize.dynamic import model as dynamicmodel
-
-        init = dynamicmodel.load(args.init)  # a landmark net: _check_dynamic_args made sure
+    if init is not None:  # the --init net, loaded and checked by _check_dynamic_args
         o = init.opts  # the shape must be the pre-trained one's
         kw.update(frames=o.frames, filters=o.filters, hidden=o.hidden, dropout=o.dropout, pose=o.pose)
     model = dynamicnet.train(

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gesturefsm.errors import DataError
+from gesturefsm.errors import ConfigError, DataError
 from gesturefsm.hand.frame import FINGERS, Hand
 
 LANDMARK_SET = "hand21"
@@ -44,6 +44,20 @@ def describe() -> dict:
         "units": "hand sizes (median wrist to middle MCP)",
         "axes": "sensor: x right, y up, z towards the user",
     }
+
+
+def check_card(lm, where: str, made: str = "trained on", redo: str = "retrain the model") -> None:
+    """A :class:`ConfigError` at ``where`` unless a model card's ``landmarks`` entry ``lm`` is the set
+    this code makes (:func:`describe`): its name, version and point names."""
+    mine = describe()
+    if isinstance(lm, dict) and all(lm.get(k) == mine[k] for k in ("set", "version", "names")):
+        return
+    got = f"{lm.get('set')!r} version {lm.get('version')!r}" if isinstance(lm, dict) else repr(lm)
+    raise ConfigError(
+        f"card.json: {made} landmark set {got}, but this code makes {mine['set']!r} version "
+        f"{mine['version']} ({len(mine['names'])} points); {redo}",
+        where,
+    )
 
 
 def _wrists(joints: np.ndarray, wrist: np.ndarray, palm: np.ndarray | None) -> np.ndarray:

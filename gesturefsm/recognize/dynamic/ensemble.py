@@ -37,6 +37,7 @@ import numpy as np
 from gesturefsm.errors import ConfigError, OptionError, content_errors
 from gesturefsm.recognize import landmarks, modelcard
 from gesturefsm.recognize.dynamic import model as dynamicmodel
+from gesturefsm.recognize.dynamic import net as dynamicnet
 from gesturefsm.recognize.dynamic.model import ENSEMBLE_FORMAT, Fold, Prediction
 from gesturefsm.recognize.events import UNKNOWN
 
@@ -166,18 +167,6 @@ class Choice:
     table: dict
 
 
-def _fit_temperature(z: np.ndarray, truth: np.ndarray) -> float:
-    from gesturefsm.recognize.dynamic.net import fit_temperature
-
-    return fit_temperature(z, truth)
-
-
-def _nll(z: np.ndarray, truth: np.ndarray) -> float:
-    z = z - z.max(1, keepdims=True)
-    logp = z - np.log(np.exp(z).sum(1, keepdims=True))
-    return float(-logp[np.arange(len(truth)), truth].mean())
-
-
 def choose_weight(p_first: np.ndarray, p_second: np.ndarray, truth: np.ndarray, floor: float = 1e-4) -> Choice:
     """The rule (written before any run): for each first-member weight w in :data:`WEIGHT_GRID` (0 is
     the second member alone, 1 the first alone), the held-out top-class accuracy of
@@ -188,16 +177,14 @@ def choose_weight(p_first: np.ndarray, p_second: np.ndarray, truth: np.ndarray, 
     rows = []
     for w in WEIGHT_GRID:
         z = combine([p_first, p_second], [w, 1.0 - w], floor)
-        t = _fit_temperature(z, truth)
-        rows.append((w, float((z.argmax(1) == truth).mean()), _nll(z / t, truth), t))
+        t = dynamicnet.fit_temperature(z, truth)
+        rows.append((w, float((z.argmax(1) == truth).mean()), dynamicnet.nll(z / t, truth), t))
     w, acc, _, t = min(rows, key=lambda r: (-r[1], round(r[2], 9), abs(r[0] - 0.5)))
     return Choice(w, t, acc, {f"{r[0]:.2f}": [round(r[1], 4), round(r[2], 4)] for r in rows})
 
 
 # -- training ----------------------------------------------------------------------
 def _train_members(tracks, labels, users, knn_opts, net_opts, progress=None, knn_spec=None) -> list:
-    from gesturefsm.recognize.dynamic import net as dynamicnet
-
     return [
         dynamicmodel.train(tracks, labels, users, knn_spec, knn_opts),
         dynamicnet.train(tracks, labels, users, net_opts, progress=progress),
@@ -248,8 +235,6 @@ def train(
     temperature by :func:`choose_weight` on leave-one-user-out over ``users`` (every member trained
     once a user more: the net's training dominates). ``knn_spec``: the kNN member's trajectory channels
     (default: TrajectorySpec's)."""
-    from gesturefsm.recognize.dynamic import net as dynamicnet
-
     knn_opts = knn_opts or dynamicmodel.Options()
     net_opts = net_opts or dynamicnet.NetOptions(pose=True)
     classes = sorted(set(labels))
@@ -293,8 +278,6 @@ def train(
 def leave_one_user_out(data, model: EnsembleModel) -> list[Fold]:
     """Without each user in turn: the members retrained with their options and combined with this
     model's weights and temperature (not chosen again), predicting that user's recordings."""
-    from gesturefsm.recognize.dynamic import net as dynamicnet
-
     out = []
     for u in sorted(set(data.users)):
         tr = [i for i, x in enumerate(data.users) if x != u]
@@ -317,8 +300,6 @@ def _member_dir(i: int) -> str:
 
 
 def _save_member(m, out: Path) -> None:
-    from gesturefsm.recognize.dynamic import net as dynamicnet
-
     if isinstance(m, dynamicnet.NetModel):
         dynamicnet.save(m, out)
     elif isinstance(m, dynamicmodel.DynamicModel):
@@ -367,14 +348,7 @@ def load(model_dir: str | Path) -> EnsembleModel:
     card, state, card_path = modelcard.read(d, FORMAT, VERSION)
     where = str(card_path)
     classes = modelcard.classes(card, card_path)
-    lm, mine = card.get("landmarks"), landmarks.describe()
-    if not isinstance(lm, dict) or any(lm.get(k) != mine[k] for k in ("set", "version", "names")):
-        got = f"{lm.get('set')!r} version {lm.get('version')!r}" if isinstance(lm, dict) else modelcard.short(lm)
-        raise ConfigError(
-            f"card.json: made for landmark set {got}, but this code makes {mine['set']!r} version "
-            f"{mine['version']} ({len(mine['names'])} points); retrain the ensemble",
-            where,
-        )
+    landmarks.check_card(card.get("landmarks"), where, made="made for", redo="retrain the ensemble")
     try:
         opts = EnsembleOptions(**card["options"])
     except ConfigError as e:

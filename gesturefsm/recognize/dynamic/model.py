@@ -390,16 +390,9 @@ NET_FORMAT = "gesturefsm-dynamic-net"  # recognize/dynamic/net.py's models, load
 ENSEMBLE_FORMAT = "gesturefsm-dynamic-ensemble"  # recognize/dynamic/ensemble.py's
 
 
-@dataclass(frozen=True)
-class Kind:
-    """A kind of dynamic model folder, told apart by its card's ``format``: ``load(model_dir)`` reads one
-    (every kind answers ``classes`` and ``predict(tracks) -> Prediction``)."""
-
-    format: str
-    load: object
-
-
-KINDS: Registry[Kind] = Registry("dynamic model format")
+# card format -> its loader, ``load(model_dir)`` (every kind answers ``classes`` and
+# ``predict(tracks) -> Prediction``)
+KINDS: Registry = Registry("dynamic model format")
 
 
 def is_dynamic(model_dir: str | Path) -> bool:
@@ -412,7 +405,7 @@ def load(model_dir: str | Path):
     """A saved dynamic model of any kind in :data:`KINDS`, by its card's format (a folder of no known
     kind is refused as the templates' loader refuses it: its format named)."""
     fmt = modelcard.format_of(model_dir)
-    return KINDS.get(fmt).load(model_dir) if fmt in KINDS else load_templates(model_dir)
+    return KINDS.get(fmt)(model_dir) if fmt in KINDS else load_templates(model_dir)
 
 
 @content_errors()
@@ -498,6 +491,6 @@ def _load_ensemble(model_dir):
     return ensemble.load(model_dir)
 
 
-KINDS.register(FORMAT, Kind(FORMAT, load_templates))
-KINDS.register(NET_FORMAT, Kind(NET_FORMAT, _load_net))
-KINDS.register(ENSEMBLE_FORMAT, Kind(ENSEMBLE_FORMAT, _load_ensemble))
+KINDS.register(FORMAT, load_templates)
+KINDS.register(NET_FORMAT, _load_net)
+KINDS.register(ENSEMBLE_FORMAT, _load_ensemble)

@@ -615,20 +615,20 @@ def _fit_loop(windows, y, n_classes, o, progress, init=None) -> DDNet:
     return net
 
 
+def nll(logits: np.ndarray, truth: np.ndarray) -> float:
+    """The mean negative log-likelihood of class indices ``truth`` under the softmax of ``logits`` (N, C)."""
+    z = logits - logits.max(1, keepdims=True)
+    logp = z - np.log(np.exp(z).sum(1, keepdims=True))
+    return float(-logp[np.arange(len(truth)), truth].mean())
+
+
 def fit_temperature(logits: np.ndarray, truth: np.ndarray) -> float:
     """The softmax temperature minimising held-out negative log-likelihood (grid, then refined), within
     0.25-30: held-out recordings all right would otherwise drive it to zero (certainty from a few)."""
-
-    def nll(t):
-        z = logits / t
-        z = z - z.max(1, keepdims=True)
-        logp = z - np.log(np.exp(z).sum(1, keepdims=True))
-        return -logp[np.arange(len(truth)), truth].mean()
-
     grid = np.logspace(np.log10(0.25), np.log10(30.0), 61)
-    best = grid[int(np.argmin([nll(t) for t in grid]))]
+    best = grid[int(np.argmin([nll(logits / t, truth) for t in grid]))]
     fine = best * np.logspace(-0.05, 0.05, 21)
-    return float(fine[int(np.argmin([nll(t) for t in fine]))])
+    return float(fine[int(np.argmin([nll(logits / t, truth) for t in fine]))])
 
 
 def _calibration_split(users: np.ndarray, share: float, seed: int) -> np.ndarray:
@@ -738,20 +738,7 @@ def load(model_dir: str | Path) -> NetModel:
     """A saved model (one network or an ensemble, by its card's ``members``); refused when its landmark
     set, options or weights do not fit this code."""
     card, state, card_path = modelcard.read(model_dir, FORMAT, VERSION)
-    lm = card.get("landmarks")
-    mine = landmarks.describe()
-    if (
-        not isinstance(lm, dict)
-        or lm.get("set") != mine["set"]
-        or lm.get("version") != mine["version"]
-        or lm.get("names") != mine["names"]
-    ):
-        got = f"{lm.get('set')!r} version {lm.get('version')!r}" if isinstance(lm, dict) else repr(lm)
-        raise ConfigError(
-            f"card.json: trained on landmark set {got}, but this code makes "
-            f"{mine['set']!r} version {mine['version']} ({len(mine['names'])} points); retrain the model",
-            str(card_path),
-        )
+    landmarks.check_card(card.get("landmarks"), str(card_path))
     try:
         # folders from before ensembles have no "members": one network
         opts = NetOptions(**{"members": 1, **card["options"]})
