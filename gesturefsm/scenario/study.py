@@ -192,8 +192,8 @@ def run_study(
     if hands is None and (hands_users or models or hands_labels):
         given = "hands_users" if hands_users else "models" if models else "hands_labels"
         raise OptionError(given, "needs hands (a folder of recorded hands)")
+    op = load_scenario(path).operator
     if hands is None:
-        op = load_scenario(path).operator
         if op.get("hands"):
             hands, hands_labels = op["hands"], op.get("hands_labels")
     if hands is not None:
@@ -205,7 +205,7 @@ def run_study(
             if u not in names:
                 raise OptionError("hands_users", f"no person {u!r} in the hands {hands} (people: {', '.join(names)})")
         people = [u for u in names if not hands_users or u in hands_users]
-        script = load_scenario(path).operator.get("script")
+        script = op.get("script")
         if script is None:
             raise OptionError("hands", "real hands perform a script: this scenario's operator has none")
         from gesturefsm.scenario.operator import check_bank_covers
