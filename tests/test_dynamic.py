@@ -30,12 +30,14 @@ def textbook_dtw(a, b, w):
 
 
 @pytest.mark.parametrize("band, w", [(0.1, 3), (0.3, 9), (None, 29)])
-def test_vectorised_dtw_equals_the_textbook_and_the_bound_holds(band, w):
+def test_c_and_vectorised_dtw_equal_the_textbook_and_the_bound_holds(band, w):
     rng = np.random.default_rng(0)
     q = rng.normal(size=(30, 4)).cumsum(0)
     templates = rng.normal(size=(6, 30, 4)).cumsum(1)
+    textbook = [textbook_dtw(q, t, w) for t in templates]
+    np.testing.assert_allclose(dtw.dtw_reference(q, templates, band), textbook, rtol=1e-12)
     d = dtw.dtw_many(q, templates, band)
-    np.testing.assert_allclose(d, [textbook_dtw(q, t, w) for t in templates], rtol=1e-12)
+    np.testing.assert_allclose(d, textbook, rtol=1e-12)
     assert (dtw.lb_keogh(q, templates, band) <= d + 1e-9).all()
 
 

@@ -1,30 +1,72 @@
-"""Distances between multichannel series: exact banded DTW over many templates at once, fastdtw, Euclidean.
+"""Distances between multichannel series: exact banded DTW in C (dtaidistance), its numpy
+reference, fastdtw, Euclidean.
 
 The point cost is the Euclidean distance between samples and a path costs the sum
 of its point costs (thesis listing 3.1). ``band`` is the Sakoe-Chiba window as a
 fraction of the length: sample i may only meet samples j with |i - j| <= band * L.
 
-:func:`dtw_many` runs the dynamic programme row by row for all templates together.
-Within a row, D[j] = min(a[j], D[j-1] + c[j]) is a min-plus scan that closes in
-numpy: with S the running sum of c, D = S + running_min(a - S). So a query against
-N templates costs L numpy steps over (N, 2w+1) arrays, not N * L * L Python steps.
+:func:`dtw_many` runs dtaidistance's C dynamic programme (``dtw_cc.distance_ndim``,
+the call ``dtw_ndim.distance(use_c=True)`` ends in) with ``inner_dist="euclidean"``,
+so that a path's cost is the sum of Euclidean point costs, not the square root of
+a sum of squares, and with ``window = w + 1`` because dtaidistance keeps cells with
+|i - j| < window. Its distances equal :func:`dtw_reference`'s to 1e-9
+(tests/test_dtw_c.py, on guinevere's recordings). dtaidistance's own
+``use_pruning`` bounds the cost by ``ub_euclidean``, which is an upper bound only
+for squared point costs: with ours it prunes true neighbours, so it is not used;
+its ``max_dist`` (give up once every cell of a row is beyond it) is exact and is.
 
-:func:`nearest` finds the k nearest templates exactly, but computes DTW only for
-the templates whose LB_Keogh lower bound could still beat the k-th best
-(Keogh and Ratanamahatana 2005), which is what makes each-with-each live.
+:func:`dtw_reference` runs the dynamic programme row by row in numpy for all
+templates together. Within a row, D[j] = min(a[j], D[j-1] + c[j]) is a min-plus
+scan that closes in numpy: with S the running sum of c, D = S + running_min(a - S).
+It is the reference the C path is tested against, and what runs when dtaidistance's
+C extension is missing (said once on stderr).
+
+:class:`TemplateIndex` finds the k nearest templates exactly: LB_Keogh lower bounds
+(Keogh and Ratanamahatana 2005) order the templates, and DTW runs only for those
+whose bound could still beat the k-th best. The bounds are taken on the series
+projected on their first principal axes: a projection with orthonormal rows
+shortens every point distance, so the bound stays a bound of the full DTW, at a
+fraction of the cost of the full-width one (bench/dtw.py measures both).
 
 ``fastdtw`` (the thesis's choice) is approximate, and in pure Python slow for
-series this short; it is here to compare against (bench/dynamic_methods.py).
+series this short; it is here to compare against (bench/dynamic_methods.py) and
+comes with the ``thesis`` extra.
 """
 
 from __future__ import annotations
 
+import bisect
+import sys
+
 import numpy as np
 from scipy.ndimage import maximum_filter1d, minimum_filter1d
 
+from gesturefsm.errors import OptionError
 from gesturefsm.registry import Registry
 
+try:  # dtaidistance imports without its C extension and then runs in pure Python
+    from dtaidistance import dtw as _dtai
+    from dtaidistance import dtw_cc as _dtw_cc
+except ImportError:
+    _dtai = _dtw_cc = None
+
 BIG = 1e30
+_said_no_c = False
+
+
+def c_library() -> bool:
+    """Whether dtaidistance's C DTW is importable; when it is not, say so once on stderr."""
+    global _said_no_c
+    if _dtw_cc is not None:
+        return True
+    if not _said_no_c:
+        _said_no_c = True
+        print(
+            "gesturefsm: dtaidistance's C library is missing; DTW runs in numpy, several times slower "
+            "(pip install --force-reinstall dtaidistance)",
+            file=sys.stderr,
+        )
+    return False
 
 
 def window(length: int, band: float | None) -> int:
@@ -36,25 +78,20 @@ def window(length: int, band: float | None) -> int:
 
 def point_costs(query: np.ndarray, templates: np.ndarray, w: int) -> np.ndarray:
     """Point costs inside the band, ``(N, L, 2w+1)``: entry [n, i, k] is ||q_i - x_n,(i-w+k)||
-    (BIG outside the series). Squared distances come from one matrix product."""
+    (BIG outside the series). Differences, not |q|^2 + |x|^2 - 2 q.x, which loses the
+    digits of near points to cancellation (1e-6 on a distance of 6)."""
     n, length, _ = templates.shape
-    q2 = np.einsum("ld,ld->l", query, query)
-    t2 = np.einsum("nld,nld->nl", templates, templates)
-    sq = q2[None, :, None] + t2[:, None, :] - 2.0 * np.matmul(query[None], templates.transpose(0, 2, 1))
     j = np.arange(length)[:, None] + np.arange(-w, w + 1)[None]  # (L, 2w+1) columns
     inside = (j >= 0) & (j < length)
-    band = sq[:, np.arange(length)[:, None], np.clip(j, 0, length - 1)]
-    return np.where(inside, np.sqrt(np.maximum(band, 0.0)), BIG)
+    diff = templates[:, np.clip(j, 0, length - 1)] - query[None, :, None]  # (N, L, 2w+1, D)
+    return np.where(inside, np.sqrt(np.einsum("nlkd,nlkd->nlk", diff, diff)), BIG)
 
 
-def dtw_many(query: np.ndarray, templates: np.ndarray, band: float | None = 0.1) -> np.ndarray:
-    """Exact DTW distance from ``query`` (L, D) to each of ``templates`` (N, L, D), equal lengths."""
-    templates = np.asarray(templates, float)
-    if templates.ndim == 2:
-        templates = templates[None]
+def dtw_reference(query: np.ndarray, templates: np.ndarray, band: float | None = 0.1) -> np.ndarray:
+    """Exact DTW distance from ``query`` (L, D) to each of ``templates`` (N, L, D), equal lengths,
+    in numpy: the reference the C path must equal."""
+    templates = _as_templates(query, templates)
     n, length, _ = templates.shape
-    if query.shape != templates.shape[1:]:
-        raise ValueError(f"query {query.shape} and templates {templates.shape[1:]} differ in shape")
     if n == 0:
         return np.zeros(0)
     w = window(length, band)
@@ -74,6 +111,97 @@ def dtw_many(query: np.ndarray, templates: np.ndarray, band: float | None = 0.1)
     return d[:, w].copy()  # row L-1, column L-1
 
 
+def _as_templates(query: np.ndarray, templates: np.ndarray) -> np.ndarray:
+    templates = np.asarray(templates, float)
+    if templates.ndim == 2:
+        templates = templates[None]
+    if np.shape(query) != templates.shape[1:]:
+        raise ValueError(f"query {np.shape(query)} and templates {templates.shape[1:]} differ in shape")
+    return templates
+
+
+def _c_settings(length: int, band: float | None) -> dict:
+    """dtaidistance's C keyword arguments for our band and point cost (``max_dist`` 0: none)."""
+    return _dtai.DTWSettings(window=window(length, band) + 1, inner_dist="euclidean").c_kwargs()
+
+
+def dtw_many(query: np.ndarray, templates: np.ndarray, band: float | None = 0.1) -> np.ndarray:
+    """Exact DTW distance from ``query`` (L, D) to each of ``templates`` (N, L, D), equal lengths:
+    dtaidistance's C DTW, or :func:`dtw_reference` without it."""
+    templates = _as_templates(query, templates)
+    if not c_library():
+        return dtw_reference(query, templates, band)
+    q = np.ascontiguousarray(query, dtype=float)
+    kw = _c_settings(templates.shape[1], band)
+    return np.array([_dtw_cc.distance_ndim(q, np.ascontiguousarray(t), **kw) for t in templates])
+
+
+class TemplateIndex:
+    """Templates (N, L, D) made ready for exact k-nearest queries: the C settings of the band and
+    the templates projected on their first ``axes`` principal axes for the lower bounds."""
+
+    def __init__(self, templates: np.ndarray, band: float | None = 0.1, axes: int = 8):
+        self.source = templates  # what it was built from, so that a holder can tell it is stale
+        self.templates = np.ascontiguousarray(templates, dtype=float)
+        self.band = band
+        n, length, width = self.templates.shape
+        self.w = window(length, band)
+        self.c = c_library()
+        self.settings = _c_settings(length, band) if self.c else {}
+        self.axes = None
+        if n and axes < width:
+            frames = self.templates.reshape(-1, width)
+            _, _, vt = np.linalg.svd(frames - frames.mean(0), full_matrices=False)
+            self.axes = np.ascontiguousarray(vt[:axes].T)  # (D, axes), orthonormal columns
+        self.projected = self.templates if self.axes is None else np.ascontiguousarray(self.templates @ self.axes)
+
+    def lower_bounds(self, query: np.ndarray) -> np.ndarray:
+        """LB_Keogh of every template on the projected series: never above its exact DTW."""
+        qp = query if self.axes is None else query @ self.axes
+        lo, hi = envelope(qp, self.w)
+        # how far outside [lo, hi] a sample lies is |x - centre| - radius, when positive
+        a = self.projected - (hi + lo) / 2
+        np.abs(a, out=a)
+        a -= (hi - lo) / 2
+        np.maximum(a, 0.0, out=a)
+        # einsum, not (a * a).sum(2): numpy's reduction over a short last axis is 4x slower
+        return np.sqrt(np.einsum("nlp,nlp->nl", a, a)).sum(1)
+
+    def _one(self, q: np.ndarray, i: int, worst: float) -> float:
+        if not self.c:
+            return float(dtw_reference(q, self.templates[i : i + 1], self.band)[0])
+        # max_dist: C gives up (inf) once a whole row is beyond the k-th best, which then cannot enter
+        self.settings["max_dist"] = worst
+        return _dtw_cc.distance_ndim(q, self.templates[i], **self.settings)
+
+    def nearest(self, query: np.ndarray, k: int = 1) -> tuple[np.ndarray, np.ndarray, int]:
+        """The ``k`` nearest templates by exact DTW: (indices, distances, how many DTWs were run).
+
+        Templates are visited in order of their lower bound; once the next bound is no
+        better than the k-th best distance found, no unvisited template can enter.
+        """
+        q = np.ascontiguousarray(query, dtype=float)
+        n = len(self.templates)
+        k = min(k, n)
+        lb = self.lower_bounds(q) * (1.0 - 1e-9)  # the projection's rounding must not lift a bound
+        order = np.argsort(lb, kind="stable")
+        best_d: list[float] = []
+        best_i: list[int] = []
+        runs = 0
+        for i in order:
+            full = len(best_d) >= k
+            if full and lb[i] >= best_d[-1]:
+                break
+            d = self._one(q, int(i), best_d[-1] if full else 0.0)  # 0: no limit yet
+            runs += 1
+            if not full or d < best_d[-1]:
+                at = bisect.bisect_right(best_d, d)
+                best_d.insert(at, d)
+                best_i.insert(at, int(i))
+                del best_d[k:], best_i[k:]
+        return np.array(best_i, int), np.array(best_d), runs
+
+
 def envelope(query: np.ndarray, w: int) -> tuple[np.ndarray, np.ndarray]:
     """Running min and max of the query over +-w samples, per channel."""
     size = 2 * w + 1
@@ -84,8 +212,8 @@ def envelope(query: np.ndarray, w: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def lb_keogh(query: np.ndarray, templates: np.ndarray, band: float | None = 0.1) -> np.ndarray:
-    """A lower bound of :func:`dtw_many` per template: every template sample must meet some query
-    sample inside the band, and is at least as far as it lies outside the band's envelope."""
+    """A lower bound of :func:`dtw_many` per template at full width: every template sample must meet
+    some query sample inside the band, and is at least as far as it lies outside the band's envelope."""
     w = window(templates.shape[1], band)
     lo, hi = envelope(query, w)
     excess = np.maximum(templates - hi, 0.0) + np.maximum(lo - templates, 0.0)
@@ -93,31 +221,11 @@ def lb_keogh(query: np.ndarray, templates: np.ndarray, band: float | None = 0.1)
 
 
 def nearest(
-    query: np.ndarray, templates: np.ndarray, k: int = 1, band: float | None = 0.1, batch: int = 24
+    query: np.ndarray, templates: np.ndarray, k: int = 1, band: float | None = 0.1
 ) -> tuple[np.ndarray, np.ndarray, int]:
-    """The ``k`` nearest templates by exact DTW: (indices, distances, how many DTWs were run).
-
-    Templates are visited in order of their lower bound; once the next bound is no
-    better than the k-th best distance found, no unvisited template can enter.
-    """
-    n = len(templates)
-    k = min(k, n)
-    lb = lb_keogh(query, templates, band)
-    order = np.argsort(lb, kind="stable")
-    best_d = np.empty(0)
-    best_i = np.empty(0, int)
-    done = 0
-    while done < n:
-        if len(best_d) >= k and lb[order[done]] >= best_d[k - 1]:
-            break
-        take = order[done : done + batch]
-        d = dtw_many(query, templates[take], band)
-        best_d = np.concatenate([best_d, d])
-        best_i = np.concatenate([best_i, take])
-        keep = np.argsort(best_d, kind="stable")[:k]
-        best_d, best_i = best_d[keep], best_i[keep]
-        done += len(take)
-    return best_i, best_d, done
+    """The ``k`` nearest templates by exact DTW: (indices, distances, how many DTWs were run); a
+    :class:`TemplateIndex` built for one query (keep one to query the same templates again)."""
+    return TemplateIndex(templates, band).nearest(query, k)
 
 
 def euclidean_many(query: np.ndarray, templates: np.ndarray) -> np.ndarray:
@@ -127,8 +235,12 @@ def euclidean_many(query: np.ndarray, templates: np.ndarray) -> np.ndarray:
 
 
 def fastdtw_many(query: np.ndarray, templates: np.ndarray, radius: int = 1) -> np.ndarray:
-    """``fastdtw`` (approximate) to each template, with the same point cost."""
-    from fastdtw import fastdtw
+    """``fastdtw`` (approximate) to each template, with the same point cost; it comes with the
+    ``thesis`` extra, and without it :class:`OptionError` says how to install it."""
+    try:
+        from fastdtw import fastdtw
+    except ImportError:
+        raise OptionError("distance", "fastdtw is not installed: pip install 'gesturefsm[thesis]'") from None
     from scipy.spatial.distance import euclidean
 
     return np.array([fastdtw(query, t, radius=radius, dist=euclidean)[0] for t in templates])

@@ -132,6 +132,7 @@ class DynamicModel:
     margin_fit: tuple[float, float] | None = None  # (a, b): p(top right) = sigmoid(a * margin + b)
     reject: float = np.inf  # best distance (or -log-likelihood) beyond this: unknown
     card: dict = field(default_factory=dict)
+    _index: dtw.TemplateIndex | None = field(default=None, init=False, repr=False, compare=False)
 
     # -- scoring ---------------------------------------------------------------
     def series(self, track: Track) -> np.ndarray:
@@ -140,6 +141,12 @@ class DynamicModel:
 
     def _compare(self, s: np.ndarray) -> np.ndarray:
         return s[:: self.opts.downsample]
+
+    def index(self) -> dtw.TemplateIndex:
+        """The templates made ready for exact nearest-neighbour queries (built once, on first use)."""
+        if self._index is None or self._index.source is not self.templates:  # templates swapped: rebuild
+            self._index = dtw.TemplateIndex(self.templates, self.opts.band)
+        return self._index
 
     def class_distances(self, series: np.ndarray) -> tuple[np.ndarray, int]:
         """One query's badness per class (lower is better) and how many DTWs it took."""
@@ -150,7 +157,7 @@ class DynamicModel:
         runs = len(self.templates)
         if o.method == "knn" and o.distance == "dtw":
             want = min(len(self.templates), max(3 * o.k, 8))
-            idx, d, runs = dtw.nearest(q, self.templates, want, o.band)
+            idx, d, runs = self.index().nearest(q, want)
         else:
             idx = np.arange(len(self.templates))
             d = DISTANCES.get(o.distance)(q, self.templates, o.band)
