@@ -106,11 +106,11 @@ def check_paths(paths: list[str | Path]) -> list[Checked]:
 
 def _check_model(path: str | Path) -> str:
     """A model folder: loaded exactly as a scenario or ``eval`` would (card, checksum, shapes)."""
-    from gesturefsm.recognize.dynamic import model as dynamicmodel
+    from gesturefsm.recognize.dynamic import formats as dynamicformats
     from gesturefsm.recognize.static import model as staticmodel
 
-    if dynamicmodel.is_dynamic(path):
-        dynamicmodel.load(path)
+    if dynamicformats.is_dynamic(path):
+        dynamicformats.load(path)
         return "dynamic model"
     staticmodel.load(path)
     return "static model"

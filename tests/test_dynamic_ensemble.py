@@ -11,6 +11,7 @@ from gesturefsm.cli import main
 from gesturefsm.errors import ConfigError
 from gesturefsm.recognize import modelcard
 from gesturefsm.recognize.dynamic import ensemble
+from gesturefsm.recognize.dynamic import formats as dynamicformats
 from gesturefsm.recognize.dynamic import model as dynamicmodel
 from gesturefsm.recognize.dynamic import net as dynamicnet
 
@@ -72,7 +73,7 @@ def test_the_ensemble_saves_safetensors_and_a_card_and_loads_the_same_model(trai
     assert cal["heldout_queries"] > 0 and set(cal["table"]) == {f"{w:.2f}" for w in ensemble.WEIGHT_GRID}
     w = card["options"]["weights"]
     assert w[0] == cal["weight"] and abs(sum(w) - 1) < 1e-9
-    model = dynamicmodel.load(out)  # through the loader every dynamic model goes through
+    model = dynamicformats.load(out)  # through the loader every dynamic model goes through
     assert isinstance(model, ensemble.EnsembleModel) and model.classes == sorted(GESTURES)
     assert isinstance(model.members[0], dynamicmodel.DynamicModel)
     assert isinstance(model.members[1], dynamicnet.NetModel)
@@ -86,7 +87,7 @@ def test_the_ensemble_saves_safetensors_and_a_card_and_loads_the_same_model(trai
     z = ensemble.combine(parts, model.opts.weights, model.opts.floor, model.opts.temperature)
     np.testing.assert_allclose(p.probs, ensemble.softmax(z), rtol=1e-6, atol=1e-9)
     again = ensemble.save(model, tmp_path / "copy")
-    back = dynamicmodel.load(again)
+    back = dynamicformats.load(again)
     np.testing.assert_allclose(back.predict(test.tracks).probs, p.probs, rtol=1e-6, atol=1e-9)
     assert main(["check", str(out)]) == 0
     assert f"{out}: ok (dynamic model)" in capsys.readouterr().out
@@ -109,9 +110,9 @@ def test_the_card_refuses_a_mismatched_member_or_landmark_set(trained, tmp_path,
     # a member edited since the ensemble was saved (its own card resealed, so it loads alone)
     bad = _copy(out, tmp_path, "edited")
     _reseal(bad / "member_1" / "card.json", lambda c: c.update(temperature=c["temperature"] * 2))
-    dynamicmodel.load(bad / "member_1")
+    dynamicformats.load(bad / "member_1")
     with pytest.raises(ConfigError) as e:
-        dynamicmodel.load(bad)
+        dynamicformats.load(bad)
     assert str(e.value) == (
         f"{bad / 'card.json'}: member member_1: its card.json changed since the ensemble was saved "
         "(card_sha256 differs): the members must be the ones the weights were chosen for; train the ensemble again"
@@ -120,12 +121,12 @@ def test_the_card_refuses_a_mismatched_member_or_landmark_set(trained, tmp_path,
     bad = _copy(out, tmp_path, "classes")
     _reseal(bad / "card.json", lambda c: c.update(classes=[*c["classes"][1:], c["classes"][0]]))
     with pytest.raises(ConfigError, match=r"card.json: member member_0 knows the gestures C_swipe_up, open_hand_up"):
-        dynamicmodel.load(bad)
+        dynamicformats.load(bad)
     # a landmark set this code does not make
     bad = _copy(out, tmp_path, "landmarks")
     _reseal(bad / "card.json", lambda c: c["landmarks"].update(set="mediapipe33", names=["nose"] * 33))
     with pytest.raises(ConfigError) as e:
-        dynamicmodel.load(bad)
+        dynamicformats.load(bad)
     assert str(e.value) == (
         f"{bad / 'card.json'}: card.json: made for landmark set 'mediapipe33' version 1, but this code makes "
         "'hand21' version 1 (21 points); retrain the ensemble"
@@ -140,7 +141,7 @@ def test_the_card_refuses_a_mismatched_member_or_landmark_set(trained, tmp_path,
         ),
     )
     with pytest.raises(ConfigError, match=r"member member_1: .*trained on landmark set 'mediapipe33'"):
-        dynamicmodel.load(bad)
+        dynamicformats.load(bad)
 
 
 def test_eval_judges_it_on_a_user_never_trained_on_at_least_as_well_as_its_weaker_member(trained, tmp_path, capsys):
@@ -167,7 +168,7 @@ def test_the_spotter_cuts_gestures_out_of_a_stream_and_the_ensemble_names_them(t
     from gesturefsm.recognize.dynamic.spotter import DynamicSpotter
 
     out, data = trained
-    model = dynamicmodel.load(out)
+    model = dynamicformats.load(out)
     spotter = DynamicSpotter(model)
     files = [f for f in scan(data) if f.user == "03" and f.label in ("swipe_up", "tap", "thumbs_down")][::2]
     t, spans = 0.0, []

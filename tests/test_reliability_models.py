@@ -9,6 +9,7 @@ import torch
 
 from gesturefsm.errors import ConfigError
 from gesturefsm.recognize import modelcard
+from gesturefsm.recognize.dynamic import formats as dynamicformats
 from gesturefsm.recognize.dynamic import model as dynamicmodel
 from gesturefsm.recognize.static import model as staticmodel
 from gesturefsm.recognize.dynamic.model import DynamicModel, Options
@@ -154,7 +155,7 @@ def _dynamic(tmp_path):
 
 def test_a_dynamic_model_says_unknown_for_a_nan_trajectory(tmp_path):
     m, out = _dynamic(tmp_path)
-    back = dynamicmodel.load(out)
+    back = dynamicformats.load(out)
     good = m.templates[0].repeat(2, axis=0)
     bad = good.copy()
     bad[3, 2] = np.nan
@@ -176,5 +177,5 @@ def test_a_dynamic_card_with_bad_numbers_does_not_load(tmp_path, change, message
     _, out = _dynamic(tmp_path)
     path = _edit_card(out, change)
     with pytest.raises(ConfigError) as e:
-        dynamicmodel.load(out)
+        dynamicformats.load(out)
     assert str(e.value) == f"{path}: {message}"

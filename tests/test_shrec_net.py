@@ -10,7 +10,7 @@ from gesturefsm.errors import ConfigError
 from gesturefsm.hand.frame import Hand
 from gesturefsm.hand.shrec import hand_of
 from gesturefsm.recognize import modelcard, landmarks
-from gesturefsm.recognize.dynamic import model as dynamicmodel
+from gesturefsm.recognize.dynamic import formats as dynamicformats
 from gesturefsm.recognize.dynamic import net as dynamicnet
 
 GESTURES = (1, 7, 9)  # grab, swipe right, swipe up: three classes, chance is 1/3
@@ -83,7 +83,7 @@ def test_the_card_refuses_a_mismatched_landmark_set(trained, tmp_path):
     card["landmarks"] = {**card["landmarks"], "set": "mediapipe33", "names": ["nose"] * 33}
     card_path.write_text(json.dumps(modelcard.seal(card)))  # resealed: the landmark check itself must refuse it
     with pytest.raises(ConfigError) as e:
-        dynamicmodel.load(out)
+        dynamicformats.load(out)
     assert str(e.value) == (
         f"{card_path}: card.json: trained on landmark set 'mediapipe33' version 1, but this "
         "code makes 'hand21' version 1 (21 points); retrain the model"
@@ -138,7 +138,7 @@ def test_the_net_spots_gestures_in_a_stream_of_skeletons(trained, data_dir):
     from gesturefsm.recognize.dynamic.spotter import DynamicSpotter, SegmenterConfig
 
     out, test_dir = trained
-    model = dynamicmodel.load(out)
+    model = dynamicformats.load(out)
     listing = [l.split() for l in (test_dir / "train_gestures.txt").read_text().splitlines()]
     short = [l for l in listing if int(l[6]) <= 90]
     short = [l for g in GESTURES for l in [m for m in short if int(m[0]) == g][:4]]
@@ -179,7 +179,7 @@ def test_a_scenario_takes_the_net_as_its_dynamic_recognizer(trained, tmp_path):
     path = tmp_path / "button_net.yaml"
     path.write_text(src.replace("operator:", f"recognizer: {{dynamic: {out}}}\noperator:"))
     sc = load_scenario(path)  # grab, swipe_right, swipe_up are gestures of the behaviour
-    assert Path(sc.dynamic_model) == out and isinstance(dynamicmodel.load(sc.dynamic_model), NetModel)
+    assert Path(sc.dynamic_model) == out and isinstance(dynamicformats.load(sc.dynamic_model), NetModel)
 
 
 def test_a_live_query_computes_what_the_trained_network_computes(trained, data_dir):
@@ -189,7 +189,7 @@ def test_a_live_query_computes_what_the_trained_network_computes(trained, data_d
     from gesturefsm.hand.recording import load_any
     from gesturefsm.recognize.dynamic.data import track_of
 
-    model = dynamicmodel.load(trained[0])
+    model = dynamicformats.load(trained[0])
     folded = dynamicnet.FoldedNet(model.net)
     for path in sorted((data_dir / "shrec17" / "gesture_9").glob("finger_*/subject_1[01]/essai_1/skeletons_world.txt")):
         track = track_of(load_any(path)[0])
@@ -215,7 +215,7 @@ def test_a_net_fine_tunes_from_another_nets_weights(trained, tmp_path, capsys):
     assert card["training"]["pretrained"]["classes"] == ["grab", "swipe_right", "swipe_up"]
     assert card["training"]["init"] == str(out)
     # the first members: member k starts from the pre-trained ensemble's member k
-    pre, net = (dynamicnet.members_of(dynamicmodel.load(m).net)[0] for m in (out, tuned))
+    pre, net = (dynamicnet.members_of(dynamicformats.load(m).net)[0] for m in (out, tuned))
     # one epoch at the peak learning rate's first tenth: the first layer moved only a little from its start
     w0, w1 = pre.jcd[0][0][0].weight.detach(), net.jcd[0][0][0].weight.detach()
     assert 0 < float((w1 - w0).norm()) < 0.5 * float(w0.norm())
@@ -223,7 +223,7 @@ def test_a_net_fine_tunes_from_another_nets_weights(trained, tmp_path, capsys):
     posed = tmp_path / "posed"
     # the stream that sees the hand's orientation (one network is enough to show it)
     assert main([*args, "--pose", "--members", "1", "--out", str(posed)]) == 0
-    model = dynamicmodel.load(posed)
+    model = dynamicformats.load(posed)
     assert model.opts.pose and all(m.pose is not None for m in dynamicnet.members_of(model.net))
     capsys.readouterr()
     knn = ["train", "dynamic", "--data", str(test_dir), "--init", str(out), "--out", str(tmp_path / "k")]
@@ -299,7 +299,7 @@ def test_an_ensemble_is_its_seeded_members_and_saves_and_loads(test_data, tmp_pa
     w = [m.jcd[0][0][0].weight for m in (one.net, first, second)]
     assert torch.equal(w[0], w[1]) and not torch.equal(w[1], w[2])
     dynamicnet.save(ens, tmp_path / "ens")
-    back = dynamicmodel.load(tmp_path / "ens")
+    back = dynamicformats.load(tmp_path / "ens")
     assert back.opts.members == 2 and back.temperature == ens.temperature and len(back.net.members) == 2
     q = np.array([dynamicnet.plain(*dynamicnet.window_points(t), 32) for t in d.tracks[:5]])
     np.testing.assert_array_equal(back.logits(q), ens.logits(q))
@@ -318,7 +318,7 @@ def test_a_model_folder_from_before_ensembles_still_loads(test_data, tmp_path):
     del card["options"]["members"]
     card_path.write_text(json.dumps(modelcard.seal(card)))
     assert not any(k.startswith("members.") for k in load_file(tmp_path / "old" / modelcard.WEIGHTS))
-    old = dynamicmodel.load(out)
+    old = dynamicformats.load(out)
     assert old.opts.members == 1 and isinstance(old.net, dynamicnet.DDNet)
     assert old.predict(d.tracks[:3]).labels == m.predict(d.tracks[:3]).labels
 

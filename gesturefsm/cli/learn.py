@@ -94,6 +94,7 @@ def _check_dynamic_args(args):
     """What train dynamic can refuse before reading any data: the method, and the model --init
     starts from (a landmark net, whose shape, pose stream included, fine-tuning keeps). Returns
     that model, loaded (or None)."""
+    from gesturefsm.recognize.dynamic import formats as dynamicformats
     from gesturefsm.recognize.dynamic import model as dynamicmodel
     from gesturefsm.registry import did_you_mean
 
@@ -107,7 +108,7 @@ def _check_dynamic_args(args):
         return None
     from gesturefsm.recognize.dynamic import net as dynamicnet
 
-    init = dynamicmodel.load(args.init)
+    init = dynamicformats.load(args.init)
     if not isinstance(init, dynamicnet.NetModel):
         raise ConfigError(f"{args.init} is a {init.opts.method} model, not a landmark network", "--init")
     if args.pose and not init.opts.pose:
@@ -257,15 +258,15 @@ def _eval_dynamic(args, model) -> int:
 
 def _eval_learned(args) -> int:
     from gesturefsm.hand.dataset import load_label_map
-    from gesturefsm.recognize.dynamic import model as dynamicmodel
+    from gesturefsm.recognize.dynamic import formats as dynamicformats
     from gesturefsm.recognize.evaluate import evaluate_static
     from gesturefsm.recognize.static import model as staticmodel
     from gesturefsm.recognize.static.data import load_static
 
-    if dynamicmodel.is_dynamic(args.model):
+    if dynamicformats.is_dynamic(args.model):
         from gesturefsm.hand.shrec import classes_of, listing_of
 
-        model = dynamicmodel.load(args.model)
+        model = dynamicformats.load(args.model)
         own = classes_of(model.classes)
         if own is not None and args.classes not in (None, own):
             raise ConfigError(f"the model {args.model} knows SHREC's {own} classes, not {args.classes}", "--classes")

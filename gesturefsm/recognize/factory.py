@@ -21,11 +21,11 @@ def make_recognizer(
 
         recognizer = LearnedRecognizer(staticmodel.load(static_model), gestures)
     if dynamic_model:
-        from gesturefsm.recognize.dynamic import model as dynamicmodel
+        from gesturefsm.recognize.dynamic import formats as dynamicformats
         from gesturefsm.recognize.dynamic.spotter import SpottingRecognizer
 
         base = recognizer or DeterministicRecognizer(gestures)
-        recognizer = SpottingRecognizer(base, dynamicmodel.load(dynamic_model))
+        recognizer = SpottingRecognizer(base, dynamicformats.load(dynamic_model))
     return recognizer or DeterministicRecognizer(gestures)
 
 
@@ -33,8 +33,8 @@ def recognizer_for_model_dir(gestures: GestureSet, model: str | Path | None):
     """``--model DIR`` as the CLI takes it: a static or a dynamic model folder, told apart by its card."""
     if not model:
         return make_recognizer(gestures)
-    from gesturefsm.recognize.dynamic import model as dynamicmodel
+    from gesturefsm.recognize.dynamic import formats as dynamicformats
 
-    if dynamicmodel.is_dynamic(model):
+    if dynamicformats.is_dynamic(model):
         return make_recognizer(gestures, dynamic_model=model)
     return make_recognizer(gestures, static_model=model)

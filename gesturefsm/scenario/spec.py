@@ -116,7 +116,7 @@ def parse_scenario(data, file: str) -> Scenario:
         rd.check_keys(["model", "dynamic"])
         if not (rd.has("model") or rd.has("dynamic")):
             raise rd.error("scenario.recognizer: give model (static) and/or dynamic (a trained model folder)")
-        from gesturefsm.recognize.dynamic import model as dynamicmodel
+        from gesturefsm.recognize.dynamic import formats as dynamicformats
         from gesturefsm.recognize.static import model as staticmodel
 
         if rd.has("model"):
@@ -124,7 +124,7 @@ def parse_scenario(data, file: str) -> Scenario:
             staticmodel.load(model_dir)  # a broken model fails here, with its reason
         if rd.has("dynamic"):
             dynamic_dir = _path(rd, "dynamic", base)
-            dyn = dynamicmodel.load(dynamic_dir)
+            dyn = dynamicformats.load(dynamic_dir)
             unused = sorted(set(dyn.classes) - set(behaviour.gestures.names))
             if unused:
                 raise rd.error(

@@ -38,10 +38,12 @@ from gesturefsm.errors import ConfigError, OptionError, content_errors
 from gesturefsm.recognize import landmarks, modelcard
 from gesturefsm.recognize.dynamic import model as dynamicmodel
 from gesturefsm.recognize.dynamic import net as dynamicnet
-from gesturefsm.recognize.dynamic.model import ENSEMBLE_FORMAT, Fold, Prediction
+from gesturefsm.recognize.dynamic.model import Fold, Prediction
 from gesturefsm.recognize.events import UNKNOWN
 
-FORMAT = ENSEMBLE_FORMAT
+FORMAT = "gesturefsm-dynamic-ensemble"
+# what an ensemble may hold, by card format: templates and networks, never another ensemble
+MEMBER_LOADERS = {dynamicmodel.FORMAT: dynamicmodel.load_templates, dynamicnet.FORMAT: dynamicnet.load}
 VERSION = 2
 # the net member's networks: the weight rule was written and measured with one (with NetOptions'
 # three, the inner folds trust the net more and guinevere falls from 92.0% to 90.2%)
@@ -385,7 +387,8 @@ def load(model_dir: str | Path) -> EnsembleModel:
                 where,
             )
         try:
-            m = dynamicmodel.load(md)
+            # a folder of no member kind is refused as the templates' loader refuses it: its format named
+            m = MEMBER_LOADERS.get(fmt, dynamicmodel.load_templates)(md)
         except ConfigError as e:
             raise ConfigError(f"member {entry['dir']}: {e}", where) from None
         if list(m.classes) != classes:

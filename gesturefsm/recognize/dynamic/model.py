@@ -393,28 +393,6 @@ def save(model: DynamicModel, out: str | Path) -> Path:
     return modelcard.write(out, state, card)
 
 
-NET_FORMAT = "gesturefsm-dynamic-net"  # recognize/dynamic/net.py's models, loaded through here too
-ENSEMBLE_FORMAT = "gesturefsm-dynamic-ensemble"  # recognize/dynamic/ensemble.py's
-
-
-# card format -> its loader, ``load(model_dir)`` (every kind answers ``classes`` and
-# ``predict(tracks) -> Prediction``)
-KINDS: Registry = Registry("dynamic model format")
-
-
-def is_dynamic(model_dir: str | Path) -> bool:
-    """Whether a model folder holds a dynamic model of any kind (templates, ProMPs, a network, an ensemble)."""
-    return modelcard.format_of(model_dir) in KINDS
-
-
-@content_errors()
-def load(model_dir: str | Path):
-    """A saved dynamic model of any kind in :data:`KINDS`, by its card's format (a folder of no known
-    kind is refused as the templates' loader refuses it: its format named)."""
-    fmt = modelcard.format_of(model_dir)
-    return KINDS.get(fmt)(model_dir) if fmt in KINDS else load_templates(model_dir)
-
-
 @content_errors()
 def load_templates(model_dir: str | Path) -> DynamicModel:
     """A saved template / ProMP model, after every check of :func:`modelcard.read` and of its card's fields."""
@@ -484,20 +462,3 @@ def load_templates(model_dir: str | Path) -> DynamicModel:
         np.inf if reject is None else reject,
         training if isinstance(training, dict) else {},
     )
-
-
-def _load_net(model_dir):
-    from gesturefsm.recognize.dynamic import net as dynamicnet
-
-    return dynamicnet.load(model_dir)
-
-
-def _load_ensemble(model_dir):
-    from gesturefsm.recognize.dynamic import ensemble
-
-    return ensemble.load(model_dir)
-
-
-KINDS.register(FORMAT, load_templates)
-KINDS.register(NET_FORMAT, _load_net)
-KINDS.register(ENSEMBLE_FORMAT, _load_ensemble)

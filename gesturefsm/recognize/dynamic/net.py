@@ -43,10 +43,10 @@ from torch import nn
 
 from gesturefsm.errors import ConfigError, DataError, OptionError
 from gesturefsm.recognize import landmarks, modelcard
-from gesturefsm.recognize.dynamic.model import NET_FORMAT, Prediction
+from gesturefsm.recognize.dynamic.model import Fold, Prediction
 from gesturefsm.recognize.events import UNKNOWN
 
-FORMAT = NET_FORMAT
+FORMAT = "gesturefsm-dynamic-net"
 VERSION = 1
 N_POINTS = len(landmarks.NAMES)
 
@@ -705,8 +705,6 @@ def train(
 def leave_one_user_out(data, opts: NetOptions | None = None):
     """Train without each user in turn (uncalibrated: the temperature does not change the top class)
     and predict that user's recordings."""
-    from gesturefsm.recognize.dynamic.model import Fold
-
     out = []
     for u in sorted(set(data.users)):
         tr = [i for i, x in enumerate(data.users) if x != u]
