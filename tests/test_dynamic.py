@@ -10,6 +10,7 @@ from gesturefsm.errors import ConfigError
 from gesturefsm.hand.pipeline import HandPipeline
 from gesturefsm.hand.synthetic import SyntheticHand, Variability, mixed_script
 from gesturefsm.recognize.dynamic import dtw
+from gesturefsm.recognize.dynamic import formats as dynamicformats
 from gesturefsm.recognize.dynamic import model as dynamicmodel
 from gesturefsm.recognize.dynamic.data import synthetic_dynamic
 from gesturefsm.recognize.dynamic.promp import ProMPSet
@@ -86,7 +87,7 @@ def synthetic_model():
 
 def test_model_round_trips_and_refuses_a_tampered_file(tmp_path, synthetic_model):
     out = dynamicmodel.save(synthetic_model, tmp_path / "m")
-    back = dynamicmodel.load(out)
+    back = dynamicformats.load(out)
     data = synthetic_dynamic(users=1, reps=1, seed=9)
     a, b = synthetic_model.predict(data.tracks), back.predict(data.tracks)
     np.testing.assert_allclose(a.probs, b.probs)
@@ -96,7 +97,7 @@ def test_model_round_trips_and_refuses_a_tampered_file(tmp_path, synthetic_model
     w = out / "weights.safetensors"
     w.write_bytes(w.read_bytes()[:-8] + b"\0" * 8)
     with pytest.raises(ConfigError, match="weights.safetensors does not match the card's weights_sha256"):
-        dynamicmodel.load(out)
+        dynamicformats.load(out)
 
 
 def test_spotter_finds_gestures_in_ordinary_motion_and_nothing_else(synthetic_model):
@@ -228,3 +229,21 @@ def test_check_validates_model_folders(tmp_path, synthetic_model, capsys):
     empty.mkdir()
     assert main(["check", str(empty)]) == 2
     assert f"{empty}: no YAML files or model folders under it" in capsys.readouterr().err
+
+
+def test_vote_and_derivative_options_are_checked_and_the_derivative_rides_in_the_card():
+    with pytest.raises(
+        ConfigError, match="vote: must be one of mean, harmonic, got 'harmonik'; did you mean 'harmonic'"
+    ):
+        dynamicmodel.Options(vote="harmonik")
+    with pytest.raises(ConfigError, match="derivative weight must be a number >= 0, got -1"):
+        TrajectorySpec(derivative=-1.0)
+    spec = TrajectorySpec(derivative=0.05)
+    assert spec.width == 2 * TrajectorySpec().width  # the series and its rate of change
+    assert TrajectorySpec.from_dict(spec.as_dict()) == spec
+    old = {k: v for k, v in TrajectorySpec().as_dict().items() if k != "derivative"}
+    assert TrajectorySpec.from_dict(old).derivative == 0.0  # a card from before the option
+    track = synthetic_dynamic(users=1, reps=1, names=("pin",)).tracks[0]
+    s = spec.series(track)
+    np.testing.assert_allclose(s[:, : s.shape[1] // 2], TrajectorySpec().series(track))  # the series itself first
+    np.testing.assert_allclose(s[:, s.shape[1] // 2 :], np.gradient(s[:, : s.shape[1] // 2], axis=0) * 99 * 0.05)

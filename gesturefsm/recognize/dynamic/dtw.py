@@ -167,39 +167,43 @@ class TemplateIndex:
         # einsum, not (a * a).sum(2): numpy's reduction over a short last axis is 4x slower
         return np.sqrt(np.einsum("nlp,nlp->nl", a, a)).sum(1)
 
-    def _one(self, q: np.ndarray, i: int, worst: float) -> float:
+    def _distances(self, q: np.ndarray, take: np.ndarray, worst: float) -> np.ndarray:
         if not self.c:
-            return float(dtw_reference(q, self.templates[i : i + 1], self.band)[0])
+            return dtw_reference(q, self.templates[take], self.band)
         # max_dist: C gives up (inf) once a whole row is beyond the k-th best, which then cannot enter
         self.settings["max_dist"] = worst
-        return _dtw_cc.distance_ndim(q, self.templates[i], **self.settings)
+        return np.array([_dtw_cc.distance_ndim(q, self.templates[i], **self.settings) for i in take])
 
     def nearest(self, query: np.ndarray, k: int = 1) -> tuple[np.ndarray, np.ndarray, int]:
         """The ``k`` nearest templates by exact DTW: (indices, distances, how many DTWs were run).
 
         Templates are visited in order of their lower bound; once the next bound is no
-        better than the k-th best distance found, no unvisited template can enter.
+        better than the k-th best distance found, no unvisited template can enter. C runs
+        one template at a time (each bounded by the k-th best so far); numpy, whose cost
+        is per row of the programme, 24 at a time.
         """
         q = np.ascontiguousarray(query, dtype=float)
         n = len(self.templates)
         k = min(k, n)
         lb = self.lower_bounds(q) * (1.0 - 1e-9)  # the projection's rounding must not lift a bound
         order = np.argsort(lb, kind="stable")
+        batch = 1 if self.c else 24
         best_d: list[float] = []
         best_i: list[int] = []
-        runs = 0
-        for i in order:
+        done = 0
+        while done < n:
             full = len(best_d) >= k
-            if full and lb[i] >= best_d[-1]:
+            if full and lb[order[done]] >= best_d[-1]:
                 break
-            d = self._one(q, int(i), best_d[-1] if full else 0.0)  # 0: no limit yet
-            runs += 1
-            if not full or d < best_d[-1]:
-                at = bisect.bisect_right(best_d, d)
-                best_d.insert(at, d)
-                best_i.insert(at, int(i))
-                del best_d[k:], best_i[k:]
-        return np.array(best_i, int), np.array(best_d), runs
+            take = order[done : done + batch]
+            for i, d in zip(take, self._distances(q, take, best_d[-1] if full else 0.0)):  # 0: no limit yet
+                if len(best_d) < k or d < best_d[-1]:
+                    at = bisect.bisect_right(best_d, d)
+                    best_d.insert(at, float(d))
+                    best_i.insert(at, int(i))
+                    del best_d[k:], best_i[k:]
+            done += len(take)
+        return np.array(best_i, int), np.array(best_d), done
 
 
 def envelope(query: np.ndarray, w: int) -> tuple[np.ndarray, np.ndarray]:

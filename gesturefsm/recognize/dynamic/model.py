@@ -34,11 +34,12 @@ from gesturefsm.recognize.dynamic import dtw
 from gesturefsm.recognize.events import UNKNOWN
 from gesturefsm.recognize.dynamic.promp import ProMPSet
 from gesturefsm.recognize.dynamic.trajectory import Track, TrajectorySpec
-from gesturefsm.registry import Registry
+from gesturefsm.registry import Registry, did_you_mean
 
 FORMAT = "gesturefsm-dynamic-model"
 VERSION = 2  # 2: the card is sealed (card_sha256); version 1 cards are refused with why
 DISTANCES = dtw.DISTANCES
+VOTES = ("mean", "harmonic")
 
 
 @dataclass(frozen=True)
@@ -79,6 +80,7 @@ class Options:
     method: str = "knn"
     distance: str = "dtw"
     k: int = 1
+    vote: str = "mean"  # a class's k nearest distances: their mean, or harmonic (the nearest weigh most)
     band: float = 0.1  # Sakoe-Chiba half-width, fraction of the length
     downsample: int = 2  # template methods compare every n-th sample (100 -> 50)
     basis: int = 12  # ProMP basis functions
@@ -91,6 +93,10 @@ class Options:
     def __post_init__(self) -> None:
         if self.method not in METHODS:
             raise OptionError("method", METHODS.unknown_message(self.method))
+        if self.vote not in VOTES:
+            raise OptionError(
+                "vote", f"must be one of {', '.join(VOTES)}, got {self.vote!r}{did_you_mean(self.vote, VOTES)}"
+            )
         if self.distance not in DISTANCES:
             raise OptionError("distance", DISTANCES.unknown_message(self.distance))
         for name in ("k", "downsample", "basis", "seed"):
@@ -167,7 +173,8 @@ class DynamicModel:
         for j in range(c):
             dj = np.sort(d[cls == j])[: o.k]
             if len(dj):
-                out[j] = (dj.sum() + fill * (o.k - len(dj))) / o.k
+                dj = np.concatenate([dj, np.full(o.k - len(dj), fill)])
+                out[j] = dj.mean() if o.vote == "mean" else len(dj) / (1.0 / np.maximum(dj, 1e-12)).sum()
         return out, runs
 
     def probabilities(self, bad: np.ndarray) -> np.ndarray:

@@ -165,6 +165,9 @@ class TrajectorySpec:
     reference: str = "mean"
     scale: str = "fixed"
     scale_m: float = 0.1
+    # weight of the series' rate of change, appended to it: derivative DTW (Keogh and Pazzani
+    # 2001) mixed with the plain series (Gorecki and Luczak 2013); 0 leaves it out
+    derivative: float = 0.0
 
     def __post_init__(self) -> None:
         if self.length < 4:
@@ -175,6 +178,8 @@ class TrajectorySpec:
             raise ConfigError(f"scale must be one of {', '.join(SCALES)}, got {self.scale!r}", "scale")
         if not self.channels:
             raise ConfigError("a trajectory needs at least one channel", "channels")
+        if not np.isfinite(self.derivative) or self.derivative < 0:
+            raise ConfigError(f"derivative weight must be a number >= 0, got {self.derivative!r}", "derivative")
         for name, w in self.channels.items():
             if name not in CHANNELS:
                 raise ConfigError(CHANNELS.unknown_message(name), "channels")
@@ -183,8 +188,9 @@ class TrajectorySpec:
 
     @property
     def width(self) -> int:
-        """The number of values a series frame has (D): the channels' widths summed."""
-        return sum(CHANNELS.get(n)[0] for n in self.channels)
+        """The number of values a series frame has (D): the channels' widths summed, twice with a derivative."""
+        base = sum(CHANNELS.get(n)[0] for n in self.channels)
+        return 2 * base if self.derivative > 0 else base
 
     def as_dict(self) -> dict:
         """The spec as a JSON-ready dict (for a model card)."""
@@ -194,6 +200,7 @@ class TrajectorySpec:
             "reference": self.reference,
             "scale": self.scale,
             "scale_m": self.scale_m,
+            "derivative": self.derivative,
         }
 
     @classmethod
@@ -205,13 +212,18 @@ class TrajectorySpec:
             d["reference"],
             d["scale"],
             float(d["scale_m"]),
+            float(d.get("derivative", 0.0)),  # cards written before it existed had none
         )
 
     def series(self, track: Track) -> np.ndarray:
         """The weighted, resampled series ``(length, width)`` of one window."""
         ctx = ChannelContext(track, self.reference, self.scale, self.scale_m)
         cols = [CHANNELS.get(n)[1](ctx) * w for n, w in self.channels.items()]
-        return resample(track.t, np.hstack(cols), self.length)
+        series = resample(track.t, np.hstack(cols), self.length)
+        if self.derivative > 0:
+            # per unit of the gesture's duration, so that a channel's derivative is on its own scale
+            series = np.hstack([series, np.gradient(series, axis=0) * (self.length - 1) * self.derivative])
+        return series
 
 
 def resample(t: np.ndarray, x: np.ndarray, length: int) -> np.ndarray:
