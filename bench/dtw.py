@@ -146,11 +146,16 @@ def choose(data):
             per_user[f.user] = round(r / len(f.test), 4)
             right, n = right + r, n + len(f.test)
             ms.append(f.prediction.ms_per_query)
-        rows[name] = {"right": right, "queries": n, "per_user": per_user, "ms": float(np.mean(ms))}
+        rows[name] = {"right": right, "queries": n, "per_user": per_user, "folds": folds}
         users = " ".join(f"{u} {a:.1%}" for u, a in per_user.items())
-        print(f"  {name:28s} {right:4d}/{n} {right / n:7.1%}  ({users})  {rows[name]['ms']:.2f} ms")
+        print(f"  {name:28s} {right:4d}/{n} {right / n:7.1%}  ({users})  {np.mean(ms):.2f} ms a query (mean)")
     base = next(iter(rows))
-    better = {k: r for k, r in rows.items() if r["right"] >= rows[base]["right"] + 2 and r["ms"] <= 1.0}
+    better = {k: r for k, r in rows.items() if r["right"] >= rows[base]["right"] + 2}
+    for name, r in better.items():  # the latency half of the rule: each query alone, its p50
+        ms = [timed(f.model.predict_series, [f.model.series(data.tracks[i])])[1] for f in r["folds"] for i in f.test]
+        r["ms_p50"] = float(np.median(ms))
+        print(f"  {name}: query p50 {r['ms_p50']:.3f} ms")
+    better = {k: r for k, r in better.items() if r["ms_p50"] <= 1.0}
     pick = max(better, key=lambda k: better[k]["right"]) if better else base
     print(f"  the rule picks: {pick}")
     return pick, rows

@@ -1,6 +1,6 @@
-"""Dynamic gestures (issue 5): thesis tables 6.6/6.7 redone on real users the model never saw.
+"""Dynamic gestures: thesis tables 6.6/6.7 redone on real users the model never saw.
 
-    python bench/dynamic_methods.py [--fastdtw-queries 8]
+    python bench/dynamic_methods.py [--fastdtw-queries 8] [--quick]
 
 shared/data/guinevere, 17 gestures, 3 users: train on two, test on the third, for
 each choice of the held-out user.
@@ -15,20 +15,23 @@ each choice of the held-out user.
    by the two training users alone (train on one, test on the other), then tested;
 3. abstention at the default rule: unknown share, accuracy of what is named, ECE;
 4. each with each against all recordings but the query (275 templates): ms per
-   query, DTWs run after LB_Keogh pruning, vs the same without pruning.
-The last line is JSON.
+   query, DTWs run after LB_Keogh pruning, vs the same without pruning (both in
+   dtaidistance's C; bench/dtw.py sets C against numpy).
+fastdtw rows need the ``thesis`` extra and are left out, said so, without it.
+--quick runs every section on a few synthetic users. The last line is JSON;
+bench/results/dynamic_methods.json keeps it.
 """
 
-import argparse
-import json
+import importlib.util
 import time
 from pathlib import Path
 
 import numpy as np
+from benchlib import bench_parser, emit
 
 from gesturefsm.hand.dataset import scan
 from gesturefsm.recognize.dynamic import dtw
-from gesturefsm.recognize.dynamic.data import load_dynamic
+from gesturefsm.recognize.dynamic.data import load_dynamic, synthetic_dynamic
 from gesturefsm.recognize.dynamic.model import DynamicModel, Options, leave_one_user_out, train
 from gesturefsm.recognize.static.learned import ece
 from gesturefsm.recognize.dynamic.trajectory import TrajectorySpec
@@ -70,11 +73,16 @@ def folds(data, opts, spec=None, max_queries=None):
 
 
 def main():
-    ap = argparse.ArgumentParser()
+    ap = bench_parser(__doc__)
     ap.add_argument("--fastdtw-queries", type=int, default=8)
     args = ap.parse_args()
     t0 = time.perf_counter()
-    data = load_dynamic(scan(DATA))
+    if args.quick:
+        data = synthetic_dynamic(users=3, reps=1)
+        args.fastdtw_queries = 2
+    else:
+        data = load_dynamic(scan(DATA))
+    has_fastdtw = importlib.util.find_spec("fastdtw") is not None
     print(
         f"loaded {len(data.tracks)} recordings of {len(set(data.labels))} gestures, "
         f"{len(set(data.users))} users in {time.perf_counter() - t0:.1f} s"
@@ -83,7 +91,10 @@ def main():
 
     print("\n1. method x distance (train on 2 users, test on the 3rd, 3 folds)")
     print(f"{'method':12s} {'distance':10s} {'accuracy':>9s} {'ms/query':>9s}  note")
-    rows = [(m, d) for m in ("knn", "sample", "promp-mean") for d in ("dtw", "fastdtw", "euclidean")]
+    dists = ("dtw", "fastdtw", "euclidean") if has_fastdtw else ("dtw", "euclidean")
+    if not has_fastdtw:
+        print("  (fastdtw rows left out: pip install 'gesturefsm[thesis]')")
+    rows = [(m, d) for m in ("knn", "sample", "promp-mean") for d in dists]
     rows.append(("promp", "likelihood"))
     for method, dist in rows:
         o = Options(method=method, distance="dtw" if dist == "likelihood" else dist)
@@ -172,7 +183,7 @@ def main():
         unpruned_ms_p50=round(float(np.median(ms_all)), 3),
     )
     out["bench_s"] = round(time.perf_counter() - t0, 1)
-    print(json.dumps(out))
+    emit("dynamic_methods", out, args, goals={"knn_dtw_accuracy": "thesis table 6.6: each with each, fastdtw"})
 
 
 if __name__ == "__main__":

@@ -140,7 +140,7 @@ def test_train_on_two_real_users_and_recognise_the_third_floor_88pct_under_today
     report = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert report["accuracy_top"] >= 0.88  # 90.2% measured; the plain palm path gets 47%
     assert report["accuracy_judged"] >= report["accuracy_top"]
-    # the speed is bench/dynamic_methods.py's to measure (a loaded machine is slow, not wrong)
+    # the speed is bench/dtw.py's to measure (a loaded machine is slow, not wrong)
     assert report["ms_per_query"] > 0 and report["templates"] == 184
 
 
