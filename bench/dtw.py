@@ -7,7 +7,9 @@ shared/data/guinevere, 17 gestures, users 01-03.
 1. C vs numpy on the same pairs: each of user 03's recordings against the 184
    templates of users 01 and 02, every pair (no pruning) in dtaidistance's C and
    in our numpy DP, and the pruned k-nearest search (LB_Keogh on 8 principal
-   axes, then DTW) with either; the largest distance difference;
+   axes, then DTW) with either; the largest distance difference; and how many of
+   one query's true distances dtaidistance's own ``use_pruning`` loses (its
+   ``ub_euclidean`` bound is for squared point costs, not ours);
 2. the unseen user: the default model trained without user 03, as
    ``gesturefsm train dynamic --exclude-users 03``, then each of user 03's 92
    recordings queried alone, ``--runs`` times: top-class accuracy, the query's
@@ -77,11 +79,21 @@ def c_against_numpy(queries, templates, band):
         pn_ms.append(t)
         diff = max(diff, float(np.abs(dc - dn).max()))
         runs.append(r)
+    # dtaidistance's own pruning, on one query's pairs: a distance it returns as inf was cut wrongly
+    from dtaidistance import dtw_ndim
+
+    w1 = dtw.window(templates.shape[1], band) + 1
+    own = [
+        dtw_ndim.distance(queries[0], t, window=w1, use_c=True, use_pruning=True, inner_dist="euclidean")
+        for t in templates
+    ]
+    lost = int(np.isinf(own).sum())
     med = {k: float(np.median(v)) for k, v in (("c", c_ms), ("np", np_ms), ("pc", pc_ms), ("pn", pn_ms))}
     print(
         f"  {len(templates)} templates, all pairs: C {med['c']:.2f} ms, numpy {med['np']:.2f} ms "
         f"({med['np'] / med['c']:.1f}x); pruned 8-nearest: C {med['pc']:.3f} ms, numpy {med['pn']:.2f} ms "
-        f"({med['pn'] / med['pc']:.1f}x), {np.mean(runs):.1f} DTWs; largest difference {diff:.1e}"
+        f"({med['pn'] / med['pc']:.1f}x), {np.mean(runs):.1f} DTWs; largest difference {diff:.1e}; "
+        f"dtaidistance's use_pruning lost {lost} of {len(templates)} distances"
     )
     return {
         "templates": len(templates),
@@ -93,6 +105,7 @@ def c_against_numpy(queries, templates, band):
         "pruned_speedup_x": round(med["pn"] / med["pc"], 1),
         "pruned_dtw_runs_per_query": round(float(np.mean(runs)), 1),
         "c_numpy_max_abs_diff": diff,
+        "use_pruning_lost_of_pairs": [lost, len(templates)],
     }
 
 
