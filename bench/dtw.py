@@ -14,6 +14,9 @@ shared/data/guinevere, 17 gestures, users 01-03.
    ``gesturefsm train dynamic --exclude-users 03``, then each of user 03's 92
    recordings queried alone, ``--runs`` times: top-class accuracy, the query's
    p50 and p99 (ms), exact DTWs a query;
+Times are wall clock; on a shared machine a process waits for a core, so each is
+also given in the thread's own CPU time (``*_cpu_ms``), which the wait leaves out,
+and the speed-ups are taken on CPU time.
 3. the choice (skipped by --quick): candidate options scored by leave-one-user-out
    over users 01, 02, 03 (train on two, test the third, 276 queries pooled). The
    rule, written before the results were seen: the default stays unless a
@@ -56,27 +59,34 @@ CANDIDATES = {
 
 
 def timed(fn, *args):
-    t0 = time.perf_counter()
+    """``fn(*args)``, its wall time (ms) and its CPU time in this thread (ms)."""
+    t0, c0 = time.perf_counter(), time.thread_time()
     out = fn(*args)
-    return out, (time.perf_counter() - t0) * 1e3
+    return out, (time.perf_counter() - t0) * 1e3, (time.thread_time() - c0) * 1e3
 
 
 def c_against_numpy(queries, templates, band):
     """Section 1: the same pairs in C and in numpy, all of them and pruned."""
-    c_ms, np_ms, pc_ms, pn_ms, runs, diff = [], [], [], [], [], 0.0
+    ms = {k: ([], []) for k in ("c", "np", "pc", "pn")}  # wall, cpu
+    runs, diff = [], 0.0
     c_index = dtw.TemplateIndex(templates, band)
     np_index = dtw.TemplateIndex(templates, band)
     np_index.c = False  # the same search, each DTW by the numpy reference
+
+    def note(key, wall, cpu):
+        ms[key][0].append(wall)
+        ms[key][1].append(cpu)
+
     for q in queries:
-        c, t = timed(dtw.dtw_many, q, templates, band)
-        c_ms.append(t)
-        ref, t = timed(dtw.dtw_reference, q, templates, band)
-        np_ms.append(t)
+        c, *t = timed(dtw.dtw_many, q, templates, band)
+        note("c", *t)
+        ref, *t = timed(dtw.dtw_reference, q, templates, band)
+        note("np", *t)
         diff = max(diff, float(np.abs(c - ref).max()))
-        (_, dc, r), t = timed(c_index.nearest, q, 8)
-        pc_ms.append(t)
-        (_, dn, _), t = timed(np_index.nearest, q, 8)
-        pn_ms.append(t)
+        (_, dc, r), *t = timed(c_index.nearest, q, 8)
+        note("pc", *t)
+        (_, dn, _), *t = timed(np_index.nearest, q, 8)
+        note("pn", *t)
         diff = max(diff, float(np.abs(dc - dn).max()))
         runs.append(r)
     # dtaidistance's own pruning, on one query's pairs: a distance it returns as inf was cut wrongly
@@ -88,21 +98,27 @@ def c_against_numpy(queries, templates, band):
         for t in templates
     ]
     lost = int(np.isinf(own).sum())
-    med = {k: float(np.median(v)) for k, v in (("c", c_ms), ("np", np_ms), ("pc", pc_ms), ("pn", pn_ms))}
+    med = {k: float(np.median(w)) for k, (w, _) in ms.items()}
+    cpu = {k: float(np.median(c)) for k, (_, c) in ms.items()}
     print(
-        f"  {len(templates)} templates, all pairs: C {med['c']:.2f} ms, numpy {med['np']:.2f} ms "
-        f"({med['np'] / med['c']:.1f}x); pruned 8-nearest: C {med['pc']:.3f} ms, numpy {med['pn']:.2f} ms "
-        f"({med['pn'] / med['pc']:.1f}x), {np.mean(runs):.1f} DTWs; largest difference {diff:.1e}; "
+        f"  {len(templates)} templates, all pairs: C {med['c']:.2f} ms ({cpu['c']:.2f} CPU), numpy {med['np']:.2f} "
+        f"({cpu['np']:.2f} CPU): {cpu['np'] / cpu['c']:.1f}x; pruned 8-nearest: C {med['pc']:.3f} ms "
+        f"({cpu['pc']:.3f} CPU), numpy {med['pn']:.2f} ({cpu['pn']:.2f} CPU): {cpu['pn'] / cpu['pc']:.1f}x, "
+        f"{np.mean(runs):.1f} DTWs; largest difference {diff:.1e}; "
         f"dtaidistance's use_pruning lost {lost} of {len(templates)} distances"
     )
     return {
         "templates": len(templates),
         "all_pairs_c_ms_p50": round(med["c"], 3),
         "all_pairs_numpy_ms_p50": round(med["np"], 3),
-        "all_pairs_speedup_x": round(med["np"] / med["c"], 1),
+        "all_pairs_c_cpu_ms_p50": round(cpu["c"], 3),
+        "all_pairs_numpy_cpu_ms_p50": round(cpu["np"], 3),
+        "all_pairs_speedup_x": round(cpu["np"] / cpu["c"], 1),
         "pruned_c_ms_p50": round(med["pc"], 3),
         "pruned_numpy_ms_p50": round(med["pn"], 3),
-        "pruned_speedup_x": round(med["pn"] / med["pc"], 1),
+        "pruned_c_cpu_ms_p50": round(cpu["pc"], 3),
+        "pruned_numpy_cpu_ms_p50": round(cpu["pn"], 3),
+        "pruned_speedup_x": round(cpu["pn"] / cpu["pc"], 1),
         "pruned_dtw_runs_per_query": round(float(np.mean(runs)), 1),
         "c_numpy_max_abs_diff": diff,
         "use_pruning_lost_of_pairs": [lost, len(templates)],
@@ -118,13 +134,14 @@ def unseen_user(data, runs):
     series = [model.series(data.tracks[i]) for i in te]
     truth = [data.labels[i] for i in te]
     model.predict_series(series[:1])  # the index is built on first use, as in a live session
-    per_run, all_ms, right, dtws = [], [], 0, []
+    per_run, all_ms, all_cpu, right, dtws = [], [], [], 0, []
     for _ in range(runs):
         ms = []
         right = 0
         for s, y in zip(series, truth):
-            p = model.predict_series([s])
+            p, _, c = timed(model.predict_series, [s])
             ms.append(p.ms_per_query)
+            all_cpu.append(c)
             dtws.append(p.dtw_runs)
             right += model.classes[int(p.probs[0].argmax())] == y
         per_run.append(round(float(np.median(ms)), 3))
@@ -133,7 +150,8 @@ def unseen_user(data, runs):
     p50, p99 = np.percentile(all_ms, [50, 99])
     print(
         f"  trained on {len(tr)} recordings, {len(te)} queries x {runs} runs: top class {acc:.1%}; "
-        f"query p50 {p50:.3f} ms (runs {per_run}), p99 {p99:.3f} ms; {np.mean(dtws):.1f} DTWs a query"
+        f"query p50 {p50:.3f} ms (runs {per_run}), p99 {p99:.3f} ms; CPU p50 {np.median(all_cpu):.3f} ms, "
+        f"p99 {np.percentile(all_cpu, 99):.3f} ms; {np.mean(dtws):.1f} DTWs a query"
     )
     return model, {
         "heldout_user": HELD_OUT,
@@ -142,6 +160,8 @@ def unseen_user(data, runs):
         "query_ms_p50": round(float(p50), 3),
         "query_ms_p99": round(float(p99), 3),
         "query_ms_p50_per_run": per_run,
+        "query_cpu_ms_p50": round(float(np.median(all_cpu)), 3),
+        "query_cpu_ms_p99": round(float(np.percentile(all_cpu, 99)), 3),
         "dtw_runs_per_query": round(float(np.mean(dtws)), 1),
     }
 
