@@ -1,6 +1,6 @@
-"""Per-person calibration of the static rules from a few recorded frames (issue 15).
+"""Per-person calibration of the static rules from a few recorded frames.
 
-    python bench/calibrate.py [--per-pose 3] [--reach 0.16] [--users ...] [--guard-seeds 10]
+    python bench/calibrate.py [--per-pose 3] [--reach 0.16] [--users ...] [--guard-seeds 10] [--quick]
 
 For each shared mmhgr user in turn (examples/labels/mmhgr.yaml):
 1. the thresholds are chosen on the *other* 17 users (bench/rules_louo.py's procedure, the
@@ -17,13 +17,13 @@ The last line is JSON.
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+from benchlib import bench_parser, emit
+from rules_louo import mmhgr_indexed
 
 from gesturefsm.hand.dataset import load_label_map
 from gesturefsm.recognize.rules.calibrate import (
@@ -36,22 +36,21 @@ from gesturefsm.recognize.rules.calibrate import (
 )
 from gesturefsm.recognize.rules.gestureset import load_gestures
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from rules_louo import mmhgr_indexed  # noqa: E402
-
 ROOT = Path(__file__).resolve().parents[1]
 LABELS = ROOT / "examples" / "labels" / "mmhgr.yaml"
 FIGURES = ("accuracy", "recall_open_hand", "recall_grab", "false_grab", "false_point", "false_pinch")
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = bench_parser(__doc__)
     ap.add_argument("--per-pose", type=int, default=3, help="calibration frames a pose (of 12)")
     ap.add_argument("--reach", default=str(CALIBRATION_REACH), help="how far a threshold may move (comma list)")
     ap.add_argument("--users", help="only these users (comma-separated)")
     ap.add_argument("--guard-seeds", type=int, default=10, help="synthetic people in the guard (0: none)")
     ap.add_argument("--passes", type=int, default=2)
     args = ap.parse_args()
+    if args.quick:
+        args.users, args.guard_seeds, args.passes = "user_01", 0, 1
     wall0 = time.perf_counter()
     raw = load_gestures().raw
     x, truth, labels, users, index = mmhgr_indexed(load_label_map(LABELS))
@@ -93,7 +92,7 @@ def main() -> int:
             file=sys.stderr,
         )
     figures["wall_s"] = round(time.perf_counter() - wall0, 1)
-    print(json.dumps(figures))
+    emit("calibrate", figures, args, goals={"calibrated_0.16.accuracy": ">= 0.90"})
     return 0
 
 

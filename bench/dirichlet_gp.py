@@ -1,25 +1,24 @@
 """Dirichlet GP (exact GP on Dirichlet-transformed labels, gpytorch) against our variational GP,
-to choose by measurement (issue 4): shared/data/mmhgr, 16 poses, the first fold of held-out users.
+to choose by measurement: shared/data/mmhgr, 16 poses, the first fold of held-out users.
 
-    python bench/dirichlet_gp.py [--iters 40]
+    python bench/dirichlet_gp.py [--iters 40] [--quick]
 
 The last line is JSON.
 """
 
-import argparse
-import json
 import time
 from pathlib import Path
 
 import gpytorch
 import numpy as np
 import torch
+from benchlib import bench_parser, emit
 
 from gesturefsm.hand.dataset import scan
 from gesturefsm.recognize.static.learned import ece
 from gesturefsm.recognize.static.data import load_static
 
-ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+ap = bench_parser(__doc__)
 ap.add_argument("--iters", type=int, default=40)
 args = ap.parse_args()
 torch.set_num_threads(2)
@@ -29,6 +28,11 @@ classes = sorted(set(data.labels))
 y = np.array([classes.index(c) for c in data.labels])
 users = sorted(set(data.users))
 te = np.isin(np.array(data.users), users[0::3])
+if args.quick:  # a few frames of each side: the exact GP is cubic in frames
+    args.iters = 2
+    keep = np.zeros(len(te), bool)
+    keep[::40] = True
+    y, te, data.x = y[keep], te[keep], data.x[keep]
 mean, std = data.x[~te].mean(0), data.x[~te].std(0) + 1e-6
 z = (data.x - mean) / std
 xtr, xte = torch.tensor(z[~te], dtype=torch.float32), torch.tensor(z[te], dtype=torch.float32)
@@ -82,4 +86,4 @@ print(
     f"Dirichlet GP: {figures['accuracy']:.1%}, ECE {figures['ece']}, {figures['train_s']} s to train on "
     f"{figures['train_frames']} frames (cubic in frames), {figures['ms_per_frame']} ms a frame"
 )
-print(json.dumps(figures))
+emit("dirichlet_gp", figures, args)

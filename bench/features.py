@@ -1,19 +1,19 @@
 """Hand-stage speed: feature time per hand-frame, and replay throughput into the ring buffer.
 
-    python bench/features.py [--frames N]
+    python bench/features.py [--quick]
 
-Goals (issue 2): <= 100 us per hand-frame for the full processed frame,
+Goals: <= 100 us per hand-frame for the full processed frame,
 >= 10,000 frames/s replay into the buffer. The last line is JSON.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from benchlib import bench_parser, emit
 
 from gesturefsm.hand.features import FeatureExtractor
 from gesturefsm.hand.leapjs import load_leapjs
@@ -34,9 +34,11 @@ def best_of(fn, repeats=5):
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.parse_args()
+    args = bench_parser(__doc__).parse_args()
     frames = list(SyntheticHand(variability=Variability(seed=1)))
+    repeats = 1 if args.quick else 5
+    if args.quick:
+        frames = frames[:200]
     hand_frames = sum(len(f.hands) for f in frames)
 
     def features():
@@ -44,7 +46,7 @@ def main() -> int:
         for f in frames:
             fx.process(f)
 
-    feat_s = best_of(features)
+    feat_s = best_of(features, repeats)
     us_per_frame = feat_s / hand_frames * 1e6
 
     with tempfile.TemporaryDirectory() as d:
@@ -59,10 +61,10 @@ def main() -> int:
             for _ in pipe.run(ReplaySource(path)):
                 pass
 
-        load_s = best_of(replay_frames)
-        full_s = best_of(replay_full)
+        load_s = best_of(replay_frames, repeats)
+        full_s = best_of(replay_full, repeats)
 
-    real = sorted((DATA / "guinevere").glob("*/*.json"))[:40]
+    real = sorted((DATA / "guinevere").glob("*/*.json"))[: 3 if args.quick else 40]
     real_frames = []
     for p in real:
         real_frames += load_leapjs(p)[0]
@@ -72,7 +74,7 @@ def main() -> int:
         for f in real_frames:
             pipe.step(f)
 
-    real_s = best_of(real_features, 3) if real_frames else float("nan")
+    real_s = best_of(real_features, min(3, repeats)) if real_frames else float("nan")
 
     figures = {
         "us_per_frame": round(us_per_frame, 1),
@@ -88,7 +90,12 @@ def main() -> int:
         f"{figures['replay_frames_per_s']} frames/s; load only {figures['replay_load_only_frames_per_s']} frames/s"
     )
     print(f"real leapjs frames through the hand pipeline: {figures['real_leapjs_us_per_frame']} us per frame")
-    print(json.dumps(figures))
+    emit(
+        "features",
+        figures,
+        args,
+        goals={"us_per_frame": "<= 100", "replay_frames_per_s": ">= 10000"},
+    )
     return 0
 
 

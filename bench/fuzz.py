@@ -1,6 +1,6 @@
 """Long fuzzing of every loader and of the controller's limits (CI runs the same tests with 25 and 12 examples).
 
-    python bench/fuzz.py [--examples N] [--seed S]
+    python bench/fuzz.py [--examples N] [--seed S] [--quick]
 
 Runs tests/test_reliability_fuzz.py (YAML files and bytes, leapjs JSON, npz, model
 cards, scripts) and the controller property test of tests/test_reliability_limits.py
@@ -10,14 +10,14 @@ prints hypothesis's smallest falsifying example. The last line is JSON.
 
 from __future__ import annotations
 
-import argparse
-import json
 import os
 import re
 import subprocess
 import sys
 import time
 from pathlib import Path
+
+from benchlib import bench_parser, emit
 
 ROOT = Path(__file__).resolve().parents[1]
 TESTS = [
@@ -27,10 +27,12 @@ TESTS = [
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = bench_parser(__doc__)
     ap.add_argument("--examples", type=int, default=500, help="hypothesis examples per test")
     ap.add_argument("--seed", type=int, default=None, help="hypothesis seed (default: random)")
     args = ap.parse_args()
+    if args.quick:
+        args.examples = 3
     env = {
         **os.environ,
         "GESTUREFSM_FUZZ_EXAMPLES": str(args.examples),
@@ -46,16 +48,13 @@ def main() -> int:
     summary = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else ""
     passed = int(m.group(1)) if (m := re.search(r"(\d+) passed", summary)) else 0
     failed = int(m.group(1)) if (m := re.search(r"(\d+) failed", summary)) else 0
-    print(
-        json.dumps(
-            {
-                "examples_per_test": args.examples,
-                "tests_passed": passed,
-                "tests_failed": failed,
-                "seconds": round(seconds, 1),
-            }
-        )
-    )
+    figures = {
+        "examples_per_test": args.examples,
+        "tests_passed": passed,
+        "tests_failed": failed,
+        "seconds": round(seconds, 1),
+    }
+    emit("fuzz", figures, args, goals={"tests_failed": "0"})
     return 0 if proc.returncode == 0 else 1
 
 

@@ -1,8 +1,8 @@
 """Deterministic recognizer: speed, synthetic accuracy, false fires, and real data by user folds.
 
-    python bench/gestures.py [--seeds N]
+    python bench/gestures.py [--seeds N] [--quick]
 
-Goals (issue 3): >= 98% static frame accuracy once held and >= 95% dynamic
+Goals: >= 98% static frame accuracy once held and >= 95% dynamic
 detection on synthetic performances, <= 1 false fire per minute of ordinary
 motion, >= 1,000 frames/s for the whole set; on shared/data/mmhgr, above 90% on
 users the thresholds were not tuned on. The last line is JSON.
@@ -10,12 +10,12 @@ users the thresholds were not tuned on. The last line is JSON.
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 import time
 from collections import Counter
 from pathlib import Path
+
+from benchlib import bench_parser, emit
 
 from gesturefsm.hand.dataset import load_label_map, scan
 from gesturefsm.hand.pipeline import HandPipeline
@@ -68,7 +68,7 @@ def synthetic(gs, seeds):
     }
 
 
-def false_fires(gs, seeds, seconds=60):
+def false_fires(gs, seeds, seconds=60.0):
     fires, minutes = Counter(), 0.0
     for seed in range(seeds):
         src = SyntheticHand(wander_script(seed, seconds), Variability(seed=seed))
@@ -103,12 +103,14 @@ def mmhgr_folds(gs, folds=3):
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = bench_parser(__doc__)
     ap.add_argument("--seeds", type=int, default=10)
     args = ap.parse_args()
+    if args.quick:
+        args.seeds = 1
     gs = load_gestures()
     syn = synthetic(gs, args.seeds)
-    rate, fires, minutes = false_fires(gs, args.seeds)
+    rate, fires, minutes = false_fires(gs, args.seeds, 5.0 if args.quick else 60.0)
     print(
         f"synthetic ({args.seeds} seeded people): static {syn['static_accuracy']:.1%} of held frames "
         f"({syn['static_accuracy_judged']:.1%} of frames not abstained), dynamic detected "
@@ -124,7 +126,7 @@ def main() -> int:
         "frames_per_s": round(syn["frames_per_s"]),
         "us_per_frame": round(syn["us_per_frame"], 1),
     }
-    if (DATA / "mmhgr").is_dir():
+    if (DATA / "mmhgr").is_dir() and not args.quick:  # tuning on 12 users takes minutes
         folds = mmhgr_folds(gs)
         for f in folds:
             print(
@@ -133,7 +135,18 @@ def main() -> int:
             )
         figures["mmhgr_untuned_accuracy"] = round(sum(f["untuned"] for f in folds) / len(folds), 4)
         figures["mmhgr_tuned_heldout_accuracy"] = round(sum(f["tuned"] for f in folds) / len(folds), 4)
-    print(json.dumps(figures))
+    emit(
+        "gestures",
+        figures,
+        args,
+        goals={
+            "static_accuracy": ">= 0.98",
+            "dynamic_detection": ">= 0.95",
+            "false_fires_per_min": "<= 1",
+            "frames_per_s": ">= 1000",
+            "mmhgr_tuned_heldout_accuracy": ">= 0.90",
+        },
+    )
     return 0
 
 

@@ -1,14 +1,14 @@
-"""Choosing the static rules' thresholds on real hands, leave one user out (issue 15).
+"""Choosing the static rules' thresholds on real hands, leave one user out.
 
-    python bench/rules_louo.py [--gestures gestures/thesis.yaml] [--passes 2]
+    python bench/rules_louo.py [--gestures gestures/thesis.yaml] [--passes 2] [--quick]
 
 For each of the 18 shared mmhgr users in turn, the thresholds of the gesture file
 (min_confidence, the open/touch latches, every ``when``) are chosen by coordinate
 descent on the other 17 users and scored on the one left out. The objective is the
-issue's goals at once: frame accuracy with examples/labels/mmhgr.yaml, minus the
+goals at once: frame accuracy with examples/labels/mmhgr.yaml, minus the
 amount by which false grab / point (frames of poses mapped to none) exceed 1%,
 open_hand recall on open palms (five, palm) falls short of 95% and grab recall on
-fists short of 90% (no issue goal, but a fist read as none drops the box). A candidate that
+fists short of 90% (no goal of its own, but a fist read as none drops the box). A candidate that
 makes any of the synthetic hand's held poses worse than the file's (10 seeded
 people; as a stream, so each latch is judged where its hysteresis could leave it)
 is refused, so the synthetic figures do not pay for the real ones. The last fold-free line is the file chosen on all 18 users.
@@ -21,12 +21,11 @@ The last line is JSON.
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
+from benchlib import bench_parser, emit
 
 from gesturefsm.hand.dataset import load_label_map, scan
 from gesturefsm.recognize.evaluate import prepare
@@ -148,7 +147,7 @@ def one_file(path: str, args, x, truth, labels, users, syn_x, syn_truth) -> dict
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = bench_parser(__doc__)
     ap.add_argument(
         "--gestures",
         nargs="+",
@@ -162,13 +161,18 @@ def main() -> int:
         help="write the gesture file chosen on all 18 users here (YAML; a folder when several files are compared)",
     )
     args = ap.parse_args()
+    if args.quick:
+        args.no_folds, args.passes = True, 1
     label_map = load_label_map(ROOT / "examples" / "labels" / "mmhgr.yaml")
     x, truth, labels, users = mmhgr_frames(label_map)
-    syn_x, syn_truth = synthetic_guard()
+    syn_x, syn_truth = synthetic_guard(1) if args.quick else synthetic_guard()
     out = {}
     for path in args.gestures:
-        out[path] = one_file(path, args, x, truth, labels, users, syn_x, syn_truth)
-    print(json.dumps(out))
+        out[Path(path).name] = one_file(path, args, x, truth, labels, users, syn_x, syn_truth)
+    goals = {f"{name}.louo.accuracy": ">= 0.90" for name in out}
+    goals.update({f"{name}.louo.false_grab": "<= 0.01" for name in out})
+    goals.update({f"{name}.louo.open_hand_recall": ">= 0.95" for name in out})
+    emit("rules_louo", out, args, goals=goals)
     return 0
 
 

@@ -1,23 +1,22 @@
-"""The three tasks as simulated user studies (issue 9): success over seeded operators,
+"""The three tasks as simulated user studies: success over seeded operators,
 task time, and how much faster than real time a run is (goal: a run <= 1/20 of its
 simulated time).
 
-    python bench/scenarios.py [--operators N] [--skills default]
+    python bench/scenarios.py [--operators N] [--skills default] [--quick]
 
 Runs one operator at a time (no worker contention in the timing). The last line is JSON.
 """
 
-import argparse
-import json
+from benchlib import bench_parser, emit
 
 from gesturefsm.scenario.study import run_study
 
-from cpuref import python_ns  # this machine's speed, to read the timings by
-
-ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+ap = bench_parser(__doc__)
 ap.add_argument("--operators", type=int, default=20)
 ap.add_argument("--skills", default="default")
 args = ap.parse_args()
+if args.quick:
+    args.operators = 1
 
 figures = {}
 for task in ("pick_place", "drawer", "button"):
@@ -33,5 +32,9 @@ for task in ("pick_place", "drawer", "button"):
         f"{task:10s} success {out['success_rate']:.0%} of {args.operators} ({args.skills}), "
         f"mean task {out['task_s_mean']:.1f} s, {factor:.1f}x real time"
     )
-figures["python_loop_ns"] = python_ns()
-print(json.dumps(figures))
+emit(
+    "scenarios",
+    figures,
+    args,
+    goals={f"{t}.wall_fraction_of_sim": "<= 0.05" for t in ("pick_place", "drawer", "button")},
+)
