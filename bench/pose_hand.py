@@ -1,6 +1,6 @@
-"""A learned static model that does not see the palm's orientation (issue 15), left one user out.
+"""A learned static model that does not see the palm's orientation, left one user out.
 
-    python bench/pose_hand.py [--features pose_v1,pose_hand] [--folds 18] [--labels 16|mapped]
+    python bench/pose_hand.py [--features pose_v1,pose_hand] [--folds 18] [--labels 16|mapped] [--quick]
 
 The variational GP (``train static``'s) on shared/data/mmhgr, each fold's users held
 out (``--folds 18``: leave one user out), for each feature set: accuracy, ECE over
@@ -12,21 +12,18 @@ The last line is JSON.
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 from collections import Counter
 from pathlib import Path
 
 import numpy as np
 import torch
+from benchlib import bench_parser, emit
+from static_models import mean_of_folds, score
 
 from gesturefsm.hand.dataset import load_label_map, scan
 from gesturefsm.recognize.static import model as staticmodel
 from gesturefsm.recognize.static.data import load_static
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from static_models import mean_of_folds, score  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / ".." / "shared" / "data" / "mmhgr"
@@ -34,7 +31,7 @@ ORIENTATION_ONLY = (("palm", "palm_u", "palm_m"), ("up", "down"))
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = bench_parser(__doc__)
     ap.add_argument("--features", default="pose_v1,pose_hand")
     ap.add_argument("--folds", type=int, default=18)
     ap.add_argument(
@@ -44,6 +41,8 @@ def main() -> int:
         "train on (scored against both it and mmhgr.yaml)",
     )
     args = ap.parse_args()
+    if args.quick:  # one fold of a sixth of the users, one feature set, a few epochs
+        args.features, args.folds = args.features.split(",")[0], 6
     torch.set_num_threads(1)
     files = scan(DATA)
     figures: dict = {"folds": args.folds, "labels": args.labels}
@@ -56,10 +55,16 @@ def main() -> int:
         ua = np.array(data.users)
         users = sorted(set(data.users))
         rows, confused, per_user, issue_hits = [], Counter(), {}, []
-        for k in range(args.folds):
+        for k in range(1 if args.quick else args.folds):
             held = users[k :: args.folds]
             te = np.isin(ua, held)
-            m = staticmodel.train(data.x[~te], [l for l, t in zip(labels, te) if not t], "gp", feature_set=fs)
+            m = staticmodel.train(
+                data.x[~te],
+                [l for l, t in zip(labels, te) if not t],
+                "gp",
+                feature_set=fs,
+                epochs=2 if args.quick else None,
+            )
             truth = [l for l, t in zip(labels, te) if t]
             r = score(m, data.x[te], truth)
             rows.append(r)
@@ -85,7 +90,7 @@ def main() -> int:
         out["confusions"] = [f"{a}->{b}: {n}" for (a, b), n in confused.most_common(8)]
         figures[fs] = out
         print(f"{fs}: {out}", file=sys.stderr)
-    print(json.dumps(figures))
+    emit("pose_hand", figures, args, goals={f"{fs}.accuracy_pooled": ">= 0.95" for fs in args.features.split(",")})
     return 0
 
 

@@ -1,8 +1,8 @@
-"""Real hands (issue 15): the rules on mmhgr, and the tasks with real recorded hands in the loop.
+"""Real hands: the rules on mmhgr, and the tasks with real recorded hands in the loop.
 
     python bench/real_hands.py [--operators 5] [--tasks pick_place,drawer] [--users ...]
                                [--recognizers rules,learned] [--work DIR] [--workers 2]
-                               [--features pose_hand] [--seed0 0]
+                               [--features pose_hand] [--seed0 0] [--quick]
 
 1. Static rules (gestures/thesis.yaml, as shipped) on every shared mmhgr user, scored
    with examples/labels/mmhgr.yaml: accuracy, open_hand recall on open palms, false
@@ -23,20 +23,18 @@ clicks, mode switches beyond the script's). The last line is JSON.
 
 from __future__ import annotations
 
-import argparse
 import json
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
+from benchlib import bench_parser, emit
+from rules_louo import mmhgr_frames, mmhgr_indexed, predict, scores
 
 from gesturefsm.hand.dataset import load_label_map, scan
 from gesturefsm.recognize.rules.gestureset import load_gestures
 from gesturefsm.scenario.study import run_study
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from rules_louo import mmhgr_frames, mmhgr_indexed, predict, scores  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 MMHGR = ROOT / ".." / "shared" / "data" / "mmhgr"
@@ -133,7 +131,7 @@ def calibrated_files(work: Path, users: list[str]) -> tuple[dict[str, str], Path
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = bench_parser(__doc__)
     ap.add_argument("--operators", type=int, default=5)
     ap.add_argument("--seed0", type=int, default=0, help="the first operator's seed (to add operators to a run)")
     ap.add_argument("--tasks", default="pick_place,drawer")
@@ -152,6 +150,8 @@ def main() -> int:
         help="the label map the learned model is trained with",
     )
     args = ap.parse_args()
+    if args.quick:  # one operator, one user, the rules, one task
+        args.operators, args.users, args.recognizers, args.tasks = 1, "user_01", "rules", "pick_place"
     rules = rules_figures()
     print(
         f"rules on shared mmhgr ({len(rules['per_user'])} users): accuracy {rules['accuracy']:.1%}, open_hand "
@@ -230,7 +230,12 @@ def main() -> int:
                 per.setdefault(u, []).append(v)
         figures["per_hands"] = {u: round(float(np.mean(v)), 3) for u, v in per.items()}
         figures["studies"] = studies
-    print(json.dumps(figures))
+    emit(
+        "real_hands",
+        figures,
+        args,
+        goals={"success_rate": ">= 0.95", "rules_accuracy": ">= 0.90", "open_hand_recall": ">= 0.95"},
+    )
     return 0
 
 

@@ -1,6 +1,6 @@
 """How long a grab must be gone before it ends (settings.release_s), chosen leaving one user out.
 
-    python bench/release_hold.py [--seeds 4] [--model DIR] [--users ...]
+    python bench/release_hold.py [--seeds 4] [--model DIR] [--users ...] [--quick]
 
 Every shared mmhgr user's recorded fists (examples/labels/mmhgr_hands.yaml) carry an
 imaginary box: a synthetic palm, palm down as the tasks hold it, closes, carries for
@@ -21,12 +21,11 @@ choice on all 18 users. The last line is JSON.
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
+from benchlib import bench_parser, emit
 
 from gesturefsm.hand.handbank import load_banks
 from gesturefsm.hand.pipeline import HandPipeline
@@ -107,11 +106,13 @@ def choose(runs: dict, users: list[str]) -> float:
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = bench_parser(__doc__)
     ap.add_argument("--seeds", type=int, default=4)
     ap.add_argument("--model", help="a learned static model folder instead of the rules")
     ap.add_argument("--users", help="only these users (comma-separated)")
     args = ap.parse_args()
+    if args.quick:
+        args.seeds, args.users = 1, args.users or "user_01,user_02"
     banks = {b.name: b for b in load_banks(MMHGR, HANDS_LABELS)}
     users = args.users.split(",") if args.users else sorted(banks)
     runs: dict = {}
@@ -156,7 +157,7 @@ def main() -> int:
             f"release_s {r}: carries kept {c['kept']}, median release latency {c['latency_s_median']} s",
             file=sys.stderr,
         )
-    print(json.dumps(figures))
+    emit("release_hold", figures, args, goals={"louo_kept_rate": ">= 0.95"})
     return 0
 
 

@@ -1,10 +1,10 @@
-"""SHREC'17 train split (issue 20): the landmark network against the thesis's DTW 1-NN and ProMPs,
+"""SHREC'17 train split: the landmark network against the thesis's DTW 1-NN and ProMPs,
 cross-validated by subject; guinevere leave-one-user-out with the network, from scratch or pre-trained
 on SHREC'17 and fine-tuned; the cost of a live query.
 
     python bench/shrec.py [--parts net14,net28,dtw,promp,guinevere,guinevere_ft,latency]
                           [--folds 5] [--only-folds 3,4] [--epochs N] [--filters F] [--frames L]
-                          [--members M] [--candidates 1,3,5]
+                          [--members M] [--candidates 1,3,5] [--quick]
 
 1. ../shared/data/shrec17 (the official *train* split: 20 subjects, 1960 sequences):
    5 folds of 4 subjects each (subjects in numeric order, fold k = every 5th from the
@@ -13,13 +13,13 @@ on SHREC'17 and fine-tuned; the cost of a live query.
    train without the calibration model) for the net with 14 and 28 classes, DTW
    1-NN (the default trajectory, exact banded DTW, LB_Keogh pruning) and the ProMP
    log-likelihood, 14 classes. ``--epochs/--filters/--frames`` set the network's
-   (default: NetOptions', the architecture chosen with this bench on folds 3-4; see the
-   README). The official test split (8 other subjects) is not here: others run it.
+   (default: NetOptions', the architecture chosen with this bench on folds 3-4). The
+   official test split (8 other subjects) is held back from this project's data.
    ``--members M`` trains M independently seeded networks a fold (member k: seed k, so member 0 is
    the single net) and reports, from the same members, every ensemble size in ``--candidates`` up to
    M (the first N members), by their mean logits (the model's output) and by their mean
    probabilities (for the comparison).
-   The ensemble size, stated before any ensemble ran (issue 20): NetOptions.members is the
+   The ensemble size, stated before any ensemble ran: NetOptions.members is the
    smallest N in {1, 3, 5} whose pooled 5-fold 14-class accuracy (top class of the mean logits)
    is within 0.3 points of the best of the three, provided its live query (``latency``, CPU p50)
    is at most 2 ms and the CLI's full training (reading, the calibration ensemble on 16
@@ -46,16 +46,13 @@ pipeline (checked on the first file) in a third of the time.
 The last line is JSON.
 """
 
-import argparse
-import json
 import time
 from dataclasses import replace
 from pathlib import Path
 
-import sys
-
 import numpy as np
 import torch
+from benchlib import bench_parser, emit
 
 from gesturefsm.hand.dataset import scan
 from gesturefsm.hand.recording import load_any
@@ -65,7 +62,6 @@ from gesturefsm.recognize.dynamic.data import load_dynamic, track_of
 from gesturefsm.recognize.dynamic.trajectory import Track
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "bench"))  # cpuref
 DATA = ROOT / ".." / "shared" / "data"
 
 
@@ -256,7 +252,7 @@ def guinevere_finetuned(net_kw, log=print):
     }
 
 
-def latency(net_kw, sizes=()) -> dict:
+def latency(net_kw, sizes=(), queries: int = 300) -> dict:
     """ms a query, batch of 1, one thread, from the track to the class: the live path (landmarks,
     resampling and the folded network, NetModel.predict) and, in the same run for comparison, the torch
     path it replaced (window_points, plain, the traced and frozen network), in wall and CPU time; and
@@ -264,7 +260,7 @@ def latency(net_kw, sizes=()) -> dict:
     for the largest, its members run one FoldedNet after another (what stacking saves)."""
     from cpuref import python_ns
 
-    files = scan(DATA / "shrec17")[::6][:300]
+    files = scan(DATA / "shrec17")[::6][:queries]
     tracks = [track_of(load_any(f.path)[0]) for f in files]
     o = dynamicnet.NetOptions(**net_kw)
 
@@ -344,7 +340,7 @@ def latency(net_kw, sizes=()) -> dict:
 
 
 def main():
-    ap = argparse.ArgumentParser()
+    ap = bench_parser(__doc__)
     ap.add_argument("--parts", default="net14,net28,dtw,promp,guinevere")
     ap.add_argument("--folds", type=int, default=5)
     ap.add_argument("--only-folds", help="run only these fold indices (comma-separated), e.g. for a quick look")
@@ -360,6 +356,8 @@ def main():
     )
     ap.add_argument("--guinevere-epochs", type=int, default=150)
     args = ap.parse_args()
+    if args.quick:  # the live query's cost on a few windows: no training, no dataset pass
+        args.parts, args.candidates = "latency", "1"
     torch.set_num_threads(1)
     parts = args.parts.split(",")
     net_kw = {k: getattr(args, k) for k in ("epochs", "filters", "frames", "pose", "members") if getattr(args, k)}
@@ -399,7 +397,7 @@ def main():
                 )
                 out.update({f"{part}_{k}": v for k, v in r.items()})
     if "latency" in parts:
-        out.update(latency(net_kw, sizes))
+        out.update(latency(net_kw, sizes, 20 if args.quick else 300))
     if "guinevere" in parts:
         data = load_dynamic(scan(DATA / "guinevere"))
         o = dynamicnet.NetOptions(**{**net_kw, "epochs": args.guinevere_epochs})
@@ -439,7 +437,17 @@ def main():
     if "guinevere_ft" in parts:
         out.update(guinevere_finetuned(net_kw, lambda s: print(s, flush=True)))
     out["bench_s"] = round(time.perf_counter() - t0, 1)
-    print(json.dumps(out))
+    emit(
+        "shrec",
+        out,
+        args,
+        goals={
+            "net14_accuracy": ">= 0.95 (official test split)",
+            "net28_accuracy": ">= 0.92",
+            "latency_ms_cpu_p50": "<= 2",
+            "guinevere_net_accuracy": "DTW 1-NN: 0.924",
+        },
+    )
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
-"""Soak: the dashboard's live loop, headless, at 100 Hz for a long time (issue 16).
+"""Soak: the dashboard's live loop, headless, at 100 Hz for a long time.
 
-    python bench/soak.py [--seconds S] [--warmup S]
+    python bench/soak.py [--seconds S] [--warmup S] [--quick]
 
 Runs the dashboard's demo (LiveLoop: the all-tasks scene, the thesis behaviours,
 the simulated operator, its script replayed over and over) paced at the wall
@@ -14,12 +14,11 @@ minutes. The last line is JSON.
 
 from __future__ import annotations
 
-import argparse
-import json
 import threading
 import time
 
 import numpy as np
+from benchlib import bench_parser, emit
 
 from gesturefsm.ui.dashboard import demo
 
@@ -33,11 +32,13 @@ def rss_mb() -> float:
     return float("nan")
 
 
-def main() -> dict:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main() -> tuple[dict, object]:
+    ap = bench_parser(__doc__)
     ap.add_argument("--seconds", type=float, default=600.0, help="how long to run after the warm-up (s)")
     ap.add_argument("--warmup", type=float, default=10.0, help="seconds before the first RSS reading")
     args = ap.parse_args()
+    if args.quick:
+        args.seconds, args.warmup = 2.0, 1.0
     total = args.warmup + args.seconds
     loop, _ = demo(seconds=total, realtime=True)
     op, eng = loop.operator, loop.engine
@@ -58,6 +59,7 @@ def main() -> dict:
     late: list[float] = []
     state = {"wall0": None, "t0": None}
     rss: list[tuple[float, float]] = []
+    every = min(10.0, args.seconds / 4)  # s between RSS readings
     step = eng.step
 
     def timed_step(t, frames):
@@ -69,7 +71,7 @@ def main() -> dict:
         if t - state["t0"] >= args.warmup:
             tick_ms.append((c1 - c0) * 1e3)
             late.append((c1 - state["wall0"]) - (t - state["t0"]))  # s behind the tick's deadline
-        if not rss or t - rss[-1][0] >= 10.0:
+        if not rss or t - rss[-1][0] >= every:
             rss.append((t, rss_mb()))
         return out
 
@@ -110,14 +112,14 @@ def main() -> dict:
         "missed_ticks": int((late > dt).sum()),
         "missed_pct": round(100 * float((late > dt).mean()), 3),
         "scripts_done": cycles[0],
-    }
+    }, args
 
 
 if __name__ == "__main__":
-    figures = main()
+    figures, args = main()
     print(
         f"{figures['ticks']} ticks in {figures['wall_s']} s: RSS {figures['rss_start_mb']} -> "
         f"{figures['rss_end_mb']} MB ({figures['rss_growth_pct']:+.2f} %), tick p99 {figures['tick_p99_ms']} ms, "
         f"{figures['missed_ticks']} missed ({figures['missed_pct']} %)"
     )
-    print(json.dumps(figures))
+    emit("soak", figures, args, goals={"rss_growth_pct": "<= 5", "missed_pct": "~ 0"})

@@ -1,8 +1,8 @@
-"""How far can any classifier get on mmhgr's skeleton, for users it never saw? (issue 4)
+"""How far can any classifier get on mmhgr's skeleton, for users it never saw?
 
     python bench/static_ceiling.py [--folds 18] [--quick]
 
-Issue 4 asks for >= 97% on 16 poses of held-out users; our GP gets ~89%. This
+The goal is >= 97% on 16 poses of held-out users; our GP gets ~89%. This
 bench asks whether that is the model or the data: it trains a spread of model
 families, none of them ours, on the same held-out-user folds (leave-one-user-out
 by default) and on two feature sets (the GP's pose_v1, and hand-frame features:
@@ -23,7 +23,6 @@ fingertips and bone directions in the hand's axes, palm axes), and reports
 The last line is JSON.
 """
 
-import argparse
 import json
 import sys
 import time
@@ -31,12 +30,13 @@ from collections import Counter
 from pathlib import Path
 
 import numpy as np
+from benchlib import bench_parser, emit
+from static_models import hand_frame, softmax_predict
 
 from gesturefsm.hand.dataset import scan
 from gesturefsm.hand.pipeline import HandPipeline
 from gesturefsm.hand.recording import load_any
 from gesturefsm.recognize.static.poseset import pose_features
-from static_models import hand_frame, softmax_predict
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / ".." / "shared" / "data" / "mmhgr"
@@ -80,10 +80,10 @@ def families(quick: bool) -> dict:
     def sk(make):
         return lambda x, y, xt: make().fit(x, y).predict(xt)
 
-    out["svm_rbf"] = sk(_svm)
     out["knn_15"] = sk(lambda: make_pipeline(StandardScaler(), KNeighborsClassifier(15)))
-    out["extra_trees"] = sk(lambda: ExtraTreesClassifier(100 if quick else 500, random_state=0))
-    if not quick:
+    if not quick:  # a smoke run keeps the two fast families
+        out["svm_rbf"] = sk(_svm)
+        out["extra_trees"] = sk(lambda: ExtraTreesClassifier(500, random_state=0))
         out["mlp_128"] = sk(
             lambda: make_pipeline(StandardScaler(), MLPClassifier((128,), alpha=1e-2, max_iter=800, random_state=0))
         )
@@ -131,11 +131,14 @@ def with_user_frames(x, y, users, ks=(0, 1, 2, 3), weight: float = 20.0) -> dict
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = bench_parser(__doc__)
     ap.add_argument("--folds", type=int, default=18, help="folds of held-out users (18 = leave one user out)")
-    ap.add_argument("--quick", action="store_true", help="fewer, smaller families (a smoke run)")
     args = ap.parse_args()
+    if args.quick:
+        args.folds = 3
     rows, y, users, flags = load()
+    if args.quick:  # a fifth of the frames
+        rows, y, users, flags = rows[::5], y[::5], users[::5], flags[::5]
     feats = {"pose_v1": pose_features(rows, "pose_v1"), "hand_frame": hand_frame(rows)}
     figures: dict = {"frames": int(len(y)), "users": len(set(users)), "folds": args.folds, "accuracy": {}}
     best = (0.0, None, None)
@@ -170,13 +173,13 @@ def main() -> int:
         else None,
         "best_accuracy_on_the_rest": round(float(ok[~contra].mean()), 4),
     }
-    figures["with_user_frames"] = with_user_frames(feats["hand_frame"], y, users)
+    figures["with_user_frames"] = {} if args.quick else with_user_frames(feats["hand_frame"], y, users)
     if figures["with_user_frames"]:
         print(f"svm_rbf/hand_frame given k frames of each pose of the held-out user: {figures['with_user_frames']}")
     print(f"best: {name} {acc:.4f}; per user {figures['best']['per_user']}")
     print(f"confusions: {figures['best']['confusions']}")
     print(f"frames the tracker contradicts: {figures['tracker_contradicts']}")
-    print(json.dumps(figures))
+    emit("static_ceiling", figures, args, goals={"best.accuracy": ">= 0.97"})
     return 0
 
 

@@ -1,31 +1,30 @@
-"""Learned static recognizers (issue 4) against the rules, on real users they never saw.
+"""Learned static recognizers against the rules, on real users they never saw.
 
     python bench/static_models.py [--folds 3] [--quick] [--features pose_v1|pose_v2] [--parts ...]
 
 1. shared/data/mmhgr, 16 poses, 3 folds of 6 held-out users (``--folds 18``: leave one
    user out): accuracy, ECE (of every held-out frame pooled, and the mean of the folds'),
    abstention and accuracy on what is not abstained, ms per frame (batch of 1);
-2. the same folds with the issue's label map (6 classes): rules vs GP vs BNN;
+2. the same folds with examples/labels/mmhgr.yaml (6 classes): rules vs GP vs BNN;
 3. rejection: train without one pose (on each fold), AUROC of the epistemic uncertainty (and of
    1 - max probability) for telling that pose from the known ones, and the share
    of its frames that come out `unknown` at the default rule;
 4. training time for 10,000 frames;
 5. (``--parts calibrated``) 16 poses with the temperature fitted on held-out
    training users (``train static --calibrate``): accuracy, ECE;
-6. (``--parts baseline``) the issue's reference point: a softmax regression on
+6. (``--parts baseline``) a reference point: a softmax regression on
    hand-frame features (fingertips about the palm and bone directions in the hand's
    axes, palm normal and direction), same folds.
 The last line is JSON.
 """
 
-import argparse
-import json
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import torch
+from benchlib import bench_parser, emit
 
 from gesturefsm.hand.dataset import load_label_map, scan
 from gesturefsm.recognize.static import model as staticmodel
@@ -88,9 +87,8 @@ def ms_per_frame(model, x, n=200):
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = bench_parser(__doc__)
     ap.add_argument("--folds", type=int, default=3)
-    ap.add_argument("--quick", action="store_true", help="fewer epochs (a smoke run, not the figures)")
     ap.add_argument("--features", default="pose_v1", help="pose feature set (pose_v1, pose_v2)")
     ap.add_argument(
         "--parts",
@@ -99,7 +97,10 @@ def main() -> int:
     )
     args = ap.parse_args()
     torch.set_num_threads(1)
-    epochs = {"gp": 10, "bnn": 50} if args.quick else {"gp": None, "bnn": None}
+    epochs = {"gp": 2, "bnn": 2} if args.quick else {"gp": None, "bnn": None}
+    if args.quick:  # the first fold of each part asked for, a few epochs
+        args.parts = "poses"
+    fold_ids = range(1 if args.quick else args.folds)
     files = scan(DATA)
     data = load_static(files, {}, feature_set=args.features)
     fs = {"feature_set": args.features}
@@ -111,7 +112,7 @@ def main() -> int:
     # 1. 16 poses
     for kind in ("gp", "bnn") if "poses" in parts else ():
         rows, ms = [], []
-        for k in range(args.folds):
+        for k in fold_ids:
             te = np.isin(ua, users[k :: args.folds])
             m = staticmodel.train(
                 data.x[~te], [l for l, t in zip(data.labels, te) if not t], kind, epochs=epochs[kind], **fs
@@ -129,13 +130,13 @@ def main() -> int:
         gs = load_gestures()
         prep = prepare(files, lmap, set(gs.names))
         det = []
-        for k in range(args.folds):
+        for k in fold_ids:
             test_users = set(users[k :: args.folds])
             det.append(evaluate_deterministic(gs, [d for d in prep if d.file.user in test_users]).accuracy)
         figures["mapped_rules"] = {"accuracy": round(float(np.mean(det)), 4)}
         for kind in ("gp", "bnn"):
             rows = []
-            for k in range(args.folds):
+            for k in fold_ids:
                 te = np.isin(ua, users[k :: args.folds])
                 m = staticmodel.train(
                     data.x[~te], [l for l, t in zip(mapped, te) if not t], kind, epochs=epochs[kind], **fs
@@ -152,7 +153,7 @@ def main() -> int:
         seen = np.array([l != out_pose for l in data.labels])
         for kind in ("gp", "bnn"):
             folds = []
-            for k in range(args.folds):
+            for k in fold_ids:
                 te = np.isin(ua, users[k :: args.folds])
                 m = staticmodel.train(
                     data.x[~te & seen],
@@ -193,7 +194,7 @@ def main() -> int:
     # 5. calibrated on held-out training users
     if "calibrated" in parts:
         rows, temps = [], []
-        for k in range(args.folds):
+        for k in fold_ids:
             te = np.isin(ua, users[k :: args.folds])
             m = staticmodel.train(
                 data.x[~te],
@@ -212,7 +213,7 @@ def main() -> int:
     if "baseline" in parts:
         accs = []
         hf = hand_frame(data.rows)
-        for k in range(args.folds):
+        for k in fold_ids:
             te = np.isin(ua, users[k :: args.folds])
             accs.append(
                 softmax_regression(
@@ -227,7 +228,12 @@ def main() -> int:
             "folds": [round(a, 4) for a in accs],
         }
         print(f"softmax regression on hand-frame features: {figures['baseline_logistic_hand_frame']}")
-    print(json.dumps(figures))
+    emit(
+        "static_models",
+        figures,
+        args,
+        goals={"mmhgr16_gp.accuracy": ">= 0.95", "mmhgr16_gp.ece_pooled": "<= 0.05"},
+    )
     return 0
 
 
