@@ -1,9 +1,10 @@
 """Gesture files (``gestures/*.yaml``) parsed and checked into a :class:`GestureSet`.
 
 A static gesture is a conjunction of hysteresis latches over named features
-(thesis 6.3: gest_on = AND of its features, gest_off = OR of their negations);
-``open``/``closed`` name fingers, ``touch``/``apart`` fingertip pairs, ``when``
-any feature. Latches with the same feature and thresholds are shared. A dynamic
+(thesis 6.3: gest_on = AND of its features, gest_off = OR of their negations), each
+from a condition kind of :mod:`gesturefsm.recognize.rules.conditions` (``open``/``closed``
+name fingers, ``touch``/``apart`` fingertip pairs, ``when`` any feature). Latches with
+the same feature and thresholds are shared. A dynamic
 gesture names a detector ``kind`` (see :mod:`gesturefsm.recognize.rules.detectors`) and
 its parameters. A value gesture maps a feature to 0..1 (eq. 6.1). The order of the
 ``static`` list is the priority when several gestures are on.
@@ -16,29 +17,15 @@ from pathlib import Path
 
 from gesturefsm import shipped
 from gesturefsm.errors import ConfigError, content_errors
-from gesturefsm.hand.features import FEATURE_INDEX, PAIR_NAMES
+from gesturefsm.hand.features import PAIR_NAMES
 from gesturefsm.hand.frame import FINGERS
-from gesturefsm.recognize.rules.detectors import DETECTORS
 from gesturefsm.recognize.events import SPECIAL
+from gesturefsm.recognize.rules.conditions import CONDITIONS, Latch, LatchDefaults, feature, kinds_in_words, thresholds
+from gesturefsm.recognize.rules.detectors import DETECTORS
 from gesturefsm.yamlio import Doc, UniqueNames, load_yaml, strip_lines
-from gesturefsm.registry import did_you_mean
 
 SHIPPED = shipped.path("gestures/thesis.yaml")
 VERSION = 1
-
-
-@dataclass(frozen=True)
-class Latch:
-    """A hysteresis boolean over one feature.
-
-    ``above``: turns on when value >= ``on``, off when value < ``off`` (on >= off).
-    Otherwise: on when value <= ``on``, off when value > ``off`` (on <= off).
-    """
-
-    feature: str
-    above: bool
-    on: float
-    off: float
 
 
 @dataclass(frozen=True)
@@ -94,43 +81,6 @@ class GestureSet:
         return [g.name for g in self.static] + [g.name for g in self.dynamic] + [g.name for g in self.values]
 
 
-def _feature(doc: Doc, name: str) -> str:
-    if name not in FEATURE_INDEX:
-        hint = did_you_mean(name, FEATURE_INDEX)
-        raise doc.error(f"{doc.what}: unknown feature {name!r}{hint} (`gesturefsm features --names` lists them)")
-    return name
-
-
-def _pair(doc: Doc, text: str) -> str:
-    a, _, b = text.partition("_")
-    for cand in (f"{a}_{b}", f"{b}_{a}"):
-        if cand in PAIR_NAMES:
-            return cand
-    raise doc.error(f"{doc.what}: unknown fingertip pair {text!r} (e.g. thumb_index, middle_ring)")
-
-
-def _finger(doc: Doc, name: str) -> str:
-    if name not in FINGERS:
-        raise doc.error(f"{doc.what}: unknown finger {name!r} (fingers: {', '.join(FINGERS)})")
-    return name
-
-
-def _thresholds(doc: Doc, above: bool, on_key: str = "on", off_key: str = "off") -> tuple[float, float]:
-    on = doc.number(on_key, required=True)
-    off = doc.number(off_key, on)
-    if above and on < off:
-        raise doc.error(
-            f"{doc.what}: on {on} is below off {off}; a rising condition needs on >= off "
-            "(it turns on at 'on' and stays on until it falls under 'off')"
-        )
-    if not above and on > off:
-        raise doc.error(
-            f"{doc.what}: on {on} is above off {off}; a falling condition needs on <= off "
-            "(it turns on under 'on' and stays on until it rises over 'off')"
-        )
-    return on, off
-
-
 class _Builder:
     def __init__(self, file: str):
         self.file = file
@@ -161,22 +111,20 @@ def parse_gestures(data, file: str) -> GestureSet:
     # default thresholds of the finger and touch latches
     lat = top.sub("latches") if top.has("latches") else Doc({}, file, "latches", 1)
     lat.check_keys(["open", "touch"])
-    finger_thr: dict[str, tuple[float, float]] = {}
+    defaults = LatchDefaults()
     if lat.has("open"):
         od = lat.sub("open", "latches.open")
         od.check_keys(FINGERS)
         for f in FINGERS:
-            finger_thr[f] = _thresholds(od.sub(f, f"latches.open.{f}"), above=True)
-    touch_thr: dict[str, tuple[float, float]] = {}
-    touch_default = None
+            defaults.fingers[f] = thresholds(od.sub(f, f"latches.open.{f}"), above=True)
     if lat.has("touch"):
         td = lat.sub("touch", "latches.touch")
         td.check_keys(["default", *PAIR_NAMES])
         if td.has("default"):
-            touch_default = _thresholds(td.sub("default", "latches.touch.default"), above=False)
+            defaults.pair_default = thresholds(td.sub("default", "latches.touch.default"), above=False)
         for k in td.keys():
             if k != "default":
-                touch_thr[k] = _thresholds(td.sub(k, f"latches.touch.{k}"), above=False)
+                defaults.pairs[k] = thresholds(td.sub(k, f"latches.touch.{k}"), above=False)
 
     new_name = UniqueNames("gesture", SPECIAL).claim
 
@@ -184,33 +132,15 @@ def parse_gestures(data, file: str) -> GestureSet:
     for item in top.list("static"):
         g = Doc(item, file, "static gesture", top.line)
         name = new_name(g)
-        g.check_keys(["name", "description", "open", "closed", "touch", "apart", "when", "hold"])
-        lits = []
-        for key, want in (("open", True), ("closed", False)):
-            for f in g.strings(key):
-                _finger(g, f)
-                if f not in finger_thr:
-                    raise g.error(f"{g.what}: '{key}: {f}' needs latches.open.{f} thresholds")
-                on, off = finger_thr[f]
-                lits.append((b.latch(Latch(f"oc.{f}", True, on, off)), want))
-        for key, want in (("touch", True), ("apart", False)):
-            for text in g.strings(key):
-                pair = _pair(g, text)
-                thr = touch_thr.get(pair, touch_default)
-                if thr is None:
-                    raise g.error(f"{g.what}: '{key}: {text}' needs latches.touch thresholds")
-                lits.append((b.latch(Latch(f"distn.{pair}", False, *thr)), want))
-        for cond in g.list("when"):
-            c = Doc(cond, file, f"{g.what} condition", g.line)
-            c.check_keys(["feature", "above", "below", "off"])
-            feat = _feature(c, c.string("feature", required=True))
-            if c.has("above") == c.has("below"):
-                raise c.error(f"{c.what}: give exactly one of above / below")
-            above = c.has("above")
-            on, off = _thresholds(c, above, "above" if above else "below", "off")
-            lits.append((b.latch(Latch(feat, above, on, off)), True))
+        g.check_keys(["name", "description", *CONDITIONS.names(), "hold"])
+        lits = [
+            (b.latch(latch), want)
+            for kind in CONDITIONS.names()
+            if g.has(kind)
+            for latch, want in CONDITIONS.get(kind)(g, kind, defaults)
+        ]
         if not lits:
-            raise g.error(f"{g.what}: no conditions (use open, closed, touch, apart or when)")
+            raise g.error(f"{g.what}: no conditions (use {kinds_in_words()})")
         static.append(StaticGesture(name, tuple(lits), g.number("hold", 0.0, min=0.0), g.line))
 
     dynamic = []
@@ -237,7 +167,7 @@ def parse_gestures(data, file: str) -> GestureSet:
         g = Doc(item, file, "value gesture", top.line)
         name = new_name(g)
         g.check_keys(["name", "description", "feature", "min", "max", "adapt"])
-        feat = _feature(g, g.string("feature", required=True))
+        feat = feature(g, g.string("feature", required=True))
         lo, hi = g.number("min", 0.0), g.number("max", required=True)
         if hi <= lo:
             raise g.error(f"{g.what}: max {hi} must be above min {lo}")
