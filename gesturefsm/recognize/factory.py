@@ -17,9 +17,9 @@ def make_recognizer(
     recognizer = None
     if static_model:
         from gesturefsm.recognize.static import model as staticmodel
-        from gesturefsm.recognize.static.live import LearnedRecognizer
+        from gesturefsm.recognize.static.live import learned_recognizer
 
-        recognizer = LearnedRecognizer(staticmodel.load(static_model), gestures)
+        recognizer = learned_recognizer(staticmodel.load(static_model), gestures)
     if dynamic_model:
         from gesturefsm.recognize.dynamic import model as dynamicmodel
         from gesturefsm.recognize.dynamic.spotter import SpottingRecognizer

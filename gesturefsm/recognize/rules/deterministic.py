@@ -1,13 +1,21 @@
-"""The deterministic recognizer: a gesture file run frame by frame, as live.
+"""The frame recognizer: a gesture file run frame by frame, as live.
 
 Per frame and hand it gives thesis table 5.3 (an on/off per static gesture and
 the index of the selected one), the dynamic gestures that completed, the value
 gestures, and onset/offset/hold events of the selected gesture.
+
+Which static pose a hand shows is one part of it, a *pose namer*: the gesture file's
+latches (:class:`RulePoses`, the deterministic recognizer) or a learned model
+(:class:`gesturefsm.recognize.static.live.ModelPoses`). The rest (the dynamic
+detectors, the value gestures, the events) is the same for both, so a namer is
+handed to the recognizer rather than the recognizer subclassed.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
@@ -74,6 +82,63 @@ class StaticRules:
         return raw & (t - self.since >= self.hold)
 
 
+@dataclass
+class PoseReading:
+    """A pose namer's answer for one frame: which static gestures hold, the selected one, and,
+    for probabilistic namers, each class's probability and the top one's."""
+
+    active: np.ndarray  # (G,) bool
+    top: str
+    probabilities: np.ndarray | None = None
+    confidence: float | None = None
+
+
+class PoseNamer(Protocol):
+    """One hand's static pose, frame by frame: the gesture file's rules or a learned model."""
+
+    names: tuple[str, ...]
+
+    def name(self, x: np.ndarray, t: float) -> PoseReading:
+        """The pose of frame ``x`` (feature vector) at ``t`` (s)."""
+
+    def reset(self) -> None:
+        """Forget the hand: nothing carries over to its next frame."""
+
+    def set_gestures(self, gestures: GestureSet) -> None:
+        """New thresholds of the same gestures, while running."""
+
+
+class RulePoses:
+    """The gesture file's latches name the pose: the first static gesture that holds, ``none``
+    when none does, ``unknown`` under the file's ``min_confidence``."""
+
+    def __init__(self, gestures: GestureSet):
+        self.rules = StaticRules(gestures)
+        self.names = self.rules.names
+        self.min_confidence = gestures.min_confidence
+
+    def name(self, x: np.ndarray, t: float) -> PoseReading:
+        """The pose of frame ``x`` at ``t``: latches updated, priority order."""
+        if x[I_CONF] < self.min_confidence:
+            self.rules.reset()  # nothing carries over from a frame we could not judge
+            return PoseReading(np.zeros(len(self.names), bool), UNKNOWN)
+        active = self.rules.update(x, t)
+        hits = np.flatnonzero(active)
+        return PoseReading(active, self.names[hits[0]] if len(hits) else NONE)
+
+    def reset(self) -> None:
+        """Every latch off."""
+        self.rules.reset()
+
+    def set_gestures(self, gestures: GestureSet) -> None:
+        """New thresholds; every latch keeps its state, so a held gesture is not dropped and
+        re-detected by the change itself."""
+        old, new = self.rules, StaticRules(gestures)
+        new.state, new.since = old.state, old.since
+        self.rules = new
+        self.min_confidence = gestures.min_confidence
+
+
 class ValueTracker:
     """Eq. 6.1: p* = (p - p_min) / (p_max - p_min), with a running min/max when ``adapt``."""
 
@@ -97,8 +162,8 @@ def _detectors(gs: GestureSet) -> list:
 
 
 class _Side:
-    def __init__(self, gs: GestureSet, side: str, detectors: bool = True):
-        self.rules = StaticRules(gs)
+    def __init__(self, gs: GestureSet, side: str, poses: PoseNamer, detectors: bool = True):
+        self.poses = poses
         self.detectors = _detectors(gs) if detectors else []
         self.values = [(v.name, ValueTracker(v.feature, v.lo, v.hi, v.adapt)) for v in gs.values]
         self.tracker = EventTracker(side, gs.hold_marks)
@@ -108,18 +173,25 @@ class _Side:
 class DeterministicRecognizer:
     """Runs a :class:`GestureSet` over processed frames of both hands."""
 
-    def __init__(self, gestures: GestureSet, detectors: bool = True):
+    def __init__(
+        self,
+        gestures: GestureSet,
+        detectors: bool = True,
+        poses: Callable[[GestureSet], PoseNamer] = RulePoses,
+    ):
         """``detectors=False``: the gesture file's dynamic detectors are off (a learned spotter
-        takes their place); static and value gestures stay."""
+        takes their place); static and value gestures stay. ``poses`` makes each hand's pose
+        namer from the gesture file (the file's rules by default)."""
         self.gestures = gestures
-        self.names = tuple(g.name for g in gestures.static)
+        self.make_poses = poses
+        self.names = poses(gestures).names
         self.min_confidence = gestures.min_confidence
         self.detectors = detectors
         self.reset()
 
     def reset(self) -> None:
         """A fresh state for each side."""
-        self._sides = {s: _Side(self.gestures, s, self.detectors) for s in SIDES}
+        self._sides = {s: _Side(self.gestures, s, self.make_poses(self.gestures), self.detectors) for s in SIDES}
 
     def use_detectors(self, on: bool) -> None:
         """Turn the gesture set's dynamic detectors on or off."""
@@ -135,9 +207,7 @@ class DeterministicRecognizer:
         ] or tuple(g.name for g in gestures.static) != tuple(g.name for g in self.gestures.static):
             raise ValueError("set_gestures changes thresholds only; rebuild the recognizer for new gestures")
         for st in self._sides.values():
-            old, new = st.rules, StaticRules(gestures)
-            new.state, new.since = old.state, old.since
-            st.rules = new
+            st.poses.set_gestures(gestures)
         self.gestures = gestures
         self.min_confidence = gestures.min_confidence
 
@@ -156,7 +226,7 @@ class DeterministicRecognizer:
             if pf is None:
                 if st.visible:
                     st.visible = False
-                    st.rules.reset()
+                    st.poses.reset()
                     for _, d in st.detectors:
                         d.reset()
                     out[side] = Recognition(
@@ -169,24 +239,32 @@ class DeterministicRecognizer:
                     )
                 continue
             if independent:
-                st.rules.reset()
+                st.poses.reset()
             st.visible = True
             out[side] = self._one(st, pf, memory[side] if memory is not None else None)
         return out
 
     def _one(self, st: _Side, pf: ProcessedFrame, buf) -> Recognition:
         x, t = pf.values, pf.t
-        if x[I_CONF] < self.min_confidence:
-            st.rules.reset()  # nothing carries over from a frame we could not judge
-            active = np.zeros(len(self.names), bool)
-            top = UNKNOWN
-        else:
-            active = st.rules.update(x, t)
-            hits = np.flatnonzero(active)
-            top = self.names[hits[0]] if len(hits) else NONE
-        events = st.tracker.update(top, t)
+        pose = st.poses.name(x, t)
+        top = pose.top
+        events = st.tracker.update(top, t, 1.0 if pose.confidence is None else pose.confidence)
         fired, values = self._dynamic_and_values(st, x, t, top, buf, events)
-        return Recognition(t, pf.side, self.names, active, top, fired, values, events=events)
+        return Recognition(
+            t, pf.side, self.names, pose.active, top, fired, values, probabilities=pose.probabilities, events=events
+        )
+
+    @property
+    def abstain_below(self) -> float | None:
+        """A learned namer says ``unknown`` under this top probability (None: rules, or that test off)."""
+        return getattr(self._sides[SIDES[0]].poses, "abstain_below", None)
+
+    def set_abstain_below(self, max_prob: float) -> None:
+        """Change a learned namer's abstention threshold while the loop runs."""
+        poses = self._sides[SIDES[0]].poses
+        if not hasattr(poses, "set_abstain_below"):
+            raise ValueError("the rules have no abstention threshold (a learned static model has)")
+        poses.set_abstain_below(max_prob)  # the namers of both sides share one model
 
     @staticmethod
     def _dynamic_and_values(st, x, t, top, buf, events) -> tuple[list[str], dict[str, float]]:
