@@ -26,7 +26,7 @@ from benchlib import bench_parser, emit
 from rules_louo import mmhgr_indexed
 
 from gesturefsm.hand.dataset import load_label_map
-from gesturefsm.recognize.rules.calibrate import (
+from gesturefsm.learn.calibrate import (
     CALIBRATION_REACH,
     calibrate,
     choose_thresholds,

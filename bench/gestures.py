@@ -21,9 +21,9 @@ from gesturefsm.hand.dataset import load_label_map, scan
 from gesturefsm.hand.pipeline import HandPipeline
 from gesturefsm.hand.synthetic import DYNAMIC_NAMES, SyntheticHand, Variability, wander_script
 from gesturefsm.recognize.rules.deterministic import DeterministicRecognizer
-from gesturefsm.recognize.evaluate import evaluate_deterministic, prepare
+from gesturefsm.learn.evaluate import evaluate_deterministic, prepare
 from gesturefsm.recognize.rules.gestureset import load_gestures, parse_gestures
-from gesturefsm.recognize.rules.tune import tune
+from gesturefsm.learn.tune import tune
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / ".." / "shared" / "data"

@@ -101,7 +101,7 @@ def calibrated_files(work: Path, users: list[str]) -> tuple[dict[str, str], Path
     copy of mmhgr holding only the frames no calibration saw (the operator's hands)."""
     import yaml
 
-    from gesturefsm.recognize.rules.calibrate import calibrate, choose_thresholds, synthetic_guard
+    from gesturefsm.learn.calibrate import calibrate, choose_thresholds, synthetic_guard
     from gesturefsm.yamlio import strip_lines
 
     out, hands = work / "calibrated", work / "hands_not_calibrated_on"

@@ -28,11 +28,10 @@ import numpy as np
 from benchlib import bench_parser, emit
 
 from gesturefsm.hand.dataset import load_label_map, scan
-from gesturefsm.recognize.evaluate import prepare
-from gesturefsm.recognize.rules.calibrate import choose_thresholds, predict, synthetic_guard
-from gesturefsm.recognize.rules.calibrate import scores as rule_scores
+from gesturefsm.learn.evaluate import prepare
+from gesturefsm.learn.calibrate import choose_thresholds, predict, synthetic_guard
+from gesturefsm.learn.calibrate import scores as rule_scores
 from gesturefsm.recognize.rules.gestureset import load_gestures
-from gesturefsm.recognize.rules.tune import get_value, label, thresholds
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / ".." / "shared" / "data"
@@ -127,12 +126,9 @@ def one_file(path: str, args, x, truth, labels, users, syn_x, syn_truth) -> dict
                 f"{s['false_pinch']:.1%} (not ok {s['false_pinch_not_ok']:.1%}), unknown {s['unknown']:.1%}",
                 file=sys.stderr,
             )
-    chosen = choose(gs.raw, x, truth, syn_x, syn_truth, args.passes)
-    changes = {
-        label(chosen, p): (get_value(gs.raw, p) if p[0] in gs.raw else None, get_value(chosen, p))
-        for p in thresholds(chosen)
-        if (get_value(gs.raw, p) if p[0] in gs.raw else None) != get_value(chosen, p)
-    }
+    chosen = choose_thresholds(gs.raw, x, truth, (syn_x, syn_truth), passes=args.passes)
+    changes = chosen.changes
+    chosen = chosen.raw
     print(f"chosen on all 18 users: {changes}", file=sys.stderr)
     out["chosen_on_all"] = changes
     out["chosen_on_all_scores"] = scores(predict(chosen, x), truth, labels)

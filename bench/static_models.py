@@ -28,7 +28,7 @@ from benchlib import bench_parser, emit
 
 from gesturefsm.hand.dataset import load_label_map, scan
 from gesturefsm.recognize.static import model as staticmodel
-from gesturefsm.recognize.evaluate import evaluate_deterministic, prepare
+from gesturefsm.learn.evaluate import evaluate_deterministic, prepare
 from gesturefsm.recognize.rules.gestureset import load_gestures
 from gesturefsm.recognize.static.learned import auroc, ece
 from gesturefsm.recognize.static.data import load_static

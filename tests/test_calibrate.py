@@ -9,9 +9,9 @@ import pytest
 from pathlib import Path
 
 from gesturefsm.cli import main
-from gesturefsm.recognize.rules.calibrate import calibrate, choose_thresholds, predict, scores
+from gesturefsm.learn.calibrate import calibrate, choose_thresholds, predict, scores
 from gesturefsm.recognize.rules.gestureset import load_gestures
-from gesturefsm.recognize.rules.tune import get_value, thresholds
+from gesturefsm.recognize.rules.thresholds import Threshold
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -27,8 +27,8 @@ def test_calibrate_writes_a_checked_gesture_file_for_one_person(tmp_path, capsys
     assert rep["accuracy_after"] >= rep["accuracy_before"]
     assert main(["check", str(out)]) == 0
     shipped, mine = load_gestures().raw, load_gestures(str(out)).raw
-    for path in thresholds(shipped):  # every threshold within the reach of the shipped one
-        assert abs(get_value(mine, path) - get_value(shipped, path)) <= 0.16 + 1e-9
+    for th in Threshold.every(shipped):  # every threshold within the reach of the shipped one
+        assert abs(th.get(mine) - th.get(shipped)) <= 0.16 + 1e-9
     assert out.read_text().startswith("# calibrated by `gesturefsm calibrate`")
 
 

@@ -5,7 +5,7 @@ import shutil
 
 import pytest
 
-from gesturefsm.recognize.rules.tune import get_value, thresholds
+from gesturefsm.recognize.rules.thresholds import Threshold
 from gesturefsm.ui.dashboard import Dashboard, demo
 
 pytestmark = pytest.mark.usefixtures("pilot_waits_on_conditions")
@@ -67,12 +67,12 @@ def test_the_record_pages_calibrate_button_applies_the_persons_thresholds_live(t
         assert "open.middle.on 0.8 -> " in note
         for _ in range(600):
             live = loop.engine.behaviour.gestures.raw
-            if get_value(live, ("latches", "open", "middle", "on")) != 0.8:
+            if Threshold(("latches", "open", "middle", "on")).get(live) != 0.8:
                 break
             await pilot.pause(0.1)
-        moved = [p for p in thresholds(before) if get_value(live, p) != get_value(before, p)]
-        assert ("latches", "open", "middle", "on") in moved
-        assert all(abs(get_value(live, p) - get_value(before, p)) <= 0.16 + 1e-9 for p in moved)
+        moved = [th for th in Threshold.every(before) if th.get(live) != th.get(before)]
+        assert Threshold(("latches", "open", "middle", "on")) in moved
+        assert all(abs(th.get(live) - th.get(before)) <= 0.16 + 1e-9 for th in moved)
 
     _press_calibrate(tmp_path, check)
 

@@ -205,8 +205,8 @@ def test_unmapped_labels_and_unknown_users_are_usage_errors(data_dir, capsys):
 def test_tune_in_worker_processes_gives_the_same_file(tmp_path):
     from gesturefsm.hand.dataset import scan
     from gesturefsm.hand.recording import save_recording
-    from gesturefsm.recognize.evaluate import prepare
-    from gesturefsm.recognize.rules.tune import tune
+    from gesturefsm.learn.evaluate import prepare
+    from gesturefsm.learn.tune import tune
 
     for rep, seed in enumerate((11, 12)):
         for pose in ("grab", "point", "victory", "open_hand"):

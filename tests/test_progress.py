@@ -88,9 +88,10 @@ def test_tuning_reports_each_threshold_and_the_accuracy_so_far(tmp_path):
     from gesturefsm.hand.dataset import scan
     from gesturefsm.hand.recording import save_recording
     from gesturefsm.hand.synthetic import SyntheticHand, Variability
-    from gesturefsm.recognize.evaluate import prepare
+    from gesturefsm.learn.evaluate import prepare
     from gesturefsm.recognize.rules.gestureset import load_gestures
-    from gesturefsm.recognize.rules.tune import thresholds, tune
+    from gesturefsm.learn.tune import tune
+    from gesturefsm.recognize.rules.thresholds import Threshold
 
     gs = load_gestures()
     (tmp_path / "u1").mkdir()
@@ -100,7 +101,7 @@ def test_tuning_reports_each_threshold_and_the_accuracy_so_far(tmp_path):
     data = prepare(scan(tmp_path), {}, set(gs.names))
     calls = []
     tune(gs, data, passes=2, progress=lambda done, total, note: calls.append((done, total, note)))
-    steps = len(thresholds(gs.raw))
+    steps = len(Threshold.every(gs.raw))
     assert calls[0] == (0, 2 * steps, "")
     assert calls[-1][0] == calls[-1][1] == 2 * steps
     assert all(re.fullmatch(r"(pass [12]|converged), accuracy \d+\.\d%", n) for _, _, n in calls[1:])

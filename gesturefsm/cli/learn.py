@@ -24,7 +24,7 @@ from gesturefsm.cli.common import (
 
 def _load_eval_data(args, gs):
     from gesturefsm.hand.dataset import load_label_map
-    from gesturefsm.recognize.evaluate import prepare
+    from gesturefsm.learn.evaluate import prepare
 
     files = data_files(args, args.users, args.exclude_users)
     return prepare(files, load_label_map(args.labels), set(gs.names))
@@ -236,7 +236,7 @@ def _train_ensemble(args, data, summary) -> int:
 
 
 def _eval_dynamic(args, model) -> int:
-    from gesturefsm.recognize.evaluate import evaluate_dynamic
+    from gesturefsm.learn.evaluate import evaluate_dynamic
 
     data = _load_dynamic_data(args)
     report = evaluate_dynamic(model, data, args.split)
@@ -258,7 +258,7 @@ def _eval_dynamic(args, model) -> int:
 def _eval_learned(args) -> int:
     from gesturefsm.hand.dataset import load_label_map
     from gesturefsm.recognize.dynamic import model as dynamicmodel
-    from gesturefsm.recognize.evaluate import evaluate_static
+    from gesturefsm.learn.evaluate import evaluate_static
     from gesturefsm.recognize.static import model as staticmodel
     from gesturefsm.recognize.static.data import load_static
 
@@ -288,7 +288,7 @@ def _eval_learned(args) -> int:
 
 def cmd_eval(args) -> int:
     """Score a recognizer on a dataset (frame by frame, as live)."""
-    from gesturefsm.recognize.evaluate import evaluate_deterministic
+    from gesturefsm.learn.evaluate import evaluate_deterministic
     from gesturefsm.recognize.rules.gestureset import load_gestures
 
     if args.model:
@@ -306,10 +306,10 @@ def cmd_tune(args) -> int:
     """Grid-search a gesture file's thresholds on (some users of) a dataset; write a tuned copy."""
     import yaml
 
-    from gesturefsm.recognize.evaluate import evaluate_deterministic
+    from gesturefsm.learn.evaluate import evaluate_deterministic
     from gesturefsm.progress import reporter
     from gesturefsm.recognize.rules.gestureset import load_gestures, parse_gestures
-    from gesturefsm.recognize.rules.tune import tune
+    from gesturefsm.learn.tune import tune
 
     output_file(args.out)
     gs = load_gestures(args.gestures)
@@ -331,7 +331,7 @@ def cmd_tune(args) -> int:
     )
     if args.test_users:
         from gesturefsm.hand.dataset import load_label_map
-        from gesturefsm.recognize.evaluate import prepare
+        from gesturefsm.learn.evaluate import prepare
 
         test = prepare(data_files(args, args.test_users), load_label_map(args.labels), set(gs.names))
         untuned = evaluate_deterministic(gs, test, args.side).accuracy
@@ -347,7 +347,7 @@ def cmd_calibrate(args) -> int:
     import yaml
 
     from gesturefsm.hand.dataset import check_labels_seen, load_label_map, person_files, select_users
-    from gesturefsm.recognize.rules.calibrate import (
+    from gesturefsm.learn.calibrate import (
         CALIBRATION_REACH,
         calibrate,
         person_frames,

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import yaml
 
-from gesturefsm.recognize.rules import tune
 from gesturefsm.recognize.rules.gestureset import parse_gestures
+from gesturefsm.recognize.rules.thresholds import Threshold
 
 
 @dataclass
@@ -48,28 +48,19 @@ class Setting:
         return round(min(self.hi, max(self.lo, float(self.value) + direction * self.step)), 4)
 
 
-def threshold_key(path: tuple) -> str:
-    """The live-setting key of a gesture file's threshold (a :func:`tune.thresholds` path)."""
-    return "gestures:" + "/".join(str(p) for p in path)
-
-
-def _key_path(key: str) -> tuple:
-    return tuple(int(p) if p.isdigit() else p for p in key.split(":", 1)[1].split("/"))
-
-
 def read_settings(engine) -> list[Setting]:
     """Every live setting of ``engine``, with its current value."""
     out = []
     raw = engine.behaviour.gestures.raw
-    for path in tune.thresholds(raw):
-        if path[0] not in raw:
+    for th in Threshold.every(raw):
+        if not th.present(raw):
             continue
-        v = float(tune.get_value(raw, path))
-        if path[0] == "static":
+        v = float(th.get(raw))
+        if th.path[0] == "static":
             lo, hi, step = v - 1.0, v + 1.0, 0.05
         else:
             lo, hi, step = 0.0, 1.0, 0.01
-        out.append(Setting(threshold_key(path), tune.label(raw, path), v, lo, hi, step))
+        out.append(Setting(th.key, th.label(raw), v, lo, hi, step))
     below = getattr(engine.recognizer, "abstain_below", None)
     if below is not None:
         out.append(Setting("model:max_prob", "abstain under probability", float(below), 0.0, 1.0, 0.05))
@@ -86,7 +77,7 @@ def apply_setting(engine, key: str, value) -> None:
     if key.startswith("gestures:"):
         gs = engine.behaviour.gestures
         raw = copy.deepcopy(gs.raw)
-        tune.set_value(raw, _key_path(key), float(value))
+        Threshold.from_key(key).set(raw, float(value))
         new = parse_gestures(raw, gs.path)
         engine.recognizer.set_gestures(new)  # latches keep their state: nothing is dropped
         engine.behaviour.gestures = new

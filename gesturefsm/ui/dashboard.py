@@ -456,14 +456,13 @@ class Dashboard(App):
         def work() -> None:
             from gesturefsm.errors import GesturefsmError
             from gesturefsm.hand.dataset import person_files
-            from gesturefsm.machine.settings import threshold_key
-            from gesturefsm.recognize.rules.calibrate import calibrate, person_frames, synthetic_guard
+            from gesturefsm.learn.calibrate import calibrate, person_frames, synthetic_guard
 
             try:
                 x, truth = person_frames(person_files(folder / user), gestures.names, where=str(folder / user))
                 choice = calibrate(gestures.raw, x, truth, synthetic_guard(seeds=1))
-                for path, value in choice.moved.items():
-                    self._post("set", threshold_key(path), value)
+                for threshold, value in choice.moved.items():
+                    self._post("set", threshold.key, value)
                 counts = ", ".join(f"{g} {int((truth == g).sum())}" for g in sorted(set(truth)))
                 text = f"calibrated to {user}'s {len(truth)} frames ({counts}): " + (
                     "; ".join(f"{k} {a} -> {b}" for k, (a, b) in choice.changes.items()) or "no threshold changed"
@@ -487,7 +486,7 @@ class Dashboard(App):
         def work() -> None:
             from gesturefsm.errors import GesturefsmError
             from gesturefsm.hand.dataset import load_label_map, scan
-            from gesturefsm.recognize.evaluate import evaluate_deterministic, prepare
+            from gesturefsm.learn.evaluate import evaluate_deterministic, prepare
 
             try:
                 data = prepare(scan(folder), load_label_map(labels), set(gestures.names))

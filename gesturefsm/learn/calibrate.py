@@ -1,7 +1,8 @@
 """Thresholds chosen on labelled frames: for a dataset of people, or one person's calibration.
 
 A gesture file's thresholds (``min_confidence``, the open / touch latches, every ``when``)
-are chosen by coordinate descent on independent frames, each frame judged on its own:
+are chosen by the one coordinate descent (:mod:`gesturefsm.learn.search`) on independent
+frames, each frame judged on its own:
 what a latch with no history shows. The objective is the figures that matter in the
 loop at once: accuracy, less how far false grabs / points (frames of poses that should
 select nothing) exceed 1%, and how far open_hand and grab recall fall short of 95% and
@@ -20,14 +21,16 @@ tune the file to that person's hands without fitting their noise.
 from __future__ import annotations
 
 import copy
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from gesturefsm.hand.features import I_CONF
+from gesturefsm.learn.search import SearchResult, coordinate_descent
 from gesturefsm.recognize.rules.deterministic import StaticRules
 from gesturefsm.recognize.rules.gestureset import parse_gestures
-from gesturefsm.recognize.rules.tune import _grid, get_value, label, set_value, thresholds
+from gesturefsm.recognize.rules.thresholds import Threshold
 
 MIN_CONFIDENCE_FLOOR = 0.1  # below this a tracked hand is noise: the rules must be able to say unknown
 
@@ -87,20 +90,20 @@ class FastRules:
         self.nf = rules.need_false.T.astype(np.float32)
         self.names = np.array(list(rules.names) + ["none", "unknown"])
         self._raw = raw
-        self._latches: dict[tuple, np.ndarray] | None = None
+        self._latches: dict[Threshold, np.ndarray] | None = None
 
     @property
-    def latches(self) -> dict[tuple, np.ndarray]:
-        """Threshold path -> the latches it sets (traced once, on first use)."""
+    def latches(self) -> dict[Threshold, np.ndarray]:
+        """Threshold -> the latches it sets (traced once, on first use)."""
         if self._latches is None:
             self._latches = {}
-            for path in thresholds(self._raw):
-                if path == ("min_confidence",):
+            for th in Threshold.every(self._raw):
+                if th.is_confidence:
                     continue
                 probe = copy.deepcopy(self._raw)
-                set_value(probe, path, float(get_value(self._raw, path)) + 0.0123)
+                th.set(probe, float(th.get(self._raw)) + 0.0123)
                 moved = StaticRules(parse_gestures(probe, "<rules>")).on != self.rules.on
-                self._latches[path] = np.flatnonzero(moved)
+                self._latches[th] = np.flatnonzero(moved)
         return self._latches
 
     def predict(
@@ -120,16 +123,53 @@ class FastRules:
         return self.names[np.where(self.conf >= min_confidence, first, n + 1)]
 
 
-@dataclass
-class Choice:
-    """A threshold search's outcome: the chosen raw file, the objective before and after, and the
-    thresholds it changed (``name: (before, after)``; ``moved``: threshold path -> new value)."""
+class FrameScorer:
+    """Scores candidates on independent frames as arrays: a threshold's values shift the latches it
+    sets (the band keeps its width, as :meth:`Threshold.set`), no file is parsed. A guard's poses,
+    judged as a stream, may read no worse than under the starting file."""
 
-    raw: dict
-    before: float
-    after: float
-    changes: dict[str, tuple]
-    moved: dict[tuple, float] = field(default_factory=dict)
+    def __init__(self, raw: dict, x: np.ndarray, truth: np.ndarray, guard, objective: Objective):
+        self.fast, self.truth, self.objective = FastRules(raw, x), truth, objective
+        self.on, self.off = self.fast.rules.on.copy(), self.fast.rules.off.copy()
+        self.conf = float(raw.get("min_confidence", self.fast.min_confidence))
+        self.guard = guard
+        self.syn = FastRules(raw, guard[0]) if guard is not None else None
+        self.names = sorted(set(guard[1])) if guard is not None else []
+        self.floor = self._guard_recall(self.on, self.off, self.conf) - 0.002 if self.syn is not None else None
+
+    def _guard_recall(self, on, off, conf) -> np.ndarray:
+        p = self.syn.predict(on, conf, off)
+        return np.array([(p[self.guard[1] == n] == n).mean() for n in self.names])
+
+    def _candidate(self, th: Threshold, v: float):
+        if th.is_confidence:
+            return self.on, self.off, float(v)
+        on, off = self.on.copy(), self.off.copy()
+        idx = self.fast.latches[th]
+        shift = self.fast.rules.sign[idx] * v - on[idx]
+        on[idx] += shift
+        off[idx] += shift
+        return on, off, self.conf
+
+    def baseline(self, raw: dict) -> float:
+        """The starting file's objective."""
+        return self.objective(scores(self.fast.predict(self.on, self.conf), self.truth))
+
+    def scores(self, raw: dict, threshold: Threshold, values: Sequence[float]) -> list[float]:
+        """The objective with ``threshold`` at each value."""
+        out = []
+        for v in values:
+            on, _, conf = self._candidate(threshold, v)
+            out.append(self.objective(scores(self.fast.predict(on, conf), self.truth)))
+        return out
+
+    def allowed(self, raw: dict, threshold: Threshold, value: float) -> bool:
+        """No guard pose read worse than under the starting file."""
+        return self.syn is None or bool((self._guard_recall(*self._candidate(threshold, value)) >= self.floor).all())
+
+    def take(self, threshold: Threshold, value: float) -> None:
+        """The latches (or the confidence) now stand at ``value``."""
+        self.on, self.off, self.conf = self._candidate(threshold, value)
 
 
 def choose_thresholds(
@@ -141,62 +181,16 @@ def choose_thresholds(
     passes: int = 2,
     reach: float | None = None,
     min_gain: float = 0.0,
-) -> Choice:
+) -> SearchResult:
     """Coordinate descent of every threshold of ``raw`` on frames ``x`` labelled ``truth``.
 
     ``guard``: (frames, their poses) no pose of which may be read worse than by ``raw``, as a
     stream. ``reach``: how far a threshold may move from ``raw``'s (None: its whole grid).
     ``min_gain``: how much a change must improve the objective to be taken."""
-    start = raw
-    raw = copy.deepcopy(raw)
-    fast = FastRules(raw, x)
-    syn = FastRules(raw, guard[0]) if guard is not None else None
-    on, off = fast.rules.on.copy(), fast.rules.off.copy()
-    conf = float(raw.get("min_confidence", fast.min_confidence))
-    names = sorted(set(guard[1])) if guard is not None else []
-
-    def guard_recall(c_on, c_off, c_conf):
-        p = syn.predict(c_on, c_conf, c_off)
-        return np.array([(p[guard[1] == n] == n).mean() for n in names])
-
-    floor = guard_recall(on, off, conf) - 0.002 if syn is not None else None
-    before = best = objective(scores(fast.predict(on, conf), truth))
-    for _ in range(passes):
-        improved = False
-        for path in thresholds(raw):
-            current = get_value(raw, path) if path[0] in raw else None
-            origin = get_value(start, path) if path[0] in start else current
-            for v in _grid(path, current if current is not None else 0.0):
-                if v == current or (path == ("min_confidence",) and v < MIN_CONFIDENCE_FLOOR):
-                    continue
-                if reach is not None and origin is not None and abs(v - origin) > reach + 1e-9:
-                    continue
-                c_on, c_off, c_conf = on, off, conf
-                if path == ("min_confidence",):
-                    c_conf = float(v)
-                else:
-                    c_on, c_off = on.copy(), off.copy()
-                    idx = fast.latches[path]
-                    shift = fast.rules.sign[idx] * v - on[idx]  # the band keeps its width, as set_value
-                    c_on[idx] += shift
-                    c_off[idx] += shift
-                sc = objective(scores(fast.predict(c_on, c_conf), truth))
-                if sc > best + max(min_gain, 1e-9) and (
-                    syn is None or (guard_recall(c_on, c_off, c_conf) >= floor).all()
-                ):
-                    best, on, off, conf, improved = sc, c_on, c_off, c_conf, True
-                    set_value(raw, path, v)
-                    current = v
-        if not improved:
-            break
-    parse_gestures(raw, "<rules>")  # the chosen file is one the checker accepts
-    moved = {
-        p: get_value(raw, p)
-        for p in thresholds(raw)
-        if (get_value(start, p) if p[0] in start else None) != get_value(raw, p)
-    }
-    changes = {label(raw, p): (get_value(start, p) if p[0] in start else None, v) for p, v in moved.items()}
-    return Choice(raw, before, best, changes, moved)
+    scorer = FrameScorer(raw, x, truth, guard, objective)
+    return coordinate_descent(
+        raw, scorer, passes, reach=reach, min_gain=min_gain, confidence_floor=MIN_CONFIDENCE_FLOOR
+    )
 
 
 CALIBRATION_REACH = 0.16  # how far one person's frames may move a threshold from the shipped file's
@@ -208,7 +202,7 @@ def calibrate(
     truth: np.ndarray,
     guard: tuple[np.ndarray, np.ndarray] | None = None,
     reach: float = CALIBRATION_REACH,
-) -> Choice:
+) -> SearchResult:
     """``raw``'s thresholds tuned to one person's labelled frames ``x`` / ``truth`` (a few of each
     pose): each may move at most ``reach`` from the file's, and only for a gain of more than one
     frame, so a handful of frames does not fit their noise."""
@@ -238,7 +232,7 @@ def person_frames(files, gesture_names, label_map: dict | None = None, side: str
     ``label_map`` onto ``gesture_names`` or ``none``: what :func:`calibrate` takes. No hand at all
     is a :class:`ConfigError` at ``where``."""
     from gesturefsm.errors import ConfigError
-    from gesturefsm.recognize.evaluate import frames_of, prepare
+    from gesturefsm.learn.evaluate import frames_of, prepare
 
     x, truth = frames_of(prepare(files, label_map or {}, set(gesture_names)), side)
     if len(truth) == 0:
