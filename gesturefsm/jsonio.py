@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gesturefsm import inputfile
 from gesturefsm.errors import ConfigError, DataError
 
 MAX_JSON_BYTES = 256 * 2**20  # the largest shared leapjs file is 2.3 MB: a hundred times that
@@ -87,16 +88,5 @@ def read_json(
     """The JSON document in ``path``, within the limits above (and ``max_bytes``)."""
     path = Path(path)
     max_bytes = MAX_JSON_BYTES if max_bytes is None else max_bytes
-    try:
-        size = path.stat().st_size
-        if path.is_dir():
-            raise error("is a folder, not a JSON file", str(path))
-        if size > max_bytes:
-            raise error(f"{size} bytes is over the size limit of {max_bytes}", str(path))
-        with open(path, "rb") as f:
-            data = f.read(max_bytes + 1)  # a file that grows (or /dev/zero) stops at the limit
-    except OSError as e:
-        raise error(f"cannot read: {e.strerror}", str(path)) from None
-    if len(data) > max_bytes:
-        raise error(f"over the size limit of {max_bytes} bytes", str(path))
+    data = inputfile.read_bytes(path, max_bytes, error, "JSON file")  # a regular file within the limit
     return loads(data, str(path), error, what)

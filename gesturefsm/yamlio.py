@@ -21,6 +21,7 @@ from collections.abc import Iterable
 
 import yaml
 
+from gesturefsm import inputfile
 from gesturefsm.errors import ConfigError
 from gesturefsm.registry import did_you_mean
 
@@ -118,20 +119,8 @@ def load_yaml(path: str | Path) -> Any:
     """Parse a YAML file within the limits above; every failure is a :class:`ConfigError` naming
     the file (and the line where there is one)."""
     path = Path(path)
-    try:
-        if path.is_dir():
-            raise ConfigError("is a folder, not a YAML file", str(path))
-        with open(path, "rb") as f:
-            data = f.read(MAX_YAML_BYTES + 1)  # /dev/zero, or a file still growing, stops here
-    except OSError as e:
-        raise ConfigError(f"cannot read: {e.strerror}", str(path)) from None
-    if len(data) > MAX_YAML_BYTES:
-        raise ConfigError(f"over the YAML size limit of {MAX_YAML_BYTES} bytes", str(path))
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as e:
-        line = data[: e.start].count(b"\n") + 1
-        raise ConfigError(f"not UTF-8 text (byte {e.start})", str(path), line) from None
+    data = inputfile.read_bytes(path, MAX_YAML_BYTES, ConfigError, "YAML file")  # /dev/zero, a FIFO: one line
+    text = inputfile.decode_text(data, str(path), ConfigError)
     return loads(text, str(path))
 
 

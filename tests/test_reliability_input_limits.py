@@ -73,7 +73,7 @@ def test_a_scene_of_dev_zero_is_a_size_error_not_a_hang(tmp_path, capsys):
     f.write_text("scene: /dev/zero\n" + "\n".join(lines) + "\n")
     assert (
         _one_line_error(capsys, ["check", str(f)])
-        == f"/dev/zero: over the YAML size limit of {yamlio.MAX_YAML_BYTES} bytes"
+        == "/dev/zero: is a character device, not a YAML file"
     )
 
 

@@ -8,6 +8,9 @@ Writing is crash-safe (:class:`RecordingWriter`): frames go to ``<name>.npz.part
 as they arrive, in checksummed chunks flushed to disk (every 100 frames or second);
 a complete recording becomes ``<name>.npz`` by an atomic rename. After a crash the
 ``.part`` keeps every complete chunk: :func:`recover` turns it into a recording.
+Each chunk's record says where its frames start and how many there are, under a CRC
+of its own, so a damaged chunk costs only its frames: the reader skips it (or
+re-synchronises on the next record's magic) and counts exactly what was lost.
 An existing recording is never replaced unless ``overwrite`` is asked for.
 """
 
@@ -20,12 +23,14 @@ import struct
 import time
 import zipfile
 import zlib
+from dataclasses import dataclass, field
 from pathlib import Path
 from collections.abc import Iterable, Iterator
 
 import numpy as np
 
-from gesturefsm.errors import DataError, content_errors
+from gesturefsm import inputfile
+from gesturefsm.errors import CONTENT_ERRORS, DataError, content_errors
 from gesturefsm.hand.frame import Frame, Hand, SIDES
 from gesturefsm.hand.source import SOURCES, SourceBase
 
@@ -34,13 +39,17 @@ VERSION = 1
 EXT = ".npz"
 PART = ".part"  # a recording being written: <name>.npz.part (a journal of chunks)
 JOURNAL = "gesturefsm-recording-journal"
-_RECORD = struct.Struct("<8sQI")  # magic, payload bytes, CRC-32 of the payload
-_MAGIC = b"GFSMCHNK"
+JOURNAL_VERSION = 2  # version 1 records had no frame counts, so a damaged chunk ended the recovery
+# magic, payload bytes, index of the chunk's first frame, its frames, CRC-32 of the payload,
+# CRC-32 of the 32 bytes before it (a record whose header is intact is skipped exactly)
+_RECORD = struct.Struct("<8sQQIII")
+_MAGIC = b"GFSMJRN2"
 _VEC_FIELDS = ("palm_position", "palm_normal", "palm_direction", "palm_velocity", "wrist", "elbow")
 MAX_FRAMES = 2_000_000  # 5.5 hours at 100 Hz (a 20 M-frame file took 5 GB)
 MAX_MEMBER_BYTES = 1 << 30  # one array, uncompressed, as the zip declares it
 MAX_TOTAL_BYTES = 2 << 30  # all arrays together
 MAX_HEADER_BYTES = 1 << 20
+MAX_FILE_BYTES = MAX_TOTAL_BYTES  # a recording or journal on disk (compressed: never larger than its arrays)
 # array kinds (numpy dtype.kind) each field may have: "frame_independent" as strings marked every frame independent
 _KINDS = {
     "frame_t": "fiu",
@@ -126,10 +135,12 @@ class RecordingWriter:
         self._buffer: list[Frame] = []
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._fh = open(self.part, "wb")
-        self._record(json.dumps({"format": JOURNAL, "version": VERSION, "meta": meta}).encode())
+        self._record(json.dumps({"format": JOURNAL, "version": JOURNAL_VERSION, "meta": meta}).encode(), 0)
 
-    def _record(self, payload: bytes) -> None:
-        self._fh.write(_RECORD.pack(_MAGIC, len(payload), zlib.crc32(payload)) + payload)
+    def _record(self, payload: bytes, frames: int) -> None:
+        head = _RECORD.pack(_MAGIC, len(payload), self.frames_written, frames, zlib.crc32(payload), 0)
+        head = head[:-4] + struct.pack("<I", zlib.crc32(head[:-4]))
+        self._fh.write(head + payload)
         self._fh.flush()
         os.fsync(self._fh.fileno())
 
@@ -155,7 +166,7 @@ class RecordingWriter:
         arrays["header"] = np.frombuffer(json.dumps({"labels": labels}).encode(), dtype=np.uint8)
         buf = io.BytesIO()
         np.savez_compressed(buf, **arrays)
-        self._record(buf.getvalue())
+        self._record(buf.getvalue(), len(self._buffer))
         self.frames_written += len(self._buffer)
         self._buffer = []
 
@@ -181,41 +192,112 @@ class RecordingWriter:
             self._fh.close()  # the .part keeps every chunk written: recover() makes a recording of it
 
 
-def _read_journal(part: Path) -> tuple[dict, list[dict], int]:
-    """(meta, complete chunks' arrays, bytes after the last complete chunk) of a journal."""
+@dataclass
+class Journal:
+    """What a journal holds: its meta (``{}`` if its first record is lost), the chunks whose CRC and
+    contents are valid, and what could not be kept (frames, chunks, bytes)."""
+
+    meta: dict
+    chunks: list[dict]
+    frames_lost: int = 0
+    chunks_lost: int = 0
+    bytes_lost: int = 0
+    meta_lost: bool = False
+    problems: list[str] = field(default_factory=list)  # one line per chunk skipped, at most a few
+    frames_expected: int = 0  # what the intact record headers account for
+
+    @property
+    def complete(self) -> bool:
+        """True when every byte of the journal went into a kept chunk (nothing to keep it for)."""
+        return not (self.frames_lost or self.chunks_lost or self.bytes_lost or self.meta_lost)
+
+    def lose(self, problem: str, chunk: bool = True) -> None:
+        """Count a chunk (or, ``chunk=False``, a stretch of damaged bytes) that could not be kept."""
+        self.chunks_lost += chunk
+        if len(self.problems) < 5:
+            self.problems.append(problem)
+
+
+def _records(data: bytes, journal: Journal) -> Iterator[tuple[int, int, int, bytes | None]]:
+    """(offset, first frame, frames, payload or None when its CRC fails) of every record whose
+    header is intact; a stretch of damaged bytes is counted in ``journal`` and skipped up to the
+    next record's magic."""
+    pos, size = 0, _RECORD.size
+    while pos + size <= len(data):
+        magic, n, first, frames, crc, head_crc = _RECORD.unpack_from(data, pos)
+        if magic != _MAGIC or zlib.crc32(data[pos : pos + size - 4]) != head_crc:
+            nxt = data.find(_MAGIC, pos + 1)
+            end = len(data) if nxt < 0 else nxt
+            journal.lose(f"bytes {pos}-{end}: not a record (damaged), skipped", chunk=False)
+            pos = end
+            continue
+        payload = data[pos + size : pos + size + n]
+        journal.frames_expected = max(journal.frames_expected, first + frames)
+        if len(payload) != n:
+            journal.lose(f"chunk at byte {pos} (frames {first}-{first + frames}): cut short")
+            return
+        yield pos, first, frames, payload if zlib.crc32(payload) == crc else None
+        pos += size + n
+    if pos < len(data):
+        journal.lose(f"byte {pos}: a record cut short before its header ended", chunk=False)
+
+
+def _read_journal(part: Path) -> Journal:
+    """Every chunk of a journal that can be kept, and an account of the rest."""
     where = str(part)
-    try:
-        data = part.read_bytes()
-    except OSError as e:
-        raise DataError(f"cannot read: {e.strerror}", where) from None
-    records, pos = [], 0
-    while pos + _RECORD.size <= len(data):
-        magic, n, crc = _RECORD.unpack_from(data, pos)
-        payload = data[pos + _RECORD.size : pos + _RECORD.size + n]
-        if magic != _MAGIC or len(payload) != n or zlib.crc32(payload) != crc:
-            break  # a chunk cut short by the crash (or damaged): it and what follows are lost
-        records.append(payload)
-        pos += _RECORD.size + n
-    if not records:
+    data = inputfile.read_bytes(part, MAX_FILE_BYTES, DataError, "recording journal")
+    if not data.startswith(_MAGIC):
+        if data.startswith(b"GFSMCHNK"):
+            raise DataError("a version 1 journal (recorded by an older gesturefsm): recover it with that one", where)
         raise DataError("not a recording journal, or cut before its first record", where)
     from gesturefsm import jsonio
 
-    head = jsonio.loads(records[0], where)
-    if not isinstance(head, dict) or head.get("format") != JOURNAL or not isinstance(head.get("meta"), dict):
-        raise DataError(f"not a {JOURNAL}", where)
-    chunks = []
-    for payload in records[1:]:
-        arrays = _read_npz(payload, where)
-        arrays["labels"] = _header(arrays, where).get("labels", [])
-        chunks.append(arrays)
-    return head["meta"], chunks, len(data) - pos
+    journal = Journal({}, [])
+    kept_bytes = 0
+    for k, (pos, first, frames, payload) in enumerate(_records(data, journal)):
+        if k == 0 and pos == 0:
+            head = jsonio.loads(payload, where) if payload is not None else None
+            if isinstance(head, dict) and head.get("format") == JOURNAL and isinstance(head.get("meta"), dict):
+                journal.meta = head["meta"]
+                kept_bytes += _RECORD.size + len(payload)
+                continue
+            if payload is not None and frames == 0:
+                raise DataError(f"not a {JOURNAL}", where)
+            journal.meta_lost = True
+            journal.problems.append("the journal's header record is damaged: the recording's meta is lost")
+            if frames == 0:
+                continue
+        if payload is None:
+            journal.lose(f"chunk at byte {pos} (frames {first}-{first + frames}): CRC mismatch, skipped")
+            continue
+        try:
+            arrays = _read_npz(payload, where)
+            if "header" not in arrays:
+                raise DataError("no header", where)
+            labels = _check_arrays(arrays, _header(arrays, where), where)
+            if len(arrays["frame_t"]) != frames:
+                raise DataError(f"holds {len(arrays['frame_t'])} frames, its record says {frames}", where)
+        except (DataError, *CONTENT_ERRORS) as e:  # the net the loader has too (content_errors)
+            why = e.message if isinstance(e, DataError) else f"{type(e).__name__}: {str(e)[:60]}"
+            journal.lose(f"chunk at byte {pos} (frames {first}-{first + frames}): {why}, skipped")
+            continue
+        arrays["labels"] = labels
+        journal.chunks.append(arrays)
+        kept_bytes += _RECORD.size + len(payload)
+    # a skipped stretch of bytes held frames too: the next intact header's first frame says how many
+    journal.frames_lost = journal.frames_expected - sum(len(c["frame_t"]) for c in journal.chunks)
+    journal.bytes_lost = len(data) - kept_bytes
+    return journal
 
 
 def finish(part: str | Path, path: str | Path, overwrite: bool = False, **extra) -> tuple[Path, dict]:
-    """Turn the journal ``part`` into the recording ``path`` (every complete chunk) and remove
-    it; returns the path and what was kept (``frames``, ``chunks``, ``lost_bytes``)."""
+    """Turn the journal ``part`` into the recording ``path`` (every chunk whose CRC and contents are
+    valid). The journal is removed only when all of it went into the recording; otherwise it is
+    kept for another try. Returns the path and an account: ``frames``, ``chunks`` kept,
+    ``frames_lost``, ``chunks_lost``, ``lost_bytes``, ``part_kept``, ``problems``."""
     part, path = Path(part), Path(path)
-    meta, chunks, lost = _read_journal(part)
+    journal = _read_journal(part)
+    chunks = journal.chunks
     labels = sorted({name for c in chunks for name in c["labels"]})
     index = {name: i for i, name in enumerate(labels)}
     merged: dict[str, list] = {name: [] for name in _SHAPES}
@@ -240,9 +322,11 @@ def finish(part: str | Path, path: str | Path, overwrite: bool = False, **extra)
         "labels": labels,
         "frames": n_frames,
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-        **meta,
+        **journal.meta,
         **extra,
     }
+    if not journal.complete:
+        header["frames_lost"] = journal.frames_lost
     arrays["header"] = np.frombuffer(json.dumps(header).encode(), dtype=np.uint8)
     tmp = path.with_name(path.name + ".tmp")
     with open(tmp, "wb") as fh:
@@ -258,14 +342,23 @@ def finish(part: str | Path, path: str | Path, overwrite: bool = False, **extra)
             tmp.unlink()
             raise DataError("already exists (pass --overwrite to replace it)", str(path)) from None
         tmp.unlink()
-    part.unlink()
-    return path, {"frames": n_frames, "chunks": len(chunks), "lost_bytes": lost}
+    if journal.complete:
+        part.unlink()
+    return path, {
+        "frames": n_frames,
+        "chunks": len(chunks),
+        "frames_lost": journal.frames_lost,
+        "chunks_lost": journal.chunks_lost,
+        "lost_bytes": journal.bytes_lost,
+        "part_kept": not journal.complete,
+        "problems": journal.problems,
+    }
 
 
 def recover(folder: str | Path, overwrite: bool = False) -> list[dict]:
-    """Every ``*.npz.part`` under ``folder`` made into its recording (every complete chunk kept;
-    header ``recovered: true``). One entry per journal: ``part``, ``path``, ``frames``,
-    ``chunks``, ``lost_bytes`` or ``error``."""
+    """Every ``*.npz.part`` under ``folder`` made into its recording (header ``recovered: true``):
+    every chunk whose CRC and contents are valid is kept, a bad one skipped. One entry per journal:
+    ``part``, ``path`` and the account of :func:`finish`, or ``error``."""
     out = []
     for part in sorted(Path(folder).rglob(f"*{EXT}{PART}")):
         final = part.with_name(part.name[: -len(PART)])
@@ -290,7 +383,11 @@ def _read_npz(source, where: str) -> dict[str, np.ndarray]:
     member's declared size, their total, each array header's shape against that size (numpy
     would allocate a declared shape before reading a byte), no object arrays, no pickle."""
     try:
-        with zipfile.ZipFile(source if not isinstance(source, bytes) else io.BytesIO(source)) as zf:
+        if isinstance(source, bytes):
+            opened = io.BytesIO(source)
+        else:  # a regular file within the limit: never /dev/zero, a FIFO or a sparse giant
+            opened, _ = inputfile.open_regular(source, MAX_FILE_BYTES, DataError, "recording")
+        with opened, zipfile.ZipFile(opened) as zf:
             infos = zf.infolist()
             total = sum(i.file_size for i in infos)
             big = max(infos, key=lambda i: i.file_size, default=None)
@@ -354,21 +451,10 @@ def _header(data: dict, where: str) -> dict:
     return header
 
 
-@content_errors(DataError, 0)
-def load_recording(path: str | Path) -> tuple[list[Frame], dict]:
-    """Frames and header of a native recording; :class:`DataError` names file and field."""
-    path = Path(path)
-    where = str(path)
-    data = _read_npz(path, where)
-    if "header" not in data:
-        raise DataError("not a gesturefsm recording: no header", where)
-    header = _header(data, where)
-    if header.get("format") != FORMAT:
-        raise DataError(f"header.format is {str(header.get('format'))[:40]!r}, expected {FORMAT!r}", where)
-    if header.get("version") != VERSION:
-        raise DataError(
-            f"header.version {str(header.get('version'))[:20]!r} is not supported (this is version {VERSION})", where
-        )
+def _check_arrays(data: dict[str, np.ndarray], header: dict, where: str) -> list[str]:
+    """Check a recording's (or a journal chunk's) arrays against each other and ``header``: every
+    field there with its shape and type, rows that match, indices that point inside; returns the
+    labels ``frame_label`` indexes."""
     for name, shape in _SHAPES.items():
         if name not in data:
             raise DataError(f"field {name} is missing", where)
@@ -403,6 +489,27 @@ def load_recording(path: str | Path) -> tuple[list[Frame], dict]:
         if len(data[name]) and np.abs(data[name].astype(float)).max() > 2**62:
             raise DataError(f"field {name} holds ids out of range", where)
 
+    return labels
+
+
+@content_errors(DataError, 0)
+def load_recording(path: str | Path) -> tuple[list[Frame], dict]:
+    """Frames and header of a native recording; :class:`DataError` names file and field."""
+    path = Path(path)
+    where = str(path)
+    data = _read_npz(path, where)
+    if "header" not in data:
+        raise DataError("not a gesturefsm recording: no header", where)
+    header = _header(data, where)
+    if header.get("format") != FORMAT:
+        raise DataError(f"header.format is {str(header.get('format'))[:40]!r}, expected {FORMAT!r}", where)
+    if header.get("version") != VERSION:
+        raise DataError(
+            f"header.version {str(header.get('version'))[:20]!r} is not supported (this is version {VERSION})", where
+        )
+    labels = _check_arrays(data, header, where)
+    lab = data["frame_label"]
+    n, m = len(data["frame_t"]), len(data["hand_frame"])
     per_frame: list[list[Hand]] = [[] for _ in range(n)]
     vec = {name: data[name] for name in _VEC_FIELDS}
     for k in range(m):

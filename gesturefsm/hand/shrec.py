@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gesturefsm import inputfile
 from gesturefsm.errors import DataError, OptionError
 from gesturefsm.hand.frame import Frame, Hand
 
@@ -37,6 +38,9 @@ RATE_HZ = 30.0
 SKELETON_FILE = "skeletons_world.txt"
 LISTING_GLOB = "*_gestures.txt"
 N_JOINTS = 22
+# the shared train listing is 34 kB and its largest skeleton file 119 kB: a hundred times that and more
+MAX_LISTING_BYTES = 16 * 2**20
+MAX_SKELETON_BYTES = 16 * 2**20
 GESTURES = (
     "grab",
     "tap",
@@ -82,13 +86,17 @@ def listing_of(root: str | Path) -> Path | None:
     return found[0] if found else None
 
 
+def _listing_text(listing: str | Path) -> str:
+    return inputfile.read_text(listing, MAX_LISTING_BYTES, DataError, "SHREC'17 listing")
+
+
 def read_listing(listing: str | Path) -> list[Sequence]:
     """Every sequence a listing names; a bad line or a missing skeleton file is a
     :class:`DataError` naming the listing and line."""
     listing = Path(listing)
     root = listing.parent
     out = []
-    for i, raw in enumerate(listing.read_text().splitlines(), 1):
+    for i, raw in enumerate(_listing_text(listing).splitlines(), 1):
         if not raw.strip():
             continue
         parts = raw.split()
@@ -120,10 +128,7 @@ def read_skeletons(path: str | Path) -> np.ndarray:
     """The joints of one skeleton file, ``(T, 22, 3)`` metres; a short or non-numeric line is a
     :class:`DataError` naming the file and line."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as e:
-        raise DataError(f"cannot read: {e.strerror}", str(path)) from None
+    text = inputfile.read_text(path, MAX_SKELETON_BYTES, DataError, "SHREC'17 skeleton file")
     rows = []
     for i, raw in enumerate(text.splitlines(), 1):
         if not raw.strip():
@@ -166,7 +171,7 @@ def hand_of(skeleton: np.ndarray, index: int = 0) -> Hand:
 def _listed_frames(listing: str, mtime_ns: int) -> dict[tuple[int, ...], tuple[int, int]]:
     """(gesture, finger, subject, essai) -> (frames, line) of a listing's well-formed lines."""
     out = {}
-    for i, raw in enumerate(Path(listing).read_text().splitlines(), 1):
+    for i, raw in enumerate(_listing_text(listing).splitlines(), 1):
         parts = raw.split()
         if len(parts) == 7 and all(p.isdigit() for p in parts):
             g, f, s, e, _, _, n = map(int, parts)
