@@ -138,20 +138,13 @@ def _record_source(args) -> int:
     as ``OUT/<user>/<label>-<rep>.npz``, at the next free repetition (nothing is overwritten)."""
     from dataclasses import asdict
 
-    from gesturefsm.hand.recording import EXT, save_recording
+    from gesturefsm.hand.recording import EXT, RecordingWriter
     from gesturefsm.ui.live import next_rep
 
     if not args.label:
         raise ConfigError("recording a source needs --label NAME (e.g. wave or swipe#palm)", "--label")
     src = open_source(args)
     name = type(src).__name__
-    frames = []
-    with src:
-        live = getattr(src, "live", False)  # a device runs until --seconds; files end by themselves
-        for f in src:
-            frames.append(f)
-            if live and f.timestamp - frames[0].timestamp >= args.seconds:
-                break
     folder = Path(args.out) / args.user
     rep = next_rep(Path(args.out), args.user, args.label)
     meta = {
@@ -167,12 +160,23 @@ def _record_source(args) -> int:
         meta["camera"] = cam
     if getattr(src, "path", None) is not None:
         meta["file"] = str(src.path)
-    path = save_recording(folder / f"{args.label}-{rep}{EXT}", frames, **meta)
-    hands = sum(bool(f.hands) for f in frames)
+    # frames go to the journal as they come, as the synthetic and dashboard recorders write them:
+    # a crash or Ctrl-C keeps every chunk on disk (record --recover), at most a second is lost
+    n = hands = 0
+    with RecordingWriter(folder / f"{args.label}-{rep}{EXT}", **meta) as writer, src:
+        live = getattr(src, "live", False)  # a device runs until --seconds; files end by themselves
+        t0 = None
+        for f in src:
+            writer.add(f)
+            n, hands = n + 1, hands + bool(f.hands)
+            t0 = f.timestamp if t0 is None else t0
+            if live and f.timestamp - t0 >= args.seconds:
+                break
+    path = writer.path
     emit(
         args,
-        f"recorded {len(frames)} frames ({hands} with a hand) from {name} -> {path}",
-        {"written": 1, "path": str(path), "frames": len(frames), "hand_frames": hands},
+        f"recorded {n} frames ({hands} with a hand) from {name} -> {path}",
+        {"written": 1, "path": str(path), "frames": n, "hand_frames": hands},
     )
     return EXIT_OK
 
@@ -182,12 +186,17 @@ def _recover(args) -> int:
     from gesturefsm.hand.recording import recover
 
     done = recover(args.recover, overwrite=args.overwrite)
-    lines = [
-        f"{d['part']}: {d['error']}"
-        if "error" in d
-        else f"{d['path']}: recovered {d['frames']} frames ({d['chunks']} chunks; {d['lost_bytes']} bytes cut short)"
-        for d in done
-    ]
+    lines = []
+    for d in done:
+        if "error" in d:
+            lines.append(f"{d['part']}: {d['error']}")
+            continue
+        line = f"{d['path']}: recovered {d['frames']} frames ({d['chunks']} chunks), lost {d['frames_lost']} frames"
+        if d["part_kept"]:
+            line += f" ({d['chunks_lost']} chunks, {d['lost_bytes']} bytes); kept {d['part']}: delete it when done"
+            lines += [line] + [f"  {p}" for p in d["problems"]]
+        else:
+            lines.append(line)
     emit(args, "\n".join(lines) or f"no half-written recordings under {args.recover}", {"recovered": done})
     return EXIT_OK if all("error" not in d for d in done) else EXIT_FAILED
 

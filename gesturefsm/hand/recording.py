@@ -16,6 +16,7 @@ An existing recording is never replaced unless ``overwrite`` is asked for.
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
 import os
@@ -188,8 +189,12 @@ class RecordingWriter:
     def __exit__(self, exc_type, *exc) -> None:
         if exc_type is None:
             self.close()
-        else:
-            self._fh.close()  # the .part keeps every chunk written: recover() makes a recording of it
+            return
+        with contextlib.suppress(OSError):  # the frames in memory are good: on disk, recover() keeps them
+            self.flush()
+        self._fh.close()  # the .part keeps every chunk written: recover() makes a recording of it
+        if self.frames_written == 0:  # a source that failed to start: nothing to recover, nothing in the way
+            self.part.unlink(missing_ok=True)
 
 
 @dataclass
