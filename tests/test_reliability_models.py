@@ -140,7 +140,7 @@ def test_a_card_missing_classes_is_a_clear_error(tmp_path, static_model):
 def test_an_oversized_model_file_is_refused_before_reading(tmp_path, static_model, monkeypatch):
     out = staticmodel.save(static_model, tmp_path / "m")
     monkeypatch.setattr(modelcard, "MAX_WEIGHTS_BYTES", 1000)
-    with pytest.raises(ConfigError, match=r"weights.safetensors: \d+ bytes is over the model size limit of 1000"):
+    with pytest.raises(ConfigError, match=r"weights.safetensors: \d+ bytes is over the size limit of 1000 for a model"):
         staticmodel.load(out)
 
 

@@ -1,10 +1,15 @@
 """Model folders: ``weights.safetensors`` (the tensors) + ``card.json`` (what they are); never pickle.
 
 The card names the format and version and holds the SHA-256 of the weights file;
-``card_sha256`` seals the card itself (its canonical JSON, which includes the
-weights' checksum), so a model whose card or weights changed since it was saved is
-refused, not half-loaded: swapping two class names in the card is caught. Both
-files are read within size limits, and every float tensor must be finite.
+``card_sha256`` is a checksum of the card itself (its canonical JSON, which includes
+the weights' checksum), so a model whose card or weights were damaged or changed by
+accident since it was saved (a half-copied folder, a card edited by hand, another
+model's weights dropped in) is refused, not half-loaded. It is not a signature: no
+key is involved, so whoever can write the folder can recompute both checksums.
+That is the intended boundary (docs/model-format.md says why): a model folder is
+trusted as much as the behaviour and robot files beside it, which command the arm
+directly. Both files are read as regular files within size limits, the card's
+fields are type-checked before use, and every float tensor must be finite.
 """
 
 from __future__ import annotations
@@ -22,13 +27,14 @@ if TYPE_CHECKING:  # torch is imported where a model is read, not with this modu
 
 import math
 
-from gesturefsm import jsonio
+from gesturefsm import inputfile, jsonio
 from gesturefsm.errors import ConfigError
 
 WEIGHTS, CARD = "weights.safetensors", "card.json"
 MAX_CARD_BYTES = 4 * 2**20  # cards are a few kB
 MAX_WEIGHTS_BYTES = 512 * 2**20  # the largest model we train (knn templates of every recording) is ~20 MB
 SEALED_SINCE = 2  # card versions from this one carry card_sha256
+_SHA256_HEX = frozenset("0123456789abcdef")
 
 
 def _canonical(card: dict) -> bytes:
@@ -71,16 +77,18 @@ def read(model_dir: str | Path, fmt: str, version: int) -> tuple[dict, dict[str,
     checksums and that every float tensor is finite."""
     import torch
     from safetensors import SafetensorError
-    from safetensors.torch import load_file
+    from safetensors.torch import load as load_tensors
 
     d = Path(model_dir)
     card_path, weights = d / CARD, d / WEIGHTS
     if not card_path.is_file() or not weights.is_file():
         raise ConfigError(f"not a model folder: needs {CARD} and {WEIGHTS}", str(d))
     card = jsonio.read_json(card_path, ConfigError, MAX_CARD_BYTES, what=CARD)
-    if not isinstance(card, dict) or card.get("format") != fmt or card.get("version") != version:
-        got = card.get("format") if isinstance(card, dict) else None
-        ver = card.get("version") if isinstance(card, dict) else None
+    if not isinstance(card, dict):
+        raise ConfigError(f"{CARD} must be a JSON object, got a {type(card).__name__}", str(card_path))
+    _check_types(card, card_path)
+    if card.get("format") != fmt or card.get("version") != version:
+        got, ver = card.get("format"), card.get("version")
         if got == fmt and isinstance(ver, int) and not isinstance(ver, bool) and ver < SEALED_SINCE <= version:
             raise ConfigError(
                 f"{CARD}: version {ver} cards carry no checksum of their own, so a changed card "
@@ -96,19 +104,13 @@ def read(model_dir: str | Path, fmt: str, version: int) -> tuple[dict, dict[str,
         raise ConfigError(
             f"{CARD} does not match its card_sha256 (edited or damaged since it was saved)", str(card_path)
         )
-    try:
-        size = weights.stat().st_size
-        if size > MAX_WEIGHTS_BYTES:
-            raise ConfigError(f"{size} bytes is over the model size limit of {MAX_WEIGHTS_BYTES}", str(weights))
-        data = weights.read_bytes()
-    except OSError as e:
-        raise ConfigError(f"cannot read: {e.strerror}", str(weights)) from None
+    data = inputfile.read_bytes(weights, MAX_WEIGHTS_BYTES, ConfigError, "model")
     if hashlib.sha256(data).hexdigest() != card.get("weights_sha256"):
         raise ConfigError(
             f"{WEIGHTS} does not match the card's weights_sha256 (changed or damaged since it was saved)", str(weights)
         )
     try:
-        state = load_file(str(weights))
+        state = load_tensors(data)  # the bytes just checked, not the file read again
     except (SafetensorError, OSError, ValueError) as e:
         raise ConfigError(f"cannot read the weights: {e}", str(weights)) from None
     for name, t in state.items():
@@ -119,6 +121,27 @@ def read(model_dir: str | Path, fmt: str, version: int) -> tuple[dict, dict[str,
         if bool(torch.isnan(t).any()) or (not bound and not bool(torch.isfinite(t).all())):
             raise ConfigError(f"tensor {name!r} holds non-finite values (NaN or inf)", str(weights))
     return card, state, card_path
+
+
+def _is_sha256(v) -> bool:
+    return isinstance(v, str) and len(v) == 64 and set(v) <= _SHA256_HEX
+
+
+# the fields every card has: what each must be, checked before anything compares or hashes them
+_FIELD_TYPES = {
+    "format": ("a string", lambda v: isinstance(v, str)),
+    "version": ("an integer", lambda v: isinstance(v, int) and not isinstance(v, bool)),
+    "card_sha256": ("a SHA-256 hex string", _is_sha256),
+    "weights_sha256": ("a SHA-256 hex string", _is_sha256),
+}
+
+
+def _check_types(card: dict, card_path: Path) -> None:
+    """Refuse a card whose common fields have the wrong type (a ``"format": []`` would otherwise
+    reach a dictionary lookup); a missing one is left to the checks that need it."""
+    for key, (kind, ok) in _FIELD_TYPES.items():
+        if card.get(key) is not None and not ok(card[key]):
+            raise ConfigError(f"{CARD}: {key} must be {kind}, got {short(card[key])}", str(card_path))
 
 
 def number(
@@ -164,4 +187,5 @@ def format_of(model_dir: str | Path) -> str | None:
         card = jsonio.read_json(Path(model_dir) / CARD, ConfigError, MAX_CARD_BYTES)
     except ConfigError:
         return None
-    return card.get("format") if isinstance(card, dict) else None
+    fmt = card.get("format") if isinstance(card, dict) else None
+    return fmt if isinstance(fmt, str) else None  # a list would reach a registry lookup: read() says why
