@@ -21,9 +21,19 @@ VERSION = 1
 AXES = {"x": (1, 0, 0), "-x": (-1, 0, 0), "y": (0, 1, 0), "-y": (0, -1, 0)}
 BUTTON_HOUSING_H = 0.04  # m
 BUTTON_CAP_H = 0.02
+# Bounds on what a scene may say, so that `check` refuses at its line what `run` could not use: a
+# drawer of 1e308 m made the operator's step durations NaN. The arm reaches 0.8 m; a table-top
+# scene ten times that, and objects the size of a room, are still far beyond any real one.
+MAX_DISTANCE_M = 10.0  # |coordinate| of any position, from the robot base
+MAX_SIZE_M = 5.0  # any edge of the table, a box, a drawer, a region
+MAX_MASS_KG = 50.0  # a box
+MAX_ZONE_M = 1.0  # an action zone's radius
+MAX_TRAVEL_M = 1.0  # a drawer's sockets
 
 
 def _vec(doc: Doc, key: str, n: int = 3, default=None, positive: bool = False) -> np.ndarray:
+    """The ``n`` numbers at ``key``: a position within :data:`MAX_DISTANCE_M` of the base, or with
+    ``positive`` a size within (0, :data:`MAX_SIZE_M`]; anything else is an error at its line."""
     v = doc.get(key, default)
     if v is None:
         raise doc.error(f"{doc.what}: missing field {key!r}")
@@ -32,12 +42,16 @@ def _vec(doc: Doc, key: str, n: int = 3, default=None, positive: bool = False) -
         or len(v) != n
         or not all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in v)
     ):
-        raise doc.error(f"{doc.what}.{key} must be a list of {n} numbers, got {short(v)}")
+        raise doc.error(f"{doc.what}.{key} must be a list of {n} numbers, got {short(v)}", key)
     arr = np.array(v, dtype=float)
     if not np.isfinite(arr).all():
-        raise doc.error(f"{doc.what}.{key} must be finite, got {short(v)}")
+        raise doc.error(f"{doc.what}.{key} must be finite, got {short(v)}", key)
     if positive and (arr <= 0).any():
-        raise doc.error(f"{doc.what}.{key} must be positive, got {short(v)}")
+        raise doc.error(f"{doc.what}.{key} must be positive, got {short(v)}", key)
+    if positive and (arr > MAX_SIZE_M).any():
+        raise doc.error(f"{doc.what}.{key} must be at most {MAX_SIZE_M:g} m, got {short(v)}", key)
+    if not positive and (np.abs(arr) > MAX_DISTANCE_M).any():
+        raise doc.error(f"{doc.what}.{key} must be within {MAX_DISTANCE_M:g} m of the robot base, got {short(v)}", key)
     return arr
 
 
@@ -163,8 +177,8 @@ def parse_scene(data, file: str) -> Scene:
                 name,
                 _vec(d, "size", default=[0.05, 0.05, 0.05], positive=True),
                 _vec(d, "position"),
-                d.number("mass", 0.2, min=0.001),
-                d.number("zone", 0.03, min=0.001),
+                d.number("mass", 0.2, min=0.001, max=MAX_MASS_KG),
+                d.number("zone", 0.03, min=0.001, max=MAX_ZONE_M),
                 goal,
             )
         )
@@ -177,7 +191,7 @@ def parse_scene(data, file: str) -> Scene:
         if sockets != int(sockets):
             raise d.error(f"{d.what}.sockets must be a whole number, got {sockets}")
         size = _vec(d, "size", default=[0.3, 0.3, 0.3], positive=True)
-        travel = d.number("travel", 0.2, min=0.01)
+        travel = d.number("travel", 0.2, min=0.01, max=MAX_TRAVEL_M)
         if travel > size[0] * 0.9:
             raise d.error(f"{d.what}.travel {travel} m is more than the drawer is deep ({size[0]} m)")
         drawers.append(
@@ -188,7 +202,7 @@ def parse_scene(data, file: str) -> Scene:
                 d.string("axis", "-x", choices=AXES),
                 int(sockets),
                 travel,
-                d.number("zone", 0.04, min=0.001),
+                d.number("zone", 0.04, min=0.001, max=MAX_ZONE_M),
             )
         )
     buttons = []
@@ -201,7 +215,7 @@ def parse_scene(data, file: str) -> Scene:
                 name,
                 _vec(d, "position"),
                 d.number("travel", 0.012, min=0.002, max=0.03),
-                d.number("zone", 0.03, min=0.001),
+                d.number("zone", 0.03, min=0.001, max=MAX_ZONE_M),
             )
         )
     poses = {}
