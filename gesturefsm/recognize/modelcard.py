@@ -81,7 +81,7 @@ def read(model_dir: str | Path, fmt: str, version: int) -> tuple[dict, dict[str,
 
     d = Path(model_dir)
     card_path, weights = d / CARD, d / WEIGHTS
-    if not card_path.is_file() or not weights.is_file():
+    if not card_path.exists() or not weights.exists():  # what is there but no regular file: inputfile says what
         raise ConfigError(f"not a model folder: needs {CARD} and {WEIGHTS}", str(d))
     card = jsonio.read_json(card_path, ConfigError, MAX_CARD_BYTES, what=CARD)
     if not isinstance(card, dict):
