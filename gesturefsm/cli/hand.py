@@ -189,7 +189,7 @@ def _recover(args) -> int:
     lines = []
     for d in done:
         if "error" in d:
-            lines.append(f"{d['part']}: {d['error']}")
+            lines.append(d["error"])  # it names the .part
             continue
         line = f"{d['path']}: recovered {d['frames']} frames ({d['chunks']} chunks), lost {d['frames_lost']} frames"
         if d["part_kept"]:
