@@ -71,10 +71,7 @@ def test_a_scene_of_dev_zero_is_a_size_error_not_a_hang(tmp_path, capsys):
     f = tmp_path / "b.yaml"
     lines = [ln for ln in beh.splitlines() if not ln.startswith(("scene:", "gestures:"))]
     f.write_text("scene: /dev/zero\n" + "\n".join(lines) + "\n")
-    assert (
-        _one_line_error(capsys, ["check", str(f)])
-        == "/dev/zero: is a character device, not a YAML file"
-    )
+    assert _one_line_error(capsys, ["check", str(f)]) == "/dev/zero: is a character device, not a YAML file"
 
 
 def test_an_error_message_never_prints_an_expanded_tree(tmp_path):
