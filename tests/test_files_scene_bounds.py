@@ -62,3 +62,18 @@ def test_check_and_run_refuse_an_absurd_scene_value_at_its_line(tmp_path, capsys
 def test_the_shipped_scenes_are_within_the_bounds(capsys):
     for f in sorted((ROOT / "scenes").glob("*.yaml")):
         assert main(["check", str(f)]) == 0, capsys.readouterr().err
+
+
+def test_a_bad_move_the_operator_plans_is_an_error_at_its_script_step():
+    """What the operator plans from the scene is checked like a script step, and an error names
+    the scenario file and the line of the step being performed (it said ``<operator>: step 4``)."""
+    from gesturefsm.errors import ConfigError
+    from gesturefsm.robot.scene import load_scene
+    from gesturefsm.scenario.operator import Operator
+    from gesturefsm.yamlio import loads
+
+    script = loads("script:\n  - {reach: box_a}\n  - {pose: grab, seconds: 0.4}\n", "ex.yaml")["script"]
+    op = Operator(script, load_scene(ROOT / "scenes" / "pick_place.yaml"), where="ex.yaml")
+    with pytest.raises(ConfigError) as e:
+        op.perform({"rest": float("nan")})
+    assert str(e.value) == "ex.yaml:2: rest must be a non-negative number, got nan"

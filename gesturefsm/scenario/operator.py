@@ -134,6 +134,7 @@ class Operator:
         self.scene = scene
         self.rng = np.random.default_rng((seed, 7))
         self.tolerance = tolerance
+        self.where = where
         self.script = [validate_step(s, scene, where) for s in script]
         self.bank = bank
         self.hand = SyntheticHand(
@@ -181,7 +182,11 @@ class Operator:
     def perform(self, step: dict) -> None:
         """Append one hand step (a synthetic-hand script step: pose, move, hide, rest) to what the
         operator's hand performs next, after what it already plans."""
-        self.hand.performer.add(step, "<operator>")
+        from gesturefsm.yamlio import LINE
+
+        # a move the operator plans is the script step's it performs: a bad one is an error at that step's line
+        now = self.script[self.step_i] if self.step_i < len(self.script) else {}
+        self.hand.performer.add({**step, LINE: now.get(LINE)}, self.where)
 
     def _plan(self, t: float) -> None:
         """Append hand motion for the current script step (called when the queue is nearly empty)."""
