@@ -33,6 +33,9 @@ def recognizer_for_model_dir(gestures: GestureSet, model: str | Path | None):
     """``--model DIR`` as the CLI takes it: a static or a dynamic model folder, told apart by its card."""
     if not model:
         return make_recognizer(gestures)
+    from gesturefsm.recognize import modelcard
+
+    modelcard.check_files(model)  # a FIFO or /dev/zero in the folder: refused before torch's import (seconds)
     from gesturefsm.recognize.dynamic import model as dynamicmodel
 
     if dynamicmodel.is_dynamic(model):

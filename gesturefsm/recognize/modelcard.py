@@ -72,13 +72,10 @@ def write(out: str | Path, state: dict, card: dict) -> Path:
     return out
 
 
-def read(model_dir: str | Path, fmt: str, version: int) -> tuple[dict, dict[str, "torch.Tensor"], Path]:
-    """(card, tensors, card path) of a model folder, after checking sizes, format, version, both
-    checksums and that every float tensor is finite."""
-    import torch
-    from safetensors import SafetensorError
-    from safetensors.torch import load as load_tensors
-
+def check_files(model_dir: str | Path) -> tuple[dict, Path]:
+    """(card, card path) of a model folder whose two files are regular files within their limits and
+    whose card's common fields have their types; cheap (no torch), so a command can call it before
+    importing what loads the model, and a FIFO or /dev/zero is refused in milliseconds."""
     d = Path(model_dir)
     card_path, weights = d / CARD, d / WEIGHTS
     if not card_path.exists() or not weights.exists():  # what is there but no regular file: inputfile says what
@@ -87,6 +84,20 @@ def read(model_dir: str | Path, fmt: str, version: int) -> tuple[dict, dict[str,
     if not isinstance(card, dict):
         raise ConfigError(f"{CARD} must be a JSON object, got a {type(card).__name__}", str(card_path))
     _check_types(card, card_path)
+    fh, _ = inputfile.open_regular(weights, MAX_WEIGHTS_BYTES, ConfigError, "model")
+    fh.close()  # read() reads it, once, for its checksum and its tensors
+    return card, card_path
+
+
+def read(model_dir: str | Path, fmt: str, version: int) -> tuple[dict, dict[str, "torch.Tensor"], Path]:
+    """(card, tensors, card path) of a model folder, after checking sizes, format, version, both
+    checksums and that every float tensor is finite."""
+    import torch
+    from safetensors import SafetensorError
+    from safetensors.torch import load as load_tensors
+
+    card, card_path = check_files(model_dir)
+    weights = Path(model_dir) / WEIGHTS
     if card.get("format") != fmt or card.get("version") != version:
         got, ver = card.get("format"), card.get("version")
         if got == fmt and isinstance(ver, int) and not isinstance(ver, bool) and ver < SEALED_SINCE <= version:
