@@ -215,8 +215,8 @@ def main() -> None:
         args,
         goals={"cases_ok": f"== {len(results)}", "worst_wall_s": f"<= {DEADLINE_S:g}", "worst_max_rss_mb": "< 1024"},
         notes={
-            "worst_wall_s": "the interpreter and imports starting: the refusal itself takes microseconds; the "
-            "model cases import torch first, which baseline_model_cli_s (a plain bad card) measures alone",
+            "worst_wall_s": "the interpreter and imports starting: the refusal itself takes microseconds "
+            "(the model cases are refused before torch is imported)",
             "cases_ok": "exit 2 for every case; record --recover exits 1 when a journal cannot be read",
         },
     )
