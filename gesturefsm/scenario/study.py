@@ -146,16 +146,19 @@ def _one(args: tuple) -> dict:
 
 def _check_unseen(model_dir: str, user: str, hands_root: str) -> None:
     """A learned model is tried on people it never saw: refuse one trained on this person."""
-    from gesturefsm.recognize.modelcard import CARD
-    import json
-    from pathlib import Path
+    from gesturefsm import jsonio
+    from gesturefsm.recognize import modelcard
 
-    try:
-        training = json.loads((Path(model_dir) / CARD).read_text()).get("training", {})
-    except (OSError, ValueError):
+    try:  # a regular file within its limit (a FIFO would hang a plain read)
+        card = jsonio.read_json(Path(model_dir) / modelcard.CARD, ConfigError, modelcard.MAX_CARD_BYTES)
+    except ConfigError:
         return  # loading the model will say what is wrong with it
+    training = card.get("training") if isinstance(card, dict) else None
+    if not isinstance(training, dict):
+        return
     data = Path(str(training.get("data", "")))
-    if user in training.get("users", []) and data.name in (Path(hands_root).name, Path(hands_root).parent.name):
+    users = training.get("users")
+    if isinstance(users, list) and user in users and data.name in (Path(hands_root).name, Path(hands_root).parent.name):
         raise ConfigError(
             f"the model was trained on {user} of {data}: a study tests people it never saw "
             f"(train it with --exclude-users {user})",
