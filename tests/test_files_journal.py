@@ -73,6 +73,13 @@ def test_a_flipped_byte_in_chunk_4_costs_chunk_4_only(tmp_path, capsys):
     assert f"{target}: recovered 450 frames (45 chunks), lost 10 frames (1 chunks, " in err
     assert f"kept {part_path(target)}: delete it when done" in err
     assert "(frames 30-40): CRC mismatch, skipped" in err
+    # the kept .part is not recovered over the recording made of it, unless asked
+    code, (again,), _ = _recover(tmp_path, capsys)
+    assert code == 1 and again["error"] == (
+        f"{part_path(target)}: point-1.npz already exists (recovered before?): delete the .part once you are "
+        "done with it, or pass --overwrite to recover it again"
+    )
+    assert main(["record", "--recover", str(tmp_path), "--overwrite"]) == 0 and len(load_recording(target)[0]) == 450
 
 
 @pytest.mark.parametrize("where", [0, 12, 30])  # the magic, the payload length, the header's CRC

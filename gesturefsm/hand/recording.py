@@ -367,6 +367,15 @@ def recover(folder: str | Path, overwrite: bool = False) -> list[dict]:
     out = []
     for part in sorted(Path(folder).rglob(f"*{EXT}{PART}")):
         final = part.with_name(part.name[: -len(PART)])
+        if final.exists() and not overwrite:  # a .part kept by an earlier recovery that lost frames
+            out.append(
+                {
+                    "part": str(part),
+                    "error": f"{part}: {final.name} already exists (recovered before?): delete the .part once "
+                    "you are done with it, or pass --overwrite to recover it again",
+                }
+            )
+            continue
         try:
             path, kept = finish(part, final, overwrite, recovered=True)
             out.append({"part": str(part), "path": str(path), **kept})
