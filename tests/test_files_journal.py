@@ -150,9 +150,10 @@ def test_an_intact_journal_is_recovered_whole_and_removed(tmp_path, capsys):
     assert "frames_lost" not in load_recording(target)[1]
 
 
-def test_a_damaged_header_record_keeps_the_frames_and_says_the_meta_is_lost(tmp_path, capsys):
+@pytest.mark.parametrize("where", [0, recording._RECORD.size + 3])  # the journal's magic, its header's JSON
+def test_a_damaged_header_record_keeps_the_frames_and_says_the_meta_is_lost(tmp_path, capsys, where):
     target, offsets = _journal(tmp_path)
-    _flip(part_path(target), recording._RECORD.size + 3)  # inside the header record's JSON
+    _flip(part_path(target), where)
     code, (done,), err = _recover(tmp_path, capsys)
     assert code == 0 and (done["frames"], done["frames_lost"], done["part_kept"]) == (460, 0, True)
     assert "the recording's meta is lost" in err

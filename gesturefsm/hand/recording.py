@@ -251,7 +251,7 @@ def _read_journal(part: Path) -> Journal:
     """Every chunk of a journal that can be kept, and an account of the rest."""
     where = str(part)
     data = inputfile.read_bytes(part, MAX_FILE_BYTES, DataError, "recording journal")
-    if not data.startswith(_MAGIC):
+    if _MAGIC not in data:  # anywhere: a damaged first record must not cost the chunks after it
         if data.startswith(b"GFSMCHNK"):
             raise DataError("a version 1 journal (recorded by an older gesturefsm): recover it with that one", where)
         raise DataError("not a recording journal, or cut before its first record", where)
@@ -260,13 +260,14 @@ def _read_journal(part: Path) -> Journal:
     journal = Journal({}, [])
     kept_bytes = 0
     for k, (pos, first, frames, payload) in enumerate(_records(data, journal)):
-        if k == 0 and pos == 0:
-            head = jsonio.loads(payload, where) if payload is not None else None
+        if k == 0:  # the header record, if it survived
+            intact = pos == 0 and payload is not None and frames == 0
+            head = jsonio.loads(payload, where) if intact else None
             if isinstance(head, dict) and head.get("format") == JOURNAL and isinstance(head.get("meta"), dict):
                 journal.meta = head["meta"]
                 kept_bytes += _RECORD.size + len(payload)
                 continue
-            if payload is not None and frames == 0:
+            if intact:  # its CRC holds, so it is what was written: not our journal
                 raise DataError(f"not a {JOURNAL}", where)
             journal.meta_lost = True
             journal.problems.append("the journal's header record is damaged: the recording's meta is lost")
