@@ -122,7 +122,7 @@ def add_source_args(p: argparse.ArgumentParser, default: str = "synthetic") -> N
 
 
 def add_camera_args(p: argparse.ArgumentParser) -> None:
-    """The camera sources' options: placement, mirroring, hand size (m), field of view, width, model."""
+    """The camera sources' options: placement, mirroring, hand size (m), field of view, width, model, complexity."""
     g = p.add_argument_group("camera sources (video, webcam; docs/camera.md)")
     g.add_argument(
         "--placement",
@@ -150,6 +150,13 @@ def add_camera_args(p: argparse.ArgumentParser) -> None:
         "--mp-model",
         metavar="FILE",
         help="a MediaPipe hand_landmarker.task (for mediapipe wheels without the bundled legacy model)",
+    )
+    g.add_argument(
+        "--complexity",
+        type=int,
+        choices=[0, 1],
+        default=1,
+        help="MediaPipe's hand model: 0 lite (faster), 1 full (default; docs/camera.md has both rates)",
     )
 
 
@@ -209,13 +216,23 @@ def open_source(args, reconnect: bool = False):
         from gesturefsm.hand.video import VideoSource
 
         return VideoSource(
-            args.file, camera_config(args), args.mp_model, args.camera_width or None, realtime=args.realtime
+            args.file,
+            camera_config(args),
+            args.mp_model,
+            args.camera_width or None,
+            realtime=args.realtime,
+            complexity=args.complexity,
         )
     if name == "webcam":
         from gesturefsm.hand.video import WebcamSource
 
         return WebcamSource(
-            index or 0, camera_config(args), args.mp_model, args.camera_width or 640, reconnect=reconnect
+            index or 0,
+            camera_config(args),
+            args.mp_model,
+            args.camera_width or 640,
+            reconnect=reconnect,
+            complexity=args.complexity,
         )
     if args.file or name == "replay":
         if not args.file:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import threading
 from pathlib import Path
 from typing import Protocol
 from collections.abc import Iterator
@@ -34,21 +35,37 @@ os.environ.setdefault("GLOG_minloglevel", "2")
 os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "2")
 
 
+_QUIET = threading.Lock()
+_quiet_depth = 0
+_quiet_saved: int | None = None
+
+
 @contextlib.contextmanager
 def quiet_stderr() -> Iterator[None]:
-    """Silence file descriptor 2 (native libraries' banners) for the duration."""
+    """Silence file descriptor 2 (native libraries' banners) for the duration.
+
+    File descriptors are the process's, not a thread's: the decoder and the detector's
+    thread both silence it, so the first to enter saves it and the last to leave restores
+    it (two saving and restoring in turn could leave it silenced for good)."""
+    global _quiet_depth, _quiet_saved
+    with _QUIET:
+        if _quiet_depth == 0:
+            try:
+                _quiet_saved = os.dup(2)
+                with open(os.devnull, "w") as null:
+                    os.dup2(null.fileno(), 2)
+            except OSError:
+                _quiet_saved = None
+        _quiet_depth += 1
     try:
-        saved = os.dup(2)
-    except OSError:
-        yield
-        return
-    try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), 2)
         yield
     finally:
-        os.dup2(saved, 2)
-        os.close(saved)
+        with _QUIET:
+            _quiet_depth -= 1
+            if _quiet_depth == 0 and _quiet_saved is not None:
+                os.dup2(_quiet_saved, 2)
+                os.close(_quiet_saved)
+                _quiet_saved = None
 
 
 def import_mediapipe():

@@ -10,7 +10,9 @@ chosen on shared/data/video/hand.mp4 by ``bench/video.py``).
 from __future__ import annotations
 
 import os
+import threading
 import time
+from collections import OrderedDict
 from pathlib import Path
 from collections.abc import Callable, Iterator
 
@@ -18,6 +20,7 @@ import numpy as np
 
 from gesturefsm.errors import DataError, DeviceError
 from gesturefsm.hand.camera import CameraConfig, landmarks_to_hand, side_of
+from gesturefsm.hand.detector_thread import Detection, DetectorThread, Shot, ShotCounts
 from gesturefsm.hand.filters import OneEuroConfig
 from gesturefsm.hand.frame import Frame
 from gesturefsm.hand.mediapipe_hands import HandDetector, open_detector, quiet_stderr
@@ -78,8 +81,17 @@ class _HandIds:
         return self._next - 1
 
 
+LOOKAHEAD = 2  # images a video keeps at the detector: one it works on, one waiting
+CAPTURE_TIMES_KEPT = 256  # frames whose capture time stays known (for the latency to the tick)
+
+
 class CameraSource(SourceBase):
-    """Images -> detector -> landmarks -> hands in sensor axes."""
+    """Images -> detector (its own thread) -> landmarks -> hands in sensor axes.
+
+    The caller's thread decodes and maps; the detector runs beside it
+    (:mod:`gesturefsm.hand.detector_thread`). ``counts`` says how many images were
+    captured, detected and dropped as stale; :meth:`capture_time` when a frame's image was
+    read, so a consumer can measure the latency from capture to its own tick."""
 
     default_filter = CAMERA_FILTER
 
@@ -94,24 +106,56 @@ class CameraSource(SourceBase):
         self.detector = detector or open_detector(model, complexity=complexity)
         self._ids = _HandIds()
         self.stage_ms = {"decode": 0.0, "detect": 0.0, "map": 0.0}
+        self.counts = ShotCounts()
+        self._captured: OrderedDict[int, float] = OrderedDict()
+        self._worker: DetectorThread | None = None
+
+    def shot(self, bgr: np.ndarray, t: float, index: int, captured_s: float) -> Shot:
+        """One BGR image (as OpenCV reads it) at ``t`` seconds, ready for the detector."""
+        cv2 = _cv2()
+        h, w = bgr.shape[:2]
+        return Shot(index, t, captured_s, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), w, h)
+
+    def frame_from_detection(self, det: Detection) -> Frame:
+        """The detector's landmarks of one image -> a :class:`Frame` of hands in sensor axes."""
+        c0 = time.perf_counter()
+        sides = [side_of(d, self.camera.mirrored) for d in det.landmarks]
+        ids = self._ids.assign(sides)
+        hands = tuple(landmarks_to_hand(d, self.camera, det.width, det.height, i) for d, i in zip(det.landmarks, ids))
+        self.stage_ms["detect"] += det.detect_ms
+        self.stage_ms["map"] += (time.perf_counter() - c0) * 1e3
+        self._captured[det.index] = det.captured_s
+        if len(self._captured) > CAPTURE_TIMES_KEPT:
+            self._captured.popitem(last=False)
+        return Frame(det.t, hands, det.index)
 
     def frame_from_image(self, bgr: np.ndarray, t: float, index: int) -> Frame:
-        """One BGR image (as OpenCV reads it) at ``t`` seconds -> a :class:`Frame`."""
-        cv2 = _cv2()
+        """One BGR image at ``t`` seconds -> a :class:`Frame`, detected in the caller's thread."""
+        s = self.shot(bgr, t, index, time.perf_counter())
         c0 = time.perf_counter()
-        rgb = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
-        dets = self.detector.detect(rgb, int(round(t * 1000)))
-        c1 = time.perf_counter()
-        h, w = bgr.shape[:2]
-        sides = [side_of(d, self.camera.mirrored) for d in dets]
-        ids = self._ids.assign(sides)
-        hands = tuple(landmarks_to_hand(d, self.camera, w, h, i) for d, i in zip(dets, ids))
-        self.stage_ms["detect"] += (c1 - c0) * 1e3
-        self.stage_ms["map"] += (time.perf_counter() - c1) * 1e3
-        return Frame(t, hands, index)
+        found = self.detector.detect(s.rgb, int(round(t * 1000)))
+        ms = (time.perf_counter() - c0) * 1e3
+        return self.frame_from_detection(Detection(index, t, s.captured_s, s.width, s.height, found, ms))
+
+    def capture_time(self, frame_id: int) -> float | None:
+        """When the image of frame ``frame_id`` was read (``time.perf_counter()``), for one of
+        the last frames yielded; else None."""
+        return self._captured.get(frame_id)
+
+    def _start_worker(self, newest_only: bool) -> DetectorThread:
+        self._stop_worker()
+        self._worker = DetectorThread(self.detector, newest_only)
+        self.counts = self._worker.counts
+        return self._worker
+
+    def _stop_worker(self) -> None:
+        worker, self._worker = self._worker, None
+        if worker is not None:
+            worker.close()
 
     def close(self) -> None:
-        """Release the detector (again: nothing)."""
+        """Stop the detector's thread, then release the detector (again: nothing)."""
+        self._stop_worker()
         det, self.detector = getattr(self, "detector", None), None
         if det is not None:
             det.close()
@@ -157,25 +201,48 @@ class VideoSource(CameraSource):
         self.realtime = realtime
         super().__init__(camera, detector, model, complexity)
 
+    def _read(self, n: int) -> Shot | None:
+        """Frame ``n`` decoded and scaled, or None where the file ends (or stops decoding)."""
+        c0 = time.perf_counter()
+        with quiet_stderr():
+            ok, img = self._cap.read()
+        if not ok:
+            return None
+        captured = time.perf_counter()
+        shot = self.shot(_resize(_cv2(), img, self.width), n / self.rate_hz, n, captured)
+        self.stage_ms["decode"] += (time.perf_counter() - c0) * 1e3
+        return shot
+
     def __iter__(self) -> Iterator[Frame]:
-        cv2 = _cv2()
-        n = 0
+        # every frame, in order: LOOKAHEAD images at the detector, so it never waits for us
+        worker = self._start_worker(newest_only=False)
+        n, ended = 0, False
         wall0 = time.perf_counter()
-        while True:
-            c0 = time.perf_counter()
-            with quiet_stderr():
-                ok, img = self._cap.read()
-            if not ok:
-                break
-            img = _resize(cv2, img, self.width)
-            self.stage_ms["decode"] += (time.perf_counter() - c0) * 1e3
-            t = n / self.rate_hz
-            if self.realtime:
-                wait = t - (time.perf_counter() - wall0)
-                if wait > 0:
-                    time.sleep(wait)
-            yield self.frame_from_image(img, t, n)
-            n += 1
+        try:
+            while True:
+                timeout = None
+                while not ended and worker.in_flight < LOOKAHEAD:
+                    if self.realtime:  # an image is not read before its time in the file
+                        wait = n / self.rate_hz - (time.perf_counter() - wall0)
+                        if wait > 0:
+                            if worker.in_flight:
+                                timeout = wait
+                                break
+                            time.sleep(wait)
+                    shot = self._read(n)
+                    if shot is None:
+                        ended = True
+                        break
+                    worker.submit(shot)
+                    n += 1
+                if worker.in_flight == 0:
+                    break
+                det = worker.get(timeout)
+                if det is not None:
+                    yield self.frame_from_detection(det)
+        finally:
+            if self._worker is worker:
+                self._stop_worker()
         # a damaged file decodes up to the damage and then reads as ended
         if self.declared_frames and n < self.declared_frames - 1:
             raise DataError(
@@ -244,33 +311,63 @@ class WebcamSource(CameraSource):
         return cap
 
     def __iter__(self) -> Iterator[Frame]:
-        cv2 = _cv2()
-        t0 = time.monotonic()
-        n = 0
-        last_ok = time.monotonic()
-        while True:
-            ok, img = (False, None) if self._cap is None else self._cap.read()
-            now = time.monotonic()
-            if not ok:
-                if now - last_ok >= self.timeout_s:
-                    msg = f"camera {self.index} delivered no frame for {now - last_ok:.1f} s"
-                    if not self.reconnect:
-                        raise DeviceError(msg + " (unplugged, or in use by another program?)")
-                    self.problem = msg + "; the arm holds; reconnecting"
-                    if self._cap is not None:
-                        self._cap.release()
-                    self._cap = self._connect()
-                time.sleep(0.05)
-                continue
-            if self.problem is not None:
-                self.problem = None
-            last_ok = now
-            img = _resize(cv2, img, self.width if img.shape[1] > self.width else None)
-            yield self.frame_from_image(img, now - t0, n)
-            n += 1
+        # the newest image only: a camera does not wait, so a stale one is dropped (counted)
+        worker = self._start_worker(newest_only=True)
+        self._stop_grab()
+        stop = threading.Event()
+        grab = threading.Thread(target=self._grab, args=(worker, stop), daemon=True, name="camera-grab")
+        self._grabbing = (grab, stop)
+        grab.start()
+        try:
+            while True:
+                yield self.frame_from_detection(worker.get())
+        finally:
+            self._stop_grab()
+            if self._worker is worker:
+                self._stop_worker()
+
+    def _grab(self, worker: DetectorThread, stop: threading.Event) -> None:
+        """Read the camera as it delivers (its own thread), handing each image to the detector."""
+        try:
+            cv2 = _cv2()
+            t0 = time.monotonic()
+            n = 0
+            last_ok = time.monotonic()
+            while not stop.is_set():
+                ok, img = (False, None) if self._cap is None else self._cap.read()
+                now = time.monotonic()
+                captured = time.perf_counter()
+                if not ok:
+                    if now - last_ok >= self.timeout_s:
+                        msg = f"camera {self.index} delivered no frame for {now - last_ok:.1f} s"
+                        if not self.reconnect:
+                            raise DeviceError(msg + " (unplugged, or in use by another program?)")
+                        self.problem = msg + "; the arm holds; reconnecting"
+                        if self._cap is not None:
+                            self._cap.release()
+                        self._cap = self._connect()
+                    time.sleep(0.05)
+                    continue
+                if self.problem is not None:
+                    self.problem = None
+                last_ok = now
+                img = _resize(cv2, img, self.width if img.shape[1] > self.width else None)
+                worker.submit(self.shot(img, now - t0, n, captured))
+                n += 1
+        except Exception as e:  # raised again, in order, by the consumer's next frame
+            worker.fail(e)
+
+    def _stop_grab(self) -> None:
+        grabbing, self._grabbing = getattr(self, "_grabbing", None), None
+        if grabbing is not None:
+            grab, stop = grabbing
+            stop.set()
+            if grab is not threading.current_thread():
+                grab.join(self.timeout_s + 1.0)
 
     def close(self) -> None:
-        """Release the camera and the detector."""
+        """Stop reading, then release the camera and the detector."""
+        self._stop_grab()
         cap, self._cap = getattr(self, "_cap", None), None
         if cap is not None:
             cap.release()
