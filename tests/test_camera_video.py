@@ -6,6 +6,8 @@ output: open hand, each finger bending, the thumb touching each fingertip, two f
 
 import json
 import shutil
+import threading
+import time
 
 import numpy as np
 import pytest
@@ -180,13 +182,15 @@ def test_no_camera_is_one_line_and_exit_2(capsys):
 class _Unplugged:
     """A camera whose cable is pulled after ``good`` frames and plugged back ``gap`` reads later.
 
-    Its frames are the real video's, decoded by OpenCV: only the outage is staged."""
+    Its frames are the real video's, decoded by OpenCV and delivered at 30 frames/s as a
+    camera does (a read waits for the next frame): only the outage is staged."""
 
     def __init__(self, path, good, gap, log):
         import cv2
 
         self.cap = cv2.VideoCapture(str(path))
         self.good, self.gap, self.log, self.reads = good, gap, log, 0
+        self.due = time.perf_counter()
 
     def isOpened(self):
         return True
@@ -195,6 +199,8 @@ class _Unplugged:
         return True
 
     def read(self):
+        self.due += 1 / 30
+        time.sleep(max(0.0, self.due - time.perf_counter()))
         self.reads += 1
         if self.good < self.reads <= self.good + self.gap:
             return False, None
@@ -210,31 +216,38 @@ def test_a_camera_that_stops_is_reported_and_the_source_resumes(data_dir):
 
     def factory(index):
         if not cams:
-            cams.append(_Unplugged(data_dir / "video" / "hand.mp4", good=5, gap=10**9, log=log))
+            cams.append(_Unplugged(data_dir / "video" / "hand.mp4", good=15, gap=10**9, log=log))
         else:  # reconnecting opens a working camera again
             cams.append(_Unplugged(data_dir / "video" / "hand.mp4", good=10**9, gap=0, log=log))
         return cams[-1]
 
     src = WebcamSource(0, timeout_s=0.2, reconnect=True, capture_factory=factory)
-    it = iter(src)
-    first = [next(it) for _ in range(5)]
     problems = []
-    import threading
+    done = threading.Event()
 
-    def watch():  # what the dashboard shows while the source blocks
-        while len(problems) < 1:
-            if src.problem:
+    def watch():  # what the dashboard shows while the source yields nothing
+        while not done.is_set():
+            if src.problem and not problems:
                 problems.append(src.problem)
+            time.sleep(0.002)
 
     w = threading.Thread(target=watch, daemon=True)
     w.start()
-    after = next(it)  # blocks through the outage, then resumes on the new camera
+    frames = []
+    for f in src:  # blocks through the outage, then resumes on the new camera
+        frames.append(f)
+        if f.id >= 15:  # the first 15 images were the first camera's
+            break
+    done.set()
     w.join(timeout=5)
-    assert all(f.hands for f in first) and after.hands
+    before, after = frames[:-1], frames[-1]
+    assert before and all(f.hands for f in before) and after.hands
     assert problems and problems[0].startswith("camera 0 delivered no frame for ")
     assert problems[0].endswith("the arm holds; reconnecting")
     assert src.problem is None and "released" in log
-    assert after.timestamp > first[-1].timestamp + 0.2
+    assert after.timestamp > before[-1].timestamp + 0.2
+    ids = [f.id for f in frames]
+    assert ids == sorted(set(ids))  # in capture order, none twice
     src.close()
 
 

@@ -15,16 +15,35 @@ waiting when a newer one comes is dropped, and counted.
 
 from __future__ import annotations
 
+import atexit
 import collections
 import queue
 import threading
 import time
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
 
 from gesturefsm.hand.camera import Landmarks
 from gesturefsm.hand.mediapipe_hands import HandDetector
+
+
+# what runs threads in native code (this worker, a camera's grab loop): closed before the
+# interpreter ends, since a daemon thread killed inside MediaPipe or OpenCV aborts the
+# whole process instead of exiting
+_RUNNING: weakref.WeakSet = weakref.WeakSet()
+
+
+def close_at_exit(obj) -> None:
+    """Call ``obj.close()`` when the interpreter exits, unless ``obj`` is gone by then."""
+    _RUNNING.add(obj)
+
+
+@atexit.register
+def _close_all() -> None:
+    for obj in list(_RUNNING):
+        obj.close()
 
 
 @dataclass
@@ -83,6 +102,7 @@ class DetectorThread:
         self._taken = 0
         self._thread = threading.Thread(target=self._work, daemon=True, name="hand-detector")
         self._thread.start()
+        close_at_exit(self)
 
     @property
     def in_flight(self) -> int:
@@ -146,3 +166,4 @@ class DetectorThread:
             self._cond.notify()
         if self._thread is not threading.current_thread():
             self._thread.join(timeout)
+        _RUNNING.discard(self)

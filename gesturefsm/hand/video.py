@@ -20,7 +20,7 @@ import numpy as np
 
 from gesturefsm.errors import DataError, DeviceError
 from gesturefsm.hand.camera import CameraConfig, landmarks_to_hand, side_of
-from gesturefsm.hand.detector_thread import Detection, DetectorThread, Shot, ShotCounts
+from gesturefsm.hand.detector_thread import Detection, DetectorThread, Shot, ShotCounts, close_at_exit
 from gesturefsm.hand.filters import OneEuroConfig
 from gesturefsm.hand.frame import Frame
 from gesturefsm.hand.mediapipe_hands import HandDetector, open_detector, quiet_stderr
@@ -317,6 +317,7 @@ class WebcamSource(CameraSource):
         stop = threading.Event()
         grab = threading.Thread(target=self._grab, args=(worker, stop), daemon=True, name="camera-grab")
         self._grabbing = (grab, stop)
+        close_at_exit(self)
         grab.start()
         try:
             while True:
