@@ -27,7 +27,12 @@ def cmd_dashboard(args) -> int:
         source = file_source(args.file)
     camera = None
     if source.partition(":")[0] in ("video", "webcam"):
-        camera = {"camera": camera_config(args), "model": args.mp_model, "width": args.camera_width or None}
+        camera = {
+            "camera": camera_config(args),
+            "model": args.mp_model,
+            "width": args.camera_width or None,
+            "complexity": args.complexity,
+        }
     robot = None
     if args.robot:
         from gesturefsm.robot.interface import robot_from_cli

@@ -87,7 +87,7 @@ def camera_frames(cfg: dict):
     clock advances, or a webcam read live in a thread."""
     from gesturefsm.hand.video import VideoSource, WebcamSource
 
-    opts = {"camera": cfg["camera"], "model": cfg["model"], "width": cfg["width"]}
+    opts = {"camera": cfg["camera"], "model": cfg["model"], "width": cfg["width"], "complexity": cfg["complexity"]}
     if cfg["kind"] == "video":
         from gesturefsm.hand.streamclock import StreamClock
 

@@ -63,7 +63,9 @@ def _camera_source(od: Doc, base: Path) -> dict:
     from gesturefsm.hand.camera import CameraConfig, PLACEMENTS
 
     sd = od.sub("source", "operator.source")
-    sd.check_keys(["kind", "file", "index", "placement", "mirrored", "hand_size_m", "hfov_deg", "width", "mp_model"])
+    sd.check_keys(
+        ["kind", "file", "index", "placement", "mirrored", "hand_size_m", "hfov_deg", "width", "mp_model", "complexity"]
+    )
     kind = sd.string("kind", required=True, choices=("video", "webcam"))
     out: dict = {"kind": kind}
     if kind == "video":
@@ -83,6 +85,10 @@ def _camera_source(od: Doc, base: Path) -> dict:
     out["camera"] = CameraConfig(**geometry)
     out["width"] = int(sd.number("width", 640, min=64, max=4096))
     out["model"] = str(_path(sd, "mp_model", base)) if sd.has("mp_model") else None
+    complexity = sd.number("complexity", 1, min=0, max=1)
+    if complexity not in (0, 1):
+        raise sd.error(f"operator.source.complexity must be 0 (lite) or 1 (full), got {complexity:g}", "complexity")
+    out["complexity"] = int(complexity)
     return out
 
 
