@@ -13,6 +13,14 @@ from gesturefsm.errors import ConfigError
 from gesturefsm.cli.common import EXIT_FAILED, EXIT_OK, emit, count, open_source, filter_factory, command
 
 
+def _camera_counts(src):
+    """A camera source's images captured, detected and dropped (:class:`ShotCounts`), else None."""
+    from gesturefsm.hand.detector_thread import ShotCounts
+
+    counts = getattr(src, "counts", None)
+    return counts if isinstance(counts, ShotCounts) else None
+
+
 def cmd_replay(args) -> int:
     """Run the hand stage over a source and report what came through."""
     from gesturefsm.hand.pipeline import HandPipeline
@@ -53,6 +61,10 @@ def cmd_replay(args) -> int:
     )
     if labels:
         human += "\n  labels: " + ", ".join(f"{k} {v}" for k, v in sorted(labels.items()))
+    camera = _camera_counts(src)
+    if camera:
+        out["camera"] = camera.as_dict()
+        human += f"\n  camera: {camera.text()}"
     emit(args, human, out)
     return EXIT_OK
 
@@ -128,8 +140,12 @@ def cmd_recognize(args) -> int:
         if to_file:
             out.close()
     print(f"{type(src).__name__}: {summary.text()}", file=sys.stderr)
+    camera = _camera_counts(src)
+    if camera:
+        print(f"  camera: {camera.text()}", file=sys.stderr)
     if args.json:
-        print(json.dumps({"source": type(src).__name__, **summary.as_dict(), **pipe.stats()}))
+        extra = {"camera": camera.as_dict()} if camera else {}
+        print(json.dumps({"source": type(src).__name__, **summary.as_dict(), **pipe.stats(), **extra}))
     return EXIT_OK
 
 

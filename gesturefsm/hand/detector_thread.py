@@ -85,6 +85,13 @@ class ShotCounts:
         """The counts as a dict."""
         return {"captured": self.captured, "detected": self.detected, "dropped": self.dropped}
 
+    def text(self) -> str:
+        """The counts in a sentence, the dropped ones with why."""
+        out = f"{self.captured} images, {self.detected} detected"
+        if self.dropped:
+            out += f", {self.dropped} dropped as stale (the detector was slower than the camera)"
+        return out
+
 
 class DetectorThread:
     """``submit`` images, ``get`` their detections in the order submitted; one worker thread.
