@@ -85,7 +85,7 @@ def _camera_source(od: Doc, base: Path) -> dict:
     out["camera"] = CameraConfig(**geometry)
     out["width"] = int(sd.number("width", 640, min=64, max=4096))
     out["model"] = str(_path(sd, "mp_model", base)) if sd.has("mp_model") else None
-    complexity = sd.number("complexity", 1, min=0, max=1)
+    complexity = sd.number("complexity", 1)
     if complexity not in (0, 1):
         raise sd.error(f"operator.source.complexity must be 0 (lite) or 1 (full), got {complexity:g}", "complexity")
     out["complexity"] = int(complexity)
