@@ -1,10 +1,26 @@
-"""The camera path on a real video: speed per stage, and the jitter of a still hand.
+"""The camera path on a real video: the end-to-end rate beside the detector's own, the
+latency from capture to the engine's tick, each stage's cost, and the jitter of a still hand.
 
-    python bench/video.py [--video ../shared/data/video/hand.mp4] [--complexity 1] [--sizes 640,1280]
+    python bench/video.py [--quick] [--video ../shared/data/video/hand.mp4] [--complexity 1]
+                          [--rounds 3] [--frames 300] [--sizes 640,1280]
 
-Per stage, ms a frame: decode (and scale), MediaPipe, the landmark mapping, the hand stage
-(sanitizer, One Euro, features, buffer) and the rules, at each width (640x360, 1280x720).
-End to end at 640x360 is the figure to hold at >= 30 frames/s.
+Rate (640x360). ``mediapipe_fps``: the detector alone, on the same images decoded and
+scaled beforehand, one after another. ``fps``: the whole camera path as the CLI runs it,
+VideoSource (decoding and the landmark mapping in this thread, the detector in its own)
+into the engine (hand stage, rules, machine, IK and the simulated arm), one engine tick per
+frame, every frame in order. The two alternate for ``--rounds`` rounds on the first
+``--frames`` frames, so both see the same load on a shared machine; the first 5 frames of
+each pass (MediaPipe building its graph) are not timed. Goal: fps >= 0.95 x mediapipe_fps,
+and >= 30 where the detector alone allows it.
+
+Latency: from the image read (``capture_time``) to the end of the engine's tick for that
+frame. ``latency_ms_*``: the video paced at its own rate (``realtime``), as a camera
+delivers; ``flat_out_latency_ms_*``: the flat-out pass, where a frame waits its turn behind
+the one at the detector (two are kept there so it never idles).
+
+Per stage, ms a frame, everything in line in one thread: decode (and scale), MediaPipe, the
+landmark mapping, the hand stage (sanitizer, One Euro, features, buffer) and the rules, at
+each width (640x360, 1280x720).
 
 Jitter: on frames where the palm is still (under 3 cm/s after a 0.5 s centred smoothing),
 the RMS distance of the palm (what drives the robot) from that smoothed track, in mm, raw
@@ -13,40 +29,40 @@ distance from a short (0.17 s) centred smoothing while the palm moves (over 10 c
 camera sources' default (gesturefsm/hand/video.py CAMERA_FILTER) is the setting with the
 least still-palm jitter among those within 25% of the best at following the moving palm.
 (Raw camera depth jitters from frame to frame, so filtering brings the palm closer to
-both references.)
-Also: how straight the fingers of an open hand read with each landmark shape (image or
-world), on the open-hand stretches.
-
-The last line of stdout is JSON.
+both references.) Also: how straight the fingers of an open hand read with each landmark
+shape (image or world), on the open-hand stretches.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import os
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+from benchlib import bench_parser, emit
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from gesturefsm.hand.camera import CameraConfig, landmarks_to_hand, side_of  # noqa: E402
-from gesturefsm.hand.filters import HandFilter  # noqa: E402
-from gesturefsm.hand.frame import Frame  # noqa: E402
-from gesturefsm.hand.mediapipe_hands import open_detector  # noqa: E402
-from gesturefsm.hand.pipeline import HandPipeline  # noqa: E402
-from gesturefsm.hand.video import CAMERA_FILTER  # noqa: E402
-from gesturefsm.recognize.rules.deterministic import DeterministicRecognizer  # noqa: E402
-from gesturefsm.recognize.rules.gestureset import load_gestures  # noqa: E402
+from gesturefsm import shipped
+from gesturefsm.hand.camera import CameraConfig, landmarks_to_hand, side_of
+from gesturefsm.hand.filters import HandFilter
+from gesturefsm.hand.frame import Frame
+from gesturefsm.hand.mediapipe_hands import open_detector
+from gesturefsm.hand.pipeline import HandPipeline
+from gesturefsm.hand.video import CAMERA_FILTER, VideoSource
+from gesturefsm.machine.behaviour import load_behaviour
+from gesturefsm.machine.engine import Engine
+from gesturefsm.recognize.rules.deterministic import DeterministicRecognizer
+from gesturefsm.recognize.rules.gestureset import load_gestures
+from gesturefsm.robot.interface import open_robot
+from gesturefsm.robot.scene import load_scene
 
 os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
 import cv2  # noqa: E402
 
+ROOT = Path(__file__).resolve().parents[1]
 VIDEO = ROOT / ".." / "shared" / "data" / "video" / "hand.mp4"
+WARM = 5  # frames MediaPipe spends building its graph: not timed
 OPEN = [
     (0, 10),
     (40, 50),
@@ -64,8 +80,74 @@ OPEN = [
 ]  # read off the video by eye (tests/test_camera_video.py)
 
 
-def run_size(video: Path, width: int, complexity: int) -> tuple[dict, list]:
-    """Every frame at ``width``: ms per stage, and the detections (for the jitter study)."""
+def _scaled(img: np.ndarray, width: int) -> np.ndarray:
+    if img.shape[1] == width:
+        return img
+    return cv2.resize(img, (width, int(round(img.shape[0] * width / img.shape[1]))), interpolation=cv2.INTER_AREA)
+
+
+def rgb_images(video: Path, width: int, frames: int) -> list[np.ndarray]:
+    """The first ``frames`` images of ``video``, scaled to ``width`` and in RGB, as the detector takes them."""
+    cap = cv2.VideoCapture(str(video))
+    out = []
+    while len(out) < frames:
+        ok, img = cap.read()
+        if not ok:
+            break
+        out.append(cv2.cvtColor(_scaled(img, width), cv2.COLOR_BGR2RGB))
+    cap.release()
+    return out
+
+
+def detector_alone(images: list[np.ndarray], complexity: int, rate_hz: float) -> float:
+    """Frames a second of a fresh detector over ``images``, one after another."""
+    det = open_detector(complexity=complexity)
+    try:
+        for n, rgb in enumerate(images[:WARM]):
+            det.detect(rgb, int(n * 1000 / rate_hz))
+        c0 = time.perf_counter()
+        for n, rgb in enumerate(images[WARM:], WARM):
+            det.detect(rgb, int(n * 1000 / rate_hz))
+        return (len(images) - WARM) / (time.perf_counter() - c0)
+    finally:
+        det.close()
+
+
+def _engine() -> Engine:
+    scene = load_scene(shipped.path("scenes/pick_place.yaml"))
+    return Engine(load_behaviour(shipped.path("behaviours/thesis.yaml"), scene), scene, open_robot(scene.robot, scene))
+
+
+def end_to_end(video: Path, complexity: int, frames: int, realtime: bool) -> dict:
+    """The camera path into the engine, one tick per frame: its rate (frames/s) and the
+    latency from each image's capture to the end of its tick (ms)."""
+    engine = _engine()
+    latency, hands = [], 0
+    with VideoSource(video, width=640, complexity=complexity, realtime=realtime) as src:
+        engine.use_filter(src.default_filter)
+        for n, frame in enumerate(src):
+            if n == WARM:
+                c0 = time.perf_counter()
+            engine.step(frame.timestamp, [frame])
+            done = time.perf_counter()
+            if n >= WARM:
+                latency.append((done - src.capture_time(frame.id)) * 1e3)
+                hands += bool(frame.hands)
+            if n + 1 == frames:
+                break
+        counts = src.counts.as_dict()
+    engine.sim.close()
+    return {
+        "fps": (len(latency) - 1) / (done - c0) if len(latency) > 1 else float("nan"),
+        "latency_ms_p50": float(np.percentile(latency, 50)),
+        "latency_ms_p95": float(np.percentile(latency, 95)),
+        "hand_found_pct": 100.0 * hands / max(len(latency), 1),
+        "counts": counts,
+    }
+
+
+def run_size(video: Path, width: int, complexity: int, frames: int) -> tuple[dict, list]:
+    """Every stage in line in one thread at ``width``: ms per stage, and the detections (for the jitter study)."""
     cap = cv2.VideoCapture(str(video))
     fps = cap.get(cv2.CAP_PROP_FPS) or 30.0
     det = open_detector(complexity=complexity)
@@ -76,15 +158,12 @@ def run_size(video: Path, width: int, complexity: int) -> tuple[dict, list]:
     dets = []
     n = 0
     clock = time.perf_counter
-    while True:
+    while n < frames:
         c0 = clock()
         ok, img = cap.read()
         if not ok:
             break
-        if img.shape[1] != width:
-            img = cv2.resize(
-                img, (width, int(round(img.shape[0] * width / img.shape[1]))), interpolation=cv2.INTER_AREA
-            )
+        img = _scaled(img, width)
         rgb = cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
         c1 = clock()
         found = det.detect(rgb, int(n * 1000 / fps))
@@ -108,7 +187,8 @@ def run_size(video: Path, width: int, complexity: int) -> tuple[dict, list]:
         dets.append((found, w, h))
         n += 1
     det.close()
-    warm = slice(5, None)  # the first frames build MediaPipe's graph
+    cap.release()
+    warm = slice(WARM, None)
     stage = {k: round(float(np.mean(v[warm])), 3) for k, v in ms.items()}
     total = np.sum([v[warm] for v in ms.values()], axis=0)
     out = {
@@ -204,57 +284,112 @@ def shapes(dets: list) -> dict:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = bench_parser(__doc__)
     ap.add_argument("--video", default=str(VIDEO))
     ap.add_argument("--complexity", type=int, default=1, choices=[0, 1])
-    ap.add_argument("--sizes", default="640,1280", help="image widths to measure (16:9)")
+    ap.add_argument("--rounds", type=int, default=3, help="alternations of the detector alone and the whole path")
+    ap.add_argument("--frames", type=int, default=300, help="frames of each rate and latency pass")
+    ap.add_argument("--sizes", default="640,1280", help="image widths of the per-stage table (16:9)")
     args = ap.parse_args()
-    results, dets640 = {}, None
-    for width in [int(w) for w in args.sizes.split(",")]:
-        r, dets = run_size(Path(args.video), width, args.complexity)
-        results[f"{width}x{width * 9 // 16}"] = r
-        if dets640 is None:
-            dets640 = dets
+    video = Path(args.video)
+    rounds, frames, sizes = args.rounds, args.frames, [int(w) for w in args.sizes.split(",")]
+    if args.quick:
+        rounds, frames, sizes = 1, 30, sizes[:1]
+    rate_hz = cv2.VideoCapture(str(video)).get(cv2.CAP_PROP_FPS) or 30.0
+    images = rgb_images(video, 640, frames)
+    per_round = []
+    for r in range(rounds):
+        alone = detector_alone(images, args.complexity, rate_hz)
+        piped = end_to_end(video, args.complexity, frames, realtime=False)
+        per_round.append(
+            {
+                "mediapipe_fps": round(alone, 1),
+                "fps": round(piped["fps"], 1),
+                "ratio": round(piped["fps"] / alone, 3),
+                "flat_out_latency_ms_p50": round(piped["latency_ms_p50"], 1),
+                "flat_out_latency_ms_p95": round(piped["latency_ms_p95"], 1),
+                "load_avg_1min": round(os.getloadavg()[0], 2),
+            }
+        )
+        print(f"round {r + 1}: " + ", ".join(f"{k} {v}" for k, v in per_round[-1].items()), file=sys.stderr)
+    paced = end_to_end(video, args.complexity, frames, realtime=True)
+    print(
+        f"paced at {rate_hz:g} frames/s: {paced['fps']:.1f} frames/s, capture to tick "
+        f"p50 {paced['latency_ms_p50']:.1f} ms, p95 {paced['latency_ms_p95']:.1f} ms, camera {paced['counts']}",
+        file=sys.stderr,
+    )
+    stages, dets640 = {}, None
+    for width in sizes:
+        r, dets = run_size(video, width, args.complexity, 10**9 if not args.quick else frames)
+        stages[f"{width}x{width * 9 // 16}"] = r
+        dets640 = dets if dets640 is None else dets640
         print(
-            f"{width}x{width * 9 // 16}: {r['ms_per_frame']:.1f} ms a frame ({r['fps']:.1f} frames/s, "
+            f"in line {width}x{width * 9 // 16}: {r['ms_per_frame']:.1f} ms a frame ({r['fps']:.1f} frames/s, "
             f"p95 {r['p95_ms']:.1f} ms), hand in {r['hand_found_pct']}% of frames; per stage "
             + ", ".join(f"{k} {v:.2f}" for k, v in r["ms_per_stage"].items()),
             file=sys.stderr,
         )
-    grid = [(mc, b) for mc in (0.3, 0.5, 1.0, 2.0, 4.0) for b in (0.5, 2.0, 5.0, 10.0, 20.0)]
-    jit = jitter(dets640, 30.0, grid)
-    sh = shapes(dets640)
-    print(
-        f"still hand: {jit['still_frames']} frames, jitter {jit['raw_still_mm']} mm raw -> "
-        f"{jit['best']['still_mm']} mm with one-euro min_cutoff={jit['best']['min_cutoff']}, "
-        f"beta={jit['best']['beta']} (moving {jit['raw_moving_mm']} -> {jit['best']['moving_mm']} mm)",
-        file=sys.stderr,
-    )
-    for k, v in sh.items():
+
+    def median(key: str) -> float:
+        return round(float(np.median([r[key] for r in per_round])), 3)
+
+    figures = {
+        "fps": median("fps"),
+        "mediapipe_fps": median("mediapipe_fps"),
+        "fps_over_mediapipe_fps": median("ratio"),
+        "latency_ms_p50": round(paced["latency_ms_p50"], 1),
+        "latency_ms_p95": round(paced["latency_ms_p95"], 1),
+        "paced_fps": round(paced["fps"], 1),
+        "flat_out_latency_ms_p50": median("flat_out_latency_ms_p50"),
+        "flat_out_latency_ms_p95": median("flat_out_latency_ms_p95"),
+        "in_line_fps": stages[next(iter(stages))]["fps"],
+        "complexity": args.complexity,
+        "frames_per_pass": frames,
+        "rounds": per_round,
+        "paced_camera_counts": paced["counts"],
+        "sizes": stages,
+    }
+    if not args.quick:  # the jitter study needs the whole video's still and moving stretches
+        grid = [(mc, b) for mc in (0.3, 0.5, 1.0, 2.0, 4.0) for b in (0.5, 2.0, 5.0, 10.0, 20.0)]
+        jit = jitter(dets640, rate_hz, grid)
+        sh = shapes(dets640)
         print(
-            f"shape {k}: open-hand oc {v['open_hand_oc_mean']}, bone length CV {v['bone_length_cv_median']}",
+            f"still hand: {jit['still_frames']} frames, jitter {jit['raw_still_mm']} mm raw -> "
+            f"{jit['best']['still_mm']} mm with one-euro min_cutoff={jit['best']['min_cutoff']}, "
+            f"beta={jit['best']['beta']} (moving {jit['raw_moving_mm']} -> {jit['best']['moving_mm']} mm)",
             file=sys.stderr,
         )
-    first = next(iter(results.values()))
-    default = next(
-        r for r in jit["grid"] if (r["min_cutoff"], r["beta"]) == (CAMERA_FILTER.min_cutoff, CAMERA_FILTER.beta)
-    )
-    print(
-        json.dumps(
-            {
-                "ms_per_frame": first["ms_per_frame"],
-                "fps": first["fps"],
-                "sizes": results,
-                "complexity": args.complexity,
-                "load_avg_1min": round(os.getloadavg()[0], 2),
-                "jitter_still_raw_mm": jit["raw_still_mm"],
-                "jitter_still_filtered_mm": default["still_mm"],
-                "moving_raw_mm": jit["raw_moving_mm"],
-                "moving_filtered_mm": default["moving_mm"],
-                "jitter": jit,
-                "shapes": sh,
-            }
+        for k, v in sh.items():
+            print(
+                f"shape {k}: open-hand oc {v['open_hand_oc_mean']}, bone length CV {v['bone_length_cv_median']}",
+                file=sys.stderr,
+            )
+        default = next(
+            r for r in jit["grid"] if (r["min_cutoff"], r["beta"]) == (CAMERA_FILTER.min_cutoff, CAMERA_FILTER.beta)
         )
+        figures |= {
+            "jitter_still_raw_mm": jit["raw_still_mm"],
+            "jitter_still_filtered_mm": default["still_mm"],
+            "moving_raw_mm": jit["raw_moving_mm"],
+            "moving_filtered_mm": default["moving_mm"],
+            "jitter": jit,
+            "shapes": sh,
+        }
+    goal_fps = 0.95 * figures["mediapipe_fps"]
+    notes = {}
+    if figures["fps"] < goal_fps:
+        notes["fps"] = f"below 0.95 x the detector alone ({goal_fps:.1f}) in the median round"
+    if figures["mediapipe_fps"] < 30:
+        notes["mediapipe_fps"] = "the detector alone is under 30 frames/s here, so 30 end to end is out of reach"
+    emit(
+        "video",
+        figures,
+        args,
+        goals={
+            "fps": ">= 0.95 x mediapipe_fps, and >= 30 where mediapipe_fps allows",
+            "fps_over_mediapipe_fps": ">= 0.95",
+        },
+        notes=notes,
     )
 
 
