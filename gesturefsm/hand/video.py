@@ -2,9 +2,12 @@
 
 Each image goes through a landmark detector (:mod:`gesturefsm.hand.mediapipe_hands`) and
 the camera geometry (:mod:`gesturefsm.hand.camera`) into a :class:`Frame` like any other
-source's, so every later stage works on camera hands unchanged. Camera landmarks jitter,
-so these sources ask for One Euro filtering by default (``default_filter``; parameters
-chosen on shared/data/video/hand.mp4 by ``bench/video.py``).
+source's, so every later stage works on camera hands unchanged. The detector runs in a
+thread of its own (:mod:`gesturefsm.hand.detector_thread`) beside the decoding, the mapping
+and whatever consumes the frames, so a source runs at the detector's own rate.
+
+Camera landmarks jitter, so these sources ask for One Euro filtering by default
+(``default_filter``; parameters chosen on shared/data/video/hand.mp4 by ``bench/video.py``).
 """
 
 from __future__ import annotations
@@ -170,9 +173,10 @@ def _resize(cv2, img: np.ndarray, width: int | None) -> np.ndarray:
 
 @SOURCES.register("video")
 class VideoSource(CameraSource):
-    """The frames of a video file (anything OpenCV reads), timed by its frame rate; as fast
-    as they decode, or at the video's own rate with ``realtime``. ``width`` rescales each
-    image first (None: as recorded)."""
+    """The frames of a video file (anything OpenCV reads), timed by its frame rate: every
+    frame, in order, as fast as the detector allows, or at the video's own rate with
+    ``realtime`` (no image is read before its time). ``width`` rescales each image first
+    (None: as recorded)."""
 
     def __init__(
         self,
@@ -262,6 +266,10 @@ class VideoSource(CameraSource):
 @SOURCES.register("webcam")
 class WebcamSource(CameraSource):
     """A live camera (OpenCV index), timed by the clock at each grab.
+
+    A thread reads the camera as it delivers; the detector takes the newest image, and an
+    image still waiting when a newer one comes is dropped and counted (``counts``), so the
+    hands are never older than one detection.
 
     A camera that stops delivering frames: with ``reconnect`` (the dashboard) the source
     says so in ``problem``, yields nothing (so the engine sees the hand lost and holds the
