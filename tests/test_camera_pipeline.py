@@ -69,6 +69,18 @@ def test_a_pipelined_video_gives_the_in_line_detections_in_order(clip):
     assert all(c is not None for c in captured) and captured == sorted(captured) and captured[-1] < done
 
 
+def test_realtime_reads_no_image_before_its_time_in_the_file(clip):
+    with VideoSource(clip, realtime=True) as src:
+        frames = []
+        for f in src:
+            frames.append(f)
+            if len(frames) == 15:
+                break
+        read = [src.capture_time(f.id) for f in frames]
+    assert [f.id for f in frames] == list(range(15)) and src.counts.dropped == 0
+    assert all(r - read[0] >= f.timestamp - 1e-3 for r, f in zip(read, frames))
+
+
 def test_a_live_detector_drops_stale_images_keeps_order_and_the_newest(clip):
     """Images coming faster than the detector: the waiting one gives way to the newer."""
     det = open_detector(complexity=0)

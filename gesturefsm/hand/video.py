@@ -221,12 +221,12 @@ class VideoSource(CameraSource):
         # every frame, in order: LOOKAHEAD images at the detector, so it never waits for us
         worker = self._start_worker(newest_only=False)
         n, ended = 0, False
-        wall0 = time.perf_counter()
+        wall0 = 0.0  # when the first image was read: the file's time 0 on the wall clock
         try:
             while True:
                 timeout = None
                 while not ended and worker.in_flight < LOOKAHEAD:
-                    if self.realtime:  # an image is not read before its time in the file
+                    if self.realtime and n:  # an image is not read before its time in the file
                         wait = n / self.rate_hz - (time.perf_counter() - wall0)
                         if wait > 0:
                             if worker.in_flight:
@@ -237,6 +237,8 @@ class VideoSource(CameraSource):
                     if shot is None:
                         ended = True
                         break
+                    if n == 0:
+                        wall0 = shot.captured_s
                     worker.submit(shot)
                     n += 1
                 if worker.in_flight == 0:
