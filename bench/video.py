@@ -11,7 +11,8 @@ into the engine (hand stage, rules, machine, IK and the simulated arm), one engi
 frame, every frame in order. The two alternate for ``--rounds`` rounds on the first
 ``--frames`` frames, so both see the same load on a shared machine; the first 5 frames of
 each pass (MediaPipe building its graph) are not timed. Goal: fps >= 0.95 x mediapipe_fps,
-and >= 30 where the detector alone allows it.
+and >= 30 where the detector alone allows it. Results: bench/results/video.json (the full
+model), video_complexity0.json (``--complexity 0``, the lite one).
 
 Latency: from the image read (``capture_time``) to the end of the engine's tick for that
 frame. ``latency_ms_*``: the video paced at its own rate (``realtime``), as a camera
@@ -382,7 +383,7 @@ def main() -> None:
     if figures["mediapipe_fps"] < 30:
         notes["mediapipe_fps"] = "the detector alone is under 30 frames/s here, so 30 end to end is out of reach"
     emit(
-        "video",
+        "video" if args.complexity == 1 else f"video_complexity{args.complexity}",
         figures,
         args,
         goals={
