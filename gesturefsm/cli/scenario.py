@@ -54,6 +54,11 @@ def cmd_run(args) -> int:
             return recorder
     else:
         observe = None
+    if args.rerun:
+        from gesturefsm.ui.rerun_recording import check_output as check_rrd, recorder_for
+
+        check_rrd(args.rerun)
+        observe = _both(observe, recorder_for(args.rerun, sc.path))
     r = run(
         sc,
         seed=args.seed,
@@ -66,6 +71,8 @@ def cmd_run(args) -> int:
     )
     if tty:
         print(file=sys.stderr)
+    if args.rerun:
+        print(f"wrote {args.rerun} (gesturefsm view {args.rerun})", file=sys.stderr)
     if recorder is not None:
         from gesturefsm.robot.render import write_png
 
@@ -87,6 +94,13 @@ def cmd_run(args) -> int:
         lines.append(f"  task time: {r.task_s:.1f} s")
     emit(args, "\n".join(lines), r.as_dict())
     return EXIT_OK if r.success else EXIT_FAILED
+
+
+def _both(first, second):
+    """One ``observe(engine)`` of two (either may be None): the observers of both."""
+    if first is None:
+        return second
+    return lambda engine: [first(engine), second(engine)]
 
 
 def cmd_study(args) -> int:
@@ -152,6 +166,7 @@ def register(sub) -> None:
             "gesturefsm run pick_place",
             "gesturefsm run examples/drawer.yaml --log run.jsonl --json",
             "gesturefsm run pick_place --video run.gif --snapshot end.png",
+            "gesturefsm run pick_place --rerun run.rrd && gesturefsm view run.rrd",
         ],
     )
     r.add_argument("scenario", help="a scenario file, or a shipped example's name (pick_place)")
@@ -163,6 +178,7 @@ def register(sub) -> None:
     r.add_argument("--video-fps", type=float, default=10.0, help="frames per simulated second of --video")
     r.add_argument("--view-size", metavar="WxH", help="picture size of --video/--snapshot (default 480x360)")
     r.add_argument("--log", help="write every tick as JSON lines here")
+    r.add_argument("--rerun", metavar="OUT.rrd", help="record the run for Rerun's viewer (gesturefsm view OUT.rrd)")
     r.add_argument(
         "--robot",
         metavar="BACKEND[:CONFIG]",

@@ -73,6 +73,10 @@ class Tick:
     playback: Playback | None = None  # the behaviour's current path, when it has paths
     held: str | None = None  # what the tool holds
     selected: dict = field(default_factory=dict)  # side -> the gesture it shows now (its last frame)
+    joints: np.ndarray | None = None  # the joints the robot reached (rad); ``q`` is what was commanded
+    objects: dict = field(default_factory=dict)  # box name -> its position (m), where the robot observes it
+    hands: dict = field(default_factory=dict)  # side -> the latest processed frame's Hand (landmarks, palm)
+    workspace: str = ""  # the active workspace's name
 
 
 class Engine:
@@ -257,6 +261,10 @@ class Engine:
             self._playback(tool),
             self.sim.hold,
             dict(self.tops),
+            self.sim.q(),
+            {b.name: self.sim.box_position(b.name) for b in self.scene.boxes if self.sim.observes(b.name)},
+            {s: pf.hand for s, pf in ctx.hand.items() if pf.hand is not None},
+            ctx.mapping.workspace,
         )
         ctx.notes = []
         for obs in self.observers:

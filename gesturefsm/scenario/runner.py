@@ -114,16 +114,18 @@ def run(
     """Run one scenario; ``seed``/``skill`` override the operator's (for studies); ``robot``
     the backend. A robot on the wall clock (a real arm) paces the run at real time.
     ``observers`` see every tick too (a study counting the actions of a run); ``observe(engine)``
-    returns one more (e.g. a video recorder), whose ``finish()``, if it has one, is called
-    before the engine closes."""
+    returns one more or a list of them (e.g. a video recorder, a Rerun recording), whose
+    ``finish()``, if it has one, is called before the engine closes, and whose ``judged(t,
+    outcomes, final)``, if it has one, hears the criteria as they are judged."""
     engine = make_engine(sc, gui, robot)
     realtime = realtime or engine.sim.realtime
     watch = Watch(engine)
     engine.observers.append(watch)
     engine.observers.extend(observers)
-    extra = observe(engine) if observe is not None else None
-    if extra is not None:
-        engine.observers.append(extra)
+    extras = observe(engine) if observe is not None else []
+    extras = [e for e in (extras if isinstance(extras, list) else [extras]) if e is not None]
+    engine.observers.extend(extras)
+    judges = [e.judged for e in extras if hasattr(e, "judged")]
     logf = open(log_path, "w") if log_path else None
     if logf:
         engine.observers.append(lambda tick: logf.write(json.dumps(_log_row(tick)) + "\n"))
@@ -142,7 +144,10 @@ def run(
         if progress is not None and k % 100 == 0:
             progress(tick.t)
         if sc.failures and k % 10 == 0:
-            state["failed_by"] = [o for o in (c.evaluate(engine, watch, tick.t) for c in sc.failures) if o.ok]
+            judged = [c.evaluate(engine, watch, tick.t) for c in sc.failures]
+            for judge in judges:
+                judge(tick.t, judged)
+            state["failed_by"] = [o for o in judged if o.ok]
             if state["failed_by"]:
                 state["stopped"] = "failure criterion"
                 return True
@@ -158,6 +163,8 @@ def run(
         stopped, failed_by = state["stopped"], state["failed_by"]
         outcomes = [c.evaluate(engine, watch, t) for c in sc.criteria]
         ok = all(o.ok for o in outcomes) and not failed_by
+        for judge in judges:
+            judge(t, outcomes, final=True)
         return RunResult(
             ok,
             t,
@@ -173,8 +180,9 @@ def run(
     finally:
         if logf:
             logf.close()
-        if extra is not None and hasattr(extra, "finish"):
-            extra.finish()
+        for extra in extras:
+            if hasattr(extra, "finish"):
+                extra.finish()
         engine.close()
 
 

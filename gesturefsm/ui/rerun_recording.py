@@ -1,0 +1,503 @@
+"""A run as a Rerun recording (``.rrd``): the arm, the tool, the scene, the hands, the gestures
+and the machine on the simulated timeline, for ``--rerun FILE.rrd`` and ``gesturefsm view``.
+
+The recorder is an observer. The loop hands it each :class:`~gesturefsm.machine.engine.Tick`
+(or, without an engine, each hand frame with what the recognizer made of it); it copies the
+few arrays that may change later and queues them. Its own thread turns the queue into Rerun
+data in batches (one column send per entity for a batch of ticks), so the loop never waits
+for it. It reads what the tick carries and never commands anything.
+
+Entities: ``lbr_iiwa/...`` the arm from pybullet_data's URDF (its meshes, static) moved by one
+transform per joint under ``robot/joints``; ``scene/...`` the table, the workspace box, the
+objects, the tool's commanded and reached points and its path; ``hands/<side>`` the 21
+landmarks, bones coloured by the selected gesture, and the palm frame; ``gestures/<side>/...``
+per gesture its on/off and probability, ``unknown`` for abstentions; ``machine/state``,
+``machine/events``, ``safety`` and ``criteria`` as text logs (``safety/*`` and ``criteria/*``
+also as series). Timelines: ``sim`` (simulated seconds) and ``wall`` (when it happened).
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from gesturefsm.errors import ConfigError
+from gesturefsm.hand.frame import SIDES
+
+VIZ_MISSING = "--rerun needs the viz extra: pip install 'gesturefsm[viz]'"
+APP_ID = "gesturefsm"
+BATCH = 50  # ticks per column send: 0.5 s of a 100 Hz loop, a few ms of work for the thread
+NO_GESTURE = ("none", "no_hand")
+# where the operator's hand is drawn: the sensor frame (x right, y up, z towards the person)
+# turned to face the arm across the table (its x right -> world +y, y up -> +z, z -> +x)
+SENSOR_TO_WORLD = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+PALETTE = [
+    (230, 25, 75),
+    (60, 180, 75),
+    (255, 225, 25),
+    (0, 130, 200),
+    (245, 130, 48),
+    (145, 30, 180),
+    (70, 240, 240),
+    (240, 50, 230),
+    (210, 245, 60),
+    (250, 190, 212),
+    (0, 128, 128),
+    (170, 110, 40),
+]
+GREY = (160, 160, 160)
+# the 21 landmarks: the wrist, then each finger's mcp, pip, dip and tip (thumb first)
+BONE_STRIPS = [[0, 1 + 4 * f, 2 + 4 * f, 3 + 4 * f, 4 + 4 * f] for f in range(5)]
+
+
+def import_rerun():
+    """The ``rerun`` module, or a :class:`ConfigError` saying which extra brings it."""
+    try:
+        import rerun
+    except ImportError:
+        raise ConfigError(VIZ_MISSING, "--rerun") from None
+    return rerun
+
+
+def check_output(path: str, flag: str = "--rerun") -> None:
+    """Refuse, before the run starts, an output that is not ``.rrd`` or whose folder is missing."""
+    p = Path(path)
+    if p.suffix != ".rrd":
+        raise ConfigError(f"{path}: a Rerun recording ends in .rrd", flag)
+    if not p.parent.is_dir():
+        raise ConfigError(f"{path}: no folder {p.parent}", flag)
+    import_rerun()
+
+
+def landmarks(hand) -> np.ndarray:
+    """A hand's 21 landmarks (sensor frame, m): the wrist (the palm where the source has no wrist),
+    then each finger's mcp, pip, dip and tip."""
+    wrist = hand.wrist if np.isfinite(hand.wrist).all() else hand.palm_position
+    return np.vstack([wrist[None], hand.joints[:, 1:].reshape(20, 3)])
+
+
+def gesture_colour(name: str, names: list[str]) -> tuple[int, int, int]:
+    """The colour a gesture's bones and series are drawn in (grey for none and no hand)."""
+    if name in NO_GESTURE or name not in names:
+        return GREY
+    return PALETTE[names.index(name) % len(PALETTE)]
+
+
+@dataclass
+class Sample:
+    """What one tick (or one hand frame) showed, copied off the loop: the recorder's queue item."""
+
+    t: float
+    wall: float
+    hands: dict  # side -> (21, 3) landmarks, (3, 3) palm position, normal, direction
+    selected: dict  # side -> gesture
+    active: dict  # side -> {gesture: on}
+    probabilities: dict  # side -> {class: p}
+    events: list  # GestureEvent
+    robot: dict | None = None  # what only an engine's tick has (joints, tool, state, ...)
+    notes: list = field(default_factory=list)
+
+
+def sample_of_tick(tick) -> Sample:
+    """A :class:`Sample` of an engine tick (the arrays the tick shares with the loop copied)."""
+    return Sample(
+        tick.t,
+        time.time(),
+        {s: _hand_arrays(h) for s, h in tick.hands.items()},
+        dict(tick.selected),
+        tick.active,
+        tick.probabilities,
+        list(tick.events),
+        {
+            "joints": None if tick.joints is None else np.array(tick.joints, dtype=float),
+            "q": tick.q,
+            "target": tick.target,
+            "tool": np.array(tick.tool, dtype=float),
+            "state": tick.state,
+            "triggers": list(tick.triggers),
+            "safety": dict(tick.safety),
+            "objects": {k: np.array(v, dtype=float) for k, v in tick.objects.items()},
+            "held": getattr(tick.held, "name", tick.held),
+            "workspace": tick.workspace,
+            "manipulability": tick.manipulability,
+        },
+        list(tick.notes),
+    )
+
+
+def _hand_arrays(hand) -> tuple[np.ndarray, np.ndarray]:
+    return landmarks(hand).copy(), np.array([hand.palm_position, hand.palm_normal, hand.palm_direction])
+
+
+class RerunRecorder:
+    """Writes one run to ``path`` (``.rrd``) from its own thread; call it with each tick,
+    :meth:`judged` with criteria outcomes, :meth:`finish` at the end (it drains the queue)."""
+
+    def __init__(self, path: str, name: str = "run", gestures: list[str] | None = None, engine=None):
+        """``gestures``: the names whose series the recording has (their colours follow this
+        order); ``engine``: the run's engine, whose scene, arm and workspaces are logged once."""
+        rr = import_rerun()
+        self.rr = rr
+        self.path = str(path)
+        self.names = list(gestures or [])
+        self.rec = rr.RecordingStream(APP_ID, recording_id=None)
+        self.rec.save(self.path, default_blueprint=self.blueprint())
+        self.rec.send_recording_name(name)
+        self._queue: queue.SimpleQueue = queue.SimpleQueue()
+        self._batch: list[Sample] = []
+        self._last: dict = {}
+        self._path_seg = 0
+        self._joints = []
+        self._ws = {}
+        self.samples = 0
+        self.error: str | None = None
+        if engine is not None:
+            self._static(engine)
+        self._thread = threading.Thread(target=self._work, name="rerun-recorder", daemon=True)
+        self._thread.start()
+
+    # -- on the loop's thread: copy and queue, nothing more -----------------------------------
+    def __call__(self, tick) -> None:
+        """Queue one engine tick."""
+        self._queue.put(sample_of_tick(tick))
+
+    def frame(self, t: float, processed: dict, recs: dict | None = None, events=()) -> None:
+        """Queue one hand frame without an engine: ``processed`` side -> ProcessedFrame, ``recs``
+        side -> the recognizer's result for it (None: the hand stage only)."""
+        recs = recs or {}
+        self._queue.put(
+            Sample(
+                t,
+                time.time(),
+                {s: _hand_arrays(pf.hand) for s, pf in processed.items() if pf.hand is not None},
+                {s: r.top for s, r in recs.items()},
+                {s: dict(zip(r.names, r.active.tolist())) for s, r in recs.items()},
+                {
+                    s: dict(zip(r.names, r.probabilities.tolist()))
+                    for s, r in recs.items()
+                    if r.probabilities is not None
+                },
+                list(events),
+            )
+        )
+
+    def judged(self, t: float, outcomes, final: bool = False) -> None:
+        """Queue criteria as the runner judged them at ``t`` (``final``: the run's verdict)."""
+        self._queue.put(("judged", t, time.time(), [(o.criterion, o.ok, o.why, o.checked) for o in outcomes], final))
+
+    def finish(self) -> None:
+        """Write what is queued, close the file (the loop has stopped: this may wait)."""
+        self._queue.put(None)
+        self._thread.join()
+        self.rec.flush()
+        self.rec.disconnect()
+
+    # -- the recorder's thread ------------------------------------------------------------------
+    def _work(self) -> None:
+        while True:
+            item = self._queue.get()
+            try:
+                if item is None:
+                    self._flush()
+                    return
+                if isinstance(item, tuple):
+                    self._flush()
+                    self._criteria(*item[1:])
+                    continue
+                self.samples += 1
+                self._discrete(item)
+                self._batch.append(item)
+                if len(self._batch) >= BATCH:
+                    self._flush()
+            except Exception as e:  # a recording problem must not stop the run: said at the end
+                self.error = self.error or f"{type(e).__name__}: {e}"
+                self._batch = []
+
+    def _at(self, t: float, wall: float) -> None:
+        self.rec.set_time("sim", duration=t)
+        self.rec.set_time("wall", timestamp=wall)
+
+    def _text(self, entity: str, text: str, level: str = "INFO") -> None:
+        self.rec.log(entity, self.rr.TextLog(text, level=level))
+
+    def _discrete(self, s: Sample) -> None:
+        """What changes now and then: logged as it happens (transitions, events, safety, holds)."""
+        rr, last = self.rr, self._last
+        self._at(s.t, s.wall)
+        for e in s.events:
+            if e.kind in ("onset", "offset"):
+                self._text("machine/events", str(e).strip(), "DEBUG" if e.gesture in NO_GESTURE else "INFO")
+        for side in SIDES:
+            sel = s.selected.get(side)
+            if sel == "unknown" and last.get(("sel", side)) != "unknown":
+                self._text("machine/events", f"{s.t:8.3f} {side:5s} abstained (unknown)", "DEBUG")
+            last[("sel", side)] = sel
+            if side not in s.hands and last.get(("hand", side)):
+                self.rec.log(f"hands/{side}", rr.Clear(recursive=True))
+            last[("hand", side)] = side in s.hands
+        for kind, text in s.notes:
+            self._text("machine/events", f"{s.t:8.3f} {kind:5s} {text}", "DEBUG")
+        r = s.robot
+        if r is None:
+            return
+        if r["state"] != last.get("state"):
+            why = ", ".join(r["triggers"]) or "start"
+            before = last.get("state")
+            self._text("machine/state", f"{before} -> {r['state']} on {why}" if before else f"{r['state']} ({why})")
+            last["state"] = r["state"]
+        for k, on in r["safety"].items():
+            if bool(on) != last.get(("safety", k), False):
+                self._text("safety", f"{k} {'on' if on else 'off'} at {s.t:.2f} s", "WARN" if on else "INFO")
+                self.rec.log(f"safety/{k}", rr.Scalars(float(bool(on))))
+                last[("safety", k)] = bool(on)
+        if r["held"] != last.get("held"):
+            before = last.get("held")
+            self._text("scene/tool/holds", f"attached {r['held']}" if r["held"] else f"released {before}", "INFO")
+            for name in (before, r["held"]):
+                if name and name in self._ws.get("boxes", {}):
+                    colour = (250, 160, 40) if name == r["held"] else (50, 130, 230)
+                    self.rec.log(f"scene/objects/{name}", rr.Boxes3D.from_fields(colors=[colour]))
+            last["held"] = r["held"]
+        if r["workspace"] != last.get("workspace") and r["workspace"] in self._ws.get("spaces", {}):
+            c, half = self._ws["spaces"][r["workspace"]]
+            self.rec.log(
+                "scene/workspace",
+                rr.Boxes3D(centers=[c], half_sizes=[half], labels=[r["workspace"]], colors=[(90, 200, 90)]),
+            )
+            last["workspace"] = r["workspace"]
+
+    def _criteria(self, t: float, wall: float, outcomes: list, final: bool) -> None:
+        self._at(t, wall)
+        for name, ok, why, checked in outcomes:
+            if not final and not ok:
+                continue  # a failure criterion that does not hold yet: nothing happened
+            verdict = ("ok" if ok else "FAILED") if checked else "NOT CHECKED"
+            what = "criterion" if final else "failure criterion"
+            self._text("criteria", f"{what} [{verdict}] {name}: {why}", "INFO" if ok == final else "ERROR")
+            self.rec.log(f"criteria/{_part(name)}", self.rr.Scalars(float(ok)))
+
+    def _flush(self) -> None:
+        """One batch of samples as columns: one send per entity."""
+        batch, self._batch = self._batch, []
+        if not batch:
+            return
+        rr = self.rr
+        t = np.array([s.t for s in batch])
+        wall = np.array([s.wall for s in batch])
+        self._columns_of(batch, t, wall)
+        self._hands(batch, t, wall)
+        if batch[0].robot is not None:
+            self._robot(batch, t, wall)
+        del rr
+
+    def _index(self, t, wall):
+        rr = self.rr
+        return [rr.TimeColumn("sim", duration=t), rr.TimeColumn("wall", timestamp=wall)]
+
+    def _columns_of(self, batch: list[Sample], t, wall) -> None:
+        """Per gesture and side: on/off and probability; ``unknown`` when the recognizer abstained."""
+        rr = self.rr
+        for side in SIDES:
+            names = sorted({g for s in batch for g in s.active.get(side, {})})
+            for g in names:
+                on = [float(s.active[side][g]) if g in s.active.get(side, {}) else np.nan for s in batch]
+                self._series(f"gestures/{side}/on/{_part(g)}", t, wall, on)
+            probs = sorted({g for s in batch for g in s.probabilities.get(side, {})})
+            for g in probs:
+                p = [s.probabilities[side].get(g, np.nan) if side in s.probabilities else np.nan for s in batch]
+                self._series(f"gestures/{side}/p/{_part(g)}", t, wall, p)
+            if any(side in s.selected for s in batch):
+                unk = [float(s.selected.get(side) == "unknown") for s in batch]
+                self._series(f"gestures/{side}/unknown", t, wall, unk)
+        del rr
+
+    def _series(self, entity: str, t, wall, values) -> None:
+        rr = self.rr
+        if entity not in self._last.setdefault("series", set()):
+            name = entity.rsplit("/", 1)[-1]
+            colour = gesture_colour(name, self.names) if "/on/" in entity or "/p/" in entity else GREY
+            self.rec.log(entity, rr.SeriesLines(colors=[colour], names=[name]), static=True)
+            self._last["series"].add(entity)
+        self.rec.send_columns(entity, indexes=self._index(t, wall), columns=rr.Scalars.columns(scalars=values))
+
+    def _hands(self, batch: list[Sample], t, wall) -> None:
+        """Each hand: its 21 landmarks, five bone strips in the selected gesture's colour, the palm frame."""
+        rr = self.rr
+        for side in SIDES:
+            rows = [(i, s.hands[side], s.selected.get(side, "none")) for i, s in enumerate(batch) if side in s.hands]
+            if not rows:
+                continue
+            idx = [i for i, _, _ in rows]
+            n = len(rows)
+            pts = np.concatenate([lm for _, (lm, _), _ in rows])
+            colours = [gesture_colour(g, self.names) for _, _, g in rows]
+            index = self._index(t[idx], wall[idx])
+            self.rec.send_columns(
+                f"hands/{side}/landmarks",
+                indexes=index,
+                columns=rr.Points3D.columns(positions=pts, colors=np.repeat(colours, 21, axis=0)).partition([21] * n),
+            )
+            strips = [lm[chain] for _, (lm, _), _ in rows for chain in BONE_STRIPS]
+            self.rec.send_columns(
+                f"hands/{side}/bones",
+                indexes=index,
+                columns=rr.LineStrips3D.columns(strips=strips, colors=np.repeat(colours, 5, axis=0)).partition([5] * n),
+            )
+            palm = np.array([p for _, (_, p), _ in rows])  # (n, 3, 3): position, normal, direction
+            side_axis = np.cross(palm[:, 2], palm[:, 1])
+            origins = np.repeat(palm[:, 0], 3, axis=0)
+            vectors = 0.05 * np.stack([palm[:, 2], palm[:, 1], side_axis], axis=1).reshape(-1, 3)
+            self.rec.send_columns(
+                f"hands/{side}/palm",
+                indexes=index,
+                columns=rr.Arrows3D.columns(
+                    origins=origins, vectors=vectors, colors=np.tile([(255, 0, 0), (0, 0, 255), (0, 200, 0)], (n, 1))
+                ).partition([3] * n),
+            )
+
+    def _robot(self, batch: list[Sample], t, wall) -> None:
+        """The arm's joints, the tool's commanded and reached points and path, the objects' poses."""
+        rr = self.rr
+        index = self._index(t, wall)
+        q = np.array([s.robot["joints"] if s.robot["joints"] is not None else s.robot["q"] for s in batch])
+        for i, joint in enumerate(self._joints):
+            self.rec.send_columns(
+                f"robot/joints/{joint.name}", indexes=index, columns=joint.compute_transform_columns(q[:, i])
+            )
+        tool = np.array([s.robot["tool"] for s in batch])
+        target = np.array([s.robot["target"] for s in batch])
+        self.rec.send_columns(
+            "scene/tool/reached", indexes=index, columns=rr.Points3D.columns(positions=tool).partition([1] * len(batch))
+        )
+        self.rec.send_columns(
+            "scene/tool/commanded",
+            indexes=index,
+            columns=rr.Points3D.columns(positions=target).partition([1] * len(batch)),
+        )
+        # the path so far: one strip per batch, each its own entity, so every segment logged before
+        # the time cursor shows and none after it
+        prev = self._last.get("tool")
+        seg = tool if prev is None else np.vstack([prev[None], tool])
+        self._at(batch[-1].t, batch[-1].wall)
+        self.rec.log(f"scene/tool/path/{self._path_seg:05d}", rr.LineStrips3D([seg], colors=[(250, 160, 40)]))
+        self._path_seg += 1
+        self._last["tool"] = tool[-1]
+        self._series("robot/manipulability", t, wall, [s.robot["manipulability"] for s in batch])
+        for name in sorted({k for s in batch for k in s.robot["objects"]}):
+            rows = [(i, s.robot["objects"][name]) for i, s in enumerate(batch) if name in s.robot["objects"]]
+            idx = [i for i, _ in rows]
+            self.rec.send_columns(
+                f"scene/objects/{name}",
+                indexes=self._index(t[idx], wall[idx]),
+                columns=rr.Transform3D.columns(translation=np.array([p for _, p in rows])),
+            )
+
+    # -- once, before the first tick -------------------------------------------------------
+    def _static(self, engine) -> None:
+        """The arm (URDF meshes), the table, drawers and buttons, the boxes' shapes, the workspaces,
+        where the hands are drawn."""
+        from rerun.urdf import UrdfTree
+
+        from gesturefsm.robot.model import base_urdf_path
+
+        rr, rec, scene = self.rr, self.rec, engine.scene
+        urdf = base_urdf_path()
+        rec.log_file_from_path(urdf, static=True)
+        tree = UrdfTree.from_file_path(urdf)
+        # the URDF's root link is the robot's base frame, which is the world here
+        rec.log("robot/base", rr.Transform3D(parent_frame="tf#/", child_frame=tree.root_link().name), static=True)
+        self._joints = [j for j in tree.joints() if j.joint_type in ("revolute", "continuous", "prismatic")][:7]
+        tb = scene.table
+        rec.log(
+            "scene/table",
+            rr.Boxes3D(centers=[tb.center], half_sizes=[tb.size / 2], colors=[(150, 125, 100)], fill_mode="solid"),
+            static=True,
+        )
+        self._ws = {
+            "boxes": {b.name: b for b in scene.boxes},
+            "spaces": {
+                n: (w.box_start + w.box_size / 2, w.box_size / 2) for n, w in engine.ctx.mapping.workspaces.items()
+            },
+        }
+        for b in scene.boxes:
+            rec.log(
+                f"scene/objects/{b.name}",
+                rr.Boxes3D(half_sizes=[b.size / 2], labels=[b.name], colors=[(50, 130, 230)], fill_mode="solid"),
+                static=True,
+            )
+            rec.log(f"scene/objects/{b.name}", rr.Transform3D(translation=b.position))
+            if b.goal is not None:
+                rec.log(
+                    f"scene/goals/{b.name}",
+                    rr.Boxes3D(centers=[b.goal.center], half_sizes=[b.goal.size / 2], colors=[(60, 200, 60)]),
+                    static=True,
+                )
+        for d in scene.drawers:
+            rec.log(
+                f"scene/drawers/{d.name}",
+                rr.Boxes3D(
+                    centers=[d.position + d.axis_vec * (-d.size[0] / 2) + [0, 0, d.size[2] / 2]],
+                    half_sizes=[np.abs(_yawed(d.size, d.axis_vec)) / 2],
+                    labels=[d.name],
+                    colors=[(120, 120, 120)],
+                ),
+                static=True,
+            )
+        for b in scene.buttons:
+            rec.log(
+                f"scene/buttons/{b.name}",
+                rr.Boxes3D(
+                    centers=[b.position + [0, 0, b.size / 4]],
+                    half_sizes=[[b.size / 2, b.size / 2, b.size / 4]],
+                    labels=[b.name],
+                    colors=[(200, 40, 40)],
+                    fill_mode="solid",
+                ),
+                static=True,
+            )
+        far = tb.center[0] + tb.size[0] / 2 + 0.35  # across the table from the arm, where a person stands
+        rec.log("hands", rr.Transform3D(translation=[far, 0.0, 0.0], mat3x3=SENSOR_TO_WORLD), static=True)
+
+    def blueprint(self):
+        """The layout a person sees on opening the file: the 3-D scene big, and beside it the gesture
+        series, the machine's state log and the events."""
+        import rerun.blueprint as rrb
+
+        scene = rrb.Spatial3DView(
+            name="scene",
+            origin="/",
+            contents=["+ /scene/**", "+ /hands/**", "+ /lbr_iiwa/**", "- /lbr_iiwa/collision_geometries/**"],
+        )
+        side = rrb.Vertical(
+            rrb.TimeSeriesView(name="gestures", origin="/gestures"),
+            rrb.TextLogView(name="machine", contents=["+ /machine/state", "+ /safety", "+ /criteria"]),
+            rrb.TextLogView(name="events", contents=["+ /machine/events", "+ /scene/tool/holds"]),
+            row_shares=[2, 1, 1],
+        )
+        return rrb.Blueprint(rrb.Horizontal(scene, side, column_shares=[3, 2]), collapse_panels=True)
+
+
+def _yawed(size: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """A drawer's (depth, width, height) as world (x, y, z) extents for its slide axis."""
+    return np.array([size[0], size[1], size[2]]) if abs(axis[0]) >= abs(axis[1]) else np.array(size[[1, 0, 2]])
+
+
+def _part(name: str) -> str:
+    """A name as one entity-path part (criteria are sentences)."""
+    import re
+
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", name).strip("_") or "_"
+
+
+def recorder_for(path: str, name: str):
+    """``observe(engine)`` for :func:`gesturefsm.scenario.runner.run`: a recorder of that run."""
+
+    def observe(engine) -> RerunRecorder:
+        return RerunRecorder(path, name, engine.behaviour.gestures.names, engine)
+
+    return observe
