@@ -35,6 +35,17 @@ def cmd_diagram(args) -> int:
     return EXIT_OK
 
 
+def cmd_view(args) -> int:
+    """Open a Rerun recording (``--rerun OUT.rrd``) in Rerun's viewer; exit with the viewer's code."""
+    import subprocess
+
+    from gesturefsm.ui.rerun_recording import viewer_command
+
+    cmd = viewer_command(args.recording, web=args.web)
+    print(f"opening {args.recording}: {' '.join(cmd)}", file=sys.stderr)
+    return subprocess.call(cmd)
+
+
 def register(sub) -> None:
     """Add this module's commands to the ``gesturefsm`` parser."""
     c = command(
@@ -66,3 +77,18 @@ def register(sub) -> None:
     d.add_argument("-o", "--out", required=True, help="out.md (mermaid), out.svg or out.png (graphviz)")
     d.add_argument("--scene", help="scene whose objects and workspaces the behaviour may name")
     d.set_defaults(func=cmd_diagram)
+
+    v = command(
+        sub,
+        "view",
+        "open a Rerun recording (run --rerun OUT.rrd) in Rerun's viewer",
+        "Open a recording made with --rerun in Rerun's viewer: the arm, the hand and the scene in 3-D, the "
+        "gesture series and the machine's state log, on the simulated timeline. The native viewer needs a "
+        "display; --web serves the viewer to a browser instead. Exit 2 when there is no viewer (pip install "
+        "'gesturefsm[viz]').",
+        ["gesturefsm view run.rrd", "gesturefsm view run.rrd --web"],
+        json=False,
+    )
+    v.add_argument("recording", help="a .rrd file")
+    v.add_argument("--web", action="store_true", help="serve the web viewer (open the address it prints)")
+    v.set_defaults(func=cmd_view)

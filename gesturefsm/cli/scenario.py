@@ -115,6 +115,14 @@ def cmd_study(args) -> int:
     sc = load_scenario(path)  # bad files fail here, before any worker starts
     if args.gestures:
         sc.use_gestures(args.gestures)
+    if args.rerun:
+        from gesturefsm.ui.rerun_recording import import_rerun
+
+        import_rerun()
+        try:
+            os.makedirs(args.rerun, exist_ok=True)
+        except OSError as e:
+            raise ConfigError(f"{args.rerun}: {e.strerror}", "--rerun") from None
     out = run_study(
         path,
         args.operators,
@@ -129,6 +137,7 @@ def cmd_study(args) -> int:
         hands_users=args.hands_users.split(",") if args.hands_users else None,
         progress=reporter("study", "runs"),
         snapshots=args.snapshots,
+        rerun=args.rerun,
     )
     below = args.min_success is not None and out["success_rate"] < args.min_success
     human = study_text(out)
@@ -207,6 +216,7 @@ def register(sub) -> None:
             "gesturefsm study button --operators 20 --skills novice,default,expert",
             "gesturefsm study examples/pick_place.yaml --operators 4 --workers 2 --json",
             "gesturefsm study button --operators 3 --snapshots ends/",
+            "gesturefsm study button --operators 3 --rerun runs/",
             "gesturefsm study button --operators 4 --min-success 0.75",
             "gesturefsm study button --hands ../shared/data/mmhgr --hands-labels examples/labels/mmhgr_hands.yaml",
             "gesturefsm study pick_place --hands ../shared/data/mmhgr/user_15 --hands-labels "
@@ -241,6 +251,11 @@ def register(sub) -> None:
         "--snapshots",
         metavar="DIR",
         help="a PNG of each run's scene at its end, drawn offscreen: DIR/[PERSON-]SEED-pass|fail.png",
+    )
+    st.add_argument(
+        "--rerun",
+        metavar="DIR",
+        help="a Rerun recording of each run: DIR/[PERSON-]SEED-pass|fail.rrd (gesturefsm view FILE)",
     )
     st.add_argument(
         "--min-success",

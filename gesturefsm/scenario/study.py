@@ -81,7 +81,7 @@ def asked_for(script: list[dict]) -> dict[str, int]:
 
 
 def _one(args: tuple) -> dict:
-    path, seed, skill, hands, model, snapshots, gestures = (tuple(args) + (None,) * 4)[:7]
+    path, seed, skill, hands, model, snapshots, gestures, rerun = (tuple(args) + (None,) * 5)[:8]
     from gesturefsm.scenario.runner import run
     from gesturefsm.scenario.spec import load_scenario
 
@@ -96,18 +96,29 @@ def _one(args: tuple) -> dict:
     count = ActionCount(sc.behaviour)
     recorder = []
 
-    def observe(engine):  # the scene at the end of the run, drawn offscreen
-        from gesturefsm.robot.render import Recorder
+    who = f"{hands['hands_user']}-" if hands else ""
+    rrd = Path(rerun) / f"{who}{seed:03d}.rrd" if rerun else None
 
-        recorder.append(Recorder(engine.sim, keep_all=False))
-        return recorder[0]
+    def observe(engine):  # the scene at the end of the run, drawn offscreen; the run for Rerun
+        out = []
+        if snapshots:
+            from gesturefsm.robot.render import Recorder
 
-    r = run(sc, seed=seed, skill=skill, observers=[count], observe=observe if snapshots else None)
+            recorder.append(Recorder(engine.sim, keep_all=False))
+            out.append(recorder[0])
+        if rrd is not None:
+            from gesturefsm.ui.rerun_recording import recorder_for
+
+            out.append(recorder_for(str(rrd), f"{who}{seed:03d} {skill}")(engine))
+        return out
+
+    r = run(sc, seed=seed, skill=skill, observers=[count], observe=observe if snapshots or rerun else None)
+    if rrd is not None:  # named for its outcome, as the snapshots are, once it is known
+        rrd = rrd.replace(rrd.with_name(f"{rrd.stem}-{'pass' if r.success else 'fail'}.rrd"))
     snapshot = None
     if recorder and recorder[0].last is not None:
         from gesturefsm.robot.render import write_png
 
-        who = f"{hands['hands_user']}-" if hands else ""
         snapshot = str(
             write_png(recorder[0].last, Path(snapshots) / f"{who}{seed:03d}-{'pass' if r.success else 'fail'}.png")
         )
@@ -141,6 +152,7 @@ def _one(args: tuple) -> dict:
         "action_log": count.log,
         "failed": [o.criterion for o in r.criteria if not o.ok] + [o.criterion for o in r.failed_by],
         **({"snapshot": snapshot} if snapshot else {}),
+        **({"rerun": str(rrd)} if rrd else {}),
     }
 
 
@@ -178,13 +190,15 @@ def run_study(
     progress=None,
     snapshots: str | None = None,
     gestures: str | dict[str, str] | None = None,
+    rerun: str | None = None,
 ) -> dict:
     """Run ``operators`` seeded operators of ``path``; with ``hands`` (a folder of recorded hands,
     read through the label map ``hands_labels``), that many for every person in it (or in
     ``hands_users``), each a row of ``per_hands``. ``model`` replaces the scenario's recognizer
     with a trained static model; ``models`` gives one per person (trained without them).
     ``progress(done, total)`` is called as runs finish. ``snapshots``: a folder where each run
-    leaves a picture of its scene at the end (``<person>-<seed>-pass|fail.png``). ``gestures``: a
+    leaves a picture of its scene at the end (``<person>-<seed>-pass|fail.png``); ``rerun``: a folder
+    where each run leaves its Rerun recording (``<person>-<seed>-pass|fail.rrd``). ``gestures``: a
     gesture file in place of the behaviour's, or one per person (e.g. calibrated to them)."""
     from gesturefsm.scenario.spec import load_scenario
 
@@ -224,7 +238,7 @@ def run_study(
         g = gestures.get(user) if isinstance(gestures, dict) else gestures
         if isinstance(gestures, dict) and g is None:
             raise ConfigError(f"no gesture file for {user} (given for {', '.join(gestures)})", "gestures")
-        jobs += [(str(path), seed0 + i, skills[i % len(skills)], cfg, m, snapshots, g) for i in range(operators)]
+        jobs += [(str(path), seed0 + i, skills[i % len(skills)], cfg, m, snapshots, g, rerun) for i in range(operators)]
     operators = len(jobs)
     rows: list[dict] = []
     if progress is not None:

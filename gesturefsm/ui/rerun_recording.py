@@ -18,6 +18,7 @@ also as series). Timelines: ``sim`` (simulated seconds) and ``wall`` (when it ha
 
 from __future__ import annotations
 
+import logging
 import queue
 import threading
 import time
@@ -191,11 +192,14 @@ class RerunRecorder:
         self._queue.put(("judged", t, time.time(), [(o.criterion, o.ok, o.why, o.checked) for o in outcomes], final))
 
     def finish(self) -> None:
-        """Write what is queued, close the file (the loop has stopped: this may wait)."""
+        """Write what is queued, close the file (the loop has stopped: this may wait). A problem
+        the thread met is logged as a warning: the run itself is not lost for it."""
         self._queue.put(None)
         self._thread.join()
         self.rec.flush()
         self.rec.disconnect()
+        if self.error:
+            logging.getLogger(__name__).warning("%s: recording incomplete: %s", self.path, self.error)
 
     # -- the recorder's thread ------------------------------------------------------------------
     def _work(self) -> None:
@@ -267,7 +271,9 @@ class RerunRecorder:
             c, half = self._ws["spaces"][r["workspace"]]
             self.rec.log(
                 "scene/workspace",
-                rr.Boxes3D(centers=[c], half_sizes=[half], labels=[r["workspace"]], colors=[(90, 200, 90)]),
+                rr.Boxes3D(
+                    centers=[c], half_sizes=[half], labels=[f"workspace {r['workspace']}"], colors=[(90, 200, 90)]
+                ),
             )
             last["workspace"] = r["workspace"]
 
@@ -286,14 +292,12 @@ class RerunRecorder:
         batch, self._batch = self._batch, []
         if not batch:
             return
-        rr = self.rr
         t = np.array([s.t for s in batch])
         wall = np.array([s.wall for s in batch])
         self._columns_of(batch, t, wall)
         self._hands(batch, t, wall)
         if batch[0].robot is not None:
             self._robot(batch, t, wall)
-        del rr
 
     def _index(self, t, wall):
         rr = self.rr
@@ -301,7 +305,6 @@ class RerunRecorder:
 
     def _columns_of(self, batch: list[Sample], t, wall) -> None:
         """Per gesture and side: on/off and probability; ``unknown`` when the recognizer abstained."""
-        rr = self.rr
         for side in SIDES:
             names = sorted({g for s in batch for g in s.active.get(side, {})})
             for g in names:
@@ -314,7 +317,6 @@ class RerunRecorder:
             if any(side in s.selected for s in batch):
                 unk = [float(s.selected.get(side) == "unknown") for s in batch]
                 self._series(f"gestures/{side}/unknown", t, wall, unk)
-        del rr
 
     def _series(self, entity: str, t, wall, values) -> None:
         rr = self.rr
@@ -472,6 +474,8 @@ class RerunRecorder:
             name="scene",
             origin="/",
             contents=["+ /scene/**", "+ /hands/**", "+ /lbr_iiwa/**", "- /lbr_iiwa/collision_geometries/**"],
+            # from behind the operator's hand, looking across the table at the arm
+            eye_controls=rrb.EyeControls3D(position=[2.3, -0.9, 1.0], look_target=[0.5, 0.0, 0.2], eye_up=[0, 0, 1]),
         )
         side = rrb.Vertical(
             rrb.TimeSeriesView(name="gestures", origin="/gestures"),
@@ -479,7 +483,9 @@ class RerunRecorder:
             rrb.TextLogView(name="events", contents=["+ /machine/events", "+ /scene/tool/holds"]),
             row_shares=[2, 1, 1],
         )
-        return rrb.Blueprint(rrb.Horizontal(scene, side, column_shares=[3, 2]), collapse_panels=True)
+        return rrb.Blueprint(
+            rrb.Horizontal(scene, side, column_shares=[3, 2]), rrb.TimePanel(timeline="sim"), collapse_panels=True
+        )
 
 
 def _yawed(size: np.ndarray, axis: np.ndarray) -> np.ndarray:
@@ -501,3 +507,31 @@ def recorder_for(path: str, name: str):
         return RerunRecorder(path, name, engine.behaviour.gestures.names, engine)
 
     return observe
+
+
+def viewer_command(path: str, web: bool = False) -> list[str]:
+    """The command that opens ``path`` in Rerun's viewer (native, or served to a browser with
+    ``web``); a :class:`ConfigError` saying how to get one where there is none, or, for the
+    native viewer, where there is no display."""
+    import os
+    import shutil
+    import sys
+
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError("no such file", path)
+    if p.suffix != ".rrd":
+        raise ConfigError("not a Rerun recording (.rrd)", path)
+    beside = Path(sys.executable).parent / "rerun"  # the venv's, when it is not on PATH
+    exe = shutil.which("rerun") or (str(beside) if beside.is_file() else None)
+    if exe is None:
+        raise ConfigError(
+            "no Rerun viewer installed: pip install 'gesturefsm[viz]' brings one (the rerun command)", path
+        )
+    if web:
+        return [exe, "--web-viewer", str(p)]
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise ConfigError(
+            "the viewer needs a display (DISPLAY is not set): gesturefsm view --web serves it to a browser", path
+        )
+    return [exe, str(p)]
