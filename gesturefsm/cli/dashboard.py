@@ -36,8 +36,21 @@ def cmd_dashboard(args) -> int:
     from gesturefsm import shipped
 
     scenario = str(shipped.scenario(args.scenario)) if args.scenario else None
+    if args.rerun:
+        from gesturefsm.ui.rerun_recording import check_output
+
+        check_output(args.rerun)
     loop, what, problem = build(source, args.file, scenario, args.scene, args.behaviour, camera=camera, robot=robot)
+    rrd = None
+    if args.rerun and loop is not None:
+        from gesturefsm.ui.rerun_recording import recorder_for
+
+        rrd = recorder_for(args.rerun, what)(loop.engine)
+        loop.engine.observers.append(rrd)
     Dashboard(loop, what, problem=problem).run()
+    if rrd is not None:
+        rrd.finish()
+        print(f"wrote {args.rerun} (gesturefsm view {args.rerun})", file=sys.stderr)
     if problem:  # said in the app; the shell hears it too
         print(f"dashboard: {problem}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -57,6 +70,7 @@ def register(sub) -> None:
             "gesturefsm dashboard --scenario drawer",
             "gesturefsm dashboard --file run.npz",
             "gesturefsm dashboard --source webcam",
+            "gesturefsm dashboard --scenario drawer --rerun session.rrd",
         ],
         json=False,
     )
@@ -72,4 +86,5 @@ def register(sub) -> None:
     db.add_argument("--scene")
     db.add_argument("--behaviour")
     db.add_argument("--robot", metavar="BACKEND[:CONFIG]", help="robot backend: sim (default) or ros2[:CONFIG]")
+    db.add_argument("--rerun", metavar="OUT.rrd", help="record the session for Rerun's viewer (gesturefsm view)")
     db.set_defaults(func=cmd_dashboard)

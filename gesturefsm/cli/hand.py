@@ -17,6 +17,7 @@ def cmd_replay(args) -> int:
     """Run the hand stage over a source and report what came through."""
     from gesturefsm.hand.pipeline import HandPipeline
 
+    rrd = _rerun(args, "replay")
     src = open_source(args)
     pipe = HandPipeline(filter_factory=filter_factory(args, src))
     sides = {"left": 0, "right": 0}
@@ -25,6 +26,8 @@ def cmd_replay(args) -> int:
     wall0 = time.perf_counter()
     with src:
         for step in pipe.run(src):
+            if rrd is not None:
+                rrd.frame(step.frame.timestamp, step.processed)
             for side in step.processed:
                 sides[side] += 1
             if step.frame.label:
@@ -33,6 +36,9 @@ def cmd_replay(args) -> int:
                 t_first = step.frame.timestamp if t_first is None else t_first
                 t_last = step.frame.timestamp
     wall = time.perf_counter() - wall0
+    if rrd is not None:
+        rrd.finish()
+        print(f"wrote {args.rerun} (gesturefsm view {args.rerun})", file=sys.stderr)
     stats = pipe.stats()
     sim_s = (t_last - t_first) if t_first is not None else 0.0
     out = {
@@ -55,6 +61,16 @@ def cmd_replay(args) -> int:
         human += "\n  labels: " + ", ".join(f"{k} {v}" for k, v in sorted(labels.items()))
     emit(args, human, out)
     return EXIT_OK
+
+
+def _rerun(args, what: str, gestures=None):
+    """The Rerun recorder of ``--rerun OUT.rrd`` (None without the flag), checked before the source opens."""
+    if not args.rerun:
+        return None
+    from gesturefsm.ui.rerun_recording import RerunRecorder, check_output
+
+    check_output(args.rerun)
+    return RerunRecorder(args.rerun, f"{what} {args.file or args.source}", gestures)
 
 
 def cmd_record(args) -> int:
@@ -114,6 +130,11 @@ def cmd_recognize(args) -> int:
 
     gs = load_gestures(args.gestures)
     recognizer = recognizer_for_model_dir(gs, args.model)
+    rrd = _rerun(args, "recognize", gs.names)
+    if rrd is not None:
+        from gesturefsm.ui.rerun_recording import RecordingRecognizer
+
+        recognizer = RecordingRecognizer(recognizer, rrd)
     src = open_source(args)
     pipe = HandPipeline(filter_factory=filter_factory(args, src))
     summary = TraceSummary()
@@ -127,6 +148,9 @@ def cmd_recognize(args) -> int:
     finally:
         if to_file:
             out.close()
+        if rrd is not None:
+            rrd.finish()
+            print(f"wrote {args.rerun} (gesturefsm view {args.rerun})", file=sys.stderr)
     print(f"{type(src).__name__}: {summary.text()}", file=sys.stderr)
     if args.json:
         print(json.dumps({"source": type(src).__name__, **summary.as_dict(), **pipe.stats()}))
@@ -240,10 +264,12 @@ def register(sub) -> None:
             "gesturefsm replay --source synthetic --seed 3 --json",
             "gesturefsm replay ../shared/data/guinevere/01/tap-1.json",
             "gesturefsm replay run.npz --realtime --filter one-euro:min_cutoff=1,beta=5",
+            "gesturefsm replay ../shared/data/guinevere/01/tap-1.json --rerun tap.rrd",
         ],
         source=True,
     )
     r.add_argument("recording", nargs="?", help="shorthand for --file RECORDING")
+    r.add_argument("--rerun", metavar="OUT.rrd", help="the hands, frame by frame, for Rerun (gesturefsm view)")
     r.set_defaults(func=cmd_replay)
 
     rec = command(
@@ -292,6 +318,7 @@ def register(sub) -> None:
     rz.add_argument("--model", help="a trained static or dynamic model folder in place of the rules")
     rz.add_argument("--side", choices=["left", "right"], default="right", help="whose selection to report")
     rz.add_argument("--jsonl", metavar="OUT", help="write the per-frame lines here instead of stdout")
+    rz.add_argument("--rerun", metavar="OUT.rrd", help="the hands and gesture series for Rerun (gesturefsm view)")
     rz.set_defaults(func=cmd_recognize)
 
     f = command(

@@ -157,8 +157,12 @@ class RerunRecorder:
         self._ws = {}
         self.samples = 0
         self.error: str | None = None
+        far = 0.0
         if engine is not None:
             self._static(engine)
+            tb = engine.scene.table
+            far = tb.center[0] + tb.size[0] / 2 + 0.35  # across the table from the arm, where a person stands
+        self.rec.log("hands", rr.Transform3D(translation=[far, 0.0, 0.0], mat3x3=SENSOR_TO_WORLD), static=True)
         self._thread = threading.Thread(target=self._work, name="rerun-recorder", daemon=True)
         self._thread.start()
 
@@ -462,8 +466,6 @@ class RerunRecorder:
                 ),
                 static=True,
             )
-        far = tb.center[0] + tb.size[0] / 2 + 0.35  # across the table from the arm, where a person stands
-        rec.log("hands", rr.Transform3D(translation=[far, 0.0, 0.0], mat3x3=SENSOR_TO_WORLD), static=True)
 
     def blueprint(self):
         """The layout a person sees on opening the file: the 3-D scene big, and beside it the gesture
@@ -498,6 +500,23 @@ def _part(name: str) -> str:
     import re
 
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", name).strip("_") or "_"
+
+
+class RecordingRecognizer:
+    """A recognizer whose every update is also handed to a recorder with the frame's hands: how a
+    recording sees ``gesturefsm recognize`` (no engine) without the trace changing."""
+
+    def __init__(self, recognizer, recorder: RerunRecorder):
+        self.inner, self.recorder = recognizer, recorder
+
+    def update(self, t: float, processed: dict, memory, **kw) -> dict:
+        """The inner recognizer's results, recorded."""
+        recs = self.inner.update(t, processed, memory, **kw)
+        self.recorder.frame(t, processed, recs, [e for r in recs.values() for e in r.events])
+        return recs
+
+    def __getattr__(self, name):
+        return getattr(self.inner, name)
 
 
 def recorder_for(path: str, name: str):

@@ -1,0 +1,160 @@
+"""Rerun recordings (--rerun OUT.rrd), read back with Rerun's own command line (rrd verify, rrd print),
+and ``gesturefsm view``, which never starts a viewer here."""
+
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("rerun")
+
+from gesturefsm.cli import main  # noqa: E402
+from gesturefsm.errors import ConfigError  # noqa: E402
+from gesturefsm.ui import rerun_recording  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+RERUN = str(Path(sys.executable).parent / "rerun")
+
+
+def rerun_cli(*args: str) -> subprocess.CompletedProcess:
+    """Rerun's own command line, as a person would run it."""
+    exe = RERUN if Path(RERUN).is_file() else "rerun"
+    return subprocess.run([exe, *args], capture_output=True, text=True, timeout=300)
+
+
+def chunks(path: Path) -> dict[str, list[tuple[int, str]]]:
+    """Entity path -> (rows, columns) of every chunk ``rerun rrd print`` lists."""
+    out = rerun_cli("rrd", "print", str(path))
+    assert out.returncode == 0, out.stderr
+    found: dict[str, list] = {}
+    for m in re.finditer(r"with (\d+) rows \([^)]*\) - (\S+) - data columns: \[([^\]]*)\]", out.stdout):
+        found.setdefault(m.group(2), []).append((int(m.group(1)), m.group(3)))
+    return found
+
+
+def texts(path: Path, entity: str) -> str:
+    """Everything ``rerun rrd print -vvv`` shows of one entity's chunks."""
+    out = rerun_cli("rrd", "print", "-vvv", str(path)).stdout
+    parts = re.split(r"(?=^Chunk\()", out, flags=re.M)
+    return "\n".join(p for p in parts if f" - {entity} - " in p.splitlines()[0])
+
+
+@pytest.fixture(scope="module")
+def pick_place(tmp_path_factory):
+    """``gesturefsm run pick_place --rerun out.rrd``: the issue's figure, once for the module."""
+    out = tmp_path_factory.mktemp("rrd") / "out.rrd"
+    code = main(["run", "pick_place", "--rerun", str(out), "--json"])
+    return code, out
+
+
+def test_run_pick_place_writes_a_recording_rerun_verifies(pick_place):
+    code, out = pick_place
+    assert code == 0
+    v = rerun_cli("rrd", "verify", str(out))
+    assert v.returncode == 0, v.stderr
+    assert "1 file verified without error" in v.stdout + v.stderr
+
+
+def test_the_recording_holds_the_arm_moving_with_its_meshes(pick_place):
+    found = chunks(pick_place[1])
+    for i in range(1, 8):
+        rows = found[f"/robot/joints/lbr_iiwa_joint_{i}"]
+        # a transform every tick of the 14 s run at 100 Hz, with the URDF's frame names
+        assert sum(n for n, _ in rows) > 1000
+        assert all("Transform3D:child_frame" in c and "Transform3D:quaternion" in c for _, c in rows)
+    meshes = [e for e, rows in found.items() if e.startswith("/lbr_iiwa/visual_geometries/")]
+    assert len({e.split("/")[3] for e in meshes}) == 8  # links 0-7
+    assert any("Asset3D:blob" in c for e in meshes for _, c in found[e])
+
+
+def test_the_recording_holds_the_hand_the_gestures_and_the_tool(pick_place):
+    found = chunks(pick_place[1])
+    assert sum(n for n, _ in found["/hands/right/landmarks"]) > 1000
+    assert any("Points3D:positions" in c for _, c in found["/hands/right/landmarks"])
+    assert "/hands/right/bones" in found and "/hands/right/palm" in found
+    for g in ("grab", "open_hand", "point"):
+        assert sum(n for n, c in found[f"/gestures/right/on/{g}"] if "Scalars" in c) > 1000
+    assert "/gestures/right/unknown" in found
+    for e in ("/scene/tool/reached", "/scene/tool/commanded", "/scene/workspace", "/scene/objects/box_a"):
+        assert e in found, e
+    assert any(e.startswith("/scene/tool/path/") for e in found)
+
+
+def test_the_state_log_has_every_transition_with_its_trigger(pick_place):
+    log = texts(pick_place[1], "/machine/state")
+    assert "interactive/free -> interactive/holding_box on right__grab__onset" in log
+    assert "interactive/holding_box -> interactive/free on right__grab__offset" in log
+    holds = texts(pick_place[1], "/scene/tool/holds")
+    assert "attached box_a" in holds and "released box_a" in holds
+    criteria = texts(pick_place[1], "/criteria")
+    assert "criterion [ok] box_in_goal(box=box_a)" in criteria
+
+
+def test_the_blueprint_is_saved_with_the_recording(pick_place):
+    found = chunks(pick_place[1])
+    assert "/blueprint_panel" in found and any(e.startswith("/container/") for e in found)
+    assert any(e.startswith("/view/") for e in found)
+
+
+def test_a_bad_output_is_refused_before_the_run_and_writes_nothing(tmp_path, capsys):
+    assert main(["run", "button", "--rerun", str(tmp_path / "run.txt")]) == 2
+    assert f"--rerun: {tmp_path / 'run.txt'}: a Rerun recording ends in .rrd" in capsys.readouterr().err
+    assert main(["run", "button", "--rerun", str(tmp_path / "no" / "run.rrd")]) == 2
+    assert f"no folder {tmp_path / 'no'}" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_without_the_viz_extra_the_flag_says_which_extra(monkeypatch, tmp_path, capsys):
+    monkeypatch.setitem(sys.modules, "rerun", None)  # import rerun now fails, as where it is not installed
+    assert main(["run", "button", "--rerun", str(tmp_path / "run.rrd")]) == 2
+    assert "--rerun: --rerun needs the viz extra: pip install 'gesturefsm[viz]'" in capsys.readouterr().err
+
+
+def test_recognize_records_a_real_hand_and_its_gestures(data_dir, tmp_path):
+    rec = data_dir / "guinevere" / "01" / "C_swipe_down-1.json"
+    out = tmp_path / "rz.rrd"
+    assert main(["recognize", str(rec), "--jsonl", str(tmp_path / "rz.jsonl"), "--rerun", str(out)]) == 0
+    assert rerun_cli("rrd", "verify", str(out)).returncode == 0
+    found = chunks(out)
+    frames = len((tmp_path / "rz.jsonl").read_text().splitlines())
+    assert sum(n for n, _ in found["/hands/right/landmarks"]) == frames
+    assert "/gestures/right/on/grab" in found
+    assert not any(e.startswith("/robot/") for e in found)  # no engine: no arm
+
+
+def test_replay_records_the_hands(data_dir, tmp_path, capsys):
+    out = tmp_path / "rep.rrd"
+    rec = data_dir / "guinevere" / "01" / "C_swipe_down-1.json"
+    assert main(["replay", str(rec), "--rerun", str(out), "--json"]) == 0
+    frames = json.loads(capsys.readouterr().out)["hand_frames"]["right"]
+    assert sum(n for n, _ in chunks(out)["/hands/right/landmarks"]) == frames
+
+
+def test_study_leaves_one_recording_a_run_named_for_its_outcome(tmp_path, capsys):
+    d = tmp_path / "runs"
+    assert main(["study", "button", "--operators", "1", "--workers", "1", "--rerun", str(d), "--json"]) == 0
+    files = sorted(p.name for p in d.iterdir())
+    assert files == ["000-pass.rrd"]
+    assert rerun_cli("rrd", "verify", str(d / files[0])).returncode == 0
+
+
+def test_view_says_what_is_wrong_and_starts_no_viewer(tmp_path, monkeypatch, capsys):
+    assert main(["view", str(tmp_path / "none.rrd")]) == 2
+    assert f"{tmp_path / 'none.rrd'}: no such file" in capsys.readouterr().err
+    rrd = tmp_path / "run.rrd"
+    rrd.write_bytes(b"")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr(sys, "platform", "linux")
+    assert main(["view", str(rrd)]) == 2
+    err = capsys.readouterr().err
+    assert "the viewer needs a display (DISPLAY is not set): gesturefsm view --web serves it to a browser" in err
+    # no viewer anywhere: not on PATH, not beside the interpreter
+    monkeypatch.setattr("shutil.which", lambda name: None)
+    monkeypatch.setattr(sys, "executable", str(tmp_path / "python"))
+    with pytest.raises(ConfigError, match=r"no Rerun viewer installed: pip install 'gesturefsm\[viz\]'"):
+        rerun_recording.viewer_command(str(rrd))
+    assert main(["view", str(rrd), "--web"]) == 2
