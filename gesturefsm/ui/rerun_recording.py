@@ -32,7 +32,7 @@ from gesturefsm.hand.frame import SIDES
 
 VIZ_MISSING = "--rerun needs the viz extra: pip install 'gesturefsm[viz]'"
 APP_ID = "gesturefsm"
-BATCH = 50  # ticks per column send: 0.5 s of a 100 Hz loop, a few ms of work for the thread
+BATCH = 200  # ticks per column send: 2 s of a 100 Hz loop; fewer, bigger chunks keep the file small
 NO_GESTURE = ("none", "no_hand")
 # where the operator's hand is drawn: the sensor frame (x right, y up, z towards the person)
 # turned to face the arm across the table (its x right -> world +y, y up -> +z, z -> +x)

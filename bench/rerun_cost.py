@@ -1,0 +1,84 @@
+"""What a Rerun recording costs a scenario: real-time factor with and without --rerun, file size.
+
+(Named rerun_cost, not rerun: a bench runs with bench/ first on its path, where a rerun.py would
+stand in for the rerun package itself. Its result is bench/results/rerun.json.)
+
+Runs the scenario in pairs, one without a recorder and one with, alternating, so a load on
+the machine that comes and goes falls on both alike. The real-time factor is simulated time
+over the loop's wall time (what ``gesturefsm run`` prints); the recorder's thread may still
+be writing when the loop ends, so the factor with the file closed is given too. The size is
+per simulated minute, without the arm's meshes, which every file holds once (given apart).
+"""
+
+from __future__ import annotations
+
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+from benchlib import bench_parser, emit
+
+from gesturefsm import shipped
+from gesturefsm.scenario.runner import make_engine, run
+from gesturefsm.scenario.spec import load_scenario
+from gesturefsm.ui.rerun_recording import RerunRecorder, recorder_for
+
+
+def main() -> None:
+    """Pairs of runs without and with a recording; the figures as one JSON line."""
+    ap = bench_parser(__doc__)
+    ap.add_argument("--scenario", default="pick_place")
+    ap.add_argument("--pairs", type=int, default=4, help="runs without and with --rerun, alternating")
+    args = ap.parse_args()
+    name = "button" if args.quick and args.scenario == "pick_place" else args.scenario
+    pairs = 1 if args.quick else args.pairs
+    sc = load_scenario(shipped.scenario(name))
+    out = Path(tempfile.mkdtemp(prefix="bench_rerun_"))
+
+    static = out / "static.rrd"  # the arm's meshes, the scene and the blueprint: no tick
+    engine = make_engine(sc)
+    RerunRecorder(str(static), "static", engine.behaviour.gestures.names, engine).finish()
+    engine.close()
+    static_mb = static.stat().st_size / 1e6
+
+    plain, recorded, closed, ratios, sizes = [], [], [], [], []
+    for k in range(pairs):
+        r0 = run(sc)
+        path = out / f"run{k}.rrd"
+        w0 = time.perf_counter()
+        r1 = run(sc, observe=recorder_for(str(path), name))
+        total = time.perf_counter() - w0  # includes opening the file, the meshes and the drain at the end
+        assert r0.success == r1.success and abs(r0.sim_s - r1.sim_s) < 1e-6, "the recorder changed the run"
+        plain.append(r0.sim_s / r0.wall_s)
+        recorded.append(r1.sim_s / r1.wall_s)
+        closed.append(r1.sim_s / total)
+        ratios.append(recorded[-1] / plain[-1])
+        sizes.append((path.stat().st_size / 1e6 - static_mb) / (r1.sim_s / 60))
+    figures = {
+        "scenario": name,
+        "pairs": pairs,
+        "sim_s_per_run": round(r1.sim_s, 2),
+        "rtf_without_x": round(statistics.median(plain), 2),
+        "rtf_with_rerun_x": round(statistics.median(recorded), 2),
+        "rtf_ratio_median": round(statistics.median(ratios), 3),
+        "rtf_ratio_min": round(min(ratios), 3),
+        "rtf_with_file_closed_x": round(statistics.median(closed), 2),
+        "mb_per_sim_minute": round(statistics.median(sizes), 2),
+        "static_mb": round(static_mb, 2),
+    }
+    emit(
+        "rerun",
+        figures,
+        args,
+        goals={"rtf_ratio_median": ">= 0.8"},
+        notes={
+            "rtf_ratio_median": "per pair, the factor with --rerun over the one without, runs alternating",
+            "rtf_with_file_closed_x": "wall time from the engine's start to the file closed, the drain included",
+            "static_mb": "the iiwa's URDF meshes (visual and collision), once a file",
+        },
+    )
+
+
+if __name__ == "__main__":
+    main()
