@@ -3,10 +3,11 @@
 (Named rerun_cost, not rerun: a bench runs with bench/ first on its path, where a rerun.py would
 stand in for the rerun package itself. Its result is bench/results/rerun.json.)
 
-Runs the scenario in pairs, one without a recorder and one with, alternating, so a load on
-the machine that comes and goes falls on both alike. The real-time factor is simulated time
+Runs the scenario in pairs, one without a recorder and one with, the order changing every
+pair, so a load on the machine that comes and goes falls on both alike. The real-time factor is simulated time
 over the loop's wall time (what ``gesturefsm run`` prints); the recorder's thread may still
-be writing when the loop ends, so the factor with the file closed is given too. The size is
+be writing when the loop ends, so the factor with the file closed is given too, and the ratio
+on CPU time (every thread's), which a busy machine disturbs less than wall time. The size is
 per simulated minute, without the arm's meshes, which every file holds once (given apart).
 """
 
@@ -42,18 +43,27 @@ def main() -> None:
     engine.close()
     static_mb = static.stat().st_size / 1e6
 
-    plain, recorded, closed, ratios, sizes = [], [], [], [], []
+    plain, recorded, closed, ratios, cpu_ratios, sizes = [], [], [], [], [], []
     for k in range(pairs):
-        r0 = run(sc)
         path = out / f"run{k}.rrd"
-        w0 = time.perf_counter()
-        r1 = run(sc, observe=recorder_for(str(path), name))
-        total = time.perf_counter() - w0  # includes opening the file, the meshes and the drain at the end
+
+        def timed(observe=None):
+            w0, c0 = time.perf_counter(), time.process_time()
+            r = run(sc, observe=observe)
+            # the wall time with the file opened, the meshes logged and the queue drained; the CPU
+            # time of every thread, the recorder's with the loop's
+            return r, time.perf_counter() - w0, time.process_time() - c0
+
+        if k % 2:  # the order changes every pair (ABBA): a run does not gain by coming second
+            (r1, total, cpu1), (r0, _, cpu0) = timed(recorder_for(str(path), name)), timed()
+        else:
+            (r0, _, cpu0), (r1, total, cpu1) = timed(), timed(recorder_for(str(path), name))
         assert r0.success == r1.success and abs(r0.sim_s - r1.sim_s) < 1e-6, "the recorder changed the run"
         plain.append(r0.sim_s / r0.wall_s)
         recorded.append(r1.sim_s / r1.wall_s)
         closed.append(r1.sim_s / total)
         ratios.append(recorded[-1] / plain[-1])
+        cpu_ratios.append(cpu0 / cpu1)
         sizes.append((path.stat().st_size / 1e6 - static_mb) / (r1.sim_s / 60))
     figures = {
         "scenario": name,
@@ -64,6 +74,7 @@ def main() -> None:
         "rtf_ratio_median": round(statistics.median(ratios), 3),
         "rtf_ratio_min": round(min(ratios), 3),
         "rtf_with_file_closed_x": round(statistics.median(closed), 2),
+        "cpu_rtf_ratio_median": round(statistics.median(cpu_ratios), 3),
         "mb_per_sim_minute": round(statistics.median(sizes), 2),
         "static_mb": round(static_mb, 2),
     }
@@ -75,6 +86,8 @@ def main() -> None:
         notes={
             "rtf_ratio_median": "per pair, the factor with --rerun over the one without, runs alternating",
             "rtf_with_file_closed_x": "wall time from the engine's start to the file closed, the drain included",
+            "cpu_rtf_ratio_median": "the same ratio on CPU time (all threads): what the recorder costs where the"
+            " loop and the recorder share one core, and steadier than wall time on a loaded machine",
             "static_mb": "the iiwa's URDF meshes (visual and collision), once a file",
         },
     )

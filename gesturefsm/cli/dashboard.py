@@ -45,7 +45,7 @@ def cmd_dashboard(args) -> int:
     if args.rerun and loop is not None:
         from gesturefsm.ui.rerun_recording import recorder_for
 
-        rrd = recorder_for(args.rerun, what)(loop.engine)
+        rrd = recorder_for(args.rerun, what, camera=camera is not None)(loop.engine)
         loop.engine.observers.append(rrd)
     Dashboard(loop, what, problem=problem).run()
     if rrd is not None:

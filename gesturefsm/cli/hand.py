@@ -10,7 +10,17 @@ from pathlib import Path
 import numpy as np
 
 from gesturefsm.errors import ConfigError
-from gesturefsm.cli.common import EXIT_FAILED, EXIT_OK, emit, count, open_source, filter_factory, command
+from gesturefsm.cli.common import (
+    EXIT_FAILED,
+    EXIT_OK,
+    emit,
+    count,
+    open_source,
+    filter_factory,
+    command,
+    source_name,
+    file_source,
+)
 
 
 def cmd_replay(args) -> int:
@@ -27,7 +37,7 @@ def cmd_replay(args) -> int:
     with src:
         for step in pipe.run(src):
             if rrd is not None:
-                rrd.frame(step.frame.timestamp, step.processed)
+                rrd.frame(step.frame.timestamp, step.processed, camera=step.frame)
             for side in step.processed:
                 sides[side] += 1
             if step.frame.label:
@@ -70,7 +80,9 @@ def _rerun(args, what: str, gestures=None):
     from gesturefsm.ui.rerun_recording import RerunRecorder, check_output
 
     check_output(args.rerun)
-    return RerunRecorder(args.rerun, f"{what} {args.file or args.source}", gestures)
+    name, _ = source_name(args)
+    camera = (file_source(args.file) if name == "synthetic" and args.file else name) in ("video", "webcam")
+    return RerunRecorder(args.rerun, f"{what} {args.file or args.source}", gestures, camera=camera)
 
 
 def cmd_record(args) -> int:
@@ -142,7 +154,8 @@ def cmd_recognize(args) -> int:
     out = open(args.jsonl, "w") if to_file else sys.stdout
     try:
         with src:
-            for tr in trace(src, recognizer, pipe, args.side):
+            frames = recognizer.frames(src) if rrd is not None else src
+            for tr in trace(frames, recognizer, pipe, args.side):
                 summary.add(tr)
                 out.write(json.dumps(tr.as_dict()) + "\n")
     finally:

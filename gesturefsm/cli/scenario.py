@@ -58,7 +58,7 @@ def cmd_run(args) -> int:
         from gesturefsm.ui.rerun_recording import check_output as check_rrd, recorder_for
 
         check_rrd(args.rerun)
-        observe = _both(observe, recorder_for(args.rerun, sc.path))
+        observe = _both(observe, recorder_for(args.rerun, sc.path, camera="source" in sc.operator))
     r = run(
         sc,
         seed=args.seed,

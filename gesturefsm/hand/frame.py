@@ -121,3 +121,7 @@ class Frame:
     id: int = 0
     independent: bool = False
     label: str | None = None  # ground truth when the source knows it (synthetic, recordings)
+    # a camera source's picture (RGB, (H, W, 3) uint8) and each hand's 21 image landmarks (side ->
+    # (21, 2) pixels), for observers that show what the camera saw; None from every other source
+    image: np.ndarray | None = field(default=None, compare=False, repr=False)
+    pixels: dict | None = field(default=None, compare=False, repr=False)

@@ -106,9 +106,10 @@ class CameraSource(SourceBase):
         sides = [side_of(d, self.camera.mirrored) for d in dets]
         ids = self._ids.assign(sides)
         hands = tuple(landmarks_to_hand(d, self.camera, w, h, i) for d, i in zip(dets, ids))
+        pixels = {hd.side: np.asarray(d.image, float).reshape(21, 3)[:, :2] * (w, h) for d, hd in zip(dets, hands)}
         self.stage_ms["detect"] += (c1 - c0) * 1e3
         self.stage_ms["map"] += (time.perf_counter() - c1) * 1e3
-        return Frame(t, hands, index)
+        return Frame(t, hands, index, image=rgb, pixels=pixels)
 
     def close(self) -> None:
         """Release the detector (again: nothing)."""

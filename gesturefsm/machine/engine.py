@@ -77,6 +77,7 @@ class Tick:
     objects: dict = field(default_factory=dict)  # box name -> its position (m), where the robot observes it
     hands: dict = field(default_factory=dict)  # side -> the latest processed frame's Hand (landmarks, palm)
     workspace: str = ""  # the active workspace's name
+    camera: Frame | None = None  # the tick's last camera frame (its image and pixels), if one came
 
 
 class Engine:
@@ -183,7 +184,10 @@ class Engine:
         tops: dict[str, str] = {}
         clock = time.perf_counter
         t_hand = t_rec = 0.0
+        image = None
         for frame in frames:
+            if frame.image is not None:
+                image = frame
             c0 = clock()
             hs = self.hand.step(frame)
             c1 = clock()
@@ -265,6 +269,7 @@ class Engine:
             {b.name: self.sim.box_position(b.name) for b in self.scene.boxes if self.sim.observes(b.name)},
             {s: pf.hand for s, pf in ctx.hand.items() if pf.hand is not None},
             ctx.mapping.workspace,
+            image,
         )
         ctx.notes = []
         for obs in self.observers:

@@ -102,6 +102,7 @@ class Sample:
     events: list  # GestureEvent
     robot: dict | None = None  # what only an engine's tick has (joints, tool, state, ...)
     notes: list = field(default_factory=list)
+    camera: object = None  # a camera source's Frame (its image and pixel landmarks)
 
 
 def sample_of_tick(tick) -> Sample:
@@ -128,6 +129,7 @@ def sample_of_tick(tick) -> Sample:
             "manipulability": tick.manipulability,
         },
         list(tick.notes),
+        tick.camera,
     )
 
 
@@ -139,20 +141,24 @@ class RerunRecorder:
     """Writes one run to ``path`` (``.rrd``) from its own thread; call it with each tick,
     :meth:`judged` with criteria outcomes, :meth:`finish` at the end (it drains the queue)."""
 
-    def __init__(self, path: str, name: str = "run", gestures: list[str] | None = None, engine=None):
+    def __init__(
+        self, path: str, name: str = "run", gestures: list[str] | None = None, engine=None, camera: bool = False
+    ):
         """``gestures``: the names whose series the recording has (their colours follow this
-        order); ``engine``: the run's engine, whose scene, arm and workspaces are logged once."""
+        order); ``engine``: the run's engine, whose scene, arm and workspaces are logged once;
+        ``camera``: the source is a camera, whose pictures the layout shows."""
         rr = import_rerun()
         self.rr = rr
         self.path = str(path)
         self.names = list(gestures or [])
         self.rec = rr.RecordingStream(APP_ID, recording_id=None)
-        self.rec.save(self.path, default_blueprint=self.blueprint())
+        self.rec.save(self.path, default_blueprint=self.blueprint(camera))
         self.rec.send_recording_name(name)
         self._queue: queue.SimpleQueue = queue.SimpleQueue()
         self._batch: list[Sample] = []
         self._last: dict = {}
         self._path_seg = 0
+        self._pending: tuple | None = None
         self._joints = []
         self._ws = {}
         self.samples = 0
@@ -171,9 +177,10 @@ class RerunRecorder:
         """Queue one engine tick."""
         self._queue.put(sample_of_tick(tick))
 
-    def frame(self, t: float, processed: dict, recs: dict | None = None, events=()) -> None:
+    def frame(self, t: float, processed: dict, recs: dict | None = None, events=(), camera=None) -> None:
         """Queue one hand frame without an engine: ``processed`` side -> ProcessedFrame, ``recs``
-        side -> the recognizer's result for it (None: the hand stage only)."""
+        side -> the recognizer's result for it (None: the hand stage only), ``camera`` the source's
+        Frame when it has an image."""
         recs = recs or {}
         self._queue.put(
             Sample(
@@ -188,6 +195,7 @@ class RerunRecorder:
                     if r.probabilities is not None
                 },
                 list(events),
+                camera=camera if camera is not None and camera.image is not None else None,
             )
         )
 
@@ -230,13 +238,20 @@ class RerunRecorder:
         self.rec.set_time("sim", duration=t)
         self.rec.set_time("wall", timestamp=wall)
 
+    def _log(self, entity: str, *what) -> None:
+        """Log at the current sample's time, set only when a sample logs something (most do not)."""
+        if self._pending is not None:
+            self._at(*self._pending)
+            self._pending = None
+        self.rec.log(entity, *what)
+
     def _text(self, entity: str, text: str, level: str = "INFO") -> None:
-        self.rec.log(entity, self.rr.TextLog(text, level=level))
+        self._log(entity, self.rr.TextLog(text, level=level))
 
     def _discrete(self, s: Sample) -> None:
         """What changes now and then: logged as it happens (transitions, events, safety, holds)."""
         rr, last = self.rr, self._last
-        self._at(s.t, s.wall)
+        self._pending = (s.t, s.wall)
         for e in s.events:
             if e.kind in ("onset", "offset"):
                 self._text("machine/events", str(e).strip(), "DEBUG" if e.gesture in NO_GESTURE else "INFO")
@@ -246,10 +261,12 @@ class RerunRecorder:
                 self._text("machine/events", f"{s.t:8.3f} {side:5s} abstained (unknown)", "DEBUG")
             last[("sel", side)] = sel
             if side not in s.hands and last.get(("hand", side)):
-                self.rec.log(f"hands/{side}", rr.Clear(recursive=True))
+                self._log(f"hands/{side}", rr.Clear(recursive=True))
             last[("hand", side)] = side in s.hands
         for kind, text in s.notes:
             self._text("machine/events", f"{s.t:8.3f} {kind:5s} {text}", "DEBUG")
+        if s.camera is not None:
+            self._camera(s)
         r = s.robot
         if r is None:
             return
@@ -261,7 +278,7 @@ class RerunRecorder:
         for k, on in r["safety"].items():
             if bool(on) != last.get(("safety", k), False):
                 self._text("safety", f"{k} {'on' if on else 'off'} at {s.t:.2f} s", "WARN" if on else "INFO")
-                self.rec.log(f"safety/{k}", rr.Scalars(float(bool(on))))
+                self._log(f"safety/{k}", rr.Scalars(float(bool(on))))
                 last[("safety", k)] = bool(on)
         if r["held"] != last.get("held"):
             before = last.get("held")
@@ -269,17 +286,34 @@ class RerunRecorder:
             for name in (before, r["held"]):
                 if name and name in self._ws.get("boxes", {}):
                     colour = (250, 160, 40) if name == r["held"] else (50, 130, 230)
-                    self.rec.log(f"scene/objects/{name}", rr.Boxes3D.from_fields(colors=[colour]))
+                    self._log(f"scene/objects/{name}", rr.Boxes3D.from_fields(colors=[colour]))
             last["held"] = r["held"]
         if r["workspace"] != last.get("workspace") and r["workspace"] in self._ws.get("spaces", {}):
             c, half = self._ws["spaces"][r["workspace"]]
-            self.rec.log(
+            self._log(
                 "scene/workspace",
                 rr.Boxes3D(
                     centers=[c], half_sizes=[half], labels=[f"workspace {r['workspace']}"], colors=[(90, 200, 90)]
                 ),
             )
             last["workspace"] = r["workspace"]
+
+    def _camera(self, s: Sample) -> None:
+        """The camera's picture (JPEG) with each hand's landmarks and bones over it."""
+        rr = self.rr
+        self._log("camera/image", rr.Image(s.camera.image).compress(jpeg_quality=75))
+        pixels = s.camera.pixels or {}
+        for side in SIDES:
+            if side not in pixels:
+                if self._last.get(("pixels", side)):
+                    self._log(f"camera/image/{side}", rr.Clear(recursive=True))
+                self._last[("pixels", side)] = False
+                continue
+            uv = pixels[side]
+            colour = gesture_colour(self._last.get(("sel", side)) or "none", self.names)
+            self._log(f"camera/image/{side}/landmarks", rr.Points2D(uv, colors=[colour], radii=2.0))
+            self._log(f"camera/image/{side}/bones", rr.LineStrips2D([uv[c] for c in BONE_STRIPS], colors=[colour]))
+            self._last[("pixels", side)] = True
 
     def _criteria(self, t: float, wall: float, outcomes: list, final: bool) -> None:
         self._at(t, wall)
@@ -348,7 +382,7 @@ class RerunRecorder:
                 indexes=index,
                 columns=rr.Points3D.columns(positions=pts, colors=np.repeat(colours, 21, axis=0)).partition([21] * n),
             )
-            strips = [lm[chain] for _, (lm, _), _ in rows for chain in BONE_STRIPS]
+            strips = np.stack([lm[BONE_STRIPS] for _, (lm, _), _ in rows]).reshape(-1, 5, 3)  # one array: fast
             self.rec.send_columns(
                 f"hands/{side}/bones",
                 indexes=index,
@@ -467,9 +501,9 @@ class RerunRecorder:
                 static=True,
             )
 
-    def blueprint(self):
-        """The layout a person sees on opening the file: the 3-D scene big, and beside it the gesture
-        series, the machine's state log and the events."""
+    def blueprint(self, camera: bool = False):
+        """The layout a person sees on opening the file: the 3-D scene big, and beside it the camera's
+        picture (for a camera source), the gesture series, the machine's state log and the events."""
         import rerun.blueprint as rrb
 
         scene = rrb.Spatial3DView(
@@ -479,12 +513,16 @@ class RerunRecorder:
             # from behind the operator's hand, looking across the table at the arm
             eye_controls=rrb.EyeControls3D(position=[2.3, -0.9, 1.0], look_target=[0.5, 0.0, 0.2], eye_up=[0, 0, 1]),
         )
-        side = rrb.Vertical(
+        views = [
             rrb.TimeSeriesView(name="gestures", origin="/gestures"),
             rrb.TextLogView(name="machine", contents=["+ /machine/state", "+ /safety", "+ /criteria"]),
             rrb.TextLogView(name="events", contents=["+ /machine/events", "+ /scene/tool/holds"]),
-            row_shares=[2, 1, 1],
-        )
+        ]
+        shares = [2, 1, 1]
+        if camera:
+            views.insert(0, rrb.Spatial2DView(name="camera", origin="/camera/image"))
+            shares.insert(0, 2)
+        side = rrb.Vertical(*views, row_shares=shares)
         return rrb.Blueprint(
             rrb.Horizontal(scene, side, column_shares=[3, 2]), rrb.TimePanel(timeline="sim"), collapse_panels=True
         )
@@ -508,22 +546,31 @@ class RecordingRecognizer:
 
     def __init__(self, recognizer, recorder: RerunRecorder):
         self.inner, self.recorder = recognizer, recorder
+        self.camera = None
 
     def update(self, t: float, processed: dict, memory, **kw) -> dict:
         """The inner recognizer's results, recorded."""
         recs = self.inner.update(t, processed, memory, **kw)
-        self.recorder.frame(t, processed, recs, [e for r in recs.values() for e in r.events])
+        camera, self.camera = self.camera, None
+        self.recorder.frame(t, processed, recs, [e for r in recs.values() for e in r.events], camera)
         return recs
+
+    def frames(self, source):
+        """``source``'s frames, each kept for the update it comes to (its picture, for a camera)."""
+        for frame in source:
+            self.camera = frame
+            yield frame
 
     def __getattr__(self, name):
         return getattr(self.inner, name)
 
 
-def recorder_for(path: str, name: str):
-    """``observe(engine)`` for :func:`gesturefsm.scenario.runner.run`: a recorder of that run."""
+def recorder_for(path: str, name: str, camera: bool = False):
+    """``observe(engine)`` for :func:`gesturefsm.scenario.runner.run`: a recorder of that run
+    (``camera``: its hands come from a camera, whose pictures it shows)."""
 
     def observe(engine) -> RerunRecorder:
-        return RerunRecorder(path, name, engine.behaviour.gestures.names, engine)
+        return RerunRecorder(path, name, engine.behaviour.gestures.names, engine, camera)
 
     return observe
 
