@@ -43,9 +43,14 @@ def main() -> None:
     engine.close()
     static_mb = static.stat().st_size / 1e6
 
-    plain, recorded, closed, ratios, cpu_ratios, sizes = [], [], [], [], [], []
+    plain, recorded, closed, ratios, cpu_ratios, sizes, cpu_plain, cpu_recorded = ([] for _ in range(8))
+    loop_us, thread_us, tick_us, recorders = [], [], [], []
     for k in range(pairs):
         path = out / f"run{k}.rrd"
+
+        def recording(engine, path=path):
+            recorders.append(recorder_for(str(path), name)(engine))
+            return recorders[-1]
 
         def timed(observe=None):
             w0, c0 = time.perf_counter(), time.process_time()
@@ -55,15 +60,21 @@ def main() -> None:
             return r, time.perf_counter() - w0, time.process_time() - c0
 
         if k % 2:  # the order changes every pair (ABBA): a run does not gain by coming second
-            (r1, total, cpu1), (r0, _, cpu0) = timed(recorder_for(str(path), name)), timed()
+            (r1, total, cpu1), (r0, _, cpu0) = timed(recording), timed()
         else:
-            (r0, _, cpu0), (r1, total, cpu1) = timed(), timed(recorder_for(str(path), name))
+            (r0, _, cpu0), (r1, total, cpu1) = timed(), timed(recording)
         assert r0.success == r1.success and abs(r0.sim_s - r1.sim_s) < 1e-6, "the recorder changed the run"
         plain.append(r0.sim_s / r0.wall_s)
         recorded.append(r1.sim_s / r1.wall_s)
         closed.append(r1.sim_s / total)
         ratios.append(recorded[-1] / plain[-1])
         cpu_ratios.append(cpu0 / cpu1)
+        cpu_plain.append(cpu0)
+        ticks = recorders[-1].samples
+        loop_us.append(recorders[-1].loop_s / ticks * 1e6)
+        thread_us.append(recorders[-1].thread_cpu_s / ticks * 1e6)
+        tick_us.append(cpu0 / ticks * 1e6)
+        cpu_recorded.append(cpu1)
         sizes.append((path.stat().st_size / 1e6 - static_mb) / (r1.sim_s / 60))
     figures = {
         "scenario": name,
@@ -76,6 +87,16 @@ def main() -> None:
         "rtf_with_file_closed_x": round(statistics.median(closed), 2),
         "cpu_rtf_ratio_median": round(statistics.median(cpu_ratios), 3),
         "mb_per_sim_minute": round(statistics.median(sizes), 2),
+        "recorder_loop_us_per_tick": round(statistics.median(loop_us), 1),
+        "recorder_thread_cpu_us_per_tick": round(statistics.median(thread_us), 1),
+        "run_cpu_us_per_tick_without": round(statistics.median(tick_us), 1),
+        "rtf_ratio_one_core_bound": round(
+            statistics.median(t / (t + a + b) for t, a, b in zip(tick_us, loop_us, thread_us)), 3
+        ),
+        "rtf_without_each_x": [round(x, 2) for x in plain],
+        "rtf_with_rerun_each_x": [round(x, 2) for x in recorded],
+        "cpu_s_without_each": [round(x, 2) for x in cpu_plain],
+        "cpu_s_with_rerun_each": [round(x, 2) for x in cpu_recorded],
         "static_mb": round(static_mb, 2),
     }
     emit(
@@ -89,6 +110,9 @@ def main() -> None:
             "cpu_rtf_ratio_median": "the same ratio on CPU time (all threads): what the recorder costs where the"
             " loop and the recorder share one core, and steadier than wall time on a loaded machine",
             "static_mb": "the iiwa's URDF meshes (visual and collision), once a file",
+            "rtf_ratio_one_core_bound": "a run's CPU a tick over that plus the recorder's (its queueing on the"
+            " loop's thread, its own thread's CPU): the ratio were both to share one core, measured per thread,"
+            " which the machine's load disturbs least",
         },
     )
 

@@ -158,3 +158,49 @@ def test_view_says_what_is_wrong_and_starts_no_viewer(tmp_path, monkeypatch, cap
     with pytest.raises(ConfigError, match=r"no Rerun viewer installed: pip install 'gesturefsm\[viz\]'"):
         rerun_recording.viewer_command(str(rrd))
     assert main(["view", str(rrd), "--web"]) == 2
+
+
+def test_a_video_source_records_the_camera_image_with_the_landmarks_over_it(data_dir, tmp_path):
+    pytest.importorskip("mediapipe", reason="the camera path needs the webcam extra")
+    cv2 = pytest.importorskip("cv2")
+    clip = tmp_path / "clip.mp4"
+    cap = cv2.VideoCapture(str(data_dir / "video" / "hand.mp4"))
+    w = cv2.VideoWriter(str(clip), cv2.VideoWriter_fourcc(*"mp4v"), 30.0, (640, 360))
+    for _ in range(30):
+        w.write(cv2.resize(cap.read()[1], (640, 360)))
+    w.release()
+    cap.release()
+    out = tmp_path / "video.rrd"
+    lines = tmp_path / "video.jsonl"
+    assert (
+        main(["recognize", "--source", "video", "--file", str(clip), "--jsonl", str(lines), "--rerun", str(out)]) == 0
+    )
+    assert rerun_cli("rrd", "verify", str(out)).returncode == 0
+    found = chunks(out)
+    images = found["/camera/image"]
+    assert sum(n for n, _ in images) == 30 and all("EncodedImage:blob" in c for _, c in images)
+    seen = sum(json.loads(x)["hand"] for x in lines.read_text().splitlines())
+    assert seen > 20  # the right hand is in nearly every frame
+    assert sum(n for n, _ in found["/camera/image/right/landmarks"]) == seen
+    assert "/camera/image/right/bones" in found
+    assert any(e.startswith("/view/") for e in found)
+    views = texts(out, next(e for e in found if e.startswith("/view/") and "camera" in texts(out, e)))
+    assert "[2D]" in views and "[/camera/image]" in views  # the layout shows the image
+
+
+def test_the_dashboards_live_loop_records_as_a_run_does(tmp_path):
+    from gesturefsm import shipped
+    from gesturefsm.ui.dashboard import build
+
+    loop, what, problem = build(scenario=str(shipped.scenario("button")), realtime=False, seconds=3.0)
+    assert problem is None
+    out = tmp_path / "session.rrd"
+    rrd = rerun_recording.recorder_for(str(out), what)(loop.engine)
+    loop.engine.observers.append(rrd)
+    loop.run()  # in this thread, as the dashboard's worker runs it
+    rrd.finish()
+    assert loop.error is None and rrd.error is None
+    assert rerun_cli("rrd", "verify", str(out)).returncode == 0
+    found = chunks(out)
+    assert sum(n for n, _ in found["/robot/joints/lbr_iiwa_joint_4"]) == 300  # 3 s at 100 Hz
+    assert "/machine/state" in found and "/hands/right/landmarks" in found

@@ -158,10 +158,13 @@ class RerunRecorder:
         self._batch: list[Sample] = []
         self._last: dict = {}
         self._path_seg = 0
-        self._pending: tuple | None = None
+        self._pending: list = []  # the loop's samples (and criteria judged) not yet handed to the thread
+        self._stamp: tuple | None = None
         self._joints = []
         self._ws = {}
         self.samples = 0
+        self.loop_s = 0.0  # what queueing cost the loop's thread, s
+        self.thread_cpu_s = 0.0  # the recorder thread's CPU time, s (known once it finished)
         self.error: str | None = None
         far = 0.0
         if engine is not None:
@@ -175,14 +178,24 @@ class RerunRecorder:
     # -- on the loop's thread: copy and queue, nothing more -----------------------------------
     def __call__(self, tick) -> None:
         """Queue one engine tick."""
-        self._queue.put(sample_of_tick(tick))
+        c0 = time.perf_counter()
+        self._add(sample_of_tick(tick))
+        self.loop_s += time.perf_counter() - c0
+
+    def _add(self, sample: Sample | tuple) -> None:
+        # handed over a batch at a time: waking the thread every tick made the loop wait for the
+        # interpreter lock behind it each time (0.8 ms a tick on a loaded 2-core machine)
+        self._pending.append(sample)
+        if len(self._pending) >= BATCH:
+            self._queue.put(self._pending)
+            self._pending = []
 
     def frame(self, t: float, processed: dict, recs: dict | None = None, events=(), camera=None) -> None:
         """Queue one hand frame without an engine: ``processed`` side -> ProcessedFrame, ``recs``
         side -> the recognizer's result for it (None: the hand stage only), ``camera`` the source's
         Frame when it has an image."""
         recs = recs or {}
-        self._queue.put(
+        self._add(
             Sample(
                 t,
                 time.time(),
@@ -201,11 +214,13 @@ class RerunRecorder:
 
     def judged(self, t: float, outcomes, final: bool = False) -> None:
         """Queue criteria as the runner judged them at ``t`` (``final``: the run's verdict)."""
-        self._queue.put(("judged", t, time.time(), [(o.criterion, o.ok, o.why, o.checked) for o in outcomes], final))
+        self._add(("judged", t, time.time(), [(o.criterion, o.ok, o.why, o.checked) for o in outcomes], final))
 
     def finish(self) -> None:
         """Write what is queued, close the file (the loop has stopped: this may wait). A problem
         the thread met is logged as a warning: the run itself is not lost for it."""
+        self._queue.put(self._pending)
+        self._pending = []
         self._queue.put(None)
         self._thread.join()
         self.rec.flush()
@@ -220,16 +235,16 @@ class RerunRecorder:
             try:
                 if item is None:
                     self._flush()
+                    self.thread_cpu_s = time.thread_time()
                     return
-                if isinstance(item, tuple):
-                    self._flush()
-                    self._criteria(*item[1:])
-                    continue
-                self.samples += 1
-                self._discrete(item)
-                self._batch.append(item)
-                if len(self._batch) >= BATCH:
-                    self._flush()
+                for x in item:  # in the loop's order: criteria as judged between ticks
+                    if isinstance(x, tuple):
+                        self._criteria(*x[1:])
+                    else:
+                        self._discrete(x)
+                self._batch = [x for x in item if isinstance(x, Sample)]
+                self.samples += len(self._batch)
+                self._flush()
             except Exception as e:  # a recording problem must not stop the run: said at the end
                 self.error = self.error or f"{type(e).__name__}: {e}"
                 self._batch = []
@@ -240,9 +255,9 @@ class RerunRecorder:
 
     def _log(self, entity: str, *what) -> None:
         """Log at the current sample's time, set only when a sample logs something (most do not)."""
-        if self._pending is not None:
-            self._at(*self._pending)
-            self._pending = None
+        if self._stamp is not None:
+            self._at(*self._stamp)
+            self._stamp = None
         self.rec.log(entity, *what)
 
     def _text(self, entity: str, text: str, level: str = "INFO") -> None:
@@ -251,7 +266,7 @@ class RerunRecorder:
     def _discrete(self, s: Sample) -> None:
         """What changes now and then: logged as it happens (transitions, events, safety, holds)."""
         rr, last = self.rr, self._last
-        self._pending = (s.t, s.wall)
+        self._stamp = (s.t, s.wall)
         for e in s.events:
             if e.kind in ("onset", "offset"):
                 self._text("machine/events", str(e).strip(), "DEBUG" if e.gesture in NO_GESTURE else "INFO")
