@@ -175,7 +175,7 @@ def register(sub) -> None:
             "gesturefsm run pick_place",
             "gesturefsm run examples/drawer.yaml --log run.jsonl --json",
             "gesturefsm run pick_place --video run.gif --snapshot end.png",
-            "gesturefsm run pick_place --rerun run.rrd && gesturefsm view run.rrd",
+            "gesturefsm run pick_place --rerun run.rrd",
         ],
     )
     r.add_argument("scenario", help="a scenario file, or a shipped example's name (pick_place)")

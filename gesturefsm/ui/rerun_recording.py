@@ -525,8 +525,8 @@ class RerunRecorder:
             name="scene",
             origin="/",
             contents=["+ /scene/**", "+ /hands/**", "+ /lbr_iiwa/**", "- /lbr_iiwa/collision_geometries/**"],
-            # from behind the operator's hand, looking across the table at the arm
-            eye_controls=rrb.EyeControls3D(position=[2.3, -0.9, 1.0], look_target=[0.5, 0.0, 0.2], eye_up=[0, 0, 1]),
+            # from beside the table: the arm on the left, the operator's hand on the right
+            eye_controls=rrb.EyeControls3D(position=[1.0, -1.45, 0.85], look_target=[0.75, 0.0, 0.2], eye_up=[0, 0, 1]),
         )
         views = [
             rrb.TimeSeriesView(name="gestures", origin="/gestures"),
@@ -539,7 +539,9 @@ class RerunRecorder:
             shares.insert(0, 2)
         side = rrb.Vertical(*views, row_shares=shares)
         return rrb.Blueprint(
-            rrb.Horizontal(scene, side, column_shares=[3, 2]), rrb.TimePanel(timeline="sim"), collapse_panels=True
+            rrb.Horizontal(scene, side, column_shares=[3, 2]),
+            rrb.TimePanel(timeline="sim", state="collapsed"),
+            collapse_panels=True,
         )
 
 
