@@ -188,7 +188,7 @@ def test_a_video_source_records_the_camera_image_with_the_landmarks_over_it(data
     assert "[2D]" in views and "[/camera/image]" in views  # the layout shows the image
 
 
-def test_the_dashboards_live_loop_records_as_a_run_does(tmp_path):
+def test_the_dashboards_live_loop_records_as_a_run_does_with_its_safety_events(tmp_path):
     from gesturefsm import shipped
     from gesturefsm.ui.dashboard import build
 
@@ -197,6 +197,7 @@ def test_the_dashboards_live_loop_records_as_a_run_does(tmp_path):
     out = tmp_path / "session.rrd"
     rrd = rerun_recording.recorder_for(str(out), what)(loop.engine)
     loop.engine.observers.append(rrd)
+    loop.commands.put(("estop",))  # taken between the first ticks, as the dashboard's e key is
     loop.run()  # in this thread, as the dashboard's worker runs it
     rrd.finish()
     assert loop.error is None and rrd.error is None
@@ -204,3 +205,5 @@ def test_the_dashboards_live_loop_records_as_a_run_does(tmp_path):
     found = chunks(out)
     assert sum(n for n, _ in found["/robot/joints/lbr_iiwa_joint_4"]) == 300  # 3 s at 100 Hz
     assert "/machine/state" in found and "/hands/right/landmarks" in found
+    assert re.search(r"\[WARN\] +┆ \[estop on at 0\.0\d s\]", texts(out, "/safety"))
+    assert "/safety/estop" in found  # marked as a series too
