@@ -10,7 +10,17 @@ from pathlib import Path
 import numpy as np
 
 from gesturefsm.errors import ConfigError
-from gesturefsm.cli.common import EXIT_FAILED, EXIT_OK, emit, count, open_source, filter_factory, command
+from gesturefsm.cli.common import (
+    EXIT_FAILED,
+    EXIT_OK,
+    emit,
+    count,
+    open_source,
+    filter_factory,
+    command,
+    source_name,
+    file_source,
+)
 
 
 def _camera_counts(src):
@@ -25,6 +35,7 @@ def cmd_replay(args) -> int:
     """Run the hand stage over a source and report what came through."""
     from gesturefsm.hand.pipeline import HandPipeline
 
+    rrd = _rerun(args, "replay")
     src = open_source(args)
     pipe = HandPipeline(filter_factory=filter_factory(args, src))
     sides = {"left": 0, "right": 0}
@@ -33,6 +44,8 @@ def cmd_replay(args) -> int:
     wall0 = time.perf_counter()
     with src:
         for step in pipe.run(src):
+            if rrd is not None:
+                rrd.frame(step.frame.timestamp, step.processed, camera=step.frame)
             for side in step.processed:
                 sides[side] += 1
             if step.frame.label:
@@ -41,6 +54,9 @@ def cmd_replay(args) -> int:
                 t_first = step.frame.timestamp if t_first is None else t_first
                 t_last = step.frame.timestamp
     wall = time.perf_counter() - wall0
+    if rrd is not None:
+        rrd.finish()
+        print(f"wrote {args.rerun} (gesturefsm view {args.rerun})", file=sys.stderr)
     stats = pipe.stats()
     sim_s = (t_last - t_first) if t_first is not None else 0.0
     out = {
@@ -67,6 +83,18 @@ def cmd_replay(args) -> int:
         human += f"\n  camera: {camera.text()}"
     emit(args, human, out)
     return EXIT_OK
+
+
+def _rerun(args, what: str, gestures=None):
+    """The Rerun recorder of ``--rerun OUT.rrd`` (None without the flag), checked before the source opens."""
+    if not args.rerun:
+        return None
+    from gesturefsm.ui.rerun_recording import RerunRecorder, check_output
+
+    check_output(args.rerun)
+    name, _ = source_name(args)
+    camera = (file_source(args.file) if name == "synthetic" and args.file else name) in ("video", "webcam")
+    return RerunRecorder(args.rerun, f"{what} {args.file or args.source}", gestures, camera=camera)
 
 
 def cmd_record(args) -> int:
@@ -126,6 +154,11 @@ def cmd_recognize(args) -> int:
 
     gs = load_gestures(args.gestures)
     recognizer = recognizer_for_model_dir(gs, args.model)
+    rrd = _rerun(args, "recognize", gs.names)
+    if rrd is not None:
+        from gesturefsm.ui.rerun_recording import RecordingRecognizer
+
+        recognizer = RecordingRecognizer(recognizer, rrd)
     src = open_source(args)
     pipe = HandPipeline(filter_factory=filter_factory(args, src))
     summary = TraceSummary()
@@ -133,12 +166,16 @@ def cmd_recognize(args) -> int:
     out = open(args.jsonl, "w") if to_file else sys.stdout
     try:
         with src:
-            for tr in trace(src, recognizer, pipe, args.side):
+            frames = recognizer.frames(src) if rrd is not None else src
+            for tr in trace(frames, recognizer, pipe, args.side):
                 summary.add(tr)
                 out.write(json.dumps(tr.as_dict()) + "\n")
     finally:
         if to_file:
             out.close()
+        if rrd is not None:
+            rrd.finish()
+            print(f"wrote {args.rerun} (gesturefsm view {args.rerun})", file=sys.stderr)
     print(f"{type(src).__name__}: {summary.text()}", file=sys.stderr)
     camera = _camera_counts(src)
     if camera:
@@ -265,10 +302,12 @@ def register(sub) -> None:
             "gesturefsm replay --source synthetic --seed 3 --json",
             "gesturefsm replay ../shared/data/guinevere/01/tap-1.json",
             "gesturefsm replay run.npz --realtime --filter one-euro:min_cutoff=1,beta=5",
+            "gesturefsm replay ../shared/data/guinevere/01/tap-1.json --rerun tap.rrd",
         ],
         source=True,
     )
     r.add_argument("recording", nargs="?", help="shorthand for --file RECORDING")
+    r.add_argument("--rerun", metavar="OUT.rrd", help="the hands, frame by frame, for Rerun (gesturefsm view)")
     r.set_defaults(func=cmd_replay)
 
     rec = command(
@@ -317,6 +356,7 @@ def register(sub) -> None:
     rz.add_argument("--model", help="a trained static or dynamic model folder in place of the rules")
     rz.add_argument("--side", choices=["left", "right"], default="right", help="whose selection to report")
     rz.add_argument("--jsonl", metavar="OUT", help="write the per-frame lines here instead of stdout")
+    rz.add_argument("--rerun", metavar="OUT.rrd", help="the hands and gesture series for Rerun (gesturefsm view)")
     rz.set_defaults(func=cmd_recognize)
 
     f = command(

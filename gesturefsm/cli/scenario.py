@@ -54,6 +54,11 @@ def cmd_run(args) -> int:
             return recorder
     else:
         observe = None
+    if args.rerun:
+        from gesturefsm.ui.rerun_recording import check_output as check_rrd, recorder_for
+
+        check_rrd(args.rerun)
+        observe = _both(observe, recorder_for(args.rerun, sc.path, camera="source" in sc.operator))
     r = run(
         sc,
         seed=args.seed,
@@ -66,6 +71,8 @@ def cmd_run(args) -> int:
     )
     if tty:
         print(file=sys.stderr)
+    if args.rerun:
+        print(f"wrote {args.rerun} (gesturefsm view {args.rerun})", file=sys.stderr)
     if recorder is not None:
         from gesturefsm.robot.render import write_png
 
@@ -89,6 +96,13 @@ def cmd_run(args) -> int:
     return EXIT_OK if r.success else EXIT_FAILED
 
 
+def _both(first, second):
+    """One ``observe(engine)`` of two (either may be None): the observers of both."""
+    if first is None:
+        return second
+    return lambda engine: [first(engine), second(engine)]
+
+
 def cmd_study(args) -> int:
     """Many seeded operators of varied skill: the thesis's user-study tables (7.3-7.5)."""
     from gesturefsm.progress import reporter
@@ -101,6 +115,14 @@ def cmd_study(args) -> int:
     sc = load_scenario(path)  # bad files fail here, before any worker starts
     if args.gestures:
         sc.use_gestures(args.gestures)
+    if args.rerun:
+        from gesturefsm.ui.rerun_recording import import_rerun
+
+        import_rerun()
+        try:
+            os.makedirs(args.rerun, exist_ok=True)
+        except OSError as e:
+            raise ConfigError(f"{args.rerun}: {e.strerror}", "--rerun") from None
     out = run_study(
         path,
         args.operators,
@@ -115,6 +137,7 @@ def cmd_study(args) -> int:
         hands_users=args.hands_users.split(",") if args.hands_users else None,
         progress=reporter("study", "runs"),
         snapshots=args.snapshots,
+        rerun=args.rerun,
     )
     below = args.min_success is not None and out["success_rate"] < args.min_success
     human = study_text(out)
@@ -152,6 +175,7 @@ def register(sub) -> None:
             "gesturefsm run pick_place",
             "gesturefsm run examples/drawer.yaml --log run.jsonl --json",
             "gesturefsm run pick_place --video run.gif --snapshot end.png",
+            "gesturefsm run pick_place --rerun run.rrd",
         ],
     )
     r.add_argument("scenario", help="a scenario file, or a shipped example's name (pick_place)")
@@ -163,6 +187,7 @@ def register(sub) -> None:
     r.add_argument("--video-fps", type=float, default=10.0, help="frames per simulated second of --video")
     r.add_argument("--view-size", metavar="WxH", help="picture size of --video/--snapshot (default 480x360)")
     r.add_argument("--log", help="write every tick as JSON lines here")
+    r.add_argument("--rerun", metavar="OUT.rrd", help="record the run for Rerun's viewer (gesturefsm view OUT.rrd)")
     r.add_argument(
         "--robot",
         metavar="BACKEND[:CONFIG]",
@@ -191,6 +216,7 @@ def register(sub) -> None:
             "gesturefsm study button --operators 20 --skills novice,default,expert",
             "gesturefsm study examples/pick_place.yaml --operators 4 --workers 2 --json",
             "gesturefsm study button --operators 3 --snapshots ends/",
+            "gesturefsm study button --operators 3 --rerun runs/",
             "gesturefsm study button --operators 4 --min-success 0.75",
             "gesturefsm study button --hands ../shared/data/mmhgr --hands-labels examples/labels/mmhgr_hands.yaml",
             "gesturefsm study pick_place --hands ../shared/data/mmhgr/user_15 --hands-labels "
@@ -225,6 +251,11 @@ def register(sub) -> None:
         "--snapshots",
         metavar="DIR",
         help="a PNG of each run's scene at its end, drawn offscreen: DIR/[PERSON-]SEED-pass|fail.png",
+    )
+    st.add_argument(
+        "--rerun",
+        metavar="DIR",
+        help="a Rerun recording of each run: DIR/[PERSON-]SEED-pass|fail.rrd (gesturefsm view FILE)",
     )
     st.add_argument(
         "--min-success",

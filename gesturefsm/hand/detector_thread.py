@@ -61,7 +61,8 @@ class Shot:
 
 @dataclass
 class Detection:
-    """What the detector found in one :class:`Shot` (its image let go) and how long it took."""
+    """What the detector found in one :class:`Shot`, how long it took, and the image itself (for
+    the observers that show it: a Rerun recording draws the landmarks over it)."""
 
     index: int
     t: float
@@ -70,6 +71,7 @@ class Detection:
     height: int
     landmarks: list[Landmarks]
     detect_ms: float
+    rgb: np.ndarray | None = None
 
 
 @dataclass
@@ -163,7 +165,7 @@ class DetectorThread:
                 return
             ms = (time.perf_counter() - c0) * 1e3
             self.counts.detected += 1
-            self._out.put(Detection(shot.index, shot.t, shot.captured_s, shot.width, shot.height, found, ms))
+            self._out.put(Detection(shot.index, shot.t, shot.captured_s, shot.width, shot.height, found, ms, shot.rgb))
 
     def close(self, timeout: float = 5.0) -> None:
         """Stop the worker after the image it is on (the detector itself stays open)."""

@@ -125,12 +125,14 @@ class CameraSource(SourceBase):
         sides = [side_of(d, self.camera.mirrored) for d in det.landmarks]
         ids = self._ids.assign(sides)
         hands = tuple(landmarks_to_hand(d, self.camera, det.width, det.height, i) for d, i in zip(det.landmarks, ids))
+        wh = (det.width, det.height)
+        pixels = {hd.side: np.asarray(d.image, float).reshape(21, 3)[:, :2] * wh for d, hd in zip(det.landmarks, hands)}
         self.stage_ms["detect"] += det.detect_ms
         self.stage_ms["map"] += (time.perf_counter() - c0) * 1e3
         self._captured[det.index] = det.captured_s
         if len(self._captured) > CAPTURE_TIMES_KEPT:
             self._captured.popitem(last=False)
-        return Frame(det.t, hands, det.index)
+        return Frame(det.t, hands, det.index, image=det.rgb, pixels=pixels)
 
     def frame_from_image(self, bgr: np.ndarray, t: float, index: int) -> Frame:
         """One BGR image at ``t`` seconds -> a :class:`Frame`, detected in the caller's thread."""
@@ -138,7 +140,7 @@ class CameraSource(SourceBase):
         c0 = time.perf_counter()
         found = self.detector.detect(s.rgb, int(round(t * 1000)))
         ms = (time.perf_counter() - c0) * 1e3
-        return self.frame_from_detection(Detection(index, t, s.captured_s, s.width, s.height, found, ms))
+        return self.frame_from_detection(Detection(index, t, s.captured_s, s.width, s.height, found, ms, s.rgb))
 
     def capture_time(self, frame_id: int) -> float | None:
         """When the image of frame ``frame_id`` was read (``time.perf_counter()``), for one of
