@@ -8,8 +8,6 @@ Goals (issue 2): <= 100 us per hand-frame for the full processed frame,
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 import tempfile
 import time
@@ -20,6 +18,8 @@ from gesturefsm.hand.leapjs import load_leapjs
 from gesturefsm.hand.pipeline import HandPipeline
 from gesturefsm.hand.recording import ReplaySource, save_recording
 from gesturefsm.hand.synthetic import SyntheticHand, Variability
+
+from benchlib import bench_parser, emit
 
 DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
 
@@ -34,8 +34,7 @@ def best_of(fn, repeats=5):
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.parse_args()
+    args = bench_parser(__doc__).parse_args()
     frames = list(SyntheticHand(variability=Variability(seed=1)))
     hand_frames = sum(len(f.hands) for f in frames)
 
@@ -88,7 +87,8 @@ def main() -> int:
         f"{figures['replay_frames_per_s']} frames/s; load only {figures['replay_load_only_frames_per_s']} frames/s"
     )
     print(f"real leapjs frames through the hand pipeline: {figures['real_leapjs_us_per_frame']} us per frame")
-    print(json.dumps(figures))
+    goals = {"us_per_frame": "<= 100", "replay_frames_per_s": ">= 10000"}
+    emit("features", figures, args, goals=goals)
     return 0
 
 

@@ -10,8 +10,6 @@ users the thresholds were not tuned on. The last line is JSON.
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 import time
 from collections import Counter
@@ -24,6 +22,8 @@ from gesturefsm.recognize.rules.deterministic import DeterministicRecognizer
 from gesturefsm.recognize.evaluate import evaluate_deterministic, prepare
 from gesturefsm.recognize.rules.gestureset import load_gestures, parse_gestures
 from gesturefsm.recognize.rules.tune import tune
+
+from benchlib import bench_parser, emit
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / ".." / "shared" / "data"
@@ -103,9 +103,11 @@ def mmhgr_folds(gs, folds=3):
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = bench_parser(__doc__)
     ap.add_argument("--seeds", type=int, default=10)
     args = ap.parse_args()
+    if args.quick:
+        args.seeds = 1
     gs = load_gestures()
     syn = synthetic(gs, args.seeds)
     rate, fires, minutes = false_fires(gs, args.seeds)
@@ -124,7 +126,7 @@ def main() -> int:
         "frames_per_s": round(syn["frames_per_s"]),
         "us_per_frame": round(syn["us_per_frame"], 1),
     }
-    if (DATA / "mmhgr").is_dir():
+    if (DATA / "mmhgr").is_dir() and not args.quick:
         folds = mmhgr_folds(gs)
         for f in folds:
             print(
@@ -133,7 +135,15 @@ def main() -> int:
             )
         figures["mmhgr_untuned_accuracy"] = round(sum(f["untuned"] for f in folds) / len(folds), 4)
         figures["mmhgr_tuned_heldout_accuracy"] = round(sum(f["tuned"] for f in folds) / len(folds), 4)
-    print(json.dumps(figures))
+    goals = {
+        "static_accuracy": ">= 0.98",
+        "dynamic_detection": ">= 0.95",
+        "false_fires_per_min": "<= 1",
+        "frames_per_s": ">= 1000",
+        "mmhgr_untuned_accuracy": "thesis: 0.84 on its own data",
+        "mmhgr_tuned_heldout_accuracy": "> 0.90",
+    }
+    emit("gestures", figures, args, goals=goals)
     return 0
 
 

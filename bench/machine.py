@@ -7,8 +7,6 @@ its real actions and guards on a pybullet scene), and separately times the whole
 engine tick. The last line is JSON.
 """
 
-import argparse
-import json
 import time
 
 import numpy as np
@@ -17,9 +15,13 @@ from gesturefsm.machine.behaviour import load_behaviour
 from gesturefsm.machine.engine import Engine
 from gesturefsm.robot.scene import load_scene
 
-ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+from benchlib import bench_parser, emit
+
+ap = bench_parser(__doc__)
 ap.add_argument("--events", type=int, default=20000)
 args = ap.parse_args()
+if args.quick:
+    args.events = 500
 
 scene = load_scene("scenes/all_tasks.yaml")
 engine = Engine(load_behaviour("behaviours/thesis.yaml", scene), scene)
@@ -39,4 +41,4 @@ print(
     f"{args.events} random triggers of {len(triggers)} kinds: {figures['events_per_s']} events/s "
     f"({figures['us_per_event']} us each, actions and guards included)"
 )
-print(json.dumps(figures))
+emit("machine", figures, args, goals={"events_per_s": ">= 1000"})

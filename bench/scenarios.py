@@ -7,17 +7,16 @@ simulated time).
 Runs one operator at a time (no worker contention in the timing). The last line is JSON.
 """
 
-import argparse
-import json
-
 from gesturefsm.scenario.study import run_study
 
-from cpuref import python_ns  # this machine's speed, to read the timings by
+from benchlib import bench_parser, emit
 
-ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+ap = bench_parser(__doc__)
 ap.add_argument("--operators", type=int, default=20)
 ap.add_argument("--skills", default="default")
 args = ap.parse_args()
+if args.quick:
+    args.operators = 1
 
 figures = {}
 for task in ("pick_place", "drawer", "button"):
@@ -33,5 +32,10 @@ for task in ("pick_place", "drawer", "button"):
         f"{task:10s} success {out['success_rate']:.0%} of {args.operators} ({args.skills}), "
         f"mean task {out['task_s_mean']:.1f} s, {factor:.1f}x real time"
     )
-figures["python_loop_ns"] = python_ns()
-print(json.dumps(figures))
+goals = {
+    f"{task}.{key}": goal
+    for task in ("pick_place", "drawer", "button")
+    for key, goal in (("success_rate", ">= 0.95"), ("wall_fraction_of_sim", "<= 0.05"))
+}
+name = "scenarios" if args.skills == "default" else f"scenarios_{args.skills.replace(',', '_')}"
+emit(name, figures, args, goals=goals)

@@ -7,8 +7,6 @@ circle of 10 cm radius over the table, tool down; IK runs every tick. The last
 line is JSON.
 """
 
-import argparse
-import json
 import time
 
 import numpy as np
@@ -17,11 +15,13 @@ from gesturefsm.robot.controller import Controller
 from gesturefsm.robot.scene import load_scene
 from gesturefsm.robot.sim import Simulation
 
-from cpuref import python_ns  # this machine's speed, to read the timings by
+from benchlib import bench_parser, emit
 
-ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+ap = bench_parser(__doc__)
 ap.add_argument("--seconds", type=float, default=20.0)
 args = ap.parse_args()
+if args.quick:
+    args.seconds = 3.0
 
 sim = Simulation(load_scene("scenes/all_tasks.yaml"))
 ctl = Controller(sim)
@@ -52,5 +52,4 @@ print(
     f"({figures['ms_per_tick']} ms a tick, IK p50 {figures['ik_p50_ms']} ms); "
     f"tool within {figures['tracking_err_p95_m'] * 1000:.1f} mm of a moving goal (p95)"
 )
-figures["python_loop_ns"] = python_ns()
-print(json.dumps(figures))
+emit("sim", figures, args, goals={"realtime_factor": ">= 20"})
