@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ast
 import importlib
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -122,7 +123,8 @@ def test_the_loaders_keys_are_found():
 
 def test_every_key_the_loaders_accept_is_in_the_reference():
     text = reference_text()
-    missing = [f"{where[0]}: {k!r}" for k, where in sorted(loader_keys().items()) if f"`{k}`" not in text]
+    named = set(re.findall(r"`(?:[\w.]+\.)?(\w+)`", text))  # `key`, or the end of a path `twist.units`
+    missing = [f"{where[0]}: {k!r}" for k, where in sorted(loader_keys().items()) if k not in named]
     assert not missing, "keys a loader accepts that no page under docs/reference/ names (as `key`):\n" + "\n".join(
         missing
     )
