@@ -103,6 +103,7 @@ def render() -> str:
         summaries[full] = _summaries(parent_parser).get(full.rsplit(" ", 1)[1], "")
         anchor = full.replace(" ", "-")
         parts.append(f"| [`{full}`](#{anchor}) | {_cell(summaries[full])} |")
+    parts.append("")
     for full, sub in listed:
         parts += [f"## `{full}`", ""]
         if sub.description:
