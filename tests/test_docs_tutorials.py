@@ -1,4 +1,4 @@
-"""Every tutorial runs as written: its ```bash blocks, top to bottom, as one shell script in a
+"""Every tutorial, and the getting-started page, runs as written: its ```bash blocks, top to bottom, as one shell script in a
 fresh copy of the clone (```console blocks are interactive: shown, not run).
 
 Each tutorial also leaves the files it says it makes; a tutorial page added under
@@ -18,10 +18,11 @@ import pytest
 from test_readme_usage import fresh_clone
 
 ROOT = Path(__file__).resolve().parents[1]
-TUTORIALS = sorted((ROOT / "docs" / "tutorials").glob("*.md"))
+TUTORIALS = [ROOT / "docs" / "getting-started.md", *sorted((ROOT / "docs" / "tutorials").glob("*.md"))]
 
 # what each tutorial's commands leave behind (the pages say they make these)
 MADE = {
+    "getting-started.md": ["pick_place.png", "run.jsonl", "drawer.json", "thesis.md", "ik.json"],
     "webcam.md": ["hand.jsonl", "hand-summary.json", "my_camera.yaml", "camera-run.png"],
     "gestures.md": [
         "data/me/grab-1.npz",

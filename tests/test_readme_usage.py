@@ -1,5 +1,6 @@
-"""The README's Usage block runs as written: top to bottom, in a fresh copy of the clone, each
-command making the files the later ones use."""
+"""The README's quickstart runs as written: top to bottom, in a fresh copy of the clone, each
+command making the files the later ones use (the tutorials under docs/ are run the same way,
+by tests/test_docs_tutorials.py)."""
 
 import json
 import os
@@ -16,10 +17,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def usage_block(readme: str) -> str:
-    """The first fenced block after the set-up block (the one under "Set up and run")."""
-    after_setup = readme[readme.index("## Set up and run") :]
-    blocks = re.findall(r"^```bash\n(.*?)^```", after_setup, re.S | re.M)
-    return blocks[1]
+    """The README's quickstart: the first ```bash block under "Quickstart"."""
+    after = readme[readme.index("## Quickstart") :]
+    return re.findall(r"^```bash\n(.*?)^```", after, re.S | re.M)[0]
 
 
 def commands(block: str) -> list[str]:
@@ -62,7 +62,7 @@ def test_the_usage_block_is_the_kind_a_reader_can_paste():
     block = usage_block((ROOT / "README.md").read_text())
     assert block.startswith("gesturefsm ") and "..." not in block
     assert "dashboard" not in block  # interactive: a block of its own
-    assert len(commands(block)) >= 20
+    assert len(commands(block)) >= 5
 
 
 @pytest.mark.slow
@@ -91,15 +91,5 @@ def test_every_command_of_the_usage_block_runs_in_order_in_a_fresh_clone(tmp_pat
         if "--json" in cmd:
             json.loads(r.stdout)  # stdout is the JSON object alone
     print("\n".join(f"{t:6.1f} s  {c}" for t, c in timings))  # where the time goes (pytest -s)
-    for made in (
-        "run.jsonl",
-        "pick_place.png",
-        "thesis.md",
-        "data/me/grab-1.npz",
-        "data/me/wave-1.npz",
-        "wave.jsonl",
-        "five.csv",
-        "gp/card.json",
-        "dyn/card.json",
-    ):
+    for made in ("run.jsonl", "pick_place.png", "hand.jsonl"):
         assert (clone / made).is_file(), made
