@@ -21,8 +21,6 @@ choice on all 18 users. The last line is JSON.
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -34,6 +32,8 @@ from gesturefsm.hand.synthetic import SyntheticHand, Variability
 from gesturefsm.machine.safety import Debouncer
 from gesturefsm.recognize.factory import make_recognizer
 from gesturefsm.recognize.rules.gestureset import load_gestures
+
+from benchlib import bench_parser, emit
 
 ROOT = Path(__file__).resolve().parents[1]
 MMHGR = ROOT / ".." / "shared" / "data" / "mmhgr"
@@ -107,13 +107,15 @@ def choose(runs: dict, users: list[str]) -> float:
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = bench_parser(__doc__)
     ap.add_argument("--seeds", type=int, default=4)
     ap.add_argument("--model", help="a learned static model folder instead of the rules")
     ap.add_argument("--users", help="only these users (comma-separated)")
     args = ap.parse_args()
     banks = {b.name: b for b in load_banks(MMHGR, HANDS_LABELS)}
     users = args.users.split(",") if args.users else sorted(banks)
+    if args.quick:
+        args.seeds, users = 1, users[:3]
     runs: dict = {}
     for u in users:
         runs[u] = {r: [] for r in GRID}
@@ -156,7 +158,8 @@ def main() -> int:
             f"release_s {r}: carries kept {c['kept']}, median release latency {c['latency_s_median']} s",
             file=sys.stderr,
         )
-    print(json.dumps(figures))
+    goals = {"louo_kept_rate": ">= 0.95", "release_s_chosen_all_users": "the smallest keeping >= 95% of carries"}
+    emit("release_hold", figures, args, goals=goals)
     return 0
 
 
