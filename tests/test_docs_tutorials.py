@@ -7,15 +7,13 @@ docs/tutorials/ is run without a change here.
 
 from __future__ import annotations
 
-import os
 import re
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
-from test_readme_usage import fresh_clone
+from test_readme_usage import runnable_copy
 
 ROOT = Path(__file__).resolve().parents[1]
 TUTORIALS = [ROOT / "docs" / "getting-started.md", *sorted((ROOT / "docs" / "tutorials").glob("*.md"))]
@@ -60,14 +58,7 @@ def test_every_tutorial_has_commands_to_run(page):
 @pytest.mark.slow
 @pytest.mark.parametrize("page", TUTORIALS, ids=lambda p: p.name)
 def test_every_tutorial_runs_top_to_bottom_in_a_fresh_clone(page, tmp_path, data_dir):
-    clone = fresh_clone(tmp_path / "clone")
-    (tmp_path / "shared").symlink_to(data_dir.parent.resolve())  # ../shared/data, read in place
-    bin_dir = tmp_path / "bin"  # `gesturefsm` is this interpreter with the copy's package
-    bin_dir.mkdir()
-    (bin_dir / "gesturefsm").write_text(f'#!/bin/sh\nexec "{sys.executable}" -m gesturefsm.cli "$@"\n')
-    (bin_dir / "gesturefsm").chmod(0o755)
-    (bin_dir / "python").symlink_to(sys.executable)
-    env = {**os.environ, "PATH": f"{bin_dir}{os.pathsep}{os.environ['PATH']}", "PYTHONPATH": str(clone)}
+    clone, env = runnable_copy(tmp_path, data_dir)
     r = subprocess.run(
         ["bash", "-c", script(page.read_text())],
         cwd=clone,

@@ -58,6 +58,20 @@ def fresh_clone(dest: Path) -> Path:
     return dest
 
 
+def runnable_copy(tmp_path: Path, data_dir: Path) -> tuple[Path, dict]:
+    """A fresh copy of the clone in ``tmp_path`` with ``../shared`` beside it, and the environment
+    in which ``gesturefsm`` and ``python`` are this interpreter running the copy's package."""
+    clone = fresh_clone(tmp_path / "clone")
+    (tmp_path / "shared").symlink_to(data_dir.parent.resolve())  # ../shared/data, read in place
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    (bin_dir / "gesturefsm").write_text(f'#!/bin/sh\nexec "{sys.executable}" -m gesturefsm.cli "$@"\n')
+    (bin_dir / "gesturefsm").chmod(0o755)
+    (bin_dir / "python").symlink_to(sys.executable)
+    env = {**os.environ, "PATH": f"{bin_dir}{os.pathsep}{os.environ['PATH']}", "PYTHONPATH": str(clone)}
+    return clone, env
+
+
 def test_the_usage_block_is_the_kind_a_reader_can_paste():
     block = usage_block((ROOT / "README.md").read_text())
     assert block.startswith("gesturefsm ") and "..." not in block
@@ -67,13 +81,7 @@ def test_the_usage_block_is_the_kind_a_reader_can_paste():
 
 @pytest.mark.slow
 def test_every_command_of_the_usage_block_runs_in_order_in_a_fresh_clone(tmp_path, data_dir):
-    clone = fresh_clone(tmp_path / "clone")
-    (tmp_path / "shared").symlink_to(data_dir.parent.resolve())  # ../shared/data, read in place
-    bin_dir = tmp_path / "bin"  # `gesturefsm` is this interpreter with the copy's package
-    bin_dir.mkdir()
-    (bin_dir / "gesturefsm").write_text(f'#!/bin/sh\nexec "{sys.executable}" -m gesturefsm.cli "$@"\n')
-    (bin_dir / "gesturefsm").chmod(0o755)
-    env = {**os.environ, "PATH": f"{bin_dir}{os.pathsep}{os.environ['PATH']}", "PYTHONPATH": str(clone)}
+    clone, env = runnable_copy(tmp_path, data_dir)
     timings = []
     for cmd in commands(usage_block((clone / "README.md").read_text())):
         t0 = time.monotonic()
