@@ -18,8 +18,6 @@
 The last line is JSON.
 """
 
-import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -33,6 +31,8 @@ from gesturefsm.recognize.evaluate import evaluate_deterministic, prepare
 from gesturefsm.recognize.rules.gestureset import load_gestures
 from gesturefsm.recognize.static.learned import auroc, ece
 from gesturefsm.recognize.static.data import load_static
+
+from benchlib import bench_parser, emit
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / ".." / "shared" / "data" / "mmhgr"
@@ -88,9 +88,8 @@ def ms_per_frame(model, x, n=200):
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = bench_parser(__doc__)
     ap.add_argument("--folds", type=int, default=3)
-    ap.add_argument("--quick", action="store_true", help="fewer epochs (a smoke run, not the figures)")
     ap.add_argument("--features", default="pose_v1", help="pose feature set (pose_v1, pose_v2)")
     ap.add_argument(
         "--parts",
@@ -227,7 +226,23 @@ def main() -> int:
             "folds": [round(a, 4) for a in accs],
         }
         print(f"softmax regression on hand-frame features: {figures['baseline_logistic_hand_frame']}")
-    print(json.dumps(figures))
+    goals = {
+        "mmhgr16_gp.accuracy": ">= 0.97",
+        "mmhgr16_gp.ece": "<= 0.03",
+        "mmhgr16_gp.ms_per_frame": "<= 1",
+        "mmhgr16_bnn.ms_per_frame": "<= 1",
+        "mapped_rules.accuracy": "thesis: 0.84 on its own data",
+        "reject_gp.auroc_max_prob": ">= 0.90",
+        "reject_bnn.auroc_epistemic": ">= 0.90",
+        "train_10k_gp_s": "<= 120",
+        "train_10k_bnn_s": "<= 120",
+    }
+    name = "static_models" + "".join(
+        f"_{v}" for v, default in ((args.features, "pose_v1"), (f"{args.folds}folds", "3folds")) if v != default
+    )
+    if args.parts != "poses,mapped,rejection,training":
+        name += "_" + args.parts.replace(",", "_")
+    emit(name, figures, args, goals=goals)
     return 0
 
 
