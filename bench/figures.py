@@ -73,8 +73,11 @@ def verdict(value, goal: str) -> str:
     return "met" if ok else "**missed**"
 
 
-def show(value) -> str:
-    """A figure as the page prints it."""
+def show(value, key: str = "") -> str:
+    """A figure as the page prints it: a rate or an accuracy as a percentage."""
+    last = key.rsplit(".", 1)[-1]
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and last.endswith(("rate", "accuracy")):
+        return f"{value:.1%}"
     if isinstance(value, float):
         return f"{value:.4g}"
     if isinstance(value, int) and not isinstance(value, bool):
@@ -98,6 +101,11 @@ def results(folder: Path = RESULTS) -> list[dict]:
     return docs
 
 
+def benches() -> list[str]:
+    """Every bench script, as ``bench/NAME.py`` (the shared modules and this script left out)."""
+    return [f"bench/{p.name}" for p in sorted(BENCH.glob("*.py")) if p.stem not in ("benchlib", "cpuref", "figures")]
+
+
 def cell(text: str) -> str:
     return " ".join(str(text).split()).replace("|", "\\|")
 
@@ -119,13 +127,21 @@ def page(docs: list[dict]) -> str:
         for key, value in flatten(doc["figures"]).items():
             goal = goals.get(key, "")
             note = notes.get(key, "")
-            shown = show(value) + (f" ({cell(note)})" if note else "")
+            shown = show(value, key) + (f" ({cell(note)})" if note else "")
             parts.append(
                 f"| `{key}` | {shown} | {cell(goal)} | {verdict(value, goal)} | `{doc['command']}` | {speed(doc)} |"
             )
         parts.append("")
-    if not docs:
-        parts += ["No bench has written a result file yet.", ""]
+    made = {d["command"].split()[1] for d in docs}
+    waiting = [f"`python {b}`" for b in benches() if b not in made]
+    if waiting:
+        parts += [
+            "## Benches with no result yet",
+            "",
+            "These benches have written no result file yet; their figures appear above once one is run:",
+            ", ".join(waiting) + ".",
+            "",
+        ]
     return "\n".join(parts).rstrip() + "\n"
 
 
@@ -141,7 +157,7 @@ def headline(docs: list[dict]) -> str:
         if value is None:
             continue
         goal = doc.get("goals", {}).get(key, "")
-        rows.append(f"| [{what}](docs/figures.md#{bench}) | {show(value)} | {cell(goal)} | {speed(doc)} |")
+        rows.append(f"| [{what}](docs/figures.md#{bench}) | {show(value, key)} | {cell(goal)} | {speed(doc)} |")
     rows.append(END)
     return "\n".join(rows)
 

@@ -4,6 +4,7 @@ the README stays a front door."""
 from __future__ import annotations
 
 import importlib.util
+import json
 import re
 import subprocess
 import sys
@@ -63,3 +64,29 @@ def test_the_readme_is_a_front_door():
     assert max(len(line) for line in lines) <= 300
     for link in re.findall(r"\]\((docs/[^)#]+)", readme):
         assert (ROOT / link).is_file(), f"README links to {link}, which does not exist"
+
+
+def test_the_figures_page_says_met_or_missed_from_the_goal_and_names_the_machine(tmp_path):
+    sys.path.insert(0, str(ROOT / "bench"))
+    try:
+        import figures
+    finally:
+        sys.path.pop(0)
+    assert figures.verdict(0.97, ">= 0.95") == "met" and figures.verdict(17.3, ">= 30") == "**missed**"
+    assert figures.verdict(0.9, "thesis: 0.84") == ""  # an anchor, not a bound
+    doc = {
+        "bench": "demo",
+        "command": "python bench/demo.py",
+        "date": "2026-01-01",
+        "quick": False,
+        "machine": {"cores": 2, "machine": "x86_64", "python": "3.11", "python_loop_ns": 212.5},
+        "figures": {"task": {"success_rate": 0.95}, "ms_p50": 1.5},
+        "goals": {"task.success_rate": ">= 0.9", "ms_p50": "<= 1"},
+        "notes": {"ms_p50": "a shared machine"},
+    }
+    (tmp_path / "demo.json").write_text(json.dumps(doc))
+    (tmp_path / "quick.json").write_text(json.dumps({**doc, "bench": "quick", "quick": True}))
+    page = figures.page(figures.results(tmp_path))
+    assert "| `task.success_rate` | 95.0% | >= 0.9 | met | `python bench/demo.py` | 212.5 ns, 2 cores |" in page
+    assert "| `ms_p50` | 1.5 (a shared machine) | <= 1 | **missed** |" in page
+    assert "## quick" not in page  # quick runs are never figures
