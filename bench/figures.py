@@ -107,6 +107,7 @@ def benches() -> list[str]:
 
 
 def cell(text: str) -> str:
+    """``text`` on one line, safe inside a Markdown table cell."""
     return " ".join(str(text).split()).replace("|", "\\|")
 
 
