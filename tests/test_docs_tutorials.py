@@ -32,7 +32,7 @@ MADE = {
         "models/dynamic_synthetic/card.json",
     ],
     "ros2.md": ["my_arm.yaml", "ros2-run.json"],
-    "study.md": ["button-study.json", "real-hands.json"],
+    "study.md": ["button-study.json", "real-hands.json", "user_15.yaml"],
 }
 
 
