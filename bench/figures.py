@@ -73,16 +73,31 @@ def verdict(value, goal: str) -> str:
     return "met" if ok else "**missed**"
 
 
+PERCENT = re.compile(r"(accuracy|rate|detection|kept)")
+
+
+def is_share(key: str) -> bool:
+    """True for a figure that is a share of something (an accuracy, a rate), shown in percent."""
+    return bool(PERCENT.search(key.rsplit(".", 1)[-1]))
+
+
 def show(value, key: str = "") -> str:
-    """A figure as the page prints it: a rate or an accuracy as a percentage."""
-    last = key.rsplit(".", 1)[-1]
-    if isinstance(value, (int, float)) and not isinstance(value, bool) and last.endswith(("rate", "accuracy")):
+    """A figure as the page prints it: a share as a percentage."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and is_share(key):
         return f"{value:.1%}"
     if isinstance(value, float):
         return f"{value:.4g}"
     if isinstance(value, int) and not isinstance(value, bool):
         return f"{value:,}"
     return "-" if value is None else str(value)
+
+
+def show_goal(goal: str, key: str = "") -> str:
+    """A goal as the page prints it: a bound on a share in percent (``>= 0.95`` as ``>= 95%``)."""
+    m = re.match(r"^\s*(<=|>=|<|>)\s*([-+0-9.eE]+)\s*$", goal or "")
+    if m and is_share(key):
+        return f"{m.group(1)} {float(m.group(2)):.0%}"
+    return cell(goal)
 
 
 def speed(doc: dict) -> str:
@@ -130,7 +145,7 @@ def page(docs: list[dict]) -> str:
             note = notes.get(key, "")
             shown = show(value, key) + (f" ({cell(note)})" if note else "")
             parts.append(
-                f"| `{key}` | {shown} | {cell(goal)} | {verdict(value, goal)} | `{doc['command']}` | {speed(doc)} |"
+                f"| `{key}` | {shown} | {show_goal(goal, key)} | {verdict(value, goal)} | `{doc['command']}` | {speed(doc)} |"
             )
         parts.append("")
     made = {d["command"].split()[1] for d in docs}
@@ -158,7 +173,9 @@ def headline(docs: list[dict]) -> str:
         if value is None:
             continue
         goal = doc.get("goals", {}).get(key, "")
-        rows.append(f"| [{what}](docs/figures.md#{bench}) | {show(value, key)} | {cell(goal)} | {speed(doc)} |")
+        rows.append(
+            f"| [{what}](docs/figures.md#{bench}) | {show(value, key)} | {show_goal(goal, key)} | {speed(doc)} |"
+        )
     rows.append(END)
     return "\n".join(rows)
 

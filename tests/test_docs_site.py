@@ -87,6 +87,6 @@ def test_the_figures_page_says_met_or_missed_from_the_goal_and_names_the_machine
     (tmp_path / "demo.json").write_text(json.dumps(doc))
     (tmp_path / "quick.json").write_text(json.dumps({**doc, "bench": "quick", "quick": True}))
     page = figures.page(figures.results(tmp_path))
-    assert "| `task.success_rate` | 95.0% | >= 0.9 | met | `python bench/demo.py` | 212.5 ns, 2 cores |" in page
+    assert "| `task.success_rate` | 95.0% | >= 90% | met | `python bench/demo.py` | 212.5 ns, 2 cores |" in page
     assert "| `ms_p50` | 1.5 (a shared machine) | <= 1 | **missed** |" in page
     assert "## quick" not in page  # quick runs are never figures
