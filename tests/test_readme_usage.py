@@ -72,6 +72,19 @@ def runnable_copy(tmp_path: Path, data_dir: Path) -> tuple[Path, dict]:
     return clone, env
 
 
+def bash(script: str, cwd: Path, env: dict, timeout: float) -> subprocess.CompletedProcess:
+    """Run ``script`` with bash in ``cwd``, stopping at its first failing command, no input."""
+    return subprocess.run(
+        ["bash", "-euo", "pipefail", "-c", script],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        stdin=subprocess.DEVNULL,
+    )
+
+
 def test_the_usage_block_is_the_kind_a_reader_can_paste():
     block = usage_block((ROOT / "README.md").read_text())
     assert block.startswith("gesturefsm ") and "..." not in block
@@ -85,15 +98,7 @@ def test_every_command_of_the_usage_block_runs_in_order_in_a_fresh_clone(tmp_pat
     timings = []
     for cmd in commands(usage_block((clone / "README.md").read_text())):
         t0 = time.monotonic()
-        r = subprocess.run(
-            ["bash", "-euo", "pipefail", "-c", cmd],
-            cwd=clone,
-            env=env,
-            capture_output=True,
-            text=True,
-            timeout=900,
-            stdin=subprocess.DEVNULL,
-        )
+        r = bash(cmd, clone, env, timeout=900)
         timings.append((round(time.monotonic() - t0, 1), cmd.split("#")[0].strip()))
         assert r.returncode == 0, f"{cmd}\nexit {r.returncode}\n{r.stderr[-3000:]}"
         if "--json" in cmd:
