@@ -32,9 +32,10 @@ for task in ("pick_place", "drawer", "button"):
         f"{task:10s} success {out['success_rate']:.0%} of {args.operators} ({args.skills}), "
         f"mean task {out['task_s_mean']:.1f} s, {factor:.1f}x real time"
     )
-emit(
-    "scenarios",
-    figures,
-    args,
-    goals={f"{t}.wall_fraction_of_sim": "<= 0.05" for t in ("pick_place", "drawer", "button")},
-)
+goals = {
+    f"{task}.{key}": goal
+    for task in ("pick_place", "drawer", "button")
+    for key, goal in (("success_rate", ">= 0.95"), ("wall_fraction_of_sim", "<= 0.05"))
+}
+name = "scenarios" if args.skills == "default" else f"scenarios_{args.skills.replace(',', '_')}"
+emit(name, figures, args, goals=goals)
