@@ -1,5 +1,6 @@
-"""The README's Usage block runs as written: top to bottom, in a fresh copy of the clone, each
-command making the files the later ones use."""
+"""The README's quickstart runs as written: top to bottom, in a fresh copy of the clone, each
+command making the files the later ones use (the tutorials under docs/ are run the same way,
+by tests/test_docs_tutorials.py)."""
 
 import json
 import os
@@ -16,10 +17,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def usage_block(readme: str) -> str:
-    """The first fenced block after the set-up block (the one under "Set up and run")."""
-    after_setup = readme[readme.index("## Set up and run") :]
-    blocks = re.findall(r"^```bash\n(.*?)^```", after_setup, re.S | re.M)
-    return blocks[1]
+    """The README's quickstart: the first ```bash block under "Quickstart"."""
+    after = readme[readme.index("## Quickstart") :]
+    return re.findall(r"^```bash\n(.*?)^```", after, re.S | re.M)[0]
 
 
 def commands(block: str) -> list[str]:
@@ -58,48 +58,51 @@ def fresh_clone(dest: Path) -> Path:
     return dest
 
 
+def runnable_copy(tmp_path: Path, data_dir: Path) -> tuple[Path, dict]:
+    """A fresh copy of the clone in ``tmp_path`` with ``../shared`` beside it, and the environment
+    in which ``gesturefsm`` and ``python`` are this interpreter running the copy's package."""
+    clone = fresh_clone(tmp_path / "clone")
+    (tmp_path / "shared").symlink_to(data_dir.parent.resolve())  # ../shared/data, read in place
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    (bin_dir / "gesturefsm").write_text(f'#!/bin/sh\nexec "{sys.executable}" -m gesturefsm.cli "$@"\n')
+    (bin_dir / "gesturefsm").chmod(0o755)
+    (bin_dir / "python").symlink_to(sys.executable)
+    env = {**os.environ, "PATH": f"{bin_dir}{os.pathsep}{os.environ['PATH']}", "PYTHONPATH": str(clone)}
+    return clone, env
+
+
+def bash(script: str, cwd: Path, env: dict, timeout: float) -> subprocess.CompletedProcess:
+    """Run ``script`` with bash in ``cwd``, stopping at its first failing command, no input."""
+    return subprocess.run(
+        ["bash", "-euo", "pipefail", "-c", script],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        stdin=subprocess.DEVNULL,
+    )
+
+
 def test_the_usage_block_is_the_kind_a_reader_can_paste():
     block = usage_block((ROOT / "README.md").read_text())
     assert block.startswith("gesturefsm ") and "..." not in block
     assert "dashboard" not in block  # interactive: a block of its own
-    assert len(commands(block)) >= 20
+    assert len(commands(block)) >= 5
 
 
 @pytest.mark.slow
 def test_every_command_of_the_usage_block_runs_in_order_in_a_fresh_clone(tmp_path, data_dir):
-    clone = fresh_clone(tmp_path / "clone")
-    (tmp_path / "shared").symlink_to(data_dir.parent.resolve())  # ../shared/data, read in place
-    bin_dir = tmp_path / "bin"  # `gesturefsm` is this interpreter with the copy's package
-    bin_dir.mkdir()
-    (bin_dir / "gesturefsm").write_text(f'#!/bin/sh\nexec "{sys.executable}" -m gesturefsm.cli "$@"\n')
-    (bin_dir / "gesturefsm").chmod(0o755)
-    env = {**os.environ, "PATH": f"{bin_dir}{os.pathsep}{os.environ['PATH']}", "PYTHONPATH": str(clone)}
+    clone, env = runnable_copy(tmp_path, data_dir)
     timings = []
     for cmd in commands(usage_block((clone / "README.md").read_text())):
         t0 = time.monotonic()
-        r = subprocess.run(
-            ["bash", "-euo", "pipefail", "-c", cmd],
-            cwd=clone,
-            env=env,
-            capture_output=True,
-            text=True,
-            timeout=900,
-            stdin=subprocess.DEVNULL,
-        )
+        r = bash(cmd, clone, env, timeout=900)
         timings.append((round(time.monotonic() - t0, 1), cmd.split("#")[0].strip()))
         assert r.returncode == 0, f"{cmd}\nexit {r.returncode}\n{r.stderr[-3000:]}"
         if "--json" in cmd:
             json.loads(r.stdout)  # stdout is the JSON object alone
     print("\n".join(f"{t:6.1f} s  {c}" for t, c in timings))  # where the time goes (pytest -s)
-    for made in (
-        "run.jsonl",
-        "pick_place.png",
-        "thesis.md",
-        "data/me/grab-1.npz",
-        "data/me/wave-1.npz",
-        "wave.jsonl",
-        "five.csv",
-        "gp/card.json",
-        "dyn/card.json",
-    ):
+    for made in ("run.jsonl", "pick_place.png", "hand.jsonl"):
         assert (clone / made).is_file(), made

@@ -10,13 +10,32 @@ from pathlib import Path
 import numpy as np
 
 from gesturefsm.errors import ConfigError
-from gesturefsm.cli.common import EXIT_FAILED, EXIT_OK, emit, count, open_source, filter_factory, command
+from gesturefsm.cli.common import (
+    EXIT_FAILED,
+    EXIT_OK,
+    emit,
+    count,
+    open_source,
+    filter_factory,
+    command,
+    source_name,
+    file_source,
+)
+
+
+def _camera_counts(src):
+    """A camera source's images captured, detected and dropped (:class:`ShotCounts`), else None."""
+    from gesturefsm.hand.detector_thread import ShotCounts
+
+    counts = getattr(src, "counts", None)
+    return counts if isinstance(counts, ShotCounts) else None
 
 
 def cmd_replay(args) -> int:
     """Run the hand stage over a source and report what came through."""
     from gesturefsm.hand.pipeline import HandPipeline
 
+    rrd = _rerun(args, "replay")
     src = open_source(args)
     pipe = HandPipeline(filter_factory=filter_factory(args, src))
     sides = {"left": 0, "right": 0}
@@ -25,6 +44,8 @@ def cmd_replay(args) -> int:
     wall0 = time.perf_counter()
     with src:
         for step in pipe.run(src):
+            if rrd is not None:
+                rrd.frame(step.frame.timestamp, step.processed, camera=step.frame)
             for side in step.processed:
                 sides[side] += 1
             if step.frame.label:
@@ -33,6 +54,9 @@ def cmd_replay(args) -> int:
                 t_first = step.frame.timestamp if t_first is None else t_first
                 t_last = step.frame.timestamp
     wall = time.perf_counter() - wall0
+    if rrd is not None:
+        rrd.finish()
+        print(f"wrote {args.rerun} (gesturefsm view {args.rerun})", file=sys.stderr)
     stats = pipe.stats()
     sim_s = (t_last - t_first) if t_first is not None else 0.0
     out = {
@@ -53,8 +77,24 @@ def cmd_replay(args) -> int:
     )
     if labels:
         human += "\n  labels: " + ", ".join(f"{k} {v}" for k, v in sorted(labels.items()))
+    camera = _camera_counts(src)
+    if camera:
+        out["camera"] = camera.as_dict()
+        human += f"\n  camera: {camera.text()}"
     emit(args, human, out)
     return EXIT_OK
+
+
+def _rerun(args, what: str, gestures=None):
+    """The Rerun recorder of ``--rerun OUT.rrd`` (None without the flag), checked before the source opens."""
+    if not args.rerun:
+        return None
+    from gesturefsm.ui.rerun_recording import RerunRecorder, check_output
+
+    check_output(args.rerun)
+    name, _ = source_name(args)
+    camera = (file_source(args.file) if name == "synthetic" and args.file else name) in ("video", "webcam")
+    return RerunRecorder(args.rerun, f"{what} {args.file or args.source}", gestures, camera=camera)
 
 
 def cmd_record(args) -> int:
@@ -114,6 +154,11 @@ def cmd_recognize(args) -> int:
 
     gs = load_gestures(args.gestures)
     recognizer = recognizer_for_model_dir(gs, args.model)
+    rrd = _rerun(args, "recognize", gs.names)
+    if rrd is not None:
+        from gesturefsm.ui.rerun_recording import RecordingRecognizer
+
+        recognizer = RecordingRecognizer(recognizer, rrd)
     src = open_source(args)
     pipe = HandPipeline(filter_factory=filter_factory(args, src))
     summary = TraceSummary()
@@ -121,15 +166,23 @@ def cmd_recognize(args) -> int:
     out = open(args.jsonl, "w") if to_file else sys.stdout
     try:
         with src:
-            for tr in trace(src, recognizer, pipe, args.side):
+            frames = recognizer.frames(src) if rrd is not None else src
+            for tr in trace(frames, recognizer, pipe, args.side):
                 summary.add(tr)
                 out.write(json.dumps(tr.as_dict()) + "\n")
     finally:
         if to_file:
             out.close()
+        if rrd is not None:
+            rrd.finish()
+            print(f"wrote {args.rerun} (gesturefsm view {args.rerun})", file=sys.stderr)
     print(f"{type(src).__name__}: {summary.text()}", file=sys.stderr)
+    camera = _camera_counts(src)
+    if camera:
+        print(f"  camera: {camera.text()}", file=sys.stderr)
     if args.json:
-        print(json.dumps({"source": type(src).__name__, **summary.as_dict(), **pipe.stats()}))
+        extra = {"camera": camera.as_dict()} if camera else {}
+        print(json.dumps({"source": type(src).__name__, **summary.as_dict(), **pipe.stats(), **extra}))
     return EXIT_OK
 
 
@@ -138,20 +191,13 @@ def _record_source(args) -> int:
     as ``OUT/<user>/<label>-<rep>.npz``, at the next free repetition (nothing is overwritten)."""
     from dataclasses import asdict
 
-    from gesturefsm.hand.recording import EXT, save_recording
+    from gesturefsm.hand.recording import EXT, RecordingWriter
     from gesturefsm.ui.live import next_rep
 
     if not args.label:
         raise ConfigError("recording a source needs --label NAME (e.g. wave or swipe#palm)", "--label")
     src = open_source(args)
     name = type(src).__name__
-    frames = []
-    with src:
-        live = getattr(src, "live", False)  # a device runs until --seconds; files end by themselves
-        for f in src:
-            frames.append(f)
-            if live and f.timestamp - frames[0].timestamp >= args.seconds:
-                break
     folder = Path(args.out) / args.user
     rep = next_rep(Path(args.out), args.user, args.label)
     meta = {
@@ -167,12 +213,23 @@ def _record_source(args) -> int:
         meta["camera"] = cam
     if getattr(src, "path", None) is not None:
         meta["file"] = str(src.path)
-    path = save_recording(folder / f"{args.label}-{rep}{EXT}", frames, **meta)
-    hands = sum(bool(f.hands) for f in frames)
+    # frames go to the journal as they come, as the synthetic and dashboard recorders write them:
+    # a crash or Ctrl-C keeps every chunk on disk (record --recover), at most a second is lost
+    n = hands = 0
+    with RecordingWriter(folder / f"{args.label}-{rep}{EXT}", **meta) as writer, src:
+        live = getattr(src, "live", False)  # a device runs until --seconds; files end by themselves
+        t0 = None
+        for f in src:
+            writer.add(f)
+            n, hands = n + 1, hands + bool(f.hands)
+            t0 = f.timestamp if t0 is None else t0
+            if live and f.timestamp - t0 >= args.seconds:
+                break
+    path = writer.path
     emit(
         args,
-        f"recorded {len(frames)} frames ({hands} with a hand) from {name} -> {path}",
-        {"written": 1, "path": str(path), "frames": len(frames), "hand_frames": hands},
+        f"recorded {n} frames ({hands} with a hand) from {name} -> {path}",
+        {"written": 1, "path": str(path), "frames": n, "hand_frames": hands},
     )
     return EXIT_OK
 
@@ -182,12 +239,17 @@ def _recover(args) -> int:
     from gesturefsm.hand.recording import recover
 
     done = recover(args.recover, overwrite=args.overwrite)
-    lines = [
-        f"{d['part']}: {d['error']}"
-        if "error" in d
-        else f"{d['path']}: recovered {d['frames']} frames ({d['chunks']} chunks; {d['lost_bytes']} bytes cut short)"
-        for d in done
-    ]
+    lines = []
+    for d in done:
+        if "error" in d:
+            lines.append(d["error"])  # it names the .part
+            continue
+        line = f"{d['path']}: recovered {d['frames']} frames ({d['chunks']} chunks), lost {d['frames_lost']} frames"
+        if d["part_kept"]:
+            line += f" ({d['chunks_lost']} chunks, {d['lost_bytes']} bytes); kept {d['part']}: delete it when done"
+            lines += [line] + [f"  {p}" for p in d["problems"]]
+        else:
+            lines.append(line)
     emit(args, "\n".join(lines) or f"no half-written recordings under {args.recover}", {"recovered": done})
     return EXIT_OK if all("error" not in d for d in done) else EXIT_FAILED
 
@@ -240,10 +302,12 @@ def register(sub) -> None:
             "gesturefsm replay --source synthetic --seed 3 --json",
             "gesturefsm replay ../shared/data/guinevere/01/tap-1.json",
             "gesturefsm replay run.npz --realtime --filter one-euro:min_cutoff=1,beta=5",
+            "gesturefsm replay ../shared/data/guinevere/01/tap-1.json --rerun tap.rrd",
         ],
         source=True,
     )
     r.add_argument("recording", nargs="?", help="shorthand for --file RECORDING")
+    r.add_argument("--rerun", metavar="OUT.rrd", help="the hands, frame by frame, for Rerun (gesturefsm view)")
     r.set_defaults(func=cmd_replay)
 
     rec = command(
@@ -292,6 +356,7 @@ def register(sub) -> None:
     rz.add_argument("--model", help="a trained static or dynamic model folder in place of the rules")
     rz.add_argument("--side", choices=["left", "right"], default="right", help="whose selection to report")
     rz.add_argument("--jsonl", metavar="OUT", help="write the per-frame lines here instead of stdout")
+    rz.add_argument("--rerun", metavar="OUT.rrd", help="the hands and gesture series for Rerun (gesturefsm view)")
     rz.set_defaults(func=cmd_recognize)
 
     f = command(

@@ -17,9 +17,9 @@ def make_recognizer(
     recognizer = None
     if static_model:
         from gesturefsm.recognize.static import model as staticmodel
-        from gesturefsm.recognize.static.live import LearnedRecognizer
+        from gesturefsm.recognize.static.live import learned_recognizer
 
-        recognizer = LearnedRecognizer(staticmodel.load(static_model), gestures)
+        recognizer = learned_recognizer(staticmodel.load(static_model), gestures)
     if dynamic_model:
         from gesturefsm.recognize.dynamic import formats as dynamicformats
         from gesturefsm.recognize.dynamic.spotter import SpottingRecognizer
@@ -33,6 +33,9 @@ def recognizer_for_model_dir(gestures: GestureSet, model: str | Path | None):
     """``--model DIR`` as the CLI takes it: a static or a dynamic model folder, told apart by its card."""
     if not model:
         return make_recognizer(gestures)
+    from gesturefsm.recognize import modelcard
+
+    modelcard.check_files(model)  # a FIFO or /dev/zero in the folder: refused before torch's import (seconds)
     from gesturefsm.recognize.dynamic import formats as dynamicformats
 
     if dynamicformats.is_dynamic(model):
