@@ -1,18 +1,19 @@
-"""Spotting dynamic gestures in a continuous stream (issue 5).
+"""Spotting dynamic gestures in a continuous stream.
 
-    python bench/dynamic_stream.py [--gestures 40] [--seed 0]
+    python bench/dynamic_stream.py [--gestures 40] [--seed 0] [--quick]
 
 A knn/DTW model is trained on the synthetic hand's 10 dynamic gestures performed by
 6 seeded people (3 repetitions, windows cut by the spotter's own segmenter), then
 a different seeded person performs a long stream: ordinary motion (moves about the
 workspace, pose changes, rests; 4-8 s) with a gesture after each stretch. Reported:
 detection rate, false detections per minute, onset-to-event and end-to-event
-latency, and the spotter's cost per frame. The last line is JSON.
+latency, and the spotter's cost per frame. ``--quick``: 2 people, 1 repetition, 3
+gestures in the stream. The last line is JSON; bench/results/dynamic_stream.json keeps it.
 """
 
-import argparse
-import json
 import time
+
+from benchlib import bench_parser, emit
 
 from gesturefsm.hand.pipeline import HandPipeline
 from gesturefsm.hand.synthetic import DYNAMIC_NAMES, SyntheticHand, Variability, mixed_script
@@ -23,12 +24,15 @@ from gesturefsm.recognize.dynamic.streameval import gesture_spans, score_stream
 
 
 def main():
-    ap = argparse.ArgumentParser()
+    ap = bench_parser(__doc__)
     ap.add_argument("--gestures", type=int, default=40)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     t0 = time.perf_counter()
-    data = synthetic_dynamic(users=6, reps=3, seed=args.seed)
+    users, reps = (2, 1) if args.quick else (6, 3)
+    if args.quick:
+        args.gestures = 3
+    data = synthetic_dynamic(users=users, reps=reps, seed=args.seed)
     model = dynamicmodel.train(data.tracks, data.labels, data.users)
     print(
         f"trained on {len(data.tracks)} synthetic recordings ({len(data.skipped)} without a motion segment) "
@@ -63,7 +67,7 @@ def main():
         f"latency p50: {out['onset_to_event_s_p50']} s from onset, {out['end_to_event_s_p50']} s from the end; "
         f"{us:.0f} us per frame"
     )
-    print(json.dumps(out))
+    emit("dynamic_stream", out, args)
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
-"""guinevere, a user never trained on (issue 20): exact-DTW 1-NN and the landmark network, combined.
+"""guinevere, a user never trained on: exact-DTW 1-NN and the landmark network, combined.
 
-    python bench/guinevere_ensemble.py [--epochs 150] [--channels default|nested]
+    python bench/guinevere_ensemble.py [--epochs 150] [--channels default|nested] [--quick]
 
 The members, fixed before any run: DTW 1-NN as ``gesturefsm train dynamic`` makes it
 (Options(): the default trajectory channels, exact banded DTW, k = 1, its margin
@@ -38,17 +38,18 @@ wrong (either right: the ceiling of any choice between the two), and every query
 kNN member gets wrong with what the net answered; each member's unknown rate and ECE
 by its own rule; and (added after the first run) the ECE and the share of top
 probabilities under 0.5 at the chosen weight with T = 1, against the fitted T.
-The last line is JSON.
+``--quick`` runs it on three gestures with a 2-epoch network (checks it runs only).
+The last line is JSON; bench/results/guinevere_ensemble.json keeps it.
 """
 
-import argparse
-import json
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import torch
+from benchlib import bench_parser, emit
+from cpuref import python_ns
+from dynamic_methods import CHANNEL_SETS  # its five candidate sets, in its order
 
 from gesturefsm.hand.dataset import scan
 from gesturefsm.recognize.dynamic import ensemble
@@ -59,10 +60,6 @@ from gesturefsm.recognize.dynamic.trajectory import TrajectorySpec
 from gesturefsm.recognize.static.learned import ece
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "bench"))  # cpuref, dynamic_methods
-
-from dynamic_methods import CHANNEL_SETS  # noqa: E402  (its five candidate sets, in its order)
-
 DATA = ROOT / ".." / "shared" / "data" / "guinevere"
 
 
@@ -94,7 +91,7 @@ def nested_channels(part):
 
 def main():
     """Nested leave-one-user-out of the DTW + net ensemble on guinevere; the last line is JSON."""
-    ap = argparse.ArgumentParser()
+    ap = bench_parser(__doc__)
     ap.add_argument("--epochs", type=int, default=150, help="the net member's epochs (guinevere's 150)")
     ap.add_argument("--channels", choices=["default", "nested"], default="default", help="the kNN member's channels")
     ap.add_argument(
@@ -102,10 +99,13 @@ def main():
     )
     args = ap.parse_args()
     torch.set_num_threads(1)
-    from cpuref import python_ns
-
     t0 = time.perf_counter()
-    data = load_dynamic(scan(DATA))
+    files = scan(DATA)
+    if args.quick:  # three gestures, a network of two epochs
+        keep = sorted({f.label for f in files})[:3]
+        files = [f for f in files if f.label in keep]
+        args.epochs = 2
+    data = load_dynamic(files)
     people = sorted(set(data.users))
     print(f"guinevere: {len(data.tracks)} recordings, {len(set(data.labels))} gestures, users {', '.join(people)}")
     knn_opts = dynamicmodel.Options()
@@ -249,7 +249,7 @@ def main():
         f"{both['knn_wrong_net_right']}, both wrong {both['both_wrong']} ({both['both_wrong_same_answer']} with "
         f"the same answer); kNN's errors:\n  " + "\n  ".join(knn_errors)
     )
-    print(json.dumps(out))
+    emit("guinevere_ensemble", out, args, goals={"goal": ">= 0.93 on a user never trained on"})
 
 
 if __name__ == "__main__":
