@@ -29,6 +29,7 @@ nav:
       - Safety: concepts/safety.md
   - Guides:
       - The camera: camera.md
+      - Dynamic gestures: dynamic.md
       - A real arm over ROS 2: ros2.md
   - Reference:
       - Command line: reference/cli.md
