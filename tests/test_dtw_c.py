@@ -1,10 +1,13 @@
 """DTW in C (dtaidistance) against the numpy reference: the same distances to 1e-9 and the same
-nearest neighbours on real guinevere recordings, the band's edge exactly ours, and a missing C
-library said once."""
+nearest neighbours on real guinevere recordings, the band's edge exactly ours, a missing C
+library said once, and fastdtw without its extra."""
+
+import sys
 
 import numpy as np
 import pytest
 
+from gesturefsm.errors import OptionError
 from gesturefsm.hand.dataset import scan, select_users
 from gesturefsm.recognize.dynamic import dtw
 from gesturefsm.recognize.dynamic.data import load_dynamic
@@ -79,3 +82,10 @@ def test_a_missing_c_library_is_said_once_and_the_reference_answers(monkeypatch,
     err = capsys.readouterr().err
     assert err.count("dtaidistance's C library is missing; DTW runs in numpy") == 1
     np.testing.assert_allclose(np.sort(d1)[:2], d2, rtol=0, atol=1e-12)
+
+
+def test_fastdtw_without_the_thesis_extra_says_how_to_install_it(monkeypatch):
+    monkeypatch.setitem(sys.modules, "fastdtw", None)  # as if the thesis extra were not installed
+    rng = np.random.default_rng(5)
+    with pytest.raises(OptionError, match=r"distance: fastdtw is not installed: pip install 'gesturefsm\[thesis\]'"):
+        dtw.DISTANCES.get("fastdtw")(rng.normal(size=(10, 2)), rng.normal(size=(2, 10, 2)), 0.1)
