@@ -3,6 +3,8 @@
 import json
 from pathlib import Path
 
+import pytest
+
 from gesturefsm import shipped
 from gesturefsm.cli import main
 
@@ -56,17 +58,80 @@ def test_a_scenario_reads_dotdot_as_the_shell_does(tmp_path, monkeypatch, capsys
     (tmp_path / "sub" / "bad.yaml").write_text(text)
     monkeypatch.chdir(tmp_path)
     assert main(["run", "sub/bad.yaml"]) == 2
-    assert capsys.readouterr().err == "sub/bad.yaml:5: scenario.scene: no such file 'nope.yaml'\n"
+    assert capsys.readouterr().err == (
+        "sub/bad.yaml:5: scenario.scene: no such file 'nope.yaml' (nor a shipped scene: all_tasks, button, "
+        "drawer, pick_place)\n"
+    )
 
 
 def test_check_accepts_every_shipped_file(capsys):
-    """All but the learned-pin example, whose model is trained first (its header says how)."""
-    assert main(["check", *[str(shipped.folder() / name) for name in shipped.FOLDERS]]) == 2
-    err = capsys.readouterr().err.splitlines()
-    assert err == [
-        f"{shipped.folder()}/examples/button_learned_pin.yaml:11: scenario.recognizer.dynamic: "
-        f"no such file '{shipped.folder()}/models/dynamic_synthetic'"
-    ]
+    """The learned-pin example too: its model ships (models/dynamic_synthetic)."""
+    assert main(["check", *[str(shipped.folder() / name) for name in shipped.LAYOUT]]) == 0
+    out = capsys.readouterr().out
+    assert f"{shipped.folder()}/examples/button_learned_pin.yaml: ok (scenario)" in out
+    assert f"{shipped.folder()}/models/dynamic_synthetic: ok (dynamic model)" in out
+
+
+MINE = """version: 1
+description: open the drawer, from a folder of one's own
+scene: drawer
+behaviour: thesis
+operator:
+  script:
+    - {reach: drawer}
+criteria:
+  - no_collision
+"""
+
+
+def test_a_scenario_anywhere_names_the_shipped_files(tmp_path, monkeypatch, capsys):
+    (tmp_path / "s.yaml").write_text(MINE)
+    monkeypatch.chdir("/")
+    assert main(["check", str(tmp_path / "s.yaml")]) == 0
+    assert capsys.readouterr().out == f"{tmp_path}/s.yaml: ok (scenario)\n"
+
+
+def test_a_copied_shipped_scenario_keeps_its_dotdot_references(tmp_path, capsys):
+    (tmp_path / "copy.yaml").write_text((shipped.folder() / "examples" / "pick_place.yaml").read_text())
+    assert main(["check", str(tmp_path / "copy.yaml")]) == 0
+    from gesturefsm.scenario.spec import load_scenario
+
+    sc = load_scenario(tmp_path / "copy.yaml")
+    assert sc.scene.path == str(shipped.folder() / "scenes" / "pick_place.yaml")
+
+
+def test_a_file_of_ones_own_comes_before_the_shipped_name(tmp_path, capsys):
+    (tmp_path / "s.yaml").write_text(MINE)
+    (tmp_path / "drawer").write_text("not a scene: [\n")  # `scene: drawer` is this file now
+    assert main(["check", str(tmp_path / "s.yaml")]) == 2
+    assert capsys.readouterr().err.startswith(f"{tmp_path}/drawer:")
+
+
+def test_a_misspelt_shipped_name_in_yaml_says_which_names_there_are(tmp_path, capsys):
+    (tmp_path / "s.yaml").write_text(MINE.replace("scene: drawer", "scene: drawr"))
+    assert main(["check", str(tmp_path / "s.yaml")]) == 2
+    assert capsys.readouterr().err == (
+        f"{tmp_path}/s.yaml:3: scenario.scene: no such file '{tmp_path}/drawr'; did you mean 'drawer'? "
+        "(nor a shipped scene: all_tasks, button, drawer, pick_place)\n"
+    )
+
+
+def test_check_takes_the_names_run_takes(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["check", "pick_place", "thesis", "examples"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == f"{shipped.folder()}/examples/pick_place.yaml: ok (scenario)"
+    assert out[1] == f"{shipped.folder()}/behaviours/thesis.yaml: ok (behaviour)"
+    assert f"{shipped.folder()}/examples/button.yaml: ok (scenario)" in out
+
+
+@pytest.mark.slow
+def test_every_listed_example_runs_by_name(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    for e in shipped.examples():
+        assert main(["run", e.name, "--json"]) == 0, e.name
+        assert json.loads(capsys.readouterr().out)["success"] is True, e.name
+    assert list(tmp_path.iterdir()) == []  # nothing trained or written on the way
 
 
 def test_check_knows_a_ros2_robot_configuration(capsys):

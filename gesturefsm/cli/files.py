@@ -11,9 +11,10 @@ from gesturefsm.cli.common import EXIT_BAD_INPUT, EXIT_OK, emit, command
 def cmd_check(args) -> int:
     """Validate files and folders (every YAML file under a folder; model folders by their card);
     every problem is printed as ``file:line: message``, then exit 2 if there was any."""
+    from gesturefsm import shipped
     from gesturefsm.checks import check_paths
 
-    results = check_paths(args.paths)
+    results = check_paths([shipped.checkable(p) for p in args.paths])
     bad = [r for r in results if r.error]
     for r in bad:
         print(r.error, file=sys.stderr)

@@ -208,16 +208,18 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
     if scene is None and top.has("scene"):  # the scene names resolve against when none is given
         from gesturefsm.robot.scene import load_scene
 
-        spath = Path(file).parent / top.string("scene")
+        value = top.string("scene")
+        spath = shipped.reference(value, Path(file).parent, "scene")
         if not spath.exists():
-            raise top.error(f"scene: no such scene file {str(spath)!r}")
+            raise top.error(f"scene: {shipped.missing(value, spath, 'scene')}", "scene")
         scene = load_scene(spath)
     if gestures is None:
-        gpath = top.get("gestures")
-        if gpath is not None:
-            gpath = (Path(file).parent / gpath) if not Path(gpath).is_absolute() else Path(gpath)
+        gpath = None
+        if top.has("gestures"):
+            value = top.string("gestures")
+            gpath = shipped.reference(value, Path(file).parent, "gestures")
             if not gpath.exists():
-                raise top.error(f"gestures: no such gesture file {str(gpath)!r}")
+                raise top.error(f"gestures: {shipped.missing(value, gpath, 'gestures')}", "gestures")
         gestures = load_gestures(gpath)
     settings = dict(DEFAULT_SETTINGS)
     hand_gestures: dict[str, Trigger | None] = {}

@@ -6,6 +6,7 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from gesturefsm import shipped
 from gesturefsm.errors import ConfigError, OptionError, content_errors
 from gesturefsm.machine.behaviour import Behaviour, load_behaviour
 from gesturefsm.robot.scene import Scene, load_scene
@@ -50,9 +51,15 @@ class Scenario:
         self.behaviour.gestures = gs
 
 
-def _path(doc: Doc, key: str, base: Path) -> Path:
+def _path(doc: Doc, key: str, base: Path, kind: str | None = None) -> Path:
+    """The file at ``key``, relative to ``base`` as a shell reads ``../``; a field of a shipped
+    ``kind`` (scene, behaviour, model) also takes a shipped name (``scene: drawer``)."""
     v = doc.string(key, required=True)
-    p = Path(v) if Path(v).is_absolute() else Path(os.path.normpath(base / v))  # as a shell reads ../
+    p = Path(v) if Path(v).is_absolute() else Path(os.path.normpath(base / v))
+    if kind is not None:
+        p = shipped.reference(v, base, kind)
+        if not p.exists():
+            raise doc.error(f"{doc.what}.{key}: {shipped.missing(v, p, kind)}", key)
     if not p.exists():
         raise doc.error(f"{doc.what}.{key}: no such file {str(p)!r}", key)
     return p
@@ -107,8 +114,8 @@ def parse_scenario(data, file: str) -> Scenario:
         ]
     )
     top.check_version(VERSION)
-    scene = load_scene(_path(top, "scene", base))
-    behaviour = load_behaviour(_path(top, "behaviour", base), scene)
+    scene = load_scene(_path(top, "scene", base, "scene"))
+    behaviour = load_behaviour(_path(top, "behaviour", base, "behaviour"), scene)
     rec = top.get("recognizer", "deterministic")
     model_dir = dynamic_dir = None
     if isinstance(rec, dict):
@@ -120,10 +127,10 @@ def parse_scenario(data, file: str) -> Scenario:
         from gesturefsm.recognize.static import model as staticmodel
 
         if rd.has("model"):
-            model_dir = _path(rd, "model", base)
+            model_dir = _path(rd, "model", base, "model")
             staticmodel.load(model_dir)  # a broken model fails here, with its reason
         if rd.has("dynamic"):
-            dynamic_dir = _path(rd, "dynamic", base)
+            dynamic_dir = _path(rd, "dynamic", base, "model")
             dyn = dynamicmodel.load(dynamic_dir)
             unused = sorted(set(dyn.classes) - set(behaviour.gestures.names))
             if unused:

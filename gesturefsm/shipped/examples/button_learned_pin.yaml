@@ -1,5 +1,7 @@
 # The button task with a learned `pin`: a dynamic model spots it in the stream in
-# place of the gesture file's pin detector. Make the model first:
+# place of the gesture file's pin detector. The model ships with gesturefsm
+# (models/dynamic_synthetic, 1 MB), so this runs by name at once; it was made so,
+# and a model of your own at ../models/dynamic_synthetic comes first:
 #   gesturefsm record --out data/synthetic --user u1 --seed 1   (and u2 --seed 2, u3 --seed 3)
 #   gesturefsm train dynamic --data data/synthetic --labels examples/labels/synthetic_dynamic.yaml \
 #       --cut motion --out models/dynamic_synthetic
