@@ -1,4 +1,4 @@
-"""Files: check YAML files and model folders, draw a behaviour's state machine."""
+"""Files: start a project folder, check YAML files and model folders, draw a behaviour's state machine."""
 
 from __future__ import annotations
 
@@ -27,6 +27,29 @@ def cmd_check(args) -> int:
     return EXIT_BAD_INPUT if bad else EXIT_OK
 
 
+def cmd_init(args) -> int:
+    """Write a project folder of one's own, started from a shipped example."""
+    from gesturefsm.project import init
+
+    pr = init(args.dir, args.from_, force=args.force)
+    human = "\n".join(
+        [f"wrote {f}" for f in pr.files]
+        + ["next: edit the files (README.md says which does what), then", f"  gesturefsm check {pr.folder}"]
+        + [f"  gesturefsm run {pr.scenario}"]
+    )
+    emit(
+        args,
+        human,
+        {
+            "dir": str(pr.folder),
+            "example": pr.example,
+            "scenario": str(pr.scenario),
+            "files": [str(f) for f in pr.files],
+        },
+    )
+    return EXIT_OK
+
+
 def cmd_diagram(args) -> int:
     """Draw a behaviour's state machine: .md (mermaid text), .svg/.png (graphviz when installed)."""
     from gesturefsm.machine.diagram import draw
@@ -38,6 +61,27 @@ def cmd_diagram(args) -> int:
 
 def register(sub) -> None:
     """Add this module's commands to the ``gesturefsm`` parser."""
+    i = command(
+        sub,
+        "init",
+        "start a project folder of your own: a scenario, behaviour, gestures and scene to edit",
+        "Write a folder holding editable copies of a shipped example: its scenario, its behaviour, the "
+        "behaviour's gesture file and its scene, each pointing at the copies beside it, and a README "
+        "saying what to edit. It checks and runs as it is. A folder that holds anything is refused "
+        "unless --force.",
+        ["gesturefsm init mine", "gesturefsm init mine --from drawer", "gesturefsm run mine/pick_place.yaml"],
+    )
+    i.add_argument("dir", help="the folder to write (made if missing; must be empty unless --force)")
+    i.add_argument(
+        "--from",
+        dest="from_",
+        default="pick_place",
+        metavar="NAME",
+        help="the shipped example to start from (gesturefsm examples lists them; default: %(default)s)",
+    )
+    i.add_argument("--force", action="store_true", help="write into a folder that holds files already")
+    i.set_defaults(func=cmd_init)
+
     c = command(
         sub,
         "check",
