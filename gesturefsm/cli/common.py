@@ -73,7 +73,8 @@ def rate(text: str) -> float:
 
 
 def output_file(path: str, flag: str = "--out") -> Path:
-    """``path`` as a file to write, checked before any work: not a folder, its folder creatable."""
+    """``path`` as a file to write, checked before any work: not a folder, its folder creatable,
+    and no new folder at the filesystem root (a mistyped ``/nonexistent/dir/x.png`` would litter it)."""
     p = Path(path)
     if p.is_dir():
         raise ConfigError(f"{path} is a folder; give a file name", flag)
@@ -81,7 +82,28 @@ def output_file(path: str, flag: str = "--out") -> Path:
         if parent.exists():
             if not parent.is_dir():
                 raise ConfigError(f"{parent} is a file, not a folder", flag)
+            if parent != p.parent and parent == Path(parent.anchor) and p.is_absolute():
+                raise ConfigError(f"no folder {p.parent} (make it first: gesturefsm makes none at the root)", flag)
             break
+    return p
+
+
+def open_output(path: str, flag: str):
+    """``path`` checked as :func:`output_file`, its folder made, opened for writing text."""
+    p = output_file(path, flag)
+    try:
+        p.parent.mkdir(parents=True, exist_ok=True)
+        return open(p, "w")
+    except OSError as e:
+        raise ConfigError(f"cannot write {path}: {e.strerror}", flag) from None
+
+
+def output_folder(path: str, flag: str = "--out") -> Path:
+    """``path`` as a folder to write files into, checked before any work: not a file, creatable."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise ConfigError(f"{path} is a file; give a folder", flag)
+    output_file(str(p / "file"), flag)
     return p
 
 
@@ -220,6 +242,7 @@ def open_source(args, reconnect: bool = False):
     if args.file or name == "replay":
         if not args.file:
             raise ConfigError("--source replay needs --file RECORDING", "--file")
+        _check_replayable(args.file)
         from gesturefsm.hand.recording import ReplaySource
 
         return ReplaySource(args.file, realtime=args.realtime)
@@ -228,6 +251,26 @@ def open_source(args, reconnect: bool = False):
 
         return LeapLiveSource()
     return synthetic_source(args)
+
+
+def file_kinds() -> str:
+    """Every kind of file a source reads, for the message about one it does not."""
+    from gesturefsm.hand.recording import EXT
+    from gesturefsm.hand.video import VIDEO_SUFFIXES
+
+    return f"a recording ({EXT}, leapjs .json, SHREC'17 .txt) or a video ({', '.join(sorted(VIDEO_SUFFIXES))})"
+
+
+def _check_replayable(file: str) -> None:
+    """A file to replay: one that exists, of a kind some source reads; else say what is read."""
+    from gesturefsm.hand.recording import EXT
+
+    p = Path(file)
+    if p.is_dir():
+        raise ConfigError(f"is a folder; give one file: {file_kinds()}", file)
+    if p.exists() and p.suffix.lower() not in (EXT, ".json", ".txt"):
+        what = f"suffix {p.suffix!r}" if p.suffix else "no suffix"
+        raise ConfigError(f"not a kind of file gesturefsm reads ({what}); give {file_kinds()}", file)
 
 
 def filter_factory(args, src=None):

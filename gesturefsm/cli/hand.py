@@ -10,7 +10,18 @@ from pathlib import Path
 import numpy as np
 
 from gesturefsm.errors import ConfigError
-from gesturefsm.cli.common import EXIT_FAILED, EXIT_OK, emit, count, open_source, filter_factory, command
+from gesturefsm.cli.common import (
+    EXIT_FAILED,
+    EXIT_OK,
+    command,
+    count,
+    emit,
+    filter_factory,
+    open_source,
+    open_output,
+    output_file,
+    output_folder,
+)
 
 
 def cmd_replay(args) -> int:
@@ -70,7 +81,7 @@ def cmd_record(args) -> int:
         raise ConfigError(f"--reps must be at least 1, got {args.reps}", "--reps")
     if not args.out:
         raise ConfigError("record needs --out DIR (or --recover DIR)", "--out")
-    out = Path(args.out) / args.user
+    out = output_folder(str(Path(args.out) / args.user), "--out")
     written = []
     if args.source != "synthetic" or args.file:
         return _record_source(args)
@@ -112,13 +123,15 @@ def cmd_recognize(args) -> int:
     from gesturefsm.recognize.rules.gestureset import load_gestures
     from gesturefsm.recognize.trace import TraceSummary, trace
 
+    to_file = args.jsonl not in (None, "-")
+    if to_file:  # a bad path before any work; opened (emptied) only once the inputs are good
+        output_file(args.jsonl, "--jsonl")
     gs = load_gestures(args.gestures)
     recognizer = recognizer_for_model_dir(gs, args.model)
     src = open_source(args)
     pipe = HandPipeline(filter_factory=filter_factory(args, src))
     summary = TraceSummary()
-    to_file = args.jsonl not in (None, "-")
-    out = open(args.jsonl, "w") if to_file else sys.stdout
+    out = open_output(args.jsonl, "--jsonl") if to_file else sys.stdout
     try:
         with src:
             for tr in trace(src, recognizer, pipe, args.side):
@@ -202,6 +215,8 @@ def cmd_features(args) -> int:
         names = AUTHOR_V1_NAMES if args.set == "author_v1" else FEATURE_NAMES
         emit(args, "\n".join(names), {"features": list(names)})
         return EXIT_OK
+    if args.csv:  # a bad path before any work; opened (emptied) only once the frames are read
+        output_file(args.csv, "--csv")
     src = open_source(args)
     pipe = HandPipeline(filter_factory=filter_factory(args, src))
     rows, times = [], []
@@ -215,7 +230,7 @@ def cmd_features(args) -> int:
     names = FEATURE_NAMES
     if args.set == "author_v1":
         x, names = author_v1(x), AUTHOR_V1_NAMES
-    dest = open(args.csv, "w") if args.csv else sys.stdout
+    dest = open_output(args.csv, "--csv") if args.csv else sys.stdout
     try:
         dest.write("t," + ",".join(names) + "\n")
         for t, row in zip(times, x):
@@ -263,7 +278,12 @@ def register(sub) -> None:
     rec.add_argument("--out", help="dataset folder (DIR/<user>/<label>-<rep>.npz); required unless --recover")
     rec.add_argument("--user", default="synthetic_00")
     rec.add_argument("--label", help="label of a --script recording (default: the script's name)")
-    rec.add_argument("--reps", type=count(1), default=3, help="repetitions of each gesture")
+    rec.add_argument(
+        "--reps",
+        type=count(1),
+        default=3,
+        help="repetitions of each gesture (default: %(default)s, so one --script writes LABEL-1, -2, -3)",
+    )
     rec.add_argument("--seconds", type=float, default=5.0, help="how long to record a live source (webcam, leap)")
     rec.add_argument("--overwrite", action="store_true", help="replace recordings that already exist")
     rec.add_argument(

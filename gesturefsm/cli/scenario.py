@@ -7,7 +7,7 @@ import sys
 
 
 from gesturefsm.errors import ConfigError
-from gesturefsm.cli.common import EXIT_FAILED, EXIT_OK, emit, count, command, rate
+from gesturefsm.cli.common import EXIT_FAILED, EXIT_OK, emit, count, command, output_file, rate
 
 
 def cmd_run(args) -> int:
@@ -23,6 +23,9 @@ def cmd_run(args) -> int:
         raise ConfigError("needs a display (DISPLAY is not set): run without --gui, headless", "--gui")
     from gesturefsm import shipped
 
+    for flag in ("log", "video", "snapshot"):  # before the run: a bad path costs no run
+        if getattr(args, flag):
+            output_file(getattr(args, flag), f"--{flag}")
     sc = load_scenario(shipped.scenario(args.scenario))
     robot = None
     if args.robot:

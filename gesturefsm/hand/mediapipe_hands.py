@@ -22,7 +22,6 @@ import numpy as np
 from gesturefsm.errors import ConfigError, DeviceError
 from gesturefsm.hand.camera import Landmarks
 
-INSTALL_HINT = "camera sources need MediaPipe: pip install -e '.[webcam]'"
 NO_MODEL_HINT = (
     "this mediapipe ({version}) has no bundled hand model (the legacy solutions.hands "
     "left the wheels after 0.10.21): pass --mp-model hand_landmarker.task, or "
@@ -57,7 +56,9 @@ def import_mediapipe():
         with quiet_stderr():
             import mediapipe
     except ImportError:
-        raise DeviceError(INSTALL_HINT) from None
+        from gesturefsm.install import extra
+
+        raise DeviceError(f"camera sources need MediaPipe: {extra('webcam')}") from None
     return mediapipe
 
 

@@ -53,7 +53,9 @@ def check_output(path: str | Path, what: str) -> Path:
         try:
             import cv2  # noqa: F401
         except ImportError:
-            raise DeviceError("an .mp4 needs OpenCV: pip install -e '.[webcam]' (or write a .gif)") from None
+            from gesturefsm.install import extra
+
+            raise DeviceError(f"an .mp4 needs OpenCV: {extra('webcam')} (or write a .gif)") from None
     else:
         try:
             import PIL  # noqa: F401

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -124,7 +125,10 @@ def run(
     extra = observe(engine) if observe is not None else None
     if extra is not None:
         engine.observers.append(extra)
-    logf = open(log_path, "w") if log_path else None
+    logf = None
+    if log_path:
+        Path(log_path).parent.mkdir(parents=True, exist_ok=True)
+        logf = open(log_path, "w")
     if logf:
         engine.observers.append(lambda tick: logf.write(json.dumps(_log_row(tick)) + "\n"))
     operator, frames_until, finished = make_operator(sc, seed, skill)

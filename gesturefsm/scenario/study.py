@@ -293,7 +293,9 @@ def _ray(jobs: list, address: str) -> list:
     try:
         import ray
     except ImportError:
-        raise DeviceError("--ray needs Ray: pip install 'gesturefsm[cluster]'") from None
+        from gesturefsm.install import extra
+
+        raise DeviceError(f"--ray needs Ray: {extra('cluster')}") from None
     started = not ray.is_initialized()
     if address == "local":  # a one-machine Ray cluster (Ray >= 2.54 has no "local mode" any more)
         ray.init(include_dashboard=False, log_to_driver=False, ignore_reinit_error=True)

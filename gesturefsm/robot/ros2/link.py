@@ -18,9 +18,6 @@ from gesturefsm.errors import DeviceError
 from gesturefsm.robot.ros2.config import Ros2Config
 from gesturefsm.robot.ros2.messages import BadMessage, Codec
 
-INSTALL = "pip install -e '.[ros2]'"
-
-
 def require() -> None:
     """Fail with one line naming the install command when the ros2 extra is missing."""
     missing = []
@@ -30,7 +27,9 @@ def require() -> None:
         except ImportError:
             missing.append({"zenoh": "eclipse-zenoh"}.get(mod, mod))
     if missing:
-        raise DeviceError(f"the ros2 robot backend needs {' and '.join(missing)}: {INSTALL}")
+        from gesturefsm.install import extra
+
+        raise DeviceError(f"the ros2 robot backend needs {' and '.join(missing)}: {extra('ros2')}")
 
 
 def session_config(cfg: Ros2Config, listen: bool):
