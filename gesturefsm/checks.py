@@ -2,50 +2,55 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from gesturefsm.errors import ConfigError, content_errors
-from gesturefsm.yamlio import KEY_LINES, LINE, load_yaml
+from gesturefsm.yamlio import KEY_LINES, LINE, Problems, load_yaml
+
+
+def check_file(path: str | Path) -> str:
+    """Validate one file and return its kind; raise :class:`ConfigError` at a problem
+    (:class:`~gesturefsm.yamlio.Problems` for several)."""
+    return check_file_warned(path)[0]
 
 
 @content_errors()
-def check_file(path: str | Path) -> str:
-    """Validate one file and return its kind; raise :class:`ConfigError` at the first problem."""
+def check_file_warned(path: str | Path) -> tuple[str, list[str]]:
+    """Validate one file: its kind and what is valid but likely a mistake (``file:line: warning: ...``)."""
     from gesturefsm.recognize.rules.gestureset import parse_gestures
 
     from gesturefsm.robot.scene import parse_scene
 
     if Path(path).is_dir():
-        return _check_model(path)
+        return _check_model(path), []
     data = load_yaml(path)
     keys = set(data) if isinstance(data, dict) else set()
     if {"static", "dynamic", "values", "latches"} & keys:
         parse_gestures(data, str(path))
-        return "gestures"
+        return "gestures", []
     if {"table", "boxes", "drawers", "buttons"} & keys:
         parse_scene(data, str(path))
-        return "scene"
+        return "scene", []
     if {"states", "transitions"} & keys:
         from gesturefsm.machine.behaviour import parse_behaviour
 
-        parse_behaviour(data, str(path))
-        return "behaviour"
+        return "behaviour", parse_behaviour(data, str(path)).warnings
     if {"operator", "criteria"} & keys:
         from gesturefsm.scenario.spec import parse_scenario
 
         parse_scenario(data, str(path))
-        return "scenario"
+        return "scenario", []
     if keys - {KEY_LINES, LINE} == {"mapping"}:  # the dashboard's saved mapping.yaml: a scene's mapping: block
         from gesturefsm.robot.mapping import parse_mapping
 
         parse_mapping(data["mapping"], str(path), 1)
-        return "mapping"
+        return "mapping", []
     if {"endpoint", "topics", "joints"} & keys:  # robots/*.yaml: how to reach a ROS 2 arm
         from gesturefsm.robot.ros2.config import parse_config
 
         parse_config(data, str(path))
-        return "ros2 robot"
+        return "ros2 robot", []
     from gesturefsm.yamlio import strip_lines
 
     from gesturefsm.recognize.rules.gestureset import load_gestures
@@ -57,7 +62,7 @@ def check_file(path: str | Path) -> str:
         from gesturefsm.hand.dataset import load_label_map
 
         load_label_map(path)
-        return "label map"
+        return "label map", []
     raise ConfigError(
         "not a file gesturefsm knows: a gesture file has static:, dynamic: or values:; a scene table:, "
         "boxes:, drawers: or buttons:; a behaviour states:; a scenario operator: and criteria:; "
@@ -74,11 +79,13 @@ class Checked:
     path: str
     kind: str | None = None
     error: str | None = None
+    warnings: list[str] = field(default_factory=list)
 
 
 def check_paths(paths: list[str | Path]) -> list[Checked]:
     """Check every path: files as :func:`check_file`, model folders (those with a card), and
-    every YAML file under other folders. Every problem is kept: one bad file hides none."""
+    every YAML file under other folders. Every problem is kept, one entry each: one bad file, or
+    one bad part of a file, hides none."""
     from gesturefsm.errors import GesturefsmError
     from gesturefsm.recognize.modelcard import CARD
 
@@ -98,7 +105,10 @@ def check_paths(paths: list[str | Path]) -> list[Checked]:
             targets = [path]
         for t in targets:
             try:
-                out.append(Checked(str(t), check_file(t)))
+                kind, warnings = check_file_warned(t)
+                out.append(Checked(str(t), kind, warnings=warnings))
+            except Problems as e:
+                out.extend(Checked(str(t), error=str(one)) for one in e.errors)
             except GesturefsmError as e:
                 out.append(Checked(str(t), error=str(e)))
     return out

@@ -15,6 +15,7 @@ are floats (YAML 1.1 reads them as strings).
 from __future__ import annotations
 
 import re
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 from collections.abc import Iterable
@@ -53,6 +54,31 @@ def _construct_mapping(loader, node, deep=False):
 
 _LineLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
 
+
+class Seq(list):
+    """A YAML list that remembers each item's line (``lines``): a plain name in a list
+    (``criteria: [no_colision]``) has no mapping to carry its line."""
+
+    lines: list[int]
+
+
+def _construct_sequence(loader, node):
+    seq = Seq()
+    seq.lines = [n.start_mark.line + 1 for n in node.value]
+    yield seq  # first, as PyYAML's own list constructor does, so an alias inside it resolves
+    seq.extend(loader.construct_sequence(node))
+
+
+def item_line(items: list, index: int, default: int | None = None) -> int | None:
+    """The line of ``items[index]`` when ``items`` came from YAML, else ``default``."""
+    lines = getattr(items, "lines", None)
+    return lines[index] if lines is not None and index < len(lines) else default
+
+
+_LineLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_SEQUENCE_TAG, _construct_sequence)
+# a loaded list written back (the dashboard's saved gesture file) is written as the list it is
+yaml.SafeDumper.add_representer(Seq, yaml.representer.SafeRepresenter.represent_list)
+
 # YAML 1.2 booleans: only true/false. PyYAML's 1.1 default would read the keys
 # `on:` / `off:` of every hysteresis threshold (and `yes`, `no`) as booleans.
 _LineLoader.yaml_implicit_resolvers = {
@@ -68,10 +94,15 @@ _LineLoader.add_implicit_resolver(
 )
 
 
+def kind_name(v: Any) -> str:
+    """The name of a value's type for a message: ``list`` for a YAML list too (a :class:`Seq`)."""
+    return "list" if isinstance(v, list) else type(v).__name__
+
+
 def short(v: Any, limit: int = 60) -> str:
     """``repr(v)`` for an error message, cut to ``limit`` characters (a value may be a big tree)."""
     if isinstance(v, (dict, list)) and len(v) > 20:  # never build the repr of a huge tree
-        return f"a {type(v).__name__} of {len(v)} items"
+        return f"a {kind_name(v)} of {len(v)} items"
     text = repr(strip_lines(v) if isinstance(v, (dict, list)) else v)
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
@@ -197,7 +228,7 @@ class Doc:
 
     def __init__(self, data: Any, file: str, what: str, line: int | None = None):
         if not isinstance(data, dict):
-            raise ConfigError(f"{what} must be a mapping, got {type(data).__name__}", file, line)
+            raise ConfigError(f"{what} must be a mapping, got {kind_name(data)}", file, line)
         self.data, self.file, self.what = data, file, what
         self.line = data.get(LINE, line)
 
@@ -312,7 +343,7 @@ class Doc:
             return []
         v = self.data[key]
         if not isinstance(v, list):
-            raise self.error(f"{self.what}.{key} must be a list, got {type(v).__name__}", key)
+            raise self.error(f"{self.what}.{key} must be a list, got {kind_name(v)}", key)
         return v
 
 
@@ -332,3 +363,42 @@ class UniqueNames:
             raise doc.error(f"{doc.what}: declared twice", "name")
         self.seen.add(name)
         return name
+
+
+class Problems(ConfigError):
+    """Several problems, each a :class:`ConfigError` at its own file and line: what a checker
+    found going on past a bad part (``gesturefsm check`` prints them all, one a line)."""
+
+    def __init__(self, errors: list[ConfigError]):
+        self.errors = errors
+        first = errors[0]
+        super().__init__(first.message, first.file, first.line)
+
+    def __str__(self) -> str:
+        return "\n".join(str(e) for e in self.errors)
+
+
+class Collector:
+    """Problems gathered part by part: a part that fails is noted and the next one is read, so
+    one run names every mistake of a file, not only its first."""
+
+    def __init__(self):
+        self.errors: list[ConfigError] = []
+
+    @contextmanager
+    def part(self):
+        """Read one part (a state, a transition, a step); a :class:`ConfigError` in it is kept."""
+        try:
+            yield
+        except Problems as e:
+            self.errors.extend(e.errors)
+        except ConfigError as e:
+            self.errors.append(e)
+
+    def check(self) -> None:
+        """Raise what was gathered: the one problem as it was, several as :class:`Problems`
+        in the order they were found (what a later part depends on is read first)."""
+        if len(self.errors) == 1:
+            raise self.errors[0]
+        if self.errors:
+            raise Problems(self.errors)

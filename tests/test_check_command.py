@@ -60,3 +60,77 @@ def test_an_unknown_key_is_reported_at_its_own_line_with_the_closest_key(tmp_pat
     assert main(["check", str(f)]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith(f"{f}:{line}: scenario: unknown field 'time_limt'; did you mean 'time_limit'?")
+
+
+# -- every problem, each at its own line -------------------------------------------------
+
+THREE_MISTAKES = """version: 1
+description: three mistakes
+initial: idle
+states: [idle, moving, lost]
+transitions:
+  - {trigger: grabb, source: idle, dest: moving}
+  - {trigger: open_hand, source: movin, dest: idle}
+  - {trigger: point, source: idle, dest: idle, actions: [nosuch]}
+"""
+
+
+def test_check_reports_every_problem_of_a_behaviour_at_its_own_line(tmp_path, capsys):
+    f = tmp_path / "b.yaml"
+    f.write_text(THREE_MISTAKES)
+    assert main(["check", str(f), "--json"]) == 2
+    out = json.loads(capsys.readouterr().out)
+    assert [p.split(": ", 2)[:2] for p in out["problems"]] == [  # in the order they were found
+        [f"{f}:6", "transition 'grabb.onset'"],
+        [f"{f}:7", "transition 'open_hand.onset'"],
+        [f"{f}:8", "transition 'point.onset'"],
+        [f"{f}:4", "state 'lost' is never reached"],
+    ]
+    assert "unknown gesture 'grabb'; did you mean 'grab'?" in out["problems"][0]
+    assert "source 'movin' is not a state; did you mean 'moving'?" in out["problems"][1]
+    assert "unknown action 'nosuch'" in out["problems"][2]
+
+
+def test_a_copied_behaviours_missing_files_are_reported_at_their_own_lines(tmp_path, capsys):
+    text = (ROOT / "behaviours" / "thesis.yaml").read_text()
+    (tmp_path / "mine.yaml").write_text(
+        text.replace("../gestures/thesis.yaml", "gone/g.yaml").replace("../scenes/all_tasks.yaml", "gone/s.yaml")
+    )
+    assert main(["check", str(tmp_path / "mine.yaml")]) == 2
+    lines = {i + 1: line for i, line in enumerate(text.splitlines())}
+    g = next(n for n, line in lines.items() if line.startswith("gestures:"))
+    s = next(n for n, line in lines.items() if line.startswith("scene:"))
+    assert capsys.readouterr().err.splitlines() == [
+        f"{tmp_path}/mine.yaml:{g}: gestures: no such file '{tmp_path}/gone/g.yaml' (nor a shipped gestures: thesis)",
+        f"{tmp_path}/mine.yaml:{s}: scene: no such file '{tmp_path}/gone/s.yaml' (nor a shipped scene: all_tasks, "
+        "button, drawer, pick_place)",
+    ]
+
+
+def test_check_reports_every_problem_of_a_scenario_at_its_own_line(tmp_path, capsys):
+    f = tmp_path / "s.yaml"
+    f.write_text(
+        "version: 1\nscene: pick_place\nbehaviour: thesis\noperator:\n  script:\n    - {reach: box_a}\n"
+        "    - {pose: open_hnd}\n    - {reach: nowhere}\ncriteria:\n  - {box_in_goal: box_z}\n  - no_colision\n"
+    )
+    assert main(["check", str(f)]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert [line.split(": ", 1)[0] for line in err] == [f"{f}:7", f"{f}:8", f"{f}:10", f"{f}:11"]
+    assert err[0].endswith(
+        "unknown pose 'open_hnd' (known: open_hand, grab, pinch, point, respectful, spock, "
+        "rock, victory, italian, thumbs_up, one, two, three, four, five)"
+    )
+    assert "did you mean 'no_collision'?" in err[3]
+
+
+def test_a_transition_that_does_nothing_is_a_warning_not_a_failure(tmp_path, capsys):
+    f = tmp_path / "b.yaml"
+    f.write_text(
+        "version: 1\ninitial: idle\nstates: [idle, moving]\ntransitions:\n"
+        "  - {trigger: grab, source: idle, dest: moving}\n  - {trigger: point, source: moving}\n"
+    )
+    assert main(["check", str(f), "--json"]) == 0
+    captured = capsys.readouterr()
+    warning = f"{f}:6: warning: transition 'point.onset' does nothing: no dest and no actions"
+    assert captured.err.splitlines() == [warning, f"{f}: ok (behaviour)"]  # --json: the human text to stderr
+    assert json.loads(captured.out)["warnings"] == [warning]

@@ -62,7 +62,10 @@ def test_check_refuses_transitions_on_the_reserved_estop(tmp_path, capsys, trigg
 
 
 def test_check_refuses_a_non_finite_path_point(tmp_path, capsys):
-    text = HEAD.replace("[0.5, 0.1, 0.2]", "[0.5, .nan, 0.2]")
+    # b reached, so that the path is the one problem (check reports every one)
+    text = (
+        HEAD.replace("[0.5, 0.1, 0.2]", "[0.5, .nan, 0.2]") + "transitions:\n  - {trigger: grab, source: a, dest: b}\n"
+    )
     assert _check(tmp_path, capsys, "b.yaml", text).startswith(
         "b.yaml:7: path 'demo' point 2.position must be [x, y, z] of finite numbers"
     )

@@ -96,11 +96,12 @@ def _only_ours(fn, *args, where=None) -> None:
     ``where`` (the file) when given; any other exception fails the test as it propagates."""
     try:
         fn(*args)
-    except ConfigError as e:  # DataError is a ConfigError
-        message = str(e)
-        assert message and "\n" not in message.strip(), message
-        if where is not None:
-            assert str(where) in message, message
+    except ConfigError as e:  # DataError is a ConfigError; Problems holds several, a line each
+        for one in getattr(e, "errors", [e]):
+            message = str(one)
+            assert message and "\n" not in message.strip(), message
+            if where is not None:
+                assert str(where) in message, message
 
 
 YAML_FILES = {

@@ -126,3 +126,24 @@ def test_a_study_fails_only_below_the_success_asked_for(tmp_path, capsys):
         main([*args, "--min-success", "95"])
     assert e.value.code == 2
     assert capsys.readouterr().err.endswith("argument --min-success: must be from 0 to 1, got 95\n")
+
+
+def test_a_step_given_up_after_its_patience_is_in_the_runs_log(tmp_path, capsys):
+    """Nothing to grab at home: the arm never holds anything, so the person gives up."""
+    f = tmp_path / "s.yaml"
+    f.write_text(
+        "version: 1\nscene: pick_place\nbehaviour: thesis\noperator:\n  skill: expert\n  script:\n"
+        "    - {pose: grab, seconds: 0.4, until: held, patience: 1}\n    - {pose: open_hand, seconds: 0.5}\n"
+        "criteria:\n  - no_collision\ntime_limit: 20\n"
+    )
+    log = tmp_path / "run.jsonl"
+    assert main(["run", str(f), "--log", str(log)]) == 0
+    noted = [
+        (row["t"], text) for row in map(json.loads, log.read_text().splitlines()) for text in row.get("operator", [])
+    ]
+    gave_up = [(t, text) for t, text in noted if "gave up" in text]
+    assert [text for _, text in gave_up] == [
+        "step 1: gave up after its patience of 1 s: the arm did not answer the grab (until: held)"
+    ]
+    assert 1.0 < gave_up[0][0] < 3.0
+    assert "step 2 done" in [text for _, text in noted]

@@ -10,7 +10,8 @@ from gesturefsm.cli.common import EXIT_BAD_INPUT, EXIT_OK, emit, command
 
 def cmd_check(args) -> int:
     """Validate files and folders (every YAML file under a folder; model folders by their card);
-    every problem is printed as ``file:line: message``, then exit 2 if there was any."""
+    every problem is printed as ``file:line: message``, each at its own line, and warnings as
+    ``file:line: warning: ...``; then exit 2 if there was a problem (warnings alone pass)."""
     from gesturefsm import shipped
     from gesturefsm.checks import check_paths
 
@@ -18,11 +19,19 @@ def cmd_check(args) -> int:
     bad = [r for r in results if r.error]
     for r in bad:
         print(r.error, file=sys.stderr)
+    warnings = [w for r in results for w in r.warnings]
+    for w in warnings:
+        print(w, file=sys.stderr)
     human = "\n".join(f"{r.path}: ok ({r.kind})" for r in results if not r.error)
     emit(
         args,
         human,
-        {"ok": not bad, "files": {r.path: r.kind for r in results if not r.error}, "problems": [r.error for r in bad]},
+        {
+            "ok": not bad,
+            "files": {r.path: r.kind for r in results if not r.error},
+            "problems": [r.error for r in bad],
+            "warnings": warnings,
+        },
     )
     return EXIT_BAD_INPUT if bad else EXIT_OK
 

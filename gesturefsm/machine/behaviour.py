@@ -28,7 +28,7 @@ from gesturefsm.machine.triggers import SPECIAL_GESTURES, Trigger, hand_gesture,
 from gesturefsm.recognize.rules.gestureset import GestureSet, load_gestures
 from gesturefsm.robot.mapping import WorkspaceMapping
 from gesturefsm.robot.scene import Scene
-from gesturefsm.yamlio import LINE, Doc, load_yaml, short
+from gesturefsm.yamlio import LINE, Collector, Doc, load_yaml, short
 from gesturefsm.registry import did_you_mean
 
 # transitions logs a warning for every trigger the current state does not take; a live
@@ -113,6 +113,7 @@ class Behaviour:
     all_states: dict[str, StateSpec]
     clutch: Trigger | None = None  # the arm follows only while this gesture is held
     estop_gesture: Trigger | None = None  # this gesture's onset e-stops the arm
+    warnings: list[str] = field(default_factory=list)  # file:line: what is valid but likely a mistake
 
     @property
     def triggers(self) -> set[str]:
@@ -199,28 +200,37 @@ def _calls(doc: Doc, key: str, registry, what: str, check=None) -> list[Call]:
 @content_errors(file_arg=1)
 def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: GestureSet | None = None) -> Behaviour:
     """A :class:`Behaviour` from YAML data, with its scene and gesture files loaded relative to
-    ``file`` unless given; a bad field is a :class:`ConfigError` at its line."""
+    ``file`` unless given; a bad field is a :class:`ConfigError` at its line, several are
+    :class:`~gesturefsm.yamlio.Problems` (each state and transition is read past a bad one)."""
     top = Doc(data, file, "behaviour", 1)
-    top.check_keys(
-        ["version", "description", "gestures", "scene", "settings", "initial", "states", "transitions", "paths"]
-    )
-    top.check_version(VERSION)
-    if scene is None and top.has("scene"):  # the scene names resolve against when none is given
-        from gesturefsm.robot.scene import load_scene
+    found = Collector()
+    with found.part():
+        top.check_keys(
+            ["version", "description", "gestures", "scene", "settings", "initial", "states", "transitions", "paths"]
+        )
+    with found.part():
+        top.check_version(VERSION)
+    before = len(found.errors)
+    with found.part():
+        if gestures is None:
+            gpath = None
+            if top.has("gestures"):
+                value = top.string("gestures")
+                gpath = shipped.reference(value, Path(file).parent, "gestures")
+                if not gpath.exists():
+                    raise top.error(f"gestures: {shipped.missing(value, gpath, 'gestures')}", "gestures")
+            gestures = load_gestures(gpath)
+    with found.part():
+        if scene is None and top.has("scene"):  # the scene names resolve against when none is given
+            from gesturefsm.robot.scene import load_scene
 
-        value = top.string("scene")
-        spath = shipped.reference(value, Path(file).parent, "scene")
-        if not spath.exists():
-            raise top.error(f"scene: {shipped.missing(value, spath, 'scene')}", "scene")
-        scene = load_scene(spath)
-    if gestures is None:
-        gpath = None
-        if top.has("gestures"):
-            value = top.string("gestures")
-            gpath = shipped.reference(value, Path(file).parent, "gestures")
-            if not gpath.exists():
-                raise top.error(f"gestures: {shipped.missing(value, gpath, 'gestures')}", "gestures")
-        gestures = load_gestures(gpath)
+            value = top.string("scene")
+            spath = shipped.reference(value, Path(file).parent, "scene")
+            if not spath.exists():
+                raise top.error(f"scene: {shipped.missing(value, spath, 'scene')}", "scene")
+            scene = load_scene(spath)
+    if len(found.errors) > before:  # every name below resolves against the scene and the gestures
+        found.check()
     settings = dict(DEFAULT_SETTINGS)
     hand_gestures: dict[str, Trigger | None] = {}
     if top.has("settings"):
@@ -255,68 +265,80 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
         if call.unit.name == "set_from_value" and call.args[0] not in {v.name for v in gestures.values}:
             raise ValueError(f"set_from_value: {call.args[0]!r} is not a value gesture of {gestures.path}")
         if (
-            call.unit.name == "play" and call.args[0] and call.args[0] not in paths
-        ):  # play(nosuchpath) stayed "playing" forever
+            call.unit.name == "play" and call.args[0] and call.args[0] not in paths and paths_read
+        ):  # play(nosuchpath) stayed "playing" forever; paths that failed to read are reported already
             raise ValueError(f"play: no path {call.args[0]!r} (paths: {', '.join(paths) or 'none'})")
 
     paths = {}
-    if top.has("paths"):
-        paths = parse_paths(top.get("paths"), file, top.line, scene.poses if scene else {}, ACTIONS)
+    paths_read = False
+    with found.part():
+        if top.has("paths"):
+            paths = parse_paths(top.get("paths"), file, top.line, scene.poses if scene else {}, ACTIONS)
+        paths_read = True
 
     all_states: dict[str, StateSpec] = {}
 
     def parse_states(items, prefix: str, where: Doc, key: str) -> list[StateSpec]:
         out = []
         for item in items:
-            if isinstance(item, str):
-                item = {"name": item, LINE: where.line_of(key)}
-            sd = Doc(item, file, "state", where.line)
-            name = sd.string("name", required=True)
-            sd.what = f"state {name!r}"
-            sd.check_keys(["name", "description", "initial", "children", "parallel", "on_enter", "on_exit"])
-            if SEP in name or name in (ESTOP, BOOT):
-                raise sd.error(
-                    f"{sd.what}: a state name may not contain {SEP!r} or be {ESTOP!r} or {BOOT!r} (built in)"
-                )
-            full = f"{prefix}{name}"
-            if full in all_states:
-                raise sd.error(f"{sd.what}: declared twice")
-            spec = StateSpec(
-                full,
-                line=sd.line,
-                on_enter=_calls(sd, "on_enter", ACTIONS, sd.what, check_call),
-                on_exit=_calls(sd, "on_exit", ACTIONS, sd.what, check_call),
-            )
-            all_states[full] = spec
-            if sd.has("children") and sd.has("parallel"):
-                raise sd.error(f"{sd.what}: give children or parallel, not both")
-            kids = sd.list("children") or sd.list("parallel")
-            spec.parallel = sd.has("parallel")
-            if kids:
-                spec.children = parse_states(kids, f"{full}{SEP}", sd, "parallel" if spec.parallel else "children")
-                if not spec.parallel:
-                    init = sd.string("initial")
-                    if init is None:
-                        raise sd.error(f"{sd.what}: has children but no initial state")
-                    if init not in {c.leaf for c in spec.children}:
-                        raise sd.error(
-                            f"{sd.what}: initial {init!r} is not one of its children "
-                            f"({', '.join(c.leaf for c in spec.children)})"
-                        )
-                    spec.initial = init
-            elif sd.has("initial"):
-                raise sd.error(f"{sd.what}: initial is only for states with children")
-            out.append(spec)
+            with found.part():
+                spec = parse_state(item, prefix, where, key)
+                out.append(spec)
         return out
 
-    states = parse_states(top.list("states", required=True), "", top, "states")
-    if not states:
-        raise top.error("behaviour: no states")
-    initial = top.string("initial")
-    if initial is None:
-        raise top.error("behaviour: missing the initial state (initial: NAME)")
-    if initial not in all_states:
-        raise top.error(f"behaviour: initial state {initial!r} is not declared (states: {', '.join(all_states)})")
+    def parse_state(item, prefix: str, where: Doc, key: str) -> StateSpec:
+        if isinstance(item, str):
+            item = {"name": item, LINE: where.line_of(key)}
+        sd = Doc(item, file, "state", where.line)
+        name = sd.string("name", required=True)
+        sd.what = f"state {name!r}"
+        if SEP in name or name in (ESTOP, BOOT):
+            raise sd.error(f"{sd.what}: a state name may not contain {SEP!r} or be {ESTOP!r} or {BOOT!r} (built in)")
+        full = f"{prefix}{name}"
+        if full in all_states:
+            raise sd.error(f"{sd.what}: declared twice")
+        spec = StateSpec(full, line=sd.line)
+        all_states[full] = spec  # declared, so transitions naming it are not wrong too when its body is
+        with found.part():
+            sd.check_keys(["name", "description", "initial", "children", "parallel", "on_enter", "on_exit"])
+        with found.part():
+            spec.on_enter = _calls(sd, "on_enter", ACTIONS, sd.what, check_call)
+        with found.part():
+            spec.on_exit = _calls(sd, "on_exit", ACTIONS, sd.what, check_call)
+        if sd.has("children") and sd.has("parallel"):
+            raise sd.error(f"{sd.what}: give children or parallel, not both")
+        kids = sd.list("children") or sd.list("parallel")
+        spec.parallel = sd.has("parallel")
+        if kids:
+            spec.children = parse_states(kids, f"{full}{SEP}", sd, "parallel" if spec.parallel else "children")
+            if not spec.parallel:
+                init = sd.string("initial")
+                if init is None:
+                    raise sd.error(f"{sd.what}: has children but no initial state")
+                if init not in {c.leaf for c in spec.children}:
+                    raise sd.error(
+                        f"{sd.what}: initial {init!r} is not one of its children "
+                        f"({', '.join(c.leaf for c in spec.children)})"
+                    )
+                spec.initial = init
+        elif sd.has("initial"):
+            raise sd.error(f"{sd.what}: initial is only for states with children")
+        return spec
+
+    states: list[StateSpec] = []
+    with found.part():
+        states = parse_states(top.list("states", required=True), "", top, "states")
+        if not all_states:
+            raise top.error("behaviour: no states")
+    if not all_states:  # nothing below can be read without states
+        found.check()
+    initial = None
+    with found.part():
+        initial = top.string("initial")
+        if initial is None:
+            raise top.error("behaviour: missing the initial state (initial: NAME)")
+        if initial not in all_states:
+            raise top.error(f"behaviour: initial state {initial!r} is not declared (states: {', '.join(all_states)})")
 
     def state_ref(doc: Doc, name, what: str, allow_star=False) -> str:
         if allow_star and name == "*":
@@ -329,8 +351,7 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
             )
         return name
 
-    transitions = []
-    for item in top.list("transitions"):
+    def parse_transition(item) -> TransitionSpec:
         td = Doc(item, file, "transition", top.line)
         td.check_keys(["trigger", "source", "dest", "guard", "unless", "actions", "description"])
         try:
@@ -368,15 +389,26 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
                     f"{td.what}: {trig.gesture} may only stop or observe; "
                     f"{', '.join(unsafe)} would act on a recognition nobody made"
                 )
-        transitions.append(TransitionSpec(trig, sources, dest, guards, actions, td.line))
+        return TransitionSpec(trig, sources, dest, guards, actions, td.line)
+
+    transitions = []
+    items: list = []
+    with found.part():
+        items = top.list("transitions")
+    for item in items:
+        with found.part():
+            transitions.append(parse_transition(item))
 
     # every declared state must be entered somehow: the initial state, a transition's dest,
     # an initial child or parallel region of an entered state, or an ancestor of one
     entered: set[str] = set()
-    todo = [initial] + [t.dest for t in transitions if t.dest]
+    # a transition that failed to read still leads to its dest: one mistake, reported once
+    todo = [initial] + [
+        item.get("dest") for item in items if isinstance(item, dict) and isinstance(item.get("dest"), str)
+    ]
     while todo:
         name = todo.pop()
-        if name in entered:
+        if name in entered or name not in all_states:  # None: an initial already reported
             continue
         entered.add(name)
         spec = all_states[name]
@@ -384,15 +416,19 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
             todo.append(name.rsplit(SEP, 1)[0])
         if spec.parallel:
             todo += [c.name for c in spec.children]
-        elif spec.children:
+        elif spec.children and spec.initial:
             todo.append(f"{name}{SEP}{spec.initial}")
-    for name, spec in all_states.items():
-        if name not in entered:
-            raise ConfigError(
-                f"state {name!r} is never reached: no transition leads to it and it is not an initial state",
-                file,
-                spec.line,
-            )
+    if initial in all_states:  # else every state would read as never reached
+        for name, spec in all_states.items():
+            if name not in entered:
+                found.errors.append(
+                    ConfigError(
+                        f"state {name!r} is never reached: no transition leads to it and it is not an initial state",
+                        file,
+                        spec.line,
+                    )
+                )
+    found.check()
 
     b = Behaviour(
         file,
@@ -406,6 +442,11 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
         all_states,
         hand_gestures.get("clutch"),
         hand_gestures.get("estop_gesture"),
+        [
+            f"{file}:{t.line}: warning: transition {t.trigger.text!r} does nothing: no dest and no actions"
+            for t in transitions
+            if t.dest is None and not t.actions
+        ],
     )
     return b
 

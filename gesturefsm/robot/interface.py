@@ -189,13 +189,13 @@ def parse_robot(value, file: str, line: int | None, what: str = "robot") -> Robo
 
 def _spec_from_file(name: str, path: Path, overrides: dict) -> RobotSpec:
     from gesturefsm.errors import ConfigError
-    from gesturefsm.yamlio import load_yaml
+    from gesturefsm.yamlio import kind_name, load_yaml
 
     data = load_yaml(path)
     if data is None:
         data = {}
     if not isinstance(data, dict):
-        raise ConfigError(f"a {name} robot configuration must be a mapping, got {type(data).__name__}", str(path), 1)
+        raise ConfigError(f"a {name} robot configuration must be a mapping, got {kind_name(data)}", str(path), 1)
     spec = RobotSpec(name, {**data, **overrides}, str(path), 1)
     ROBOTS.get(name).check(spec)
     return spec

@@ -148,7 +148,7 @@ class BoxInGoal(Kind):
 
     def parse(self, value, d, scene, behaviour, what):
         """``{box: NAME}`` for the name of a box with a goal in the scene; else a :class:`ConfigError`."""
-        obj = scene.objects().get(value)
+        obj = scene.objects().get(value) if isinstance(value, str) else None
         if not isinstance(obj, Box) or obj.goal is None:
             raise d.error(f"{what}: box_in_goal {short(value)} is not a box with a goal in {scene.path}")
         return {"box": value}

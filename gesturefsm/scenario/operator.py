@@ -240,8 +240,15 @@ class Operator:
         if answered:
             return False
         waited = t - self.started_step_at - float(step.get("seconds", 0.4))
-        if waited > float(step.get("patience", PATIENCE_S)):
-            self.log.append((t, f"step {self.step_i + 1}: the arm did not answer the {step['pose']}"))
+        patience = float(step.get("patience", PATIENCE_S))
+        if waited > patience:
+            self.log.append(
+                (
+                    t,
+                    f"step {self.step_i + 1}: gave up after its patience of {patience:g} s: the arm did not "
+                    f"answer the {step['pose']} (until: {step['until']})",
+                )
+            )
             return False
         return True
 

@@ -3,7 +3,8 @@
 Runs as fast as the simulation allows (``realtime`` paces it); stops when the
 operator's script is done and the arm has settled, when a failure criterion
 holds, or at the time limit. The log (JSON lines) holds every tick's frames'
-recognitions, machine state and robot pose, so a run can be replayed and read.
+recognitions, machine state and robot pose, and what the operator noted (a step done, a step
+given up after its patience), so a run can be replayed and read.
 """
 
 from __future__ import annotations
@@ -125,13 +126,12 @@ def run(
     extra = observe(engine) if observe is not None else None
     if extra is not None:
         engine.observers.append(extra)
+    operator, frames_until, finished = make_operator(sc, seed, skill)
     logf = None
     if log_path:
         Path(log_path).parent.mkdir(parents=True, exist_ok=True)
         logf = open(log_path, "w")
-    if logf:
-        engine.observers.append(lambda tick: logf.write(json.dumps(_log_row(tick)) + "\n"))
-    operator, frames_until, finished = make_operator(sc, seed, skill)
+        engine.observers.append(_log_writer(logf, operator))
     if "source" in sc.operator:  # camera landmarks jitter: filter as every camera source does
         from gesturefsm.hand.video import CAMERA_FILTER
 
@@ -180,6 +180,22 @@ def run(
         if extra is not None and hasattr(extra, "finish"):
             extra.finish()
         engine.close()
+
+
+def _log_writer(logf, operator: Operator | None):
+    """An observer writing each tick as a JSON line; a tick at which the operator noted something
+    (a step done, a step given up after its patience) carries it as ``operator``."""
+    noted = 0
+
+    def write(tick: Tick) -> None:
+        nonlocal noted
+        row = _log_row(tick)
+        if operator is not None and len(operator.log) > noted:
+            row["operator"] = [text for _, text in operator.log[noted:]]
+            noted = len(operator.log)
+        logf.write(json.dumps(row) + "\n")
+
+    return write
 
 
 def _log_row(tick: Tick) -> dict:

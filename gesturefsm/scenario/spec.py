@@ -12,7 +12,7 @@ from gesturefsm.machine.behaviour import Behaviour, load_behaviour
 from gesturefsm.robot.scene import Scene, load_scene
 from gesturefsm.scenario.criteria import Criterion, parse_criterion
 from gesturefsm.scenario.operator import SKILLS, validate_step
-from gesturefsm.yamlio import Doc, load_yaml
+from gesturefsm.yamlio import Collector, Doc, item_line, load_yaml
 
 VERSION = 1
 
@@ -96,9 +96,30 @@ def _camera_source(od: Doc, base: Path) -> dict:
 @content_errors(file_arg=1)
 def parse_scenario(data, file: str) -> Scenario:
     """A :class:`Scenario` from YAML data, its files loaded relative to ``file``; a bad field is a
-    :class:`ConfigError` at its line."""
+    :class:`ConfigError` at its line, several are :class:`~gesturefsm.yamlio.Problems` (each
+    step and criterion is read past a bad one)."""
     base = Path(file).parent
     top = Doc(data, file, "scenario", 1)
+    found = Collector()
+    with found.part():
+        _check_top(top)
+    scene = behaviour = None
+    with found.part():
+        scene = load_scene(_path(top, "scene", base, "scene"))
+    with found.part():
+        behaviour_path = _path(top, "behaviour", base, "behaviour")
+        if scene is not None:  # a behaviour's names resolve against the scenario's scene
+            behaviour = load_behaviour(behaviour_path, scene)
+    if scene is None or behaviour is None:  # everything below names the scene's objects
+        found.check()
+    sc = None
+    with found.part():  # a part the rest raises on directly still comes after those gathered
+        sc = _parse_rest(top, file, base, scene, behaviour, data, found)
+    found.check()
+    return sc
+
+
+def _check_top(top: Doc) -> None:
     top.check_keys(
         [
             "version",
@@ -114,8 +135,11 @@ def parse_scenario(data, file: str) -> Scenario:
         ]
     )
     top.check_version(VERSION)
-    scene = load_scene(_path(top, "scene", base, "scene"))
-    behaviour = load_behaviour(_path(top, "behaviour", base, "behaviour"), scene)
+
+
+def _parse_rest(
+    top: Doc, file: str, base: Path, scene: Scene, behaviour: Behaviour, data, found: Collector
+) -> Scenario:
     rec = top.get("recognizer", "deterministic")
     model_dir = dynamic_dir = None
     if isinstance(rec, dict):
@@ -164,8 +188,11 @@ def parse_scenario(data, file: str) -> Scenario:
         op["source"] = _camera_source(od, base)
     elif od.has("script"):
         where = file
-        op["script"] = [validate_step(s, scene, where) for s in od.list("script", required=True)]
-        if not op["script"]:
+        op["script"] = []
+        for s in od.list("script", required=True):
+            with found.part():
+                op["script"].append(validate_step(s, scene, where))
+        if not od.list("script"):
             raise od.error("operator.script is empty")
         if op.get("hands"):  # a bad folder or label map fails here, naming its line
             from gesturefsm.scenario.operator import bank_for, check_bank_covers
@@ -176,12 +203,17 @@ def parse_scenario(data, file: str) -> Scenario:
                 raise od.error(f"operator.{e.option}: {e.message}", e.option) from None
     else:
         op["recording"] = str(_path(od, "recording", base))
-    crit = [
-        parse_criterion(c, file, top.line, scene, behaviour, "criterion") for c in top.list("criteria", required=True)
-    ]
-    if not crit:
+    crit, fails = [], []
+    items = top.list("criteria", required=True)
+    for i, c in enumerate(items):
+        with found.part():
+            crit.append(parse_criterion(c, file, item_line(items, i, top.line), scene, behaviour, "criterion"))
+    if not top.list("criteria"):
         raise top.error("scenario: no criteria: a run must be able to fail")
-    fails = [parse_criterion(c, file, top.line, scene, behaviour, "failure") for c in top.list("fail")]
+    items = top.list("fail")
+    for i, c in enumerate(items):
+        with found.part():
+            fails.append(parse_criterion(c, file, item_line(items, i, top.line), scene, behaviour, "failure"))
     robot = scene.robot
     if top.has("robot"):
         from gesturefsm.robot.interface import parse_robot

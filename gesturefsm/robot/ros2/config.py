@@ -12,7 +12,7 @@ import math
 import re
 from dataclasses import dataclass, field, replace
 
-from gesturefsm.yamlio import Doc
+from gesturefsm.yamlio import Doc, kind_name
 
 STYLES = ("position", "trajectory", "twist")
 KEY_STYLES = ("ros2dds", "rmw_zenoh")
@@ -201,7 +201,7 @@ def load_config(path: str | None = None, endpoint: str | None = None) -> Ros2Con
             raise ConfigError("no such robot configuration file", path)
         data = load_yaml(path) or {}
         if not isinstance(data, dict):
-            raise ConfigError(f"a ros2 robot configuration must be a mapping, got {type(data).__name__}", path, 1)
+            raise ConfigError(f"a ros2 robot configuration must be a mapping, got {kind_name(data)}", path, 1)
     if endpoint:
         data = {**data, "endpoint": endpoint}
     return parse_config(data, path or "--endpoint", 1 if path else None)
