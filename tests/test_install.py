@@ -4,8 +4,10 @@ repository, it finds its shipped gestures, behaviours, scenes and examples by it
 import json
 import os
 import shutil
+import site
 import subprocess
 import sys
+import sysconfig
 import textwrap
 from pathlib import Path
 
@@ -35,7 +37,13 @@ DASHBOARD_DEMO = textwrap.dedent("""
 
 @pytest.fixture(scope="module")
 def installed(tmp_path_factory) -> Path:
-    """A venv outside the repository (reusing this environment's packages) with the wheel in it."""
+    """A venv outside the repository (reusing this environment's packages) with the wheel in it.
+
+    ``--system-site-packages`` alone reaches the base interpreter's packages, not this
+    environment's when the suite runs in a venv; a .pth file in the new venv names this
+    environment's site-packages, after the venv's own (where the wheel goes, so it comes first).
+    Lines of a .pth are only paths: this environment's own .pth files (its editable gesturefsm)
+    are not run there."""
     tmp = tmp_path_factory.mktemp("wheel")
     src = tmp / "src"  # the package alone: no repository-root folders to fall back on
     shutil.copytree(ROOT / "gesturefsm", src / "gesturefsm", ignore=shutil.ignore_patterns("__pycache__"))
@@ -50,6 +58,14 @@ def installed(tmp_path_factory) -> Path:
     (wheel,) = tmp.glob("gesturefsm-*.whl")
     venv = tmp / "venv"
     subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", "--without-pip", str(venv)], check=True)
+    ours = [p for p in dict.fromkeys([*site.getsitepackages(), sysconfig.get_paths()["purelib"]]) if Path(p).is_dir()]
+    inside = subprocess.run(
+        [str(venv / "bin" / "python"), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout.strip()
+    (Path(inside) / "running_environment.pth").write_text("".join(f"{p}\n" for p in ours))
     subprocess.run(
         pip + ["--python", str(venv / "bin" / "python"), "install", "--no-deps", "--no-index", str(wheel)], check=True
     )
@@ -90,3 +106,55 @@ def test_the_wheel_starts_the_dashboard_demo_from_another_directory(installed, t
     assert shown["package"].startswith(str(installed))
     assert shown["subtitle"] == "source: synthetic hand (demo operator)"
     assert "interactive" in shown["state"], shown["state"]
+
+
+# the shipped drawer task, as a file of one's own naming the shipped scene and behaviour
+MINE = (
+    (ROOT / "examples" / "drawer.yaml")
+    .read_text()
+    .replace("scene: ../scenes/drawer.yaml", "scene: drawer")
+    .replace("behaviour: ../behaviours/thesis.yaml", "behaviour: thesis")
+)
+
+
+@pytest.mark.slow
+def test_the_wheel_starts_a_project_of_ones_own_that_checks_and_runs(installed, tmp_path):
+    r = _in(installed, tmp_path, "gesturefsm", "init", "mine")
+    assert r.returncode == 0, r.stderr
+    r = _in(installed, tmp_path, "gesturefsm", "check", "mine")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.splitlines() == [
+        "mine/behaviour.yaml: ok (behaviour)",
+        "mine/gestures.yaml: ok (gestures)",
+        "mine/pick_place.yaml: ok (scenario)",
+        "mine/scene.yaml: ok (scene)",
+    ]
+    r = _in(installed, tmp_path, "gesturefsm", "run", "mine/pick_place.yaml", "--json")
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["success"] is True
+
+
+@pytest.mark.slow
+def test_the_wheel_resolves_shipped_names_in_a_scenario_anywhere(installed, tmp_path):
+    assert "\nscene: drawer\n" in MINE and "\nbehaviour: thesis\n" in MINE
+    (tmp_path / "s.yaml").write_text(MINE)
+    r = _in(installed, tmp_path, "gesturefsm", "run", "s.yaml", "--json")
+    assert r.returncode == 0, r.stderr
+    r = _in(installed, tmp_path, "gesturefsm", "check", "pick_place", "behaviours", "scenes", "gestures", "examples")
+    assert r.returncode == 0, r.stderr
+    assert "button_learned_pin.yaml: ok (scenario)" in r.stdout
+
+
+@pytest.mark.slow
+def test_the_wheel_runs_every_listed_example_by_name(installed, tmp_path):
+    r = _in(installed, tmp_path, "gesturefsm", "run", "button_learned_pin", "--json")
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["success"] is True
+    assert list(tmp_path.iterdir()) == []  # nothing trained or cached on the way
+
+
+@pytest.mark.slow
+def test_the_wheels_install_hints_name_the_wheel(installed, tmp_path):
+    r = _in(installed, tmp_path, "python", "-c", "from gesturefsm.install import extra; print(extra('ros2'))")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout == "pip install 'gesturefsm[ros2]'\n"
