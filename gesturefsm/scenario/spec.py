@@ -15,6 +15,19 @@ from gesturefsm.scenario.operator import SKILLS, validate_step
 from gesturefsm.yamlio import Collector, Doc, item_line, load_yaml
 
 VERSION = 1
+# a scenario file's top-level fields (docs/reference/scenarios.md explains each)
+FIELDS = (
+    "version",
+    "description",
+    "scene",
+    "behaviour",
+    "recognizer",
+    "operator",
+    "criteria",
+    "fail",
+    "time_limit",
+    "robot",
+)
 
 
 @dataclass
@@ -120,20 +133,7 @@ def parse_scenario(data, file: str) -> Scenario:
 
 
 def _check_top(top: Doc) -> None:
-    top.check_keys(
-        [
-            "version",
-            "description",
-            "scene",
-            "behaviour",
-            "recognizer",
-            "operator",
-            "criteria",
-            "fail",
-            "time_limit",
-            "robot",
-        ]
-    )
+    top.check_keys(FIELDS)
     top.check_version(VERSION)
 
 
