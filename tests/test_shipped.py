@@ -150,3 +150,11 @@ def test_the_readmes_shipped_paths_work_from_any_directory(tmp_path, monkeypatch
     (tmp_path / "examples" / "labels").mkdir(parents=True)
     (tmp_path / "examples" / "labels" / "mmhgr.yaml").write_text("index: none\n")
     assert load_label_map("examples/labels/mmhgr.yaml")["index"] == "none"  # a file of one's own comes first
+
+
+def test_an_unknown_name_with_nothing_close_has_no_stray_semicolon(capsys):
+    assert main(["run", "nope"]) == 2
+    assert capsys.readouterr().err == (
+        "nope: no such scenario file or shipped example (shipped: button, button_learned_pin, drawer, "
+        "pick_place; gesturefsm examples describes them)\n"
+    )

@@ -9,7 +9,6 @@ links ``gestures``, ``examples``... to these folders), so the relative reference
 
 from __future__ import annotations
 
-import difflib
 import os
 from dataclasses import dataclass
 from importlib import resources
@@ -150,10 +149,8 @@ def scenario(name_or_path: str) -> Path:
     names = [e.name for e in examples()]
     if name_or_path in names:
         return folder() / "examples" / f"{name_or_path}.yaml"
-    close = difflib.get_close_matches(name_or_path, names, n=1)
-    hint = f"did you mean {close[0]!r}? " if close else ""
     raise ConfigError(
-        f"no such scenario file or shipped example; {hint}(shipped: {', '.join(names)}; "
-        "gesturefsm examples describes them)",
+        f"no such scenario file or shipped example{did_you_mean(name_or_path, names)} (shipped: "
+        f"{', '.join(names)}; gesturefsm examples describes them)",
         name_or_path,
     )
