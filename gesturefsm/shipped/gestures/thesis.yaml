@@ -9,7 +9,7 @@
 # The order of `static` is the priority when several gestures are on.
 #
 # min_confidence, open.thumb, open.pinky and thumbs_up's `when` were chosen on real
-# hands (shared/data/mmhgr, 18 users) by `python bench/rules_louo.py` (issue 15):
+# hands (shared/data/mmhgr, 18 users) by `python bench/rules_louo.py`:
 # coordinate descent towards accuracy with examples/labels/mmhgr.yaml, open palms
 # read as open_hand, fists as grab, no grab or point on poses that mean nothing,
 # refusing any change that makes a synthetic pose worse. Left out in turn, a user
