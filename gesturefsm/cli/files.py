@@ -1,4 +1,4 @@
-"""Files: check YAML files and model folders, draw a behaviour's state machine."""
+"""Files: start a project folder, check YAML files and model folders, draw a behaviour's state machine."""
 
 from __future__ import annotations
 
@@ -10,20 +10,53 @@ from gesturefsm.cli.common import EXIT_BAD_INPUT, EXIT_OK, emit, command
 
 def cmd_check(args) -> int:
     """Validate files and folders (every YAML file under a folder; model folders by their card);
-    every problem is printed as ``file:line: message``, then exit 2 if there was any."""
+    every problem is printed as ``file:line: message``, each at its own line, and warnings as
+    ``file:line: warning: ...``; then exit 2 if there was a problem (warnings alone pass)."""
+    from gesturefsm import shipped
     from gesturefsm.checks import check_paths
 
-    results = check_paths(args.paths)
+    results = check_paths([shipped.checkable(p) for p in args.paths])
     bad = [r for r in results if r.error]
     for r in bad:
         print(r.error, file=sys.stderr)
+    warnings = [w for r in results for w in r.warnings]
+    for w in warnings:
+        print(w, file=sys.stderr)
     human = "\n".join(f"{r.path}: ok ({r.kind})" for r in results if not r.error)
     emit(
         args,
         human,
-        {"ok": not bad, "files": {r.path: r.kind for r in results if not r.error}, "problems": [r.error for r in bad]},
+        {
+            "ok": not bad,
+            "files": {r.path: r.kind for r in results if not r.error},
+            "problems": [r.error for r in bad],
+            "warnings": warnings,
+        },
     )
     return EXIT_BAD_INPUT if bad else EXIT_OK
+
+
+def cmd_init(args) -> int:
+    """Write a project folder of one's own, started from a shipped example."""
+    from gesturefsm.project import init
+
+    pr = init(args.dir, args.from_, force=args.force)
+    human = "\n".join(
+        [f"wrote {f}" for f in pr.files]
+        + ["next: edit the files (README.md says which does what), then", f"  gesturefsm check {pr.folder}"]
+        + [f"  gesturefsm run {pr.scenario}"]
+    )
+    emit(
+        args,
+        human,
+        {
+            "dir": str(pr.folder),
+            "example": pr.example,
+            "scenario": str(pr.scenario),
+            "files": [str(f) for f in pr.files],
+        },
+    )
+    return EXIT_OK
 
 
 def cmd_diagram(args) -> int:
@@ -48,6 +81,27 @@ def cmd_view(args) -> int:
 
 def register(sub) -> None:
     """Add this module's commands to the ``gesturefsm`` parser."""
+    i = command(
+        sub,
+        "init",
+        "start a project folder of your own: a scenario, behaviour, gestures and scene to edit",
+        "Write a folder holding editable copies of a shipped example: its scenario, its behaviour, the "
+        "behaviour's gesture file and its scene, each pointing at the copies beside it, and a README "
+        "saying what to edit. It checks and runs as it is. A folder that holds anything is refused "
+        "unless --force.",
+        ["gesturefsm init mine", "gesturefsm init mine --from drawer", "gesturefsm run mine/pick_place.yaml"],
+    )
+    i.add_argument("dir", help="the folder to write (made if missing; must be empty unless --force)")
+    i.add_argument(
+        "--from",
+        dest="from_",
+        default="pick_place",
+        metavar="NAME",
+        help="the shipped example to start from (gesturefsm examples lists them; default: %(default)s)",
+    )
+    i.add_argument("--force", action="store_true", help="write into a folder that holds files already")
+    i.set_defaults(func=cmd_init)
+
     c = command(
         sub,
         "check",
