@@ -9,7 +9,8 @@ from gesturefsm import shipped
 from gesturefsm.robot.scene import load_scene
 from gesturefsm.robot.sim import Simulation
 from gesturefsm.ui.panels import latest_lines
-from gesturefsm.ui.robotview import RobotView, apply_state, downsample, half_blocks, read_state
+from gesturefsm.robot.mirror import apply_state, downsample, read_state
+from gesturefsm.ui.robotview import RobotView, half_blocks
 
 
 def test_each_cell_is_an_upper_and_a_lower_pixel():
@@ -61,7 +62,7 @@ def test_the_view_draws_the_state_it_was_given_in_a_process_of_its_own():
             self.t = t
 
     with Simulation(scene) as sim:
-        view = RobotView(sim, scene, hz=4.0, size=(30, 10)).start()
+        view = RobotView(sim.renderer(), hz=4.0, size=(30, 10)).start()
         try:
             view.observe(Tick(0.0))
             assert _until(view.caught_up), "no picture from the renderer"

@@ -170,6 +170,17 @@ class Engine:
         """The arm's (lower, upper) joint limits, rad."""
         return self.controller.limits.lower, self.controller.limits.upper
 
+    @property
+    def wall_clock(self) -> bool:
+        """True when the robot runs on the wall clock (a real arm): a loop driving it must be paced."""
+        return bool(self.sim.realtime)
+
+    def renderer(self):
+        """What draws the robot's scene from a camera (``renderer()`` of its backend), or None
+        where the backend has none (a real arm)."""
+        make = getattr(self.sim, "renderer", None)  # a capability some backends have
+        return make() if make is not None else None
+
     # -- one tick ----------------------------------------------------------------------
     def step(self, t: float, frames: list[Frame]) -> Tick:
         """Advance to time ``t`` with the frames that arrived since the last tick."""
@@ -237,26 +248,31 @@ class Engine:
         tool = self.sim.tool_pose()[0]
         ik = self.controller.status.ik
         tick = Tick(
-            t,
-            self.state,
-            released,
-            triggers,
-            tops,
-            ctx.target.copy(),
-            tool,
-            self.controller.q_cmd.copy(),
-            st,
-            {"stale": stale, "estop": ctx.estopped},
-            ctx.notes,
-            {"hand": t_hand * 1e3, "recognition": t_rec * 1e3, "machine": (c3 - c2) * 1e3, "motion": (c4 - c3) * 1e3},
-            {k: dict(v) for k, v in self.active.items()},
-            {k: dict(v) for k, v in self.probabilities.items()},
-            {s: pf.values for s, pf in ctx.hand.items()},
-            ik.ms if ik else 0.0,
-            ik.manipulability if ik else float("nan"),
-            self._playback(tool),
-            self.sim.hold,
-            dict(self.tops),
+            t=t,
+            state=self.state,
+            events=released,
+            triggers=triggers,
+            tops=tops,
+            target=ctx.target.copy(),
+            tool=tool,
+            q=self.controller.q_cmd.copy(),
+            status=st,
+            safety={"stale": stale, "estop": ctx.estopped},
+            notes=ctx.notes,
+            stage_ms={
+                "hand": t_hand * 1e3,
+                "recognition": t_rec * 1e3,
+                "machine": (c3 - c2) * 1e3,
+                "motion": (c4 - c3) * 1e3,
+            },
+            active={k: dict(v) for k, v in self.active.items()},
+            probabilities={k: dict(v) for k, v in self.probabilities.items()},
+            hand={s: pf.values for s, pf in ctx.hand.items()},
+            ik_ms=ik.ms if ik else 0.0,
+            manipulability=ik.manipulability if ik else float("nan"),
+            playback=self._playback(tool),
+            held=self.sim.hold,
+            selected=dict(self.tops),
         )
         ctx.notes = []
         for obs in self.observers:

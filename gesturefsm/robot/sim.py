@@ -219,6 +219,13 @@ class Simulation:
         self.time = 0.0
         self._passive_motors()
 
+    def renderer(self):
+        """The scene's camera view, drawn in a process of its own (:mod:`gesturefsm.robot.mirror`),
+        or None for a scene made in code (the mirror loads the scene's file)."""
+        from gesturefsm.robot.mirror import SceneRenderer
+
+        return SceneRenderer(self) if getattr(self.scene, "path", None) else None
+
     def close(self) -> None:
         """Disconnect from pybullet (again: nothing)."""
         if self.cid is not None:

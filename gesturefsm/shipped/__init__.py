@@ -77,9 +77,9 @@ def scenario(name_or_path: str) -> Path:
     if name_or_path in names:
         return folder() / "examples" / f"{name_or_path}.yaml"
     close = difflib.get_close_matches(name_or_path, names, n=1)
-    hint = f"did you mean {close[0]!r}? " if close else ""
+    hint = f"; did you mean {close[0]!r}?" if close else ""
     raise ConfigError(
-        f"no such scenario file or shipped example; {hint}(shipped: {', '.join(names)}; "
+        f"no such scenario file or shipped example{hint} (shipped: {', '.join(names)}; "
         "gesturefsm examples describes them)",
         name_or_path,
     )
