@@ -59,24 +59,6 @@ def data_dir() -> Path:
     return DATA
 
 
-@pytest.fixture
-def pilot_waits_on_conditions(monkeypatch):
-    """textual's Pilot without its CPU-idle waits: ``press`` and ``click`` wait until the process
-    is idle, at most 1 s, after every key and mouse event; a dashboard's live loop keeps the
-    process busy, so each key cost 2 s of waiting for nothing. With this, a key still waits for
-    the screen to take its events; what a key does is waited for by condition, as every test here
-    waits (``until``)."""
-    import textual.app
-    import textual.pilot
-    from textual._wait import wait_for_idle
-
-    async def briefly(min_sleep: float = 0.0, max_sleep: float = 1.0) -> None:
-        await wait_for_idle(min_sleep, min(max_sleep, 0.1))
-
-    monkeypatch.setattr(textual.app, "wait_for_idle", briefly)
-    monkeypatch.setattr(textual.pilot, "wait_for_idle", briefly)
-
-
 def at(folder: Path, message: str) -> str:
     """``"f.yaml:12: text"`` -> the message as users see it for a file in ``folder``."""
     name, rest = message.split(":", 1)

@@ -11,9 +11,9 @@ from gesturefsm.recognize.rules.gestureset import load_gestures
 from gesturefsm.ui.dashboard import Dashboard, build, demo
 from gesturefsm.ui.panels import gesture_bars, hand_view, joint_bars, playback_bar
 
+from dashboard_pilot import focus, press, type_text, until
+
 ROOT = Path(__file__).resolve().parents[1]
-# a key waits for the screen to take it, then the test waits for what it does (conftest.py says why)
-pytestmark = pytest.mark.usefixtures("pilot_waits_on_conditions")
 
 
 def _still_hand():
@@ -49,18 +49,6 @@ def _text(app, selector):
     return str(app.query_one(selector).render())
 
 
-async def until(pilot, condition, timeout_s: float = 60.0):
-    """Wait for ``condition()`` (the loop acts between its ticks; a loaded machine ticks late).
-    The app runs while this sleeps; ``pilot.pause`` would also walk every widget each time,
-    which 20 times a second took the GIL from the loop (a 40 s demo ran 1.7x slower)."""
-    for _ in range(int(timeout_s / 0.05)):
-        if condition():
-            return True
-        await asyncio.sleep(0.05)
-    await pilot.pause()
-    return condition()
-
-
 def test_the_demo_runs_at_sensor_rate_and_says_its_source():
     async def script(app, pilot, loop):
         # rates are bench/dashboard.py's to measure; here: the loop runs and the panels follow it
@@ -76,14 +64,14 @@ def test_the_demo_runs_at_sensor_rate_and_says_its_source():
 
 def test_estop_key_stops_and_reset_resumes():
     async def script(app, pilot, loop):
-        await pilot.press("e")
+        await press(pilot, "e")
         assert await until(pilot, lambda: loop.snapshot.tick.state == "estop")
         assert await until(pilot, lambda: "E-STOP" in _text(app, "#safety"))
-        await pilot.press("m")  # nothing else moves it while stopped
+        await press(pilot, "m")  # nothing else moves it while stopped
         t = loop.snapshot.tick.t
         assert await until(pilot, lambda: loop.snapshot.tick.t > t + 0.3)  # the loop took the key and ran on
         assert loop.snapshot.tick.state == "estop"
-        await pilot.press("r")
+        await press(pilot, "r")
         assert await until(pilot, lambda: loop.snapshot.tick.state == "interactive/free")
 
     _run(script)
@@ -91,13 +79,13 @@ def test_estop_key_stops_and_reset_resumes():
 
 def test_typing_an_e_in_a_field_types_it_and_ctrl_e_still_stops():
     async def script(app, pilot, loop):
-        await pilot.press("3")
-        await pilot.click("#rec-label")  # a field takes keys once you are in it
-        await pilot.press(*"wave1")
+        await press(pilot, "3")
+        assert await focus(pilot, "#rec-label")  # a field takes keys once you are in it
+        await press(pilot, *"wave1")
         assert await until(pilot, lambda: app.query_one("#rec-label").value == "wave1")  # the digit typed
         assert app.query_one("TabbedContent").active == "record"
         assert loop.snapshot.tick.state != "estop"
-        await pilot.press("ctrl+e")
+        await press(pilot, "ctrl+e")
         assert await until(pilot, lambda: loop.snapshot.tick.state == "estop")
 
     _run(script)
@@ -105,17 +93,17 @@ def test_typing_an_e_in_a_field_types_it_and_ctrl_e_still_stops():
 
 def test_mode_key_switches_mode_and_the_playback_bar_plays_and_scrubs():
     async def script(app, pilot, loop):
-        await pilot.press("m")
+        await press(pilot, "m")
         assert await until(pilot, lambda: loop.snapshot.tick.state == "iterative")
-        await pilot.press("m")
+        await press(pilot, "m")
         assert await until(pilot, lambda: loop.snapshot.tick.state.startswith("playback"))
-        await pilot.press("p")  # pinch by key: play
+        await press(pilot, "p")  # pinch by key: play
         assert await until(pilot, lambda: loop.snapshot.playback.playing and loop.snapshot.playback.requested > 0)
         assert await until(pilot, lambda: "playing" in _text(app, "#playback"))
-        await pilot.press("p")  # and stop
+        await press(pilot, "p")  # and stop
         assert await until(pilot, lambda: not loop.snapshot.playback.playing)
         before = loop.snapshot.playback.requested
-        await pilot.press("right_square_bracket")  # scrub forward by keys
+        await press(pilot, "right_square_bracket")  # scrub forward by keys
         assert await until(pilot, lambda: loop.snapshot.playback.requested > before)
         assert not loop.snapshot.playback.playing
 
@@ -124,15 +112,15 @@ def test_mode_key_switches_mode_and_the_playback_bar_plays_and_scrubs():
 
 def test_a_slider_changes_a_threshold_live_and_saves_it(tmp_path):
     async def script(app, pilot, loop):
-        await pilot.press("2")
+        await press(pilot, "2")
         assert await until(pilot, lambda: getattr(app.focused, "setting", None) is not None)
         slider = app.focused
         assert slider.setting.label == "min_confidence"
         before = loop.engine.recognizer.min_confidence
-        await pilot.press("right", "right")
+        await press(pilot, "right", "right")
         assert await until(pilot, lambda: loop.engine.recognizer.min_confidence == round(before + 0.02, 4))
         assert await until(pilot, lambda: "min_confidence = " in _text(app, "#config-note"))
-        await pilot.press("ctrl+s")
+        await press(pilot, "ctrl+s")
         assert await until(pilot, lambda: (tmp_path / "mapping.yaml").exists())
         saved = load_gestures(tmp_path / "gestures.yaml")
         assert saved.min_confidence == round(before + 0.02, 4)
@@ -143,11 +131,11 @@ def test_a_slider_changes_a_threshold_live_and_saves_it(tmp_path):
 
 def test_recording_a_sample_into_a_dataset_folder(tmp_path):
     async def script(app, pilot, loop):
-        await pilot.press("3")
-        await pilot.click("#rec-label")
-        await pilot.press(*"wave")
+        await press(pilot, "3")
+        assert await focus(pilot, "#rec-label")
+        await press(pilot, *"wave")
         app.query_one("#rec-seconds").value = "0.5"
-        await pilot.click("#record-button")
+        app.query_one("#record-button").press()
         path = tmp_path / "me" / "wave-1.npz"
         for _ in range(600):  # 0.5 s of the loop's time, however loaded the machine
             if path.exists() and any("->" in m for m in loop.messages):
@@ -158,7 +146,7 @@ def test_recording_a_sample_into_a_dataset_folder(tmp_path):
         assert meta["label"] == "wave" and 40 <= len(frames) <= 60
         assert await until(pilot, lambda: f"-> {path}" in _text(app, "#rec-note"))  # at the next refresh
         app.query_one("#rec-label").value = "not a label!"
-        await pilot.click("#record-button")
+        app.query_one("#record-button").press()
         assert await until(pilot, lambda: "not recording: 'not a label!' is not a label" in _text(app, "#rec-note"))
 
     _run(script, record_dir=str(tmp_path))
@@ -166,10 +154,10 @@ def test_recording_a_sample_into_a_dataset_folder(tmp_path):
 
 def test_a_confusion_matrix_from_the_app(data_dir):
     async def script(app, pilot, loop):
-        await pilot.press("4")
+        await press(pilot, "4")
         app.query_one("#eval-dir").value = str(data_dir / "mmhgr")
         app.query_one("#eval-labels").value = str(ROOT / "examples" / "labels" / "mmhgr.yaml")
-        await pilot.click("#eval-button")
+        app.query_one("#eval-button").press()
         for _ in range(600):  # a worker thread: wait for it, however loaded
             await pilot.pause(0.2)
             if app.last_report:
@@ -181,10 +169,10 @@ def test_a_confusion_matrix_from_the_app(data_dir):
 
 def test_help_screen_opens_and_closes():
     async def script(app, pilot, loop):
-        await pilot.press("question_mark")
+        await press(pilot, "question_mark")
         assert await until(pilot, lambda: type(app.screen).__name__ == "HelpScreen")
         assert "E-STOP: always" in str(app.screen.query_one("#help").render())
-        await pilot.press("escape")
+        await press(pilot, "escape")
         assert await until(pilot, lambda: type(app.screen).__name__ != "HelpScreen")
 
     _run(script)
@@ -202,7 +190,7 @@ def test_a_bad_file_or_a_missing_device_is_a_message_in_the_app(tmp_path):
         app = Dashboard(None, what, problem=problem)
         async with app.run_test(size=(120, 30)) as pilot:
             assert await until(pilot, lambda: "not valid JSON" in str(app.query_one("#problem").render()))
-            await pilot.press("e", "2", "q")  # keys do nothing harmful without a loop
+            await press(pilot, "e", "2", "q")  # keys do nothing harmful without a loop
 
     asyncio.run(go())
 
@@ -257,8 +245,8 @@ def test_every_page_key_works_from_every_page():
         tabs = app.query_one("TabbedContent")
         for start in PAGES:
             for key, page in PAGES.items():
-                await pilot.press(start)
-                await pilot.press(key)
+                await press(pilot, start)
+                await press(pilot, key)
                 assert await until(pilot, lambda page=page: tabs.active == page), f"{start} then {key}"
 
     _run(script)
@@ -267,16 +255,16 @@ def test_every_page_key_works_from_every_page():
 def test_inside_a_text_field_digits_type_and_f_keys_or_escape_leave():
     async def script(app, pilot, loop):
         tabs = app.query_one("TabbedContent")
-        await pilot.press("3")
-        await pilot.click("#rec-user")
-        await pilot.press("end", "0", "1")
+        await press(pilot, "3")
+        assert await focus(pilot, "#rec-user")
+        await press(pilot, "end", "0", "1")
         assert await until(pilot, lambda: app.query_one("#rec-user").value == "me01")
         assert tabs.active == "record"
-        await pilot.press("f1")  # F1-F4 switch pages from inside a field
+        await press(pilot, "f1")  # F1-F4 switch pages from inside a field
         assert await until(pilot, lambda: tabs.active == "main")
-        await pilot.press("3")
-        await pilot.click("#rec-user")
-        await pilot.press("escape", "2")  # escape leaves the field, 2 is a page again
+        await press(pilot, "3")
+        assert await focus(pilot, "#rec-user")
+        await press(pilot, "escape", "2")  # escape leaves the field, 2 is a page again
         assert await until(pilot, lambda: tabs.active == "configure")
 
     _run(script)
@@ -284,11 +272,11 @@ def test_inside_a_text_field_digits_type_and_f_keys_or_escape_leave():
 
 def test_up_and_down_move_between_settings():
     async def script(app, pilot, loop):
-        await pilot.press("2")
+        await press(pilot, "2")
         assert await until(pilot, lambda: getattr(app.focused, "id", None) == "setting-0")
-        await pilot.press("down", "down")
+        await press(pilot, "down", "down")
         assert await until(pilot, lambda: getattr(app.focused, "id", None) == "setting-2")
-        await pilot.press("up")
+        await press(pilot, "up")
         assert await until(pilot, lambda: getattr(app.focused, "id", None) == "setting-1")
 
     _run(script)
@@ -303,7 +291,7 @@ def test_e_stop_is_red_on_the_main_page():
         def red():
             return any(t == " E-STOP " and "on ansi_red" in style and "bold" in style for t, style in spans())
 
-        await pilot.press("e")
+        await press(pilot, "e")
         assert await until(pilot, lambda: loop.snapshot.tick.safety.get("estop"))
         assert await until(pilot, red), spans()  # at the panel's next refresh
 

@@ -6,9 +6,9 @@ import shutil
 import pytest
 
 from gesturefsm.recognize.rules.tune import get_value, thresholds
+from dashboard_pilot import press
 from gesturefsm.ui.dashboard import Dashboard, demo
 
-pytestmark = pytest.mark.usefixtures("pilot_waits_on_conditions")
 
 # mmhgr's poses named as the record page names them: a gesture, or none
 AS_RECORDED = {
@@ -42,8 +42,8 @@ def _press_calibrate(record_dir, check) -> None:
             async with app.run_test(size=(150, 45)) as pilot:
                 await pilot.pause(0.6)
                 before = loop.engine.behaviour.gestures.raw
-                await pilot.press("3")
-                await pilot.click("#calibrate-button")
+                await press(pilot, "3")
+                app.query_one("#calibrate-button").press()
                 note = lambda: str(app.query_one("#cal-note").render())  # noqa: E731
                 for _ in range(1200):  # a worker thread, then the loop between its ticks: however loaded
                     if note().startswith(("calibrated", "not calibrated")):

@@ -37,9 +37,10 @@ def cmd_dashboard(args) -> int:
 
     scenario = str(shipped.scenario(args.scenario)) if args.scenario else None
     loop, what, problem = build(source, args.file, scenario, args.scene, args.behaviour, camera=camera, robot=robot)
-    Dashboard(loop, what, problem=problem).run()
-    if problem:  # said in the app; the shell hears it too
-        print(f"dashboard: {problem}", file=sys.stderr)
+    app = Dashboard(loop, what, problem=problem)
+    app.run()
+    if app.exit_problem:  # said in the app; the shell hears it too, after q
+        print(f"dashboard: {app.exit_problem}", file=sys.stderr)
         return EXIT_BAD_INPUT
     return EXIT_OK
 

@@ -5,9 +5,15 @@ gestures on/off with probability bars for learned recognizers; the machine's sta
 path; tool, target, IK status and manipulability; joints against limits; safety;
 events; per-stage latency and loop rate; the playback bar), **configure** (live
 thresholds, abstention, mapping; saved as YAML), **record** (recordings into a
-dataset folder; the live thresholds calibrated to one user's recordings), **evaluate** (a confusion matrix of the live gesture file on a
-dataset). The loop runs in its own thread at the sensor rate; the pages read
-its snapshots at ``refresh_hz`` and post commands, so the UI never slows the loop.
+dataset folder; the live thresholds calibrated to one user's recordings), **evaluate** (a
+confusion matrix of the live gesture file on a dataset).
+
+The loop runs in its own thread at the sensor rate and posts a :class:`~gesturefsm.ui.messages.Ticked`
+message at most ``refresh_hz`` times a second; the app keeps its snapshot in a reactive
+attribute that every panel of the main page is bound to (``data_bind``), and posts commands
+back, so the UI never slows the loop. Each panel is a widget of its own in
+:mod:`gesturefsm.ui.widgets`; :attr:`Dashboard.MAIN_PAGE` lays them out by name. The look
+is in ``dashboard.tcss`` beside this file.
 """
 
 from __future__ import annotations
@@ -18,15 +24,19 @@ from textual.app import App, ComposeResult
 from textual.binding import Binding
 from textual.containers import Grid, Horizontal, Vertical, VerticalScroll
 from textual.css.query import NoMatches
-from textual.screen import ModalScreen
-from rich.text import Text
-from textual.widgets import Button, Footer, Header, Input, Label, Static, TabbedContent, TabPane
+from textual.reactive import reactive
+from textual.widgets import Button, Footer, Header, Input, Label, Static, TabbedContent, TabPane, Tabs
 
 from gesturefsm import shipped
 from gesturefsm.hand.threaded import LiveFrames  # noqa: F401  (build() and tests use it from here)
-from gesturefsm.ui.live import LiveLoop
-from gesturefsm.machine.settings import Setting, read_settings
-from gesturefsm.ui.panels import gesture_bars, hand_view, joint_bars, latest_lines, playback_bar
+from gesturefsm.machine.settings import read_settings
+from gesturefsm.ui.live import LiveLoop, Snapshot
+from gesturefsm.ui.messages import Ticked
+from gesturefsm.ui.widgets import panel
+from gesturefsm.ui.widgets.help import HelpScreen
+from gesturefsm.ui.widgets.notes import Notes
+from gesturefsm.ui.widgets.problem import ProblemPanel
+from gesturefsm.ui.widgets.setting import SettingSlider
 
 # Keys that stand in for gestures: the behaviour decides what they do, as for the hand.
 KEY_GESTURES = {
@@ -35,84 +45,25 @@ KEY_GESTURES = {
     "w": ("swipe_left", "swipe left: rewind in playback, a step in iterative"),
 }
 
-HELP = """keys
-  e, ctrl+e   E-STOP: always (e types an e in a text field; ctrl+e stops there too)
-  r           reset after an e-stop
-  m / p / w   gestures by key: next mode / pinch (play, stop) / swipe left (rewind)
-  [ / ]       scrub the path back / forward (playback mode, stopped)
-  1 2 3 4     pages: main, configure, record, evaluate (F1-F4 too, also inside a text field)
-  up/down     on the configure page: the previous / next setting
-  left/right  on the configure page: change the focused setting
-  tab         into the next field; escape leaves a text field (then 1-4, q, m ... are keys again)
-  ctrl+s      save the settings as YAML (configure page)
-  ?           this help (escape closes it)
-  q           quit
-
-The arm follows the hand in live and interactive modes; grab near a box to hold it.
-Nothing typed or clicked here moves the robot except through the behaviour."""
-
-
-class HelpScreen(ModalScreen):
-    """The key help, over the dashboard until closed."""
-
-    BINDINGS = [Binding("escape,question_mark,q", "app.pop_screen", "close")]
-
-    def compose(self) -> ComposeResult:
-        """The help text."""
-        yield Static(HELP, id="help", markup=False)
-
-
-class SettingSlider(Static, can_focus=True):
-    """One live setting: left/right change it by a step (a slider without a mouse)."""
-
-    BINDINGS = [
-        Binding("left", "nudge(-1)", "less", show=False),
-        Binding("right", "nudge(1)", "more", show=False),
-        Binding("up", "app.focus_previous", "previous", show=False),
-        Binding("down", "app.focus_next", "next", show=False),
-    ]
-
-    def __init__(self, setting: Setting, apply, **kw):
-        super().__init__(markup=False, **kw)
-        self.setting = setting
-        self._apply = apply
-
-    def on_mount(self) -> None:
-        """Show the setting."""
-        self.update(self.text())
-
-    def text(self, width: int = 24) -> str:
-        """The setting as one line: its label and a ``width``-wide bar with its value, or ``< value >``."""
-        s = self.setting
-        if s.kind == "float":
-            k = int(round((float(s.value) - s.lo) / (s.hi - s.lo) * (width - 1)))
-            bar = "".join("|" if i == k else "-" for i in range(width))
-            return f"{s.label:28s} [{bar}] {float(s.value):.3f}"
-        return f"{s.label:28s} < {s.value} >"
-
-    def action_nudge(self, direction: int) -> None:
-        """Left / right: change the setting a step in ``direction`` and apply it."""
-        s = self.setting
-        s.value = s.nudged(direction)
-        self._apply(s.key, s.value)
-        self.update(self.text())
-
 
 class Dashboard(App):
     """The dashboard app: the main page of panels, the configure page, recording and evaluation."""
 
-    CSS = """
-    Grid { grid-size: 3 3; grid-gutter: 0 1; grid-rows: 3fr 2fr 2fr; }
-    .panel { border: round $accent; padding: 0 1; height: 100%; }
-    #playback { height: 3; border: round $accent; padding: 0 1; }
-    #help { border: thick $accent; background: $panel; padding: 1 2; width: 100; height: auto; }
-    HelpScreen { align: center middle; }
-    SettingSlider { height: 1; }
-    SettingSlider:focus { background: $accent 30%; }
-    Input { width: 60; }
-    .row { height: auto; }
-    .note { height: auto; padding: 0 1; }
-    """
+    CSS_PATH = "dashboard.tcss"
+    # the main page, row by row in a grid of three columns: a new panel is a module in
+    # gesturefsm/ui/widgets/ and its name here
+    MAIN_PAGE = (
+        "hand",
+        "gesture",
+        "view",
+        "robot",
+        "joints",
+        "safety",
+        "log",
+        "state",
+        "timing",
+    )
+    MAIN_BAR = "playback"  # across the page, under the grid
     BINDINGS = [
         Binding("e", "estop_key", "E-STOP", priority=True),
         Binding("ctrl+e", "estop", "E-STOP", priority=True, show=False),
@@ -136,6 +87,10 @@ class Dashboard(App):
         Binding("q", "quit", "quit"),
     ]
 
+    snapshot: reactive[Snapshot | None] = reactive(None, init=False)  # the loop's latest tick
+    messages: reactive[tuple[str, ...]] = reactive((), init=False)  # what commands did
+    error: reactive[str | None] = reactive(None, init=False)  # why the loop stopped, if it failed
+
     def __init__(
         self,
         loop: LiveLoop | None,
@@ -149,7 +104,7 @@ class Dashboard(App):
     ):
         """``stable``: show no wall-clock figures (rates, latencies), for snapshot tests.
         ``problem``: the source could not start; the app says why instead of running a loop.
-        ``robot_view``: draw the scene (in a process of its own; bench/robot_view.py compares)."""
+        ``robot_view``: draw the scene, where the robot has a renderer (bench/robot_view.py compares)."""
         super().__init__()
         self.loop = loop
         self.source = source
@@ -161,8 +116,19 @@ class Dashboard(App):
         self.settings_dir = settings_dir
         self.settings = read_settings(loop.engine) if loop is not None else []
         self.last_report: str | None = None
-        self.view = None  # the robot view's renderer (ui/robotview.py), for a simulated scene
         self.robot_view = robot_view
+        self.view = None  # the robot view (ui/robotview.py), where the robot has a renderer
+        if loop is not None and robot_view:
+            renderer = loop.engine.renderer()
+            if renderer is not None:
+                from gesturefsm.ui.robotview import RobotView
+
+                self.view = RobotView(renderer)
+
+    @property
+    def exit_problem(self) -> str | None:
+        """Why the dashboard ran nothing, or why its loop stopped (the CLI then exits 2)."""
+        return self.problem or (self.loop.error if self.loop is not None else None)
 
     # -- layout ---------------------------------------------------------------------------
     def compose(self) -> ComposeResult:
@@ -171,17 +137,12 @@ class Dashboard(App):
         with TabbedContent(initial="main"):
             with TabPane("main", id="main"):
                 if self.problem:
-                    yield Static(
-                        f"source: {self.source}\n\n{self.problem}\n\nNothing is running; q quits.",
-                        id="problem",
-                        classes="panel",
-                        markup=False,
-                    )
+                    yield ProblemPanel(self.source, self.problem)
                 else:
-                    with Grid():
-                        for pid in ("hand", "gesture", "view", "robot", "joints", "safety", "log", "state", "timing"):
-                            yield Static(id=pid, classes="panel", markup=False)
-                    yield Static(id="playback", markup=False)
+                    with Grid(id="panels"):
+                        for name in self.MAIN_PAGE:
+                            yield self._panel(name)
+                    yield self._panel(self.MAIN_BAR)
             with TabPane("configure", id="configure"):
                 with VerticalScroll():
                     for i, s in enumerate(self.settings):
@@ -191,7 +152,7 @@ class Dashboard(App):
                             self.settings_dir, placeholder="folder for gestures.yaml + mapping.yaml", id="settings-dir"
                         )
                         yield Button("save (ctrl+s)", id="save")
-                    yield Static("", id="config-note", classes="note", markup=False)
+                    yield Notes(3, id="config-note").data_bind(Dashboard.messages)
             with TabPane("record", id="record"):
                 with Vertical():
                     yield Label("dataset folder (DIR/<user>/<label>-<rep>.npz)")
@@ -203,7 +164,7 @@ class Dashboard(App):
                     yield Label("seconds")
                     yield Input("2.0", placeholder="seconds", id="rec-seconds")
                     yield Button("record", id="record-button")
-                    yield Static("", id="rec-note", classes="note", markup=False)
+                    yield Notes(6, id="rec-note").data_bind(Dashboard.messages)
                     yield Button("calibrate the gestures to this user's recordings", id="calibrate-button")
                     yield Static("", id="cal-note", classes="note", markup=False)
             with TabPane("evaluate", id="evaluate"):
@@ -216,136 +177,46 @@ class Dashboard(App):
                     yield Static("", id="eval-report", classes="note", markup=False)
         yield Footer()
 
+    def _panel(self, name: str):
+        """The panel of that name, bound to the app's reactives it draws."""
+        cls = panel(name)
+        return cls(stable=self.stable).data_bind(**{b: getattr(Dashboard, b) for b in cls.BINDS})
+
     def on_mount(self) -> None:
-        """Start the live loop in a worker thread and the panel refresh timer."""
+        """Start the robot view and the live loop (in a worker thread), which posts its ticks."""
+        for tabs in self.query(Tabs):  # Tab goes into a page's fields, not to the tab strip
+            tabs.can_focus = False
         if self.stable:  # a blinking cursor would make every snapshot differ
             for field in self.query(Input):
                 field.cursor_blink = False
         self.title = "gesturefsm"
         self.sub_title = f"source: {self.source}"
         if self.loop is not None:
-            self._start_view()
+            if self.view is not None:  # an observer before the loop starts: it copies the scene's state
+                self.view.start()
+                self.loop.engine.observers.append(self.view.observe)
+            self.loop.listen(self._loop_moved, self.refresh_hz)
             self.run_worker(self.loop.run, thread=True, exclusive=True, name="live-loop", group="loop")
-            self.set_interval(1.0 / self.refresh_hz, self.refresh_panels)
 
     def on_unmount(self) -> None:
-        """Stop the live loop."""
+        """Stop the live loop and the robot view."""
         if self.loop is not None:
             self.loop.stop()
         if self.view is not None:
             self.view.close()
 
-    def _start_view(self) -> None:
-        """The robot view draws in a process of its own, from copies of the scene's state the
-        loop makes a few times per simulated second (an observer registered before the loop starts)."""
-        from gesturefsm.ui.robotview import RobotView
-
-        engine = self.loop.engine
-        if self.robot_view and hasattr(engine.sim, "cid") and getattr(engine.scene, "path", None):
-            self.view = RobotView(engine.sim, engine.scene).start()
-            engine.observers.append(self.view.observe)
-
-    # -- the main page ----------------------------------------------------------------------
-    def refresh_panels(self) -> None:
-        """Redraw the panels from the loop's latest snapshot."""
-        try:
-            self._refresh()
-        except NoMatches:  # the screen is going away (quit): nothing left to draw
-            pass
-
-    def _refresh(self) -> None:
-        self.refreshes += 1
+    def _loop_moved(self) -> None:
+        """(The loop's thread.) Tell the app what the loop did."""
         loop = self.loop
-        notes = list(loop.messages)[-6:]
-        self.query_one("#rec-note", Static).update("\n".join(notes))
-        self.query_one("#config-note", Static).update("\n".join(notes[-3:]))
-        if loop.error:
-            self.query_one("#log", Static).update(f"the live loop stopped: {loop.error}")
-            return
-        s = loop.snapshot
-        if s is None:
-            return
-        t = s.tick
-        hand_rows = max(self.query_one("#hand", Static).content_region.height - 2, 5)
-        self.query_one("#hand", Static).update("hand (top view)\n" + hand_view(s.hand, height=hand_rows))
-        tops = "\n".join(f"  {side}: {g}" for side, g in sorted(s.tops.items(), reverse=True)) or "  -"
-        rows = max(self.query_one("#gesture", Static).content_region.height - 2 - max(len(s.tops), 1), 3)
-        bars = gesture_bars(
-            t.active.get("right", {}),
-            s.probabilities.get("right"),
-            rows=rows,
-            columns=self.query_one("#gesture", Static).content_region.width,
-        )
-        dyn = (
-            "-"
-            if s.last_dynamic is None
-            else f"{s.last_dynamic[0]} (p {s.last_dynamic[1]:.2f}) at {s.last_dynamic[2]:.2f} s"
-        )
-        self.query_one("#gesture", Static).update(f"gesture\n{tops}\ndynamic  {dyn}\n{bars}")
-        machine = Text("machine\n" + t.state.replace(",", "\n"))
-        if s.criteria:  # a scenario: its criteria, live, and the result at the end
-            machine.append(
-                "\ncriteria" + (f" {s.result}" if s.result else ""),
-                style=("bold green" if s.result == "PASS" else "bold red") if s.result else "",
-            )
-            for o in s.criteria:
-                machine.append(f"\n {'ok' if o.ok else '--'} {o.criterion}", style="green" if o.ok else "")
-        self.query_one("#state", Static).update(machine)
-        ik_ms = "" if self.stable else f", {s.ik_ms:.2f} ms"
-        xyz = lambda v: " ".join(f"{c:+.3f}" for c in v)  # noqa: E731
-        self.query_one("#robot", Static).update(
-            f"tool   {xyz(t.tool)} m\ntarget {xyz(t.target)} m\nIK {t.status}, manip. {s.manipulability:.3f}{ik_ms}"
-        )
-        jw = max(min(self.query_one("#joints", Static).content_region.width - 17, 20), 5)
-        self.query_one("#joints", Static).update(joint_bars(s.q, *s.limits, width=jw))
-        safety = Text("safety\n")
-        if t.safety.get("estop"):
-            safety.append(" E-STOP ", style="bold white on red")
-            safety.append("  r resets")
-        else:
-            safety.append("holding (hand lost)" if t.safety.get("stale") else "engaged")
-        if s.recording:
-            safety.append(f"\nrecording {s.recording}")
-        problem = getattr(loop.frames_until, "problem", None)  # a camera that stopped, said here
-        if problem:
-            safety.append(f"\nsource: {problem}", style="bold")
-        self.query_one("#safety", Static).update(safety)
-        self._refresh_view()
-        log = self.query_one("#log", Static).content_region
-        self.query_one("#log", Static).update("events\n" + "\n".join(latest_lines(s.events, log.width, log.height - 1)))
-        if self.stable:
-            timing = "loop -- Hz (stable view)\n" + "\n".join(f"{k:12s}  -- ms" for k in t.stage_ms)
-        else:
-            timing = f"loop {s.loop_hz:5.1f} Hz, tick {s.tick_ms:.2f} ms\n" + "\n".join(
-                f"{k:12s}{v:6.2f} ms" for k, v in t.stage_ms.items()
-            )
-        self.query_one("#timing", Static).update(timing)
-        pb = s.playback
-        if pb is None:
-            self.query_one("#playback", Static).update("playback: the behaviour has no path")
-        else:
-            what = "playing" if pb.playing else "scrubbing" if pb.scrubbing else "stopped"
-            self.query_one("#playback", Static).update(
-                f"path {pb.path} {what} {playback_bar(pb.requested, pb.reached, pb.length)} "
-                f"R {pb.requested:.2f} / T {pb.reached:.2f} of {pb.length:.2f} m"
-            )
+        self.post_message(Ticked(loop.snapshot, tuple(loop.messages), loop.error))
 
-    def _refresh_view(self) -> None:
-        panel = self.query_one("#view", Static)
-        if self.view is None:
-            if self.refreshes <= 1:
-                panel.update(
-                    "robot view\n"
-                    + ("off" if not self.robot_view else "none: this robot backend has no simulated scene")
-                )
-            return
-        box = panel.content_region
-        self.view.resize(box.width, box.height - 1)
-        if self.view.poll() or self.refreshes <= 1:
-            head = "robot view" if self.view.image_t is None else f"robot view  t {self.view.image_t:.2f} s"
-            if not self.stable and self.view.render_ms is not None:
-                head += f", drawn in {self.view.render_ms:.0f} ms"
-            panel.update(Text(head + "\n").append_text(self.view.text()))
+    def on_ticked(self, message: Ticked) -> None:
+        """The loop moved on: the panels bound to these draw it."""
+        self.refreshes += 1
+        self.messages = message.messages
+        self.error = message.error
+        if message.snapshot is not None:
+            self.snapshot = message.snapshot
 
     # -- actions ------------------------------------------------------------------------------
     def _post(self, *cmd) -> None:
@@ -574,6 +445,13 @@ def build(
             return LiveLoop(engine, LiveFrames(src), None, realtime, seconds), what, None
         if not file:
             return None, what, "replay needs --file RECORDING"
+        if Path(file).suffix.lower() in (".yaml", ".yml"):  # a behaviour or scenario given as the hand's source
+            return (
+                None,
+                what,
+                f"cannot start: {file}: --file takes a recording (.npz, .json, SHREC'17 .txt) or a video; "
+                "a behaviour goes with --behaviour FILE, a scenario with --scenario FILE",
+            )
         from gesturefsm.hand.recording import FrameClock, load_any
 
         return LiveLoop(engine, FrameClock(load_any(file)[0]), None, realtime, seconds), f"replay {file}", None

@@ -28,7 +28,7 @@ from gesturefsm.ui.panels import event_line
 LABEL = re.compile(r"^[A-Za-z][A-Za-z0-9_]*(#[A-Za-z0-9_]+)?$")  # a dataset label[#variant]
 
 
-@dataclass
+@dataclass(eq=False)  # the dashboard's reactive compares snapshots: by identity, not their arrays
 class Snapshot:
     """What the dashboard draws from one tick: the tick, the hand's features, the joints (rad) and
     their limits, manipulability, timings (ms, Hz), recent events, probabilities, playback, recording."""
@@ -49,6 +49,7 @@ class Snapshot:
     last_dynamic: tuple | None = None  # (gesture, probability, t) of the latest dynamic gesture
     criteria: list = field(default_factory=list)  # a scenario's criteria.Outcome, judged every 0.1 s
     result: str | None = None  # "PASS" / "FAIL" once a scenario's operator is done
+    source_problem: str | None = None  # a camera that stopped, said by the source
 
 
 @dataclass
@@ -94,7 +95,7 @@ class LiveLoop:
         self.time_limit = time_limit
         self.frames_until = frames_until
         self.operator = operator
-        self.realtime = realtime or engine.sim.realtime  # a real arm runs on the wall clock
+        self.realtime = realtime or engine.wall_clock  # a real arm runs on the wall clock
         self.seconds = seconds
         self.commands: queue.Queue = queue.Queue()
         self._lock = threading.Lock()
@@ -106,6 +107,23 @@ class LiveLoop:
         self.done = False
         self._rec: _Recording | None = None
         self._last_dynamic: tuple | None = None
+        self._listener = None
+        self._listen_period = 0.0
+        self._told = 0.0
+
+    def listen(self, callback, hz: float) -> None:
+        """Call ``callback()`` (from the loop's thread) after a tick at most ``hz`` times a second,
+        after every :meth:`say`, and once when the loop ends: the dashboard posts its message then."""
+        self._listener, self._listen_period = callback, 1.0 / hz
+
+    def _tell(self, now: float | None = None) -> None:
+        if self._listener is None:
+            return
+        if now is not None:  # a tick: rate-limited; a message or the end: at once
+            if now - self._told < self._listen_period:
+                return
+            self._told = now
+        self._listener()
 
     @property
     def snapshot(self) -> Snapshot | None:
@@ -120,6 +138,7 @@ class LiveLoop:
     def say(self, text: str) -> None:
         """Add a message for the dashboard to show."""
         self.messages.append(text)
+        self._tell()
 
     # -- frames, with recording -------------------------------------------------------
     def _frames(self, t: float):
@@ -215,6 +234,7 @@ class LiveLoop:
             eng.observers.append(watch)
         judged: list = []
         result: list = [None, None]  # PASS / FAIL, and since when the operator is done
+        judge_at = [0.0]  # criteria are judged every 0.1 s of the loop's time
 
         def after_tick(tick: Tick) -> bool:
             for e in tick.events:
@@ -230,7 +250,8 @@ class LiveLoop:
             if rec is not None:
                 got = (rec.last_t - rec.t0) if rec.t0 is not None else 0.0
                 recording = f"{rec.label} {got:.1f} / {rec.seconds:.1f} s"
-            if watch is not None and result[0] is None and round(tick.t / eng.sim.period) % 10 == 0:
+            if watch is not None and result[0] is None and tick.t + 1e-9 >= judge_at[0]:
+                judge_at[0] = tick.t + 0.1
                 judged[:] = [c.evaluate(eng, watch, tick.t) for c in self.criteria]
                 done = self.operator is not None and self.operator.done
                 result[1] = (result[1] or tick.t) if done else None
@@ -240,27 +261,29 @@ class LiveLoop:
                     result[0] = "PASS" if all(o.ok for o in judged) else "FAIL"
                     self.events.append(f"{tick.t:7.2f} run   {result[0]}")
             snap = Snapshot(
-                tick,
-                tick.hand,
-                tick.q,
-                limits,
-                tick.manipulability,
-                tick.ik_ms,
-                hz,
-                sum(tick.stage_ms.values()),
-                list(self.events)[-12:],
-                dict(tick.probabilities),
-                tick.playback,
-                recording,
-                tick.selected,
-                self._last_dynamic,
-                list(judged),
-                result[0],
+                tick=tick,
+                hand=tick.hand,
+                q=tick.q,
+                limits=limits,
+                manipulability=tick.manipulability,
+                ik_ms=tick.ik_ms,
+                loop_hz=hz,
+                tick_ms=sum(tick.stage_ms.values()),
+                events=list(self.events)[-12:],
+                probabilities=dict(tick.probabilities),
+                playback=tick.playback,
+                recording=recording,
+                tops=tick.selected,
+                last_dynamic=self._last_dynamic,
+                criteria=list(judged),
+                result=result[0],
+                source_problem=getattr(self.frames_until, "problem", None),
             )
             with self._lock:
                 self._snap = snap
             while not self.commands.empty():  # keys act between ticks
                 self._apply(self.commands.get_nowait(), tick.t)
+            self._tell(time.perf_counter())
             return self._stop.is_set()
 
         try:
@@ -270,3 +293,4 @@ class LiveLoop:
         if self._rec is not None:  # stopped mid-recording: keep what was recorded, as a shorter sample
             self._finish_recording()
         self.done = True
+        self._tell()

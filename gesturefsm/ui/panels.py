@@ -7,8 +7,16 @@ import numpy as np
 from gesturefsm.hand.features import FEATURE_INDEX
 
 
+# the part of the sensor's space the top view spans (m): the hands of the shipped operators and of
+# mmhgr's users stay within it; a point beyond it is drawn on the border, never dropped
+HAND_X_M = (-0.25, 0.25)  # left - right
+HAND_Z_M = (-0.2, 0.15)  # away from the user - towards
+
+
 def hand_view(values: dict, width: int = 34, height: int = 11) -> str:
-    """Top view of the right hand over the interaction box (x right, z towards the user)."""
+    """Top view of the right hand over the interaction box (x right, z towards the user): the
+    fingertips by their initials, the palm as ``O`` (near the sensor), ``o`` or ``.`` (far).
+    A point outside the box sits on its border, and the last line says so."""
     grid = [[" "] * width for _ in range(height)]
     for r in (0, height - 1):
         grid[r] = ["-"] * width
@@ -17,19 +25,23 @@ def hand_view(values: dict, width: int = 34, height: int = 11) -> str:
     v = values.get("right")
     if v is None:
         return "\n".join("".join(r) for r in grid) + "\n  no hand"
+    outside = []
 
     def put(x, z, ch):
-        c = int((x + 0.15) / 0.30 * (width - 1))
-        r = int((z + 0.12) / 0.24 * (height - 1))
-        if 0 <= r < height and 0 <= c < width:
-            grid[r][c] = ch
+        c = (x - HAND_X_M[0]) / (HAND_X_M[1] - HAND_X_M[0]) * (width - 3) + 1
+        r = (z - HAND_Z_M[0]) / (HAND_Z_M[1] - HAND_Z_M[0]) * (height - 3) + 1
+        cc, rr = min(max(int(round(c)), 0), width - 1), min(max(int(round(r)), 0), height - 1)
+        if (cc, rr) != (int(round(c)), int(round(r))) or cc in (0, width - 1) or rr in (0, height - 1):
+            outside.append(ch)
+        grid[rr][cc] = ch
 
     for f in ("thumb", "index", "middle", "ring", "pinky"):
         put(v[FEATURE_INDEX[f"tip.{f}.x"]], v[FEATURE_INDEX[f"tip.{f}.z"]], f[0])
     y = v[FEATURE_INDEX["palm.y"]]
     marker = "O" if y < 0.15 else "o" if y < 0.25 else "."  # eq. 7.8: nearer the sensor, bigger
     put(v[FEATURE_INDEX["palm.x"]], v[FEATURE_INDEX["palm.z"]], marker)
-    return "\n".join("".join(r) for r in grid) + f"\n  palm height {y * 100:4.1f} cm"
+    edge = ", at the edge" if outside else ""
+    return "\n".join("".join(r) for r in grid) + f"\n  palm height {y * 100:4.1f} cm{edge}"
 
 
 def joint_bars(q: np.ndarray, lo: np.ndarray, hi: np.ndarray, width: int = 20) -> str:
