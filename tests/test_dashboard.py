@@ -4,14 +4,13 @@ import asyncio
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from gesturefsm.hand.recording import load_recording
 from gesturefsm.recognize.rules.gestureset import load_gestures
 from gesturefsm.ui.dashboard import Dashboard, build, demo
 from gesturefsm.ui.panels import gesture_bars, hand_view, joint_bars, playback_bar
 
-from dashboard_pilot import focus, press, type_text, until
+from dashboard_pilot import focus, press, until
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -3,7 +3,6 @@
 import asyncio
 import shutil
 
-import pytest
 
 from gesturefsm.recognize.rules.tune import get_value, thresholds
 from dashboard_pilot import press

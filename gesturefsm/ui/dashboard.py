@@ -49,7 +49,10 @@ KEY_GESTURES = {
 class Dashboard(App):
     """The dashboard app: the main page of panels, the configure page, recording and evaluation."""
 
-    CSS_PATH = "dashboard.tcss"
+    CSS_PATH = Path(__file__).with_name("dashboard.tcss")  # beside this file, for subclasses too
+    # nothing has the focus at the start: focusing a field would show its page, and keys typed
+    # then would go into the field; Tab goes into a page's fields
+    AUTO_FOCUS = None
     # the main page, row by row in a grid of three columns: a new panel is a module in
     # gesturefsm/ui/widgets/ and its name here
     MAIN_PAGE = (
@@ -64,27 +67,55 @@ class Dashboard(App):
         "timing",
     )
     MAIN_BAR = "playback"  # across the page, under the grid
+    # the tooltips are the keys' help (the footer shows them; docs/dashboard.md's table is made of them)
     BINDINGS = [
-        Binding("e", "estop_key", "E-STOP", priority=True),
-        Binding("ctrl+e", "estop", "E-STOP", priority=True, show=False),
-        Binding("r", "reset", "reset"),
-        Binding("m", "gesture('m')", "mode"),
-        Binding("p", "gesture('p')", "play/stop", show=False),
-        Binding("w", "gesture('w')", "rewind", show=False),
-        Binding("left_square_bracket", "scrub('back')", "scrub -", show=False),
-        Binding("right_square_bracket", "scrub('forward')", "scrub +", show=False),
+        Binding(
+            "e", "estop_key", "E-STOP", priority=True, tooltip="E-STOP, from any page (in a text field: types an e)"
+        ),
+        Binding("ctrl+e", "estop", "E-STOP", priority=True, show=False, tooltip="E-STOP, from anywhere, fields too"),
+        Binding("r", "reset", "reset", tooltip="leave the e-stop: back to the behaviour's initial state"),
         *[
-            Binding(k, f"page_key('{k}', '{name}')", name, priority=True)
+            Binding(k, f"gesture('{k}')", short, show=k == "m", tooltip=f"the {what}")
+            for k, short, what in (
+                ("m", "mode", "next mode, as holding point for 2 s"),
+                ("p", "play/stop", "pinch gesture: play / stop the path (playback mode)"),
+                ("w", "rewind", "swipe-left gesture: rewind the path (playback), a step back (iterative)"),
+            )
+        ],
+        Binding(
+            "left_square_bracket",
+            "scrub('back')",
+            "scrub -",
+            show=False,
+            tooltip="scrub the path back (playback, stopped)",
+        ),
+        Binding(
+            "right_square_bracket",
+            "scrub('forward')",
+            "scrub +",
+            show=False,
+            tooltip="scrub the path forward (playback, stopped)",
+        ),
+        *[
+            Binding(
+                k, f"page_key('{k}', '{name}')", name, priority=True, tooltip=f"the {name} page (in a field: types {k})"
+            )
             for k, name in (("1", "main"), ("2", "configure"), ("3", "record"), ("4", "evaluate"))
         ],
         *[
-            Binding(f"f{i}", f"page('{name}')", name, priority=True, show=False)
+            Binding(f"f{i}", f"page('{name}')", name, priority=True, show=False, tooltip=f"the {name} page, fields too")
             for i, name in enumerate(("main", "configure", "record", "evaluate"), 1)
         ],
-        Binding("escape", "leave_field", "leave the field", show=False),
-        Binding("ctrl+s", "save", "save settings", show=False),
-        Binding("question_mark", "help", "help"),
-        Binding("q", "quit", "quit"),
+        Binding("escape", "leave_field", "leave the field", show=False, tooltip="leave a text field"),
+        Binding(
+            "ctrl+s",
+            "save",
+            "save settings",
+            show=False,
+            tooltip="save the settings as YAML (the configure page's folder)",
+        ),
+        Binding("question_mark", "help", "help", tooltip="the key help (escape closes it)"),
+        Binding("q", "quit", "quit", tooltip="quit (exit code 2 if the source could not start)"),
     ]
 
     snapshot: reactive[Snapshot | None] = reactive(None, init=False)  # the loop's latest tick

@@ -29,7 +29,7 @@ through the behaviour."""
 class HelpScreen(ModalScreen):
     """The key help, over the dashboard until closed."""
 
-    BINDINGS = [Binding("escape,question_mark,q", "app.pop_screen", "close")]
+    BINDINGS = [Binding("escape,question_mark,q", "app.pop_screen", "close", tooltip="close the help")]
 
     def compose(self) -> ComposeResult:
         """The help text."""

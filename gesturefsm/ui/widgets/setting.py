@@ -12,10 +12,10 @@ class SettingSlider(Static, can_focus=True):
     """One live setting: left/right change it by a step, up/down move between settings."""
 
     BINDINGS = [
-        Binding("left", "nudge(-1)", "less", show=False),
-        Binding("right", "nudge(1)", "more", show=False),
-        Binding("up", "app.focus_previous", "previous", show=False),
-        Binding("down", "app.focus_next", "next", show=False),
+        Binding("left", "nudge(-1)", "less", show=False, tooltip="the focused setting a step down, applied live"),
+        Binding("right", "nudge(1)", "more", show=False, tooltip="the focused setting a step up, applied live"),
+        Binding("up", "app.focus_previous", "previous", show=False, tooltip="the previous setting"),
+        Binding("down", "app.focus_next", "next", show=False, tooltip="the next setting"),
     ]
 
     def __init__(self, setting: Setting, apply, **kw):
