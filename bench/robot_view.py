@@ -6,29 +6,26 @@ the view's copy of the scene's state, on the loop's thread): p50, p99, max. Also
 process's time per picture, the copy's time, the pictures per second, and the dashboard
 thread's time to turn a picture into half-block cells.
 
-    python bench/robot_view.py [--seconds 20]
+    python bench/robot_view.py [--seconds 20] [--quick]
 
 The last line is one JSON object of the figures.
 """
 
-import argparse
 import asyncio
-import json
 import os
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
+from benchlib import bench_parser, emit
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from gesturefsm.ui import robotview
+from gesturefsm.ui.dashboard import Dashboard, demo
 
-from gesturefsm.ui import robotview  # noqa: E402
-from gesturefsm.ui.dashboard import Dashboard, demo  # noqa: E402
-
-ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+ap = bench_parser(__doc__)
 ap.add_argument("--seconds", type=float, default=20.0, help="of each run (real time)")
 args = ap.parse_args()
+seconds = 2.0 if args.quick else args.seconds
 
 copy_ms: dict[float, float] = {}  # wall time: the copy's own work and any wait for the GIL
 copy_cpu_ms: list[float] = []  # the loop thread's CPU time in the copy: its own work
@@ -53,15 +50,15 @@ async def one(view: bool) -> dict:
     ticks: list[tuple[float, float]] = []
     loop.engine.observers.append(lambda tick: ticks.append((tick.t, sum(tick.stage_ms.values()))))
     app = Dashboard(loop, source, robot_view=view)
-    async with app.run_test(size=(150, 45)) as pilot:
-        await pilot.pause(2.0)
+    async with app.run_test(size=(150, 45)):
+        await asyncio.sleep(2.0)
         if view:  # the renderer process starts: measure once it draws
-            for _ in range(600):
+            for _ in range(1200):
                 if app.view.frames:
                     break
-                await pilot.pause(0.1)
+                await asyncio.sleep(0.1)
         n0, f0, w0 = len(ticks), app.view.frames if view else 0, time.perf_counter()
-        await pilot.pause(args.seconds)
+        await asyncio.sleep(seconds)
         n1, f1, w1 = len(ticks), app.view.frames if view else 0, time.perf_counter()
         text_ms = None
         if view:
@@ -96,7 +93,7 @@ async def main() -> dict:
     off = await one(False)
     on = await one(True)
     return {
-        "seconds": args.seconds,
+        "seconds": seconds,
         "load_avg_1min": round(os.getloadavg()[0], 2),
         **{f"{k}_view_off": v for k, v in off.items()},
         **{f"{k}_view_on": v for k, v in on.items()},
@@ -111,4 +108,9 @@ print(
     f"({figures['copy_state_cpu_ms_mean_view_on']} ms of its CPU)",
     file=sys.stderr,
 )
-print(json.dumps(figures))
+emit(
+    "robot_view",
+    figures,
+    args,
+    goals={"tick_p99_ms_view_on": "close to tick_p99_ms_view_off: the view costs the loop only its copy"},
+)

@@ -35,8 +35,10 @@ class ViewPanel(Panel):
             self.redraw()
 
     def redraw(self) -> None:
-        """The head line (the picture's time, what it cost) and the picture."""
+        """The head line (the picture's time, what it cost) and the picture (at a new size too)."""
         view = self.app.view
+        if view is None:  # what on_mount said stays
+            return
         head = "robot view" if view.image_t is None else f"robot view  t {view.image_t:.2f} s"
         if not self.stable and view.render_ms is not None:
             head += f", drawn in {view.render_ms:.0f} ms"
