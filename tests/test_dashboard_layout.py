@@ -1,0 +1,34 @@
+"""The dashboard's layout and its documented keys, without running it."""
+
+from pathlib import Path
+
+import pytest
+
+from gesturefsm.errors import OptionError
+from gesturefsm.ui.dashboard import Dashboard
+from gesturefsm.ui.keys import key_table
+from gesturefsm.ui.widgets import Panel, names, panel
+
+DOCS = Path(__file__).resolve().parents[1] / "docs" / "dashboard.md"
+
+
+def test_the_docs_key_table_is_the_apps_bindings():
+    text = DOCS.read_text()
+    start, end = text.index("<!-- keys: from python -m gesturefsm.ui.keys -->\n"), text.index("<!-- /keys -->")
+    table = text[start:end].split("\n", 1)[1].strip()
+    assert table == key_table(), "run python -m gesturefsm.ui.keys and paste it into docs/dashboard.md"
+    for b in Dashboard.BINDINGS:
+        assert b.tooltip, f"{b.key} has no help"
+
+
+def test_every_name_on_the_main_page_is_a_panel_module():
+    for name in (*Dashboard.MAIN_PAGE, Dashboard.MAIN_BAR):
+        cls = panel(name)
+        assert issubclass(cls, Panel) and cls.ID == name
+    assert set(names()) == {*Dashboard.MAIN_PAGE, Dashboard.MAIN_BAR}
+
+
+def test_a_misspelt_panel_says_which_there_is():
+    with pytest.raises(OptionError) as e:
+        panel("hnad")
+    assert str(e.value) == "panel: no dashboard panel 'hnad'; did you mean 'hand'?"
