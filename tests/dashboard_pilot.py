@@ -54,3 +54,16 @@ async def focus(pilot, selector: str) -> bool:
     ok = await until(pilot, took)
     await pilot.pause()
     return ok
+
+
+def overflowing(app) -> list[str]:
+    """The main page's panels whose text has more lines than rows or a line wider than the panel
+    (each line is one row: panels do not wrap), as ``"id: N lines in R rows, W wide"``."""
+    out = []
+    for pid in (*app.MAIN_PAGE, app.MAIN_BAR):
+        w = app.query_one("#" + pid)
+        lines = str(w.render()).splitlines()
+        box = w.content_region
+        if len(lines) > box.height or max([len(x) for x in lines] or [0]) > box.width:
+            out.append(f"{pid}: {len(lines)} lines in {box.height} rows, {box.width} wide")
+    return out

@@ -10,7 +10,7 @@ from gesturefsm.recognize.rules.gestureset import load_gestures
 from gesturefsm.ui.dashboard import Dashboard, build, demo
 from gesturefsm.ui.panels import gesture_bars, hand_view, joint_bars, playback_bar
 
-from dashboard_pilot import focus, press, until
+from dashboard_pilot import focus, overflowing, press, until
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -297,23 +297,12 @@ def test_e_stop_is_red_on_the_main_page():
     _run(script)
 
 
-def _clipped(app) -> list[str]:
-    out = []
-    for pid in ("hand", "gesture", "state", "robot", "joints", "safety", "log", "timing", "playback"):
-        w = app.query_one("#" + pid)
-        lines = str(w.render()).splitlines()
-        box = w.content_region
-        if len(lines) > box.height or max([len(x) for x in lines] or [0]) > box.width:
-            out.append(f"{pid}: {len(lines)} lines in {box.height} rows, {box.width} wide")
-    return out
-
-
 def test_nothing_on_the_main_page_is_clipped_at_150x45_or_120x40():
     for size in ((150, 45), (120, 40)):
 
         async def script(app, pilot, loop):
             assert await until(pilot, lambda: app.refreshes > 3 and "grab" in str(app.query_one("#gesture").render()))
-            assert _clipped(app) == []
+            assert overflowing(app) == []
             gestures = str(app.query_one("#gesture").render())
             assert "open_hand" in gestures and "grab" in gestures  # the demo's two are always shown
 

@@ -10,7 +10,7 @@ import sys
 import time
 from pathlib import Path
 
-from dashboard_pilot import press, type_text, until
+from dashboard_pilot import overflowing, press, type_text, until
 
 from gesturefsm.cli import main
 from gesturefsm.ui.dashboard import Dashboard, build, demo
@@ -183,17 +183,6 @@ def test_the_demos_hand_panel_shows_the_palm_whenever_a_hand_is_seen():
     _run(script)
 
 
-def _cut_or_wrapped(app) -> list[str]:
-    out = []
-    for pid in Dashboard.MAIN_PAGE + (Dashboard.MAIN_BAR,):
-        w = app.query_one("#" + pid)
-        lines = str(w.render()).splitlines()
-        box = w.content_region
-        if len(lines) > box.height or max([len(x) for x in lines] or [0]) > box.width:
-            out.append(f"{pid}: {len(lines)} lines in {box.height} rows, {box.width} wide")
-    return out
-
-
 def test_a_scenario_at_120x40_fits_its_panels_without_wrapping():
     def make():
         loop, what, problem = build(scenario=str(ROOT / "examples" / "button.yaml"), realtime=False)
@@ -203,7 +192,7 @@ def test_a_scenario_at_120x40_fits_its_panels_without_wrapping():
         assert await until(
             pilot, lambda: loop.snapshot.criteria and "criteria" in str(app.query_one("#state").render())
         )
-        assert _cut_or_wrapped(app) == []
+        assert overflowing(app) == []
         state = str(app.query_one("#state").render())
         assert " -- clicks(button=button_2, c…" in state or " ok clicks(button=button_2, c…" in state, state
 
