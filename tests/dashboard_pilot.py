@@ -67,3 +67,21 @@ def overflowing(app) -> list[str]:
         if len(lines) > box.height or max([len(x) for x in lines] or [0]) > box.width:
             out.append(f"{pid}: {len(lines)} lines in {box.height} rows, {box.width} wide")
     return out
+
+
+def run_dashboard(script, size=(150, 45), make=None, **kw):
+    """Run ``await script(app, pilot, loop)`` in a headless dashboard of ``size`` once the loop has
+    ticked; ``make()`` gives (loop, source), the demo's by default; ``kw`` go to the app."""
+    from gesturefsm.ui.dashboard import Dashboard, demo
+
+    async def go():
+        loop, source = (make or demo)()
+        app = Dashboard(loop, source, **kw)
+        try:
+            async with app.run_test(size=size) as pilot:
+                assert await until(pilot, lambda: loop.snapshot is not None)
+                return await script(app, pilot, loop)
+        finally:
+            loop.stop()
+
+    return asyncio.run(go())

@@ -10,7 +10,7 @@ from gesturefsm.recognize.rules.gestureset import load_gestures
 from gesturefsm.ui.dashboard import Dashboard, build, demo
 from gesturefsm.ui.panels import gesture_bars, hand_view, joint_bars, playback_bar
 
-from dashboard_pilot import focus, overflowing, press, until
+from dashboard_pilot import focus, overflowing, press, run_dashboard, until
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -30,18 +30,7 @@ def _still_hand():
     return LiveLoop(engine, FrameClock(frames)), "synthetic hand (held still)"
 
 
-def _run(script, size=(150, 45), make=demo, **kw):
-    async def go():
-        loop, source = make()
-        app = Dashboard(loop, source, **kw)
-        try:
-            async with app.run_test(size=size) as pilot:
-                await pilot.pause(0.6)
-                return await script(app, pilot, loop)
-        finally:
-            loop.stop()
-
-    return asyncio.run(go())
+_run = run_dashboard
 
 
 def _text(app, selector):

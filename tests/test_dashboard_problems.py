@@ -10,10 +10,10 @@ import sys
 import time
 from pathlib import Path
 
-from dashboard_pilot import overflowing, press, type_text, until
+from dashboard_pilot import overflowing, press, run_dashboard, type_text, until
 
 from gesturefsm.cli import main
-from gesturefsm.ui.dashboard import Dashboard, build, demo
+from gesturefsm.ui.dashboard import Dashboard, build
 from gesturefsm.ui.panels import hand_view
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -117,18 +117,7 @@ def test_an_unknown_scenario_is_one_line_without_a_stray_semicolon(capsys):
     )
 
 
-def _run(script, size=(150, 45), make=demo, **kw):
-    async def go():
-        loop, source = make()
-        app = Dashboard(loop, source, **kw)
-        try:
-            async with app.run_test(size=size) as pilot:
-                assert await until(pilot, lambda: loop.snapshot is not None)
-                return await script(app, pilot, loop)
-        finally:
-            loop.stop()
-
-    return asyncio.run(go())
+_run = run_dashboard
 
 
 def test_text_typed_into_a_field_after_tab_stays_in_the_field():
