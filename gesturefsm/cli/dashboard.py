@@ -52,12 +52,13 @@ def cmd_dashboard(args) -> int:
 
         rrd = recorder_for(args.rerun, what, camera=camera is not None)(loop.engine)
         loop.engine.observers.append(rrd)
-    Dashboard(loop, what, problem=problem).run()
+    app = Dashboard(loop, what, problem=problem)
+    app.run()
     if rrd is not None:
         rrd.finish()
         print(f"wrote {args.rerun} (gesturefsm view {args.rerun})", file=sys.stderr)
-    if problem:  # said in the app; the shell hears it too
-        print(f"dashboard: {problem}", file=sys.stderr)
+    if app.exit_problem:  # said in the app; the shell hears it too, after q
+        print(f"dashboard: {app.exit_problem}", file=sys.stderr)
         return EXIT_BAD_INPUT
     return EXIT_OK
 

@@ -88,7 +88,7 @@ def prepare(files: list[DataFile], label_map: dict[str, str], known: set[str]) -
 
 def frames_of(data, side: str = "right") -> tuple[np.ndarray, np.ndarray]:
     """Processed frames (N, F) of ``side`` in prepared recordings
-    (:func:`~gesturefsm.recognize.evaluate.prepare`), and each one's label (the frame's own, else
+    (:func:`~gesturefsm.learn.evaluate.prepare`), and each one's label (the frame's own, else
     its recording's)."""
     rows, truth = [], []
     for d in data:

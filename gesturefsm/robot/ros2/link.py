@@ -18,6 +18,7 @@ from gesturefsm.errors import DeviceError
 from gesturefsm.robot.ros2.config import Ros2Config
 from gesturefsm.robot.ros2.messages import BadMessage, Codec
 
+
 def require() -> None:
     """Fail with one line naming the install command when the ros2 extra is missing."""
     missing = []
