@@ -19,6 +19,7 @@ nav:
   - Getting started: getting-started.md
   - Tutorials:
       - Drive the arm with your webcam: tutorials/webcam.md
+      - Your own behaviour and scenario: tutorials/your-own.md
       - Record, train and use your own gestures: tutorials/gestures.md
       - Connect a real arm over ROS 2: tutorials/ros2.md
       - Run a user study: tutorials/study.md
@@ -28,6 +29,8 @@ nav:
       - Uncertainty and unknown: concepts/uncertainty.md
       - Safety: concepts/safety.md
   - Guides:
+      - The dashboard: dashboard.md
+      - Runs in 3-D with Rerun: rerun.md
       - The camera: camera.md
       - Dynamic gestures: dynamic.md
       - A real arm over ROS 2: ros2.md
@@ -37,6 +40,7 @@ nav:
       - Behaviour files: reference/behaviours.md
       - Scene files: reference/scenes.md
       - Scenario files: reference/scenario-files.md
+      - Scenario steps and criteria: reference/scenarios.md
       - Robot files: reference/robots.md
       - Label maps: reference/label-maps.md
       - Hand scripts: reference/hand-scripts.md
