@@ -1,9 +1,9 @@
-"""How fast this machine runs Python, for reading timing figures across machines.
+"""How fast a machine runs plain Python: the speed reference printed beside every timing figure.
 
-Imported by the timing benches (``from cpuref import python_ns``): the same run gives
+Imported by bench/benchlib.py (``from cpuref import python_ns``): the same run gives
 different wall times on machines of different speed, and a shared machine is slower
 again. ``python_ns`` is the time of one step of a plain Python loop (``s += i``): ~30-50
-ns on a current desktop core, ~250 ns on the 2-core machine these figures were made on.
+ns on a current desktop core, 50-250 ns on a shared 2-core cloud machine.
 
     python bench/cpuref.py
 """

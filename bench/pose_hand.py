@@ -46,15 +46,15 @@ def main() -> int:
     torch.set_num_threads(1)
     files = scan(DATA)
     figures: dict = {"folds": args.folds, "labels": args.labels}
-    issue_map = load_label_map(ROOT / "examples" / "labels" / "mmhgr.yaml")
-    named = {"16": {}, "mapped": issue_map}
+    mapped_map = load_label_map(ROOT / "examples" / "labels" / "mmhgr.yaml")
+    named = {"16": {}, "mapped": mapped_map}
     lmap = named[args.labels] if args.labels in named else load_label_map(args.labels)  # {} is falsy: no `or`
     for fs in args.features.split(","):
         data = load_static(files, {}, feature_set=fs)
         labels = [lmap.get(l, l) for l in data.labels]
         ua = np.array(data.users)
         users = sorted(set(data.users))
-        rows, confused, per_user, issue_hits = [], Counter(), {}, []
+        rows, confused, per_user, mapped_hits = [], Counter(), {}, []
         for k in range(1 if args.quick else args.folds):
             held = users[k :: args.folds]
             te = np.isin(ua, held)
@@ -70,8 +70,8 @@ def main() -> int:
             rows.append(r)
             pred = np.array(m.classes)[r["_pooled"][0].argmax(1)]
             confused.update((a, b) for a, b in zip(truth, pred) if a != b)
-            issue_truth = [issue_map.get(l, l) for l, t in zip(data.labels, te) if t]
-            issue_hits += [a == b for a, b in zip(issue_truth, pred)]
+            mapped_truth = [mapped_map.get(l, l) for l, t in zip(data.labels, te) if t]
+            mapped_hits += [a == b for a, b in zip(mapped_truth, pred)]
             per_user[",".join(held)] = round(r["accuracy"], 4)
             print(f"{fs} fold {k} ({','.join(held)}): {r['accuracy']:.1%}", file=sys.stderr)
         out = mean_of_folds(rows)
@@ -84,8 +84,8 @@ def main() -> int:
         out["accuracy_orientation_merged"] = round(
             float(np.mean([group[names[a]] == group[names[b]] for a, b in zip(p.argmax(1), truth)])), 4
         )
-        if lmap and lmap is not issue_map:
-            out["accuracy_on_mmhgr_yaml"] = round(float(np.mean(issue_hits)), 4)
+        if lmap and lmap is not mapped_map:
+            out["accuracy_on_mmhgr_yaml"] = round(float(np.mean(mapped_hits)), 4)
         out["per_fold"] = per_user
         out["confusions"] = [f"{a}->{b}: {n}" for (a, b), n in confused.most_common(8)]
         figures[fs] = out

@@ -1,4 +1,4 @@
-"""Per-person calibration: a gesture file tuned to one person's recorded poses (issue 15)."""
+"""Per-person calibration: a gesture file tuned to one person's recorded poses."""
 
 import json
 import shutil

@@ -1,4 +1,4 @@
-"""Calibrating the live gestures to a person from the dashboard's record page (issue 15)."""
+"""Calibrating the live gestures to a person from the dashboard's record page."""
 
 import asyncio
 import shutil

@@ -1,4 +1,4 @@
-"""Every public function, class and public method of the package says what it is or does (issue 18)."""
+"""Every public function, class and public method of the package says what it is or does."""
 
 import ast
 from pathlib import Path

@@ -28,7 +28,7 @@ def _rows(data_dir, pose):
 def test_five_frames_have_all_fingers_open(data_dir):
     oc = _rows(data_dir, "five")[:, S_OC]
     assert len(oc) > 190
-    # Issue 2 asks for >= 95% with all five open; we measure 90.0% (thumb 94%, the
+    # The goal is >= 95% with all five open; we measure 90.0% (thumb 94%, the
     # four fingers 95.5%): the remaining frames are Leap tracking errors (one user's
     # "five" frames show curled fingers). This pins today's figure against regressions.
     assert (oc[:, 1:] > OPEN[1:]).all(1).mean() >= 0.95
@@ -38,7 +38,7 @@ def test_five_frames_have_all_fingers_open(data_dir):
 def test_fist_frames_have_all_fingers_closed(data_dir):
     oc = _rows(data_dir, "fist_moved")[:, S_OC]
     assert len(oc) > 130
-    # Issue 2 asks for >= 95%; we measure 86.7% for the four fingers and 75.5% with
+    # The goal is >= 95%; we measure 86.7% for the four fingers and 75.5% with
     # the thumb. Most fist frames have Leap confidence 0.31-0.37: the device itself
     # is unsure, and the thumb of its fist model barely bends (README, "Features on real data").
     assert (oc[:, 1:] < CLOSED[1:]).all(1).mean() >= 0.86

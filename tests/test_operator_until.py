@@ -1,4 +1,4 @@
-"""A simulated person who keeps a pose until the arm answers, as people do (issue 15)."""
+"""A simulated person who keeps a pose until the arm answers, as people do."""
 
 from pathlib import Path
 

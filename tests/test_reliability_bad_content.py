@@ -1,4 +1,4 @@
-"""Every loader turns bad content into one clear line and exit 2, never a traceback (issue 16, 8)."""
+"""Every loader turns bad content into one clear line and exit 2, never a traceback."""
 
 import io
 import json

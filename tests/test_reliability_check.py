@@ -1,4 +1,4 @@
-"""``check`` catches what the run would hit: non-finite numbers, dangling names, reserved states (issue 16, 7)."""
+"""``check`` catches what the run would hit: non-finite numbers, dangling names, reserved states."""
 
 from pathlib import Path
 

@@ -1,4 +1,4 @@
-"""Fuzzing every loader: bad content gives our ConfigError / DataError, never another exception (issue 16, 8).
+"""Fuzzing every loader: bad content gives our ConfigError / DataError, never another exception.
 
 A bounded number of examples runs in CI (``GESTUREFSM_FUZZ_EXAMPLES``, default 25 per
 test, a few seconds each); ``python bench/fuzz.py`` runs many more.

@@ -1,4 +1,4 @@
-"""The sanitizer checks geometry and time, so nothing impossible reaches the features (issue 16, 2 and 10)."""
+"""The sanitizer checks geometry and time, so nothing impossible reaches the features."""
 
 import dataclasses
 

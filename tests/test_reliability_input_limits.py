@@ -1,4 +1,4 @@
-"""Limits wherever untrusted data enters, each a clear error naming the file and the limit (issue 16, 1 and 9)."""
+"""Limits wherever untrusted data enters, each a clear error naming the file and the limit."""
 
 import io
 import zipfile

@@ -1,4 +1,4 @@
-"""The controller keeps the tool speed and the workspace box on every commanded step (issue 16, item 6)."""
+"""The controller keeps the tool speed and the workspace box on every commanded step."""
 
 import os
 from pathlib import Path

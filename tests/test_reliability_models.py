@@ -1,4 +1,4 @@
-"""Learned models fail closed: non-finite in or out is ``unknown``; a card that lies does not load (issue 16, 3-4)."""
+"""Learned models fail closed: non-finite in or out is ``unknown``; a card that lies does not load."""
 
 import dataclasses
 import json

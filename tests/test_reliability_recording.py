@@ -1,4 +1,4 @@
-"""Recording is crash-safe: frames are on disk as they arrive, a SIGKILL loses at most a chunk (issue 16, 5)."""
+"""Recording is crash-safe: frames are on disk as they arrive, a SIGKILL loses at most a chunk."""
 
 import json
 import os

@@ -1,4 +1,4 @@
-"""The smaller silent errors (issue 16, 10): each now an error, or gone."""
+"""The smaller silent errors: each now an error, or gone."""
 
 import os
 import subprocess

@@ -231,7 +231,7 @@ def register(sub) -> None:
     st.add_argument("--skills", default="default", help="comma-separated skills to draw from (novice, default, expert)")
     st.add_argument("--seed", type=count(0), default=0, help="first operator seed")
     st.add_argument("--workers", type=count(0), default=0, help="local worker processes (default 0: the cores)")
-    st.add_argument("--ray", metavar="ADDRESS", help="run on a Ray cluster ('local' starts one on this machine)")
+    st.add_argument("--ray", metavar="ADDRESS", help="run on a Ray cluster ('local' starts one here)")
     st.add_argument(
         "--hands",
         metavar="DIR",

@@ -303,9 +303,10 @@ def parameter_count(net: nn.Module) -> int:
 
 
 # Products of at least this many multiply-adds go through torch's (one thread), the rest numpy's:
-# measured on this machine, numpy's OpenBLAS is the faster for the small ones (2-8 us against 5-9
-# us) and up to twice as slow for the last blocks' few long rows (60 us against 34 us for 4 x 384 x
-# 128); OpenBLAS would also take both cores for a product of more than 2^18.
+# measured on a 2-core x86-64 machine (bench/cpuref.py: 50-100 ns a loop step), numpy's OpenBLAS is
+# the faster for the small ones (2-8 us against 5-9 us) and up to twice as slow for the last
+# blocks' few long rows (60 us against 34 us for 4 x 384 x 128); OpenBLAS would also take both
+# cores for a product of more than 2^18.
 _TORCH_MACS = 1 << 16
 
 
