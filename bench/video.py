@@ -15,9 +15,12 @@ and >= 30 where the detector alone allows it. Results: bench/results/video.json 
 model), video_complexity0.json (``--complexity 0``, the lite one).
 
 Latency: from the image read (``capture_time``) to the end of the engine's tick for that
-frame. ``latency_ms_*``: the video paced at its own rate (``realtime``), as a camera
-delivers; ``flat_out_latency_ms_*``: the flat-out pass, where a frame waits its turn behind
-the one at the detector (two are kept there so it never idles).
+frame. ``latency_ms_*``: a camera, WebcamSource reading the video's frames as a camera
+delivers them (at the file's rate, a read waiting for the next frame), the detector taking
+the newest image and dropping stale ones (``camera_dropped``). ``paced_video_latency_ms_*``:
+VideoSource with ``realtime``, every frame kept, so where the detector is slower than the
+file a frame waits behind the two at the detector; ``flat_out_latency_ms_*``: the flat-out
+pass, the same wait by design (two images are kept at the detector so it never idles).
 
 Per stage, ms a frame, everything in line in one thread: decode (and scale), MediaPipe, the
 landmark mapping, the hand stage (sanitizer, One Euro, features, buffer) and the rules, at
@@ -50,7 +53,7 @@ from gesturefsm.hand.filters import HandFilter
 from gesturefsm.hand.frame import Frame
 from gesturefsm.hand.mediapipe_hands import open_detector
 from gesturefsm.hand.pipeline import HandPipeline
-from gesturefsm.hand.video import CAMERA_FILTER, VideoSource
+from gesturefsm.hand.video import CAMERA_FILTER, VideoSource, WebcamSource
 from gesturefsm.machine.behaviour import load_behaviour
 from gesturefsm.machine.engine import Engine
 from gesturefsm.recognize.rules.deterministic import DeterministicRecognizer
@@ -119,12 +122,45 @@ def _engine() -> Engine:
     return Engine(load_behaviour(shipped.path("behaviours/thesis.yaml"), scene), scene, open_robot(scene.robot, scene))
 
 
-def end_to_end(video: Path, complexity: int, frames: int, realtime: bool) -> dict:
+class PacedCamera:
+    """The video's frames as a camera delivers them: at the file's rate, a read waiting for
+    the next frame (what OpenCV gives WebcamSource; handed in as its ``capture_factory``)."""
+
+    def __init__(self, video: Path):
+        self.cap = cv2.VideoCapture(str(video))
+        self.period = 1.0 / (self.cap.get(cv2.CAP_PROP_FPS) or 30.0)
+        self.due = time.perf_counter()
+
+    def isOpened(self) -> bool:
+        """Whether the file opened."""
+        return self.cap.isOpened()
+
+    def set(self, *_) -> bool:
+        """A camera's settings (its size): the file's are fixed."""
+        return True
+
+    def read(self):
+        """The next frame, not before its time."""
+        self.due += self.period
+        time.sleep(max(0.0, self.due - time.perf_counter()))
+        return self.cap.read()
+
+    def release(self) -> None:
+        """Close the file."""
+        self.cap.release()
+
+
+def end_to_end(video: Path, complexity: int, frames: int, realtime: bool, camera: bool = False) -> dict:
     """The camera path into the engine, one tick per frame: its rate (frames/s) and the
-    latency from each image's capture to the end of its tick (ms)."""
+    latency from each image's capture to the end of its tick (ms). ``camera``: the video
+    read as a live camera (:class:`PacedCamera`), else as a file."""
     engine = _engine()
     latency, hands = [], 0
-    with VideoSource(video, width=640, complexity=complexity, realtime=realtime) as src:
+    if camera:
+        src = WebcamSource(0, width=640, complexity=complexity, capture_factory=lambda _: PacedCamera(video))
+    else:
+        src = VideoSource(video, width=640, complexity=complexity, realtime=realtime)
+    with src:
         engine.use_filter(src.default_filter)
         for n, frame in enumerate(src):
             if n == WARM:
@@ -134,7 +170,7 @@ def end_to_end(video: Path, complexity: int, frames: int, realtime: bool) -> dic
             if n >= WARM:
                 latency.append((done - src.capture_time(frame.id)) * 1e3)
                 hands += bool(frame.hands)
-            if n + 1 == frames:
+            if frame.id + 1 >= frames:  # a camera drops images: count them, not the frames yielded
                 break
         counts = src.counts.as_dict()
     engine.sim.close()
@@ -314,11 +350,13 @@ def main() -> None:
         )
         print(f"round {r + 1}: " + ", ".join(f"{k} {v}" for k, v in per_round[-1].items()), file=sys.stderr)
     paced = end_to_end(video, args.complexity, frames, realtime=True)
-    print(
-        f"paced at {rate_hz:g} frames/s: {paced['fps']:.1f} frames/s, capture to tick "
-        f"p50 {paced['latency_ms_p50']:.1f} ms, p95 {paced['latency_ms_p95']:.1f} ms, camera {paced['counts']}",
-        file=sys.stderr,
-    )
+    live = end_to_end(video, args.complexity, frames, realtime=True, camera=True)
+    for what, r in (("video paced", paced), ("camera", live)):
+        print(
+            f"{what} at {rate_hz:g} frames/s: {r['fps']:.1f} frames/s, capture to tick "
+            f"p50 {r['latency_ms_p50']:.1f} ms, p95 {r['latency_ms_p95']:.1f} ms, images {r['counts']}",
+            file=sys.stderr,
+        )
     stages, dets640 = {}, None
     for width in sizes:
         r, dets = run_size(video, width, args.complexity, 10**9 if not args.quick else frames)
@@ -338,16 +376,20 @@ def main() -> None:
         "fps": median("fps"),
         "mediapipe_fps": median("mediapipe_fps"),
         "fps_over_mediapipe_fps": median("ratio"),
-        "latency_ms_p50": round(paced["latency_ms_p50"], 1),
-        "latency_ms_p95": round(paced["latency_ms_p95"], 1),
-        "paced_fps": round(paced["fps"], 1),
+        "latency_ms_p50": round(live["latency_ms_p50"], 1),
+        "latency_ms_p95": round(live["latency_ms_p95"], 1),
+        "camera_fps": round(live["fps"], 1),
+        "camera_dropped": live["counts"]["dropped"],
+        "camera_images": live["counts"]["captured"],
+        "paced_video_latency_ms_p50": round(paced["latency_ms_p50"], 1),
+        "paced_video_latency_ms_p95": round(paced["latency_ms_p95"], 1),
+        "paced_video_fps": round(paced["fps"], 1),
         "flat_out_latency_ms_p50": median("flat_out_latency_ms_p50"),
         "flat_out_latency_ms_p95": median("flat_out_latency_ms_p95"),
         "in_line_fps": stages[next(iter(stages))]["fps"],
         "complexity": args.complexity,
         "frames_per_pass": frames,
         "rounds": per_round,
-        "paced_camera_counts": paced["counts"],
         "sizes": stages,
     }
     if not args.quick:  # the jitter study needs the whole video's still and moving stretches
