@@ -33,6 +33,7 @@ from gesturefsm.hand.frame import SIDES
 VIZ_MISSING = "--rerun needs the viz extra: pip install 'gesturefsm[viz]'"
 APP_ID = "gesturefsm"
 BATCH = 200  # ticks per column send: 2 s of a 100 Hz loop; fewer, bigger chunks keep the file small
+PICTURES = 8  # camera pictures handed to the thread at most at once
 NO_GESTURE = ("none", "no_hand")
 # where the operator's hand is drawn: the sensor frame (x right, y up, z towards the person)
 # turned to face the arm across the table (its x right -> world +y, y up -> +z, z -> +x)
@@ -160,6 +161,7 @@ class RerunRecorder:
         self._path_seg = 0
         self._pending: list = []  # the loop's samples (and criteria judged) not yet handed to the thread
         self._stamp: tuple | None = None
+        self._pictures = 0  # camera pictures among the pending samples
         self._joints = []
         self._ws = {}
         self.samples = 0
@@ -186,9 +188,12 @@ class RerunRecorder:
         # handed over a batch at a time: waking the thread every tick made the loop wait for the
         # interpreter lock behind it each time (0.8 ms a tick on a loaded 2-core machine)
         self._pending.append(sample)
-        if len(self._pending) >= BATCH:
+        if getattr(sample, "camera", None) is not None:
+            self._pictures += 1
+        # camera pictures are large: a few at a time, so a batch holds no more than a few MB
+        if len(self._pending) >= BATCH or self._pictures >= PICTURES:
             self._queue.put(self._pending)
-            self._pending = []
+            self._pending, self._pictures = [], 0
 
     def frame(self, t: float, processed: dict, recs: dict | None = None, events=(), camera=None) -> None:
         """Queue one hand frame without an engine: ``processed`` side -> ProcessedFrame, ``recs``
@@ -220,7 +225,7 @@ class RerunRecorder:
         """Write what is queued, close the file (the loop has stopped: this may wait). A problem
         the thread met is logged as a warning: the run itself is not lost for it."""
         self._queue.put(self._pending)
-        self._pending = []
+        self._pending, self._pictures = [], 0
         self._queue.put(None)
         self._thread.join()
         self.rec.flush()
