@@ -32,3 +32,10 @@ def test_a_misspelt_panel_says_which_there_is():
     with pytest.raises(OptionError) as e:
         panel("hnad")
     assert str(e.value) == "panel: no dashboard panel 'hnad'; did you mean 'hand'?"
+
+
+def test_the_help_fits_its_box_without_wrapping_mid_phrase():
+    from gesturefsm.ui.widgets.help import HELP
+
+    inner = 100 - 2 - 4  # dashboard.tcss: #help is 100 wide, a thick border and 2 cells of padding a side
+    assert [line for line in HELP.splitlines() if len(line) > inner] == []

@@ -15,7 +15,7 @@ HELP = """keys
   1 2 3 4     pages: main, configure, record, evaluate (F1-F4 too, also inside a text field)
   up/down     on the configure page: the previous / next setting
   left/right  on the configure page: change the focused setting
-  tab         into the next field; escape leaves a text field (then 1-4, q, m ... are keys again)
+  tab         into the next field; escape leaves a field (then 1-4, q, m ... are keys again)
   ctrl+s      save the settings as YAML (configure page)
   ?           this help (escape closes it)
   q           quit
