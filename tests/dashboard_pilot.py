@@ -85,3 +85,20 @@ def run_dashboard(script, size=(150, 45), make=None, **kw):
             loop.stop()
 
     return asyncio.run(go())
+
+
+def still_hand():
+    """(loop, source): the all-tasks scene and thesis behaviours with a hand held open and
+    still, and no operator: nothing but keys changes the machine's state."""
+    from gesturefsm import shipped
+    from gesturefsm.hand.recording import FrameClock
+    from gesturefsm.hand.synthetic import SyntheticHand, Variability
+    from gesturefsm.machine.behaviour import load_behaviour
+    from gesturefsm.machine.engine import Engine
+    from gesturefsm.robot.scene import load_scene
+    from gesturefsm.ui.live import LiveLoop
+
+    scene = load_scene(shipped.path("scenes/all_tasks.yaml"))
+    engine = Engine(load_behaviour(shipped.path("behaviours/thesis.yaml"), scene), scene)
+    frames = list(SyntheticHand([{"pose": "open_hand", "hold": 30.0}], Variability(seed=1)))
+    return LiveLoop(engine, FrameClock(frames)), "synthetic hand (held still)"

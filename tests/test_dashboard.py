@@ -10,24 +10,9 @@ from gesturefsm.recognize.rules.gestureset import load_gestures
 from gesturefsm.ui.dashboard import Dashboard, build, demo
 from gesturefsm.ui.panels import gesture_bars, hand_view, joint_bars, playback_bar
 
-from dashboard_pilot import focus, overflowing, press, run_dashboard, until
+from dashboard_pilot import focus, overflowing, press, run_dashboard, still_hand, until
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _still_hand():
-    """The all-tasks scene and thesis behaviours with a hand held open and still (no operator)."""
-    from gesturefsm.hand.recording import FrameClock
-    from gesturefsm.hand.synthetic import SyntheticHand, Variability
-    from gesturefsm.machine.behaviour import load_behaviour
-    from gesturefsm.machine.engine import Engine
-    from gesturefsm.robot.scene import load_scene
-    from gesturefsm.ui.live import LiveLoop
-
-    scene = load_scene(ROOT / "scenes" / "all_tasks.yaml")
-    engine = Engine(load_behaviour(ROOT / "behaviours" / "thesis.yaml", scene), scene)
-    frames = list(SyntheticHand([{"pose": "open_hand", "hold": 30.0}], Variability(seed=1)))
-    return LiveLoop(engine, FrameClock(frames)), "synthetic hand (held still)"
 
 
 _run = run_dashboard
@@ -95,7 +80,7 @@ def test_mode_key_switches_mode_and_the_playback_bar_plays_and_scrubs():
         assert await until(pilot, lambda: loop.snapshot.playback.requested > before)
         assert not loop.snapshot.playback.playing
 
-    _run(script, make=_still_hand)
+    _run(script, make=still_hand)
 
 
 def test_a_slider_changes_a_threshold_live_and_saves_it(tmp_path):

@@ -10,7 +10,7 @@ import sys
 import time
 from pathlib import Path
 
-from dashboard_pilot import overflowing, press, run_dashboard, type_text, until
+from dashboard_pilot import overflowing, press, run_dashboard, still_hand, type_text, until
 
 from gesturefsm.cli import main
 from gesturefsm.ui.dashboard import Dashboard, build
@@ -134,7 +134,7 @@ def test_text_typed_into_a_field_after_tab_stays_in_the_field():
         assert loop.snapshot.tick.state == state and not loop.snapshot.tick.safety.get("estop")
         assert not [e for e in loop.events if " key " in e], list(loop.events)  # no command reached the loop
 
-    _run(script)
+    _run(script, make=still_hand)  # no operator: only keys could change the state
 
 
 def test_the_first_tab_goes_into_the_pages_first_field_not_the_tab_strip():
@@ -183,6 +183,6 @@ def test_a_scenario_at_120x40_fits_its_panels_without_wrapping():
         )
         assert overflowing(app) == []
         state = str(app.query_one("#state").render())
-        assert " -- clicks(button=button_2, c…" in state or " ok clicks(button=button_2, c…" in state, state
+        assert "clicks(button=button_2, count=…" in state, state  # cut where the panel ends, not wrapped
 
     _run(script, size=(120, 40), make=make)
