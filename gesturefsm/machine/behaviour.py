@@ -30,6 +30,7 @@ from gesturefsm.robot.mapping import WorkspaceMapping
 from gesturefsm.robot.scene import Scene
 from gesturefsm.yamlio import LINE, Doc, load_yaml, short
 from gesturefsm.registry import did_you_mean
+from gesturefsm.safety_limits import BEHAVIOUR as BEHAVIOUR_LIMITS, read_limits
 
 # transitions logs a warning for every trigger the current state does not take; a live
 # loop sends many such (robot.reached, hold marks) on purpose, so only its errors show
@@ -40,13 +41,9 @@ SEP = "/"
 ESTOP = "estop"
 BOOT, START = "boot", "start"
 DEFAULT_SETTINGS = {
-    "debounce_s": 0.1,
-    "release_s": 0.6,
-    "stale_s": 0.1,
-    "max_speed": 0.25,
+    **{k: lim.default for k, lim in BEHAVIOUR_LIMITS.items()},
     "clutch": None,
     "estop_gesture": None,
-    "min_confidence": 0.0,
 }
 
 
@@ -224,8 +221,7 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
     if top.has("settings"):
         sd = top.sub("settings")
         sd.check_keys(DEFAULT_SETTINGS)
-        for k in ("debounce_s", "release_s", "stale_s", "max_speed", "min_confidence"):
-            settings[k] = sd.number(k, DEFAULT_SETTINGS[k], min=0.0)
+        settings.update(read_limits(sd, BEHAVIOUR_LIMITS))
         for k in ("clutch", "estop_gesture"):
             v = sd.get(k)
             if v is None:

@@ -18,6 +18,7 @@ from gesturefsm.machine.triggers import robot_trigger
 from gesturefsm.robot.interface import Robot
 from gesturefsm.robot.mapping import LEAP_TO_BASE, WorkspaceMapping
 from gesturefsm.robot.scene import Box, Button, Drawer
+from gesturefsm.safety_limits import TOOL_SPEED
 
 HAND_DIRECTIONS = DIRECTIONS  # step_move's directions, in the sensor's axes
 
@@ -58,7 +59,7 @@ class Context:
         self.settings = settings
         self.motion = Motion()
         self.target = sim.tool_pose()[0].copy()  # the commanded tool position
-        self.params: dict[str, float] = {"speed": settings.get("max_speed", 0.25)}
+        self.params: dict[str, float] = {"speed": settings.get("max_speed", TOOL_SPEED.default)}
         self.values: dict[str, float] = {}  # latest value gestures (right hand)
         self.hand: dict[str, object] = {}  # side -> latest ProcessedFrame
         self.notes: list[tuple[str, str]] = []  # (kind, text) events for logs
@@ -267,7 +268,7 @@ def set_from_value(ctx: Context, value: str, param: str, low: float, high: float
     if param == "scale":
         set_scale(ctx, x)
     else:
-        ctx.params["speed"] = float(np.clip(x, 0.0, ctx.settings.get("max_speed", 0.25)))
+        ctx.params["speed"] = float(np.clip(x, 0.0, ctx.settings.get("max_speed", TOOL_SPEED.default)))
 
 
 @action("log", Param("message", str, ""), safe=True)

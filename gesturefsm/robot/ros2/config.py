@@ -8,10 +8,10 @@ message, and our own safety limits. Parsing needs neither zenoh nor rosbags, so
 
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass, field, replace
 
+from gesturefsm.safety_limits import JOINT_SPEED, ROBOT as ROBOT_LIMITS, STATE_STALE, TOOL_SPEED, HOLD, read_limits
 from gesturefsm.yamlio import Doc
 
 STYLES = ("position", "trajectory", "twist")
@@ -57,11 +57,11 @@ class Ros2Config:
     tool_off: float = 0.0
     objects: bool = True  # subscribe to the scene objects' poses
     contacts: bool = True  # subscribe to the contacts topic (sim-robot publishes it)
-    stale_s: float = 0.2  # joint state older than this: stop commanding
-    hold_s: float = 0.1  # then hold (or send zero twists) this long, then go quiet
-    connect_timeout_s: float = 10.0  # wait this long for the first joint state
-    max_joint_speed: float = 1.5  # rad/s, as the simulated arm's controller
-    max_tool_speed: float = 0.25  # m/s, as the behaviours' max_speed default
+    stale_s: float = STATE_STALE.default  # joint state older than this: stop commanding
+    hold_s: float = HOLD.default  # then hold (or send zero twists) this long, then go quiet
+    connect_timeout_s: float = 10.0  # wait this long for the first trusted joint state
+    max_joint_speed: float = JOINT_SPEED.default  # rad/s, as the simulated arm's controller
+    max_tool_speed: float = TOOL_SPEED.default  # m/s, as the behaviours' max_speed default
 
     @property
     def period(self) -> float:
@@ -158,7 +158,8 @@ def parse_config(data, file: str, line: int | None = None) -> Ros2Config:
         on, off = tl.number("on", on), tl.number("off", off)
         if on == off:
             raise tl.error("robot (ros2).tool: on and off must differ")
-    stale = d.number("stale_s", c.stale_s, min=0.01, max=5.0)
+    limits = read_limits(d, ROBOT_LIMITS)
+    stale = limits["stale_s"]
     rate = d.number("rate_hz", c.rate_hz, min=1.0, max=1000.0)
     if stale < 2.0 / rate:
         raise d.error(f"robot (ros2).stale_s {stale} s is under two control periods at {rate} Hz", "stale_s")
@@ -180,11 +181,8 @@ def parse_config(data, file: str, line: int | None = None) -> Ros2Config:
         tool_off=off,
         objects=d.boolean("objects", c.objects) and topics["objects"] is not None,
         contacts=d.boolean("contacts", c.contacts) and topics["contacts"] is not None,
-        stale_s=stale,
-        hold_s=d.number("hold_s", c.hold_s, min=0.0, max=2.0),
         connect_timeout_s=d.number("connect_timeout_s", c.connect_timeout_s, min=0.1, max=600.0),
-        max_joint_speed=d.number("max_joint_speed", c.max_joint_speed, min=0.01, max=math.pi),
-        max_tool_speed=d.number("max_tool_speed", c.max_tool_speed, min=0.001, max=2.0),
+        **limits,
     )
 
 
