@@ -1,20 +1,18 @@
-"""The ROS 2 bridge on loopback (issue 19): command-to-joint-state round trip and the
-command rate held while a scenario runs through it (goals: p99 <= 5 ms, 100 Hz).
+"""The ROS 2 bridge on loopback: command-to-joint-state round trip and the command rate
+held while a scenario runs through it (goals: p99 <= 5 ms, 100 Hz).
 
     python bench/ros2.py [--scenario examples/pick_place.yaml] [--runs 1] [--style position] [--bare 1000]
 
 Starts ``gesturefsm sim-robot --ros2`` in its own process on a free loopback port
 (no multicast scouting). First the bridge alone: ``--bare`` commands at 100 Hz, and
 for each the time from its publication to the first joint state received after it
-(sim-robot steps its physics when a command arrives and publishes the state at
-once): ``p50_ms``, ``p99_ms``. Then the scenario through the ``ros2`` backend at real
+(sim-robot steps its physics when a command arrives in time for its clock and
+publishes the state at once): ``p50_ms``, ``p99_ms``. Then the scenario through the ``ros2`` backend at real
 time: the command rate it held (``rate_hz``), the spacing of the commands, and the
 same round trip with recognition, the machine and IK sharing the process (and its
-GIL) with the Zenoh callbacks. The last line is JSON.
+GIL) with the Zenoh callbacks. ``--quick``: 20 bare commands, no scenario.
 """
 
-import argparse
-import json
 import os
 import socket
 import subprocess
@@ -23,20 +21,24 @@ import time
 from pathlib import Path
 
 import numpy as np
+from benchlib import bench_parser, emit
+
+from gesturefsm.machine.drive import drive
+from gesturefsm.robot.interface import RobotSpec, open_robot
+from gesturefsm.scenario.criteria import Watch
+from gesturefsm.scenario.runner import make_engine, make_operator
+from gesturefsm.scenario.spec import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
-from gesturefsm.robot.interface import RobotSpec  # noqa: E402
-from gesturefsm.scenario.runner import _Watch, drive, evaluate, make_engine, make_operator  # noqa: E402
-from gesturefsm.scenario.spec import load_scenario  # noqa: E402
-
-ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+ap = bench_parser(__doc__)
 ap.add_argument("--scenario", default="examples/pick_place.yaml")
 ap.add_argument("--runs", type=int, default=1)
 ap.add_argument("--style", default="position", choices=["position", "trajectory", "twist"])
 ap.add_argument("--bare", type=int, default=1000, help="commands of the bridge-alone phase")
 args = ap.parse_args()
+if args.quick:
+    args.bare, args.runs = 20, 1
 
 
 def free_port() -> int:
@@ -82,8 +84,6 @@ for run in range(args.runs):
     far = sim_robot(ep, cfg_path, str(sc.scene.path))
     try:
         # 1. the bridge alone: a command each period, a small sway about the start, nothing else running here
-        from gesturefsm.robot.interface import open_robot
-
         robot = open_robot(spec(ep), sc.scene)
         q0 = robot.q()
         t0 = time.perf_counter()
@@ -95,11 +95,13 @@ for run in range(args.runs):
         time.sleep(0.05)
         bare += list(robot.round_trips)
         robot.close()
+        if args.quick:
+            continue
 
         # 2. the scenario through it, at real time: recognition, the machine, IK in the same process
         engine = make_engine(sc, robot=spec(ep))
         robot = engine.sim
-        watch = _Watch(engine)
+        watch = Watch(engine)
         engine.observers.append(watch)
         operator, frames_until, finished = make_operator(sc)
         done = {"for": 0.0}
@@ -109,7 +111,7 @@ for run in range(args.runs):
             return done["for"] >= 1.0
 
         last = drive(engine, frames_until, sc.time_limit, operator, stop, realtime=True)
-        outcomes = [evaluate(c, engine, watch, last.t) for c in sc.criteria]
+        outcomes = [c.evaluate(engine, watch, last.t) for c in sc.criteria]
         passed.append(all(o.ok for o in outcomes))
         failed += [o.as_dict() for o in outcomes if not o.ok]
         times = np.array([t for t, _, _ in robot.sent_log])
@@ -125,6 +127,12 @@ for run in range(args.runs):
 cfg_path.unlink(missing_ok=True)
 
 bare_ms, loaded_ms, gap_ms = (np.array(x) * 1e3 for x in (bare, loaded, gaps))
+
+
+def pct_or_none(a, q):
+    return pct(a, q) if len(a) else None
+
+
 figures = {
     "style": args.style,
     "scenario": args.scenario,
@@ -132,28 +140,35 @@ figures = {
     "p50_ms": pct(bare_ms, 50),
     "p99_ms": pct(bare_ms, 99),
     "bare_commands": len(bare_ms),
-    "rate_hz": round(float(np.mean(rates)), 2),
+    "rate_hz": round(float(np.mean(rates)), 2) if rates else None,
     "scenario_commands": n_cmd,
-    "scenario_p50_ms": pct(loaded_ms, 50),
-    "scenario_p99_ms": pct(loaded_ms, 99),
-    "gap_p50_ms": pct(gap_ms, 50),
-    "gap_p99_ms": pct(gap_ms, 99),
+    "scenario_p50_ms": pct_or_none(loaded_ms, 50),
+    "scenario_p99_ms": pct_or_none(loaded_ms, 99),
+    "gap_p50_ms": pct_or_none(gap_ms, 50),
+    "gap_p99_ms": pct_or_none(gap_ms, 99),
     "gaps_over_15ms": int((gap_ms > 15).sum()),
     "scenario_passed": sum(passed),
     "failed_criteria": failed[:5],
     "refused": refused,
     "load_avg_1m": round(os.getloadavg()[0], 2),
-    "cores": os.cpu_count(),
 }
 print(
     f"bare loopback round trip (command out -> joint state back): p50 {figures['p50_ms']:.2f} ms, "
-    f"p99 {figures['p99_ms']:.2f} ms over {len(bare_ms)} commands"
+    f"p99 {figures['p99_ms']:.2f} ms over {len(bare_ms)} commands",
+    file=sys.stderr,
 )
-print(
-    f"under {args.scenario}: rate {figures['rate_hz']:.1f} Hz over {n_cmd} commands (gap p50 "
-    f"{figures['gap_p50_ms']:.1f} ms, p99 {figures['gap_p99_ms']:.1f} ms, {figures['gaps_over_15ms']} over 15 ms); "
-    f"round trip p50 {figures['scenario_p50_ms']:.2f} ms, p99 {figures['scenario_p99_ms']:.2f} ms; "
-    f"passed {sum(passed)} of {len(passed)} run(s)"
+if rates:
+    print(
+        f"under {args.scenario}: rate {figures['rate_hz']:.1f} Hz over {n_cmd} commands (gap p50 "
+        f"{figures['gap_p50_ms']:.1f} ms, p99 {figures['gap_p99_ms']:.1f} ms, {figures['gaps_over_15ms']} over 15 ms); "
+        f"round trip p50 {figures['scenario_p50_ms']:.2f} ms, p99 {figures['scenario_p99_ms']:.2f} ms; "
+        f"passed {sum(passed)} of {len(passed)} run(s)",
+        file=sys.stderr,
+    )
+emit(
+    "ros2",
+    figures,
+    args,
+    goals={"p99_ms": "<= 5", "rate_hz": ">= 99"},
+    notes={"p50_ms": "sim-robot steps on its own clock: a command waits for its step at most one period"},
 )
-print(f"load average {figures['load_avg_1m']} on {figures['cores']} cores")
-print(json.dumps(figures))

@@ -33,6 +33,7 @@ TOOL_SPEED = Limit(0.25, 0.001, 1.0, "m/s", "the commanded tool tip's speed")
 JOINT_SPEED = Limit(1.5, 0.01, math.pi, "rad/s", "every commanded joint's speed")
 HAND_STALE = Limit(0.1, 0.01, 1.0, "s", "no fresh hand frame this long: hold the arm")
 STATE_STALE = Limit(0.2, 0.01, 5.0, "s", "no trusted joint state this long: stop commanding")
+STATE_TRUST = Limit(0.3, 0.05, 5.0, "s", "joint states believed once plausible this long without a break")
 HOLD = Limit(0.1, 0.0, 2.0, "s", "after stopping, repeat the last command this long")
 DEBOUNCE = Limit(0.1, 0.0, 2.0, "s", "a static gesture counts once it has lasted this long")
 RELEASE = Limit(0.6, 0.0, 5.0, "s", "a static gesture ends once it has been gone this long")
@@ -54,6 +55,7 @@ BEHAVIOUR = {
 # a ROS 2 robot configuration: key -> limit
 ROBOT = {
     "stale_s": STATE_STALE,
+    "trust_s": STATE_TRUST,
     "hold_s": HOLD,
     "max_joint_speed": JOINT_SPEED,
     "max_tool_speed": TOOL_SPEED,

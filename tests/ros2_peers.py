@@ -51,3 +51,40 @@ def wait_for(cond, timeout: float = 60.0, what: str = "condition", poll: float =
         if time.monotonic() > end:
             raise AssertionError(f"timed out waiting for {what}")
         time.sleep(poll)
+
+
+class Stranger:
+    """A Zenoh peer that connects to a robot's endpoint as anyone could (peer mode, retrying
+    for ever, without our credentials): it counts the joint states it hears and can publish
+    position commands."""
+
+    def __init__(self, cfg):
+        import json
+
+        import zenoh
+
+        from gesturefsm.robot.ros2.link import session_config
+        from gesturefsm.robot.ros2.messages import FLOAT64_ARRAY, JOINT_STATE, Codec
+
+        c = session_config(cfg, listen=False)
+        c.insert_json5("mode", '"peer"')
+        c.insert_json5("listen/endpoints", json.dumps(["tcp/127.0.0.1:0"]))
+        c.insert_json5("connect/timeout_ms", "-1")
+        c.insert_json5("connect/exit_on_failure", "false")
+        self.codec = Codec(cfg)
+        self.session = zenoh.open(c)
+        self.heard = 0
+
+        def count(_sample) -> None:
+            self.heard += 1
+
+        key = self.codec.key(cfg.topic("joint_states"), JOINT_STATE, subscribe=True)
+        self._sub = self.session.declare_subscriber(key, count)
+        self._pub = self.session.declare_publisher(self.codec.key(cfg.topic("position"), FLOAT64_ARRAY))
+
+    def command(self, q) -> None:
+        """Publish one position command straight to the arm's controller topic."""
+        self._pub.put(self.codec.position(q))
+
+    def close(self) -> None:
+        self.session.close()

@@ -106,11 +106,21 @@ def test_no_joint_state_means_no_robot_and_a_clear_error():
     cfg = config(connect_timeout_s=0.5)
     with pytest.raises(
         DeviceError,
-        match=r"no sensor_msgs/msg/JointState on /lbr/joint_states \(Zenoh key "
-        r"lbr/joint_states\) within 0.5 s from tcp/127.0.0.1:\d+: is the "
+        match=r"zenoh: nothing answered at tcp/127.0.0.1:\d+ within 0.5 s \(or it refused our credentials\): is the "
         r"robot's zenoh-bridge-ros2dds \(or gesturefsm sim-robot --ros2\) running",
     ):
         Ros2Robot(SCENE, cfg)
+    arm = Link(cfg, listen=True)  # something answers, but no arm publishes
+    try:
+        with pytest.raises(
+            DeviceError,
+            match=r"no sensor_msgs/msg/JointState on /lbr/joint_states \(Zenoh key "
+            r"lbr/joint_states\) within 0.5 s from tcp/127.0.0.1:\d+: is the "
+            r"robot's zenoh-bridge-ros2dds \(or gesturefsm sim-robot --ros2\) running",
+        ):
+            Ros2Robot(SCENE, cfg)
+    finally:
+        arm.close()
 
 
 def test_malformed_and_wrongly_typed_samples_are_counted_and_never_applied():
@@ -132,7 +142,7 @@ def test_malformed_and_wrongly_typed_samples_are_counted_and_never_applied():
     try:
         stop.set()
         t.join()
-        good = good + 0.1  # the last good one: once here, all before it are
+        good = good + 0.01  # the last good one (a plausible move): once here, all before it are
         state(c.joint_state(good))
         wait_for(lambda: np.array_equal(robot.q(), good), what="the last good state")
         n0 = robot.link.stats()["received"][cfg.topic("joint_states")]
@@ -237,11 +247,14 @@ def test_robot_echo_shows_what_arrives_and_what_is_sent():
         t = threading.Thread(target=lambda: watch(cfg, SCENE, 600.0, lines.append, min_interval_s=0.0, stop=done))
         t.start()
         wait_for(lambda: any(x.startswith("<- /lbr/joint_states: q [") for x in lines), what="a joint state shown")
-        robot.step(robot.q() + 0.01)
-        wait_for(
-            lambda: any(x.startswith("-> /lbr/forward_position_controller/commands: q [") for x in lines),
-            what="a command shown",
-        )
+
+        def command_shown() -> bool:
+            # a command a tick, as a run sends them: those before the echo's subscription has
+            # reached the robot's router are not forwarded to it
+            robot.step(robot.q() + 0.01)
+            return any(x.startswith("-> /lbr/forward_position_controller/commands: q [") for x in lines)
+
+        wait_for(command_shown, what="a command shown", poll=0.05)
 
         def switch_on() -> bool:
             # The tool is switched once, not streamed: one put before the echo's late

@@ -276,7 +276,8 @@ class Engine:
         commanded; after a pause or a gap in its state the command restarts where it is."""
         ctx, robot = self.ctx, self.sim
         for ev in robot.events():
-            ctx.robot_events.append(robot_trigger(ev))
+            name = ev.split(":", 1)[0]  # "fault: <what was wrong>" carries its detail
+            ctx.robot_events.append(robot_trigger(name))
             ctx.note("robot", f"joint state {ev}")
             self.safety_events.append((t, f"robot_{ev}"))
         if robot.take_resync():

@@ -26,7 +26,8 @@ ROBOT_EVENTS = (
     "clicked",
     "stale",
     "recovered",
-)  # the last two: a real arm's joint state stopped, came back
+    "fault",
+)  # the last three: a real arm's joint state stopped, came back, was refused as implausible
 SYSTEM = ("estop", "reset", "tick")
 _RX = re.compile(
     r"^(?:(left|right):)?([A-Za-z_][A-Za-z0-9_]*)(?:\.(onset|offset|hold|[a-z][a-z0-9_]*)(?::([0-9.]+))?)?$"

@@ -27,6 +27,7 @@ from gesturefsm.robot.scene import Scene
 # events a backend may report (the machine's robot.<event> triggers)
 STATE_STALE = "stale"  # the joint state stopped coming: the robot holds, commands stop
 STATE_BACK = "recovered"  # it came back: the command restarts from the measured joints
+STATE_FAULT = "fault"  # an implausible joint state was refused: the robot holds ("fault: <what>")
 
 
 @dataclass

@@ -3,16 +3,23 @@
 It reads ``sensor_msgs/JointState`` as the arm's state and sends one command a
 control period in the configured style. Whatever the arm does, on our side:
 
-- no command leaves before the first joint state, and every command after a start
-  or a restart begins at the measured joints (the rate limit below is anchored
+- a joint state is a sensor reading, validated (:mod:`~gesturefsm.robot.ros2.trust`):
+  one outside the joint limits, or faster than the arm can move, is refused and
+  counted, the arm holds, and the stream is believed again only once it has been
+  plausible for ``trust_s``; each such episode is a ``robot.fault`` event naming the
+  joint and the value;
+- no command leaves before the first trusted joint state, and every command after a
+  start or a restart begins at the measured joints (the rate limit below is anchored
   there): never a jump;
+- every command lies within the joint limits, whatever state came in;
 - each command moves every joint by at most ``max_joint_speed`` and the tool by at
   most ``max_tool_speed`` per second, whatever the caller asked;
 - while paused (hand lost, e-stop) or while the joint state is stale (older than
   ``stale_s``) nothing new is sent: the position styles repeat the last command
   and the twist style sends zero twists for ``hold_s``, then they go quiet;
 - the joint state going stale and coming back are events (``robot.stale``,
-  ``robot.recovered``); after either pause ends, :meth:`take_resync` tells the loop
+  ``robot.recovered``); with no trusted state for ``connect_timeout_s`` the run
+  fails with one line (:class:`DeviceError`); after either pause ends, :meth:`take_resync` tells the loop
   to restart its command from the measured joints.
 
 Objects come from ``PoseStamped`` topics when the robot side publishes them;
@@ -23,6 +30,7 @@ False, so criteria about them cannot be checked.
 from __future__ import annotations
 
 import math
+import os
 import threading
 import time
 from collections import deque
@@ -30,10 +38,11 @@ from collections import deque
 import numpy as np
 
 from gesturefsm.errors import DeviceError
-from gesturefsm.robot.interface import STATE_BACK, STATE_STALE, Hold, nearest_object
-from gesturefsm.robot.ros2.config import Ros2Config
+from gesturefsm.robot.interface import STATE_BACK, STATE_FAULT, STATE_STALE, Hold, nearest_object
+from gesturefsm.robot.ros2.config import RESET_WAIT_S, Ros2Config
 from gesturefsm.robot.ros2.link import Link
 from gesturefsm.robot.ros2.messages import JOINT_STATE, POSE, STRING, STYLE_TYPES, BadMessage
+from gesturefsm.robot.ros2.trust import StateGuard
 from gesturefsm.robot.scene import Button, Drawer, Scene
 from gesturefsm.robot.sim import ButtonState
 
@@ -91,6 +100,10 @@ class Ros2Robot:
 
         self.scene, self.cfg, self.clock = scene, cfg, clock
         self.limits = joint_limits()
+        self.guard = StateGuard(cfg.joints, self.limits.lower, self.limits.upper, cfg.max_joint_speed, cfg.trust_s)
+        self._fault: str | None = None  # the first fault since the stream was last trusted
+        self._fault_told = False  # ... and whether it was an event yet
+        self._untrusted_since: float | None = None
         self.link = Link(cfg)
         self.codec = self.link.codec
         self.ik = IKSolver()
@@ -137,18 +150,63 @@ class Ros2Robot:
         )
         if not self._got_state.wait(cfg.connect_timeout_s):
             self.link.close()
+            if self.guard.last_fault is not None:
+                raise DeviceError(
+                    f"no trusted {JOINT_STATE} on {cfg.topic('joint_states')} within {cfg.connect_timeout_s:g} s "
+                    f"from {cfg.endpoint}: {self.guard.faults} refused, the last: {self.guard.last_fault}"
+                )
             raise DeviceError(
                 f"no {JOINT_STATE} on {cfg.topic('joint_states')} (Zenoh key {self.state_key}) "
                 f"within {cfg.connect_timeout_s:g} s from {cfg.endpoint}: is the robot's "
                 "zenoh-bridge-ros2dds (or gesturefsm sim-robot --ros2) running?"
             )
-        self._last_sent = self.q()
+        if cfg.topic("reset"):
+            self._reset_far_side()
+        self._last_sent = self._measured_in_limits()
+
+    def _reset_far_side(self) -> None:
+        """Ask a sim-robot to start afresh (arm home, objects back) and wait for its answer; a
+        real arm has nobody on the reset topic, and after ``RESET_WAIT_S`` the run goes on."""
+        cfg, codec = self.cfg, self.codec
+        nonce = os.urandom(8).hex()
+        done = threading.Event()
+
+        def answer(text: str) -> None:
+            if text == nonce:
+                done.set()
+
+        self.link.subscribe(cfg.topic("reset") + "/done", STRING, codec.read_text, answer)
+        put = self.link.publisher(cfg.topic("reset"), STRING, must_arrive=True)
+        end = self.clock() + RESET_WAIT_S
+        while not done.is_set():
+            if self.clock() > end:
+                return
+            put(codec.text(nonce))  # again until heard: the first may leave before the far side hears us
+            done.wait(0.1)
+        with self._lock:
+            # the arm was put home: a jump a fresh guard must not hold against it
+            self.guard = StateGuard(cfg.joints, self.limits.lower, self.limits.upper, cfg.max_joint_speed, cfg.trust_s)
+            self._fault = None
+            self._got_state.clear()
+        if not self._got_state.wait(cfg.connect_timeout_s):
+            self.link.close()
+            raise DeviceError(
+                f"no trusted {JOINT_STATE} on {cfg.topic('joint_states')} within {cfg.connect_timeout_s:g} s "
+                f"after the sim-robot's reset: {self.guard.last_fault or 'none arrived'}"
+            )
 
     # -- what arrives (Zenoh threads) ------------------------------------------------------------
     def _take_state(self, value) -> None:
         q, qd = value
         now = self.clock()
         with self._lock:
+            verdict = self.guard.offer(q, now)
+            if not verdict.taken:
+                if self._fault is None:
+                    self._fault = verdict.fault
+                raise BadMessage(verdict.fault)  # counted and never taken (Link.subscribe)
+            if not self.guard.trusted(now):
+                return  # plausible, but not yet believed: the arm stays held
             self._q, self._qd = q, qd
             self._rx_t = now
             self._state_seq += 1
@@ -204,10 +262,15 @@ class Ros2Robot:
         self.release()
         self._time = 0.0
         self._buttons = {b.name: ButtonState() for b in self.scene.buttons}
-        self._last_sent = self.q()
+        self._last_sent = self._measured_in_limits()
+
+    def _measured_in_limits(self) -> np.ndarray:
+        """The measured joints within the joint limits: where a command may start (a trusted
+        state may lie a margin outside them)."""
+        return np.clip(self.q(), self.limits.lower, self.limits.upper)
 
     def q(self) -> np.ndarray:
-        """The last measured joints (rad)."""
+        """The last trusted measured joints (rad)."""
         with self._lock:
             return self._q.copy()
 
@@ -244,27 +307,45 @@ class Ros2Robot:
         if self._resync:
             self._resync = False
             self._awaiting = False
-            self._last_sent = self.q()
+            self._last_sent = self._measured_in_limits()
             return True
         return False
 
     def events(self) -> list[str]:
-        """The robot's own events since the last call (``stale``, ``recovered``)."""
+        """The robot's own events since the last call (``stale``, ``recovered``, and
+        ``fault: <what was wrong>``)."""
         out, self._events = self._events, []
         return out
 
     def step(self, q_target: np.ndarray) -> None:
         """Send one command towards ``q_target`` (within the speed limits), or hold, or nothing."""
         self._time += self.period
-        fresh = self.state_age() <= self.cfg.stale_s
+        now = self.clock()
+        with self._lock:
+            trusted = self.guard.trusted(now)
+            fault, self._fault = self._fault, None
+            age = now - self._rx_t
+        fresh = trusted and age <= self.cfg.stale_s
+        if fault is not None and not self._fault_told:
+            self._fault_told = True
+            self._events.append(f"{STATE_FAULT}: {fault}")
         if not fresh and not self._stale:
             self._stale = True
-            self._events.append(STATE_STALE)
+            self._untrusted_since = now
+            if fault is None:
+                self._events.append(STATE_STALE)
             self._hold_left = int(round(self.cfg.hold_s / self.period))
         elif fresh and self._stale:
             self._stale = False
+            self._fault_told = False
             self._events.append(STATE_BACK)
             self._resync = self._awaiting = True
+        if self._stale and now - self._untrusted_since > self.cfg.connect_timeout_s:
+            last = self.guard.last_fault if not trusted else None
+            raise DeviceError(
+                f"no trusted {JOINT_STATE} on {self.cfg.topic('joint_states')} for "
+                f"{self.cfg.connect_timeout_s:g} s" + (f": the last refused: {last}" if last else ": none arrived")
+            )
         if self._stale or self._paused or self._awaiting:
             self._hold()
             return
@@ -298,7 +379,8 @@ class Ros2Robot:
         cap = self.cfg.max_tool_speed * dt
         if moved > cap:
             step = step * (cap / moved)
-        return last + step
+        # the last word: within the joint limits, whatever the anchor was (clipping only shortens)
+        return np.clip(last + step, lim.lower, lim.upper)
 
     def _twist_values(self, lin: np.ndarray, ang: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """A tool twist (m/s, rad/s) in the configured units (MoveIt Servo's unitless: / scale, in [-1, 1])."""

@@ -10,8 +10,17 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 
-from gesturefsm.safety_limits import JOINT_SPEED, ROBOT as ROBOT_LIMITS, STATE_STALE, TOOL_SPEED, HOLD, read_limits
+from gesturefsm.safety_limits import (
+    JOINT_SPEED,
+    ROBOT as ROBOT_LIMITS,
+    STATE_STALE,
+    STATE_TRUST,
+    TOOL_SPEED,
+    HOLD,
+    read_limits,
+)
 from gesturefsm.yamlio import Doc
 
 STYLES = ("position", "trajectory", "twist")
@@ -29,10 +38,34 @@ DEFAULT_TOPICS = {
     "twist": "/lbr/servo_node/delta_twist_cmds",
     "tool": "/lbr/tool/command",
     "contacts": "/gesturefsm/contacts",
+    "reset": "/gesturefsm/reset",  # only sim-robot answers it (on <reset>/done): a run starts afresh
     "objects": "/objects/{name}/pose",
 }
+RESET_WAIT_S = 2.0  # a reset request unanswered this long: no sim-robot there (a real arm is never reset)
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"  # zenoh-bridge-ros2dds's default port, on this machine
+LOCATOR = re.compile(r"^(tcp|udp|tls|quic|ws|unixsock-stream)/\S+$")
 _NAME = re.compile(r"^/?[A-Za-z_~{][A-Za-z0-9_/{}]*$")
+
+
+@dataclass(frozen=True)
+class Security:
+    """Zenoh's own protection of the link: user/password authentication, TLS (mutual with a
+    client certificate), and an access-control file. Paths are absolute (resolved against
+    the configuration file's folder)."""
+
+    user: str | None = None  # both sides: who we are
+    password: str | None = None
+    dictionary_file: str | None = None  # the listening side: "user:password" lines it accepts
+    root_ca: str | None = None  # TLS: the CA that signed the other side's certificate
+    cert: str | None = None  # TLS: our certificate and key
+    key: str | None = None
+    mtls: bool = False  # TLS: the listening side asks the connecting one for its certificate too
+    access_control: str | None = None  # a JSON5 file: Zenoh's access_control block
+
+    @property
+    def tls(self) -> bool:
+        """True when TLS certificates are configured."""
+        return self.root_ca is not None
 
 
 @dataclass(frozen=True)
@@ -41,6 +74,8 @@ class Ros2Config:
     joint and topic names, tool messages, and the staleness and speed limits (s, rad/s, m/s)."""
 
     endpoint: str = DEFAULT_ENDPOINT  # where the robot side's Zenoh listens (we connect)
+    listen: tuple[str, ...] = ()  # where the commanding side listens too: nowhere unless asked
+    security: Security = field(default_factory=lambda: Security())
     multicast: bool = False  # Zenoh multicast scouting (off: the endpoint alone)
     keys: str = "ros2dds"  # key expression convention: zenoh-bridge-ros2dds or rmw_zenoh
     namespace: str = ""  # ros2dds: the bridge's namespace option, prefixed to keys
@@ -58,6 +93,7 @@ class Ros2Config:
     objects: bool = True  # subscribe to the scene objects' poses
     contacts: bool = True  # subscribe to the contacts topic (sim-robot publishes it)
     stale_s: float = STATE_STALE.default  # joint state older than this: stop commanding
+    trust_s: float = STATE_TRUST.default  # joint states believed once plausible this long
     hold_s: float = HOLD.default  # then hold (or send zero twists) this long, then go quiet
     connect_timeout_s: float = 10.0  # wait this long for the first trusted joint state
     max_joint_speed: float = JOINT_SPEED.default  # rad/s, as the simulated arm's controller
@@ -88,12 +124,57 @@ def _topic(d: Doc, key: str, default: str | None) -> str | None:
     return v if v.startswith("/") else "/" + v
 
 
+def _security(d: Doc, endpoints: list[str]) -> Security:
+    """The ``security:`` block: every file named must exist (relative to the configuration)."""
+    tls_used = any(e.startswith(("tls/", "quic/")) for e in endpoints)
+    if not d.has("security"):
+        if tls_used:
+            raise d.error("robot (ros2): a tls/ or quic/ endpoint needs security.tls certificates", "endpoint")
+        return Security()
+    sd = d.sub("security")
+    sd.check_keys(["user", "password", "dictionary_file", "tls", "access_control"])
+    base = Path(d.file).parent
+
+    def path(doc: Doc, key: str) -> str | None:
+        if not doc.has(key):
+            return None
+        p = base / doc.string(key)
+        if not p.is_file():
+            raise doc.error(f"{doc.what}.{key}: no such file {str(p)!r}", key)
+        return str(p.resolve())
+
+    user = sd.string("user", None) if sd.has("user") else None
+    password = sd.string("password", None) if sd.has("password") else None
+    if (user is None) != (password is None):
+        raise sd.error("robot (ros2).security: user and password go together", "user" if user else "password")
+    sec = Security(user=user, password=password, dictionary_file=path(sd, "dictionary_file"))
+    if sd.has("tls"):
+        td = sd.sub("tls")
+        td.check_keys(["root_ca", "cert", "key", "mtls"])
+        sec = replace(
+            sec,
+            root_ca=path(td, "root_ca"),
+            cert=path(td, "cert"),
+            key=path(td, "key"),
+            mtls=td.boolean("mtls", False),
+        )
+        if sec.root_ca is None or (sec.cert is None) != (sec.key is None):
+            raise td.error("robot (ros2).security.tls needs root_ca, and cert with key")
+        if not tls_used:
+            raise td.error("robot (ros2).security.tls: the endpoint must be tls/<host>:<port> to use it")
+    elif tls_used:
+        raise sd.error("robot (ros2): a tls/ or quic/ endpoint needs security.tls certificates")
+    return replace(sec, access_control=path(sd, "access_control"))
+
+
 def parse_config(data, file: str, line: int | None = None) -> Ros2Config:
     """A :class:`Ros2Config` from YAML data (a mapping; every field optional)."""
     d = Doc(data or {}, file, "robot (ros2)", line)
     d.check_keys(
         [
             "endpoint",
+            "listen",
+            "security",
             "multicast",
             "keys",
             "namespace",
@@ -108,6 +189,7 @@ def parse_config(data, file: str, line: int | None = None) -> Ros2Config:
             "objects",
             "contacts",
             "stale_s",
+            "trust_s",
             "hold_s",
             "connect_timeout_s",
             "max_joint_speed",
@@ -116,10 +198,14 @@ def parse_config(data, file: str, line: int | None = None) -> Ros2Config:
     )
     c = Ros2Config()
     endpoint = d.string("endpoint", c.endpoint)
-    if not re.match(r"^(tcp|udp|tls|quic|ws|unixsock-stream)/\S+$", endpoint):
+    if not LOCATOR.match(endpoint):
         raise d.error(
             f"robot (ros2).endpoint must be a Zenoh locator like tcp/192.168.1.10:7447, got {endpoint!r}", "endpoint"
         )
+    listen = d.get("listen", [])
+    if not isinstance(listen, list) or not all(isinstance(e, str) and LOCATOR.match(e) for e in listen):
+        raise d.error(f"robot (ros2).listen must be a list of Zenoh locators, got {listen!r}", "listen")
+    security = _security(d, [endpoint, *listen])
     ns = d.string("namespace", "")
     if ns and not re.match(r"^/?[A-Za-z_][A-Za-z0-9_/]*$", ns):
         raise d.error(f"robot (ros2).namespace must be a ROS namespace like /robot1, got {ns!r}", "namespace")
@@ -165,6 +251,8 @@ def parse_config(data, file: str, line: int | None = None) -> Ros2Config:
         raise d.error(f"robot (ros2).stale_s {stale} s is under two control periods at {rate} Hz", "stale_s")
     return Ros2Config(
         endpoint=endpoint,
+        listen=tuple(listen),
+        security=security,
         multicast=d.boolean("multicast", c.multicast),
         keys=d.string("keys", c.keys, choices=KEY_STYLES),
         namespace=ns.strip("/"),
@@ -193,8 +281,6 @@ def load_config(path: str | None = None, endpoint: str | None = None) -> Ros2Con
 
     data: dict = {}
     if path:
-        from pathlib import Path
-
         if not Path(path).exists():
             raise ConfigError("no such robot configuration file", path)
         data = load_yaml(path) or {}

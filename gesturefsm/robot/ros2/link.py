@@ -1,10 +1,11 @@
 """The Zenoh session under both ends of the bridge, and the count of refused samples.
 
-The controller side connects to the endpoint (a robot computer's
-zenoh-bridge-ros2dds listens there); ``sim-robot`` listens on it. Multicast
-scouting is off unless the configuration turns it on, so two programs on one
-machine find each other by the endpoint alone. Peer mode retries the connection
-in the background: either side may start first, or come back after a restart.
+The controller side is a Zenoh client of the endpoint (a robot computer's
+zenoh-bridge-ros2dds routes there) and listens nowhere; ``sim-robot`` is a router
+listening on it. Multicast scouting is off unless the configuration turns it on,
+so two programs on one machine find each other by the endpoint alone. The client
+waits ``connect_timeout_s`` for the robot at the start, and reconnects in the
+background after the robot restarts.
 """
 
 from __future__ import annotations
@@ -34,18 +35,49 @@ def require() -> None:
 
 
 def session_config(cfg: Ros2Config, listen: bool):
-    """The Zenoh config of a peer that listens on (``listen``) or connects to ``cfg.endpoint``."""
+    """The Zenoh config of the side that listens on (``listen``) or connects to ``cfg.endpoint``.
+
+    The connecting side listens on ``cfg.listen`` only (nothing by default: a Zenoh peer
+    otherwise listens on every interface at a random port), and gossip scouting is off on
+    both, so a stranger who reaches one side is never introduced to the other.
+    """
     import zenoh
 
     c = zenoh.Config()
-    c.insert_json5("mode", '"peer"')
+    # the listening side routes, as zenoh-bridge-ros2dds does by default; the others are its
+    # clients: a client never listens, and what one sends reaches the others (robot-echo
+    # beside a run) through the router, never by a connection of their own
+    c.insert_json5("mode", '"router"' if listen else '"client"')
     c.insert_json5("scouting/multicast/enabled", "true" if cfg.multicast else "false")
-    c.insert_json5("listen/endpoints" if listen else "connect/endpoints", json.dumps([cfg.endpoint]))
-    if not listen:
+    c.insert_json5("scouting/gossip/enabled", "false")
+    if listen:
+        c.insert_json5("listen/endpoints", json.dumps([cfg.endpoint, *cfg.listen]))
+    else:
+        if cfg.listen:  # asked for: a peer, which listens there (and only there) too
+            c.insert_json5("mode", '"peer"')
+        c.insert_json5("listen/endpoints", json.dumps(list(cfg.listen)))
+        c.insert_json5("connect/endpoints", json.dumps([cfg.endpoint]))
         # retry quickly: a robot that restarts is back in well under a second, not the default 4 s
         c.insert_json5("connect/retry", '{"period_init_ms": 100, "period_max_ms": 500, "period_increase_factor": 2}')
-        c.insert_json5("connect/timeout_ms", "-1")  # do not fail when the robot is not up yet
-        c.insert_json5("connect/exit_on_failure", "false")
+        # the robot may start after us, but not never: opening fails after connect_timeout_s
+        c.insert_json5("connect/timeout_ms", str(int(cfg.connect_timeout_s * 1000)))
+        c.insert_json5("connect/exit_on_failure", "true")
+    sec = cfg.security
+    if sec.user is not None:
+        c.insert_json5("transport/auth/usrpwd/user", json.dumps(sec.user))
+        c.insert_json5("transport/auth/usrpwd/password", json.dumps(sec.password))
+    if sec.dictionary_file is not None:
+        c.insert_json5("transport/auth/usrpwd/dictionary_file", json.dumps(sec.dictionary_file))
+    if sec.tls:
+        tls = {"root_ca_certificate": sec.root_ca, "enable_mtls": sec.mtls}
+        if sec.cert is not None:
+            side = "listen" if listen else "connect"
+            tls |= {f"{side}_certificate": sec.cert, f"{side}_private_key": sec.key}
+        for k, v in tls.items():
+            c.insert_json5(f"transport/link/tls/{k}", json.dumps(v))
+    if sec.access_control is not None:
+        with open(sec.access_control, encoding="utf-8") as f:
+            c.insert_json5("access_control", f.read())
     return c
 
 
@@ -60,8 +92,13 @@ class Link:
         self.codec = Codec(cfg)
         try:
             self.session = zenoh.open(session_config(cfg, listen))
-        except Exception as e:  # zenoh raises ZError for a bad or busy endpoint
-            raise DeviceError(f"zenoh: cannot {'listen on' if listen else 'connect to'} {cfg.endpoint}: {e}") from None
+        except Exception as e:  # zenoh raises ZError for a bad or busy endpoint, or nobody there
+            if listen:
+                raise DeviceError(f"zenoh: cannot listen on {cfg.endpoint}: {e}") from None
+            raise DeviceError(
+                f"zenoh: nothing answered at {cfg.endpoint} within {cfg.connect_timeout_s:g} s (or it refused our "
+                "credentials): is the robot's zenoh-bridge-ros2dds (or gesturefsm sim-robot --ros2) running?"
+            ) from None
         self.lock = threading.Lock()
         self.received: Counter = Counter()  # topic -> samples taken
         self.rejected: Counter = Counter()  # topic -> samples refused

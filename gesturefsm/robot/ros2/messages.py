@@ -250,6 +250,14 @@ class Codec:
             raise BadMessage("PoseStamped: position not finite")
         return p
 
+    def text(self, text: str) -> bytes:
+        """A ``String`` holding ``text`` (the sim-robot's reset request and its answer)."""
+        return self.encode(self.t[STRING](data=text), STRING)
+
+    def read_text(self, data: bytes) -> str:
+        """The text of a ``String``."""
+        return self.decode(data, STRING).data
+
     def contacts(self, pairs: list[tuple[str, str]]) -> bytes:
         """A ``String`` listing contact pairs as ``link body`` items joined by commas."""
         return self.encode(self.t[STRING](data=",".join(f"{a} {b}" for a, b in pairs)), STRING)

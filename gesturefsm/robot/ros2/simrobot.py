@@ -3,11 +3,15 @@
 It listens on the configured endpoint (where a robot computer's
 zenoh-bridge-ros2dds would), takes commands in all three styles and the tool on
 their configured topics, and publishes ``JointState``, each scene object's
-``PoseStamped`` and the contacts. It steps its physics when a command arrives,
-on the thread that received it, and publishes the state at once (as a
-ros2_control loop applies the newest command at its next update), and at the
-control rate on its own when none comes, so the world goes on and the state keeps
-coming. Malformed or wrongly-typed commands are counted and never applied.
+``PoseStamped`` and the contacts. Its physics runs on its own clock: one step a
+control period, however many commands arrive (a flood of them only replaces the
+newest target). A command arriving when a step is due is stepped at once, on the
+thread that received it, and the state published (as a ros2_control loop applies
+the newest command at its next update); otherwise the loop steps on schedule, so
+the world goes on and the state keeps coming. Malformed or wrongly-typed commands,
+and positions beyond the joint limits, are counted and never applied. A reset
+request (``topics.reset``, sent by the ``ros2`` backend as a run starts) puts the arm
+home and every object back where the scene has it, then answers on ``<reset>/done``.
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ import numpy as np
 from gesturefsm.robot.ros2.backend import object_topics
 from gesturefsm.robot.ros2.config import Ros2Config
 from gesturefsm.robot.ros2.link import Link
-from gesturefsm.robot.ros2.messages import FLOAT64_ARRAY, JOINT_STATE, POSE, STRING, TRAJECTORY, TWIST
+from gesturefsm.robot.ros2.messages import FLOAT64_ARRAY, JOINT_STATE, POSE, STRING, TRAJECTORY, TWIST, BadMessage
 from gesturefsm.robot.scene import Drawer, Scene
 
 TWIST_TIMEOUT_S = 0.1  # a twist older than this is no longer applied (MoveIt Servo's timeout, shortened)
@@ -35,6 +39,7 @@ class Received:
     target: np.ndarray | None = None
     twist: tuple[np.ndarray, np.ndarray, float] | None = None  # linear, angular (base frame, SI), time
     tool: bool | None = None
+    reset: str | None = None  # the nonce of a reset request not yet served
     log: list = field(default_factory=list)  # (style, decoded value) when recording
 
 
@@ -59,6 +64,10 @@ class SimRobot:
         self._serving = False
         self.steps = 0
         self.target = self.sim.q()
+        self._t0 = time.monotonic()  # the physics clock's origin: step k is due at t0 + k periods
+        from gesturefsm.robot.model import joint_limits
+
+        self.limits = joint_limits()
         c, t = self.codec, cfg.topic
         if t("position"):
             self.link.subscribe(t("position"), FLOAT64_ARRAY, c.read_position, lambda q: self._take("position", q))
@@ -68,6 +77,9 @@ class SimRobot:
             self.link.subscribe(t("twist"), TWIST, c.read_twist, lambda v: self._take("twist", v))
         if t("tool"):
             self.link.subscribe(t("tool"), cfg.tool_type, c.read_tool, lambda v: self._take("tool", v))
+        if t("reset"):
+            self.link.subscribe(t("reset"), STRING, c.read_text, lambda v: self._take("reset", v))
+            self._pub_reset = self.link.publisher(t("reset") + "/done", STRING, must_arrive=True)
         self._pub_state = self.link.publisher(t("joint_states"), JOINT_STATE)
         self._pub_contacts = self.link.publisher(t("contacts"), STRING) if t("contacts") else None
         self._pub_objects = {
@@ -75,8 +87,30 @@ class SimRobot:
             for topic, spec in (object_topics(scene, cfg).items() if t("objects") else [])
         }
 
+    def _within_limits(self, q: np.ndarray, what: str) -> None:
+        """Refuse (:class:`BadMessage`) joints beyond the arm's limits: never clamped, never applied."""
+        lim = self.limits
+        out = (q < lim.lower) | (q > lim.upper)
+        if out.any():
+            j = int(np.argmax(out))
+            raise BadMessage(
+                f"{what}: {self.cfg.joints[j]} = {q[j]:.3f} rad, beyond its limits [{lim.lower[j]:.3f}, {lim.upper[j]:.3f}]"
+            )
+
+    def _due(self, now: float) -> bool:
+        """True when the physics clock allows a step now: at most one step ahead of the wall
+        clock, however many commands arrive (their jitter needs the one)."""
+        return self.steps < (now - self._t0) / self.cfg.period + 1
+
     def _take(self, style: str, value) -> None:
+        if style == "position":
+            self._within_limits(value, "Float64MultiArray")
+        elif style == "trajectory":
+            self._within_limits(value[0], "JointTrajectory")
         with self._lock:
+            if style == "reset":
+                self.rx.reset = value  # served by the next step, never logged as a command
+                return
             if self.record:
                 self.rx.log.append((style, value))
             if style == "position":
@@ -91,9 +125,10 @@ class SimRobot:
             else:
                 self.rx.tool = value
         if style != "tool":
-            # step here, on the arrival thread: no hand-over to the loop between command and state
+            # step here, on the arrival thread, when a step is due: no hand-over to the loop
+            # between command and state, and never more steps than the clock allows
             with self._step_lock:
-                if not self._serving:
+                if not self._serving or not self._due(time.monotonic()):
                     return
                 self.step()
             self._wake.set()
@@ -108,6 +143,13 @@ class SimRobot:
             target, self.rx.target = self.rx.target, None
             twist = self.rx.twist
             tool, self.rx.tool = self.rx.tool, None
+            reset, self.rx.reset = self.rx.reset, None
+        if reset is not None:
+            self.sim.reset()  # the arm home, the objects back, the tool off: as a sim run starts
+            self.target = self.sim.q()
+            self.rx.twist = None
+            self._pub_reset(self.codec.text(reset))
+            target = twist = tool = None
         if tool is True:
             self.sim.attach()
         elif tool is False:
@@ -152,22 +194,28 @@ class SimRobot:
         end = None if seconds is None else time.monotonic() + seconds
         with self._step_lock:
             self.publish()
+            self._t0, self.steps = time.monotonic(), 0
         self._serving = True
         if ready is not None:
             ready()
-        deadline = time.monotonic() + period
         while not self._stop.is_set() and (end is None or time.monotonic() < end):
-            woke = self._wake.wait(max(0.0, deadline - time.monotonic()))
+            # a command that arrives in time steps the world itself; one that came early waits
+            # here until the clock allows it; without any, the world goes on a period behind
+            with self._lock:
+                pending = self.rx.target is not None or self.rx.reset is not None
+            due = self._t0 + (self.steps - 1 if pending else self.steps + 1) * period
+            self._wake.wait(max(0.0, due - time.monotonic()))
             self._wake.clear()
-            now = time.monotonic()
-            if woke:
-                # a command stepped the world: while they come they drive it (with half a period
-                # of slack for their jitter); without them it goes on at the control rate
-                deadline = now + 1.5 * period
-            elif now >= deadline:
-                with self._step_lock:
+            with self._step_lock:
+                now = time.monotonic()
+                with self._lock:
+                    pending = self.rx.target is not None or self.rx.reset is not None
+                behind = self.steps <= (now - self._t0) / period - 1
+                if (pending and self._due(now)) or behind:
                     self.step()
-                deadline = now + period
+                if self.steps < (now - self._t0) / period - 2:
+                    # far behind (the process was starved): skip the lost time, never catch up in a burst
+                    self._t0 = now - (self.steps + 1) * period
         self._serving = False
 
     def stop(self) -> None:

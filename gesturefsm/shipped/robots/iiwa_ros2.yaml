@@ -10,6 +10,7 @@ topics:
   trajectory: /iiwa_arm_controller/joint_trajectory
   twist: /servo_node/delta_twist_cmds
   tool: /tool/command
+  reset: null                 # a real arm: no sim-robot to reset
 base_frame: iiwa_base         # its servo's robot_link_command_frame
 twist: {units: unitless, linear: 0.2, angular: 0.4}   # iiwa_moveit2_servo_config.yaml
 # iiwa_ros2's controllers time out after 0.1 s without a command: ours stops well inside that

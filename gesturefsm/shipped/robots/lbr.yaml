@@ -16,11 +16,18 @@ topics:
   twist: /lbr/servo_node/delta_twist_cmds
   tool: /lbr/tool/command       # your suction or gripper driver's topic
   contacts: /gesturefsm/contacts   # only sim-robot publishes this: leave it, or null
+  reset: /gesturefsm/reset         # only sim-robot answers it (a run starts afresh); a real arm: null
   objects: /objects/{name}/pose    # one PoseStamped per scene object (mocap, perception), base frame
 base_frame: lbr_link_0
 twist: {units: unitless, linear: 0.2, angular: 0.2}   # as lbr_bringup's moveit_servo.yaml
 tool: {type: std_msgs/msg/Bool}
 stale_s: 0.2          # joint state older than this: stop commanding
+trust_s: 0.3          # joint states believed once plausible this long without a break
 hold_s: 0.1           # then repeat the last command (zero twists) this long, then go quiet
-max_joint_speed: 1.5  # rad/s, our limit on top of the robot's
-max_tool_speed: 0.25  # m/s
+max_joint_speed: 1.5  # rad/s, our limit on top of the robot's (at most pi)
+max_tool_speed: 0.25  # m/s (at most 1.0; gesturefsm/safety_limits.py has every bound)
+# listen: []          # where this side listens too: nowhere by default (it connects to endpoint)
+# security:           # Zenoh's own authentication and TLS: docs/safety.md
+#   user: gesturefsm
+#   password: change-me
+#   tls: {root_ca: ca.pem, cert: client.pem, key: client.key, mtls: true}
