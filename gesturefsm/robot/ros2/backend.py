@@ -177,6 +177,7 @@ class Ros2Robot:
 
         self.link.subscribe(cfg.topic("reset") + "/done", STRING, codec.read_text, answer)
         put = self.link.publisher(cfg.topic("reset"), STRING, must_arrive=True)
+        prior = self._fault  # a fault before the reset is still the run's to report
         end = self.clock() + RESET_WAIT_S
         while not done.is_set():
             if self.clock() > end:
@@ -186,7 +187,7 @@ class Ros2Robot:
         with self._lock:
             # the arm was put home: a jump a fresh guard must not hold against it
             self.guard = StateGuard(cfg.joints, self.limits.lower, self.limits.upper, cfg.max_joint_speed, cfg.trust_s)
-            self._fault = None
+            self._fault = prior
             self._got_state.clear()
         if not self._got_state.wait(cfg.connect_timeout_s):
             self.link.close()
