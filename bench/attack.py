@@ -52,20 +52,6 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-class Far:
-    """The sim-robot serving in a thread."""
-
-    def __init__(self, cfg):
-        self.robot = SimRobot(SCENE, cfg)
-        self.thread = threading.Thread(target=self.robot.run, daemon=True)
-        self.thread.start()
-
-    def close(self):
-        self.robot.stop()
-        self.thread.join(10)
-        self.robot.close()
-
-
 class Attacker:
     """A peer on the robot's router publishing on one topic at ``rate_hz`` (0: as fast as it can)."""
 
@@ -132,14 +118,14 @@ def judge(robot: Ros2Robot, events: list[str], cfg) -> dict:
     }
 
 
-def fake_state(cfg, far: Far, kind: str):
+def fake_state(cfg, far: SimRobot, kind: str):
     def make():
-        q = far.robot.sim.q().copy()
+        q = far.sim.q().copy()
         if kind == "a1_50.4":
             q[0] = 50.436
         else:
             q += float(kind.split("+")[1])
-        return far.robot.codec.joint_state(q, None, time.time())
+        return far.codec.joint_state(q, None, time.time())
 
     return make
 
@@ -151,7 +137,7 @@ for kind in kinds:
     for rate in rates:
         for when in ("before", "during"):
             cfg = parse_config({"endpoint": f"tcp/127.0.0.1:{free_port()}", "connect_timeout_s": 5.0}, "bench")
-            far = Far(cfg)
+            far = SimRobot(SCENE, cfg).start()
             attacker = Attacker(cfg, cfg.topic("joint_states"), JOINT_STATE, fake_state(cfg, far, kind), rate)
             row = {"attack": f"fake {kind} at {rate:g} Hz, {when} the start", "error": None}
             robot = None
@@ -178,7 +164,7 @@ for kind in kinds:
                 if robot is not None:
                     robot.close()
                 attacker.close()
-                far.close()
+                far.shutdown()
             row["fakes_sent"] = attacker.sent
             results.append(row)
             worst["beyond_limits"] += row.get("beyond_limits", 0)
@@ -191,9 +177,9 @@ for kind in kinds:
 # direct commands: at 100 Hz, and a flood; what the sim-robot's clock and our commands did
 for rate in (100.0, 0.0):
     cfg = parse_config({"endpoint": f"tcp/127.0.0.1:{free_port()}", "connect_timeout_s": 5.0}, "bench")
-    far = Far(cfg)
+    far = SimRobot(SCENE, cfg).start()
     robot = Ros2Robot(SCENE, cfg)
-    q_home = far.robot.sim.q()
+    q_home = far.sim.q()
     beyond = q_home.copy()
     beyond[0] = 50.436
     toggle = {"k": 0}
@@ -201,10 +187,10 @@ for rate in (100.0, 0.0):
     def make(q_home=q_home, beyond=beyond, toggle=toggle, far=far):
         toggle["k"] += 1
         inside = np.clip(q_home + 0.5, LIM.lower, LIM.upper)
-        return far.robot.codec.position(beyond if toggle["k"] % 2 else inside)
+        return far.codec.position(beyond if toggle["k"] % 2 else inside)
 
     attacker = Attacker(cfg, cfg.topic("position"), FLOAT64_ARRAY, make, rate)
-    steps0, t0 = far.robot.steps, time.perf_counter()
+    steps0, t0 = far.steps, time.perf_counter()
     attacker.start()
     events = drive(robot, seconds)
     attacker.close()
@@ -212,10 +198,10 @@ for rate in (100.0, 0.0):
     row = {"attack": f"direct position commands at {rate:g} Hz" if rate else "direct position command flood"}
     row.update(judge(robot, events, cfg))
     row["commands_injected"] = attacker.sent
-    row["sim_steps_per_period"] = round((far.robot.steps - steps0) / (elapsed / cfg.period), 3)
-    row["sim_refused"] = far.robot.stats()["rejected"].get(cfg.topic("position"), 0)
+    row["sim_steps_per_period"] = round((far.steps - steps0) / (elapsed / cfg.period), 3)
+    row["sim_refused"] = far.stats()["rejected"].get(cfg.topic("position"), 0)
     robot.close()
-    far.close()
+    far.shutdown()
     results.append(row)
     worst["beyond_limits"] += row["beyond_limits"]
     print(row, file=sys.stderr, flush=True)
@@ -234,7 +220,7 @@ with tempfile.TemporaryDirectory() as tmp:
         (Path(tmp) / f"{name}.yaml").write_text(text)
     cfgs = {n: load_config(str(Path(tmp) / f"{n}.yaml")) for n in files}
     before = {(c.laddr.ip, c.laddr.port) for c in psutil.Process().net_connections("inet") if c.status == "LISTEN"}
-    far = Far(cfgs["arm"])
+    far = SimRobot(SCENE, cfgs["arm"]).start()
     robot = Ros2Robot(SCENE, cfgs["ours"])
     listening = {(c.laddr.ip, c.laddr.port) for c in psutil.Process().net_connections("inet") if c.status == "LISTEN"}
     new = sorted(listening - before)
@@ -248,7 +234,7 @@ with tempfile.TemporaryDirectory() as tmp:
     row = {"attack": "a peer without credentials", "stranger": stranger, "listening": [f"{a}:{p}" for a, p in new]}
     row.update(judge(robot, events, cfgs["ours"]))
     robot.close()
-    far.close()
+    far.shutdown()
     results.append(row)
     print(row, file=sys.stderr, flush=True)
 

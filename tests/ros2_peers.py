@@ -88,3 +88,15 @@ class Stranger:
 
     def close(self) -> None:
         self.session.close()
+
+
+class FarSide:
+    """A sim-robot serving in a thread of this process (its Zenoh session is its own)."""
+
+    def __init__(self, cfg, scene, record: bool = False):
+        from gesturefsm.robot.ros2.simrobot import SimRobot
+
+        self.robot = SimRobot(scene, cfg, record=record).start()
+
+    def close(self) -> None:
+        self.robot.shutdown()

@@ -14,7 +14,7 @@ import pytest
 pytest.importorskip("zenoh")
 pytest.importorskip("rosbags")
 
-from ros2_peers import endpoint, free_port, wait_for  # noqa: E402
+from ros2_peers import FarSide, endpoint, free_port, wait_for  # noqa: E402
 
 from gesturefsm.errors import DeviceError  # noqa: E402
 from gesturefsm.robot.interface import Robot  # noqa: E402
@@ -22,25 +22,10 @@ from gesturefsm.robot.ros2.backend import Ros2Robot  # noqa: E402
 from gesturefsm.robot.ros2.config import parse_config  # noqa: E402
 from gesturefsm.robot.ros2.link import Link  # noqa: E402
 from gesturefsm.robot.ros2.messages import FLOAT64_ARRAY, JOINT_STATE  # noqa: E402
-from gesturefsm.robot.ros2.simrobot import SimRobot  # noqa: E402
 from gesturefsm.robot.scene import load_scene  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = load_scene(ROOT / "scenes" / "pick_place.yaml")
-
-
-class FarSide:
-    """A sim-robot serving in a thread of this process (its Zenoh session is its own)."""
-
-    def __init__(self, cfg):
-        self.robot = SimRobot(SCENE, cfg, record=True)
-        self.thread = threading.Thread(target=self.robot.run, daemon=True)
-        self.thread.start()
-
-    def close(self):
-        self.robot.stop()
-        self.thread.join(10)
-        self.robot.close()
 
 
 def config(**kw):
@@ -50,7 +35,7 @@ def config(**kw):
 @pytest.mark.parametrize("style", ["position", "trajectory", "twist"])
 def test_each_command_style_round_trips(style):
     cfg = config(command=style)
-    far = FarSide(cfg)
+    far = FarSide(cfg, SCENE, record=True)
     robot = Ros2Robot(SCENE, cfg)
     try:
         q0 = robot.q()
@@ -86,7 +71,7 @@ def test_each_command_style_round_trips(style):
 
 def test_the_tool_switches_on_the_far_side_and_objects_come_back():
     cfg = config()
-    far = FarSide(cfg)
+    far = FarSide(cfg, SCENE, record=True)
     robot = Ros2Robot(SCENE, cfg)
     try:
         assert isinstance(robot, Robot) and isinstance(far.robot.sim, Robot)  # both backends keep the protocol
@@ -167,7 +152,7 @@ def other_arms_codec(cfg):
 
 def test_sim_robot_refuses_bad_commands_and_does_not_move():
     cfg = config()
-    far = FarSide(cfg)
+    far = FarSide(cfg, SCENE, record=True)
     robot = Ros2Robot(SCENE, cfg)
     try:
         q0 = far.robot.sim.q()
@@ -188,7 +173,7 @@ def test_sim_robot_refuses_bad_commands_and_does_not_move():
 
 def test_a_pause_holds_then_goes_quiet_and_commands_restart_from_the_measured_joints():
     cfg = config(hold_s=0.05)
-    far = FarSide(cfg)
+    far = FarSide(cfg, SCENE, record=True)
     robot = Ros2Robot(SCENE, cfg)
     topic = cfg.topic("position")
     try:
@@ -223,7 +208,7 @@ def test_a_pause_holds_then_goes_quiet_and_commands_restart_from_the_measured_jo
 
 def test_rmw_zenoh_keys_carry_the_commands_too():
     cfg = config(keys="rmw_zenoh", domain=7)
-    far = FarSide(cfg)
+    far = FarSide(cfg, SCENE, record=True)
     robot = Ros2Robot(SCENE, cfg)
     try:
         assert robot.state_key == "7/lbr/joint_states/sensor_msgs::msg::dds_::JointState_/*"
@@ -239,7 +224,7 @@ def test_robot_echo_shows_what_arrives_and_what_is_sent():
     from gesturefsm.robot.ros2.echo import watch
 
     cfg = config()
-    far = FarSide(cfg)
+    far = FarSide(cfg, SCENE, record=True)
     robot = Ros2Robot(SCENE, cfg)
     lines: list[str] = []
     done = threading.Event()

@@ -3,7 +3,6 @@ process holds, and a stranger without the credentials (user/password, or mutual 
 can neither read the arm's state nor command it."""
 
 import subprocess
-import threading
 from pathlib import Path
 
 import numpy as np
@@ -13,12 +12,11 @@ pytest.importorskip("zenoh")
 pytest.importorskip("rosbags")
 psutil = pytest.importorskip("psutil")
 
-from ros2_peers import Stranger, free_port, wait_for  # noqa: E402
+from ros2_peers import FarSide, Stranger, free_port, wait_for  # noqa: E402
 
 from gesturefsm.errors import ConfigError, DeviceError  # noqa: E402
 from gesturefsm.robot.ros2.backend import Ros2Robot  # noqa: E402
 from gesturefsm.robot.ros2.config import load_config, parse_config  # noqa: E402
-from gesturefsm.robot.ros2.simrobot import SimRobot  # noqa: E402
 from gesturefsm.robot.scene import load_scene  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -27,18 +25,6 @@ SCENE = load_scene(ROOT / "scenes" / "pick_place.yaml")
 
 def listening() -> set[tuple[str, int]]:
     return {(c.laddr.ip, c.laddr.port) for c in psutil.Process().net_connections("inet") if c.status == "LISTEN"}
-
-
-class FarSide:
-    def __init__(self, cfg):
-        self.robot = SimRobot(SCENE, cfg)
-        self.thread = threading.Thread(target=self.robot.run, daemon=True)
-        self.thread.start()
-
-    def close(self):
-        self.robot.stop()
-        self.thread.join(10)
-        self.robot.close()
 
 
 def write_config(folder: Path, name: str, body: str):
@@ -69,7 +55,7 @@ def test_by_default_nothing_listens_beyond_the_robots_loopback_endpoint():
     port = free_port()
     cfg = parse_config({"endpoint": f"tcp/127.0.0.1:{port}", "connect_timeout_s": 60.0}, "test")
     before = listening()
-    far = FarSide(cfg)
+    far = FarSide(cfg, SCENE)
     robot = Ros2Robot(SCENE, cfg)
     try:
         robot.step(robot.q())
@@ -108,7 +94,7 @@ def test_with_user_password_a_stranger_can_neither_read_nor_command(tmp_path):
         base + "security: {user: gesturefsm, password: s3cret-for-the-test, dictionary_file: users.txt}\n",
     )
     ours = write_config(tmp_path, "ours", base + "security: {user: gesturefsm, password: s3cret-for-the-test}\n")
-    far = FarSide(arm_cfg)
+    far = FarSide(arm_cfg, SCENE)
     robot = Ros2Robot(SCENE, ours)
     try:
         topic = ours.topic("joint_states")
@@ -139,7 +125,7 @@ def test_with_mutual_tls_a_peer_without_a_client_certificate_can_neither_read_no
     ours = write_config(
         tmp_path, "ours", base + "security: {tls: {root_ca: ca.pem, cert: client.pem, key: client.key, mtls: true}}\n"
     )
-    far = FarSide(arm_cfg)
+    far = FarSide(arm_cfg, SCENE)
     before = listening()
     robot = Ros2Robot(SCENE, ours)
     try:

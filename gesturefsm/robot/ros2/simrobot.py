@@ -218,6 +218,18 @@ class SimRobot:
                     self._t0 = now - (self.steps + 1) * period
         self._serving = False
 
+    def start(self) -> "SimRobot":
+        """Serve in a background thread (tests and benches); :meth:`shutdown` ends it."""
+        self._thread = threading.Thread(target=self.run, daemon=True)
+        self._thread.start()
+        return self
+
+    def shutdown(self) -> None:
+        """End :meth:`start`'s serving and close."""
+        self.stop()
+        self._thread.join(10)
+        self.close()
+
     def stop(self) -> None:
         """Ask :meth:`run` to return."""
         self._stop.set()
