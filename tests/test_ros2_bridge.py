@@ -256,3 +256,34 @@ def test_robot_echo_shows_what_arrives_and_what_is_sent():
     finally:
         robot.close()
         far.close()
+
+
+def test_each_run_resets_the_sim_robot_so_a_second_one_starts_afresh():
+    cfg = config()
+    far = FarSide(cfg, SCENE)
+    home = far.robot.sim.q()
+    sim = far.robot.sim
+    try:
+        first = Ros2Robot(SCENE, cfg)
+        goal = first.q() + 0.2
+
+        def moved_away() -> bool:
+            first.step(goal)
+            return np.abs(far.robot.sim.q() - home).max() > 0.05
+
+        wait_for(moved_away, what="the arm moved away")
+        with far.robot._step_lock:  # the box carried off, as a run that placed it leaves it
+            sim.p.resetBasePositionAndOrientation(
+                sim.bodies["box_a"], [0.3, 0.3, 0.025], [0, 0, 0, 1], physicsClientId=sim.cid
+            )
+        first.close()
+        second = Ros2Robot(SCENE, cfg)
+        try:
+            assert np.abs(second.q() - home).max() < 0.02  # trusted only after the reset's jump home
+            assert np.allclose(far.robot.sim.box_position("box_a"), SCENE.objects()["box_a"].position, atol=0.01)
+            second.step(second.q())
+            assert not second.events()  # the jump home was the reset's, not a fault
+        finally:
+            second.close()
+    finally:
+        far.close()
