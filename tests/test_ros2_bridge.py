@@ -14,7 +14,7 @@ import pytest
 pytest.importorskip("zenoh")
 pytest.importorskip("rosbags")
 
-from ros2_peers import endpoint, free_port, wait_for  # noqa: E402
+from ros2_peers import FarSide, endpoint, free_port, wait_for  # noqa: E402
 
 from gesturefsm.errors import DeviceError  # noqa: E402
 from gesturefsm.robot.interface import Robot  # noqa: E402
@@ -22,25 +22,10 @@ from gesturefsm.robot.ros2.backend import Ros2Robot  # noqa: E402
 from gesturefsm.robot.ros2.config import parse_config  # noqa: E402
 from gesturefsm.robot.ros2.link import Link  # noqa: E402
 from gesturefsm.robot.ros2.messages import FLOAT64_ARRAY, JOINT_STATE  # noqa: E402
-from gesturefsm.robot.ros2.simrobot import SimRobot  # noqa: E402
 from gesturefsm.robot.scene import load_scene  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = load_scene(ROOT / "scenes" / "pick_place.yaml")
-
-
-class FarSide:
-    """A sim-robot serving in a thread of this process (its Zenoh session is its own)."""
-
-    def __init__(self, cfg):
-        self.robot = SimRobot(SCENE, cfg, record=True)
-        self.thread = threading.Thread(target=self.robot.run, daemon=True)
-        self.thread.start()
-
-    def close(self):
-        self.robot.stop()
-        self.thread.join(10)
-        self.robot.close()
 
 
 def config(**kw):
@@ -50,7 +35,7 @@ def config(**kw):
 @pytest.mark.parametrize("style", ["position", "trajectory", "twist"])
 def test_each_command_style_round_trips(style):
     cfg = config(command=style)
-    far = FarSide(cfg)
+    far = FarSide(cfg, SCENE, record=True)
     robot = Ros2Robot(SCENE, cfg)
     try:
         q0 = robot.q()
@@ -86,7 +71,7 @@ def test_each_command_style_round_trips(style):
 
 def test_the_tool_switches_on_the_far_side_and_objects_come_back():
     cfg = config()
-    far = FarSide(cfg)
+    far = FarSide(cfg, SCENE, record=True)
     robot = Ros2Robot(SCENE, cfg)
     try:
         assert isinstance(robot, Robot) and isinstance(far.robot.sim, Robot)  # both backends keep the protocol
@@ -106,11 +91,21 @@ def test_no_joint_state_means_no_robot_and_a_clear_error():
     cfg = config(connect_timeout_s=0.5)
     with pytest.raises(
         DeviceError,
-        match=r"no sensor_msgs/msg/JointState on /lbr/joint_states \(Zenoh key "
-        r"lbr/joint_states\) within 0.5 s from tcp/127.0.0.1:\d+: is the "
+        match=r"zenoh: nothing answered at tcp/127.0.0.1:\d+ within 0.5 s \(or it refused our credentials\): is the "
         r"robot's zenoh-bridge-ros2dds \(or gesturefsm sim-robot --ros2\) running",
     ):
         Ros2Robot(SCENE, cfg)
+    arm = Link(cfg, listen=True)  # something answers, but no arm publishes
+    try:
+        with pytest.raises(
+            DeviceError,
+            match=r"no sensor_msgs/msg/JointState on /lbr/joint_states \(Zenoh key "
+            r"lbr/joint_states\) within 0.5 s from tcp/127.0.0.1:\d+: is the "
+            r"robot's zenoh-bridge-ros2dds \(or gesturefsm sim-robot --ros2\) running",
+        ):
+            Ros2Robot(SCENE, cfg)
+    finally:
+        arm.close()
 
 
 def test_malformed_and_wrongly_typed_samples_are_counted_and_never_applied():
@@ -132,7 +127,7 @@ def test_malformed_and_wrongly_typed_samples_are_counted_and_never_applied():
     try:
         stop.set()
         t.join()
-        good = good + 0.1  # the last good one: once here, all before it are
+        good = good + 0.01  # the last good one (a plausible move): once here, all before it are
         state(c.joint_state(good))
         wait_for(lambda: np.array_equal(robot.q(), good), what="the last good state")
         n0 = robot.link.stats()["received"][cfg.topic("joint_states")]
@@ -157,7 +152,7 @@ def other_arms_codec(cfg):
 
 def test_sim_robot_refuses_bad_commands_and_does_not_move():
     cfg = config()
-    far = FarSide(cfg)
+    far = FarSide(cfg, SCENE, record=True)
     robot = Ros2Robot(SCENE, cfg)
     try:
         q0 = far.robot.sim.q()
@@ -178,7 +173,7 @@ def test_sim_robot_refuses_bad_commands_and_does_not_move():
 
 def test_a_pause_holds_then_goes_quiet_and_commands_restart_from_the_measured_joints():
     cfg = config(hold_s=0.05)
-    far = FarSide(cfg)
+    far = FarSide(cfg, SCENE, record=True)
     robot = Ros2Robot(SCENE, cfg)
     topic = cfg.topic("position")
     try:
@@ -213,7 +208,7 @@ def test_a_pause_holds_then_goes_quiet_and_commands_restart_from_the_measured_jo
 
 def test_rmw_zenoh_keys_carry_the_commands_too():
     cfg = config(keys="rmw_zenoh", domain=7)
-    far = FarSide(cfg)
+    far = FarSide(cfg, SCENE, record=True)
     robot = Ros2Robot(SCENE, cfg)
     try:
         assert robot.state_key == "7/lbr/joint_states/sensor_msgs::msg::dds_::JointState_/*"
@@ -229,7 +224,7 @@ def test_robot_echo_shows_what_arrives_and_what_is_sent():
     from gesturefsm.robot.ros2.echo import watch
 
     cfg = config()
-    far = FarSide(cfg)
+    far = FarSide(cfg, SCENE, record=True)
     robot = Ros2Robot(SCENE, cfg)
     lines: list[str] = []
     done = threading.Event()
@@ -237,11 +232,14 @@ def test_robot_echo_shows_what_arrives_and_what_is_sent():
         t = threading.Thread(target=lambda: watch(cfg, SCENE, 600.0, lines.append, min_interval_s=0.0, stop=done))
         t.start()
         wait_for(lambda: any(x.startswith("<- /lbr/joint_states: q [") for x in lines), what="a joint state shown")
-        robot.step(robot.q() + 0.01)
-        wait_for(
-            lambda: any(x.startswith("-> /lbr/forward_position_controller/commands: q [") for x in lines),
-            what="a command shown",
-        )
+
+        def command_shown() -> bool:
+            # a command a tick, as a run sends them: those before the echo's subscription has
+            # reached the robot's router are not forwarded to it
+            robot.step(robot.q() + 0.01)
+            return any(x.startswith("-> /lbr/forward_position_controller/commands: q [") for x in lines)
+
+        wait_for(command_shown, what="a command shown", poll=0.05)
 
         def switch_on() -> bool:
             # The tool is switched once, not streamed: one put before the echo's late
@@ -257,4 +255,35 @@ def test_robot_echo_shows_what_arrives_and_what_is_sent():
         assert any(x.startswith("<- /objects/box_a/pose: at [+0.5500 -0.2000 +0.0250]") for x in lines)
     finally:
         robot.close()
+        far.close()
+
+
+def test_each_run_resets_the_sim_robot_so_a_second_one_starts_afresh():
+    cfg = config()
+    far = FarSide(cfg, SCENE)
+    home = far.robot.sim.q()
+    sim = far.robot.sim
+    try:
+        first = Ros2Robot(SCENE, cfg)
+        goal = first.q() + 0.2
+
+        def moved_away() -> bool:
+            first.step(goal)
+            return np.abs(far.robot.sim.q() - home).max() > 0.05
+
+        wait_for(moved_away, what="the arm moved away")
+        with far.robot._step_lock:  # the box carried off, as a run that placed it leaves it
+            sim.p.resetBasePositionAndOrientation(
+                sim.bodies["box_a"], [0.3, 0.3, 0.025], [0, 0, 0, 1], physicsClientId=sim.cid
+            )
+        first.close()
+        second = Ros2Robot(SCENE, cfg)
+        try:
+            assert np.abs(second.q() - home).max() < 0.02  # trusted only after the reset's jump home
+            assert np.allclose(far.robot.sim.box_position("box_a"), SCENE.objects()["box_a"].position, atol=0.01)
+            second.step(second.q())
+            assert not second.events()  # the jump home was the reset's, not a fault
+        finally:
+            second.close()
+    finally:
         far.close()
