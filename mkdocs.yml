@@ -34,6 +34,7 @@ nav:
       - The camera: camera.md
       - Dynamic gestures: dynamic.md
       - A real arm over ROS 2: ros2.md
+      - Safety with a real arm: safety.md
   - Reference:
       - Command line: reference/cli.md
       - Gesture files: reference/gestures.md

@@ -42,7 +42,7 @@ DEFAULT_TOPICS = {
     "objects": "/objects/{name}/pose",
 }
 RESET_WAIT_S = 2.0  # a reset request unanswered this long: no sim-robot there (a real arm is never reset)
-DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"  # zenoh-bridge-ros2dds's default port, on this machine
+DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"  # zenoh-bridge-ros2dds's default port, on the same computer
 LOCATOR = re.compile(r"^(tcp|udp|tls|quic|ws|unixsock-stream)/\S+$")
 _NAME = re.compile(r"^/?[A-Za-z_~{][A-Za-z0-9_/{}]*$")
 
