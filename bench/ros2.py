@@ -26,7 +26,7 @@ from benchlib import bench_parser, emit
 from gesturefsm.machine.drive import drive
 from gesturefsm.robot.interface import RobotSpec, open_robot
 from gesturefsm.scenario.criteria import Watch
-from gesturefsm.scenario.runner import make_engine, make_operator
+from gesturefsm.pipeline import PipelineSpec, build
 from gesturefsm.scenario.spec import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -99,11 +99,11 @@ for run in range(args.runs):
             continue
 
         # 2. the scenario through it, at real time: recognition, the machine, IK in the same process
-        engine = make_engine(sc, robot=spec(ep))
+        pipe = build(PipelineSpec(scenario=sc, robot=spec(ep)))
+        engine, operator, frames_until, finished = pipe.engine, pipe.operator, pipe.frames_until, pipe.finished
         robot = engine.sim
         watch = Watch(engine)
         engine.observers.append(watch)
-        operator, frames_until, finished = make_operator(sc)
         done = {"for": 0.0}
 
         def stop(tick, done=done, robot=robot, finished=finished) -> bool:

@@ -22,7 +22,8 @@ from gesturefsm.robot.ros2.config import parse_config  # noqa: E402
 from gesturefsm.robot.ros2.simrobot import SimRobot  # noqa: E402
 from gesturefsm.machine.drive import drive  # noqa: E402
 from gesturefsm.scenario.criteria import Watch  # noqa: E402
-from gesturefsm.scenario.runner import make_engine, make_operator, run  # noqa: E402
+from gesturefsm.pipeline import PipelineSpec, build  # noqa: E402
+from gesturefsm.scenario.runner import run  # noqa: E402
 from gesturefsm.scenario.spec import load_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -54,11 +55,11 @@ def test_a_sim_robot_killed_mid_run_makes_the_bridge_hold_report_stale_and_resum
     sc = load_scenario(PICK_PLACE)
     port = free_port()
     proc = start_sim_robot(port, log=tmp_path / "first.log")
-    engine = make_engine(sc, robot=ros2(port))
+    pipe = build(PipelineSpec(scenario=sc, robot=ros2(port)))
+    engine, operator, frames_until = pipe.engine, pipe.operator, pipe.frames_until
     robot = engine.sim
     cfg = robot.cfg
     topic = cfg.topic(cfg.command)
-    operator, frames_until, _ = make_operator(sc)
     try:
         drive(engine, frames_until, 2.0, operator, realtime=True)  # on its way to the box
         moving = robot.commands_sent
@@ -100,16 +101,18 @@ def test_without_object_poses_or_contacts_those_criteria_cannot_be_checked():
     far = SimRobot(sc.scene, cfg)
     thread = threading.Thread(target=far.run, daemon=True)
     thread.start()
-    engine = make_engine(
-        sc,
-        robot=RobotSpec(
-            "ros2", {"endpoint": cfg.endpoint, "objects": False, "contacts": False, "connect_timeout_s": 60.0}
-        ),
+    pipe = build(
+        PipelineSpec(
+            scenario=sc,
+            robot=RobotSpec(
+                "ros2", {"endpoint": cfg.endpoint, "objects": False, "contacts": False, "connect_timeout_s": 60.0}
+            ),
+        )
     )
+    engine, frames_until = pipe.engine, pipe.frames_until
     try:
         watch = Watch(engine)
         engine.observers.append(watch)
-        _, frames_until, _ = make_operator(sc)
         drive(engine, frames_until, 0.3, realtime=True)
         # guards use the scene's positions
         assert engine.sim.box_position("box_a").tolist() == sc.scene.objects()["box_a"].position.tolist()

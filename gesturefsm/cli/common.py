@@ -10,7 +10,6 @@ from pathlib import Path
 
 
 from gesturefsm.errors import ConfigError
-from gesturefsm.registry import did_you_mean
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -121,8 +120,6 @@ def output_model(path: str, overwrite: bool = False, flag: str = "--out") -> Pat
 
 # -- sources ------------------------------------------------------------------
 
-SOURCE_CHOICES = ("synthetic", "replay", "leap", "video", "webcam")
-
 
 def add_source_args(p: argparse.ArgumentParser, default: str = "synthetic") -> None:
     """The options choosing where frames come from (``--source``, ``--file``, ``--script``, ...)."""
@@ -182,19 +179,43 @@ def add_camera_args(p: argparse.ArgumentParser) -> None:
     )
 
 
-def source_name(args) -> tuple[str, int | None]:
-    """The ``--source`` name and its webcam index (or None); a bad one is a :class:`ConfigError`."""
-    name, _, arg = (args.source or "synthetic").partition(":")
-    if name not in SOURCE_CHOICES:
-        hint = did_you_mean(name, SOURCE_CHOICES)
-        raise ConfigError(f"unknown source {name!r}{hint} (known: {', '.join(SOURCE_CHOICES)})", "--source")
+def source_spec(args, reconnect: bool = False):
+    """The :class:`~gesturefsm.hand.source.SourceSpec` the command line declares: ``--source``
+    (``webcam:INDEX`` names the camera; a ``--file`` alone picks video or replay by its suffix),
+    the synthetic hand's script and seed, the camera options and ``--filter``. An unknown source
+    is a :class:`ConfigError` at ``--source`` naming the closest one."""
+    from gesturefsm.errors import RegistryError
+    from gesturefsm.hand.source import SourceSpec, source_builder
+
+    name, _, arg = (getattr(args, "source", None) or "synthetic").partition(":")
+    try:
+        source_builder(name)
+    except RegistryError as e:
+        raise ConfigError(str(e), "--source") from None
     if arg and name != "webcam":
         raise ConfigError(f"only webcam takes an index (webcam:1), got {args.source!r}", "--source")
     try:
-        index = int(arg) if arg else None
+        index = int(arg) if arg else 0
     except ValueError:
         raise ConfigError(f"webcam index must be a number, got {arg!r}", "--source") from None
-    return name, index
+    file = getattr(args, "file", None)
+    if name == "synthetic" and file:
+        name = file_source(file)
+    width = getattr(args, "camera_width", 640)
+    return SourceSpec(
+        name=name,
+        file=file,
+        script=getattr(args, "script", None),
+        seed=getattr(args, "seed", 0),
+        realtime=bool(getattr(args, "realtime", False)),
+        index=index,
+        reconnect=reconnect,
+        camera=camera_config(args),
+        model=getattr(args, "mp_model", None),
+        width=(width or None) if name == "video" else (width or 640),
+        complexity=getattr(args, "complexity", 1),
+        filter=getattr(args, "filter", None),
+    )
 
 
 def camera_config(args):
@@ -209,17 +230,6 @@ def camera_config(args):
     return CameraConfig(**kw)
 
 
-def synthetic_source(args):
-    """The synthetic hand of ``--script`` (every shipped gesture without one), seeded by ``--seed``."""
-    from gesturefsm.hand.scripts import load_script
-    from gesturefsm.hand.synthetic import SyntheticHand, Variability
-
-    if args.script:
-        steps, var = load_script(args.script)
-        return SyntheticHand(steps, Variability(**{"seed": args.seed, **var}), args.script)
-    return SyntheticHand(variability=Variability(seed=args.seed))
-
-
 def file_source(file: str) -> str:
     """The source a file given alone asks for: a video by its suffix, else a recording to replay."""
     from gesturefsm.hand.video import VIDEO_SUFFIXES
@@ -229,77 +239,17 @@ def file_source(file: str) -> str:
 
 def open_source(args, reconnect: bool = False):
     """The source the command line asks for."""
-    name, index = source_name(args)
-    if name == "synthetic" and args.file:
-        name = file_source(args.file)
-    if name == "video":
-        if not args.file:
-            raise ConfigError("--source video needs --file VIDEO", "--file")
-        from gesturefsm.hand.video import VideoSource
+    from gesturefsm.hand.source import open_source as open_spec
 
-        return VideoSource(
-            args.file,
-            camera_config(args),
-            args.mp_model,
-            args.camera_width or None,
-            realtime=args.realtime,
-            complexity=args.complexity,
-        )
-    if name == "webcam":
-        from gesturefsm.hand.video import WebcamSource
-
-        return WebcamSource(
-            index or 0,
-            camera_config(args),
-            args.mp_model,
-            args.camera_width or 640,
-            reconnect=reconnect,
-            complexity=args.complexity,
-        )
-    if args.file or name == "replay":
-        if not args.file:
-            raise ConfigError("--source replay needs --file RECORDING", "--file")
-        _check_replayable(args.file)
-        from gesturefsm.hand.recording import ReplaySource
-
-        return ReplaySource(args.file, realtime=args.realtime)
-    if name == "leap":
-        from gesturefsm.hand.leap_live import LeapLiveSource
-
-        return LeapLiveSource()
-    return synthetic_source(args)
-
-
-def file_kinds() -> str:
-    """Every kind of file a source reads, for the message about one it does not."""
-    from gesturefsm.hand.recording import EXT
-    from gesturefsm.hand.video import VIDEO_SUFFIXES
-
-    return f"a recording ({EXT}, leapjs .json, SHREC'17 .txt) or a video ({', '.join(sorted(VIDEO_SUFFIXES))})"
-
-
-def _check_replayable(file: str) -> None:
-    """A file to replay: one that exists, of a kind some source reads; else say what is read."""
-    from gesturefsm.hand.recording import EXT
-
-    p = Path(file)
-    if p.is_dir():
-        raise ConfigError(f"is a folder; give one file: {file_kinds()}", file)
-    if p.exists() and p.suffix.lower() not in (EXT, ".json", ".txt"):
-        what = f"suffix {p.suffix!r}" if p.suffix else "no suffix"
-        raise ConfigError(f"not a kind of file gesturefsm reads ({what}); give {file_kinds()}", file)
+    return open_spec(source_spec(args, reconnect))
 
 
 def filter_factory(args, src=None):
-    """The position filter asked for; else the source's own default (camera sources filter)."""
-    from gesturefsm.hand.filters import OneEuroConfig
+    """The position filter of ``--filter``; else the source's own default (camera sources filter)."""
+    from gesturefsm.hand.source import filter_spec
 
-    if args.filter == "none":
-        return None
-    if args.filter:
-        return OneEuroConfig.parse(args.filter).factory()
-    default = getattr(src, "default_filter", None)
-    return default.factory() if default is not None else None
+    spec = filter_spec(getattr(args, "filter", None), src)
+    return spec.factory() if spec is not None else None
 
 
 # -- commands -----------------------------------------------------------------

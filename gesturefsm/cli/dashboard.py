@@ -9,10 +9,8 @@ from gesturefsm.cli.common import (
     EXIT_BAD_INPUT,
     EXIT_OK,
     add_camera_args,
-    source_name,
-    camera_config,
-    file_source,
     command,
+    source_spec,
 )
 
 
@@ -21,18 +19,7 @@ def cmd_dashboard(args) -> int:
     A bad file or a missing device is shown in the app."""
     from gesturefsm.ui.dashboard import Dashboard, build
 
-    name, index = source_name(args)
-    source = args.source
-    if args.file and name == "synthetic":
-        source = file_source(args.file)
-    camera = None
-    if source.partition(":")[0] in ("video", "webcam"):
-        camera = {
-            "camera": camera_config(args),
-            "model": args.mp_model,
-            "width": args.camera_width or None,
-            "complexity": args.complexity,
-        }
+    source = source_spec(args, reconnect=True)
     robot = None
     if args.robot:
         from gesturefsm.robot.interface import robot_from_cli
@@ -45,12 +32,12 @@ def cmd_dashboard(args) -> int:
         from gesturefsm.ui.rerun_recording import check_output
 
         check_output(args.rerun)
-    loop, what, problem = build(source, args.file, scenario, args.scene, args.behaviour, camera=camera, robot=robot)
+    loop, what, problem = build(source, args.file, scenario, args.scene, args.behaviour, robot=robot)
     rrd = None
     if args.rerun and loop is not None:
         from gesturefsm.ui.rerun_recording import recorder_for
 
-        rrd = recorder_for(args.rerun, what, camera=camera is not None)(loop.engine)
+        rrd = recorder_for(args.rerun, what, camera=source.name in ("video", "webcam"))(loop.engine)
         loop.engine.observers.append(rrd)
     app = Dashboard(loop, what, problem=problem)
     app.run()

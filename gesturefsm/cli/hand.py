@@ -16,13 +16,12 @@ from gesturefsm.cli.common import (
     command,
     count,
     emit,
-    file_source,
     filter_factory,
     open_output,
     open_source,
     output_file,
     output_folder,
-    source_name,
+    source_spec,
 )
 
 
@@ -95,8 +94,7 @@ def _rerun(args, what: str, gestures=None):
     from gesturefsm.ui.rerun_recording import RerunRecorder, check_output
 
     check_output(args.rerun)
-    name, _ = source_name(args)
-    camera = (file_source(args.file) if name == "synthetic" and args.file else name) in ("video", "webcam")
+    camera = source_spec(args).name in ("video", "webcam")
     return RerunRecorder(args.rerun, f"{what} {args.file or args.source}", gestures, camera=camera)
 
 

@@ -12,7 +12,7 @@ import numpy as np
 
 from gesturefsm.errors import DeviceError
 from gesturefsm.hand.frame import Frame, Hand
-from gesturefsm.hand.source import SOURCES, SourceBase
+from gesturefsm.hand.source import SOURCES, SourceBase, SourceSpec
 
 INSTALL_HINT = (
     "the live Leap source needs Ultraleap's Python bindings (module 'leap'): install the "
@@ -50,7 +50,6 @@ def convert_hand(h) -> Hand:
     )
 
 
-@SOURCES.register("leap")
 class LeapLiveSource(SourceBase):
     """Frames from the device as they arrive (~100 Hz)."""
 
@@ -95,3 +94,9 @@ class LeapLiveSource(SourceBase):
         ctx, self._ctx = getattr(self, "_ctx", None), None
         if ctx is not None:
             ctx.__exit__(None, None, None)
+
+
+@SOURCES.register("leap")
+def open_leap(spec: SourceSpec) -> LeapLiveSource:
+    """The Leap Motion device, live (the spec holds nothing it needs)."""
+    return LeapLiveSource()

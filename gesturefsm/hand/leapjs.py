@@ -18,7 +18,7 @@ import numpy as np
 from gesturefsm import jsonio
 from gesturefsm.errors import DataError, content_errors
 from gesturefsm.hand.frame import Frame, Hand
-from gesturefsm.hand.source import SOURCES, SourceBase
+from gesturefsm.hand.source import SourceBase
 
 MM = 1e-3
 MAX_FRAMES = 2_000_000  # 5.5 hours at 100 Hz; the JSON size limit usually comes first
@@ -122,7 +122,6 @@ def load_leapjs(path: str | Path) -> tuple[list[Frame], dict]:
     return frames, {"rate_hz": rate, "static": static, "format": "leapjs"}
 
 
-@SOURCES.register("leapjs")
 class LeapJsSource(SourceBase):
     """Frames of one leapjs JSON file, as fast as they are read."""
 

@@ -33,7 +33,7 @@ import numpy as np
 from gesturefsm import inputfile
 from gesturefsm.errors import CONTENT_ERRORS, DataError, content_errors
 from gesturefsm.hand.frame import Frame, Hand, SIDES
-from gesturefsm.hand.source import SOURCES, SourceBase
+from gesturefsm.hand.source import SOURCES, SourceBase, SourceSpec
 
 FORMAT = "gesturefsm-recording"
 VERSION = 1
@@ -576,7 +576,6 @@ def load_any(path: str | Path) -> tuple[list[Frame], dict]:
     raise DataError(f"unknown recording type {path.suffix!r} (expected {EXT}, .json or SHREC'17 .txt)", str(path))
 
 
-@SOURCES.register("replay")
 class ReplaySource(SourceBase):
     """Replays a recording (native or leapjs) as fast as possible, or at recorded timing."""
 
@@ -623,3 +622,27 @@ class FrameClock:
     def done(self) -> bool:
         """True once every frame has been returned."""
         return self._i >= len(self._frames)
+
+
+def file_kinds() -> str:
+    """Every kind of file a source reads, for the message about one it does not."""
+    from gesturefsm.hand.video import VIDEO_SUFFIXES
+
+    return f"a recording ({EXT}, leapjs .json, SHREC'17 .txt) or a video ({', '.join(sorted(VIDEO_SUFFIXES))})"
+
+
+@SOURCES.register("replay")
+def open_replay(spec: SourceSpec) -> ReplaySource:
+    """The recording ``spec.file`` replayed: one that exists, of a kind some source reads; else a
+    :class:`ConfigError` saying what is read."""
+    from gesturefsm.errors import ConfigError
+
+    if not spec.file:
+        raise ConfigError("--source replay needs --file RECORDING", "--file")
+    p = Path(spec.file)
+    if p.is_dir():
+        raise ConfigError(f"is a folder; give one file: {file_kinds()}", spec.file)
+    if p.exists() and p.suffix.lower() not in (EXT, ".json", ".txt"):
+        what = f"suffix {p.suffix!r}" if p.suffix else "no suffix"
+        raise ConfigError(f"not a kind of file gesturefsm reads ({what}); give {file_kinds()}", spec.file)
+    return ReplaySource(spec.file, realtime=spec.realtime)

@@ -1,16 +1,19 @@
 """One interface for every hand source, and the guard that cleans what they yield.
 
 A source iterates :class:`Frame` objects, knows its nominal rate and closes
-cleanly (it is a context manager). Sources register under the names the CLI and
-scenario YAML use: ``synthetic``, ``replay``, ``leapjs``, ``leap``.
+cleanly (it is a context manager). A :class:`SourceSpec` says which source and how;
+each source module registers in :data:`SOURCES` the builder that opens its source
+from a spec, under the name the CLI's ``--source`` and scenario YAML use.
+:func:`open_source` is the one place a spec becomes a source.
 """
 
 from __future__ import annotations
 
 from collections import Counter
+import importlib
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 
 import numpy as np
 
@@ -46,7 +49,72 @@ class SourceBase:
         self.close()
 
 
-SOURCES: Registry = Registry("hand source")
+@dataclass
+class SourceSpec:
+    """Which hand source and how to open it, as the CLI flags, a scenario's ``operator.source``
+    and code each say it. ``camera`` is a :class:`~gesturefsm.hand.camera.CameraConfig` (None: the
+    default geometry); ``filter`` a one-euro spec (``one-euro:min_cutoff=1,beta=5``), ``"none"``,
+    or None for the source's own default (camera sources filter)."""
+
+    name: str = "synthetic"
+    file: str | None = None  # a recording to replay, or a video
+    script: str | None = None  # the synthetic hand's script (YAML); None: every shipped gesture
+    seed: int = 0  # the synthetic hand's variability seed
+    realtime: bool = False  # paced at the recorded (or the video's) timing
+    index: int = 0  # which webcam
+    reconnect: bool = False  # a webcam lost is reopened until it comes back
+    camera: object | None = None
+    model: str | None = None  # a MediaPipe hand_landmarker.task
+    width: int | None = 640  # camera images scaled to this width first (None: as recorded)
+    complexity: int = 1  # MediaPipe's hand model: 0 lite, 1 full
+    filter: str | None = None
+
+    @property
+    def label(self) -> str:
+        """What the source is, for a title or a log: ``replay run.npz``, ``webcam 0``."""
+        if self.name == "webcam":
+            return f"webcam {self.index}"
+        if self.name == "leap":
+            return "Leap Motion (live)"
+        if self.name == "synthetic":
+            return "synthetic hand"
+        return f"{self.name} {self.file}"
+
+
+SOURCES: Registry[Callable[[SourceSpec], HandSource]] = Registry("source")
+
+# the modules whose import registers a source builder: a new source is one module and one line here
+SOURCE_MODULES = (
+    "gesturefsm.hand.synthetic",
+    "gesturefsm.hand.recording",
+    "gesturefsm.hand.leap_live",
+    "gesturefsm.hand.video",
+)
+
+
+def source_builder(name: str) -> Callable[[SourceSpec], HandSource]:
+    """The builder registered as ``name``; else a :class:`~gesturefsm.errors.RegistryError`
+    naming the closest source and every known one."""
+    for module in SOURCE_MODULES:
+        importlib.import_module(module)
+    return SOURCES.get(name)
+
+
+def filter_spec(text: str | None, src=None):
+    """The position filter ``text`` asks for (``one-euro:...``; ``"none"``: no filter), else
+    ``src``'s own default (camera sources filter), else None."""
+    from gesturefsm.hand.filters import OneEuroConfig
+
+    if text == "none":
+        return None
+    if text:
+        return OneEuroConfig.parse(text)
+    return getattr(src, "default_filter", None)
+
+
+def open_source(spec: SourceSpec) -> HandSource:
+    """The source ``spec`` asks for, opened by its registered builder."""
+    return source_builder(spec.name)(spec)
 
 
 @dataclass

@@ -30,7 +30,7 @@ from gesturefsm.errors import ConfigError
 from gesturefsm.hand.frame import DIRECTIONS, Frame, Hand
 from gesturefsm.hand.handmodel import _ELBOW, _WRIST, HandGeometry, hand_axes, skeleton_local, to_sensor
 from gesturefsm.hand.poses import POSE_NAMES, pose
-from gesturefsm.hand.source import SOURCES, SourceBase
+from gesturefsm.hand.source import SOURCES, SourceBase, SourceSpec
 from gesturefsm.yamlio import LINE, Doc
 
 HOME = np.array([0.0, 0.20, 0.0])  # a comfortable palm position 20 cm above the sensor
@@ -343,7 +343,6 @@ class Performer:
         return sum(s.duration for s in self.segments)
 
 
-@SOURCES.register("synthetic")
 class SyntheticHand(SourceBase):
     """A :class:`Performer` sampled like a Leap: ~100 Hz, noisy, sometimes dropping frames."""
 
@@ -481,3 +480,14 @@ def mixed_script(
         steps += wander_script(seed * 1000 + i, seconds=float(rng.uniform(*idle_s)))
         steps.append({"gesture": str(rng.choice(names))})
     return steps
+
+
+@SOURCES.register("synthetic")
+def open_synthetic(spec: SourceSpec) -> SyntheticHand:
+    """The synthetic hand of ``spec.script`` (every shipped gesture without one), seeded by ``spec.seed``."""
+    if spec.script:
+        from gesturefsm.hand.scripts import load_script
+
+        steps, var = load_script(spec.script)
+        return SyntheticHand(steps, Variability(**{"seed": spec.seed, **var}), spec.script)
+    return SyntheticHand(variability=Variability(seed=spec.seed))

@@ -21,13 +21,13 @@ from collections.abc import Callable, Iterator
 
 import numpy as np
 
-from gesturefsm.errors import DataError, DeviceError
+from gesturefsm.errors import ConfigError, DataError, DeviceError
 from gesturefsm.hand.camera import CameraConfig, landmarks_to_hand, side_of
 from gesturefsm.hand.detector_thread import Detection, DetectorThread, Shot, ShotCounts, close_at_exit
 from gesturefsm.hand.filters import OneEuroConfig
 from gesturefsm.hand.frame import Frame
 from gesturefsm.hand.mediapipe_hands import HandDetector, open_detector, quiet_stderr
-from gesturefsm.hand.source import SOURCES, SourceBase
+from gesturefsm.hand.source import SOURCES, SourceBase, SourceSpec
 
 # FFmpeg's own log lines ("moov atom not found") would break the one-line error contract
 os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
@@ -173,7 +173,6 @@ def _resize(cv2, img: np.ndarray, width: int | None) -> np.ndarray:
     return cv2.resize(img, (width, height), interpolation=cv2.INTER_AREA)
 
 
-@SOURCES.register("video")
 class VideoSource(CameraSource):
     """The frames of a video file (anything OpenCV reads), timed by its frame rate: every
     frame, in order, as fast as the detector allows, or at the video's own rate with
@@ -267,7 +266,6 @@ class VideoSource(CameraSource):
         super().close()
 
 
-@SOURCES.register("webcam")
 class WebcamSource(CameraSource):
     """A live camera (OpenCV index), timed by the clock at each grab.
 
@@ -385,3 +383,19 @@ class WebcamSource(CameraSource):
         if cap is not None:
             cap.release()
         super().close()
+
+
+@SOURCES.register("video")
+def open_video(spec: SourceSpec) -> VideoSource:
+    """The video ``spec.file``, its hands detected with the spec's camera, model, width and complexity."""
+    if not spec.file:
+        raise ConfigError("--source video needs --file VIDEO", "--file")
+    return VideoSource(spec.file, spec.camera, spec.model, spec.width, spec.realtime, spec.complexity)
+
+
+@SOURCES.register("webcam")
+def open_webcam(spec: SourceSpec) -> WebcamSource:
+    """Webcam ``spec.index``, its hands detected with the spec's camera, model, width and complexity."""
+    return WebcamSource(
+        spec.index, spec.camera, spec.model, spec.width or 640, reconnect=spec.reconnect, complexity=spec.complexity
+    )

@@ -16,11 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
-from gesturefsm.hand.recording import FrameClock, load_any
 from gesturefsm.machine.drive import drive
 from gesturefsm.machine.engine import Engine, Tick
-from gesturefsm.robot.interface import RobotSpec, open_robot
-from gesturefsm.scenario.operator import Operator, bank_for
+from gesturefsm.pipeline import PipelineSpec, build, build_engine
+from gesturefsm.robot.interface import RobotSpec
+from gesturefsm.scenario.operator import Operator
 from gesturefsm.scenario.criteria import Outcome, Watch
 from gesturefsm.scenario.spec import Scenario
 
@@ -58,47 +58,9 @@ class RunResult:
 
 
 def make_engine(sc: Scenario, gui: bool = False, robot: RobotSpec | None = None) -> Engine:
-    """The scenario's engine, with its recognizer (the rules, or its trained models) and its
-    robot: ``robot``, else the scenario's, else the scene's, else the simulation."""
-    from gesturefsm.recognize.factory import make_recognizer
-
-    recognizer = make_recognizer(sc.behaviour.gestures, sc.model, sc.dynamic_model)
-    return Engine(sc.behaviour, sc.scene, open_robot(robot or sc.robot, sc.scene, gui), recognizer=recognizer)
-
-
-def make_operator(sc: Scenario, seed: int | None = None, skill: str | None = None):
-    """(operator or None, frames_until, finished): the simulated operator, or the recording replayed."""
-    op_cfg = dict(sc.operator)
-    if seed is not None:
-        op_cfg["seed"] = seed
-    if skill is not None:
-        op_cfg["skill"] = skill
-    if "script" in op_cfg:
-        operator = Operator(
-            op_cfg["script"], sc.scene, op_cfg["skill"], op_cfg["seed"], where=sc.path, bank=bank_for(op_cfg)
-        )
-        return operator, operator.frames_until, lambda: operator.done
-    if "source" in op_cfg:
-        return (None, *camera_frames(op_cfg["source"]))
-    clock = FrameClock(load_any(op_cfg["recording"])[0])
-    return None, clock, lambda: clock.done
-
-
-def camera_frames(cfg: dict):
-    """(frames_until, finished) of a scenario's camera source: a video decoded as the simulated
-    clock advances, or a webcam read live in a thread."""
-    from gesturefsm.hand.video import VideoSource, WebcamSource
-
-    opts = {"camera": cfg["camera"], "model": cfg["model"], "width": cfg["width"], "complexity": cfg["complexity"]}
-    if cfg["kind"] == "video":
-        from gesturefsm.hand.streamclock import StreamClock
-
-        clock = StreamClock(VideoSource(cfg["file"], **opts))
-        return clock, lambda: clock.done
-    from gesturefsm.hand.threaded import LiveFrames
-
-    live = LiveFrames(WebcamSource(cfg["index"], reconnect=True, **opts))
-    return live, lambda: False
+    """The scenario's engine (:func:`gesturefsm.pipeline.build_engine`): its recognizer (the rules,
+    or its trained models) and its robot: ``robot``, else the scenario's, else the scene's."""
+    return build_engine(PipelineSpec(scenario=sc, robot=robot, gui=gui))
 
 
 def run(
@@ -119,8 +81,9 @@ def run(
     returns one more or a list of them (e.g. a video recorder, a Rerun recording), whose
     ``finish()``, if it has one, is called before the engine closes, and whose ``judged(t,
     outcomes, final)``, if it has one, hears the criteria as they are judged."""
-    engine = make_engine(sc, gui, robot)
-    realtime = realtime or engine.sim.realtime
+    pipe = build(PipelineSpec(scenario=sc, robot=robot, gui=gui, seed=seed, skill=skill))
+    engine, operator, frames_until, finished = pipe.engine, pipe.operator, pipe.frames_until, pipe.finished
+    realtime = realtime or engine.wall_clock or pipe.live
     watch = Watch(engine)
     engine.observers.append(watch)
     engine.observers.extend(observers)
@@ -128,17 +91,11 @@ def run(
     extras = [e for e in (extras if isinstance(extras, list) else [extras]) if e is not None]
     engine.observers.extend(extras)
     judges = [e.judged for e in extras if hasattr(e, "judged")]
-    operator, frames_until, finished = make_operator(sc, seed, skill)
     logf = None
     if log_path:
         Path(log_path).parent.mkdir(parents=True, exist_ok=True)
         logf = open(log_path, "w")
         engine.observers.append(_log_writer(logf, operator))
-    if "source" in sc.operator:  # camera landmarks jitter: filter as every camera source does
-        from gesturefsm.hand.video import CAMERA_FILTER
-
-        engine.use_filter(CAMERA_FILTER)
-        realtime = realtime or sc.operator["source"]["kind"] == "webcam"
     dt = engine.sim.period
     wall0 = time.perf_counter()
     state = {"stopped": "time limit", "done_for": 0.0, "failed_by": []}
@@ -187,7 +144,7 @@ def run(
         for extra in extras:
             if hasattr(extra, "finish"):
                 extra.finish()
-        engine.close()
+        pipe.close()
 
 
 def _log_writer(logf, operator: Operator | None):

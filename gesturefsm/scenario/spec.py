@@ -78,9 +78,11 @@ def _path(doc: Doc, key: str, base: Path, kind: str | None = None) -> Path:
     return p
 
 
-def _camera_source(od: Doc, base: Path) -> dict:
-    """``operator: {source: {kind: video, file: F} | {kind: webcam, index: 0}, ...camera geometry}``."""
+def _camera_source(od: Doc, base: Path):
+    """``operator: {source: {kind: video, file: F} | {kind: webcam, index: 0}, ...camera geometry}``
+    as a :class:`~gesturefsm.hand.source.SourceSpec` (a webcam lost is reopened)."""
     from gesturefsm.hand.camera import CameraConfig, PLACEMENTS
+    from gesturefsm.hand.source import SourceSpec
 
     sd = od.sub("source", "operator.source")
     sd.check_keys(
@@ -109,7 +111,16 @@ def _camera_source(od: Doc, base: Path) -> dict:
     if complexity not in (0, 1):
         raise sd.error(f"operator.source.complexity must be 0 (lite) or 1 (full), got {complexity:g}", "complexity")
     out["complexity"] = int(complexity)
-    return out
+    return SourceSpec(
+        name=kind,
+        file=out.get("file"),
+        index=out.get("index", 0),
+        reconnect=kind == "webcam",
+        camera=out["camera"],
+        model=out["model"],
+        width=out["width"],
+        complexity=out["complexity"],
+    )
 
 
 @content_errors(file_arg=1)

@@ -27,8 +27,6 @@ from textual.css.query import NoMatches
 from textual.reactive import reactive
 from textual.widgets import Button, Footer, Header, Input, Label, Static, TabbedContent, TabPane, Tabs
 
-from gesturefsm import shipped
-from gesturefsm.hand.threaded import LiveFrames  # noqa: F401  (build() and tests use it from here)
 from gesturefsm.machine.settings import read_settings
 from gesturefsm.ui.live import LiveLoop, Snapshot
 from gesturefsm.ui.messages import Ticked
@@ -403,7 +401,7 @@ class Dashboard(App):
 
 
 def build(
-    source: str = "synthetic",
+    source="synthetic",
     file: str | None = None,
     scenario: str | None = None,
     scene: str | None = None,
@@ -414,101 +412,44 @@ def build(
     robot=None,
 ) -> tuple[LiveLoop | None, str, str | None]:
     """(loop, what the source is, problem): a bad file or a missing device is a problem to show,
-    not an exception. ``source`` is synthetic, replay, leap, video or webcam[:INDEX];
-    ``camera``: keyword arguments of the camera sources (camera geometry, model, width);
-    ``robot`` (an interface.RobotSpec) replaces the scene's robot."""
+    not an exception. ``source`` is a :class:`~gesturefsm.hand.source.SourceSpec` or its name
+    (synthetic, replay, leap, video or webcam[:INDEX]; then ``camera``: the camera sources' camera
+    geometry, model, width and complexity); the synthetic hand without a ``file`` is the demo's
+    operator, or the scenario's. ``robot`` (an interface.RobotSpec) replaces the scene's robot."""
     from gesturefsm.errors import GesturefsmError
+    from gesturefsm.hand.source import SourceSpec
+    from gesturefsm.pipeline import PipelineSpec, build as build_pipeline
 
-    kind, _, index = source.partition(":")
-    what = {
-        "synthetic": "synthetic hand",
-        "replay": f"replay {file}",
-        "leap": "Leap Motion (live)",
-        "video": f"video {file}",
-        "webcam": f"webcam {index or 0}",
-    }.get(kind, source)
+    if isinstance(source, str):
+        kind, _, index = source.partition(":")
+        source = SourceSpec(kind, file, index=int(index or 0) if index.isdigit() else 0, **(camera or {}))
+    if source.name in ("video", "webcam"):
+        source.realtime = source.reconnect = True  # the dashboard runs on the wall clock
+    what = source.label
+    hand = None if source.name == "synthetic" and not source.file else source
+    if hand is not None and hand.file and Path(hand.file).suffix.lower() in (".yaml", ".yml"):
+        return (
+            None,
+            what,
+            f"cannot start: {hand.file}: --file takes a recording (.npz, .json, SHREC'17 .txt) or a video; "
+            "a behaviour goes with --behaviour FILE, a scenario with --scenario FILE",
+        )
+    if hand is not None and hand.name == "replay" and not hand.file:
+        return None, what, "replay needs --file RECORDING"
     try:
-        if scenario:
-            from gesturefsm.scenario.runner import make_engine, make_operator
-            from gesturefsm.scenario.spec import load_scenario
-
-            sc = load_scenario(scenario)
-            engine = make_engine(sc, robot=robot)
-            if source == "synthetic" and not file:
-                op, frames_until, _ = make_operator(sc)
-                return (
-                    LiveLoop(engine, frames_until, op, realtime, seconds, sc.criteria, sc.time_limit),
-                    f"scenario {scenario} ({what})",
-                    None,
-                )
-        elif source == "synthetic" and not file:
-            loop, name = demo(seconds, realtime, robot)
-            return loop, name, None
-        else:
-            from gesturefsm.machine.behaviour import load_behaviour
-            from gesturefsm.machine.engine import Engine
-            from gesturefsm.robot.scene import load_scene
-
-            sc_ = load_scene(scene or shipped.path("scenes/all_tasks.yaml"))
-            from gesturefsm.robot.interface import open_robot
-
-            engine = Engine(
-                load_behaviour(behaviour or shipped.path("behaviours/thesis.yaml"), sc_),
-                sc_,
-                open_robot(robot or sc_.robot, sc_),
-            )
-        if source == "leap":
-            from gesturefsm.hand.leap_live import LeapLiveSource
-
-            return LiveLoop(engine, LiveFrames(LeapLiveSource()), None, realtime, seconds), what, None
-        if kind in ("video", "webcam"):
-            from gesturefsm.hand.video import VideoSource, WebcamSource
-
-            opts = dict(camera or {})
-            if kind == "video":
-                if not file:
-                    return None, what, "--source video needs --file VIDEO"
-                src = VideoSource(file, realtime=True, **opts)
-            else:
-                src = WebcamSource(int(index or 0), reconnect=True, **opts)
-            engine.use_filter(src.default_filter)
-            return LiveLoop(engine, LiveFrames(src), None, realtime, seconds), what, None
-        if not file:
-            return None, what, "replay needs --file RECORDING"
-        if Path(file).suffix.lower() in (".yaml", ".yml"):  # a behaviour or scenario given as the hand's source
-            return (
-                None,
-                what,
-                f"cannot start: {file}: --file takes a recording (.npz, .json, SHREC'17 .txt) or a video; "
-                "a behaviour goes with --behaviour FILE, a scenario with --scenario FILE",
-            )
-        from gesturefsm.hand.recording import FrameClock, load_any
-
-        return LiveLoop(engine, FrameClock(load_any(file)[0]), None, realtime, seconds), f"replay {file}", None
+        pipe = build_pipeline(PipelineSpec(hand, scenario, scene, behaviour, robot, paced=True))
     except (GesturefsmError, ValueError) as e:
         return None, what, f"cannot start: {e}"
+    sc = pipe.scenario
+    if sc is not None:
+        what = f"scenario {scenario} ({what})"
+    elif hand is None:
+        what = pipe.what
+    criteria, limit = (sc.criteria, sc.time_limit) if sc is not None and hand is None else ((), None)
+    return LiveLoop(pipe.engine, pipe.frames_until, pipe.operator, realtime, seconds, criteria, limit), what, None
 
 
 def demo(seconds: float = 1e9, realtime: bool = True, robot=None) -> tuple[LiveLoop, str]:
     """The shipped demo: all three tasks' scene, the thesis behaviours, a simulated operator."""
-    from gesturefsm.machine.behaviour import load_behaviour
-    from gesturefsm.machine.engine import Engine
-    from gesturefsm.robot.scene import load_scene
-    from gesturefsm.scenario.operator import Operator
-
-    from gesturefsm.robot.interface import open_robot
-
-    scene = load_scene(shipped.path("scenes/all_tasks.yaml"))
-    engine = Engine(load_behaviour(shipped.path("behaviours/thesis.yaml"), scene), scene, open_robot(robot, scene))
-    script = [
-        {"reach": "box_a"},
-        {"pose": "grab", "seconds": 0.4},
-        {"reach": "goal:box_a"},
-        {"pose": "open_hand", "seconds": 0.6},
-        {"reach": "button_1"},
-        {"gesture": "pin"},
-        {"pose": "open_hand", "seconds": 1.0},
-        {"reach": "home"},
-    ]
-    op = Operator(script, scene, "default", 0)
-    return LiveLoop(engine, op.frames_until, op, realtime=realtime, seconds=seconds), "synthetic hand (demo operator)"
+    loop, what, _ = build(realtime=realtime, seconds=seconds, robot=robot)
+    return loop, what

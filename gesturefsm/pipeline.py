@@ -1,0 +1,161 @@
+"""One pipeline from one spec: a hand source (or a simulated operator), its filter, the
+recognizers, the behaviour, the robot, ready to run.
+
+A :class:`PipelineSpec` is what a scenario's YAML, the CLI's flags and code each produce;
+:func:`build` is the one function that turns it into running pieces (a :class:`Pipeline`).
+The CLI, the dashboard, the scenario runner and the benches all call it. Sources come from
+:data:`gesturefsm.hand.source.SOURCES`, robots from :func:`gesturefsm.robot.interface.open_robot`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from gesturefsm import shipped
+from gesturefsm.hand.source import SourceSpec, filter_spec, open_source
+from gesturefsm.machine.engine import Engine
+from gesturefsm.robot.interface import RobotSpec, open_robot
+
+DEFAULT_SCENE = "scenes/all_tasks.yaml"
+DEFAULT_BEHAVIOUR = "behaviours/thesis.yaml"
+
+# the shipped demo's operator: a box to its goal, then a button, then home
+DEMO_SCRIPT = [
+    {"reach": "box_a"},
+    {"pose": "grab", "seconds": 0.4},
+    {"reach": "goal:box_a"},
+    {"pose": "open_hand", "seconds": 0.6},
+    {"reach": "button_1"},
+    {"gesture": "pin"},
+    {"pose": "open_hand", "seconds": 1.0},
+    {"reach": "home"},
+]
+
+
+@dataclass
+class PipelineSpec:
+    """Everything a run is made of. ``source``: the hand source (None: the scenario's operator,
+    or without a scenario the demo's simulated operator). ``scenario``: a scenario file or a
+    loaded :class:`~gesturefsm.scenario.spec.Scenario` (its scene, behaviour, models, operator);
+    without one ``scene`` and ``behaviour`` (default: the shipped demo's). ``robot``: the backend
+    (None: the scenario's, else the scene's). ``paced``: the loop runs on the wall clock (the
+    dashboard), so a video plays at its own rate in a thread rather than decoding as a simulated
+    clock advances. ``seed``/``skill`` override the operator's."""
+
+    source: SourceSpec | None = None
+    scenario: object | None = None
+    scene: str | None = None
+    behaviour: str | None = None
+    robot: RobotSpec | None = None
+    gui: bool = False
+    paced: bool = False
+    seed: int | None = None
+    skill: str | None = None
+
+
+@dataclass
+class Pipeline:
+    """The running pieces: the engine (behaviour, recognizers, robot), ``frames_until(t)`` giving
+    the frames up to ``t`` seconds, ``finished()`` once the input is spent, the simulated operator
+    (or None), what the input is, and the scenario (or None)."""
+
+    engine: Engine
+    frames_until: Callable[[float], list]
+    finished: Callable[[], bool]
+    operator: object | None = None
+    what: str = ""
+    scenario: object | None = None
+    live: bool = False  # frames arrive on the wall clock (a device, a video at its own rate)
+    sources: list = field(default_factory=list)  # what to close beside the engine
+
+    def close(self) -> None:
+        """Close the sources and the robot."""
+        for src in self.sources:
+            src.close()
+        self.engine.close()
+
+
+def build_engine(spec: PipelineSpec) -> Engine:
+    """The engine of ``spec``: a scenario's (its recognizer, the rules or its trained models, and
+    its robot), else ``spec.scene``'s robot driven by ``spec.behaviour``; ``spec.robot`` replaces
+    the robot either way."""
+    from gesturefsm.machine.behaviour import load_behaviour
+    from gesturefsm.recognize.factory import make_recognizer
+    from gesturefsm.robot.scene import load_scene
+
+    sc = _scenario(spec)
+    if sc is not None:
+        recognizer = make_recognizer(sc.behaviour.gestures, sc.model, sc.dynamic_model)
+        robot = open_robot(spec.robot or sc.robot, sc.scene, spec.gui)
+        return Engine(sc.behaviour, sc.scene, robot, recognizer=recognizer)
+    scene = load_scene(spec.scene or shipped.path(DEFAULT_SCENE))
+    behaviour = load_behaviour(spec.behaviour or shipped.path(DEFAULT_BEHAVIOUR), scene)
+    return Engine(behaviour, scene, open_robot(spec.robot or scene.robot, scene, spec.gui))
+
+
+def build(spec: PipelineSpec) -> Pipeline:
+    """The running pipeline ``spec`` describes; its input opened after the engine, and the engine
+    closed again when the input cannot be opened (a bad file, a missing device)."""
+    engine = build_engine(spec)
+    try:
+        return _with_input(engine, spec)
+    except BaseException:
+        engine.close()
+        raise
+
+
+def _scenario(spec: PipelineSpec):
+    if isinstance(spec.scenario, str):
+        from gesturefsm.scenario.spec import load_scenario
+
+        spec.scenario = load_scenario(spec.scenario)
+    return spec.scenario
+
+
+def _with_input(engine: Engine, spec: PipelineSpec) -> Pipeline:
+    sc = _scenario(spec)
+    source = spec.source
+    if source is None and sc is not None:
+        op_cfg = dict(sc.operator)
+        if spec.seed is not None:
+            op_cfg["seed"] = spec.seed
+        if spec.skill is not None:
+            op_cfg["skill"] = spec.skill
+        if "script" in op_cfg:
+            from gesturefsm.scenario.operator import Operator, bank_for
+
+            op = Operator(
+                op_cfg["script"], sc.scene, op_cfg["skill"], op_cfg["seed"], where=sc.path, bank=bank_for(op_cfg)
+            )
+            return Pipeline(engine, op.frames_until, lambda: op.done, op, "simulated operator", sc)
+        if "recording" in op_cfg:
+            from gesturefsm.hand.recording import FrameClock, load_any
+
+            clock = FrameClock(load_any(op_cfg["recording"])[0])
+            return Pipeline(engine, clock, lambda: clock.done, None, f"replay {op_cfg['recording']}", sc)
+        source = op_cfg["source"]
+    if source is None:
+        from gesturefsm.scenario.operator import Operator
+
+        op = Operator(DEMO_SCRIPT, engine.scene, "default", spec.seed or 0)
+        return Pipeline(engine, op.frames_until, lambda: op.done, op, "synthetic hand (demo operator)")
+    src = open_source(source)
+    chosen = filter_spec(source.filter, src)
+    if chosen is not None:
+        engine.use_filter(chosen)
+    frames = getattr(src, "frames", None)
+    if isinstance(frames, list):  # a recording read whole: timed by its own stamps
+        from gesturefsm.hand.recording import FrameClock
+
+        clock = FrameClock(frames)
+        return Pipeline(engine, clock, lambda: clock.done, None, source.label, sc, sources=[src])
+    if getattr(src, "live", False) or (spec.paced and source.realtime):
+        from gesturefsm.hand.threaded import LiveFrames
+
+        live = LiveFrames(src)
+        return Pipeline(engine, live, lambda: False, None, source.label, sc, live=True)
+    from gesturefsm.hand.streamclock import StreamClock
+
+    clock = StreamClock(src)
+    return Pipeline(engine, clock, lambda: clock.done, None, source.label, sc, sources=[src])
