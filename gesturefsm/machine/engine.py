@@ -339,31 +339,54 @@ class Engine:
         self.controller.tick()
 
     def _desired(self, t: float, dt: float) -> np.ndarray:
+        """Where the tool should go now: the first motion source in :data:`MOTION_SOURCES` that
+        has a goal, else the current target (hold still)."""
+        for source in MOTION_SOURCES:
+            goal = source(self, dt)
+            if goal is not None:
+                return goal
+        return self.ctx.target
+
+    def _press_goal(self, dt: float) -> np.ndarray | None:
+        """A button press: each waypoint in turn until the tool (or a blocked target) is there."""
         ctx, m = self.ctx, self.ctx.motion
+        if not m.press:
+            return None
+        goal = m.press[0]
         tool = self.sim.tool_pose()[0]
-        if m.press:
-            goal = m.press[0]
-            if np.linalg.norm(tool - goal) < 0.004 or (
-                np.linalg.norm(ctx.target - goal) < 1e-6 and self.controller.status.status in ("reached", "blocked")
-            ):
-                m.press.pop(0)
-                if not m.press:
-                    m.reanchor()
-            return goal
-        if m.step_goal is not None:
-            if np.linalg.norm(ctx.target - m.step_goal) < 1e-6:
-                m.step_goal = None
+        if np.linalg.norm(tool - goal) < 0.004 or (
+            np.linalg.norm(ctx.target - goal) < 1e-6 and self.controller.status.status in ("reached", "blocked")
+        ):
+            m.press.pop(0)
+            if not m.press:
                 m.reanchor()
-            else:
-                return m.step_goal
+        return goal
+
+    def _step_goal(self, dt: float) -> np.ndarray | None:
+        """One step of a stepped motion, until the target reaches it."""
+        ctx, m = self.ctx, self.ctx.motion
+        if m.step_goal is None:
+            return None
+        if np.linalg.norm(ctx.target - m.step_goal) < 1e-6:
+            m.step_goal = None
+            m.reanchor()
+            return None
+        return m.step_goal
+
+    def _path_goal(self, dt: float) -> np.ndarray | None:
+        """On the current path: scrubbed by the hand, played at the path's speed (its actions run
+        as they are passed), or held where it is while the hand does not follow."""
+        ctx, m = self.ctx, self.ctx.motion
         path = ctx.paths.get(m.path) if m.path else None
-        if path is not None and m.scrubbing:
+        if path is None:
+            return None
+        if m.scrubbing:
             p = ctx.hand_point(m.scrub_anchor[2])
             if p is not None:
                 x0, s0, _ = m.scrub_anchor
                 m.path_s = float(np.clip(s0 + (p[0] - x0) * path.length / 0.15, 0, path.length))
             return path.at(m.path_s)
-        if path is not None and m.playing:
+        if m.playing:
             s0 = m.path_s
             m.path_s = min(path.length, m.path_s + path.speed * dt)
             for name in path.actions_between(s0, m.path_s):
@@ -372,30 +395,42 @@ class Engine:
                 m.playing = False
                 ctx.robot_events.append(robot_trigger("reached"))
             return path.at(m.path_s)
-        if path is not None and not m.follow:
-            return path.at(m.path_s)
-        if m.follow:
-            clutch = self.behaviour.clutch
-            hand = ctx.hand_point()
-            # a release not yet certain (safety.Debouncer): hold still, so a box let go is let go where it was
-            if (
-                hand is None
-                or (clutch is not None and self.tops.get(clutch.side) != clutch.gesture)
-                or self.debounce.releasing
-            ):
-                m.reanchor()
-                return ctx.target
-            if m.anchor_hand is None:
-                m.anchor_hand, m.anchor_tool = hand, ctx.target.copy()
-            d = ctx.mapping.displacement(hand - m.anchor_hand)
-            goal = m.anchor_tool + d
-            if m.strict_axis is not None:
-                a = m.strict_axis
-                along = float(np.clip(goal @ a, *m.strict_range))
-                goal = m.anchor_tool + a * (along - m.anchor_tool @ a)
-            return goal
-        return ctx.target
+        return None if m.follow else path.at(m.path_s)
+
+    def _follow_goal(self, dt: float) -> np.ndarray | None:
+        """The hand followed from its anchor, through the mapping (along one axis when strict)."""
+        ctx, m = self.ctx, self.ctx.motion
+        if not m.follow:
+            return None
+        clutch = self.behaviour.clutch
+        hand = ctx.hand_point()
+        # a release not yet certain (safety.Debouncer): hold still, so a box let go is let go where it was
+        if (
+            hand is None
+            or (clutch is not None and self.tops.get(clutch.side) != clutch.gesture)
+            or self.debounce.releasing
+        ):
+            m.reanchor()
+            return ctx.target
+        if m.anchor_hand is None:
+            m.anchor_hand, m.anchor_tool = hand, ctx.target.copy()
+        d = ctx.mapping.displacement(hand - m.anchor_hand)
+        goal = m.anchor_tool + d
+        if m.strict_axis is not None:
+            a = m.strict_axis
+            along = float(np.clip(goal @ a, *m.strict_range))
+            goal = m.anchor_tool + a * (along - m.anchor_tool @ a)
+        return goal
 
     def close(self) -> None:
         """Close the robot."""
         self.sim.close()
+
+
+# the motion sources, first with a goal wins: a press, a step, a path, then the hand followed
+MOTION_SOURCES: tuple[Callable[[Engine, float], np.ndarray | None], ...] = (
+    Engine._press_goal,
+    Engine._step_goal,
+    Engine._path_goal,
+    Engine._follow_goal,
+)
