@@ -31,7 +31,7 @@ HEADLINES = [
     ("scenarios", "button.success_rate", "button, 20 seeded simulated operators: success"),
     ("gestures", "static_accuracy", "static gestures on synthetic people, frames once held"),
     ("gestures", "false_fires_per_min", "false fires in ordinary hand motion, per minute"),
-    ("gestures", "mmhgr_tuned_heldout_accuracy", "the rules on 18 real people's hands, tuned without the people scored"),
+    ("gestures", "mmhgr_tuned_heldout_accuracy", "the rules on 18 real hands, tuned without the people scored"),
     ("release_hold", "louo_kept_rate", "a held grab kept through misread frames, people left out of the choice"),
     ("ik", "warm.p50_ms", "IK, warm-started, p50 ms"),
     ("sim", "realtime_factor", "simulation with the controller and IK, times real time"),
