@@ -7,7 +7,7 @@ few arrays that may change later and queues them. Its own thread turns the queue
 data in batches (one column send per entity for a batch of ticks), so the loop never waits
 for it. It reads what the tick carries and never commands anything.
 
-Entities: ``lbr_iiwa/...`` the arm from pybullet_data's URDF (its meshes, static) moved by one
+Entities: ``lbr_iiwa/...`` the arm from the robot model's URDF (its meshes, static) moved by one
 transform per joint under ``robot/joints``; ``scene/...`` the table, the workspace box, the
 objects, the tool's commanded and reached points and its path; ``hands/<side>`` the 21
 landmarks, bones coloured by the selected gesture, and the palm frame; ``gestures/<side>/...``
