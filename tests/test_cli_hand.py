@@ -43,7 +43,7 @@ def test_features_names_and_csv(tmp_path, capsys, data_dir):
 def test_usage_errors_exit_2(capsys):
     assert main(["replay", "--source", "kinect"]) == 2
     assert capsys.readouterr().err.strip() == (
-        "--source: unknown source 'kinect' (known: leap, replay, synthetic, video, webcam)"
+        "--source: unknown source 'kinect' (known: leap, leapjs, replay, synthetic, video, webcam)"
     )
     assert main(["replay", "--source", "webcm"]) == 2
     assert "did you mean 'webcam'?" in capsys.readouterr().err

@@ -16,9 +16,9 @@ from collections.abc import Iterator
 import numpy as np
 
 from gesturefsm import jsonio
-from gesturefsm.errors import DataError, content_errors
+from gesturefsm.errors import ConfigError, DataError, content_errors
 from gesturefsm.hand.frame import Frame, Hand
-from gesturefsm.hand.source import SourceBase
+from gesturefsm.hand.source import SOURCES, SourceBase, SourceSpec
 
 MM = 1e-3
 MAX_FRAMES = 2_000_000  # 5.5 hours at 100 Hz; the JSON size limit usually comes first
@@ -133,3 +133,11 @@ class LeapJsSource(SourceBase):
 
     def __iter__(self) -> Iterator[Frame]:
         return iter(self.frames)
+
+
+@SOURCES.register("leapjs")
+def open_leapjs(spec: SourceSpec) -> LeapJsSource:
+    """The leapjs JSON recording ``spec.file``, every frame as read."""
+    if not spec.file:
+        raise ConfigError("--source leapjs needs --file RECORDING.json", "--file")
+    return LeapJsSource(spec.file)

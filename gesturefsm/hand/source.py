@@ -88,6 +88,7 @@ SOURCE_MODULES = (
     "gesturefsm.hand.synthetic",
     "gesturefsm.hand.recording",
     "gesturefsm.hand.leap_live",
+    "gesturefsm.hand.leapjs",
     "gesturefsm.hand.video",
 )
 
