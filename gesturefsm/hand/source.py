@@ -78,7 +78,7 @@ class SourceSpec:
             return "Leap Motion (live)"
         if self.name == "synthetic":
             return "synthetic hand"
-        return f"{self.name} {self.file}"
+        return f"{self.name} {self.file}" if self.file else self.name
 
 
 SOURCES: Registry[Callable[[SourceSpec], HandSource]] = Registry("source")

@@ -12,6 +12,7 @@ from gesturefsm.machine.behaviour import Behaviour, load_behaviour
 from gesturefsm.robot.scene import Scene, load_scene
 from gesturefsm.scenario.criteria import Criterion, parse_criterion
 from gesturefsm.scenario.operator import SKILLS, validate_step
+from gesturefsm.registry import did_you_mean
 from gesturefsm.yamlio import Collector, Doc, item_line, load_yaml
 
 VERSION = 1
@@ -78,6 +79,9 @@ def _path(doc: Doc, key: str, base: Path, kind: str | None = None) -> Path:
     return p
 
 
+CAMERA_KINDS = ("video", "webcam")  # the sources a scenario's operator.source names (a recording: operator.recording)
+
+
 def _camera_source(od: Doc, base: Path):
     """``operator: {source: {kind: video, file: F} | {kind: webcam, index: 0}, ...camera geometry}``
     as a :class:`~gesturefsm.hand.source.SourceSpec` (a webcam lost is reopened)."""
@@ -88,7 +92,10 @@ def _camera_source(od: Doc, base: Path):
     sd.check_keys(
         ["kind", "file", "index", "placement", "mirrored", "hand_size_m", "hfov_deg", "width", "mp_model", "complexity"]
     )
-    kind = sd.string("kind", required=True, choices=("video", "webcam"))
+    kind = sd.string("kind", required=True)
+    if kind not in CAMERA_KINDS:
+        hint = did_you_mean(kind, CAMERA_KINDS)
+        raise sd.error(f"operator.source.kind must be one of {', '.join(CAMERA_KINDS)}, got {kind!r}{hint}", "kind")
     out: dict = {"kind": kind}
     if kind == "video":
         out["file"] = str(_path(sd, "file", base))
