@@ -12,9 +12,7 @@ import time
 import numpy as np
 from benchlib import bench_parser, emit
 
-from gesturefsm.machine.behaviour import load_behaviour
-from gesturefsm.machine.engine import Engine
-from gesturefsm.robot.scene import load_scene
+from gesturefsm.pipeline import PipelineSpec, build_engine
 
 ap = bench_parser(__doc__)
 ap.add_argument("--events", type=int, default=20000)
@@ -22,8 +20,7 @@ args = ap.parse_args()
 if args.quick:
     args.events = 200
 
-scene = load_scene("scenes/all_tasks.yaml")
-engine = Engine(load_behaviour("behaviours/thesis.yaml", scene), scene)
+engine = build_engine(PipelineSpec(scene="scenes/all_tasks.yaml", behaviour="behaviours/thesis.yaml"))
 rng = np.random.default_rng(0)
 triggers = sorted(engine.behaviour.triggers - {"estop", "reset", "start"})
 seq = [str(t) for t in rng.choice(triggers, args.events)]

@@ -54,12 +54,10 @@ from gesturefsm.hand.frame import Frame
 from gesturefsm.hand.mediapipe_hands import open_detector
 from gesturefsm.hand.pipeline import HandPipeline
 from gesturefsm.hand.video import CAMERA_FILTER, VideoSource, WebcamSource
-from gesturefsm.machine.behaviour import load_behaviour
 from gesturefsm.machine.engine import Engine
+from gesturefsm.pipeline import PipelineSpec, build_engine
 from gesturefsm.recognize.rules.deterministic import DeterministicRecognizer
 from gesturefsm.recognize.rules.gestureset import load_gestures
-from gesturefsm.robot.interface import open_robot
-from gesturefsm.robot.scene import load_scene
 
 os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
 import cv2  # noqa: E402
@@ -118,8 +116,7 @@ def detector_alone(images: list[np.ndarray], complexity: int, rate_hz: float) ->
 
 
 def _engine() -> Engine:
-    scene = load_scene(shipped.path("scenes/pick_place.yaml"))
-    return Engine(load_behaviour(shipped.path("behaviours/thesis.yaml"), scene), scene, open_robot(scene.robot, scene))
+    return build_engine(PipelineSpec(scene=str(shipped.path("scenes/pick_place.yaml"))))
 
 
 class PacedCamera:
