@@ -65,18 +65,20 @@ def test_an_unknown_source_in_code_is_a_registry_error_with_its_suggestion():
         build(PipelineSpec(source=SourceSpec("replya", file="x.npz")))
 
 
+def camera_scenario(tmp_path: Path, source: str) -> Path:
+    """A scenario file whose operator is the camera source ``source`` (YAML after ``source:``)."""
+    top = {"version": 1, "scene": str(ROOT / "scenes" / "pick_place.yaml")}
+    top["behaviour"] = str(ROOT / "behaviours" / "thesis.yaml")
+    text = "".join(f"{k}: {v}\n" for k, v in top.items())
+    path = tmp_path / "cam.yaml"
+    path.write_text(f"{text}operator:\n  source:{source}\ncriteria: [no_safety_stop]\n")
+    return path
+
+
 def test_an_unknown_camera_kind_in_a_scenario_names_its_line(tmp_path):
     from gesturefsm.scenario.spec import load_scenario
 
-    sc = tmp_path / "cam.yaml"
-    sc.write_text(f"""version: 1
-scene: {ROOT / "scenes" / "pick_place.yaml"}
-behaviour: {ROOT / "behaviours" / "thesis.yaml"}
-operator:
-  source:
-    kind: webcm
-criteria: [no_safety_stop]
-""")
+    sc = camera_scenario(tmp_path, "\n    kind: webcm")
     with pytest.raises(ConfigError) as e:
         load_scenario(str(sc))
     assert str(e.value).startswith(f"{sc}:6: ") and "did you mean 'webcam'?" in str(e.value)
@@ -85,14 +87,7 @@ criteria: [no_safety_stop]
 def test_a_scenario_camera_source_is_a_source_spec(tmp_path):
     from gesturefsm.scenario.spec import load_scenario
 
-    sc = tmp_path / "cam.yaml"
-    sc.write_text(f"""version: 1
-scene: {ROOT / "scenes" / "pick_place.yaml"}
-behaviour: {ROOT / "behaviours" / "thesis.yaml"}
-operator:
-  source: {{kind: webcam, index: 3, width: 320, complexity: 0, mirrored: true}}
-criteria: [no_safety_stop]
-""")
+    sc = camera_scenario(tmp_path, " {kind: webcam, index: 3, width: 320, complexity: 0, mirrored: true}")
     spec = load_scenario(str(sc)).operator["source"]
     assert (spec.name, spec.index, spec.width, spec.complexity, spec.reconnect) == ("webcam", 3, 320, 0, True)
     assert spec.camera.mirrored and spec.label == "webcam 3"
