@@ -185,7 +185,7 @@ def source_spec(args, reconnect: bool = False):
     the synthetic hand's script and seed, the camera options and ``--filter``. An unknown source
     is a :class:`ConfigError` at ``--source`` naming the closest one."""
     from gesturefsm.errors import RegistryError
-    from gesturefsm.hand.source import SourceSpec, source_builder
+    from gesturefsm.hand.source import SourceSpec, file_source, source_builder
 
     name, _, arg = (getattr(args, "source", None) or "synthetic").partition(":")
     try:
@@ -228,13 +228,6 @@ def camera_config(args):
     if getattr(args, "hfov", None) is not None:
         kw["hfov_deg"] = args.hfov
     return CameraConfig(**kw)
-
-
-def file_source(file: str) -> str:
-    """The source a file given alone asks for: a video by its suffix, else a recording to replay."""
-    from gesturefsm.hand.video import VIDEO_SUFFIXES
-
-    return "video" if Path(file).suffix.lower() in VIDEO_SUFFIXES else "replay"
 
 
 def open_source(args, reconnect: bool = False):

@@ -101,6 +101,15 @@ def source_builder(name: str) -> Callable[[SourceSpec], HandSource]:
     return SOURCES.get(name)
 
 
+def file_source(file: str) -> str:
+    """The source a file given alone asks for: a video by its suffix, else a recording to replay."""
+    from pathlib import Path
+
+    from gesturefsm.hand.video import VIDEO_SUFFIXES
+
+    return "video" if Path(file).suffix.lower() in VIDEO_SUFFIXES else "replay"
+
+
 def filter_spec(text: str | None, src=None):
     """The position filter ``text`` asks for (``one-euro:...``; ``"none"``: no filter), else
     ``src``'s own default (camera sources filter), else None."""

@@ -417,12 +417,14 @@ def build(
     geometry, model, width and complexity); the synthetic hand without a ``file`` is the demo's
     operator, or the scenario's. ``robot`` (an interface.RobotSpec) replaces the scene's robot."""
     from gesturefsm.errors import GesturefsmError
-    from gesturefsm.hand.source import SourceSpec
+    from gesturefsm.hand.source import SourceSpec, file_source
     from gesturefsm.pipeline import PipelineSpec, build as build_pipeline
 
     if isinstance(source, str):
         kind, _, index = source.partition(":")
         source = SourceSpec(kind, file, index=int(index or 0) if index.isdigit() else 0, **(camera or {}))
+    if source.name == "synthetic" and source.file:  # a file given alone: a video or a recording
+        source.name = file_source(source.file)
     if source.name in ("video", "webcam"):
         source.realtime = source.reconnect = True  # the dashboard runs on the wall clock
     what = source.label
@@ -440,12 +442,12 @@ def build(
         pipe = build_pipeline(PipelineSpec(hand, scenario, scene, behaviour, robot, paced=True))
     except (GesturefsmError, ValueError) as e:
         return None, what, f"cannot start: {e}"
-    sc = pipe.scenario
+    sc = pipe.scenario if hand is None else None  # a hand of the user's own: the scenario's engine, not its criteria
     if sc is not None:
         what = f"scenario {scenario} ({what})"
     elif hand is None:
         what = pipe.what
-    criteria, limit = (sc.criteria, sc.time_limit) if sc is not None and hand is None else ((), None)
+    criteria, limit = (sc.criteria, sc.time_limit) if sc is not None else ((), None)
     return LiveLoop(pipe.engine, pipe.frames_until, pipe.operator, realtime, seconds, criteria, limit), what, None
 
 
