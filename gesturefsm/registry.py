@@ -42,6 +42,10 @@ class Registry(Generic[T]):
             raise ValueError(f"{self.kind} {name!r} is registered twice")
         self._items[name] = item
 
+    def unregister(self, name: str) -> None:
+        """Forget ``name`` (a plugin unloaded, a test's own entry)."""
+        self._items.pop(name, None)
+
     def get(self, name: str) -> T:
         """The item registered as ``name``; else a :class:`RegistryError` with a suggestion."""
         try:

@@ -32,14 +32,21 @@ class StillHand(SourceBase):
         return iter(self.hand)
 
 
-# the whole of adding a source: a builder from the spec, registered under its name
-@SOURCES.register("still")
 def open_still(spec: SourceSpec) -> StillHand:
     """An open hand held still, seeded by ``spec.seed``."""
     return StillHand(spec.seed)
 
 
-def test_a_source_registered_by_its_own_module_opens_from_the_flag_and_from_code(capsys):
+@pytest.fixture
+def still():
+    """The whole of adding a source: a builder from the spec, registered under its name (and
+    forgotten after the test, so other tests see the shipped sources only)."""
+    SOURCES.register("still", open_still)
+    yield
+    SOURCES.unregister("still")
+
+
+def test_a_source_registered_by_its_own_module_opens_from_the_flag_and_from_code(capsys, still):
     assert main(["replay", "--source", "still", "--seed", "4", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["source"] == "StillHand" and out["frames_out"] > 50 and out["hand_frames"]["right"] > 50
@@ -51,7 +58,7 @@ def test_a_source_registered_by_its_own_module_opens_from_the_flag_and_from_code
     assert pipe.what == "still" and tick.t == pytest.approx(1.5) and pipe.engine.tops["right"] == "open_hand"
 
 
-def test_an_unknown_source_at_the_flag_names_the_closest_and_every_known_one(capsys):
+def test_an_unknown_source_at_the_flag_names_the_closest_and_every_known_one(capsys, still):
     assert main(["replay", "--source", "synthetc"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("--source: unknown source 'synthetc'; did you mean 'synthetic'? (known: ")
