@@ -1,7 +1,10 @@
 import os
+import shutil
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+from filelock import FileLock
 
 # torch (and OpenBLAS) on one thread in the tests and the commands they start, before torch is
 # imported: their tensors are small, and on shared cores (a loaded machine, or two pytest-xdist
@@ -39,17 +42,74 @@ def pytest_cmdline_main(config: pytest.Config) -> None:
 ONE_WORKER = {
     "test_camera_video.py": "the video through MediaPipe",
     "test_deterministic.py": "four synthetic performances",
-    "test_install.py": "the wheel in a venv",
     "test_learned_live.py": "the synthetic poses and a BNN trained on them",
-    "test_shrec_net.py": "the trained net",
 }
+
+# where the last run's durations are kept (pytest's cache), to start the longest tests first next time
+DURATIONS = "gesturefsm/durations"
+
+
+def _expected_s(item: pytest.Item, last: dict[str, float]) -> float:
+    """How long ``item`` is expected to take: the last run's time, else a guess from its ``slow`` mark."""
+    if item.nodeid in last:
+        return last[item.nodeid]
+    return 30.0 if item.get_closest_marker("slow") else 0.5
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """Keep each module of :data:`ONE_WORKER` on one pytest-xdist worker (``--dist loadgroup``)."""
+    """Keep each module of :data:`ONE_WORKER` on one pytest-xdist worker (``--dist loadgroup``), and
+    order the tests longest first (a group by its sum): the workers take them in this order, so a
+    minute-long test that starts last no longer leaves one worker running alone at the end."""
     for item in items:
         if item.path.name in ONE_WORKER:
             item.add_marker(pytest.mark.xdist_group(item.path.stem))
+    cache = getattr(config, "cache", None)
+    last = cache.get(DURATIONS, {}) if cache is not None else {}
+    groups: dict[str, float] = {}
+    for item in items:
+        if item.path.name in ONE_WORKER:
+            groups[item.path.name] = groups.get(item.path.name, 0.0) + _expected_s(item, last)
+    items.sort(key=lambda item: -groups.get(item.path.name, _expected_s(item, last)))  # stable: ties keep their order
+
+
+# each test's setup, call and teardown time in this run (in the controller it sees every worker's reports)
+_TIMES: dict[str, float] = {}
+
+
+def pytest_runtest_logreport(report: pytest.TestReport) -> None:
+    """Add up each test's time for :func:`pytest_sessionfinish`."""
+    _TIMES[report.nodeid] = _TIMES.get(report.nodeid, 0.0) + report.duration
+
+
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    """Keep this run's durations for the next run's order (merged, so a partial run forgets nothing)."""
+    cache = getattr(session.config, "cache", None)
+    if cache is None or not _TIMES or hasattr(session.config, "workerinput"):
+        return
+    cache.set(DURATIONS, {**cache.get(DURATIONS, {}), **{k: round(v, 2) for k, v in _TIMES.items()}})
+
+
+def made_once(tmp_path_factory: pytest.TempPathFactory, name: str, make: Callable[[Path], None]) -> Path:
+    """A folder ``make`` fills once for the whole run, shared by every pytest-xdist worker.
+
+    The first worker to ask makes it under a lock in the run's common temporary folder; the
+    others wait for it and reuse it. A ``make`` that fails leaves no folder behind, so each
+    worker that asks fails the same way (no test passes on half a folder)."""
+    base = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        base = base.parent  # the run's folder, above this worker's own
+    out = base / f"once-{name}"
+    with FileLock(str(out) + ".lock"):
+        if not (out / ".done").is_file():
+            shutil.rmtree(out, ignore_errors=True)
+            out.mkdir(parents=True)
+            try:
+                make(out)
+            except BaseException:
+                shutil.rmtree(out, ignore_errors=True)
+                raise
+            (out / ".done").touch()
+    return out
 
 
 @pytest.fixture(scope="session")

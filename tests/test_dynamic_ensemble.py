@@ -14,6 +14,7 @@ from gesturefsm.recognize.dynamic import ensemble
 from gesturefsm.recognize.dynamic import formats as dynamicformats
 from gesturefsm.recognize.dynamic import model as dynamicmodel
 from gesturefsm.recognize.dynamic import net as dynamicnet
+from conftest import made_once
 
 # gestures that move alike and differ in the hand (the net's confusions) or in the fingers (DTW's)
 GESTURES = ("swipe_up", "C_swipe_up", "open_hand_up", "thumbs_up", "thumbs_down", "tap")
@@ -33,8 +34,13 @@ def _subset(data_dir, root):
 @pytest.fixture(scope="module")
 def trained(data_dir, tmp_path_factory):
     """An ensemble trained on users 01 and 02 (the weight chosen by leave-one-user-out over them), and
-    the data folder (user 03 never trained on)."""
-    tmp = tmp_path_factory.mktemp("ens")
+    the data folder (user 03 never trained on): made once for the run and shared by every pytest-xdist
+    worker (tests copy the folder before they change it), so this module's tests spread."""
+    tmp = made_once(tmp_path_factory, "ensemble", lambda tmp: _train(data_dir, tmp))
+    return tmp / "e", tmp / "guin"
+
+
+def _train(data_dir, tmp):
     data = _subset(data_dir, tmp / "guin")
     out = tmp / "e"
     # one network in the net member (--members 1): the combination is under test, not the net's size
@@ -52,7 +58,6 @@ def trained(data_dir, tmp_path_factory):
         str(data),
     ]
     assert main([*args, "--exclude-users", "03", "--out", str(out), "--json"]) == 0
-    return out, data
 
 
 def test_the_ensemble_saves_safetensors_and_a_card_and_loads_the_same_model(trained, tmp_path, capsys):

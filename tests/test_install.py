@@ -13,6 +13,8 @@ from pathlib import Path
 
 import pytest
 
+from conftest import made_once
+
 ROOT = Path(__file__).resolve().parents[1]
 
 # the dashboard's demo, headless (textual's test driver), as its Pilot tests run it
@@ -35,16 +37,21 @@ DASHBOARD_DEMO = textwrap.dedent("""
 """)
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def installed(tmp_path_factory) -> Path:
-    """A venv outside the repository (reusing this environment's packages) with the wheel in it.
+    """A venv outside the repository (reusing this environment's packages) with the wheel in it:
+    built once for the run, shared by every pytest-xdist worker, so this module's tests spread."""
+    return made_once(tmp_path_factory, "wheel", _build_and_install) / "venv"
+
+
+def _build_and_install(tmp: Path) -> None:
+    """Build the wheel from the package alone into ``tmp`` and install it in ``tmp/venv``.
 
     ``--system-site-packages`` alone reaches the base interpreter's packages, not this
     environment's when the suite runs in a venv; a .pth file in the new venv names this
     environment's site-packages, after the venv's own (where the wheel goes, so it comes first).
     Lines of a .pth are only paths: this environment's own .pth files (its editable gesturefsm)
     are not run there."""
-    tmp = tmp_path_factory.mktemp("wheel")
     src = tmp / "src"  # the package alone: no repository-root folders to fall back on
     shutil.copytree(ROOT / "gesturefsm", src / "gesturefsm", ignore=shutil.ignore_patterns("__pycache__"))
     for f in ("pyproject.toml", "README.md"):
@@ -69,7 +76,6 @@ def installed(tmp_path_factory) -> Path:
     subprocess.run(
         pip + ["--python", str(venv / "bin" / "python"), "install", "--no-deps", "--no-index", str(wheel)], check=True
     )
-    return venv
 
 
 def _in(venv: Path, cwd: Path, *cmd: str) -> subprocess.CompletedProcess:

@@ -13,11 +13,16 @@ ROOT = Path(__file__).resolve().parents[1]
 TASKS = ["pick_place", "drawer", "button"]
 
 
+# the study's mechanism on a few operators, every one of whom succeeds; the success rate over 20
+# seeded operators per task (goal >= 0.95) is bench/scenarios.py's figure
+OPERATORS = 4
+
+
 @pytest.mark.parametrize("task", TASKS)
-def test_each_task_succeeds_for_20_seeded_operators(task):
-    out = run_study(ROOT / "examples" / f"{task}.yaml", 20, workers=2)
+def test_each_task_succeeds_for_seeded_operators(task):
+    out = run_study(ROOT / "examples" / f"{task}.yaml", OPERATORS, workers=2)
     assert out["success_rate"] >= 0.95, [o for o in out["operators"] if not o["success"]]
-    assert out["sim_s"] > 20 * 5  # real runs, several seconds each
+    assert len(out["operators"]) == OPERATORS and out["sim_s"] > OPERATORS * 5  # real runs, several seconds each
 
 
 def test_run_command_prints_criteria_and_json(tmp_path, capsys):

@@ -12,6 +12,7 @@ from gesturefsm.hand.shrec import hand_of
 from gesturefsm.recognize import modelcard, landmarks
 from gesturefsm.recognize.dynamic import formats as dynamicformats
 from gesturefsm.recognize.dynamic import net as dynamicnet
+from conftest import made_once
 
 GESTURES = (1, 7, 9)  # grab, swipe right, swipe up: three classes, chance is 1/3
 TRAIN, TEST = (2, 3, 4, 7), (10, 11)  # 69 and 41 sequences of these gestures
@@ -35,29 +36,17 @@ def _subset(data_dir, tmp_path, subjects, name):
 
 @pytest.fixture(scope="module")
 def trained(data_dir, tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("net")
-    train_dir = _subset(data_dir, tmp, TRAIN, "train")
-    test_dir = _subset(data_dir, tmp, TEST, "test")
-    out = tmp / "m"
-    assert (
-        main(
-            [
-                "train",
-                "dynamic",
-                "--data",
-                str(train_dir),
-                "--method",
-                "net",
-                "--epochs",
-                "15",
-                "--out",
-                str(out),
-                "--json",
-            ]
-        )
-        == 0
-    )
-    return out, test_dir
+    """The net trained on the TRAIN subjects, and the TEST subjects' folder: made once for the run
+    and shared by every pytest-xdist worker (no test changes the folder), so this module's tests spread."""
+
+    def make(tmp):
+        train_dir = _subset(data_dir, tmp, TRAIN, "train")
+        _subset(data_dir, tmp, TEST, "test")
+        args = ["train", "dynamic", "--data", str(train_dir), "--method", "net", "--epochs", "15"]
+        assert main([*args, "--out", str(tmp / "m"), "--json"]) == 0
+
+    tmp = made_once(tmp_path_factory, "shrec-net", make)
+    return tmp / "m", tmp / "test"
 
 
 def test_a_net_trained_in_seconds_beats_chance_on_subjects_it_never_saw(trained, capsys):
