@@ -38,12 +38,20 @@ def pytest_cmdline_main(config: pytest.Config) -> None:
         config.option.dist = "loadgroup"
 
 
-# modules whose costly module-scoped fixture is made once for all their tests: on one worker
+# modules whose costly module-scoped fixture (named, and what it makes) is made once for the tests
+# using it: those tests on one worker, the module's other tests free to go to any
 ONE_WORKER = {
-    "test_camera_video.py": "the video through MediaPipe",
-    "test_deterministic.py": "four synthetic performances",
-    "test_learned_live.py": "the synthetic poses and a BNN trained on them",
+    "test_camera_video.py": ("video", "the video through MediaPipe"),
+    "test_deterministic.py": ("performances", "four synthetic performances"),
+    "test_learned_live.py": ("poses", "the synthetic poses and a BNN trained on them"),
 }
+
+
+def _group(item: pytest.Item) -> str | None:
+    """The pytest-xdist group of ``item``: its module's, if it uses the module's costly fixture."""
+    fixture, _ = ONE_WORKER.get(item.path.name, (None, None))
+    return item.path.stem if fixture in getattr(item, "fixturenames", ()) else None
+
 
 # where the last run's durations are kept (pytest's cache), to start the longest tests first next time
 DURATIONS = "gesturefsm/durations"
@@ -57,19 +65,19 @@ def _expected_s(item: pytest.Item, last: dict[str, float]) -> float:
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """Keep each module of :data:`ONE_WORKER` on one pytest-xdist worker (``--dist loadgroup``), and
-    order the tests longest first (a group by its sum): the workers take them in this order, so a
-    minute-long test that starts last no longer leaves one worker running alone at the end."""
-    for item in items:
-        if item.path.name in ONE_WORKER:
-            item.add_marker(pytest.mark.xdist_group(item.path.stem))
+    """Keep the tests sharing a costly fixture of :data:`ONE_WORKER` on one pytest-xdist worker
+    (``--dist loadgroup``), and order the tests longest first (a group by its sum): the workers take
+    them in this order, so a minute-long test that starts last no longer leaves one worker running
+    alone at the end."""
     cache = getattr(config, "cache", None)
     last = cache.get(DURATIONS, {}) if cache is not None else {}
     groups: dict[str, float] = {}
     for item in items:
-        if item.path.name in ONE_WORKER:
-            groups[item.path.name] = groups.get(item.path.name, 0.0) + _expected_s(item, last)
-    items.sort(key=lambda item: -groups.get(item.path.name, _expected_s(item, last)))  # stable: ties keep their order
+        if group := _group(item):
+            item.add_marker(pytest.mark.xdist_group(group))
+            groups[group] = groups.get(group, 0.0) + _expected_s(item, last)
+    # stable: ties keep their order, and a group's tests stay together
+    items.sort(key=lambda item: -groups[g] if (g := _group(item)) else -_expected_s(item, last))
 
 
 # each test's setup, call and teardown time in this run (in the controller it sees every worker's reports)
