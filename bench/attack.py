@@ -131,8 +131,9 @@ def fake_state(cfg, far: SimRobot, kind: str):
 
 
 results, worst = [], {"beyond_limits": 0, "step_over_rad": 0.0, "attacks_without_fault": 0}
-rates = [100.0, 5000.0] if args.quick else [100.0, 1000.0, 5000.0]
-kinds = ["a1_50.4", "offset+0.6"] if args.quick else ["a1_50.4", "offset+0.6", "offset+0.05"]
+# --quick: one fake, at the fastest rate, before and during the start (each attack starts a sim-robot)
+rates = [5000.0] if args.quick else [100.0, 1000.0, 5000.0]
+kinds = ["a1_50.4"] if args.quick else ["a1_50.4", "offset+0.6", "offset+0.05"]
 for kind in kinds:
     for rate in rates:
         for when in ("before", "during"):
@@ -175,7 +176,7 @@ for kind in kinds:
             print(row, file=sys.stderr, flush=True)
 
 # direct commands: at 100 Hz, and a flood; what the sim-robot's clock and our commands did
-for rate in (100.0, 0.0):
+for rate in (0.0,) if args.quick else (100.0, 0.0):  # the flood last: its row is the figure
     cfg = parse_config({"endpoint": f"tcp/127.0.0.1:{free_port()}", "connect_timeout_s": 5.0}, "bench")
     far = SimRobot(SCENE, cfg).start()
     robot = Ros2Robot(SCENE, cfg)

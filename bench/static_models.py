@@ -31,7 +31,7 @@ from gesturefsm.recognize.static import model as staticmodel
 from gesturefsm.learn.evaluate import evaluate_deterministic, prepare
 from gesturefsm.recognize.rules.gestureset import load_gestures
 from gesturefsm.recognize.static.learned import auroc, ece
-from gesturefsm.recognize.static.data import load_static
+from gesturefsm.recognize.static.data import StaticData, load_static
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / ".." / "shared" / "data" / "mmhgr"
@@ -103,6 +103,8 @@ def main() -> int:
     fold_ids = range(1 if args.quick else args.folds)
     files = scan(DATA)
     data = load_static(files, {}, feature_set=args.features)
+    if args.quick:  # every tenth frame: the fit and the scoring run, in seconds
+        data = StaticData(data.x[::10], data.rows[::10], data.labels[::10], data.users[::10])
     fs = {"feature_set": args.features}
     users = sorted(set(data.users))
     ua = np.array(data.users)
