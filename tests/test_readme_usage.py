@@ -92,11 +92,71 @@ def test_the_usage_block_is_the_kind_a_reader_can_paste():
     assert len(commands(block)) >= 5
 
 
+# what the block's commands leave in the clone (the README says they make these)
+MADE = ("run.jsonl", "pick_place.png", "hand.jsonl")
+
+
+def tracked() -> set[str]:
+    """What a fresh copy holds before any command runs: the clone's tracked files and their folders."""
+    try:
+        listed = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True, check=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return set()
+    names = set(filter(None, listed.decode().split("\0")))
+    return names | {str(parent) for name in names for parent in Path(name).parents if str(parent) != "."}
+
+
+def files_named(cmd: str, clone_files: set[str]) -> set[str]:
+    """The paths ``cmd`` mentions that a fresh clone lacks: what one command makes and a later one reads.
+
+    Any word with a dot or a slash, not an option, counts (a number too: a dependency too many
+    only costs time); a word under a tracked link (``examples/x.yaml``) is the clone's own."""
+    words = re.findall(r"[^\s'\"=]+", cmd.split(" #")[0])
+    paths = {w.rstrip("/") for w in words if ("." in w or "/" in w) and not w.startswith("-")}
+    return {p for p in paths if p not in clone_files and not any(p.startswith(f"{c}/") for c in clone_files)}
+
+
+def runs_before(cmds: list[str], clone_files: set[str]) -> list[list[int]]:
+    """For each command, the earlier commands it needs, in the block's order: those naming a file it names
+    (and, in turn, what they need). Each command then runs in a fresh clone after exactly these, so the
+    block's commands spread over workers and each still finds what the ones before it made."""
+    named = [files_named(c, clone_files) for c in cmds]
+    before: list[list[int]] = []
+    for i in range(len(cmds)):
+        need = {j for j in range(i) if named[j] & named[i]}
+        for j in list(need):
+            need.update(before[j])
+        before.append(sorted(need))
+    return before
+
+
+README_COMMANDS = commands(usage_block((ROOT / "README.md").read_text()))
+
+
+def test_every_file_the_usage_block_makes_is_named_by_a_command():
+    for made in MADE:
+        assert any(made in files_named(c, tracked()) for c in README_COMMANDS), made
+
+
+def test_a_command_runs_after_the_earlier_ones_making_what_it_reads():
+    cmds = [
+        "gesturefsm train dynamic --data d --out models/mine",
+        "gesturefsm examples",
+        "gesturefsm eval --model models/mine --json > report.json  # the model trained above",
+        "gesturefsm check examples/pick_place.yaml",
+        "python -c 'print(open(\"report.json\").read())'",
+    ]
+    assert runs_before(cmds, tracked()) == [[], [], [0], [], [0, 2]]
+
+
 @pytest.mark.slow
-def test_every_command_of_the_usage_block_runs_in_order_in_a_fresh_clone(tmp_path, data_dir):
+@pytest.mark.parametrize("i", range(len(README_COMMANDS)), ids=lambda i: README_COMMANDS[i].split()[1])
+def test_every_command_of_the_usage_block_runs_in_order_in_a_fresh_clone(i, tmp_path, data_dir):
     clone, env = runnable_copy(tmp_path, data_dir)
+    cmds = commands(usage_block((clone / "README.md").read_text()))
     timings = []
-    for cmd in commands(usage_block((clone / "README.md").read_text())):
+    for k in [*runs_before(cmds, tracked())[i], i]:
+        cmd = cmds[k]
         t0 = time.monotonic()
         r = bash(cmd, clone, env, timeout=900)
         timings.append((round(time.monotonic() - t0, 1), cmd.split("#")[0].strip()))
@@ -104,5 +164,6 @@ def test_every_command_of_the_usage_block_runs_in_order_in_a_fresh_clone(tmp_pat
         if "--json" in cmd:
             json.loads(r.stdout)  # stdout is the JSON object alone
     print("\n".join(f"{t:6.1f} s  {c}" for t, c in timings))  # where the time goes (pytest -s)
-    for made in ("run.jsonl", "pick_place.png", "hand.jsonl"):
-        assert (clone / made).is_file(), made
+    for made in MADE:
+        if made in files_named(cmds[i], tracked()):
+            assert (clone / made).is_file(), made
