@@ -89,10 +89,10 @@ def pytest_runtest_logreport(report: pytest.TestReport) -> None:
     _TIMES[report.nodeid] = _TIMES.get(report.nodeid, 0.0) + report.duration
 
 
-def pytest_sessionfinish(session: pytest.Session) -> None:
+def pytest_unconfigure(config: pytest.Config) -> None:
     """Keep this run's durations for the next run's order (merged, so a partial run forgets nothing)."""
-    cache = getattr(session.config, "cache", None)
-    if cache is None or not _TIMES or hasattr(session.config, "workerinput"):
+    cache = getattr(config, "cache", None)
+    if cache is None or not _TIMES or hasattr(config, "workerinput"):
         return
     cache.set(DURATIONS, {**cache.get(DURATIONS, {}), **{k: round(v, 2) for k, v in _TIMES.items()}})
 
