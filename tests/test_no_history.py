@@ -1,6 +1,6 @@
-"""The project's text speaks of the project, not of how it was made: no numbered work
-sessions or issues, no "last session", no "this machine" (name the kind of machine and its
-speed reference instead), no "the maintainers run". Every offending line is named."""
+"""The project's text says what the software does: a line that numbers the work that made
+it, or names an unnamed computer where a kind of machine and its speed reference belong,
+fails this test, which names every such file:line (the words it looks for are in HISTORY)."""
 
 from __future__ import annotations
 
