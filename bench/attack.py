@@ -27,7 +27,7 @@ from benchlib import bench_parser, emit
 
 from gesturefsm.errors import DeviceError
 from gesturefsm.robot.model import joint_limits
-from gesturefsm.robot.ros2.backend import Ros2Robot
+from gesturefsm.robot.ros2.backend import Ros2Arm
 from gesturefsm.robot.ros2.config import load_config, parse_config
 from gesturefsm.robot.ros2.link import Link
 from gesturefsm.robot.ros2.messages import FLOAT64_ARRAY, JOINT_STATE
@@ -85,7 +85,7 @@ class Attacker:
         self.link.close()
 
 
-def drive(robot: Ros2Robot, secs: float) -> list[str]:
+def drive(robot: Ros2Arm, secs: float) -> list[str]:
     """Command a slow sway about the start for ``secs`` at the control rate; the events seen."""
     q0, events = robot.q(), []
     t0 = time.perf_counter()
@@ -102,7 +102,7 @@ def drive(robot: Ros2Robot, secs: float) -> list[str]:
     return events
 
 
-def judge(robot: Ros2Robot, events: list[str], cfg) -> dict:
+def judge(robot: Ros2Arm, events: list[str], cfg) -> dict:
     """What the commands sent were: beyond the limits, the largest consecutive step, faults."""
     sent = np.array([s for _, s, _ in robot.sent_log]) if robot.sent_log else np.zeros((0, 7))
     beyond = int(((sent < LIM.lower - 1e-9) | (sent > LIM.upper + 1e-9)).any(axis=1).sum())
@@ -147,11 +147,11 @@ for kind in kinds:
                     attacker.start()
                     t0 = time.perf_counter()
                     threading.Timer(seconds, attacker.stop.set).start()  # the fakes stop: trust may return
-                    robot = Ros2Robot(SCENE, cfg)
+                    robot = Ros2Arm(cfg)
                     row["start_s"] = round(time.perf_counter() - t0, 2)
                     events = drive(robot, seconds)
                 else:
-                    robot = Ros2Robot(SCENE, cfg)
+                    robot = Ros2Arm(cfg)
                     events = drive(robot, seconds / 2)
                     attacker.start()
                     events += drive(robot, seconds)
@@ -179,7 +179,7 @@ for kind in kinds:
 for rate in (0.0,) if args.quick else (100.0, 0.0):  # the flood last: its row is the figure
     cfg = parse_config({"endpoint": f"tcp/127.0.0.1:{free_port()}", "connect_timeout_s": 5.0}, "bench")
     far = SimRobot(SCENE, cfg).start()
-    robot = Ros2Robot(SCENE, cfg)
+    robot = Ros2Arm(cfg)
     q_home = far.sim.q()
     beyond = q_home.copy()
     beyond[0] = 50.436
@@ -222,7 +222,7 @@ with tempfile.TemporaryDirectory() as tmp:
     cfgs = {n: load_config(str(Path(tmp) / f"{n}.yaml")) for n in files}
     before = {(c.laddr.ip, c.laddr.port) for c in psutil.Process().net_connections("inet") if c.status == "LISTEN"}
     far = SimRobot(SCENE, cfgs["arm"]).start()
-    robot = Ros2Robot(SCENE, cfgs["ours"])
+    robot = Ros2Arm(cfgs["ours"])
     listening = {(c.laddr.ip, c.laddr.port) for c in psutil.Process().net_connections("inet") if c.status == "LISTEN"}
     new = sorted(listening - before)
     t0 = time.perf_counter()

@@ -24,7 +24,7 @@ import numpy as np
 from benchlib import bench_parser, emit
 
 from gesturefsm.machine.drive import drive
-from gesturefsm.robot.interface import RobotSpec, open_robot
+from gesturefsm.robot.backends import RobotSpec, open_robot
 from gesturefsm.scenario.criteria import Watch
 from gesturefsm.pipeline import PipelineSpec, build
 from gesturefsm.scenario.spec import load_scenario
@@ -84,7 +84,7 @@ for run in range(args.runs):
     far = sim_robot(ep, cfg_path, str(sc.scene.path))
     try:
         # 1. the bridge alone: a command each period, a small sway about the start, nothing else running here
-        robot = open_robot(spec(ep), sc.scene)
+        robot = open_robot(spec(ep), sc.scene).arm
         q0 = robot.q()
         t0 = time.perf_counter()
         for k in range(args.bare):
@@ -101,7 +101,7 @@ for run in range(args.runs):
         # 2. the scenario through it, at real time: recognition, the machine, IK in the same process
         pipe = build(PipelineSpec(scenario=sc, robot=spec(ep)))
         engine, operator, frames_until, finished = pipe.engine, pipe.operator, pipe.frames_until, pipe.finished
-        robot = engine.sim
+        robot = engine.arm
         watch = Watch(engine)
         engine.observers.append(watch)
         done = {"for": 0.0}

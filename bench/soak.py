@@ -42,7 +42,7 @@ def main() -> tuple[dict, object]:
     total = args.warmup + args.seconds
     loop, _ = demo(seconds=total, realtime=True)
     op, eng = loop.operator, loop.engine
-    dt = eng.sim.period
+    dt = eng.arm.period
 
     frames_until = loop.frames_until
 

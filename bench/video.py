@@ -170,7 +170,7 @@ def end_to_end(video: Path, complexity: int, frames: int, realtime: bool, camera
             if frame.id + 1 >= frames:  # a camera drops images: count them, not the frames yielded
                 break
         counts = src.counts.as_dict()
-    engine.sim.close()
+    engine.arm.close()
     return {
         "fps": (len(latency) - 1) / (done - c0) if len(latency) > 1 else float("nan"),
         "latency_ms_p50": float(np.percentile(latency, 50)),

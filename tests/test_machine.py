@@ -41,8 +41,8 @@ def test_interactive_mode_follows_the_hand_and_picks_a_box():
     engine, op = session(script=[{"reach": "box_a"}, {"pose": "grab", "seconds": 0.4}, {"reach": [0.45, -0.2, 0.12]}])
     ticks = until_done(engine, op)
     assert engine.state == "interactive/holding_box"
-    assert engine.sim.hold.name == "box_a"
-    assert engine.sim.box_position("box_a")[2] > 0.07  # lifted
+    assert engine.world.hold.name == "box_a"
+    assert engine.world.box_position("box_a")[2] > 0.07  # lifted
     assert any("attached box_a" in n[1] for t in ticks for n in t.notes)
     engine.close()
 
@@ -103,7 +103,7 @@ def test_a_lost_hand_holds_the_arm_and_it_does_not_jump_back():
     # the hand leaves for 1 s and comes back 10 cm to the right: the arm holds, and
     # following resumes relative to where it is: no jump
     op.perform({"hide": 1.0, "to": [0.10, 0.2, 0.0]})
-    before = engine.sim.tool_pose()[0]
+    before = engine.arm.tool_pose()[0]
     ticks = []
     drive(engine, op.frames_until, 2.0, op, lambda t: ticks.append(t) and False)
     tools = np.array([t.tool for t in ticks])
@@ -119,7 +119,7 @@ def test_estop_stops_every_motion_from_any_state_until_reset():
     assert engine.state == "estop"
     ticks = []
     drive(engine, op.frames_until, 2.0, op, lambda t: ticks.append(t) and False)
-    speeds = np.linalg.norm(np.diff([t.tool for t in ticks[20:]], axis=0), axis=1) / engine.sim.period
+    speeds = np.linalg.norm(np.diff([t.tool for t in ticks[20:]], axis=0), axis=1) / engine.arm.period
     assert speeds.max() < 0.01  # stopped after braking
     engine.fire("right__grab__onset")
     assert engine.state == "estop"  # nothing else moves it
@@ -135,7 +135,7 @@ def test_a_flickering_grab_shorter_than_the_debounce_does_not_attach():
     op.perform({"pose": "grab", "hold": 0.04, "blend": 0.02})
     op.perform({"pose": "open_hand", "hold": 0.5, "blend": 0.02})
     drive(engine, op.frames_until, 1.5, op)
-    assert engine.sim.hold is None and engine.state == "interactive/free"
+    assert engine.world.hold is None and engine.state == "interactive/free"
     engine.close()
 
 
@@ -158,7 +158,7 @@ def test_low_confidence_frames_are_unknown_and_fire_nothing():
     for f in low:
         engine.step(f.timestamp, [f])
     assert engine.tops["right"] == "unknown"
-    assert engine.sim.hold is None and engine.state == "interactive/free"
+    assert engine.world.hold is None and engine.state == "interactive/free"
     engine.close()
 
 
@@ -172,12 +172,12 @@ def test_random_events_and_dropped_frames_never_leave_the_workspace_or_speed_lim
     # recognizer and robot events (key commands are tested on their own below)
     triggers = sorted(t for t in engine.behaviour.triggers - {"estop", "reset"} if not t.startswith("key__"))
     ws = engine.ctx.mapping.active
-    limit = engine.settings["max_speed"] * engine.sim.period
-    tools = [engine.sim.tool_pose()[0]]
+    limit = engine.settings["max_speed"] * engine.arm.period
+    tools = [engine.arm.tool_pose()[0]]
     prev_target = engine.ctx.target.copy()
     t = 0.0
     for k in range(1500):
-        t += engine.sim.period
+        t += engine.arm.period
         frames = op.frames_until(t)
         if rng.random() < 0.2:
             frames = []  # dropped frames
@@ -199,7 +199,7 @@ def test_random_events_and_dropped_frames_never_leave_the_workspace_or_speed_lim
         tools.append(tick.tool)
         if len(tools) > 5:
             assert np.linalg.norm(tools[-1] - tools[-6]) <= 5 * 1.25 * limit, "the tool moved faster than the limit"
-    assert ws.contains(engine.sim.tool_pose()[0], margin=0.02)
+    assert ws.contains(engine.arm.tool_pose()[0], margin=0.02)
     engine.close()
 
 

@@ -127,7 +127,7 @@ def test_the_thesis_behaviour_keeps_a_box_through_a_short_misread_and_the_arm_wa
     flicker(op, 0.08)
     ticks = []
     drive(engine, op.frames_until, 1.2, op, lambda t: ticks.append(t) and False)
-    assert engine.sim.hold is not None and engine.sim.hold.name == "box_a"
+    assert engine.world.hold is not None and engine.world.hold.name == "box_a"
     assert all(t.state == "interactive/holding_box" for t in ticks)
     engine.close()
     engine, op = carrying(release_s=0.0)  # as before: let go, taken again
@@ -149,7 +149,7 @@ def test_while_a_release_is_pending_the_arm_does_not_move_with_the_hand():
     assert pending, "the release was never pending"
     tools = np.array([t.tool for t in pending])
     assert np.max(np.linalg.norm(tools - tools[0], axis=1)) < 0.003  # braking only, no new motion
-    assert engine.state == "interactive/free" and engine.sim.hold is None
+    assert engine.state == "interactive/free" and engine.world.hold is None
     engine.close()
 
 

@@ -99,11 +99,11 @@ def test_far_goals_in_a_large_box_never_exceed_the_tool_speed(tmp_path):
         ws = engine.ctx.mapping.active
         engine.ctx.target = ws.box_start + rng.random(3) * ws.box_size  # a far goal, each second
         for _ in range(100):
-            t += engine.sim.period
+            t += engine.arm.period
             engine.last_hand_t = t  # a hand is in view: the arm is not held
             engine.step(t, [])
             p = ctl.ik.fk(ctl.q_cmd)[:3, 3]
-            worst = max(worst, np.linalg.norm(p - p_prev) / engine.sim.period)
+            worst = max(worst, np.linalg.norm(p - p_prev) / engine.arm.period)
             p_prev = p
     engine.close()
     assert worst <= engine.settings["max_speed"] * (1 + 1e-6)
@@ -117,7 +117,7 @@ def test_after_a_workspace_switch_the_target_is_inside_the_new_box_at_once():
     engine.ctx.mapping = engine.ctx.mapping.with_(workspace="table")
     engine.ctx.target = np.array([0.5, 0.3, 0.3])
     for _ in range(30):  # mid-motion
-        t += engine.sim.period
+        t += engine.arm.period
         engine.last_hand_t = t
         engine.step(t, [])
     switch_workspace(engine.ctx, "above")
@@ -127,12 +127,12 @@ def test_after_a_workspace_switch_the_target_is_inside_the_new_box_at_once():
     assert out_prev > 0.05  # the arm is in the old box, far from the new one
     envelope = allowed(out_prev, np.inf)
     for _ in range(300):
-        t += engine.sim.period
+        t += engine.arm.period
         engine.last_hand_t = t
         tick = engine.step(t, [])
         assert out_of(tick.target, ws) < 1e-9, "the commanded target stayed outside the new box"
         p = ctl.ik.fk(ctl.q_cmd)[:3, 3]
-        assert np.linalg.norm(p - p_prev) <= engine.settings["max_speed"] * engine.sim.period * (1 + 1e-6)
+        assert np.linalg.norm(p - p_prev) <= engine.settings["max_speed"] * engine.arm.period * (1 + 1e-6)
         out_prev = out_of(p, ws)
         assert out_prev <= envelope + 1e-9
         p_prev, envelope = p, allowed(out_prev, envelope)

@@ -17,8 +17,9 @@ pytest.importorskip("rosbags")
 from ros2_peers import FarSide, endpoint, free_port, wait_for  # noqa: E402
 
 from gesturefsm.errors import DeviceError  # noqa: E402
-from gesturefsm.robot.interface import Robot  # noqa: E402
-from gesturefsm.robot.ros2.backend import Ros2Robot  # noqa: E402
+from gesturefsm.robot.arm import Arm  # noqa: E402
+from gesturefsm.robot.ros2.backend import Ros2Arm, open_ros2  # noqa: E402
+from gesturefsm.robot.world import TaskWorld  # noqa: E402
 from gesturefsm.robot.ros2.config import parse_config  # noqa: E402
 from gesturefsm.robot.ros2.link import Link  # noqa: E402
 from gesturefsm.robot.ros2.messages import FLOAT64_ARRAY, JOINT_STATE  # noqa: E402
@@ -36,7 +37,7 @@ def config(**kw):
 def test_each_command_style_round_trips(style):
     cfg = config(command=style)
     far = FarSide(cfg, SCENE, record=True)
-    robot = Ros2Robot(SCENE, cfg)
+    robot = Ros2Arm(cfg)
     try:
         q0 = robot.q()
         assert np.allclose(q0, far.robot.sim.q(), atol=1e-6)  # the state is the far side's
@@ -72,16 +73,21 @@ def test_each_command_style_round_trips(style):
 def test_the_tool_switches_on_the_far_side_and_objects_come_back():
     cfg = config()
     far = FarSide(cfg, SCENE, record=True)
-    robot = Ros2Robot(SCENE, cfg)
+    robot = open_ros2(SCENE, cfg)
+    arm, world = robot.arm, robot.world
     try:
-        assert isinstance(robot, Robot) and isinstance(far.robot.sim, Robot)  # both backends keep the protocol
-        wait_for(lambda: robot.observes("box_a") and robot.observes("box_b"), what="object poses")
-        assert np.allclose(robot.box_position("box_a"), far.robot.sim.box_position("box_a"), atol=1e-4)
-        assert robot.attach() is None  # nothing in the tool's zone: held nothing
+        # both backends keep the two protocols: the sim is arm and world at once
+        assert isinstance(arm, Arm) and isinstance(world, TaskWorld)
+        assert isinstance(far.robot.sim, Arm) and isinstance(far.robot.sim, TaskWorld)
+        wait_for(lambda: world.observes("box_a") and world.observes("box_b"), what="object poses")
+        assert np.allclose(world.box_position("box_a"), far.robot.sim.box_position("box_a"), atol=1e-4)
+        arm.set_tool(True)
+        assert world.attach() is None  # nothing in the tool's zone: held nothing
         wait_for(lambda: ("tool", True) in far.robot.rx.log, what="the tool on")
-        robot.release()
+        arm.set_tool(False)
+        assert world.release() is None
         wait_for(lambda: ("tool", False) in far.robot.rx.log, what="the tool off")
-        wait_for(lambda: robot.contacts() is not None, what="contacts reported")
+        wait_for(lambda: world.contacts() is not None, what="contacts reported")
     finally:
         robot.close()
         far.close()
@@ -94,7 +100,7 @@ def test_no_joint_state_means_no_robot_and_a_clear_error():
         match=r"zenoh: nothing answered at tcp/127.0.0.1:\d+ within 0.5 s \(or it refused our credentials\): is the "
         r"robot's zenoh-bridge-ros2dds \(or gesturefsm sim-robot --ros2\) running",
     ):
-        Ros2Robot(SCENE, cfg)
+        Ros2Arm(cfg)
     arm = Link(cfg, listen=True)  # something answers, but no arm publishes
     try:
         with pytest.raises(
@@ -103,7 +109,7 @@ def test_no_joint_state_means_no_robot_and_a_clear_error():
             r"lbr/joint_states\) within 0.5 s from tcp/127.0.0.1:\d+: is the "
             r"robot's zenoh-bridge-ros2dds \(or gesturefsm sim-robot --ros2\) running",
         ):
-            Ros2Robot(SCENE, cfg)
+            Ros2Arm(cfg)
     finally:
         arm.close()
 
@@ -123,7 +129,7 @@ def test_malformed_and_wrongly_typed_samples_are_counted_and_never_applied():
 
     t = threading.Thread(target=keep_publishing, daemon=True)
     t.start()
-    robot = Ros2Robot(SCENE, cfg)
+    robot = Ros2Arm(cfg)
     try:
         stop.set()
         t.join()
@@ -153,7 +159,7 @@ def other_arms_codec(cfg):
 def test_sim_robot_refuses_bad_commands_and_does_not_move():
     cfg = config()
     far = FarSide(cfg, SCENE, record=True)
-    robot = Ros2Robot(SCENE, cfg)
+    robot = Ros2Arm(cfg)
     try:
         q0 = far.robot.sim.q()
         pub = robot.link.publisher(cfg.topic("position"), FLOAT64_ARRAY, must_arrive=True)
@@ -174,7 +180,7 @@ def test_sim_robot_refuses_bad_commands_and_does_not_move():
 def test_a_pause_holds_then_goes_quiet_and_commands_restart_from_the_measured_joints():
     cfg = config(hold_s=0.05)
     far = FarSide(cfg, SCENE, record=True)
-    robot = Ros2Robot(SCENE, cfg)
+    robot = Ros2Arm(cfg)
     topic = cfg.topic("position")
     try:
         q0 = robot.q()
@@ -209,7 +215,7 @@ def test_a_pause_holds_then_goes_quiet_and_commands_restart_from_the_measured_jo
 def test_rmw_zenoh_keys_carry_the_commands_too():
     cfg = config(keys="rmw_zenoh", domain=7)
     far = FarSide(cfg, SCENE, record=True)
-    robot = Ros2Robot(SCENE, cfg)
+    robot = Ros2Arm(cfg)
     try:
         assert robot.state_key == "7/lbr/joint_states/sensor_msgs::msg::dds_::JointState_/*"
         robot.step(robot.q() + 0.01)
@@ -225,7 +231,7 @@ def test_robot_echo_shows_what_arrives_and_what_is_sent():
 
     cfg = config()
     far = FarSide(cfg, SCENE, record=True)
-    robot = Ros2Robot(SCENE, cfg)
+    robot = Ros2Arm(cfg)
     lines: list[str] = []
     done = threading.Event()
     try:
@@ -244,8 +250,8 @@ def test_robot_echo_shows_what_arrives_and_what_is_sent():
         def switch_on() -> bool:
             # The tool is switched once, not streamed: one put before the echo's late
             # declaration has reached the robot's session is lost, so switch again.
-            robot.release()
-            robot.attach()
+            robot.set_tool(False)
+            robot.set_tool(True)
             return "-> /lbr/tool/command: on" in lines
 
         wait_for(switch_on, what="the tool shown", poll=0.5)
@@ -264,7 +270,7 @@ def test_each_run_resets_the_sim_robot_so_a_second_one_starts_afresh():
     home = far.robot.sim.q()
     sim = far.robot.sim
     try:
-        first = Ros2Robot(SCENE, cfg)
+        first = Ros2Arm(cfg)
         goal = first.q() + 0.2
 
         def moved_away() -> bool:
@@ -277,7 +283,7 @@ def test_each_run_resets_the_sim_robot_so_a_second_one_starts_afresh():
                 sim.bodies["box_a"], [0.3, 0.3, 0.025], [0, 0, 0, 1], physicsClientId=sim.cid
             )
         first.close()
-        second = Ros2Robot(SCENE, cfg)
+        second = Ros2Arm(cfg)
         try:
             assert np.abs(second.q() - home).max() < 0.02  # trusted only after the reset's jump home
             assert np.allclose(far.robot.sim.box_position("box_a"), SCENE.objects()["box_a"].position, atol=0.01)

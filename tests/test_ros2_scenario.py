@@ -17,7 +17,7 @@ pytest.importorskip("rosbags")
 
 from ros2_peers import endpoint, free_port, start_sim_robot  # noqa: E402
 
-from gesturefsm.robot.interface import RobotSpec  # noqa: E402
+from gesturefsm.robot.backends import RobotSpec  # noqa: E402
 from gesturefsm.robot.ros2.config import parse_config  # noqa: E402
 from gesturefsm.robot.ros2.simrobot import SimRobot  # noqa: E402
 from gesturefsm.machine.drive import drive  # noqa: E402
@@ -57,7 +57,7 @@ def test_a_sim_robot_killed_mid_run_makes_the_bridge_hold_report_stale_and_resum
     proc = start_sim_robot(port, log=tmp_path / "first.log")
     pipe = build(PipelineSpec(scenario=sc, robot=ros2(port)))
     engine, operator, frames_until = pipe.engine, pipe.operator, pipe.frames_until
-    robot = engine.sim
+    robot = engine.arm
     cfg = robot.cfg
     topic = cfg.topic(cfg.command)
     try:
@@ -115,7 +115,7 @@ def test_without_object_poses_or_contacts_those_criteria_cannot_be_checked():
         engine.observers.append(watch)
         drive(engine, frames_until, 0.3, realtime=True)
         # guards use the scene's positions
-        assert engine.sim.box_position("box_a").tolist() == sc.scene.objects()["box_a"].position.tolist()
+        assert engine.world.box_position("box_a").tolist() == sc.scene.objects()["box_a"].position.tolist()
         out = {o.criterion: o for o in (c.evaluate(engine, watch, 0.3) for c in sc.criteria)}
         assert out["box_in_goal(box=box_a)"].as_dict() == {
             "criterion": "box_in_goal(box=box_a)",

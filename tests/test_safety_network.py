@@ -15,7 +15,7 @@ psutil = pytest.importorskip("psutil")
 from ros2_peers import FarSide, Stranger, free_port, wait_for  # noqa: E402
 
 from gesturefsm.errors import ConfigError, DeviceError  # noqa: E402
-from gesturefsm.robot.ros2.backend import Ros2Robot  # noqa: E402
+from gesturefsm.robot.ros2.backend import Ros2Arm  # noqa: E402
 from gesturefsm.robot.ros2.config import load_config, parse_config  # noqa: E402
 from gesturefsm.robot.scene import load_scene  # noqa: E402
 
@@ -56,7 +56,7 @@ def test_by_default_nothing_listens_beyond_the_robots_loopback_endpoint():
     cfg = parse_config({"endpoint": f"tcp/127.0.0.1:{port}", "connect_timeout_s": 60.0}, "test")
     before = listening()
     far = FarSide(cfg, SCENE)
-    robot = Ros2Robot(SCENE, cfg)
+    robot = Ros2Arm(cfg)
     try:
         robot.step(robot.q())
         # the sim-robot listens where it is told; the commanding side listens nowhere
@@ -66,7 +66,7 @@ def test_by_default_nothing_listens_beyond_the_robots_loopback_endpoint():
         far.close()
 
 
-def stranger_tries(cfg_stranger, far: FarSide, robot: Ros2Robot, topic_states: str) -> tuple[int, np.ndarray]:
+def stranger_tries(cfg_stranger, far: FarSide, robot: Ros2Arm, topic_states: str) -> tuple[int, np.ndarray]:
     """A peer without the credentials listens to the joint states and commands the arm while the
     real controller keeps hearing it: what it heard, and how far the arm moved."""
     stranger = Stranger(cfg_stranger)
@@ -95,7 +95,7 @@ def test_with_user_password_a_stranger_can_neither_read_nor_command(tmp_path):
     )
     ours = write_config(tmp_path, "ours", base + "security: {user: gesturefsm, password: s3cret-for-the-test}\n")
     far = FarSide(arm_cfg, SCENE)
-    robot = Ros2Robot(SCENE, ours)
+    robot = Ros2Arm(ours)
     try:
         topic = ours.topic("joint_states")
         for who in (
@@ -109,7 +109,7 @@ def test_with_user_password_a_stranger_can_neither_read_nor_command(tmp_path):
         with pytest.raises(
             DeviceError, match=r"^zenoh: nothing answered at tcp/127.0.0.1:\d+ within 1 s \(or it refused"
         ):
-            Ros2Robot(SCENE, write_config(tmp_path, "ours_without", base.replace("60", "1")))
+            Ros2Arm(write_config(tmp_path, "ours_without", base.replace("60", "1")))
     finally:
         robot.close()
         far.close()
@@ -127,7 +127,7 @@ def test_with_mutual_tls_a_peer_without_a_client_certificate_can_neither_read_no
     )
     far = FarSide(arm_cfg, SCENE)
     before = listening()
-    robot = Ros2Robot(SCENE, ours)
+    robot = Ros2Arm(ours)
     try:
         assert listening() - before == set()
         stranger = write_config(tmp_path, "stranger", base + "security: {tls: {root_ca: ca.pem, mtls: true}}\n")

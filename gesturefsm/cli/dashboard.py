@@ -22,7 +22,7 @@ def cmd_dashboard(args) -> int:
     source = source_spec(args, reconnect=True)
     robot = None
     if args.robot:
-        from gesturefsm.robot.interface import robot_from_cli
+        from gesturefsm.robot.backends import robot_from_cli
 
         robot = robot_from_cli(args.robot)
     from gesturefsm import shipped

@@ -29,7 +29,7 @@ def cmd_run(args) -> int:
     sc = load_scenario(shipped.scenario(args.scenario))
     robot = None
     if args.robot:
-        from gesturefsm.robot.interface import robot_from_cli
+        from gesturefsm.robot.backends import robot_from_cli
 
         robot = robot_from_cli(args.robot)
     tty = sys.stderr.isatty() and not args.json
@@ -53,7 +53,7 @@ def cmd_run(args) -> int:
 
         def observe(engine):
             nonlocal recorder
-            recorder = Recorder(engine.sim, camera, fps=args.video_fps, keep_all=bool(args.video))
+            recorder = Recorder(engine.robot, camera, fps=args.video_fps, keep_all=bool(args.video))
             return recorder
     else:
         observe = None

@@ -15,7 +15,8 @@ import numpy as np
 from gesturefsm.hand.frame import DIRECTIONS
 from gesturefsm.machine.callbacks import OBJECT_KINDS, Param, action, guard
 from gesturefsm.machine.triggers import robot_trigger
-from gesturefsm.robot.interface import Robot
+from gesturefsm.robot.arm import Arm
+from gesturefsm.robot.world import TaskWorld
 from gesturefsm.robot.mapping import LEAP_TO_BASE, WorkspaceMapping
 from gesturefsm.robot.scene import Box, Button, Drawer
 from gesturefsm.safety_limits import TOOL_SPEED
@@ -48,17 +49,17 @@ class Motion:
 
 
 class Context:
-    """The machine's model: everything an action or guard may touch. ``sim`` is the robot,
-    any backend of :class:`gesturefsm.robot.interface.Robot`."""
+    """The machine's model: everything an action or guard may touch. ``arm`` and ``world`` are
+    the robot's (:mod:`gesturefsm.robot.arm`, :mod:`gesturefsm.robot.world`), of any backend."""
 
-    def __init__(self, sim: Robot, controller, mapping: WorkspaceMapping, paths: dict, settings: dict):
-        self.sim = sim
+    def __init__(self, arm: Arm, world: TaskWorld, controller, mapping: WorkspaceMapping, paths: dict, settings: dict):
+        self.arm, self.world = arm, world
         self.controller = controller
         self.mapping = mapping
         self.paths = paths
         self.settings = settings
         self.motion = Motion()
-        self.target = sim.tool_pose()[0].copy()  # the commanded tool position
+        self.target = arm.tool_pose()[0].copy()  # the commanded tool position
         self.params: dict[str, float] = {"speed": settings.get("max_speed", TOOL_SPEED.default)}
         self.values: dict[str, float] = {}  # latest value gestures (right hand)
         self.hand: dict[str, object] = {}  # side -> latest ProcessedFrame
@@ -82,10 +83,10 @@ class Context:
 
     def in_zone(self) -> tuple[str | None, object | None, int | None]:
         """The object whose action zone the tool is in: (name, object, socket); Nones when none."""
-        name, dist, k = self.sim.nearest_object()
-        if name is None or dist > self.sim.zone_of(name):
+        name, dist, k = self.world.nearest_object()
+        if name is None or dist > self.world.zone_of(name):
             return None, None, None
-        return name, self.sim.scene.objects()[name], k
+        return name, self.world.scene.objects()[name], k
 
 
 # -- actions ------------------------------------------------------------------------
@@ -117,7 +118,8 @@ def hold(ctx: Context) -> None:
 @action("attach")
 def attach(ctx: Context) -> None:
     """Suction on: hold the box or drawer socket in whose zone the tool is."""
-    name = ctx.sim.attach()
+    ctx.arm.set_tool(True)
+    name = ctx.world.attach()
     if name:
         ctx.note("robot", f"attached {name}")
         ctx.robot_events.append(robot_trigger("attached"))
@@ -126,7 +128,8 @@ def attach(ctx: Context) -> None:
 @action("detach")
 def detach(ctx: Context) -> None:
     """Suction off: release what the tool holds."""
-    name = ctx.sim.release()
+    ctx.arm.set_tool(False)
+    name = ctx.world.release()
     if name:
         ctx.note("robot", f"released {name}")
         ctx.robot_events.append(robot_trigger("released"))
@@ -137,13 +140,13 @@ def detach(ctx: Context) -> None:
 def strict_axis_on(ctx: Context) -> None:
     """Strict one-axis mode (thesis 7.1.5): follow only along the held socket's slide axis,
     within its travel."""
-    hold_ = ctx.sim.hold
+    hold_ = ctx.world.hold
     if not hold_ or not hold_.socket:
         return
-    d = ctx.sim.scene.objects()[hold_.socket[0]]
+    d = ctx.world.scene.objects()[hold_.socket[0]]
     axis = d.axis_vec
     along = float(ctx.target @ axis)
-    opening = ctx.sim.socket_opening(*hold_.socket)
+    opening = ctx.world.socket_opening(*hold_.socket)
     ctx.motion.strict_axis = axis
     ctx.motion.strict_range = (along - opening, along - opening + d.travel)
     ctx.motion.reanchor()
@@ -291,13 +294,13 @@ def near(ctx: Context, kind: str) -> bool:
 @guard("holding")
 def holding(ctx: Context) -> bool:
     """The suction tool holds something."""
-    return ctx.sim.hold is not None
+    return ctx.world.hold is not None
 
 
 @guard("in_workspace")
 def in_workspace(ctx: Context) -> bool:
     """The tool is inside the active workspace box."""
-    return ctx.mapping.active.contains(ctx.sim.tool_pose()[0], margin=0.01)
+    return ctx.mapping.active.contains(ctx.arm.tool_pose()[0], margin=0.01)
 
 
 @guard("robot", Param("status", ("idle", "moving", "reached", "unreachable", "blocked")))

@@ -25,7 +25,7 @@ def drive(
     ``operator`` (a simulated person, or None) sees the tool after each tick, as a person
     watching the arm would; ``stop(tick)`` returning True ends early; ``realtime`` paces
     the ticks at the wall clock. Returns the last tick."""
-    dt = engine.sim.period
+    dt = engine.arm.period
     t = engine.t
     end = t + seconds
     tick = None

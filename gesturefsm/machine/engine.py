@@ -1,7 +1,7 @@
 """The live loop: frames in, robot motion out, one control tick at a time.
 
 source -> hand pipeline -> recognizer -> debounce / safety -> machine -> motion
--> controller -> simulation, with the robot's events fed back to the machine.
+-> controller -> the arm, with the robot's events fed back to the machine.
 Observers (logs, the dashboard) get a :class:`Tick` after each step: it carries
 all they show, so they never reach into the loop. What a person may ask of the
 loop from outside (an e-stop, a reset, a key standing in for a gesture, a live
@@ -27,7 +27,8 @@ from gesturefsm.machine.triggers import event_triggers, offset_gestures, parse_t
 from gesturefsm.recognize.rules.deterministic import DeterministicRecognizer
 from gesturefsm.recognize.events import NO_HAND, GestureEvent
 from gesturefsm.robot.controller import Controller
-from gesturefsm.robot.interface import Robot, open_robot
+from gesturefsm.robot.backends import open_robot
+from gesturefsm.robot.robot import Robot, as_robot
 from gesturefsm.robot.scene import Scene
 
 
@@ -64,7 +65,7 @@ class Tick:
     status: str
     safety: dict
     notes: list = field(default_factory=list)
-    stage_ms: dict = field(default_factory=dict)  # hand, recognition, machine, motion (IK + sim), per tick
+    stage_ms: dict = field(default_factory=dict)  # hand, recognition, machine, motion (IK + the arm), per tick
     active: dict = field(default_factory=dict)  # side -> {gesture: on} of the last recognition
     probabilities: dict = field(default_factory=dict)  # side -> {class: p} (learned recognizers)
     hand: dict = field(default_factory=dict)  # side -> the latest processed frame's values (a hand seen)
@@ -84,17 +85,19 @@ class Engine:
     """One behaviour driving one robot: :meth:`step` per control tick, commands between ticks."""
 
     def __init__(
-        self, behaviour: Behaviour, scene: Scene, sim: Robot | None = None, recognizer=None, gui: bool = False
+        self, behaviour: Behaviour, scene: Scene, robot: Robot | None = None, recognizer=None, gui: bool = False
     ):
         self.behaviour = behaviour
         self.scene = scene
-        self.sim = sim or open_robot(scene.robot, scene, gui)  # the robot: any backend (named sim for history)
+        # any backend's arm and task world (a Simulation made in code is both)
+        self.robot = as_robot(robot) if robot is not None else open_robot(scene.robot, scene, gui)
+        self.arm, self.world = self.robot.arm, self.robot.world
         s = behaviour.settings
-        self.controller = Controller(self.sim, max_tool_speed=s["max_speed"])
+        self.controller = Controller(self.arm, max_tool_speed=s["max_speed"])
         self.settings = s
         self.hand = HandPipeline()
         self.recognizer = recognizer or DeterministicRecognizer(behaviour.gestures)
-        self.ctx = Context(self.sim, self.controller, scene.mapping, behaviour.paths, s)
+        self.ctx = Context(self.arm, self.world, self.controller, scene.mapping, behaviour.paths, s)
         self.machine = behaviour.build(self.ctx)
         self._triggers = behaviour.triggers | {START}
         self.fire(START)
@@ -178,12 +181,13 @@ class Engine:
     @property
     def wall_clock(self) -> bool:
         """True when the robot runs on the wall clock (a real arm): a loop driving it must be paced."""
-        return bool(self.sim.realtime)
+        return bool(self.arm.realtime)
 
     def renderer(self):
-        """What draws the robot's scene from a camera (``renderer()`` of its backend), or None
-        where the backend has none (a real arm)."""
-        make = getattr(self.sim, "renderer", None)  # a capability some backends have
+        """What draws the robot's scene from a camera in a process of its own (the robot's
+        :attr:`~gesturefsm.robot.robot.Robot.renderer`), or None where the backend cannot draw
+        its scene (a real arm)."""
+        make = self.robot.renderer
         return make() if make is not None else None
 
     # -- one tick ----------------------------------------------------------------------
@@ -248,12 +252,12 @@ class Engine:
             ctx.robot_events.append(robot_trigger(st))
         self._last_status = st
         for name in self._clicks:
-            c = self.sim.clicks(name)
+            c = self.world.clicks(name)
             if c > self._clicks[name]:
                 self._clicks[name] = c
                 ctx.robot_events.append(robot_trigger("clicked"))
                 ctx.note("robot", f"clicked {name}")
-        tool = self.sim.tool_pose()[0]
+        tool = self.arm.tool_pose()[0]
         ik = self.controller.status.ik
         tick = Tick(
             t=t,
@@ -279,10 +283,10 @@ class Engine:
             ik_ms=ik.ms if ik else 0.0,
             manipulability=ik.manipulability if ik else float("nan"),
             playback=self._playback(tool),
-            held=self.sim.hold,
+            held=self.world.hold,
             selected=dict(self.tops),
-            joints=self.sim.q(),
-            objects={b.name: self.sim.box_position(b.name) for b in self.scene.boxes if self.sim.observes(b.name)},
+            joints=self.arm.q(),
+            objects={b.name: self.world.box_position(b.name) for b in self.scene.boxes if self.world.observes(b.name)},
             hands={s: pf.hand for s, pf in ctx.hand.items() if pf.hand is not None},
             workspace=ctx.mapping.workspace,
             camera=image,
@@ -303,7 +307,7 @@ class Engine:
     def _robot_state(self, t: float) -> None:
         """The robot's own events become robot.* triggers; the robot is told when not to be
         commanded; after a pause or a gap in its state the command restarts where it is."""
-        ctx, robot = self.ctx, self.sim
+        ctx, robot = self.ctx, self.arm
         for ev in robot.events():
             name = ev.split(":", 1)[0]  # "fault: <what was wrong>" carries its detail
             ctx.robot_events.append(robot_trigger(name))
@@ -318,9 +322,9 @@ class Engine:
     # -- motion -------------------------------------------------------------------------
     def _move(self, t: float) -> None:
         ctx = self.ctx
-        dt = self.sim.period
+        dt = self.arm.period
         desired = ctx.target
-        frozen = ctx.estopped or self.stale or self.sim.stale
+        frozen = ctx.estopped or self.stale or self.arm.stale
         if not frozen:
             desired = self._desired(t, dt)
         ws = ctx.mapping.active
@@ -353,7 +357,7 @@ class Engine:
         if not m.press:
             return None
         goal = m.press[0]
-        tool = self.sim.tool_pose()[0]
+        tool = self.arm.tool_pose()[0]
         if np.linalg.norm(tool - goal) < 0.004 or (
             np.linalg.norm(ctx.target - goal) < 1e-6 and self.controller.status.status in ("reached", "blocked")
         ):
@@ -424,7 +428,7 @@ class Engine:
 
     def close(self) -> None:
         """Close the robot."""
-        self.sim.close()
+        self.robot.close()
 
 
 # the motion sources, first with a goal wins: a press, a step, a path, then the hand followed

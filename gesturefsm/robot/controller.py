@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gesturefsm.robot.arm import Arm
 from gesturefsm.robot.ik import IKResult, IKSolver
 from gesturefsm.robot.model import JointLimits, joint_limits
 
@@ -55,7 +56,7 @@ class Controller:
 
     def __init__(
         self,
-        sim,
+        arm: Arm,
         ik: IKSolver | None = None,
         limits: JointLimits | None = None,
         reach_tol_rad: float = 2e-3,
@@ -64,7 +65,7 @@ class Controller:
         max_joint_jump: float = 0.3,
         max_tool_speed: float | None = None,
     ):
-        self.sim = sim
+        self.arm = arm
         self.ik = ik or IKSolver()
         self.limits = limits or joint_limits()
         self.reach_tol = reach_tol_rad
@@ -78,13 +79,13 @@ class Controller:
 
     def reset(self) -> None:
         """Forget goals and motion: command and goal are the measured joints, the status idle."""
-        self.q_cmd = self.sim.q()
+        self.q_cmd = self.arm.q()
         self.q_goal = self.q_cmd.copy()
         self.v_cmd = np.zeros(7)  # commanded joint velocity, rad/s
         self.speed = 0.0  # its largest component
         self.status = ControlStatus("idle")
         self._blocked_for = 0.0
-        self.goal_pos = self.sim.tool_pose()[0]
+        self.goal_pos = self.arm.tool_pose()[0]
         self._last_goal = None
         self._last_restart = -1e9
         self._p_cmd = self.ik.fk(self.q_cmd)[:3, 3].copy()  # tool tip of the commanded joints
@@ -121,7 +122,7 @@ class Controller:
             return self.status  # the hand held still: no new IK
         self._last_goal = (pos.copy(), None if quat is None else quat.copy())
         # random restarts cost ~10 ms: at most a few times a second while the goal stays out of reach
-        now = self.sim.time
+        now = self.arm.time
         restarts = now - self._last_restart >= 0.25
         res = self.ik.solve(pos, quat_xyzw, seed_q=self.q_goal, restarts=None if restarts else 0)
         if restarts and not res.converged:
@@ -182,7 +183,7 @@ class Controller:
         to it); then the step is shortened until both limits hold, or not made at all.
         """
         box = self._box()
-        cap = None if self.max_tool_speed is None else self.max_tool_speed * self.sim.period
+        cap = None if self.max_tool_speed is None else self.max_tool_speed * self.arm.period
         if box is None and cap is None:
             return q_new
         p0 = self._p_cmd
@@ -216,8 +217,8 @@ class Controller:
         return q0.copy()  # nothing safe found: stand still this tick
 
     def tick(self) -> ControlStatus:
-        """One control period: advance the command and the simulation."""
-        dt = self.sim.period
+        """One control period: advance the command and the arm."""
+        dt = self.arm.period
         vmax = float(self.limits.velocity.min())
         amax = float(self.limits.acceleration.min())
         delta = self.q_goal - self.q_cmd
@@ -247,8 +248,8 @@ class Controller:
             self.v_cmd = (q_safe - self.q_cmd) / dt  # what was really commanded: brake from there
         self.q_cmd = q_safe
         self.speed = float(np.abs(self.v_cmd).max())
-        self.sim.step(self.q_cmd)
-        err = float(np.abs(self.sim.q() - self.q_cmd).max())
+        self.arm.step(self.q_cmd)
+        err = float(np.abs(self.arm.q() - self.q_cmd).max())
         self._blocked_for = self._blocked_for + dt if err > self.block_err else 0.0
         st = self.status.status
         if self._blocked_for >= self.block_time:

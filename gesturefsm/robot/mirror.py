@@ -13,7 +13,6 @@ a simulated scene has none. Nothing here moves the arm.
 from __future__ import annotations
 
 import json
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -98,7 +97,7 @@ class SceneRenderer:
         here = str(Path(__file__).resolve().parents[2])  # this copy of gesturefsm, whatever the path says
         env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [here, os.environ.get("PYTHONPATH")]))}
         return subprocess.Popen(
-            [sys.executable, "-m", "gesturefsm.robot.mirror", str(self.sim.scene.path)],
+            [sys.executable, "-m", "gesturefsm.robot.mirror_process", str(self.sim.scene.path)],
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             stderr=subprocess.DEVNULL,
@@ -121,55 +120,3 @@ def read_picture(pipe) -> Picture | None:
     h = json.loads(head)
     data = pipe.read(h["h"] * h["w"] * 3)
     return Picture(h["t"], np.frombuffer(data, np.uint8).reshape(h["h"], h["w"], 3), h["ms"])
-
-
-def _serve(scene_path: str) -> None:
-    """The renderer process (``python -m gesturefsm.robot.mirror SCENE``): a mirror of the scene;
-    for each request on stdin (the latest, when several wait) the picture of the state it
-    carries, sized as it asks, on stdout as a JSON header line and the raw RGB bytes."""
-    import os
-    import select
-    import sys
-
-    out = os.fdopen(os.dup(1), "wb")  # pictures only: pybullet's own prints go nowhere
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    os.dup2(devnull, 1)
-    from gesturefsm.robot.render import SceneCamera
-    from gesturefsm.robot.scene import load_scene
-    from gesturefsm.robot.sim import Simulation
-
-    sim = Simulation(load_scene(scene_path))
-    inp = sys.stdin.buffer
-    try:
-        while True:
-            line = inp.readline()
-            while line and select.select([inp], [], [], 0)[0]:  # a newer request waits: take that
-                line = inp.readline() or line
-            if not line or not line.strip():
-                return
-            msg = json.loads(line)
-            state = SceneState(
-                msg["t"], np.array(msg["q"]), {k: tuple(v) for k, v in msg["poses"].items()}, msg["joints"]
-            )
-            cols, rows = msg["size"]
-            apply_state(sim, state)
-            camera = SceneCamera(**VIEW, width=cols * SUPERSAMPLE, height=2 * rows * SUPERSAMPLE)
-            t0 = time.perf_counter()
-            image = downsample(camera.image(sim), SUPERSAMPLE)
-            ms = (time.perf_counter() - t0) * 1e3
-            out.write(
-                json.dumps({"t": state.t, "h": image.shape[0], "w": image.shape[1], "ms": ms}).encode()
-                + b"\n"
-                + image.tobytes()
-            )
-            out.flush()
-    except (BrokenPipeError, KeyboardInterrupt):  # the dashboard went away
-        return
-    finally:
-        sim.close()
-
-
-if __name__ == "__main__":
-    import sys
-
-    _serve(sys.argv[1])

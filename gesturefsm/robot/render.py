@@ -65,12 +65,13 @@ def check_output(path: str | Path, what: str) -> Path:
 
 
 class Recorder:
-    """Keeps frames of a run (an observer of :class:`~gesturefsm.machine.engine.Engine` ticks)."""
+    """Keeps frames of a run (an observer of :class:`~gesturefsm.machine.engine.Engine` ticks) of a
+    :class:`~gesturefsm.robot.robot.Robot` that can draw its scene (its ``picture``)."""
 
-    def __init__(self, sim, camera: SceneCamera | None = None, fps: float = 10.0, keep_all: bool = True):
-        if not hasattr(sim, "cid"):
+    def __init__(self, robot, camera: SceneCamera | None = None, fps: float = 10.0, keep_all: bool = True):
+        if robot.picture is None:
             raise OptionError("video", "pictures need the simulated robot (this backend has no scene to draw)")
-        self.sim, self.camera, self.period = sim, camera or SceneCamera(), 1.0 / fps
+        self.picture, self.camera, self.period = robot.picture, camera or SceneCamera(), 1.0 / fps
         self.keep_all = keep_all
         self.frames: list[np.ndarray] = []
         self.last: np.ndarray | None = None
@@ -79,11 +80,11 @@ class Recorder:
     def __call__(self, tick) -> None:
         if self.keep_all and tick.t + 1e-9 >= self._next:
             self._next = tick.t + self.period
-            self.frames.append(self.camera.image(self.sim))
+            self.frames.append(self.picture(self.camera))
 
     def finish(self) -> None:
         """The scene at the end of the run (called before the simulation closes)."""
-        self.last = self.camera.image(self.sim)
+        self.last = self.picture(self.camera)
 
     def write_video(self, path: str | Path) -> Path:
         """The kept frames as a GIF or an MP4 at the recorder's rate."""

@@ -16,9 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
-from gesturefsm.robot.interface import nearest_object
+from gesturefsm.robot.backends import ROBOTS, Backend, RobotSpec
 from gesturefsm.robot.model import HOME_Q, TOOL_LENGTH, urdf_file_with_tool
+from gesturefsm.robot.robot import Robot
 from gesturefsm.robot.scene import BUTTON_CAP_H, BUTTON_HOUSING_H, Box, Button, Drawer, Scene
+from gesturefsm.robot.world import ButtonState, nearest_object
 
 SPRING_FORCE = 6.0  # N holding a button cap up
 SOCKET_FRICTION = 5.0  # N resisting a socket's slide when nobody holds it
@@ -96,22 +98,6 @@ def _write(text: str, name: str) -> str:
 
 
 @dataclass
-class ButtonState:
-    """One button's clicks so far and whether its cap is down now."""
-
-    clicks: int = 0
-    down: bool = False
-
-    def update(self, depth: float, travel: float) -> None:
-        """A click is the cap pushed past 70 % of its travel; it counts again once back above 30 %."""
-        if not self.down and depth > 0.7 * travel:
-            self.down = True
-            self.clicks += 1
-        elif self.down and depth < 0.3 * travel:
-            self.down = False
-
-
-@dataclass
 class ToolHold:
     """What the suction tool holds: a box (constraint id) or a socket (drawer, index, offset)."""
 
@@ -124,7 +110,8 @@ class ToolHold:
 
 class Simulation:
     """The robot and its scene in one pybullet client (each instance its own): the ``sim``
-    backend of :class:`gesturefsm.robot.interface.Robot`."""
+    backend, both the :class:`~gesturefsm.robot.arm.Arm` and the
+    :class:`~gesturefsm.robot.world.TaskWorld`, since one physics moves the arm and the objects."""
 
     physics = True  # contacts and every object's state are simulated
     realtime = False  # runs as fast as the loop steps it
@@ -180,6 +167,7 @@ class Simulation:
             )
         self.names.update({v: k for k, v in self.bodies.items()})
         self.hold: ToolHold | None = None
+        self.tool_on = False
         self.buttons = {b.name: ButtonState() for b in scene.buttons}
         self.time = 0.0
         self.home_q = self._home_q()
@@ -203,6 +191,7 @@ class Simulation:
         q = self.home_q if q is None else q
         p, c = self.p, self.cid
         self.release()
+        self.tool_on = False
         for j, v in enumerate(q):
             p.resetJointState(self.robot, j, float(v), physicsClientId=c)
         for box in self.scene.boxes:
@@ -218,6 +207,10 @@ class Simulation:
         self.q_target = np.array(q, float)
         self.time = 0.0
         self._passive_motors()
+
+    def picture(self, camera) -> np.ndarray:
+        """The scene now as ``camera`` (a :class:`~gesturefsm.robot.render.SceneCamera`) sees it."""
+        return camera.image(self)
 
     def renderer(self):
         """The scene's camera view, drawn in a process of its own (:mod:`gesturefsm.robot.mirror`),
@@ -370,6 +363,10 @@ class Simulation:
         """The action zone radius of an object (m)."""
         return self.scene.objects()[name].zone
 
+    def set_tool(self, on: bool) -> None:
+        """Suction on or off; what it holds is the world's part (:meth:`attach`, :meth:`release`)."""
+        self.tool_on = bool(on)
+
     def attach(self) -> str | None:
         """Suction on: hold the box or socket in whose zone the tool is. Returns what it holds."""
         if self.hold:
@@ -432,3 +429,20 @@ class Simulation:
             positionGain=0.8,
             physicsClientId=self.cid,
         )
+
+
+def _check(spec: RobotSpec) -> None:
+    if spec.options:
+        from gesturefsm.errors import ConfigError
+
+        raise ConfigError(
+            f"robot: the sim backend takes no options, got {', '.join(map(str, spec.options))}", spec.file, spec.line
+        )
+
+
+def _open(spec: RobotSpec, scene: Scene, gui: bool) -> Robot:
+    sim = Simulation(scene, gui=gui)
+    return Robot(sim, sim, sim.renderer, sim.picture, "sim")
+
+
+ROBOTS.register("sim", Backend(_check, _open, "the pybullet simulation (default)"))

@@ -15,7 +15,7 @@ import numpy as np
 from gesturefsm.machine.behaviour import Behaviour
 from gesturefsm.machine.engine import Engine, Tick
 from gesturefsm.registry import Registry, did_you_mean
-from gesturefsm.robot.interface import cannot_check
+from gesturefsm.robot.world import cannot_check
 from gesturefsm.robot.scene import Box, Button, Drawer, Scene
 from gesturefsm.yamlio import Doc, short
 
@@ -47,15 +47,15 @@ class Watch:
         self.gestures: dict[str, int] = {}
 
     def __call__(self, tick: Tick) -> None:
-        sim = self.engine.sim
-        for d in sim.scene.drawers:
+        world = self.engine.world
+        for d in world.scene.drawers:
             for k in range(d.sockets):
-                o = sim.socket_opening(d.name, k)
+                o = world.socket_opening(d.name, k)
                 key = (d.name, k)
                 self.max_opening[key] = max(self.max_opening.get(key, 0.0), o)
                 if self.max_opening[key] > 0.05 and o < 0.02:
                     self.closed_after_open[key] = True
-        contacts = sim.contacts()
+        contacts = world.contacts()
         self.contacts_seen = self.contacts_seen or contacts is not None
         for a, b in contacts or ():
             if not self.collisions or self.collisions[-1][1] != f"{a}-{b}":
@@ -80,7 +80,7 @@ class Kind:
     def needs(self, args: dict, watch: Watch) -> str | None:
         """What this criterion needs that the robot does not observe, or None."""
         name = args.get("box") or args.get("drawer") or args.get("button")
-        if name is not None and not watch.engine.sim.observes(name):
+        if name is not None and not watch.engine.world.observes(name):
             return f"{name}'s state"
         return None
 
@@ -118,7 +118,7 @@ class Criterion:
         k = KINDS.get(self.kind)
         missing = k.needs(self.args, watch)
         if missing is not None:
-            return Outcome(self.text, False, cannot_check(engine.sim, missing), checked=False)
+            return Outcome(self.text, False, cannot_check(engine.world, missing), checked=False)
         ok, why = k.judge(self.args, engine, watch, t)
         return Outcome(self.text, bool(ok), why)
 
@@ -155,14 +155,14 @@ class BoxInGoal(Kind):
 
     def judge(self, args, engine, watch, t):
         """Held when the box lies in its goal region and the tool no longer holds anything."""
-        sim = engine.sim
-        box = next(b for b in sim.scene.boxes if b.name == args["box"])
-        p = sim.box_position(box.name)
+        world = engine.world
+        box = next(b for b in world.scene.boxes if b.name == args["box"])
+        p = world.box_position(box.name)
         why = (
             f"box at {np.round(p, 3).tolist()}, goal {np.round(box.goal.center, 3).tolist()} "
-            f"± {np.round(box.goal.size / 2, 3).tolist()}" + ("; still held" if sim.hold else "")
+            f"± {np.round(box.goal.size / 2, 3).tolist()}" + ("; still held" if world.hold else "")
         )
-        return box.goal.contains(p) and sim.hold is None, why
+        return box.goal.contains(p) and world.hold is None, why
 
 
 class _Socket(Kind):
@@ -205,7 +205,7 @@ class SocketClosed(_Socket):
     def judge(self, args, engine, watch, t):
         """Held when the socket was closed again after opening and is open at most ``max`` (m) now."""
         key = (args["drawer"], args["socket"])
-        now = engine.sim.socket_opening(*key)
+        now = engine.world.socket_opening(*key)
         was = watch.closed_after_open.get(key, False)
         return was and now <= args[
             "max"
@@ -229,7 +229,7 @@ class Clicks(Kind):
 
     def judge(self, args, engine, watch, t):
         """Held when the button was clicked exactly ``count`` times."""
-        n = engine.sim.clicks(args["button"])
+        n = engine.world.clicks(args["button"])
         return n == args["count"], f"clicked {n} time(s), wanted {args['count']}"
 
 

@@ -19,7 +19,7 @@ import numpy as np
 from gesturefsm.machine.drive import drive
 from gesturefsm.machine.engine import Engine, Tick
 from gesturefsm.pipeline import PipelineSpec, build, build_engine
-from gesturefsm.robot.interface import RobotSpec
+from gesturefsm.robot.backends import RobotSpec
 from gesturefsm.scenario.operator import Operator
 from gesturefsm.scenario.criteria import Outcome, Watch
 from gesturefsm.scenario.spec import Scenario
@@ -96,7 +96,7 @@ def run(
         Path(log_path).parent.mkdir(parents=True, exist_ok=True)
         logf = open(log_path, "w")
         engine.observers.append(_log_writer(logf, operator))
-    dt = engine.sim.period
+    dt = engine.arm.period
     wall0 = time.perf_counter()
     state = {"stopped": "time limit", "done_for": 0.0, "failed_by": []}
 

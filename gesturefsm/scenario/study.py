@@ -104,7 +104,7 @@ def _one(args: tuple) -> dict:
         if snapshots:
             from gesturefsm.robot.render import Recorder
 
-            recorder.append(Recorder(engine.sim, keep_all=False))
+            recorder.append(Recorder(engine.robot, keep_all=False))
             out.append(recorder[0])
         if rrd is not None:
             from gesturefsm.ui.rerun_recording import recorder_for

@@ -1,4 +1,5 @@
-"""The ``ros2`` robot backend: a ROS 2 arm reached over Zenoh, as a :class:`Robot`.
+"""The ``ros2`` robot backend: a ROS 2 arm reached over Zenoh (:class:`Ros2Arm`), and the task
+world its perception topics report (:class:`~gesturefsm.robot.ros2.world.Ros2World`).
 
 It reads ``sensor_msgs/JointState`` as the arm's state and sends one command a
 control period in the configured style. Whatever the arm does, on our side:
@@ -22,9 +23,9 @@ control period in the configured style. Whatever the arm does, on our side:
   fails with one line (:class:`DeviceError`); after either pause ends, :meth:`take_resync` tells the loop
   to restart its command from the measured joints.
 
-Objects come from ``PoseStamped`` topics when the robot side publishes them;
-without them the scene's positions stand in for guards and :meth:`observes` says
-False, so criteria about them cannot be checked.
+Objects come from ``PoseStamped`` topics when the robot side publishes them
+(:mod:`~gesturefsm.robot.ros2.world`); without them the scene's positions stand in for guards
+and the world does not observe them, so criteria about them cannot be checked.
 """
 
 from __future__ import annotations
@@ -38,26 +39,15 @@ from collections import deque
 import numpy as np
 
 from gesturefsm.errors import DeviceError
-from gesturefsm.robot.interface import STATE_BACK, STATE_FAULT, STATE_STALE, Hold, nearest_object
-from gesturefsm.robot.ros2.config import RESET_WAIT_S, Ros2Config
+from gesturefsm.robot.arm import STATE_BACK, STATE_FAULT, STATE_STALE
+from gesturefsm.robot.backends import ROBOTS, Backend, RobotSpec
+from gesturefsm.robot.robot import Robot
+from gesturefsm.robot.ros2.config import RESET_WAIT_S, Ros2Config, parse_config
 from gesturefsm.robot.ros2.link import Link
-from gesturefsm.robot.ros2.messages import JOINT_STATE, POSE, STRING, STYLE_TYPES, BadMessage
+from gesturefsm.robot.ros2.messages import JOINT_STATE, STRING, STYLE_TYPES, BadMessage
 from gesturefsm.robot.ros2.trust import StateGuard
-from gesturefsm.robot.scene import Button, Drawer, Scene
-from gesturefsm.robot.sim import ButtonState
-
-
-def object_topics(scene: Scene, cfg: Ros2Config) -> dict[str, tuple[str, object, int | None]]:
-    """topic -> (object name, object, socket index): a box, each drawer socket's handle, a button's cap."""
-    tpl = cfg.topic("objects")
-    out = {}
-    for o in scene.objects().values():
-        if isinstance(o, Drawer):
-            for k in range(o.sockets):
-                out[tpl.format(name=f"{o.name}/socket_{k}")] = (o.name, o, k)
-        else:
-            out[tpl.format(name=o.name)] = (o.name, o, None)
-    return out
+from gesturefsm.robot.ros2.world import Ros2World
+from gesturefsm.robot.scene import Scene
 
 
 def twist_between(fk, q0: np.ndarray, q1: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -88,17 +78,16 @@ def quat_xyzw(R: np.ndarray) -> np.ndarray:
     return -q if q[3] < 0 else q
 
 
-class Ros2Robot:
+class Ros2Arm:
     """A ROS 2 arm over Zenoh (see the module docstring for what it guarantees)."""
 
-    physics = False
     realtime = True
 
-    def __init__(self, scene: Scene, cfg: Ros2Config, clock=time.monotonic):
+    def __init__(self, cfg: Ros2Config, clock=time.monotonic):
         from gesturefsm.robot.ik import IKSolver
         from gesturefsm.robot.model import joint_limits
 
-        self.scene, self.cfg, self.clock = scene, cfg, clock
+        self.cfg, self.clock = cfg, clock
         self.limits = joint_limits()
         self.guard = StateGuard(cfg.joints, self.limits.lower, self.limits.upper, cfg.max_joint_speed, cfg.trust_s)
         self._fault: str | None = None  # the first fault since the stream was last trusted
@@ -113,9 +102,7 @@ class Ros2Robot:
         self._qd: np.ndarray | None = None
         self._rx_t = -math.inf
         self._state_seq = 0
-        self._poses: dict[str, np.ndarray] = {}  # object topic -> position
-        self._contacts: set | None = None  # since the last contacts() call; None: never heard
-        self.hold: Hold | None = None
+        self._tool_on = False
         self._time = 0.0
         self._paused: str | None = None
         self._stale = False
@@ -133,16 +120,10 @@ class Ros2Robot:
         # (monotonic time, what was sent: joints, or (linear, angular) in the message's units,
         #  the measured joints then): what robot-echo and the tests compare with the far side
         self.sent_log: deque = deque(maxlen=10_000)
-        self._buttons = {b.name: ButtonState() for b in scene.buttons}
-        self._objects = object_topics(scene, cfg) if cfg.objects else {}
 
         self.state_key = self.link.subscribe(
             cfg.topic("joint_states"), JOINT_STATE, self.codec.read_joint_state, self._take_state
         )
-        for topic, (name, obj, k) in self._objects.items():
-            self.link.subscribe(topic, POSE, self.codec.read_pose, lambda p, topic=topic: self._take_pose(topic, p))
-        if cfg.contacts:
-            self.link.subscribe(cfg.topic("contacts"), STRING, self.codec.read_contacts, self._take_contacts)
         style = cfg.command
         self._send = self.link.publisher(cfg.topic(style), STYLE_TYPES[style])
         self._send_tool = (
@@ -216,25 +197,6 @@ class Ros2Robot:
                 self._pending_t = None
         self._got_state.set()
 
-    def _take_pose(self, topic: str, p: np.ndarray) -> None:
-        name, obj, k = self._objects[topic]
-        if isinstance(obj, Button):
-            depth = obj.action_point[2] - p[2]
-            if not (-0.05 < depth < obj.travel * 2 + 0.01):
-                raise BadMessage(f"{topic}: button cap {depth:.3f} m below its top, outside its travel")
-            with self._lock:
-                self._buttons[name].update(depth, obj.travel)
-        elif isinstance(obj, Drawer):
-            opening = float((p - obj.handle_point(k, 0.0)) @ obj.axis_vec)
-            if not (-0.05 < opening < obj.travel + 0.05):
-                raise BadMessage(f"{topic}: socket {opening:.3f} m open, outside its travel")
-        with self._lock:
-            self._poses[topic] = p
-
-    def _take_contacts(self, pairs) -> None:
-        with self._lock:
-            self._contacts = (self._contacts or set()) | set(pairs)
-
     # -- the protocol ---------------------------------------------------------------------------
     @property
     def period(self) -> float:
@@ -260,9 +222,8 @@ class Ros2Robot:
         """Re-read where the arm is (a real arm is not moved by a reset; ``seed`` has nothing to draw)."""
         if q is not None:
             raise ValueError("a ROS 2 arm cannot be reset to given joints: move it there first")
-        self.release()
+        self.set_tool(False)
         self._time = 0.0
-        self._buttons = {b.name: ButtonState() for b in self.scene.buttons}
         self._last_sent = self._measured_in_limits()
 
     def _measured_in_limits(self) -> np.ndarray:
@@ -400,75 +361,15 @@ class Ros2Robot:
         else:
             self._send(self.codec.command(self._last_sent))
 
-    # -- the tool and the scene ---------------------------------------------------------------------
-    def attach(self) -> str | None:
-        """Tool on; what it holds is what was in the tool's zone (a real tool cannot say)."""
-        if self.hold:
-            return self.hold.name
+    # -- the tool ---------------------------------------------------------------------------------
+    def set_tool(self, on: bool) -> None:
+        """Switch the tool on or off on the arm (a tool topic, where the configuration names one).
+        Off is sent every time, as the safe state; on once until it is off again."""
+        if on and self._tool_on:
+            return
+        self._tool_on = bool(on)
         if self._send_tool:
-            self._send_tool(self.codec.tool(True))
-        name, dist, k = self.nearest_object()
-        if name is None or dist > self.zone_of(name) or isinstance(self.scene.objects()[name], Button):
-            return None
-        self.hold = Hold(name, (name, k) if k is not None else None)
-        return name
-
-    def release(self) -> str | None:
-        """Tool off (sent to the arm). Returns what it held, or None."""
-        if self._send_tool:
-            self._send_tool(self.codec.tool(False))
-        name = self.hold.name if self.hold else None
-        self.hold = None
-        return name
-
-    def contacts(self) -> list[tuple[str, str]] | None:
-        """Link contacts received since the last call, sorted; None when none were ever received."""
-        with self._lock:
-            if self._contacts is None:
-                return None
-            out, self._contacts = sorted(self._contacts), set()
-        return out
-
-    def nearest_object(self) -> tuple[str | None, float, int | None]:
-        """The object whose action point is nearest the tool tip: (name, distance in m, socket)."""
-        return nearest_object(self.scene, self.tool_pose()[0], self.box_position, self.socket_opening)
-
-    def zone_of(self, name: str) -> float:
-        """The action zone radius of an object (m)."""
-        return self.scene.objects()[name].zone
-
-    def _topic_of(self, name: str, k: int | None = None) -> str | None:
-        if not self._objects:
-            return None
-        return self.cfg.topic("objects").format(name=name if k is None else f"{name}/socket_{k}")
-
-    def box_position(self, name: str) -> np.ndarray:
-        """Where a box is (m, base frame): its received pose, else the scene's position."""
-        with self._lock:
-            p = self._poses.get(self._topic_of(name))
-        return p.copy() if p is not None else self.scene.objects()[name].position.copy()
-
-    def socket_opening(self, drawer: str, k: int) -> float:
-        """How far socket ``k`` of a drawer is open (m) from its received handle pose; 0 when unseen."""
-        with self._lock:
-            p = self._poses.get(self._topic_of(drawer, k))
-        if p is None:
-            return 0.0
-        d = self.scene.objects()[drawer]
-        return float(np.clip((p - d.handle_point(k, 0.0)) @ d.axis_vec, 0.0, d.travel))
-
-    def clicks(self, name: str) -> int:
-        """How often a button was pressed since the reset, counted from its received cap poses."""
-        with self._lock:
-            return self._buttons[name].clicks
-
-    def observes(self, name: str) -> bool:
-        """True when a pose of this object (every socket, for a drawer) has been received."""
-        obj = self.scene.objects()[name]
-        with self._lock:
-            if isinstance(obj, Drawer):
-                return all(self._topic_of(name, k) in self._poses for k in range(obj.sockets))
-            return self._topic_of(name) in self._poses
+            self._send_tool(self.codec.tool(bool(on)))
 
     def stats(self) -> dict:
         """What arrived, what was refused and why, what was sent (for robot-echo and the bench)."""
@@ -485,3 +386,25 @@ class Ros2Robot:
             self._hold_left = 1
             self._hold()
         self.link.close()
+
+
+def open_ros2(scene: Scene, cfg: Ros2Config) -> Robot:
+    """The arm ``cfg`` reaches and the world its topics report, for ``scene``."""
+    arm = Ros2Arm(cfg)
+    try:
+        world = Ros2World(scene, cfg, arm.link, arm.tool_pose)
+    except BaseException:
+        arm.close()
+        raise
+    return Robot(arm, world, backend="ros2")
+
+
+def _check(spec: RobotSpec) -> Ros2Config:
+    return parse_config(spec.options, spec.file or "<robot>", spec.line)
+
+
+def _open(spec: RobotSpec, scene: Scene, gui: bool) -> Robot:
+    return open_ros2(scene, _check(spec))
+
+
+ROBOTS.register("ros2", Backend(_check, _open, "a ROS 2 arm over Zenoh (the ros2 extra)"))

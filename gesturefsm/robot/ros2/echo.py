@@ -34,7 +34,7 @@ def watch(
 ) -> dict:
     """Listen for ``seconds`` (or until ``stop`` is set); print each topic at most every
     ``min_interval_s``. Returns the counts."""
-    from gesturefsm.robot.ros2.backend import object_topics
+    from gesturefsm.robot.ros2.world import object_topics
 
     link = Link(cfg)
     c, t = link.codec, cfg.topic

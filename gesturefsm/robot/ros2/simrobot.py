@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gesturefsm.robot.ros2.backend import object_topics
+from gesturefsm.robot.ros2.world import object_topics
 from gesturefsm.robot.ros2.config import Ros2Config
 from gesturefsm.robot.ros2.link import Link
 from gesturefsm.robot.ros2.messages import FLOAT64_ARRAY, JOINT_STATE, POSE, STRING, TRAJECTORY, TWIST, BadMessage

@@ -1,0 +1,123 @@
+"""Robot backends by name: which one a scene, a scenario or ``--robot`` asks for, and opening it.
+
+Each backend is a module that registers a :class:`Backend` in :data:`ROBOTS` when imported:
+``check(spec)`` validates its options (no connection made) and ``open(spec, scene, gui)`` makes the
+:class:`~gesturefsm.robot.robot.Robot`. :data:`BACKEND_MODULES` lists those modules, so a new
+backend is one module that registers itself and one line there. The pybullet simulation is
+``sim`` (the default); a ROS 2 arm over Zenoh is ``ros2``.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from gesturefsm.registry import Registry
+
+if TYPE_CHECKING:
+    from gesturefsm.robot.robot import Robot
+    from gesturefsm.robot.scene import Scene
+
+
+@dataclass
+class RobotSpec:
+    """Which backend, with its options, and where that was said (for errors)."""
+
+    backend: str = "sim"
+    options: dict = field(default_factory=dict)
+    file: str | None = None
+    line: int | None = None
+
+
+@dataclass
+class Backend:
+    """A registered backend: ``check(spec)`` validates its options (no connection made);
+    ``open(spec, scene, gui)`` makes the robot."""
+
+    check: Callable[[RobotSpec], object]
+    open: Callable[[RobotSpec, Scene, bool], Robot]
+    doc: str = ""
+
+
+ROBOTS: Registry[Backend] = Registry("robot backend")
+
+# the modules whose import registers a backend: a new backend is one module and one line here
+BACKEND_MODULES = (
+    "gesturefsm.robot.sim",
+    "gesturefsm.robot.ros2.backend",
+)
+
+
+def robots() -> Registry[Backend]:
+    """:data:`ROBOTS` with every backend of :data:`BACKEND_MODULES` registered."""
+    for module in BACKEND_MODULES:
+        importlib.import_module(module)
+    return ROBOTS
+
+
+def backend(name: str) -> Backend:
+    """The backend registered as ``name``; else a :class:`~gesturefsm.errors.RegistryError`
+    naming the closest backend and every known one."""
+    return robots().get(name)
+
+
+def parse_robot(value, file: str, line: int | None, what: str = "robot") -> RobotSpec:
+    """``robot: {backend: NAME, config: FILE, ...options}`` from a scene or scenario; the
+    options (from FILE, overridden by those given here) are checked, no connection made."""
+    from gesturefsm.yamlio import Doc
+
+    d = Doc(value, file, what, line)
+    name = d.string("backend", "sim")
+    if name not in robots():
+        raise d.error(f"{what}.backend: {ROBOTS.unknown_message(name)}", "backend")
+    opts = {k: d.get(k) for k in d.keys() if k not in ("backend", "config")}
+    if d.has("config"):
+        cfg = d.get("config")
+        if not isinstance(cfg, str):
+            raise d.error(f"{what}.config must be a file name, got {cfg!r}", "config")
+        p = Path(cfg) if Path(cfg).is_absolute() else Path(file).parent / cfg
+        if not p.exists():
+            raise d.error(f"{what}.config: no such file {str(p)!r}", "config")
+        return _spec_from_file(name, p, opts)
+    spec = RobotSpec(name, opts, file, d.line)
+    backend(name).check(spec)
+    return spec
+
+
+def _spec_from_file(name: str, path: Path, overrides: dict) -> RobotSpec:
+    from gesturefsm.errors import ConfigError
+    from gesturefsm.yamlio import kind_name, load_yaml
+
+    data = load_yaml(path)
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"a {name} robot configuration must be a mapping, got {kind_name(data)}", str(path), 1)
+    spec = RobotSpec(name, {**data, **overrides}, str(path), 1)
+    backend(name).check(spec)
+    return spec
+
+
+def robot_from_cli(text: str) -> RobotSpec:
+    """``--robot sim``, ``--robot ros2`` or ``--robot ros2:CONFIG.yaml`` (relative to here)."""
+    from gesturefsm.errors import ConfigError, OptionError
+
+    name, _, cfg = text.partition(":")
+    if name not in robots():
+        raise OptionError("robot", ROBOTS.unknown_message(name))
+    if cfg:
+        if not Path(cfg).exists():
+            raise ConfigError("no such robot configuration file", cfg)
+        return _spec_from_file(name, Path(cfg), {})
+    spec = RobotSpec(name, {}, "--robot", None)
+    backend(name).check(spec)
+    return spec
+
+
+def open_robot(spec: RobotSpec | None, scene: Scene, gui: bool = False) -> Robot:
+    """The robot a spec names, for ``scene`` (the sim when ``spec`` is None)."""
+    spec = spec or RobotSpec()
+    return backend(spec.backend).open(spec, scene, gui)
