@@ -28,6 +28,7 @@ nav:
       - Modes and the state machine: concepts/modes.md
       - Uncertainty and unknown: concepts/uncertainty.md
       - Safety: concepts/safety.md
+      - The arm and the task world: concepts/robots.md
   - Guides:
       - The dashboard: dashboard.md
       - Runs in 3-D with Rerun: rerun.md

@@ -24,7 +24,8 @@ import numpy as np
 from benchlib import bench_parser, emit
 
 from gesturefsm.machine.drive import drive
-from gesturefsm.robot.backends import RobotSpec, open_robot
+from gesturefsm.robot.robot import open_robot
+from gesturefsm.robot.robotspec import RobotSpec
 from gesturefsm.scenario.criteria import Watch
 from gesturefsm.pipeline import PipelineSpec, build
 from gesturefsm.scenario.spec import load_scenario

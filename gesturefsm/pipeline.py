@@ -4,7 +4,7 @@ recognizers, the behaviour, the robot, ready to run.
 A :class:`PipelineSpec` is what a scenario's YAML, the CLI's flags and code each produce;
 :func:`build` is the one function that turns it into running pieces (a :class:`Pipeline`).
 The CLI, the dashboard, the scenario runner and the benches all call it. Sources come from
-:data:`gesturefsm.hand.source.SOURCES`, robots from :func:`gesturefsm.robot.backends.open_robot`.
+:data:`gesturefsm.hand.source.SOURCES`, robots from :func:`gesturefsm.robot.robot.open_robot`.
 """
 
 from __future__ import annotations
@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 from gesturefsm import shipped
 from gesturefsm.hand.source import SourceSpec, filter_spec, open_source
 from gesturefsm.machine.engine import Engine
-from gesturefsm.robot.backends import RobotSpec, open_robot
+from gesturefsm.robot.robot import open_robot
+from gesturefsm.robot.robotspec import RobotSpec
 
 DEFAULT_SCENE = "scenes/all_tasks.yaml"
 DEFAULT_BEHAVIOUR = "behaviours/thesis.yaml"

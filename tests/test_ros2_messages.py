@@ -8,7 +8,7 @@ import pytest
 pytest.importorskip("rosbags")
 
 from gesturefsm.errors import ConfigError  # noqa: E402
-from gesturefsm.robot.backends import parse_robot, robot_from_cli  # noqa: E402
+from gesturefsm.robot.robotspec import parse_robot, robot_from_cli  # noqa: E402
 from gesturefsm.robot.ros2.config import LBR_JOINTS, load_config, parse_config  # noqa: E402
 from gesturefsm.robot.ros2.messages import STRING, BadMessage, Codec  # noqa: E402
 

@@ -17,7 +17,7 @@ pytest.importorskip("rosbags")
 
 from ros2_peers import endpoint, free_port, start_sim_robot  # noqa: E402
 
-from gesturefsm.robot.backends import RobotSpec  # noqa: E402
+from gesturefsm.robot.robotspec import RobotSpec  # noqa: E402
 from gesturefsm.robot.ros2.config import parse_config  # noqa: E402
 from gesturefsm.robot.ros2.simrobot import SimRobot  # noqa: E402
 from gesturefsm.machine.drive import drive  # noqa: E402

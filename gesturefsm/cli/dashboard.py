@@ -22,7 +22,7 @@ def cmd_dashboard(args) -> int:
     source = source_spec(args, reconnect=True)
     robot = None
     if args.robot:
-        from gesturefsm.robot.backends import robot_from_cli
+        from gesturefsm.robot.robotspec import robot_from_cli
 
         robot = robot_from_cli(args.robot)
     from gesturefsm import shipped
@@ -78,6 +78,8 @@ def register(sub) -> None:
     db.add_argument("--scenario", help="a scenario file: its scene, behaviour, models and operator")
     db.add_argument("--scene")
     db.add_argument("--behaviour")
-    db.add_argument("--robot", metavar="BACKEND[:CONFIG]", help="robot backend: sim (default) or ros2[:CONFIG]")
+    db.add_argument(
+        "--robot", metavar="BACKEND[:CONFIG]", help="robot backend: sim (default), kinematic or ros2[:CONFIG]"
+    )
     db.add_argument("--rerun", metavar="OUT.rrd", help="record the session for Rerun's viewer (gesturefsm view)")
     db.set_defaults(func=cmd_dashboard)

@@ -29,7 +29,7 @@ def cmd_run(args) -> int:
     sc = load_scenario(shipped.scenario(args.scenario))
     robot = None
     if args.robot:
-        from gesturefsm.robot.backends import robot_from_cli
+        from gesturefsm.robot.robotspec import robot_from_cli
 
         robot = robot_from_cli(args.robot)
     tty = sys.stderr.isatty() and not args.json
@@ -194,7 +194,7 @@ def register(sub) -> None:
     r.add_argument(
         "--robot",
         metavar="BACKEND[:CONFIG]",
-        help="robot backend: sim (default) or ros2, optionally with a configuration file (ros2:robots/lbr.yaml)",
+        help="robot backend: sim (default), kinematic or ros2, optionally with a configuration file (ros2:robots/lbr.yaml)",
     )
     r.set_defaults(func=cmd_run)
 

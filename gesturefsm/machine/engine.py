@@ -27,8 +27,7 @@ from gesturefsm.machine.triggers import event_triggers, offset_gestures, parse_t
 from gesturefsm.recognize.rules.deterministic import DeterministicRecognizer
 from gesturefsm.recognize.events import NO_HAND, GestureEvent
 from gesturefsm.robot.controller import Controller
-from gesturefsm.robot.backends import open_robot
-from gesturefsm.robot.robot import Robot, as_robot
+from gesturefsm.robot.robot import Robot, as_robot, open_robot
 from gesturefsm.robot.scene import Scene
 
 

@@ -1,4 +1,5 @@
-"""A robot as a run holds it: an arm, the task world around it, and what it can draw.
+"""A robot as a run holds it: an arm, the task world around it, and what it can draw; and
+:func:`open_robot`, the one place a :class:`~gesturefsm.robot.robotspec.RobotSpec` becomes one.
 
 A backend opens a :class:`Robot`: its :class:`~gesturefsm.robot.arm.Arm` and its
 :class:`~gesturefsm.robot.world.TaskWorld`, which may be one object (a simulation simulates both)
@@ -15,6 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from gesturefsm.robot.arm import Arm
+from gesturefsm.robot.robotspec import RobotSpec, backend
+from gesturefsm.robot.scene import Scene
 from gesturefsm.robot.world import TaskWorld
 
 
@@ -47,3 +50,10 @@ def as_robot(robot: Robot | object) -> Robot:
     if not (isinstance(robot, Arm) and isinstance(robot, TaskWorld)):
         raise TypeError(f"a robot is a Robot, or one object that is both an Arm and a TaskWorld; got {robot!r}")
     return Robot(robot, robot, getattr(robot, "renderer", None), getattr(robot, "picture", None))
+
+
+def open_robot(spec: RobotSpec | None, scene: Scene, gui: bool = False) -> Robot:
+    """The robot a spec names, for ``scene`` (the sim when ``spec`` is None), opened by its
+    registered backend."""
+    spec = spec or RobotSpec()
+    return backend(spec.backend).open(spec, scene, gui)

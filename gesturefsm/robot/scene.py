@@ -226,7 +226,7 @@ def parse_scene(data, file: str) -> Scene:
     mapping = parse_mapping(top.get("mapping"), file, top.line) if top.has("mapping") else WorkspaceMapping()
     robot = None
     if top.has("robot"):
-        from gesturefsm.robot.backends import parse_robot
+        from gesturefsm.robot.robotspec import parse_robot
 
         robot = parse_robot(top.get("robot"), file, top.line_of("robot"), "scene.robot")
     return Scene(file, table, boxes, drawers, buttons, poses, mapping, robot)

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gesturefsm.robot.backends import ROBOTS, Backend, RobotSpec
+from gesturefsm.robot.robotspec import ROBOTS, Backend, RobotSpec
 from gesturefsm.robot.model import HOME_Q, TOOL_LENGTH, urdf_file_with_tool
 from gesturefsm.robot.robot import Robot
 from gesturefsm.robot.scene import BUTTON_CAP_H, BUTTON_HOUSING_H, Box, Button, Drawer, Scene

@@ -19,7 +19,7 @@ import numpy as np
 from gesturefsm.machine.drive import drive
 from gesturefsm.machine.engine import Engine, Tick
 from gesturefsm.pipeline import PipelineSpec, build, build_engine
-from gesturefsm.robot.backends import RobotSpec
+from gesturefsm.robot.robotspec import RobotSpec
 from gesturefsm.scenario.operator import Operator
 from gesturefsm.scenario.criteria import Outcome, Watch
 from gesturefsm.scenario.spec import Scenario

@@ -240,7 +240,7 @@ def _parse_rest(
             fails.append(parse_criterion(c, file, item_line(items, i, top.line), scene, behaviour, "failure"))
     robot = scene.robot
     if top.has("robot"):
-        from gesturefsm.robot.backends import parse_robot
+        from gesturefsm.robot.robotspec import parse_robot
 
         robot = parse_robot(top.get("robot"), file, top.line_of("robot"), "scenario.robot")
     return Scenario(

@@ -40,7 +40,7 @@ import numpy as np
 
 from gesturefsm.errors import DeviceError
 from gesturefsm.robot.arm import STATE_BACK, STATE_FAULT, STATE_STALE
-from gesturefsm.robot.backends import ROBOTS, Backend, RobotSpec
+from gesturefsm.robot.robotspec import ROBOTS, Backend, RobotSpec
 from gesturefsm.robot.robot import Robot
 from gesturefsm.robot.ros2.config import RESET_WAIT_S, Ros2Config, parse_config
 from gesturefsm.robot.ros2.link import Link

@@ -1,10 +1,11 @@
-"""Robot backends by name: which one a scene, a scenario or ``--robot`` asks for, and opening it.
+"""Robot backends by name: which one a scene, a scenario or ``--robot`` asks for, with its options.
 
 Each backend is a module that registers a :class:`Backend` in :data:`ROBOTS` when imported:
 ``check(spec)`` validates its options (no connection made) and ``open(spec, scene, gui)`` makes the
-:class:`~gesturefsm.robot.robot.Robot`. :data:`BACKEND_MODULES` lists those modules, so a new
-backend is one module that registers itself and one line there. The pybullet simulation is
-``sim`` (the default); a ROS 2 arm over Zenoh is ``ros2``.
+:class:`~gesturefsm.robot.robot.Robot` (:func:`gesturefsm.robot.robot.open_robot` calls it).
+:data:`BACKEND_MODULES` lists those modules, so a new backend is one module that registers itself
+and one line there. The pybullet simulation is ``sim`` (the default); a ROS 2 arm over Zenoh is
+``ros2``. Reading a spec needs no backend opened, so a scene file can name its robot.
 """
 
 from __future__ import annotations
@@ -13,13 +14,9 @@ import importlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Any
 
 from gesturefsm.registry import Registry
-
-if TYPE_CHECKING:
-    from gesturefsm.robot.robot import Robot
-    from gesturefsm.robot.scene import Scene
 
 
 @dataclass
@@ -35,10 +32,11 @@ class RobotSpec:
 @dataclass
 class Backend:
     """A registered backend: ``check(spec)`` validates its options (no connection made);
-    ``open(spec, scene, gui)`` makes the robot."""
+    ``open(spec, scene, gui)`` makes the :class:`~gesturefsm.robot.robot.Robot` for a
+    :class:`~gesturefsm.robot.scene.Scene` (typed loosely here: scenes name their robot)."""
 
     check: Callable[[RobotSpec], object]
-    open: Callable[[RobotSpec, Scene, bool], Robot]
+    open: Callable[[RobotSpec, Any, bool], Any]
     doc: str = ""
 
 
@@ -48,6 +46,7 @@ ROBOTS: Registry[Backend] = Registry("robot backend")
 BACKEND_MODULES = (
     "gesturefsm.robot.sim",
     "gesturefsm.robot.ros2.backend",
+    "gesturefsm.robot.kinematic",
 )
 
 
@@ -115,9 +114,3 @@ def robot_from_cli(text: str) -> RobotSpec:
     spec = RobotSpec(name, {}, "--robot", None)
     backend(name).check(spec)
     return spec
-
-
-def open_robot(spec: RobotSpec | None, scene: Scene, gui: bool = False) -> Robot:
-    """The robot a spec names, for ``scene`` (the sim when ``spec`` is None)."""
-    spec = spec or RobotSpec()
-    return backend(spec.backend).open(spec, scene, gui)
