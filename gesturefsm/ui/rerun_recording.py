@@ -32,7 +32,9 @@ from gesturefsm.hand.frame import SIDES
 
 VIZ_MISSING = "--rerun needs the viz extra: pip install 'gesturefsm[viz]'"
 APP_ID = "gesturefsm"
-BATCH = 200  # ticks per column send: 2 s of a 100 Hz loop; fewer, bigger chunks keep the file small
+# ticks per column send: 10 s of a 100 Hz loop. Rerun's Python costs mostly by the send, not the row:
+# 1000 rows a send cost the writer 50 us a tick, 200 rows 90 us (pick_place, a 2-core x86-64)
+BATCH = 1000
 PICTURES = 8  # camera pictures handed to the thread at most at once
 NO_GESTURE = ("none", "no_hand")
 # where the operator's hand is drawn: the sensor frame (x right, y up, z towards the person)
