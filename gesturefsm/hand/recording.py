@@ -626,7 +626,7 @@ class FrameClock:
 
 def file_kinds() -> str:
     """Every kind of file a source reads, for the message about one it does not."""
-    from gesturefsm.hand.video import VIDEO_SUFFIXES
+    from gesturefsm.hand.videofiles import VIDEO_SUFFIXES
 
     return f"a recording ({EXT}, leapjs .json, SHREC'17 .txt) or a video ({', '.join(sorted(VIDEO_SUFFIXES))})"
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from gesturefsm.errors import ConfigError, content_errors
-from gesturefsm.hand.synthetic import Variability
+from gesturefsm.hand.variability import Variability
 from gesturefsm.yamlio import KEY_LINES, LINE, load_yaml, short, strip_lines
 
 # field: (kind, low, high, low_open) of a script's variability; None means the default draw

@@ -103,11 +103,9 @@ def source_builder(name: str) -> Callable[[SourceSpec], HandSource]:
 
 def file_source(file: str) -> str:
     """The source a file given alone asks for: a video by its suffix, else a recording to replay."""
-    from pathlib import Path
+    from gesturefsm.hand.videofiles import is_video
 
-    from gesturefsm.hand.video import VIDEO_SUFFIXES
-
-    return "video" if Path(file).suffix.lower() in VIDEO_SUFFIXES else "replay"
+    return "video" if is_video(file) else "replay"
 
 
 def filter_spec(text: str | None, src=None):

@@ -33,8 +33,6 @@ from gesturefsm.hand.source import SOURCES, SourceBase, SourceSpec
 os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
 os.environ.setdefault("OPENCV_LOG_LEVEL", "ERROR")
 
-VIDEO_SUFFIXES = (".mp4", ".m4v", ".mov", ".avi", ".mkv", ".webm", ".mpg", ".mpeg")
-
 # chosen on shared/data/video/hand.mp4 by bench/video.py: a still palm's jitter 5.0 -> 2.8 mm
 # (most of it in depth, which comes from the hand's apparent size)
 CAMERA_FILTER = OneEuroConfig(min_cutoff=2.0, beta=2.0)
