@@ -4,7 +4,8 @@ recognizers, the behaviour, the robot, ready to run.
 A :class:`PipelineSpec` is what a scenario's YAML, the CLI's flags and code each produce;
 :func:`build` is the one function that turns it into running pieces (a :class:`Pipeline`).
 The CLI, the dashboard, the scenario runner and the benches all call it. Sources come from
-:data:`gesturefsm.hand.source.SOURCES`, robots from :func:`gesturefsm.robot.interface.open_robot`.
+:data:`gesturefsm.hand.source.SOURCES`, robots from :func:`gesturefsm.robot.interface.open_robot`,
+observers (a Rerun recording, a video, a log) from :data:`gesturefsm.observers.OBSERVERS`.
 """
 
 from __future__ import annotations
@@ -15,10 +16,12 @@ from dataclasses import dataclass, field
 from gesturefsm import shipped
 from gesturefsm.hand.source import SourceSpec, filter_spec, open_source
 from gesturefsm.machine.engine import Engine
+from gesturefsm.observers import ObservedRun, ObserverSpec, check_observer, finish_observers, open_observer
 from gesturefsm.robot.interface import RobotSpec, open_robot
 
 DEFAULT_SCENE = "scenes/all_tasks.yaml"
 DEFAULT_BEHAVIOUR = "behaviours/thesis.yaml"
+CAMERA_SOURCES = ("video", "webcam")  # sources whose pictures an observer may show
 
 # the shipped demo's operator: a box to its goal, then a button, then home
 DEMO_SCRIPT = [
@@ -41,7 +44,9 @@ class PipelineSpec:
     without one ``scene`` and ``behaviour`` (default: the shipped demo's). ``robot``: the backend
     (None: the scenario's, else the scene's). ``paced``: the loop runs on the wall clock (the
     dashboard), so a video plays at its own rate in a thread rather than decoding as a simulated
-    clock advances. ``seed``/``skill`` override the operator's."""
+    clock advances. ``seed``/``skill`` override the operator's. ``observers`` see every tick
+    and write what they kept when the pipeline closes; ``title`` names the run to them (default:
+    the scenario's file, else what the input is)."""
 
     source: SourceSpec | None = None
     scenario: object | None = None
@@ -52,6 +57,8 @@ class PipelineSpec:
     paced: bool = False
     seed: int | None = None
     skill: str | None = None
+    observers: list[ObserverSpec] = field(default_factory=list)
+    title: str | None = None
 
 
 @dataclass
@@ -68,12 +75,31 @@ class Pipeline:
     scenario: object | None = None
     live: bool = False  # frames arrive on the wall clock (a device, a video at its own rate)
     sources: list = field(default_factory=list)  # what to close beside the engine
+    source: SourceSpec | None = None  # the hand source asked for (None: a simulated operator, a replay)
+    observers: list = field(default_factory=list)  # opened from the spec's, in its order
+    said: list[str] = field(default_factory=list)  # what the observers wrote, once closed
+
+    def observed(self, title: str | None = None) -> ObservedRun:
+        """What the observers are told of this run (``title``: what it is called, default the
+        scenario's file, else what the input is)."""
+        sc_path = getattr(self.scenario, "path", None)
+        return ObservedRun(
+            title or (str(sc_path) if sc_path is not None else self.what),
+            self.engine,
+            self.engine.behaviour.gestures.names,
+            self.source is not None and self.source.name in CAMERA_SOURCES,
+            self.operator,
+        )
 
     def close(self) -> None:
-        """Close the sources and the robot."""
-        for src in self.sources:
-            src.close()
-        self.engine.close()
+        """Finish the observers (the robot still stands: a last picture of it), then close the
+        sources and the robot; what the observers wrote is then in :attr:`said`."""
+        try:
+            self.said = finish_observers(self.observers)
+        finally:
+            for src in self.sources:
+                src.close()
+            self.engine.close()
 
 
 def build_engine(spec: PipelineSpec) -> Engine:
@@ -96,13 +122,25 @@ def build_engine(spec: PipelineSpec) -> Engine:
 
 def build(spec: PipelineSpec) -> Pipeline:
     """The running pipeline ``spec`` describes; its input opened after the engine, and the engine
-    closed again when the input cannot be opened (a bad file, a missing device)."""
+    closed again when the input cannot be opened (a bad file, a missing device); its observers
+    checked before anything opens, and attached to the engine once the input is open."""
+    for observer in spec.observers:
+        check_observer(observer)
     engine = build_engine(spec)
     try:
-        return _with_input(engine, spec)
+        pipe = _with_input(engine, spec)
     except BaseException:
         engine.close()
         raise
+    try:
+        run = pipe.observed(spec.title)
+        for observer in spec.observers:
+            pipe.observers.append(open_observer(observer, run))
+    except BaseException:
+        pipe.close()
+        raise
+    engine.observers.extend(pipe.observers)
+    return pipe
 
 
 def _scenario(spec: PipelineSpec):
@@ -149,13 +187,13 @@ def _with_input(engine: Engine, spec: PipelineSpec) -> Pipeline:
         from gesturefsm.hand.recording import FrameClock
 
         clock = FrameClock(frames)
-        return Pipeline(engine, clock, lambda: clock.done, None, source.label, sc, sources=[src])
+        return Pipeline(engine, clock, lambda: clock.done, None, source.label, sc, sources=[src], source=source)
     if getattr(src, "live", False) or (spec.paced and source.realtime):
         from gesturefsm.hand.threaded import LiveFrames
 
         live = LiveFrames(src)
-        return Pipeline(engine, live, lambda: False, None, source.label, sc, live=True)
+        return Pipeline(engine, live, lambda: False, None, source.label, sc, live=True, source=source)
     from gesturefsm.hand.streamclock import StreamClock
 
     clock = StreamClock(src)
-    return Pipeline(engine, clock, lambda: clock.done, None, source.label, sc, sources=[src])
+    return Pipeline(engine, clock, lambda: clock.done, None, source.label, sc, sources=[src], source=source)

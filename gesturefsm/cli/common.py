@@ -118,6 +118,40 @@ def output_model(path: str, overwrite: bool = False, flag: str = "--out") -> Pat
     return p
 
 
+# -- observers ----------------------------------------------------------------
+
+# the flags that each ask for an observer of the same name, in the order their lines are told
+OBSERVER_FLAGS = ("rerun", "video", "snapshot", "log")
+
+
+def observer_specs(args) -> list:
+    """The :class:`~gesturefsm.observers.ObserverSpec` each observer flag the command has and
+    was given asks for (``--rerun``, ``--video``, ``--snapshot``, ``--log``; ``--video-fps`` and
+    ``--view-size`` their options), each output checked before any work: a bad path costs no run."""
+    from gesturefsm.observers import ObserverSpec, check_observer
+
+    specs = []
+    for name in OBSERVER_FLAGS:
+        file = getattr(args, name, None)
+        if not file:
+            continue
+        if name != "rerun":  # a recording's own check names what a .rrd needs
+            output_file(file, f"--{name}")
+        options = {}
+        if name in ("video", "snapshot") and getattr(args, "view_size", None):
+            w, _, h = args.view_size.partition("x")
+            try:
+                options = {"width": int(w), "height": int(h)}
+            except ValueError:
+                raise ConfigError(f"--view-size is WIDTHxHEIGHT, got {args.view_size!r}", "--view-size") from None
+        if name == "video":
+            options["fps"] = args.video_fps
+        spec = ObserverSpec(name, file, options)
+        check_observer(spec)
+        specs.append(spec)
+    return specs
+
+
 # -- sources ------------------------------------------------------------------
 
 

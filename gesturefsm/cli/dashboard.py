@@ -10,6 +10,7 @@ from gesturefsm.cli.common import (
     EXIT_OK,
     add_camera_args,
     command,
+    observer_specs,
     source_spec,
 )
 
@@ -28,22 +29,15 @@ def cmd_dashboard(args) -> int:
     from gesturefsm import shipped
 
     scenario = str(shipped.scenario(args.scenario)) if args.scenario else None
-    if args.rerun:
-        from gesturefsm.ui.rerun_recording import check_output
-
-        check_output(args.rerun)
-    loop, what, problem = build(source, args.file, scenario, args.scene, args.behaviour, robot=robot)
-    rrd = None
-    if args.rerun and loop is not None:
-        from gesturefsm.ui.rerun_recording import recorder_for
-
-        rrd = recorder_for(args.rerun, what, camera=source.name in ("video", "webcam"))(loop.engine)
-        loop.engine.observers.append(rrd)
+    observers = observer_specs(args)
+    loop, what, problem = build(
+        source, args.file, scenario, args.scene, args.behaviour, robot=robot, observers=observers
+    )
     app = Dashboard(loop, what, problem=problem)
     app.run()
-    if rrd is not None:
-        rrd.finish()
-        print(f"wrote {args.rerun} (gesturefsm view {args.rerun})", file=sys.stderr)
+    if loop is not None:
+        for line in loop.finish_observers():
+            print(line, file=sys.stderr)
     if app.exit_problem:  # said in the app; the shell hears it too, after q
         print(f"dashboard: {app.exit_problem}", file=sys.stderr)
         return EXIT_BAD_INPUT

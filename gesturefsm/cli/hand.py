@@ -17,6 +17,7 @@ from gesturefsm.cli.common import (
     count,
     emit,
     filter_factory,
+    observer_specs,
     open_output,
     open_source,
     output_file,
@@ -57,8 +58,7 @@ def cmd_replay(args) -> int:
                 t_last = step.frame.timestamp
     wall = time.perf_counter() - wall0
     if rrd is not None:
-        rrd.finish()
-        print(f"wrote {args.rerun} (gesturefsm view {args.rerun})", file=sys.stderr)
+        print(rrd.finish(), file=sys.stderr)
     stats = pipe.stats()
     sim_s = (t_last - t_first) if t_first is not None else 0.0
     out = {
@@ -88,14 +88,18 @@ def cmd_replay(args) -> int:
 
 
 def _rerun(args, what: str, gestures=None):
-    """The Rerun recorder of ``--rerun OUT.rrd`` (None without the flag), checked before the source opens."""
-    if not args.rerun:
+    """The Rerun recorder of ``--rerun OUT.rrd`` (None without the flag), checked before the source
+    opens: an observer of the hand stage alone, told each frame."""
+    specs = observer_specs(args)
+    if not specs:
         return None
-    from gesturefsm.ui.rerun_recording import RerunRecorder, check_output
+    from gesturefsm.observers import ObservedRun, open_observer
+    from gesturefsm.pipeline import CAMERA_SOURCES
 
-    check_output(args.rerun)
-    camera = source_spec(args).name in ("video", "webcam")
-    return RerunRecorder(args.rerun, f"{what} {args.file or args.source}", gestures, camera=camera)
+    camera = source_spec(args).name in CAMERA_SOURCES
+    return open_observer(
+        specs[0], ObservedRun(f"{what} {args.file or args.source}", gestures=list(gestures or []), camera=camera)
+    )
 
 
 def cmd_record(args) -> int:
@@ -177,8 +181,7 @@ def cmd_recognize(args) -> int:
         if to_file:
             out.close()
         if rrd is not None:
-            rrd.finish()
-            print(f"wrote {args.rerun} (gesturefsm view {args.rerun})", file=sys.stderr)
+            print(rrd.finish(), file=sys.stderr)
     print(f"{type(src).__name__}: {summary.text()}", file=sys.stderr)
     camera = _camera_counts(src)
     if camera:

@@ -7,7 +7,7 @@ import sys
 
 
 from gesturefsm.errors import ConfigError
-from gesturefsm.cli.common import EXIT_FAILED, EXIT_OK, emit, count, command, output_file, rate
+from gesturefsm.cli.common import EXIT_FAILED, EXIT_OK, emit, count, command, observer_specs, rate
 
 
 def cmd_run(args) -> int:
@@ -23,9 +23,7 @@ def cmd_run(args) -> int:
         raise ConfigError("needs a display (DISPLAY is not set): run without --gui, headless", "--gui")
     from gesturefsm import shipped
 
-    for flag in ("log", "video", "snapshot"):  # before the run: a bad path costs no run
-        if getattr(args, flag):
-            output_file(getattr(args, flag), f"--{flag}")
+    observers = observer_specs(args)  # before the run: a bad path costs no run
     sc = load_scenario(shipped.scenario(args.scenario))
     robot = None
     if args.robot:
@@ -38,53 +36,13 @@ def cmd_run(args) -> int:
         if tty:
             print(f"\r  {t:6.1f} s simulated", end="", file=sys.stderr, flush=True)
 
-    recorder = None
-    if args.video or args.snapshot:
-        from gesturefsm.robot.render import Recorder, SceneCamera, check_output
-
-        for flag in ("video", "snapshot"):
-            if getattr(args, flag):
-                check_output(getattr(args, flag), f"--{flag}")
-        w, _, h = (args.view_size or "480x360").partition("x")
-        try:
-            camera = SceneCamera(width=int(w), height=int(h))
-        except ValueError:
-            raise ConfigError(f"--view-size is WIDTHxHEIGHT, got {args.view_size!r}", "--view-size") from None
-
-        def observe(engine):
-            nonlocal recorder
-            recorder = Recorder(engine.sim, camera, fps=args.video_fps, keep_all=bool(args.video))
-            return recorder
-    else:
-        observe = None
-    if args.rerun:
-        from gesturefsm.ui.rerun_recording import check_output as check_rrd, recorder_for
-
-        check_rrd(args.rerun)
-        observe = _both(observe, recorder_for(args.rerun, sc.path, camera="source" in sc.operator))
     r = run(
-        sc,
-        seed=args.seed,
-        realtime=args.realtime,
-        gui=args.gui,
-        log_path=args.log,
-        progress=progress,
-        robot=robot,
-        observe=observe,
+        sc, seed=args.seed, realtime=args.realtime, gui=args.gui, progress=progress, robot=robot, observers=observers
     )
     if tty:
         print(file=sys.stderr)
-    if args.rerun:
-        print(f"wrote {args.rerun} (gesturefsm view {args.rerun})", file=sys.stderr)
-    if recorder is not None:
-        from gesturefsm.robot.render import write_png
-
-        if args.video:
-            recorder.write_video(args.video)
-            print(f"wrote {args.video} ({len(recorder.frames)} frames)", file=sys.stderr)
-        if args.snapshot and recorder.last is not None:
-            write_png(recorder.last, args.snapshot)
-            print(f"wrote {args.snapshot}", file=sys.stderr)
+    for line in r.wrote:
+        print(line, file=sys.stderr)
     lines = [
         f"{'PASS' if r.success else 'FAIL'} {sc.path}: {r.sim_s:.1f} s simulated in {r.wall_s:.2f} s "
         f"({r.sim_s / max(r.wall_s, 1e-9):.0f}x real time), stopped: {r.stopped}"
@@ -97,13 +55,6 @@ def cmd_run(args) -> int:
         lines.append(f"  task time: {r.task_s:.1f} s")
     emit(args, "\n".join(lines), r.as_dict())
     return EXIT_OK if r.success else EXIT_FAILED
-
-
-def _both(first, second):
-    """One ``observe(engine)`` of two (either may be None): the observers of both."""
-    if first is None:
-        return second
-    return lambda engine: [first(engine), second(engine)]
 
 
 def cmd_study(args) -> int:

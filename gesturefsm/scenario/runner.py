@@ -2,25 +2,20 @@
 
 Runs as fast as the simulation allows (``realtime`` paces it); stops when the
 operator's script is done and the arm has settled, when a failure criterion
-holds, or at the time limit. The log (JSON lines) holds every tick's frames'
-recognitions, machine state and robot pose, and what the operator noted (a step done, a step
-given up after its patience), so a run can be replayed and read.
+holds, or at the time limit. What a run writes besides its result (a log of every tick, a
+video, a Rerun recording) its observers write: :mod:`gesturefsm.observers`.
 """
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
-
-import numpy as np
 
 from gesturefsm.machine.drive import drive
 from gesturefsm.machine.engine import Engine, Tick
+from gesturefsm.observers import ObserverSpec
 from gesturefsm.pipeline import PipelineSpec, build, build_engine
 from gesturefsm.robot.interface import RobotSpec
-from gesturefsm.scenario.operator import Operator
 from gesturefsm.scenario.criteria import Outcome, Watch
 from gesturefsm.scenario.spec import Scenario
 
@@ -28,7 +23,8 @@ from gesturefsm.scenario.spec import Scenario
 @dataclass
 class RunResult:
     """One scenario run: success, simulated and wall time (s), the criteria's outcomes, the task time
-    (s, None when not done), gestures detected, safety events, collisions, why it stopped, what failed."""
+    (s, None when not done), gestures detected, safety events, collisions, why it stopped, what failed,
+    and what its observers wrote (a line each, to tell the user)."""
 
     success: bool
     sim_s: float
@@ -40,6 +36,7 @@ class RunResult:
     collisions: list
     stopped: str
     failed_by: list[Outcome] = field(default_factory=list)
+    wrote: list[str] = field(default_factory=list)  # what the observers wrote, a line each
 
     def as_dict(self) -> dict:
         """The result as a JSON-ready dict (times rounded to ms)."""
@@ -69,33 +66,31 @@ def run(
     skill: str | None = None,
     realtime: bool = False,
     gui: bool = False,
-    log_path: str | None = None,
     progress=None,
     robot: RobotSpec | None = None,
+    observers: list[ObserverSpec] = (),
     observe=None,
-    observers=(),
 ) -> RunResult:
     """Run one scenario; ``seed``/``skill`` override the operator's (for studies); ``robot``
     the backend. A robot on the wall clock (a real arm) paces the run at real time.
-    ``observers`` see every tick too (a study counting the actions of a run); ``observe(engine)``
-    returns one more or a list of them (e.g. a video recorder, a Rerun recording), whose
-    ``finish()``, if it has one, is called before the engine closes, and whose ``judged(t,
-    outcomes, final)``, if it has one, hears the criteria as they are judged."""
-    pipe = build(PipelineSpec(scenario=sc, robot=robot, gui=gui, seed=seed, skill=skill))
+    ``observers`` write what they see (a log, a video, a Rerun recording: see
+    :mod:`gesturefsm.observers`); the result's ``wrote`` says what they wrote. ``observe(engine)``
+    returns one more observer of code's own or a list of them (a study counting the actions of a
+    run), whose ``finish()``, if it has one, is called before the engine closes. Any observer's
+    ``judged(t, outcomes, final)``, if it has one, hears the criteria as they are judged."""
+    pipe = build(PipelineSpec(scenario=sc, robot=robot, gui=gui, seed=seed, skill=skill, observers=list(observers)))
     engine, operator, frames_until, finished = pipe.engine, pipe.operator, pipe.frames_until, pipe.finished
     realtime = realtime or engine.wall_clock or pipe.live
     watch = Watch(engine)
     engine.observers.append(watch)
-    engine.observers.extend(observers)
-    extras = observe(engine) if observe is not None else []
+    try:
+        extras = observe(engine) if observe is not None else []
+    except BaseException:
+        pipe.close()
+        raise
     extras = [e for e in (extras if isinstance(extras, list) else [extras]) if e is not None]
     engine.observers.extend(extras)
-    judges = [e.judged for e in extras if hasattr(e, "judged")]
-    logf = None
-    if log_path:
-        Path(log_path).parent.mkdir(parents=True, exist_ok=True)
-        logf = open(log_path, "w")
-        engine.observers.append(_log_writer(logf, operator))
+    judges = [e.judged for e in pipe.observers + extras if hasattr(e, "judged")]
     dt = engine.sim.period
     wall0 = time.perf_counter()
     state = {"stopped": "time limit", "done_for": 0.0, "failed_by": []}
@@ -126,7 +121,7 @@ def run(
         ok = all(o.ok for o in outcomes) and not failed_by
         for judge in judges:
             judge(t, outcomes, final=True)
-        return RunResult(
+        result = RunResult(
             ok,
             t,
             time.perf_counter() - wall0,
@@ -139,41 +134,9 @@ def run(
             failed_by,
         )
     finally:
-        if logf:
-            logf.close()
         for extra in extras:
             if hasattr(extra, "finish"):
                 extra.finish()
         pipe.close()
-
-
-def _log_writer(logf, operator: Operator | None):
-    """An observer writing each tick as a JSON line; a tick at which the operator noted something
-    (a step done, a step given up after its patience) carries it as ``operator``."""
-    noted = 0
-
-    def write(tick: Tick) -> None:
-        nonlocal noted
-        row = _log_row(tick)
-        if operator is not None and len(operator.log) > noted:
-            row["operator"] = [text for _, text in operator.log[noted:]]
-            noted = len(operator.log)
-        logf.write(json.dumps(row) + "\n")
-
-    return write
-
-
-def _log_row(tick: Tick) -> dict:
-    return {
-        "t": round(tick.t, 4),
-        "state": tick.state,
-        "tops": tick.tops,
-        "status": tick.status,
-        "events": [[e.kind, e.gesture, e.side, round(e.held_s, 2)] for e in tick.events],
-        "triggers": tick.triggers,
-        "target": np.round(tick.target, 5).tolist(),
-        "tool": np.round(tick.tool, 5).tolist(),
-        "q": np.round(tick.q, 5).tolist(),
-        "safety": tick.safety,
-        "notes": tick.notes,
-    }
+    result.wrote = pipe.said
+    return result

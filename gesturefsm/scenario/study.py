@@ -20,6 +20,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from gesturefsm.errors import ConfigError, DeviceError, OptionError
+from gesturefsm.observers import ObserverSpec
 
 # the pose each dynamic gesture is made with: seeing it is no wrong detection
 GESTURE_POSE = {
@@ -94,34 +95,21 @@ def _one(args: tuple) -> dict:
         sc.use_gestures(gestures)
     script = sc.operator.get("script", [])
     count = ActionCount(sc.behaviour)
-    recorder = []
-
     who = f"{hands['hands_user']}-" if hands else ""
-    rrd = Path(rerun) / f"{who}{seed:03d}.rrd" if rerun else None
-
-    def observe(engine):  # the scene at the end of the run, drawn offscreen; the run for Rerun
-        out = []
-        if snapshots:
-            from gesturefsm.robot.render import Recorder
-
-            recorder.append(Recorder(engine.sim, keep_all=False))
-            out.append(recorder[0])
-        if rrd is not None:
-            from gesturefsm.ui.rerun_recording import recorder_for
-
-            out.append(recorder_for(str(rrd), f"{who}{seed:03d} {skill}")(engine))
-        return out
-
-    r = run(sc, seed=seed, skill=skill, observers=[count], observe=observe if snapshots or rerun else None)
-    if rrd is not None:  # named for its outcome, as the snapshots are, once it is known
-        rrd = rrd.replace(rrd.with_name(f"{rrd.stem}-{'pass' if r.success else 'fail'}.rrd"))
-    snapshot = None
-    if recorder and recorder[0].last is not None:
-        from gesturefsm.robot.render import write_png
-
-        snapshot = str(
-            write_png(recorder[0].last, Path(snapshots) / f"{who}{seed:03d}-{'pass' if r.success else 'fail'}.png")
-        )
+    # each named for its outcome once it is known: written as NAME.ext, then renamed NAME-pass.ext
+    observers = []
+    if snapshots:
+        observers.append(ObserverSpec("snapshot", str(Path(snapshots) / f"{who}{seed:03d}.png")))
+    if rerun:
+        name = f"{who}{seed:03d} {skill}"
+        observers.append(ObserverSpec("rerun", str(Path(rerun) / f"{who}{seed:03d}.rrd"), {"name": name}))
+    r = run(sc, seed=seed, skill=skill, observers=observers, observe=lambda engine: count)
+    outcome = "pass" if r.success else "fail"
+    written = {}
+    for spec in observers:
+        path = Path(spec.file)
+        if path.exists():
+            written[spec.name] = str(path.replace(path.with_name(f"{path.stem}-{outcome}{path.suffix}")))
     expected = {"open_hand"}  # the hand starts open
     for step in script:
         name = step.get("pose") or step.get("hold") or step.get("gesture")
@@ -151,8 +139,7 @@ def _one(args: tuple) -> dict:
         "wrong_action_kinds": {k: v for k, v in unasked.items() if v},
         "action_log": count.log,
         "failed": [o.criterion for o in r.criteria if not o.ok] + [o.criterion for o in r.failed_by],
-        **({"snapshot": snapshot} if snapshot else {}),
-        **({"rerun": str(rrd)} if rrd else {}),
+        **written,
     }
 
 

@@ -410,12 +410,15 @@ def build(
     seconds: float = 1e9,
     camera: dict | None = None,
     robot=None,
+    observers=(),
 ) -> tuple[LiveLoop | None, str, str | None]:
     """(loop, what the source is, problem): a bad file or a missing device is a problem to show,
     not an exception. ``source`` is a :class:`~gesturefsm.hand.source.SourceSpec` or its name
     (synthetic, replay, leap, video or webcam[:INDEX]; then ``camera``: the camera sources' camera
     geometry, model, width and complexity); the synthetic hand without a ``file`` is the demo's
-    operator, or the scenario's. ``robot`` (an interface.RobotSpec) replaces the scene's robot."""
+    operator, or the scenario's. ``robot`` (an interface.RobotSpec) replaces the scene's robot.
+    ``observers`` (:class:`~gesturefsm.observers.ObserverSpec`) see the session; the loop's
+    :meth:`~gesturefsm.ui.live.LiveLoop.finish_observers` writes what they kept."""
     from gesturefsm.errors import GesturefsmError
     from gesturefsm.hand.source import SourceSpec, file_source
     from gesturefsm.pipeline import PipelineSpec, build as build_pipeline
@@ -438,17 +441,20 @@ def build(
         )
     if hand is not None and hand.name == "replay" and not hand.file:
         return None, what, "replay needs --file RECORDING"
+    if hand is None and scenario is not None:  # the scenario's own operator and criteria
+        what = f"scenario {scenario} ({what})"
+    title = what if hand is not None or scenario is not None else None  # else the demo's own
+    spec = PipelineSpec(hand, scenario, scene, behaviour, robot, paced=True, observers=list(observers), title=title)
     try:
-        pipe = build_pipeline(PipelineSpec(hand, scenario, scene, behaviour, robot, paced=True))
+        pipe = build_pipeline(spec)
     except (GesturefsmError, ValueError) as e:
         return None, what, f"cannot start: {e}"
     sc = pipe.scenario if hand is None else None  # a hand of the user's own: the scenario's engine, not its criteria
-    if sc is not None:
-        what = f"scenario {scenario} ({what})"
-    elif hand is None:
+    if sc is None and hand is None:
         what = pipe.what
     criteria, limit = (sc.criteria, sc.time_limit) if sc is not None else ((), None)
-    return LiveLoop(pipe.engine, pipe.frames_until, pipe.operator, realtime, seconds, criteria, limit), what, None
+    loop = LiveLoop(pipe.engine, pipe.frames_until, pipe.operator, realtime, seconds, criteria, limit, pipe.observers)
+    return loop, what, None
 
 
 def demo(seconds: float = 1e9, realtime: bool = True, robot=None) -> tuple[LiveLoop, str]:

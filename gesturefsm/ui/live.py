@@ -87,10 +87,13 @@ class LiveLoop:
         seconds: float = 1e9,
         criteria=(),
         time_limit: float | None = None,
+        observers=(),
     ):
         """``criteria`` (a scenario's) are judged live; the result comes once the ``operator``
-        is done and the arm has settled for a second, or at ``time_limit``."""
+        is done and the arm has settled for a second, or at ``time_limit``. ``observers``: the
+        pipeline's (already seeing the engine's ticks), finished by :meth:`finish_observers`."""
         self.engine = engine
+        self.observers = list(observers)
         self.criteria = list(criteria)
         self.time_limit = time_limit
         self.frames_until = frames_until
@@ -110,6 +113,13 @@ class LiveLoop:
         self._listener = None
         self._listen_period = 0.0
         self._told = 0.0
+
+    def finish_observers(self) -> list[str]:
+        """Once the loop is over: the observers write what they kept (a recording of the
+        session); the lines that tell the user what was written."""
+        from gesturefsm.observers import finish_observers
+
+        return finish_observers(self.observers)
 
     def listen(self, callback, hz: float) -> None:
         """Call ``callback()`` (from the loop's thread) after a tick at most ``hz`` times a second,

@@ -221,9 +221,10 @@ class RerunRecorder:
         """Queue criteria as the runner judged them at ``t`` (``final``: the run's verdict)."""
         self._add(("judged", t, time.time(), [(o.criterion, o.ok, o.why, o.checked) for o in outcomes], final))
 
-    def finish(self) -> None:
-        """Write what is queued, close the file (the loop has stopped: this may wait). A problem
-        the thread met is logged as a warning: the run itself is not lost for it."""
+    def finish(self) -> str:
+        """Write what is queued, close the file (the loop has stopped: this may wait); the line
+        that tells the user where. A problem the thread met is logged as a warning: the run
+        itself is not lost for it."""
         self._queue.put(self._pending)
         self._pending, self._pictures = [], 0
         self._queue.put(None)
@@ -232,6 +233,7 @@ class RerunRecorder:
         self.rec.disconnect()
         if self.error:
             logging.getLogger(__name__).warning("%s: recording incomplete: %s", self.path, self.error)
+        return f"wrote {self.path} (gesturefsm view {self.path})"
 
     # -- the recorder's thread ------------------------------------------------------------------
     def _work(self) -> None:
