@@ -1,6 +1,7 @@
 """Seeing the robot without a display: a run drawn offscreen into a GIF and a PNG."""
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -38,7 +39,9 @@ def test_a_run_as_a_gif_and_its_last_frame_as_a_png(tmp_path, capsys):
     last = np.asarray(Image.open(png).convert("RGB"))
     assert last.shape == (120, 160, 3)
     assert last.std() > 10  # a scene, not a blank image
-    assert f"wrote {gif}" in capsys.readouterr().err
+    wrote = [line for line in capsys.readouterr().err.splitlines() if line.startswith("wrote ")]
+    assert len(wrote) == 2 and re.fullmatch(rf"wrote {re.escape(str(gif))} \(\d+ frames\)", wrote[0])
+    assert wrote[1] == f"wrote {png}"  # the video's line, then the picture's
 
 
 def test_an_unknown_picture_format_is_one_line(tmp_path, capsys):

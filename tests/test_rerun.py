@@ -13,6 +13,7 @@ pytest.importorskip("rerun")
 
 from gesturefsm.cli import main  # noqa: E402
 from gesturefsm.errors import ConfigError  # noqa: E402
+from gesturefsm.observers import ObserverSpec  # noqa: E402
 from gesturefsm.ui import rerun_recording  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -192,14 +193,17 @@ def test_the_dashboards_live_loop_records_as_a_run_does_with_its_safety_events(t
     from gesturefsm import shipped
     from gesturefsm.ui.dashboard import build
 
-    loop, what, problem = build(scenario=str(shipped.scenario("button")), realtime=False, seconds=3.0)
-    assert problem is None
     out = tmp_path / "session.rrd"
-    rrd = rerun_recording.recorder_for(str(out), what)(loop.engine)
-    loop.engine.observers.append(rrd)
+    observers = [ObserverSpec("rerun", str(out))]
+    loop, what, problem = build(
+        scenario=str(shipped.scenario("button")), realtime=False, seconds=3.0, observers=observers
+    )
+    assert problem is None
+    (rrd,) = loop.observers
+    assert isinstance(rrd, rerun_recording.RerunRecorder)
     loop.commands.put(("estop",))  # taken between the first ticks, as the dashboard's e key is
     loop.run()  # in this thread, as the dashboard's worker runs it
-    rrd.finish()
+    assert loop.finish_observers() == [f"wrote {out} (gesturefsm view {out})"]
     assert loop.error is None and rrd.error is None
     assert rerun_cli("rrd", "verify", str(out)).returncode == 0
     found = chunks(out)
