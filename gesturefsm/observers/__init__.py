@@ -71,7 +71,7 @@ OBSERVERS: Registry[ObserverKind] = Registry("observer")
 
 # the modules whose import registers an observer: a new observer is one module and one line here
 OBSERVER_MODULES = (
-    "gesturefsm.observers.rerun",
+    "gesturefsm.ui.rerun_recording",
     "gesturefsm.observers.ticklog",
     "gesturefsm.observers.scenevideo",
 )

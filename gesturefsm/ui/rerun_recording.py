@@ -14,6 +14,9 @@ landmarks, bones coloured by the selected gesture, and the palm frame; ``gesture
 per gesture its on/off and probability, ``unknown`` for abstentions; ``machine/state``,
 ``machine/events``, ``safety`` and ``criteria`` as text logs (``safety/*`` and ``criteria/*``
 also as series). Timelines: ``sim`` (simulated seconds) and ``wall`` (when it happened).
+
+It is the ``rerun`` observer of :mod:`gesturefsm.observers` (option ``name``: the recording's
+name in the viewer, default what the run is).
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ import numpy as np
 
 from gesturefsm.errors import ConfigError
 from gesturefsm.hand.frame import SIDES
+from gesturefsm.observers import OBSERVERS, ObservedRun, ObserverKind, ObserverSpec
 
 VIZ_MISSING = "--rerun needs the viz extra: pip install 'gesturefsm[viz]'"
 APP_ID = "gesturefsm"
@@ -597,6 +601,14 @@ def recorder_for(path: str, name: str, camera: bool = False):
         return RerunRecorder(path, name, engine.behaviour.gestures.names, engine, camera)
 
     return observe
+
+
+def _open_observer(spec: ObserverSpec, run: ObservedRun) -> RerunRecorder:
+    # option name: the recording's name in the viewer (default: what the run is)
+    return RerunRecorder(spec.file, spec.options.get("name", run.what), run.gestures, run.engine, run.camera)
+
+
+OBSERVERS.register("rerun", ObserverKind(_open_observer, lambda spec: check_output(spec.file, spec.where)))
 
 
 def viewer_command(path: str, web: bool = False) -> list[str]:
