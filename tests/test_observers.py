@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from gesturefsm import shipped
-from gesturefsm.errors import RegistryError
+from gesturefsm.errors import ConfigError, RegistryError
 from gesturefsm.hand.source import SourceSpec
 from gesturefsm.machine.drive import drive
 from gesturefsm.observers import OBSERVERS, ObservedRun, Observer, ObserverKind, ObserverSpec
@@ -47,7 +47,7 @@ def counting():
         opened.append(Counting(run))
         return opened[-1]
 
-    OBSERVERS.register("count", ObserverKind(open_counting))
+    OBSERVERS.register("count", ObserverKind(open_counting, writes_file=False))
     yield opened
     OBSERVERS.unregister("count")
 
@@ -77,6 +77,12 @@ def test_an_unknown_observer_is_refused_with_the_closest_name_before_anything_op
         build(spec)
     assert str(e.value) == "unknown observer 'vidoe'; did you mean 'video'? (known: log, rerun, snapshot, video)"
     assert list(tmp_path.iterdir()) == []
+
+
+def test_an_observer_that_writes_a_file_needs_one_named():
+    with pytest.raises(ConfigError) as e:
+        build(PipelineSpec(observers=[ObserverSpec("log", flag="--log")]))
+    assert str(e.value) == "--log: the log observer writes a file: name it"
 
 
 def test_the_log_observer_writes_a_line_a_tick_with_what_the_operator_noted(tmp_path):

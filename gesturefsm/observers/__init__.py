@@ -15,6 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
+from gesturefsm.errors import ConfigError
 from gesturefsm.registry import Registry
 
 
@@ -61,10 +62,12 @@ class Observer(Protocol):
 
 @dataclass
 class ObserverKind:
-    """How one observer is checked before a run (a bad output costs no run) and opened for one."""
+    """How one observer is checked before a run (a bad output costs no run) and opened for one;
+    ``writes_file``: its spec must name the file it writes."""
 
     open: Callable[[ObserverSpec, ObservedRun], Observer]
     check: Callable[[ObserverSpec], None] = lambda spec: None
+    writes_file: bool = True
 
 
 OBSERVERS: Registry[ObserverKind] = Registry("observer")
@@ -87,7 +90,10 @@ def observer_kind(name: str) -> ObserverKind:
 
 def check_observer(spec: ObserverSpec) -> None:
     """Refuse, before any work, an observer that cannot write what ``spec`` asks for."""
-    observer_kind(spec.name).check(spec)
+    kind = observer_kind(spec.name)
+    if kind.writes_file and not spec.file:
+        raise ConfigError(f"the {spec.name} observer writes a file: name it", spec.where)
+    kind.check(spec)
 
 
 def open_observer(spec: ObserverSpec, run: ObservedRun) -> Observer:

@@ -42,7 +42,7 @@ class TickLog:
 
 
 def log_row(tick) -> dict:
-    """One tick as the JSON-ready row a log line holds (arrays rounded to 0.01 mm or rad)."""
+    """One tick as the JSON-ready row a log line holds (positions and joints to 5 decimals)."""
     return {
         "t": round(tick.t, 4),
         "state": tick.state,
