@@ -14,6 +14,9 @@ landmarks, bones coloured by the selected gesture, and the palm frame; ``gesture
 per gesture its on/off and probability, ``unknown`` for abstentions; ``machine/state``,
 ``machine/events``, ``safety`` and ``criteria`` as text logs (``safety/*`` and ``criteria/*``
 also as series). Timelines: ``sim`` (simulated seconds) and ``wall`` (when it happened).
+
+It is the ``rerun`` observer of :mod:`gesturefsm.observers` (option ``name``: the recording's
+name in the viewer, default what the run is).
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ import numpy as np
 
 from gesturefsm.errors import ConfigError
 from gesturefsm.hand.frame import SIDES
+from gesturefsm.observers import OBSERVERS, ObservedRun, ObserverKind, ObserverSpec
 
 VIZ_MISSING = "--rerun needs the viz extra: pip install 'gesturefsm[viz]'"
 APP_ID = "gesturefsm"
@@ -223,9 +227,10 @@ class RerunRecorder:
         """Queue criteria as the runner judged them at ``t`` (``final``: the run's verdict)."""
         self._add(("judged", t, time.time(), [(o.criterion, o.ok, o.why, o.checked) for o in outcomes], final))
 
-    def finish(self) -> None:
-        """Write what is queued, close the file (the loop has stopped: this may wait). A problem
-        the thread met is logged as a warning: the run itself is not lost for it."""
+    def finish(self) -> str:
+        """Write what is queued, close the file (the loop has stopped: this may wait); the line
+        that tells the user where. A problem the thread met is logged as a warning: the run
+        itself is not lost for it."""
         self._queue.put(self._pending)
         self._pending, self._pictures = [], 0
         self._queue.put(None)
@@ -234,6 +239,7 @@ class RerunRecorder:
         self.rec.disconnect()
         if self.error:
             logging.getLogger(__name__).warning("%s: recording incomplete: %s", self.path, self.error)
+        return f"wrote {self.path} (gesturefsm view {self.path})"
 
     # -- the recorder's thread ------------------------------------------------------------------
     def _work(self) -> None:
@@ -597,6 +603,14 @@ def recorder_for(path: str, name: str, camera: bool = False):
         return RerunRecorder(path, name, engine.behaviour.gestures.names, engine, camera)
 
     return observe
+
+
+def _open_observer(spec: ObserverSpec, run: ObservedRun) -> RerunRecorder:
+    # option name: the recording's name in the viewer (default: what the run is)
+    return RerunRecorder(spec.file, spec.options.get("name", run.what), run.gestures, run.engine, run.camera)
+
+
+OBSERVERS.register("rerun", ObserverKind(_open_observer, lambda spec: check_output(spec.file, spec.where)))
 
 
 def viewer_command(path: str, web: bool = False) -> list[str]:
