@@ -161,7 +161,7 @@ def add_source_args(p: argparse.ArgumentParser, default: str = "synthetic") -> N
         "--source",
         default=default,
         metavar="SOURCE",
-        help="where frames come from: synthetic, replay, leap, video (--file), webcam[:INDEX] (default: %(default)s)",
+        help="where frames come from: synthetic, replay, leapjs or video (--file), leap, webcam[:INDEX] (default: %(default)s)",
     )
     p.add_argument("--file", help="recording to replay (native .npz or leapjs .json), or a video file")
     p.add_argument("--script", help="synthetic hand script (YAML); default: every shipped gesture")

@@ -65,7 +65,7 @@ def register(sub) -> None:
         "--source",
         default="synthetic",
         metavar="SOURCE",
-        help="synthetic (the demo), replay, leap, video (--file), webcam[:INDEX]",
+        help="synthetic (the demo), replay, leapjs or video (--file), leap, webcam[:INDEX]",
     )
     db.add_argument("--file", help="replay this recording (or play this video) instead of the synthetic demo")
     add_camera_args(db)

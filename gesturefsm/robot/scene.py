@@ -140,7 +140,7 @@ class Scene:
     buttons: list[Button] = field(default_factory=list)
     poses: dict[str, np.ndarray] = field(default_factory=dict)  # name -> position (3,)
     mapping: WorkspaceMapping = field(default_factory=WorkspaceMapping)
-    robot: object | None = None  # interface.RobotSpec: which robot backend (None: the sim)
+    robot: object | None = None  # robotspec.RobotSpec: which robot backend (None: the sim)
 
     def objects(self) -> dict[str, object]:
         """Every object (boxes, drawers, buttons) by name."""

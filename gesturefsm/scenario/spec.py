@@ -47,7 +47,7 @@ class Scenario:
     raw: dict = field(default_factory=dict, repr=False)
     model: str | None = None  # a trained static model, in place of the static rules
     dynamic_model: str | None = None  # a trained dynamic model spotting gestures, in place of the detectors
-    robot: object | None = None  # interface.RobotSpec: the scenario's robot backend (else the scene's)
+    robot: object | None = None  # robotspec.RobotSpec: the scenario's robot backend (else the scene's)
 
     def use_gestures(self, path: str) -> None:
         """Recognise with the gesture file ``path`` (e.g. a person's calibrated copy) in place of the

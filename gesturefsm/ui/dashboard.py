@@ -416,7 +416,7 @@ def build(
     not an exception. ``source`` is a :class:`~gesturefsm.hand.source.SourceSpec` or its name
     (synthetic, replay, leap, video or webcam[:INDEX]; then ``camera``: the camera sources' camera
     geometry, model, width and complexity); the synthetic hand without a ``file`` is the demo's
-    operator, or the scenario's. ``robot`` (an interface.RobotSpec) replaces the scene's robot.
+    operator, or the scenario's. ``robot`` (an robotspec.RobotSpec) replaces the scene's robot.
     ``observers`` (:class:`~gesturefsm.observers.ObserverSpec`) see the session; the loop's
     :meth:`~gesturefsm.ui.live.LiveLoop.finish_observers` writes what they kept."""
     from gesturefsm.errors import GesturefsmError
