@@ -1,4 +1,6 @@
-"""A learned static model naming the pose in the live loop, or saying ``unknown``.
+"""A learned static model naming the pose in the live loop, or saying ``unknown``: the
+recognizer kind of a static model's card, which puts :class:`ModelPoses` in place of the
+gesture file's latches.
 
 Everything else is the frame recognizer's: the dynamic detectors and value gestures
 of the gesture file, the events. The model's ``unknown`` (its abstention rule, or
@@ -8,12 +10,16 @@ the machine's safety rules act on: it never fires an action.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from gesturefsm.hand.features import I_CONF
 from gesturefsm.recognize.events import NONE, UNKNOWN
-from gesturefsm.recognize.rules.deterministic import DeterministicRecognizer, PoseReading
+from gesturefsm.recognize.kinds import RECOGNIZERS, Parts
+from gesturefsm.recognize.recognizer import PoseReading
 from gesturefsm.recognize.rules.gestureset import GestureSet
+from gesturefsm.recognize.static import model as staticmodel
 from gesturefsm.recognize.static.model import StaticModel
 
 
@@ -56,6 +62,8 @@ class ModelPoses:
         self.model.abstain.max_prob = float(max_prob)
 
 
-def learned_recognizer(model: StaticModel, gestures: GestureSet) -> DeterministicRecognizer:
-    """The frame recognizer with ``model`` naming the static pose (or ``unknown``)."""
-    return DeterministicRecognizer(gestures, poses=lambda gs: ModelPoses(model, gs))
+@RECOGNIZERS.register(staticmodel.FORMAT)
+def static_model_parts(model_dir: Path | None) -> Parts:
+    """The static model saved in ``model_dir`` naming each hand's pose (one model for both hands)."""
+    model = staticmodel.load(model_dir)
+    return Parts(poses=lambda gestures: ModelPoses(model, gestures))
