@@ -62,16 +62,15 @@ class RegistryError(GesturefsmError, KeyError):
         return str(self.args[0])
 
 
-# what bad content makes Python and the readers we use raise, beyond the errors we raise on purpose
+# what bad content makes Python and the readers we use raise, beyond the errors we raise on purpose:
+# undecodable text (UnicodeDecodeError is a ValueError, as are JSON's errors and a float('x')), bad
+# YAML, a truncated or corrupt archive or stream, a number too large, nesting too deep, a file that
+# cannot be read. Not TypeError, KeyError, IndexError or AttributeError: those are what our own code
+# raises when it is wrong, and a loader that meets content of the wrong shape checks it and says where.
 CONTENT_ERRORS = (
-    TypeError,
     ValueError,
-    KeyError,
-    IndexError,
-    AttributeError,
     OverflowError,
     RecursionError,
-    ArithmeticError,
     EOFError,
     OSError,
     zlib.error,
@@ -85,10 +84,11 @@ def content_errors(kind: type[ConfigError] = ConfigError, file_arg: int = 0):
     """Decorate a loader: any exception that bad content makes Python raise inside it becomes
     ``kind`` naming the file (argument ``file_arg``), so the CLI prints one line and exits 2.
 
-    The loaders check what they expect and say so precisely; this is the net under them for
-    what nobody foresaw (UnicodeDecodeError, zlib.error, a TypeError from a list where a
-    number was due). The message names the exception type, so a bug of ours is not
-    mistaken for the user's."""
+    The loaders check the shape of what they read (a list where a number is due, a missing
+    key) and say where; this is the net under them for what only the reading can find
+    (UnicodeDecodeError, zlib.error, a truncated archive). A TypeError, KeyError, IndexError
+    or AttributeError is not caught: from a loader that checked its content, it is a bug of
+    ours, and a traceback says where it is."""
 
     def deco(fn):
         @functools.wraps(fn)
