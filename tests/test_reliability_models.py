@@ -179,3 +179,30 @@ def test_a_dynamic_card_with_bad_numbers_does_not_load(tmp_path, change, message
     with pytest.raises(ConfigError) as e:
         dynamicformats.load(out)
     assert str(e.value) == f"{path}: {message}"
+
+
+def _net(tmp_path):
+    from gesturefsm.recognize.dynamic import net
+
+    o = net.NetOptions(members=1, filters=4, hidden=8)
+    return net.save(net.NetModel(o, ["a", "b"], net.DDNet(2, o.filters, o.hidden, o.dropout, o.pose)), tmp_path / "n")
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (lambda c: c["options"].update(filters=4.5), "card.json: options.filters must be a whole number, got 4.5"),
+        (lambda c: c["options"].update(hidden="8"), "card.json: options.hidden must be a whole number, got '8'"),
+        (lambda c: c["options"].update(pose="yes"), "card.json: options.pose must be true or false, got 'yes'"),
+        (lambda c: c["options"].update(dropout=None), "card.json: options.dropout must be a finite number, got None"),
+        (lambda c: c["options"].update(layers=3), "card.json: options.layers is no option of the network"),
+        (lambda c: c.update(options=[1]), "card.json: options must be an object, got [1]"),
+    ],
+)
+def test_a_network_card_whose_options_have_the_wrong_type_does_not_load(tmp_path, change, message):
+    out = _net(tmp_path)
+    assert dynamicformats.load(out).classes == ["a", "b"]
+    path = _edit_card(out, change)
+    with pytest.raises(ConfigError) as e:  # not torch's TypeError from deep inside a layer
+        dynamicformats.load(out)
+    assert str(e.value) == f"{path}: {message}"

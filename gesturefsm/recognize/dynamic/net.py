@@ -733,11 +733,35 @@ def save(model: NetModel, out: str | Path) -> Path:
     return modelcard.write(out, state, card)
 
 
+def _check_option_types(options, card_path: Path) -> None:
+    """Refuse a card whose options are not the network's, each of its default's type: a width of
+    4.5 or "8" would otherwise reach torch's layers, far from the card."""
+    if not isinstance(options, dict):
+        raise ConfigError(f"card.json: options must be an object, got {modelcard.short(options)}", str(card_path))
+    defaults = asdict(NetOptions())
+    for key, v in options.items():
+        if key not in defaults:
+            raise ConfigError(f"card.json: options.{key} is no option of the network", str(card_path))
+        want = type(defaults[key])
+        if want is bool:
+            ok = isinstance(v, bool)
+        elif want is int:
+            ok = isinstance(v, int) and not isinstance(v, bool)
+        elif want is float:
+            ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+        else:
+            ok = isinstance(v, want)
+        if not ok:
+            kind = {bool: "true or false", int: "a whole number", float: "a finite number"}.get(want, want.__name__)
+            raise ConfigError(f"card.json: options.{key} must be {kind}, got {modelcard.short(v)}", str(card_path))
+
+
 def load(model_dir: str | Path) -> NetModel:
     """A saved model (one network or an ensemble, by its card's ``members``); refused when its landmark
     set, options or weights do not fit this code."""
     card, state, card_path = modelcard.read(model_dir, FORMAT, VERSION)
     landmarks.check_card(card.get("landmarks"), str(card_path))
+    _check_option_types(card.get("options"), card_path)
     try:
         # folders from before ensembles have no "members": one network
         opts = NetOptions(**{"members": 1, **card["options"]})
