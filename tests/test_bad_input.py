@@ -137,3 +137,17 @@ def test_cli_bad_file_is_exit_2_with_one_line(tmp_path, capsys):
     assert err.count("\n") == 0 and err.startswith(f"{path}:1: not valid JSON")
     assert main(["replay", str(tmp_path / "missing.npz")]) == 2
     assert "missing.npz: no such file" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("value", ["''", "."])
+def test_a_scenario_whose_scene_is_a_folder_is_refused_at_its_line(tmp_path, capsys, value):
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    text = (root / "examples" / "pick_place.yaml").read_text()
+    text = text.replace("scene: ../scenes/pick_place.yaml", f"scene: {value}")
+    text = text.replace("behaviour: ../", f"behaviour: {root}/")
+    f = tmp_path / "s.yaml"
+    f.write_text(text)
+    assert main(["run", str(f)]) == 2
+    assert capsys.readouterr().err.strip() == f"{f}:5: scenario.scene: '{tmp_path}' is a folder, not a file"

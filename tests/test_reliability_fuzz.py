@@ -213,7 +213,11 @@ def test_fuzzed_model_cards_give_config_errors_only(tmp_path, model_dir, data):
     (out / "weights.safetensors").write_bytes((model_dir / "weights.safetensors").read_bytes())
     mutated = _mutate(card, data, n=3)
     reseal = data.draw(st.booleans()) and isinstance(mutated, dict)
-    (out / "card.json").write_text(json.dumps(modelcard.seal(mutated) if reseal else mutated))
+    try:
+        text = json.dumps(modelcard.seal(mutated) if reseal else mutated)
+    except ValueError:  # an infinity cannot be sealed (canonical JSON has none): written unsealed, as "Infinity"
+        text = json.dumps(mutated)
+    (out / "card.json").write_text(text)
     _only_ours(check_file, out, where=out)
 
 

@@ -76,6 +76,8 @@ def _path(doc: Doc, key: str, base: Path, kind: str | None = None) -> Path:
             raise doc.error(f"{doc.what}.{key}: {shipped.missing(v, p, kind)}", key)
     if not p.exists():
         raise doc.error(f"{doc.what}.{key}: no such file {str(p)!r}", key)
+    if p.is_dir() and kind != "model":  # a model is a folder; the rest are files (scene: '' is the scenario's own)
+        raise doc.error(f"{doc.what}.{key}: {str(p)!r} is a folder, not a file", key)
     return p
 
 
