@@ -1,1 +1,1 @@
-"""Deterministic recognition: gesture files, the rules recognizer, its dynamic detectors, threshold tuning."""
+"""Deterministic recognition: gesture files, their condition kinds, dynamic detectors and thresholds, the rules recognizer."""

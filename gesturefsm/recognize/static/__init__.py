@@ -1,1 +1,1 @@
-"""Learned static recognizers: pose features, GP and Bayesian-network models, their data, the live recognizer."""
+"""Learned static recognizers: pose features, GP and Bayesian-network models, their data, their live pose namer."""
