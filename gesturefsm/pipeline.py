@@ -60,6 +60,7 @@ class PipelineSpec:
     skill: str | None = None
     observers: list[ObserverSpec] = field(default_factory=list)
     title: str | None = None
+    models: list[str] = field(default_factory=list)  # trained model folders, each in place of the part it gives
 
 
 @dataclass
@@ -106,19 +107,21 @@ class Pipeline:
 def build_engine(spec: PipelineSpec) -> Engine:
     """The engine of ``spec``: a scenario's (its recognizer, the rules or its trained models, and
     its robot), else ``spec.scene``'s robot driven by ``spec.behaviour``; ``spec.robot`` replaces
-    the robot either way."""
+    the robot either way, and each of ``spec.models`` the part of the recognizer it gives (after
+    the scenario's own)."""
     from gesturefsm.machine.behaviour import load_behaviour
     from gesturefsm.recognize.factory import make_recognizer
     from gesturefsm.robot.scene import load_scene
 
     sc = _scenario(spec)
     if sc is not None:
-        recognizer = make_recognizer(sc.behaviour.gestures, sc.model, sc.dynamic_model)
+        recognizer = make_recognizer(sc.behaviour.gestures, sc.model, sc.dynamic_model, spec.models)
         robot = open_robot(spec.robot or sc.robot, sc.scene, spec.gui)
         return Engine(sc.behaviour, sc.scene, robot, recognizer=recognizer)
     scene = load_scene(spec.scene or shipped.path(DEFAULT_SCENE))
     behaviour = load_behaviour(spec.behaviour or shipped.path(DEFAULT_BEHAVIOUR), scene)
-    return Engine(behaviour, scene, open_robot(spec.robot or scene.robot, scene, spec.gui))
+    recognizer = make_recognizer(behaviour.gestures, models=spec.models)  # models checked before the robot opens
+    return Engine(behaviour, scene, open_robot(spec.robot or scene.robot, scene, spec.gui), recognizer=recognizer)
 
 
 def build(spec: PipelineSpec) -> Pipeline:

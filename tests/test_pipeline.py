@@ -125,3 +125,28 @@ def test_the_pages_example_of_building_a_pipeline_in_code_runs_as_written(capsys
     exec(compile(blocks[0], "docs/concepts/pipeline.md", "exec"), {})
     said = capsys.readouterr().out.strip().splitlines()[-1]
     assert said.startswith("synthetic hand: ") and "open_hand" in said
+
+
+def test_a_trained_model_in_the_spec_takes_the_place_of_the_part_it_gives():
+    from gesturefsm import shipped
+
+    from gesturefsm.recognize.dynamic.live import ModelMotions
+    from gesturefsm.recognize.rules.deterministic import RuleMotions, RulePoses
+
+    model = str(shipped.path("models/dynamic_synthetic"))
+    for models, motions in (([], RuleMotions), ([model], ModelMotions)):
+        pipe = build(PipelineSpec(models=models))
+        try:
+            r = pipe.engine.recognizer
+            # a dynamic model spots the dynamic gestures in place of the file's detectors; the poses stay the rules'
+            assert r.make_poses is RulePoses
+            assert [type(make(r.gestures, "right")) for make in r.make_motions] == [motions]
+        finally:
+            pipe.close()
+
+
+def test_a_folder_that_is_no_model_is_refused_before_the_robot_opens(tmp_path):
+    (tmp_path / "card.json").write_text('{"format": "gesturefsm-static-model"}')
+    with pytest.raises(ConfigError) as e:
+        build(PipelineSpec(models=[str(tmp_path)]))
+    assert str(e.value) == f"{tmp_path}: not a model folder: needs card.json and weights.safetensors"

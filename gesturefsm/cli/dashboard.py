@@ -31,7 +31,7 @@ def cmd_dashboard(args) -> int:
     scenario = str(shipped.scenario(args.scenario)) if args.scenario else None
     observers = observer_specs(args)
     loop, what, problem = build(
-        source, args.file, scenario, args.scene, args.behaviour, robot=robot, observers=observers
+        source, args.file, scenario, args.scene, args.behaviour, robot=robot, observers=observers, models=args.model
     )
     app = Dashboard(loop, what, problem=problem)
     app.run()
@@ -71,6 +71,13 @@ def register(sub) -> None:
     add_camera_args(db)
     db.add_argument("--scenario", help="a scenario file: its scene, behaviour, models and operator")
     db.add_argument("--scene")
+    db.add_argument(
+        "--model",
+        metavar="MODEL_DIR",
+        action="append",
+        default=[],
+        help="a trained static or dynamic model folder in place of that part of the rules (again for both)",
+    )
     db.add_argument("--behaviour")
     db.add_argument(
         "--robot", metavar="BACKEND[:CONFIG]", help="robot backend: sim (default), kinematic or ros2[:CONFIG]"

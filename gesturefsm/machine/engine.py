@@ -24,7 +24,8 @@ from gesturefsm.machine.callbacks import ACTIONS
 from gesturefsm.machine.context import Context
 from gesturefsm.machine.safety import Debouncer, speed_limited
 from gesturefsm.machine.triggers import event_triggers, offset_gestures, parse_trigger, robot_trigger
-from gesturefsm.recognize.rules.deterministic import DeterministicRecognizer
+from gesturefsm.recognize.factory import recognizer_for
+from gesturefsm.recognize.recognizer import Recognizer
 from gesturefsm.recognize.events import NO_HAND, GestureEvent
 from gesturefsm.robot.controller import Controller
 from gesturefsm.robot.robot import Robot, as_robot, open_robot
@@ -84,7 +85,12 @@ class Engine:
     """One behaviour driving one robot: :meth:`step` per control tick, commands between ticks."""
 
     def __init__(
-        self, behaviour: Behaviour, scene: Scene, robot: Robot | None = None, recognizer=None, gui: bool = False
+        self,
+        behaviour: Behaviour,
+        scene: Scene,
+        robot: Robot | None = None,
+        recognizer: Recognizer | None = None,
+        gui: bool = False,
     ):
         self.behaviour = behaviour
         self.scene = scene
@@ -95,7 +101,7 @@ class Engine:
         self.controller = Controller(self.arm, max_tool_speed=s["max_speed"])
         self.settings = s
         self.hand = HandPipeline()
-        self.recognizer = recognizer or DeterministicRecognizer(behaviour.gestures)
+        self.recognizer = recognizer or recognizer_for(behaviour.gestures)
         self.ctx = Context(self.arm, self.world, self.controller, scene.mapping, behaviour.paths, s)
         self.machine = behaviour.build(self.ctx)
         self._triggers = behaviour.triggers | {START}

@@ -61,7 +61,7 @@ def read_settings(engine) -> list[Setting]:
         else:
             lo, hi, step = 0.0, 1.0, 0.01
         out.append(Setting(th.key, th.label(raw), v, lo, hi, step))
-    below = getattr(engine.recognizer, "abstain_below", None)
+    below = engine.recognizer.abstain_below
     if below is not None:
         out.append(Setting("model:max_prob", "abstain under probability", float(below), 0.0, 1.0, 0.05))
     m = engine.ctx.mapping

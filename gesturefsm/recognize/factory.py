@@ -48,15 +48,21 @@ def recognizer_for(gestures: GestureSet, models: Sequence[str | Path] = ()) -> F
 
 
 def make_recognizer(
-    gestures: GestureSet, static_model: str | Path | None = None, dynamic_model: str | Path | None = None
+    gestures: GestureSet,
+    static_model: str | Path | None = None,
+    dynamic_model: str | Path | None = None,
+    models: Sequence[str | Path] = (),
 ) -> FrameRecognizer:
     """The rules of ``gestures``; a trained static model in place of their static gestures;
-    a trained dynamic model spotting gestures in place of their detectors. A model given in
-    the other's place is refused at its card."""
+    a trained dynamic model spotting gestures in place of their detectors (a model given in
+    the other's place is refused at its card); then each of ``models``, told apart by its
+    card, in place of the part it gives."""
     parts = kind(RULES)(None)
     for model, want in ((static_model, "poses"), (dynamic_model, "motions")):
         if model:
             parts = parts_of(model, want).over(parts)
+    for model in models:
+        parts = parts_of(model).over(parts)
     return FrameRecognizer(gestures, parts.poses, parts.motions)
 
 

@@ -411,12 +411,14 @@ def build(
     camera: dict | None = None,
     robot=None,
     observers=(),
+    models=(),
 ) -> tuple[LiveLoop | None, str, str | None]:
     """(loop, what the source is, problem): a bad file or a missing device is a problem to show,
     not an exception. ``source`` is a :class:`~gesturefsm.hand.source.SourceSpec` or its name
     (synthetic, replay, leap, video or webcam[:INDEX]; then ``camera``: the camera sources' camera
     geometry, model, width and complexity); the synthetic hand without a ``file`` is the demo's
     operator, or the scenario's. ``robot`` (an robotspec.RobotSpec) replaces the scene's robot.
+    ``models``: trained model folders, each in place of the part of the recognizer it gives.
     ``observers`` (:class:`~gesturefsm.observers.ObserverSpec`) see the session; the loop's
     :meth:`~gesturefsm.ui.live.LiveLoop.finish_observers` writes what they kept."""
     from gesturefsm.errors import GesturefsmError
@@ -444,7 +446,9 @@ def build(
     if hand is None and scenario is not None:  # the scenario's own operator and criteria
         what = f"scenario {scenario} ({what})"
     title = what if hand is not None or scenario is not None else None  # else the demo's own
-    spec = PipelineSpec(hand, scenario, scene, behaviour, robot, paced=True, observers=list(observers), title=title)
+    spec = PipelineSpec(
+        hand, scenario, scene, behaviour, robot, paced=True, observers=list(observers), title=title, models=list(models)
+    )
     try:
         pipe = build_pipeline(spec)
     except (GesturefsmError, ValueError) as e:
