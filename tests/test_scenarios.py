@@ -70,6 +70,11 @@ def test_a_scenario_that_cannot_succeed_says_which_criterion_and_why(tmp_path, c
             "clicks, no_collision, no_safety_stop, state, within per entry, got withn; "
             "did you mean 'within'?",
         ),
+        (  # a key that would break the one line is shown as Python writes it
+            ("{within: 45}", '{"with\\nin": 45}'),
+            "wrong.yaml:20: criterion: one of box_in_goal, socket_opened, socket_closed, "
+            "clicks, no_collision, no_safety_stop, state, within per entry, got 'with\\nin'",
+        ),
         (("../scenes/button.yaml", "../scenes/nope.yaml"), "wrong.yaml:5: scenario.scene: no such file"),
         (
             ("skill: default", "skill: wizard"),

@@ -130,7 +130,7 @@ def parse_criterion(item, file: str, line, scene: Scene, behaviour: Behaviour, w
     d = Doc(item, file, what, line)
     keys = d.keys()
     if len(keys) != 1 or keys[0] not in KINDS:
-        got = ", ".join(map(str, keys)) or "nothing"
+        got = ", ".join(k if isinstance(k, str) and k.isprintable() else short(k) for k in keys) or "nothing"
         hint = did_you_mean(keys[0], KINDS) if len(keys) == 1 else ""
         raise d.error(f"{what}: one of {', '.join(KINDS)} per entry, got {got}{hint}")
     name = keys[0]
