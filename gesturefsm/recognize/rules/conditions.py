@@ -13,7 +13,8 @@ registered here, and its value says what to test:
 A kind is a function ``(gesture, key, defaults) -> [(Latch, wanted state), ...]`` that
 reads its own key of the gesture's :class:`~gesturefsm.yamlio.Doc` and raises
 ``gesture.error(...)`` (file and line) on a bad value. A new kind is one function
-decorated with ``@CONDITIONS.register("name")`` in a module imported below.
+decorated with ``@CONDITIONS.register("name")`` in a module of its own, plus that module's
+name in :data:`CONDITION_MODULES`; :func:`condition_kinds` imports them before it answers.
 """
 
 from __future__ import annotations
@@ -53,6 +54,18 @@ class LatchDefaults:
 
 Condition = Callable[[Doc, str, LatchDefaults], list[tuple[Latch, bool]]]
 CONDITIONS: Registry[Condition] = Registry("static condition kind")
+
+# the modules whose import registers condition kinds beyond this module's own: one line a module
+CONDITION_MODULES: tuple[str, ...] = ()
+
+
+def condition_kinds() -> Registry[Condition]:
+    """:data:`CONDITIONS` with the kinds of every module of :data:`CONDITION_MODULES` registered."""
+    import importlib
+
+    for module in CONDITION_MODULES:
+        importlib.import_module(module)
+    return CONDITIONS
 
 
 def feature(doc: Doc, name: str) -> str:
@@ -152,5 +165,5 @@ def when(g: Doc, key: str, defaults: LatchDefaults) -> list[tuple[Latch, bool]]:
 
 def kinds_in_words() -> str:
     """The registered kinds as a sentence's list: ``open, closed, touch, apart or when``."""
-    names = CONDITIONS.names()
+    names = condition_kinds().names()
     return ", ".join(names[:-1]) + f" or {names[-1]}" if len(names) > 1 else names[0]

@@ -20,7 +20,14 @@ from gesturefsm.errors import ConfigError, content_errors
 from gesturefsm.hand.features import PAIR_NAMES
 from gesturefsm.hand.frame import FINGERS
 from gesturefsm.recognize.events import SPECIAL
-from gesturefsm.recognize.rules.conditions import CONDITIONS, Latch, LatchDefaults, feature, kinds_in_words, thresholds
+from gesturefsm.recognize.rules.conditions import (
+    Latch,
+    LatchDefaults,
+    condition_kinds,
+    feature,
+    kinds_in_words,
+    thresholds,
+)
 from gesturefsm.recognize.rules.detectors import DETECTORS
 from gesturefsm.yamlio import Doc, UniqueNames, load_yaml, strip_lines
 
@@ -132,12 +139,13 @@ def parse_gestures(data, file: str) -> GestureSet:
     for item in top.list("static"):
         g = Doc(item, file, "static gesture", top.line)
         name = new_name(g)
-        g.check_keys(["name", "description", *CONDITIONS.names(), "hold"])
+        kinds = condition_kinds()
+        g.check_keys(["name", "description", *kinds.names(), "hold"])
         lits = [
             (b.latch(latch), want)
-            for kind in CONDITIONS.names()
+            for kind in kinds.names()
             if g.has(kind)
-            for latch, want in CONDITIONS.get(kind)(g, kind, defaults)
+            for latch, want in kinds.get(kind)(g, kind, defaults)
         ]
         if not lits:
             raise g.error(f"{g.what}: no conditions (use {kinds_in_words()})")
