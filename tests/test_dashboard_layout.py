@@ -39,3 +39,27 @@ def test_the_help_fits_its_box_without_wrapping_mid_phrase():
 
     inner = 100 - 2 - 4  # dashboard.tcss: #help is 100 wide, a thick border and 2 cells of padding a side
     assert [line for line in HELP.splitlines() if len(line) > inner] == []
+
+
+def test_a_new_panel_is_one_module_and_one_name_in_the_layout(tmp_path, monkeypatch):
+    import gesturefsm.ui.widgets as widgets
+    from dashboard_pilot import run_dashboard, until
+
+    # a panel of one's own: the machine's state and how long it has been in it
+    (tmp_path / "dwell.py").write_text(
+        "from gesturefsm.ui.widgets.panel import Panel\n\n\n"
+        "class DwellPanel(Panel):\n"
+        '    """How long the machine has been in its state."""\n\n'
+        '    ID = "dwell"\n\n'
+        "    def draw(self, snap):\n"
+        '        """The state and the tick\'s time."""\n'
+        '        return f"in {snap.tick.state} at {snap.tick.t:.1f} s"\n\n\n'
+        "PANEL = DwellPanel\n"
+    )
+    monkeypatch.setattr(widgets, "__path__", [*widgets.__path__, str(tmp_path)])
+    monkeypatch.setattr(Dashboard, "MAIN_PAGE", (*Dashboard.MAIN_PAGE, "dwell"))  # the one line
+
+    async def script(app, pilot, loop):
+        assert await until(pilot, lambda: "in interactive" in str(app.query_one("#dwell").render()))
+
+    run_dashboard(script)
