@@ -1,8 +1,11 @@
-"""Every tutorial, and the getting-started page, runs as written: its ```bash blocks, top to bottom, as one shell script in a
-fresh copy of the clone (```console blocks are interactive: shown, not run).
+"""Every tutorial, and the getting-started page, runs as written: its ```bash blocks, top to bottom, as shell
+scripts in fresh copies of the clone (```console blocks are interactive: shown, not run).
 
-Each tutorial also leaves the files it says it makes; a tutorial page added under
-docs/tutorials/ is run without a change here.
+A page's blocks fall into parts that share nothing: no file one block makes and another names,
+no job or shell variable one leaves to the next. Each part runs as one script, its blocks in the
+page's order, in a fresh copy of its own, so the parts of a long page spread over the suite's
+workers while every block still finds what the ones before it made. Each tutorial also leaves
+the files it says it makes; a tutorial page added under docs/tutorials/ is run without a change here.
 """
 
 from __future__ import annotations
@@ -12,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from test_readme_usage import bash, runnable_copy
+from test_readme_usage import bash, files_named, runnable_copy, tracked
 
 ROOT = Path(__file__).resolve().parents[1]
 TUTORIALS = [ROOT / "docs" / "getting-started.md", *sorted((ROOT / "docs" / "tutorials").glob("*.md"))]
@@ -40,11 +43,73 @@ def bash_blocks(page: str) -> list[str]:
     return re.findall(r"^```bash\n(.*?)^```", page, re.S | re.M)
 
 
-def script(page: str) -> str:
+def script(blocks: list[str]) -> str:
     """The blocks as one script: it stops at the first failing command, echoing each, and ends
     whatever it left running in the background."""
     head = "set -x\ntrap 'kill $(jobs -p) 2>/dev/null || true' EXIT\n"
-    return head + "\n".join(bash_blocks(page))
+    return head + "\n".join(blocks)
+
+
+def names(block: str, clone_files: set[str]) -> set[str]:
+    """The paths ``block`` names that a fresh clone lacks (what it makes, or reads of what an
+    earlier block made), line by line; the shared data beside the clone (``../shared``) is only read."""
+    named = set().union(*(files_named(line, clone_files) for line in block.splitlines()))
+    return {p for p in named if not p.startswith("../")}
+
+
+def words(block: str) -> set[str]:
+    """The block's words that are not options: a folder made by name (``gesturefsm init mine``)
+    is a word, not a path, until a later block names a file in it."""
+    return {w for line in block.splitlines() for w in re.findall(r"[^\s'\"=]+", line.split(" #")[0]) if w[0] != "-"}
+
+
+def overlap(a: set[str], b: set[str]) -> bool:
+    """Whether two sets of paths meet: one path, or a folder and a path under it."""
+    return any(x == y or x.startswith(y + "/") or y.startswith(x + "/") for x in a for y in b)
+
+
+def meet(block_a: str, block_b: str, clone_files: set[str]) -> bool:
+    """Whether two blocks share a path, or one names a folder (as a bare word) the other names a path in."""
+    a, b = names(block_a, clone_files), names(block_b, clone_files)
+    folders = lambda paths: {"/".join(p.split("/")[:n]) for p in paths for n in range(1, p.count("/") + 1)}
+    return overlap(a, b) or bool(folders(a) & words(block_b)) or bool(folders(b) & words(block_a))
+
+
+# shell state a block can leave to the next: a change of folder or an exported variable, and
+# what a later block reads of it (a job started with & and ended with %1, a variable)
+LEAVES_STATE = re.compile(r"(^|[;&|]\s*)(cd|export|pushd)\s|^\s*\w+=", re.M)
+USES_STATE = re.compile(r"%\d|\bjobs\b|\bwait\b|\$\{?[A-Za-z_]")
+
+
+def parts(blocks: list[str], clone_files: set[str]) -> list[list[int]]:
+    """The blocks' indices in parts that share nothing, each in the page's order, the parts in
+    the order of their first block. Two blocks are in one part when they :func:`meet`, when the
+    later one uses a job or variable an earlier one left (it joins the block before it), or when
+    the earlier one changes the shell for all that follow (``cd``, ``export``)."""
+    part = list(range(len(blocks)))  # union-find: each block's part, by a block of it
+
+    def find(i: int) -> int:
+        while part[i] != i:
+            i = part[i]
+        return i
+
+    def join(i: int, j: int) -> None:
+        part[find(j)] = find(i)
+
+    for j, block in enumerate(blocks):
+        for i in range(j):
+            if meet(blocks[i], block, clone_files) or LEAVES_STATE.search(blocks[i]):
+                join(i, j)
+        if j and USES_STATE.search(re.sub(r"\$\(jobs -p\)", "", block)):
+            join(j - 1, j)
+    out: dict[int, list[int]] = {}
+    for i in range(len(blocks)):
+        out.setdefault(find(i), []).append(i)
+    return sorted(out.values())
+
+
+CLONE_FILES = tracked()
+PARTS = [(page, k, ks) for page in TUTORIALS for k, ks in enumerate(parts(bash_blocks(page.read_text()), CLONE_FILES))]
 
 
 @pytest.mark.parametrize("page", TUTORIALS, ids=lambda p: p.name)
@@ -54,11 +119,40 @@ def test_every_tutorial_has_commands_to_run(page):
     assert all("..." not in b for b in blocks), f"{page.name}: a block a reader cannot paste as it is"
 
 
+def test_blocks_sharing_a_file_a_folder_or_the_shell_run_in_one_part():
+    blocks = [
+        "gesturefsm init mine\n",  # 0
+        "gesturefsm features --names > names.txt\n",  # 1: on its own
+        "gesturefsm check mine/pick_place.yaml\n",  # 2: reads what 0 made, in the folder it named
+        "gesturefsm sim-robot --seconds 60 > sim.log 2>&1 &\n",  # 3
+        "gesturefsm check examples/pick_place.yaml\nkill %1\n",  # 4: ends 3's job
+        "python -c 'print(1)'\n",  # 5: on its own
+    ]
+    assert parts(blocks, tracked()) == [[0, 2], [1], [3, 4], [5]]
+    under = ["gesturefsm record --out data/\n", "gesturefsm train dynamic --data data/me\n"]  # a folder, a path in it
+    assert parts(under, tracked()) == [[0, 1]]
+    assert parts(["cd mine\n", "gesturefsm check .\n", "ls\n"], tracked()) == [[0, 1, 2]]
+
+
+def test_every_file_a_tutorial_says_it_makes_is_named_by_a_block():
+    for page in TUTORIALS:
+        named = set().union(*(names(b, CLONE_FILES) for b in bash_blocks(page.read_text())))
+        for made in MADE.get(page.name, []):
+            assert overlap({made}, named), f"{page.name}: no block names {made}"
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("page", TUTORIALS, ids=lambda p: p.name)
-def test_every_tutorial_runs_top_to_bottom_in_a_fresh_clone(page, tmp_path, data_dir):
+@pytest.mark.parametrize(
+    "page, k, ks", PARTS, ids=[f"{p.name}-{k + 1}of{sum(q == p for q, _, _ in PARTS)}" for p, k, _ in PARTS]
+)
+def test_every_tutorial_runs_top_to_bottom_in_a_fresh_clone(page, k, ks, tmp_path, data_dir):
     clone, env = runnable_copy(tmp_path, data_dir)
-    r = bash(script(page.read_text()), clone, env, timeout=1500)
-    assert r.returncode == 0, f"{page.name}: exit {r.returncode}\n{r.stderr[-4000:]}"
+    blocks = bash_blocks(page.read_text())
+    assert parts(blocks, CLONE_FILES)[k] == ks, f"{page.name}: its parts changed since collection"
+    r = bash(script([blocks[i] for i in ks]), clone, env, timeout=1500)
+    where = f"{page.name}, blocks {[i + 1 for i in ks]} of {len(blocks)}"
+    assert r.returncode == 0, f"{where}: exit {r.returncode}\n{r.stderr[-4000:]}"
+    named = set().union(*(names(blocks[i], CLONE_FILES) for i in ks))
     for made in MADE.get(page.name, []):
-        assert (clone / made).is_file(), f"{page.name}: {made} was not made"
+        if overlap({made}, named):
+            assert (clone / made).is_file(), f"{where}: {made} was not made"
