@@ -18,14 +18,19 @@ from gesturefsm.ui.dashboard import Dashboard, demo
 ap = bench_parser(__doc__)
 ap.add_argument("--seconds", type=float, default=10.0)
 args = ap.parse_args()
-seconds = 1.0 if args.quick else args.seconds
+seconds = 0.5 if args.quick else args.seconds
+settle_s = 0.0 if args.quick else 1.0  # a smoke run measures once the loop has ticked and the app redrawn
 
 
 async def main() -> dict:
     loop, source = demo()
     app = Dashboard(loop, source)
     async with app.run_test(size=(140, 40)) as pilot:
-        await pilot.pause(1.0)
+        await pilot.pause(settle_s)
+        for _ in range(1200):
+            if loop.snapshot is not None and app.refreshes:
+                break
+            await pilot.pause(0.05)
         r0, t0 = app.refreshes, time.perf_counter()
         ticks0 = loop.snapshot.tick.t
         await asyncio.sleep(seconds)

@@ -25,7 +25,9 @@ from gesturefsm.ui.dashboard import Dashboard, demo
 ap = bench_parser(__doc__)
 ap.add_argument("--seconds", type=float, default=20.0, help="of each run (real time)")
 args = ap.parse_args()
-seconds = 2.0 if args.quick else args.seconds
+seconds = 0.5 if args.quick else args.seconds
+# the loop settles before a measured run; a smoke run only waits for its first ticks
+settle_s = 0.0 if args.quick else 2.0
 
 copy_ms: dict[float, float] = {}  # wall time: the copy's own work and any wait for the GIL
 copy_cpu_ms: list[float] = []  # the loop thread's CPU time in the copy: its own work
@@ -51,7 +53,11 @@ async def one(view: bool) -> dict:
     loop.engine.observers.append(lambda tick: ticks.append((tick.t, sum(tick.stage_ms.values()))))
     app = Dashboard(loop, source, robot_view=view)
     async with app.run_test(size=(150, 45)):
-        await asyncio.sleep(2.0)
+        await asyncio.sleep(settle_s)
+        for _ in range(1200):
+            if ticks:
+                break
+            await asyncio.sleep(0.05)
         if view:  # the renderer process starts: measure once it draws
             for _ in range(1200):
                 if app.view.frames:

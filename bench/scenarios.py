@@ -15,11 +15,13 @@ ap = bench_parser(__doc__)
 ap.add_argument("--operators", type=int, default=20)
 ap.add_argument("--skills", default="default")
 args = ap.parse_args()
+# a smoke run: one operator on one task (tests/test_scenarios.py runs every task)
+tasks = ("button",) if args.quick else ("pick_place", "drawer", "button")
 if args.quick:
     args.operators = 1
 
 figures = {}
-for task in ("pick_place", "drawer", "button"):
+for task in tasks:
     out = run_study(f"examples/{task}.yaml", args.operators, workers=1, skills=args.skills.split(","))
     factor = out["sim_s"] / out["wall_s"]
     figures[task] = {
@@ -34,7 +36,7 @@ for task in ("pick_place", "drawer", "button"):
     )
 goals = {
     f"{task}.{key}": goal
-    for task in ("pick_place", "drawer", "button")
+    for task in tasks
     for key, goal in (("success_rate", ">= 0.95"), ("wall_fraction_of_sim", "<= 0.05"))
 }
 name = "scenarios" if args.skills == "default" else f"scenarios_{args.skills.replace(',', '_')}"
