@@ -108,8 +108,16 @@ def parts(blocks: list[str], clone_files: set[str]) -> list[list[int]]:
     return sorted(out.values())
 
 
+# pages run top to bottom by a test of their own, where the page says they work: not again here
+RUN_ELSEWHERE = {"your-own.md": "tests/test_docs_pages.py runs it in an empty folder"}
+
 CLONE_FILES = tracked()
-PARTS = [(page, k, ks) for page in TUTORIALS for k, ks in enumerate(parts(bash_blocks(page.read_text()), CLONE_FILES))]
+PARTS = [
+    (page, k, ks)
+    for page in TUTORIALS
+    if page.name not in RUN_ELSEWHERE
+    for k, ks in enumerate(parts(bash_blocks(page.read_text()), CLONE_FILES))
+]
 
 
 @pytest.mark.parametrize("page", TUTORIALS, ids=lambda p: p.name)
@@ -132,6 +140,13 @@ def test_blocks_sharing_a_file_a_folder_or_the_shell_run_in_one_part():
     under = ["gesturefsm record --out data/\n", "gesturefsm train dynamic --data data/me\n"]  # a folder, a path in it
     assert parts(under, tracked()) == [[0, 1]]
     assert parts(["cd mine\n", "gesturefsm check .\n", "ls\n"], tracked()) == [[0, 1, 2]]
+
+
+def test_a_page_run_elsewhere_is_run_there_from_its_first_block():
+    for name in RUN_ELSEWHERE:
+        test = ROOT / RUN_ELSEWHERE[name].split()[0]
+        first = bash_blocks((ROOT / "docs" / "tutorials" / name).read_text())[0]
+        assert f'"{name}"' in test.read_text() and first.splitlines()[0] in test.read_text(), name
 
 
 def test_every_file_a_tutorial_says_it_makes_is_named_by_a_block():
