@@ -43,7 +43,8 @@ def trained(data_dir, tmp_path_factory):
 def _train(data_dir, tmp):
     data = _subset(data_dir, tmp / "guin")
     out = tmp / "e"
-    # one network in the net member (--members 1): the combination is under test, not the net's size
+    # one network in the net member (--members 1) of 20 epochs: the combination is under test, not the
+    # net's size; 20 epochs still give a net the held-out weight mixes in (0.45), where 10 leave it out
     args = [
         "train",
         "dynamic",
@@ -51,7 +52,7 @@ def _train(data_dir, tmp):
         "ensemble",
         "--pose",
         "--epochs",
-        "30",
+        "20",
         "--members",
         "1",
         "--data",
@@ -159,7 +160,7 @@ def test_eval_judges_it_on_a_user_never_trained_on_at_least_as_well_as_its_weake
         scores[name] = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     e = scores["ensemble"]
     assert e["method"] == "ensemble" and e["ms_per_query"] > 0 and "templates" not in e
-    # measured: ensemble 75.0% (kNN weight 0.25), kNN 90.6%, net 71.9% of user 03's 32 recordings
+    # measured: ensemble 75.0% (kNN weight 0.45), kNN 90.6%, net 75.0% of user 03's 32 recordings
     assert e["accuracy_top"] >= min(scores["knn"]["accuracy_top"], scores["net"]["accuracy_top"])
     assert e["accuracy_top"] > 2 / len(GESTURES)  # chance is 1/6
 
