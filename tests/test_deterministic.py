@@ -208,11 +208,13 @@ def test_tune_in_worker_processes_gives_the_same_file(tmp_path):
     from gesturefsm.learn.evaluate import prepare
     from gesturefsm.learn.tune import tune
 
-    for rep, seed in enumerate((11, 12)):
-        for pose in ("grab", "point", "victory", "open_hand"):
-            src = SyntheticHand([{"pose": pose, "hold": 0.6}], Variability(seed=seed, pose_jitter_deg=9.0))
-            save_recording(tmp_path / "u" / f"{pose}-{rep}.npz", src, label=pose)
+    # one hold of each pose, bent enough that the shipped thresholds miss some frames: the search
+    # moves thresholds, so the two ways of scoring it have something to agree on
+    for pose in ("grab", "point", "victory", "open_hand"):
+        src = SyntheticHand([{"pose": pose, "hold": 0.6}], Variability(seed=11, pose_jitter_deg=20.0))
+        save_recording(tmp_path / "u" / f"{pose}-1.npz", src, label=pose)
     data = prepare(scan(tmp_path), {}, set(GS.names))
     one = tune(GS, data, passes=1)
     two = tune(GS, data, passes=1, workers=2)
-    assert one.raw == two.raw and one.after == two.after >= one.before
+    assert one.raw != GS.raw and one.after > one.before
+    assert one.raw == two.raw and one.after == two.after
