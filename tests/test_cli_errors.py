@@ -114,7 +114,16 @@ def test_a_closed_pipe_ends_the_command_quietly():
 @pytest.mark.slow
 def test_ctrl_c_exits_130_saying_what_was_kept(tmp_path):
     log = tmp_path / "run.jsonl"
-    p = _gesturefsm("run", "pick_place", "--realtime", "--log", str(log))
+    # Ctrl-C as at a terminal, however the suite was started: a shell's background job inherits
+    # SIGINT ignored, and Python then never turns it into KeyboardInterrupt
+    p = _gesturefsm(
+        "run",
+        "pick_place",
+        "--realtime",
+        "--log",
+        str(log),
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     deadline = time.monotonic() + 120
     while not (log.exists() and log.stat().st_size) and time.monotonic() < deadline:
         time.sleep(0.2)

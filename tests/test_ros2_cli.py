@@ -19,7 +19,7 @@ def test_without_the_ros2_extra_one_line_names_the_install_command(monkeypatch, 
 def test_an_unknown_backend_or_a_bad_robot_file_is_one_line(tmp_path, capsys):
     assert main(["run", "examples/pick_place.yaml", "--robot", "ros3"]) == 2
     assert capsys.readouterr().err.strip() == (
-        "--robot: unknown robot backend 'ros3'; did you mean 'ros2'? (known: ros2, sim)"
+        "--robot: unknown robot backend 'ros3'; did you mean 'ros2'? (known: kinematic, ros2, sim)"
     )
     bad = tmp_path / "arm.yaml"
     bad.write_text("rate_hz: 100\nstale_s: 0.001\n")

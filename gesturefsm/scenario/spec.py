@@ -65,9 +65,10 @@ class Scenario:
         self.behaviour.gestures = gs
 
 
-def _path(doc: Doc, key: str, base: Path, kind: str | None = None) -> Path:
-    """The file at ``key``, relative to ``base`` as a shell reads ``../``; a field of a shipped
-    ``kind`` (scene, behaviour, model) also takes a shipped name (``scene: drawer``)."""
+def _path(doc: Doc, key: str, base: Path, kind: str | None = None, folder: bool = False) -> Path:
+    """The file (``folder``: the folder) at ``key``, relative to ``base`` as a shell reads ``../``;
+    a field of a shipped ``kind`` (scene, behaviour, model) also takes a shipped name
+    (``scene: drawer``)."""
     v = doc.string(key, required=True)
     p = Path(v) if Path(v).is_absolute() else Path(os.path.normpath(base / v))
     if kind is not None:
@@ -76,7 +77,7 @@ def _path(doc: Doc, key: str, base: Path, kind: str | None = None) -> Path:
             raise doc.error(f"{doc.what}.{key}: {shipped.missing(v, p, kind)}", key)
     if not p.exists():
         raise doc.error(f"{doc.what}.{key}: no such file {str(p)!r}", key)
-    if p.is_dir() and kind != "model":  # a model is a folder; the rest are files (scene: '' is the scenario's own)
+    if p.is_dir() and not folder and kind != "model":  # a model is a folder too (scene: '' is the scenario's own)
         raise doc.error(f"{doc.what}.{key}: {str(p)!r} is a folder, not a file", key)
     return p
 
@@ -205,7 +206,7 @@ def _parse_rest(
     if od.has("hands"):  # real recorded hands for the operator's poses
         if not od.has("script"):
             raise od.error("operator.hands: real hands perform a script, not a recording or a camera", "hands")
-        op["hands"] = str(_path(od, "hands", base))
+        op["hands"] = str(_path(od, "hands", base, folder=True))
         op["hands_labels"] = str(_path(od, "hands_labels", base)) if od.has("hands_labels") else None
         op["hands_user"] = od.string("hands_user") if od.has("hands_user") else None
     elif od.has("hands_labels") or od.has("hands_user"):
