@@ -16,7 +16,7 @@ from gesturefsm.hand.frame import DIRECTIONS
 from gesturefsm.machine.callbacks import OBJECT_KINDS, Param, action, guard
 from gesturefsm.machine.triggers import robot_trigger
 from gesturefsm.robot.arm import Arm
-from gesturefsm.robot.world import TaskWorld
+from gesturefsm.robot.world import TaskWorld, object_in_zone
 from gesturefsm.robot.mapping import LEAP_TO_BASE, WorkspaceMapping
 from gesturefsm.robot.scene import Box, Button, Drawer
 from gesturefsm.safety_limits import TOOL_SPEED
@@ -83,10 +83,7 @@ class Context:
 
     def in_zone(self) -> tuple[str | None, object | None, int | None]:
         """The object whose action zone the tool is in: (name, object, socket); Nones when none."""
-        name, dist, k = self.world.nearest_object()
-        if name is None or dist > self.world.zone_of(name):
-            return None, None, None
-        return name, self.world.scene.objects()[name], k
+        return object_in_zone(self.world) or (None, None, None)
 
 
 # -- actions ------------------------------------------------------------------------

@@ -25,7 +25,7 @@ from gesturefsm.robot.model import HOME_Q, joint_limits
 from gesturefsm.robot.robot import Robot
 from gesturefsm.robot.robotspec import ROBOTS, Backend, RobotSpec
 from gesturefsm.robot.scene import Box, Drawer, Scene
-from gesturefsm.robot.world import ButtonState, Hold, nearest_object
+from gesturefsm.robot.world import ButtonState, Hold, nearest_object, object_in_zone
 from gesturefsm.safety_limits import JOINT_SPEED
 
 PERIOD_S = 0.01  # the control period, as the pybullet simulation's
@@ -139,10 +139,11 @@ class KinematicWorld:
         """Hold the box or socket in whose zone the tool is. Returns its name, or None."""
         if self.hold:
             return self.hold.name
-        name, dist, k = self.nearest_object()
-        if name is None or dist > self.zone_of(name):
+        found = object_in_zone(self)
+        if found is None:
             return None
-        obj, tip = self.scene.objects()[name], self.arm.tool_pose()[0]
+        name, obj, k = found
+        tip = self.arm.tool_pose()[0]
         if isinstance(obj, Box):
             self.hold, self._grip = Hold(name), self._boxes[name] - tip
             return name

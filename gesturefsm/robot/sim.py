@@ -20,7 +20,7 @@ from gesturefsm.robot.robotspec import ROBOTS, Backend, RobotSpec
 from gesturefsm.robot.model import HOME_Q, TOOL_LENGTH, urdf_file_with_tool
 from gesturefsm.robot.robot import Robot
 from gesturefsm.robot.scene import BUTTON_CAP_H, BUTTON_HOUSING_H, Box, Button, Drawer, Scene
-from gesturefsm.robot.world import ButtonState, nearest_object
+from gesturefsm.robot.world import ButtonState, nearest_object, object_in_zone
 
 SPRING_FORCE = 6.0  # N holding a button cap up
 SOCKET_FRICTION = 5.0  # N resisting a socket's slide when nobody holds it
@@ -351,8 +351,8 @@ class Simulation:
         return sorted(out)
 
     def _in_zone(self) -> set[str]:
-        name, dist, _ = self.nearest_object()
-        return {name} if name is not None and dist <= self.zone_of(name) else set()
+        found = object_in_zone(self)
+        return {found[0]} if found is not None else set()
 
     # -- the tool ---------------------------------------------------------------------
     def nearest_object(self) -> tuple[str | None, float, tuple | None]:
@@ -371,10 +371,10 @@ class Simulation:
         """Suction on: hold the box or socket in whose zone the tool is. Returns what it holds."""
         if self.hold:
             return self.hold.name
-        name, dist, k = self.nearest_object()
-        if name is None or dist > self.zone_of(name):
+        found = object_in_zone(self)
+        if found is None:
             return None
-        obj = self.scene.objects()[name]
+        name, obj, k = found
         p, c = self.p, self.cid
         if isinstance(obj, Box):
             tip, orn = self.tool_pose()

@@ -109,6 +109,15 @@ def nearest_object(
     return best
 
 
+def object_in_zone(world: TaskWorld) -> tuple[str, object, int | None] | None:
+    """The object in whose action zone the tool is: (name, the scene's object, socket index or
+    None), or None when the tool is in no object's zone."""
+    name, dist, k = world.nearest_object()
+    if name is None or dist > world.zone_of(name):
+        return None
+    return name, world.scene.objects()[name], k
+
+
 def cannot_check(world: TaskWorld, what: str) -> str:
     """The reason a criterion cannot be checked in ``world`` (for its outcome)."""
     kind = "no physics" if not world.physics else "not observed"

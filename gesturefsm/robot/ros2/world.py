@@ -19,7 +19,7 @@ from gesturefsm.robot.ros2.config import Ros2Config
 from gesturefsm.robot.ros2.link import Link
 from gesturefsm.robot.ros2.messages import POSE, STRING, BadMessage
 from gesturefsm.robot.scene import Button, Drawer, Scene
-from gesturefsm.robot.world import ButtonState, Hold, nearest_object
+from gesturefsm.robot.world import ButtonState, Hold, nearest_object, object_in_zone
 
 
 def object_topics(scene: Scene, cfg: Ros2Config) -> dict[str, tuple[str, object, int | None]]:
@@ -86,9 +86,10 @@ class Ros2World:
         """The tool is on: it holds what is in its zone (a real tool cannot say)."""
         if self.hold:
             return self.hold.name
-        name, dist, k = self.nearest_object()
-        if name is None or dist > self.zone_of(name) or isinstance(self.scene.objects()[name], Button):
+        found = object_in_zone(self)
+        if found is None or isinstance(found[1], Button):
             return None
+        name, _, k = found
         self.hold = Hold(name, (name, k) if k is not None else None)
         return name
 
