@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from gesturefsm.robot.model import TOOL_LENGTH, TOOL_LINK, JointLimits, joint_limits, urdf_with_tool
+from gesturefsm.robot.model import HOME_Q, TOOL_LENGTH, TOOL_LINK, JointLimits, joint_limits, urdf_with_tool
 
 POS_TOL = 1e-4  # m
 ROT_TOL = 1e-3  # rad
@@ -479,3 +479,13 @@ class IKSolver:
             q = np.minimum(np.maximum(q + dq, lo), hi)
         J, _, _, pe, re_ = self._errors(q[None], pos, R_goal)  # the errors of the joints returned
         return _Seeds(q[None], self.max_iter, (pe < POS_TOL) & (re_ < ROT_TOL), pe, re_, J)
+
+
+def home_joints(scene, solver: IKSolver | None = None) -> np.ndarray:
+    """Joints that put the tool at ``scene``'s ``home`` pose (if it has one), oriented as its
+    workspace wants it, so the first goal needs no large turn; else the model's home joints."""
+    home = scene.poses.get("home")
+    if home is None:
+        return HOME_Q.copy()
+    r = (solver or IKSolver()).solve(home, scene.mapping.active.orientation, seed_q=HOME_Q)
+    return r.q if r.converged else HOME_Q.copy()

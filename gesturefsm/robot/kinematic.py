@@ -20,7 +20,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from gesturefsm.robot.ik import IKSolver, matrix_to_quat_xyzw
+from gesturefsm.robot.ik import IKSolver, home_joints, matrix_to_quat_xyzw
 from gesturefsm.robot.model import HOME_Q, joint_limits
 from gesturefsm.robot.robot import Robot
 from gesturefsm.robot.robotspec import ROBOTS, Backend, RobotSpec
@@ -195,13 +195,9 @@ class KinematicWorld:
 
 def open_kinematic(scene: Scene) -> Robot:
     """A kinematic arm at the scene's home pose (where IK reaches it) and its world."""
-    home = scene.poses.get("home")
     arm = KinematicArm()
-    if home is not None:
-        r = arm.ik.solve(home, scene.mapping.active.orientation, seed_q=HOME_Q)
-        if r.converged:
-            arm.home_q = r.q
-            arm.reset()
+    arm.home_q = home_joints(scene, arm.ik)
+    arm.reset()
     world = KinematicWorld(scene, arm)
     arm.on_step = world.follow
     return Robot(arm, world, backend="kinematic")

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from gesturefsm.robot.robotspec import ROBOTS, Backend, RobotSpec
-from gesturefsm.robot.model import HOME_Q, TOOL_LENGTH, urdf_file_with_tool
+from gesturefsm.robot.model import TOOL_LENGTH, urdf_file_with_tool
 from gesturefsm.robot.robot import Robot
 from gesturefsm.robot.scene import BUTTON_CAP_H, BUTTON_HOUSING_H, Box, Button, Drawer, Scene
 from gesturefsm.robot.world import ButtonState, nearest_object, object_in_zone
@@ -170,21 +170,12 @@ class Simulation:
         self.tool_on = False
         self.buttons = {b.name: ButtonState() for b in scene.buttons}
         self.time = 0.0
-        self.home_q = self._home_q()
+        from gesturefsm.robot.ik import home_joints
+
+        self.home_q = home_joints(scene)
         self.reset()
 
     # -- lifecycle ---------------------------------------------------------------
-    def _home_q(self) -> np.ndarray:
-        """Joints that put the tool at the scene's ``home`` pose (if it has one), oriented as
-        the scene's workspace wants it: the first goal then needs no large turn."""
-        home = self.scene.poses.get("home")
-        if home is None:
-            return HOME_Q.copy()
-        from gesturefsm.robot.ik import IKSolver
-
-        r = IKSolver().solve(home, self.scene.mapping.active.orientation, seed_q=HOME_Q)
-        return r.q if r.converged else HOME_Q.copy()
-
     def reset(self, seed: int | None = None, q: np.ndarray | None = None) -> None:
         """Put the arm at ``q`` (home by default) and every object back where the scene has it;
         release the tool, zero the clicks and the clock."""
