@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from gesturefsm import shipped
 from gesturefsm.hand.source import SourceSpec, filter_spec, open_source
@@ -61,6 +62,7 @@ class PipelineSpec:
     observers: list[ObserverSpec] = field(default_factory=list)
     title: str | None = None
     models: list[str] = field(default_factory=list)  # trained model folders, each in place of the part it gives
+    arm: str | None = None  # a shipped arm's name or an arm file, in place of the scenario's or the robot's
 
 
 @dataclass
@@ -118,7 +120,7 @@ def build_engine(spec: PipelineSpec) -> Engine:
         recognizer = make_recognizer(sc.behaviour.gestures, sc.model, sc.dynamic_model, spec.models)
         robot = open_robot(spec.robot or sc.robot, sc.scene, spec.gui)
         return Engine(sc.behaviour, sc.scene, robot, recognizer=recognizer)
-    scene = load_scene(spec.scene or shipped.path(DEFAULT_SCENE))
+    scene = load_scene(spec.scene or shipped.path(DEFAULT_SCENE), _arm(spec))
     behaviour = load_behaviour(spec.behaviour or shipped.path(DEFAULT_BEHAVIOUR), scene)
     recognizer = make_recognizer(behaviour.gestures, models=spec.models)  # models checked before the robot opens
     return Engine(behaviour, scene, open_robot(spec.robot or scene.robot, scene, spec.gui), recognizer=recognizer)
@@ -147,11 +149,21 @@ def build(spec: PipelineSpec) -> Pipeline:
     return pipe
 
 
+def _arm(spec: PipelineSpec):
+    """The arm ``spec`` names (its own, else its robot's), or None: the scene's."""
+    name = spec.arm or (spec.robot.arm if spec.robot is not None else None)
+    if name is None:
+        return None
+    from gesturefsm.robot.armfile import load_arm
+
+    return load_arm(name)
+
+
 def _scenario(spec: PipelineSpec):
-    if isinstance(spec.scenario, str):
+    if isinstance(spec.scenario, (str, Path)):
         from gesturefsm.scenario.spec import load_scenario
 
-        spec.scenario = load_scenario(spec.scenario)
+        spec.scenario = load_scenario(spec.scenario, spec.arm or (spec.robot.arm if spec.robot is not None else None))
     return spec.scenario
 
 

@@ -375,6 +375,30 @@ def command(
     )
 
 
+def add_arm_arg(p: argparse.ArgumentParser) -> None:
+    """``--arm NAME|FILE``: the arm that runs it (``gesturefsm arms`` lists the shipped ones)."""
+    p.add_argument(
+        "--arm", metavar="NAME|FILE", help="the arm: a shipped one (gesturefsm arms lists them) or an arm file"
+    )
+
+
+def arm_option(args) -> str | None:
+    """``--arm``'s value, checked: a shipped arm's name or an arm file; else a one-line error at ``--arm``."""
+    value = getattr(args, "arm", None)
+    if value is None:
+        return None
+    from gesturefsm.errors import ConfigError, OptionError
+    from gesturefsm.robot.armfile import load_arm
+
+    try:
+        load_arm(value)
+    except ConfigError as e:
+        if e.file is None:
+            raise OptionError("arm", e.message) from None
+        raise
+    return value
+
+
 def add_json(p: argparse.ArgumentParser) -> None:
     """``--json``: one JSON object on stdout, the human text on stderr."""
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout (human text to stderr)")

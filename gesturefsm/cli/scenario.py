@@ -7,7 +7,7 @@ import sys
 
 
 from gesturefsm.errors import ConfigError
-from gesturefsm.cli.common import EXIT_FAILED, EXIT_OK, emit, count, command, observer_specs, rate
+from gesturefsm.cli.common import EXIT_FAILED, EXIT_OK, add_arm_arg, arm_option, emit, count, command, observer_specs, rate
 
 
 def cmd_run(args) -> int:
@@ -24,7 +24,7 @@ def cmd_run(args) -> int:
     from gesturefsm import shipped
 
     observers = observer_specs(args)  # before the run: a bad path costs no run
-    sc = load_scenario(shipped.scenario(args.scenario))
+    sc = load_scenario(shipped.scenario(args.scenario), arm_option(args))
     robot = None
     if args.robot:
         from gesturefsm.robot.robotspec import robot_from_cli
@@ -66,7 +66,7 @@ def cmd_study(args) -> int:
     from gesturefsm import shipped
 
     path = str(shipped.scenario(args.scenario))
-    sc = load_scenario(path)  # bad files fail here, before any worker starts
+    sc = load_scenario(path, arm_option(args))  # bad files fail here, before any worker starts
     if args.gestures:
         sc.use_gestures(args.gestures)
     if args.rerun:
@@ -92,6 +92,7 @@ def cmd_study(args) -> int:
         progress=reporter("study", "runs"),
         snapshots=args.snapshots,
         rerun=args.rerun,
+        arm=arm_option(args),
     )
     below = args.min_success is not None and out["success_rate"] < args.min_success
     human = study_text(out)
@@ -134,6 +135,7 @@ def register(sub) -> None:
     )
     r.add_argument("scenario", help="a scenario file, or a shipped example's name (pick_place)")
     r.add_argument("--seed", type=count(0), help="operator seed (default: the scenario's)")
+    add_arm_arg(r)
     r.add_argument("--realtime", action="store_true", help="pace the run at real time")
     r.add_argument("--gui", action="store_true", help="show pybullet's window (needs a display)")
     r.add_argument("--video", metavar="OUT", help="the run as a .gif or .mp4, drawn offscreen (no display needed)")
@@ -181,6 +183,7 @@ def register(sub) -> None:
     st.add_argument("--operators", type=count(1), default=20, help="simulated operators (one run each)")
     st.add_argument("--skills", default="default", help="comma-separated skills to draw from (novice, default, expert)")
     st.add_argument("--seed", type=count(0), default=0, help="first operator seed")
+    add_arm_arg(st)
     st.add_argument("--workers", type=count(0), default=0, help="local worker processes (default 0: the cores)")
     st.add_argument("--ray", metavar="ADDRESS", help="run on a Ray cluster ('local' starts one here)")
     st.add_argument(

@@ -13,6 +13,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from gesturefsm.robot.model import ArmModel
+
 # events an arm may report (the machine's robot.<event> triggers)
 STATE_STALE = "stale"  # the joint state stopped coming: the arm holds, commands stop
 STATE_BACK = "recovered"  # it came back: the command restarts from the measured joints
@@ -25,6 +27,7 @@ class Arm(Protocol):
     :class:`gesturefsm.robot.ros2.backend.Ros2Arm`)."""
 
     realtime: bool  # True when the arm runs on the wall clock: the loop must be paced
+    model: ArmModel  # its URDF, joints, limits and tool
 
     @property
     def period(self) -> float:
@@ -42,7 +45,7 @@ class Arm(Protocol):
         """Back to the start (a real arm: re-read where it is; it cannot be moved by reset)."""
 
     def step(self, q_target: np.ndarray) -> None:
-        """One control period with the arm servoing to ``q_target`` (7 joints, rad)."""
+        """One control period with the arm servoing to ``q_target`` (one a joint of :attr:`model`, rad)."""
 
     def q(self) -> np.ndarray:
         """The measured joints (rad)."""

@@ -28,7 +28,7 @@ import numpy as np
 
 from gesturefsm.robot.arm import Arm
 from gesturefsm.robot.ik import IKResult, IKSolver
-from gesturefsm.robot.model import JointLimits, joint_limits
+from gesturefsm.robot.model import JointLimits
 
 BOX_TOL_M = 1e-3  # "inside the box": to the IK's accuracy
 TRANSIT_SLACK_M = 0.01  # on the way into a new box, how far a step may stray from the closest approach
@@ -66,8 +66,8 @@ class Controller:
         max_tool_speed: float | None = None,
     ):
         self.arm = arm
-        self.ik = ik or IKSolver()
-        self.limits = limits or joint_limits()
+        self.ik = ik or IKSolver(arm.model)
+        self.limits = limits or self.ik.limits
         self.reach_tol = reach_tol_rad
         self.block_err = block_err_rad
         self.block_time = block_time_s
@@ -81,7 +81,7 @@ class Controller:
         """Forget goals and motion: command and goal are the measured joints, the status idle."""
         self.q_cmd = self.arm.q()
         self.q_goal = self.q_cmd.copy()
-        self.v_cmd = np.zeros(7)  # commanded joint velocity, rad/s
+        self.v_cmd = np.zeros(len(self.q_cmd))  # commanded joint velocity, rad/s
         self.speed = 0.0  # its largest component
         self.status = ControlStatus("idle")
         self._blocked_for = 0.0
@@ -224,7 +224,7 @@ class Controller:
         delta = self.q_goal - self.q_cmd
         dist = float(np.abs(delta).max())
         if dist < 1e-9:
-            v_des = np.zeros(7)
+            v_des = np.zeros(len(delta))
         else:
             # along the straight line to the goal, at the speed from which we can still stop there
             v_des = delta / dist * min(vmax, math.sqrt(2 * amax * dist), dist / dt)

@@ -1,8 +1,12 @@
-"""Inverse kinematics of the iiwa's tool on pytorch-kinematics Jacobians.
+"""Inverse kinematics of any arm's tool tip on pytorch-kinematics Jacobians.
 
 Damped least squares (Levenberg-Marquardt) from a warm start (the current
 joints); only when that fails, a batch of random seeds is solved at once. Joint
-limits are kept by clamping every step. Every result carries the errors and the
+limits are kept by clamping every step. A chain of fewer than six joints (the
+SO-101's five) cannot meet every orientation: its task is weighted, position first
+and then as much of the orientation as the joints left over allow (the orientation
+step is projected into the null space of the position task), and a solve has
+converged once the position is met and the orientation error stops shrinking. Every result carries the errors and the
 manipulability sqrt(det(J J^T)) (Yoshikawa): near zero means near a singularity.
 An unreachable goal returns the closest pose found with ``converged=False``; the
 caller decides what to do (the controller holds or moves towards it smoothly).
@@ -18,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from gesturefsm.robot.model import HOME_Q, TOOL_LENGTH, TOOL_LINK, JointLimits, joint_limits, urdf_with_tool
+from gesturefsm.robot.model import MOUNT_LINK, TOOL_LINK, ArmModel, default_arm
 
 POS_TOL = 1e-4  # m
 ROT_TOL = 1e-3  # rad
@@ -28,12 +32,12 @@ ROT_TOL = 1e-3  # rad
 class _Seeds:
     """Where damped least squares left a batch of seeds: joints, and the errors at those joints."""
 
-    q: np.ndarray  # (B, 7)
+    q: np.ndarray  # (B, dof)
     iterations: int
     ok: np.ndarray  # (B,) converged
     pos_err: np.ndarray  # (B,) m
     rot_err: np.ndarray  # (B,) rad
-    J: np.ndarray  # (B, 6, 7) at q
+    J: np.ndarray  # (B, 6, dof) at q
 
     def take(self, k: int) -> "_Seeds":
         return _Seeds(
@@ -48,7 +52,9 @@ class _Seeds:
 
 @dataclass
 class IKResult:
-    """One solve: the joints, whether they meet the tolerances, and the errors *at those joints*."""
+    """One solve: the joints, whether they meet the tolerances, and the errors *at those joints*
+    (for a chain of fewer than six joints ``rot_err_rad`` is where the tool points: its turn
+    about its own axis is left free)."""
 
     q: np.ndarray
     converged: bool
@@ -293,42 +299,52 @@ class ChainKinematics:
         return J, T
 
 
-@lru_cache(maxsize=4)
-def _chain(tool_length: float):
-    """The pytorch-kinematics chain and its numpy evaluator, built once per tool."""
+def chain_of(arm: ArmModel):
+    """The pytorch-kinematics chain of ``arm``'s tool tip and its numpy evaluator, built once per arm."""
+    return _chain(arm.kinematic_text)
+
+
+@lru_cache(maxsize=16)
+def _chain(kinematic_text: str):
     import pytorch_kinematics as pk
 
-    chain = pk.build_serial_chain_from_urdf(urdf_with_tool(tool_length).encode(), TOOL_LINK)
+    chain = pk.build_serial_chain_from_urdf(kinematic_text.encode(), TOOL_LINK, MOUNT_LINK)
     chain = chain.to(dtype=torch.float64)
     return chain, ChainKinematics(chain)
 
 
+ORIENTATION_STALL_RAD = 1e-6  # a weighted solve whose orientation error shrinks less than this a step is done
+
+
 class IKSolver:
-    """IK for the tool tip of one robot model; reuse it (the chain is built once)."""
+    """IK for the tool tip of one arm (the default arm when None); reuse it (the chain is built once)."""
 
     def __init__(
         self,
-        tool_length: float = TOOL_LENGTH,
-        limits: JointLimits | None = None,
+        arm: ArmModel | None = None,
+        limits=None,
         max_iter: int = 60,
         restarts: int = 24,
         seed: int = 0,
     ):
-        self.chain, self.kin = _chain(tool_length)
+        self.arm = arm or default_arm()
+        self.chain, self.kin = chain_of(self.arm)
+        self.dof = self.kin.dof
+        self.weighted = self.dof < 6  # position first, then what orientation the chain allows
         self._last = None  # (q, J, T) of the last single-configuration evaluation
-        self.limits = limits or joint_limits()
+        self.limits = limits or self.arm.limits
         self.max_iter = max_iter
         self.restarts = restarts
         self.rng = np.random.default_rng(seed)
 
     # -- kinematics ------------------------------------------------------------
     def fk(self, q: np.ndarray) -> np.ndarray:
-        """``T_base_tool`` (4, 4) for joints ``q`` (7,); or (B, 4, 4) for (B, 7)."""
+        """``T_base_tool`` (4, 4) for joints ``q`` (dof,); or (B, 4, 4) for (B, dof)."""
         m = self.kin.fk(q)
         return m[0] if np.ndim(q) == 1 else m
 
     def jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Geometric Jacobian (B, 6, 7) (linear rows first) and ``T_base_tool`` (B, 4, 4)."""
+        """Geometric Jacobian (B, 6, dof) (linear rows first) and ``T_base_tool`` (B, 4, 4)."""
         return self.kin.jacobian(q)
 
     def jacobian_torch(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -356,13 +372,13 @@ class IKSolver:
         t0 = time.perf_counter()
         pos, R_goal = self._goal(pos, quat_xyzw)
         lo, hi = self.limits.lower, self.limits.upper
-        start = np.minimum(np.maximum(np.asarray(seed_q if seed_q is not None else np.zeros(7), float), lo), hi)
+        start = np.minimum(np.maximum(np.asarray(seed_q if seed_q is not None else np.zeros(self.dof), float), lo), hi)
         best = self._dls(start[None], pos, R_goal)
         n = self.restarts if restarts is None else int(restarts)
         ran = 0
         if not best.ok[0] and n > 0:
             ran = n
-            many = self._dls(self.rng.uniform(lo, hi, (n, 7)), pos, R_goal)
+            many = self._dls(self.rng.uniform(lo, hi, (n, self.dof)), pos, R_goal)
             cand = np.flatnonzero(many.ok)
             if len(cand):
                 # of the solutions, the one closest to the warm start: no needless jumps
@@ -372,10 +388,17 @@ class IKSolver:
                 k = int(np.argmin(score))
                 if score[k] < best.pos_err[0] + 0.1 * best.rot_err[0]:
                     best = many.take(k)
+        if self.weighted and R_goal is not None and not best.ok[0]:
+            # position first: where the orientation cannot be had with it, the position alone
+            # from the closest joints found, keeping what orientation they have
+            alone = self._dls(best.q, pos, None)
+            if alone.ok[0]:
+                J, T, _, pe, re_ = self._errors(alone.q, pos, R_goal)
+                best = _Seeds(alone.q, best.iterations + alone.iterations, np.array([True]), pe, re_, J)
         return self._result(best, t0, ran)
 
     def solve_many(self, seeds: np.ndarray, pos: np.ndarray, quat_xyzw: np.ndarray | None = None) -> list[IKResult]:
-        """One damped-least-squares run from each of ``seeds`` (B, 7) at once, no restarts:
+        """One damped-least-squares run from each of ``seeds`` (B, dof) at once, no restarts:
         the batch stops at the first iteration where any seed converges."""
         t0 = time.perf_counter()
         pos, R_goal = self._goal(pos, quat_xyzw)
@@ -420,72 +443,125 @@ class IKSolver:
         return J, T
 
     def _errors(self, q: np.ndarray, pos: np.ndarray, R_goal: np.ndarray | None):
-        """(J, T, e, position errors, rotation errors) at joints ``q`` (B, 7)."""
+        """(J, T, e, position errors, rotation errors) at joints ``q`` (B, dof)."""
         J, T = self._evaluate(q)
         e_p = pos - T[:, :3, 3]
         e_r = rotation_error(R_goal, T[:, :3, :3]) if R_goal is not None else np.zeros_like(e_p)
+        if self.weighted and R_goal is not None:
+            e_r = _pointing(e_r, T[:, :3, 2])
         e = np.concatenate((e_p, e_r), axis=1) if R_goal is not None else e_p
         pe = np.sqrt(np.einsum("ij,ij->i", e_p, e_p))  # np.linalg.norm: ~5 us a call at this size
         re_ = np.sqrt(np.einsum("ij,ij->i", e_r, e_r))
         return J, T, e, pe, re_
 
     def _dls(self, q: np.ndarray, pos: np.ndarray, R_goal: np.ndarray | None) -> _Seeds:
-        """Damped least squares from seeds ``q`` (B, 7), joint limits kept by clamping each step.
+        """Damped least squares from seeds ``q`` (B, dof), joint limits kept by clamping each step.
         One seed takes :meth:`_dls_one`, the same steps on 1-D arrays: it is the tracking solve of
         every tick, where the batch's reshapes cost more than its arithmetic."""
         if len(q) == 1:
             return self._dls_one(q, pos, R_goal)
         lo, hi = self.limits.lower, self.limits.upper
         q = q.copy()
+        weighted = self.weighted and R_goal is not None
         rows = slice(0, 6) if R_goal is not None else slice(0, 3)
+        prev = np.full(len(q), np.inf)
         for it in range(1, self.max_iter + 1):
-            J, _, e, pe, re_ = self._errors(q, pos, R_goal)
-            ok = (pe < POS_TOL) & (re_ < ROT_TOL)
+            J, T, e, pe, re_ = self._errors(q, pos, R_goal)
+            ok = (pe < POS_TOL) & ((re_ < ROT_TOL) | (weighted & (prev - re_ < ORIENTATION_STALL_RAD)))
             if ok.any():
                 return _Seeds(q, it, ok, pe, re_, J)
-            Jr = J[:, rows]
+            prev = re_
             lam2 = _damping(pe)[:, None, None] ** 2
-            JJt = Jr @ Jr.transpose(0, 2, 1) + lam2 * np.eye(Jr.shape[1])
-            dq = (Jr.transpose(0, 2, 1) @ np.linalg.solve(JJt, e[:, :, None]))[:, :, 0]
+            if weighted:
+                dq = _weighted_step(J, e, lam2, T[:, :3, 2])
+            else:
+                Jr = J[:, rows]
+                JJt = Jr @ Jr.transpose(0, 2, 1) + lam2 * np.eye(Jr.shape[1])
+                dq = (Jr.transpose(0, 2, 1) @ np.linalg.solve(JJt, e[:, :, None]))[:, :, 0]
             step = np.abs(dq).max(axis=1, keepdims=True)
             dq *= np.minimum(1.0, MAX_STEP_RAD / np.maximum(step, 1e-12))
             q = np.minimum(np.maximum(q + dq, lo), hi)
         J, _, _, pe, re_ = self._errors(q, pos, R_goal)  # the errors of the joints returned
-        return _Seeds(q, self.max_iter, (pe < POS_TOL) & (re_ < ROT_TOL), pe, re_, J)
+        return _Seeds(q, self.max_iter, self._met(pe, re_, prev), pe, re_, J)
+
+    def _met(self, pe: np.ndarray, re_: np.ndarray, prev: np.ndarray) -> np.ndarray:
+        """Which seeds meet the task: the position, and the orientation (a weighted task: as far
+        as it goes, i.e. its error no longer shrinking)."""
+        return (pe < POS_TOL) & ((re_ < ROT_TOL) | (self.weighted & (prev - re_ < ORIENTATION_STALL_RAD)))
 
     def _dls_one(self, q: np.ndarray, pos: np.ndarray, R_goal: np.ndarray | None) -> _Seeds:
         lo, hi = self.limits.lower, self.limits.upper
         q = q[0].copy()
         e_r = np.zeros(3)
+        weighted = self.weighted and R_goal is not None
+        prev = math.inf
         for it in range(1, self.max_iter + 1):
             J, T = self._evaluate(q[None])
             J, T = J[0], T[0]
             e_p = pos - T[:3, 3]
             if R_goal is not None:
                 e_r = _rotation_error_one(R_goal @ T[:3, :3].T)
+                if weighted:
+                    e_r = _pointing(e_r[None], T[None, :3, 2])[0]
                 e, Jr = np.concatenate((e_p, e_r)), J
             else:
                 e, Jr = e_p, J[:3]
             pe, re_ = math.sqrt(e_p @ e_p), math.sqrt(e_r @ e_r)
-            if pe < POS_TOL and re_ < ROT_TOL:
+            if pe < POS_TOL and (re_ < ROT_TOL or (weighted and prev - re_ < ORIENTATION_STALL_RAD)):
                 return _Seeds(q[None], it, np.array([True]), np.array([pe]), np.array([re_]), J[None])
+            prev = re_
             lam = float(_damping(pe))
-            JJt = Jr @ Jr.T
-            JJt.flat[:: len(JJt) + 1] += lam * lam
-            dq = Jr.T @ np.linalg.solve(JJt, e)
+            if weighted:
+                dq = _weighted_step(J[None], e[None], np.array([[[lam * lam]]]), T[None, :3, 2])[0]
+            else:
+                JJt = Jr @ Jr.T
+                JJt.flat[:: len(JJt) + 1] += lam * lam
+                dq = Jr.T @ np.linalg.solve(JJt, e)
             step = float(np.abs(dq).max())
             if step > MAX_STEP_RAD:
                 dq *= MAX_STEP_RAD / step
             q = np.minimum(np.maximum(q + dq, lo), hi)
         J, _, _, pe, re_ = self._errors(q[None], pos, R_goal)  # the errors of the joints returned
-        return _Seeds(q[None], self.max_iter, (pe < POS_TOL) & (re_ < ROT_TOL), pe, re_, J)
+        return _Seeds(q[None], self.max_iter, self._met(pe, re_, np.array([prev])), pe, re_, J)
+
+
+ORIENTATION_DAMPING = 0.05  # of the orientation step in the position task's null space
+
+
+def _pointing(e_r: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """The rotation errors (B, 3) without their part about the tool axes (B, 3): what a chain of
+    fewer than six joints is asked for is where the tool points, its turn about its own axis
+    left free (a five-joint arm's roll joint sets it, within its limits)."""
+    return e_r - np.einsum("ij,ij->i", e_r, axis)[:, None] * axis
+
+
+def _weighted_step(J: np.ndarray, e: np.ndarray, lam2: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """One step of the weighted task for each of B chains: the damped step for the position error
+    ``e[:, :3]``, plus the pointing step ``e[:, 3:]`` asks for (see :func:`_pointing`; ``axis``
+    (B, 3) the tool axes), projected into the position task's null space (a step the position
+    does not feel). J (B, 6, dof), lam2 (B, 1, 1)."""
+    Jp, Jr = J[:, :3], J[:, 3:]
+    Jr = Jr - axis[:, :, None] * np.einsum("bi,bik->bk", axis, Jr)[:, None, :]  # no turn about the tool axis
+    JpT = Jp.transpose(0, 2, 1)
+    pinv = JpT @ np.linalg.inv(Jp @ JpT + lam2 * np.eye(3))  # (B, dof, 3)
+    dq1 = (pinv @ e[:, :3, None])[:, :, 0]
+    N = np.eye(J.shape[2]) - pinv @ Jp
+    JrN = Jr @ N
+    rest = e[:, 3:] - (Jr @ dq1[:, :, None])[:, :, 0]
+    A = JrN @ JrN.transpose(0, 2, 1) + ORIENTATION_DAMPING**2 * np.eye(3)
+    dq2 = (N @ JrN.transpose(0, 2, 1) @ np.linalg.solve(A, rest[:, :, None]))[:, :, 0]
+    return dq1 + dq2
 
 
 def home_joints(scene, solver: IKSolver | None = None) -> np.ndarray:
     """Joints that put the tool at ``scene``'s ``home`` pose (if it has one), oriented as its
-    workspace wants it, so the first goal needs no large turn; else the model's home joints."""
+    workspace wants it, so the first goal needs no large turn; else the arm's home joints."""
+    from gesturefsm.robot.armfit import arm_home
+
+    solver = solver or IKSolver()
+    start = arm_home(solver.arm)
     home = scene.poses.get("home")
     if home is None:
-        return HOME_Q.copy()
-    r = (solver or IKSolver()).solve(home, scene.mapping.active.orientation, seed_q=HOME_Q)
-    return r.q if r.converged else HOME_Q.copy()
+        return start
+    r = solver.solve(home, scene.mapping.active.orientation, seed_q=start)
+    return r.q if r.converged else start

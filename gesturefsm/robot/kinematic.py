@@ -21,7 +21,7 @@ from collections.abc import Callable
 import numpy as np
 
 from gesturefsm.robot.ik import IKSolver, home_joints, matrix_to_quat_xyzw
-from gesturefsm.robot.model import HOME_Q, joint_limits
+from gesturefsm.robot.model import ArmModel, default_arm
 from gesturefsm.robot.robot import Robot
 from gesturefsm.robot.robotspec import ROBOTS, Backend, RobotSpec
 from gesturefsm.robot.scene import Box, Drawer, Scene
@@ -32,15 +32,20 @@ PERIOD_S = 0.01  # the control period, as the pybullet simulation's
 
 
 class KinematicArm:
-    """Seven ideal joint servos, each at most ``max_joint_speed`` rad/s, within the joint limits."""
+    """The arm's joints as ideal servos, each at most ``max_joint_speed`` rad/s, within its limits."""
 
     realtime = False  # it runs as fast as the loop steps it
     stale = False  # its state is never old
 
-    def __init__(self, home_q: np.ndarray = HOME_Q, max_joint_speed: float = JOINT_SPEED.default):
-        self.ik = IKSolver()
-        self.limits = joint_limits()
-        self.home_q = np.array(home_q, float)
+    def __init__(
+        self, model: ArmModel | None = None, home_q: np.ndarray | None = None, max_joint_speed: float = JOINT_SPEED.default
+    ):
+        from gesturefsm.robot.armfit import arm_home
+
+        self.model = model or default_arm()
+        self.ik = IKSolver(self.model)
+        self.limits = self.model.limits
+        self.home_q = np.array(arm_home(self.model) if home_q is None else home_q, float)
         self.max_joint_speed = max_joint_speed
         self.tool_on = False
         self.on_step: Callable[[], None] | None = None  # the world following the tool
@@ -64,7 +69,7 @@ class KinematicArm:
         self.tool_on = False
 
     def step(self, q_target: np.ndarray) -> None:
-        """One period towards ``q_target`` (7 joints, rad), each joint by at most its speed limit."""
+        """One period towards ``q_target`` (rad, one a joint), each joint by at most its speed limit."""
         want = np.clip(np.asarray(q_target, float), self.limits.lower, self.limits.upper)
         reach = self.max_joint_speed * PERIOD_S
         self._q = self._q + np.clip(want - self._q, -reach, reach)
@@ -85,7 +90,7 @@ class KinematicArm:
         return self._pose[1].copy(), self._pose[2].copy()
 
     def set_tool(self, on: bool) -> None:
-        """Suction on or off."""
+        """Suction on or off, or the gripper closed or open."""
         self.tool_on = bool(on)
 
     def pause(self, reason: str | None) -> None:
@@ -195,7 +200,7 @@ class KinematicWorld:
 
 def open_kinematic(scene: Scene) -> Robot:
     """A kinematic arm at the scene's home pose (where IK reaches it) and its world."""
-    arm = KinematicArm()
+    arm = KinematicArm(getattr(scene, "arm", None))
     arm.home_q = home_joints(scene, arm.ik)
     arm.reset()
     world = KinematicWorld(scene, arm)

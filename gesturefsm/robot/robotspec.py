@@ -27,6 +27,26 @@ class RobotSpec:
     options: dict = field(default_factory=dict)
     file: str | None = None
     line: int | None = None
+    arm: str | None = None  # a shipped arm's name or an arm file (relative paths already resolved)
+
+
+def arm_value(value, file: str | None, where) -> str:
+    """An ``arm:`` field's value: a shipped arm's name, or an arm file relative to ``file``'s
+    folder; checked (the arm file loaded), or a :class:`ConfigError` at ``where``'s line."""
+    from gesturefsm.errors import ConfigError
+    from gesturefsm.robot.armfile import load_arm, shipped_arms
+
+    if not isinstance(value, str) or not value:
+        raise where.error(f"arm must be a shipped arm's name or an arm file, got {value!r}", "arm")
+    if value not in shipped_arms() and file is not None and not Path(value).is_absolute():
+        value = str(Path(file).parent / value)
+    try:
+        load_arm(value)
+    except ConfigError as e:
+        if e.file is None:  # a name that is no shipped arm: say so at the field
+            raise where.error(f"arm: {e.message}", "arm") from None
+        raise
+    return value
 
 
 @dataclass
@@ -72,7 +92,8 @@ def parse_robot(value, file: str, line: int | None, what: str = "robot") -> Robo
     name = d.string("backend", "sim")
     if name not in robots():
         raise d.error(f"{what}.backend: {ROBOTS.unknown_message(name)}", "backend")
-    opts = {k: d.get(k) for k in d.keys() if k not in ("backend", "config")}
+    opts = {k: d.get(k) for k in d.keys() if k not in ("backend", "config", "arm")}
+    arm = arm_value(d.get("arm"), file, d) if d.has("arm") else None
     if d.has("config"):
         cfg = d.get("config")
         if not isinstance(cfg, str):
@@ -80,8 +101,10 @@ def parse_robot(value, file: str, line: int | None, what: str = "robot") -> Robo
         p = Path(cfg) if Path(cfg).is_absolute() else Path(file).parent / cfg
         if not p.exists():
             raise d.error(f"{what}.config: no such file {str(p)!r}", "config")
-        return _spec_from_file(name, p, opts)
-    spec = RobotSpec(name, opts, file, d.line)
+        spec = _spec_from_file(name, p, opts)
+        spec.arm = arm or spec.arm
+        return spec
+    spec = RobotSpec(name, opts, file, d.line, arm)
     backend(name).check(spec)
     return spec
 
@@ -95,7 +118,11 @@ def _spec_from_file(name: str, path: Path, overrides: dict) -> RobotSpec:
         data = {}
     if not isinstance(data, dict):
         raise ConfigError(f"a {name} robot configuration must be a mapping, got {kind_name(data)}", str(path), 1)
-    spec = RobotSpec(name, {**data, **overrides}, str(path), 1)
+    from gesturefsm.yamlio import Doc
+
+    merged = {**data, **overrides}
+    arm = arm_value(merged.pop("arm"), str(path), Doc(data, str(path), "robot", 1)) if "arm" in merged else None
+    spec = RobotSpec(name, merged, str(path), 1, arm)
     backend(name).check(spec)
     return spec
 

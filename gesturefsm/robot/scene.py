@@ -3,6 +3,10 @@
 Positions are in the robot base frame (m), z up, the table top at z = 0.
 Every object has an action point (grasp point of a box, handle of a socket, top
 of a button) and a zone radius: the tool acts on the object only inside it.
+
+A scene is laid out for the default arm (the iiwa) and fitted to the arm it is loaded for:
+every length is scaled by :func:`gesturefsm.robot.armfit.scene_scale` (1 for the iiwa), unless
+the scene says ``fit: none`` (laid out for its own arm, used as written).
 """
 
 from __future__ import annotations
@@ -141,6 +145,8 @@ class Scene:
     poses: dict[str, np.ndarray] = field(default_factory=dict)  # name -> position (3,)
     mapping: WorkspaceMapping = field(default_factory=WorkspaceMapping)
     robot: object | None = None  # robotspec.RobotSpec: which robot backend (None: the sim)
+    arm: object | None = None  # model.ArmModel: the arm it was fitted to (None: the default arm)
+    scale: float = 1.0  # how much its file's lengths were scaled to fit that arm
 
     def objects(self) -> dict[str, object]:
         """Every object (boxes, drawers, buttons) by name."""
@@ -148,10 +154,14 @@ class Scene:
 
 
 @content_errors(file_arg=1)
-def parse_scene(data, file: str) -> Scene:
-    """A :class:`Scene` from YAML data; a bad field is a :class:`ConfigError` naming ``file`` and line."""
+def parse_scene(data, file: str, arm=None) -> Scene:
+    """A :class:`Scene` from YAML data, fitted to ``arm`` (see the module docstring); a bad field
+    is a :class:`ConfigError` naming ``file`` and line."""
     top = Doc(data, file, "scene", 1)
-    top.check_keys(["version", "description", "table", "boxes", "drawers", "buttons", "poses", "mapping", "robot"])
+    top.check_keys(
+        ["version", "description", "table", "boxes", "drawers", "buttons", "poses", "mapping", "robot", "fit"]
+    )
+    fit = top.string("fit", "reach", choices=("reach", "none"))
     top.check_version(VERSION)
     t = (
         top.sub("table")
@@ -229,13 +239,51 @@ def parse_scene(data, file: str) -> Scene:
         from gesturefsm.robot.robotspec import parse_robot
 
         robot = parse_robot(top.get("robot"), file, top.line_of("robot"), "scene.robot")
-    return Scene(file, table, boxes, drawers, buttons, poses, mapping, robot)
+        if arm is None and robot.arm is not None:  # the scene's robot names its arm
+            from gesturefsm.robot.armfile import load_arm
+
+            arm = load_arm(robot.arm)
+    scene = Scene(file, table, boxes, drawers, buttons, poses, mapping, robot, arm)
+    if fit == "reach" and arm is not None:
+        from gesturefsm.robot.armfit import scene_scale
+
+        k = scene_scale(arm)
+        if k != 1.0:
+            scene = scaled(scene, k)
+    return scene
+
+
+def scaled(scene: Scene, k: float) -> Scene:
+    """``scene`` with every length multiplied by ``k`` about the base: positions, sizes, zones,
+    travel, poses, the workspaces and the hand's mapping scale (masses and the hand's own
+    interaction box stay)."""
+    from dataclasses import replace
+
+    reg = lambda r: None if r is None else Region(r.center * k, r.size * k)
+    spaces = {
+        name: replace(w, start=w.start * k, box_start=w.box_start * k, box_size=w.box_size * k)
+        for name, w in scene.mapping.workspaces.items()
+    }
+    return replace(
+        scene,
+        table=reg(scene.table),
+        boxes=[replace(b, size=b.size * k, position=b.position * k, zone=b.zone * k, goal=reg(b.goal)) for b in scene.boxes],
+        drawers=[
+            replace(d, position=d.position * k, size=d.size * k, travel=d.travel * k, zone=d.zone * k)
+            for d in scene.drawers
+        ],
+        buttons=[replace(b, position=b.position * k, zone=b.zone * k, size=b.size * k) for b in scene.buttons],
+        poses={name: v * k for name, v in scene.poses.items()},
+        mapping=replace(scene.mapping, workspaces=spaces, scale=scene.mapping.scale * k),
+        scale=scene.scale * k,
+    )
 
 
 @content_errors()
-def load_scene(path: str | Path) -> Scene:
-    """The scene in a YAML file; a missing or bad file is a :class:`ConfigError`."""
+def load_scene(path: str | Path, arm=None) -> Scene:
+    """The scene in a YAML file, fitted to ``arm`` (a :class:`~gesturefsm.robot.model.ArmModel`;
+    None: the default arm, as written); a missing or bad file is a :class:`ConfigError`."""
     path = shipped.resolve(path)
     if not path.exists():
         raise ConfigError("no such scene file", str(path))
-    return parse_scene(load_yaml(path), str(path))
+    return parse_scene(load_yaml(path), str(path), arm)

@@ -1,10 +1,14 @@
-"""The simulated world: the iiwa with its suction tool, a table and the scene's objects, in pybullet.
+"""The simulated world: the scene's arm with its tool, a table and the scene's objects, in pybullet.
 
 A small stable interface (as Gymnasium teaches): ``reset(seed)``, ``step(q_target)``,
 and observations (``q()``, ``tool_pose()``, object states). DIRECT mode unless
-``gui=True``. Boxes attach to the tool by a fixed constraint; a drawer's sockets
-are prismatic joints with limits; a button's cap is a prismatic joint held up by
-a weak position motor (its spring), so it clicks down under the tool and springs back.
+``gui=True``. The arm is any :class:`~gesturefsm.robot.model.ArmModel` (the scene's, the
+iiwa by default), its joints found by name. Boxes attach to the tool by a fixed constraint:
+a suction cup's when it switches on in the box's zone, a gripper's when its fingers close
+there (the fingers close on the box and the constraint holds it: docs/design.md says why
+not friction alone); a drawer's sockets are prismatic joints with limits; a button's cap is a
+prismatic joint held up by a weak position motor (its spring), so it clicks down under the
+tool and springs back.
 """
 
 from __future__ import annotations
@@ -17,13 +21,16 @@ from pathlib import Path
 import numpy as np
 
 from gesturefsm.robot.robotspec import ROBOTS, Backend, RobotSpec
-from gesturefsm.robot.model import TOOL_LENGTH, urdf_file_with_tool
+from gesturefsm.robot.model import TOOL_LINK, ArmModel, default_arm
 from gesturefsm.robot.robot import Robot
 from gesturefsm.robot.scene import BUTTON_CAP_H, BUTTON_HOUSING_H, Box, Button, Drawer, Scene
 from gesturefsm.robot.world import ButtonState, nearest_object, object_in_zone
 
 SPRING_FORCE = 6.0  # N holding a button cap up
 SOCKET_FRICTION = 5.0  # N resisting a socket's slide when nobody holds it
+FINGER_FORCE = 40.0  # N (or N m) a gripper's finger closes with
+FINGER_SPEED = 0.5  # m/s or rad/s: a gripper closes in a tenth of a second or so
+RELEASE_CLEAR_S = 0.5  # s a gripper's opening fingers may brush what they let go of
 
 
 def _box_xml(name, size, xyz, rgba="0.7 0.7 0.7 1"):
@@ -118,7 +125,7 @@ class Simulation:
     stale = False  # its state is never old
 
     def __init__(
-        self, scene: Scene, gui: bool = False, dt: float = 1 / 100, substeps: int = 1, tool_length: float = TOOL_LENGTH
+        self, scene: Scene, gui: bool = False, dt: float = 1 / 100, substeps: int = 1, arm: ArmModel | None = None
     ):
         from gesturefsm.robot.bullet import connect
 
@@ -134,13 +141,32 @@ class Simulation:
             p.GEOM_BOX, halfExtents=(t.size / 2).tolist(), rgbaColor=[0.6, 0.5, 0.4, 1], physicsClientId=self.cid
         )
         self.table = p.createMultiBody(0, col, vis, t.center.tolist(), physicsClientId=self.cid)
+        self.model = arm or getattr(scene, "arm", None) or default_arm()
         self.robot = p.loadURDF(
-            urdf_file_with_tool(tool_length),
+            self.model.urdf_file(),
             useFixedBase=True,
             physicsClientId=self.cid,
             flags=p.URDF_USE_INERTIA_FROM_FILE,
         )
-        self.tool_link = 7  # the fixed tool joint is the eighth joint
+        # pybullet numbers joints in its own order: find ours by name (a link's index is its joint's)
+        info = [p.getJointInfo(self.robot, k, physicsClientId=self.cid) for k in range(p.getNumJoints(self.robot, physicsClientId=self.cid))]
+        by_joint = {i[1].decode(): i[0] for i in info}
+        by_link = {i[12].decode(): i[0] for i in info}
+        self.joints = [by_joint[name] for name in self.model.joint_names]
+        self.dof = len(self.joints)
+        self.tool_link = by_link[TOOL_LINK]
+        self.fingers = [(by_joint[f.joint], f) for f in self.model.fingers]
+        # the links that touch what the tool acts on without it being a collision: the tool, and a
+        # gripper's hand and fingers
+        self.tool_links = {self.tool_link}
+        if self.model.tool == "gripper":
+            chain = self.model.urdf.chain(self.model.end_effector)
+            last = max(k for k, j in enumerate(chain) if j.movable)
+            self.tool_links |= {by_link[j.child] for j in chain[last + 1 :] if j.child in by_link}
+            self.tool_links |= {k for k, _ in self.fingers}
+            wrist = chain[last].child
+            if wrist in by_link:
+                self.tool_links.add(by_link[wrist])
         self.names: dict[int, str] = {self.table: "table", self.robot: "robot"}
         self.bodies: dict[str, int] = {}
         for box in scene.boxes:
@@ -167,12 +193,15 @@ class Simulation:
             )
         self.names.update({v: k for k, v in self.bodies.items()})
         self.hold: ToolHold | None = None
+        self._released: tuple[str, float] | None = None  # what the tool let go of last, and when
         self.tool_on = False
         self.buttons = {b.name: ButtonState() for b in scene.buttons}
         self.time = 0.0
         from gesturefsm.robot.ik import home_joints
 
-        self.home_q = home_joints(scene)
+        from gesturefsm.robot.ik import IKSolver
+
+        self.home_q = home_joints(scene, IKSolver(self.model))
         self.reset()
 
     # -- lifecycle ---------------------------------------------------------------
@@ -183,8 +212,10 @@ class Simulation:
         p, c = self.p, self.cid
         self.release()
         self.tool_on = False
-        for j, v in enumerate(q):
+        for j, v in zip(self.joints, q):
             p.resetJointState(self.robot, j, float(v), physicsClientId=c)
+        for j, f in self.fingers:
+            p.resetJointState(self.robot, j, f.open, physicsClientId=c)
         for box in self.scene.boxes:
             p.resetBasePositionAndOrientation(
                 self.bodies[box.name], box.position.tolist(), [0, 0, 0, 1], physicsClientId=c
@@ -225,6 +256,16 @@ class Simulation:
     # -- stepping ------------------------------------------------------------------
     def _passive_motors(self) -> None:
         p, c = self.p, self.cid
+        for j, f in self.fingers:  # a gripper closes while the tool is on, and opens when it is off
+            p.setJointMotorControl2(
+                self.robot,
+                j,
+                p.POSITION_CONTROL,
+                targetPosition=f.closed if self.tool_on else f.open,
+                force=FINGER_FORCE,
+                maxVelocity=FINGER_SPEED,
+                physicsClientId=c,
+            )
         for b in self.scene.buttons:
             p.setJointMotorControl2(
                 self.bodies[b.name],
@@ -255,11 +296,11 @@ class Simulation:
         self.q_target = np.asarray(q_target, float)
         p.setJointMotorControlArray(
             self.robot,
-            list(range(7)),
+            self.joints,
             p.POSITION_CONTROL,
             targetPositions=self.q_target.tolist(),
-            forces=[300.0] * 7,
-            positionGains=[0.9] * 7,
+            forces=[300.0] * self.dof,
+            positionGains=[0.9] * self.dof,
             physicsClientId=c,
         )
         for _ in range(self.substeps):
@@ -281,12 +322,12 @@ class Simulation:
     # -- observations ---------------------------------------------------------------
     def q(self) -> np.ndarray:
         """The joint positions (rad)."""
-        states = self.p.getJointStates(self.robot, list(range(7)), physicsClientId=self.cid)
+        states = self.p.getJointStates(self.robot, self.joints, physicsClientId=self.cid)
         return np.array([s[0] for s in states])
 
     def qd(self) -> np.ndarray:
         """The joint velocities (rad/s)."""
-        states = self.p.getJointStates(self.robot, list(range(7)), physicsClientId=self.cid)
+        states = self.p.getJointStates(self.robot, self.joints, physicsClientId=self.cid)
         return np.array([s[1] for s in states])
 
     def tool_pose(self) -> tuple[np.ndarray, np.ndarray]:
@@ -336,9 +377,10 @@ class Simulation:
             name = self.names.get(other, str(other))
             if other == self.robot:
                 continue
-            if cp[3] == self.tool_link and (name == held or name in self.buttons or name in self._in_zone()):
-                continue  # the suction cup on its object, pressing a button, touching what it is about to hold
-            out.add((f"link_{link}" if link != self.tool_link else "tool", name))
+            just_let_go = self._released is not None and name == self._released[0] and self.time - self._released[1] < RELEASE_CLEAR_S
+            if link in self.tool_links and (name == held or name in self.buttons or name in self._in_zone() or just_let_go):
+                continue  # the tool on its object, pressing a button, touching what it is about to hold or just let go
+            out.add((f"link_{link}" if link not in self.tool_links else "tool", name))
         return sorted(out)
 
     def _in_zone(self) -> set[str]:
@@ -355,8 +397,17 @@ class Simulation:
         return self.scene.objects()[name].zone
 
     def set_tool(self, on: bool) -> None:
-        """Suction on or off; what it holds is the world's part (:meth:`attach`, :meth:`release`)."""
+        """Suction on or off, or a gripper's fingers closing or opening; what it holds is the
+        world's part (:meth:`attach`, :meth:`release`)."""
         self.tool_on = bool(on)
+        self._passive_motors()
+
+    def finger_positions(self) -> np.ndarray:
+        """A gripper's finger joints now (rad or m; empty for another tool)."""
+        if not self.fingers:
+            return np.zeros(0)
+        states = self.p.getJointStates(self.robot, [j for j, _ in self.fingers], physicsClientId=self.cid)
+        return np.array([s[0] for s in states])
 
     def attach(self) -> str | None:
         """Suction on: hold the box or socket in whose zone the tool is. Returns what it holds."""
@@ -399,6 +450,7 @@ class Simulation:
         if not self.hold:
             return None
         name = self.hold.name
+        self._released = (name, self.time)
         if self.hold.constraint is not None:
             self.p.removeConstraint(self.hold.constraint, physicsClientId=self.cid)
         self.hold = None

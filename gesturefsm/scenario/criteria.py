@@ -177,10 +177,11 @@ class _Socket(Kind):
             raise sd.error(f"{sd.what}: {dr!r} is not a drawer of {scene.path}")
         k = sd.number("socket", 0, min=0, max=objs[dr].sockets - 1)
         args = {"drawer": dr, "socket": int(k)}
+        k = scene.scale  # lengths as the file says them, for the scene as fitted to its arm
         if self.limit == "min":
-            args["min"] = sd.number("min", 0.15, min=0.0, max=objs[dr].travel)
+            args["min"] = round(sd.number("min", 0.15, min=0.0, max=objs[dr].travel / k) * k, 4)
         else:
-            args["max"] = sd.number("max", 0.02, min=0.0)
+            args["max"] = round(sd.number("max", 0.02, min=0.0) * k, 4)
         return args
 
 

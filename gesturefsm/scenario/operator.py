@@ -266,21 +266,22 @@ class Operator:
         """Where a ``reach`` step aims the tool (m, base frame): a position, a pose, a box's goal, or
         an object's action point, a little above it."""
         target = step["reach"]
+        s = self.scene.scale  # a scene fitted to a smaller arm: its lengths, and the script's, shrink with it
         if isinstance(target, list):
-            return np.array(target, float)
+            return np.array(target, float) * s
         objs = self.scene.objects()
         if target.startswith("goal:"):
             box = objs[target[5:]]
-            return box.goal.center + np.array([0, 0, box.size[2] / 2 + 0.01])
+            return box.goal.center + np.array([0, 0, box.size[2] / 2 + 0.01 * s])
         if target in self.scene.poses:
             return self.scene.poses[target]
         obj = objs[target]
         if isinstance(obj, Drawer):
             k = int(step.get("socket", 0))
-            return obj.handle_point(k, float(step.get("pull", 0.0))) + np.array([0, 0, 0.008])
+            return obj.handle_point(k, float(step.get("pull", 0.0)) * s) + np.array([0, 0, 0.008 * s])
         if isinstance(obj, Box):
-            return obj.action_point + np.array([0, 0, 0.008])
-        return obj.action_point + np.array([0, 0, float(step.get("above", 0.012))])
+            return obj.action_point + np.array([0, 0, 0.008 * s])
+        return obj.action_point + np.array([0, 0, float(step.get("above", 0.012)) * s])
 
     def _from_above(self, step: dict) -> bool:
         v = step["reach"]
@@ -295,10 +296,11 @@ class Operator:
             return False
         st = self._step_state
         target = self.target_of(step)
-        if self._from_above(step) and np.linalg.norm((target - self.tool)[:2]) > 0.015:
-            target = target + np.array([0, 0, 0.05])  # come from above, as one would over a box
+        s = self.scene.scale
+        if self._from_above(step) and np.linalg.norm((target - self.tool)[:2]) > 0.015 * s:
+            target = target + np.array([0, 0, 0.05 * s])  # come from above, as one would over a box
         err = target - self.tool
-        tol = float(step.get("tolerance", self.tolerance))
+        tol = float(step.get("tolerance", self.tolerance)) * s
         obj = self.scene.objects().get(step["reach"]) if isinstance(step["reach"], str) else None
         if obj is not None and "tolerance" not in step:
             tol = min(tol, 0.4 * obj.zone)  # aim well inside the object's action zone

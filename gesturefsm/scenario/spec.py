@@ -28,6 +28,7 @@ FIELDS = (
     "fail",
     "time_limit",
     "robot",
+    "arm",
 )
 
 
@@ -133,11 +134,28 @@ def _camera_source(od: Doc, base: Path):
     )
 
 
+def scenario_arm(top: Doc, arm: str | None):
+    """The arm a scenario runs: ``arm`` (the caller's, e.g. ``--arm``), else its ``arm:``, else
+    its robot's ``arm:``; None where none says (the scene's robot, else the default arm)."""
+    from gesturefsm.robot.armfile import load_arm
+    from gesturefsm.robot.robotspec import arm_value
+
+    if arm is not None:
+        return load_arm(arm)
+    if top.has("arm"):
+        return load_arm(arm_value(top.get("arm"), top.file, top))
+    robot = top.get("robot")
+    if isinstance(robot, dict) and "arm" in robot:
+        return load_arm(arm_value(robot["arm"], top.file, Doc(robot, top.file, "scenario.robot", top.line_of("robot"))))
+    return None
+
+
 @content_errors(file_arg=1)
-def parse_scenario(data, file: str) -> Scenario:
-    """A :class:`Scenario` from YAML data, its files loaded relative to ``file``; a bad field is a
-    :class:`ConfigError` at its line, several are :class:`~gesturefsm.yamlio.Problems` (each
-    step and criterion is read past a bad one)."""
+def parse_scenario(data, file: str, arm: str | None = None) -> Scenario:
+    """A :class:`Scenario` from YAML data, its files loaded relative to ``file`` and its scene
+    fitted to its arm (``arm``, a shipped name or an arm file, in place of the scenario's); a
+    bad field is a :class:`ConfigError` at its line, several are
+    :class:`~gesturefsm.yamlio.Problems` (each step and criterion is read past a bad one)."""
     base = Path(file).parent
     top = Doc(data, file, "scenario", 1)
     found = Collector()
@@ -145,7 +163,7 @@ def parse_scenario(data, file: str) -> Scenario:
         _check_top(top)
     scene = behaviour = None
     with found.part():
-        scene = load_scene(_path(top, "scene", base, "scene"))
+        scene = load_scene(_path(top, "scene", base, "scene"), scenario_arm(top, arm))
     with found.part():
         behaviour_path = _path(top, "behaviour", base, "behaviour")
         if scene is not None:  # a behaviour's names resolve against the scenario's scene
@@ -263,9 +281,10 @@ def _parse_rest(
 
 
 @content_errors()
-def load_scenario(path: str | Path) -> Scenario:
-    """The scenario in a YAML file; a missing or bad file is a :class:`ConfigError`."""
+def load_scenario(path: str | Path, arm: str | None = None) -> Scenario:
+    """The scenario in a YAML file, run by ``arm`` (a shipped name or an arm file; None: the
+    scenario's own); a missing or bad file is a :class:`ConfigError`."""
     path = Path(path)
     if not path.exists():
         raise ConfigError("no such scenario file", str(path))
-    return parse_scenario(load_yaml(path), str(path))
+    return parse_scenario(load_yaml(path), str(path), arm)

@@ -82,11 +82,11 @@ def asked_for(script: list[dict]) -> dict[str, int]:
 
 
 def _one(args: tuple) -> dict:
-    path, seed, skill, hands, model, snapshots, gestures, rerun = (tuple(args) + (None,) * 5)[:8]
+    path, seed, skill, hands, model, snapshots, gestures, rerun, arm = (tuple(args) + (None,) * 6)[:9]
     from gesturefsm.scenario.runner import run
     from gesturefsm.scenario.spec import load_scenario
 
-    sc = load_scenario(path)
+    sc = load_scenario(path, arm)
     if hands is not None:  # this row's person: their recorded poses
         sc.operator = {**sc.operator, **hands}
     if model is not None:
@@ -181,6 +181,7 @@ def run_study(
     snapshots: str | None = None,
     gestures: str | dict[str, str] | None = None,
     rerun: str | None = None,
+    arm: str | None = None,
 ) -> dict:
     """Run ``operators`` seeded operators of ``path``; with ``hands`` (a folder of recorded hands,
     read through the label map ``hands_labels``), that many for every person in it (or in
@@ -189,14 +190,15 @@ def run_study(
     ``progress(done, total)`` is called as runs finish. ``snapshots``: a folder where each run
     leaves a picture of its scene at the end (``<person>-<seed>-pass|fail.png``); ``rerun``: a folder
     where each run leaves its Rerun recording (``<person>-<seed>-pass|fail.rrd``). ``gestures``: a
-    gesture file in place of the behaviour's, or one per person (e.g. calibrated to them)."""
+    gesture file in place of the behaviour's, or one per person (e.g. calibrated to them). ``arm``:
+    a shipped arm's name or an arm file, in place of the scenario's."""
     from gesturefsm.scenario.spec import load_scenario
 
     people = [None]
     if hands is None and (hands_users or models or hands_labels):
         given = "hands_users" if hands_users else "models" if models else "hands_labels"
         raise OptionError(given, "needs hands (a folder of recorded hands)")
-    op = load_scenario(path).operator
+    op = load_scenario(path, arm).operator  # a bad file or arm fails here, before any worker starts
     if hands is None:
         if op.get("hands"):
             hands, hands_labels = op["hands"], op.get("hands_labels")
@@ -228,7 +230,7 @@ def run_study(
         g = gestures.get(user) if isinstance(gestures, dict) else gestures
         if isinstance(gestures, dict) and g is None:
             raise ConfigError(f"no gesture file for {user} (given for {', '.join(gestures)})", "gestures")
-        jobs += [(str(path), seed0 + i, skills[i % len(skills)], cfg, m, snapshots, g, rerun) for i in range(operators)]
+        jobs += [(str(path), seed0 + i, skills[i % len(skills)], cfg, m, snapshots, g, rerun, arm) for i in range(operators)]
     operators = len(jobs)
     rows: list[dict] = []
     if progress is not None:
