@@ -46,6 +46,11 @@ def check_file_warned(path: str | Path) -> tuple[str, list[str]]:
 
         parse_mapping(data["mapping"], str(path), 1)
         return "mapping", []
+    if {"urdf", "end_effector"} & keys:  # arms/*.yaml: an arm from its URDF
+        from gesturefsm.robot.armfile import parse_arm
+
+        parse_arm(data, str(path))
+        return "arm", []
     if {"endpoint", "topics", "joints"} & keys:  # robots/*.yaml: how to reach a ROS 2 arm
         from gesturefsm.robot.ros2.config import parse_config
 
@@ -66,7 +71,8 @@ def check_file_warned(path: str | Path) -> tuple[str, list[str]]:
     raise ConfigError(
         "not a file gesturefsm knows: a gesture file has static:, dynamic: or values:; a scene table:, "
         "boxes:, drawers: or buttons:; a behaviour states:; a scenario operator: and criteria:; "
-        "a mapping block mapping:; a ROS 2 robot endpoint:, topics: or joints:; a label map label: gesture",
+        "a mapping block mapping:; an arm urdf: and end_effector:; a ROS 2 robot endpoint:, topics: or joints:; "
+        "a label map label: gesture",
         str(path),
         1,
     )

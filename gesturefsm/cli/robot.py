@@ -5,16 +5,20 @@ from __future__ import annotations
 import sys
 
 
-from gesturefsm.errors import ConfigError
-from gesturefsm.cli.common import EXIT_FAILED, EXIT_OK, emit, count, command
+from gesturefsm.errors import ConfigError, OptionError
+from gesturefsm.cli.common import EXIT_FAILED, EXIT_OK, add_arm_arg, arm_option, emit, count, command
 
 
 def cmd_ik(args) -> int:
-    """Solve one IK goal for the iiwa's tool in its base frame."""
+    """Solve one IK goal for an arm's tool (the iiwa's by default) in its base frame."""
+    from gesturefsm.robot.armfile import load_arm
     from gesturefsm.robot.ik import IKSolver
 
+    solver = IKSolver(load_arm(arm_option(args)))
+    if args.q0 is not None and len(args.q0) != solver.dof:
+        raise OptionError("q0", f"{len(args.q0)} joints given, the arm {solver.arm.name} has {solver.dof}")
     try:
-        res = IKSolver().solve(args.pos, args.quat, seed_q=args.q0)
+        res = solver.solve(args.pos, args.quat, seed_q=args.q0)
     except ValueError as e:
         raise ConfigError(str(e), "--pos") from None
     d = res.as_dict()
@@ -25,6 +29,42 @@ def cmd_ik(args) -> int:
     )
     emit(args, human, d)
     return EXIT_OK if res.converged else EXIT_FAILED
+
+
+def cmd_arms(args) -> int:
+    """List the shipped arms: name, joints, tool, reach and where the URDF comes from; an arm whose
+    extra is not installed is marked with the extra that adds it."""
+    from gesturefsm.robot.armfile import load_arm, shipped_arms
+    from gesturefsm.robot.armfit import arm_reach
+
+    rows, lines = [], []
+    for name in shipped_arms().names():
+        shipped = shipped_arms().get(name)
+        row = {"name": name, "file": str(shipped.path), "description": shipped.description, "extra": shipped.extra}
+        if shipped.available:
+            arm = load_arm(name)
+            row |= {
+                "available": True,
+                "joints": list(arm.joint_names),
+                "tool": arm.tool,
+                "reach_m": arm_reach(arm),
+                "urdf": str(arm.urdf_path),
+                "source": arm.source,
+            }
+            lines.append(
+                f"{name:8s} {arm.dof} joints  {arm.tool:8s} reach {row['reach_m']:.2f} m  {arm.source}  {shipped.description}"
+            )
+        else:
+            row |= {"available": False}
+            lines.append(
+                f"{name:8s} (needs the {shipped.extra} extra: pip install 'gesturefsm[{shipped.extra}]')  {shipped.description}"
+            )
+        rows.append(row)
+    lines.append(
+        "(drive one: gesturefsm run pick_place --arm NAME; one's own: an arm file, docs/reference/arm-file.md)"
+    )
+    emit(args, "\n".join(lines), {"arms": rows})
+    return EXIT_OK
 
 
 def cmd_bench(args) -> int:
@@ -94,20 +134,33 @@ def register(sub) -> None:
     k = command(
         sub,
         "ik",
-        "solve IK for a tool pose in the iiwa's base frame",
-        "Solve inverse kinematics for a tool position (and orientation) in the iiwa's base frame, metres "
-        "and an xyzw quaternion; prints the joint angles and the pose error.",
+        "solve IK for a tool pose in an arm's base frame",
+        "Solve inverse kinematics for a tool position (and orientation) in an arm's base frame (the iiwa's "
+        "unless --arm names another), metres and an xyzw quaternion; prints the joint angles and the pose error.",
         [
             "gesturefsm ik --pos 0.5 0 0.1 --quat 1 0 0 0 --json",
             "gesturefsm ik --pos 0.4 0.2 0.3 --q0 0 0.5 0 -1.2 0 1 0",
+            "gesturefsm ik --arm so101 --pos 0.25 0 0.05 --quat 1 0 0 0",
         ],
     )
     k.add_argument("--pos", type=float, nargs=3, required=True, metavar=("X", "Y", "Z"))
     k.add_argument(
         "--quat", type=float, nargs=4, metavar=("X", "Y", "Z", "W"), help="orientation (xyzw); free if absent"
     )
-    k.add_argument("--q0", type=float, nargs=7, metavar="Q", help="warm-start joint angles (rad), 7 of them")
+    k.add_argument("--q0", type=float, nargs="+", metavar="Q", help="warm-start joint angles (rad), one a joint")
+    add_arm_arg(k)
     k.set_defaults(func=cmd_ik)
+
+    a = command(
+        sub,
+        "arms",
+        "list the shipped arms",
+        "List the shipped arms: each one's name, joints, tool, reach and where its URDF comes from. Arms "
+        "from an extra that is not installed are marked with the extra. --arm NAME takes one; --arm FILE an "
+        "arm file of one's own.",
+        ["gesturefsm arms", "gesturefsm arms --json"],
+    )
+    a.set_defaults(func=cmd_arms)
 
     b = command(
         sub,

@@ -7,7 +7,17 @@ import sys
 
 
 from gesturefsm.errors import ConfigError
-from gesturefsm.cli.common import EXIT_FAILED, EXIT_OK, add_arm_arg, arm_option, emit, count, command, observer_specs, rate
+from gesturefsm.cli.common import (
+    EXIT_FAILED,
+    EXIT_OK,
+    add_arm_arg,
+    arm_option,
+    emit,
+    count,
+    command,
+    observer_specs,
+    rate,
+)
 
 
 def cmd_run(args) -> int:

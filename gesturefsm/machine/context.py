@@ -177,6 +177,8 @@ def click(ctx: Context) -> None:
     top = obj.action_point
     ctx.motion.press = [top - np.array([0, 0, obj.travel * 1.4]), top + np.array([0, 0, 0.03])]
     ctx.motion.press_button = name
+    if ctx.arm.model.tool == "gripper" and ctx.world.hold is None:
+        ctx.arm.set_tool(True)  # a gripper presses with its fingers closed: open, the cap fits between them
     ctx.note("robot", f"clicking {name}")
 
 

@@ -369,6 +369,8 @@ class Engine:
             m.press.pop(0)
             if not m.press:
                 m.reanchor()
+                if self.arm.model.tool == "gripper" and self.world.hold is None:
+                    self.arm.set_tool(False)  # the fingers closed to press open again
         return goal
 
     def _step_goal(self, dt: float) -> np.ndarray | None:

@@ -200,7 +200,13 @@ def _fingers(d: Doc, urdf: Urdf, chain_joints: list, tip: str) -> tuple[Finger, 
             f = fd.sub(name, f"fingers.{name}")
             f.check_keys(["open", "closed"])
             lo, hi = j.lower if j.lower is not None else -math.pi, j.upper if j.upper is not None else math.pi
-            out.append(Finger(name, f.number("open", required=True, min=lo, max=hi), f.number("closed", required=True, min=lo, max=hi)))
+            out.append(
+                Finger(
+                    name,
+                    f.number("open", required=True, min=lo, max=hi),
+                    f.number("closed", required=True, min=lo, max=hi),
+                )
+            )
         return tuple(out)
     found = []
     for j in urdf.joints.values():
@@ -244,11 +250,11 @@ def parse_arm(data, file: str) -> ArmModel:
             f"end_effector: no link {tip!r} in {path.name}{did_you_mean(tip, urdf.links)} (links: {', '.join(urdf.links)})",
             "end_effector",
         )
-    urdf.root  # one root, or an error naming them
+    root = urdf.root  # one root, or an error naming them
     chain = urdf.chain(tip)
     movable = [j for j in chain if j.movable]
     if not movable:
-        raise d.error(f"end_effector: no movable joint between the root {urdf.root!r} and {tip!r}", "end_effector")
+        raise d.error(f"end_effector: no movable joint between the root {root!r} and {tip!r}", "end_effector")
     for j in movable:
         if j.type == "prismatic":
             raise ConfigError(
@@ -279,7 +285,9 @@ def parse_arm(data, file: str) -> ArmModel:
             or len(h) != n
             or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in h)
         ):
-            raise d.error(f"home must be a list of {n} numbers (one a joint: {', '.join(j.name for j in movable)})", "home")
+            raise d.error(
+                f"home must be a list of {n} numbers (one a joint: {', '.join(j.name for j in movable)})", "home"
+            )
         home = np.array(h, float)
         bad = np.flatnonzero((home < limits.lower) | (home > limits.upper) | ~np.isfinite(home))
         if len(bad):
@@ -294,11 +302,17 @@ def parse_arm(data, file: str) -> ArmModel:
         bd.check_keys(["xyz", "rpy"])
         for key in ("xyz", "rpy"):
             v = bd.get(key, [0, 0, 0])
-            if not isinstance(v, list) or len(v) != 3 or not all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in v):
+            if (
+                not isinstance(v, list)
+                or len(v) != 3
+                or not all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in v)
+            ):
                 raise bd.error(f"base.{key} must be 3 numbers, got {short(v)}", key)
             arr = np.array(v, float)
             if not np.isfinite(arr).all() or (key == "xyz" and np.abs(arr).max() > 2.0):
-                raise bd.error(f"base.{key} must be finite{' and within 2 m' if key == 'xyz' else ''}, got {short(v)}", key)
+                raise bd.error(
+                    f"base.{key} must be finite{' and within 2 m' if key == 'xyz' else ''}, got {short(v)}", key
+                )
             base_xyz, base_rpy = (arr, base_rpy) if key == "xyz" else (base_xyz, arr)
     fingers = _fingers(d, urdf, chain, tip) if tool == "gripper" else ()
     missing = missing_meshes(urdf, packages)

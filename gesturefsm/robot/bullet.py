@@ -62,3 +62,18 @@ def connect(gui: bool = False):
 
         cid = p.connect(p.GUI if gui else p.DIRECT)
     return p, cid
+
+
+def load_urdf(p, path: str, cid: int, **kw) -> int:
+    """``p.loadURDF`` with pybullet's importer warnings (a URDF's odd inertia, a missing
+    ``<inertial>``) kept off stdout and stderr: they are not ours to print, and would break
+    ``--json``'s one object on stdout."""
+    with _quiet_c_output():
+        return p.loadURDF(path, physicsClientId=cid, **kw)
+
+
+def body_indices(p, body: int, cid: int) -> tuple[dict[str, int], dict[str, int]]:
+    """A loaded URDF's joint indices by joint name and by child link name (a link's index is its
+    joint's): pybullet numbers them in its own order, so code finds them by name."""
+    info = [p.getJointInfo(body, k, physicsClientId=cid) for k in range(p.getNumJoints(body, physicsClientId=cid))]
+    return {i[1].decode(): i[0] for i in info}, {i[12].decode(): i[0] for i in info}

@@ -418,9 +418,9 @@ class IKSolver:
             raise ValueError(f"IK goal quaternion must be 4 finite numbers (xyzw), got {quat_xyzw!r}")
         return pos, quat_xyzw_to_matrix(quat_xyzw)
 
-    @staticmethod
-    def _result(s: _Seeds, t0: float, restarts: int) -> IKResult:
-        manip = float(np.sqrt(max(np.linalg.det(s.J[0] @ s.J[0].T), 0.0)))
+    def _result(self, s: _Seeds, t0: float, restarts: int) -> IKResult:
+        J = s.J[0][:3] if self.weighted else s.J[0]  # under six joints: the position task's (the full J is singular)
+        manip = float(np.sqrt(max(np.linalg.det(J @ J.T), 0.0)))
         return IKResult(
             s.q[0],
             bool(s.ok[0]),

@@ -9,7 +9,8 @@ import numpy as np
 
 from gesturefsm.robot.ik import IKSolver, matrix_to_quat_xyzw, quat_xyzw_to_matrix, rotation_error
 from gesturefsm.robot.mapping import DEFAULT_WORKSPACES
-from gesturefsm.robot.model import HOME_Q, urdf_file_with_tool
+from gesturefsm.robot.armfit import arm_home
+from gesturefsm.robot.model import default_arm
 
 
 def reachable_goals(ik: IKSolver, n: int, seed: int = 0) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
@@ -18,7 +19,7 @@ def reachable_goals(ik: IKSolver, n: int, seed: int = 0) -> list[tuple[np.ndarra
     boxes = list(DEFAULT_WORKSPACES.values())
     out = []
     while len(out) < n:
-        q = rng.uniform(ik.limits.lower * 0.95, ik.limits.upper * 0.95, (256, 7))
+        q = rng.uniform(ik.limits.lower * 0.95, ik.limits.upper * 0.95, (256, ik.dof))
         T = ik.fk(q)
         for k in range(len(q)):
             p = T[k, :3, 3]
@@ -51,9 +52,9 @@ def bench_ik(n: int = 300, seed: int = 0, warm_noise_rad: float = 0.02) -> dict:
     goals = reachable_goals(ik, n, seed)
     warm, cold = [], []
     for q, p, quat in goals:
-        r = ik.solve(p, quat, seed_q=q + rng.normal(0, warm_noise_rad, 7))  # tracking: the last solution
+        r = ik.solve(p, quat, seed_q=q + rng.normal(0, warm_noise_rad, ik.dof))  # tracking: the last solution
         warm.append((r.ms, r.converged, r.pos_err_m, r.rot_err_rad))
-        r = ik.solve(p, quat, seed_q=HOME_Q)
+        r = ik.solve(p, quat, seed_q=arm_home(ik.arm))
         cold.append((r.ms, r.converged, r.pos_err_m, r.rot_err_rad))
     return {
         "warm": _summary(warm),
@@ -86,28 +87,37 @@ def _pybullet(ik: IKSolver, goals) -> dict:
 
     p, cid = connect()
     try:
-        robot = p.loadURDF(urdf_file_with_tool(), useFixedBase=True, physicsClientId=cid)
+        from gesturefsm.robot.bullet import body_indices
+        from gesturefsm.robot.model import TOOL_LINK
+
+        arm = ik.arm
+        from gesturefsm.robot.bullet import load_urdf
+
+        robot = load_urdf(p, arm.urdf_file(), cid, useFixedBase=True)
+        by_joint, by_link = body_indices(p, robot, cid)
+        joints, tool = [by_joint[n] for n in arm.joint_names], by_link[TOOL_LINK]
+        home = arm.home if arm.home is not None else np.zeros(ik.dof)
         lo, hi = ik.limits.lower.tolist(), ik.limits.upper.tolist()
         rows = []
         for q, pos, quat in goals:
-            for j, v in enumerate(HOME_Q):
+            for j, v in zip(joints, home):
                 p.resetJointState(robot, j, float(v), physicsClientId=cid)
             t0 = time.perf_counter()
             sol = p.calculateInverseKinematics(
                 robot,
-                7,
+                tool,
                 pos.tolist(),
                 quat.tolist(),
                 lowerLimits=lo,
                 upperLimits=hi,
                 jointRanges=[h - l for l, h in zip(lo, hi)],
-                restPoses=HOME_Q.tolist(),
+                restPoses=home.tolist(),
                 maxNumIterations=100,
                 residualThreshold=1e-5,
                 physicsClientId=cid,
             )
             ms = (time.perf_counter() - t0) * 1e3
-            T = ik.fk(np.array(sol[:7]))
+            T = ik.fk(np.array(sol[: ik.dof]))
             pe = float(np.linalg.norm(T[:3, 3] - pos))
             re_ = float(np.linalg.norm(rotation_error(quat_xyzw_to_matrix(quat), T[None, :3, :3])[0]))
             rows.append((ms, pe < 1e-3 and re_ < np.radians(1), pe, re_))
@@ -124,7 +134,7 @@ def plane_test(z: float = 0.1, step: float = 0.1, quat=(1.0, 0.0, 0.0, 0.0)) -> 
     xs = np.round(np.arange(0.2, 0.9 + 1e-9, step), 3)
     ys = np.round(np.arange(-0.6, 0.6 + 1e-9, step), 3)
     err = np.zeros((len(ys), len(xs)))
-    seed = HOME_Q
+    seed = arm_home(default_arm())
     for i, y in enumerate(ys):
         for j, x in enumerate(xs):
             r = ik.solve(np.array([x, y, z]), np.array(quat), seed_q=seed)

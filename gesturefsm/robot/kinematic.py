@@ -38,7 +38,10 @@ class KinematicArm:
     stale = False  # its state is never old
 
     def __init__(
-        self, model: ArmModel | None = None, home_q: np.ndarray | None = None, max_joint_speed: float = JOINT_SPEED.default
+        self,
+        model: ArmModel | None = None,
+        home_q: np.ndarray | None = None,
+        max_joint_speed: float = JOINT_SPEED.default,
     ):
         from gesturefsm.robot.armfit import arm_home
 

@@ -27,7 +27,7 @@ class SceneState:
     """What the picture needs of the scene at one instant (pybullet's xyzw quaternions)."""
 
     t: float
-    q: np.ndarray  # the arm's joint angles (rad)
+    q: np.ndarray  # the arm's joints (rad), then a gripper's fingers
     poses: dict[str, tuple] = field(default_factory=dict)  # object -> (xyz, xyzw)
     joints: dict[str, list] = field(default_factory=dict)  # object -> its joints' positions
 
@@ -45,7 +45,8 @@ def read_state(sim, t: float) -> SceneState:
     """The state of ``sim`` (a :class:`~gesturefsm.robot.sim.Simulation`) now; pybullet getters
     only, on the thread that owns its client."""
     p, c = sim.p, sim.cid
-    q = np.array([s[0] for s in p.getJointStates(sim.robot, list(range(7)), physicsClientId=c)])
+    arm_joints = sim.joints + [j for j, _ in sim.fingers]
+    q = np.array([s[0] for s in p.getJointStates(sim.robot, arm_joints, physicsClientId=c)])
     poses, joints = {}, {}
     for name, body in sim.bodies.items():
         poses[name] = p.getBasePositionAndOrientation(body, physicsClientId=c)
@@ -58,7 +59,7 @@ def read_state(sim, t: float) -> SceneState:
 def apply_state(sim, state: SceneState) -> None:
     """Pose the mirror ``sim`` as ``state`` says (no physics step: a picture, not a simulation)."""
     p, c = sim.p, sim.cid
-    for j, a in enumerate(state.q):
+    for j, a in zip(sim.joints + [j for j, _ in sim.fingers], state.q):
         p.resetJointState(sim.robot, j, float(a), physicsClientId=c)
     for name, (xyz, quat) in state.poses.items():
         body = sim.bodies.get(name)
@@ -97,7 +98,13 @@ class SceneRenderer:
         here = str(Path(__file__).resolve().parents[2])  # this copy of gesturefsm, whatever the path says
         env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [here, os.environ.get("PYTHONPATH")]))}
         return subprocess.Popen(
-            [sys.executable, "-m", "gesturefsm.robot.mirror_process", str(self.sim.scene.path)],
+            [
+                sys.executable,
+                "-m",
+                "gesturefsm.robot.mirror_process",
+                str(self.sim.scene.path),
+                self.sim.model.file or "",
+            ],
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             stderr=subprocess.DEVNULL,

@@ -11,8 +11,9 @@ import numpy as np
 from gesturefsm.robot.mirror import SUPERSAMPLE, VIEW, SceneState, apply_state, downsample
 
 
-def serve(scene_path: str) -> None:
-    """The renderer process (``python -m gesturefsm.robot.mirror_process SCENE``): a mirror of the scene;
+def serve(scene_path: str, arm_file: str = "") -> None:
+    """The renderer process (``python -m gesturefsm.robot.mirror_process SCENE [ARM_FILE]``): a
+    mirror of the scene fitted to the arm (the default arm without one);
     for each request on stdin (the latest, when several wait) the picture of the state it
     carries, sized as it asks, on stdout as a JSON header line and the raw RGB bytes."""
     import os
@@ -26,7 +27,9 @@ def serve(scene_path: str) -> None:
     from gesturefsm.robot.scene import load_scene
     from gesturefsm.robot.sim import Simulation
 
-    sim = Simulation(load_scene(scene_path))
+    from gesturefsm.robot.armfile import load_arm
+
+    sim = Simulation(load_scene(scene_path, load_arm(arm_file) if arm_file else None))
     inp = sys.stdin.buffer
     try:
         while True:
@@ -60,4 +63,4 @@ def serve(scene_path: str) -> None:
 if __name__ == "__main__":
     import sys
 
-    serve(sys.argv[1])
+    serve(sys.argv[1], sys.argv[2] if len(sys.argv) > 2 else "")

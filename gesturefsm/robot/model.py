@@ -170,7 +170,9 @@ class ArmModel:
         for name, kind, parent, child, o, r, axis, lim in joints:
             body = f'<parent link="{parent}"/><child link="{child}"/><origin xyz="{f(o)}" rpy="{f(r)}"/>'
             if kind != "fixed":
-                body += f'<axis xyz="{f(axis)}"/><limit lower="{lim[0]:.9g}" upper="{lim[1]:.9g}" effort="1" velocity="1"/>'
+                body += (
+                    f'<axis xyz="{f(axis)}"/><limit lower="{lim[0]:.9g}" upper="{lim[1]:.9g}" effort="1" velocity="1"/>'
+                )
             out.append(f'<joint name="{name}" type="{kind}">{body}</joint>')
         out.append("</robot>")
         return "\n".join(out)

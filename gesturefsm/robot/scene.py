@@ -267,7 +267,9 @@ def scaled(scene: Scene, k: float) -> Scene:
     return replace(
         scene,
         table=reg(scene.table),
-        boxes=[replace(b, size=b.size * k, position=b.position * k, zone=b.zone * k, goal=reg(b.goal)) for b in scene.boxes],
+        boxes=[
+            replace(b, size=b.size * k, position=b.position * k, zone=b.zone * k, goal=reg(b.goal)) for b in scene.boxes
+        ],
         drawers=[
             replace(d, position=d.position * k, size=d.size * k, travel=d.travel * k, zone=d.zone * k)
             for d in scene.drawers

@@ -142,16 +142,15 @@ class Simulation:
         )
         self.table = p.createMultiBody(0, col, vis, t.center.tolist(), physicsClientId=self.cid)
         self.model = arm or getattr(scene, "arm", None) or default_arm()
-        self.robot = p.loadURDF(
-            self.model.urdf_file(),
-            useFixedBase=True,
-            physicsClientId=self.cid,
-            flags=p.URDF_USE_INERTIA_FROM_FILE,
+        from gesturefsm.robot.bullet import load_urdf
+
+        self.robot = load_urdf(
+            p, self.model.urdf_file(), self.cid, useFixedBase=True, flags=p.URDF_USE_INERTIA_FROM_FILE
         )
         # pybullet numbers joints in its own order: find ours by name (a link's index is its joint's)
-        info = [p.getJointInfo(self.robot, k, physicsClientId=self.cid) for k in range(p.getNumJoints(self.robot, physicsClientId=self.cid))]
-        by_joint = {i[1].decode(): i[0] for i in info}
-        by_link = {i[12].decode(): i[0] for i in info}
+        from gesturefsm.robot.bullet import body_indices
+
+        by_joint, by_link = body_indices(p, self.robot, self.cid)
         self.joints = [by_joint[name] for name in self.model.joint_names]
         self.dof = len(self.joints)
         self.tool_link = by_link[TOOL_LINK]
@@ -377,8 +376,14 @@ class Simulation:
             name = self.names.get(other, str(other))
             if other == self.robot:
                 continue
-            just_let_go = self._released is not None and name == self._released[0] and self.time - self._released[1] < RELEASE_CLEAR_S
-            if link in self.tool_links and (name == held or name in self.buttons or name in self._in_zone() or just_let_go):
+            just_let_go = (
+                self._released is not None
+                and name == self._released[0]
+                and self.time - self._released[1] < RELEASE_CLEAR_S
+            )
+            if link in self.tool_links and (
+                name == held or name in self.buttons or name in self._in_zone() or just_let_go
+            ):
                 continue  # the tool on its object, pressing a button, touching what it is about to hold or just let go
             out.add((f"link_{link}" if link not in self.tool_links else "tool", name))
         return sorted(out)

@@ -265,7 +265,9 @@ def read_urdf(path: str | Path) -> Urdf:
     seen: dict[str, str] = {}
     for j in joints.values():
         if j.child in seen:
-            raise ConfigError(f"link {j.child!r} is the child of two joints ({seen[j.child]!r}, {j.name!r})", file, j.line)
+            raise ConfigError(
+                f"link {j.child!r} is the child of two joints ({seen[j.child]!r}, {j.name!r})", file, j.line
+            )
         seen[j.child] = j.name
     return Urdf(path, top.attrib.get("name", path.stem), links, joints, meshes, data.decode("utf-8", "replace"))
 

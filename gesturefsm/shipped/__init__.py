@@ -1,5 +1,5 @@
-"""The files gesturefsm ships: gestures/, behaviours/, scenes/, examples/ (scenarios, label maps)
-and robots/, found through :mod:`importlib.resources`, so an installed wheel reads them from any
+"""The files gesturefsm ships: gestures/, behaviours/, scenes/, examples/ (scenarios, label maps),
+robots/ and arms/, found through :mod:`importlib.resources`, so an installed wheel reads them from any
 directory.
 
 They live here, inside the package, in the same layout as in a clone (where the repository root
@@ -17,7 +17,7 @@ from pathlib import Path
 from gesturefsm.errors import ConfigError, GesturefsmError
 from gesturefsm.registry import did_you_mean
 
-FOLDERS = ("gestures", "behaviours", "scenes", "examples", "robots")
+FOLDERS = ("gestures", "behaviours", "scenes", "examples", "robots", "arms")
 # models/ is not linked from a clone's root: there it is where one's own models are trained
 LAYOUT = (*FOLDERS, "models")
 
@@ -29,6 +29,7 @@ KINDS = {
     "gestures": "gestures",
     "scenario": "examples",
     "model": "models",
+    "arm": "arms",
 }
 
 
