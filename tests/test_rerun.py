@@ -67,7 +67,7 @@ def test_the_recording_holds_the_arm_moving_with_its_meshes(pick_place):
         assert sum(n for n, _ in rows) > 1000
         assert all("Transform3D:child_frame" in c and "Transform3D:quaternion" in c for _, c in rows)
     meshes = [e for e, rows in found.items() if e.startswith("/lbr_iiwa/visual_geometries/")]
-    assert len({e.split("/")[3] for e in meshes}) == 8  # links 0-7
+    assert len({e.split("/")[3] for e in meshes}) == 9  # links 0-7 and the suction cup
     assert any("Asset3D:blob" in c for e in meshes for _, c in found[e])
 
 

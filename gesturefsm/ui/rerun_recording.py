@@ -471,15 +471,15 @@ class RerunRecorder:
         where the hands are drawn."""
         from rerun.urdf import UrdfTree
 
-        from gesturefsm.robot.model import base_urdf_path
-
         rr, rec, scene = self.rr, self.rec, engine.scene
-        urdf = base_urdf_path()
+        model = engine.arm.model
+        urdf = model.urdf_file()  # the arm as simulated: its meshes found, its mount and tool added
         rec.log_file_from_path(urdf, static=True)
         tree = UrdfTree.from_file_path(urdf)
         # the URDF's root link is the robot's base frame, which is the world here
         rec.log("robot/base", rr.Transform3D(parent_frame="tf#/", child_frame=tree.root_link().name), static=True)
-        self._joints = [j for j in tree.joints() if j.joint_type in ("revolute", "continuous", "prismatic")][:7]
+        by_name = {j.name: j for j in tree.joints()}
+        self._joints = [by_name[name] for name in model.joint_names]
         tb = scene.table
         rec.log(
             "scene/table",
