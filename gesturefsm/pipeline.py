@@ -149,9 +149,14 @@ def build(spec: PipelineSpec) -> Pipeline:
     return pipe
 
 
+def _arm_name(spec: PipelineSpec) -> str | None:
+    """The arm ``spec`` names: its own, else its robot's; None: the scenario's or the scene's."""
+    return spec.arm or (spec.robot.arm if spec.robot is not None else None)
+
+
 def _arm(spec: PipelineSpec):
-    """The arm ``spec`` names (its own, else its robot's), or None: the scene's."""
-    name = spec.arm or (spec.robot.arm if spec.robot is not None else None)
+    """The arm ``spec`` names, loaded, or None: the scene's."""
+    name = _arm_name(spec)
     if name is None:
         return None
     from gesturefsm.robot.armfile import load_arm
@@ -163,7 +168,7 @@ def _scenario(spec: PipelineSpec):
     if isinstance(spec.scenario, (str, Path)):
         from gesturefsm.scenario.spec import load_scenario
 
-        spec.scenario = load_scenario(spec.scenario, spec.arm or (spec.robot.arm if spec.robot is not None else None))
+        spec.scenario = load_scenario(spec.scenario, _arm_name(spec))
     return spec.scenario
 
 

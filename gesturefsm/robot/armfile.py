@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from gesturefsm.errors import ConfigError, content_errors
-from gesturefsm.registry import Registry
+from gesturefsm.registry import Registry, did_you_mean
 from gesturefsm.robot.model import TOOL_AXES, TOOLS, ArmModel, Finger, JointLimits, ACCELERATION
 from gesturefsm.robot.urdf import Urdf, missing_meshes, read_urdf
 from gesturefsm.safety_limits import JOINT_SPEED
@@ -90,21 +90,25 @@ URDF_SOURCES = {
 
 @dataclass(frozen=True)
 class ShippedArm:
-    """A shipped arm: its arm file and the extra its URDF needs (None: the core install)."""
+    """A shipped arm: its arm file and the data package its URDF is in (None: a file of its own)."""
 
     name: str
     path: Path
-    extra: str | None
+    source: str | None
     description: str
+
+    @property
+    def extra(self) -> str | None:
+        """The extra that installs its URDF (None: the core install has it)."""
+        return URDF_SOURCES[self.source].extra if self.source else None
 
     @property
     def available(self) -> bool:
         """True when its URDF's package is installed."""
-        prefix = _prefix(str(load_yaml(self.path).get("urdf", "")))
-        if prefix is None:
+        if self.source is None:
             return True
         try:
-            return URDF_SOURCES[prefix].locate().is_dir()
+            return URDF_SOURCES[self.source].locate().is_dir()
         except ModuleNotFoundError:
             return False
 
@@ -126,9 +130,9 @@ def _shipped() -> Registry[ShippedArm]:
     reg: Registry[ShippedArm] = Registry("arm")
     for path in sorted((shipped.folder() / "arms").glob("*.yaml")):
         data = load_yaml(path)
-        prefix = _prefix(str(data.get("urdf", "")))
-        extra = URDF_SOURCES[prefix].extra if prefix else None
-        reg.register(path.stem, ShippedArm(path.stem, path, extra, str(data.get("description", ""))))
+        reg.register(
+            path.stem, ShippedArm(path.stem, path, _prefix(str(data.get("urdf", ""))), str(data.get("description", "")))
+        )
     return reg
 
 
@@ -171,7 +175,7 @@ def urdf_of(d: Doc) -> tuple[Path, str]:
                 f"urdf: {value!r} is in {src.what}, which is not installed: pip install 'gesturefsm[{src.extra}]'",
                 "urdf",
             ) from None
-        path, where = root / value.partition(":")[2], src.what.split(" ")[0]
+        path, where = root / value.partition(":")[2], prefix
     else:
         path = Path(value) if Path(value).is_absolute() else Path(d.file).parent / value
         where = str(path)
@@ -191,8 +195,6 @@ def _fingers(d: Doc, urdf: Urdf, chain_joints: list, tip: str) -> tuple[Finger, 
         out = []
         for name in fd.keys():
             if name not in urdf.joints:
-                from gesturefsm.registry import did_you_mean
-
                 raise fd.error(f"fingers: no joint {name!r} in the URDF{did_you_mean(name, urdf.joints)}", name)
             j = urdf.joints[name]
             if not j.movable or name in on_chain:
@@ -244,8 +246,6 @@ def parse_arm(data, file: str) -> ArmModel:
             packages[name] = folder
     tip = d.string("end_effector", required=True)
     if tip not in urdf.links:
-        from gesturefsm.registry import did_you_mean
-
         raise d.error(
             f"end_effector: no link {tip!r} in {path.name}{did_you_mean(tip, urdf.links)} (links: {', '.join(urdf.links)})",
             "end_effector",
@@ -296,11 +296,11 @@ def parse_arm(data, file: str) -> ArmModel:
                 f"home: joint {movable[k].name!r} at {home[k]:g} is outside its limits [{limits.lower[k]:g}, {limits.upper[k]:g}]",
                 "home",
             )
-    base_xyz, base_rpy = np.zeros(3), np.zeros(3)
+    base = {"xyz": np.zeros(3), "rpy": np.zeros(3)}
     if d.has("base"):
         bd = d.sub("base")
-        bd.check_keys(["xyz", "rpy"])
-        for key in ("xyz", "rpy"):
+        bd.check_keys(list(base))
+        for key in base:
             v = bd.get(key, [0, 0, 0])
             if (
                 not isinstance(v, list)
@@ -313,7 +313,7 @@ def parse_arm(data, file: str) -> ArmModel:
                 raise bd.error(
                     f"base.{key} must be finite{' and within 2 m' if key == 'xyz' else ''}, got {short(v)}", key
                 )
-            base_xyz, base_rpy = (arr, base_rpy) if key == "xyz" else (base_xyz, arr)
+            base[key] = arr
     fingers = _fingers(d, urdf, chain, tip) if tool == "gripper" else ()
     missing = missing_meshes(urdf, packages)
     if missing:
@@ -336,8 +336,8 @@ def parse_arm(data, file: str) -> ArmModel:
         limits=limits,
         fingers=fingers,
         home=home,
-        base_xyz=base_xyz,
-        base_rpy=base_rpy,
+        base_xyz=base["xyz"],
+        base_rpy=base["rpy"],
         packages=packages,
         scene_scale=d.number("scene_scale", None, min=0.05, max=5.0),
         description=d.string("description", ""),

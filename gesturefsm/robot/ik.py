@@ -467,7 +467,7 @@ class IKSolver:
         prev = np.full(len(q), np.inf)
         for it in range(1, self.max_iter + 1):
             J, T, e, pe, re_ = self._errors(q, pos, R_goal)
-            ok = (pe < POS_TOL) & ((re_ < ROT_TOL) | (weighted & (prev - re_ < ORIENTATION_STALL_RAD)))
+            ok = self._met(pe, re_, prev)
             if ok.any():
                 return _Seeds(q, it, ok, pe, re_, J)
             prev = re_

@@ -96,7 +96,7 @@ def _pybullet(ik: IKSolver, goals) -> dict:
         robot = load_urdf(p, arm.urdf_file(), cid, useFixedBase=True)
         by_joint, by_link = body_indices(p, robot, cid)
         joints, tool = [by_joint[n] for n in arm.joint_names], by_link[TOOL_LINK]
-        home = arm.home if arm.home is not None else np.zeros(ik.dof)
+        home = arm_home(arm)
         lo, hi = ik.limits.lower.tolist(), ik.limits.upper.tolist()
         rows = []
         for q, pos, quat in goals:

@@ -45,8 +45,7 @@ def read_state(sim, t: float) -> SceneState:
     """The state of ``sim`` (a :class:`~gesturefsm.robot.sim.Simulation`) now; pybullet getters
     only, on the thread that owns its client."""
     p, c = sim.p, sim.cid
-    arm_joints = sim.joints + [j for j, _ in sim.fingers]
-    q = np.array([s[0] for s in p.getJointStates(sim.robot, arm_joints, physicsClientId=c)])
+    q = np.array([s[0] for s in p.getJointStates(sim.robot, sim.drawn_joints, physicsClientId=c)])
     poses, joints = {}, {}
     for name, body in sim.bodies.items():
         poses[name] = p.getBasePositionAndOrientation(body, physicsClientId=c)
@@ -59,7 +58,7 @@ def read_state(sim, t: float) -> SceneState:
 def apply_state(sim, state: SceneState) -> None:
     """Pose the mirror ``sim`` as ``state`` says (no physics step: a picture, not a simulation)."""
     p, c = sim.p, sim.cid
-    for j, a in zip(sim.joints + [j for j, _ in sim.fingers], state.q):
+    for j, a in zip(sim.drawn_joints, state.q):
         p.resetJointState(sim.robot, j, float(a), physicsClientId=c)
     for name, (xyz, quat) in state.poses.items():
         body = sim.bodies.get(name)

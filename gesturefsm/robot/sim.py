@@ -155,6 +155,7 @@ class Simulation:
         self.dof = len(self.joints)
         self.tool_link = by_link[TOOL_LINK]
         self.fingers = [(by_joint[f.joint], f) for f in self.model.fingers]
+        self.drawn_joints = self.joints + [j for j, _ in self.fingers]  # what a picture of the arm poses
         # the links that touch what the tool acts on without it being a collision: the tool, and a
         # gripper's hand and fingers
         self.tool_links = {self.tool_link}
@@ -253,9 +254,10 @@ class Simulation:
         self.close()
 
     # -- stepping ------------------------------------------------------------------
-    def _passive_motors(self) -> None:
+    def _finger_motors(self) -> None:
+        """A gripper's fingers closing while the tool is on, opening when it is off."""
         p, c = self.p, self.cid
-        for j, f in self.fingers:  # a gripper closes while the tool is on, and opens when it is off
+        for j, f in self.fingers:
             p.setJointMotorControl2(
                 self.robot,
                 j,
@@ -265,6 +267,10 @@ class Simulation:
                 maxVelocity=FINGER_SPEED,
                 physicsClientId=c,
             )
+
+    def _passive_motors(self) -> None:
+        p, c = self.p, self.cid
+        self._finger_motors()
         for b in self.scene.buttons:
             p.setJointMotorControl2(
                 self.bodies[b.name],
@@ -405,14 +411,7 @@ class Simulation:
         """Suction on or off, or a gripper's fingers closing or opening; what it holds is the
         world's part (:meth:`attach`, :meth:`release`)."""
         self.tool_on = bool(on)
-        self._passive_motors()
-
-    def finger_positions(self) -> np.ndarray:
-        """A gripper's finger joints now (rad or m; empty for another tool)."""
-        if not self.fingers:
-            return np.zeros(0)
-        states = self.p.getJointStates(self.robot, [j for j, _ in self.fingers], physicsClientId=self.cid)
-        return np.array([s[0] for s in states])
+        self._finger_motors()
 
     def attach(self) -> str | None:
         """Suction on: hold the box or socket in whose zone the tool is. Returns what it holds."""
