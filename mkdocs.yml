@@ -43,6 +43,7 @@ nav:
       - Scene files: reference/scenes.md
       - Scenario files: reference/scenario-files.md
       - Scenario steps and criteria: reference/scenarios.md
+      - Arm files: reference/arm-file.md
       - Robot files: reference/robots.md
       - Label maps: reference/label-maps.md
       - Hand scripts: reference/hand-scripts.md

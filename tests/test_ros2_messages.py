@@ -8,6 +8,7 @@ import pytest
 pytest.importorskip("rosbags")
 
 from gesturefsm.errors import ConfigError  # noqa: E402
+from gesturefsm.robot.armfile import load_arm, shipped_arms  # noqa: E402
 from gesturefsm.robot.robotspec import parse_robot, robot_from_cli  # noqa: E402
 from gesturefsm.robot.ros2.config import LBR_JOINTS, load_config, parse_config  # noqa: E402
 from gesturefsm.robot.ros2.messages import STRING, BadMessage, Codec  # noqa: E402
@@ -91,7 +92,7 @@ def test_a_bad_configuration_names_file_line_and_field(tmp_path):
         load_config(str(p))
     with pytest.raises(ConfigError, match="endpoint must be a Zenoh locator"):
         parse_config({"endpoint": "192.168.1.2"}, "x")
-    with pytest.raises(ConfigError, match="the 7 joint names"):
+    with pytest.raises(ConfigError, match="the iiwa's 7 joint names"):
         parse_config({"joints": ["a", "b"]}, "x")
     with pytest.raises(ConfigError, match="topics.position is needed for command: position"):
         parse_config({"topics": {"position": None}}, "x")
@@ -122,3 +123,19 @@ def test_the_tool_pose_quaternion_matches_scipys():
         assert np.allclose(quat_xyzw(R.as_matrix()), want, atol=1e-9)
     for half_turn in ([1.0, 0, 0, 0], [0, 1.0, 0, 0], [0, 0, 1.0, 0]):  # the trace-negative branches
         assert np.allclose(np.abs(quat_xyzw(Rotation.from_quat(half_turn).as_matrix())), half_turn)
+
+
+def test_a_configuration_for_another_arm_takes_its_urdfs_joint_names_and_root():
+    panda = parse_config({"arm": "panda"}, "panda_ros2.yaml")
+    assert panda.model.name == "panda"
+    assert panda.joints == tuple(panda.model.joint_names) and len(panda.joints) == 7
+    assert panda.base_frame == panda.model.urdf.root
+    if shipped_arms().get("so101").available:  # five joints: the messages carry five
+        so101 = Codec(parse_config({}, "x", arm=load_arm("so101")))
+        assert len(so101.read_position(so101.position(np.zeros(5)))) == 5
+        with pytest.raises(BadMessage, match="Float64MultiArray: 7 values, the arm has 5 joints"):
+            so101.read_position(so101.position(np.zeros(7)))
+    with pytest.raises(ConfigError, match=r"x: robot \(ros2\).joints must be the panda's 7 joint names"):
+        parse_config({"arm": "panda", "joints": ["a"]}, "x")
+    with pytest.raises(ConfigError, match=r"x: arm: unknown arm 'pandaa'; did you mean 'panda'"):
+        parse_config({"arm": "pandaa"}, "x")

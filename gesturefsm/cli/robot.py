@@ -89,17 +89,25 @@ def cmd_bench(args) -> int:
     return EXIT_OK
 
 
-def cmd_sim_robot(args) -> int:
-    """Our simulated iiwa as a ROS 2 robot over Zenoh, until Ctrl-C (or --seconds)."""
-    from gesturefsm import shipped
+def _ros2_config(args):
+    """The ROS 2 configuration ``--config``, ``--endpoint`` and ``--arm`` say."""
+    from gesturefsm.robot.armfile import load_arm
     from gesturefsm.robot.ros2.config import load_config
+
+    arm = arm_option(args)
+    return load_config(args.config, args.endpoint, load_arm(arm) if arm else None)
+
+
+def cmd_sim_robot(args) -> int:
+    """Our simulated arm as a ROS 2 robot over Zenoh, until Ctrl-C (or --seconds)."""
+    from gesturefsm import shipped
     from gesturefsm.robot.ros2.link import require
     from gesturefsm.robot.ros2.simrobot import serve
     from gesturefsm.robot.scene import load_scene
 
     require()
-    scene = load_scene(args.scene or shipped.path("scenes/all_tasks.yaml"))
-    cfg = load_config(args.config, args.endpoint)
+    cfg = _ros2_config(args)
+    scene = load_scene(args.scene or shipped.path("scenes/all_tasks.yaml"), cfg.arm)
     stats = serve(scene, cfg, gui=args.gui, seconds=args.seconds, say=lambda m: print(m, file=sys.stderr, flush=True))
     emit(args, "", stats)
     print(
@@ -112,15 +120,15 @@ def cmd_sim_robot(args) -> int:
 
 def cmd_robot_echo(args) -> int:
     """Print what arrives from and is sent to a ROS 2 arm on the configured topics."""
-    from gesturefsm.robot.ros2.config import load_config
     from gesturefsm.robot.ros2.echo import watch
     from gesturefsm.robot.ros2.link import require
     from gesturefsm.robot.scene import load_scene
 
     require()
-    scene = load_scene(args.scene) if args.scene else None
+    cfg = _ros2_config(args)
+    scene = load_scene(args.scene, cfg.arm) if args.scene else None
     stats = watch(
-        load_config(args.config, args.endpoint),
+        cfg,
         scene,
         args.seconds,
         say=lambda m: print(m, file=sys.stderr, flush=True),
@@ -178,12 +186,14 @@ def register(sub) -> None:
     sr = command(
         sub,
         "sim-robot",
-        "the simulated iiwa as a ROS 2 robot over Zenoh (to test a bridge)",
-        "Serve the simulated iiwa as a ROS 2 robot over Zenoh (joint states out, commands in), to test "
-        "the ros2 backend or a bridge without an arm. Needs the ros2 extra.",
+        "a simulated arm as a ROS 2 robot over Zenoh (to test a bridge)",
+        "Serve a simulated arm (the iiwa unless --arm or the configuration's arm: names another) as a "
+        "ROS 2 robot over Zenoh (joint states out, commands in), to test the ros2 backend or a bridge "
+        "without an arm. Needs the ros2 extra.",
         [
             "gesturefsm sim-robot --ros2 --seconds 30",
             "gesturefsm sim-robot --ros2 --config robots/lbr.yaml --endpoint tcp/127.0.0.1:7447",
+            "gesturefsm sim-robot --ros2 --arm panda --scene scenes/pick_place.yaml",
         ],
     )
     sr.add_argument("--ros2", action="store_true", required=True, help="speak ROS 2 over Zenoh (the only way)")
@@ -192,6 +202,7 @@ def register(sub) -> None:
     sr.add_argument("--endpoint", help="Zenoh endpoint to listen on (default: the configuration's)")
     sr.add_argument("--seconds", type=float, help="stop after this long (default: until Ctrl-C)")
     sr.add_argument("--gui", action="store_true", help="show pybullet's window")
+    add_arm_arg(sr)
     sr.set_defaults(func=cmd_sim_robot)
 
     ec = command(
@@ -207,4 +218,5 @@ def register(sub) -> None:
     ec.add_argument("--endpoint", help="Zenoh endpoint to connect to (default: the configuration's)")
     ec.add_argument("--scene", help="also show this scene's object poses")
     ec.add_argument("--seconds", type=float, default=10.0)
+    add_arm_arg(ec)
     ec.set_defaults(func=cmd_robot_echo)

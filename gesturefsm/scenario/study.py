@@ -230,7 +230,9 @@ def run_study(
         g = gestures.get(user) if isinstance(gestures, dict) else gestures
         if isinstance(gestures, dict) and g is None:
             raise ConfigError(f"no gesture file for {user} (given for {', '.join(gestures)})", "gestures")
-        jobs += [(str(path), seed0 + i, skills[i % len(skills)], cfg, m, snapshots, g, rerun, arm) for i in range(operators)]
+        jobs += [
+            (str(path), seed0 + i, skills[i % len(skills)], cfg, m, snapshots, g, rerun, arm) for i in range(operators)
+        ]
     operators = len(jobs)
     rows: list[dict] = []
     if progress is not None:

@@ -85,17 +85,17 @@ class Ros2Arm:
 
     def __init__(self, cfg: Ros2Config, clock=time.monotonic):
         from gesturefsm.robot.ik import IKSolver
-        from gesturefsm.robot.model import joint_limits
 
         self.cfg, self.clock = cfg, clock
-        self.limits = joint_limits()
+        self.model = cfg.model
+        self.limits = self.model.limits
         self.guard = StateGuard(cfg.joints, self.limits.lower, self.limits.upper, cfg.max_joint_speed, cfg.trust_s)
         self._fault: str | None = None  # the first fault since the stream was last trusted
         self._fault_told = False  # ... and whether it was an event yet
         self._untrusted_since: float | None = None
         self.link = Link(cfg)
         self.codec = self.link.codec
-        self.ik = IKSolver()
+        self.ik = IKSolver(self.model)
         self._lock = threading.Lock()
         self._got_state = threading.Event()
         self._q: np.ndarray | None = None
@@ -239,7 +239,7 @@ class Ros2Arm:
     def qd(self) -> np.ndarray:
         """The last measured joint velocities (rad/s); zeros when the state gave none."""
         with self._lock:
-            return np.zeros(7) if self._qd is None else self._qd.copy()
+            return np.zeros(len(self.cfg.joints)) if self._qd is None else self._qd.copy()
 
     def _fk(self, q: np.ndarray) -> np.ndarray:
         key = q.tobytes()
@@ -312,7 +312,7 @@ class Ros2Arm:
             self._hold()
             return
         q_target = np.asarray(q_target, float)
-        if q_target.shape != (7,) or not np.isfinite(q_target).all():
+        if q_target.shape != (len(self.cfg.joints),) or not np.isfinite(q_target).all():
             self._hold()  # a caller's bad command never leaves (and is not a reason to stop holding)
             return
         q = self._limited(q_target)
@@ -389,7 +389,7 @@ class Ros2Arm:
 
 
 def open_ros2(scene: Scene, cfg: Ros2Config) -> Robot:
-    """The arm ``cfg`` reaches and the world its topics report, for ``scene``."""
+    """The arm ``cfg`` reaches and the world its topics report, for ``scene`` (fitted to that arm)."""
     arm = Ros2Arm(cfg)
     try:
         world = Ros2World(scene, cfg, arm.link, arm.tool_pose)
@@ -399,12 +399,16 @@ def open_ros2(scene: Scene, cfg: Ros2Config) -> Robot:
     return Robot(arm, world, backend="ros2")
 
 
-def _check(spec: RobotSpec) -> Ros2Config:
-    return parse_config(spec.options, spec.file or "<robot>", spec.line)
+def _check(spec: RobotSpec, arm=None) -> Ros2Config:
+    from gesturefsm.robot.armfile import load_arm
+
+    if arm is None and spec.arm is not None:
+        arm = load_arm(spec.arm)
+    return parse_config(spec.options, spec.file or "<robot>", spec.line, arm)
 
 
 def _open(spec: RobotSpec, scene: Scene, gui: bool) -> Robot:
-    return open_ros2(scene, _check(spec))
+    return open_ros2(scene, _check(spec, scene.arm))
 
 
 ROBOTS.register("ros2", Backend(_check, _open, "a ROS 2 arm over Zenoh (the ros2 extra)"))

@@ -1,8 +1,10 @@
 """The ROS 2 backend's configuration (YAML), with defaults for lbr_fri_ros2_stack.
 
-Everything a real arm's setup names is here: the Zenoh endpoint, the key
-convention and ROS domain, topics, joint names, the command style, the tool's
-message, and our own safety limits. Parsing needs neither zenoh nor rosbags, so
+Everything a real arm's setup names is here: which arm it is (``arm:``, the iiwa by
+default), the Zenoh endpoint, the key convention and ROS domain, topics, joint
+names, the command style, the tool's message, and our own safety limits. The joint
+names default to the arm's own URDF's (what its ``robot_state_publisher`` and
+ros2_control publish), and the iiwa's to lbr_fri_ros2_stack's ``lbr_A1..lbr_A7``. Parsing needs neither zenoh nor rosbags, so
 ``gesturefsm check`` validates a configuration without the ``ros2`` extra.
 """
 
@@ -82,7 +84,7 @@ class Ros2Config:
     domain: int = 0  # ROS_DOMAIN_ID: in rmw_zenoh keys; the bridge's -d otherwise
     command: str = "position"  # position (Float64MultiArray), trajectory, twist (TwistStamped)
     rate_hz: float = 100.0
-    joints: tuple[str, ...] = LBR_JOINTS
+    joints: tuple[str, ...] = LBR_JOINTS  # the arm's joints as its driver names them, base first
     topics: dict = field(default_factory=lambda: dict(DEFAULT_TOPICS))
     base_frame: str = "lbr_link_0"  # twist and object poses are in this frame
     twist_units: str = "unitless"  # MoveIt Servo command_in_type
@@ -98,6 +100,14 @@ class Ros2Config:
     connect_timeout_s: float = 10.0  # wait this long for the first trusted joint state
     max_joint_speed: float = JOINT_SPEED.default  # rad/s, as the simulated arm's controller
     max_tool_speed: float = TOOL_SPEED.default  # m/s, as the behaviours' max_speed default
+    arm: object = None  # model.ArmModel: the arm at the far side (None: the default arm, the iiwa)
+
+    @property
+    def model(self):
+        """The :class:`~gesturefsm.robot.model.ArmModel` at the far side."""
+        from gesturefsm.robot.model import default_arm
+
+        return self.arm if self.arm is not None else default_arm()
 
     @property
     def period(self) -> float:
@@ -167,11 +177,21 @@ def _security(d: Doc, endpoints: list[str]) -> Security:
     return replace(sec, access_control=path(sd, "access_control"))
 
 
-def parse_config(data, file: str, line: int | None = None) -> Ros2Config:
-    """A :class:`Ros2Config` from YAML data (a mapping; every field optional)."""
+def default_joints(model) -> tuple[str, ...]:
+    """The joint names a ROS 2 driver of ``model`` publishes: its URDF's, but lbr_fri_ros2_stack's
+    ``lbr_A1..lbr_A7`` for the iiwa (whose pybullet URDF names them otherwise)."""
+    return LBR_JOINTS if model.name == "iiwa" else tuple(model.joint_names)
+
+
+def parse_config(data, file: str, line: int | None = None, arm=None) -> Ros2Config:
+    """A :class:`Ros2Config` from YAML data (a mapping; every field optional) for ``arm`` (an
+    :class:`~gesturefsm.robot.model.ArmModel`; None: the file's ``arm:``, else the iiwa)."""
+    from gesturefsm.robot.model import default_arm
+
     d = Doc(data or {}, file, "robot (ros2)", line)
     d.check_keys(
         [
+            "arm",
             "endpoint",
             "listen",
             "security",
@@ -209,14 +229,23 @@ def parse_config(data, file: str, line: int | None = None) -> Ros2Config:
     ns = d.string("namespace", "")
     if ns and not re.match(r"^/?[A-Za-z_][A-Za-z0-9_/]*$", ns):
         raise d.error(f"robot (ros2).namespace must be a ROS namespace like /robot1, got {ns!r}", "namespace")
-    joints = d.get("joints", list(c.joints))
+    if arm is None and d.has("arm"):
+        from gesturefsm.robot.armfile import load_arm
+        from gesturefsm.robot.robotspec import arm_value
+
+        arm = load_arm(arm_value(d.get("arm"), file, d))
+    model = arm if arm is not None else default_arm()
+    n = len(model.joint_names)
+    joints = d.get("joints", list(default_joints(model)))
     if (
         not isinstance(joints, list)
-        or len(joints) != 7
+        or len(joints) != n
         or not all(isinstance(j, str) and j for j in joints)
-        or len(set(joints)) != 7
+        or len(set(joints)) != n
     ):
-        raise d.error(f"robot (ros2).joints must be the 7 joint names, base first, got {joints!r}", "joints")
+        raise d.error(
+            f"robot (ros2).joints must be the {model.name}'s {n} joint names, base first, got {joints!r}", "joints"
+        )
     topics = dict(DEFAULT_TOPICS)
     if d.has("topics"):
         td = d.sub("topics")
@@ -261,7 +290,7 @@ def parse_config(data, file: str, line: int | None = None) -> Ros2Config:
         rate_hz=rate,
         joints=tuple(joints),
         topics=topics,
-        base_frame=d.string("base_frame", c.base_frame),
+        base_frame=d.string("base_frame", c.base_frame if model.name == "iiwa" else model.urdf.root),
         twist_units=twist_units,
         twist_scale=scale,
         tool_type=tool_type,
@@ -270,12 +299,14 @@ def parse_config(data, file: str, line: int | None = None) -> Ros2Config:
         objects=d.boolean("objects", c.objects) and topics["objects"] is not None,
         contacts=d.boolean("contacts", c.contacts) and topics["contacts"] is not None,
         connect_timeout_s=d.number("connect_timeout_s", c.connect_timeout_s, min=0.1, max=600.0),
+        arm=arm,
         **limits,
     )
 
 
-def load_config(path: str | None = None, endpoint: str | None = None) -> Ros2Config:
-    """A configuration file (the defaults without one), its endpoint overridden by ``endpoint``."""
+def load_config(path: str | None = None, endpoint: str | None = None, arm=None) -> Ros2Config:
+    """A configuration file (the defaults without one), its endpoint overridden by ``endpoint``,
+    for ``arm`` (an :class:`~gesturefsm.robot.model.ArmModel`; None: the file's, else the iiwa)."""
     from gesturefsm.errors import ConfigError
     from gesturefsm.yamlio import load_yaml
 
@@ -288,4 +319,4 @@ def load_config(path: str | None = None, endpoint: str | None = None) -> Ros2Con
             raise ConfigError(f"a ros2 robot configuration must be a mapping, got {kind_name(data)}", path, 1)
     if endpoint:
         data = {**data, "endpoint": endpoint}
-    return parse_config(data, path or "--endpoint", 1 if path else None)
+    return parse_config(data, path or "--endpoint", 1 if path else None, arm)

@@ -123,7 +123,7 @@ class Codec:
     # -- joint state ----------------------------------------------------------------------
     def joint_state(self, q: np.ndarray, qd: np.ndarray | None = None, stamp: float | None = None) -> bytes:
         """A ``sensor_msgs/JointState`` of joints ``q`` (rad) and velocities ``qd`` (rad/s, default 0)."""
-        qd = np.zeros(7) if qd is None else np.asarray(qd, float)
+        qd = np.zeros(len(self.cfg.joints)) if qd is None else np.asarray(qd, float)
         m = self.t[JOINT_STATE](
             header=self._header("", stamp),
             name=list(self.cfg.joints),
@@ -145,15 +145,17 @@ class Codec:
     # -- commands ---------------------------------------------------------------------------
     def position(self, q: np.ndarray) -> bytes:
         """A ``Float64MultiArray`` position command of joints ``q`` (rad)."""
-        dim = self.t["std_msgs/msg/MultiArrayDimension"](label="joints", size=7, stride=7)
+        n = len(self.cfg.joints)
+        dim = self.t["std_msgs/msg/MultiArrayDimension"](label="joints", size=n, stride=n)
         layout = self.t["std_msgs/msg/MultiArrayLayout"](dim=[dim], data_offset=0)
         return self.encode(self.t[FLOAT64_ARRAY](layout=layout, data=np.asarray(q, float)), FLOAT64_ARRAY)
 
     def read_position(self, data: bytes) -> np.ndarray:
-        """The 7 joints (rad) of a position command; wrong length or not finite: :class:`BadMessage`."""
+        """The arm's joints (rad) of a position command; wrong length or not finite: :class:`BadMessage`."""
         m = self.decode(data, FLOAT64_ARRAY)
-        if len(m.data) != 7:
-            raise BadMessage(f"Float64MultiArray: {len(m.data)} values, the arm has 7 joints")
+        n = len(self.cfg.joints)
+        if len(m.data) != n:
+            raise BadMessage(f"Float64MultiArray: {len(m.data)} values, the arm has {n} joints")
         q = np.asarray(m.data, float)
         if not np.isfinite(q).all():
             raise BadMessage("Float64MultiArray: values not finite")

@@ -1,4 +1,4 @@
-"""``gesturefsm sim-robot --ros2``: our pybullet iiwa as a robot that speaks ROS 2 over Zenoh.
+"""``gesturefsm sim-robot --ros2``: our pybullet arm (the configuration's) as a robot that speaks ROS 2 over Zenoh.
 
 It listens on the configured endpoint (where a robot computer's
 zenoh-bridge-ros2dds would), takes commands in all three styles and the tool on
@@ -51,8 +51,8 @@ class SimRobot:
         from gesturefsm.robot.sim import Simulation
 
         self.scene, self.cfg = scene, cfg
-        self.sim = Simulation(scene, gui=gui, dt=cfg.period)
-        self.ik = IKSolver()
+        self.sim = Simulation(scene, gui=gui, dt=cfg.period, arm=cfg.model)
+        self.ik = IKSolver(self.sim.model)
         self.link = Link(cfg, listen=True)
         self.codec = self.link.codec
         self.rx = Received()
@@ -65,9 +65,7 @@ class SimRobot:
         self.steps = 0
         self.target = self.sim.q()
         self._t0 = time.monotonic()  # the physics clock's origin: step k is due at t0 + k periods
-        from gesturefsm.robot.model import joint_limits
-
-        self.limits = joint_limits()
+        self.limits = self.sim.model.limits
         c, t = self.codec, cfg.topic
         if t("position"):
             self.link.subscribe(t("position"), FLOAT64_ARRAY, c.read_position, lambda q: self._take("position", q))
