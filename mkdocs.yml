@@ -21,6 +21,7 @@ nav:
       - Drive the arm with your webcam: tutorials/webcam.md
       - Your own behaviour and scenario: tutorials/your-own.md
       - Record, train and use your own gestures: tutorials/gestures.md
+      - Drive your own arm: tutorials/your-arm.md
       - Connect a real arm over ROS 2: tutorials/ros2.md
       - Run a user study: tutorials/study.md
   - Concepts:

@@ -22,17 +22,19 @@ import time
 from pathlib import Path
 
 import numpy as np
-import psutil
-from benchlib import bench_parser, emit
+from benchlib import bench_parser, emit, require
 
-from gesturefsm.errors import DeviceError
-from gesturefsm.robot.model import joint_limits
-from gesturefsm.robot.ros2.backend import Ros2Arm
-from gesturefsm.robot.ros2.config import load_config, parse_config
-from gesturefsm.robot.ros2.link import Link
-from gesturefsm.robot.ros2.messages import FLOAT64_ARRAY, JOINT_STATE
-from gesturefsm.robot.ros2.simrobot import SimRobot
-from gesturefsm.robot.scene import load_scene
+require("psutil", "zenoh", "rosbags")
+import psutil  # noqa: E402
+
+from gesturefsm.errors import DeviceError  # noqa: E402
+from gesturefsm.robot.model import joint_limits  # noqa: E402
+from gesturefsm.robot.ros2.backend import Ros2Arm  # noqa: E402
+from gesturefsm.robot.ros2.config import load_config, parse_config  # noqa: E402
+from gesturefsm.robot.ros2.link import Link  # noqa: E402
+from gesturefsm.robot.ros2.messages import FLOAT64_ARRAY, JOINT_STATE  # noqa: E402
+from gesturefsm.robot.ros2.simrobot import SimRobot  # noqa: E402
+from gesturefsm.robot.scene import load_scene  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = load_scene(ROOT / "scenes" / "pick_place.yaml")

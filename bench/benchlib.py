@@ -39,6 +39,21 @@ def bench_parser(doc: str | None) -> argparse.ArgumentParser:
     return ap
 
 
+def require(*modules: str) -> None:
+    """Stop the bench with one line naming what to install, and exit code 2, when a module it
+    needs is missing: with only some extras installed, a bench says what it lacks (nothing is
+    written), where an import would end in a traceback."""
+    import importlib.util
+
+    from gesturefsm.install import missing_module
+
+    for module in modules:
+        if importlib.util.find_spec(module) is None:
+            hint = missing_module(module) or f"this needs {module}"
+            print(f"bench/{Path(sys.argv[0]).name}: {hint}", file=sys.stderr)
+            raise SystemExit(2)
+
+
 def machine() -> dict:
     """The kind of machine a figure was made on: cores, processor and Python's loop speed."""
     return {

@@ -18,12 +18,14 @@ import tempfile
 import time
 from pathlib import Path
 
-from benchlib import bench_parser, emit
+from benchlib import bench_parser, emit, require
 
-from gesturefsm import shipped
-from gesturefsm.scenario.runner import make_engine, run
-from gesturefsm.scenario.spec import load_scenario
-from gesturefsm.ui.rerun_recording import RerunRecorder, recorder_for
+require("rerun")
+
+from gesturefsm import shipped  # noqa: E402
+from gesturefsm.scenario.runner import make_engine, run  # noqa: E402
+from gesturefsm.scenario.spec import load_scenario  # noqa: E402
+from gesturefsm.ui.rerun_recording import RerunRecorder, recorder_for  # noqa: E402
 
 
 def main() -> None:

@@ -21,14 +21,16 @@ import time
 from pathlib import Path
 
 import numpy as np
-from benchlib import bench_parser, emit
+from benchlib import bench_parser, emit, require
 
-from gesturefsm.machine.drive import drive
-from gesturefsm.robot.robot import open_robot
-from gesturefsm.robot.robotspec import RobotSpec
-from gesturefsm.scenario.criteria import Watch
-from gesturefsm.pipeline import PipelineSpec, build
-from gesturefsm.scenario.spec import load_scenario
+require("zenoh", "rosbags")
+
+from gesturefsm.machine.drive import drive  # noqa: E402
+from gesturefsm.robot.robot import open_robot  # noqa: E402
+from gesturefsm.robot.robotspec import RobotSpec  # noqa: E402
+from gesturefsm.scenario.criteria import Watch  # noqa: E402
+from gesturefsm.pipeline import PipelineSpec, build  # noqa: E402
+from gesturefsm.scenario.spec import load_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 

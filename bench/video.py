@@ -45,19 +45,21 @@ import time
 from pathlib import Path
 
 import numpy as np
-from benchlib import bench_parser, emit
+from benchlib import bench_parser, emit, require
 
-from gesturefsm import shipped
-from gesturefsm.hand.camera import CameraConfig, landmarks_to_hand, side_of
-from gesturefsm.hand.filters import HandFilter
-from gesturefsm.hand.frame import Frame
-from gesturefsm.hand.mediapipe_hands import open_detector
-from gesturefsm.hand.pipeline import HandPipeline
-from gesturefsm.hand.video import CAMERA_FILTER, VideoSource, WebcamSource
-from gesturefsm.machine.engine import Engine
-from gesturefsm.pipeline import PipelineSpec, build_engine
-from gesturefsm.recognize.rules.deterministic import DeterministicRecognizer
-from gesturefsm.recognize.rules.gestureset import load_gestures
+require("mediapipe", "cv2")
+
+from gesturefsm import shipped  # noqa: E402
+from gesturefsm.hand.camera import CameraConfig, landmarks_to_hand, side_of  # noqa: E402
+from gesturefsm.hand.filters import HandFilter  # noqa: E402
+from gesturefsm.hand.frame import Frame  # noqa: E402
+from gesturefsm.hand.mediapipe_hands import open_detector  # noqa: E402
+from gesturefsm.hand.pipeline import HandPipeline  # noqa: E402
+from gesturefsm.hand.video import CAMERA_FILTER, VideoSource, WebcamSource  # noqa: E402
+from gesturefsm.machine.engine import Engine  # noqa: E402
+from gesturefsm.pipeline import PipelineSpec, build_engine  # noqa: E402
+from gesturefsm.recognize.rules.deterministic import DeterministicRecognizer  # noqa: E402
+from gesturefsm.recognize.rules.gestureset import load_gestures  # noqa: E402
 
 os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
 import cv2  # noqa: E402

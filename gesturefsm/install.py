@@ -23,6 +23,8 @@ EXTRAS = {
     "cv2": "webcam",
     "ray": "cluster",
     "rerun": "viz",
+    "sklearn": "bench",  # the benches' own: model families to compare with, listening sockets
+    "psutil": "bench",
 }
 
 

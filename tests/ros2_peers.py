@@ -23,9 +23,13 @@ def endpoint(port: int) -> str:
 
 
 def start_sim_robot(
-    port: int, scene: str = "scenes/pick_place.yaml", log: Path | None = None, config: str | None = None
+    port: int,
+    scene: str = "scenes/pick_place.yaml",
+    log: Path | None = None,
+    config: str | None = None,
+    arm: str | None = None,
 ) -> subprocess.Popen:
-    """``gesturefsm sim-robot --ros2`` in its own process, listening on ``port``."""
+    """``gesturefsm sim-robot --ros2`` in its own process, listening on ``port`` (serving ``arm``)."""
     cmd = [
         sys.executable,
         "-m",
@@ -39,6 +43,8 @@ def start_sim_robot(
     ]
     if config:
         cmd += ["--config", config]
+    if arm:
+        cmd += ["--arm", arm]
     env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
     out = open(log, "w") if log else subprocess.DEVNULL
     return subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=out)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import shutil
 import subprocess
 import sys
 from importlib import metadata
@@ -22,6 +21,7 @@ try:
 except metadata.PackageNotFoundError:
     EXTRA = False
 needs_arms_extra = pytest.mark.skipif(not EXTRA, reason="needs the arms extra (example-robot-data)")
+ROOT = Path(__file__).resolve().parents[1]
 CORE_ARMS = ["iiwa", "panda", "xarm6"]
 EXTRA_ARMS = ["ur5", "so101"]
 
@@ -55,6 +55,18 @@ def test_every_shipped_arm_picks_and_places_the_box(name):
     r = gesturefsm("run", "pick_place", "--arm", name, "--json")
     out = json.loads(r.stdout)
     assert r.returncode == 0, [c for c in out["criteria"] if not c["ok"]]
+    assert out["arm"]["name"] == name and out["arm"]["tool"] == load_arm(name).tool
+
+
+def test_the_dashboard_drives_the_arm_it_is_given():
+    from gesturefsm.ui.dashboard import build
+
+    loop, _, problem = build(scenario=str(ROOT / "examples" / "pick_place.yaml"), realtime=False, arm="panda")
+    try:
+        assert problem is None and loop.engine.arm.model.name == "panda"
+        assert len(loop.engine.arm.q()) == 7 and loop.engine.scene.scale < 1.0  # the scene fitted to its reach
+    finally:
+        loop.engine.close()
 
 
 @needs_arms_extra
@@ -63,31 +75,6 @@ def test_a_five_joint_arm_meets_the_position_and_points_the_tool_as_far_as_it_ca
     r = ik.solve(np.array([0.25, 0.0, 0.05]), np.array([1.0, 0, 0, 0]), seed_q=ik.arm.limits.lower * 0)
     assert r.converged and r.pos_err_m < 1e-3
     assert r.rot_err_rad < 0.01  # pointing down: five joints can, their turn about the tool axis left free
-
-
-@needs_arms_extra
-def test_an_arm_of_ones_own_is_a_urdf_and_three_lines(tmp_path):
-    """A ROS description package copied beside the arm file (its meshes as package://ur_description/...)."""
-    robots = Path(
-        metadata.distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data/robots")
-    )
-    pkg = tmp_path / "ur_description"
-    (pkg / "urdf").mkdir(parents=True)
-    shutil.copy(robots / "ur_description/urdf/ur3_robot.urdf", pkg / "urdf")
-    shutil.copytree(robots / "ur_description/meshes/ur3", pkg / "meshes/ur3")
-    text = (
-        (pkg / "urdf/ur3_robot.urdf")
-        .read_text()
-        .replace("package://example-robot-data/robots/ur_description/", "package://ur_description/")
-    )
-    (pkg / "urdf/ur3_robot.urdf").write_text(text)
-    (tmp_path / "my_arm.yaml").write_text(
-        "urdf: ur_description/urdf/ur3_robot.urdf\nend_effector: tool0\ntool: suction\n"
-    )
-    r = gesturefsm("check", "my_arm.yaml", cwd=tmp_path)
-    assert r.returncode == 0 and "my_arm.yaml: ok (arm)" in r.stdout, r.stderr
-    r = gesturefsm("run", "pick_place", "--arm", "my_arm.yaml", "--json", cwd=tmp_path)
-    assert r.returncode == 0, r.stdout[-2000:]
 
 
 def write_arm(tmp_path: Path, urdf: str, arm: str) -> Path:

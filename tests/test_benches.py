@@ -7,8 +7,10 @@ closing JSON line of figures, and the result file ``bench/figures.py`` reads.
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -29,6 +31,20 @@ def test_every_bench_takes_quick_and_writes_through_benchlib():
     assert not lacking, f"benches not on bench/benchlib.py (no --quick or no emit): {lacking}"
 
 
+def test_a_bench_whose_extra_is_missing_says_what_to_install_in_one_line(tmp_path):
+    bench = tmp_path / "needs_rerun.py"
+    bench.write_text(
+        "import sys\nsys.path.insert(0, sys.argv[1])\nsys.modules['rerun'] = None\n"
+        "import importlib.util\nimportlib.util.find_spec = lambda name, *a: None\n"
+        "from benchlib import require\nrequire('rerun')\nprint('measured')\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, str(bench), str(ROOT / "bench")], capture_output=True, text=True, timeout=120
+    )
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert proc.stderr.strip().splitlines() == ["bench/needs_rerun.py: this needs rerun: pip install -e '.[viz]'"]
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", BENCHES)
 def test_bench_runs_quick(name, tmp_path):
@@ -41,6 +57,9 @@ def test_bench_runs_quick(name, tmp_path):
         text=True,
         timeout=600,
     )
+    lacking = re.search(rf"^bench/{re.escape(name)}: this needs (\w+): (.*)$", proc.stderr, re.M)
+    if proc.returncode == 2 and lacking and importlib.util.find_spec(lacking[1]) is None:
+        pytest.skip(f"bench/{name} needs {lacking[1]}: {lacking[2]}")  # its extra is not installed here
     assert proc.returncode == 0, f"bench/{name} --quick exited {proc.returncode}:\n{proc.stderr[-3000:]}"
     last = proc.stdout.strip().splitlines()[-1]
     assert isinstance(json.loads(last), dict), f"bench/{name}: its last line is not a JSON object: {last[:200]}"

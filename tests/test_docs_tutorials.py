@@ -34,8 +34,44 @@ MADE = {
         "models/dynamic_synthetic/card.json",
     ],
     "ros2.md": ["my_arm.yaml", "ros2-run.json"],
+    "your-arm.md": ["my_arm/my_arm.yaml", "my_arm-run.json", "my_arm.rrd"],
     "study.md": ["button-study.json", "real-hands.json", "user_15.yaml"],
 }
+
+
+# what each extra brings, as an importable module or an installed distribution
+EXTRA_PROBES = {
+    "ros2": ("zenoh", "rosbags"),
+    "webcam": ("mediapipe",),
+    "viz": ("rerun",),
+    "cluster": ("ray",),
+    "arms": ("dist:example-robot-data",),
+}
+
+
+def extras_needed(page: str) -> list[str]:
+    """The extras a page says its commands need: those of its prose's ``pip install -e '.[X]'``
+    (a page's install line, outside its code blocks, is where it says so)."""
+    prose = re.sub(r"^```.*?^```", "", page, flags=re.S | re.M)
+    found = re.findall(r"`pip install -e '\.\[([\w,-]+)\]'", prose)
+    return sorted({x for group in found for x in group.split(",")})
+
+
+def missing_extras(page: str) -> list[str]:
+    """The extras a page needs that this environment lacks."""
+    import importlib.util
+    from importlib import metadata
+
+    def present(probe: str) -> bool:
+        if probe.startswith("dist:"):
+            try:
+                metadata.distribution(probe[5:])
+                return True
+            except metadata.PackageNotFoundError:
+                return False
+        return importlib.util.find_spec(probe) is not None
+
+    return [x for x in extras_needed(page) if not all(present(p) for p in EXTRA_PROBES.get(x, ()))]
 
 
 def bash_blocks(page: str) -> list[str]:
@@ -142,6 +178,13 @@ def test_blocks_sharing_a_file_a_folder_or_the_shell_run_in_one_part():
     assert parts(["cd mine\n", "gesturefsm check .\n", "ls\n"], tracked()) == [[0, 1, 2]]
 
 
+def test_a_page_says_the_extras_its_commands_need():
+    pages = {p.name: extras_needed(p.read_text()) for p in TUTORIALS}
+    assert pages["ros2.md"] == ["ros2"] and pages["webcam.md"] == ["webcam"]
+    assert pages["your-arm.md"] == ["arms", "viz"] and pages["getting-started.md"] == []
+    assert set().union(*map(set, pages.values())) <= set(EXTRA_PROBES)
+
+
 def test_a_page_run_elsewhere_is_run_there_from_its_first_block():
     for name in RUN_ELSEWHERE:
         test = ROOT / RUN_ELSEWHERE[name].split()[0]
@@ -161,6 +204,9 @@ def test_every_file_a_tutorial_says_it_makes_is_named_by_a_block():
     "page, k, ks", PARTS, ids=[f"{p.name}-{k + 1}of{sum(q == p for q, _, _ in PARTS)}" for p, k, _ in PARTS]
 )
 def test_every_tutorial_runs_top_to_bottom_in_a_fresh_clone(page, k, ks, tmp_path, data_dir):
+    lacking = missing_extras(page.read_text())
+    if lacking:
+        pytest.skip(f"{page.name} needs the {', '.join(lacking)} extra(s), not installed here")
     clone, env = runnable_copy(tmp_path, data_dir)
     blocks = bash_blocks(page.read_text())
     assert parts(blocks, CLONE_FILES)[k] == ks, f"{page.name}: its parts changed since collection"

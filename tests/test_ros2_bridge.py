@@ -18,6 +18,7 @@ from ros2_peers import FarSide, endpoint, free_port, wait_for  # noqa: E402
 
 from gesturefsm.errors import DeviceError  # noqa: E402
 from gesturefsm.robot.arm import Arm  # noqa: E402
+from gesturefsm.robot.armfile import load_arm, shipped_arms  # noqa: E402
 from gesturefsm.robot.ros2.backend import Ros2Arm, open_ros2  # noqa: E402
 from gesturefsm.robot.world import TaskWorld  # noqa: E402
 from gesturefsm.robot.ros2.config import parse_config  # noqa: E402
@@ -293,3 +294,37 @@ def test_each_run_resets_the_sim_robot_so_a_second_one_starts_afresh():
             second.close()
     finally:
         far.close()
+
+
+@pytest.mark.skipif(not shipped_arms().get("ur5").available, reason="needs the arms extra (example-robot-data)")
+def test_sim_robot_serves_the_arm_it_is_given_under_its_urdfs_joint_names(tmp_path):
+    from ros2_peers import start_sim_robot
+
+    port = free_port()
+    proc = start_sim_robot(port, log=tmp_path / "sim-robot.log", arm="ur5")
+    ur5 = parse_config({"endpoint": endpoint(port), "connect_timeout_s": 60.0}, "test", arm=load_arm("ur5"))
+    try:
+        robot = Ros2Arm(ur5)  # connects: the JointState names the UR5's six joints
+        try:
+            assert ur5.joints == (
+                "shoulder_pan_joint",
+                "shoulder_lift_joint",
+                "elbow_joint",
+                "wrist_1_joint",
+                "wrist_2_joint",
+                "wrist_3_joint",
+            )
+            assert robot.q().shape == (6,) and robot.model.name == "ur5"
+            goal = robot.q() + 0.1
+            wait_for(lambda: (robot.step(goal), np.abs(robot.q() - goal).max() < 0.02)[1], what="the UR5 to follow")
+        finally:
+            robot.close()
+        with pytest.raises(  # an arm's names wrong in the configuration: said so, not "is it running?"
+            DeviceError,
+            match=r"no usable sensor_msgs/msg/JointState on /lbr/joint_states within 1 s from tcp/127.0.0.1:\d+: "
+            r"\d+ refused, the last: JointState.position: joints lbr_A1, .* missing \(got shoulder_pan_joint",
+        ):
+            Ros2Arm(ur5.with_(joints=tuple(f"lbr_A{i}" for i in range(1, 7)), connect_timeout_s=1.0))
+    finally:
+        proc.terminate()
+        proc.wait(60)

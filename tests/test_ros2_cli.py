@@ -43,8 +43,8 @@ def test_a_scene_names_its_robot_and_check_validates_it(tmp_path, capsys):
         capsys.readouterr()
         .err.strip()
         .endswith(
-            "scene.yaml:3: robot (ros2): unknown field 'comand'; did you mean 'command'? (allowed: endpoint, listen, "
-            "security, multicast, keys, namespace, domain, command, rate_hz, joints, topics, base_frame, twist, tool, "
+            "scene.yaml:3: robot (ros2): unknown field 'comand'; did you mean 'command'? (allowed: arm, endpoint, "
+            "listen, security, multicast, keys, namespace, domain, command, rate_hz, joints, topics, base_frame, twist, tool, "
             "objects, contacts, stale_s, trust_s, hold_s, connect_timeout_s, max_joint_speed, max_tool_speed)"
         )
     )

@@ -8,7 +8,9 @@ import sys
 from gesturefsm.cli.common import (
     EXIT_BAD_INPUT,
     EXIT_OK,
+    add_arm_arg,
     add_camera_args,
+    arm_option,
     command,
     observer_specs,
     source_spec,
@@ -31,7 +33,15 @@ def cmd_dashboard(args) -> int:
     scenario = str(shipped.scenario(args.scenario)) if args.scenario else None
     observers = observer_specs(args)
     loop, what, problem = build(
-        source, args.file, scenario, args.scene, args.behaviour, robot=robot, observers=observers, models=args.model
+        source,
+        args.file,
+        scenario,
+        args.scene,
+        args.behaviour,
+        robot=robot,
+        observers=observers,
+        models=args.model,
+        arm=arm_option(args),
     )
     app = Dashboard(loop, what, problem=problem)
     app.run()
@@ -58,6 +68,7 @@ def register(sub) -> None:
             "gesturefsm dashboard --file run.npz",
             "gesturefsm dashboard --source webcam",
             "gesturefsm dashboard --scenario drawer --rerun session.rrd",
+            "gesturefsm dashboard --scenario pick_place --arm panda",
         ],
         json=False,
     )
@@ -83,4 +94,5 @@ def register(sub) -> None:
         "--robot", metavar="BACKEND[:CONFIG]", help="robot backend: sim (default), kinematic or ros2[:CONFIG]"
     )
     db.add_argument("--rerun", metavar="OUT.rrd", help="record the session for Rerun's viewer (gesturefsm view)")
+    add_arm_arg(db)
     db.set_defaults(func=cmd_dashboard)

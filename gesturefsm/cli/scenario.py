@@ -54,7 +54,7 @@ def cmd_run(args) -> int:
     for line in r.wrote:
         print(line, file=sys.stderr)
     lines = [
-        f"{'PASS' if r.success else 'FAIL'} {sc.path}: {r.sim_s:.1f} s simulated in {r.wall_s:.2f} s "
+        f"{'PASS' if r.success else 'FAIL'} {sc.path} ({r.arm['name']}): {r.sim_s:.1f} s simulated in {r.wall_s:.2f} s "
         f"({r.sim_s / max(r.wall_s, 1e-9):.0f}x real time), stopped: {r.stopped}"
     ]
     for o in r.criteria + r.failed_by:

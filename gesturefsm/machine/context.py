@@ -22,6 +22,9 @@ from gesturefsm.robot.scene import Box, Button, Drawer
 from gesturefsm.safety_limits import TOOL_SPEED
 
 HAND_DIRECTIONS = DIRECTIONS  # step_move's directions, in the sensor's axes
+# m above a button's cap a gripper closes its fingers before it presses: past its fingertips'
+# reach below the tool point (the Panda's pads, 1.1 cm), and time enough for them to close
+GRIPPER_PRESS_CLEAR_M = 0.04
 
 
 @dataclass
@@ -178,7 +181,10 @@ def click(ctx: Context) -> None:
     ctx.motion.press = [top - np.array([0, 0, obj.travel * 1.4]), top + np.array([0, 0, 0.03])]
     ctx.motion.press_button = name
     if ctx.arm.model.tool == "gripper" and ctx.world.hold is None:
-        ctx.arm.set_tool(True)  # a gripper presses with its fingers closed: open, the cap fits between them
+        # a gripper presses with its fingers closed: open, the cap fits between them, and fingers
+        # closing on the way down grip the cap's sides. So it rises clear of the cap first.
+        ctx.arm.set_tool(True)
+        ctx.motion.press.insert(0, top + np.array([0, 0, GRIPPER_PRESS_CLEAR_M]))
     ctx.note("robot", f"clicking {name}")
 
 

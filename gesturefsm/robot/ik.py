@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 import time
-from functools import lru_cache
+from functools import lru_cache, partial
 from dataclasses import dataclass
 
 import numpy as np
@@ -472,12 +472,8 @@ class IKSolver:
                 return _Seeds(q, it, ok, pe, re_, J)
             prev = re_
             lam2 = _damping(pe)[:, None, None] ** 2
-            if weighted:
-                dq = _weighted_step(J, e, lam2, T[:, :3, 2])
-            else:
-                Jr = J[:, rows]
-                JJt = Jr @ Jr.transpose(0, 2, 1) + lam2 * np.eye(Jr.shape[1])
-                dq = (Jr.transpose(0, 2, 1) @ np.linalg.solve(JJt, e[:, :, None]))[:, :, 0]
+            step_of = partial(_batch_step, e=e, lam2=lam2, axis=T[:, :3, 2], weighted=weighted, rows=rows)
+            dq = _within_limits(step_of, J, q, lo, hi)
             step = np.abs(dq).max(axis=1, keepdims=True)
             dq *= np.minimum(1.0, MAX_STEP_RAD / np.maximum(step, 1e-12))
             q = np.minimum(np.maximum(q + dq, lo), hi)
@@ -503,20 +499,16 @@ class IKSolver:
                 e_r = _rotation_error_one(R_goal @ T[:3, :3].T)
                 if weighted:
                     e_r = _pointing(e_r[None], T[None, :3, 2])[0]
-                e, Jr = np.concatenate((e_p, e_r)), J
+                e = np.concatenate((e_p, e_r))
             else:
-                e, Jr = e_p, J[:3]
+                e = e_p
             pe, re_ = math.sqrt(e_p @ e_p), math.sqrt(e_r @ e_r)
             if pe < POS_TOL and (re_ < ROT_TOL or (weighted and prev - re_ < ORIENTATION_STALL_RAD)):
                 return _Seeds(q[None], it, np.array([True]), np.array([pe]), np.array([re_]), J[None])
             prev = re_
             lam = float(_damping(pe))
-            if weighted:
-                dq = _weighted_step(J[None], e[None], np.array([[[lam * lam]]]), T[None, :3, 2])[0]
-            else:
-                JJt = Jr @ Jr.T
-                JJt.flat[:: len(JJt) + 1] += lam * lam
-                dq = Jr.T @ np.linalg.solve(JJt, e)
+            step_of = partial(_one_step, e=e, lam=lam, axis=T[:3, 2], weighted=weighted, full=R_goal is not None)
+            dq = _within_limits(step_of, J, q, lo, hi)
             step = float(np.abs(dq).max())
             if step > MAX_STEP_RAD:
                 dq *= MAX_STEP_RAD / step
@@ -526,6 +518,46 @@ class IKSolver:
 
 
 ORIENTATION_DAMPING = 0.05  # of the orientation step in the position task's null space
+
+
+def _batch_step(J: np.ndarray, e: np.ndarray, lam2: np.ndarray, axis: np.ndarray, weighted: bool, rows: slice):
+    """One damped step for each of B chains: J (B, 6, dof), e (B, 3 or 6), lam2 (B, 1, 1)."""
+    if weighted:
+        return _weighted_step(J, e, lam2, axis)
+    Jr = J[:, rows]
+    JJt = Jr @ Jr.transpose(0, 2, 1) + lam2 * np.eye(Jr.shape[1])
+    return (Jr.transpose(0, 2, 1) @ np.linalg.solve(JJt, e[:, :, None]))[:, :, 0]
+
+
+def _one_step(J: np.ndarray, e: np.ndarray, lam: float, axis: np.ndarray, weighted: bool, full: bool):
+    """The same step for one chain on 1-D arrays: J (6, dof); ``full``: position and orientation."""
+    if weighted:
+        return _weighted_step(J[None], e[None], np.array([[[lam * lam]]]), axis[None])[0]
+    Jr = J if full else J[:3]
+    JJt = Jr @ Jr.T
+    JJt.flat[:: len(JJt) + 1] += lam * lam
+    return Jr.T @ np.linalg.solve(JJt, e)
+
+
+def _within_limits(step_of, J: np.ndarray, q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """``step_of(J)``, solved again without the joints it pushes into their limits (see
+    :func:`_pinned`) until it pushes no other: the rest of the chain does their share."""
+    dq = step_of(J)
+    pinned = _pinned(q, dq, lo, hi)
+    while pinned.any():
+        dq = np.where(pinned, 0.0, step_of(np.where(pinned[..., None, :], 0.0, J)))
+        more = _pinned(q, dq, lo, hi) & ~pinned
+        if not more.any():
+            break
+        pinned |= more
+    return dq
+
+
+def _pinned(q: np.ndarray, dq: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """The joints at a limit that the step ``dq`` pushes further into it. Clamped each iteration,
+    they would take their share of every step and give nothing back: the solve stalls short of
+    a goal the other joints can reach (the SO-101's wrist at its limit, 0.6 mm off, for 60 steps)."""
+    return ((q >= hi - 1e-9) & (dq > 0)) | ((q <= lo + 1e-9) & (dq < 0))
 
 
 def _pointing(e_r: np.ndarray, axis: np.ndarray) -> np.ndarray:

@@ -13,10 +13,17 @@ from gesturefsm.robot.armfit import arm_home
 from gesturefsm.robot.model import default_arm
 
 
-def reachable_goals(ik: IKSolver, n: int, seed: int = 0) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """(q, position, quaternion) of random configurations whose tool lies in a workspace box."""
+def reachable_goals(
+    ik: IKSolver, n: int, seed: int = 0, scale: float = 1.0
+) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """(q, position, quaternion) of random configurations whose tool lies in a workspace box (the
+    iiwa's boxes, scaled by ``scale`` about the base for another arm)."""
+    from dataclasses import replace
+
     rng = np.random.default_rng(seed)
-    boxes = list(DEFAULT_WORKSPACES.values())
+    boxes = [
+        replace(w, box_start=w.box_start * scale, box_size=w.box_size * scale) for w in DEFAULT_WORKSPACES.values()
+    ]
     out = []
     while len(out) < n:
         q = rng.uniform(ik.limits.lower * 0.95, ik.limits.upper * 0.95, (256, ik.dof))
@@ -44,12 +51,16 @@ def _summary(rows):
     }
 
 
-def bench_ik(n: int = 300, seed: int = 0, warm_noise_rad: float = 0.02) -> dict:
+def bench_ik(n: int = 300, seed: int = 0, warm_noise_rad: float = 0.02, arm=None) -> dict:
     """Solve ``n`` random reachable goals warm (seeded near the answer) and cold (from home),
-    and with pybullet: speed, convergence and errors of each, plus the Jacobian's time (ms)."""
-    ik = IKSolver(seed=seed)
+    and with pybullet: speed, convergence and errors of each, plus the Jacobian's time (ms).
+    ``arm``: an :class:`~gesturefsm.robot.model.ArmModel` (None: the iiwa), its goals in the
+    workspaces fitted to its reach."""
+    from gesturefsm.robot.armfit import scene_scale
+
+    ik = IKSolver(arm, seed=seed)
     rng = np.random.default_rng(seed + 1)
-    goals = reachable_goals(ik, n, seed)
+    goals = reachable_goals(ik, n, seed, scene_scale(ik.arm))
     warm, cold = [], []
     for q, p, quat in goals:
         r = ik.solve(p, quat, seed_q=q + rng.normal(0, warm_noise_rad, ik.dof))  # tracking: the last solution

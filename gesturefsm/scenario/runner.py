@@ -37,6 +37,7 @@ class RunResult:
     stopped: str
     failed_by: list[Outcome] = field(default_factory=list)
     wrote: list[str] = field(default_factory=list)  # what the observers wrote, a line each
+    arm: dict = field(default_factory=dict)  # which arm ran it: name, joints, tool, and the scene's scale for it
 
     def as_dict(self) -> dict:
         """The result as a JSON-ready dict (times rounded to ms)."""
@@ -51,6 +52,7 @@ class RunResult:
             "collisions": self.collisions,
             "stopped": self.stopped,
             "failed_by": [o.as_dict() for o in self.failed_by],
+            "arm": self.arm,
         }
 
 
@@ -58,6 +60,17 @@ def make_engine(sc: Scenario, gui: bool = False, robot: RobotSpec | None = None)
     """The scenario's engine (:func:`gesturefsm.pipeline.build_engine`): its recognizer (the rules,
     or its trained models) and its robot: ``robot``, else the scenario's, else the scene's."""
     return build_engine(PipelineSpec(scenario=sc, robot=robot, gui=gui))
+
+
+def arm_summary(model, scene_scale: float) -> dict:
+    """Which arm ran a scenario, for its result: name, joint count, tool, and the scale its scene
+    was fitted by (1 for the iiwa)."""
+    return {
+        "name": model.name,
+        "joints": len(model.joint_names),
+        "tool": model.tool,
+        "scene_scale": round(float(scene_scale), 4),
+    }
 
 
 def run(
@@ -132,6 +145,7 @@ def run(
             watch.collisions,
             stopped,
             failed_by,
+            arm=arm_summary(engine.arm.model, getattr(engine.scene, "scale", 1.0)),
         )
     finally:
         for extra in extras:

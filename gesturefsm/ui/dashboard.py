@@ -412,6 +412,7 @@ def build(
     robot=None,
     observers=(),
     models=(),
+    arm: str | None = None,
 ) -> tuple[LiveLoop | None, str, str | None]:
     """(loop, what the source is, problem): a bad file or a missing device is a problem to show,
     not an exception. ``source`` is a :class:`~gesturefsm.hand.source.SourceSpec` or its name
@@ -419,6 +420,7 @@ def build(
     geometry, model, width and complexity); the synthetic hand without a ``file`` is the demo's
     operator, or the scenario's. ``robot`` (an robotspec.RobotSpec) replaces the scene's robot.
     ``models``: trained model folders, each in place of the part of the recognizer it gives.
+    ``arm``: a shipped arm's name or an arm file, in place of the scenario's or the robot's.
     ``observers`` (:class:`~gesturefsm.observers.ObserverSpec`) see the session; the loop's
     :meth:`~gesturefsm.ui.live.LiveLoop.finish_observers` writes what they kept."""
     from gesturefsm.errors import GesturefsmError
@@ -447,7 +449,16 @@ def build(
         what = f"scenario {scenario} ({what})"
     title = what if hand is not None or scenario is not None else None  # else the demo's own
     spec = PipelineSpec(
-        hand, scenario, scene, behaviour, robot, paced=True, observers=list(observers), title=title, models=list(models)
+        hand,
+        scenario,
+        scene,
+        behaviour,
+        robot,
+        paced=True,
+        observers=list(observers),
+        title=title,
+        models=list(models),
+        arm=arm,
     )
     try:
         pipe = build_pipeline(spec)

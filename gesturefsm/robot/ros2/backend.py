@@ -136,8 +136,17 @@ class Ros2Arm:
                     f"no trusted {JOINT_STATE} on {cfg.topic('joint_states')} within {cfg.connect_timeout_s:g} s "
                     f"from {cfg.endpoint}: {self.guard.faults} refused, the last: {self.guard.last_fault}"
                 )
+            stats = self.link.stats()
+            topic = cfg.topic("joint_states")
+            refused = stats["rejected"].get(topic, 0)
+            if refused:  # they arrive, but do not decode as this arm's: the names, most often
+                raise DeviceError(
+                    f"no usable {JOINT_STATE} on {topic} within {cfg.connect_timeout_s:g} s from {cfg.endpoint}: "
+                    f"{refused} refused, the last: {stats['last_error'].get(topic)} (the configuration's "
+                    f"joints: {', '.join(cfg.joints)})"
+                )
             raise DeviceError(
-                f"no {JOINT_STATE} on {cfg.topic('joint_states')} (Zenoh key {self.state_key}) "
+                f"no {JOINT_STATE} on {topic} (Zenoh key {self.state_key}) "
                 f"within {cfg.connect_timeout_s:g} s from {cfg.endpoint}: is the robot's "
                 "zenoh-bridge-ros2dds (or gesturefsm sim-robot --ros2) running?"
             )
