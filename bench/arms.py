@@ -31,17 +31,17 @@ ROOT = Path(__file__).resolve().parents[1]
 TASKS = ("pick_place", "drawer", "button")
 
 
-def tasks_of(name: str, operators: int) -> dict:
+def tasks_of(name: str, operators: int, tasks=TASKS) -> dict:
     """Each task's success over ``operators`` seeded operators on arm ``name``, and the time."""
     out = {}
-    for task in TASKS:
+    for task in tasks:
         r = run_study(str(ROOT / "examples" / f"{task}.yaml"), operators, workers=1, arm=name)
         out[task] = {
             "success_rate": r["success_rate"],
             "task_s_mean": round(r["task_s_mean"], 2) if r["task_s_mean"] else None,
             "sim_s": r["sim_s"],
             "wall_s": r["wall_s"],
-            "failed": sorted({c for row in r["operators"] for c in row["failed"]}),
+            "failed": sorted({c for row in r["operators"] for c in row["failed"]}),  # for the notes
         }
         print(
             f"  {name:8s} {task:10s} success {r['success_rate']:.0%} of {operators}, "
@@ -99,7 +99,8 @@ def _free_port() -> int:
 
 def bridged_panda(runs: int) -> dict:
     """pick_place through the ROS 2 bridge: ``sim-robot --ros2 --arm panda`` in its own process,
-    the ``ros2`` backend told the far side is a Panda; ``runs`` seeded operators, on the wall clock."""
+    the ``ros2`` backend told the far side is a Panda; ``runs`` seeded operators, on the wall clock.
+    Returns the figures and the criteria that failed."""
     from gesturefsm.robot.robotspec import RobotSpec
     from gesturefsm.scenario.runner import run
     from gesturefsm.scenario.spec import load_scenario
@@ -139,7 +140,7 @@ def bridged_panda(runs: int) -> dict:
             ok += r.success
             failed |= {o.criterion for o in r.criteria if not o.ok}
             print(f"  ros2 panda pick_place seed {seed}: {'PASS' if r.success else 'FAIL'}", file=sys.stderr)
-        return {"runs": runs, "success_rate": ok / runs, "failed": sorted(failed)}
+        return {"runs": runs, "success_rate": ok / runs}, sorted(failed)
     finally:
         proc.terminate()
         proc.wait(60)
@@ -152,43 +153,49 @@ def main() -> None:
     ap.add_argument("--ik-goals", type=int, default=200)
     ap.add_argument("--bridge-runs", type=int, default=3)
     args = ap.parse_args()
-    if args.quick:
-        args.operators, args.ik_goals, args.bridge_runs = 1, 10, 0
+    tasks = TASKS
     registry = shipped_arms()
     names = args.arms.split(",") if args.arms else [n for n in registry if registry.get(n).available]
+    if args.quick:  # checks the bench runs: two arms, one task, one operator
+        args.operators, args.ik_goals, args.bridge_runs = 1, 10, 0
+        names, tasks = ["iiwa", "panda"], TASKS[:1]
     if "iiwa" not in names:
         names.insert(0, "iiwa")  # the reference of the real-time factor
     skipped = sorted(n for n in registry if not registry.get(n).available)
     figures: dict = {"operators": args.operators, "arms": {}}
     goals: dict = {}
     notes: dict = {}
+    failures: dict = {}
     for name in names:
         model = load_arm(name)
         print(f"{name}: reach {arm_reach(model):.2f} m, scene scale {scene_scale(model):.3f}", file=sys.stderr)
-        tasks = tasks_of(name, args.operators)
-        sim = sum(t["sim_s"] for t in tasks.values())
-        wall = sum(t["wall_s"] for t in tasks.values())
-        figures["arms"][name] = {
+        done = tasks_of(name, args.operators, tasks)
+        sim = sum(t["sim_s"] for t in done.values())
+        wall = sum(t["wall_s"] for t in done.values())
+        row = {
             "joints": len(model.joint_names),
-            "tool": model.tool,
             "reach_m": round(arm_reach(model), 3),
             "scene_scale": round(scene_scale(model), 4),
-            "tasks": tasks,
-            "realtime_factor": round(sim / max(wall, 1e-9), 2),
-            "ik": ik_of(name, args.ik_goals),
         }
+        for task, t in done.items():
+            row[f"{task}_success_rate"] = t["success_rate"]
+            row[f"{task}_task_s_mean"] = t["task_s_mean"]
+            failures[(name, task)] = t["failed"]
+        row["realtime_factor"] = round(sim / max(wall, 1e-9), 2)
+        row.update({f"ik_{k}": v for k, v in ik_of(name, args.ik_goals).items()})
+        figures["arms"][name] = row
     base = figures["arms"]["iiwa"]["realtime_factor"]
-    for name, arm in figures["arms"].items():
-        arm["realtime_factor_vs_iiwa"] = round(arm["realtime_factor"] / base, 3)
-        for task in TASKS:
-            goals[f"arms.{name}.tasks.{task}.success_rate"] = ">= 0.95"
-            failed = arm["tasks"][task]["failed"]
-            if arm["tasks"][task]["success_rate"] < 0.95 and failed:
-                notes[f"arms.{name}.tasks.{task}.success_rate"] = "failed: " + ", ".join(failed)
-        goals[f"arms.{name}.ik.warm_p50_ms"] = "<= 2"
-        goals[f"arms.{name}.ik.warm_max_pos_err_m"] = "<= 0.001"
+    for name, row in figures["arms"].items():
+        row["realtime_factor_vs_iiwa"] = round(row["realtime_factor"] / base, 3)
+        for task in tasks:
+            key = f"arms.{name}.{task}_success_rate"
+            goals[key] = ">= 0.95"
+            if row[f"{task}_success_rate"] < 0.95 and failures[(name, task)]:
+                notes[key] = "failed: " + ", ".join(failures[(name, task)])
+        goals[f"arms.{name}.ik_warm_p50_ms"] = "<= 2"
+        goals[f"arms.{name}.ik_warm_max_pos_err_m"] = "<= 0.001"
         goals[f"arms.{name}.realtime_factor_vs_iiwa"] = ">= 0.8"
-    if "ur5" in names or "so101" in names:  # the arms extra is there: a UR3 of one's own too
+    if not args.quick and ("ur5" in names or "so101" in names):  # the arms extra is there: a UR3 of one's own
         figures["unshipped_ur3"] = unshipped_ur3(args.operators)
         goals["unshipped_ur3.pick_place_success_rate"] = ">= 0.95"
     if args.bridge_runs:
@@ -197,8 +204,10 @@ def main() -> None:
         except ImportError:
             notes["ros2_panda"] = "not measured: the ros2 extra is not installed"
         else:
-            figures["ros2_panda"] = bridged_panda(args.bridge_runs)
+            figures["ros2_panda"], failed = bridged_panda(args.bridge_runs)
             goals["ros2_panda.success_rate"] = ">= 1.0"
+            if failed:
+                notes["ros2_panda.success_rate"] = "failed: " + ", ".join(failed)
     if skipped:
         notes["arms"] = "not measured (their extra is not installed): " + ", ".join(skipped)
     emit("arms", figures, args, goals=goals, notes=notes)

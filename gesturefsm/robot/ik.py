@@ -473,7 +473,7 @@ class IKSolver:
             prev = re_
             lam2 = _damping(pe)[:, None, None] ** 2
             step_of = partial(_batch_step, e=e, lam2=lam2, axis=T[:, :3, 2], weighted=weighted, rows=rows)
-            dq = _within_limits(step_of, J, q, lo, hi)
+            dq = _within_limits(step_of, J, q, lo, hi) if weighted else step_of(J)
             step = np.abs(dq).max(axis=1, keepdims=True)
             dq *= np.minimum(1.0, MAX_STEP_RAD / np.maximum(step, 1e-12))
             q = np.minimum(np.maximum(q + dq, lo), hi)
@@ -508,7 +508,7 @@ class IKSolver:
             prev = re_
             lam = float(_damping(pe))
             step_of = partial(_one_step, e=e, lam=lam, axis=T[:3, 2], weighted=weighted, full=R_goal is not None)
-            dq = _within_limits(step_of, J, q, lo, hi)
+            dq = _within_limits(step_of, J, q, lo, hi) if weighted else step_of(J)
             step = float(np.abs(dq).max())
             if step > MAX_STEP_RAD:
                 dq *= MAX_STEP_RAD / step
@@ -541,7 +541,11 @@ def _one_step(J: np.ndarray, e: np.ndarray, lam: float, axis: np.ndarray, weight
 
 def _within_limits(step_of, J: np.ndarray, q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """``step_of(J)``, solved again without the joints it pushes into their limits (see
-    :func:`_pinned`) until it pushes no other: the rest of the chain does their share."""
+    :func:`_pinned`) until it pushes no other: the rest of the chain does their share.
+
+    Only the weighted task (under six joints) takes it: a chain with joints to spare gets past a
+    limit by clamping, and taking the joint out there sends a seven-joint solve to another branch,
+    one the controller's straight joint line to it may not reach inside the workspace box."""
     dq = step_of(J)
     pinned = _pinned(q, dq, lo, hi)
     while pinned.any():
