@@ -29,6 +29,7 @@ START, END = "<!-- headline figures: python bench/figures.py -->", "<!-- end of 
 HEADLINES = [
     ("scenarios", "pick_place.success_rate", "pick/place, 20 seeded simulated operators: success"),
     ("scenarios", "button.success_rate", "button, 20 seeded simulated operators: success"),
+    ("arms", "arms.so101.pick_place_success_rate", "pick/place on LeRobot's SO-101 (5 joints, its URDF): success"),
     ("gestures", "static_accuracy", "static gestures on synthetic people, frames once held"),
     ("gestures", "false_fires_per_min", "false fires in ordinary hand motion, per minute"),
     ("gestures", "mmhgr_tuned_heldout_accuracy", "the rules on 18 real hands, tuned without the people scored"),
