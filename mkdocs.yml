@@ -30,6 +30,7 @@ nav:
       - Uncertainty and unknown: concepts/uncertainty.md
       - Safety: concepts/safety.md
       - The arm and the task world: concepts/robots.md
+      - Writing a plugin: concepts/plugins.md
   - Guides:
       - The dashboard: dashboard.md
       - Runs in 3-D with Rerun: rerun.md

@@ -137,19 +137,26 @@ def test_check_command(tmp_path, capsys):
     assert "not a file gesturefsm knows" in capsys.readouterr().err
 
 
-def test_a_condition_kind_of_ones_own_is_one_module_and_one_line(tmp_path, monkeypatch):
+def test_a_condition_kind_of_ones_own_is_one_function_and_its_entry_point(tmp_path, monkeypatch):
+    from plugin_dists import write_plugin
+
     from gesturefsm.recognize.rules import conditions
 
     # "raised: 0.25": the palm at least 25 cm above the sensor (off again under 22 cm)
-    (tmp_path / "my_conditions.py").write_text(
-        "from gesturefsm.recognize.rules.conditions import CONDITIONS, Latch\n\n\n"
-        '@CONDITIONS.register("raised")\n'
+    source = (
+        "from gesturefsm.recognize.rules.conditions import Latch\n\n\n"
         "def raised(g, key, defaults):\n"
         "    height = g.number(key, min=0.0, max=1.0)\n"
         '    return [(Latch("palm.y", True, height, height - 0.03), True)]\n'
     )
-    monkeypatch.syspath_prepend(str(tmp_path))
-    monkeypatch.setattr(conditions, "CONDITION_MODULES", ("my_conditions",))  # the one line
+    site = write_plugin(
+        tmp_path / "site",
+        "my-conditions",
+        {"gesturefsm.conditions": {"raised": "my_conditions:raised"}},
+        {"my_conditions.py": source},
+    )
+    monkeypatch.syspath_prepend(str(site))
+    conditions.CONDITIONS.reload()  # as a new process would find it installed
     try:
         gs = _parse(HEADER + "static:\n  - name: high_five\n    open: [index, middle]\n    raised: 0.25\n", tmp_path)
         palm = [lt for lt in gs.latches if lt.feature == "palm.y"]
@@ -157,4 +164,5 @@ def test_a_condition_kind_of_ones_own_is_one_module_and_one_line(tmp_path, monke
         with pytest.raises(ConfigError, match="no conditions \\(use open, closed, touch, apart, when or raised\\)"):
             _parse(HEADER + "static:\n  - name: nothing\n", tmp_path)
     finally:
-        conditions.CONDITIONS.unregister("raised")
+        monkeypatch.undo()
+        conditions.CONDITIONS.reload()

@@ -95,20 +95,26 @@ def test_a_video_needs_a_backend_that_can_draw_its_scene():
         robot.close()
 
 
-def test_a_new_backend_is_one_module_that_registers_itself_and_one_line(tmp_path, monkeypatch):
-    # a backend of its own: the kinematic arm and world under another name, in a module of its own
-    (tmp_path / "my_backend.py").write_text(
-        textwrap.dedent(
-            """
-            from gesturefsm.robot.kinematic import open_kinematic
-            from gesturefsm.robot.robotspec import ROBOTS, Backend
+def test_a_new_backend_is_one_module_and_its_entry_point(tmp_path, monkeypatch):
+    from plugin_dists import write_plugin
 
-            ROBOTS.register("mine", Backend(lambda spec: None, lambda spec, scene, gui: open_kinematic(scene)))
-            """
-        )
+    # a backend of its own: the kinematic arm and world under another name, in a module of its own
+    source = textwrap.dedent(
+        """
+        from gesturefsm.robot.kinematic import open_kinematic
+        from gesturefsm.robot.robotspec import Backend
+
+        BACKEND = Backend(lambda spec: None, lambda spec, scene, gui: open_kinematic(scene))
+        """
     )
-    monkeypatch.syspath_prepend(str(tmp_path))
-    monkeypatch.setattr(robotspec, "BACKEND_MODULES", (*robotspec.BACKEND_MODULES, "my_backend"))  # the one line
+    site = write_plugin(
+        tmp_path / "site",
+        "my-backend",
+        {"gesturefsm.backends": {"mine": "my_backend:BACKEND"}},
+        {"my_backend.py": source},
+    )
+    monkeypatch.syspath_prepend(str(site))
+    robotspec.ROBOTS.reload()  # as a new process would find it installed
     try:
         pipe = build(PipelineSpec(scene="scenes/all_tasks.yaml", robot=parse_robot({"backend": "mine"}, "s.yaml", 1)))
         try:
@@ -117,7 +123,8 @@ def test_a_new_backend_is_one_module_that_registers_itself_and_one_line(tmp_path
         finally:
             pipe.close()
     finally:
-        robotspec.ROBOTS.unregister("mine")
+        monkeypatch.undo()
+        robotspec.ROBOTS.reload()
 
 
 def test_listing_the_backends_needs_neither_pybullet_nor_zenoh_running():
@@ -126,14 +133,16 @@ def test_listing_the_backends_needs_neither_pybullet_nor_zenoh_running():
         [
             sys.executable,
             "-c",
-            "import sys; from gesturefsm.robot.robotspec import robots; print(sorted(robots()));"
+            "import sys; from gesturefsm.robot.robotspec import robots; print(' '.join(robots()));"
             "print('pybullet' in sys.modules, 'zenoh' in sys.modules)",
         ],
         capture_output=True,
         text=True,
         check=True,
     )
-    assert out.stdout.split("\n")[:2] == ["['kinematic', 'ros2', 'sim']", "False False"]
+    names, imported = out.stdout.split("\n")[:2]
+    assert {"sim", "kinematic", "ros2"} <= set(names.split())  # gesturefsm's own, and a plugin's beside them
+    assert imported == "False False"
 
 
 def test_a_robot_in_code_is_a_robot_or_one_object_that_is_both():

@@ -14,7 +14,7 @@ import os
 import sys
 from pathlib import Path
 
-from gesturefsm.cli import dashboard, files, hand, learn, robot, scenario
+from gesturefsm.cli import dashboard, files, hand, learn, plugins, robot, scenario
 from gesturefsm.cli.common import EXIT_BAD_INPUT, EXIT_OK, Parser
 from gesturefsm.errors import GesturefsmError, OptionError
 
@@ -50,7 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"gesturefsm {ver}")
     sub = p.add_subparsers(dest="command", required=True, metavar="command", parser_class=Parser)
 
-    for stage in (hand, files, learn, robot, scenario, dashboard):
+    for stage in (hand, files, learn, robot, scenario, dashboard, plugins):
         stage.register(sub)
     return p
 

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 
-from gesturefsm.errors import ConfigError
+from gesturefsm.errors import ConfigError, OptionError
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -124,13 +124,37 @@ def output_model(path: str, overwrite: bool = False, flag: str = "--out") -> Pat
 OBSERVER_FLAGS = ("rerun", "video", "snapshot", "log")
 
 
+def add_observe_arg(p: argparse.ArgumentParser) -> None:
+    """``--observe NAME[:FILE]``, again for more: any registered observer, a plugin's too
+    (``gesturefsm plugins`` lists them)."""
+    p.add_argument(
+        "--observe",
+        action="append",
+        default=[],
+        metavar="NAME[:FILE]",
+        help="one more observer by name, writing FILE (a plugin's too: gesturefsm plugins lists them)",
+    )
+
+
 def observer_specs(args) -> list:
     """The :class:`~gesturefsm.observers.ObserverSpec` each observer flag the command has and
     was given asks for (``--rerun``, ``--video``, ``--snapshot``, ``--log``; ``--video-fps`` and
-    ``--view-size`` their options), each output checked before any work: a bad path costs no run."""
+    ``--view-size`` their options; ``--observe NAME:FILE`` any registered one), each output checked
+    before any work: a bad path costs no run."""
+    from gesturefsm.errors import RegistryError
     from gesturefsm.observers import ObserverSpec, check_observer
 
     specs = []
+    for text in getattr(args, "observe", None) or []:
+        name, _, file = text.partition(":")
+        try:
+            spec = ObserverSpec(name, file or None, {}, flag="--observe")
+            if file:
+                output_file(file, "--observe")
+            check_observer(spec)
+        except RegistryError as e:
+            raise OptionError("observe", str(e)) from None
+        specs.append(spec)
     for name in OBSERVER_FLAGS:
         file = getattr(args, name, None)
         if not file:
@@ -372,6 +396,19 @@ def command(
         parents=parents,
         epilog="examples:\n" + "\n".join(f"  {e}" for e in examples),
         formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+
+
+def add_robot_arg(p: argparse.ArgumentParser) -> None:
+    """``--robot BACKEND[:CONFIG]``, its help naming every registered backend (a plugin's too)."""
+    from gesturefsm.robot.robotspec import robots
+
+    names = robots().names()
+    p.add_argument(
+        "--robot",
+        metavar="BACKEND[:CONFIG]",
+        help=f"robot backend: {', '.join(names)} (default: {names[0]}), optionally with a configuration file "
+        "(ros2:robots/lbr.yaml)",
     )
 
 

@@ -12,6 +12,8 @@ from gesturefsm.cli.common import (
     add_camera_args,
     arm_option,
     command,
+    add_observe_arg,
+    add_robot_arg,
     observer_specs,
     source_spec,
 )
@@ -90,9 +92,8 @@ def register(sub) -> None:
         help="a trained static or dynamic model folder in place of that part of the rules (again for both)",
     )
     db.add_argument("--behaviour")
-    db.add_argument(
-        "--robot", metavar="BACKEND[:CONFIG]", help="robot backend: sim (default), kinematic or ros2[:CONFIG]"
-    )
+    add_robot_arg(db)
     db.add_argument("--rerun", metavar="OUT.rrd", help="record the session for Rerun's viewer (gesturefsm view)")
+    add_observe_arg(db)
     add_arm_arg(db)
     db.set_defaults(func=cmd_dashboard)

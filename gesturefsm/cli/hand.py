@@ -17,6 +17,7 @@ from gesturefsm.cli.common import (
     count,
     emit,
     filter_factory,
+    add_observe_arg,
     observer_specs,
     open_output,
     open_source,
@@ -316,6 +317,7 @@ def register(sub) -> None:
     )
     r.add_argument("recording", nargs="?", help="shorthand for --file RECORDING")
     r.add_argument("--rerun", metavar="OUT.rrd", help="the hands, frame by frame, for Rerun (gesturefsm view)")
+    add_observe_arg(r)
     r.set_defaults(func=cmd_replay)
 
     rec = command(
@@ -370,6 +372,7 @@ def register(sub) -> None:
     rz.add_argument("--side", choices=["left", "right"], default="right", help="whose selection to report")
     rz.add_argument("--jsonl", metavar="OUT", help="write the per-frame lines here instead of stdout")
     rz.add_argument("--rerun", metavar="OUT.rrd", help="the hands and gesture series for Rerun (gesturefsm view)")
+    add_observe_arg(rz)
     rz.set_defaults(func=cmd_recognize)
 
     f = command(

@@ -15,6 +15,8 @@ from gesturefsm.cli.common import (
     emit,
     count,
     command,
+    add_observe_arg,
+    add_robot_arg,
     observer_specs,
     rate,
 )
@@ -154,11 +156,8 @@ def register(sub) -> None:
     r.add_argument("--view-size", metavar="WxH", help="picture size of --video/--snapshot (default 480x360)")
     r.add_argument("--log", help="write every tick as JSON lines here")
     r.add_argument("--rerun", metavar="OUT.rrd", help="record the run for Rerun's viewer (gesturefsm view OUT.rrd)")
-    r.add_argument(
-        "--robot",
-        metavar="BACKEND[:CONFIG]",
-        help="robot backend: sim (default), kinematic or ros2, optionally with a configuration file (ros2:robots/lbr.yaml)",
-    )
+    add_observe_arg(r)
+    add_robot_arg(r)
     r.set_defaults(func=cmd_run)
 
     ex = command(

@@ -12,7 +12,7 @@ import numpy as np
 
 from gesturefsm.errors import DeviceError
 from gesturefsm.hand.frame import Frame, Hand
-from gesturefsm.hand.source import SOURCES, SourceBase, SourceSpec
+from gesturefsm.hand.source import SourceBase, SourceSpec
 
 INSTALL_HINT = (
     "the live Leap source needs Ultraleap's Python bindings (module 'leap'): install the "
@@ -96,7 +96,6 @@ class LeapLiveSource(SourceBase):
             ctx.__exit__(None, None, None)
 
 
-@SOURCES.register("leap")
 def open_leap(spec: SourceSpec) -> LeapLiveSource:
     """The Leap Motion device, live (the spec holds nothing it needs)."""
     return LeapLiveSource()

@@ -18,7 +18,7 @@ import numpy as np
 from gesturefsm import jsonio
 from gesturefsm.errors import ConfigError, DataError, content_errors
 from gesturefsm.hand.frame import Frame, Hand
-from gesturefsm.hand.source import SOURCES, SourceBase, SourceSpec
+from gesturefsm.hand.source import SourceBase, SourceSpec
 
 MM = 1e-3
 MAX_FRAMES = 2_000_000  # 5.5 hours at 100 Hz; the JSON size limit usually comes first
@@ -135,7 +135,6 @@ class LeapJsSource(SourceBase):
         return iter(self.frames)
 
 
-@SOURCES.register("leapjs")
 def open_leapjs(spec: SourceSpec) -> LeapJsSource:
     """The leapjs JSON recording ``spec.file``, every frame as read."""
     if not spec.file:

@@ -33,7 +33,7 @@ import numpy as np
 from gesturefsm import inputfile
 from gesturefsm.errors import CONTENT_ERRORS, DataError, content_errors
 from gesturefsm.hand.frame import Frame, Hand, SIDES
-from gesturefsm.hand.source import SOURCES, SourceBase, SourceSpec
+from gesturefsm.hand.source import SourceBase, SourceSpec
 
 FORMAT = "gesturefsm-recording"
 VERSION = 1
@@ -631,7 +631,6 @@ def file_kinds() -> str:
     return f"a recording ({EXT}, leapjs .json, SHREC'17 .txt) or a video ({', '.join(sorted(VIDEO_SUFFIXES))})"
 
 
-@SOURCES.register("replay")
 def open_replay(spec: SourceSpec) -> ReplaySource:
     """The recording ``spec.file`` replayed: one that exists, of a kind some source reads; else a
     :class:`ConfigError` saying what is read."""

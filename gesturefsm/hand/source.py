@@ -2,15 +2,15 @@
 
 A source iterates :class:`Frame` objects, knows its nominal rate and closes
 cleanly (it is a context manager). A :class:`SourceSpec` says which source and how;
-each source module registers in :data:`SOURCES` the builder that opens its source
-from a spec, under the name the CLI's ``--source`` and scenario YAML use.
+:data:`SOURCES` holds, by the name the CLI's ``--source`` and scenario YAML use, the
+builder that opens each source from a spec: an entry point of ``gesturefsm.sources``
+(gesturefsm's own and any plugin's, see :mod:`gesturefsm.registry`).
 :func:`open_source` is the one place a spec becomes a source.
 """
 
 from __future__ import annotations
 
 from collections import Counter
-import importlib
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 from collections.abc import Callable, Iterator
@@ -81,23 +81,13 @@ class SourceSpec:
         return f"{self.name} {self.file}" if self.file else self.name
 
 
-SOURCES: Registry[Callable[[SourceSpec], HandSource]] = Registry("source")
-
-# the modules whose import registers a source builder: a new source is one module and one line here
-SOURCE_MODULES = (
-    "gesturefsm.hand.synthetic",
-    "gesturefsm.hand.recording",
-    "gesturefsm.hand.leap_live",
-    "gesturefsm.hand.leapjs",
-    "gesturefsm.hand.video",
-)
+# name -> its builder, ``open(spec) -> HandSource``: the entry points of ``gesturefsm.sources``
+SOURCES: Registry[Callable[[SourceSpec], HandSource]] = Registry("source", "gesturefsm.sources")
 
 
 def source_builder(name: str) -> Callable[[SourceSpec], HandSource]:
     """The builder registered as ``name``; else a :class:`~gesturefsm.errors.RegistryError`
     naming the closest source and every known one."""
-    for module in SOURCE_MODULES:
-        importlib.import_module(module)
     return SOURCES.get(name)
 
 

@@ -30,7 +30,7 @@ from gesturefsm.errors import ConfigError
 from gesturefsm.hand.frame import DIRECTIONS, Frame, Hand
 from gesturefsm.hand.handmodel import _ELBOW, _WRIST, HandGeometry, hand_axes, skeleton_local, to_sensor
 from gesturefsm.hand.poses import POSE_NAMES, pose
-from gesturefsm.hand.source import SOURCES, SourceBase, SourceSpec
+from gesturefsm.hand.source import SourceBase, SourceSpec
 from gesturefsm.hand.variability import Variability
 from gesturefsm.yamlio import LINE, Doc
 
@@ -448,7 +448,6 @@ def mixed_script(
     return steps
 
 
-@SOURCES.register("synthetic")
 def open_synthetic(spec: SourceSpec) -> SyntheticHand:
     """The synthetic hand of ``spec.script`` (every shipped gesture without one), seeded by ``spec.seed``."""
     if spec.script:

@@ -27,7 +27,7 @@ from gesturefsm.hand.detector_thread import Detection, DetectorThread, Shot, Sho
 from gesturefsm.hand.filters import OneEuroConfig
 from gesturefsm.hand.frame import Frame
 from gesturefsm.hand.mediapipe_hands import HandDetector, open_detector, quiet_stderr
-from gesturefsm.hand.source import SOURCES, SourceBase, SourceSpec
+from gesturefsm.hand.source import SourceBase, SourceSpec
 
 # FFmpeg's own log lines ("moov atom not found") would break the one-line error contract
 os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
@@ -383,7 +383,6 @@ class WebcamSource(CameraSource):
         super().close()
 
 
-@SOURCES.register("video")
 def open_video(spec: SourceSpec) -> VideoSource:
     """The video ``spec.file``, its hands detected with the spec's camera, model, width and complexity."""
     if not spec.file:
@@ -391,7 +390,6 @@ def open_video(spec: SourceSpec) -> VideoSource:
     return VideoSource(spec.file, spec.camera, spec.model, spec.width, spec.realtime, spec.complexity)
 
 
-@SOURCES.register("webcam")
 def open_webcam(spec: SourceSpec) -> WebcamSource:
     """Webcam ``spec.index``, its hands detected with the spec's camera, model, width and complexity."""
     return WebcamSource(

@@ -2,15 +2,14 @@
 video of the scene, a picture of its end, the ticks as JSON lines).
 
 An :class:`ObserverSpec` says which observer and where it writes, as a pipeline spec, the CLI's
-flags and code each say it; each observer module registers in :data:`OBSERVERS` how to check
-and open its observer under the name a spec uses. :func:`open_observer` is the one place a spec
+flags and code each say it; :data:`OBSERVERS` holds, by the name a spec uses, how to check and
+open each observer: an entry point of ``gesturefsm.observers``, gesturefsm's own or a plugin's. :func:`open_observer` is the one place a spec
 becomes an observer: :func:`gesturefsm.pipeline.build` calls it for the spec's observers, and
 the pipeline finishes them when it closes.
 """
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
@@ -70,21 +69,13 @@ class ObserverKind:
     writes_file: bool = True
 
 
-OBSERVERS: Registry[ObserverKind] = Registry("observer")
-
-# the modules whose import registers an observer: a new observer is one module and one line here
-OBSERVER_MODULES = (
-    "gesturefsm.ui.rerun_recording",
-    "gesturefsm.observers.ticklog",
-    "gesturefsm.observers.scenevideo",
-)
+# the entry points of ``gesturefsm.observers`` (gesturefsm's own are in its pyproject.toml)
+OBSERVERS: Registry[ObserverKind] = Registry("observer", "gesturefsm.observers")
 
 
 def observer_kind(name: str) -> ObserverKind:
     """The observer registered as ``name``; else a :class:`~gesturefsm.errors.RegistryError`
     naming the closest observer and every known one."""
-    for module in OBSERVER_MODULES:
-        importlib.import_module(module)
     return OBSERVERS.get(name)
 
 

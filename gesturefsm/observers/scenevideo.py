@@ -8,7 +8,7 @@ from :class:`gesturefsm.robot.render.Recorder`, which only reads the scene.
 
 from __future__ import annotations
 
-from gesturefsm.observers import OBSERVERS, ObservedRun, ObserverKind, ObserverSpec
+from gesturefsm.observers import ObservedRun, ObserverKind, ObserverSpec
 
 
 def _camera(spec: ObserverSpec):
@@ -74,5 +74,6 @@ def _open_snapshot(spec: ObserverSpec, run: ObservedRun) -> SceneSnapshot:
     return SceneSnapshot(spec.file, Recorder(run.engine.robot, _camera(spec), keep_all=False))
 
 
-OBSERVERS.register("video", ObserverKind(_open_video, _check))
-OBSERVERS.register("snapshot", ObserverKind(_open_snapshot, _check))
+# the entry points gesturefsm.observers:video and :snapshot
+VIDEO = ObserverKind(_open_video, _check)
+SNAPSHOT = ObserverKind(_open_snapshot, _check)

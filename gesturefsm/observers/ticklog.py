@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gesturefsm.observers import OBSERVERS, ObservedRun, ObserverKind, ObserverSpec
+from gesturefsm.observers import ObservedRun, ObserverKind, ObserverSpec
 
 
 class TickLog:
@@ -62,4 +62,4 @@ def _open(spec: ObserverSpec, run: ObservedRun) -> TickLog:
     return TickLog(spec.file, run.operator)
 
 
-OBSERVERS.register("log", ObserverKind(_open))
+OBSERVER = ObserverKind(_open)  # the entry point gesturefsm.observers:log

@@ -4,19 +4,20 @@ A kind is named by a model card's ``format`` (``gesturefsm-static-model``,
 ``gesturefsm-dynamic-net``, ...), or ``deterministic`` for the gesture file's own
 rules, which need no model. Given the model folder, a kind gives :class:`Parts`: a
 pose namer, motion namers, or both; what it leaves out is the rules'. Adding a kind
-is one module that registers its builder here, plus its name in :data:`KIND_MODULES`:
+is one builder and its entry point in ``gesturefsm.recognizers`` (named as the card's format):
 
 .. code-block:: python
 
-    @RECOGNIZERS.register(FORMAT)
     def my_model_parts(model_dir: Path | None) -> Parts:
         model = load(model_dir)
         return Parts(poses=lambda gestures: MyPoses(model, gestures))
+
+    # pyproject.toml: [project.entry-points."gesturefsm.recognizers"]
+    # my-model = "my_package.live:my_model_parts"
 """
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -43,23 +44,11 @@ class Parts:
 
 
 # kind name -> its builder, ``parts(model_dir)`` (the rules are given no folder)
-RECOGNIZERS: Registry[Callable[[Path | None], Parts]] = Registry("recognizer kind")
-
-# the modules whose import registers a kind: a new kind is one module and one line here
-KIND_MODULES = (
-    "gesturefsm.recognize.rules.deterministic",
-    "gesturefsm.recognize.static.live",
-    "gesturefsm.recognize.dynamic.live",
-)
+RECOGNIZERS: Registry[Callable[[Path | None], Parts]] = Registry("recognizer kind", "gesturefsm.recognizers")
 
 
 def kind(name: str) -> Callable[[Path | None], Parts]:
     """The builder of kind ``name``; else a :class:`~gesturefsm.errors.RegistryError` naming the
-    closest kind and every known one."""
-    # the learned kinds import torch (seconds): a module is read only while the name is not yet known,
-    # so the rules, first in the list, cost nothing more
-    for module in KIND_MODULES:
-        if name in RECOGNIZERS:
-            break
-        importlib.import_module(module)
+    closest kind and every known one. Only that kind's module is imported (the learned kinds
+    import torch, seconds; the rules cost nothing more)."""
     return RECOGNIZERS.get(name)

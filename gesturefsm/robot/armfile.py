@@ -119,20 +119,27 @@ def _prefix(urdf: str) -> str | None:
 
 
 def shipped_arms() -> Registry[ShippedArm]:
-    """Every shipped arm by name (the arm files in ``gesturefsm/shipped/arms/``)."""
+    """Every arm by name: the arm files in ``gesturefsm/shipped/arms/``, then those plugins name
+    in the entry points of ``gesturefsm.arms`` (``"module:attr"``, the attribute an arm file's path)."""
     return _shipped()
+
+
+def _arm_entry(name: str, path: str | Path) -> ShippedArm:
+    """The arm an arm file is, under ``name``: its URDF's data package and its description read."""
+    path = Path(path)
+    data = load_yaml(path) if path.is_file() else None
+    if not isinstance(data, dict):
+        raise ConfigError("not an arm file (a mapping with urdf, end_effector and tool)", str(path))
+    return ShippedArm(name, path, _prefix(str(data.get("urdf", ""))), str(data.get("description", "")))
 
 
 @lru_cache(maxsize=1)
 def _shipped() -> Registry[ShippedArm]:
     from gesturefsm import shipped
 
-    reg: Registry[ShippedArm] = Registry("arm")
+    reg: Registry[ShippedArm] = Registry("arm", "gesturefsm.arms", lambda obj, entry: _arm_entry(entry.name, obj))
     for path in sorted((shipped.folder() / "arms").glob("*.yaml")):
-        data = load_yaml(path)
-        reg.register(
-            path.stem, ShippedArm(path.stem, path, _prefix(str(data.get("urdf", ""))), str(data.get("description", "")))
-        )
+        reg.register(path.stem, _arm_entry(path.stem, path), origin="gesturefsm")
     return reg
 
 

@@ -11,7 +11,7 @@ criterion cannot be checked) and no dynamics (a box lifted past another passes t
 
 It is also the smallest complete backend: one module with an :class:`~gesturefsm.robot.arm.Arm`,
 a :class:`~gesturefsm.robot.world.TaskWorld` and the :class:`~gesturefsm.robot.robotspec.Backend`
-it registers, plus its line in :data:`~gesturefsm.robot.robotspec.BACKEND_MODULES`.
+it offers as :data:`BACKEND`, plus its entry point in ``gesturefsm.backends``.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import numpy as np
 from gesturefsm.robot.ik import IKSolver, home_joints, matrix_to_quat_xyzw
 from gesturefsm.robot.model import ArmModel, default_arm
 from gesturefsm.robot.robot import Robot
-from gesturefsm.robot.robotspec import ROBOTS, Backend, RobotSpec
+from gesturefsm.robot.robotspec import Backend, RobotSpec
 from gesturefsm.robot.scene import Box, Drawer, Scene
 from gesturefsm.robot.world import ButtonState, Hold, nearest_object, object_in_zone
 from gesturefsm.safety_limits import JOINT_SPEED
@@ -222,9 +222,6 @@ def _check(spec: RobotSpec) -> None:
         )
 
 
-ROBOTS.register(
-    "kinematic",
-    Backend(
-        _check, lambda spec, scene, gui: open_kinematic(scene), "ideal joint servos, objects moved by rule: no physics"
-    ),
+BACKEND = Backend(
+    _check, lambda spec, scene, gui: open_kinematic(scene), "ideal joint servos, objects moved by rule: no physics"
 )

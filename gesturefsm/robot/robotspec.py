@@ -1,16 +1,15 @@
 """Robot backends by name: which one a scene, a scenario or ``--robot`` asks for, with its options.
 
-Each backend is a module that registers a :class:`Backend` in :data:`ROBOTS` when imported:
-``check(spec)`` validates its options (no connection made) and ``open(spec, scene, gui)`` makes the
-:class:`~gesturefsm.robot.robot.Robot` (:func:`gesturefsm.robot.robot.open_robot` calls it).
-:data:`BACKEND_MODULES` lists those modules, so a new backend is one module that registers itself
-and one line there. The pybullet simulation is ``sim`` (the default); a ROS 2 arm over Zenoh is
+Each backend is a :class:`Backend` that a module offers and an entry point of
+``gesturefsm.backends`` names: ``check(spec)`` validates its options (no connection made) and
+``open(spec, scene, gui)`` makes the :class:`~gesturefsm.robot.robot.Robot`
+(:func:`gesturefsm.robot.robot.open_robot` calls it). A new backend, gesturefsm's or a plugin's,
+is one module and one entry point; none is imported until it is used. The pybullet simulation is ``sim`` (the default); a ROS 2 arm over Zenoh is
 ``ros2``. Reading a spec needs no backend opened, so a scene file can name its robot.
 """
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -60,20 +59,13 @@ class Backend:
     doc: str = ""
 
 
-ROBOTS: Registry[Backend] = Registry("robot backend")
-
-# the modules whose import registers a backend: a new backend is one module and one line here
-BACKEND_MODULES = (
-    "gesturefsm.robot.sim",
-    "gesturefsm.robot.ros2.backend",
-    "gesturefsm.robot.kinematic",
-)
+# the entry points of ``gesturefsm.backends``: a new backend is one module offering a Backend
+# and its entry point (gesturefsm's own are in its pyproject.toml)
+ROBOTS: Registry[Backend] = Registry("robot backend", "gesturefsm.backends")
 
 
 def robots() -> Registry[Backend]:
-    """:data:`ROBOTS` with every backend of :data:`BACKEND_MODULES` registered."""
-    for module in BACKEND_MODULES:
-        importlib.import_module(module)
+    """:data:`ROBOTS`: every backend by name (none of them imported until it is used)."""
     return ROBOTS
 
 

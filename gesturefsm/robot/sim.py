@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gesturefsm.robot.robotspec import ROBOTS, Backend, RobotSpec
+from gesturefsm.robot.robotspec import Backend, RobotSpec
 from gesturefsm.robot.model import TOOL_LINK, ArmModel, default_arm
 from gesturefsm.robot.robot import Robot
 from gesturefsm.robot.scene import BUTTON_CAP_H, BUTTON_HOUSING_H, Box, Button, Drawer, Scene
@@ -492,4 +492,4 @@ def _open(spec: RobotSpec, scene: Scene, gui: bool) -> Robot:
     return Robot(sim, sim, sim.renderer, sim.picture, "sim")
 
 
-ROBOTS.register("sim", Backend(_check, _open, "the pybullet simulation (default)"))
+BACKEND = Backend(_check, _open, "the pybullet simulation (default)")  # the entry point gesturefsm.backends:sim

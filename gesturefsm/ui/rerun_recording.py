@@ -32,7 +32,7 @@ import numpy as np
 
 from gesturefsm.errors import ConfigError
 from gesturefsm.hand.frame import SIDES
-from gesturefsm.observers import OBSERVERS, ObservedRun, ObserverKind, ObserverSpec
+from gesturefsm.observers import ObservedRun, ObserverKind, ObserverSpec
 
 VIZ_MISSING = "--rerun needs the viz extra: pip install 'gesturefsm[viz]'"
 APP_ID = "gesturefsm"
@@ -610,7 +610,8 @@ def _open_observer(spec: ObserverSpec, run: ObservedRun) -> RerunRecorder:
     return RerunRecorder(spec.file, spec.options.get("name", run.what), run.gestures, run.engine, run.camera)
 
 
-OBSERVERS.register("rerun", ObserverKind(_open_observer, lambda spec: check_output(spec.file, spec.where)))
+# the entry point gesturefsm.observers:rerun
+OBSERVER = ObserverKind(_open_observer, lambda spec: check_output(spec.file, spec.where))
 
 
 def viewer_command(path: str, web: bool = False) -> list[str]:

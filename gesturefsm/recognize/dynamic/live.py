@@ -14,7 +14,7 @@ from gesturefsm.hand.features import ProcessedFrame
 from gesturefsm.recognize.dynamic import formats
 from gesturefsm.recognize.dynamic.spotter import DynamicSpotter, SegmenterConfig
 from gesturefsm.recognize.events import GestureEvent
-from gesturefsm.recognize.kinds import RECOGNIZERS, Parts
+from gesturefsm.recognize.kinds import Parts
 
 
 class ModelMotions:
@@ -38,8 +38,3 @@ def dynamic_model_parts(model_dir: Path | None) -> Parts:
     """The dynamic model saved in ``model_dir`` spotting gestures on each hand (one model for both)."""
     model = formats.load(model_dir)
     return Parts(motions=(lambda gestures, side: ModelMotions(model, side),))
-
-
-# every saved dynamic format is spotted the same way: a new format in formats.KINDS is a kind here too
-for _format in formats.KINDS:
-    RECOGNIZERS.register(_format, dynamic_model_parts)

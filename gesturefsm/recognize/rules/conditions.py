@@ -13,8 +13,9 @@ registered here, and its value says what to test:
 A kind is a function ``(gesture, key, defaults) -> [(Latch, wanted state), ...]`` that
 reads its own key of the gesture's :class:`~gesturefsm.yamlio.Doc` and raises
 ``gesture.error(...)`` (file and line) on a bad value. A new kind is one function
-decorated with ``@CONDITIONS.register("name")`` in a module of its own, plus that module's
-name in :data:`CONDITION_MODULES`; :func:`condition_kinds` imports them before it answers.
+in a module of its own and its entry point in ``gesturefsm.conditions`` (``raised =
+"my_package.conditions:raised"``), as this module's own kinds are named in gesturefsm's
+``pyproject.toml``.
 """
 
 from __future__ import annotations
@@ -53,18 +54,12 @@ class LatchDefaults:
 
 
 Condition = Callable[[Doc, str, LatchDefaults], list[tuple[Latch, bool]]]
-CONDITIONS: Registry[Condition] = Registry("static condition kind")
-
-# the modules whose import registers condition kinds beyond this module's own: one line a module
-CONDITION_MODULES: tuple[str, ...] = ()
+# the entry points of ``gesturefsm.conditions``: this module's own kinds, and any plugin's
+CONDITIONS: Registry[Condition] = Registry("static condition kind", "gesturefsm.conditions")
 
 
 def condition_kinds() -> Registry[Condition]:
-    """:data:`CONDITIONS` with the kinds of every module of :data:`CONDITION_MODULES` registered."""
-    import importlib
-
-    for module in CONDITION_MODULES:
-        importlib.import_module(module)
+    """:data:`CONDITIONS`: every condition kind by the key gesture YAML uses."""
     return CONDITIONS
 
 
@@ -124,31 +119,26 @@ def _pairs(g: Doc, key: str, defaults: LatchDefaults, want: bool) -> list[tuple[
     return out
 
 
-@CONDITIONS.register("open")
 def open_fingers(g: Doc, key: str, defaults: LatchDefaults) -> list[tuple[Latch, bool]]:
     """These fingers are open."""
     return _fingers(g, key, defaults, True)
 
 
-@CONDITIONS.register("closed")
 def closed_fingers(g: Doc, key: str, defaults: LatchDefaults) -> list[tuple[Latch, bool]]:
     """These fingers are closed."""
     return _fingers(g, key, defaults, False)
 
 
-@CONDITIONS.register("touch")
 def touching(g: Doc, key: str, defaults: LatchDefaults) -> list[tuple[Latch, bool]]:
     """These fingertip pairs touch."""
     return _pairs(g, key, defaults, True)
 
 
-@CONDITIONS.register("apart")
 def apart(g: Doc, key: str, defaults: LatchDefaults) -> list[tuple[Latch, bool]]:
     """These fingertip pairs are apart."""
     return _pairs(g, key, defaults, False)
 
 
-@CONDITIONS.register("when")
 def when(g: Doc, key: str, defaults: LatchDefaults) -> list[tuple[Latch, bool]]:
     """Features above or below thresholds: ``[{feature, above | below, off}, ...]``."""
     out = []

@@ -16,7 +16,7 @@ import numpy as np
 from gesturefsm.hand.features import FEATURE_INDEX, I_CONF, ProcessedFrame
 from gesturefsm.recognize.composed import FrameRecognizer
 from gesturefsm.recognize.events import NONE, UNKNOWN, GestureEvent
-from gesturefsm.recognize.kinds import RECOGNIZERS, RULES, Parts
+from gesturefsm.recognize.kinds import Parts
 from gesturefsm.recognize.recognizer import PoseReading
 from gesturefsm.recognize.rules.detectors import DETECTORS
 from gesturefsm.recognize.rules.gestureset import GestureSet
@@ -122,7 +122,6 @@ class RuleMotions:
             det.reset()
 
 
-@RECOGNIZERS.register(RULES)
 def rule_parts(model_dir: Path | None = None) -> Parts:
     """The gesture file's latches and detectors; the rules need no model (``model_dir`` unused)."""
     return Parts(poses=RulePoses, motions=(RuleMotions,))

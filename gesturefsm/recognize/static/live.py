@@ -16,7 +16,7 @@ import numpy as np
 
 from gesturefsm.hand.features import I_CONF
 from gesturefsm.recognize.events import NONE, UNKNOWN
-from gesturefsm.recognize.kinds import RECOGNIZERS, Parts
+from gesturefsm.recognize.kinds import Parts
 from gesturefsm.recognize.recognizer import PoseReading
 from gesturefsm.recognize.rules.gestureset import GestureSet
 from gesturefsm.recognize.static import model as staticmodel
@@ -62,7 +62,6 @@ class ModelPoses:
         self.model.abstain.max_prob = float(max_prob)
 
 
-@RECOGNIZERS.register(staticmodel.FORMAT)
 def static_model_parts(model_dir: Path | None) -> Parts:
     """The static model saved in ``model_dir`` naming each hand's pose (one model for both hands)."""
     model = staticmodel.load(model_dir)

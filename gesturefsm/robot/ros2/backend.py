@@ -40,7 +40,7 @@ import numpy as np
 
 from gesturefsm.errors import DeviceError
 from gesturefsm.robot.arm import STATE_BACK, STATE_FAULT, STATE_STALE
-from gesturefsm.robot.robotspec import ROBOTS, Backend, RobotSpec
+from gesturefsm.robot.robotspec import Backend, RobotSpec
 from gesturefsm.robot.robot import Robot
 from gesturefsm.robot.ros2.config import RESET_WAIT_S, Ros2Config, parse_config
 from gesturefsm.robot.ros2.link import Link
@@ -420,4 +420,4 @@ def _open(spec: RobotSpec, scene: Scene, gui: bool) -> Robot:
     return open_ros2(scene, _check(spec, scene.arm))
 
 
-ROBOTS.register("ros2", Backend(_check, _open, "a ROS 2 arm over Zenoh (the ros2 extra)"))
+BACKEND = Backend(_check, _open, "a ROS 2 arm over Zenoh (the ros2 extra)")  # the entry point gesturefsm.backends:ros2
