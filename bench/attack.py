@@ -28,7 +28,7 @@ require("psutil", "zenoh", "rosbags")
 import psutil  # noqa: E402
 
 from gesturefsm.errors import DeviceError  # noqa: E402
-from gesturefsm.robot.model import joint_limits  # noqa: E402
+from gesturefsm.robot.armfile import joint_limits  # noqa: E402
 from gesturefsm.robot.ros2.backend import Ros2Arm  # noqa: E402
 from gesturefsm.robot.ros2.config import load_config, parse_config  # noqa: E402
 from gesturefsm.robot.ros2.link import Link  # noqa: E402

@@ -71,6 +71,17 @@ def test_the_recording_holds_the_arm_moving_with_its_meshes(pick_place):
     assert any("Asset3D:blob" in c for e in meshes for _, c in found[e])
 
 
+def test_another_arm_is_recorded_with_its_own_meshes_and_shown_by_the_layout(tmp_path):
+    out = tmp_path / "panda.rrd"
+    assert main(["run", "pick_place", "--arm", "panda", "--rerun", str(out)]) == 0
+    found = chunks(out)
+    assert sum(n for n, _ in found["/robot/joints/panda_joint4"]) > 1000
+    links = {e.split("/")[3] for e in found if e.startswith("/panda/visual_geometries/")}
+    assert {"panda_link0", "panda_hand", "panda_leftfinger"} <= links
+    layout = rerun_recording.RerunRecorder.blueprint(None, arm="panda")  # what the 3-D view is told to show
+    assert "+ /panda/**" in str(layout.root_container.contents[0].contents)
+
+
 def test_the_recording_holds_the_hand_the_gestures_and_the_tool(pick_place):
     found = chunks(pick_place[1])
     assert sum(n for n, _ in found["/hands/right/landmarks"]) > 1000

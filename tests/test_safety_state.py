@@ -3,7 +3,7 @@ and discontinuous samples, and the stream's trust (see gesturefsm/robot/ros2/tru
 
 import numpy as np
 
-from gesturefsm.robot.model import joint_limits
+from gesturefsm.robot.armfile import joint_limits
 from gesturefsm.robot.ros2.config import LBR_JOINTS
 from gesturefsm.robot.ros2.trust import StateGuard
 

@@ -352,3 +352,13 @@ def parse_arm(data, file: str) -> ArmModel:
         file=file,
     )
     return model
+
+
+def default_arm() -> ArmModel:
+    """The shipped default arm, the iiwa."""
+    return load_arm(None)
+
+
+def joint_limits(arm: ArmModel | None = None) -> JointLimits:
+    """``arm``'s joint limits (the default arm's when None)."""
+    return (arm or default_arm()).limits

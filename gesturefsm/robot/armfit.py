@@ -13,10 +13,14 @@ scale rather than a variant of each scene for each arm.
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from gesturefsm.robot.model import ArmModel
+
+if TYPE_CHECKING:  # armfit stands above ik: only the annotation names it here
+    from gesturefsm.robot.ik import IKSolver
 
 REACH_SAMPLES = 4096
 
@@ -46,7 +50,7 @@ def scene_scale(arm: ArmModel | None) -> float:
         return 1.0
     if arm.scene_scale is not None:
         return float(arm.scene_scale)
-    from gesturefsm.robot.model import default_arm
+    from gesturefsm.robot.armfile import default_arm
 
     ref = default_arm()
     if arm.kinematic_text == ref.kinematic_text:
@@ -74,3 +78,17 @@ def arm_home(arm: ArmModel) -> np.ndarray:
             res = solver.solve(goal, None, seed_q=mid)
         _HOMES[arm.kinematic_text] = res.q if res.converged else mid
     return _HOMES[arm.kinematic_text].copy()
+
+
+def home_joints(scene, solver: IKSolver | None = None) -> np.ndarray:
+    """Joints that put the tool at ``scene``'s ``home`` pose (if it has one), oriented as its
+    workspace wants it, so the first goal needs no large turn; else the arm's home joints."""
+    from gesturefsm.robot.ik import IKSolver
+
+    solver = solver or IKSolver()
+    start = arm_home(solver.arm)
+    home = scene.poses.get("home")
+    if home is None:
+        return start
+    r = solver.solve(home, scene.mapping.active.orientation, seed_q=start)
+    return r.q if r.converged else start

@@ -22,7 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from gesturefsm.robot.model import MOUNT_LINK, TOOL_LINK, ArmModel, default_arm
+from gesturefsm.robot.armfile import default_arm
+from gesturefsm.robot.model import MOUNT_LINK, TOOL_LINK, ArmModel
 
 POS_TOL = 1e-4  # m
 ROT_TOL = 1e-3  # rad
@@ -587,17 +588,3 @@ def _weighted_step(J: np.ndarray, e: np.ndarray, lam2: np.ndarray, axis: np.ndar
     A = JrN @ JrN.transpose(0, 2, 1) + ORIENTATION_DAMPING**2 * np.eye(3)
     dq2 = (N @ JrN.transpose(0, 2, 1) @ np.linalg.solve(A, rest[:, :, None]))[:, :, 0]
     return dq1 + dq2
-
-
-def home_joints(scene, solver: IKSolver | None = None) -> np.ndarray:
-    """Joints that put the tool at ``scene``'s ``home`` pose (if it has one), oriented as its
-    workspace wants it, so the first goal needs no large turn; else the arm's home joints."""
-    from gesturefsm.robot.armfit import arm_home
-
-    solver = solver or IKSolver()
-    start = arm_home(solver.arm)
-    home = scene.poses.get("home")
-    if home is None:
-        return start
-    r = solver.solve(home, scene.mapping.active.orientation, seed_q=start)
-    return r.q if r.converged else start

@@ -10,7 +10,7 @@ import numpy as np
 from gesturefsm.robot.ik import IKSolver, matrix_to_quat_xyzw, quat_xyzw_to_matrix, rotation_error
 from gesturefsm.robot.mapping import DEFAULT_WORKSPACES
 from gesturefsm.robot.armfit import arm_home
-from gesturefsm.robot.model import default_arm
+from gesturefsm.robot.armfile import default_arm
 
 
 def reachable_goals(

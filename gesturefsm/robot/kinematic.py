@@ -20,8 +20,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from gesturefsm.robot.ik import IKSolver, home_joints, matrix_to_quat_xyzw
-from gesturefsm.robot.model import ArmModel, default_arm
+from gesturefsm.robot.armfile import default_arm
+from gesturefsm.robot.armfit import home_joints
+from gesturefsm.robot.ik import IKSolver, matrix_to_quat_xyzw
+from gesturefsm.robot.model import ArmModel
 from gesturefsm.robot.robot import Robot
 from gesturefsm.robot.robotspec import Backend, RobotSpec
 from gesturefsm.robot.scene import Box, Drawer, Scene

@@ -190,15 +190,3 @@ class ArmModel:
             tmp.write_text(text)
             tmp.replace(path)
         return str(path)
-
-
-def default_arm() -> ArmModel:
-    """The shipped default arm, the iiwa."""
-    from gesturefsm.robot.armfile import load_arm
-
-    return load_arm(None)
-
-
-def joint_limits(arm: ArmModel | None = None) -> JointLimits:
-    """``arm``'s joint limits (the default arm's when None)."""
-    return (arm or default_arm()).limits

@@ -21,7 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from gesturefsm.robot.robotspec import Backend, RobotSpec
-from gesturefsm.robot.model import TOOL_LINK, ArmModel, default_arm
+from gesturefsm.robot.armfile import default_arm
+from gesturefsm.robot.model import TOOL_LINK, ArmModel
 from gesturefsm.robot.robot import Robot
 from gesturefsm.robot.scene import BUTTON_CAP_H, BUTTON_HOUSING_H, Box, Button, Drawer, Scene
 from gesturefsm.robot.world import ButtonState, nearest_object, object_in_zone
@@ -197,7 +198,7 @@ class Simulation:
         self.tool_on = False
         self.buttons = {b.name: ButtonState() for b in scene.buttons}
         self.time = 0.0
-        from gesturefsm.robot.ik import home_joints
+        from gesturefsm.robot.armfit import home_joints
 
         from gesturefsm.robot.ik import IKSolver
 

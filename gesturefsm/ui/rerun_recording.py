@@ -7,8 +7,9 @@ few arrays that may change later and queues them. Its own thread turns the queue
 data in batches (one column send per entity for a batch of ticks), so the loop never waits
 for it. It reads what the tick carries and never commands anything.
 
-Entities: ``lbr_iiwa/...`` the arm from the robot model's URDF (its meshes, static) moved by one
-transform per joint under ``robot/joints``; ``scene/...`` the table, the workspace box, the
+Entities: ``<robot>/...`` the arm from its URDF (its meshes, static; ``lbr_iiwa`` for the iiwa,
+``panda`` for the Panda: the URDF's robot name) moved by one transform per joint under
+``robot/joints``; ``scene/...`` the table, the workspace box, the
 objects, the tool's commanded and reached points and its path; ``hands/<side>`` the 21
 landmarks, bones coloured by the selected gesture, and the palm frame; ``gestures/<side>/...``
 per gesture its on/off and probability, ``unknown`` for abstentions; ``machine/state``,
@@ -159,7 +160,9 @@ class RerunRecorder:
         self.path = str(path)
         self.names = list(gestures or [])
         self.rec = rr.RecordingStream(APP_ID, recording_id=None)
-        self.rec.save(self.path, default_blueprint=self.blueprint(camera))
+        # Rerun's URDF loader roots the arm at the URDF's robot name: the layout shows that arm
+        arm = engine.arm.model.urdf.name if engine is not None else None
+        self.rec.save(self.path, default_blueprint=self.blueprint(camera, arm))
         self.rec.send_recording_name(name)
         self._queue: queue.SimpleQueue = queue.SimpleQueue()
         self._batch: list[Sample] = []
@@ -529,15 +532,17 @@ class RerunRecorder:
                 static=True,
             )
 
-    def blueprint(self, camera: bool = False):
-        """The layout a person sees on opening the file: the 3-D scene big, and beside it the camera's
-        picture (for a camera source), the gesture series, the machine's state log and the events."""
+    def blueprint(self, camera: bool = False, arm: str | None = None):
+        """The layout a person sees on opening the file: the 3-D scene big (with the arm whose URDF
+        names its robot ``arm``), and beside it the camera's picture (for a camera source), the
+        gesture series, the machine's state log and the events."""
         import rerun.blueprint as rrb
 
         scene = rrb.Spatial3DView(
             name="scene",
             origin="/",
-            contents=["+ /scene/**", "+ /hands/**", "+ /lbr_iiwa/**", "- /lbr_iiwa/collision_geometries/**"],
+            contents=["+ /scene/**", "+ /hands/**"]
+            + ([f"+ /{arm}/**", f"- /{arm}/collision_geometries/**"] if arm else []),
             # from beside the table: the arm on the left, the operator's hand on the right
             eye_controls=rrb.EyeControls3D(position=[1.0, -1.45, 0.85], look_target=[0.75, 0.0, 0.2], eye_up=[0, 0, 1]),
         )

@@ -105,7 +105,7 @@ class Ros2Config:
     @property
     def model(self):
         """The :class:`~gesturefsm.robot.model.ArmModel` at the far side."""
-        from gesturefsm.robot.model import default_arm
+        from gesturefsm.robot.armfile import default_arm
 
         return self.arm if self.arm is not None else default_arm()
 
@@ -186,7 +186,7 @@ def default_joints(model) -> tuple[str, ...]:
 def parse_config(data, file: str, line: int | None = None, arm=None) -> Ros2Config:
     """A :class:`Ros2Config` from YAML data (a mapping; every field optional) for ``arm`` (an
     :class:`~gesturefsm.robot.model.ArmModel`; None: the file's ``arm:``, else the iiwa)."""
-    from gesturefsm.robot.model import default_arm
+    from gesturefsm.robot.armfile import default_arm
 
     d = Doc(data or {}, file, "robot (ros2)", line)
     d.check_keys(
