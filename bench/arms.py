@@ -25,7 +25,7 @@ from benchlib import bench_parser, emit
 from gesturefsm.robot import ikbench
 from gesturefsm.robot.armfile import load_arm, shipped_arms
 from gesturefsm.robot.armfit import arm_reach, scene_scale
-from gesturefsm.scenario.study import run_study
+from gesturefsm.runs.study import run_study
 
 ROOT = Path(__file__).resolve().parents[1]
 TASKS = ("pick_place", "drawer", "button")
@@ -102,7 +102,7 @@ def bridged_panda(runs: int) -> dict:
     the ``ros2`` backend told the far side is a Panda; ``runs`` seeded operators, on the wall clock.
     Returns the figures and the criteria that failed."""
     from gesturefsm.robot.robotspec import RobotSpec
-    from gesturefsm.scenario.runner import run
+    from gesturefsm.runs.runner import run
     from gesturefsm.scenario.spec import load_scenario
 
     port = _free_port()

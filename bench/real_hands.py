@@ -34,7 +34,7 @@ from rules_louo import mmhgr_frames, mmhgr_indexed, predict, scores
 
 from gesturefsm.hand.dataset import load_label_map, scan
 from gesturefsm.recognize.rules.gestureset import load_gestures
-from gesturefsm.scenario.study import run_study
+from gesturefsm.runs.study import run_study
 
 ROOT = Path(__file__).resolve().parents[1]
 MMHGR = ROOT / ".." / "shared" / "data" / "mmhgr"

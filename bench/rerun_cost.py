@@ -23,9 +23,9 @@ from benchlib import bench_parser, emit, require
 require("rerun")
 
 from gesturefsm import shipped  # noqa: E402
-from gesturefsm.scenario.runner import make_engine, run  # noqa: E402
+from gesturefsm.runs.runner import make_engine, run  # noqa: E402
 from gesturefsm.scenario.spec import load_scenario  # noqa: E402
-from gesturefsm.ui.rerun_recording import RerunRecorder, recorder_for  # noqa: E402
+from gesturefsm.observers.rerun_recording import RerunRecorder, recorder_for  # noqa: E402
 
 
 def main() -> None:

@@ -9,7 +9,7 @@ Runs one operator at a time (no worker contention in the timing). The last line 
 
 from benchlib import bench_parser, emit
 
-from gesturefsm.scenario.study import run_study
+from gesturefsm.runs.study import run_study
 
 ap = bench_parser(__doc__)
 ap.add_argument("--operators", type=int, default=20)

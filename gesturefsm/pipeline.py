@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from gesturefsm import shipped
-from gesturefsm.hand.source import SourceSpec, filter_spec, open_source
+from gesturefsm.hand.source import SourceSpec, filter_spec, is_camera, open_source
 from gesturefsm.machine.engine import Engine
 from gesturefsm.observers import ObservedRun, ObserverSpec, check_observer, finish_observers, open_observer
 from gesturefsm.robot.robot import open_robot
@@ -23,7 +23,6 @@ from gesturefsm.robot.robotspec import RobotSpec
 
 DEFAULT_SCENE = "scenes/all_tasks.yaml"
 DEFAULT_BEHAVIOUR = "behaviours/thesis.yaml"
-CAMERA_SOURCES = ("video", "webcam")  # sources whose pictures an observer may show
 
 # the shipped demo's operator: a box to its goal, then a button, then home
 DEMO_SCRIPT = [
@@ -91,7 +90,7 @@ class Pipeline:
             title or (str(sc_path) if sc_path is not None else self.what),
             self.engine,
             self.engine.behaviour.gestures.names,
-            self.source is not None and self.source.name in CAMERA_SOURCES,
+            self.source is not None and is_camera(self.source.name),
             self.operator,
         )
 

@@ -294,7 +294,7 @@ def test_recording_a_video_writes_our_native_format(tmp_path, data_dir):
 
 def test_a_scenario_can_take_its_hand_from_a_video(tmp_path, data_dir):
     """The pick/place scene driven by the video's hand: it runs, the hand reaches the machine."""
-    from gesturefsm.scenario.runner import run
+    from gesturefsm.runs.runner import run
     from gesturefsm.scenario.spec import load_scenario
 
     root = __import__("pathlib").Path(__file__).resolve().parents[1]

@@ -116,10 +116,10 @@ def test_check_reports_every_problem_of_a_scenario_at_its_own_line(tmp_path, cap
     assert main(["check", str(f)]) == 2
     err = capsys.readouterr().err.splitlines()
     assert [line.split(": ", 1)[0] for line in err] == [f"{f}:7", f"{f}:8", f"{f}:10", f"{f}:11"]
-    assert err[0].endswith(
-        "unknown pose 'open_hnd' (known: open_hand, grab, pinch, point, respectful, spock, "
-        "rock, victory, italian, thumbs_up, one, two, three, four, five)"
-    )
+    from gesturefsm.hand.synthetic import POSE_NAMES
+
+    # the poses the simulated operator can show, whatever they are: every one named
+    assert err[0].endswith(f"unknown pose 'open_hnd' (known: {', '.join(POSE_NAMES)})") and "open_hand" in POSE_NAMES
     assert "did you mean 'no_collision'?" in err[3]
 
 

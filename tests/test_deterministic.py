@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from gesturefsm.cli import main
 from gesturefsm.hand.features import FEATURE_INDEX, N_FEATURES, ProcessedFrame
@@ -145,18 +146,27 @@ def test_eval_on_mmhgr_reports_accuracy_and_json(data_dir, tmp_path, capsys):
     assert (tmp_path / "cm.png").stat().st_size > 1000
 
 
+def _on_off(data):
+    """YAML 1.1 reads the keys ``on``/``off`` as booleans: back to the names gesture files use."""
+    if isinstance(data, dict):
+        return {
+            ({True: "on", False: "off"}.get(k, k) if isinstance(k, bool) else k): _on_off(v) for k, v in data.items()
+        }
+    if isinstance(data, list):
+        return [_on_off(v) for v in data]
+    return data
+
+
 def test_tune_on_some_users_helps_on_the_others(data_dir, tmp_path, capsys):
-    # from the author's thresholds (the shipped ones were already chosen on these users)
-    text = Path(GS.path).read_text()
-    for shipped, author in (
-        ("min_confidence: 0.1 ", "min_confidence: 0.3 "),
-        ("thumb:  {on: 0.86, off: 0.77}", "thumb:  {on: 0.94, off: 0.85}"),
-        ("pinky:  {on: 0.82, off: 0.62}", "pinky:  {on: 0.8,  off: 0.6}"),
-        ("above: 0.8, off: 0.6}", "above: 0.5, off: 0.3}"),
-    ):
-        assert shipped in text
-        text = text.replace(shipped, author)
-    (tmp_path / "author.yaml").write_text(text)
+    # from the author's thresholds (the shipped ones were already chosen on these users), set
+    # by their keys: whatever the shipped file holds today, tuning starts from the thesis's values
+    data = _on_off(yaml.safe_load(Path(GS.path).read_text()))
+    data["min_confidence"] = 0.3
+    data["latches"]["open"]["thumb"] = {"on": 0.94, "off": 0.85}
+    data["latches"]["open"]["pinky"] = {"on": 0.8, "off": 0.6}
+    thumbs_up = next(g for g in data["static"] if g["name"] == "thumbs_up")
+    thumbs_up["when"] = [{"feature": "dir.thumb.distal.y", "above": 0.5, "off": 0.3}]
+    (tmp_path / "author.yaml").write_text(yaml.safe_dump(data, sort_keys=False))
     train = ",".join(f"user_{i:02d}" for i in range(1, 13))
     test = ",".join(f"user_{i:02d}" for i in range(13, 19))
     out_file = tmp_path / "tuned.yaml"

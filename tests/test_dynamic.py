@@ -183,7 +183,7 @@ def _button_scenario(tmp_path, model_dir):
 
 def test_a_learned_pin_clicks_the_button_and_without_pin_nothing_clicks(tmp_path, synthetic_model):
     from gesturefsm.hand.synthetic import DYNAMIC_NAMES
-    from gesturefsm.scenario.runner import run
+    from gesturefsm.runs.runner import run
     from gesturefsm.scenario.spec import load_scenario
 
     dynamicmodel.save(synthetic_model, tmp_path / "with_pin")

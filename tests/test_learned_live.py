@@ -9,7 +9,7 @@ from gesturefsm.hand.pipeline import HandPipeline
 from gesturefsm.hand.synthetic import SyntheticHand, Variability
 from gesturefsm.recognize.static import model as staticmodel
 from gesturefsm.recognize.static.poseset import pose_features
-from gesturefsm.scenario.runner import run
+from gesturefsm.runs.runner import run
 from gesturefsm.scenario.spec import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]

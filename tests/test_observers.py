@@ -18,7 +18,7 @@ from gesturefsm.machine.drive import drive
 from gesturefsm.observers import OBSERVERS, ObservedRun, Observer, ObserverKind, ObserverSpec
 from gesturefsm.observers.ticklog import TickLog
 from gesturefsm.pipeline import PipelineSpec, build
-from gesturefsm.scenario.runner import run
+from gesturefsm.runs.runner import run
 from gesturefsm.scenario.spec import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -12,7 +12,7 @@ from gesturefsm.errors import ConfigError
 from gesturefsm.hand.handbank import load_banks
 from gesturefsm.hand.synthetic import SyntheticHand, Variability
 from gesturefsm.scenario.spec import load_scenario
-from gesturefsm.scenario.study import run_study, study_text
+from gesturefsm.runs.study import run_study, study_text
 
 ROOT = Path(__file__).resolve().parents[1]
 MMHGR = ROOT / ".." / "shared" / "data" / "mmhgr"

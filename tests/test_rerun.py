@@ -14,7 +14,7 @@ pytest.importorskip("rerun")
 from gesturefsm.cli import main  # noqa: E402
 from gesturefsm.errors import ConfigError  # noqa: E402
 from gesturefsm.observers import ObserverSpec  # noqa: E402
-from gesturefsm.ui import rerun_recording  # noqa: E402
+from gesturefsm.observers import rerun_recording  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 RERUN = str(Path(sys.executable).parent / "rerun")

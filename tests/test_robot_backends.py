@@ -18,7 +18,7 @@ from gesturefsm.robot.robot import open_robot
 from gesturefsm.robot.robotspec import RobotSpec, parse_robot, robot_from_cli
 from gesturefsm.robot.scene import load_scene
 from gesturefsm.robot.world import TaskWorld
-from gesturefsm.scenario.runner import run
+from gesturefsm.runs.runner import run
 from gesturefsm.scenario.spec import load_scenario
 
 SCENE = load_scene("scenes/all_tasks.yaml")

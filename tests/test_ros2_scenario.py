@@ -23,7 +23,7 @@ from gesturefsm.robot.ros2.simrobot import SimRobot  # noqa: E402
 from gesturefsm.machine.drive import drive  # noqa: E402
 from gesturefsm.scenario.criteria import Watch  # noqa: E402
 from gesturefsm.pipeline import PipelineSpec, build  # noqa: E402
-from gesturefsm.scenario.runner import run  # noqa: E402
+from gesturefsm.runs.runner import run  # noqa: E402
 from gesturefsm.scenario.spec import load_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 from gesturefsm.cli import main
-from gesturefsm.scenario.study import run_study
+from gesturefsm.runs.study import run_study
 from conftest import at
 
 ROOT = Path(__file__).resolve().parents[1]

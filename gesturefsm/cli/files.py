@@ -72,7 +72,7 @@ def cmd_view(args) -> int:
     """Open a Rerun recording (``--rerun OUT.rrd``) in Rerun's viewer; exit with the viewer's code."""
     import subprocess
 
-    from gesturefsm.ui.rerun_recording import viewer_command
+    from gesturefsm.observers.rerun_recording import viewer_command
 
     cmd = viewer_command(args.recording, web=args.web)
     print(f"opening {args.recording}: {' '.join(cmd)}", file=sys.stderr)

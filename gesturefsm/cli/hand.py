@@ -95,9 +95,9 @@ def _rerun(args, what: str, gestures=None):
     if not specs:
         return None
     from gesturefsm.observers import ObservedRun, open_observer
-    from gesturefsm.pipeline import CAMERA_SOURCES
+    from gesturefsm.hand.source import is_camera
 
-    camera = source_spec(args).name in CAMERA_SOURCES
+    camera = is_camera(source_spec(args).name)
     return open_observer(
         specs[0], ObservedRun(f"{what} {args.file or args.source}", gestures=list(gestures or []), camera=camera)
     )
@@ -165,7 +165,7 @@ def cmd_recognize(args) -> int:
     recognizer = recognizer_for_model_dir(gs, args.model)
     rrd = _rerun(args, "recognize", gs.names)
     if rrd is not None:
-        from gesturefsm.ui.rerun_recording import RecordingRecognizer
+        from gesturefsm.observers.rerun_recording import RecordingRecognizer
 
         recognizer = RecordingRecognizer(recognizer, rrd)
     src = open_source(args)

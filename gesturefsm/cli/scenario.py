@@ -24,7 +24,7 @@ from gesturefsm.cli.common import (
 
 def cmd_run(args) -> int:
     """Run a scenario headless; exit 0 when every criterion holds, 1 otherwise."""
-    from gesturefsm.scenario.runner import run
+    from gesturefsm.runs.runner import run
     from gesturefsm.scenario.spec import load_scenario
 
     if (
@@ -72,7 +72,7 @@ def cmd_run(args) -> int:
 def cmd_study(args) -> int:
     """Many seeded operators of varied skill: the thesis's user-study tables (7.3-7.5)."""
     from gesturefsm.progress import reporter
-    from gesturefsm.scenario.study import run_study, study_text
+    from gesturefsm.runs.study import run_study, study_text
     from gesturefsm.scenario.spec import load_scenario
 
     from gesturefsm import shipped
@@ -82,7 +82,7 @@ def cmd_study(args) -> int:
     if args.gestures:
         sc.use_gestures(args.gestures)
     if args.rerun:
-        from gesturefsm.ui.rerun_recording import import_rerun
+        from gesturefsm.observers.rerun_recording import import_rerun
 
         import_rerun()
         try:

@@ -26,8 +26,9 @@ _RANGES = {
 
 
 def _check_variability(var: dict, path: str) -> None:
-    """Each field of the right type and range: ``rate_hz: -100`` used to loop forever, ``speed: 0``
-    to divide by zero, ``seed: abc`` to raise TypeError."""
+    """Each field of the right type and range, or an error at its line: a rate that is not
+    positive would never advance the clock, a zero speed divide by zero, a seed that is not a
+    whole number seed nothing."""
     lines = var.get(KEY_LINES, {})
     for k, v in var.items():
         if k in (LINE, KEY_LINES):

@@ -81,14 +81,38 @@ class SourceSpec:
         return f"{self.name} {self.file}" if self.file else self.name
 
 
-# name -> its builder, ``open(spec) -> HandSource``: the entry points of ``gesturefsm.sources``
-SOURCES: Registry[Callable[[SourceSpec], HandSource]] = Registry("source", "gesturefsm.sources")
+@dataclass(frozen=True)
+class SourceKind:
+    """A registered source: how it opens from a spec, and whether it is a camera (its frames are
+    images a detector reads: the dashboard runs it on the wall clock and reopens a lost one, and
+    observers may show its pictures). An entry point may name a bare builder: not a camera."""
+
+    open: Callable[[SourceSpec], HandSource]
+    camera: bool = False
+
+
+def _kind(obj, entry) -> SourceKind:
+    return obj if isinstance(obj, SourceKind) else SourceKind(obj)
+
+
+# name -> its kind: the entry points of ``gesturefsm.sources``
+SOURCES: Registry[SourceKind] = Registry("source", "gesturefsm.sources", _kind)
 
 
 def source_builder(name: str) -> Callable[[SourceSpec], HandSource]:
     """The builder registered as ``name``; else a :class:`~gesturefsm.errors.RegistryError`
     naming the closest source and every known one."""
-    return SOURCES.get(name)
+    return SOURCES.get(name).open
+
+
+def is_camera(name: str) -> bool:
+    """True when the source ``name`` is a camera (see :class:`SourceKind`); False for an unknown name."""
+    return name in SOURCES and SOURCES.get(name).camera
+
+
+def camera_sources() -> list[str]:
+    """The names of every camera source (each one's module imported to ask it)."""
+    return [name for name in SOURCES.names() if is_camera(name)]
 
 
 def file_source(file: str) -> str:
@@ -146,8 +170,8 @@ class FrameSanitizer:
       dropped (``duplicate_timestamp`` / ``backwards_timestamp`` / ``bad_timestamp``);
     - a timestamp more than ``max_jump_s`` ahead of the last: that frame is dropped
       (``time_jump``) and the stream carries on from the last good time; if the next
-      frame follows the jumped one, the stream really moved on and re-anchors there.
-      (Before, one timestamp 1000 s ahead made every later frame "backwards".)
+      frame follows the jumped one, the stream really moved on and re-anchors there (so one
+      timestamp 1000 s ahead does not make every later frame "backwards").
     Independent (static) frames carry no time order, so only hands are checked.
     """
 

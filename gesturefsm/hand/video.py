@@ -27,7 +27,7 @@ from gesturefsm.hand.detector_thread import Detection, DetectorThread, Shot, Sho
 from gesturefsm.hand.filters import OneEuroConfig
 from gesturefsm.hand.frame import Frame
 from gesturefsm.hand.mediapipe_hands import HandDetector, open_detector, quiet_stderr
-from gesturefsm.hand.source import SourceBase, SourceSpec
+from gesturefsm.hand.source import SourceBase, SourceKind, SourceSpec
 
 # FFmpeg's own log lines ("moov atom not found") would break the one-line error contract
 os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
@@ -395,3 +395,8 @@ def open_webcam(spec: SourceSpec) -> WebcamSource:
     return WebcamSource(
         spec.index, spec.camera, spec.model, spec.width or 640, reconnect=spec.reconnect, complexity=spec.complexity
     )
+
+
+# the entry points gesturefsm.sources:video and :webcam
+VIDEO = SourceKind(open_video, camera=True)
+WEBCAM = SourceKind(open_webcam, camera=True)

@@ -262,7 +262,7 @@ def parse_behaviour(data, file: str, scene: Scene | None = None, gestures: Gestu
             raise ValueError(f"set_from_value: {call.args[0]!r} is not a value gesture of {gestures.path}")
         if (
             call.unit.name == "play" and call.args[0] and call.args[0] not in paths and paths_read
-        ):  # play(nosuchpath) stayed "playing" forever; paths that failed to read are reported already
+        ):  # play(nosuchpath) would play nothing, for ever; paths that failed to read are reported already
             raise ValueError(f"play: no path {call.args[0]!r} (paths: {', '.join(paths) or 'none'})")
 
     paths = {}

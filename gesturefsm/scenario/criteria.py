@@ -35,6 +35,29 @@ class Outcome:
         return d if self.checked else {**d, "checked": False}
 
 
+DONE_FOR_S = 1.0  # the operator done this long (s of the run's time): the run is over, the criteria judged
+
+
+@dataclass
+class Finish:
+    """When a scenario's run is over, the one rule the headless runner and the dashboard share: the
+    operator done for :data:`DONE_FOR_S` of the run's time (``"script done"``), or the time limit
+    reached (``"time limit"``). Call :meth:`over` once a tick."""
+
+    period: float  # s a tick
+    time_limit: float | None = None
+    done_for: float = 0.0
+
+    def over(self, t: float, operator_done: bool) -> str | None:
+        """Why the run is over at time ``t`` (s), or None while it goes on."""
+        self.done_for = self.done_for + self.period if operator_done else 0.0
+        if self.done_for >= DONE_FOR_S:
+            return "script done"
+        if self.time_limit is not None and t + 1e-9 >= self.time_limit:
+            return "time limit"
+        return None
+
+
 class Watch:
     """What criteria need over a whole run (socket history, collisions, gestures), from every tick."""
 

@@ -83,9 +83,6 @@ def _path(doc: Doc, key: str, base: Path, kind: str | None = None, folder: bool 
     return p
 
 
-CAMERA_KINDS = ("video", "webcam")  # the sources a scenario's operator.source names (a recording: operator.recording)
-
-
 def _camera_source(od: Doc, base: Path):
     """``operator: {source: {kind: video, file: F} | {kind: webcam, index: 0}, ...camera geometry}``
     as a :class:`~gesturefsm.hand.source.SourceSpec` (a webcam lost is reopened)."""
@@ -96,10 +93,13 @@ def _camera_source(od: Doc, base: Path):
     sd.check_keys(
         ["kind", "file", "index", "placement", "mirrored", "hand_size_m", "hfov_deg", "width", "mp_model", "complexity"]
     )
+    from gesturefsm.hand.source import camera_sources
+
     kind = sd.string("kind", required=True)
-    if kind not in CAMERA_KINDS:
-        hint = did_you_mean(kind, CAMERA_KINDS)
-        raise sd.error(f"operator.source.kind must be one of {', '.join(CAMERA_KINDS)}, got {kind!r}{hint}", "kind")
+    cameras = camera_sources()  # the sources a scenario's operator.source names (a recording: operator.recording)
+    if kind not in cameras:
+        hint = did_you_mean(kind, cameras)
+        raise sd.error(f"operator.source.kind must be one of {', '.join(cameras)}, got {kind!r}{hint}", "kind")
     out: dict = {"kind": kind}
     if kind == "video":
         out["file"] = str(_path(sd, "file", base))

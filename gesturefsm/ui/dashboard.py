@@ -432,7 +432,9 @@ def build(
         source = SourceSpec(kind, file, index=int(index or 0) if index.isdigit() else 0, **(camera or {}))
     if source.name == "synthetic" and source.file:  # a file given alone: a video or a recording
         source.name = file_source(source.file)
-    if source.name in ("video", "webcam"):
+    from gesturefsm.hand.source import is_camera
+
+    if is_camera(source.name):
         source.realtime = source.reconnect = True  # the dashboard runs on the wall clock
     what = source.label
     hand = None if source.name == "synthetic" and not source.file else source

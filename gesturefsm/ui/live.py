@@ -243,8 +243,13 @@ class LiveLoop:
             watch = Watch(eng)
             eng.observers.append(watch)
         judged: list = []
-        result: list = [None, None]  # PASS / FAIL, and since when the operator is done
-        judge_at = [0.0]  # criteria are judged every 0.1 s of the loop's time
+        result: list = [None]  # PASS / FAIL once the run is over
+        judge_at = [0.0]  # criteria are judged every 0.1 s of the loop's time, and when the run is over
+        finish = None
+        if watch is not None:
+            from gesturefsm.scenario.criteria import Finish
+
+            finish = Finish(eng.arm.period, self.time_limit)
 
         def after_tick(tick: Tick) -> bool:
             for e in tick.events:
@@ -260,14 +265,12 @@ class LiveLoop:
             if rec is not None:
                 got = (rec.last_t - rec.t0) if rec.t0 is not None else 0.0
                 recording = f"{rec.label} {got:.1f} / {rec.seconds:.1f} s"
-            if watch is not None and result[0] is None and tick.t + 1e-9 >= judge_at[0]:
-                judge_at[0] = tick.t + 0.1
-                judged[:] = [c.evaluate(eng, watch, tick.t) for c in self.criteria]
-                done = self.operator is not None and self.operator.done
-                result[1] = (result[1] or tick.t) if done else None
-                if (result[1] is not None and tick.t - result[1] >= 1.0) or (
-                    self.time_limit is not None and tick.t >= self.time_limit
-                ):
+            if finish is not None and result[0] is None:
+                over = finish.over(tick.t, self.operator is not None and self.operator.done)
+                if over or tick.t + 1e-9 >= judge_at[0]:
+                    judge_at[0] = tick.t + 0.1
+                    judged[:] = [c.evaluate(eng, watch, tick.t) for c in self.criteria]
+                if over:
                     result[0] = "PASS" if all(o.ok for o in judged) else "FAIL"
                     self.events.append(f"{tick.t:7.2f} run   {result[0]}")
             snap = Snapshot(

@@ -16,7 +16,7 @@ from gesturefsm.machine.engine import Engine, Tick
 from gesturefsm.observers import ObserverSpec
 from gesturefsm.pipeline import PipelineSpec, build, build_engine
 from gesturefsm.robot.robotspec import RobotSpec
-from gesturefsm.scenario.criteria import Outcome, Watch
+from gesturefsm.scenario.criteria import Finish, Outcome, Watch
 from gesturefsm.scenario.spec import Scenario
 
 
@@ -106,7 +106,8 @@ def run(
     judges = [e.judged for e in pipe.observers + extras if hasattr(e, "judged")]
     dt = engine.arm.period
     wall0 = time.perf_counter()
-    state = {"stopped": "time limit", "done_for": 0.0, "failed_by": []}
+    state = {"stopped": "time limit", "failed_by": []}
+    finish = Finish(dt)  # the time limit is drive's: its last tick is the run's last
 
     def stop(tick: Tick) -> bool:
         k = round(tick.t / dt)
@@ -120,8 +121,7 @@ def run(
             if state["failed_by"]:
                 state["stopped"] = "failure criterion"
                 return True
-        state["done_for"] = state["done_for"] + dt if finished() else 0.0
-        if state["done_for"] >= 1.0:
+        if finish.over(tick.t, finished()):
             state["stopped"] = "script done"
             return True
         return False

@@ -83,7 +83,7 @@ def asked_for(script: list[dict]) -> dict[str, int]:
 
 def _one(args: tuple) -> dict:
     path, seed, skill, hands, model, snapshots, gestures, rerun, arm = (tuple(args) + (None,) * 6)[:9]
-    from gesturefsm.scenario.runner import run
+    from gesturefsm.runs.runner import run
     from gesturefsm.scenario.spec import load_scenario
 
     sc = load_scenario(path, arm)

@@ -601,7 +601,7 @@ class RecordingRecognizer:
 
 
 def recorder_for(path: str, name: str, camera: bool = False):
-    """``observe(engine)`` for :func:`gesturefsm.scenario.runner.run`: a recorder of that run
+    """``observe(engine)`` for :func:`gesturefsm.runs.runner.run`: a recorder of that run
     (``camera``: its hands come from a camera, whose pictures it shows)."""
 
     def observe(engine) -> RerunRecorder:
