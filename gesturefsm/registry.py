@@ -85,7 +85,7 @@ class Registry(Generic[T]):
     def __init__(self, kind: str, group: str | None = None, load: Callable[[object, Entry], T] | None = None):
         self.kind = kind
         self.group = group
-        self._load = load  # what an entry's object becomes (default: itself)
+        self._load = load  # what an entry's (or a registered) object becomes (default: itself)
         self._items: dict[str, T] = {}
         self._entries: dict[str, Entry] = {}
         self._problems: list[str] = []
@@ -122,8 +122,9 @@ class Registry(Generic[T]):
     def _add(self, name: str, item: T, origin: str) -> None:
         if name in self._entries:
             raise ValueError(f"{self.kind} {name!r} is registered twice (first by {self._entries[name].origin})")
-        self._entries[name] = Entry(name, origin)
-        self._items[name] = item
+        entry = Entry(name, origin)
+        self._entries[name] = entry
+        self._items[name] = self._load(item, entry) if self._load is not None else item
 
     def unregister(self, name: str) -> None:
         """Forget ``name`` (a plugin unloaded, a test's own entry)."""

@@ -112,7 +112,12 @@ def cmd_sim_robot(args) -> int:
     emit(args, "", stats)
     print(
         f"sim-robot: {stats['steps']} steps; refused {sum(stats['rejected'].values())} sample(s)"
-        + "".join(f"; {k}: {v}" for k, v in stats["last_error"].items()),
+        + "".join(f"; {k}: {v}" for k, v in stats["last_error"].items())
+        + (
+            f"; refused as a second controller: {', '.join(stats['second_controllers'])}"
+            if stats["second_controllers"]
+            else ""
+        ),
         file=sys.stderr,
     )
     return EXIT_OK

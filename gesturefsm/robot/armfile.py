@@ -137,7 +137,9 @@ def _arm_entry(name: str, path: str | Path) -> ShippedArm:
 def _shipped() -> Registry[ShippedArm]:
     from gesturefsm import shipped
 
-    reg: Registry[ShippedArm] = Registry("arm", "gesturefsm.arms", lambda obj, entry: _arm_entry(entry.name, obj))
+    reg: Registry[ShippedArm] = Registry(
+        "arm", "gesturefsm.arms", lambda obj, entry: obj if isinstance(obj, ShippedArm) else _arm_entry(entry.name, obj)
+    )
     for path in sorted((shipped.folder() / "arms").glob("*.yaml")):
         reg.register(path.stem, _arm_entry(path.stem, path), origin="gesturefsm")
     return reg

@@ -202,6 +202,10 @@ class KinematicWorld:
         """True: every object's state is known."""
         return True
 
+    def contradicted(self, name: str) -> str | None:
+        """None: the world's state is its own."""
+        return None
+
 
 def open_kinematic(scene: Scene) -> Robot:
     """A kinematic arm at the scene's home pose (where IK reaches it) and its world."""

@@ -362,6 +362,10 @@ class Simulation:
         """True: the simulation knows every object's state."""
         return True
 
+    def contradicted(self, name: str) -> str | None:
+        """None: the simulation's state is its own."""
+        return None
+
     def pause(self, reason: str | None) -> None:
         """Nothing to do: the controller brings the simulated arm to a stop itself."""
 

@@ -83,6 +83,9 @@ class TaskWorld(Protocol):
     def observes(self, name: str) -> bool:
         """True when this object's state is known live (simulated or measured)."""
 
+    def contradicted(self, name: str) -> str | None:
+        """Why this object's reported state is not believed (it contradicted itself), or None."""
+
 
 def nearest_object(
     scene: Scene,

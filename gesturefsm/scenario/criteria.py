@@ -137,8 +137,18 @@ class Criterion:
         return f"{self.kind}(" + ", ".join(f"{k}={v}" for k, v in self.args.items()) + ")"
 
     def evaluate(self, engine: Engine, watch: Watch, t: float) -> Outcome:
-        """Judge this criterion now, ``t`` seconds into the run."""
+        """Judge this criterion now, ``t`` seconds into the run. An object whose reported state
+        contradicted itself (a stranger's pose, a jump) is never judged: it cannot be believed."""
         k = KINDS.get(self.kind)
+        name = self.args.get("box") or self.args.get("drawer") or self.args.get("button")
+        why = engine.world.contradicted(name) if name is not None else None
+        if why is not None:
+            return Outcome(
+                self.text,
+                False,
+                f"cannot be believed: {name}'s reported state contradicted itself ({why})",
+                checked=False,
+            )
         missing = k.needs(self.args, watch)
         if missing is not None:
             return Outcome(self.text, False, cannot_check(engine.world, missing), checked=False)

@@ -45,7 +45,7 @@ from gesturefsm.robot.robot import Robot
 from gesturefsm.robot.ros2.config import RESET_WAIT_S, Ros2Config, parse_config
 from gesturefsm.robot.ros2.link import Link
 from gesturefsm.robot.ros2.messages import JOINT_STATE, STRING, STYLE_TYPES, BadMessage
-from gesturefsm.robot.ros2.trust import StateGuard
+from gesturefsm.robot.ros2.trust import OneSender, StateGuard
 from gesturefsm.robot.ros2.world import Ros2World
 from gesturefsm.robot.scene import Scene
 
@@ -121,14 +121,22 @@ class Ros2Arm:
         #  the measured joints then): what robot-echo and the tests compare with the far side
         self.sent_log: deque = deque(maxlen=10_000)
 
+        self._state_from = OneSender()
+        self._strangers: set = set()  # (topic, who) of the other controllers already reported
         self.state_key = self.link.subscribe(
-            cfg.topic("joint_states"), JOINT_STATE, self.codec.read_joint_state, self._take_state
+            cfg.topic("joint_states"), JOINT_STATE, self.codec.read_joint_state, self._take_state, True
         )
         style = cfg.command
         self._send = self.link.publisher(cfg.topic(style), STYLE_TYPES[style])
         self._send_tool = (
             self.link.publisher(cfg.topic("tool"), cfg.tool_type, must_arrive=True) if cfg.topic("tool") else None
         )
+        # what we publish, we also hear: a sample there that is not ours is another controller
+        for what in (style, "tool", "reset"):
+            topic = cfg.topic(what)
+            if topic:
+                typename = {"tool": cfg.tool_type, "reset": STRING}.get(what) or STYLE_TYPES[style]
+                self.link.subscribe(topic, typename, _unread, lambda _, who, t=topic: self._heard_own(t, who), True)
         if not self._got_state.wait(cfg.connect_timeout_s):
             self.link.close()
             if self.guard.last_fault is not None:
@@ -187,9 +195,33 @@ class Ros2Arm:
             )
 
     # -- what arrives (Zenoh threads) ------------------------------------------------------------
-    def _take_state(self, value) -> None:
+    def report_fault(self, what: str) -> None:
+        """Something contradicted the robot or its world (a second publisher, a pose that jumped):
+        a ``fault`` event, which the loop makes a ``robot.fault`` trigger and a safety event."""
+        with self._lock:
+            self._events.append(f"{STATE_FAULT}: {what}")
+
+    def _heard_own(self, topic: str, who: str | None) -> None:
+        if who == self.link.zid:
+            return
+        with self._lock:
+            first = (topic, who) not in self._strangers
+            self._strangers.add((topic, who))
+        if first:
+            self.report_fault(f"{topic}: another controller publishes here (zenoh session {who or 'unnamed'})")
+        raise BadMessage(f"{topic}: a sample of another controller ({who or 'unnamed'})")
+
+    def _take_state(self, value, who: str | None = None) -> None:
         q, qd = value
         now = self.clock()
+        second = self._state_from.offer(who, now)
+        if second:
+            with self._lock:
+                first = ("joint_states", who) not in self._strangers
+                self._strangers.add(("joint_states", who))
+            if first:
+                self.report_fault(f"{self.cfg.topic('joint_states')}: {second}")
+            raise BadMessage(f"joint state: {second}")
         with self._lock:
             verdict = self.guard.offer(q, now)
             if not verdict.taken:
@@ -285,7 +317,8 @@ class Ros2Arm:
     def events(self) -> list[str]:
         """The robot's own events since the last call (``stale``, ``recovered``, and
         ``fault: <what was wrong>``)."""
-        out, self._events = self._events, []
+        with self._lock:
+            out, self._events = self._events, []
         return out
 
     def step(self, q_target: np.ndarray) -> None:
@@ -397,11 +430,16 @@ class Ros2Arm:
         self.link.close()
 
 
+def _unread(data: bytes) -> None:
+    """A sample heard only to say who sent it."""
+    return None
+
+
 def open_ros2(scene: Scene, cfg: Ros2Config) -> Robot:
     """The arm ``cfg`` reaches and the world its topics report, for ``scene`` (fitted to that arm)."""
     arm = Ros2Arm(cfg)
     try:
-        world = Ros2World(scene, cfg, arm.link, arm.tool_pose)
+        world = Ros2World(scene, cfg, arm.link, arm.tool_pose, report=arm.report_fault)
     except BaseException:
         arm.close()
         raise

@@ -19,6 +19,18 @@ from gesturefsm.errors import DeviceError
 from gesturefsm.robot.ros2.config import Ros2Config
 from gesturefsm.robot.ros2.messages import BadMessage, Codec
 
+# bytes a sample may have before it is decoded: a JointState of 50 joints is under 2 KiB, a contacts
+# list of every link pair of two arms under 16 KiB. A 20 MB sample is refused unread, in bounded time.
+MAX_SAMPLE_BYTES = 64 * 1024
+
+
+def sender_of(sample) -> str | None:
+    """The Zenoh session a sample says it comes from (its source info), or None when it says nothing
+    (a zenoh-bridge-ros2dds forwarding DDS). Stated by the sender, so it tells programs apart, not
+    people: keeping strangers out is the security block's (password, mTLS, access control)."""
+    info = sample.source_info
+    return None if info is None else str(info.source_id.zid)
+
 
 def require() -> None:
     """Fail with one line naming the install command when the ros2 extra is missing."""
@@ -106,6 +118,7 @@ class Link:
         self.sent: Counter = Counter()
         self._subs = []
         self._pubs = {}
+        self.zid = str(self.session.zid())  # ours: every sample we put says so
 
     def publisher(self, topic: str, typename: str, must_arrive: bool = False) -> Callable[[bytes], None]:
         """A function that puts encoded samples on ``topic``. Streams (a command a period) let
@@ -118,27 +131,43 @@ class Link:
         pub = self.session.declare_publisher(key, congestion_control=cc)
         self._pubs[topic] = pub
 
+        sn = [0]
+
         def put(payload: bytes) -> None:
+            sn[0] += 1
+            info = zenoh.SourceInfo(pub.id, sn[0])  # who sent it: the far side tells controllers apart
             att = self.codec.attachment()
             if att is None:
-                pub.put(payload)
+                pub.put(payload, source_info=info)
             else:
-                pub.put(payload, attachment=att)
+                pub.put(payload, attachment=att, source_info=info)
             self.sent[topic] += 1
 
         return put
 
     def subscribe(
-        self, topic: str, typename: str, decode: Callable[[bytes], object], take: Callable[[object], None]
+        self,
+        topic: str,
+        typename: str,
+        decode: Callable[[bytes], object],
+        take: Callable[..., None],
+        with_sender: bool = False,
     ) -> str:
-        """Call ``take(decode(payload))`` for each sample; a sample ``decode`` (or ``take``) refuses
-        with :class:`BadMessage` is counted, never taken. Returns the key."""
+        """Call ``take(decode(payload))`` for each sample (``take(value, sender)`` with
+        ``with_sender``: see :func:`sender_of`); a sample over :data:`MAX_SAMPLE_BYTES`, or one
+        ``decode`` (or ``take``) refuses with :class:`BadMessage`, is counted, never taken. Returns the key."""
         key = self.codec.key(topic, typename, subscribe=True)
 
         def on_sample(sample) -> None:
             try:
+                size = len(sample.payload)
+                if size > MAX_SAMPLE_BYTES:
+                    raise BadMessage(f"a sample of {size} bytes, over the limit of {MAX_SAMPLE_BYTES}: not read")
                 value = decode(sample.payload.to_bytes())
-                take(value)
+                if with_sender:
+                    take(value, sender_of(sample))
+                else:
+                    take(value)
             except BadMessage as e:
                 with self.lock:
                     self.rejected[topic] += 1

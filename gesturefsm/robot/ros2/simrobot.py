@@ -12,6 +12,10 @@ the world goes on and the state keeps coming. Malformed or wrongly-typed command
 and positions beyond the joint limits, are counted and never applied. A reset
 request (``topics.reset``, sent by the ``ros2`` backend as a run starts) puts the arm
 home and every object back where the scene has it, then answers on ``<reset>/done``.
+
+One controller at a time: commands, the tool and resets are taken from the first Zenoh session
+that sends them, until it has been quiet :data:`CONTROLLER_HANDOVER_S` (the next run); another
+one's meanwhile are refused, counted and named in the stats (``second_controllers``).
 """
 
 from __future__ import annotations
@@ -27,8 +31,10 @@ from gesturefsm.robot.ros2.world import object_topics
 from gesturefsm.robot.ros2.config import Ros2Config
 from gesturefsm.robot.ros2.link import Link
 from gesturefsm.robot.ros2.messages import FLOAT64_ARRAY, JOINT_STATE, POSE, STRING, TRAJECTORY, TWIST, BadMessage
+from gesturefsm.robot.ros2.trust import OneSender
 from gesturefsm.robot.scene import Drawer, Scene
 
+CONTROLLER_HANDOVER_S = 1.0  # a controller quiet this long may be followed by another (the next run)
 TWIST_TIMEOUT_S = 0.1  # a twist older than this is no longer applied (MoveIt Servo's timeout, shortened)
 
 
@@ -56,6 +62,9 @@ class SimRobot:
         self.link = Link(cfg, listen=True)
         self.codec = self.link.codec
         self.rx = Received()
+        # one controller at a time: the first one's commands, until it has been quiet a while
+        self._controller = OneSender(CONTROLLER_HANDOVER_S)
+        self.second_controllers: set[str] = set()  # the sessions refused as a second controller
         self.record = record
         self._lock = threading.Lock()
         self._wake = threading.Event()
@@ -68,15 +77,19 @@ class SimRobot:
         self.limits = self.sim.model.limits
         c, t = self.codec, cfg.topic
         if t("position"):
-            self.link.subscribe(t("position"), FLOAT64_ARRAY, c.read_position, lambda q: self._take("position", q))
+            self.link.subscribe(
+                t("position"), FLOAT64_ARRAY, c.read_position, lambda q, who: self._take("position", q, who), True
+            )
         if t("trajectory"):
-            self.link.subscribe(t("trajectory"), TRAJECTORY, c.read_trajectory, lambda v: self._take("trajectory", v))
+            self.link.subscribe(
+                t("trajectory"), TRAJECTORY, c.read_trajectory, lambda v, who: self._take("trajectory", v, who), True
+            )
         if t("twist"):
-            self.link.subscribe(t("twist"), TWIST, c.read_twist, lambda v: self._take("twist", v))
+            self.link.subscribe(t("twist"), TWIST, c.read_twist, lambda v, who: self._take("twist", v, who), True)
         if t("tool"):
-            self.link.subscribe(t("tool"), cfg.tool_type, c.read_tool, lambda v: self._take("tool", v))
+            self.link.subscribe(t("tool"), cfg.tool_type, c.read_tool, lambda v, who: self._take("tool", v, who), True)
         if t("reset"):
-            self.link.subscribe(t("reset"), STRING, c.read_text, lambda v: self._take("reset", v))
+            self.link.subscribe(t("reset"), STRING, c.read_text, lambda v, who: self._take("reset", v, who), True)
             self._pub_reset = self.link.publisher(t("reset") + "/done", STRING, must_arrive=True)
         self._pub_state = self.link.publisher(t("joint_states"), JOINT_STATE)
         self._pub_contacts = self.link.publisher(t("contacts"), STRING) if t("contacts") else None
@@ -100,7 +113,13 @@ class SimRobot:
         clock, however many commands arrive (their jitter needs the one)."""
         return self.steps < (now - self._t0) / self.cfg.period + 1
 
-    def _take(self, style: str, value) -> None:
+    def _take(self, style: str, value, who: str | None = None) -> None:
+        with self._lock:
+            second = self._controller.offer(who, time.monotonic())
+            if second:
+                self.second_controllers.add(who or "unnamed")
+        if second:  # one controller per arm: the first, until it has gone quiet
+            raise BadMessage(f"{style} from a second controller: {second}")
         if style == "position":
             self._within_limits(value, "Float64MultiArray")
         elif style == "trajectory":
@@ -133,7 +152,7 @@ class SimRobot:
 
     def stats(self) -> dict:
         """The link's sample counts plus the number of physics steps served."""
-        return {**self.link.stats(), "steps": self.steps}
+        return {**self.link.stats(), "steps": self.steps, "second_controllers": sorted(self.second_controllers)}
 
     def step(self) -> None:
         """Apply the newest commands, advance the physics one period, publish what it sees."""

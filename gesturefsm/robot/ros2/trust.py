@@ -89,3 +89,27 @@ class StateGuard:
     def trusted(self, now: float) -> bool:
         """True once every sample for ``trust_s`` has been plausible (none received: False)."""
         return self._calm_since is not None and now - self._calm_since >= self.trust_s
+
+
+HANDOVER_S = 0.5  # a publisher silent this long may be replaced (the robot side restarted): never two at once
+
+
+class OneSender:
+    """Whom one topic's samples come from: the first publisher, and after it has been silent
+    :data:`HANDOVER_S` the next one (a restarted robot side). Another publisher while the first
+    still speaks is a second one (a stranger, or a second controller): said, and not believed.
+    Who a sample is from is what it says (:func:`~gesturefsm.robot.ros2.link.sender_of`)."""
+
+    def __init__(self, handover_s: float = HANDOVER_S):
+        self.handover_s = handover_s
+        self.who: str | None = None
+        self._last = -np.inf
+
+    def offer(self, who: str | None, now: float) -> str | None:
+        """None when a sample from ``who`` at ``now`` (s) is from the topic's publisher; else why not."""
+        if self._last > -np.inf and who != self.who and now - self._last < self.handover_s:
+            return f"two publishers at once ({who or 'unnamed'}, and {self.who or 'unnamed'} before it)"
+        if who != self.who:
+            self.who = who
+        self._last = now
+        return None

@@ -1,8 +1,12 @@
 """The task world of a ROS 2 arm: what its perception topics report of the objects.
 
 Each object of the scene may have a ``geometry_msgs/PoseStamped`` topic (a box, each drawer
-socket's handle, each button's cap); a pose is checked against the object's travel before it is
-believed. Contacts arrive on a topic of their own where the robot side reports them. What the
+socket's handle, each button's cap); a pose is checked before it is believed: a box on or above
+the table, a socket or a cap within its travel, no faster than an object moves
+(:data:`MAX_OBJECT_SPEED`), and from one publisher. A pose that fails is refused; one that
+contradicts what the stream said (a jump, a second publisher, a box off the table) also makes
+the object's state untrusted for the rest of the run: a fault event names it, and criteria
+about it say it cannot be believed, so a stranger's pose can never make a run pass. Contacts arrive on a topic of their own where the robot side reports them. What the
 tool holds is decided here as the simulation decides it (the object in the tool's zone), since a
 real tool cannot say. Objects never heard of are not observed: guards use the scene's positions
 and criteria about them cannot be checked.
@@ -11,6 +15,7 @@ and criteria about them cannot be checked.
 from __future__ import annotations
 
 import threading
+import time
 from collections.abc import Callable
 
 import numpy as np
@@ -18,8 +23,14 @@ import numpy as np
 from gesturefsm.robot.ros2.config import Ros2Config
 from gesturefsm.robot.ros2.link import Link
 from gesturefsm.robot.ros2.messages import POSE, STRING, BadMessage
+from gesturefsm.robot.ros2.trust import OneSender
 from gesturefsm.robot.scene import Button, Drawer, Scene
 from gesturefsm.robot.world import ButtonState, Hold, nearest_object, object_in_zone
+
+
+MAX_OBJECT_SPEED = 3.0  # m/s: faster than a box falls from a table's height or any tool carries it
+POSE_JITTER_M = 0.01  # m: perception noise allowed on top of that, between two poses
+ABOVE_TABLE_M = 1.0  # m (times the scene's scale): how high a box may be carried
 
 
 def object_topics(scene: Scene, cfg: Ros2Config) -> dict[str, tuple[str, object, int | None]]:
@@ -41,23 +52,75 @@ class Ros2World:
 
     physics = False
 
-    def __init__(self, scene: Scene, cfg: Ros2Config, link: Link, tip: Callable[[], tuple[np.ndarray, np.ndarray]]):
+    def __init__(
+        self,
+        scene: Scene,
+        cfg: Ros2Config,
+        link: Link,
+        tip: Callable[[], tuple[np.ndarray, np.ndarray]],
+        report: Callable[[str], None] = lambda what: None,
+        clock: Callable[[], float] = time.monotonic,
+    ):
+        """``report(what)``: a contradiction of the world, for the arm's fault events."""
         self.scene, self.cfg, self._tip = scene, cfg, tip
+        self._report, self._clock = report, clock
         self.codec = link.codec
         self._lock = threading.Lock()
         self._poses: dict[str, np.ndarray] = {}  # object topic -> position
+        self._heard: dict[str, float] = {}  # object topic -> when its last pose came
+        self._senders: dict[str, OneSender] = {}  # object topic, and the contacts' -> its one publisher
+        self._contradicted: dict[str, str] = {}  # object name -> why its state is not believed
         self._contacts: set | None = None  # since the last contacts() call; None: never heard
         self.hold: Hold | None = None
         self._buttons = {b.name: ButtonState() for b in scene.buttons}
         self._objects = object_topics(scene, cfg) if cfg.objects else {}
         for topic in self._objects:
-            link.subscribe(topic, POSE, self.codec.read_pose, lambda p, topic=topic: self._take_pose(topic, p))
+            link.subscribe(
+                topic, POSE, self.codec.read_pose, lambda p, who, topic=topic: self._take_pose(topic, p, who), True
+            )
         if cfg.contacts:
-            link.subscribe(cfg.topic("contacts"), STRING, self.codec.read_contacts, self._take_contacts)
+            link.subscribe(cfg.topic("contacts"), STRING, self.codec.read_contacts, self._take_contacts, True)
 
     # -- what arrives (Zenoh threads) ------------------------------------------------------------
-    def _take_pose(self, topic: str, p: np.ndarray) -> None:
+    def _contradict(self, name: str, topic: str, why: str) -> None:
+        """The stream of ``name`` said two things: its state is not believed from now on."""
+        with self._lock:
+            first = name not in self._contradicted
+            self._contradicted.setdefault(name, why)
+        if first:
+            self._report(f"{topic}: {why}")
+        raise BadMessage(f"{topic}: {why}")
+
+    def _take_pose(self, topic: str, p: np.ndarray, who: str | None = None) -> None:
         name, obj, k = self._objects[topic]
+        now = self._clock()
+        with self._lock:
+            heard = self._heard.get(topic)
+            last = self._poses.get(topic)
+            sender = self._senders.setdefault(topic, OneSender())
+            before = sender.who
+            second = sender.offer(who, now)
+        if second:
+            self._contradict(name, topic, second)
+        if who != before:
+            last = None  # a new publisher (the robot side restarted): its first pose starts the stream afresh
+        if not isinstance(obj, (Button, Drawer)):  # a box: on or above the table
+            t = self.scene.table
+            lo, hi = t.center - t.size / 2, t.center + t.size / 2
+            margin = 0.1 * self.scene.scale
+            top = hi[2]
+            if (
+                (p[:2] < lo[:2] - margin).any()
+                or (p[:2] > hi[:2] + margin).any()
+                or not (top - 0.05 * self.scene.scale <= p[2] <= top + ABOVE_TABLE_M * self.scene.scale)
+            ):
+                self._contradict(name, topic, f"a box at {np.round(p, 3).tolist()}, not on or above the table")
+        if last is not None:
+            moved, dt = float(np.linalg.norm(p - last)), now - heard
+            if moved > MAX_OBJECT_SPEED * dt + POSE_JITTER_M:
+                self._contradict(
+                    name, topic, f"jumped {moved:.3f} m in {dt * 1e3:.1f} ms (at most {MAX_OBJECT_SPEED:g} m/s)"
+                )
         if isinstance(obj, Button):
             depth = obj.action_point[2] - p[2]
             if not (-0.05 < depth < obj.travel * 2 + 0.01):
@@ -70,8 +133,17 @@ class Ros2World:
                 raise BadMessage(f"{topic}: socket {opening:.3f} m open, outside its travel")
         with self._lock:
             self._poses[topic] = p
+            self._heard[topic] = now
 
-    def _take_contacts(self, pairs) -> None:
+    def _take_contacts(self, pairs, who: str | None = None) -> None:
+        topic = self.cfg.topic("contacts")
+        with self._lock:
+            second = self._senders.setdefault(topic, OneSender()).offer(who, self._clock())
+        if second:
+            if topic not in self._contradicted:  # said once
+                self._contradicted[topic] = second
+                self._report(f"{topic}: {second}")
+            raise BadMessage(f"{topic}: {second}")
         with self._lock:
             self._contacts = (self._contacts or set()) | set(pairs)
 
@@ -140,10 +212,18 @@ class Ros2World:
         with self._lock:
             return self._buttons[name].clicks
 
+    def contradicted(self, name: str) -> str | None:
+        """Why this object's state is not believed (its stream contradicted itself), or None."""
+        with self._lock:
+            return self._contradicted.get(name)
+
     def observes(self, name: str) -> bool:
-        """True when a pose of this object (every socket, for a drawer) has been received."""
+        """True when a pose of this object (every socket, for a drawer) has been received, and its
+        stream never contradicted itself."""
         obj = self.scene.objects()[name]
         with self._lock:
+            if name in self._contradicted:
+                return False
             if isinstance(obj, Drawer):
                 return all(self._topic_of(name, k) in self._poses for k in range(obj.sockets))
             return self._topic_of(name) in self._poses
