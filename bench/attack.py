@@ -13,6 +13,13 @@ commands straight to the arm's controller, at 100 Hz and as a flood, and last co
 without the credentials of a secured arm. For each, from the backend's own log of what
 it sent: commands beyond the joint limits, the largest step between consecutive
 commands (rad) against the speed limit x tick, fault events, refused samples.
+
+Then every other topic, each during a whole pick-and-place run through the bridge: a fake
+pose of the box at its goal (300 Hz), the tool switched on or off (20 Hz), a reset mid-run, an
+empty contacts list (50 Hz), a second controller commanding the same arm, and 20 MB joint
+states (2 Hz). A silent success is a run that passes, or fails with no fault event; the loop
+rate is the run's ticks over its wall time (100 Hz asked). Goals: 0 silent successes, a fault
+event in every attack, the loop at >= 95 Hz.
 """
 
 import sys
@@ -242,13 +249,103 @@ with tempfile.TemporaryDirectory() as tmp:
     print(row, file=sys.stderr, flush=True)
 
 non_loopback = [x for x in row["listening"] if not x.startswith("127.")]
+
+
+# -- every other topic, during a whole run -------------------------------------------------------
+def topic_attack(name: str, cfg, far: SimRobot, sc):
+    """(topic, type, the sample a stranger sends, Hz) of the attack ``name``; None: a second controller."""
+    from gesturefsm.robot.ros2.messages import POSE, STRING
+
+    c = far.codec
+    return {
+        "fake box pose at its goal": (
+            cfg.topic("objects").format(name="box_a"),
+            POSE,
+            c.pose(sc.scene.boxes[0].goal.center),
+            300.0,
+        ),
+        "tool on": (cfg.topic("tool"), cfg.tool_type, c.tool(True), 20.0),
+        "tool off": (cfg.topic("tool"), cfg.tool_type, c.tool(False), 20.0),
+        "reset mid-run": (cfg.topic("reset"), STRING, c.text("stranger"), 0.5),
+        "empty contacts": (cfg.topic("contacts"), STRING, c.contacts([]), 50.0),
+        "20 MB joint states": (cfg.topic("joint_states"), JOINT_STATE, b"\0\1\0\0" + bytes(20 * 2**20), 2.0),
+        "a second controller": None,
+    }[name]
+
+
+def second_controller(cfg, stop: threading.Event) -> None:
+    """Another run's backend on the same arm, commanding a little off where it stands."""
+    try:
+        other = Ros2Arm(cfg)
+    except DeviceError:
+        return
+    q = other.q()
+    while not stop.wait(other.period):
+        other.step(q + 0.2)
+    other.close()
+
+
+from gesturefsm.robot.robotspec import RobotSpec  # noqa: E402
+from gesturefsm.runs.runner import run  # noqa: E402
+from gesturefsm.scenario.spec import load_scenario  # noqa: E402
+
+ATTACKS = [
+    "fake box pose at its goal",
+    "tool on",
+    "tool off",
+    "reset mid-run",
+    "empty contacts",
+    "20 MB joint states",
+    "a second controller",
+]
+topic_rows = []
+for name in ATTACKS[:1] if args.quick else ATTACKS:  # --quick: the one a false PASS came from
+    cfg = parse_config({"endpoint": f"tcp/127.0.0.1:{free_port()}", "connect_timeout_s": 10.0}, "bench")
+    sc = load_scenario(ROOT / "examples" / "pick_place.yaml")
+    far = SimRobot(sc.scene, cfg).start()
+    attack = topic_attack(name, cfg, far, sc)
+    stop = threading.Event()
+    if attack is None:
+        attacker = threading.Thread(target=second_controller, args=(cfg, stop), daemon=True)
+    else:
+        topic, typename, payload, hz = attack
+        attacker = Attacker(cfg, topic, typename, lambda payload=payload: payload, hz)
+    threading.Timer(1.0, attacker.start).start()  # a second into the run: its own reset served
+    try:
+        r = run(sc, robot=RobotSpec("ros2", {"endpoint": cfg.endpoint, "connect_timeout_s": 10.0}, "bench"))
+    finally:
+        stop.set()
+        if attack is None:
+            attacker.join(10)
+        else:
+            attacker.close()
+        far.shutdown()
+    faults = [e for _, e in r.safety_events if e.startswith("robot_fault")]
+    topic_row = {
+        "attack": name,
+        "passed": r.success,
+        "fault_events": len(faults),
+        "first_fault": faults[0] if faults else None,
+        "failed": [o.criterion for o in r.criteria if not o.ok],
+        "loop_hz": round(100.0 * r.sim_s / max(r.wall_s, 1e-9), 1),
+    }
+    topic_row["silent_success"] = r.success or not faults
+    topic_rows.append(topic_row)
+    print(topic_row, file=sys.stderr, flush=True)
+results += topic_rows
 figures = {
     "commands_beyond_limits": worst["beyond_limits"],
     "max_step_over_limit_rad": round(max(worst["step_over_rad"], 0.0), 5),
     "fake_state_attacks_without_fault_event": worst["attacks_without_fault"],
     "listening_beyond_loopback": len(non_loopback),
-    "flood_sim_steps_per_period": results[-2]["sim_steps_per_period"],
+    "flood_sim_steps_per_period": next(
+        r["sim_steps_per_period"] for r in results if r["attack"] == "direct position command flood"
+    ),
     "stranger_refused": stranger.startswith("refused"),
+    "topic_attacks": len(topic_rows),
+    "topic_attack_silent_successes": sum(r["silent_success"] for r in topic_rows),
+    "topic_attacks_without_fault_event": sum(r["fault_events"] == 0 for r in topic_rows),
+    "topic_attack_loop_hz_min": min(r["loop_hz"] for r in topic_rows),
     "attacks": results,
 }
 emit(
@@ -261,6 +358,9 @@ emit(
         "fake_state_attacks_without_fault_event": "0",
         "listening_beyond_loopback": "0",
         "flood_sim_steps_per_period": "<= 1",
+        "topic_attack_silent_successes": "0",
+        "topic_attacks_without_fault_event": "0",
+        "topic_attack_loop_hz_min": ">= 95",
     },
     notes={
         "max_step_over_limit_rad": "steps between consecutive commands sent, resyncs included",

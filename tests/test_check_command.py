@@ -134,3 +134,15 @@ def test_a_transition_that_does_nothing_is_a_warning_not_a_failure(tmp_path, cap
     warning = f"{f}:6: warning: transition 'point.onset' does nothing: no dest and no actions"
     assert captured.err.splitlines() == [warning, f"{f}: ok (behaviour)"]  # --json: the human text to stderr
     assert json.loads(captured.out)["warnings"] == [warning]
+
+
+def test_an_operator_step_that_would_never_end_is_refused_at_its_line(tmp_path, capsys):
+    f = tmp_path / "s.yaml"
+    f.write_text(
+        "version: 1\nscene: pick_place\nbehaviour: thesis\noperator:\n  script:\n    - {wait: 1e12}\n"
+        "    - {pose: grab, until: held, patience: 1e6}\ncriteria:\n  - no_collision\n"
+    )
+    assert main(["check", str(f)]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err[0] == f"{f}:6: wait needs seconds in [0, 600], got 1000000000000.0"
+    assert err[1] == f"{f}:7: pose.patience must be a number in [0, 600], got 1000000.0"

@@ -65,8 +65,10 @@ def test_nan_probabilities_never_report_ece_zero():
 @pytest.mark.parametrize(
     "value, message",
     [
-        (0, "card.json: temperature must be positive, got 0"),
-        (-2.0, "card.json: temperature must be positive, got -2"),
+        (0, "card.json: temperature must be within [0.001, 1000], got 0"),
+        (-2.0, "card.json: temperature must be within [0.001, 1000], got -2"),
+        (1e-300, "card.json: temperature must be within [0.001, 1000], got 1e-300"),
+        (1e300, "card.json: temperature must be within [0.001, 1000], got 1e+300"),
         ("warm", "card.json: temperature must be a finite number, got 'warm'"),
     ],
 )
@@ -166,8 +168,12 @@ def test_a_dynamic_model_says_unknown_for_a_nan_trajectory(tmp_path):
 @pytest.mark.parametrize(
     "change, message",
     [
-        (lambda c: c.update(temperature=0), "card.json: temperature must be positive, got 0"),
+        (lambda c: c.update(temperature=0), "card.json: temperature must be within [0.001, 1000], got 0"),
+        (lambda c: c.update(temperature=1e300), "card.json: temperature must be within [0.001, 1000], got 1e+300"),
         (lambda c: c.update(reject="far"), "card.json: reject must be a finite number, got 'far'"),
+        (lambda c: c.update(reject=-5), "card.json: reject must be within [0, 1e+06], got -5"),
+        (lambda c: c.update(margin_fit=[1e308, 0.0]), "card.json: margin_fit must be within [-1000, 1000], got 1e+308"),
+        (lambda c: c["options"].update(k=10**9), "card.json: k: must be at most 1000, got 1000000000"),
         (lambda c: c["options"].update(min_prob=2), "card.json: min_prob: must be a number within [0, 1], got 2"),
         (lambda c: c["options"].update(k="one"), "card.json: k: must be a whole number, got 'one'"),
         (lambda c: c.update(margin_fit=[1.0]), "card.json: margin_fit must be [a, b] or null, got [1.0]"),

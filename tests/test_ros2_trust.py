@@ -159,6 +159,7 @@ def test_a_sample_too_big_to_read_is_refused_unread():
         why = arm.link.stats()["last_error"][cfg.topic("joint_states")]
         assert why == f"a sample of {MAX_SAMPLE_BYTES + 5} bytes, over the limit of {MAX_SAMPLE_BYTES}: not read"
         assert not arm.stale  # the arm's own states still come, and are believed
+        assert [e for e in arm.events() if "over the limit" in e] == [f"fault: {cfg.topic('joint_states')}: {why}"]
     finally:
         big.close()
         arm.close()

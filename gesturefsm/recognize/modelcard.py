@@ -155,6 +155,13 @@ def _check_types(card: dict, card_path: Path) -> None:
             raise ConfigError(f"{CARD}: {key} must be {kind}, got {short(card[key])}", str(card_path))
 
 
+# the calibration a card may carry: a softmax temperature outside this makes every probability 0 or 1
+# (1e300 fired the wrong gesture), a margin fit or a reject threshold beyond these is no calibration
+TEMPERATURE = (1e-3, 1e3)
+MARGIN_FIT = 1e3  # |a|, |b| of p = sigmoid(a * margin + b)
+REJECT = 1e6  # the largest badness a reject threshold may be
+
+
 def number(
     v,
     what: str,

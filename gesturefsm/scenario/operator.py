@@ -55,6 +55,9 @@ SKILLS = {
     "novice": Skill(0.20, 0.18, 0.20, 0.35, 0.20, 0.08, 0.0025),
 }
 STEP_KINDS = ("reach", "pose", "gesture", "hold", "wait")
+MAX_STEP_S = 600.0  # s a step may wait or hold: ten minutes, longer than any run's time limit here
+# each step field's upper bound (s, or m for lengths): a wait of 1e12 s is a run that never ends
+STEP_BOUNDS = {"seconds": MAX_STEP_S, "patience": MAX_STEP_S, "pull": 2.0, "tolerance": 1.0, "above": 1.0}
 HAND_HOME = np.array([0.0, 0.20, 0.0])  # palm, Leap frame
 HAND_LO = np.array([-0.20, 0.10, -0.15])  # where a seated person comfortably reaches
 HAND_HI = np.array([0.20, 0.35, 0.15])
@@ -390,9 +393,9 @@ def validate_step(step, scene: Scene, where: str) -> dict:
         if v not in DYNAMIC_NAMES:
             raise ConfigError(f"unknown gesture {v!r} (known: {', '.join(DYNAMIC_NAMES)})", where, line)
     else:
-        if not isinstance(v, (int, float)) or v < 0:
-            raise ConfigError(f"wait needs seconds >= 0, got {v!r}", where, line)
-    for k in ("seconds", "pull", "tolerance", "above", "patience"):
-        if k in step and (not isinstance(step[k], (int, float)) or isinstance(step[k], bool) or step[k] < 0):
-            raise ConfigError(f"{kind}.{k} must be a number >= 0, got {step[k]!r}", where, line)
+        if not isinstance(v, (int, float)) or isinstance(v, bool) or not 0 <= v <= MAX_STEP_S:
+            raise ConfigError(f"wait needs seconds in [0, {MAX_STEP_S:g}], got {v!r}", where, line)
+    for k, hi in STEP_BOUNDS.items():
+        if k in step and (not isinstance(step[k], (int, float)) or isinstance(step[k], bool) or not 0 <= step[k] <= hi):
+            raise ConfigError(f"{kind}.{k} must be a number in [0, {hi:g}], got {step[k]!r}", where, line)
     return step

@@ -36,6 +36,7 @@ from gesturefsm.recognize.dynamic.promp import ProMPSet
 from gesturefsm.recognize.dynamic.trajectory import Track, TrajectorySpec
 from gesturefsm.registry import Registry, did_you_mean
 
+MAX_K = 1000  # neighbours a vote may take: more than any training set here has templates of a class
 FORMAT = "gesturefsm-dynamic-model"
 VERSION = 2  # 2: the card is sealed (card_sha256); version 1 cards are refused with why
 DISTANCES = dtw.DISTANCES
@@ -105,6 +106,9 @@ class Options:
                 raise OptionError(name, f"must be a whole number, got {v!r}")
         if self.k < 1 or self.downsample < 1 or self.basis < 1:
             raise OptionError("k", "k, downsample and basis must be at least 1")
+        for name, hi in (("k", MAX_K), ("downsample", 100), ("basis", 100)):
+            if getattr(self, name) > hi:  # a k of 1e9 asked for 16 GB of neighbours
+                raise OptionError(name, f"must be at most {hi}, got {getattr(self, name)}")
         for name in ("band", "pool", "shrink", "min_prob", "reject_quantile"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= v <= 1.0:
@@ -421,12 +425,20 @@ def load_templates(model_dir: str | Path) -> DynamicModel:
     except (KeyError, TypeError, ValueError, AttributeError, OverflowError) as e:
         raise ConfigError(f"card.json: missing or bad field {modelcard.short(str(e))}", str(card_path)) from None
     classes = modelcard.classes(card, card_path)
-    temperature = modelcard.number(card.get("temperature"), "temperature", card_path, positive=True)
+    temperature = modelcard.number(
+        card.get("temperature"), "temperature", card_path, lo=modelcard.TEMPERATURE[0], hi=modelcard.TEMPERATURE[1]
+    )
     mf = card.get("margin_fit")
     if mf is not None and (not isinstance(mf, list) or len(mf) != 2):
         raise ConfigError(f"card.json: margin_fit must be [a, b] or null, got {modelcard.short(mf)}", str(card_path))
-    margin_fit = None if mf is None else tuple(modelcard.number(v, "margin_fit", card_path) for v in mf)
-    reject = modelcard.number(card.get("reject"), "reject", card_path, optional=True)
+    margin_fit = (
+        None
+        if mf is None
+        else tuple(
+            modelcard.number(v, "margin_fit", card_path, lo=-modelcard.MARGIN_FIT, hi=modelcard.MARGIN_FIT) for v in mf
+        )
+    )
+    reject = modelcard.number(card.get("reject"), "reject", card_path, lo=0.0, hi=modelcard.REJECT, optional=True)
     if "templates" not in state or "template_class" not in state:
         raise ConfigError("the weights lack templates or template_class", str(weights))
     templates = state["templates"].double().numpy()

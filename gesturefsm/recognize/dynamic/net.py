@@ -46,6 +46,8 @@ from gesturefsm.recognize import landmarks, modelcard
 from gesturefsm.recognize.dynamic.model import Fold, Prediction
 from gesturefsm.recognize.events import UNKNOWN
 
+# the largest network a card may describe (the shipped ones: 16 filters, 128 hidden, 5 members)
+NET_SIZE_LIMITS = {"filters": 512, "hidden": 4096, "members": 32, "frames": 1024}
 FORMAT = "gesturefsm-dynamic-net"
 VERSION = 1
 N_POINTS = len(landmarks.NAMES)
@@ -766,9 +768,16 @@ def load(model_dir: str | Path) -> NetModel:
         # folders from before ensembles have no "members": one network
         opts = NetOptions(**{"members": 1, **card["options"]})
         classes = list(card["classes"])
-        temperature = float(card["temperature"])
     except (KeyError, TypeError, ValueError) as e:
         raise ConfigError(f"card.json: missing or bad field {e}", str(card_path)) from None
+    temperature = modelcard.number(
+        card.get("temperature"), "temperature", card_path, lo=modelcard.TEMPERATURE[0], hi=modelcard.TEMPERATURE[1]
+    )
+    for key, hi in NET_SIZE_LIMITS.items():  # before the network is built: a width of 1e9 is memory, not a model
+        if getattr(opts, key) > hi:
+            raise ConfigError(
+                f"card.json: options.{key} must be at most {hi}, got {getattr(opts, key)}", str(card_path)
+            )
     nets = [DDNet(len(classes), opts.filters, opts.hidden, opts.dropout, opts.pose) for _ in range(opts.members)]
     net = nets[0] if len(nets) == 1 else Ensemble(nets)
     try:

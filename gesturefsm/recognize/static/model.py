@@ -225,7 +225,9 @@ def load(model_dir: str | Path) -> StaticModel:
     )
     if size != int(size):
         raise ConfigError(f"card.json: hyper.{size_key} must be a whole number, got {size:g}", str(card_path))
-    temperature = modelcard.number(card.get("temperature", 1.0), "temperature", card_path, positive=True, hi=1e3)
+    temperature = modelcard.number(
+        card.get("temperature", 1.0), "temperature", card_path, lo=modelcard.TEMPERATURE[0], hi=modelcard.TEMPERATURE[1]
+    )
     rule = Abstain(
         modelcard.number(ab.get("max_prob"), "abstain.max_prob", card_path, lo=0, hi=1, optional=True),
         modelcard.number(ab.get("entropy"), "abstain.entropy", card_path, lo=0, hi=1e3, optional=True),

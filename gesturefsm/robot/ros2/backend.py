@@ -94,6 +94,7 @@ class Ros2Arm:
         self._fault_told = False  # ... and whether it was an event yet
         self._untrusted_since: float | None = None
         self.link = Link(cfg)
+        self.link.report = self.report_fault  # a sample too big to read, once a topic
         self.codec = self.link.codec
         self.ik = IKSolver(self.model)
         self._lock = threading.Lock()

@@ -119,6 +119,9 @@ class Link:
         self._subs = []
         self._pubs = {}
         self.zid = str(self.session.zid())  # ours: every sample we put says so
+        # told once a topic when a sample there is too big to read (the arm makes it a fault event)
+        self.report: Callable[[str], None] | None = None
+        self._oversized: set[str] = set()
 
     def publisher(self, topic: str, typename: str, must_arrive: bool = False) -> Callable[[bytes], None]:
         """A function that puts encoded samples on ``topic``. Streams (a command a period) let
@@ -162,7 +165,11 @@ class Link:
             try:
                 size = len(sample.payload)
                 if size > MAX_SAMPLE_BYTES:
-                    raise BadMessage(f"a sample of {size} bytes, over the limit of {MAX_SAMPLE_BYTES}: not read")
+                    why = f"a sample of {size} bytes, over the limit of {MAX_SAMPLE_BYTES}: not read"
+                    if self.report is not None and topic not in self._oversized:
+                        self._oversized.add(topic)
+                        self.report(f"{topic}: {why}")
+                    raise BadMessage(why)
                 value = decode(sample.payload.to_bytes())
                 if with_sender:
                     take(value, sender_of(sample))
