@@ -222,3 +222,45 @@ def test_the_dashboards_live_loop_records_as_a_run_does_with_its_safety_events(t
     assert "/machine/state" in found and "/hands/right/landmarks" in found
     assert re.search(r"\[WARN\] +┆ \[estop on at 0\.0\d s\]", texts(out, "/safety"))
     assert "/safety/estop" in found  # marked as a series too
+
+
+def test_sigterm_stops_a_run_as_ctrl_c_does_and_the_recording_stays_whole(tmp_path):
+    import os
+    import signal
+    import time
+
+    out = tmp_path / "stopped.rrd"
+    env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "gesturefsm.cli", "run", "pick_place", "--realtime", "--rerun", str(out)],
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 120
+    while not (out.exists() and out.stat().st_size > 10_000):  # the run is under way
+        assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read() if proc.poll() else "no start"
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130
+    assert err.strip().splitlines()[-1] == f"gesturefsm run: terminated (SIGTERM); kept what was written: {out}"
+    v = rerun_cli("rrd", "verify", str(out))
+    assert v.returncode == 0, v.stderr
+
+
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        (lambda p: p.mkdir(), "is a folder; give a file name"),
+        (lambda p: p.symlink_to("/dev/full"), "cannot write the recording: "),
+    ],
+)
+def test_a_recording_that_cannot_be_written_is_one_line_and_exit_2(tmp_path, capsys, make, message):
+    out = tmp_path / "out.rrd"
+    make(out)
+    assert main(["run", "pick_place", "--rerun", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert [line for line in err if line.startswith("--rerun: ")] and message in err[0], err

@@ -2,7 +2,7 @@
 
 Conventions: ``--json`` prints one JSON object on stdout (human text goes to stderr); exit 0
 success, 1 a check or scenario failed, 2 bad input or usage with one line
-``file:line: message`` on stderr, 130 interrupted (Ctrl-C) with a line saying what was kept.
+``file:line: message`` on stderr, 130 interrupted (Ctrl-C or SIGTERM) with a line saying what was kept.
 A reader that closes the pipe early (``| head``) ends the command quietly. Each module here
 parses and calls the library: no logic.
 """
@@ -35,7 +35,16 @@ exit codes: 0 ok, 1 a check or scenario failed, 2 bad input or usage (one line o
 EXIT_INTERRUPTED = 130  # as a shell reports a command ended by SIGINT (128 + 2)
 
 # the flags naming what a command writes, for the line an interruption prints
-OUTPUT_FLAGS = ("log", "out", "jsonl", "csv", "video", "snapshot", "snapshots", "plot")
+OUTPUT_FLAGS = ("log", "out", "jsonl", "csv", "video", "snapshot", "snapshots", "plot", "rerun")
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, handled as Ctrl-C is: the run stops where it is, its observers write what they
+    kept (a Rerun recording stays whole), and one line says what was written."""
+
+
+def _on_sigterm(signum, frame) -> None:
+    raise Terminated()
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -66,6 +75,13 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if getattr(args, "recording", None):
         args.file = args.recording
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():  # a signal handler is the main thread's
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    else:
+        previous = None
     try:
         code = args.func(args)
         sys.stdout.flush()  # here, where a closed pipe is caught, not at exit
@@ -90,9 +106,13 @@ def main(argv: list[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return EXIT_OK
-    except KeyboardInterrupt:
-        print(f"gesturefsm {args.command}: interrupted; {_kept(args)}", file=sys.stderr)
+    except KeyboardInterrupt as e:
+        how = "terminated (SIGTERM)" if isinstance(e, Terminated) else "interrupted"
+        print(f"gesturefsm {args.command}: {how}; {_kept(args)}", file=sys.stderr)
         return EXIT_INTERRUPTED
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 def _kept(args) -> str:

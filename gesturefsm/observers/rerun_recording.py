@@ -75,11 +75,17 @@ def import_rerun():
 
 def check_output(path: str, flag: str = "--rerun") -> None:
     """Refuse, before the run starts, an output that is not ``.rrd`` or whose folder is missing."""
+    import os
+
     p = Path(path)
     if p.suffix != ".rrd":
         raise ConfigError(f"{path}: a Rerun recording ends in .rrd", flag)
     if not p.parent.is_dir():
         raise ConfigError(f"{path}: no folder {p.parent}", flag)
+    if p.is_dir():
+        raise ConfigError(f"{path} is a folder; give a file name", flag)
+    if not os.access(p if p.exists() else p.parent, os.W_OK):
+        raise ConfigError(f"{path}: not writable here", flag)
     import_rerun()
 
 
@@ -162,7 +168,11 @@ class RerunRecorder:
         self.rec = rr.RecordingStream(APP_ID, recording_id=None)
         # Rerun's URDF loader roots the arm at the URDF's robot name: the layout shows that arm
         arm = engine.arm.model.urdf.name if engine is not None else None
-        self.rec.save(self.path, default_blueprint=self.blueprint(camera, arm))
+        self.replaced = Path(self.path).exists()  # said when the run tells what it wrote
+        try:
+            self.rec.save(self.path, default_blueprint=self.blueprint(camera, arm))
+        except RuntimeError as e:  # Rerun's own: the file cannot be written (a full disk, /dev/full)
+            raise ConfigError(f"{self.path}: cannot write the recording: {str(e).splitlines()[0]}", "--rerun") from None
         self.rec.send_recording_name(name)
         self._queue: queue.SimpleQueue = queue.SimpleQueue()
         self._batch: list[Sample] = []
@@ -242,7 +252,8 @@ class RerunRecorder:
         self.rec.disconnect()
         if self.error:
             logging.getLogger(__name__).warning("%s: recording incomplete: %s", self.path, self.error)
-        return f"wrote {self.path} (gesturefsm view {self.path})"
+        again = ", replacing the one there" if self.replaced else ""
+        return f"wrote {self.path} (gesturefsm view {self.path}{again})"
 
     # -- the recorder's thread ------------------------------------------------------------------
     def _work(self) -> None:

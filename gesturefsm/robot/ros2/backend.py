@@ -217,7 +217,11 @@ class Ros2Arm:
         now = self.clock()
         second = self._state_from.offer(who, now)
         if second:
+            # while two speak, neither is believed: the first to speak may be the stranger
             with self._lock:
+                self.guard.refuse(now, second)
+                if self._fault is None:
+                    self._fault = second
                 first = ("joint_states", who) not in self._strangers
                 self._strangers.add(("joint_states", who))
             if first:

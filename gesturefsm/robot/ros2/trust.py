@@ -78,6 +78,11 @@ class StateGuard:
             self._calm_since = now
         return Verdict(True)
 
+    def refuse(self, now: float, what: str) -> Verdict:
+        """Refuse a sample for a reason of its own (it came from a second publisher): the stream is
+        not trusted again until it has been plausible for ``trust_s``."""
+        return self._fault(now, what, keep=None)
+
     def _fault(self, now: float, what: str, keep) -> Verdict:
         self.faults += 1
         self.last_fault = what
