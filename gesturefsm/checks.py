@@ -54,8 +54,10 @@ def check_file_warned(path: str | Path) -> tuple[str, list[str]]:
     if {"endpoint", "topics", "joints"} & keys:  # robots/*.yaml: how to reach a ROS 2 arm
         from gesturefsm.robot.ros2.config import parse_config
 
-        parse_config(data, str(path))
-        return "ros2 robot", []
+        from gesturefsm.yamlio import Doc
+
+        doc = Doc(data, str(path), "robot (ros2)", 1)
+        return "ros2 robot", ros2_warnings(parse_config(data, str(path)), f"{path}:{doc.line_of('listen') or 1}")
     from gesturefsm.yamlio import strip_lines
 
     from gesturefsm.recognize.rules.gestureset import load_gestures
@@ -130,3 +132,23 @@ def _check_model(path: str | Path) -> str:
         return "dynamic model"
     staticmodel.load(path)
     return "static model"
+
+
+def ros2_warnings(cfg, where: str) -> list[str]:
+    """What is valid in a ROS 2 robot file but likely a mistake: listening beyond loopback with no
+    security (anyone who reaches that interface may command the arm), or a user and password with
+    no dictionary_file on a side that listens (it then refuses everyone, as "nothing answered")."""
+    out = []
+    sec = cfg.security
+    open_to = [e for e in cfg.listen if not any(h in e for h in ("/127.", "/localhost:", "/[::1]:"))]
+    if open_to and sec.user is None and not sec.tls:
+        out.append(
+            f"{where}: warning: listen: {', '.join(open_to)} is beyond loopback with no security: whoever reaches it "
+            "may command the arm (add security: user and password, or tls)"
+        )
+    if sec.user is not None and sec.dictionary_file is None and cfg.listen:
+        out.append(
+            f"{where}: warning: security: a user and password but no dictionary_file: the side that listens "
+            "refuses everyone (its dictionary_file lists who may connect)"
+        )
+    return out

@@ -146,3 +146,13 @@ def test_an_operator_step_that_would_never_end_is_refused_at_its_line(tmp_path, 
     err = capsys.readouterr().err.splitlines()
     assert err[0] == f"{f}:6: wait needs seconds in [0, 600], got 1000000000000.0"
     assert err[1] == f"{f}:7: pose.patience must be a number in [0, 600], got 1000000.0"
+
+
+def test_a_robot_file_open_to_strangers_is_a_warning_at_its_line(tmp_path, capsys):
+    f = tmp_path / "open.yaml"
+    f.write_text("endpoint: tcp/127.0.0.1:7447\nlisten: [tcp/0.0.0.0:7448]\n")
+    assert main(["check", str(f)]) == 0  # valid, but likely a mistake
+    assert capsys.readouterr().err.strip() == (
+        f"{f}:2: warning: listen: tcp/0.0.0.0:7448 is beyond loopback with no security: whoever reaches it "
+        "may command the arm (add security: user and password, or tls)"
+    )

@@ -139,3 +139,16 @@ def test_a_configuration_for_another_arm_takes_its_urdfs_joint_names_and_root():
         parse_config({"arm": "panda", "joints": ["a"]}, "x")
     with pytest.raises(ConfigError, match=r"x: arm: unknown arm 'pandaa'; did you mean 'panda'"):
         parse_config({"arm": "pandaa"}, "x")
+
+
+def test_a_joint_state_naming_a_joint_twice_is_refused():
+    c = Codec(parse_config({}, "x"))
+    m = c.t["sensor_msgs/msg/JointState"](
+        header=c._header(""),
+        name=[*LBR_JOINTS, "lbr_A1"],
+        position=np.zeros(8),
+        velocity=np.zeros(0),
+        effort=np.zeros(0),
+    )
+    with pytest.raises(BadMessage, match="JointState.position: joint lbr_A1 named twice"):
+        c.read_joint_state(c.encode(m, "sensor_msgs/msg/JointState"))

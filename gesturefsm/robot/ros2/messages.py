@@ -112,6 +112,9 @@ class Codec:
         if len(values) != len(names):
             raise BadMessage(f"{what}: {len(names)} names but {len(values)} values")
         idx = {n: i for i, n in enumerate(names)}
+        if len(idx) != len(names):  # the last copy would win: which one is the arm's?
+            twice = next(n for n in names if names.count(n) > 1)
+            raise BadMessage(f"{what}: joint {twice} named twice")
         missing = [j for j in self.cfg.joints if j not in idx]
         if missing:
             raise BadMessage(f"{what}: joints {', '.join(missing)} missing (got {', '.join(names) or 'none'})")
