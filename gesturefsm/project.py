@@ -46,6 +46,7 @@ class Project:
     scenario: Path
     example: str
     files: list[Path] = field(default_factory=list)
+    replaced: dict[Path, Path] = field(default_factory=dict)  # a file --force replaced -> its backup
 
 
 def _set_field(text: str, key: str, value: str, file: str) -> str:
@@ -106,12 +107,55 @@ def init(folder: str | Path, example: str = "pick_place", force: bool = False) -
             dir=str(out),
         ),
     }
+    targets = [out / name for name in texts]
+    for t in targets:  # every target checked before the first is written: never half a project
+        _writable_target(t)
+    replaced: dict[Path, Path] = {}
+    temps: list[Path] = []
     try:
         out.mkdir(parents=True, exist_ok=True)
-        written = []
-        for name, text in texts.items():
-            (out / name).write_text(text)
-            written.append(out / name)
+        for t, text in zip(targets, texts.values()):
+            tmp = t.with_name(f".{t.name}.init-tmp")
+            tmp.write_text(text)
+            temps.append(tmp)
+        for t, tmp in zip(targets, temps):
+            if t.exists() and t.read_text() != tmp.read_text():
+                backup = _backup_name(t)
+                t.replace(backup)  # the user's own file kept, under a name that says so
+                replaced[t] = backup
+            tmp.replace(t)
     except OSError as e:
         raise ConfigError(f"cannot write: {e.strerror}", e.filename or str(out)) from None
-    return Project(out, out / scenario_name, example, written)
+    finally:
+        for tmp in temps:
+            if tmp.exists():
+                tmp.unlink()
+    return Project(out, out / scenario_name, example, targets, replaced)
+
+
+def _writable_target(path: Path) -> None:
+    """Refuse a target init must not write: a link (it would write wherever the link points, maybe
+    outside the folder), or anything but a regular file (a folder, a FIFO that would block)."""
+    import stat
+
+    try:
+        mode = path.lstat().st_mode
+    except FileNotFoundError:
+        return
+    if stat.S_ISLNK(mode):
+        raise ConfigError(
+            "is a link; init writes no file through a link (remove it, or init another folder)", str(path)
+        )
+    if not stat.S_ISREG(mode):
+        kind = "a folder" if stat.S_ISDIR(mode) else "not a regular file"
+        raise ConfigError(f"is {kind}; init writes a file of this name (move it, or init another folder)", str(path))
+
+
+def _backup_name(path: Path) -> Path:
+    """``README.md.bak``, else ``README.md.bak.2``, ...: a name no file has."""
+    backup = path.with_name(path.name + ".bak")
+    k = 2
+    while backup.exists() or backup.is_symlink():
+        backup = path.with_name(f"{path.name}.bak.{k}")
+        k += 1
+    return backup

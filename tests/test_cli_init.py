@@ -1,6 +1,7 @@
 """``gesturefsm init DIR``: a project folder of one's own that checks and runs as it is."""
 
 import json
+import os
 
 import pytest
 
@@ -94,3 +95,42 @@ def test_init_on_a_file_is_refused(tmp_path, capsys):
     (tmp_path / "f").write_text("x")
     assert main(["init", str(tmp_path / "f")]) == 2
     assert capsys.readouterr().err == f"{tmp_path}/f: is a file; a project is a folder\n"
+
+
+def test_force_keeps_the_users_own_files_and_says_where(tmp_path, capsys):
+    (tmp_path / "README.md").write_text("my notes\n")
+    assert main(["init", str(tmp_path), "--force"]) == 0
+    out = capsys.readouterr().out
+    assert f"wrote {tmp_path}/README.md (yours kept as {tmp_path}/README.md.bak)" in out.splitlines()
+    assert (tmp_path / "README.md.bak").read_text() == "my notes\n"
+    assert main(["init", str(tmp_path), "--force"]) == 0  # its own files again: nothing to keep
+    assert "kept" not in capsys.readouterr().out and not (tmp_path / "README.md.bak.2").exists()
+
+
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        (
+            lambda p, outside: p.symlink_to(outside),
+            "is a link; init writes no file through a link (remove it, or init another folder)",
+        ),
+        (
+            lambda p, outside: p.mkdir(),
+            "is a folder; init writes a file of this name (move it, or init another folder)",
+        ),
+        (
+            lambda p, outside: os.mkfifo(p),
+            "is not a regular file; init writes a file of this name (move it, or init another folder)",
+        ),
+    ],
+    ids=["link out of the folder", "a folder", "a FIFO"],
+)
+def test_force_never_writes_through_a_link_into_a_folder_or_a_fifo_and_never_half(tmp_path, capsys, make, message):
+    mine, outside = tmp_path / "mine", tmp_path / "outside.md"
+    mine.mkdir()
+    outside.write_text("not the project's\n")
+    make(mine / "README.md", outside)
+    assert main(["init", str(mine), "--force"]) == 2
+    assert capsys.readouterr().err == f"{mine}/README.md: {message}\n"
+    assert outside.read_text() == "not the project's\n"
+    assert sorted(p.name for p in mine.iterdir()) == ["README.md"]  # nothing else was written

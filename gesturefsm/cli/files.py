@@ -42,7 +42,7 @@ def cmd_init(args) -> int:
 
     pr = init(args.dir, args.from_, force=args.force)
     human = "\n".join(
-        [f"wrote {f}" for f in pr.files]
+        [f"wrote {f}" + (f" (yours kept as {pr.replaced[f]})" if f in pr.replaced else "") for f in pr.files]
         + ["next: edit the files (README.md says which does what), then", f"  gesturefsm check {pr.folder}"]
         + [f"  gesturefsm run {pr.scenario}"]
     )
@@ -54,6 +54,7 @@ def cmd_init(args) -> int:
             "example": pr.example,
             "scenario": str(pr.scenario),
             "files": [str(f) for f in pr.files],
+            "replaced": {str(f): str(b) for f, b in pr.replaced.items()},
         },
     )
     return EXIT_OK
