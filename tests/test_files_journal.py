@@ -219,3 +219,60 @@ def test_recording_a_replayed_source_killed_mid_way_keeps_its_chunks(tmp_path, c
     assert code == 0 and done["frames"] >= 100 and done["frames"] % 100 == 0
     frames, header = load_recording(out / "me" / "point-1.npz")
     assert header["source"] == "ReplaySource" and [f.id for f in frames] == list(range(len(frames)))
+
+
+def _records_of(path, offsets):
+    data = path.read_bytes()
+    ends = offsets[1:] + [len(data)]
+    return data, [data[a:b] for a, b in zip(offsets, ends)]
+
+
+def test_a_chunk_written_twice_is_kept_once(tmp_path, capsys):
+    target, offsets = _journal(tmp_path)
+    part = part_path(target)
+    data, recs = _records_of(part, offsets)
+    part.write_bytes(b"".join(recs[:5] + [recs[4]] + recs[5:]))  # chunk 4 (frames 30-40) again after itself
+    code, (done,), err = _recover(tmp_path, capsys)
+    assert code == 0 and (done["frames"], done["frames_lost"], done["part_kept"]) == (460, 0, True)
+    assert "(frames 30-40): repeats or comes before frames already kept, skipped" in err
+    frames, _ = load_recording(target)
+    assert [f.id for f in frames] == list(range(460))  # every frame once, in order
+
+
+def test_swapped_chunks_keep_the_frames_in_order_and_say_what_was_lost(tmp_path, capsys):
+    target, offsets = _journal(tmp_path)
+    part = part_path(target)
+    data, recs = _records_of(part, offsets)
+    part.write_bytes(b"".join(recs[:5] + [recs[6], recs[5]] + recs[7:]))  # frames 50-60 before 40-50
+    code, (done,), err = _recover(tmp_path, capsys)
+    assert code == 0 and (done["frames"], done["frames_lost"], done["part_kept"]) == (450, 10, True)
+    frames, _ = load_recording(target)
+    t = [f.timestamp for f in frames]
+    assert all(b > a for a, b in zip(t, t[1:]))  # what was kept replays: no frame dropped as out of time
+
+
+@pytest.mark.parametrize("times, why", [("nan", "timestamps not finite"), ("back", "timestamps that do not increase")])
+def test_a_crc_valid_chunk_whose_times_would_not_replay_is_skipped(tmp_path, capsys, times, why):
+    target, offsets = _journal(tmp_path)
+    frames = _frames(CHUNK * 5)[40:50]
+    if times == "nan":
+        frames = [
+            Frame(float("nan") if k == 3 else f.timestamp, f.hands, f.id, False, f.label) for k, f in enumerate(frames)
+        ]
+    else:
+        frames = [Frame(0.01 * (50 - k), f.hands, f.id, False, f.label) for k, f in enumerate(frames)]
+    _replace_record(part_path(target), offsets, 5, _chunk_payload(frames))
+    code, (done,), err = _recover(tmp_path, capsys)
+    assert code == 0 and (done["frames"], done["frames_lost"], done["part_kept"]) == (450, 10, True)
+    assert f"(frames 40-50): {why}, skipped" in err
+    kept, _ = load_recording(target)
+    assert len(kept) == 450  # and the reader keeps every one of them
+
+
+def test_a_journal_longer_than_the_reader_takes_is_cut_at_its_limit_and_kept(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(recording, "MAX_FRAMES", 200)  # the reader's limit, made small enough to reach here
+    target, _ = _journal(tmp_path)
+    code, (done,), err = _recover(tmp_path, capsys)
+    assert code == 0 and (done["frames"], done["frames_lost"], done["part_kept"]) == (200, 260, True)
+    assert "past the reader's limit of 200 frames, not kept" in err
+    assert len(load_recording(target)[0]) == 200  # a recording the reader takes, never one it refuses

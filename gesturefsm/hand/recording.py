@@ -26,7 +26,7 @@ import zipfile
 import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 
 import numpy as np
 
@@ -199,11 +199,12 @@ class RecordingWriter:
 
 @dataclass
 class Journal:
-    """What a journal holds: its meta (``{}`` if its first record is lost), the chunks whose CRC and
-    contents are valid, and what could not be kept (frames, chunks, bytes)."""
+    """What a journal holds: its meta (``{}`` if its first record is lost), how many chunks and frames
+    were kept, and what could not be kept (frames, chunks, bytes)."""
 
     meta: dict
-    chunks: list[dict]
+    chunks: int = 0
+    frames: int = 0
     frames_lost: int = 0
     chunks_lost: int = 0
     bytes_lost: int = 0
@@ -223,10 +224,10 @@ class Journal:
             self.problems.append(problem)
 
 
-def _records(data: bytes, journal: Journal) -> Iterator[tuple[int, int, int, bytes | None]]:
+def _records(data, journal: Journal) -> Iterator[tuple[int, int, int, bytes | None]]:
     """(offset, first frame, frames, payload or None when its CRC fails) of every record whose
     header is intact; a stretch of damaged bytes is counted in ``journal`` and skipped up to the
-    next record's magic."""
+    next record's magic. ``data`` is the journal's bytes, or a memory map of them."""
     pos, size = 0, _RECORD.size
     while pos + size <= len(data):
         magic, n, first, frames, crc, head_crc = _RECORD.unpack_from(data, pos)
@@ -247,18 +248,39 @@ def _records(data: bytes, journal: Journal) -> Iterator[tuple[int, int, int, byt
         journal.lose(f"byte {pos}: a record cut short before its header ended", chunk=False)
 
 
-def _read_journal(part: Path) -> Journal:
-    """Every chunk of a journal that can be kept, and an account of the rest."""
+def _replays(arrays: dict, after_t: float) -> str | None:
+    """Why a chunk would not replay in full (None: it would): its timed frames' times must be
+    finite and increase, from after ``after_t``, as the reader's sanitizer asks."""
+    t = np.asarray(arrays["frame_t"], float)[~np.asarray(arrays["frame_independent"], bool)]
+    if not np.isfinite(t).all():
+        return "timestamps not finite"
+    if len(t) and (t[0] <= after_t or (np.diff(t) <= 0).any()):
+        return "timestamps that do not increase"
+    return None
+
+
+def _read_journal(part: Path, keep: Callable[[dict], None]) -> Journal:
+    """Hand ``keep`` every chunk of a journal that replays, in order, and account for the rest:
+    a chunk whose CRC or contents fail, one that repeats or comes before frames already kept, one
+    whose times do not follow, and whatever would take the recording past :data:`MAX_FRAMES`.
+    The journal is read through a memory map: one chunk at a time is in memory, not the file."""
+    import mmap
+
     where = str(part)
-    data = inputfile.read_bytes(part, MAX_FILE_BYTES, DataError, "recording journal")
-    if _MAGIC not in data:  # anywhere: a damaged first record must not cost the chunks after it
-        if data.startswith(b"GFSMCHNK"):
+    fh, size = inputfile.open_regular(part, MAX_FILE_BYTES, DataError, "recording journal")
+    with fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) if size else contextlib.nullcontext(b"") as data:
+        return _scan_journal(data, where, keep)
+
+
+def _scan_journal(data, where: str, keep: Callable[[dict], None]) -> Journal:
+    if data.find(_MAGIC) < 0:  # anywhere: a damaged first record must not cost the chunks after it
+        if data[:8] == b"GFSMCHNK":
             raise DataError("a version 1 journal (recorded by an older gesturefsm): recover it with that one", where)
         raise DataError("not a recording journal, or cut before its first record", where)
     from gesturefsm import jsonio
 
-    journal = Journal({}, [])
-    kept_bytes = 0
+    journal = Journal({})
+    kept_bytes, next_first, last_t = 0, 0, -np.inf
     for k, (pos, first, frames, payload) in enumerate(_records(data, journal)):
         if k == 0:  # the header record, if it survived
             intact = pos == 0 and payload is not None and frames == 0
@@ -273,8 +295,15 @@ def _read_journal(part: Path) -> Journal:
             journal.problems.append("the journal's header record is damaged: the recording's meta is lost")
             if frames == 0:
                 continue
+        span = f"chunk at byte {pos} (frames {first}-{first + frames})"
         if payload is None:
-            journal.lose(f"chunk at byte {pos} (frames {first}-{first + frames}): CRC mismatch, skipped")
+            journal.lose(f"{span}: CRC mismatch, skipped")
+            continue
+        if first < next_first:  # a chunk written twice, or out of place: its frames are had, or come too late
+            journal.lose(f"{span}: repeats or comes before frames already kept, skipped")
+            continue
+        if journal.frames + frames > MAX_FRAMES:
+            journal.lose(f"{span}: past the reader's limit of {MAX_FRAMES} frames, not kept")
             continue
         try:
             arrays = _read_npz(payload, where)
@@ -283,62 +312,115 @@ def _read_journal(part: Path) -> Journal:
             labels = _check_arrays(arrays, _header(arrays, where), where)
             if len(arrays["frame_t"]) != frames:
                 raise DataError(f"holds {len(arrays['frame_t'])} frames, its record says {frames}", where)
+            why = _replays(arrays, last_t)
+            if why is not None:
+                raise DataError(why, where)
         except (DataError, *CONTENT_ERRORS) as e:  # the net the loader has too (content_errors)
             why = e.message if isinstance(e, DataError) else f"{type(e).__name__}: {str(e)[:60]}"
-            journal.lose(f"chunk at byte {pos} (frames {first}-{first + frames}): {why}, skipped")
+            journal.lose(f"{span}: {why}, skipped")
             continue
         arrays["labels"] = labels
-        journal.chunks.append(arrays)
+        keep(arrays)
+        timed = np.asarray(arrays["frame_t"], float)[~np.asarray(arrays["frame_independent"], bool)]
+        last_t = float(timed[-1]) if len(timed) else last_t
+        next_first = first + frames
+        journal.chunks += 1
+        journal.frames += frames
         kept_bytes += _RECORD.size + len(payload)
     # a skipped stretch of bytes held frames too: the next intact header's first frame says how many
-    journal.frames_lost = journal.frames_expected - sum(len(c["frame_t"]) for c in journal.chunks)
+    journal.frames_lost = max(journal.frames_expected - journal.frames, 0)
     journal.bytes_lost = len(data) - kept_bytes
     return journal
 
 
-def finish(part: str | Path, path: str | Path, overwrite: bool = False, **extra) -> tuple[Path, dict]:
-    """Turn the journal ``part`` into the recording ``path`` (every chunk whose CRC and contents are
-    valid). The journal is removed only when all of it went into the recording; otherwise it is
-    kept for another try. Returns the path and an account: ``frames``, ``chunks`` kept,
-    ``frames_lost``, ``chunks_lost``, ``lost_bytes``, ``part_kept``, ``problems``."""
-    part, path = Path(part), Path(path)
-    journal = _read_journal(part)
-    chunks = journal.chunks
-    labels = sorted({name for c in chunks for name in c["labels"]})
-    index = {name: i for i, name in enumerate(labels)}
-    merged: dict[str, list] = {name: [] for name in _SHAPES}
-    n_frames = 0
-    for c in chunks:
-        remap = np.array([index[name] for name in c["labels"]] + [-1], dtype=np.int32)
+class _Spool:
+    """The kept chunks, array by array, appended to files of their own in a temporary folder, so a
+    recording of any length is assembled in the memory of one chunk."""
+
+    def __init__(self, folder: Path):
+        empty, _ = _arrays([])
+        self.dtypes = {name: empty[name].dtype for name in _SHAPES}
+        self.rows = dict.fromkeys(_SHAPES, 0)
+        self.files = {name: open(folder / f"{name}.bin", "wb") for name in _SHAPES}
+        self.labels: dict[str, int] = {}  # name -> index, in the order first seen
+        self.frames = 0
+
+    def keep(self, chunk: dict) -> None:
+        """Append one chunk: its hands' frame indices moved past the frames before it, its labels
+        renumbered into the recording's."""
+        remap = np.array(
+            [self.labels.setdefault(name, len(self.labels)) for name in chunk["labels"]] + [-1], dtype=np.int64
+        )
         for name in _SHAPES:
-            a = c[name]
+            a = np.asarray(chunk[name])
             if name == "hand_frame":
-                a = a + n_frames
+                a = a + self.frames
             elif name == "frame_label":
                 a = remap[a]  # -1 indexes the appended -1
-            merged[name].append(a)
-        n_frames += len(c["frame_t"])
-    empty, _ = _arrays([])
-    arrays = {name: np.concatenate(v) if v else empty[name] for name, v in merged.items()}
-    header = {
-        "format": FORMAT,
-        "version": VERSION,
-        "units": {"length": "m", "time": "s"},
-        "axes": "leap (x right, y up, z towards the user)",
-        "labels": labels,
-        "frames": n_frames,
-        "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-        **journal.meta,
-        **extra,
-    }
-    if not journal.complete:
-        header["frames_lost"] = journal.frames_lost
-    arrays["header"] = np.frombuffer(json.dumps(header).encode(), dtype=np.uint8)
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as fh:
-        np.savez_compressed(fh, **arrays)
-        fh.flush()
-        os.fsync(fh.fileno())
+            a = np.ascontiguousarray(a, dtype=self.dtypes[name])
+            self.files[name].write(a.tobytes())
+            self.rows[name] += len(a)
+        self.frames += len(chunk["frame_t"])
+
+    def write_npz(self, out, header: dict) -> None:
+        """The recording as numpy's zip of arrays, each streamed from its file in blocks."""
+        for fh in self.files.values():
+            fh.close()
+        with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED, allowZip64=True) as z:
+            for name in _SHAPES:
+                shape = (self.rows[name], *_SHAPES[name][1:])
+                with z.open(f"{name}.npy", "w", force_zip64=True) as member:
+                    np.lib.format.write_array_header_1_0(
+                        member,
+                        {
+                            "descr": np.lib.format.dtype_to_descr(self.dtypes[name]),
+                            "fortran_order": False,
+                            "shape": shape,
+                        },
+                    )
+                    with open(self.files[name].name, "rb") as src:
+                        while block := src.read(1 << 20):
+                            member.write(block)
+            raw = np.frombuffer(json.dumps(header).encode(), dtype=np.uint8)
+            with z.open("header.npy", "w") as member:
+                np.lib.format.write_array(member, raw, allow_pickle=False)
+
+
+def finish(part: str | Path, path: str | Path, overwrite: bool = False, **extra) -> tuple[Path, dict]:
+    """Turn the journal ``part`` into the recording ``path`` (every chunk that replays: see
+    :func:`_read_journal`), in bounded memory. The journal is removed only when all of it went into
+    the recording and the recording reads back whole; otherwise it is kept for another try. Returns
+    the path and an account: ``frames``, ``chunks`` kept, ``frames_lost``, ``chunks_lost``,
+    ``lost_bytes``, ``part_kept``, ``problems``."""
+    import tempfile
+
+    part, path = Path(part), Path(path)
+    with tempfile.TemporaryDirectory(dir=path.parent, prefix=".recover-") as tmpdir:
+        spool = _Spool(Path(tmpdir))
+        try:
+            journal = _read_journal(part, spool.keep)
+        finally:
+            for fh in spool.files.values():
+                fh.close()
+        header = {
+            "format": FORMAT,
+            "version": VERSION,
+            "units": {"length": "m", "time": "s"},
+            "axes": "leap (x right, y up, z towards the user)",
+            "labels": list(spool.labels),
+            "frames": spool.frames,
+            "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            **journal.meta,
+            **extra,
+        }
+        if not journal.complete:
+            header["frames_lost"] = journal.frames_lost
+        tmp = path.with_name(path.name + ".tmp")
+        with open(tmp, "wb") as fh:
+            spool.write_npz(fh, header)
+            fh.flush()
+            os.fsync(fh.fileno())
+    whole = _reads_back(tmp, spool.frames)
     if overwrite:
         os.replace(tmp, path)
     else:
@@ -348,17 +430,42 @@ def finish(part: str | Path, path: str | Path, overwrite: bool = False, **extra)
             tmp.unlink()
             raise DataError("already exists (pass --overwrite to replace it)", str(path)) from None
         tmp.unlink()
-    if journal.complete:
+    if whole is not None:
+        journal.problems.append(f"the recording does not read back whole ({whole}): the journal is kept")
+    if journal.complete and whole is None:
         part.unlink()
     return path, {
-        "frames": n_frames,
-        "chunks": len(chunks),
+        "frames": spool.frames,
+        "chunks": journal.chunks,
         "frames_lost": journal.frames_lost,
         "chunks_lost": journal.chunks_lost,
         "lost_bytes": journal.bytes_lost,
-        "part_kept": not journal.complete,
+        "part_kept": part.exists(),
         "problems": journal.problems,
     }
+
+
+def _reads_back(path: Path, frames: int) -> str | None:
+    """Why the recording at ``path`` would not read back whole (None: it would), from its zip's
+    members and their array headers alone (the arrays are not loaded)."""
+    try:
+        with zipfile.ZipFile(path) as z:
+            names = set(z.namelist())
+            missing = [f"{n}.npy" for n in [*_SHAPES, "header"] if f"{n}.npy" not in names]
+            if missing:
+                return f"no {missing[0]}"
+            for name in _SHAPES:
+                with z.open(f"{name}.npy") as member:
+                    version = np.lib.format.read_magic(member)
+                    read_header = {(1, 0): np.lib.format.read_array_header_1_0}.get(
+                        version, np.lib.format.read_array_header_2_0
+                    )
+                    shape, _, _ = read_header(member)
+                if name.startswith("frame_") and shape[0] != frames:
+                    return f"{name} holds {shape[0]} rows, not {frames}"
+    except (zipfile.BadZipFile, ValueError, OSError) as e:
+        return str(e)[:80]
+    return None if frames <= MAX_FRAMES else f"{frames} frames, over the limit of {MAX_FRAMES}"
 
 
 def recover(folder: str | Path, overwrite: bool = False) -> list[dict]:
