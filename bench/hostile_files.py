@@ -140,6 +140,29 @@ CASES = {
 QUICK = ("npz_dev_zero", "npz_fifo", "shrec_listing_sparse_512mb")
 
 
+def _journal_case(frames: int):
+    """``record --recover`` of a journal of ``frames`` frames in chunks of 100, left as a crash leaves it."""
+
+    def make(tmp: Path) -> list[str]:
+        from gesturefsm.hand.frame import Frame
+        from gesturefsm.hand.recording import RecordingWriter
+        from gesturefsm.hand.synthetic import SyntheticHand, Variability
+
+        src = list(SyntheticHand([{"pose": "point", "hold": 1.0}], Variability(seed=1)))
+        w = RecordingWriter(tmp / "u" / "long-1.npz", chunk_frames=100, user="u", label="point")
+        w.extend(Frame(k * 0.01, src[k % len(src)].hands, k, False, "point") for k in range(frames))
+        w.flush()
+        w._fh.close()  # no close(): the journal stays, as after a kill
+        return ["record", "--recover", str(tmp)]
+
+    return make
+
+
+# a short journal (the interpreter, its imports and one chunk) and a long one: what the long one
+# costs beyond the short is what recovery holds of the journal (goal: chunks, not the file)
+RECOVER_CASES = {"recover_short": _journal_case(1_000), "recover_long": _journal_case(300_000)}
+
+
 def _limit() -> None:
     resource.setrlimit(resource.RLIMIT_AS, (LIMIT_BYTES, LIMIT_BYTES))
 
@@ -147,7 +170,8 @@ def _limit() -> None:
 def run_case(name: str) -> dict:
     """Run one case in a child under the memory limit: its exit code, wall time, peak RSS, last line."""
     with tempfile.TemporaryDirectory() as tmp:
-        argv = CASES[name](Path(tmp))
+        argv = {**CASES, **RECOVER_CASES}[name](Path(tmp))
+        journal_mb = sum(p.stat().st_size for p in Path(tmp).rglob("*.part")) / 2**20
         env = {**os.environ, "OMP_NUM_THREADS": "1"}
         err = Path(tmp) / "stderr"
         t0 = time.perf_counter()
@@ -181,6 +205,7 @@ def run_case(name: str) -> dict:
             "timed_out": timed_out,
             "stderr_lines": len(lines),
             "message": (lines[-1] if lines else "").replace(tmp, "<tmp>")[:200],
+            "journal_mb": round(journal_mb, 1),
         }
 
 
@@ -192,6 +217,9 @@ def main() -> None:
     results = {}
     for name in names:
         results[name] = r = run_case(name)
+        print(json.dumps({name: r}), file=sys.stderr, flush=True)
+    recovered = {} if args.quick else {name: run_case(name) for name in RECOVER_CASES}
+    for name, r in recovered.items():
         print(json.dumps({name: r}), file=sys.stderr, flush=True)
     base = results.pop("baseline_model_refused", {}).get("wall_s")
     expected = {n: 1 if n.startswith("journal_") else 2 for n in results}
@@ -209,15 +237,28 @@ def main() -> None:
         "worst_model_case_over_baseline_s": round(max(model) - base, 2) if model and base else None,
         "per_case": results,
     }
+    if recovered:
+        short, long = recovered["recover_short"], recovered["recover_long"]
+        figures["recover_long_journal_mb"] = long["journal_mb"]
+        figures["recover_long_exit"] = long["exit"]
+        figures["recover_rss_beyond_short_mb"] = round(long["max_rss_mb"] - short["max_rss_mb"], 1)
     emit(
         "hostile_files",
         figures,
         args,
-        goals={"cases_ok": f"== {len(results)}", "worst_wall_s": f"<= {DEADLINE_S:g}", "worst_max_rss_mb": "< 1024"},
+        goals={
+            "cases_ok": f"== {len(results)}",
+            "worst_wall_s": f"<= {DEADLINE_S:g}",
+            "worst_max_rss_mb": "< 1024",
+            "recover_long_exit": "== 0",
+            "recover_rss_beyond_short_mb": "<= 32",
+        },
         notes={
             "worst_wall_s": "the interpreter and imports starting: the refusal itself takes microseconds "
             "(the model cases are refused before torch is imported)",
             "cases_ok": "exit 2 for every case; record --recover exits 1 when a journal cannot be read",
+            "recover_rss_beyond_short_mb": "peak memory of recovering 300,000 frames over that of 1,000: "
+            "what recovery holds of a journal beyond one chunk and its buffers",
         },
     )
 

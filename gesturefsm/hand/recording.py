@@ -244,8 +244,20 @@ def _records(data, journal: Journal) -> Iterator[tuple[int, int, int, bytes | No
             return
         yield pos, first, frames, payload if zlib.crc32(payload) == crc else None
         pos += size + n
+        _forget(data, pos)
     if pos < len(data):
         journal.lose(f"byte {pos}: a record cut short before its header ended", chunk=False)
+
+
+def _forget(data, upto: int) -> None:
+    """Let the kernel drop the pages of a memory-mapped journal before ``upto``: read once, they
+    would otherwise stay resident, and a recovery would hold the whole file after all."""
+    import mmap
+
+    if isinstance(data, mmap.mmap) and hasattr(mmap, "MADV_DONTNEED"):
+        end = upto - upto % mmap.PAGESIZE
+        if end > 0:
+            data.madvise(mmap.MADV_DONTNEED, 0, end)
 
 
 def _replays(arrays: dict, after_t: float) -> str | None:
