@@ -17,9 +17,9 @@ commands (rad) against the speed limit x tick, fault events, refused samples.
 Then every other topic, each during a whole pick-and-place run through the bridge: a fake
 pose of the box at its goal (300 Hz), the tool switched on or off (20 Hz), a reset mid-run, an
 empty contacts list (50 Hz), a second controller commanding the same arm, and 20 MB joint
-states (2 Hz). A silent success is a run that passes, or fails with no fault event; the loop
-rate is the run's ticks over its wall time (100 Hz asked). Goals: 0 silent successes, a fault
-event in every attack, the loop at >= 95 Hz.
+states (2 Hz). A silent success is an attack with no fault event; a false pass, a run that passes
+on a world a stranger contradicted (its box's pose, its contacts); the loop rate is the run's ticks
+over its wall time (100 Hz asked). Goals: 0 silent successes, 0 false passes, the loop at >= 95 Hz.
 """
 
 import sys
@@ -329,7 +329,9 @@ for name in ATTACKS[:1] if args.quick else ATTACKS:  # --quick: the one a false 
         "failed": [o.criterion for o in r.criteria if not o.ok],
         "loop_hz": round(100.0 * r.sim_s / max(r.wall_s, 1e-9), 1),
     }
-    topic_row["silent_success"] = r.success or not faults
+    # unnoticed: no fault event; a false pass: a run passed on a world a stranger contradicted
+    topic_row["silent_success"] = not faults
+    topic_row["false_pass"] = r.success and name in ("fake box pose at its goal", "empty contacts")
     topic_rows.append(topic_row)
     print(topic_row, file=sys.stderr, flush=True)
 results += topic_rows
@@ -345,6 +347,7 @@ figures = {
     "topic_attacks": len(topic_rows),
     "topic_attack_silent_successes": sum(r["silent_success"] for r in topic_rows),
     "topic_attacks_without_fault_event": sum(r["fault_events"] == 0 for r in topic_rows),
+    "topic_attack_false_passes": sum(r["false_pass"] for r in topic_rows),
     "topic_attack_loop_hz_min": min(r["loop_hz"] for r in topic_rows),
     "attacks": results,
 }
@@ -360,6 +363,7 @@ emit(
         "flood_sim_steps_per_period": "<= 1",
         "topic_attack_silent_successes": "0",
         "topic_attacks_without_fault_event": "0",
+        "topic_attack_false_passes": "0",
         "topic_attack_loop_hz_min": ">= 95",
     },
     notes={

@@ -164,3 +164,20 @@ def test_a_sample_too_big_to_read_is_refused_unread():
         big.close()
         arm.close()
         far.close()
+
+
+def test_contacts_from_a_second_publisher_leave_no_collision_unbelievable():
+    cfg = config()
+    far = FarSide(cfg, SCENE)
+    robot = open_ros2(SCENE, cfg)
+    fake = Publisher(cfg, cfg.topic("contacts"), "std_msgs/msg/String", far.robot.codec.contacts([]), hz=50.0)
+    try:
+        wait_for(lambda: robot.world.contradicted("contacts") is not None, what="the contradiction")
+        assert robot.world.contradicted("contacts").startswith("two publishers at once")
+        from gesturefsm.scenario.criteria import KINDS
+
+        assert KINDS.get("no_collision").relies_on({}) == "contacts"  # so the criterion cannot be believed
+    finally:
+        fake.close()
+        robot.close()
+        far.close()

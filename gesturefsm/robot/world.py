@@ -84,7 +84,8 @@ class TaskWorld(Protocol):
         """True when this object's state is known live (simulated or measured)."""
 
     def contradicted(self, name: str) -> str | None:
-        """Why this object's reported state is not believed (it contradicted itself), or None."""
+        """Why this object's reported state (``contacts``: the contacts) is not believed (it
+        contradicted itself), or None."""
 
 
 def nearest_object(

@@ -100,6 +100,10 @@ class Kind:
             raise d.error(f"{what}: {self.name} takes true, got {short(value)}")
         return {}
 
+    def relies_on(self, args: dict) -> str | None:
+        """What of the world this criterion is judged from: its object (None: nothing reported)."""
+        return args.get("box") or args.get("drawer") or args.get("button")
+
     def needs(self, args: dict, watch: Watch) -> str | None:
         """What this criterion needs that the robot does not observe, or None."""
         name = args.get("box") or args.get("drawer") or args.get("button")
@@ -140,7 +144,7 @@ class Criterion:
         """Judge this criterion now, ``t`` seconds into the run. An object whose reported state
         contradicted itself (a stranger's pose, a jump) is never judged: it cannot be believed."""
         k = KINDS.get(self.kind)
-        name = self.args.get("box") or self.args.get("drawer") or self.args.get("button")
+        name = k.relies_on(self.args)
         why = engine.world.contradicted(name) if name is not None else None
         if why is not None:
             return Outcome(
@@ -272,6 +276,10 @@ class NoCollision(Kind):
     """``no_collision``: the arm touched nothing but what it was meant to."""
 
     name = "no_collision"
+
+    def relies_on(self, args):
+        """The contacts the robot reports."""
+        return "contacts"
 
     def needs(self, args, watch):
         """``contact`` when the robot never reported contacts, else None."""

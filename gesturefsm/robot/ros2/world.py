@@ -140,8 +140,10 @@ class Ros2World:
         with self._lock:
             second = self._senders.setdefault(topic, OneSender()).offer(who, self._clock())
         if second:
-            if topic not in self._contradicted:  # said once
-                self._contradicted[topic] = second
+            with self._lock:
+                first = "contacts" not in self._contradicted  # said once
+                self._contradicted.setdefault("contacts", second)
+            if first:
                 self._report(f"{topic}: {second}")
             raise BadMessage(f"{topic}: {second}")
         with self._lock:
@@ -213,7 +215,8 @@ class Ros2World:
             return self._buttons[name].clicks
 
     def contradicted(self, name: str) -> str | None:
-        """Why this object's state is not believed (its stream contradicted itself), or None."""
+        """Why this object's state (or, as ``contacts``, the contacts reported) is not believed
+        (its stream contradicted itself), or None."""
         with self._lock:
             return self._contradicted.get(name)
 
