@@ -40,12 +40,16 @@ class _LineLoader(yaml.SafeLoader):
 
 
 def _construct_mapping(loader, node, deep=False):
+    # a key given here may override one a merge (``<<: *defaults``) brought: only two given here clash
+    explicit = [k for k, _ in node.value if k.tag != "tag:yaml.org,2002:merge"]
     loader.flatten_mapping(node)
-    lines = {}
+    lines, given = {}, set()
     for key_node, _ in node.value:
         key = loader.construct_object(key_node, deep=True)
-        if key in lines:
-            raise ConfigError(f"duplicate key {key!r}", loader.name, key_node.start_mark.line + 1)
+        if any(key_node is k for k in explicit):
+            if key in given:
+                raise ConfigError(f"duplicate key {key!r}", loader.name, key_node.start_mark.line + 1)
+            given.add(key)
         lines[key] = key_node.start_mark.line + 1
     mapping = yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
     mapping[LINE] = node.start_mark.line + 1

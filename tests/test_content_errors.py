@@ -64,3 +64,14 @@ def test_our_own_errors_pass_through_unchanged(tmp_path):
     with pytest.raises(DataError) as e:
         parse("{}", "rec.json")
     assert str(e.value) == "rec.json:3: frames: must be a list"
+
+
+def test_a_yaml_merge_key_may_be_overridden_but_a_key_given_twice_is_refused(tmp_path):
+    from gesturefsm.yamlio import load_yaml, strip_lines
+
+    f = tmp_path / "m.yaml"
+    f.write_text("defaults: &d {speed: 0.1, hold: 1.0}\nfast:\n  <<: *d\n  speed: 0.3\n")
+    assert strip_lines(load_yaml(f))["fast"] == {"speed": 0.3, "hold": 1.0}  # YAML's merge: the key given wins
+    f.write_text("fast:\n  speed: 0.1\n  speed: 0.3\n")
+    with pytest.raises(ConfigError, match=r"m.yaml:3: duplicate key 'speed'"):
+        load_yaml(f)
