@@ -30,8 +30,7 @@ def check_file_warned(path: str | Path) -> tuple[str, list[str]]:
         parse_gestures(data, str(path))
         return "gestures", []
     if {"table", "boxes", "drawers", "buttons"} & keys:
-        parse_scene(data, str(path))
-        return "scene", []
+        return "scene", scene_warnings(parse_scene(data, str(path)), data, str(path))
     if {"states", "transitions"} & keys:
         from gesturefsm.machine.behaviour import parse_behaviour
 
@@ -151,4 +150,34 @@ def ros2_warnings(cfg, where: str) -> list[str]:
             f"{where}: warning: security: a user and password but no dictionary_file: the side that listens "
             "refuses everyone (its dictionary_file lists who may connect)"
         )
+    return out
+
+
+def scene_warnings(scene, data: dict, path: str) -> list[str]:
+    """What is valid in a scene but likely a mistake, at each box's line: a box inside or under the
+    table, two boxes in one place, a box beyond the reach of the arm the scene is fitted to."""
+    import numpy as np
+
+    from gesturefsm.robot.armfile import default_arm
+    from gesturefsm.robot.armfit import arm_reach
+    from gesturefsm.yamlio import LINE
+
+    items = data.get("boxes") or []
+    lines = [item.get(LINE, 1) if isinstance(item, dict) else 1 for item in items]
+    top = float(scene.table.center[2] + scene.table.size[2] / 2)
+    reach = arm_reach(scene.arm or default_arm())
+    out = []
+    for i, b in enumerate(scene.boxes):
+        where = f"{path}:{lines[i] if i < len(lines) else 1}: warning: box {b.name}"
+        bottom = float(b.position[2] - b.size[2] / 2)
+        if bottom < top - 0.005:
+            out.append(
+                f"{where} reaches {top - bottom:.3f} m into the table (its bottom at z {bottom:.3f}, the top at {top:.3f})"
+            )
+        far = float(np.hypot(b.position[0], b.position[1]))
+        if far > reach:
+            out.append(f"{where} is {far:.2f} m from the base, beyond the arm's reach of {reach:.2f} m")
+        for other in scene.boxes[:i]:
+            if (np.abs(b.position - other.position) < (b.size + other.size) / 2).all():
+                out.append(f"{where} overlaps box {other.name}")
     return out

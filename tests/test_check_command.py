@@ -156,3 +156,18 @@ def test_a_robot_file_open_to_strangers_is_a_warning_at_its_line(tmp_path, capsy
         f"{f}:2: warning: listen: tcp/0.0.0.0:7448 is beyond loopback with no security: whoever reaches it "
         "may command the arm (add security: user and password, or tls)"
     )
+
+
+def test_a_scene_whose_boxes_cannot_be_as_written_warns_at_their_lines(tmp_path, capsys):
+    f = tmp_path / "sc.yaml"
+    f.write_text(
+        "version: 1\nboxes:\n  - {name: a, position: [0.55, -0.2, 0.025]}\n  - {name: b, position: [0.56, -0.2, 0.03]}\n"
+        "  - {name: c, position: [0.55, 0.2, -0.3]}\n  - {name: d, position: [3.0, 0.0, 0.025]}\n"
+    )
+    assert main(["check", str(f)]) == 0  # valid, but not a scene anyone meant
+    assert capsys.readouterr().err.strip().splitlines() == [
+        f"{f}:4: warning: box b overlaps box a",
+        f"{f}:5: warning: box c reaches 0.325 m into the table (its bottom at z -0.325, the top at 0.000)",
+        f"{f}:6: warning: box d is 3.00 m from the base, beyond the arm's reach of 1.00 m",
+    ]
+    assert main(["check", "scenes"]) == 0 and "warning" not in capsys.readouterr().err  # the shipped ones: none
