@@ -116,3 +116,14 @@ def test_the_pages_example_of_observers_runs_as_written(capsys):
     exec(compile(example, "docs/concepts/pipeline.md", "exec"), {})
     said = capsys.readouterr().out.strip().splitlines()[-1]
     assert re.fullmatch(r"200 ticks logged; wrote \S+end\.png", said), said
+
+
+def test_a_log_that_cannot_be_written_is_one_line_and_exit_2(tmp_path, capsys):
+    from gesturefsm.cli import main
+
+    out = tmp_path / "full.jsonl"
+    out.symlink_to("/dev/full")  # a disk with no room left
+    assert main(["run", "button", "--log", str(out)]) == 2
+    assert capsys.readouterr().err.strip().splitlines()[-1] == (
+        f"--log: {out}: cannot write the log: No space left on device"
+    )

@@ -26,6 +26,7 @@ class TickLog:
         self.operator = operator
         self._out = open(path, "w")
         self._noted = 0
+        self._failed: str | None = None  # why the file could not be written (the run goes on)
 
     def __call__(self, tick) -> None:
         """Write one tick."""
@@ -34,11 +35,24 @@ class TickLog:
         if log is not None and len(log) > self._noted:
             row["operator"] = [text for _, text in log[self._noted :]]
             self._noted = len(log)
-        self._out.write(json.dumps(row) + "\n")
+        if self._failed is not None:
+            return
+        try:
+            self._out.write(json.dumps(row) + "\n")
+        except OSError as e:  # a full disk: the run goes on, and is told at its end
+            self._failed = e.strerror or str(e)
 
     def finish(self) -> None:
-        """Close the file (a log is asked for by name: nothing to tell)."""
-        self._out.close()
+        """Close the file (a log is asked for by name: nothing to tell); one that could not be
+        written is a one-line error naming it."""
+        try:
+            self._out.close()
+        except OSError as e:
+            self._failed = self._failed or e.strerror or str(e)
+        if self._failed is not None:
+            from gesturefsm.errors import ConfigError
+
+            raise ConfigError(f"{self.path}: cannot write the log: {self._failed}", "--log")
 
 
 def log_row(tick) -> dict:
