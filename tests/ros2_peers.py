@@ -50,6 +50,13 @@ def start_sim_robot(
     return subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=out)
 
 
+def config(**kw):
+    """A ROS 2 configuration on a free loopback port, patient with a slow machine, with ``kw`` set."""
+    from gesturefsm.robot.ros2.config import parse_config
+
+    return parse_config({"endpoint": endpoint(free_port()), "connect_timeout_s": 60.0, **kw}, "test")
+
+
 def wait_for(cond, timeout: float = 60.0, what: str = "condition", poll: float = 0.01) -> None:
     """Until ``cond()`` holds (the machine is shared and slow: generous bounds, never a rate)."""
     end = time.monotonic() + timeout

@@ -14,7 +14,7 @@ import pytest
 pytest.importorskip("zenoh")
 pytest.importorskip("rosbags")
 
-from ros2_peers import FarSide, endpoint, free_port, wait_for  # noqa: E402
+from ros2_peers import FarSide, config, endpoint, free_port, wait_for  # noqa: E402
 
 from gesturefsm.errors import DeviceError  # noqa: E402
 from gesturefsm.robot.arm import Arm  # noqa: E402
@@ -28,10 +28,6 @@ from gesturefsm.robot.scene import load_scene  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = load_scene(ROOT / "scenes" / "pick_place.yaml")
-
-
-def config(**kw):
-    return parse_config({"endpoint": endpoint(free_port()), "connect_timeout_s": 60.0, **kw}, "test")
 
 
 @pytest.mark.parametrize("style", ["position", "trajectory", "twist"])

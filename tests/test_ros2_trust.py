@@ -11,11 +11,10 @@ import pytest
 pytest.importorskip("zenoh")
 pytest.importorskip("rosbags")
 
-from ros2_peers import FarSide, endpoint, free_port, wait_for  # noqa: E402
+from ros2_peers import FarSide, config, wait_for  # noqa: E402
 
 from gesturefsm.robot.robotspec import RobotSpec  # noqa: E402
 from gesturefsm.robot.ros2.backend import Ros2Arm, open_ros2  # noqa: E402
-from gesturefsm.robot.ros2.config import parse_config  # noqa: E402
 from gesturefsm.robot.ros2.link import MAX_SAMPLE_BYTES, Link  # noqa: E402
 from gesturefsm.robot.ros2.messages import JOINT_STATE, POSE  # noqa: E402
 from gesturefsm.robot.scene import load_scene  # noqa: E402
@@ -24,10 +23,6 @@ from gesturefsm.scenario.spec import load_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = load_scene(ROOT / "scenes" / "pick_place.yaml")
-
-
-def config(**kw):
-    return parse_config({"endpoint": endpoint(free_port()), "connect_timeout_s": 60.0, **kw}, "test")
 
 
 class Publisher:
