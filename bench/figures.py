@@ -55,12 +55,15 @@ out from the goal where it is a plain bound.
 
 
 def flatten(figures: dict, prefix: str = "") -> dict:
-    """Nested figures as ``{"pick_place.success_rate": 1.0}``."""
+    """Nested figures as ``{"pick_place.success_rate": 1.0}``; a list (a bench's rows, one a case)
+    stays in its result file, the page names how many there are."""
     out = {}
     for k, v in figures.items():
         key = f"{prefix}{k}"
         if isinstance(v, dict):
             out.update(flatten(v, key + "."))
+        elif isinstance(v, list):
+            out[key] = f"{len(v)} rows (bench/results/)"
         else:
             out[key] = v
     return out

@@ -3,6 +3,7 @@ that jump, leave the table or come from a second publisher; another controller's
 a second controller on one sim-robot; samples too big to read. Real Zenoh sessions, no fakes."""
 
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -128,11 +129,16 @@ def test_a_sim_robot_takes_one_controller_and_names_the_second():
     holding.start()
     try:
         second = Ros2Arm(cfg)  # its reset and its commands come while the first still commands
-        for i in range(20):
-            second.step(q0 + 0.01 * (i + 1))
-        wait_for(lambda: second.link.zid in far.robot.stats()["second_controllers"], what="the second named")
+        refused = lambda: far.robot.stats()["rejected"].get(cfg.topic("position"), 0)  # noqa: E731
+
+        def second_commands() -> bool:  # a command a period, until the far side has refused some
+            second.step(q0 + 0.01)
+            time.sleep(second.period)
+            return refused() >= 3
+
+        wait_for(second_commands, what="the second's commands refused")
+        assert second.link.zid in far.robot.stats()["second_controllers"]
         stats = far.robot.stats()
-        assert stats["rejected"].get(cfg.topic("position"), 0) >= 1
         assert "from a second controller: two publishers at once" in stats["last_error"][cfg.topic("position")]
         assert np.abs(far.robot.sim.q() - q0).max() < 0.01  # the arm never went where the second asked
     finally:
