@@ -25,6 +25,8 @@ EXTRAS = {
     "rerun": "viz",
     "sklearn": "bench",  # the benches' own: model families to compare with, listening sockets
     "psutil": "bench",
+    "av": "dataset",
+    "pyarrow": "dataset",
 }
 
 

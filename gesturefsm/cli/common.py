@@ -121,7 +121,7 @@ def output_model(path: str, overwrite: bool = False, flag: str = "--out") -> Pat
 # -- observers ----------------------------------------------------------------
 
 # the flags that each ask for an observer of the same name, in the order their lines are told
-OBSERVER_FLAGS = ("rerun", "video", "snapshot", "log")
+OBSERVER_FLAGS = ("rerun", "video", "snapshot", "log", "lerobot")
 
 
 def add_observe_arg(p: argparse.ArgumentParser) -> None:
@@ -159,7 +159,7 @@ def observer_specs(args) -> list:
         file = getattr(args, name, None)
         if not file:
             continue
-        if name != "rerun":  # a recording's own check names what a .rrd needs
+        if name not in ("rerun", "lerobot"):  # those check their own (a .rrd; a dataset folder)
             output_file(file, f"--{name}")
         options = {}
         if name in ("video", "snapshot") and getattr(args, "view_size", None):

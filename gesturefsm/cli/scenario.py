@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import sys
+from pathlib import Path
 
 
 from gesturefsm.errors import ConfigError
@@ -37,6 +38,9 @@ def cmd_run(args) -> int:
 
     observers = observer_specs(args)  # before the run: a bad path costs no run
     sc = load_scenario(shipped.scenario(args.scenario), arm_option(args))
+    for spec in observers:  # a LeRobot episode's task is the scenario's description
+        if spec.name == "lerobot":
+            spec.options.setdefault("task", sc.description or Path(sc.path).stem)
     robot = None
     if args.robot:
         from gesturefsm.robot.robotspec import robot_from_cli
@@ -156,6 +160,7 @@ def register(sub) -> None:
     r.add_argument("--view-size", metavar="WxH", help="picture size of --video/--snapshot (default 480x360)")
     r.add_argument("--log", help="write every tick as JSON lines here")
     r.add_argument("--rerun", metavar="OUT.rrd", help="record the run for Rerun's viewer (gesturefsm view OUT.rrd)")
+    r.add_argument("--lerobot", metavar="DIR", help="append the run as an episode of the LeRobot dataset (v3.0) in DIR")
     add_observe_arg(r)
     add_robot_arg(r)
     r.set_defaults(func=cmd_run)
