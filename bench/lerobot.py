@@ -82,8 +82,8 @@ def main() -> None:
         goals={"rtf_ratio_median": ">= 0.7"},
         notes={
             "rtf_ratio_median": "the scene drawn offscreen (pybullet's TinyRenderer) at 30 fps, 320x240, and AV1-encoded",
-            "read_by_lerobot": "null: no GESTUREFSM_LEROBOT_PYTHON here",
-        },
+        }
+        | ({"read_by_lerobot": "not tried: no GESTUREFSM_LEROBOT_PYTHON"} if read is None else {}),
     )
 
 
