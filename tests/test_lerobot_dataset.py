@@ -111,3 +111,19 @@ def test_lerobots_own_reader_opens_and_iterates_the_dataset(dataset):
     assert out["episodes"] == 2 and out["frames"] == info["total_frames"]
     assert out["image"] == [3, 240, 320] and out["state"] == [8] and out["task"]
     assert "observation.images.scene" in out["stats"]
+
+
+def test_a_study_appends_one_episode_a_run_in_the_operators_order(tmp_path):
+    from gesturefsm.runs.study import run_study
+
+    root = tmp_path / "study"
+    out = run_study(str(ROOT / "examples" / "button.yaml"), 3, workers=2, lerobot=str(root))
+    assert out["lerobot_episodes"] == 3 and not (root / ".gesturefsm-parts").exists()
+    info = json.loads((root / "meta" / "info.json").read_text())
+    assert info["total_episodes"] == 3
+    data = [pq.read_table(p) for p in sorted((root / "data").glob("*/*.parquet"))]
+    assert [i for t in data for i in t.column("index").to_pylist()] == list(range(info["total_frames"]))
+    assert [t.column("episode_index")[0].as_py() for t in data] == [0, 1, 2]
+    lengths = [t.num_rows for t in data]
+    episodes = [pq.read_table(p).to_pylist()[0] for p in sorted((root / "meta" / "episodes").glob("*/*.parquet"))]
+    assert [e["length"] for e in episodes] == lengths  # seeds 0, 1, 2 in that order, each its own length

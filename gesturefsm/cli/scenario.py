@@ -109,6 +109,7 @@ def cmd_study(args) -> int:
         snapshots=args.snapshots,
         rerun=args.rerun,
         arm=arm_option(args),
+        lerobot=args.lerobot,
     )
     below = args.min_success is not None and out["success_rate"] < args.min_success
     human = study_text(out)
@@ -227,6 +228,11 @@ def register(sub) -> None:
         "--rerun",
         metavar="DIR",
         help="a Rerun recording of each run: DIR/[PERSON-]SEED-pass|fail.rrd (gesturefsm view FILE)",
+    )
+    st.add_argument(
+        "--lerobot",
+        metavar="DIR",
+        help="every run an episode of the LeRobot dataset (v3.0) in DIR, appended in the operators' order",
     )
     st.add_argument(
         "--min-success",

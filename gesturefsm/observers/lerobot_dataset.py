@@ -36,6 +36,7 @@ DEFAULT_FPS = 30.0
 DEFAULT_SIZE = (320, 240)
 QUANTILES = (0.01, 0.10, 0.50, 0.90, 0.99)
 TMP = ".gesturefsm-tmp"  # an episode's files until it is finished
+PARTS = ".gesturefsm-parts"  # a study's runs' own datasets, until the study appends them
 
 
 def _where(kind: str, index: int, key: str = "") -> str:
@@ -364,7 +365,7 @@ def _open_dataset(root: Path, feats: dict, fps: float, robot_type: str) -> dict:
     info_path = root / "meta" / "info.json"
     info = _read_json(info_path)
     if info is None:
-        if root.exists() and any(p.name != TMP for p in root.iterdir()):
+        if root.exists() and any(p.name not in (TMP, PARTS) for p in root.iterdir()):
             raise ConfigError(
                 "holds files but no LeRobot dataset (meta/info.json): give a new or empty folder", str(root)
             )
@@ -429,3 +430,67 @@ def _open(spec: ObserverSpec, run: ObservedRun) -> LeRobotEpisode:
 
 
 OBSERVER = ObserverKind(_open, _check)  # the entry point gesturefsm.observers:lerobot
+
+
+def append_dataset(src: str | Path, dst: str | Path) -> int:
+    """Append every episode of the dataset ``src`` to ``dst`` (made when missing), renumbered after
+    ``dst``'s own, and return how many. How a study's workers write one dataset without racing:
+    each writes a dataset of its own, and only this, in one process, writes ``dst``. A ``src``
+    of other features is refused before anything of ``dst`` changes."""
+    import shutil
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    src, dst = Path(src), Path(dst)
+    theirs = _read_json(src / "meta" / "info.json")
+    if theirs is None:
+        raise ConfigError("no LeRobot dataset here (meta/info.json)", str(src))
+    info = _open_dataset(dst, theirs["features"], theirs["fps"], theirs.get("robot_type", ""))
+    stats = _read_json(dst / "meta" / "stats.json") or {}
+    added = _read_json(src / "meta" / "stats.json") or {}
+    for k, v in added.items():
+        image = k == CAMERA
+        stats[k] = _merge(_flat(stats.get(k)) if image else stats.get(k), _flat(v) if image else v)
+        if image:
+            stats[k] = _shape_image_stats(stats[k])
+    tasks = pq.read_table(src / "meta" / "tasks.parquet").column("__index_level_0__").to_pylist()
+    n_eps = theirs["total_episodes"]
+    for k in range(n_eps):
+        ep, first = info["total_episodes"], info["total_frames"]
+        meta = pq.read_table(src / _where("meta/episodes", k)).to_pylist()[0]
+        data = pq.read_table(src / _where("data", k))
+        n = data.num_rows
+        task_index = _task_index(dst, tasks[data.column("task_index")[0].as_py()])
+        data = data.set_column(
+            data.schema.get_field_index("episode_index"), "episode_index", pa.array([ep] * n, pa.int64())
+        )
+        data = data.set_column(
+            data.schema.get_field_index("index"), "index", pa.array(range(first, first + n), pa.int64())
+        )
+        data = data.set_column(
+            data.schema.get_field_index("task_index"), "task_index", pa.array([task_index] * n, pa.int64())
+        )
+        _write_parquet(dst / _where("data", ep), data)
+        video = dst / _where("video", ep, CAMERA)
+        video.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(src / _where("video", k, CAMERA), video)
+        chunk, file = divmod(ep, CHUNK_SIZE)
+        meta |= {
+            "episode_index": ep,
+            "data/chunk_index": chunk,
+            "data/file_index": file,
+            "dataset_from_index": first,
+            "dataset_to_index": first + n,
+            f"videos/{CAMERA}/chunk_index": chunk,
+            f"videos/{CAMERA}/file_index": file,
+            "meta/episodes/chunk_index": chunk,
+            "meta/episodes/file_index": file,
+        }
+        _write_parquet(dst / _where("meta/episodes", ep), pa.Table.from_pylist([meta]))
+        info["total_episodes"], info["total_frames"] = ep + 1, first + n
+    _write_json(dst / "meta" / "stats.json", stats)
+    info["total_tasks"] = len(pq.read_table(dst / "meta" / "tasks.parquet"))
+    info["splits"] = {"train": f"0:{info['total_episodes']}"}
+    _write_json(dst / "meta" / "info.json", info)  # last, as for one episode
+    return n_eps

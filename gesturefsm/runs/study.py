@@ -82,7 +82,7 @@ def asked_for(script: list[dict]) -> dict[str, int]:
 
 
 def _one(args: tuple) -> dict:
-    path, seed, skill, hands, model, snapshots, gestures, rerun, arm = (tuple(args) + (None,) * 6)[:9]
+    path, seed, skill, hands, model, snapshots, gestures, rerun, arm, lerobot = (tuple(args) + (None,) * 7)[:10]
     from gesturefsm.runs.runner import run
     from gesturefsm.scenario.spec import load_scenario
 
@@ -103,12 +103,17 @@ def _one(args: tuple) -> dict:
     if rerun:
         name = f"{who}{seed:03d} {skill}"
         observers.append(ObserverSpec("rerun", str(Path(rerun) / f"{who}{seed:03d}.rrd"), {"name": name}))
+    if lerobot:  # a dataset of this run's own: the study appends them all in order at its end
+        from gesturefsm.observers.lerobot_dataset import PARTS
+
+        part = Path(lerobot) / PARTS / f"{who}{seed:03d}"
+        observers.append(ObserverSpec("lerobot", str(part), {"task": sc.description or Path(path).stem}))
     r = run(sc, seed=seed, skill=skill, observers=observers, observe=lambda engine: count)
     outcome = "pass" if r.success else "fail"
     written = {}
     for spec in observers:
         path = Path(spec.file)
-        if path.exists():
+        if spec.name != "lerobot" and path.exists():
             written[spec.name] = str(path.replace(path.with_name(f"{path.stem}-{outcome}{path.suffix}")))
     expected = {"open_hand"}  # the hand starts open
     for step in script:
@@ -182,6 +187,7 @@ def run_study(
     gestures: str | dict[str, str] | None = None,
     rerun: str | None = None,
     arm: str | None = None,
+    lerobot: str | None = None,
 ) -> dict:
     """Run ``operators`` seeded operators of ``path``; with ``hands`` (a folder of recorded hands,
     read through the label map ``hands_labels``), that many for every person in it (or in
@@ -191,7 +197,9 @@ def run_study(
     leaves a picture of its scene at the end (``<person>-<seed>-pass|fail.png``); ``rerun``: a folder
     where each run leaves its Rerun recording (``<person>-<seed>-pass|fail.rrd``). ``gestures``: a
     gesture file in place of the behaviour's, or one per person (e.g. calibrated to them). ``arm``:
-    a shipped arm's name or an arm file, in place of the scenario's."""
+    a shipped arm's name or an arm file, in place of the scenario's. ``lerobot``: a LeRobot dataset
+    every run is appended to as an episode, in the order of the operators (each worker writes a
+    dataset of its own; only this process appends them, so no two writers share a file)."""
     from gesturefsm.scenario.spec import load_scenario
 
     people = [None]
@@ -231,7 +239,8 @@ def run_study(
         if isinstance(gestures, dict) and g is None:
             raise ConfigError(f"no gesture file for {user} (given for {', '.join(gestures)})", "gestures")
         jobs += [
-            (str(path), seed0 + i, skills[i % len(skills)], cfg, m, snapshots, g, rerun, arm) for i in range(operators)
+            (str(path), seed0 + i, skills[i % len(skills)], cfg, m, snapshots, g, rerun, arm, lerobot)
+            for i in range(operators)
         ]
     operators = len(jobs)
     rows: list[dict] = []
@@ -253,6 +262,8 @@ def run_study(
         else:
             with ProcessPoolExecutor(max_workers=min(workers, operators), initializer=_quiet_worker) as pool:
                 finished(pool.map(_one, jobs))
+    if lerobot:
+        episodes = _gather_episodes(Path(lerobot), jobs)
     ok = [r for r in rows if r["success"]]
     times = [r["task_s"] for r in ok]
     counts: dict[str, int] = {}
@@ -262,6 +273,7 @@ def run_study(
     out = {
         "scenario": str(path),
         "operators": rows,
+        **({"lerobot_episodes": episodes, "lerobot": str(lerobot)} if lerobot else {}),
         "success_rate": len(ok) / max(len(rows), 1),
         "task_s_mean": float(np.mean(times)) if times else None,
         "task_s_median": float(np.median(times)) if times else None,
@@ -276,6 +288,24 @@ def run_study(
         out["hands"] = str(hands)
         out["per_hands"] = per_hands(rows)
     return out
+
+
+def _gather_episodes(root: Path, jobs: list) -> int:
+    """Append each run's own dataset to ``root`` in job order, then remove them; how many episodes."""
+    import shutil
+
+    from gesturefsm.observers.lerobot_dataset import PARTS, append_dataset
+
+    added = 0
+    for job in jobs:
+        hands, seed = job[3], job[1]
+        who = f"{hands['hands_user']}-" if hands else ""
+        part = root / PARTS / f"{who}{seed:03d}"
+        if (part / "meta" / "info.json").is_file():
+            added += append_dataset(part, root)
+        shutil.rmtree(part, ignore_errors=True)
+    shutil.rmtree(root / PARTS, ignore_errors=True)
+    return added
 
 
 def per_hands(rows: list[dict]) -> dict[str, dict]:
