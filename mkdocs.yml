@@ -34,6 +34,7 @@ nav:
   - Guides:
       - The dashboard: dashboard.md
       - Runs in 3-D with Rerun: rerun.md
+      - LeRobot datasets: lerobot.md
       - The camera: camera.md
       - Dynamic gestures: dynamic.md
       - A real arm over ROS 2: ros2.md
