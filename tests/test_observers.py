@@ -75,7 +75,10 @@ def test_an_unknown_observer_is_refused_with_the_closest_name_before_anything_op
     spec = PipelineSpec(observers=[ObserverSpec("vidoe", str(tmp_path / "run.gif"))])
     with pytest.raises(RegistryError) as e:
         build(spec)
-    assert str(e.value) == "unknown observer 'vidoe'; did you mean 'video'? (known: log, rerun, snapshot, video)"
+    from gesturefsm.observers import OBSERVERS
+
+    known = ", ".join(sorted(OBSERVERS))  # gesturefsm's own and any plugin's
+    assert str(e.value) == f"unknown observer 'vidoe'; did you mean 'video'? (known: {known})"
     assert list(tmp_path.iterdir()) == []
 
 

@@ -67,7 +67,15 @@ def test_a_sim_robot_killed_mid_run_makes_the_bridge_hold_report_stale_and_resum
         proc.kill()
         proc.wait(60)
         events = lambda: [e for _, e in engine.safety_events]  # noqa: E731
-        drive(engine, frames_until, 120.0, operator, stop=lambda tick: "robot_stale" in events(), realtime=True)
+        # stale, and still stale: on a loaded machine a last late sample may bring it back for a moment
+        drive(
+            engine,
+            frames_until,
+            120.0,
+            operator,
+            stop=lambda tick: "robot_stale" in events() and robot.stale,
+            realtime=True,
+        )
         assert "robot_stale" in events() and robot.stale
         sent_at_stale, new_at_stale = robot.link.stats()["sent"][topic], robot.commands_sent
         drive(engine, frames_until, 1.0, operator, realtime=True)
