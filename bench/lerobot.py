@@ -13,7 +13,6 @@ from __future__ import annotations
 import json
 import os
 import statistics
-import subprocess
 import tempfile
 from pathlib import Path
 
@@ -53,19 +52,9 @@ def main() -> None:
         read = None
         lerobot = os.environ.get("GESTUREFSM_LEROBOT_PYTHON")
         if lerobot:
-            code = (
-                "import sys\nfrom lerobot.datasets.lerobot_dataset import LeRobotDataset\n"
-                "ds = LeRobotDataset('gesturefsm/bench', root=sys.argv[1], video_backend='pyav')\n"
-                "[ds[i] for i in range(0, len(ds), 50)]\nprint(ds.num_episodes)\n"
-            )
-            r = subprocess.run(
-                [lerobot, "-c", code, str(root)],
-                capture_output=True,
-                text=True,
-                timeout=900,
-                env={**os.environ, "HF_HUB_OFFLINE": "1"},
-            )
-            read = r.returncode == 0 and r.stdout.strip().splitlines()[-1] == str(info["total_episodes"])
+            from gesturefsm.observers.lerobot_dataset import read_with_lerobot
+
+            read = read_with_lerobot(lerobot, root)["episodes"] == info["total_episodes"]
     figures = {
         "runs": pairs,
         "realtime_factor_without": round(statistics.median(without_rtf), 2),

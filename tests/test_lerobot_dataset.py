@@ -90,23 +90,9 @@ LEROBOT = os.environ.get("GESTUREFSM_LEROBOT_PYTHON")
 
 @pytest.mark.skipif(not LEROBOT, reason="no interpreter with lerobot==0.4.4 named by GESTUREFSM_LEROBOT_PYTHON")
 def test_lerobots_own_reader_opens_and_iterates_the_dataset(dataset):
-    code = (
-        "import sys, json\n"
-        "from lerobot.datasets.lerobot_dataset import LeRobotDataset\n"
-        "ds = LeRobotDataset('gesturefsm/pick_place', root=sys.argv[1], video_backend='pyav')\n"
-        "items = [ds[i] for i in range(0, len(ds), 97)] + [ds[len(ds) - 1]]\n"
-        "print(json.dumps({'episodes': ds.num_episodes, 'frames': len(ds), 'image': list(items[0]['observation.images.scene'].shape),"
-        " 'task': items[0]['task'], 'state': list(items[0]['observation.state'].shape), 'stats': sorted(ds.meta.stats)}))\n"
-    )
-    r = subprocess.run(
-        [LEROBOT, "-c", code, str(dataset)],
-        capture_output=True,
-        text=True,
-        timeout=600,
-        env={**os.environ, "HF_HUB_OFFLINE": "1"},
-    )
-    assert r.returncode == 0, r.stderr[-3000:]
-    out = json.loads(r.stdout.strip().splitlines()[-1])
+    from gesturefsm.observers.lerobot_dataset import read_with_lerobot
+
+    out = read_with_lerobot(LEROBOT, dataset, every=97)
     info = json.loads((dataset / "meta" / "info.json").read_text())
     assert out["episodes"] == 2 and out["frames"] == info["total_frames"]
     assert out["image"] == [3, 240, 320] and out["state"] == [8] and out["task"]

@@ -494,3 +494,36 @@ def append_dataset(src: str | Path, dst: str | Path) -> int:
     info["splits"] = {"train": f"0:{info['total_episodes']}"}
     _write_json(dst / "meta" / "info.json", info)  # last, as for one episode
     return n_eps
+
+
+READER = """import json, sys
+from lerobot.datasets.lerobot_dataset import LeRobotDataset
+ds = LeRobotDataset("gesturefsm/check", root=sys.argv[1], video_backend="pyav")
+items = [ds[i] for i in range(0, len(ds), int(sys.argv[2]))] + [ds[len(ds) - 1]]
+print(json.dumps({"episodes": ds.num_episodes, "frames": len(ds), "read": len(items),
+                  "image": list(items[0]["observation.images.scene"].shape), "task": items[0]["task"],
+                  "state": list(items[0]["observation.state"].shape), "stats": sorted(ds.meta.stats or {})}))
+"""
+
+
+def read_with_lerobot(python: str, root: str | Path, every: int = 50) -> dict:
+    """Open the dataset at ``root`` with LeRobot's own ``LeRobotDataset`` in the interpreter
+    ``python`` (one with lerobot installed: its pins keep it in an environment of its own), read
+    every ``every``-th frame and the last, and return what it found: ``episodes``, ``frames``,
+    ``read``, the first item's ``image`` and ``state`` shapes and ``task``, the ``stats`` keys.
+    LeRobot's failure is a :class:`~gesturefsm.errors.DataError` with its last line."""
+    import subprocess
+
+    from gesturefsm.errors import DataError
+
+    r = subprocess.run(
+        [python, "-c", READER, str(root), str(every)],
+        capture_output=True,
+        text=True,
+        timeout=1800,
+        env={**os.environ, "HF_HUB_OFFLINE": "1"},  # every file is here: never the Hub
+    )
+    if r.returncode != 0:
+        last = (r.stderr.strip().splitlines() or ["no output"])[-1]
+        raise DataError(f"LeRobot could not read it: {last}", str(root))
+    return json.loads(r.stdout.strip().splitlines()[-1])

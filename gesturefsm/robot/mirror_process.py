@@ -35,7 +35,10 @@ def serve(scene_path: str, arm_file: str = "") -> None:
         while True:
             line = inp.readline()
             while line and select.select([inp], [], [], 0)[0]:  # a newer request waits: take that
-                line = inp.readline() or line
+                newer = inp.readline()
+                if not newer:  # the end of input is readable too, for ever: the dashboard went away
+                    return
+                line = newer
             if not line or not line.strip():
                 return
             msg = json.loads(line)

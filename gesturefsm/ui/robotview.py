@@ -150,7 +150,8 @@ class RobotView:
 
         if self.image is None:
             return Text("drawing the scene..." if self.alive or self._proc is None else "the renderer stopped")
-        return half_blocks(self.image)
+        cols, rows = self.size  # a picture drawn for a larger panel (it was resized meanwhile) is cut to fit
+        return half_blocks(self.image[: 2 * rows, :cols])
 
     def close(self) -> None:
         """Stop the renderer."""
