@@ -106,7 +106,7 @@ def test_another_controllers_tool_command_is_a_fault_naming_the_topic():
         wait_for(lambda: seen.extend(arm.events()) or any("another controller" in e for e in seen), what="the fault")
         (event,) = [e for e in seen if "another controller" in e]
         assert event == (
-            f"fault: {cfg.topic('tool')}: another controller publishes here (zenoh session {stranger.link.zid})"
+            f"fault: {cfg.topic('tool')}: another controller publishes here (its zenoh id: {stranger.link.zid})"
         )
     finally:
         stranger.close()

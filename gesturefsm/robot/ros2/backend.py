@@ -209,7 +209,7 @@ class Ros2Arm:
             first = (topic, who) not in self._strangers
             self._strangers.add((topic, who))
         if first:
-            self.report_fault(f"{topic}: another controller publishes here (zenoh session {who or 'unnamed'})")
+            self.report_fault(f"{topic}: another controller publishes here (its zenoh id: {who or 'none given'})")
         raise BadMessage(f"{topic}: a sample of another controller ({who or 'unnamed'})")
 
     def _take_state(self, value, who: str | None = None) -> None:
