@@ -260,10 +260,15 @@ def _forget(data, upto: int) -> None:
             data.madvise(mmap.MADV_DONTNEED, 0, end)
 
 
+def _timed(arrays: dict) -> np.ndarray:
+    """The times of a chunk's timed frames (independent frames carry none)."""
+    return np.asarray(arrays["frame_t"], float)[~np.asarray(arrays["frame_independent"], bool)]
+
+
 def _replays(arrays: dict, after_t: float) -> str | None:
     """Why a chunk would not replay in full (None: it would): its timed frames' times must be
     finite and increase, from after ``after_t``, as the reader's sanitizer asks."""
-    t = np.asarray(arrays["frame_t"], float)[~np.asarray(arrays["frame_independent"], bool)]
+    t = _timed(arrays)
     if not np.isfinite(t).all():
         return "timestamps not finite"
     if len(t) and (t[0] <= after_t or (np.diff(t) <= 0).any()):
@@ -333,7 +338,7 @@ def _scan_journal(data, where: str, keep: Callable[[dict], None]) -> Journal:
             continue
         arrays["labels"] = labels
         keep(arrays)
-        timed = np.asarray(arrays["frame_t"], float)[~np.asarray(arrays["frame_independent"], bool)]
+        timed = _timed(arrays)
         last_t = float(timed[-1]) if len(timed) else last_t
         next_first = first + frames
         journal.chunks += 1

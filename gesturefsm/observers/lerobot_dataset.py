@@ -120,10 +120,13 @@ class LeRobotEpisode:
     """One run as one episode of the dataset at ``root`` (see the module docstring)."""
 
     def __init__(self, root: str, run: ObservedRun, fps: float = DEFAULT_FPS, size=DEFAULT_SIZE, task: str = ""):
-        import av  # noqa: F401  (the dataset extra, said before the run: see _check)
+        import av  # the dataset extra, said before the run: see _check
         import pyarrow  # noqa: F401
 
+        from gesturefsm.observers.rerun_recording import landmarks
         from gesturefsm.robot.render import SceneCamera
+
+        self._av, self._landmarks = av, landmarks  # once here, not every frame
 
         engine = run.engine
         if engine is None or engine.robot.picture is None:
@@ -185,9 +188,7 @@ class LeRobotEpisode:
         self.rows["action"].append(np.append(np.asarray(tick.q, float), tool))
         hand = tick.hands.get("right") or next(iter(tick.hands.values()), None)
         if hand is not None:
-            from gesturefsm.observers.rerun_recording import landmarks
-
-            self.rows["observation.hand"].append(landmarks(hand).reshape(-1))
+            self.rows["observation.hand"].append(self._landmarks(hand).reshape(-1))
             self.rows["observation.hand_seen"].append([1.0])
         else:
             self.rows["observation.hand"].append(np.zeros(63))
@@ -197,9 +198,7 @@ class LeRobotEpisode:
         self._pixels += px.mean(0)
         self._pixels2 += (px**2).mean(0)
         self._pmin, self._pmax = np.minimum(self._pmin, px.min(0)), np.maximum(self._pmax, px.max(0))
-        import av
-
-        frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(image[:, :, :3]), format="rgb24")
+        frame = self._av.VideoFrame.from_ndarray(np.ascontiguousarray(image[:, :, :3]), format="rgb24")
         frame.pts = len(self.times)
         for packet in self._stream.encode(frame):
             self._container.mux(packet)
@@ -280,7 +279,7 @@ class LeRobotEpisode:
         info = dict(self.info)
         info["total_episodes"] = ep + 1
         info["total_frames"] = first + n
-        info["total_tasks"] = task_index + 1 if task_index + 1 > info.get("total_tasks", 0) else info["total_tasks"]
+        info["total_tasks"] = max(info.get("total_tasks", 0), task_index + 1)
         info["splits"] = {"train": f"0:{ep + 1}"}
         _write_json(self.root / "meta" / "info.json", info)  # last: the episode is in the dataset now
         return f"wrote episode {ep} ({n} frames at {self.fps:g} fps) to the LeRobot dataset {self.root}"
