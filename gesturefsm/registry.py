@@ -182,15 +182,6 @@ class Registry(Generic[T]):
         self._fill()
         return list(self._problems)
 
-    def load_all(self) -> list[str]:
-        """Import every entry (``gesturefsm plugins`` does, to say which fail); the problems."""
-        for name in self.names():
-            try:
-                self.get(name)
-            except RegistryError:
-                pass
-        return self.problems()
-
     def unknown_message(self, name: str) -> str:
         """The message for an unknown ``name``: the closest match and every known name."""
         self._fill()
